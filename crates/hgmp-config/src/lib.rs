@@ -1,0 +1,1 @@
+//! Mission configuration (stub, being written).

@@ -1,0 +1,14 @@
+//! The hunter-and-gatherer model of SPEC.md as IO-free state machines.
+//!
+//! This crate does not read files, clocks or sockets, spawn threads, or draw unseeded randomness:
+//! every agent and the world are state machines fed through `handle_*` calls with the tick passed
+//! in, and they return what they want to send or do. Transports (in-process or iceoryx2) carry
+//! those messages; the results depend only on the parameters and the seed.
+#![forbid(unsafe_code)]
+
+pub mod distance;
+pub mod grid;
+pub mod map;
+pub mod ordering;
+pub mod params;
+pub mod search;
