@@ -1,0 +1,294 @@
+//! The gatherer (SPEC section 6, the paper's Algorithms 2 and 4): a plan of up to q_max tasks
+//! ordered into a path, ChoosePartner over the board, answers to offers and bid requests, and one
+//! step per tick along the path.
+//!
+//! Call order within a tick: `handle_observation` (phase 1); `poll_share` (phase 2);
+//! `handle_board` then `poll_readiness` (phase 3); `handle_request` for each request, then
+//! `end_negotiation` (phase 4); `poll_step` (phase 5).
+
+use crate::distance::Distances;
+use crate::error::ProtocolError;
+use crate::grid::{Grid, Tile};
+use crate::messages::{AgentId, Announcement, GathererResponse, HunterRequest, MapShare, Observation, Readiness, Step};
+use crate::ordering::{self, Route};
+use crate::params::{CostModel, IdleBehaviour, Params, PlanOrdering};
+use crate::reasoning::{self, MarginState, ProfitInterval, Reasoner};
+use serde::Serialize;
+use std::sync::Arc;
+
+/// A task in the plan Upsilon, with its agreed share of I_ex.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct PlanEntry {
+    pub task: u32,
+    pub tile: Tile,
+    pub share: f64,
+    /// The gatherer's odometer when the task was agreed (for the cumulative cost model).
+    pub agreed_odometer: f64,
+}
+
+/// The task chosen in phase 3 and the plan it would make.
+#[derive(Clone, Debug, PartialEq)]
+struct Candidate {
+    hunter: u32,
+    task: u32,
+    interval: ProfitInterval,
+    /// Upsilon plus the candidate, in the order of Gamma'.
+    plan: Vec<PlanEntry>,
+}
+
+/// Where the gatherer is in this tick's negotiation, named for what it awaits.
+#[derive(Clone, Debug, PartialEq)]
+enum Negotiation {
+    /// No readiness sent this tick.
+    Idle,
+    /// Readiness sent: an offer or a bid request may come.
+    AwaitingHunter(Candidate),
+    /// Bid placed: an award or a regret will come.
+    AwaitingAward(Candidate),
+    /// This tick's negotiation is over (agreement or not).
+    Done,
+}
+
+/// One gatherer's state machine.
+#[derive(Clone, Debug)]
+pub struct Gatherer {
+    id: u32,
+    reasoner: Reasoner,
+    queue: usize,
+    ordering: PlanOrdering,
+    cost_model: CostModel,
+    idle: IdleBehaviour,
+    speed: u32,
+    grid: Arc<Grid>,
+    distances: Distances,
+    tile: Tile,
+    odometer: f64,
+    since_gather: f64,
+    /// Upsilon, in the order of the path Gamma.
+    plan: Vec<PlanEntry>,
+    negotiation: Negotiation,
+    readiness: Option<Readiness>,
+    /// The oldest task on the board (for `gatherer.idle = "toward_board"`).
+    oldest_on_board: Option<Tile>,
+}
+
+impl Gatherer {
+    pub fn new(id: u32, params: &Params, grid: Arc<Grid>) -> Self {
+        Gatherer {
+            id,
+            reasoner: Reasoner::new(params.gatherer_margins, params.reward_gather, params.reward_extra),
+            queue: params.gatherer_queue as usize,
+            ordering: params.gatherer_ordering,
+            cost_model: params.gatherer_cost_model,
+            idle: params.gatherer_idle,
+            speed: params.speed_gatherer,
+            distances: Distances::new(&grid),
+            grid,
+            tile: 0,
+            odometer: 0.0,
+            since_gather: 0.0,
+            plan: Vec::new(),
+            negotiation: Negotiation::Idle,
+            readiness: None,
+            oldest_on_board: None,
+        }
+    }
+
+    pub fn id(&self) -> u32 {
+        self.id
+    }
+
+    pub fn tile(&self) -> Tile {
+        self.tile
+    }
+
+    /// Upsilon in path order.
+    pub fn plan(&self) -> &[PlanEntry] {
+        &self.plan
+    }
+
+    /// Phase 1: position, odometer, and the tasks gathered in the last move.
+    pub fn handle_observation(&mut self, obs: &Observation) {
+        self.tile = obs.tile;
+        self.odometer = obs.odometer;
+        self.since_gather = obs.since_gather;
+        self.plan.retain(|e| !obs.gathered.contains(&e.task));
+        self.negotiation = Negotiation::Idle;
+        self.readiness = None;
+    }
+
+    /// Phase 2: where this gatherer sensed (its own tile by default).
+    pub fn poll_share(&self) -> MapShare {
+        MapShare { from: AgentId::gatherer(self.id), tile: self.tile, target: None }
+    }
+
+    /// Phase 3: ChoosePartner (Algorithm 2) over the board, which the caller hands over in
+    /// hunter order. Waiting hunters are tried oldest announcement first (ties: lower hunter id).
+    pub fn handle_board(&mut self, board: &[Announcement]) {
+        let mut waiting: Vec<&Announcement> = board.iter().filter(|a| self.grid.contains(a.tile)).collect();
+        waiting.sort_by_key(|a| (a.first_posted, a.hunter));
+        self.oldest_on_board = waiting.first().map(|a| a.tile);
+        let keep: Vec<Tile> = self.plan.iter().map(|e| e.tile).chain(waiting.iter().map(|a| a.tile)).collect();
+        self.distances.retain(|t| keep.contains(&t));
+        if self.plan.len() >= self.queue {
+            return;
+        }
+        for a in waiting {
+            if self.plan.iter().any(|e| e.task == a.task) {
+                continue;
+            }
+            if let Some(candidate) = self.consider(a) {
+                self.readiness = Some(Readiness { gatherer: self.id, hunter: a.hunter, task: a.task });
+                self.negotiation = Negotiation::AwaitingHunter(candidate);
+                return;
+            }
+        }
+    }
+
+    /// Steps 1-3 of ChoosePartner for one waiting hunter's task.
+    fn consider(&mut self, a: &Announcement) -> Option<Candidate> {
+        let entry = PlanEntry { task: a.task, tile: a.tile, share: 0.0, agreed_odometer: self.odometer };
+        let mut all: Vec<PlanEntry> = self.plan.clone();
+        all.push(entry);
+        let (route, costs) = self.route(&all);
+        // Step 2: the candidate itself must not be in state 3 under its temporary cost.
+        let cand_pos = route.order.iter().position(|&i| i == all.len() - 1)?;
+        let cand_cost = costs[cand_pos];
+        if self.reasoner.state(cand_cost) == MarginState::Unprofitable {
+            return None;
+        }
+        let interval = self.reasoner.interval(cand_cost)?;
+        // Step 3: every task already in the plan must stay profitable with its agreed share.
+        for (k, &i) in route.order.iter().enumerate() {
+            if i != all.len() - 1 && !self.reasoner.profitable(all[i].share, costs[k]) {
+                return None;
+            }
+        }
+        let plan = route.order.iter().map(|&i| all[i]).collect();
+        Some(Candidate { hunter: a.hunter, task: a.task, interval, plan })
+    }
+
+    /// Gamma over `entries` from the current tile, and each entry's temporary cost c' in path
+    /// order: the cost that would be booked if the path were followed.
+    fn route(&mut self, entries: &[PlanEntry]) -> (Route, Vec<f64>) {
+        let n = entries.len();
+        let grid = &*self.grid;
+        let from_start: Vec<f64> = entries.iter().map(|e| self.distances.between(grid, self.tile, e.tile)).collect();
+        let mut between = vec![0.0; n * n];
+        for i in 0..n {
+            for j in (i + 1)..n {
+                let d = self.distances.between(grid, entries[i].tile, entries[j].tile);
+                between[i * n + j] = d;
+                between[j * n + i] = d;
+            }
+        }
+        let route = match self.ordering {
+            PlanOrdering::Optimal => ordering::optimal(&from_start, &between),
+            PlanOrdering::Greedy => ordering::greedy(&from_start, &between),
+        };
+        let mut costs = Vec::with_capacity(n);
+        let mut along = 0.0;
+        for (k, &i) in route.order.iter().enumerate() {
+            along += route.legs[k];
+            costs.push(match self.cost_model {
+                // The distance already moved since the last gather belongs to the next task.
+                CostModel::Leg => route.legs[k] + if k == 0 { self.since_gather } else { 0.0 },
+                CostModel::Cumulative => (self.odometer - entries[i].agreed_odometer) + along,
+            });
+        }
+        (route, costs)
+    }
+
+    /// Phase 3: the readiness message chosen by `handle_board`.
+    pub fn poll_readiness(&mut self) -> Option<Readiness> {
+        self.readiness.take()
+    }
+
+    /// Phase 4: a hunter's request.
+    pub fn handle_request(&mut self, from: u32, req: HunterRequest) -> Result<GathererResponse, ProtocolError> {
+        let wrong = || ProtocolError::WrongRequest { from, got: req };
+        let neg = std::mem::replace(&mut self.negotiation, Negotiation::Done);
+        let (next, resp) = match (neg, req) {
+            (Negotiation::AwaitingHunter(c), HunterRequest::Offer { task, share_gatherer, .. })
+                if c.hunter == from && c.task == task =>
+            {
+                if !share_gatherer.is_finite() {
+                    self.negotiation = Negotiation::AwaitingHunter(c);
+                    return Err(ProtocolError::BadShare { what: "offer", value: share_gatherer });
+                }
+                if c.interval.contains(share_gatherer) {
+                    self.commit(c, share_gatherer);
+                    (Negotiation::Done, GathererResponse::Accept)
+                } else {
+                    (Negotiation::AwaitingHunter(c), GathererResponse::Reject)
+                }
+            }
+            (Negotiation::AwaitingHunter(c), HunterRequest::BidRequest { task }) if c.hunter == from && c.task == task => {
+                let b = reasoning::bid(c.interval);
+                (Negotiation::AwaitingAward(c), GathererResponse::Bid(b))
+            }
+            (Negotiation::AwaitingAward(c), HunterRequest::Award { task, share_gatherer })
+                if c.hunter == from && c.task == task =>
+            {
+                if !(share_gatherer.is_finite() && (0.0..=1.0).contains(&share_gatherer)) {
+                    self.negotiation = Negotiation::AwaitingAward(c);
+                    return Err(ProtocolError::BadShare { what: "award", value: share_gatherer });
+                }
+                self.commit(c, share_gatherer);
+                (Negotiation::Done, GathererResponse::Ack)
+            }
+            (Negotiation::AwaitingAward(c), HunterRequest::Regret { task }) if c.hunter == from && c.task == task => {
+                (Negotiation::Done, GathererResponse::Ack)
+            }
+            (neg, _) => {
+                self.negotiation = neg;
+                return Err(wrong());
+            }
+        };
+        self.negotiation = next;
+        Ok(resp)
+    }
+
+    /// Agreement: Upsilon gets the task, Gamma <- Gamma'.
+    fn commit(&mut self, c: Candidate, share: f64) {
+        self.plan = c.plan;
+        for e in &mut self.plan {
+            if e.task == c.task {
+                e.share = share;
+                e.agreed_odometer = self.odometer;
+            }
+        }
+    }
+
+    /// Phase 4 is over: a negotiation that did not end in agreement is forgotten.
+    pub fn end_negotiation(&mut self) {
+        self.negotiation = Negotiation::Idle;
+    }
+
+    /// Phase 5: up to `speed` steps along Gamma (or the idle behaviour).
+    #[must_use]
+    pub fn poll_step(&mut self) -> Step {
+        let mut tiles = Vec::with_capacity(self.speed as usize);
+        let mut cur = self.tile;
+        let mut next = 0;
+        for _ in 0..self.speed {
+            while next < self.plan.len() && self.plan[next].tile == cur {
+                next += 1;
+            }
+            let goal = match self.plan.get(next) {
+                Some(e) => e.tile,
+                None if self.plan.is_empty() && self.idle == IdleBehaviour::TowardBoard => {
+                    match self.oldest_on_board {
+                        Some(t) => t,
+                        None => break,
+                    }
+                }
+                None => break,
+            };
+            let Some(step) = self.distances.step_toward(&self.grid, cur, goal) else { break };
+            tiles.push(step);
+            cur = step;
+        }
+        Step { tiles }
+    }
+}

@@ -1,0 +1,118 @@
+//! The team's common knowledge of the map: for each tile, the tick it was last seen. In perpetual
+//! mode a tile seen more than `forget_after` ticks ago is unknown again. Every hunter keeps its
+//! own copy, updated from the shares of phase 2; the world keeps one too (for respawns). Since
+//! all copies get the same updates, they agree.
+
+use crate::grid::{Grid, Tile};
+
+const NEVER: u32 = u32::MAX;
+
+/// The tiles an agent at `tile` senses: Euclidean distance (between tile centres) `< radius`.
+#[derive(Clone, Debug)]
+pub struct Disc {
+    offsets: Vec<(i32, i32)>,
+}
+
+impl Disc {
+    pub fn new(radius: f64) -> Self {
+        let r = radius.ceil() as i32;
+        let mut offsets = Vec::new();
+        for dy in -r..=r {
+            for dx in -r..=r {
+                if ((dx * dx + dy * dy) as f64) < radius * radius {
+                    offsets.push((dx, dy));
+                }
+            }
+        }
+        Disc { offsets }
+    }
+
+    /// The tiles of the disc around `centre` that lie on the grid, ascending.
+    pub fn tiles(&self, grid: &Grid, centre: Tile) -> impl Iterator<Item = Tile> + '_ {
+        let (cx, cy) = grid.xy(centre);
+        let (w, h) = (grid.width() as i32, grid.height() as i32);
+        self.offsets.iter().filter_map(move |&(dx, dy)| {
+            let (x, y) = (cx as i32 + dx, cy as i32 + dy);
+            (x >= 0 && y >= 0 && x < w && y < h).then(|| (y * w + x) as Tile)
+        })
+    }
+}
+
+/// Last-seen stamps of every tile.
+#[derive(Clone, Debug, PartialEq)]
+pub struct KnownMap {
+    last_seen: Vec<u32>,
+    /// `None`: nothing is ever forgotten.
+    forget_after: Option<u32>,
+}
+
+impl KnownMap {
+    pub fn new(tiles: usize, forget_after: Option<u32>) -> Self {
+        KnownMap { last_seen: vec![NEVER; tiles], forget_after }
+    }
+
+    pub fn see(&mut self, tile: Tile, tick: u32) {
+        self.last_seen[tile as usize] = tick;
+    }
+
+    /// Mark every tile of `disc` around `centre` as seen at `tick`.
+    pub fn see_disc(&mut self, grid: &Grid, disc: &Disc, centre: Tile, tick: u32) {
+        for t in disc.tiles(grid, centre) {
+            self.last_seen[t as usize] = tick;
+        }
+    }
+
+    pub fn is_known(&self, tile: Tile, tick: u32) -> bool {
+        let seen = self.last_seen[tile as usize];
+        seen != NEVER && self.forget_after.is_none_or(|f| tick.saturating_sub(seen) <= f)
+    }
+
+    /// A known free tile with an unknown tile among its four orthogonal cells.
+    pub fn is_frontier(&self, grid: &Grid, tile: Tile, tick: u32) -> bool {
+        if !grid.is_free(tile) || !self.is_known(tile, tick) {
+            return false;
+        }
+        let (x, y) = grid.xy(tile);
+        let w = grid.width();
+        (x > 0 && !self.is_known(tile - 1, tick))
+            || (x + 1 < w && !self.is_known(tile + 1, tick))
+            || (y > 0 && !self.is_known(tile - w, tick))
+            || (y + 1 < grid.height() && !self.is_known(tile + w, tick))
+    }
+
+    /// Number of tiles known at `tick`.
+    pub fn known_count(&self, tick: u32) -> usize {
+        (0..self.last_seen.len() as Tile).filter(|&t| self.is_known(t, tick)).count()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::params::Connectivity;
+
+    #[test]
+    fn disc_of_radius_three_has_25_tiles() {
+        let g = Grid::open(20, 20, Connectivity::Four);
+        let d = Disc::new(3.0);
+        assert_eq!(d.tiles(&g, g.tile(10, 10)).count(), 25);
+        assert_eq!(Disc::new(1.0).tiles(&g, g.tile(10, 10)).count(), 1);
+        // Clipped at the corner: the quarter disc.
+        assert_eq!(d.tiles(&g, 0).count(), 9);
+    }
+
+    #[test]
+    fn forgetting_and_frontiers() {
+        let g = Grid::open(5, 1, Connectivity::Four);
+        let mut m = KnownMap::new(5, Some(10));
+        m.see(2, 0);
+        m.see(3, 5);
+        assert!(m.is_known(2, 10));
+        assert!(!m.is_known(2, 11));
+        assert!(m.is_frontier(&g, 2, 0));
+        assert!(m.is_frontier(&g, 3, 6));
+        assert!(!m.is_frontier(&g, 0, 6));
+        let forever = KnownMap { forget_after: None, ..m.clone() };
+        assert!(forever.is_known(2, 1_000_000));
+    }
+}

@@ -1,0 +1,98 @@
+//! The metrics of SPEC section 9: per-agent books, mission totals, eta_t over the mission, and
+//! the authors' own score. The world keeps the books; `Report` is what comes out of a mission.
+
+use crate::messages::{AgentId, Role};
+use serde::Serialize;
+
+/// gamma / cost, with 0 for an agent that did nothing (not NaN). A positive count at zero cost
+/// is infinite, which the JSON report writes as `null`.
+pub fn effectiveness(count: u32, cost: f64) -> f64 {
+    if count == 0 { 0.0 } else { count as f64 / cost }
+}
+
+/// One agent's running books.
+#[derive(Clone, Debug, Default, PartialEq, Serialize)]
+pub struct AgentBook {
+    /// Hunters: agreements; gatherers and generalists: tasks gathered.
+    pub tasks: u32,
+    /// Sum of the booked costs c^h or c^g of those tasks (generalists: their whole distance).
+    pub cost: f64,
+    pub distance: f64,
+    /// Incentives earned: I + P I_ex per task.
+    pub incentive: f64,
+    /// Utilities (eq. 5) of those tasks with their booked costs.
+    pub utility: f64,
+}
+
+/// One agent's line of the report.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct AgentReport {
+    pub role: Role,
+    pub id: u32,
+    pub tasks: u32,
+    pub cost: f64,
+    pub eta: f64,
+    pub distance: f64,
+    /// Hunters: distance not attributed to an agreed task (dropped tasks, and after the last
+    /// detection). Gatherers: distance moved since their last gather.
+    pub unattributed: f64,
+    pub incentive: f64,
+    pub utility: f64,
+    /// The authors' per-agent score: tau_max / distance * count (0 when it did not move).
+    pub authors_score: f64,
+}
+
+/// Mission totals.
+#[derive(Clone, Debug, Default, PartialEq, Serialize)]
+pub struct MissionReport {
+    pub scheme: String,
+    pub seed: u64,
+    pub ticks: u32,
+    /// gamma_t (eq. 15): tasks gathered.
+    pub gamma_t: u32,
+    /// C_t (eq. 14): rho-weighted booked costs.
+    pub cost_total: f64,
+    /// eta_t = gamma_t / C_t (eq. 16).
+    pub eta_t: f64,
+    /// eta_t at the end of every tick (for the convergence figure).
+    pub eta_t_per_tick: Vec<f64>,
+    pub gathered: u32,
+    pub agreements: u32,
+    pub bargains: u32,
+    pub auctions: u32,
+    pub offers_sent: u32,
+    pub rejected_offers: u32,
+    /// Auctions whose price did not reach the hunter's reserve (or with too few valid bids).
+    pub failed_auctions: u32,
+    pub dropped_tasks: u32,
+    pub dropped_unprofitable: u32,
+    pub dropped_patience: u32,
+    pub tasks_spawned: u32,
+    pub distance_hunters: f64,
+    pub distance_gatherers: f64,
+    pub distance_generalists: f64,
+    pub unattributed_hunter_distance: f64,
+    /// Ticks from a task's first announcement to its agreement.
+    pub board_wait_mean: f64,
+    pub board_wait_max: u32,
+    /// The authors' mission score: (1 - (C_g + r C_h) / ((r n_h + n_g) tau_max)) gamma_t, with
+    /// r = rho_h / rho_g and C_h, C_g the distances moved by each team.
+    pub authors_score: f64,
+    pub incentive_hunters: f64,
+    pub incentive_gatherers: f64,
+    /// Messages the world refused (wrong state, unknown ids, bad values).
+    pub invalid_messages: u32,
+}
+
+/// The whole result of a mission.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Report {
+    pub mission: MissionReport,
+    pub agents: Vec<AgentReport>,
+}
+
+impl Report {
+    pub fn agent(&self, id: AgentId) -> Option<&AgentReport> {
+        self.agents.iter().find(|a| a.role == id.role && a.id == id.index)
+    }
+}
