@@ -1,1 +1,55 @@
-fn main() {}
+//! The `hgmp` command line: a thin layer over the libraries. Bad input (config, override, map)
+//! exits with code 2 and a message naming what is wrong; other failures exit with 1.
+
+mod run;
+mod summary;
+
+use clap::{Parser, Subcommand};
+use std::process::ExitCode;
+
+/// HGMP: the hunter-and-gatherer multi-robot task allocation scheme (Dadvar et al., 2020).
+#[derive(Parser, Debug)]
+#[command(name = "hgmp", version, about, long_about = None)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand, Debug)]
+enum Command {
+    /// Run one mission and print its summary.
+    Run(run::RunArgs),
+    /// Check a config file (and overrides) and print the mission it describes.
+    Validate(run::ValidateArgs),
+}
+
+/// An error of the user's input (exit code 2) or of the run (exit code 1).
+pub enum Failure {
+    Input(String),
+    Run(anyhow::Error),
+}
+
+impl From<anyhow::Error> for Failure {
+    fn from(e: anyhow::Error) -> Self {
+        Failure::Run(e)
+    }
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Run(args) => run::run(args),
+        Command::Validate(args) => run::validate(args),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(Failure::Input(msg)) => {
+            eprintln!("error: {msg}");
+            ExitCode::from(2)
+        }
+        Err(Failure::Run(e)) => {
+            eprintln!("error: {e:#}");
+            ExitCode::from(1)
+        }
+    }
+}

@@ -1,1 +1,12 @@
-//! Engine (stub, being written).
+//! The tick scheduler over a [`transport::Transport`], the in-process transport, and the report
+//! files. A mission here is a pure function of its parameters and seed; this crate does no IO
+//! itself (callers write the files), starts no process and reads no clock.
+#![forbid(unsafe_code)]
+
+pub mod host;
+pub mod inproc;
+pub mod mission;
+pub mod output;
+pub mod transport;
+
+pub use mission::{EngineError, run, run_inproc};

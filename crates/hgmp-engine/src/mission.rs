@@ -1,0 +1,56 @@
+//! The world's tick loop: the five phases of SPEC section 7 over any [`Transport`], the same
+//! loop for the in-process engine and the world-server process.
+
+use crate::inproc::InProc;
+use crate::transport::{Transport, TransportError};
+use hgmp_model::metrics::Report;
+use hgmp_model::params::Params;
+use hgmp_model::world::{World, WorldError};
+use thiserror::Error;
+
+/// Why a mission could not run to its end.
+#[derive(Debug, Error)]
+#[non_exhaustive]
+pub enum EngineError {
+    #[error(transparent)]
+    World(#[from] WorldError),
+    #[error(transparent)]
+    Transport(#[from] TransportError),
+}
+
+/// Run the world's mission over `transport` to its end. `on_tick` sees the world after every
+/// tick (progress bars, digests, invariant checks in tests).
+pub fn run(world: &mut World, transport: &mut impl Transport, mut on_tick: impl FnMut(&World)) -> Result<Report, EngineError> {
+    while !world.finished() {
+        let tick = world.tick();
+        transport.observe(tick, world.observe())?;
+        let said = transport.announce(tick)?;
+        for a in &said.announcements {
+            // A refused message is counted by the world; the mission goes on.
+            let _ = world.handle_announcement(a);
+        }
+        for d in &said.drops {
+            let _ = world.handle_drop(d);
+        }
+        transport.ready(tick, world.board(), &said.shares)?;
+        for r in transport.negotiate(tick)? {
+            let _ = world.handle_report(&r);
+        }
+        for (id, step) in transport.moves(tick)? {
+            let _ = world.handle_step(id, &step);
+        }
+        world.end_tick();
+        on_tick(world);
+    }
+    let mut report = world.report();
+    report.mission.invalid_messages += transport.refused_messages();
+    transport.finish(&report)?;
+    Ok(report)
+}
+
+/// A whole mission in this process: a pure function of the parameters (seed included).
+pub fn run_inproc(params: &Params) -> Result<Report, EngineError> {
+    let mut world = World::new(params)?;
+    let mut transport = InProc::new(&world);
+    run(&mut world, &mut transport, |_| {})
+}

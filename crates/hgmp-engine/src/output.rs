@@ -1,0 +1,45 @@
+//! The mission report as files: JSON (everything, stable field names and order, so that the
+//! same mission gives the same bytes) and CSV (one row per agent).
+
+use hgmp_model::metrics::{AgentReport, MissionReport, Report};
+use hgmp_model::params::Params;
+use serde::Serialize;
+
+/// The version of the report layout; bump it when a field changes meaning.
+pub const REPORT_VERSION: u32 = 1;
+
+/// What `--json` writes.
+#[derive(Serialize)]
+pub struct JsonReport<'a> {
+    pub report_version: u32,
+    pub hgmp_version: &'static str,
+    pub transport: &'a str,
+    pub config: &'a Params,
+    pub mission: &'a MissionReport,
+    pub agents: &'a [AgentReport],
+}
+
+/// The JSON text of a report. Non-finite numbers (an infinite eta) are written as `null`.
+pub fn to_json(params: &Params, report: &Report, transport: &str) -> String {
+    let j = JsonReport {
+        report_version: REPORT_VERSION,
+        hgmp_version: env!("CARGO_PKG_VERSION"),
+        transport,
+        config: params,
+        mission: &report.mission,
+        agents: &report.agents,
+    };
+    let mut s = serde_json::to_string_pretty(&j).expect("a report always serialises");
+    s.push('\n');
+    s
+}
+
+/// The CSV text of the per-agent table, with a header row.
+pub fn to_csv(report: &Report) -> Result<String, csv::Error> {
+    let mut w = csv::Writer::from_writer(Vec::new());
+    for a in &report.agents {
+        w.serialize(a)?;
+    }
+    let bytes = w.into_inner().map_err(|e| e.into_error())?;
+    Ok(String::from_utf8(bytes).expect("csv of numbers and names is UTF-8"))
+}
