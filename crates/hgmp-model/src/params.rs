@@ -100,7 +100,11 @@ pub enum Obstacles {
     /// Each tile blocked with this probability, drawn from the mission's map stream.
     Random { density: f64 },
     /// Blocked tiles from a map file, row-major, `true` = blocked.
-    Map { name: String, blocked: Vec<bool> },
+    Map {
+        name: String,
+        #[serde(skip_serializing)]
+        blocked: Vec<bool>,
+    },
 }
 
 /// Parameters of one role's reasoning (SPEC section 4).

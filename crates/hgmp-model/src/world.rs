@@ -529,6 +529,29 @@ impl World {
         (gamma, self.params.rho_hunter * ch + self.params.rho_gatherer * cg)
     }
 
+    /// A digest of the world state (tick, positions, odometers, holds, task states): two runs
+    /// that agree on every tick's digest took the same course. FNV-1a, stable across platforms.
+    pub fn digest(&self) -> u64 {
+        let mut h = Fnv(0xcbf2_9ce4_8422_2325);
+        h.u64(self.tick as u64);
+        for b in &self.bodies {
+            h.u64(b.tile as u64);
+            h.u64(b.odometer.to_bits());
+            h.u64(b.holding.map_or(u64::MAX, |t| t as u64));
+            h.u64(b.book.tasks as u64);
+        }
+        for t in &self.tasks {
+            h.u64(t.tile as u64);
+            h.u64(match t.state {
+                TaskState::Hidden => 0,
+                TaskState::Held { hunter } => 1 << 32 | hunter as u64,
+                TaskState::Assigned { agent } => 2 << 32 | (agent.role as u64) << 24 | agent.index as u64,
+                TaskState::Gathered => 3 << 32,
+            });
+        }
+        h.0
+    }
+
     /// Check the task-state invariant; the description of the first violation if any.
     pub fn check_invariant(&self) -> Result<(), String> {
         let mut live = 0;
@@ -647,4 +670,15 @@ pub fn build_grid(params: &Params) -> Result<Grid, WorldError> {
         }
     };
     Ok(search::largest_region(&Grid::new(w, h, blocked, params.connectivity)))
+}
+
+struct Fnv(u64);
+
+impl Fnv {
+    fn u64(&mut self, v: u64) {
+        for b in v.to_le_bytes() {
+            self.0 ^= b as u64;
+            self.0 = self.0.wrapping_mul(0x0100_0000_01b3);
+        }
+    }
 }
