@@ -80,7 +80,9 @@ pub struct ValidateArgs {
 pub fn run(args: RunArgs) -> Result<(), Failure> {
     let params = args.config.load()?;
     let report = match args.transport {
-        TransportKind::Inproc => hgmp_engine::run_inproc(&params).map_err(|e| Failure::Input(e.to_string()))?,
+        TransportKind::Inproc => {
+            hgmp_engine::run_inproc(&params).map_err(|e| Failure::Input(e.to_string()))?
+        }
     };
     if let Some(path) = &args.json {
         let text = hgmp_engine::output::to_json(&params, &report, args.transport.name());
@@ -97,9 +99,10 @@ pub fn run(args: RunArgs) -> Result<(), Failure> {
 }
 
 pub fn validate(args: ValidateArgs) -> Result<(), Failure> {
-    let params =
-        hgmp_config::load(&args.config, &args.overrides).map_err(|e| Failure::Input(e.to_string()))?;
-    let world = hgmp_model::world::World::new(&params).map_err(|e| Failure::Input(format!("{}: {e}", args.config.display())))?;
+    let params = hgmp_config::load(&args.config, &args.overrides)
+        .map_err(|e| Failure::Input(e.to_string()))?;
+    let world = hgmp_model::world::World::new(&params)
+        .map_err(|e| Failure::Input(format!("{}: {e}", args.config.display())))?;
     let free = world.grid().free_tiles().len();
     println!(
         "{}: ok: {:?} scheme, {}x{} grid ({} free tiles), {} agents, {} tasks, {} ticks, seed {}",

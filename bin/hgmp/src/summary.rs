@@ -6,14 +6,27 @@ use hgmp_model::params::Params;
 use std::fmt::Write;
 
 fn num(x: f64) -> String {
-    if x.is_finite() { format!("{x:.4}") } else { "inf".into() }
+    if x.is_finite() {
+        format!("{x:.4}")
+    } else {
+        "inf".into()
+    }
 }
 
 /// Per-agent and mission tables, as text.
 pub fn render(params: &Params, report: &Report) -> String {
     let mut agents = Table::new();
     agents.load_style(UTF8_FULL_CONDENSED);
-    agents.set_header(["role", "id", "tasks", "cost", "distance", "eta", "incentive", "utility"]);
+    agents.set_header([
+        "role",
+        "id",
+        "tasks",
+        "cost",
+        "distance",
+        "eta",
+        "incentive",
+        "utility",
+    ]);
     for a in &report.agents {
         agents.add_row([
             a.role.name().to_string(),
@@ -41,9 +54,21 @@ pub fn render(params: &Params, report: &Report) -> String {
         ("bargains", m.bargains.to_string()),
         ("auctions", m.auctions.to_string()),
         ("rejected offers", m.rejected_offers.to_string()),
-        ("dropped tasks (unprofitable / patience)", format!("{} ({} / {})", m.dropped_tasks, m.dropped_unprofitable, m.dropped_patience)),
-        ("unattributed hunter distance", format!("{:.1}", m.unattributed_hunter_distance)),
-        ("board wait, mean / max ticks", format!("{:.2} / {}", m.board_wait_mean, m.board_wait_max)),
+        (
+            "dropped tasks (unprofitable / patience)",
+            format!(
+                "{} ({} / {})",
+                m.dropped_tasks, m.dropped_unprofitable, m.dropped_patience
+            ),
+        ),
+        (
+            "unattributed hunter distance",
+            format!("{:.1}", m.unattributed_hunter_distance),
+        ),
+        (
+            "board wait, mean / max ticks",
+            format!("{:.2} / {}", m.board_wait_mean, m.board_wait_max),
+        ),
         ("authors' score", format!("{:.3}", m.authors_score)),
     ];
     for (k, v) in rows {
@@ -58,10 +83,17 @@ pub fn render(params: &Params, report: &Report) -> String {
         params.agent_count(),
         params.tasks,
         params.gatherer_queue,
-        if params.rho_gatherer > 0.0 { num(params.rho_hunter / params.rho_gatherer) } else { "inf".into() }
+        if params.rho_gatherer > 0.0 {
+            num(params.rho_hunter / params.rho_gatherer)
+        } else {
+            "inf".into()
+        }
     );
     let _ = writeln!(out, "{agents}");
     let _ = writeln!(out, "{mission}");
-    let _ = writeln!(out, "eta = tasks / cost; an agent with no task and no cost has eta 0.");
+    let _ = writeln!(
+        out,
+        "eta = tasks / cost; an agent with no task and no cost has eta 0."
+    );
     out
 }

@@ -21,8 +21,23 @@ fn two_processes_write_the_same_report() {
     let a = dir.path().join("a.json");
     let b = dir.path().join("b.json");
     for path in [&a, &b] {
-        let out = hgmp(&["run", "--transport", "inproc", "--config", "config/paper.toml", "--seed", "7", "-q", "--json", path.to_str().unwrap()]);
-        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        let out = hgmp(&[
+            "run",
+            "--transport",
+            "inproc",
+            "--config",
+            "config/paper.toml",
+            "--seed",
+            "7",
+            "-q",
+            "--json",
+            path.to_str().unwrap(),
+        ]);
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
     }
     let (ja, jb) = (std::fs::read(&a).unwrap(), std::fs::read(&b).unwrap());
     assert!(!ja.is_empty());
@@ -35,19 +50,46 @@ fn summary_csv_and_overrides() {
     let csv = dir.path().join("agents.csv");
     let json = dir.path().join("r.json");
     let out = hgmp(&[
-        "run", "--config", "config/paper.toml", "--seed", "3", "--set", "gatherer.queue=10", "--set", "auction.price=first",
-        "--csv", csv.to_str().unwrap(), "--json", json.to_str().unwrap(),
+        "run",
+        "--config",
+        "config/paper.toml",
+        "--seed",
+        "3",
+        "--set",
+        "gatherer.queue=10",
+        "--set",
+        "auction.price=first",
+        "--csv",
+        csv.to_str().unwrap(),
+        "--json",
+        json.to_str().unwrap(),
     ]);
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let stdout = String::from_utf8_lossy(&out.stdout);
-    for word in ["gamma_t", "eta_t", "agreements", "bargains", "auctions", "rejected offers", "dropped", "authors' score", "hunter", "gatherer"] {
+    for word in [
+        "gamma_t",
+        "eta_t",
+        "agreements",
+        "bargains",
+        "auctions",
+        "rejected offers",
+        "dropped",
+        "authors' score",
+        "hunter",
+        "gatherer",
+    ] {
         assert!(stdout.contains(word), "summary lacks {word}:\n{stdout}");
     }
     let csv = std::fs::read_to_string(csv).unwrap();
     let lines: Vec<&str> = csv.lines().collect();
     assert_eq!(lines.len(), 7, "header + 6 agents:\n{csv}");
     assert!(lines[0].starts_with("role,id,tasks,cost,eta"));
-    let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(json).unwrap()).unwrap();
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(json).unwrap()).unwrap();
     assert_eq!(v["config"]["gatherer_queue"], 10);
     assert_eq!(v["config"]["auction_price"], "first");
     assert_eq!(v["mission"]["seed"], 3);
@@ -55,7 +97,13 @@ fn summary_csv_and_overrides() {
 
 #[test]
 fn bad_input_exits_with_2_and_names_the_problem() {
-    let out = hgmp(&["run", "--config", "config/paper.toml", "--set", "gatherer.queue=0"]);
+    let out = hgmp(&[
+        "run",
+        "--config",
+        "config/paper.toml",
+        "--set",
+        "gatherer.queue=0",
+    ]);
     assert_eq!(out.status.code(), Some(2));
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(err.contains("gatherer.queue"), "{err}");
@@ -71,7 +119,11 @@ fn bad_input_exits_with_2_and_names_the_problem() {
     let dir = tempfile::tempdir().unwrap();
     let cfg = dir.path().join("bad.toml");
     std::fs::write(&cfg, "[grid]\nmap = \"broken.map\"\n").unwrap();
-    std::fs::write(dir.path().join("broken.map"), "type octile\nheight 2\nwidth 3\nmap\n...\n.x.\n").unwrap();
+    std::fs::write(
+        dir.path().join("broken.map"),
+        "type octile\nheight 2\nwidth 3\nmap\n...\n.x.\n",
+    )
+    .unwrap();
     let out = hgmp(&["validate", cfg.to_str().unwrap()]);
     assert_eq!(out.status.code(), Some(2));
     let err = String::from_utf8_lossy(&out.stderr);
@@ -84,7 +136,12 @@ fn validate_accepts_every_shipped_config() {
         let path = entry.unwrap().path();
         if path.extension().is_some_and(|e| e == "toml") {
             let out = hgmp(&["validate", path.to_str().unwrap()]);
-            assert!(out.status.success(), "{}: {}", path.display(), String::from_utf8_lossy(&out.stderr));
+            assert!(
+                out.status.success(),
+                "{}: {}",
+                path.display(),
+                String::from_utf8_lossy(&out.stderr)
+            );
             assert!(String::from_utf8_lossy(&out.stdout).contains("ok"));
         }
     }

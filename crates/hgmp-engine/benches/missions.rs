@@ -31,7 +31,10 @@ fn per_mission(base: &Params, seeds: u64, reps: usize) -> (Duration, u64) {
 fn main() {
     let quick = std::env::args().any(|a| a == "quick");
     let (seeds, reps) = if quick { (20, 3) } else { (100, 5) };
-    println!("hgmp in-process engine, one thread ({} seeds x {} repetitions, median)", seeds, reps);
+    println!(
+        "hgmp in-process engine, one thread ({} seeds x {} repetitions, median)",
+        seeds, reps
+    );
     let cases: Vec<(&str, Params)> = {
         let paper = Params::paper();
         let mut q1 = Params::paper();
@@ -42,12 +45,27 @@ fn main() {
         greedy10.gatherer_ordering = PlanOrdering::Greedy;
         let mut single = Params::paper();
         single.scheme = hgmp_model::params::Scheme::SingleType;
-        vec![("paper (q_max 4)", paper), ("q_max 1", q1), ("q_max 10", q10), ("q_max 10 greedy", greedy10), ("single-type", single)]
+        vec![
+            ("paper (q_max 4)", paper),
+            ("q_max 1", q1),
+            ("q_max 10", q10),
+            ("q_max 10 greedy", greedy10),
+            ("single-type", single),
+        ]
     };
-    println!("{:<18} {:>12} {:>14} {:>10}", "case", "ms/mission", "missions/s", "gathered");
+    println!(
+        "{:<18} {:>12} {:>14} {:>10}",
+        "case", "ms/mission", "missions/s", "gathered"
+    );
     for (name, p) in &cases {
         let (d, g) = per_mission(p, seeds, reps);
-        println!("{:<18} {:>12.3} {:>14.1} {:>10}", name, d.as_secs_f64() * 1e3, 1.0 / d.as_secs_f64(), g / seeds);
+        println!(
+            "{:<18} {:>12.3} {:>14.1} {:>10}",
+            name,
+            d.as_secs_f64() * 1e3,
+            1.0 / d.as_secs_f64(),
+            g / seeds
+        );
     }
     let mut large = Params::paper();
     large.grid_width = 1000;
@@ -56,6 +74,12 @@ fn main() {
     large.gatherers = 20;
     large.tasks = 500;
     let (d, g) = per_mission(&large, 1, if quick { 1 } else { 3 });
-    println!("{:<18} {:>12.1} {:>14.3} {:>10}", "large 1000x1000", d.as_secs_f64() * 1e3, 1.0 / d.as_secs_f64(), g);
+    println!(
+        "{:<18} {:>12.1} {:>14.3} {:>10}",
+        "large 1000x1000",
+        d.as_secs_f64() * 1e3,
+        1.0 / d.as_secs_f64(),
+        g
+    );
     println!("large: 40 hunters, 20 gatherers, 500 tasks, 1000 ticks");
 }

@@ -10,13 +10,15 @@ use hgmp_model::generalist::Generalist;
 use hgmp_model::grid::Grid;
 use hgmp_model::hunter::Hunter;
 use hgmp_model::messages::{
-    AgentId, Announcement, Drop, GathererResponse, HunterRequest, MapShare, NegotiationReport, Observation, Readiness,
-    Role, Step,
+    AgentId, Announcement, Drop, GathererResponse, HunterRequest, MapShare, NegotiationReport,
+    Observation, Readiness, Role, Step,
 };
 use hgmp_model::params::Params;
 use std::sync::Arc;
 
-/// One agent's state machine, of any role.
+/// One agent's state machine, of any role. (Built once per mission and never moved in the tick
+/// loop, so the size difference between variants costs nothing.)
+#[allow(clippy::large_enum_variant)]
 #[derive(Debug)]
 pub enum Agent {
     Hunter(Hunter),
@@ -34,7 +36,12 @@ pub struct PhaseTwo {
 
 /// The gatherers a hunter talks to in phase 4. `None` means the gatherer did not answer.
 pub trait Peers {
-    fn request(&mut self, gatherer: u32, from_hunter: u32, req: HunterRequest) -> Option<GathererResponse>;
+    fn request(
+        &mut self,
+        gatherer: u32,
+        from_hunter: u32,
+        req: HunterRequest,
+    ) -> Option<GathererResponse>;
 }
 
 impl Agent {
@@ -75,16 +82,33 @@ impl Agent {
         match self {
             Agent::Hunter(h) => {
                 let out = h.poll_announce(tick);
-                PhaseTwo { share: out.share, announcement: out.announcement, drop: out.drop }
+                PhaseTwo {
+                    share: out.share,
+                    announcement: out.announcement,
+                    drop: out.drop,
+                }
             }
-            Agent::Gatherer(g) => PhaseTwo { share: g.poll_share(), announcement: None, drop: None },
-            Agent::Generalist(s) => PhaseTwo { share: s.poll_share(), announcement: None, drop: None },
+            Agent::Gatherer(g) => PhaseTwo {
+                share: g.poll_share(),
+                announcement: None,
+                drop: None,
+            },
+            Agent::Generalist(s) => PhaseTwo {
+                share: s.poll_share(),
+                announcement: None,
+                drop: None,
+            },
         }
     }
 
     /// Phase 3: take in the others' shares (sender order) and the board; a gatherer returns
     /// its readiness message, if it chose a hunter.
-    pub fn ready(&mut self, tick: u32, board: &[Announcement], shares: &[MapShare]) -> Option<Readiness> {
+    pub fn ready(
+        &mut self,
+        tick: u32,
+        board: &[Announcement],
+        shares: &[MapShare],
+    ) -> Option<Readiness> {
         match self {
             Agent::Hunter(h) => {
                 for s in shares {
@@ -118,7 +142,11 @@ impl Agent {
 /// Phase 4 for one hunter: hand over the readiness messages (gatherer order), run the bargain or
 /// the auction through `peers`, and return the report for the world (if it negotiated) and the
 /// number of responses it refused.
-pub fn negotiate(hunter: &mut Hunter, readiness: &mut [Readiness], peers: &mut impl Peers) -> (Option<NegotiationReport>, u32) {
+pub fn negotiate(
+    hunter: &mut Hunter,
+    readiness: &mut [Readiness],
+    peers: &mut impl Peers,
+) -> (Option<NegotiationReport>, u32) {
     let mut refused = 0;
     readiness.sort_by_key(|r| r.gatherer);
     for r in readiness.iter() {

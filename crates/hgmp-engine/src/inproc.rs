@@ -5,7 +5,8 @@
 use crate::host::{self, Agent, Peers};
 use crate::transport::{Announced, Transport, TransportError};
 use hgmp_model::messages::{
-    AgentId, Announcement, GathererResponse, HunterRequest, MapShare, NegotiationReport, Observation, Readiness, Step,
+    AgentId, Announcement, GathererResponse, HunterRequest, MapShare, NegotiationReport,
+    Observation, Readiness, Step,
 };
 use hgmp_model::metrics::Report;
 use hgmp_model::world::World;
@@ -25,8 +26,15 @@ struct GathererPeers<'a> {
 }
 
 impl Peers for GathererPeers<'_> {
-    fn request(&mut self, gatherer: u32, from_hunter: u32, req: HunterRequest) -> Option<GathererResponse> {
-        let Some(Agent::Gatherer(g)) = self.gatherers.get_mut(gatherer as usize) else { return None };
+    fn request(
+        &mut self,
+        gatherer: u32,
+        from_hunter: u32,
+        req: HunterRequest,
+    ) -> Option<GathererResponse> {
+        let Some(Agent::Gatherer(g)) = self.gatherers.get_mut(gatherer as usize) else {
+            return None;
+        };
         match g.handle_request(from_hunter, req) {
             Ok(resp) => Some(resp),
             Err(_) => {
@@ -42,10 +50,25 @@ impl InProc {
     pub fn new(world: &World) -> Self {
         let agents: Vec<Agent> = world
             .agents()
-            .map(|id| Agent::new(id, world.params(), world.grid().clone(), world.discs().clone()))
+            .map(|id| {
+                Agent::new(
+                    id,
+                    world.params(),
+                    world.grid().clone(),
+                    world.discs().clone(),
+                )
+            })
             .collect();
-        let hunters = agents.iter().take_while(|a| matches!(a, Agent::Hunter(_))).count();
-        InProc { agents, hunters, readiness: vec![Vec::new(); hunters], refused: 0 }
+        let hunters = agents
+            .iter()
+            .take_while(|a| matches!(a, Agent::Hunter(_)))
+            .count();
+        InProc {
+            agents,
+            hunters,
+            readiness: vec![Vec::new(); hunters],
+            refused: 0,
+        }
     }
 
     /// Every agent's state machine, in sender order (for tests and observers).
@@ -55,7 +78,11 @@ impl InProc {
 }
 
 impl Transport for InProc {
-    fn observe(&mut self, _tick: u32, observations: Vec<(AgentId, Observation)>) -> Result<(), TransportError> {
+    fn observe(
+        &mut self,
+        _tick: u32,
+        observations: Vec<(AgentId, Observation)>,
+    ) -> Result<(), TransportError> {
         for (a, (id, obs)) in self.agents.iter_mut().zip(observations) {
             debug_assert_eq!(id, a.id());
             if a.observe(&obs).is_err() {
@@ -76,7 +103,12 @@ impl Transport for InProc {
         Ok(out)
     }
 
-    fn ready(&mut self, tick: u32, board: &[Announcement], shares: &[MapShare]) -> Result<(), TransportError> {
+    fn ready(
+        &mut self,
+        tick: u32,
+        board: &[Announcement],
+        shares: &[MapShare],
+    ) -> Result<(), TransportError> {
         for a in &mut self.agents {
             if let Some(r) = a.ready(tick, board, shares) {
                 match self.readiness.get_mut(r.hunter as usize) {
@@ -91,7 +123,10 @@ impl Transport for InProc {
     fn negotiate(&mut self, _tick: u32) -> Result<Vec<NegotiationReport>, TransportError> {
         let mut reports = Vec::new();
         let (hunters, rest) = self.agents.split_at_mut(self.hunters);
-        let mut peers = GathererPeers { gatherers: rest, refused: &mut self.refused };
+        let mut peers = GathererPeers {
+            gatherers: rest,
+            refused: &mut self.refused,
+        };
         for (a, inbox) in hunters.iter_mut().zip(self.readiness.iter_mut()) {
             if inbox.is_empty() {
                 continue;
@@ -112,7 +147,11 @@ impl Transport for InProc {
     }
 
     fn moves(&mut self, tick: u32) -> Result<Vec<(AgentId, Step)>, TransportError> {
-        Ok(self.agents.iter_mut().map(|a| (a.id(), a.step(tick))).collect())
+        Ok(self
+            .agents
+            .iter_mut()
+            .map(|a| (a.id(), a.step(tick)))
+            .collect())
     }
 
     fn finish(&mut self, _report: &Report) -> Result<(), TransportError> {

@@ -20,7 +20,11 @@ pub enum EngineError {
 
 /// Run the world's mission over `transport` to its end. `on_tick` sees the world after every
 /// tick (progress bars, digests, invariant checks in tests).
-pub fn run(world: &mut World, transport: &mut impl Transport, mut on_tick: impl FnMut(&World)) -> Result<Report, EngineError> {
+pub fn run(
+    world: &mut World,
+    transport: &mut impl Transport,
+    mut on_tick: impl FnMut(&World),
+) -> Result<Report, EngineError> {
     while !world.finished() {
         let tick = world.tick();
         transport.observe(tick, world.observe())?;

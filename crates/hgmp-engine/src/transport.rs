@@ -23,7 +23,11 @@ pub struct Announced {
 #[non_exhaustive]
 pub enum TransportError {
     #[error("{agent} missed the deadline of phase {phase} in tick {tick}")]
-    Deadline { agent: AgentId, phase: &'static str, tick: u32 },
+    Deadline {
+        agent: AgentId,
+        phase: &'static str,
+        tick: u32,
+    },
     #[error("{agent} is gone: {why}")]
     AgentLost { agent: AgentId, why: String },
     #[error("transport failure: {0}")]
@@ -33,14 +37,23 @@ pub enum TransportError {
 /// One call per phase; see the module doc.
 pub trait Transport {
     /// Phase 1: hand every agent its observation.
-    fn observe(&mut self, tick: u32, observations: Vec<(AgentId, Observation)>) -> Result<(), TransportError>;
+    fn observe(
+        &mut self,
+        tick: u32,
+        observations: Vec<(AgentId, Observation)>,
+    ) -> Result<(), TransportError>;
 
     /// Phase 2: every agent's map share, and the hunters' announcements and drops.
     fn announce(&mut self, tick: u32) -> Result<Announced, TransportError>;
 
     /// Phase 3: every agent gets the board as the world accepted it and the others' map
     /// shares; gatherers choose a partner and send their readiness messages to hunters.
-    fn ready(&mut self, tick: u32, board: &[Announcement], shares: &[MapShare]) -> Result<(), TransportError>;
+    fn ready(
+        &mut self,
+        tick: u32,
+        board: &[Announcement],
+        shares: &[MapShare],
+    ) -> Result<(), TransportError>;
 
     /// Phase 4: each hunter with readiness messages negotiates; the reports, in hunter order.
     fn negotiate(&mut self, tick: u32) -> Result<Vec<NegotiationReport>, TransportError>;

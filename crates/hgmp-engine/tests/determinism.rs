@@ -69,7 +69,10 @@ fn report_has_the_documented_fields() {
     for key in ["gamma_t", "cost_total", "eta_t", "gathered", "agreements"] {
         assert!(m[key].is_number(), "mission.{key} missing");
     }
-    assert_eq!(m["eta_t_per_tick"].as_array().unwrap().len(), p.iterations as usize);
+    assert_eq!(
+        m["eta_t_per_tick"].as_array().unwrap().len(),
+        p.iterations as usize
+    );
     let agents = v["agents"].as_array().unwrap();
     assert_eq!(agents.len(), 6);
     for a in agents {

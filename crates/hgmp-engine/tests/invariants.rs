@@ -10,15 +10,29 @@ use hgmp_model::world::{TaskState, World};
 use proptest::prelude::*;
 use support::Recording;
 
-fn run_checked(p: &Params) -> (hgmp_model::metrics::Report, Vec<(u32, hgmp_model::messages::NegotiationReport)>) {
-    let Ok(mut world) = World::new(p) else { return (World::new(&Params::paper()).unwrap().report(), vec![]) };
-    let mut t = Recording { inner: InProc::new(&world), reports: Vec::new() };
+fn run_checked(
+    p: &Params,
+) -> (
+    hgmp_model::metrics::Report,
+    Vec<(u32, hgmp_model::messages::NegotiationReport)>,
+) {
+    let Ok(mut world) = World::new(p) else {
+        return (World::new(&Params::paper()).unwrap().report(), vec![]);
+    };
+    let mut t = Recording {
+        inner: InProc::new(&world),
+        reports: Vec::new(),
+    };
     let mut gathered_seen = 0;
     let report = hgmp_engine::run(&mut world, &mut t, |w| {
         if let Err(e) = w.check_invariant() {
             panic!("tick {}: {e}", w.tick());
         }
-        let gathered = w.tasks().iter().filter(|t| t.state == TaskState::Gathered).count();
+        let gathered = w
+            .tasks()
+            .iter()
+            .filter(|t| t.state == TaskState::Gathered)
+            .count();
         assert!(gathered >= gathered_seen, "a gathered task came back");
         gathered_seen = gathered;
     })
@@ -59,7 +73,10 @@ fn hunters_never_agree_at_a_loss() {
         p.iterations = 400;
         p.auction_price = AuctionPrice::Second;
         let mut world = World::new(&p).unwrap();
-        let mut t = Recording { inner: InProc::new(&world), reports: Vec::new() };
+        let mut t = Recording {
+            inner: InProc::new(&world),
+            reports: Vec::new(),
+        };
         let costs: std::cell::RefCell<Vec<f64>> = Default::default();
         let report = hgmp_engine::run(&mut world, &mut t, |w| {
             let mut c = costs.borrow_mut();
@@ -72,11 +89,21 @@ fn hunters_never_agree_at_a_loss() {
         for (_, n) in &t.reports {
             if let Some(a) = n.agreement {
                 let c = costs[a.task as usize];
-                assert!(hunter.utility(a.share_hunter, c) >= -1e-9, "task {} agreed at a loss: cost {c}, share {}", a.task, a.share_hunter);
+                assert!(
+                    hunter.utility(a.share_hunter, c) >= -1e-9,
+                    "task {} agreed at a loss: cost {c}, share {}",
+                    a.task,
+                    a.share_hunter
+                );
             }
         }
         assert!(report.mission.agreements > 0);
-        let utility: f64 = report.agents.iter().filter(|a| a.role == hgmp_model::messages::Role::Hunter).map(|a| a.utility).sum();
+        let utility: f64 = report
+            .agents
+            .iter()
+            .filter(|a| a.role == hgmp_model::messages::Role::Hunter)
+            .map(|a| a.utility)
+            .sum();
         assert!(utility >= 0.0);
     }
 }

@@ -17,7 +17,10 @@ pub enum ProtocolError {
     #[error("a response from {from} with no request outstanding")]
     Unexpected { from: AgentId },
     #[error("response {got:?} from {from} does not answer the request")]
-    WrongResponse { from: AgentId, got: GathererResponse },
+    WrongResponse {
+        from: AgentId,
+        got: GathererResponse,
+    },
     #[error("request {got:?} from hunter {from} does not fit this gatherer's state")]
     WrongRequest { from: u32, got: HunterRequest },
     #[error("{what} names task {task}, which is not in the state it claims")]

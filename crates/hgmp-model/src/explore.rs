@@ -95,10 +95,11 @@ impl Explorer {
         }
         let disc = self.discs.of(share.from.role);
         self.known.see_disc(&self.grid, disc, share.tile, tick);
-        if share.from.role == self.me.role && share.from.index < self.me.index {
-            if let Some(t) = share.target.filter(|&t| self.grid.contains(t)) {
-                self.peer_targets.push(t);
-            }
+        if share.from.role == self.me.role
+            && share.from.index < self.me.index
+            && let Some(t) = share.target.filter(|&t| self.grid.contains(t))
+        {
+            self.peer_targets.push(t);
         }
     }
 
@@ -109,7 +110,9 @@ impl Explorer {
         let mut cur = tile;
         self.target = None;
         for _ in 0..speed {
-            let Some(found) = self.nearest_frontier(cur, tick) else { break };
+            let Some(found) = self.nearest_frontier(cur, tick) else {
+                break;
+            };
             if self.target.is_none() {
                 self.target = Some(found.goal);
             }
@@ -125,12 +128,15 @@ impl Explorer {
         if self.frontier == Frontier::Coordinated && !self.peer_targets.is_empty() {
             let peers = &self.peer_targets;
             let radius = self.radius;
-            let free_of_peers =
-                |t: Tile| known.is_frontier(grid, t, tick) && peers.iter().all(|&p| grid.euclid(p, t) >= radius);
+            let free_of_peers = |t: Tile| {
+                known.is_frontier(grid, t, tick)
+                    && peers.iter().all(|&p| grid.euclid(p, t) >= radius)
+            };
             if let Some(f) = self.searcher.nearest(grid, from, passable, free_of_peers) {
                 return Some(f);
             }
         }
-        self.searcher.nearest(grid, from, passable, |t| known.is_frontier(grid, t, tick))
+        self.searcher
+            .nearest(grid, from, passable, |t| known.is_frontier(grid, t, tick))
     }
 }

@@ -9,7 +9,9 @@
 use crate::distance::Distances;
 use crate::error::ProtocolError;
 use crate::grid::{Grid, Tile};
-use crate::messages::{AgentId, Announcement, GathererResponse, HunterRequest, MapShare, Observation, Readiness, Step};
+use crate::messages::{
+    AgentId, Announcement, GathererResponse, HunterRequest, MapShare, Observation, Readiness, Step,
+};
 use crate::ordering::{self, Route};
 use crate::params::{CostModel, IdleBehaviour, Params, PlanOrdering};
 use crate::reasoning::{self, MarginState, ProfitInterval, Reasoner};
@@ -76,7 +78,11 @@ impl Gatherer {
     pub fn new(id: u32, params: &Params, grid: Arc<Grid>) -> Self {
         Gatherer {
             id,
-            reasoner: Reasoner::new(params.gatherer_margins, params.reward_gather, params.reward_extra),
+            reasoner: Reasoner::new(
+                params.gatherer_margins,
+                params.reward_gather,
+                params.reward_extra,
+            ),
             queue: params.gatherer_queue as usize,
             ordering: params.gatherer_ordering,
             cost_model: params.gatherer_cost_model,
@@ -119,16 +125,28 @@ impl Gatherer {
 
     /// Phase 2: where this gatherer sensed (its own tile by default).
     pub fn poll_share(&self) -> MapShare {
-        MapShare { from: AgentId::gatherer(self.id), tile: self.tile, target: None }
+        MapShare {
+            from: AgentId::gatherer(self.id),
+            tile: self.tile,
+            target: None,
+        }
     }
 
     /// Phase 3: ChoosePartner (Algorithm 2) over the board, which the caller hands over in
     /// hunter order. Waiting hunters are tried oldest announcement first (ties: lower hunter id).
     pub fn handle_board(&mut self, board: &[Announcement]) {
-        let mut waiting: Vec<&Announcement> = board.iter().filter(|a| self.grid.contains(a.tile)).collect();
+        let mut waiting: Vec<&Announcement> = board
+            .iter()
+            .filter(|a| self.grid.contains(a.tile))
+            .collect();
         waiting.sort_by_key(|a| (a.first_posted, a.hunter));
         self.oldest_on_board = waiting.first().map(|a| a.tile);
-        let keep: Vec<Tile> = self.plan.iter().map(|e| e.tile).chain(waiting.iter().map(|a| a.tile)).collect();
+        let keep: Vec<Tile> = self
+            .plan
+            .iter()
+            .map(|e| e.tile)
+            .chain(waiting.iter().map(|a| a.tile))
+            .collect();
         self.distances.retain(|t| keep.contains(&t));
         if self.plan.len() >= self.queue {
             return;
@@ -138,7 +156,11 @@ impl Gatherer {
                 continue;
             }
             if let Some(candidate) = self.consider(a) {
-                self.readiness = Some(Readiness { gatherer: self.id, hunter: a.hunter, task: a.task });
+                self.readiness = Some(Readiness {
+                    gatherer: self.id,
+                    hunter: a.hunter,
+                    task: a.task,
+                });
                 self.negotiation = Negotiation::AwaitingHunter(candidate);
                 return;
             }
@@ -147,7 +169,12 @@ impl Gatherer {
 
     /// Steps 1-3 of ChoosePartner for one waiting hunter's task.
     fn consider(&mut self, a: &Announcement) -> Option<Candidate> {
-        let entry = PlanEntry { task: a.task, tile: a.tile, share: 0.0, agreed_odometer: self.odometer };
+        let entry = PlanEntry {
+            task: a.task,
+            tile: a.tile,
+            share: 0.0,
+            agreed_odometer: self.odometer,
+        };
         let mut all: Vec<PlanEntry> = self.plan.clone();
         all.push(entry);
         let (route, costs) = self.route(&all);
@@ -165,7 +192,12 @@ impl Gatherer {
             }
         }
         let plan = route.order.iter().map(|&i| all[i]).collect();
-        Some(Candidate { hunter: a.hunter, task: a.task, interval, plan })
+        Some(Candidate {
+            hunter: a.hunter,
+            task: a.task,
+            interval,
+            plan,
+        })
     }
 
     /// Gamma over `entries` from the current tile, and each entry's temporary cost c' in path
@@ -173,11 +205,16 @@ impl Gatherer {
     fn route(&mut self, entries: &[PlanEntry]) -> (Route, Vec<f64>) {
         let n = entries.len();
         let grid = &*self.grid;
-        let from_start: Vec<f64> = entries.iter().map(|e| self.distances.between(grid, self.tile, e.tile)).collect();
+        let from_start: Vec<f64> = entries
+            .iter()
+            .map(|e| self.distances.between(grid, self.tile, e.tile))
+            .collect();
         let mut between = vec![0.0; n * n];
         for i in 0..n {
             for j in (i + 1)..n {
-                let d = self.distances.between(grid, entries[i].tile, entries[j].tile);
+                let d = self
+                    .distances
+                    .between(grid, entries[i].tile, entries[j].tile);
                 between[i * n + j] = d;
                 between[j * n + i] = d;
             }
@@ -205,16 +242,28 @@ impl Gatherer {
     }
 
     /// Phase 4: a hunter's request.
-    pub fn handle_request(&mut self, from: u32, req: HunterRequest) -> Result<GathererResponse, ProtocolError> {
+    pub fn handle_request(
+        &mut self,
+        from: u32,
+        req: HunterRequest,
+    ) -> Result<GathererResponse, ProtocolError> {
         let wrong = || ProtocolError::WrongRequest { from, got: req };
         let neg = std::mem::replace(&mut self.negotiation, Negotiation::Done);
         let (next, resp) = match (neg, req) {
-            (Negotiation::AwaitingHunter(c), HunterRequest::Offer { task, share_gatherer, .. })
-                if c.hunter == from && c.task == task =>
-            {
+            (
+                Negotiation::AwaitingHunter(c),
+                HunterRequest::Offer {
+                    task,
+                    share_gatherer,
+                    ..
+                },
+            ) if c.hunter == from && c.task == task => {
                 if !share_gatherer.is_finite() {
                     self.negotiation = Negotiation::AwaitingHunter(c);
-                    return Err(ProtocolError::BadShare { what: "offer", value: share_gatherer });
+                    return Err(ProtocolError::BadShare {
+                        what: "offer",
+                        value: share_gatherer,
+                    });
                 }
                 if c.interval.contains(share_gatherer) {
                     self.commit(c, share_gatherer);
@@ -223,21 +272,32 @@ impl Gatherer {
                     (Negotiation::AwaitingHunter(c), GathererResponse::Reject)
                 }
             }
-            (Negotiation::AwaitingHunter(c), HunterRequest::BidRequest { task }) if c.hunter == from && c.task == task => {
+            (Negotiation::AwaitingHunter(c), HunterRequest::BidRequest { task })
+                if c.hunter == from && c.task == task =>
+            {
                 let b = reasoning::bid(c.interval);
                 (Negotiation::AwaitingAward(c), GathererResponse::Bid(b))
             }
-            (Negotiation::AwaitingAward(c), HunterRequest::Award { task, share_gatherer })
-                if c.hunter == from && c.task == task =>
-            {
+            (
+                Negotiation::AwaitingAward(c),
+                HunterRequest::Award {
+                    task,
+                    share_gatherer,
+                },
+            ) if c.hunter == from && c.task == task => {
                 if !(share_gatherer.is_finite() && (0.0..=1.0).contains(&share_gatherer)) {
                     self.negotiation = Negotiation::AwaitingAward(c);
-                    return Err(ProtocolError::BadShare { what: "award", value: share_gatherer });
+                    return Err(ProtocolError::BadShare {
+                        what: "award",
+                        value: share_gatherer,
+                    });
                 }
                 self.commit(c, share_gatherer);
                 (Negotiation::Done, GathererResponse::Ack)
             }
-            (Negotiation::AwaitingAward(c), HunterRequest::Regret { task }) if c.hunter == from && c.task == task => {
+            (Negotiation::AwaitingAward(c), HunterRequest::Regret { task })
+                if c.hunter == from && c.task == task =>
+            {
                 (Negotiation::Done, GathererResponse::Ack)
             }
             (neg, _) => {
@@ -285,7 +345,9 @@ impl Gatherer {
                 }
                 None => break,
             };
-            let Some(step) = self.distances.step_toward(&self.grid, cur, goal) else { break };
+            let Some(step) = self.distances.step_toward(&self.grid, cur, goal) else {
+                break;
+            };
             tiles.push(step);
             cur = step;
         }

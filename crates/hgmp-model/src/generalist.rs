@@ -62,18 +62,26 @@ impl Generalist {
             self.claim = None;
             self.distances.retain(|_| false);
         }
-        if self.claim.is_none() {
-            if let Some(s) = obs.offered {
-                self.claim = Some(s);
-                self.explorer.clear_target();
-            }
+        if self.claim.is_none()
+            && let Some(s) = obs.offered
+        {
+            self.claim = Some(s);
+            self.explorer.clear_target();
         }
     }
 
     /// Phase 2.
     pub fn poll_share(&self) -> MapShare {
-        let target = if self.claim.is_some() { None } else { self.explorer.target() };
-        MapShare { from: AgentId::generalist(self.id), tile: self.tile, target }
+        let target = if self.claim.is_some() {
+            None
+        } else {
+            self.explorer.target()
+        };
+        MapShare {
+            from: AgentId::generalist(self.id),
+            tile: self.tile,
+            target,
+        }
     }
 
     /// Phase 3.
@@ -85,12 +93,16 @@ impl Generalist {
     #[must_use]
     pub fn poll_step(&mut self, tick: u32) -> Step {
         let Some(c) = self.claim else {
-            return Step { tiles: self.explorer.steps(self.tile, tick, self.speed) };
+            return Step {
+                tiles: self.explorer.steps(self.tile, tick, self.speed),
+            };
         };
         let mut tiles = Vec::with_capacity(self.speed as usize);
         let mut cur = self.tile;
         for _ in 0..self.speed {
-            let Some(next) = self.distances.step_toward(&self.grid, cur, c.tile) else { break };
+            let Some(next) = self.distances.step_toward(&self.grid, cur, c.tile) else {
+                break;
+            };
             tiles.push(next);
             cur = next;
         }

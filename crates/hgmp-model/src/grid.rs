@@ -26,14 +26,29 @@ impl Grid {
     /// # Panics
     /// If the mask has the wrong length (callers build it from validated parameters).
     pub fn new(width: u32, height: u32, blocked: Vec<bool>, connectivity: Connectivity) -> Self {
-        assert_eq!(blocked.len(), (width as usize) * (height as usize), "mask size");
+        assert_eq!(
+            blocked.len(),
+            (width as usize) * (height as usize),
+            "mask size"
+        );
         let all_free = blocked.iter().all(|b| !b);
-        Grid { width, height, blocked, connectivity, all_free }
+        Grid {
+            width,
+            height,
+            blocked,
+            connectivity,
+            all_free,
+        }
     }
 
     /// A grid with no blocked tile.
     pub fn open(width: u32, height: u32, connectivity: Connectivity) -> Self {
-        Self::new(width, height, vec![false; (width as usize) * (height as usize)], connectivity)
+        Self::new(
+            width,
+            height,
+            vec![false; (width as usize) * (height as usize)],
+            connectivity,
+        )
     }
 
     pub fn width(&self) -> u32 {
@@ -95,7 +110,9 @@ impl Grid {
 
     /// Free tiles, ascending.
     pub fn free_tiles(&self) -> Vec<Tile> {
-        (0..self.len() as Tile).filter(|&t| self.is_free(t)).collect()
+        (0..self.len() as Tile)
+            .filter(|&t| self.is_free(t))
+            .collect()
     }
 
     /// Euclidean distance between tile centres.
@@ -126,7 +143,10 @@ impl Grid {
     /// Blocked tiles are never neighbours; a diagonal step needs both orthogonal tiles free.
     pub fn neighbors(&self, t: Tile) -> Neighbors {
         let (x, y) = self.xy(t);
-        let mut out = Neighbors { items: [(0, 0.0); 8], len: 0 };
+        let mut out = Neighbors {
+            items: [(0, 0.0); 8],
+            len: 0,
+        };
         let (w, h) = (self.width as i64, self.height as i64);
         let free = |dx: i64, dy: i64| {
             let (nx, ny) = (x as i64 + dx, y as i64 + dy);
@@ -161,7 +181,10 @@ impl Grid {
         if !self.contains(a) || !self.contains(b) {
             return None;
         }
-        self.neighbors(a).into_iter().find(|&(n, _)| n == b).map(|(_, c)| c)
+        self.neighbors(a)
+            .into_iter()
+            .find(|&(n, _)| n == b)
+            .map(|(_, c)| c)
     }
 }
 

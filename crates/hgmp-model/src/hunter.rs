@@ -37,11 +37,23 @@ enum Negotiation {
     /// No negotiation this tick (yet).
     Idle,
     /// Bargaining with one gatherer: `offers` in sending order, `next` the one to send.
-    AwaitingReply { gatherer: u32, offers: [f64; 3], next: usize, awaiting: bool },
+    AwaitingReply {
+        gatherer: u32,
+        offers: [f64; 3],
+        next: usize,
+        awaiting: bool,
+    },
     /// Collecting sealed bids from `bidders` (ascending); `bids[i]` once answered.
-    AwaitingBids { bidders: Vec<u32>, bids: Vec<Option<f64>>, asked: usize },
+    AwaitingBids {
+        bidders: Vec<u32>,
+        bids: Vec<Option<f64>>,
+        asked: usize,
+    },
     /// Telling the bidders the result: `notices[sent..]` still to send.
-    AwaitingAcks { notices: Vec<(u32, HunterRequest)>, sent: usize },
+    AwaitingAcks {
+        notices: Vec<(u32, HunterRequest)>,
+        sent: usize,
+    },
     /// Finished; the report is ready.
     Done,
 }
@@ -78,7 +90,11 @@ impl Hunter {
     pub fn new(id: u32, params: &Params, grid: Arc<Grid>, discs: Arc<Discs>) -> Self {
         Hunter {
             id,
-            reasoner: Reasoner::new(params.hunter_margins, params.reward_hunt, params.reward_extra),
+            reasoner: Reasoner::new(
+                params.hunter_margins,
+                params.reward_hunt,
+                params.reward_extra,
+            ),
             patience: params.hunter_patience,
             offer_order: params.bargain_order,
             price_rule: params.auction_price,
@@ -127,7 +143,12 @@ impl Hunter {
             // The hunting cost is the distance moved since the previous detection.
             let cost = self.odometer - self.detect_odometer;
             self.detect_odometer = self.odometer;
-            self.hold = Some(Hold { task: s.task, tile: s.tile, cost, taken_tick: obs.tick });
+            self.hold = Some(Hold {
+                task: s.task,
+                tile: s.tile,
+                cost,
+                taken_tick: obs.tick,
+            });
             self.explorer.clear_target();
         }
         Ok(())
@@ -136,8 +157,16 @@ impl Hunter {
     /// Phase 2: the map share, and the announcement or the drop of the held task.
     #[must_use]
     pub fn poll_announce(&mut self, tick: u32) -> AnnounceOut {
-        let share = MapShare { from: AgentId::hunter(self.id), tile: self.tile, target: self.explorer.target() };
-        let mut out = AnnounceOut { share, announcement: None, drop: None };
+        let share = MapShare {
+            from: AgentId::hunter(self.id),
+            tile: self.tile,
+            target: self.explorer.target(),
+        };
+        let mut out = AnnounceOut {
+            share,
+            announcement: None,
+            drop: None,
+        };
         if let Some(h) = self.hold {
             let reason = if self.reasoner.interval(h.cost).is_none() {
                 Some(DropReason::Unprofitable)
@@ -148,7 +177,11 @@ impl Hunter {
             };
             match reason {
                 Some(reason) => {
-                    out.drop = Some(Drop { hunter: self.id, task: h.task, reason });
+                    out.drop = Some(Drop {
+                        hunter: self.id,
+                        task: h.task,
+                        reason,
+                    });
                     self.hold = None;
                 }
                 None => {
@@ -175,7 +208,9 @@ impl Hunter {
         match self.hold {
             Some(h) if h.task == r.task && r.hunter == self.id => {
                 if self.readiness.contains(&r.gatherer) {
-                    return Err(ProtocolError::Duplicate { from: AgentId::gatherer(r.gatherer) });
+                    return Err(ProtocolError::Duplicate {
+                        from: AgentId::gatherer(r.gatherer),
+                    });
                 }
                 self.readiness.push(r.gatherer);
                 Ok(())
@@ -192,19 +227,29 @@ impl Hunter {
             return false;
         }
         self.readiness.sort_unstable();
-        let Some(interval) = self.reasoner.interval(h.cost) else { return false };
+        let Some(interval) = self.reasoner.interval(h.cost) else {
+            return false;
+        };
         if self.readiness.len() == 1 {
             let mut offers = reasoning::offers(interval);
             if self.offer_order == OfferOrder::Random {
                 offers.shuffle(&mut self.rng);
             }
-            self.negotiation =
-                Negotiation::AwaitingReply { gatherer: self.readiness[0], offers, next: 0, awaiting: false };
+            self.negotiation = Negotiation::AwaitingReply {
+                gatherer: self.readiness[0],
+                offers,
+                next: 0,
+                awaiting: false,
+            };
             self.report = Some(self.new_report(h, NegotiationKind::Bargain));
         } else {
             let bidders = self.readiness.clone();
             let bids = vec![None; bidders.len()];
-            self.negotiation = Negotiation::AwaitingBids { bidders, bids, asked: 0 };
+            self.negotiation = Negotiation::AwaitingBids {
+                bidders,
+                bids,
+                asked: 0,
+            };
             self.report = Some(self.new_report(h, NegotiationKind::Auction));
         }
         true
@@ -227,13 +272,25 @@ impl Hunter {
     pub fn poll_request(&mut self) -> Option<(u32, HunterRequest)> {
         let task = self.report.as_ref()?.task;
         match &mut self.negotiation {
-            Negotiation::AwaitingReply { gatherer, offers, next, awaiting } if !*awaiting && *next < 3 => {
+            Negotiation::AwaitingReply {
+                gatherer,
+                offers,
+                next,
+                awaiting,
+            } if !*awaiting && *next < 3 => {
                 *awaiting = true;
                 let index = *next as u8;
                 if let Some(r) = self.report.as_mut() {
                     r.offers_sent += 1;
                 }
-                Some((*gatherer, HunterRequest::Offer { task, share_gatherer: offers[*next], index }))
+                Some((
+                    *gatherer,
+                    HunterRequest::Offer {
+                        task,
+                        share_gatherer: offers[*next],
+                        index,
+                    },
+                ))
             }
             Negotiation::AwaitingBids { bidders, asked, .. } if *asked < bidders.len() => {
                 *asked += 1;
@@ -248,53 +305,94 @@ impl Hunter {
     }
 
     /// Phase 4: a gatherer's answer to the last request.
-    pub fn handle_response(&mut self, from: u32, resp: GathererResponse) -> Result<(), ProtocolError> {
+    pub fn handle_response(
+        &mut self,
+        from: u32,
+        resp: GathererResponse,
+    ) -> Result<(), ProtocolError> {
         let Some(task) = self.report.as_ref().map(|r| r.task) else {
-            return Err(ProtocolError::Unexpected { from: AgentId::gatherer(from) });
+            return Err(ProtocolError::Unexpected {
+                from: AgentId::gatherer(from),
+            });
         };
         let neg = std::mem::replace(&mut self.negotiation, Negotiation::Done);
         self.negotiation = match (neg, resp) {
-            (Negotiation::AwaitingReply { gatherer, offers, next, awaiting: true }, r) if gatherer == from => {
-                match r {
-                    GathererResponse::Accept => {
-                        let share_gatherer = offers[next];
-                        self.agree(task, gatherer, share_gatherer, NegotiationKind::Bargain);
+            (
+                Negotiation::AwaitingReply {
+                    gatherer,
+                    offers,
+                    next,
+                    awaiting: true,
+                },
+                r,
+            ) if gatherer == from => match r {
+                GathererResponse::Accept => {
+                    let share_gatherer = offers[next];
+                    self.agree(task, gatherer, share_gatherer, NegotiationKind::Bargain);
+                    Negotiation::Done
+                }
+                GathererResponse::Reject => {
+                    if let Some(rep) = self.report.as_mut() {
+                        rep.offers_rejected += 1;
+                    }
+                    if next + 1 < 3 {
+                        Negotiation::AwaitingReply {
+                            gatherer,
+                            offers,
+                            next: next + 1,
+                            awaiting: false,
+                        }
+                    } else {
                         Negotiation::Done
                     }
-                    GathererResponse::Reject => {
-                        if let Some(rep) = self.report.as_mut() {
-                            rep.offers_rejected += 1;
-                        }
-                        if next + 1 < 3 {
-                            Negotiation::AwaitingReply { gatherer, offers, next: next + 1, awaiting: false }
-                        } else {
-                            Negotiation::Done
-                        }
-                    }
-                    other => {
-                        self.negotiation = Negotiation::AwaitingReply { gatherer, offers, next, awaiting: true };
-                        return Err(ProtocolError::WrongResponse { from: AgentId::gatherer(from), got: other });
-                    }
                 }
-            }
-            (Negotiation::AwaitingBids { bidders, mut bids, asked }, GathererResponse::Bid(b))
-                if asked > 0 && bidders[asked - 1] == from =>
-            {
+                other => {
+                    self.negotiation = Negotiation::AwaitingReply {
+                        gatherer,
+                        offers,
+                        next,
+                        awaiting: true,
+                    };
+                    return Err(ProtocolError::WrongResponse {
+                        from: AgentId::gatherer(from),
+                        got: other,
+                    });
+                }
+            },
+            (
+                Negotiation::AwaitingBids {
+                    bidders,
+                    mut bids,
+                    asked,
+                },
+                GathererResponse::Bid(b),
+            ) if asked > 0 && bidders[asked - 1] == from => {
                 bids[asked - 1] = (b.is_finite() && (0.0..=1.0).contains(&b)).then_some(b);
                 if asked == bidders.len() {
                     self.settle_auction(&bidders, &bids)
                 } else {
-                    Negotiation::AwaitingBids { bidders, bids, asked }
+                    Negotiation::AwaitingBids {
+                        bidders,
+                        bids,
+                        asked,
+                    }
                 }
             }
             (Negotiation::AwaitingAcks { notices, sent }, GathererResponse::Ack)
                 if sent > 0 && notices[sent - 1].0 == from =>
             {
-                if sent == notices.len() { Negotiation::Done } else { Negotiation::AwaitingAcks { notices, sent } }
+                if sent == notices.len() {
+                    Negotiation::Done
+                } else {
+                    Negotiation::AwaitingAcks { notices, sent }
+                }
             }
             (neg, other) => {
                 self.negotiation = neg;
-                return Err(ProtocolError::WrongResponse { from: AgentId::gatherer(from), got: other });
+                return Err(ProtocolError::WrongResponse {
+                    from: AgentId::gatherer(from),
+                    got: other,
+                });
             }
         };
         Ok(())
@@ -304,11 +402,19 @@ impl Hunter {
     pub fn handle_silence(&mut self, from: u32) {
         let neg = std::mem::replace(&mut self.negotiation, Negotiation::Done);
         self.negotiation = match neg {
-            Negotiation::AwaitingBids { bidders, bids, asked } if asked > 0 && bidders[asked - 1] == from => {
+            Negotiation::AwaitingBids {
+                bidders,
+                bids,
+                asked,
+            } if asked > 0 && bidders[asked - 1] == from => {
                 if asked == bidders.len() {
                     self.settle_auction(&bidders, &bids)
                 } else {
-                    Negotiation::AwaitingBids { bidders, bids, asked }
+                    Negotiation::AwaitingBids {
+                        bidders,
+                        bids,
+                        asked,
+                    }
                 }
             }
             Negotiation::AwaitingAcks { notices, sent } if sent < notices.len() => {
@@ -321,14 +427,25 @@ impl Hunter {
     }
 
     fn settle_auction(&mut self, bidders: &[u32], bids: &[Option<f64>]) -> Negotiation {
-        let Some(h) = self.hold else { return Negotiation::Done };
-        let valid: Vec<(u32, f64)> = bidders.iter().zip(bids).filter_map(|(&g, b)| b.map(|b| (g, b))).collect();
+        let Some(h) = self.hold else {
+            return Negotiation::Done;
+        };
+        let valid: Vec<(u32, f64)> = bidders
+            .iter()
+            .zip(bids)
+            .filter_map(|(&g, b)| b.map(|b| (g, b)))
+            .collect();
         let mut winner = None;
         if valid.len() >= 2 {
             let values: Vec<f64> = valid.iter().map(|v| v.1).collect();
-            let reserve = self.reasoner.interval(h.cost).map_or(f64::INFINITY, |i| i.low);
+            let reserve = self
+                .reasoner
+                .interval(h.cost)
+                .map_or(f64::INFINITY, |i| i.low);
             let rng = &mut self.rng;
-            let outcome = reasoning::resolve_auction(&values, self.price_rule, reserve, |n| rng.random_range(0..n));
+            let outcome = reasoning::resolve_auction(&values, self.price_rule, reserve, |n| {
+                rng.random_range(0..n)
+            });
             if let AuctionOutcome::Sold { winner: w, price } = outcome {
                 winner = Some((valid[w].0, 1.0 - price));
             }
@@ -339,7 +456,13 @@ impl Hunter {
         let notices: Vec<(u32, HunterRequest)> = bidders
             .iter()
             .map(|&g| match winner {
-                Some((w, share_gatherer)) if w == g => (g, HunterRequest::Award { task: h.task, share_gatherer }),
+                Some((w, share_gatherer)) if w == g => (
+                    g,
+                    HunterRequest::Award {
+                        task: h.task,
+                        share_gatherer,
+                    },
+                ),
                 _ => (g, HunterRequest::Regret { task: h.task }),
             })
             .collect();
@@ -364,7 +487,11 @@ impl Hunter {
 
     /// Phase 4: the report of this tick's negotiation, once it is finished.
     pub fn take_report(&mut self) -> Option<NegotiationReport> {
-        if matches!(self.negotiation, Negotiation::Done) { self.report.take() } else { None }
+        if matches!(self.negotiation, Negotiation::Done) {
+            self.report.take()
+        } else {
+            None
+        }
     }
 
     /// Phase 5: a holding hunter stays; a free one heads for the nearest frontier.
@@ -373,6 +500,8 @@ impl Hunter {
         if self.hold.is_some() {
             return Step::default();
         }
-        Step { tiles: self.explorer.steps(self.tile, tick, self.speed) }
+        Step {
+            tiles: self.explorer.steps(self.tile, tick, self.speed),
+        }
     }
 }

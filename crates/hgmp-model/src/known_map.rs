@@ -48,7 +48,10 @@ pub struct KnownMap {
 
 impl KnownMap {
     pub fn new(tiles: usize, forget_after: Option<u32>) -> Self {
-        KnownMap { last_seen: vec![NEVER; tiles], forget_after }
+        KnownMap {
+            last_seen: vec![NEVER; tiles],
+            forget_after,
+        }
     }
 
     pub fn see(&mut self, tile: Tile, tick: u32) {
@@ -64,7 +67,10 @@ impl KnownMap {
 
     pub fn is_known(&self, tile: Tile, tick: u32) -> bool {
         let seen = self.last_seen[tile as usize];
-        seen != NEVER && self.forget_after.is_none_or(|f| tick.saturating_sub(seen) <= f)
+        seen != NEVER
+            && self
+                .forget_after
+                .is_none_or(|f| tick.saturating_sub(seen) <= f)
     }
 
     /// A known free tile with an unknown tile among its four orthogonal cells.
@@ -82,7 +88,9 @@ impl KnownMap {
 
     /// Number of tiles known at `tick`.
     pub fn known_count(&self, tick: u32) -> usize {
-        (0..self.last_seen.len() as Tile).filter(|&t| self.is_known(t, tick)).count()
+        (0..self.last_seen.len() as Tile)
+            .filter(|&t| self.is_known(t, tick))
+            .count()
     }
 }
 
@@ -112,7 +120,10 @@ mod tests {
         assert!(m.is_frontier(&g, 2, 0));
         assert!(m.is_frontier(&g, 3, 6));
         assert!(!m.is_frontier(&g, 0, 6));
-        let forever = KnownMap { forget_after: None, ..m.clone() };
+        let forever = KnownMap {
+            forget_after: None,
+            ..m.clone()
+        };
         assert!(forever.is_known(2, 1_000_000));
     }
 }

@@ -7,19 +7,19 @@
 #![forbid(unsafe_code)]
 
 pub mod distance;
-pub mod grid;
-pub mod map;
-pub mod ordering;
-pub mod params;
-pub mod search;
 pub mod error;
 pub mod explore;
 pub mod gatherer;
 pub mod generalist;
+pub mod grid;
 pub mod hunter;
 pub mod known_map;
+pub mod map;
 pub mod messages;
 pub mod metrics;
+pub mod ordering;
+pub mod params;
 pub mod reasoning;
 pub mod rng;
+pub mod search;
 pub mod world;

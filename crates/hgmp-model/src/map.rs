@@ -89,10 +89,11 @@ pub fn parse_movingai(text: &str) -> Result<MapFile, MapError> {
                 ),
             );
         };
-        // A final newline after a short map yields one empty string; count it as missing too.
         last_line = line;
         let tiles = text.chars().count();
         if tiles != w {
+            // A final newline after a short map yields one empty line: that row is missing, not
+            // short.
             if tiles == 0 && lines.clone().all(|(_, l)| l.trim().is_empty()) {
                 return fail(
                     line,

@@ -37,13 +37,22 @@ pub struct AgentId {
 
 impl AgentId {
     pub fn hunter(index: u32) -> Self {
-        AgentId { role: Role::Hunter, index }
+        AgentId {
+            role: Role::Hunter,
+            index,
+        }
     }
     pub fn gatherer(index: u32) -> Self {
-        AgentId { role: Role::Gatherer, index }
+        AgentId {
+            role: Role::Gatherer,
+            index,
+        }
     }
     pub fn generalist(index: u32) -> Self {
-        AgentId { role: Role::Generalist, index }
+        AgentId {
+            role: Role::Generalist,
+            index,
+        }
     }
 }
 
@@ -126,7 +135,11 @@ pub struct Readiness {
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
 pub enum HunterRequest {
     /// A bargaining offer of the gatherer's share; `index` counts offers from 0.
-    Offer { task: TaskId, share_gatherer: f64, index: u8 },
+    Offer {
+        task: TaskId,
+        share_gatherer: f64,
+        index: u8,
+    },
     /// More than one gatherer is ready: please bid.
     BidRequest { task: TaskId },
     /// You won the auction and get this share.

@@ -93,6 +93,8 @@ pub struct Report {
 
 impl Report {
     pub fn agent(&self, id: AgentId) -> Option<&AgentReport> {
-        self.agents.iter().find(|a| a.role == id.role && a.id == id.index)
+        self.agents
+            .iter()
+            .find(|a| a.role == id.role && a.id == id.index)
     }
 }

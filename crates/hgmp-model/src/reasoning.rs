@@ -42,7 +42,12 @@ impl ProfitInterval {
 
 impl Reasoner {
     pub fn new(margins: Margins, incentive: f64, extra: f64) -> Self {
-        Reasoner { alpha: margins.alpha, beta: margins.beta, incentive, extra }
+        Reasoner {
+            alpha: margins.alpha,
+            beta: margins.beta,
+            incentive,
+            extra,
+        }
     }
 
     /// R_c = alpha I (eq. 3).
@@ -76,7 +81,10 @@ impl Reasoner {
         if scale <= 0.0 || excess > scale {
             return None;
         }
-        Some(ProfitInterval { low: (excess / scale).clamp(0.0, 1.0), up: 1.0 })
+        Some(ProfitInterval {
+            low: (excess / scale).clamp(0.0, 1.0),
+            up: 1.0,
+        })
     }
 
     /// U = alpha I + beta P I_ex - c (eq. 5).
@@ -98,7 +106,11 @@ impl Reasoner {
 /// The hunter's three offers of the gatherer's share, most generous first:
 /// `1 - L_low`, `1 - (L_low + L_up) / 2` (the midpoint; see docs/model.md), `1 - L_up`.
 pub fn offers(hunter: ProfitInterval) -> [f64; 3] {
-    [1.0 - hunter.low, 1.0 - (hunter.low + hunter.up) / 2.0, 1.0 - hunter.up]
+    [
+        1.0 - hunter.low,
+        1.0 - (hunter.low + hunter.up) / 2.0,
+        1.0 - hunter.up,
+    ]
 }
 
 /// A gatherer's sealed bid: the hunter's share it concedes, `1 - L_low^g` (eq. 9).
@@ -126,7 +138,11 @@ pub fn resolve_auction(
     assert!(bids.len() >= 2, "an auction needs two bids");
     let top = bids.iter().copied().fold(f64::NEG_INFINITY, f64::max);
     let tied: Vec<usize> = (0..bids.len()).filter(|&i| bids[i] == top).collect();
-    let winner = if tied.len() == 1 { tied[0] } else { tied[tie_break(tied.len()).min(tied.len() - 1)] };
+    let winner = if tied.len() == 1 {
+        tied[0]
+    } else {
+        tied[tie_break(tied.len()).min(tied.len() - 1)]
+    };
     let price = match price_rule {
         AuctionPrice::First => bids[winner],
         AuctionPrice::Second => (0..bids.len())
@@ -146,7 +162,12 @@ mod tests {
     use super::*;
 
     fn r(alpha: f64, beta: f64, i: f64) -> Reasoner {
-        Reasoner { alpha, beta, incentive: i, extra: i }
+        Reasoner {
+            alpha,
+            beta,
+            incentive: i,
+            extra: i,
+        }
     }
 
     #[test]
@@ -203,19 +224,47 @@ mod tests {
 
     #[test]
     fn second_price_auction() {
-        let out = resolve_auction(&[0.9, 0.6, 0.7], AuctionPrice::Second, 0.5, |_| panic!("no tie"));
-        assert_eq!(out, AuctionOutcome::Sold { winner: 0, price: 0.7 });
-        let out = resolve_auction(&[0.9, 0.6, 0.7], AuctionPrice::First, 0.5, |_| panic!("no tie"));
-        assert_eq!(out, AuctionOutcome::Sold { winner: 0, price: 0.9 });
+        let out = resolve_auction(&[0.9, 0.6, 0.7], AuctionPrice::Second, 0.5, |_| {
+            panic!("no tie")
+        });
+        assert_eq!(
+            out,
+            AuctionOutcome::Sold {
+                winner: 0,
+                price: 0.7
+            }
+        );
+        let out = resolve_auction(&[0.9, 0.6, 0.7], AuctionPrice::First, 0.5, |_| {
+            panic!("no tie")
+        });
+        assert_eq!(
+            out,
+            AuctionOutcome::Sold {
+                winner: 0,
+                price: 0.9
+            }
+        );
     }
 
     #[test]
     fn auction_reserve_not_met() {
         let out = resolve_auction(&[0.9, 0.3], AuctionPrice::Second, 0.5, |_| 0);
-        assert_eq!(out, AuctionOutcome::ReserveNotMet { winner: 0, price: 0.3 });
+        assert_eq!(
+            out,
+            AuctionOutcome::ReserveNotMet {
+                winner: 0,
+                price: 0.3
+            }
+        );
         // First price still sells: the winner's own bid clears the reserve.
         let out = resolve_auction(&[0.9, 0.3], AuctionPrice::First, 0.5, |_| 0);
-        assert_eq!(out, AuctionOutcome::Sold { winner: 0, price: 0.9 });
+        assert_eq!(
+            out,
+            AuctionOutcome::Sold {
+                winner: 0,
+                price: 0.9
+            }
+        );
     }
 
     #[test]
@@ -224,9 +273,21 @@ mod tests {
             assert_eq!(n, 2);
             1
         });
-        assert_eq!(out, AuctionOutcome::Sold { winner: 2, price: 0.8 });
+        assert_eq!(
+            out,
+            AuctionOutcome::Sold {
+                winner: 2,
+                price: 0.8
+            }
+        );
         let out = resolve_auction(&[0.8, 0.5, 0.8], AuctionPrice::Second, 0.0, |_| 0);
-        assert_eq!(out, AuctionOutcome::Sold { winner: 0, price: 0.8 });
+        assert_eq!(
+            out,
+            AuctionOutcome::Sold {
+                winner: 0,
+                price: 0.8
+            }
+        );
     }
 
     #[test]

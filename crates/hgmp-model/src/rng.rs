@@ -60,7 +60,10 @@ mod tests {
         assert_ne!(world, hunter0);
         assert_ne!(hunter0, hunter1);
         assert_eq!(world, GOLDEN_WORLD, "world stream drifted: {world:?}");
-        assert_eq!(hunter1, GOLDEN_HUNTER1, "hunter stream drifted: {hunter1:?}");
+        assert_eq!(
+            hunter1, GOLDEN_HUNTER1,
+            "hunter stream drifted: {hunter1:?}"
+        );
     }
 
     const GOLDEN_WORLD: [u32; 4] = [131411, 521178, 430894, 751330];

@@ -12,8 +12,8 @@ use crate::explore::Discs;
 use crate::grid::{Grid, Tile};
 use crate::known_map::KnownMap;
 use crate::messages::{
-    AgentId, Announcement, Drop, DropReason, NegotiationKind, NegotiationReport, Observation, Role, Sighting, Step,
-    TaskId,
+    AgentId, Announcement, Drop, DropReason, NegotiationKind, NegotiationReport, Observation, Role,
+    Sighting, Step, TaskId,
 };
 use crate::metrics::{AgentBook, AgentReport, MissionReport, Report, effectiveness};
 use crate::params::{CostModel, Obstacles, Params, Scheme, StartPlacement};
@@ -34,9 +34,13 @@ const NO_TASK: u32 = u32::MAX;
 #[serde(rename_all = "snake_case")]
 pub enum TaskState {
     Hidden,
-    Held { hunter: u32 },
+    Held {
+        hunter: u32,
+    },
     /// Assigned to a gatherer, or claimed by a generalist.
-    Assigned { agent: AgentId },
+    Assigned {
+        agent: AgentId,
+    },
     Gathered,
 }
 
@@ -62,7 +66,12 @@ pub enum WorldError {
     #[error("the grid has {free} reachable free tiles, too few for {tasks} tasks")]
     TooFewTiles { free: usize, tasks: u32 },
     #[error("the map is {got_w}x{got_h}, but the parameters say {want_w}x{want_h}")]
-    MapSize { got_w: u32, got_h: u32, want_w: u32, want_h: u32 },
+    MapSize {
+        got_w: u32,
+        got_h: u32,
+        want_w: u32,
+        want_h: u32,
+    },
 }
 
 /// An agent as the world sees it.
@@ -108,7 +117,10 @@ impl World {
         let mut rng = rng::stream(params.seed, Stream::World);
         let free = grid.free_tiles();
         if free.len() <= params.tasks as usize {
-            return Err(WorldError::TooFewTiles { free: free.len(), tasks: params.tasks });
+            return Err(WorldError::TooFewTiles {
+                free: free.len(),
+                tasks: params.tasks,
+            });
         }
         let ids: Vec<AgentId> = match params.scheme {
             Scheme::HunterGatherer => (0..params.hunters)
@@ -145,8 +157,16 @@ impl World {
             .collect();
         let forget = params.perpetual.then_some(params.forget_after);
         let mut world = World {
-            hunter_reasoner: Reasoner::new(params.hunter_margins, params.reward_hunt, params.reward_extra),
-            gatherer_reasoner: Reasoner::new(params.gatherer_margins, params.reward_gather, params.reward_extra),
+            hunter_reasoner: Reasoner::new(
+                params.hunter_margins,
+                params.reward_hunt,
+                params.reward_extra,
+            ),
+            gatherer_reasoner: Reasoner::new(
+                params.gatherer_margins,
+                params.reward_gather,
+                params.reward_extra,
+            ),
             params: params.clone(),
             known: KnownMap::new(grid.len(), forget),
             task_at: vec![NO_TASK; grid.len()],
@@ -220,8 +240,12 @@ impl World {
         let nh = self.params.hunters;
         let i = match (self.params.scheme, id.role) {
             (Scheme::HunterGatherer, Role::Hunter) if id.index < nh => id.index,
-            (Scheme::HunterGatherer, Role::Gatherer) if id.index < self.params.gatherers => nh + id.index,
-            (Scheme::SingleType, Role::Generalist) if id.index < self.params.generalists => id.index,
+            (Scheme::HunterGatherer, Role::Gatherer) if id.index < self.params.gatherers => {
+                nh + id.index
+            }
+            (Scheme::SingleType, Role::Generalist) if id.index < self.params.generalists => {
+                id.index
+            }
             _ => return None,
         };
         Some(i as usize)
@@ -232,7 +256,9 @@ impl World {
     fn spawn(&mut self) {
         let tick = self.tick;
         let ok = |w: &World, t: Tile, need_unknown: bool| {
-            w.grid.is_free(t) && w.task_at[t as usize] == NO_TASK && (!need_unknown || !w.known.is_known(t, tick))
+            w.grid.is_free(t)
+                && w.task_at[t as usize] == NO_TASK
+                && (!need_unknown || !w.known.is_known(t, tick))
         };
         let n = self.grid.len() as u32;
         let mut chosen = None;
@@ -312,7 +338,11 @@ impl World {
                     tick,
                     tile: b.tile,
                     odometer: b.odometer,
-                    since_gather: if id.role == Role::Hunter { 0.0 } else { b.odometer - b.mark },
+                    since_gather: if id.role == Role::Hunter {
+                        0.0
+                    } else {
+                        b.odometer - b.mark
+                    },
                     offered,
                     gathered: std::mem::take(&mut b.gathered_last_tick),
                 },
@@ -330,7 +360,10 @@ impl World {
         let mut best: Option<(f64, TaskId, Tile)> = None;
         for t in disc.tiles(&self.grid, b.tile) {
             let task = self.task_at[t as usize];
-            if task == NO_TASK || self.tasks[task as usize].state != TaskState::Hidden || taken.contains(&task) {
+            if task == NO_TASK
+                || self.tasks[task as usize].state != TaskState::Hidden
+                || taken.contains(&task)
+            {
                 continue;
             }
             if black.is_some_and(|bl| bl.contains(&task)) {
@@ -346,10 +379,18 @@ impl World {
 
     /// Phase 2: a hunter's announcement (the world keeps the board for the books and observers).
     pub fn handle_announcement(&mut self, a: &Announcement) -> Result<(), ProtocolError> {
-        let ok = self.slot(AgentId::hunter(a.hunter)).is_some_and(|i| self.bodies[i].holding == Some(a.task))
-            && self.tasks.get(a.task as usize).is_some_and(|t| t.tile == a.tile);
+        let ok = self
+            .slot(AgentId::hunter(a.hunter))
+            .is_some_and(|i| self.bodies[i].holding == Some(a.task))
+            && self
+                .tasks
+                .get(a.task as usize)
+                .is_some_and(|t| t.tile == a.tile);
         if !ok {
-            return self.refuse(ProtocolError::StaleTask { what: "announcement", task: a.task });
+            return self.refuse(ProtocolError::StaleTask {
+                what: "announcement",
+                task: a.task,
+            });
         }
         self.board.push(*a);
         Ok(())
@@ -359,10 +400,16 @@ impl World {
     /// offered it again.
     pub fn handle_drop(&mut self, d: &Drop) -> Result<(), ProtocolError> {
         let Some(i) = self.slot(AgentId::hunter(d.hunter)) else {
-            return self.refuse(ProtocolError::UnknownAgent { what: "drop", agent: AgentId::hunter(d.hunter) });
+            return self.refuse(ProtocolError::UnknownAgent {
+                what: "drop",
+                agent: AgentId::hunter(d.hunter),
+            });
         };
         if self.bodies[i].holding != Some(d.task) {
-            return self.refuse(ProtocolError::StaleTask { what: "drop", task: d.task });
+            return self.refuse(ProtocolError::StaleTask {
+                what: "drop",
+                task: d.task,
+            });
         }
         self.bodies[i].holding = None;
         self.tasks[d.task as usize].state = TaskState::Hidden;
@@ -378,18 +425,36 @@ impl World {
     /// Phase 4: how a hunter's negotiation ended; an agreement assigns the task.
     pub fn handle_report(&mut self, r: &NegotiationReport) -> Result<(), ProtocolError> {
         let Some(hi) = self.slot(AgentId::hunter(r.hunter)) else {
-            return self.refuse(ProtocolError::UnknownAgent { what: "report", agent: AgentId::hunter(r.hunter) });
+            return self.refuse(ProtocolError::UnknownAgent {
+                what: "report",
+                agent: AgentId::hunter(r.hunter),
+            });
         };
         if self.bodies[hi].holding != Some(r.task) {
-            return self.refuse(ProtocolError::StaleTask { what: "negotiation report", task: r.task });
+            return self.refuse(ProtocolError::StaleTask {
+                what: "negotiation report",
+                task: r.task,
+            });
         }
         if let Some(a) = &r.agreement {
             if self.slot(AgentId::gatherer(a.gatherer)).is_none() {
-                return self.refuse(ProtocolError::UnknownAgent { what: "agreement", agent: AgentId::gatherer(a.gatherer) });
+                return self.refuse(ProtocolError::UnknownAgent {
+                    what: "agreement",
+                    agent: AgentId::gatherer(a.gatherer),
+                });
             }
-            let shares_ok = [a.share_hunter, a.share_gatherer].iter().all(|s| s.is_finite() && (0.0..=1.0).contains(s));
-            if !shares_ok || a.task != r.task || a.hunter != r.hunter || !r.participants.contains(&a.gatherer) {
-                return self.refuse(ProtocolError::BadShare { what: "agreement", value: a.share_hunter });
+            let shares_ok = [a.share_hunter, a.share_gatherer]
+                .iter()
+                .all(|s| s.is_finite() && (0.0..=1.0).contains(s));
+            if !shares_ok
+                || a.task != r.task
+                || a.hunter != r.hunter
+                || !r.participants.contains(&a.gatherer)
+            {
+                return self.refuse(ProtocolError::BadShare {
+                    what: "agreement",
+                    value: a.share_hunter,
+                });
             }
         }
         match r.kind {
@@ -404,14 +469,22 @@ impl World {
             }
             return Ok(());
         };
-        let gi = self.slot(AgentId::gatherer(a.gatherer)).expect("checked above");
+        let gi = self
+            .slot(AgentId::gatherer(a.gatherer))
+            .expect("checked above");
         let odometer = self.bodies[gi].odometer;
         let task = &mut self.tasks[a.task as usize];
-        task.state = TaskState::Assigned { agent: AgentId::gatherer(a.gatherer) };
+        task.state = TaskState::Assigned {
+            agent: AgentId::gatherer(a.gatherer),
+        };
         task.share_gatherer = a.share_gatherer;
         task.assigned_odometer = odometer;
         let hunt_cost = task.hunt_cost;
-        let first_posted = self.board.iter().find(|p| p.task == a.task).map_or(self.tick, |p| p.first_posted);
+        let first_posted = self
+            .board
+            .iter()
+            .find(|p| p.task == a.task)
+            .map_or(self.tick, |p| p.first_posted);
         let wait = self.tick - first_posted.min(self.tick);
         self.board_wait_total += wait as u64;
         self.mission.board_wait_max = self.mission.board_wait_max.max(wait);
@@ -436,7 +509,10 @@ impl World {
     /// assigned task of theirs when they stand on it.
     pub fn handle_step(&mut self, id: AgentId, step: &Step) -> Result<(), ProtocolError> {
         let Some(i) = self.slot(id) else {
-            return self.refuse(ProtocolError::UnknownAgent { what: "step", agent: id });
+            return self.refuse(ProtocolError::UnknownAgent {
+                what: "step",
+                agent: id,
+            });
         };
         let speed = match id.role {
             Role::Hunter => self.params.speed_hunter,
@@ -447,9 +523,16 @@ impl World {
         self.try_gather(i);
         let mut refused = None;
         for (k, &t) in step.tiles.iter().enumerate() {
-            let cost = if k < speed && !holding { self.grid.step_cost(self.bodies[i].tile, t) } else { None };
+            let cost = if k < speed && !holding {
+                self.grid.step_cost(self.bodies[i].tile, t)
+            } else {
+                None
+            };
             let Some(cost) = cost else {
-                refused = Some(ProtocolError::UnknownAgent { what: "illegal step", agent: id });
+                refused = Some(ProtocolError::UnknownAgent {
+                    what: "illegal step",
+                    agent: id,
+                });
                 break;
             };
             let b = &mut self.bodies[i];
@@ -470,7 +553,9 @@ impl World {
             return;
         }
         let task = self.task_at[b.tile as usize];
-        if task == NO_TASK || self.tasks[task as usize].state != (TaskState::Assigned { agent: b.id }) {
+        if task == NO_TASK
+            || self.tasks[task as usize].state != (TaskState::Assigned { agent: b.id })
+        {
             return;
         }
         let t = &mut self.tasks[task as usize];
@@ -526,7 +611,10 @@ impl World {
                 }
             }
         }
-        (gamma, self.params.rho_hunter * ch + self.params.rho_gatherer * cg)
+        (
+            gamma,
+            self.params.rho_hunter * ch + self.params.rho_gatherer * cg,
+        )
     }
 
     /// A digest of the world state (tick, positions, odometers, holds, task states): two runs
@@ -545,7 +633,9 @@ impl World {
             h.u64(match t.state {
                 TaskState::Hidden => 0,
                 TaskState::Held { hunter } => 1 << 32 | hunter as u64,
-                TaskState::Assigned { agent } => 2 << 32 | (agent.role as u64) << 24 | agent.index as u64,
+                TaskState::Assigned { agent } => {
+                    2 << 32 | (agent.role as u64) << 24 | agent.index as u64
+                }
                 TaskState::Gathered => 3 << 32,
             });
         }
@@ -560,19 +650,31 @@ impl World {
             match t.state {
                 TaskState::Gathered => {
                     if at == t.id {
-                        return Err(format!("gathered task {} still occupies tile {}", t.id, t.tile));
+                        return Err(format!(
+                            "gathered task {} still occupies tile {}",
+                            t.id, t.tile
+                        ));
                     }
                     continue;
                 }
-                _ if at != t.id => return Err(format!("task {} is not on its tile {}", t.id, t.tile)),
-                TaskState::Held { hunter } => {
-                    if self.slot(AgentId::hunter(hunter)).map(|i| self.bodies[i].holding) != Some(Some(t.id)) {
-                        return Err(format!("task {} held by hunter {hunter}, who does not hold it", t.id));
-                    }
+                _ if at != t.id => {
+                    return Err(format!("task {} is not on its tile {}", t.id, t.tile));
                 }
-                TaskState::Assigned { agent } if agent.role == Role::Generalist => {
-                    if self.slot(agent).map(|i| self.bodies[i].holding) != Some(Some(t.id)) {
-                        return Err(format!("task {} claimed by {agent}, who does not claim it", t.id));
+                TaskState::Held { .. } | TaskState::Assigned { .. } => {
+                    let holder = match t.state {
+                        TaskState::Held { hunter } => Some(AgentId::hunter(hunter)),
+                        TaskState::Assigned { agent } if agent.role == Role::Generalist => {
+                            Some(agent)
+                        }
+                        _ => None,
+                    };
+                    if let Some(a) = holder
+                        && self.slot(a).map(|i| self.bodies[i].holding) != Some(Some(t.id))
+                    {
+                        return Err(format!(
+                            "task {} is {:?}, but {a} does not hold it",
+                            t.id, t.state
+                        ));
                     }
                 }
                 _ => {}
@@ -586,12 +688,18 @@ impl World {
                     _ => TaskState::Assigned { agent: b.id },
                 };
                 if self.tasks[task as usize].state != expected {
-                    return Err(format!("{} holds task {task}, whose state is {:?}", b.id, self.tasks[task as usize].state));
+                    return Err(format!(
+                        "{} holds task {task}, whose state is {:?}",
+                        b.id, self.tasks[task as usize].state
+                    ));
                 }
             }
         }
         if self.params.perpetual && live != self.params.tasks as usize && self.spawn_queue == 0 {
-            return Err(format!("{live} tasks exist, expected {}", self.params.tasks));
+            return Err(format!(
+                "{live} tasks exist, expected {}",
+                self.params.tasks
+            ));
         }
         Ok(())
     }
@@ -605,8 +713,11 @@ impl World {
         m.gamma_t = gamma;
         m.cost_total = cost_total;
         m.eta_t = effectiveness(gamma, cost_total);
-        m.board_wait_mean =
-            if m.agreements == 0 { 0.0 } else { self.board_wait_total as f64 / m.agreements as f64 };
+        m.board_wait_mean = if m.agreements == 0 {
+            0.0
+        } else {
+            self.board_wait_total as f64 / m.agreements as f64
+        };
         let tau_max = p.iterations as f64;
         let mut agents = Vec::with_capacity(self.bodies.len());
         for b in &self.bodies {
@@ -637,16 +748,33 @@ impl World {
                 unattributed,
                 incentive: b.book.incentive,
                 utility: b.book.utility,
-                authors_score: if b.book.distance > 0.0 { tau_max / b.book.distance * b.book.tasks as f64 } else { 0.0 },
+                authors_score: if b.book.distance > 0.0 {
+                    tau_max / b.book.distance * b.book.tasks as f64
+                } else {
+                    0.0
+                },
             });
         }
-        let ratio = if p.rho_gatherer > 0.0 { p.rho_hunter / p.rho_gatherer } else { 0.0 };
+        let ratio = if p.rho_gatherer > 0.0 {
+            p.rho_hunter / p.rho_gatherer
+        } else {
+            0.0
+        };
         let (nh, ng, ch, cg) = match p.scheme {
-            Scheme::HunterGatherer => (p.hunters, p.gatherers, m.distance_hunters, m.distance_gatherers),
+            Scheme::HunterGatherer => (
+                p.hunters,
+                p.gatherers,
+                m.distance_hunters,
+                m.distance_gatherers,
+            ),
             Scheme::SingleType => (0, p.generalists, 0.0, m.distance_generalists),
         };
         let denom = (ratio * nh as f64 + ng as f64) * tau_max;
-        m.authors_score = if denom > 0.0 { (1.0 - (cg + ratio * ch) / denom) * gamma as f64 } else { 0.0 };
+        m.authors_score = if denom > 0.0 {
+            (1.0 - (cg + ratio * ch) / denom) * gamma as f64
+        } else {
+            0.0
+        };
         Report { mission: m, agents }
     }
 }
@@ -664,12 +792,22 @@ pub fn build_grid(params: &Params) -> Result<Grid, WorldError> {
         }
         Obstacles::Map { blocked, .. } => {
             if blocked.len() != n {
-                return Err(WorldError::MapSize { got_w: 0, got_h: 0, want_w: w, want_h: h });
+                return Err(WorldError::MapSize {
+                    got_w: 0,
+                    got_h: 0,
+                    want_w: w,
+                    want_h: h,
+                });
             }
             blocked.clone()
         }
     };
-    Ok(search::largest_region(&Grid::new(w, h, blocked, params.connectivity)))
+    Ok(search::largest_region(&Grid::new(
+        w,
+        h,
+        blocked,
+        params.connectivity,
+    )))
 }
 
 struct Fnv(u64);

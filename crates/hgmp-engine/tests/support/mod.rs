@@ -23,7 +23,12 @@ impl Transport for Recording {
     fn announce(&mut self, tick: u32) -> Result<Announced, TransportError> {
         self.inner.announce(tick)
     }
-    fn ready(&mut self, tick: u32, board: &[Announcement], shares: &[MapShare]) -> Result<(), TransportError> {
+    fn ready(
+        &mut self,
+        tick: u32,
+        board: &[Announcement],
+        shares: &[MapShare],
+    ) -> Result<(), TransportError> {
         self.inner.ready(tick, board, shares)
     }
     fn negotiate(&mut self, tick: u32) -> Result<Vec<NegotiationReport>, TransportError> {
@@ -45,9 +50,35 @@ impl Transport for Recording {
 /// Small random missions over every knob.
 pub fn params() -> impl Strategy<Value = Params> {
     (
-        (6u32..30, 6u32..30, prop::bool::ANY, 0.0f64..0.3, 1u32..5, 1u32..4, 1u32..15, 30u32..150),
-        (1u32..7, prop::bool::ANY, prop::bool::ANY, prop::bool::ANY, prop::bool::ANY, prop::bool::ANY, prop::bool::ANY),
-        (0.0f64..1.0, 0.0f64..1.0, 0.0f64..1.0, 0.0f64..1.0, 1u32..40, prop::bool::ANY, 1u32..3, any::<u64>()),
+        (
+            6u32..30,
+            6u32..30,
+            prop::bool::ANY,
+            0.0f64..0.3,
+            1u32..5,
+            1u32..4,
+            1u32..15,
+            30u32..150,
+        ),
+        (
+            1u32..7,
+            prop::bool::ANY,
+            prop::bool::ANY,
+            prop::bool::ANY,
+            prop::bool::ANY,
+            prop::bool::ANY,
+            prop::bool::ANY,
+        ),
+        (
+            0.0f64..1.0,
+            0.0f64..1.0,
+            0.0f64..1.0,
+            0.0f64..1.0,
+            1u32..40,
+            prop::bool::ANY,
+            1u32..3,
+            any::<u64>(),
+        ),
         (prop::bool::ANY, prop::bool::ANY, 5u32..200, prop::bool::ANY),
     )
         .prop_map(|(a, b, c, d)| {
@@ -58,30 +89,76 @@ pub fn params() -> impl Strategy<Value = Params> {
             let mut p = Params::paper();
             p.grid_width = w;
             p.grid_height = h;
-            p.connectivity = if eight { Connectivity::Eight } else { Connectivity::Four };
-            p.obstacles = if obstacles { Obstacles::Random { density } } else { Obstacles::None };
+            p.connectivity = if eight {
+                Connectivity::Eight
+            } else {
+                Connectivity::Four
+            };
+            p.obstacles = if obstacles {
+                Obstacles::Random { density }
+            } else {
+                Obstacles::None
+            };
             p.hunters = hunters;
             p.gatherers = gatherers;
             p.generalists = hunters + gatherers;
             p.tasks = tasks.min(w * h / 4).max(1);
             p.iterations = iterations;
             p.gatherer_queue = queue;
-            p.gatherer_ordering = if greedy { PlanOrdering::Greedy } else { PlanOrdering::Optimal };
-            p.gatherer_cost_model = if cumulative { CostModel::Cumulative } else { CostModel::Leg };
-            p.gatherer_idle = if toward { IdleBehaviour::TowardBoard } else { IdleBehaviour::Stay };
-            p.auction_price = if first { AuctionPrice::First } else { AuctionPrice::Second };
-            p.bargain_order = if generous { OfferOrder::GenerousFirst } else { OfferOrder::Random };
-            p.hunter_frontier = if coordinated { Frontier::Coordinated } else { Frontier::Nearest };
-            p.hunter_margins = Margins { alpha: ha, beta: hb };
-            p.gatherer_margins = Margins { alpha: ga, beta: gb };
+            p.gatherer_ordering = if greedy {
+                PlanOrdering::Greedy
+            } else {
+                PlanOrdering::Optimal
+            };
+            p.gatherer_cost_model = if cumulative {
+                CostModel::Cumulative
+            } else {
+                CostModel::Leg
+            };
+            p.gatherer_idle = if toward {
+                IdleBehaviour::TowardBoard
+            } else {
+                IdleBehaviour::Stay
+            };
+            p.auction_price = if first {
+                AuctionPrice::First
+            } else {
+                AuctionPrice::Second
+            };
+            p.bargain_order = if generous {
+                OfferOrder::GenerousFirst
+            } else {
+                OfferOrder::Random
+            };
+            p.hunter_frontier = if coordinated {
+                Frontier::Coordinated
+            } else {
+                Frontier::Nearest
+            };
+            p.hunter_margins = Margins {
+                alpha: ha,
+                beta: hb,
+            };
+            p.gatherer_margins = Margins {
+                alpha: ga,
+                beta: gb,
+            };
             p.hunter_patience = patience;
             p.perpetual = perpetual;
             p.speed_hunter = speed;
             p.speed_gatherer = speed;
             p.speed_generalist = speed;
             p.seed = seed;
-            p.scheme = if single { Scheme::SingleType } else { Scheme::HunterGatherer };
-            p.start = if border { StartPlacement::Border } else { StartPlacement::Random };
+            p.scheme = if single {
+                Scheme::SingleType
+            } else {
+                Scheme::HunterGatherer
+            };
+            p.start = if border {
+                StartPlacement::Border
+            } else {
+                StartPlacement::Random
+            };
             p.forget_after = forget;
             p
         })
