@@ -1,6 +1,7 @@
 //! Typed errors of the state machines: a message that does not fit the receiver's state. They are
-//! returned, counted and logged by the caller, never panicked on; the state is left unchanged.
+//! returned, counted and logged by the caller, never panicked on; the message itself is not applied.
 
+use crate::grid::Tile;
 use crate::messages::{AgentId, GathererResponse, HunterRequest, TaskId};
 use thiserror::Error;
 
@@ -27,6 +28,18 @@ pub enum ProtocolError {
     StaleTask { what: &'static str, task: TaskId },
     #[error("{what} names agent {agent}, which is not in this mission")]
     UnknownAgent { what: &'static str, agent: AgentId },
+    #[error(
+        "the agreement for task {task} does not match its negotiation (task, hunter or participants)"
+    )]
+    BadAgreement { task: TaskId },
     #[error("{what}: share or bid {value} is not a finite number in [0, 1]")]
     BadShare { what: &'static str, value: f64 },
+    /// A step that is not one legal move, goes beyond the agent's speed, or is taken by a
+    /// hunter that holds a task.
+    #[error("{agent} may not step from tile {from} to tile {to}")]
+    IllegalStep {
+        agent: AgentId,
+        from: Tile,
+        to: Tile,
+    },
 }

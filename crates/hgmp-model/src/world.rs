@@ -29,6 +29,9 @@ use thiserror::Error;
 
 const NO_TASK: u32 = u32::MAX;
 
+/// How far from 1 the two shares of an agreement may sum (rounding in `1 - P`).
+const SHARE_SUM_TOLERANCE: f64 = 1e-9;
+
 /// A task's state.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
 #[serde(rename_all = "snake_case")]
@@ -86,6 +89,8 @@ struct Body {
     gathered_last_tick: Vec<TaskId>,
     /// Hunters: the task held.
     holding: Option<TaskId>,
+    /// The last tick whose step was applied (one step message per tick).
+    stepped: Option<u32>,
 }
 
 /// The world state machine.
@@ -152,6 +157,7 @@ impl World {
                     book: AgentBook::default(),
                     gathered_last_tick: Vec::new(),
                     holding: None,
+                    stepped: None,
                 }
             })
             .collect();
@@ -443,18 +449,19 @@ impl World {
                     agent: AgentId::gatherer(a.gatherer),
                 });
             }
+            // Each share in [0, 1], and together all of I_ex (SPEC section 4: P^h + P^g = 1).
             let shares_ok = [a.share_hunter, a.share_gatherer]
                 .iter()
-                .all(|s| s.is_finite() && (0.0..=1.0).contains(s));
-            if !shares_ok
-                || a.task != r.task
-                || a.hunter != r.hunter
-                || !r.participants.contains(&a.gatherer)
-            {
+                .all(|s| s.is_finite() && (0.0..=1.0).contains(s))
+                && (a.share_hunter + a.share_gatherer - 1.0).abs() <= SHARE_SUM_TOLERANCE;
+            if !shares_ok {
                 return self.refuse(ProtocolError::BadShare {
                     what: "agreement",
                     value: a.share_hunter,
                 });
+            }
+            if a.task != r.task || a.hunter != r.hunter || !r.participants.contains(&a.gatherer) {
+                return self.refuse(ProtocolError::BadAgreement { task: a.task });
             }
         }
         match r.kind {
@@ -519,6 +526,10 @@ impl World {
             Role::Gatherer => self.params.speed_gatherer,
             Role::Generalist => self.params.speed_generalist,
         } as usize;
+        if self.bodies[i].stepped == Some(self.tick) {
+            return self.refuse(ProtocolError::Duplicate { from: id });
+        }
+        self.bodies[i].stepped = Some(self.tick);
         let holding = id.role == Role::Hunter && self.bodies[i].holding.is_some();
         self.try_gather(i);
         let mut refused = None;
@@ -529,9 +540,10 @@ impl World {
                 None
             };
             let Some(cost) = cost else {
-                refused = Some(ProtocolError::UnknownAgent {
-                    what: "illegal step",
+                refused = Some(ProtocolError::IllegalStep {
                     agent: id,
+                    from: self.bodies[i].tile,
+                    to: t,
                 });
                 break;
             };
