@@ -13,14 +13,6 @@ pub enum TransportKind {
     Inproc,
 }
 
-impl TransportKind {
-    fn name(self) -> &'static str {
-        match self {
-            TransportKind::Inproc => "inproc",
-        }
-    }
-}
-
 /// Where the mission comes from: a config file and overrides.
 #[derive(Args, Debug)]
 pub struct ConfigArgs {
@@ -63,6 +55,10 @@ pub struct RunArgs {
     /// Write one CSV row per agent to this file.
     #[arg(long, value_name = "PATH")]
     pub csv: Option<PathBuf>,
+    /// Write the world's digest after every tick to this file (`tick digest`, one per line), to
+    /// compare two runs or two transports tick by tick.
+    #[arg(long, value_name = "PATH")]
+    pub digests: Option<PathBuf>,
     /// Print nothing but errors.
     #[arg(long, short)]
     pub quiet: bool,
@@ -79,13 +75,21 @@ pub struct ValidateArgs {
 
 pub fn run(args: RunArgs) -> Result<(), Failure> {
     let params = args.config.load()?;
+    let mut digests = String::new();
+    let record = args.digests.is_some();
     let report = match args.transport {
-        TransportKind::Inproc => {
-            hgmp_engine::run_inproc(&params).map_err(|e| Failure::Input(e.to_string()))?
-        }
+        TransportKind::Inproc => hgmp_engine::run_inproc_observed(&params, |w| {
+            if record {
+                digests.push_str(&hgmp_engine::digest_line(w));
+            }
+        })
+        .map_err(|e| Failure::Input(e.to_string()))?,
     };
+    if let Some(path) = &args.digests {
+        std::fs::write(path, &digests).with_context(|| format!("writing {}", path.display()))?;
+    }
     if let Some(path) = &args.json {
-        let text = hgmp_engine::output::to_json(&params, &report, args.transport.name());
+        let text = hgmp_engine::output::to_json(&params, &report);
         std::fs::write(path, text).with_context(|| format!("writing {}", path.display()))?;
     }
     if let Some(path) = &args.csv {
@@ -105,9 +109,9 @@ pub fn validate(args: ValidateArgs) -> Result<(), Failure> {
         .map_err(|e| Failure::Input(format!("{}: {e}", args.config.display())))?;
     let free = world.grid().free_tiles().len();
     println!(
-        "{}: ok: {:?} scheme, {}x{} grid ({} free tiles), {} agents, {} tasks, {} ticks, seed {}",
+        "{}: ok: {} scheme, {}x{} grid ({} free tiles), {} agents, {} tasks, {} ticks, seed {}",
         args.config.display(),
-        params.scheme,
+        params.scheme.name(),
         params.grid_width,
         params.grid_height,
         free,

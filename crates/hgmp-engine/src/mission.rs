@@ -54,7 +54,20 @@ pub fn run(
 
 /// A whole mission in this process: a pure function of the parameters (seed included).
 pub fn run_inproc(params: &Params) -> Result<Report, EngineError> {
+    run_inproc_observed(params, |_| {})
+}
+
+/// As [`run_inproc`], with `on_tick` called after every tick.
+pub fn run_inproc_observed(
+    params: &Params,
+    on_tick: impl FnMut(&World),
+) -> Result<Report, EngineError> {
     let mut world = World::new(params)?;
     let mut transport = InProc::new(&world);
-    run(&mut world, &mut transport, |_| {})
+    run(&mut world, &mut transport, on_tick)
+}
+
+/// One line per tick, `tick digest` (hex), as `--digests` writes it.
+pub fn digest_line(world: &World) -> String {
+    format!("{} {:016x}\n", world.tick() - 1, world.digest())
 }

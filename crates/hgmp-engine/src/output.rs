@@ -13,18 +13,17 @@ pub const REPORT_VERSION: u32 = 1;
 pub struct JsonReport<'a> {
     pub report_version: u32,
     pub hgmp_version: &'static str,
-    pub transport: &'a str,
     pub config: &'a Params,
     pub mission: &'a MissionReport,
     pub agents: &'a [AgentReport],
 }
 
-/// The JSON text of a report. Non-finite numbers (an infinite eta) are written as `null`.
-pub fn to_json(params: &Params, report: &Report, transport: &str) -> String {
+/// The JSON text of a report. Non-finite numbers (an infinite eta) are written as `null`. It
+/// does not say which transport ran the mission: every transport must give the same bytes.
+pub fn to_json(params: &Params, report: &Report) -> String {
     let j = JsonReport {
         report_version: REPORT_VERSION,
         hgmp_version: env!("CARGO_PKG_VERSION"),
-        transport,
         config: params,
         mission: &report.mission,
         agents: &report.agents,

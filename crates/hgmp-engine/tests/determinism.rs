@@ -8,7 +8,7 @@ use hgmp_model::params::{Obstacles, Params, PlanOrdering, Scheme};
 use hgmp_model::world::World;
 
 fn json(p: &Params) -> String {
-    to_json(p, &hgmp_engine::run_inproc(p).unwrap(), "inproc")
+    to_json(p, &hgmp_engine::run_inproc(p).unwrap())
 }
 
 fn digests(p: &Params) -> Vec<u64> {

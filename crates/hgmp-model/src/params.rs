@@ -13,6 +13,16 @@ pub enum Scheme {
     SingleType,
 }
 
+impl Scheme {
+    /// The config spelling.
+    pub fn name(self) -> &'static str {
+        match self {
+            Scheme::HunterGatherer => "hunter-gatherer",
+            Scheme::SingleType => "single-type",
+        }
+    }
+}
+
 /// Moves allowed on the grid.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
 pub enum Connectivity {

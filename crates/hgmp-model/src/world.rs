@@ -184,10 +184,7 @@ impl World {
             blacklist: vec![BTreeSet::new(); params.hunters as usize],
             board: Vec::new(),
             mission: MissionReport {
-                scheme: match params.scheme {
-                    Scheme::HunterGatherer => "hunter-gatherer".into(),
-                    Scheme::SingleType => "single-type".into(),
-                },
+                scheme: params.scheme.name().into(),
                 seed: params.seed,
                 ..MissionReport::default()
             },
