@@ -1,0 +1,110 @@
+//! Agents -> world: join, phase results (announcements, drops, negotiation reports, steps) and
+//! "done" barriers. Fan in: every agent publishes, the world subscribes. One flat message type,
+//! the header's kind saying which fields mean something.
+
+use crate::header::Header;
+use crate::{MAX_GATHERERS, MAX_STEPS};
+use iceoryx2::prelude::*;
+
+/// Header kinds of this module.
+pub mod kind {
+    /// An agent process is up: `pid`, `role`, `index`.
+    pub const JOIN: u16 = 10;
+    /// Done with the phase in `phase`, nothing to report.
+    pub const DONE: u16 = 11;
+    /// Phase 2: `share_*`, and an announcement and/or a drop when flagged.
+    pub const ANNOUNCE: u16 = 12;
+    /// Phase 4: a hunter's negotiation report.
+    pub const REPORT: u16 = 13;
+    /// Phase 5: the step (`steps_len` tiles).
+    pub const STEP: u16 = 14;
+    /// The agent gives up (bad input from the world, an internal error) and exits.
+    pub const LEAVE: u16 = 15;
+}
+
+/// Role numbers on the wire.
+pub mod role {
+    pub const HUNTER: u32 = 1;
+    pub const GATHERER: u32 = 2;
+    pub const GENERALIST: u32 = 3;
+}
+
+/// Everything an agent tells the world.
+#[derive(Clone, Copy, Debug, PartialEq, ZeroCopySend)]
+#[repr(C)]
+#[type_name("hgmp::ToWorld")]
+pub struct ToWorld {
+    pub header: Header,
+    /// JOIN: the process id. DONE: the phase.
+    pub pid_or_phase: u32,
+    pub role: u32,
+    pub index: u32,
+    // ANNOUNCE
+    pub share_tile: u32,
+    pub share_target: u32,
+    pub has_announcement: u32,
+    pub ann_task: u32,
+    pub ann_tile: u32,
+    pub ann_first_posted: u32,
+    pub has_drop: u32,
+    pub drop_task: u32,
+    pub drop_reason: u32,
+    pub ann_cost: f64,
+    // REPORT
+    pub rep_task: u32,
+    pub rep_kind: u32,
+    pub rep_offers_sent: u32,
+    pub rep_offers_rejected: u32,
+    pub has_agreement: u32,
+    pub agr_gatherer: u32,
+    pub agr_kind: u32,
+    pub _reserved: u32,
+    pub agr_share_hunter: f64,
+    pub agr_share_gatherer: f64,
+    /// Bit g set: gatherer g took part.
+    pub participants: [u64; MAX_GATHERERS / 64],
+    // STEP
+    pub steps_len: u32,
+    pub steps: [u32; MAX_STEPS],
+}
+
+impl ToWorld {
+    /// An empty message with this header; fill in the fields of its kind.
+    pub fn new(header: Header) -> Self {
+        ToWorld {
+            header,
+            pid_or_phase: 0,
+            role: 0,
+            index: 0,
+            share_tile: 0,
+            share_target: crate::NONE,
+            has_announcement: 0,
+            ann_task: 0,
+            ann_tile: 0,
+            ann_first_posted: 0,
+            has_drop: 0,
+            drop_task: 0,
+            drop_reason: 0,
+            ann_cost: 0.0,
+            rep_task: 0,
+            rep_kind: 0,
+            rep_offers_sent: 0,
+            rep_offers_rejected: 0,
+            has_agreement: 0,
+            agr_gatherer: 0,
+            agr_kind: 0,
+            _reserved: 0,
+            agr_share_hunter: 0.0,
+            agr_share_gatherer: 0.0,
+            participants: [0; MAX_GATHERERS / 64],
+            steps_len: 0,
+            steps: [0; MAX_STEPS],
+        }
+    }
+}
+
+impl Default for ToWorld {
+    fn default() -> Self {
+        ToWorld::new(Header::default())
+    }
+}

@@ -1,0 +1,44 @@
+//! The header every message starts with.
+
+use iceoryx2::prelude::*;
+
+/// Bumped whenever a wire type changes layout or meaning.
+pub const PROTOCOL_VERSION: u16 = 1;
+
+/// Who sent a message and when: receivers drop anything whose mission, version or tick is not
+/// the one they expect, and check the sender against the port it came from.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, ZeroCopySend)]
+#[repr(C)]
+#[type_name("hgmp::Header")]
+pub struct Header {
+    /// [`mission_id`] of the mission's name.
+    pub mission: u64,
+    pub tick: u32,
+    /// The sender's slot: agents in sender order (hunters, then gatherers; or generalists),
+    /// `u32::MAX` for the world.
+    pub sender: u32,
+    pub version: u16,
+    /// Which message this is (each module numbers its own kinds).
+    pub kind: u16,
+    pub _reserved: u32,
+}
+
+/// The world's sender slot.
+pub const WORLD: u32 = u32::MAX;
+
+impl Header {
+    pub fn new(mission: u64, tick: u32, sender: u32, kind: u16) -> Self {
+        Header { mission, tick, sender, version: PROTOCOL_VERSION, kind, _reserved: 0 }
+    }
+}
+
+/// A stable 64-bit id of a mission name (FNV-1a), so that a message from another mission that
+/// somehow reaches a port is recognised and dropped.
+pub fn mission_id(name: &str) -> u64 {
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    for b in name.bytes() {
+        h ^= b as u64;
+        h = h.wrapping_mul(0x0100_0000_01b3);
+    }
+    h
+}

@@ -1,0 +1,97 @@
+//! World -> agents: the phase signal, the observations of phase 1, the board and map shares of
+//! phase 3. All fan out: one publisher (the world), every agent subscribes.
+
+use crate::header::Header;
+use iceoryx2::prelude::*;
+
+/// Header kinds of this module.
+pub mod kind {
+    pub const PHASE: u16 = 1;
+    pub const OBSERVATION: u16 = 2;
+    pub const BOARD: u16 = 3;
+}
+
+/// Phase numbers of [`Phase::phase`]: the five of SPEC section 7, then the end of the mission.
+pub mod phase {
+    pub const OBSERVE: u32 = 1;
+    pub const ANNOUNCE: u32 = 2;
+    pub const READY: u32 = 3;
+    pub const NEGOTIATE: u32 = 4;
+    pub const MOVE: u32 = 5;
+    /// The mission is over: agents exit.
+    pub const FINISH: u32 = 6;
+    /// The world gives up (an error): agents exit with a message.
+    pub const ABORT: u32 = 7;
+    /// Every agent has joined: the first tick follows.
+    pub const START: u32 = 8;
+
+    pub fn name(p: u32) -> &'static str {
+        match p {
+            OBSERVE => "observe",
+            ANNOUNCE => "announce",
+            READY => "ready",
+            NEGOTIATE => "negotiate",
+            MOVE => "move",
+            FINISH => "finish",
+            ABORT => "abort",
+            START => "start",
+            _ => "unknown",
+        }
+    }
+}
+
+/// "Phase `phase` of tick `header.tick` begins."
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, ZeroCopySend)]
+#[repr(C)]
+#[type_name("hgmp::Phase")]
+pub struct Phase {
+    pub header: Header,
+    pub phase: u32,
+    /// Number of items in the data sample of this phase (observations, board items), so that
+    /// an agent knows the one it reads is complete.
+    pub items: u32,
+}
+
+/// One agent's observation (SPEC phase 1); the world sends all of them in one slice sample.
+#[derive(Clone, Copy, Debug, Default, PartialEq, ZeroCopySend)]
+#[repr(C)]
+#[type_name("hgmp::Observation")]
+pub struct ObservationWire {
+    pub header: Header,
+    /// The slot of the agent this observation is for.
+    pub agent: u32,
+    pub tile: u32,
+    pub odometer: f64,
+    pub since_gather: f64,
+    /// `NONE` when nothing is offered.
+    pub offered_task: u32,
+    pub offered_tile: u32,
+    pub gathered_len: u32,
+    pub gathered: [u32; crate::MAX_GATHERED],
+}
+
+/// What a board item is.
+pub mod item {
+    /// A hunter's announcement.
+    pub const ANNOUNCEMENT: u32 = 1;
+    /// An agent's map share.
+    pub const SHARE: u32 = 2;
+}
+
+/// One entry of phase 3's data: an announcement (as the world accepted it) or a map share.
+#[derive(Clone, Copy, Debug, Default, PartialEq, ZeroCopySend)]
+#[repr(C)]
+#[type_name("hgmp::BoardItem")]
+pub struct BoardItem {
+    pub header: Header,
+    pub item: u32,
+    /// Announcement: the hunter's index. Share: the sender's slot.
+    pub agent: u32,
+    pub task: u32,
+    pub tile: u32,
+    /// Announcement: the tick of the first posting. Share: the target tile or `NONE`.
+    pub extra: u32,
+    pub _reserved: u32,
+    /// Announcement: the hunter's cost c^h.
+    pub cost: f64,
+}
