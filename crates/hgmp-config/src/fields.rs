@@ -84,6 +84,24 @@ impl Fields<'_> {
         Err(self.out_of_range(key, shown, format!("{lo}..={hi}{note}")))
     }
 
+    /// A 64-bit integer in `range` (the `[runtime]` keys), or the default.
+    pub fn uint64(
+        &self,
+        key: &str,
+        value: Option<i64>,
+        default: u64,
+        range: RangeInclusive<u64>,
+    ) -> Result<u64, ConfigError> {
+        let (v, shown) = match value {
+            Some(v) => (u64::try_from(v).ok(), v.to_string()),
+            None => (Some(default), format!("{default} ({DEFAULT})")),
+        };
+        match v {
+            Some(u) if range.contains(&u) => Ok(u),
+            _ => Err(self.out_of_range(key, shown, format!("{}..={}", range.start(), range.end()))),
+        }
+    }
+
     /// A non-negative integer (`mission.seed`): TOML integers end at `i64::MAX`.
     pub fn seed(&self, key: &str, value: Option<i64>, default: u64) -> Result<u64, ConfigError> {
         match value {

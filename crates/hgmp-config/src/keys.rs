@@ -322,6 +322,35 @@ static KEYS: &[KeyDoc] = &[
         r#""random", "generous_first""#,
         "order of a hunter's three offers: shuffled (the paper), or most generous first",
     ),
+    key(
+        "runtime.phase_deadline_ms",
+        Integer,
+        "5000",
+        "1..=3600000",
+        "how long the world waits for every live agent to finish a phase before it carries on \
+         without the missing ones (and says who missed what)",
+    ),
+    key(
+        "runtime.join_timeout_ms",
+        Integer,
+        "20000",
+        "1..=3600000",
+        "how long the world waits for all agents to join before it names the missing ones and exits",
+    ),
+    key(
+        "runtime.world_timeout_ms",
+        Integer,
+        "10000",
+        "1..=3600000",
+        "how long an agent waits without hearing from its world before it exits with a message",
+    ),
+    key(
+        "runtime.spin_us",
+        Integer,
+        "0",
+        "0..=1000000",
+        "microseconds a process busy-polls for a message before it blocks (0: always block)",
+    ),
 ];
 
 /// Every configuration key with its documentation.
@@ -413,7 +442,8 @@ mod tests {
                 "cost",
                 "map",
                 "auction",
-                "bargain"
+                "bargain",
+                "runtime"
             ]
         );
     }

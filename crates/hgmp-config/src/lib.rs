@@ -1,7 +1,9 @@
 //! Mission configuration: a TOML file plus `KEY=VALUE` overrides, turned into the validated
 //! `hgmp_model::params::Params`, with an error that names the file, key, value and what is allowed.
-//! It does not run anything and holds no defaults of its own: missing keys take the paper's values
-//! (`Params::paper()`); `keys()` documents every key for `config/README.md` and `--keys`.
+//! It does not run anything. Missing model keys take the paper's values (`Params::paper()`); the
+//! `[runtime]` section (timeouts of the multi-process runtime, `Runtime`) is not part of `Params`,
+//! cannot change a mission's results, and defaults to `Runtime::default()`. `keys()` documents
+//! every key for `config/README.md` and `--keys`.
 #![forbid(unsafe_code)]
 
 mod error;
@@ -26,10 +28,63 @@ pub use keys::{KeyDoc, Kind, keys};
 use error::Origins;
 use raw::RawConfig;
 
-/// Read the config file at `path`, apply `overrides`, validate.
+/// The settings of the multi-process runtime (`[runtime]`): how long processes wait for each
+/// other. They are not part of `Params` and do not change a mission's results, only whether and
+/// when a run gives up on a process that is too slow or gone.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Runtime {
+    /// `runtime.phase_deadline_ms`: how long the world waits for every live agent to finish a
+    /// phase before it carries on without the missing ones (and says who missed what).
+    pub phase_deadline_ms: u64,
+    /// `runtime.join_timeout_ms`: how long the world waits for all agents to join before it
+    /// names the missing ones and exits.
+    pub join_timeout_ms: u64,
+    /// `runtime.world_timeout_ms`: how long an agent waits without hearing from its world
+    /// before it exits with a message.
+    pub world_timeout_ms: u64,
+    /// `runtime.spin_us`: microseconds a process busy-polls for a message before it blocks
+    /// (0: always block).
+    pub spin_us: u64,
+}
+
+impl Default for Runtime {
+    /// The documented defaults of `keys()`.
+    fn default() -> Self {
+        Runtime {
+            phase_deadline_ms: 5000,
+            join_timeout_ms: 20_000,
+            world_timeout_ms: 10_000,
+            spin_us: 0,
+        }
+    }
+}
+
+/// A whole configuration: the model's parameters and the runtime's settings.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Mission {
+    /// What the model runs; the only part that determines a mission's results.
+    pub params: Params,
+    /// How the multi-process runtime waits; never changes the results.
+    pub runtime: Runtime,
+}
+
+/// Read the config file at `path`, apply `overrides`, validate; the model's part only.
 ///
 /// A relative `grid.map` is resolved against the directory of `path`.
 pub fn load(path: &Path, overrides: &[String]) -> Result<Params, ConfigError> {
+    load_mission(path, overrides).map(|m| m.params)
+}
+
+/// Parse config `text` (no file name in messages), apply `overrides`, validate; the model's part
+/// only.
+///
+/// A relative `grid.map` is resolved against `base_dir`.
+pub fn parse(text: &str, base_dir: &Path, overrides: &[String]) -> Result<Params, ConfigError> {
+    parse_mission(text, base_dir, overrides).map(|m| m.params)
+}
+
+/// As `load`, with the `[runtime]` settings too.
+pub fn load_mission(path: &Path, overrides: &[String]) -> Result<Mission, ConfigError> {
     let text = fs::read_to_string(path).map_err(|error| ConfigError::Read {
         path: path.to_path_buf(),
         error,
@@ -38,10 +93,12 @@ pub fn load(path: &Path, overrides: &[String]) -> Result<Params, ConfigError> {
     run(&text, Origin::File(path.to_path_buf()), base_dir, overrides)
 }
 
-/// Parse config `text` (no file name in messages), apply `overrides`, validate.
-///
-/// A relative `grid.map` is resolved against `base_dir`.
-pub fn parse(text: &str, base_dir: &Path, overrides: &[String]) -> Result<Params, ConfigError> {
+/// As `parse`, with the `[runtime]` settings too.
+pub fn parse_mission(
+    text: &str,
+    base_dir: &Path,
+    overrides: &[String],
+) -> Result<Mission, ConfigError> {
     run(text, Origin::Text, base_dir, overrides)
 }
 
@@ -50,7 +107,7 @@ fn run(
     file: Origin,
     base_dir: &Path,
     overrides: &[String],
-) -> Result<Params, ConfigError> {
+) -> Result<Mission, ConfigError> {
     let mut table: Table = toml::from_str(text).map_err(|e| ConfigError::Syntax {
         origin: file.clone(),
         message: e.to_string().trim_end().to_owned(),

@@ -32,6 +32,8 @@ pub(crate) struct RawConfig {
     pub auction: RawAuction,
     #[serde(default)]
     pub bargain: RawBargain,
+    #[serde(default)]
+    pub runtime: RawRuntime,
 }
 
 #[derive(Debug, Default, Deserialize)]
@@ -130,4 +132,13 @@ pub(crate) struct RawAuction {
 #[serde(deny_unknown_fields)]
 pub(crate) struct RawBargain {
     pub order: Option<String>,
+}
+
+#[derive(Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct RawRuntime {
+    pub phase_deadline_ms: Option<i64>,
+    pub join_timeout_ms: Option<i64>,
+    pub world_timeout_ms: Option<i64>,
+    pub spin_us: Option<i64>,
 }

@@ -1,6 +1,7 @@
 //! The second stage: raw fields to the validated `Params`, with the paper's defaults
-//! (`Params::paper()`) for keys left out. Every range and every rule between keys is checked
-//! here; after this the model trusts the values.
+//! (`Params::paper()`) for keys left out, and to the runtime's settings (`Runtime::default()` for
+//! keys left out). Every range and every rule between keys is checked here; after this the model
+//! and the runtime trust the values.
 
 use std::path::Path;
 
@@ -12,7 +13,8 @@ use hgmp_model::params::{
 use crate::error::{ConfigError, Origins};
 use crate::fields::Fields;
 use crate::grid::{self, GridSpec};
-use crate::raw::{RawAgents, RawConfig, RawGatherer, RawHunter};
+use crate::raw::{RawAgents, RawConfig, RawGatherer, RawHunter, RawRuntime};
+use crate::{Mission, Runtime};
 
 pub(crate) const SCHEMES: &[(&str, Scheme)] = &[
     ("hunter-gatherer", Scheme::HunterGatherer),
@@ -53,16 +55,49 @@ pub(crate) fn validate(
     raw: RawConfig,
     origins: &Origins,
     base_dir: &Path,
-) -> Result<Params, ConfigError> {
+) -> Result<Mission, ConfigError> {
     let f = Fields { origins };
+    let params = params(&raw, &f, base_dir)?;
+    let runtime = runtime(&raw.runtime, &f)?;
+    Ok(Mission { params, runtime })
+}
+
+/// The `[runtime]` section: bounds on how long processes wait for each other.
+fn runtime(raw: &RawRuntime, f: &Fields<'_>) -> Result<Runtime, ConfigError> {
+    const MAX_MS: u64 = 3_600_000;
+    let d = Runtime::default();
+    Ok(Runtime {
+        phase_deadline_ms: f.uint64(
+            "runtime.phase_deadline_ms",
+            raw.phase_deadline_ms,
+            d.phase_deadline_ms,
+            1..=MAX_MS,
+        )?,
+        join_timeout_ms: f.uint64(
+            "runtime.join_timeout_ms",
+            raw.join_timeout_ms,
+            d.join_timeout_ms,
+            1..=MAX_MS,
+        )?,
+        world_timeout_ms: f.uint64(
+            "runtime.world_timeout_ms",
+            raw.world_timeout_ms,
+            d.world_timeout_ms,
+            1..=MAX_MS,
+        )?,
+        spin_us: f.uint64("runtime.spin_us", raw.spin_us, d.spin_us, 0..=1_000_000)?,
+    })
+}
+
+fn params(raw: &RawConfig, f: &Fields<'_>, base_dir: &Path) -> Result<Params, ConfigError> {
     let d = Params::paper();
 
     let scheme = f.choice("scheme", raw.scheme.as_deref(), d.scheme, SCHEMES)?;
-    let grid = grid::resolve(&raw.grid, &f, base_dir)?;
-    let team = team(&raw.agents, scheme, &f, &d)?;
-    let tasks = tasks(raw.tasks.count, &grid, &f, d.tasks)?;
-    let hunter = hunter(&raw.hunter, &f, &d)?;
-    let gatherer = gatherer(&raw.gatherer, &f, &d)?;
+    let grid = grid::resolve(&raw.grid, f, base_dir)?;
+    let team = team(&raw.agents, scheme, f, &d)?;
+    let tasks = tasks(raw.tasks.count, &grid, f, d.tasks)?;
+    let hunter = hunter(&raw.hunter, f, &d)?;
+    let gatherer = gatherer(&raw.gatherer, f, &d)?;
 
     let rho_hunter = f.number(
         "cost.rho_hunter",

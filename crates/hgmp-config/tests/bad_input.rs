@@ -397,6 +397,76 @@ const CONFIGS: &[Case] = &[
         &[],
         &["unknown key `grid.\"\"`"],
     ),
+    (
+        "misspelt runtime key",
+        "[runtime]\nphase_deadlin_ms = 250\n",
+        &[],
+        &["unknown key `runtime.phase_deadlin_ms` (did you mean `runtime.phase_deadline_ms`?)"],
+    ),
+    (
+        "misspelt runtime section",
+        "[runtim]\nspin_us = 5\n",
+        &[],
+        &["unknown key `runtim` (did you mean `runtime`?)"],
+    ),
+    (
+        "runtime key outside its section",
+        "join_timeout_ms = 100\n",
+        &[],
+        &["unknown key `join_timeout_ms` (did you mean `runtime.join_timeout_ms`?)"],
+    ),
+    (
+        "unknown runtime key",
+        "[runtime]\nretries = 3\n",
+        &[],
+        &["unknown key `runtime.retries`"],
+    ),
+    (
+        "float for a timeout",
+        "[runtime]\nworld_timeout_ms = 1.5\n",
+        &[],
+        &[
+            "`runtime.world_timeout_ms` = 1.5 has the wrong type (expected an integer, found a float)",
+        ],
+    ),
+    (
+        "string for a timeout",
+        "[runtime]\njoin_timeout_ms = \"20s\"\n",
+        &[],
+        &[
+            r#"`runtime.join_timeout_ms` = "20s" has the wrong type (expected an integer, found a string)"#,
+        ],
+    ),
+    (
+        "phase deadline 0",
+        "[runtime]\nphase_deadline_ms = 0\n",
+        &[],
+        &["`runtime.phase_deadline_ms` = 0 is out of range (allowed: 1..=3600000)"],
+    ),
+    (
+        "join timeout above an hour",
+        "[runtime]\njoin_timeout_ms = 3600001\n",
+        &[],
+        &["`runtime.join_timeout_ms` = 3600001 is out of range (allowed: 1..=3600000)"],
+    ),
+    (
+        "negative world timeout",
+        "[runtime]\nworld_timeout_ms = -1\n",
+        &[],
+        &["`runtime.world_timeout_ms` = -1 is out of range (allowed: 1..=3600000)"],
+    ),
+    (
+        "spin above a second",
+        "[runtime]\nspin_us = 1000001\n",
+        &[],
+        &["`runtime.spin_us` = 1000001 is out of range (allowed: 0..=1000000)"],
+    ),
+    (
+        "huge spin",
+        "[runtime]\nspin_us = 9223372036854775807\n",
+        &[],
+        &["`runtime.spin_us` = 9223372036854775807 is out of range"],
+    ),
 ];
 
 const OVERRIDES: &[Case] = &[
@@ -479,6 +549,38 @@ const OVERRIDES: &[Case] = &[
         &["override `gatherer.queue=99`"],
     ),
     (
+        "override of a misspelt runtime key",
+        "",
+        &["runtime.spin=5"],
+        &[
+            "override `runtime.spin=5`: unknown key `runtime.spin` (did you mean `runtime.spin_us`?)",
+        ],
+    ),
+    (
+        "override of the runtime section",
+        "",
+        &["runtime=5"],
+        &[
+            "override `runtime=5`: unknown key `runtime` (did you mean `runtime.phase_deadline_ms`?)",
+        ],
+    ),
+    (
+        "override of a timeout out of range",
+        "[runtime]\nphase_deadline_ms = 250\n",
+        &["runtime.phase_deadline_ms=0"],
+        &[
+            "override `runtime.phase_deadline_ms=0`: `runtime.phase_deadline_ms` = 0 is out of range (allowed: 1..=3600000)",
+        ],
+    ),
+    (
+        "override of a timeout with a unit",
+        "",
+        &["runtime.world_timeout_ms=10s"],
+        &[
+            r#"override `runtime.world_timeout_ms=10s`: `runtime.world_timeout_ms` = "10s" has the wrong type (expected an integer, found a string)"#,
+        ],
+    ),
+    (
         "override that breaks a rule with the file",
         "[gatherer]\nqueue = 10\n",
         &["gatherer.ordering=optimal", "gatherer.queue=20"],
@@ -511,6 +613,12 @@ fn broken_overrides() {
     }
     // An error from the file's own value does not name an override.
     let e = error_of("[gatherer]\nqueue = 20\n", &dir, &["hunter.alpha=0.4"]);
+    assert!(!e.to_string().contains("override"), "{e}");
+    let e = error_of(
+        "[runtime]\nspin_us = -5\n",
+        &dir,
+        &["runtime.join_timeout_ms=9"],
+    );
     assert!(!e.to_string().contains("override"), "{e}");
 }
 

@@ -5,7 +5,7 @@ use std::collections::BTreeSet;
 use std::fs;
 use std::path::{Path, PathBuf};
 
-use hgmp_config::{keys, load, parse};
+use hgmp_config::{Mission, Runtime, keys, load, load_mission, parse, parse_mission};
 use hgmp_model::map::parse_movingai;
 use hgmp_model::params::{AuctionPrice, Obstacles, OfferOrder, Params, PlanOrdering, Scheme};
 
@@ -85,6 +85,14 @@ fn readme_documents_every_key_and_only_those() {
 #[test]
 fn paper_toml_is_the_paper() {
     assert_eq!(load_config("paper.toml"), Params::paper());
+    let mission = load_mission(&config_dir().join("paper.toml"), &[]).expect("paper.toml");
+    assert_eq!(
+        mission,
+        Mission {
+            params: Params::paper(),
+            runtime: Runtime::default()
+        }
+    );
 }
 
 #[test]
@@ -251,6 +259,15 @@ fn defaults_in_keys_are_the_papers() {
         parse("", Path::new("."), &[]).expect("empty config"),
         Params::paper()
     );
+    // The runtime's documented defaults are `Runtime::default()`.
+    let mission = parse_mission("", Path::new("."), &overrides).expect("defaults");
+    assert_eq!(mission.runtime, Runtime::default());
+    assert_eq!(
+        parse_mission("", Path::new("."), &[])
+            .expect("empty config")
+            .runtime,
+        Runtime::default()
+    );
 }
 
 #[test]
@@ -294,13 +311,32 @@ fn every_key_has_an_effect() {
         ("map.forget_after", "1"),
         ("auction.price", "\"first\""),
         ("bargain.order", "\"generous_first\""),
+        ("runtime.phase_deadline_ms", "250"),
+        ("runtime.join_timeout_ms", "1"),
+        ("runtime.world_timeout_ms", "3600000"),
+        ("runtime.spin_us", "50"),
     ];
     let listed: BTreeSet<&str> = alternatives.iter().map(|(k, _)| *k).collect();
     let known: BTreeSet<&str> = keys().iter().map(|k| k.name).collect();
     assert_eq!(listed, known, "the alternatives must cover every key");
     for (key, value) in alternatives {
-        let p = parse("", &config_dir(), &[format!("{key}={value}")])
+        let m = parse_mission("", &config_dir(), &[format!("{key}={value}")])
             .unwrap_or_else(|e| panic!("{key}: {e}"));
-        assert_ne!(p, Params::paper(), "{key} = {value} has no effect");
+        if key.starts_with("runtime.") {
+            // The runtime's keys change how processes wait, never the model's parameters.
+            assert_eq!(
+                m.params,
+                Params::paper(),
+                "{key} = {value} changes the model"
+            );
+            assert_ne!(
+                m.runtime,
+                Runtime::default(),
+                "{key} = {value} has no effect"
+            );
+        } else {
+            assert_ne!(m.params, Params::paper(), "{key} = {value} has no effect");
+            assert_eq!(m.runtime, Runtime::default(), "{key} = {value}");
+        }
     }
 }

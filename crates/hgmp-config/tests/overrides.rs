@@ -2,7 +2,7 @@
 
 use std::path::{Path, PathBuf};
 
-use hgmp_config::{load, parse};
+use hgmp_config::{Runtime, load, parse, parse_mission};
 use hgmp_model::params::{AuctionPrice, Connectivity, Obstacles, Params, PlanOrdering, Scheme};
 
 fn config_dir() -> PathBuf {
@@ -172,4 +172,64 @@ fn an_absolute_map_path_is_used_as_it_is() {
     )
     .expect("absolute");
     assert_eq!((p.grid_width, p.grid_height), (100, 100));
+}
+
+#[test]
+fn runtime_defaults_and_overrides_come_through_parse_mission() {
+    let d = Runtime::default();
+    assert_eq!(
+        d,
+        Runtime {
+            phase_deadline_ms: 5000,
+            join_timeout_ms: 20_000,
+            world_timeout_ms: 10_000,
+            spin_us: 0,
+        }
+    );
+    let m = parse_mission("", &config_dir(), &[]).expect("empty");
+    assert_eq!((m.params, m.runtime), (Params::paper(), d));
+
+    let m = parse_mission(
+        "[runtime]\njoin_timeout_ms = 3000\nphase_deadline_ms = 1000\n",
+        &config_dir(),
+        &["runtime.phase_deadline_ms=250".to_owned()],
+    )
+    .expect("override");
+    assert_eq!(
+        m.runtime,
+        Runtime {
+            phase_deadline_ms: 250,
+            join_timeout_ms: 3000,
+            ..d
+        }
+    );
+    // The runtime is not part of the model: `parse` gives the same parameters either way.
+    assert_eq!(m.params, Params::paper());
+    let both = ["runtime.spin_us=1000000", "gatherer.queue=7"].map(String::from);
+    assert_eq!(
+        parse("", &config_dir(), &both).expect("params"),
+        parse_mission("", &config_dir(), &both)
+            .expect("mission")
+            .params
+    );
+    let m = parse_mission("", &config_dir(), &both).expect("mission");
+    assert_eq!((m.runtime.spin_us, m.params.gatherer_queue), (1_000_000, 7));
+    // The ends of the ranges are allowed.
+    let ends = [
+        "runtime.phase_deadline_ms=1",
+        "runtime.join_timeout_ms=3600000",
+        "runtime.world_timeout_ms=3_600_000",
+        "runtime.spin_us=0",
+    ]
+    .map(String::from);
+    let m = parse_mission("", &config_dir(), &ends).expect("ends");
+    assert_eq!(
+        m.runtime,
+        Runtime {
+            phase_deadline_ms: 1,
+            join_timeout_ms: 3_600_000,
+            world_timeout_ms: 3_600_000,
+            spin_us: 0,
+        }
+    );
 }
