@@ -1,10 +1,13 @@
 //! The `hgmp` command line: a thin layer over the libraries. Bad input (config, override, map)
 //! exits with code 2 and a message naming what is wrong; other failures exit with 1.
 
+mod logging;
+mod procs;
 mod run;
 mod summary;
 
 use clap::{Parser, Subcommand};
+use hgmp_model::messages::Role;
 use std::process::ExitCode;
 
 /// HGMP: the hunter-and-gatherer multi-robot task allocation scheme (Dadvar et al., 2020).
@@ -21,6 +24,14 @@ enum Command {
     Run(run::RunArgs),
     /// Check a config file (and overrides) and print the mission it describes.
     Validate(run::ValidateArgs),
+    /// The world server of a multi-process mission: creates its services, waits for its agents.
+    World(procs::WorldCmd),
+    /// A hunter process joining a mission.
+    Hunter(procs::AgentCmd),
+    /// A gatherer process joining a mission.
+    Gatherer(procs::AgentCmd),
+    /// A generalist process (single-type baseline) joining a mission.
+    Generalist(procs::AgentCmd),
 }
 
 /// An error of the user's input (exit code 2) or of the run (exit code 1).
@@ -40,6 +51,10 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Command::Run(args) => run::run(args),
         Command::Validate(args) => run::validate(args),
+        Command::World(args) => procs::world(args),
+        Command::Hunter(args) => procs::agent(Role::Hunter, args),
+        Command::Gatherer(args) => procs::agent(Role::Gatherer, args),
+        Command::Generalist(args) => procs::agent(Role::Generalist, args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

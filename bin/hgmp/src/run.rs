@@ -3,18 +3,21 @@
 use crate::{Failure, summary};
 use anyhow::Context;
 use clap::{Args, ValueEnum};
+use hgmp_model::metrics::Report;
 use hgmp_model::params::Params;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 /// How agents are run.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
 pub enum TransportKind {
+    /// A world-server process and one OS process per agent, over iceoryx2 shared memory.
+    Ipc,
     /// Every agent's state machine in this process (deterministic reference, fastest).
     Inproc,
 }
 
 /// Where the mission comes from: a config file and overrides.
-#[derive(Args, Debug)]
+#[derive(Args, Debug, Clone)]
 pub struct ConfigArgs {
     /// Mission config (TOML); keys are documented in config/README.md. Without it, the paper's
     /// defaults.
@@ -29,16 +32,25 @@ pub struct ConfigArgs {
 }
 
 impl ConfigArgs {
-    pub fn load(&self) -> Result<Params, Failure> {
+    /// The overrides, with `--seed` last.
+    pub fn all_overrides(&self) -> Vec<String> {
         let mut overrides = self.overrides.clone();
         if let Some(seed) = self.seed {
             overrides.push(format!("mission.seed={seed}"));
         }
+        overrides
+    }
+
+    pub fn load(&self) -> Result<Params, Failure> {
+        let overrides = self.all_overrides();
         let parsed = match &self.config {
             Some(path) => hgmp_config::load(path, &overrides),
-            None => hgmp_config::parse("", std::path::Path::new("."), &overrides),
+            None => hgmp_config::parse("", Path::new("."), &overrides),
         };
-        parsed.map_err(|e| Failure::Input(e.to_string()))
+        let params = parsed.map_err(|e| Failure::Input(e.to_string()))?;
+        // Building the world checks what only a built grid can tell (enough free tiles).
+        hgmp_model::world::World::new(&params).map_err(|e| Failure::Input(e.to_string()))?;
+        Ok(params)
     }
 }
 
@@ -46,9 +58,12 @@ impl ConfigArgs {
 pub struct RunArgs {
     #[command(flatten)]
     pub config: ConfigArgs,
-    /// How agents run.
-    #[arg(long, value_enum, default_value = "inproc")]
+    /// How agents run: `ipc` starts a world process and one process per agent.
+    #[arg(long, value_enum, default_value = "ipc")]
     pub transport: TransportKind,
+    /// The mission's name (ipc): every service lives under it. Default: a unique name.
+    #[arg(long)]
+    pub mission: Option<String>,
     /// Write the full report as JSON to this file.
     #[arg(long, value_name = "PATH")]
     pub json: Option<PathBuf>,
@@ -59,6 +74,9 @@ pub struct RunArgs {
     /// compare two runs or two transports tick by tick.
     #[arg(long, value_name = "PATH")]
     pub digests: Option<PathBuf>,
+    /// Write one log file per process to this directory (ipc).
+    #[arg(long, value_name = "DIR")]
+    pub log_dir: Option<PathBuf>,
     /// Print nothing but errors.
     #[arg(long, short)]
     pub quiet: bool,
@@ -75,29 +93,80 @@ pub struct ValidateArgs {
 
 pub fn run(args: RunArgs) -> Result<(), Failure> {
     let params = args.config.load()?;
-    let mut digests = String::new();
-    let record = args.digests.is_some();
-    let report = match args.transport {
-        TransportKind::Inproc => hgmp_engine::run_inproc_observed(&params, |w| {
-            if record {
-                digests.push_str(&hgmp_engine::digest_line(w));
-            }
-        })
-        .map_err(|e| Failure::Input(e.to_string()))?,
+    let (report, digests) = match args.transport {
+        TransportKind::Inproc => {
+            let mut digests = String::new();
+            let report = hgmp_engine::run_inproc_observed(&params, |w| {
+                digests.push_str(&hgmp_engine::digest_line(w))
+            })
+            .map_err(|e| Failure::Input(e.to_string()))?;
+            (report, digests)
+        }
+        TransportKind::Ipc => run_ipc(&args, &params)?,
     };
     if let Some(path) = &args.digests {
         std::fs::write(path, &digests).with_context(|| format!("writing {}", path.display()))?;
     }
-    if let Some(path) = &args.json {
-        let text = hgmp_engine::output::to_json(&params, &report);
-        std::fs::write(path, text).with_context(|| format!("writing {}", path.display()))?;
-    }
-    if let Some(path) = &args.csv {
-        let text = hgmp_engine::output::to_csv(&report).context("formatting the CSV")?;
-        std::fs::write(path, text).with_context(|| format!("writing {}", path.display()))?;
-    }
+    write_outputs(&params, &report, args.json.as_deref(), args.csv.as_deref())?;
     if !args.quiet {
         print!("{}", summary::render(&params, &report));
+    }
+    Ok(())
+}
+
+fn run_ipc(args: &RunArgs, params: &Params) -> Result<(Report, String), Failure> {
+    let exe = std::env::current_exe().context("finding the hgmp executable")?;
+    let launch = hgmp_ipc::launch::LaunchArgs {
+        exe,
+        mission: args.mission.clone(),
+        config: args.config.config.clone(),
+        overrides: args.config.all_overrides(),
+        log_dir: args.log_dir.clone(),
+    };
+    let bar = if args.quiet {
+        indicatif::ProgressBar::hidden()
+    } else {
+        let bar = indicatif::ProgressBar::new(params.iterations as u64);
+        bar.set_style(
+            indicatif::ProgressStyle::with_template(
+                "{spinner} tick {pos}/{len} [{bar:30}] {msg} ({elapsed})",
+            )
+            .expect("a valid template")
+            .progress_chars("=> "),
+        );
+        bar
+    };
+    let launched = hgmp_ipc::launch::launch(&launch, |p| {
+        bar.set_position(p.tick as u64);
+        bar.set_message(format!("gathered {} eta_t {:.4}", p.gathered, p.eta_t));
+    })
+    .map_err(|e| Failure::Run(e.into()))?;
+    bar.finish_and_clear();
+    if !launched.leftovers.is_empty() {
+        eprintln!(
+            "warning: mission {} left {:?}",
+            launched.mission, launched.leftovers
+        );
+    }
+    let report = hgmp_engine::output::from_json(&launched.report_json)
+        .context("reading the world's report")?;
+    Ok((report, launched.digests))
+}
+
+/// Write the JSON and CSV reports where asked.
+pub fn write_outputs(
+    params: &Params,
+    report: &Report,
+    json: Option<&Path>,
+    csv: Option<&Path>,
+) -> Result<(), Failure> {
+    if let Some(path) = json {
+        let text = hgmp_engine::output::to_json(params, report);
+        std::fs::write(path, text).with_context(|| format!("writing {}", path.display()))?;
+    }
+    if let Some(path) = csv {
+        let text = hgmp_engine::output::to_csv(report).context("formatting the CSV")?;
+        std::fs::write(path, text).with_context(|| format!("writing {}", path.display()))?;
     }
     Ok(())
 }

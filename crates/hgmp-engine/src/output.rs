@@ -42,3 +42,8 @@ pub fn to_csv(report: &Report) -> Result<String, csv::Error> {
     let bytes = w.into_inner().map_err(|e| e.into_error())?;
     Ok(String::from_utf8(bytes).expect("csv of numbers and names is UTF-8"))
 }
+
+/// Read back the mission and agents of a JSON report (the other fields are ignored).
+pub fn from_json(text: &str) -> Result<Report, serde_json::Error> {
+    serde_json::from_str(text)
+}

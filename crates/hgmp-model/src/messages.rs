@@ -3,13 +3,13 @@
 //! message travels.
 
 use crate::grid::Tile;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 /// A task's identity: unique for the whole mission (a respawned task gets a new id).
 pub type TaskId = u32;
 
 /// An agent's role.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Role {
     Hunter,

@@ -2,7 +2,7 @@
 //! the authors' own score. The world keeps the books; `Report` is what comes out of a mission.
 
 use crate::messages::{AgentId, Role};
-use serde::Serialize;
+use serde::{Deserialize, Deserializer, Serialize};
 
 /// gamma / cost, with 0 for an agent that did nothing (not NaN). A positive count at zero cost
 /// is infinite, which the JSON report writes as `null`.
@@ -24,13 +24,26 @@ pub struct AgentBook {
     pub utility: f64,
 }
 
+/// JSON writes an infinite eta as `null`; read it back as infinity.
+fn nullable<'de, D: Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
+    Ok(Option::<f64>::deserialize(d)?.unwrap_or(f64::INFINITY))
+}
+
+fn nullables<'de, D: Deserializer<'de>>(d: D) -> Result<Vec<f64>, D::Error> {
+    Ok(Vec::<Option<f64>>::deserialize(d)?
+        .into_iter()
+        .map(|v| v.unwrap_or(f64::INFINITY))
+        .collect())
+}
+
 /// One agent's line of the report.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct AgentReport {
     pub role: Role,
     pub id: u32,
     pub tasks: u32,
     pub cost: f64,
+    #[serde(deserialize_with = "nullable")]
     pub eta: f64,
     pub distance: f64,
     /// Hunters: distance not attributed to an agreed task (dropped tasks, and after the last
@@ -43,7 +56,7 @@ pub struct AgentReport {
 }
 
 /// Mission totals.
-#[derive(Clone, Debug, Default, PartialEq, Serialize)]
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct MissionReport {
     pub scheme: String,
     pub seed: u64,
@@ -53,8 +66,10 @@ pub struct MissionReport {
     /// C_t (eq. 14): rho-weighted booked costs.
     pub cost_total: f64,
     /// eta_t = gamma_t / C_t (eq. 16).
+    #[serde(deserialize_with = "nullable")]
     pub eta_t: f64,
     /// eta_t at the end of every tick (for the convergence figure).
+    #[serde(deserialize_with = "nullables")]
     pub eta_t_per_tick: Vec<f64>,
     pub gathered: u32,
     pub agreements: u32,
@@ -85,7 +100,7 @@ pub struct MissionReport {
 }
 
 /// The whole result of a mission.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Report {
     pub mission: MissionReport,
     pub agents: Vec<AgentReport>,

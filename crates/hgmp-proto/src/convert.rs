@@ -46,24 +46,37 @@ pub struct Expect {
 /// Check a header against what the receiver expects.
 pub fn check(h: &Header, e: Expect) -> Result<(), ProtoError> {
     if h.mission != e.mission {
-        return Err(ProtoError::Mission { got: h.mission, want: e.mission });
+        return Err(ProtoError::Mission {
+            got: h.mission,
+            want: e.mission,
+        });
     }
     if h.version != PROTOCOL_VERSION {
         return Err(ProtoError::Version { got: h.version });
     }
     if h.kind != e.kind {
-        return Err(ProtoError::Kind { got: h.kind, want: e.kind });
+        return Err(ProtoError::Kind {
+            got: h.kind,
+            want: e.kind,
+        });
     }
     if let Some(t) = e.tick
         && h.tick != t
     {
-        return Err(ProtoError::Tick { got: h.tick, want: t });
+        return Err(ProtoError::Tick {
+            got: h.tick,
+            want: t,
+        });
     }
     Ok(())
 }
 
 fn share(field: &'static str, v: f64) -> Result<f64, ProtoError> {
-    if v.is_finite() && (0.0..=1.0).contains(&v) { Ok(v) } else { Err(ProtoError::Share { field, value: v }) }
+    if v.is_finite() && (0.0..=1.0).contains(&v) {
+        Ok(v)
+    } else {
+        Err(ProtoError::Share { field, value: v })
+    }
 }
 
 fn opt(v: Option<u32>) -> u32 {
@@ -89,7 +102,10 @@ pub fn role_from_wire(r: u32) -> Result<Role, ProtoError> {
         role::HUNTER => Ok(Role::Hunter),
         role::GATHERER => Ok(Role::Gatherer),
         role::GENERALIST => Ok(Role::Generalist),
-        other => Err(ProtoError::Field { field: "role", value: other as u64 }),
+        other => Err(ProtoError::Field {
+            field: "role",
+            value: other as u64,
+        }),
     }
 }
 
@@ -114,15 +130,26 @@ pub fn observation_to_wire(h: Header, agent: u32, o: &Observation) -> Observatio
 
 pub fn observation_from_wire(w: &ObservationWire) -> Result<Observation, ProtoError> {
     if w.gathered_len as usize > MAX_GATHERED {
-        return Err(ProtoError::Field { field: "gathered_len", value: w.gathered_len as u64 });
+        return Err(ProtoError::Field {
+            field: "gathered_len",
+            value: w.gathered_len as u64,
+        });
     }
     if !(w.odometer.is_finite() && w.since_gather.is_finite()) {
-        return Err(ProtoError::Field { field: "odometer", value: w.odometer.to_bits() });
+        return Err(ProtoError::Field {
+            field: "odometer",
+            value: w.odometer.to_bits(),
+        });
     }
     let offered = match (unopt(w.offered_task), unopt(w.offered_tile)) {
         (Some(task), Some(tile)) => Some(Sighting { task, tile }),
         (None, None) => None,
-        _ => return Err(ProtoError::Field { field: "offered_task", value: w.offered_task as u64 }),
+        _ => {
+            return Err(ProtoError::Field {
+                field: "offered_task",
+                value: w.offered_task as u64,
+            });
+        }
     };
     Ok(Observation {
         tick: w.header.tick,
@@ -170,11 +197,17 @@ pub enum Board {
 }
 
 /// Decode a board item; `agent_of` maps a slot to its agent (None: no such slot).
-pub fn item_from_wire(w: &BoardItem, agent_of: impl Fn(u32) -> Option<AgentId>) -> Result<Board, ProtoError> {
+pub fn item_from_wire(
+    w: &BoardItem,
+    agent_of: impl Fn(u32) -> Option<AgentId>,
+) -> Result<Board, ProtoError> {
     match w.item {
         item::ANNOUNCEMENT => {
             if !(w.cost.is_finite() && w.cost >= 0.0) {
-                return Err(ProtoError::Field { field: "cost", value: w.cost.to_bits() });
+                return Err(ProtoError::Field {
+                    field: "cost",
+                    value: w.cost.to_bits(),
+                });
             }
             Ok(Board::Announcement(Announcement {
                 hunter: w.agent,
@@ -185,10 +218,23 @@ pub fn item_from_wire(w: &BoardItem, agent_of: impl Fn(u32) -> Option<AgentId>) 
             }))
         }
         item::SHARE => {
-            let from = agent_of(w.agent).ok_or(ProtoError::Field { field: "agent", value: w.agent as u64 })?;
-            Ok(Board::Share(w.agent, MapShare { from, tile: w.tile, target: unopt(w.extra) }))
+            let from = agent_of(w.agent).ok_or(ProtoError::Field {
+                field: "agent",
+                value: w.agent as u64,
+            })?;
+            Ok(Board::Share(
+                w.agent,
+                MapShare {
+                    from,
+                    tile: w.tile,
+                    target: unopt(w.extra),
+                },
+            ))
         }
-        other => Err(ProtoError::Field { field: "item", value: other as u64 }),
+        other => Err(ProtoError::Field {
+            field: "item",
+            value: other as u64,
+        }),
     }
 }
 
@@ -228,17 +274,28 @@ pub fn announce_to_wire(
 pub type Announced = (MapShare, Option<Announcement>, Option<Drop>);
 
 pub fn announce_from_wire(m: &ToWorld, from: AgentId) -> Result<Announced, ProtoError> {
-    let share = MapShare { from, tile: m.share_tile, target: unopt(m.share_target) };
+    let share = MapShare {
+        from,
+        tile: m.share_tile,
+        target: unopt(m.share_target),
+    };
     let announcement = match m.has_announcement {
         0 => None,
-        1 if from.role == Role::Hunter && m.ann_cost.is_finite() && m.ann_cost >= 0.0 => Some(Announcement {
-            hunter: from.index,
-            task: m.ann_task,
-            tile: m.ann_tile,
-            cost: m.ann_cost,
-            first_posted: m.ann_first_posted,
-        }),
-        v => return Err(ProtoError::Field { field: "has_announcement", value: v as u64 }),
+        1 if from.role == Role::Hunter && m.ann_cost.is_finite() && m.ann_cost >= 0.0 => {
+            Some(Announcement {
+                hunter: from.index,
+                task: m.ann_task,
+                tile: m.ann_tile,
+                cost: m.ann_cost,
+                first_posted: m.ann_first_posted,
+            })
+        }
+        v => {
+            return Err(ProtoError::Field {
+                field: "has_announcement",
+                value: v as u64,
+            });
+        }
     };
     let drop = match m.has_drop {
         0 => None,
@@ -248,10 +305,20 @@ pub fn announce_from_wire(m: &ToWorld, from: AgentId) -> Result<Announced, Proto
             reason: match m.drop_reason {
                 1 => DropReason::Unprofitable,
                 2 => DropReason::Patience,
-                v => return Err(ProtoError::Field { field: "drop_reason", value: v as u64 }),
+                v => {
+                    return Err(ProtoError::Field {
+                        field: "drop_reason",
+                        value: v as u64,
+                    });
+                }
             },
         }),
-        v => return Err(ProtoError::Field { field: "has_drop", value: v as u64 }),
+        v => {
+            return Err(ProtoError::Field {
+                field: "has_drop",
+                value: v as u64,
+            });
+        }
     };
     Ok((share, announcement, drop))
 }
@@ -267,7 +334,10 @@ fn kind_from_wire(field: &'static str, k: u32) -> Result<NegotiationKind, ProtoE
     match k {
         1 => Ok(NegotiationKind::Bargain),
         2 => Ok(NegotiationKind::Auction),
-        v => Err(ProtoError::Field { field, value: v as u64 }),
+        v => Err(ProtoError::Field {
+            field,
+            value: v as u64,
+        }),
     }
 }
 
@@ -305,7 +375,12 @@ pub fn report_from_wire(m: &ToWorld, hunter: u32) -> Result<NegotiationReport, P
             }
         }
     }
-    let small = |field, v: u32| u8::try_from(v).map_err(|_| ProtoError::Field { field, value: v as u64 });
+    let small = |field, v: u32| {
+        u8::try_from(v).map_err(|_| ProtoError::Field {
+            field,
+            value: v as u64,
+        })
+    };
     let agreement = match m.has_agreement {
         0 => None,
         1 => Some(Agreement {
@@ -316,7 +391,12 @@ pub fn report_from_wire(m: &ToWorld, hunter: u32) -> Result<NegotiationReport, P
             share_gatherer: share("agr_share_gatherer", m.agr_share_gatherer)?,
             kind: kind_from_wire("agr_kind", m.agr_kind)?,
         }),
-        v => return Err(ProtoError::Field { field: "has_agreement", value: v as u64 }),
+        v => {
+            return Err(ProtoError::Field {
+                field: "has_agreement",
+                value: v as u64,
+            });
+        }
     };
     Ok(NegotiationReport {
         hunter,
@@ -341,29 +421,58 @@ pub fn step_to_wire(h: Header, s: &Step) -> ToWorld {
 pub fn step_from_wire(m: &ToWorld) -> Result<Step, ProtoError> {
     let n = m.steps_len as usize;
     if n > MAX_STEPS {
-        return Err(ProtoError::Field { field: "steps_len", value: n as u64 });
+        return Err(ProtoError::Field {
+            field: "steps_len",
+            value: n as u64,
+        });
     }
-    Ok(Step { tiles: m.steps[..n].to_vec() })
+    Ok(Step {
+        tiles: m.steps[..n].to_vec(),
+    })
 }
 
 // ---- gatherer <-> hunter
 
 pub fn readiness_to_wire(h: Header, r: &Readiness) -> ReadinessWire {
-    ReadinessWire { header: h, gatherer: r.gatherer, hunter: r.hunter, task: r.task, _reserved: 0 }
+    ReadinessWire {
+        header: h,
+        gatherer: r.gatherer,
+        hunter: r.hunter,
+        task: r.task,
+        _reserved: 0,
+    }
 }
 
 pub fn readiness_from_wire(w: &ReadinessWire) -> Readiness {
-    Readiness { gatherer: w.gatherer, hunter: w.hunter, task: w.task }
+    Readiness {
+        gatherer: w.gatherer,
+        hunter: w.hunter,
+        task: w.task,
+    }
 }
 
 pub fn request_to_wire(h: Header, hunter: u32, r: &HunterRequest) -> RequestWire {
     let (req, task, index, share) = match *r {
-        HunterRequest::Offer { task, share_gatherer, index } => (request::OFFER, task, index as u32, share_gatherer),
+        HunterRequest::Offer {
+            task,
+            share_gatherer,
+            index,
+        } => (request::OFFER, task, index as u32, share_gatherer),
         HunterRequest::BidRequest { task } => (request::BID_REQUEST, task, 0, 0.0),
-        HunterRequest::Award { task, share_gatherer } => (request::AWARD, task, 0, share_gatherer),
+        HunterRequest::Award {
+            task,
+            share_gatherer,
+        } => (request::AWARD, task, 0, share_gatherer),
         HunterRequest::Regret { task } => (request::REGRET, task, 0, 0.0),
     };
-    RequestWire { header: h, request: req, hunter, task, index, share_gatherer: share }
+    RequestWire {
+        header: h,
+        request: req,
+        hunter,
+        task,
+        index,
+        share_gatherer: share,
+    }
 }
 
 pub fn request_from_wire(w: &RequestWire) -> Result<HunterRequest, ProtoError> {
@@ -371,12 +480,23 @@ pub fn request_from_wire(w: &RequestWire) -> Result<HunterRequest, ProtoError> {
         request::OFFER => HunterRequest::Offer {
             task: w.task,
             share_gatherer: share("share_gatherer", w.share_gatherer)?,
-            index: u8::try_from(w.index).map_err(|_| ProtoError::Field { field: "index", value: w.index as u64 })?,
+            index: u8::try_from(w.index).map_err(|_| ProtoError::Field {
+                field: "index",
+                value: w.index as u64,
+            })?,
         },
         request::BID_REQUEST => HunterRequest::BidRequest { task: w.task },
-        request::AWARD => HunterRequest::Award { task: w.task, share_gatherer: share("share_gatherer", w.share_gatherer)? },
+        request::AWARD => HunterRequest::Award {
+            task: w.task,
+            share_gatherer: share("share_gatherer", w.share_gatherer)?,
+        },
         request::REGRET => HunterRequest::Regret { task: w.task },
-        v => return Err(ProtoError::Field { field: "request", value: v as u64 }),
+        v => {
+            return Err(ProtoError::Field {
+                field: "request",
+                value: v as u64,
+            });
+        }
     })
 }
 
@@ -389,7 +509,12 @@ pub fn response_to_wire(h: Header, hunter: u32, r: Option<&GathererResponse>) ->
         Some(GathererResponse::Ack) => (response::ACK, 0.0),
         None => (response::REFUSED, 0.0),
     };
-    ResponseWire { header: h, response: resp, hunter, bid }
+    ResponseWire {
+        header: h,
+        response: resp,
+        hunter,
+        bid,
+    }
 }
 
 /// `Ok(None)`: the gatherer refused the request.
@@ -400,7 +525,12 @@ pub fn response_from_wire(w: &ResponseWire) -> Result<Option<GathererResponse>, 
         response::BID => Some(GathererResponse::Bid(share("bid", w.bid)?)),
         response::ACK => Some(GathererResponse::Ack),
         response::REFUSED => None,
-        v => return Err(ProtoError::Field { field: "response", value: v as u64 }),
+        v => {
+            return Err(ProtoError::Field {
+                field: "response",
+                value: v as u64,
+            });
+        }
     })
 }
 
@@ -455,31 +585,75 @@ mod tests {
         assert_eq!(report_from_wire(&w, 2).unwrap(), r);
         let mut bad = w;
         bad.agr_share_hunter = f64::NAN;
-        assert!(matches!(report_from_wire(&bad, 2), Err(ProtoError::Share { .. })));
+        assert!(matches!(
+            report_from_wire(&bad, 2),
+            Err(ProtoError::Share { .. })
+        ));
     }
 
     #[test]
     fn announce_and_requests_round_trip() {
-        let share = MapShare { from: AgentId::hunter(1), tile: 5, target: Some(9) };
-        let a = Announcement { hunter: 1, task: 3, tile: 8, cost: 12.0, first_posted: 4 };
-        let d = Drop { hunter: 1, task: 2, reason: DropReason::Patience };
-        let w = announce_to_wire(h(agent_to_world::kind::ANNOUNCE), &share, Some(&a), Some(&d));
-        assert_eq!(announce_from_wire(&w, AgentId::hunter(1)).unwrap(), (share, Some(a), Some(d)));
+        let share = MapShare {
+            from: AgentId::hunter(1),
+            tile: 5,
+            target: Some(9),
+        };
+        let a = Announcement {
+            hunter: 1,
+            task: 3,
+            tile: 8,
+            cost: 12.0,
+            first_posted: 4,
+        };
+        let d = Drop {
+            hunter: 1,
+            task: 2,
+            reason: DropReason::Patience,
+        };
+        let w = announce_to_wire(
+            h(agent_to_world::kind::ANNOUNCE),
+            &share,
+            Some(&a),
+            Some(&d),
+        );
+        assert_eq!(
+            announce_from_wire(&w, AgentId::hunter(1)).unwrap(),
+            (share, Some(a), Some(d))
+        );
         // A gatherer cannot announce.
         assert!(announce_from_wire(&w, AgentId::gatherer(1)).is_err());
         for r in [
-            HunterRequest::Offer { task: 1, share_gatherer: 0.5, index: 2 },
+            HunterRequest::Offer {
+                task: 1,
+                share_gatherer: 0.5,
+                index: 2,
+            },
             HunterRequest::BidRequest { task: 1 },
-            HunterRequest::Award { task: 1, share_gatherer: 0.1 },
+            HunterRequest::Award {
+                task: 1,
+                share_gatherer: 0.1,
+            },
             HunterRequest::Regret { task: 1 },
         ] {
             let w = request_to_wire(h(hunter_to_gatherer::kind::REQUEST), 1, &r);
             assert_eq!(request_from_wire(&w).unwrap(), r);
         }
-        let mut w = request_to_wire(h(hunter_to_gatherer::kind::REQUEST), 1, &HunterRequest::Award { task: 1, share_gatherer: 0.1 });
+        let mut w = request_to_wire(
+            h(hunter_to_gatherer::kind::REQUEST),
+            1,
+            &HunterRequest::Award {
+                task: 1,
+                share_gatherer: 0.1,
+            },
+        );
         w.share_gatherer = 1.5;
         assert!(request_from_wire(&w).is_err());
-        for r in [GathererResponse::Accept, GathererResponse::Reject, GathererResponse::Bid(0.3), GathererResponse::Ack] {
+        for r in [
+            GathererResponse::Accept,
+            GathererResponse::Reject,
+            GathererResponse::Bid(0.3),
+            GathererResponse::Ack,
+        ] {
             let w = response_to_wire(h(gatherer_to_hunter::kind::RESPONSE), 1, Some(&r));
             assert_eq!(response_from_wire(&w).unwrap(), Some(r));
         }
@@ -488,15 +662,33 @@ mod tests {
     #[test]
     fn headers_are_checked() {
         let hd = h(agent_to_world::kind::STEP);
-        let e = Expect { mission: 42, kind: agent_to_world::kind::STEP, tick: Some(7) };
+        let e = Expect {
+            mission: 42,
+            kind: agent_to_world::kind::STEP,
+            tick: Some(7),
+        };
         assert!(check(&hd, e).is_ok());
-        assert!(matches!(check(&hd, Expect { mission: 1, ..e }), Err(ProtoError::Mission { .. })));
-        assert!(matches!(check(&hd, Expect { tick: Some(8), ..e }), Err(ProtoError::Tick { .. })));
-        assert!(matches!(check(&hd, Expect { kind: 1, ..e }), Err(ProtoError::Kind { .. })));
+        assert!(matches!(
+            check(&hd, Expect { mission: 1, ..e }),
+            Err(ProtoError::Mission { .. })
+        ));
+        assert!(matches!(
+            check(&hd, Expect { tick: Some(8), ..e }),
+            Err(ProtoError::Tick { .. })
+        ));
+        assert!(matches!(
+            check(&hd, Expect { kind: 1, ..e }),
+            Err(ProtoError::Kind { .. })
+        ));
         let mut old = hd;
         old.version = 0;
         assert!(matches!(check(&old, e), Err(ProtoError::Version { .. })));
-        let s = step_to_wire(hd, &Step { tiles: vec![1, 2, 3] });
+        let s = step_to_wire(
+            hd,
+            &Step {
+                tiles: vec![1, 2, 3],
+            },
+        );
         assert_eq!(step_from_wire(&s).unwrap().tiles, vec![1, 2, 3]);
     }
 }

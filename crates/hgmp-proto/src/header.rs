@@ -28,7 +28,14 @@ pub const WORLD: u32 = u32::MAX;
 
 impl Header {
     pub fn new(mission: u64, tick: u32, sender: u32, kind: u16) -> Self {
-        Header { mission, tick, sender, version: PROTOCOL_VERSION, kind, _reserved: 0 }
+        Header {
+            mission,
+            tick,
+            sender,
+            version: PROTOCOL_VERSION,
+            kind,
+            _reserved: 0,
+        }
     }
 }
 

@@ -1,0 +1,117 @@
+//! `hgmp world`, `hgmp hunter`, `hgmp gatherer`, `hgmp generalist`: the processes of a
+//! multi-process mission, which `hgmp run` starts for you (or start them by hand, each in its
+//! own terminal, with the same `--mission`).
+
+use crate::run::{ConfigArgs, write_outputs};
+use crate::{Failure, logging, summary};
+use clap::Args;
+use hgmp_ipc::agent::{AgentProcess, Exit};
+use hgmp_ipc::launch::Progress;
+use hgmp_ipc::world::{WorldArgs, serve};
+use hgmp_model::messages::{AgentId, Role};
+use std::path::PathBuf;
+use std::time::Duration;
+
+#[derive(Args, Debug)]
+pub struct WorldCmd {
+    /// The mission's name: agents join it with the same `--mission`.
+    #[arg(long)]
+    pub mission: String,
+    #[command(flatten)]
+    pub config: ConfigArgs,
+    /// Write the full report as JSON to this file.
+    #[arg(long, value_name = "PATH")]
+    pub json: Option<PathBuf>,
+    /// Write one CSV row per agent to this file.
+    #[arg(long, value_name = "PATH")]
+    pub csv: Option<PathBuf>,
+    /// Write the world's digest after every tick to this file.
+    #[arg(long, value_name = "PATH")]
+    pub digests: Option<PathBuf>,
+    /// Print one machine-readable progress line per tick on standard output (for `hgmp run`).
+    #[arg(long)]
+    pub progress: bool,
+    /// Write this process's log to DIR/world.log.
+    #[arg(long, value_name = "DIR")]
+    pub log_dir: Option<PathBuf>,
+}
+
+#[derive(Args, Debug)]
+pub struct AgentCmd {
+    /// The mission to join (its world must be started with the same name).
+    #[arg(long)]
+    pub mission: String,
+    /// The agent's index within its role, from 0.
+    #[arg(long)]
+    pub id: u32,
+    /// How long to wait for the world to create the mission, in milliseconds.
+    #[arg(long, default_value = "20000", value_name = "MS")]
+    pub join_timeout_ms: u64,
+    /// Write this process's log to DIR/<role>-<id>.log.
+    #[arg(long, value_name = "DIR")]
+    pub log_dir: Option<PathBuf>,
+}
+
+pub fn world(cmd: WorldCmd) -> Result<(), Failure> {
+    let _span = logging::init("world", cmd.log_dir.as_deref())?;
+    let args = WorldArgs {
+        mission: cmd.mission.clone(),
+        config: cmd.config.config.clone(),
+        overrides: cmd.config.all_overrides(),
+    };
+    // Check the config first, so that bad input is reported as such (exit code 2).
+    cmd.config.load()?;
+    let progress = cmd.progress;
+    let out = serve(&args, |w| {
+        if progress {
+            let m = w.report();
+            let p = Progress {
+                tick: w.tick(),
+                iterations: w.params().iterations,
+                gathered: m.mission.gathered,
+                eta_t: m.mission.eta_t,
+            };
+            println!("{}", p.line());
+        }
+    })
+    .map_err(|e| Failure::Run(e.into()))?;
+    for m in &out.misses {
+        eprintln!(
+            "warning: {} missed the deadline of phase {} in tick {}",
+            m.agent, m.phase, m.tick
+        );
+    }
+    write_outputs(
+        &out.params,
+        &out.report,
+        cmd.json.as_deref(),
+        cmd.csv.as_deref(),
+    )?;
+    if let Some(path) = &cmd.digests {
+        std::fs::write(path, &out.digests).map_err(|e| Failure::Run(e.into()))?;
+    }
+    if !progress {
+        print!("{}", summary::render(&out.params, &out.report));
+    }
+    Ok(())
+}
+
+pub fn agent(role: Role, cmd: AgentCmd) -> Result<(), Failure> {
+    let me = AgentId {
+        role,
+        index: cmd.id,
+    };
+    let _span = logging::init(
+        &format!("{}-{}", role.name(), cmd.id),
+        cmd.log_dir.as_deref(),
+    )?;
+    let proc = AgentProcess::join(&cmd.mission, me, Duration::from_millis(cmd.join_timeout_ms))
+        .map_err(|e| Failure::Run(e.into()))?;
+    match proc.run().map_err(|e| Failure::Run(e.into()))? {
+        Exit::Finished => Ok(()),
+        Exit::Terminated => {
+            eprintln!("{me}: stopped by a signal");
+            Ok(())
+        }
+    }
+}

@@ -1,0 +1,626 @@
+//! An agent process: one hunter, gatherer or generalist. It reads the mission file its world
+//! wrote, opens the world's services, joins, and then reacts to the world's phase signals by
+//! running `hgmp_engine::host` for itself, exactly as the in-process transport does for every
+//! agent. A gatherer also answers hunters' requests whenever they come.
+
+use crate::env::MissionEnv;
+use crate::error::IpcError;
+use crate::services::{self, Pub, RrClient, RrServer, S, Sub};
+use crate::slots;
+use hgmp_engine::host::{self, Agent, Peers};
+use hgmp_model::explore::Discs;
+use hgmp_model::messages::{
+    AgentId, Announcement, GathererResponse, HunterRequest, MapShare, Readiness, Role,
+};
+use hgmp_model::params::Params;
+use hgmp_proto::agent_to_world::{self, ToWorld};
+use hgmp_proto::convert::{self, Board, Expect};
+use hgmp_proto::gatherer_to_hunter::{self, ReadinessWire};
+use hgmp_proto::header::Header;
+use hgmp_proto::hunter_to_gatherer;
+use hgmp_proto::world_to_agent::{self, BoardItem, ObservationWire, Phase, phase};
+use iceoryx2::port::listener::Listener;
+use iceoryx2::port::notifier::Notifier;
+use iceoryx2::prelude::*;
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+use tracing::{debug, info, warn};
+
+/// How an agent process ended.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum Exit {
+    /// The world finished the mission.
+    Finished,
+    /// SIGINT or SIGTERM.
+    Terminated,
+}
+
+/// The ports of a hunter that talks to gatherers.
+struct HunterPorts {
+    ready_sub: Sub<ReadinessWire>,
+    clients: Vec<RrClient>,
+    gatherer_notifiers: Vec<Notifier<S>>,
+}
+
+/// The ports of a gatherer.
+struct GathererPorts {
+    ready_pub: Pub<ReadinessWire>,
+    server: RrServer,
+    /// Notifiers of every hunter's `ev/<slot>`, by hunter index.
+    hunter_notifiers: Vec<Notifier<S>>,
+}
+
+/// One agent process.
+pub struct AgentProcess {
+    me: AgentId,
+    slot: u32,
+    mission: u64,
+    params: Params,
+    agents: Vec<AgentId>,
+    agent: Agent,
+    world_timeout: Duration,
+    reply_deadline: Duration,
+    spin: Duration,
+    phase_sub: Sub<Phase>,
+    obs_sub: Sub<[ObservationWire]>,
+    board_sub: Sub<[BoardItem]>,
+    up_pub: Pub<ToWorld>,
+    world_notifier: Notifier<S>,
+    listener: Listener<S>,
+    hunter: Option<HunterPorts>,
+    gatherer: Option<GathererPorts>,
+    refused: u32,
+    last_heard: Instant,
+    // Declared last: dropped after the ports.
+    _factories: Vec<Box<dyn std::any::Any>>,
+    node: Node<S>,
+}
+
+impl AgentProcess {
+    /// Find the mission, open its services and create this agent's ports.
+    pub fn join(mission: &str, me: AgentId, join_timeout: Duration) -> Result<Self, IpcError> {
+        let env = MissionEnv::new(mission)?;
+        let file = env.read_mission(join_timeout)?;
+        let m = file.mission()?;
+        let params = m.params;
+        let slot = slots::slot(&params, me)
+            .ok_or_else(|| IpcError::Other(format!("{me} is not an agent of mission {mission}")))?;
+        let agents = slots::agents(&params);
+        let grid = Arc::new(
+            hgmp_model::world::build_grid(&params).map_err(|e| IpcError::Other(e.to_string()))?,
+        );
+        let discs = Arc::new(Discs::new(&params));
+        let agent = Agent::new(me, &params, grid, discs);
+        let deadline = Instant::now() + join_timeout;
+        let node = services::node(&env, &format!("{}-{}", me.role.name(), me.index))?;
+        let port =
+            |what: &str, e: &dyn std::fmt::Debug| IpcError::iox(format!("{me} port {what}"), e);
+        let phase = services::open_pubsub::<Phase>(&node, &env, "phase", deadline)?;
+        let obs = services::open_slices::<ObservationWire>(&node, &env, "obs", deadline)?;
+        let board = services::open_slices::<BoardItem>(&node, &env, "board", deadline)?;
+        let up = services::open_pubsub::<ToWorld>(&node, &env, "up", deadline)?;
+        let phase_sub = phase
+            .subscriber_builder()
+            .create()
+            .map_err(|e| port("phase", &e))?;
+        let obs_sub = obs
+            .subscriber_builder()
+            .create()
+            .map_err(|e| port("obs", &e))?;
+        let board_sub = board
+            .subscriber_builder()
+            .create()
+            .map_err(|e| port("board", &e))?;
+        let up_pub = up
+            .publisher_builder()
+            .create()
+            .map_err(|e| port("up", &e))?;
+        let world_notifier = services::notifier(&node, &env, "ev/world", deadline)?;
+        let listener = services::listener(&node, &env, &format!("ev/{slot}"), deadline)?;
+        let mut factories: Vec<Box<dyn std::any::Any>> = vec![
+            Box::new(phase),
+            Box::new(obs),
+            Box::new(board),
+            Box::new(up),
+        ];
+        let hunters: Vec<u32> = agents
+            .iter()
+            .filter(|a| a.role == Role::Hunter)
+            .map(|a| a.index)
+            .collect();
+        let gatherers: Vec<u32> = agents
+            .iter()
+            .filter(|a| a.role == Role::Gatherer)
+            .map(|a| a.index)
+            .collect();
+        let mut hunter = None;
+        let mut gatherer = None;
+        match me.role {
+            Role::Hunter => {
+                let ready = services::open_pubsub::<ReadinessWire>(&node, &env, "ready", deadline)?;
+                let ready_sub = ready
+                    .subscriber_builder()
+                    .create()
+                    .map_err(|e| port("ready", &e))?;
+                factories.push(Box::new(ready));
+                let mut clients = Vec::new();
+                let mut gatherer_notifiers = Vec::new();
+                for &j in &gatherers {
+                    let rr = services::open_gatherer(&node, &env, j, deadline)?;
+                    clients.push(
+                        rr.client_builder()
+                            .create()
+                            .map_err(|e| port("client", &e))?,
+                    );
+                    factories.push(Box::new(rr));
+                    let gs = slots::slot(&params, AgentId::gatherer(j))
+                        .expect("a gatherer of the mission");
+                    gatherer_notifiers.push(services::notifier(
+                        &node,
+                        &env,
+                        &format!("ev/{gs}"),
+                        deadline,
+                    )?);
+                }
+                hunter = Some(HunterPorts {
+                    ready_sub,
+                    clients,
+                    gatherer_notifiers,
+                });
+            }
+            Role::Gatherer => {
+                let ready = services::open_pubsub::<ReadinessWire>(&node, &env, "ready", deadline)?;
+                let ready_pub = ready
+                    .publisher_builder()
+                    .create()
+                    .map_err(|e| port("ready", &e))?;
+                factories.push(Box::new(ready));
+                let rr = services::open_gatherer(&node, &env, me.index, deadline)?;
+                let server = rr
+                    .server_builder()
+                    .create()
+                    .map_err(|e| port("server", &e))?;
+                factories.push(Box::new(rr));
+                let mut hunter_notifiers = Vec::new();
+                for &i in &hunters {
+                    hunter_notifiers.push(services::notifier(
+                        &node,
+                        &env,
+                        &format!("ev/{i}"),
+                        deadline,
+                    )?);
+                }
+                gatherer = Some(GathererPorts {
+                    ready_pub,
+                    server,
+                    hunter_notifiers,
+                });
+            }
+            Role::Generalist => {}
+        }
+        let rt = m.runtime;
+        let mut proc = AgentProcess {
+            me,
+            slot,
+            mission: env.id,
+            params,
+            agents,
+            agent,
+            world_timeout: Duration::from_millis(rt.world_timeout_ms),
+            reply_deadline: Duration::from_millis(rt.phase_deadline_ms),
+            spin: Duration::from_micros(rt.spin_us),
+            phase_sub,
+            obs_sub,
+            board_sub,
+            up_pub,
+            world_notifier,
+            listener,
+            hunter,
+            gatherer,
+            refused: 0,
+            last_heard: Instant::now(),
+            _factories: factories,
+            node,
+        };
+        let mut j = ToWorld::new(proc.header(0, agent_to_world::kind::JOIN));
+        j.pid_or_phase = std::process::id();
+        j.role = convert::role_to_wire(me.role);
+        j.index = me.index;
+        proc.send(j)?;
+        info!(agent = %me, slot, "joined mission {mission}");
+        Ok(proc)
+    }
+
+    fn header(&self, tick: u32, kind: u16) -> Header {
+        Header::new(self.mission, tick, self.slot, kind)
+    }
+
+    fn send(&mut self, m: ToWorld) -> Result<(), IpcError> {
+        self.up_pub
+            .send_copy(m)
+            .map_err(|e| IpcError::iox("sending to the world", e))?;
+        let _ = self.world_notifier.notify();
+        Ok(())
+    }
+
+    fn done(&mut self, tick: u32, p: u32) -> Result<(), IpcError> {
+        let mut m = ToWorld::new(self.header(tick, agent_to_world::kind::DONE));
+        m.pid_or_phase = p;
+        self.send(m)
+    }
+
+    /// React to the world until it finishes the mission.
+    pub fn run(mut self) -> Result<Exit, IpcError> {
+        loop {
+            let mut busy = self.serve_requests()?;
+            while let Some(s) = self
+                .phase_sub
+                .receive()
+                .map_err(|e| IpcError::iox("receiving a phase", e))?
+            {
+                busy = true;
+                self.last_heard = Instant::now();
+                let p = *s.payload();
+                drop(s);
+                if let Err(e) = convert::check(
+                    &p.header,
+                    Expect {
+                        mission: self.mission,
+                        kind: world_to_agent::kind::PHASE,
+                        tick: None,
+                    },
+                ) {
+                    warn!("refused a phase message: {e}");
+                    self.refused += 1;
+                    continue;
+                }
+                match p.phase {
+                    phase::START => debug!("mission starts"),
+                    phase::OBSERVE => self.observe(p)?,
+                    phase::ANNOUNCE => self.announce(p.header.tick)?,
+                    phase::READY => self.ready(p)?,
+                    phase::NEGOTIATE => self.negotiate(p.header.tick)?,
+                    phase::MOVE => self.step(p.header.tick)?,
+                    phase::FINISH => {
+                        info!(agent = %self.me, refused = self.refused, "mission finished");
+                        return Ok(Exit::Finished);
+                    }
+                    phase::ABORT => {
+                        return Err(IpcError::Aborted("the world aborted the mission".into()));
+                    }
+                    other => {
+                        warn!(phase = other, "unknown phase");
+                        self.refused += 1;
+                    }
+                }
+            }
+            if busy {
+                continue;
+            }
+            if self.last_heard.elapsed() > self.world_timeout {
+                return Err(IpcError::WorldSilent {
+                    mission: format!("{:x}", self.mission),
+                    ms: self.world_timeout.as_millis() as u64,
+                });
+            }
+            if !self.spin.is_zero() && self.last_heard.elapsed() < self.spin {
+                std::hint::spin_loop();
+                continue;
+            }
+            services::block(&self.listener, Duration::from_millis(100))?;
+            if services::termination_requested(&self.node) {
+                return Ok(Exit::Terminated);
+            }
+        }
+    }
+
+    fn observe(&mut self, p: Phase) -> Result<(), IpcError> {
+        let tick = p.header.tick;
+        let mut mine = None;
+        while let Some(s) = self
+            .obs_sub
+            .receive()
+            .map_err(|e| IpcError::iox("receiving observations", e))?
+        {
+            let items = s.payload();
+            if items.len() != p.items as usize {
+                continue;
+            }
+            if let Some(w) = items.get(self.slot as usize) {
+                let ok = convert::check(
+                    &w.header,
+                    Expect {
+                        mission: self.mission,
+                        kind: world_to_agent::kind::OBSERVATION,
+                        tick: Some(tick),
+                    },
+                )
+                .is_ok()
+                    && w.agent == self.slot;
+                if ok {
+                    mine = Some(*w);
+                }
+            }
+        }
+        match mine.map(|w| convert::observation_from_wire(&w)) {
+            Some(Ok(obs)) => {
+                if self.agent.observe(&obs).is_err() {
+                    self.refused += 1;
+                }
+            }
+            Some(Err(e)) => {
+                warn!(tick, "refused an observation: {e}");
+                self.refused += 1;
+            }
+            None => {
+                warn!(tick, "no observation for this tick");
+                self.refused += 1;
+            }
+        }
+        self.done(tick, phase::OBSERVE)
+    }
+
+    fn announce(&mut self, tick: u32) -> Result<(), IpcError> {
+        let two = self.agent.announce(tick);
+        let m = convert::announce_to_wire(
+            self.header(tick, agent_to_world::kind::ANNOUNCE),
+            &two.share,
+            two.announcement.as_ref(),
+            two.drop.as_ref(),
+        );
+        self.send(m)
+    }
+
+    fn ready(&mut self, p: Phase) -> Result<(), IpcError> {
+        let tick = p.header.tick;
+        let mut board: Vec<Announcement> = Vec::new();
+        let mut shares: Vec<MapShare> = Vec::new();
+        while let Some(s) = self
+            .board_sub
+            .receive()
+            .map_err(|e| IpcError::iox("receiving the board", e))?
+        {
+            let items = s.payload();
+            if items.len() != p.items as usize {
+                continue;
+            }
+            board.clear();
+            shares.clear();
+            for w in items.iter() {
+                if convert::check(
+                    &w.header,
+                    Expect {
+                        mission: self.mission,
+                        kind: world_to_agent::kind::BOARD,
+                        tick: Some(tick),
+                    },
+                )
+                .is_err()
+                {
+                    self.refused += 1;
+                    continue;
+                }
+                let agents = &self.agents;
+                match convert::item_from_wire(w, |slot| agents.get(slot as usize).copied()) {
+                    Ok(Board::Announcement(a)) => board.push(a),
+                    Ok(Board::Share(_, s)) => shares.push(s),
+                    Err(e) => {
+                        warn!(tick, "refused a board item: {e}");
+                        self.refused += 1;
+                    }
+                }
+            }
+        }
+        if let Some(r) = self.agent.ready(tick, &board, &shares) {
+            self.send_readiness(tick, r)?;
+        }
+        self.done(tick, phase::READY)
+    }
+
+    fn send_readiness(&mut self, tick: u32, r: Readiness) -> Result<(), IpcError> {
+        let h = self.header(tick, gatherer_to_hunter::kind::READINESS);
+        let Some(g) = self.gatherer.as_mut() else {
+            return Ok(());
+        };
+        g.ready_pub
+            .send_copy(convert::readiness_to_wire(h, &r))
+            .map_err(|e| IpcError::iox("sending readiness", e))?;
+        if let Some(n) = g.hunter_notifiers.get(r.hunter as usize) {
+            let _ = n.notify();
+        }
+        Ok(())
+    }
+
+    fn negotiate(&mut self, tick: u32) -> Result<(), IpcError> {
+        let (Agent::Hunter(h), Some(ports)) = (&mut self.agent, self.hunter.as_mut()) else {
+            // Gatherers answer requests as they come; generalists do not negotiate.
+            return Ok(());
+        };
+        let mut readiness = Vec::new();
+        while let Some(s) = ports
+            .ready_sub
+            .receive()
+            .map_err(|e| IpcError::iox("receiving readiness", e))?
+        {
+            let w = *s.payload();
+            let ok = convert::check(
+                &w.header,
+                Expect {
+                    mission: self.mission,
+                    kind: gatherer_to_hunter::kind::READINESS,
+                    tick: Some(tick),
+                },
+            )
+            .is_ok();
+            if !ok {
+                self.refused += 1;
+                continue;
+            }
+            if w.hunter != h.id() {
+                continue;
+            }
+            // The sender must be the gatherer it names.
+            let from = slots::slot(&self.params, AgentId::gatherer(w.gatherer));
+            if from != Some(w.header.sender) {
+                self.refused += 1;
+                continue;
+            }
+            readiness.push(convert::readiness_from_wire(&w));
+        }
+        let mut peers = IpcPeers {
+            mission: self.mission,
+            slot: self.slot,
+            tick,
+            ports,
+            listener: &self.listener,
+            deadline: self.reply_deadline,
+            refused: 0,
+        };
+        let (report, refused) = host::negotiate(h, &mut readiness, &mut peers);
+        self.refused += refused + peers.refused;
+        let m = match report {
+            Some(r) => convert::report_to_wire(self.header(tick, agent_to_world::kind::REPORT), &r),
+            None => {
+                let mut m = ToWorld::new(self.header(tick, agent_to_world::kind::DONE));
+                m.pid_or_phase = phase::NEGOTIATE;
+                m
+            }
+        };
+        self.send(m)
+    }
+
+    fn step(&mut self, tick: u32) -> Result<(), IpcError> {
+        if let Agent::Gatherer(g) = &mut self.agent {
+            g.end_negotiation();
+        }
+        let s = self.agent.step(tick);
+        let m = convert::step_to_wire(self.header(tick, agent_to_world::kind::STEP), &s);
+        self.send(m)
+    }
+
+    /// A gatherer answers every pending request; true if there was one.
+    fn serve_requests(&mut self) -> Result<bool, IpcError> {
+        let (Agent::Gatherer(g), Some(ports)) = (&mut self.agent, self.gatherer.as_mut()) else {
+            return Ok(false);
+        };
+        let mut any = false;
+        while let Some(active) = ports
+            .server
+            .receive()
+            .map_err(|e| IpcError::iox("receiving a request", e))?
+        {
+            any = true;
+            let w = *active.payload();
+            let ok = convert::check(
+                &w.header,
+                Expect {
+                    mission: self.mission,
+                    kind: hunter_to_gatherer::kind::REQUEST,
+                    tick: None,
+                },
+            )
+            .is_ok()
+                && slots::slot(&self.params, AgentId::hunter(w.hunter)) == Some(w.header.sender);
+            let resp: Option<GathererResponse> = if ok {
+                match convert::request_from_wire(&w) {
+                    Ok(req) => g.handle_request(w.hunter, req).ok(),
+                    Err(_) => None,
+                }
+            } else {
+                None
+            };
+            if resp.is_none() {
+                self.refused += 1;
+            }
+            let h = Header::new(
+                self.mission,
+                w.header.tick,
+                self.slot,
+                gatherer_to_hunter::kind::RESPONSE,
+            );
+            let wire = convert::response_to_wire(h, w.hunter, resp.as_ref());
+            active
+                .loan_uninit()
+                .map_err(|e| IpcError::iox("loaning a response", e))?
+                .write_payload(wire)
+                .send()
+                .map_err(|e| IpcError::iox("sending a response", e))?;
+            drop(active);
+            if let Some(n) = ports.hunter_notifiers.get(w.hunter as usize) {
+                let _ = n.notify();
+            }
+        }
+        Ok(any)
+    }
+}
+
+/// A hunter's requests to gatherers over request/response, each with a deadline.
+struct IpcPeers<'a> {
+    mission: u64,
+    slot: u32,
+    tick: u32,
+    ports: &'a mut HunterPorts,
+    listener: &'a Listener<S>,
+    deadline: Duration,
+    refused: u32,
+}
+
+impl Peers for IpcPeers<'_> {
+    fn request(
+        &mut self,
+        gatherer: u32,
+        from_hunter: u32,
+        req: HunterRequest,
+    ) -> Option<GathererResponse> {
+        let client = self.ports.clients.get(gatherer as usize)?;
+        let h = Header::new(
+            self.mission,
+            self.tick,
+            self.slot,
+            hunter_to_gatherer::kind::REQUEST,
+        );
+        let pending = client
+            .send_copy(convert::request_to_wire(h, from_hunter, &req))
+            .ok()?;
+        if let Some(n) = self.ports.gatherer_notifiers.get(gatherer as usize) {
+            let _ = n.notify();
+        }
+        let end = Instant::now() + self.deadline;
+        loop {
+            match pending.receive() {
+                Ok(Some(r)) => {
+                    let w = *r.payload();
+                    let ok = convert::check(
+                        &w.header,
+                        Expect {
+                            mission: self.mission,
+                            kind: gatherer_to_hunter::kind::RESPONSE,
+                            tick: Some(self.tick),
+                        },
+                    )
+                    .is_ok()
+                        && w.hunter == from_hunter;
+                    if !ok {
+                        self.refused += 1;
+                        return None;
+                    }
+                    return match convert::response_from_wire(&w) {
+                        Ok(resp) => resp,
+                        Err(_) => {
+                            self.refused += 1;
+                            None
+                        }
+                    };
+                }
+                Ok(None) => {}
+                Err(_) => return None,
+            }
+            let now = Instant::now();
+            if now >= end {
+                warn!(gatherer, tick = self.tick, "no answer before the deadline");
+                return None;
+            }
+            let _ = services::block(self.listener, (end - now).min(Duration::from_millis(100)));
+        }
+    }
+}

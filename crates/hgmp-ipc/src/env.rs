@@ -1,0 +1,184 @@
+//! One mission's place on the machine: its name and wire id, its runtime directory (mission
+//! file, iceoryx2's node and service files), its iceoryx2 prefix in /dev/shm, and the cleanup
+//! that removes all of it. Two missions never share a service, a file or a prefix.
+
+use crate::error::IpcError;
+use iceoryx2::config::Config;
+use iceoryx2::node::NodeState;
+use iceoryx2::prelude::*;
+use serde::{Deserialize, Serialize};
+use std::path::{Path, PathBuf};
+use std::time::{Duration, Instant};
+
+/// What the world writes for its agents: enough to rebuild the same parameters.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct MissionFile {
+    pub name: String,
+    pub config_text: String,
+    pub base_dir: PathBuf,
+    pub overrides: Vec<String>,
+    pub world_pid: u32,
+}
+
+impl MissionFile {
+    /// The mission (parameters and runtime settings) this file describes.
+    pub fn mission(&self) -> Result<hgmp_config::Mission, IpcError> {
+        Ok(hgmp_config::parse_mission(
+            &self.config_text,
+            &self.base_dir,
+            &self.overrides,
+        )?)
+    }
+}
+
+/// A mission's name, id, directory, prefix and iceoryx2 config.
+#[derive(Clone, Debug)]
+pub struct MissionEnv {
+    pub name: String,
+    /// The wire id of the name (`hgmp_proto::mission_id`).
+    pub id: u64,
+    pub dir: PathBuf,
+    pub prefix: String,
+    pub config: Config,
+}
+
+impl MissionEnv {
+    pub fn new(name: &str) -> Result<Self, IpcError> {
+        let ok = !name.is_empty()
+            && name.len() <= 64
+            && name
+                .bytes()
+                .all(|b| b.is_ascii_alphanumeric() || b == b'_' || b == b'-');
+        if !ok {
+            return Err(IpcError::MissionName(name.into()));
+        }
+        let id = hgmp_proto::mission_id(name);
+        let dir = runtime_root().join(name);
+        let prefix = format!("hgmp_{:012x}_", id & 0xffff_ffff_ffff);
+        let mut config = Config::default();
+        config.global.prefix =
+            FileName::new(prefix.as_bytes()).map_err(|e| IpcError::iox("prefix", e))?;
+        let root = format!("{}/iox/", dir.display());
+        config.global.set_root_path(
+            &iceoryx2::prelude::Path::new(root.as_bytes())
+                .map_err(|e| IpcError::iox("root path", e))?,
+        );
+        Ok(MissionEnv {
+            name: name.into(),
+            id,
+            dir,
+            prefix,
+            config,
+        })
+    }
+
+    /// `hgmp/<mission>/<what>`.
+    pub fn service(&self, what: &str) -> Result<ServiceName, IpcError> {
+        let name = format!("hgmp/{}/{}", self.name, what);
+        ServiceName::new(&name).map_err(|e| IpcError::iox(format!("service name {name}"), e))
+    }
+
+    pub fn mission_file(&self) -> PathBuf {
+        self.dir.join("mission.json")
+    }
+
+    /// Create the directory and write the mission file (the world does this first).
+    pub fn write_mission(&self, m: &MissionFile) -> Result<(), IpcError> {
+        std::fs::create_dir_all(&self.dir)
+            .map_err(|e| IpcError::io(format!("creating {}", self.dir.display()), e))?;
+        let tmp = self.dir.join("mission.json.tmp");
+        let text = serde_json::to_string_pretty(m).expect("a mission file serialises");
+        std::fs::write(&tmp, text)
+            .map_err(|e| IpcError::io(format!("writing {}", tmp.display()), e))?;
+        std::fs::rename(&tmp, self.mission_file())
+            .map_err(|e| IpcError::io(format!("writing {}", self.mission_file().display()), e))
+    }
+
+    /// Read the mission file, waiting up to `timeout` for the world to write it.
+    pub fn read_mission(&self, timeout: Duration) -> Result<MissionFile, IpcError> {
+        let start = Instant::now();
+        loop {
+            match std::fs::read_to_string(self.mission_file()) {
+                Ok(text) => {
+                    return serde_json::from_str(&text).map_err(|e| {
+                        IpcError::Other(format!(
+                            "{}: not a mission file: {e}",
+                            self.mission_file().display()
+                        ))
+                    });
+                }
+                Err(_) if start.elapsed() < timeout => {
+                    std::thread::sleep(Duration::from_millis(10))
+                }
+                Err(_) => return Err(IpcError::NoMission(self.name.clone())),
+            }
+        }
+    }
+
+    /// Files of this mission still on the machine: shared memory with its prefix, and its
+    /// runtime directory.
+    pub fn leftovers(&self) -> Vec<PathBuf> {
+        let mut out: Vec<PathBuf> = match std::fs::read_dir("/dev/shm") {
+            Ok(rd) => rd
+                .filter_map(|e| e.ok())
+                .filter(|e| e.file_name().to_string_lossy().starts_with(&self.prefix))
+                .map(|e| e.path())
+                .collect(),
+            Err(_) => Vec::new(),
+        };
+        out.sort();
+        if self.dir.exists() {
+            out.push(self.dir.clone());
+        }
+        out
+    }
+
+    /// Remove everything of this mission: stale resources of dead nodes, shared memory with the
+    /// prefix (iceoryx2 leaves a counter file, and a process killed while starting can leave
+    /// files no iceoryx2 call removes), and the runtime directory. Call it when no process of
+    /// the mission is alive any more.
+    pub fn cleanup(&self) {
+        if self.dir.exists() {
+            let _ = Node::<ipc::Service>::list(&self.config, |state| {
+                if let NodeState::Dead(view) = state {
+                    let _ = view.try_remove_stale_resources();
+                }
+                CallbackProgression::Continue
+            });
+        }
+        for p in self.leftovers() {
+            if p == self.dir {
+                let _ = std::fs::remove_dir_all(&p);
+            } else {
+                let _ = std::fs::remove_file(&p);
+            }
+        }
+    }
+}
+
+/// Where missions keep their files: `$HGMP_RUNTIME_DIR`, or `hgmp` in the temp directory.
+pub fn runtime_root() -> PathBuf {
+    std::env::var_os("HGMP_RUNTIME_DIR")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| std::env::temp_dir().join("hgmp"))
+}
+
+/// A fresh mission name for this process: `m<pid>-<counter>-<time>`.
+pub fn unique_name() -> String {
+    use std::sync::atomic::{AtomicU32, Ordering};
+    static COUNTER: AtomicU32 = AtomicU32::new(0);
+    let n = COUNTER.fetch_add(1, Ordering::Relaxed);
+    let t = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map_or(0, |d| d.as_micros() as u64);
+    format!("m{}-{}-{:x}", std::process::id(), n, t & 0xff_ffff_ffff)
+}
+
+/// The directory of the config file, for resolving a relative map path.
+pub fn base_dir_of(config: Option<&Path>) -> PathBuf {
+    let dir = config
+        .and_then(|p| p.parent())
+        .filter(|p| !p.as_os_str().is_empty())
+        .unwrap_or(Path::new("."));
+    std::fs::canonicalize(dir).unwrap_or_else(|_| dir.to_path_buf())
+}

@@ -1,0 +1,47 @@
+//! Errors of the multi-process runtime.
+
+use thiserror::Error;
+
+/// What went wrong in a world, agent or launcher process.
+#[derive(Debug, Error)]
+#[non_exhaustive]
+pub enum IpcError {
+    /// An iceoryx2 call failed; `what` says which, `why` is iceoryx2's error.
+    #[error("iceoryx2: {what}: {why}")]
+    Iox { what: String, why: String },
+    #[error("mission name {0:?} is not valid: use 1 to 64 characters of A-Z a-z 0-9 _ -")]
+    MissionName(String),
+    #[error("{0}")]
+    Config(#[from] hgmp_config::ConfigError),
+    #[error("{what}: {why}")]
+    Io { what: String, why: std::io::Error },
+    #[error("agents missing after the join deadline of {timeout_ms} ms: {missing}")]
+    JoinTimeout { timeout_ms: u64, missing: String },
+    #[error("no word from the world of mission {mission} for {ms} ms: it is gone")]
+    WorldSilent { mission: String, ms: u64 },
+    #[error("the world ended the mission: {0}")]
+    Aborted(String),
+    #[error(
+        "mission {0} was not found: no world has created it (is `hgmp world --mission {0}` running?)"
+    )]
+    NoMission(String),
+    #[error("{0}")]
+    Other(String),
+}
+
+impl IpcError {
+    /// Wrap an iceoryx2 error with what was being done.
+    pub fn iox(what: impl Into<String>, why: impl std::fmt::Debug) -> Self {
+        IpcError::Iox {
+            what: what.into(),
+            why: format!("{why:?}"),
+        }
+    }
+
+    pub fn io(what: impl Into<String>, why: std::io::Error) -> Self {
+        IpcError::Io {
+            what: what.into(),
+            why,
+        }
+    }
+}

@@ -1,0 +1,18 @@
+//! The multi-process runtime: a world-server process and one OS process per agent, talking over
+//! iceoryx2 shared memory, driving the same model and the same tick loop as the in-process
+//! engine, so that a mission gives the same bytes either way.
+//!
+//! The world (`world`) owns the services and runs `hgmp_engine::run` over [`world::IpcWorld`], a
+//! `Transport`; agents (`agent`) run `hgmp_engine::host` for themselves; the launcher (`launch`)
+//! starts them all and leaves nothing behind. No model rule lives here.
+
+pub mod agent;
+pub mod env;
+pub mod error;
+pub mod launch;
+pub mod services;
+pub mod slots;
+pub mod world;
+
+pub use env::{MissionEnv, MissionFile};
+pub use error::IpcError;

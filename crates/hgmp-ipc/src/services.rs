@@ -1,0 +1,283 @@
+//! The mission's iceoryx2 services: names, sizes, and the ports each process holds. The world
+//! creates every service first, sized from the agent count (iceoryx2's defaults of 2 publishers,
+//! 8 subscribers and 20 nodes are far too small); agents only open them.
+//!
+//! | service | pattern | who sends -> who receives | carries |
+//! |---|---|---|---|
+//! | `phase` | pub/sub | world -> all | `Phase`: tick and phase |
+//! | `obs` | pub/sub, slice | world -> all | every agent's `ObservationWire` of phase 1 |
+//! | `board` | pub/sub, slice | world -> all | phase 3: accepted announcements and map shares |
+//! | `up` | pub/sub | all -> world | `ToWorld`: join, announcements, reports, steps, done |
+//! | `ready` | pub/sub | gatherers -> hunters | `ReadinessWire` of phase 3 |
+//! | `gatherer/<j>` | request/response | hunters -> gatherer j | `RequestWire` -> `ResponseWire` |
+//! | `ev/<slot>`, `ev/world` | event | anyone -> that process | "look at your ports" |
+
+use crate::env::MissionEnv;
+use crate::error::IpcError;
+use hgmp_proto::agent_to_world::ToWorld;
+use hgmp_proto::gatherer_to_hunter::{ReadinessWire, ResponseWire};
+use hgmp_proto::hunter_to_gatherer::RequestWire;
+use hgmp_proto::world_to_agent::{BoardItem, ObservationWire, Phase};
+use iceoryx2::port::client::Client;
+use iceoryx2::port::listener::Listener;
+use iceoryx2::port::notifier::Notifier;
+use iceoryx2::port::publisher::Publisher;
+use iceoryx2::port::server::Server;
+use iceoryx2::port::subscriber::Subscriber;
+use iceoryx2::prelude::*;
+use iceoryx2::service::port_factory::{event, publish_subscribe, request_response};
+use std::time::{Duration, Instant};
+
+pub type S = ipc::Service;
+pub type Pub<T> = Publisher<S, T, ()>;
+pub type Sub<T> = Subscriber<S, T, ()>;
+pub type RrClient = Client<S, RequestWire, (), ResponseWire, ()>;
+pub type RrServer = Server<S, RequestWire, (), ResponseWire, ()>;
+type PubSub<T> = publish_subscribe::PortFactory<S, T, ()>;
+type Rr = request_response::PortFactory<S, RequestWire, (), ResponseWire, ()>;
+
+/// Extra nodes and subscribers allowed beyond the mission's own processes (observers, tools).
+pub const SPARE: usize = 4;
+
+/// The counts every size is derived from.
+#[derive(Clone, Copy, Debug)]
+pub struct Sizes {
+    pub agents: usize,
+    pub hunters: usize,
+    pub gatherers: usize,
+}
+
+impl Sizes {
+    fn nodes(&self) -> usize {
+        self.agents + 1 + SPARE
+    }
+}
+
+/// The service factories of a mission; holding them keeps the services alive.
+pub struct Services {
+    pub phase: PubSub<Phase>,
+    pub obs: PubSub<[ObservationWire]>,
+    pub board: PubSub<[BoardItem]>,
+    pub up: PubSub<ToWorld>,
+    pub ready: PubSub<ReadinessWire>,
+    pub gatherers: Vec<Rr>,
+    /// `ev/<slot>` for every agent slot.
+    pub agent_events: Vec<event::PortFactory<S>>,
+    pub world_event: event::PortFactory<S>,
+}
+
+/// Create every service of the mission (the world does this, before any agent starts).
+pub fn create(node: &Node<S>, env: &MissionEnv, n: Sizes) -> Result<Services, IpcError> {
+    let nodes = n.nodes();
+    let all = n.agents + SPARE;
+    let what = |s: &str| format!("creating service {s}");
+    let phase = node
+        .service_builder(&env.service("phase")?)
+        .publish_subscribe::<Phase>()
+        .max_publishers(1)
+        .max_subscribers(all)
+        .max_nodes(nodes)
+        .subscriber_max_buffer_size(8)
+        .history_size(0)
+        .enable_safe_overflow(true)
+        .create()
+        .map_err(|e| IpcError::iox(what("phase"), e))?;
+    let obs = node
+        .service_builder(&env.service("obs")?)
+        .publish_subscribe::<[ObservationWire]>()
+        .max_publishers(1)
+        .max_subscribers(all)
+        .max_nodes(nodes)
+        .subscriber_max_buffer_size(2)
+        .history_size(0)
+        .enable_safe_overflow(true)
+        .create()
+        .map_err(|e| IpcError::iox(what("obs"), e))?;
+    let board = node
+        .service_builder(&env.service("board")?)
+        .publish_subscribe::<[BoardItem]>()
+        .max_publishers(1)
+        .max_subscribers(all)
+        .max_nodes(nodes)
+        .subscriber_max_buffer_size(2)
+        .history_size(0)
+        .enable_safe_overflow(true)
+        .create()
+        .map_err(|e| IpcError::iox(what("board"), e))?;
+    let up = node
+        .service_builder(&env.service("up")?)
+        .publish_subscribe::<ToWorld>()
+        .max_publishers(all)
+        .max_subscribers(1 + SPARE)
+        .max_nodes(nodes)
+        .subscriber_max_buffer_size(8)
+        .history_size(0)
+        .enable_safe_overflow(true)
+        .create()
+        .map_err(|e| IpcError::iox(what("up"), e))?;
+    let ready = node
+        .service_builder(&env.service("ready")?)
+        .publish_subscribe::<ReadinessWire>()
+        .max_publishers(n.gatherers.max(1) + SPARE)
+        .max_subscribers(n.hunters.max(1) + SPARE)
+        .max_nodes(nodes)
+        .subscriber_max_buffer_size(4)
+        .history_size(0)
+        .enable_safe_overflow(true)
+        .create()
+        .map_err(|e| IpcError::iox(what("ready"), e))?;
+    let mut gatherers = Vec::with_capacity(n.gatherers);
+    for j in 0..n.gatherers {
+        let s = format!("gatherer/{j}");
+        gatherers.push(
+            node.service_builder(&env.service(&s)?)
+                .request_response::<RequestWire, ResponseWire>()
+                .max_servers(1)
+                .max_clients(n.hunters.max(1) + SPARE)
+                .max_active_requests_per_client(2)
+                .max_response_buffer_size(2)
+                .max_nodes(nodes)
+                .create()
+                .map_err(|e| IpcError::iox(what(&s), e))?,
+        );
+    }
+    let event = |s: String, listeners: usize| -> Result<event::PortFactory<S>, IpcError> {
+        node.service_builder(&env.service(&s)?)
+            .event()
+            .max_notifiers(all + 1)
+            .max_listeners(listeners)
+            .max_nodes(nodes)
+            .create()
+            .map_err(|e| IpcError::iox(what(&s), e))
+    };
+    let agent_events = (0..n.agents)
+        .map(|slot| event(format!("ev/{slot}"), 1 + SPARE))
+        .collect::<Result<_, _>>()?;
+    let world_event = event("ev/world".into(), 1 + SPARE)?;
+    Ok(Services {
+        phase,
+        obs,
+        board,
+        up,
+        ready,
+        gatherers,
+        agent_events,
+        world_event,
+    })
+}
+
+/// Open a service, retrying while the world has not created it yet.
+fn retry<T, E: std::fmt::Debug>(
+    what: &str,
+    deadline: Instant,
+    mut f: impl FnMut() -> Result<T, E>,
+) -> Result<T, IpcError> {
+    loop {
+        match f() {
+            Ok(v) => return Ok(v),
+            Err(e) if Instant::now() >= deadline => {
+                return Err(IpcError::iox(format!("opening {what}"), e));
+            }
+            Err(_) => std::thread::sleep(Duration::from_millis(5)),
+        }
+    }
+}
+
+/// Open a publish/subscribe service.
+pub fn open_pubsub<T: std::fmt::Debug + ZeroCopySend + 'static>(
+    node: &Node<S>,
+    env: &MissionEnv,
+    name: &str,
+    deadline: Instant,
+) -> Result<PubSub<T>, IpcError> {
+    let sn = env.service(name)?;
+    retry(name, deadline, || {
+        node.service_builder(&sn).publish_subscribe::<T>().open()
+    })
+}
+
+/// Open a publish/subscribe service of slices.
+pub fn open_slices<T: std::fmt::Debug + ZeroCopySend + 'static>(
+    node: &Node<S>,
+    env: &MissionEnv,
+    name: &str,
+    deadline: Instant,
+) -> Result<PubSub<[T]>, IpcError> {
+    let sn = env.service(name)?;
+    retry(name, deadline, || {
+        node.service_builder(&sn).publish_subscribe::<[T]>().open()
+    })
+}
+
+/// Open an event service and make a notifier on it.
+pub fn notifier(
+    node: &Node<S>,
+    env: &MissionEnv,
+    name: &str,
+    deadline: Instant,
+) -> Result<Notifier<S>, IpcError> {
+    let sn = env.service(name)?;
+    let f = retry(name, deadline, || node.service_builder(&sn).event().open())?;
+    f.notifier_builder()
+        .create()
+        .map_err(|e| IpcError::iox(format!("notifier on {name}"), e))
+}
+
+/// Open an event service and make its listener.
+pub fn listener(
+    node: &Node<S>,
+    env: &MissionEnv,
+    name: &str,
+    deadline: Instant,
+) -> Result<Listener<S>, IpcError> {
+    let sn = env.service(name)?;
+    let f = retry(name, deadline, || node.service_builder(&sn).event().open())?;
+    f.listener_builder()
+        .create()
+        .map_err(|e| IpcError::iox(format!("listener on {name}"), e))
+}
+
+/// Open gatherer `j`'s request/response service.
+pub fn open_gatherer(
+    node: &Node<S>,
+    env: &MissionEnv,
+    j: u32,
+    deadline: Instant,
+) -> Result<Rr, IpcError> {
+    let name = format!("gatherer/{j}");
+    let sn = env.service(&name)?;
+    retry(&name, deadline, || {
+        node.service_builder(&sn)
+            .request_response::<RequestWire, ResponseWire>()
+            .open()
+    })
+}
+
+/// Create a node of this mission, named for its process.
+pub fn node(env: &MissionEnv, name: &str) -> Result<Node<S>, IpcError> {
+    let node = NodeBuilder::new()
+        .name(&NodeName::new(name).map_err(|e| IpcError::iox("node name", e))?)
+        .config(&env.config)
+        .create::<S>()
+        .map_err(|e| IpcError::iox(format!("creating node {name}"), e))?;
+    // iceoryx2 installs its SIGINT/SIGTERM handlers on the first termination check; do it now,
+    // so that a SIGTERM during start-up ends the process cleanly too.
+    let _ = node.wait(Duration::ZERO);
+    Ok(node)
+}
+
+/// Block on `listener` for at most `timeout`, draining what woke it.
+pub fn block(listener: &Listener<S>, timeout: Duration) -> Result<(), IpcError> {
+    listener
+        .timed_wait(|_| {}, timeout)
+        .map(|_| ())
+        .map_err(|e| IpcError::iox("waiting on a listener", e))
+}
+
+/// Whether SIGINT or SIGTERM asked this process to stop.
+pub fn termination_requested(node: &Node<S>) -> bool {
+    matches!(
+        node.wait(Duration::ZERO),
+        Err(iceoryx2::node::NodeWaitFailure::TerminationRequest)
+    )
+}

@@ -1,0 +1,486 @@
+//! The world-server process: creates the mission's services, waits for its agents to join, and
+//! runs the engine's tick loop over [`IpcWorld`], the iceoryx2 `Transport`. Each phase ends at a
+//! barrier: the world waits for every live agent's message of that phase, up to the phase
+//! deadline; an agent that misses it is named in the log and the report, and the mission goes
+//! on without its message.
+
+use crate::env::{MissionEnv, MissionFile};
+use crate::error::IpcError;
+use crate::services::{self, Pub, S, Services, Sizes, Sub};
+use crate::slots;
+use hgmp_engine::transport::{Announced, Transport, TransportError};
+use hgmp_model::messages::{
+    AgentId, Announcement, MapShare, NegotiationReport, Observation, Role, Step,
+};
+use hgmp_model::metrics::Report;
+use hgmp_model::world::World;
+use hgmp_proto::agent_to_world::{ToWorld, kind};
+use hgmp_proto::convert::{self, Expect};
+use hgmp_proto::header::{Header, WORLD};
+use hgmp_proto::world_to_agent::{self, BoardItem, ObservationWire, Phase, phase};
+use iceoryx2::port::listener::Listener;
+use iceoryx2::port::notifier::Notifier;
+use iceoryx2::prelude::*;
+use std::time::{Duration, Instant};
+use tracing::{info, warn};
+
+/// A phase an agent did not finish in time.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Miss {
+    pub agent: AgentId,
+    pub tick: u32,
+    pub phase: &'static str,
+}
+
+/// The world's side of the iceoryx2 transport.
+pub struct IpcWorld {
+    mission: u64,
+    agents: Vec<AgentId>,
+    deadline: Duration,
+    phase_pub: Pub<Phase>,
+    obs_pub: Pub<[ObservationWire]>,
+    board_pub: Pub<[BoardItem]>,
+    up_sub: Sub<ToWorld>,
+    listener: Listener<S>,
+    notifiers: Vec<Notifier<S>>,
+    /// The node id each slot joined from: later messages must come from it.
+    joined: Vec<Option<iceoryx2::identifiers::UniqueNodeId>>,
+    pids: Vec<u32>,
+    /// Agents that missed a phase deadline, in order.
+    pub misses: Vec<Miss>,
+    invalid: u32,
+    // Declared last: dropped after the ports.
+    _services: Services,
+    node: Node<S>,
+}
+
+impl IpcWorld {
+    /// Create the mission's services and the world's ports.
+    pub fn create(env: &MissionEnv, world: &World, deadline: Duration) -> Result<Self, IpcError> {
+        let agents: Vec<AgentId> = world.agents().collect();
+        let p = world.params();
+        let sizes = Sizes {
+            agents: agents.len(),
+            hunters: agents.iter().filter(|a| a.role == Role::Hunter).count(),
+            gatherers: agents.iter().filter(|a| a.role == Role::Gatherer).count(),
+        };
+        let node = services::node(env, "world")?;
+        let sv = services::create(&node, env, sizes)?;
+        let port =
+            |what: &str, e: &dyn std::fmt::Debug| IpcError::iox(format!("world port {what}"), e);
+        let phase_pub = sv
+            .phase
+            .publisher_builder()
+            .create()
+            .map_err(|e| port("phase", &e))?;
+        let obs_pub = sv
+            .obs
+            .publisher_builder()
+            .initial_max_slice_len(agents.len().max(1))
+            .create()
+            .map_err(|e| port("obs", &e))?;
+        let board_pub = sv
+            .board
+            .publisher_builder()
+            .initial_max_slice_len(agents.len() + p.hunters as usize + 1)
+            .create()
+            .map_err(|e| port("board", &e))?;
+        let up_sub = sv
+            .up
+            .subscriber_builder()
+            .create()
+            .map_err(|e| port("up", &e))?;
+        let listener = sv
+            .world_event
+            .listener_builder()
+            .create()
+            .map_err(|e| port("ev/world", &e))?;
+        let notifiers = sv
+            .agent_events
+            .iter()
+            .map(|f| {
+                f.notifier_builder()
+                    .create()
+                    .map_err(|e| port("ev/<slot>", &e))
+            })
+            .collect::<Result<_, _>>()?;
+        Ok(IpcWorld {
+            mission: env.id,
+            joined: vec![None; agents.len()],
+            pids: vec![0; agents.len()],
+            agents,
+            deadline,
+            phase_pub,
+            obs_pub,
+            board_pub,
+            up_sub,
+            listener,
+            notifiers,
+            misses: Vec::new(),
+            invalid: 0,
+            _services: sv,
+            node,
+        })
+    }
+
+    /// The process ids the agents joined with, in slot order (0: not joined).
+    pub fn pids(&self) -> &[u32] {
+        &self.pids
+    }
+
+    /// Wait until every agent has joined, or name the missing ones after `timeout`.
+    pub fn wait_for_joins(&mut self, timeout: Duration) -> Result<(), IpcError> {
+        let end = Instant::now() + timeout;
+        loop {
+            while let Some(s) = self
+                .up_sub
+                .receive()
+                .map_err(|e| IpcError::iox("receiving on up", e))?
+            {
+                let m = *s.payload();
+                let ok = convert::check(
+                    &m.header,
+                    Expect {
+                        mission: self.mission,
+                        kind: kind::JOIN,
+                        tick: None,
+                    },
+                )
+                .is_ok();
+                let slot = m.header.sender as usize;
+                let fits = ok
+                    && slot < self.agents.len()
+                    && convert::role_from_wire(m.role).ok() == Some(self.agents[slot].role)
+                    && m.index == self.agents[slot].index;
+                if !fits {
+                    self.invalid += 1;
+                    warn!(sender = m.header.sender, "refused a join message");
+                    continue;
+                }
+                if self.joined[slot].is_none() {
+                    info!(agent = %self.agents[slot], pid = m.pid_or_phase, "joined");
+                }
+                self.joined[slot] = Some(s.header().node_id());
+                self.pids[slot] = m.pid_or_phase;
+            }
+            if self.joined.iter().all(|j| j.is_some()) {
+                return Ok(());
+            }
+            if Instant::now() >= end || services::termination_requested(&self.node) {
+                let missing: Vec<String> = self
+                    .agents
+                    .iter()
+                    .zip(&self.joined)
+                    .filter(|(_, j)| j.is_none())
+                    .map(|(a, _)| a.to_string())
+                    .collect();
+                return Err(IpcError::JoinTimeout {
+                    timeout_ms: timeout.as_millis() as u64,
+                    missing: missing.join(", "),
+                });
+            }
+            services::block(&self.listener, Duration::from_millis(50))?;
+        }
+    }
+
+    fn header(&self, tick: u32, kind: u16) -> Header {
+        Header::new(self.mission, tick, WORLD, kind)
+    }
+
+    /// Publish the start of a phase and wake every agent.
+    fn signal(&mut self, tick: u32, p: u32, items: u32) -> Result<(), TransportError> {
+        let msg = Phase {
+            header: self.header(tick, world_to_agent::kind::PHASE),
+            phase: p,
+            items,
+        };
+        self.phase_pub
+            .send_copy(msg)
+            .map_err(|e| other("publishing the phase", e))?;
+        for n in &self.notifiers {
+            // A dead agent's listener is gone; the deadline tells who is missing.
+            let _ = n.notify();
+        }
+        Ok(())
+    }
+
+    /// Publish the start of the mission (every agent joined).
+    pub fn start(&mut self) -> Result<(), IpcError> {
+        self.signal(0, phase::START, 0)
+            .map_err(|e| IpcError::Other(e.to_string()))
+    }
+
+    /// Collect one message of `kinds` from every slot that `expected` selects, for this tick,
+    /// until the phase deadline. Returns the messages by slot.
+    fn barrier(
+        &mut self,
+        tick: u32,
+        p: u32,
+        kinds: &[u16],
+        expected: impl Fn(AgentId) -> bool,
+    ) -> Result<Vec<Option<ToWorld>>, TransportError> {
+        let n = self.agents.len();
+        let mut got: Vec<Option<ToWorld>> = vec![None; n];
+        let want: Vec<bool> = self.agents.iter().map(|&a| expected(a)).collect();
+        let mut missing = want.iter().filter(|&&w| w).count();
+        let end = Instant::now() + self.deadline;
+        while missing > 0 {
+            while let Some(s) = self
+                .up_sub
+                .receive()
+                .map_err(|e| other("receiving on up", e))?
+            {
+                let m = *s.payload();
+                let slot = m.header.sender as usize;
+                let from_joined = slot < n && self.joined[slot] == Some(s.header().node_id());
+                let header_ok = kinds.iter().any(|&k| {
+                    convert::check(
+                        &m.header,
+                        Expect {
+                            mission: self.mission,
+                            kind: k,
+                            tick: Some(tick),
+                        },
+                    )
+                    .is_ok()
+                });
+                let phase_ok = m.header.kind != kind::DONE || m.pid_or_phase == p;
+                if !(from_joined && header_ok && phase_ok && want[slot]) || got[slot].is_some() {
+                    self.invalid += 1;
+                    continue;
+                }
+                got[slot] = Some(m);
+                missing -= 1;
+            }
+            if missing == 0 {
+                break;
+            }
+            let now = Instant::now();
+            if now >= end {
+                for (slot, g) in got.iter().enumerate() {
+                    if want[slot] && g.is_none() {
+                        let agent = self.agents[slot];
+                        warn!(%agent, tick, phase = phase::name(p), "missed the phase deadline");
+                        self.misses.push(Miss {
+                            agent,
+                            tick,
+                            phase: phase::name(p),
+                        });
+                    }
+                }
+                break;
+            }
+            services::block(&self.listener, (end - now).min(Duration::from_millis(100)))
+                .map_err(|e| TransportError::Other(e.to_string()))?;
+        }
+        Ok(got)
+    }
+}
+
+fn other(what: &str, e: impl std::fmt::Debug) -> TransportError {
+    TransportError::Other(format!("{what}: {e:?}"))
+}
+
+impl Transport for IpcWorld {
+    fn observe(
+        &mut self,
+        tick: u32,
+        observations: Vec<(AgentId, Observation)>,
+    ) -> Result<(), TransportError> {
+        let h = self.header(tick, world_to_agent::kind::OBSERVATION);
+        let wires: Vec<ObservationWire> = observations
+            .iter()
+            .enumerate()
+            .map(|(slot, (_, o))| convert::observation_to_wire(h, slot as u32, o))
+            .collect();
+        let sample = self
+            .obs_pub
+            .loan_slice_uninit(wires.len())
+            .map_err(|e| other("loaning obs", e))?;
+        sample
+            .write_from_fn(|i| wires[i])
+            .send()
+            .map_err(|e| other("sending obs", e))?;
+        self.signal(tick, phase::OBSERVE, wires.len() as u32)?;
+        self.barrier(tick, phase::OBSERVE, &[kind::DONE], |_| true)?;
+        Ok(())
+    }
+
+    fn announce(&mut self, tick: u32) -> Result<Announced, TransportError> {
+        self.signal(tick, phase::ANNOUNCE, 0)?;
+        let got = self.barrier(tick, phase::ANNOUNCE, &[kind::ANNOUNCE], |_| true)?;
+        let mut out = Announced::default();
+        for (slot, m) in got.iter().enumerate() {
+            let Some(m) = m else { continue };
+            match convert::announce_from_wire(m, self.agents[slot]) {
+                Ok((share, a, d)) => {
+                    out.shares.push(share);
+                    out.announcements.extend(a);
+                    out.drops.extend(d);
+                }
+                Err(e) => {
+                    warn!(agent = %self.agents[slot], "refused an announcement: {e}");
+                    self.invalid += 1;
+                }
+            }
+        }
+        Ok(out)
+    }
+
+    fn ready(
+        &mut self,
+        tick: u32,
+        board: &[Announcement],
+        shares: &[MapShare],
+    ) -> Result<(), TransportError> {
+        let h = self.header(tick, world_to_agent::kind::BOARD);
+        let slot_of: Vec<(AgentId, u32)> = self
+            .agents
+            .iter()
+            .enumerate()
+            .map(|(i, &a)| (a, i as u32))
+            .collect();
+        let items: Vec<BoardItem> = board
+            .iter()
+            .map(|a| convert::announcement_to_item(h, a))
+            .chain(shares.iter().map(|s| {
+                let slot = slot_of
+                    .iter()
+                    .find(|(a, _)| *a == s.from)
+                    .map_or(u32::MAX, |x| x.1);
+                convert::share_to_item(h, slot, s)
+            }))
+            .collect();
+        let sample = self
+            .board_pub
+            .loan_slice_uninit(items.len())
+            .map_err(|e| other("loaning board", e))?;
+        sample
+            .write_from_fn(|i| items[i])
+            .send()
+            .map_err(|e| other("sending board", e))?;
+        self.signal(tick, phase::READY, items.len() as u32)?;
+        self.barrier(tick, phase::READY, &[kind::DONE], |_| true)?;
+        Ok(())
+    }
+
+    fn negotiate(&mut self, tick: u32) -> Result<Vec<NegotiationReport>, TransportError> {
+        self.signal(tick, phase::NEGOTIATE, 0)?;
+        let got = self.barrier(tick, phase::NEGOTIATE, &[kind::DONE, kind::REPORT], |a| {
+            a.role == Role::Hunter
+        })?;
+        let mut reports = Vec::new();
+        for (slot, m) in got.iter().enumerate() {
+            let Some(m) = m.filter(|m| m.header.kind == kind::REPORT) else {
+                continue;
+            };
+            match convert::report_from_wire(&m, self.agents[slot].index) {
+                Ok(r) => reports.push(r),
+                Err(e) => {
+                    warn!(agent = %self.agents[slot], "refused a report: {e}");
+                    self.invalid += 1;
+                }
+            }
+        }
+        Ok(reports)
+    }
+
+    fn moves(&mut self, tick: u32) -> Result<Vec<(AgentId, Step)>, TransportError> {
+        self.signal(tick, phase::MOVE, 0)?;
+        let got = self.barrier(tick, phase::MOVE, &[kind::STEP], |_| true)?;
+        let mut steps = Vec::new();
+        for (slot, m) in got.iter().enumerate() {
+            let Some(m) = m else { continue };
+            match convert::step_from_wire(m) {
+                Ok(s) => steps.push((self.agents[slot], s)),
+                Err(e) => {
+                    warn!(agent = %self.agents[slot], "refused a step: {e}");
+                    self.invalid += 1;
+                }
+            }
+        }
+        Ok(steps)
+    }
+
+    fn finish(&mut self, report: &Report) -> Result<(), TransportError> {
+        self.signal(report.mission.ticks, phase::FINISH, 0)
+    }
+
+    fn refused_messages(&self) -> u32 {
+        self.invalid
+    }
+}
+
+/// What `hgmp world` needs.
+#[derive(Clone, Debug)]
+pub struct WorldArgs {
+    pub mission: String,
+    pub config: Option<std::path::PathBuf>,
+    pub overrides: Vec<String>,
+}
+
+/// What a world process produced.
+pub struct WorldOutcome {
+    pub params: hgmp_model::params::Params,
+    pub report: Report,
+    pub digests: String,
+    pub misses: Vec<Miss>,
+}
+
+/// Run a whole mission as the world server: write the mission file, create the services, wait
+/// for the agents, tick to the end, tell the agents to stop. `on_tick` sees every tick (progress).
+pub fn serve(args: &WorldArgs, mut on_tick: impl FnMut(&World)) -> Result<WorldOutcome, IpcError> {
+    let env = MissionEnv::new(&args.mission)?;
+    let config_text = match &args.config {
+        Some(p) => std::fs::read_to_string(p)
+            .map_err(|e| IpcError::io(format!("reading {}", p.display()), e))?,
+        None => String::new(),
+    };
+    let base_dir = crate::env::base_dir_of(args.config.as_deref());
+    let file = MissionFile {
+        name: args.mission.clone(),
+        config_text,
+        base_dir,
+        overrides: args.overrides.clone(),
+        world_pid: std::process::id(),
+    };
+    let mission = file.mission()?;
+    let mut world = World::new(&mission.params).map_err(|e| IpcError::Other(e.to_string()))?;
+    debug_assert_eq!(
+        world.agents().collect::<Vec<_>>(),
+        slots::agents(&mission.params)
+    );
+    // A crashed earlier run of the same name may have left files behind.
+    env.cleanup();
+    std::fs::create_dir_all(&env.dir)
+        .map_err(|e| IpcError::io(format!("creating {}", env.dir.display()), e))?;
+    let rt = mission.runtime;
+    let mut transport =
+        IpcWorld::create(&env, &world, Duration::from_millis(rt.phase_deadline_ms))?;
+    env.write_mission(&file)?;
+    info!(mission = %args.mission, agents = world.agents().count(), "waiting for agents");
+    if let Err(e) = transport.wait_for_joins(Duration::from_millis(rt.join_timeout_ms)) {
+        // Tell the agents that did join to leave, rather than wait for a world that is gone.
+        let _ = transport.signal(0, phase::ABORT, 0);
+        return Err(e);
+    }
+    transport.start()?;
+    let mut digests = String::new();
+    let report = hgmp_engine::run(&mut world, &mut transport, |w| {
+        digests.push_str(&hgmp_engine::digest_line(w));
+        on_tick(w);
+    })
+    .map_err(|e| IpcError::Other(e.to_string()))?;
+    info!(
+        gathered = report.mission.gathered,
+        ticks = report.mission.ticks,
+        "mission finished"
+    );
+    let misses = std::mem::take(&mut transport.misses);
+    Ok(WorldOutcome {
+        params: mission.params,
+        report,
+        digests,
+        misses,
+    })
+}
