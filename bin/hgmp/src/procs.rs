@@ -63,7 +63,9 @@ pub fn world(cmd: WorldCmd) -> Result<(), Failure> {
     cmd.config.load()?;
     let progress = cmd.progress;
     let out = serve(&args, |w| {
-        if progress {
+        // At most ~100 lines per mission: the launcher wakes for each one.
+        let every = (w.params().iterations / 100).max(1);
+        if progress && (w.tick() % every == 0 || w.tick() == w.params().iterations) {
             let m = w.report();
             let p = Progress {
                 tick: w.tick(),

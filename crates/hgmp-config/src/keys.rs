@@ -349,7 +349,14 @@ static KEYS: &[KeyDoc] = &[
         Integer,
         "0",
         "0..=1000000",
-        "microseconds a process busy-polls for a message before it blocks (0: always block)",
+        "microseconds the world busy-polls for the agents' replies of a phase before it blocks (0: always block)",
+    ),
+    key(
+        "runtime.fuse_phases",
+        Bool,
+        "true",
+        "true, false",
+        "send a phase's results with the previous phase's reply when they need nothing from other agents (same results, fewer round trips); false: one barrier per phase",
     ),
 ];
 

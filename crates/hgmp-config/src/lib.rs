@@ -42,9 +42,12 @@ pub struct Runtime {
     /// `runtime.world_timeout_ms`: how long an agent waits without hearing from its world
     /// before it exits with a message.
     pub world_timeout_ms: u64,
-    /// `runtime.spin_us`: microseconds a process busy-polls for a message before it blocks
-    /// (0: always block).
+    /// `runtime.spin_us`: microseconds the world busy-polls for the agents' replies of a phase
+    /// before it blocks (0: always block).
     pub spin_us: u64,
+    /// `runtime.fuse_phases`: an agent sends a phase's results with its reply to the previous
+    /// phase when they need nothing from the others (same results, fewer round trips).
+    pub fuse_phases: bool,
 }
 
 impl Default for Runtime {
@@ -55,6 +58,7 @@ impl Default for Runtime {
             join_timeout_ms: 20_000,
             world_timeout_ms: 10_000,
             spin_us: 0,
+            fuse_phases: true,
         }
     }
 }

@@ -141,4 +141,5 @@ pub(crate) struct RawRuntime {
     pub join_timeout_ms: Option<i64>,
     pub world_timeout_ms: Option<i64>,
     pub spin_us: Option<i64>,
+    pub fuse_phases: Option<bool>,
 }

@@ -86,6 +86,7 @@ fn runtime(raw: &RawRuntime, f: &Fields<'_>) -> Result<Runtime, ConfigError> {
             1..=MAX_MS,
         )?,
         spin_us: f.uint64("runtime.spin_us", raw.spin_us, d.spin_us, 0..=1_000_000)?,
+        fuse_phases: raw.fuse_phases.unwrap_or(d.fuse_phases),
     })
 }
 

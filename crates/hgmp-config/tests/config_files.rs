@@ -315,6 +315,7 @@ fn every_key_has_an_effect() {
         ("runtime.join_timeout_ms", "1"),
         ("runtime.world_timeout_ms", "3600000"),
         ("runtime.spin_us", "50"),
+        ("runtime.fuse_phases", "false"),
     ];
     let listed: BTreeSet<&str> = alternatives.iter().map(|(k, _)| *k).collect();
     let known: BTreeSet<&str> = keys().iter().map(|k| k.name).collect();

@@ -184,6 +184,7 @@ fn runtime_defaults_and_overrides_come_through_parse_mission() {
             join_timeout_ms: 20_000,
             world_timeout_ms: 10_000,
             spin_us: 0,
+            fuse_phases: true,
         }
     );
     let m = parse_mission("", &config_dir(), &[]).expect("empty");
@@ -220,6 +221,7 @@ fn runtime_defaults_and_overrides_come_through_parse_mission() {
         "runtime.join_timeout_ms=3600000",
         "runtime.world_timeout_ms=3_600_000",
         "runtime.spin_us=0",
+        "runtime.fuse_phases=false",
     ]
     .map(String::from);
     let m = parse_mission("", &config_dir(), &ends).expect("ends");
@@ -230,6 +232,7 @@ fn runtime_defaults_and_overrides_come_through_parse_mission() {
             join_timeout_ms: 3_600_000,
             world_timeout_ms: 3_600_000,
             spin_us: 0,
+            fuse_phases: false,
         }
     );
 }

@@ -60,7 +60,8 @@ pub struct AgentProcess {
     agent: Agent,
     world_timeout: Duration,
     reply_deadline: Duration,
-    spin: Duration,
+    /// `runtime.fuse_phases` (see `world::IpcWorld`).
+    fuse: bool,
     phase_sub: Sub<Phase>,
     obs_sub: Sub<[ObservationWire]>,
     board_sub: Sub<[BoardItem]>,
@@ -208,7 +209,7 @@ impl AgentProcess {
             agent,
             world_timeout: Duration::from_millis(rt.world_timeout_ms),
             reply_deadline: Duration::from_millis(rt.phase_deadline_ms),
-            spin: Duration::from_micros(rt.spin_us),
+            fuse: rt.fuse_phases,
             phase_sub,
             obs_sub,
             board_sub,
@@ -303,10 +304,6 @@ impl AgentProcess {
                     ms: self.world_timeout.as_millis() as u64,
                 });
             }
-            if !self.spin.is_zero() && self.last_heard.elapsed() < self.spin {
-                std::hint::spin_loop();
-                continue;
-            }
             services::block(&self.listener, Duration::from_millis(100))?;
             if services::termination_requested(&self.node) {
                 return Ok(Exit::Terminated);
@@ -357,7 +354,12 @@ impl AgentProcess {
                 self.refused += 1;
             }
         }
-        self.done(tick, phase::OBSERVE)
+        if self.fuse {
+            // Phase 2 needs nothing but this agent's own observation.
+            self.announce(tick)
+        } else {
+            self.done(tick, phase::OBSERVE)
+        }
     }
 
     fn announce(&mut self, tick: u32) -> Result<(), IpcError> {
@@ -411,10 +413,23 @@ impl AgentProcess {
                 }
             }
         }
-        if let Some(r) = self.agent.ready(tick, &board, &shares) {
-            self.send_readiness(tick, r)?;
+        let sent = match self.agent.ready(tick, &board, &shares) {
+            Some(r) => {
+                self.send_readiness(tick, r)?;
+                true
+            }
+            None => false,
+        };
+        if self.fuse {
+            // The step this agent takes if nobody negotiates this tick (then the world skips
+            // phases 4 and 5); otherwise it is asked again in phase 5.
+            let s = self.agent.step(tick);
+            let mut m = convert::step_to_wire(self.header(tick, agent_to_world::kind::STEP), &s);
+            m.readiness_sent = sent as u32;
+            self.send(m)
+        } else {
+            self.done(tick, phase::READY)
         }
-        self.done(tick, phase::READY)
     }
 
     fn send_readiness(&mut self, tick: u32, r: Readiness) -> Result<(), IpcError> {

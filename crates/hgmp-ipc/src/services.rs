@@ -178,7 +178,7 @@ fn retry<T, E: std::fmt::Debug>(
             Err(e) if Instant::now() >= deadline => {
                 return Err(IpcError::iox(format!("opening {what}"), e));
             }
-            Err(_) => std::thread::sleep(Duration::from_millis(5)),
+            Err(_) => std::thread::sleep(Duration::from_millis(1)),
         }
     }
 }

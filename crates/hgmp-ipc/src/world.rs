@@ -37,6 +37,15 @@ pub struct IpcWorld {
     mission: u64,
     agents: Vec<AgentId>,
     deadline: Duration,
+    /// Busy-poll this long for replies before blocking (keeps a core awake: see BENCHMARKS.md).
+    spin: Duration,
+    /// `runtime.fuse_phases`: phase 2's results come with the reply to phase 1, and the steps
+    /// with the reply to phase 3; phases 4 and 5 are only signalled if someone is ready.
+    fuse: bool,
+    /// Fused replies waiting for the phase they belong to.
+    pending_announce: Vec<Option<ToWorld>>,
+    pending_steps: Vec<Option<ToWorld>>,
+    readiness_sent: bool,
     phase_pub: Pub<Phase>,
     obs_pub: Pub<[ObservationWire]>,
     board_pub: Pub<[BoardItem]>,
@@ -56,7 +65,13 @@ pub struct IpcWorld {
 
 impl IpcWorld {
     /// Create the mission's services and the world's ports.
-    pub fn create(env: &MissionEnv, world: &World, deadline: Duration) -> Result<Self, IpcError> {
+    pub fn create(
+        env: &MissionEnv,
+        world: &World,
+        deadline: Duration,
+        spin: Duration,
+        fuse: bool,
+    ) -> Result<Self, IpcError> {
         let agents: Vec<AgentId> = world.agents().collect();
         let p = world.params();
         let sizes = Sizes {
@@ -110,6 +125,11 @@ impl IpcWorld {
             pids: vec![0; agents.len()],
             agents,
             deadline,
+            spin,
+            fuse,
+            pending_announce: Vec::new(),
+            pending_steps: Vec::new(),
+            readiness_sent: true,
             phase_pub,
             obs_pub,
             board_pub,
@@ -223,7 +243,8 @@ impl IpcWorld {
         let mut got: Vec<Option<ToWorld>> = vec![None; n];
         let want: Vec<bool> = self.agents.iter().map(|&a| expected(a)).collect();
         let mut missing = want.iter().filter(|&&w| w).count();
-        let end = Instant::now() + self.deadline;
+        let start = Instant::now();
+        let end = start + self.deadline;
         while missing > 0 {
             while let Some(s) = self
                 .up_sub
@@ -256,6 +277,10 @@ impl IpcWorld {
                 break;
             }
             let now = Instant::now();
+            if now - start < self.spin {
+                std::hint::spin_loop();
+                continue;
+            }
             if now >= end {
                 for (slot, g) in got.iter().enumerate() {
                     if want[slot] && g.is_none() {
@@ -302,13 +327,22 @@ impl Transport for IpcWorld {
             .send()
             .map_err(|e| other("sending obs", e))?;
         self.signal(tick, phase::OBSERVE, wires.len() as u32)?;
-        self.barrier(tick, phase::OBSERVE, &[kind::DONE], |_| true)?;
+        if self.fuse {
+            self.pending_announce =
+                self.barrier(tick, phase::OBSERVE, &[kind::ANNOUNCE], |_| true)?;
+        } else {
+            self.barrier(tick, phase::OBSERVE, &[kind::DONE], |_| true)?;
+        }
         Ok(())
     }
 
     fn announce(&mut self, tick: u32) -> Result<Announced, TransportError> {
-        self.signal(tick, phase::ANNOUNCE, 0)?;
-        let got = self.barrier(tick, phase::ANNOUNCE, &[kind::ANNOUNCE], |_| true)?;
+        let got = if self.fuse {
+            std::mem::take(&mut self.pending_announce)
+        } else {
+            self.signal(tick, phase::ANNOUNCE, 0)?;
+            self.barrier(tick, phase::ANNOUNCE, &[kind::ANNOUNCE], |_| true)?
+        };
         let mut out = Announced::default();
         for (slot, m) in got.iter().enumerate() {
             let Some(m) = m else { continue };
@@ -360,11 +394,24 @@ impl Transport for IpcWorld {
             .send()
             .map_err(|e| other("sending board", e))?;
         self.signal(tick, phase::READY, items.len() as u32)?;
-        self.barrier(tick, phase::READY, &[kind::DONE], |_| true)?;
+        if self.fuse {
+            self.pending_steps = self.barrier(tick, phase::READY, &[kind::STEP], |_| true)?;
+            // An agent that missed the deadline may have sent readiness: play safe.
+            self.readiness_sent = self
+                .pending_steps
+                .iter()
+                .any(|m| m.is_none_or(|m| m.readiness_sent != 0));
+        } else {
+            self.barrier(tick, phase::READY, &[kind::DONE], |_| true)?;
+        }
         Ok(())
     }
 
     fn negotiate(&mut self, tick: u32) -> Result<Vec<NegotiationReport>, TransportError> {
+        if self.fuse && !self.readiness_sent {
+            // Nobody is ready: nobody negotiates, and the steps sent with phase 3 stand.
+            return Ok(Vec::new());
+        }
         self.signal(tick, phase::NEGOTIATE, 0)?;
         let got = self.barrier(tick, phase::NEGOTIATE, &[kind::DONE, kind::REPORT], |a| {
             a.role == Role::Hunter
@@ -386,8 +433,12 @@ impl Transport for IpcWorld {
     }
 
     fn moves(&mut self, tick: u32) -> Result<Vec<(AgentId, Step)>, TransportError> {
-        self.signal(tick, phase::MOVE, 0)?;
-        let got = self.barrier(tick, phase::MOVE, &[kind::STEP], |_| true)?;
+        let got = if self.fuse && !self.readiness_sent {
+            std::mem::take(&mut self.pending_steps)
+        } else {
+            self.signal(tick, phase::MOVE, 0)?;
+            self.barrier(tick, phase::MOVE, &[kind::STEP], |_| true)?
+        };
         let mut steps = Vec::new();
         for (slot, m) in got.iter().enumerate() {
             let Some(m) = m else { continue };
@@ -455,8 +506,13 @@ pub fn serve(args: &WorldArgs, mut on_tick: impl FnMut(&World)) -> Result<WorldO
     std::fs::create_dir_all(&env.dir)
         .map_err(|e| IpcError::io(format!("creating {}", env.dir.display()), e))?;
     let rt = mission.runtime;
-    let mut transport =
-        IpcWorld::create(&env, &world, Duration::from_millis(rt.phase_deadline_ms))?;
+    let mut transport = IpcWorld::create(
+        &env,
+        &world,
+        Duration::from_millis(rt.phase_deadline_ms),
+        Duration::from_micros(rt.spin_us),
+        rt.fuse_phases,
+    )?;
     env.write_mission(&file)?;
     info!(mission = %args.mission, agents = world.agents().count(), "waiting for agents");
     if let Err(e) = transport.wait_for_joins(Duration::from_millis(rt.join_timeout_ms)) {

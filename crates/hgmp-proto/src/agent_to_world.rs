@@ -12,11 +12,13 @@ pub mod kind {
     pub const JOIN: u16 = 10;
     /// Done with the phase in `phase`, nothing to report.
     pub const DONE: u16 = 11;
-    /// Phase 2: `share_*`, and an announcement and/or a drop when flagged.
+    /// Phase 2: `share_*`, and an announcement and/or a drop when flagged. With fused phases
+    /// also the reply to OBSERVE.
     pub const ANNOUNCE: u16 = 12;
     /// Phase 4: a hunter's negotiation report.
     pub const REPORT: u16 = 13;
-    /// Phase 5: the step (`steps_len` tiles).
+    /// Phase 5: the step (`steps_len` tiles). With fused phases also the reply to READY: the
+    /// step the agent will take if nobody negotiates this tick, and `readiness_sent`.
     pub const STEP: u16 = 14;
     /// The agent gives up (bad input from the world, an internal error) and exits.
     pub const LEAVE: u16 = 15;
@@ -58,7 +60,8 @@ pub struct ToWorld {
     pub has_agreement: u32,
     pub agr_gatherer: u32,
     pub agr_kind: u32,
-    pub _reserved: u32,
+    /// STEP sent in reply to READY (fused phases): 1 if this gatherer sent a readiness message.
+    pub readiness_sent: u32,
     pub agr_share_hunter: f64,
     pub agr_share_gatherer: f64,
     /// Bit g set: gatherer g took part.
@@ -93,7 +96,7 @@ impl ToWorld {
             has_agreement: 0,
             agr_gatherer: 0,
             agr_kind: 0,
-            _reserved: 0,
+            readiness_sent: 0,
             agr_share_hunter: 0.0,
             agr_share_gatherer: 0.0,
             participants: [0; MAX_GATHERERS / 64],
