@@ -24,6 +24,9 @@ use iceoryx2::prelude::*;
 use std::time::{Duration, Instant};
 use tracing::{info, warn};
 
+/// Deadlines missed in a row after which the world stops waiting for an agent.
+pub const LOST_AFTER: u32 = 3;
+
 /// A phase an agent did not finish in time.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct Miss {
@@ -57,6 +60,10 @@ pub struct IpcWorld {
     pids: Vec<u32>,
     /// Agents that missed a phase deadline, in order.
     pub misses: Vec<Miss>,
+    /// Deadlines missed in a row, by slot.
+    missed_in_a_row: Vec<u32>,
+    /// Slots given up on: no longer waited for (fault handling proper is the next step).
+    lost: Vec<bool>,
     invalid: u32,
     // Declared last: dropped after the ports.
     _services: Services,
@@ -119,6 +126,7 @@ impl IpcWorld {
                     .map_err(|e| port("ev/<slot>", &e))
             })
             .collect::<Result<_, _>>()?;
+        let n_agents = agents.len();
         Ok(IpcWorld {
             mission: env.id,
             joined: vec![None; agents.len()],
@@ -137,10 +145,43 @@ impl IpcWorld {
             listener,
             notifiers,
             misses: Vec::new(),
+            missed_in_a_row: vec![0; n_agents],
+            lost: vec![false; n_agents],
             invalid: 0,
             _services: sv,
             node,
         })
+    }
+
+    /// Wait (at most `timeout`) until no other node of the mission is alive.
+    pub fn wait_for_agents_to_leave(&self, timeout: Duration) {
+        let end = Instant::now() + timeout;
+        let me = self.node.id().clone();
+        loop {
+            let mut others = 0;
+            let _ = Node::<S>::list(self.node.config(), |state| {
+                if let iceoryx2::node::NodeState::Alive(v) = &state
+                    && *iceoryx2::node::NodeView::id(v) != me
+                {
+                    others += 1;
+                }
+                CallbackProgression::Continue
+            });
+            if others == 0 || Instant::now() >= end {
+                return;
+            }
+            std::thread::sleep(Duration::from_millis(2));
+        }
+    }
+
+    /// The agents the world stopped waiting for.
+    pub fn lost(&self) -> Vec<AgentId> {
+        self.agents
+            .iter()
+            .zip(&self.lost)
+            .filter(|(_, l)| **l)
+            .map(|(a, _)| *a)
+            .collect()
     }
 
     /// The process ids the agents joined with, in slot order (0: not joined).
@@ -241,7 +282,12 @@ impl IpcWorld {
     ) -> Result<Vec<Option<ToWorld>>, TransportError> {
         let n = self.agents.len();
         let mut got: Vec<Option<ToWorld>> = vec![None; n];
-        let want: Vec<bool> = self.agents.iter().map(|&a| expected(a)).collect();
+        let want: Vec<bool> = self
+            .agents
+            .iter()
+            .zip(&self.lost)
+            .map(|(&a, &lost)| expected(a) && !lost)
+            .collect();
         let mut missing = want.iter().filter(|&&w| w).count();
         let start = Instant::now();
         let end = start + self.deadline;
@@ -271,6 +317,7 @@ impl IpcWorld {
                     continue;
                 }
                 got[slot] = Some(m);
+                self.missed_in_a_row[slot] = 0;
                 missing -= 1;
             }
             if missing == 0 {
@@ -291,6 +338,11 @@ impl IpcWorld {
                             tick,
                             phase: phase::name(p),
                         });
+                        self.missed_in_a_row[slot] += 1;
+                        if self.missed_in_a_row[slot] >= LOST_AFTER {
+                            warn!(%agent, tick, "no reply in {LOST_AFTER} phases in a row: the mission goes on without it");
+                            self.lost[slot] = true;
+                        }
                     }
                 }
                 break;
@@ -515,24 +567,31 @@ pub fn serve(args: &WorldArgs, mut on_tick: impl FnMut(&World)) -> Result<WorldO
     )?;
     env.write_mission(&file)?;
     info!(mission = %args.mission, agents = world.agents().count(), "waiting for agents");
-    if let Err(e) = transport.wait_for_joins(Duration::from_millis(rt.join_timeout_ms)) {
-        // Tell the agents that did join to leave, rather than wait for a world that is gone.
-        let _ = transport.signal(0, phase::ABORT, 0);
-        return Err(e);
-    }
-    transport.start()?;
     let mut digests = String::new();
-    let report = hgmp_engine::run(&mut world, &mut transport, |w| {
-        digests.push_str(&hgmp_engine::digest_line(w));
-        on_tick(w);
-    })
-    .map_err(|e| IpcError::Other(e.to_string()))?;
+    let ran = (|| {
+        transport.wait_for_joins(Duration::from_millis(rt.join_timeout_ms))?;
+        transport.start()?;
+        hgmp_engine::run(&mut world, &mut transport, |w| {
+            digests.push_str(&hgmp_engine::digest_line(w));
+            on_tick(w);
+        })
+        .map_err(|e| IpcError::Other(e.to_string()))
+    })();
+    if ran.is_err() {
+        // Tell the agents to leave rather than wait for a world that is gone.
+        let _ = transport.signal(world.tick(), phase::ABORT, 0);
+    }
+    let misses = std::mem::take(&mut transport.misses);
+    // Let the agents go before removing the mission's files.
+    transport.wait_for_agents_to_leave(Duration::from_secs(2));
+    drop(transport);
+    env.cleanup();
+    let report = ran?;
     info!(
         gathered = report.mission.gathered,
         ticks = report.mission.ticks,
         "mission finished"
     );
-    let misses = std::mem::take(&mut transport.misses);
     Ok(WorldOutcome {
         params: mission.params,
         report,

@@ -1,0 +1,274 @@
+//! The multi-process runtime against the in-process engine: the same bytes for the same config
+//! and seed, at scale, with several missions at once, started by hand; and that a mission
+//! leaves nothing behind and names an agent that is missing or dead.
+
+mod support;
+
+use std::time::Duration;
+use support::{Mission, both, wait_with_watchdog, watchdog};
+
+const MINUTE: Duration = Duration::from_secs(60);
+
+fn assert_equivalent(test: &str, config: &str, seeds: &[u64], extra: &[&str]) {
+    let m = Mission::new(test);
+    for seed in seeds {
+        let seed = seed.to_string();
+        let mut args = vec!["--config", config, "--seed", &seed];
+        args.extend_from_slice(extra);
+        let ((jin, din), (jipc, dipc)) = both(&m, &args, MINUTE);
+        assert_eq!(
+            din.lines().count(),
+            dipc.lines().count(),
+            "{config} seed {seed}: tick counts"
+        );
+        for (t, (a, b)) in din.lines().zip(dipc.lines()).enumerate() {
+            assert_eq!(
+                a, b,
+                "{config} seed {seed}: digests differ first at line {t}"
+            );
+        }
+        assert!(jin == jipc, "{config} seed {seed}: reports differ");
+        m.assert_clean();
+    }
+}
+
+#[test]
+fn paper_matches_inproc() {
+    assert_equivalent("paper", "config/paper.toml", &[0, 1, 2, 3, 4], &[]);
+}
+
+#[test]
+fn reference_matches_inproc() {
+    assert_equivalent("reference", "config/reference.toml", &[0, 1, 2, 3, 4], &[]);
+}
+
+#[test]
+fn single_type_matches_inproc() {
+    assert_equivalent("single", "config/single-type.toml", &[0, 1, 2, 3, 4], &[]);
+}
+
+#[test]
+fn queue_ten_on_a_map_matches_inproc() {
+    assert_equivalent("obstacles", "config/obstacles.toml", &[0, 1, 2, 3, 4], &[]);
+}
+
+#[test]
+fn one_barrier_per_phase_matches_too() {
+    assert_equivalent(
+        "unfused",
+        "config/paper.toml",
+        &[5, 6],
+        &["--set", "runtime.fuse_phases=false"],
+    );
+}
+
+#[test]
+fn forty_nine_processes_match_inproc() {
+    let args = [
+        "--set",
+        "agents.hunters=32",
+        "--set",
+        "agents.gatherers=16",
+        "--set",
+        "mission.iterations=200",
+    ];
+    assert_equivalent("scale", "config/paper.toml", &[3], &args);
+}
+
+#[test]
+fn two_missions_at_once_do_not_cross_talk() {
+    let (a, b) = (Mission::new("twin-a"), Mission::new("twin-b"));
+    let spawn = |m: &Mission, seed: &str| {
+        let mut c = m.hgmp();
+        c.args(["run", "-q", "--mission", &m.name, "--seed", seed, "--json"])
+            .arg(m.path("r.json"));
+        c.stdout(std::process::Stdio::null())
+            .stderr(std::process::Stdio::piped())
+            .spawn()
+            .unwrap()
+    };
+    let (ca, cb) = (spawn(&a, "21"), spawn(&b, "22"));
+    for (m, c, seed) in [(&a, ca, "21"), (&b, cb, "22")] {
+        let o = wait_with_watchdog(c, MINUTE);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let mut c = m.hgmp();
+        c.args([
+            "run",
+            "-q",
+            "--transport",
+            "inproc",
+            "--seed",
+            seed,
+            "--json",
+        ])
+        .arg(m.path("in.json"));
+        assert!(watchdog(c, MINUTE).status.success());
+        assert_eq!(
+            std::fs::read(m.path("r.json")).unwrap(),
+            std::fs::read(m.path("in.json")).unwrap()
+        );
+        m.assert_clean();
+    }
+}
+
+#[test]
+fn pieces_started_by_hand_join_and_match() {
+    let m = Mission::new("by-hand");
+    let mut world = m.hgmp();
+    world
+        .args(["world", "--mission", &m.name, "--seed", "9", "--json"])
+        .arg(m.path("w.json"));
+    let world = world
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut agents = Vec::new();
+    for (role, n) in [("hunter", 4), ("gatherer", 2)] {
+        for id in 0..n {
+            let mut c = m.hgmp();
+            c.args([role, "--mission", &m.name, "--id", &id.to_string()]);
+            agents.push(
+                c.stdout(std::process::Stdio::null())
+                    .stderr(std::process::Stdio::piped())
+                    .spawn()
+                    .unwrap(),
+            );
+        }
+    }
+    let o = wait_with_watchdog(world, MINUTE);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    for a in agents {
+        let o = wait_with_watchdog(a, MINUTE);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    }
+    let mut c = m.hgmp();
+    c.args([
+        "run",
+        "-q",
+        "--transport",
+        "inproc",
+        "--seed",
+        "9",
+        "--json",
+    ])
+    .arg(m.path("in.json"));
+    assert!(watchdog(c, MINUTE).status.success());
+    assert_eq!(
+        std::fs::read(m.path("w.json")).unwrap(),
+        std::fs::read(m.path("in.json")).unwrap()
+    );
+    m.assert_clean();
+}
+
+#[test]
+fn a_missing_agent_is_named_after_the_join_deadline() {
+    let m = Mission::new("missing");
+    let mut world = m.hgmp();
+    world.args([
+        "world",
+        "--mission",
+        &m.name,
+        "--set",
+        "runtime.join_timeout_ms=1500",
+    ]);
+    let world = world
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut agents = Vec::new();
+    for (role, id) in [
+        ("hunter", 0),
+        ("hunter", 1),
+        ("hunter", 2),
+        ("hunter", 3),
+        ("gatherer", 0),
+    ] {
+        let mut c = m.hgmp();
+        c.args([role, "--mission", &m.name, "--id", &id.to_string()]);
+        agents.push(
+            c.stdout(std::process::Stdio::null())
+                .stderr(std::process::Stdio::piped())
+                .spawn()
+                .unwrap(),
+        );
+    }
+    let o = wait_with_watchdog(world, MINUTE);
+    assert!(!o.status.success());
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("gatherer:1") && !err.contains("hunter:0,"),
+        "{err}"
+    );
+    for a in agents {
+        // Told to leave by the world: they exit on their own, with a message.
+        let o = wait_with_watchdog(a, MINUTE);
+        assert!(!o.status.success());
+        assert!(
+            String::from_utf8_lossy(&o.stderr).contains("aborted"),
+            "{}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+    }
+    m.assert_clean();
+}
+
+#[test]
+fn a_killed_agent_is_named_and_the_mission_ends_cleanly() {
+    let m = Mission::new("killed");
+    let mut world = m.hgmp();
+    world
+        .args([
+            "world",
+            "--mission",
+            &m.name,
+            "--progress",
+            "--set",
+            "mission.iterations=300",
+        ])
+        .args(["--set", "runtime.phase_deadline_ms=100", "--json"])
+        .arg(m.path("w.json"));
+    let mut world = world
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut agents = Vec::new();
+    for (role, n) in [("hunter", 4), ("gatherer", 2)] {
+        for id in 0..n {
+            let mut c = m.hgmp();
+            c.args([role, "--mission", &m.name, "--id", &id.to_string()]);
+            agents.push(
+                c.stdout(std::process::Stdio::null())
+                    .stderr(std::process::Stdio::null())
+                    .spawn()
+                    .unwrap(),
+            );
+        }
+    }
+    // Wait for the first progress line, then kill gatherer 1.
+    use std::io::BufRead;
+    let mut lines = std::io::BufReader::new(world.stdout.take().unwrap()).lines();
+    assert!(
+        lines
+            .next()
+            .is_some_and(|l| l.unwrap().starts_with("progress"))
+    );
+    agents[5].kill().unwrap();
+    std::thread::spawn(move || for _ in lines {});
+    let o = wait_with_watchdog(world, MINUTE);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{err}");
+    assert!(
+        err.contains("gatherer:1 missed the deadline of phase"),
+        "{err}"
+    );
+    let report: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(m.path("w.json")).unwrap()).unwrap();
+    assert_eq!(report["mission"]["ticks"], 300);
+    for mut a in agents {
+        let _ = a.wait();
+    }
+    m.assert_clean();
+}

@@ -1,0 +1,146 @@
+//! Helpers of the multi-process tests: missions isolated by name and runtime directory, a
+//! watchdog on every process, and the check that nothing of a mission is left behind.
+
+#![allow(dead_code)]
+
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Output, Stdio};
+use std::time::{Duration, Instant};
+
+pub fn repo() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
+}
+
+/// A test's own mission: a unique name and its own runtime directory.
+pub struct Mission {
+    pub name: String,
+    pub dir: tempfile::TempDir,
+}
+
+impl Mission {
+    pub fn new(test: &str) -> Self {
+        Mission {
+            name: format!("t-{test}-{}", std::process::id()),
+            dir: tempfile::tempdir().expect("a temp dir"),
+        }
+    }
+
+    pub fn path(&self, file: &str) -> PathBuf {
+        self.dir.path().join(file)
+    }
+
+    /// `hgmp` with this mission's runtime directory.
+    pub fn hgmp(&self) -> Command {
+        let mut c = Command::new(env!("CARGO_BIN_EXE_hgmp"));
+        c.current_dir(repo())
+            .env("HGMP_RUNTIME_DIR", self.dir.path().join("rt"))
+            .stdin(Stdio::null());
+        c
+    }
+
+    /// What of this mission is still on the machine: shared memory with its prefix, files in
+    /// its runtime directory, processes naming it.
+    pub fn leftovers(&self) -> Vec<String> {
+        let prefix = hgmp_ipc::MissionEnv::new(&self.name)
+            .expect("a valid name")
+            .prefix;
+        let mut out: Vec<String> = std::fs::read_dir("/dev/shm")
+            .map(|rd| {
+                rd.filter_map(|e| e.ok())
+                    .map(|e| e.file_name().to_string_lossy().into_owned())
+                    .filter(|n| n.starts_with(&prefix))
+                    .collect()
+            })
+            .unwrap_or_default();
+        let rt = self.dir.path().join("rt");
+        if let Ok(rd) = std::fs::read_dir(&rt) {
+            out.extend(
+                rd.filter_map(|e| e.ok())
+                    .map(|e| e.path().display().to_string()),
+            );
+        }
+        out.extend(processes_naming(&self.name));
+        out
+    }
+
+    pub fn assert_clean(&self) {
+        let left = self.leftovers();
+        assert!(left.is_empty(), "mission {} left: {left:?}", self.name);
+    }
+}
+
+/// Command lines of live processes that contain `word`.
+pub fn processes_naming(word: &str) -> Vec<String> {
+    let mut out = Vec::new();
+    for e in std::fs::read_dir("/proc").into_iter().flatten().flatten() {
+        let Ok(cmd) = std::fs::read(e.path().join("cmdline")) else {
+            continue;
+        };
+        let cmd = String::from_utf8_lossy(&cmd).replace('\0', " ");
+        // A zombie has an empty command line; the test process itself does not name missions.
+        if cmd.contains(word) {
+            out.push(format!("pid {}: {cmd}", e.file_name().to_string_lossy()));
+        }
+    }
+    out
+}
+
+/// Run to the end or kill after `timeout` and fail: a multi-process test never hangs.
+pub fn watchdog(mut cmd: Command, timeout: Duration) -> Output {
+    let child = cmd
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("hgmp starts");
+    wait_with_watchdog(child, timeout)
+}
+
+pub fn wait_with_watchdog(mut child: Child, timeout: Duration) -> Output {
+    let end = Instant::now() + timeout;
+    loop {
+        match child.try_wait().expect("try_wait") {
+            Some(_) => return child.wait_with_output().expect("output"),
+            None if Instant::now() > end => {
+                let _ = child.kill();
+                let out = child.wait_with_output().expect("output");
+                panic!(
+                    "watchdog: killed after {timeout:?}\nstdout: {}\nstderr: {}",
+                    String::from_utf8_lossy(&out.stdout),
+                    String::from_utf8_lossy(&out.stderr)
+                );
+            }
+            None => std::thread::sleep(Duration::from_millis(10)),
+        }
+    }
+}
+
+/// Run a mission with `args` in-process and multi-process; return (inproc, ipc) JSON and
+/// digests.
+pub fn both(m: &Mission, args: &[&str], timeout: Duration) -> ((String, String), (String, String)) {
+    let mut out = Vec::new();
+    for transport in ["inproc", "ipc"] {
+        let (json, dig) = (
+            m.path(&format!("{transport}.json")),
+            m.path(&format!("{transport}.digests")),
+        );
+        let mut c = m.hgmp();
+        c.args(["run", "-q", "--transport", transport, "--mission", &m.name])
+            .args(args)
+            .arg("--json")
+            .arg(&json)
+            .arg("--digests")
+            .arg(&dig);
+        let o = watchdog(c, timeout);
+        assert!(
+            o.status.success(),
+            "{transport} {args:?}: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+        out.push((
+            std::fs::read_to_string(json).unwrap(),
+            std::fs::read_to_string(dig).unwrap(),
+        ));
+    }
+    let ipc = out.pop().unwrap();
+    (out.pop().unwrap(), ipc)
+}
