@@ -156,7 +156,7 @@ impl IpcWorld {
     /// Wait (at most `timeout`) until no other node of the mission is alive.
     pub fn wait_for_agents_to_leave(&self, timeout: Duration) {
         let end = Instant::now() + timeout;
-        let me = self.node.id().clone();
+        let me = *self.node.id();
         loop {
             let mut others = 0;
             let _ = Node::<S>::list(self.node.config(), |state| {
