@@ -73,7 +73,9 @@ pub fn world(cmd: WorldCmd) -> Result<(), Failure> {
                 gathered: m.mission.gathered,
                 eta_t: m.mission.eta_t,
             };
-            println!("{}", p.line());
+            // The launcher may be gone: a closed pipe must not end the mission.
+            use std::io::Write;
+            let _ = writeln!(std::io::stdout(), "{}", p.line());
         }
     })
     .map_err(|e| Failure::Run(e.into()))?;

@@ -86,13 +86,17 @@ impl MissionEnv {
     pub fn write_mission(&self, m: &MissionFile) -> Result<(), IpcError> {
         std::fs::create_dir_all(&self.dir)
             .map_err(|e| IpcError::io(format!("creating {}", self.dir.display()), e))?;
-        // The mission's iceoryx2 config, for iceoryx2's own tools (`iox2`, see the README).
+        // The mission's iceoryx2 config, for iceoryx2's own tools (`iox2`, see the README);
         let iox = format!(
             "[global]\nroot-path = \"{}/iox/\"\nprefix = \"{}\"\n",
             self.dir.display(),
             self.prefix
         );
-        let iox_path = self.dir.join("iceoryx2.toml");
+        // iceoryx2's tools read `config/iceoryx2.toml` of the directory they run in.
+        let iox_dir = self.dir.join("config");
+        std::fs::create_dir_all(&iox_dir)
+            .map_err(|e| IpcError::io(format!("creating {}", iox_dir.display()), e))?;
+        let iox_path = iox_dir.join("iceoryx2.toml");
         std::fs::write(&iox_path, iox)
             .map_err(|e| IpcError::io(format!("writing {}", iox_path.display()), e))?;
         let tmp = self.dir.join("mission.json.tmp");

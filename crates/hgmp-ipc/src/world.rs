@@ -349,6 +349,9 @@ impl IpcWorld {
             }
             services::block(&self.listener, (end - now).min(Duration::from_millis(100)))
                 .map_err(|e| TransportError::Other(e.to_string()))?;
+            if services::termination_requested(&self.node) {
+                return Err(TransportError::Other("interrupted by a signal".into()));
+            }
         }
         Ok(got)
     }
