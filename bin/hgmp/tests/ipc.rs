@@ -5,7 +5,7 @@
 mod support;
 
 use std::time::Duration;
-use support::{Mission, both, wait_with_watchdog, watchdog};
+use support::{Mission, PAPER_TEAM, both, spawn_agents, wait_with_watchdog, watchdog};
 
 const MINUTE: Duration = Duration::from_secs(60);
 
@@ -123,19 +123,7 @@ fn pieces_started_by_hand_join_and_match() {
         .stderr(std::process::Stdio::piped())
         .spawn()
         .unwrap();
-    let mut agents = Vec::new();
-    for (role, n) in [("hunter", 4), ("gatherer", 2)] {
-        for id in 0..n {
-            let mut c = m.hgmp();
-            c.args([role, "--mission", &m.name, "--id", &id.to_string()]);
-            agents.push(
-                c.stdout(std::process::Stdio::null())
-                    .stderr(std::process::Stdio::piped())
-                    .spawn()
-                    .unwrap(),
-            );
-        }
-    }
+    let agents = spawn_agents(&m, &PAPER_TEAM);
     let o = wait_with_watchdog(world, MINUTE);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     for a in agents {
@@ -177,23 +165,7 @@ fn a_missing_agent_is_named_after_the_join_deadline() {
         .stderr(std::process::Stdio::piped())
         .spawn()
         .unwrap();
-    let mut agents = Vec::new();
-    for (role, id) in [
-        ("hunter", 0),
-        ("hunter", 1),
-        ("hunter", 2),
-        ("hunter", 3),
-        ("gatherer", 0),
-    ] {
-        let mut c = m.hgmp();
-        c.args([role, "--mission", &m.name, "--id", &id.to_string()]);
-        agents.push(
-            c.stdout(std::process::Stdio::null())
-                .stderr(std::process::Stdio::piped())
-                .spawn()
-                .unwrap(),
-        );
-    }
+    let agents = spawn_agents(&m, &PAPER_TEAM[..5]);
     let o = wait_with_watchdog(world, MINUTE);
     assert!(!o.status.success());
     let err = String::from_utf8_lossy(&o.stderr);
@@ -234,19 +206,7 @@ fn a_killed_agent_is_named_and_the_mission_ends_cleanly() {
         .stderr(std::process::Stdio::piped())
         .spawn()
         .unwrap();
-    let mut agents = Vec::new();
-    for (role, n) in [("hunter", 4), ("gatherer", 2)] {
-        for id in 0..n {
-            let mut c = m.hgmp();
-            c.args([role, "--mission", &m.name, "--id", &id.to_string()]);
-            agents.push(
-                c.stdout(std::process::Stdio::null())
-                    .stderr(std::process::Stdio::null())
-                    .spawn()
-                    .unwrap(),
-            );
-        }
-    }
+    let mut agents = spawn_agents(&m, &PAPER_TEAM);
     // Wait for the first progress line, then kill gatherer 1.
     use std::io::BufRead;
     let mut lines = std::io::BufReader::new(world.stdout.take().unwrap()).lines();

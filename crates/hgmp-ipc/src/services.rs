@@ -71,61 +71,34 @@ pub fn create(node: &Node<S>, env: &MissionEnv, n: Sizes) -> Result<Services, Ip
     let nodes = n.nodes();
     let all = n.agents + SPARE;
     let what = |s: &str| format!("creating service {s}");
-    let phase = node
-        .service_builder(&env.service("phase")?)
-        .publish_subscribe::<Phase>()
-        .max_publishers(1)
-        .max_subscribers(all)
-        .max_nodes(nodes)
-        .subscriber_max_buffer_size(8)
-        .history_size(0)
-        .enable_safe_overflow(true)
-        .create()
-        .map_err(|e| IpcError::iox(what("phase"), e))?;
-    let obs = node
-        .service_builder(&env.service("obs")?)
-        .publish_subscribe::<[ObservationWire]>()
-        .max_publishers(1)
-        .max_subscribers(all)
-        .max_nodes(nodes)
-        .subscriber_max_buffer_size(2)
-        .history_size(0)
-        .enable_safe_overflow(true)
-        .create()
-        .map_err(|e| IpcError::iox(what("obs"), e))?;
-    let board = node
-        .service_builder(&env.service("board")?)
-        .publish_subscribe::<[BoardItem]>()
-        .max_publishers(1)
-        .max_subscribers(all)
-        .max_nodes(nodes)
-        .subscriber_max_buffer_size(2)
-        .history_size(0)
-        .enable_safe_overflow(true)
-        .create()
-        .map_err(|e| IpcError::iox(what("board"), e))?;
-    let up = node
-        .service_builder(&env.service("up")?)
-        .publish_subscribe::<ToWorld>()
-        .max_publishers(all)
-        .max_subscribers(1 + SPARE)
-        .max_nodes(nodes)
-        .subscriber_max_buffer_size(8)
-        .history_size(0)
-        .enable_safe_overflow(true)
-        .create()
-        .map_err(|e| IpcError::iox(what("up"), e))?;
-    let ready = node
-        .service_builder(&env.service("ready")?)
-        .publish_subscribe::<ReadinessWire>()
-        .max_publishers(n.gatherers.max(1) + SPARE)
-        .max_subscribers(n.hunters.max(1) + SPARE)
-        .max_nodes(nodes)
-        .subscriber_max_buffer_size(4)
-        .history_size(0)
-        .enable_safe_overflow(true)
-        .create()
-        .map_err(|e| IpcError::iox(what("ready"), e))?;
+    // One shape for every publish/subscribe service: its type, publishers, subscribers, and the
+    // buffer of each connection. Safe overflow on: a slow or dead subscriber never blocks a
+    // publisher (DESIGN section 4).
+    macro_rules! pubsub {
+        ($name:expr, $ty:ty, $pubs:expr, $subs:expr, $buffer:expr) => {
+            node.service_builder(&env.service($name)?)
+                .publish_subscribe::<$ty>()
+                .max_publishers($pubs)
+                .max_subscribers($subs)
+                .max_nodes(nodes)
+                .subscriber_max_buffer_size($buffer)
+                .history_size(0)
+                .enable_safe_overflow(true)
+                .create()
+                .map_err(|e| IpcError::iox(what($name), e))?
+        };
+    }
+    let phase = pubsub!("phase", Phase, 1, all, 8);
+    let obs = pubsub!("obs", [ObservationWire], 1, all, 2);
+    let board = pubsub!("board", [BoardItem], 1, all, 2);
+    let up = pubsub!("up", ToWorld, all, 1 + SPARE, 8);
+    let ready = pubsub!(
+        "ready",
+        ReadinessWire,
+        n.gatherers.max(1) + SPARE,
+        n.hunters.max(1) + SPARE,
+        4
+    );
     let mut gatherers = Vec::with_capacity(n.gatherers);
     for j in 0..n.gatherers {
         let s = format!("gatherer/{j}");

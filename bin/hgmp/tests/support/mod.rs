@@ -144,3 +144,28 @@ pub fn both(m: &Mission, args: &[&str], timeout: Duration) -> ((String, String),
     let ipc = out.pop().unwrap();
     (out.pop().unwrap(), ipc)
 }
+
+/// Start agent processes of this mission by hand (`hgmp hunter --mission .. --id ..`).
+pub fn spawn_agents(m: &Mission, agents: &[(&str, u32)]) -> Vec<Child> {
+    agents
+        .iter()
+        .map(|(role, id)| {
+            let mut c = m.hgmp();
+            c.args([role, "--mission", &m.name, "--id", &id.to_string()]);
+            c.stdout(Stdio::null())
+                .stderr(Stdio::piped())
+                .spawn()
+                .expect("an agent starts")
+        })
+        .collect()
+}
+
+/// The six agents of the paper's mission.
+pub const PAPER_TEAM: [(&str, u32); 6] = [
+    ("hunter", 0),
+    ("hunter", 1),
+    ("hunter", 2),
+    ("hunter", 3),
+    ("gatherer", 0),
+    ("gatherer", 1),
+];
