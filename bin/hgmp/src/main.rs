@@ -1,6 +1,7 @@
 //! The `hgmp` command line: a thin layer over the libraries. Bad input (config, override, map)
 //! exits with code 2 and a message naming what is wrong; other failures exit with 1.
 
+mod experiment;
 mod logging;
 mod procs;
 mod run;
@@ -32,6 +33,8 @@ enum Command {
     Gatherer(procs::AgentCmd),
     /// A generalist process (single-type baseline) joining a mission.
     Generalist(procs::AgentCmd),
+    /// Reproduce the paper's experiments (section 5): sweeps of in-process missions, statistics.
+    Experiment(experiment::ExperimentArgs),
 }
 
 /// An error of the user's input (exit code 2) or of the run (exit code 1).
@@ -55,6 +58,7 @@ fn main() -> ExitCode {
         Command::Hunter(args) => procs::agent(Role::Hunter, args),
         Command::Gatherer(args) => procs::agent(Role::Gatherer, args),
         Command::Generalist(args) => procs::agent(Role::Generalist, args),
+        Command::Experiment(args) => experiment::experiment(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -1,0 +1,172 @@
+//! `hgmp experiment NAME` runs E1-E5 of SPEC section 11 (or `all`) in parallel and writes each
+//! one's CSV and JSON summary; `hgmp experiment merge DIR...` joins the outputs of `--shard` runs.
+
+use std::path::PathBuf;
+
+use anyhow::anyhow;
+use clap::Args;
+use hgmp_lab::{Experiment, LabError, Options, Progress, SeedRange, Shard};
+
+use crate::Failure;
+
+/// Run the experiments of SPEC section 11 (E1-E5) and write their CSV and JSON files, or merge
+/// the outputs of shards.
+///
+/// NAME is fairness (E1), margins-gatherer (E2), margins-hunter (E3), queue (E4),
+/// single-type (E5), all, or merge (then: hgmp experiment merge DIR... --out DIR).
+#[derive(Args, Debug)]
+pub struct ExperimentArgs {
+    /// fairness, margins-gatherer, margins-hunter, queue, single-type, all, or merge.
+    pub name: String,
+    /// merge: the output directories of the shards.
+    pub dirs: Vec<PathBuf>,
+    /// Mission config (TOML). Without it, the paper's defaults.
+    #[arg(long, short)]
+    pub config: Option<PathBuf>,
+    /// Override a config key for every mission, e.g. `--set mission.iterations=500` (repeatable).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub overrides: Vec<String>,
+    /// Missions per setup of E1, E4 and E5: seeds 0..N-1 [default: 200].
+    #[arg(long, value_name = "N", conflicts_with = "seeds")]
+    pub missions: Option<u64>,
+    /// Missions per cell of the E2 and E3 sweeps: seeds 0..N-1 [default: 20].
+    #[arg(long, value_name = "N", conflicts_with = "seeds")]
+    pub cells: Option<u64>,
+    /// The seeds of every setup and sweep cell: A..B (A to B-1) or A..=B.
+    #[arg(long, value_name = "A..B")]
+    pub seeds: Option<String>,
+    /// Run shard I of N (I from 1): a contiguous block of the seeds; join with `merge`.
+    #[arg(long, value_name = "I/N")]
+    pub shard: Option<String>,
+    /// Worker threads [default: the number of cores].
+    #[arg(long, short, value_name = "J")]
+    pub jobs: Option<usize>,
+    /// Directory of the output files.
+    #[arg(long, value_name = "DIR", default_value = "results")]
+    pub out: PathBuf,
+    /// Degree of the E2/E3 polynomial surface fit [default: 3].
+    #[arg(long, value_name = "D")]
+    pub degree: Option<u32>,
+    /// E4's improvement D0, as a fraction of the mean eta_t at q_max = 1 [default: 0.7].
+    #[arg(long, value_name = "X")]
+    pub d0: Option<f64>,
+    /// Print nothing but errors (no progress bar, no list of files).
+    #[arg(long, short)]
+    pub quiet: bool,
+}
+
+fn failure(e: LabError) -> Failure {
+    if e.is_input() {
+        Failure::Input(e.to_string())
+    } else {
+        Failure::Run(anyhow!(e))
+    }
+}
+
+pub fn experiment(args: ExperimentArgs) -> Result<(), Failure> {
+    let results = if args.name == "merge" {
+        merge_only(&args)?;
+        hgmp_lab::merge(&args.dirs).map_err(failure)?
+    } else {
+        let experiments = Experiment::select(&args.name).map_err(failure)?;
+        if !args.dirs.is_empty() {
+            return Err(Failure::Input(format!(
+                "unexpected argument `{}`: only `merge` takes directories",
+                args.dirs[0].display()
+            )));
+        }
+        let options = options(&args)?;
+        let jobs = match args.jobs {
+            Some(0) => return Err(Failure::Input("--jobs 0: at least one thread".into())),
+            Some(j) => j,
+            None => std::thread::available_parallelism().map_or(1, |n| n.get()),
+        };
+        let bar = progress_bar(args.quiet);
+        let on_progress = |p: Progress| {
+            if p.done == 0 {
+                bar.set_length(p.total as u64);
+            } else {
+                bar.inc(1);
+            }
+        };
+        let results = hgmp_lab::run(&experiments, &options, jobs, &on_progress).map_err(failure)?;
+        bar.finish_and_clear();
+        results
+    };
+    let paths = hgmp_lab::write(&args.out, &results).map_err(failure)?;
+    if !args.quiet {
+        for p in paths {
+            println!("wrote {}", p.display());
+        }
+    }
+    Ok(())
+}
+
+/// `merge` takes directories and `--out` only.
+fn merge_only(args: &ExperimentArgs) -> Result<(), Failure> {
+    let given = [
+        ("--config", args.config.is_some()),
+        ("--set", !args.overrides.is_empty()),
+        ("--missions", args.missions.is_some()),
+        ("--cells", args.cells.is_some()),
+        ("--seeds", args.seeds.is_some()),
+        ("--shard", args.shard.is_some()),
+        ("--jobs", args.jobs.is_some()),
+        ("--degree", args.degree.is_some()),
+        ("--d0", args.d0.is_some()),
+    ];
+    if let Some((flag, _)) = given.iter().find(|g| g.1) {
+        return Err(Failure::Input(format!(
+            "merge takes the shards' directories and --out only, not {flag} (the shards' \
+             summaries hold their settings)"
+        )));
+    }
+    if args.dirs.is_empty() {
+        return Err(Failure::Input(
+            "merge needs the shards' output directories: hgmp experiment merge DIR... --out DIR"
+                .into(),
+        ));
+    }
+    Ok(())
+}
+
+fn options(args: &ExperimentArgs) -> Result<Options, Failure> {
+    let mut o = Options::new(args.config.clone());
+    o.overrides = args.overrides.clone();
+    if let Some(text) = &args.seeds {
+        let seeds: SeedRange = text.parse().map_err(failure)?;
+        o.seeds = seeds;
+        o.cell_seeds = seeds;
+    }
+    if let Some(n) = args.missions {
+        o.seeds = SeedRange::first(n).map_err(failure)?;
+    }
+    if let Some(n) = args.cells {
+        o.cell_seeds = SeedRange::first(n).map_err(failure)?;
+    }
+    if let Some(text) = &args.shard {
+        o.shard = Some(text.parse::<Shard>().map_err(failure)?);
+    }
+    if let Some(d) = args.degree {
+        o.degree = d;
+    }
+    if let Some(d0) = args.d0 {
+        o.d0 = d0;
+    }
+    Ok(o)
+}
+
+fn progress_bar(quiet: bool) -> indicatif::ProgressBar {
+    if quiet {
+        return indicatif::ProgressBar::hidden();
+    }
+    let bar = indicatif::ProgressBar::new(0);
+    bar.set_style(
+        indicatif::ProgressStyle::with_template(
+            "{spinner} missions {pos}/{len} [{bar:30}] {percent}% ({elapsed}, ETA {eta})",
+        )
+        .expect("a valid template")
+        .progress_chars("=> "),
+    );
+    bar
+}

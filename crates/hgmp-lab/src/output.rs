@@ -1,0 +1,287 @@
+//! The files of an experiment: `NAME.csv` (one row per mission, and `queue-convergence.csv` for
+//! E4) and `NAME.json` (settings, statistics, the base config). A merge of shards rebuilds the
+//! tables of the whole run and renders them the same way, so it gives the same bytes as one run.
+
+use std::fs;
+use std::path::{Path, PathBuf};
+
+use hgmp_model::metrics::Report;
+use serde::{Deserialize, Serialize};
+
+use crate::error::LabError;
+use crate::experiments::{Context, Experiment, Statistics};
+use crate::plan::{Plan, RunSettings, ShardInfo};
+use crate::table::{self, MissionRow, Table};
+
+/// What the notes of every summary say.
+pub const NOTES: &[&str] = &[
+    "eta of an agent with no accomplishment and zero cost is 0, not NaN (SPEC section 9); \
+     an infinite eta (tasks at zero cost) is `inf` in the CSV and null here",
+    "means, box-plot numbers and tests are over finite values only; `non_finite` fields count \
+     the values (or pairs) left out",
+    "a statistic that cannot be computed is {\"unavailable\": reason}",
+    "quantiles (q1, median, q3) are statrs's, R type 8 (median-unbiased)",
+];
+
+/// The results of an experiment (or of one shard of it) before they are rendered.
+#[derive(Debug)]
+pub struct Outcome {
+    pub experiment: Experiment,
+    pub settings: RunSettings,
+    pub shard: Option<ShardInfo>,
+    /// The config with the user's overrides (JSON of `Params`).
+    pub base_config: serde_json::Value,
+    /// In `Experiment::tables()` order.
+    pub tables: Vec<Table>,
+}
+
+/// The outcome of `plan` from `reports`, which are in the order of `plan.missions`.
+pub fn outcome(plan: &Plan, reports: &[Report]) -> Outcome {
+    let rows: Vec<MissionRow<'_>> = plan
+        .missions
+        .iter()
+        .zip(reports)
+        .map(|(m, report)| MissionRow {
+            cell: m.cell,
+            settings: &plan.cells[m.cell].settings,
+            seed: m.seed,
+            report,
+        })
+        .collect();
+    let mut tables = vec![table::mission_table(plan.experiment.name(), &rows)];
+    let refs: Vec<(usize, u64, &Report)> =
+        rows.iter().map(|r| (r.cell, r.seed, r.report)).collect();
+    tables.extend(plan.experiment.extra_tables(&plan.cells, &refs));
+    Outcome {
+        experiment: plan.experiment,
+        settings: plan.settings.clone(),
+        shard: plan.shard,
+        base_config: serde_json::to_value(&plan.base).expect("parameters always serialise"),
+        tables,
+    }
+}
+
+#[derive(Serialize)]
+struct SummaryOut<'a> {
+    experiment: &'static str,
+    id: &'static str,
+    hgmp_version: &'static str,
+    settings: &'a RunSettings,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    shard: Option<ShardInfo>,
+    missions: usize,
+    files: Vec<String>,
+    notes: &'static [&'static str],
+    statistics: Statistics,
+    base_config: &'a serde_json::Value,
+}
+
+#[derive(Deserialize)]
+struct SummaryIn {
+    experiment: String,
+    hgmp_version: String,
+    settings: RunSettings,
+    shard: Option<ShardInfo>,
+    base_config: serde_json::Value,
+}
+
+/// An experiment's files: (file name, text).
+pub type Files = Vec<(String, String)>;
+
+/// The files of `outcome`: its tables as CSV, then its JSON summary.
+pub fn render(outcome: &Outcome) -> Result<Files, LabError> {
+    let ctx = Context {
+        degree: outcome.settings.degree.unwrap_or(3),
+        d0: outcome.settings.d0.unwrap_or(0.7),
+        base: &outcome.base_config,
+    };
+    let statistics = outcome.experiment.summarize(&outcome.tables, &ctx)?;
+    let mut files: Files = outcome
+        .tables
+        .iter()
+        .map(|t| (format!("{}.csv", t.name), t.to_csv()))
+        .collect();
+    let summary = SummaryOut {
+        experiment: outcome.experiment.name(),
+        id: outcome.experiment.id(),
+        hgmp_version: env!("CARGO_PKG_VERSION"),
+        settings: &outcome.settings,
+        shard: outcome.shard,
+        missions: outcome.tables[0].rows.len(),
+        files: files.iter().map(|f| f.0.clone()).collect(),
+        notes: NOTES,
+        statistics,
+        base_config: &outcome.base_config,
+    };
+    let mut json = serde_json::to_string_pretty(&summary).expect("a summary always serialises");
+    json.push('\n');
+    files.push((format!("{}.json", outcome.experiment.name()), json));
+    Ok(files)
+}
+
+/// Write `files` into `dir` (created if needed); the paths written.
+pub fn write(dir: &Path, files: &Files) -> Result<Vec<PathBuf>, LabError> {
+    fs::create_dir_all(dir).map_err(|source| LabError::Write {
+        path: dir.to_owned(),
+        source,
+    })?;
+    let mut out = Vec::new();
+    for (name, text) in files {
+        let path = dir.join(name);
+        fs::write(&path, text).map_err(|source| LabError::Write {
+            path: path.clone(),
+            source,
+        })?;
+        out.push(path);
+    }
+    Ok(out)
+}
+
+fn read(path: &Path) -> Result<String, LabError> {
+    fs::read_to_string(path).map_err(|source| LabError::Read {
+        path: path.to_owned(),
+        source,
+    })
+}
+
+/// The outcomes of the whole runs whose shards' outputs are in `dirs`: for each experiment
+/// with a `NAME.json` in some of them, those must be shards 1..N of one run, each once.
+pub fn merge(dirs: &[PathBuf]) -> Result<Vec<Outcome>, LabError> {
+    for d in dirs {
+        if !d.is_dir() {
+            return Err(LabError::Merge(format!(
+                "{} is not a directory",
+                d.display()
+            )));
+        }
+    }
+    let mut outcomes = Vec::new();
+    for experiment in Experiment::ALL {
+        let json = format!("{}.json", experiment.name());
+        let found: Vec<&PathBuf> = dirs.iter().filter(|d| d.join(&json).is_file()).collect();
+        if !found.is_empty() {
+            outcomes.push(merge_one(experiment, &found)?);
+        }
+    }
+    if outcomes.is_empty() {
+        let names: Vec<String> = dirs.iter().map(|d| d.display().to_string()).collect();
+        return Err(LabError::Merge(format!(
+            "no experiment summary (fairness.json, queue.json, ...) in {}",
+            names.join(", ")
+        )));
+    }
+    Ok(outcomes)
+}
+
+fn merge_one(experiment: Experiment, dirs: &[&PathBuf]) -> Result<Outcome, LabError> {
+    let mut shards: Vec<(ShardInfo, &PathBuf, SummaryIn)> = Vec::new();
+    for dir in dirs {
+        let path = dir.join(format!("{}.json", experiment.name()));
+        let s: SummaryIn = serde_json::from_str(&read(&path)?).map_err(|e| LabError::BadFile {
+            path: path.clone(),
+            reason: format!("not an experiment summary: {e}"),
+        })?;
+        let bad = |reason: String| LabError::BadFile {
+            path: path.clone(),
+            reason,
+        };
+        if s.experiment != experiment.name() {
+            return Err(bad(format!("holds experiment `{}`", s.experiment)));
+        }
+        let Some(shard) = s.shard else {
+            return Err(bad("the output of a whole run, not of a shard".into()));
+        };
+        shards.push((shard, dir, s));
+    }
+    shards.sort_by_key(|s| s.0.index);
+    let first = &shards[0];
+    let count = first.0.count;
+    for (shard, dir, s) in &shards {
+        let differs = |what: &str| {
+            LabError::Merge(format!(
+                "{}: {} of {} differs from that of {}",
+                experiment.name(),
+                what,
+                dir.display(),
+                first.1.display()
+            ))
+        };
+        if s.settings != first.2.settings {
+            return Err(differs("the settings"));
+        }
+        if s.base_config != first.2.base_config {
+            return Err(differs("the config"));
+        }
+        if s.hgmp_version != first.2.hgmp_version {
+            return Err(differs("the hgmp version"));
+        }
+        if shard.count != count {
+            return Err(differs("the shard count"));
+        }
+        let expected = s.settings.seeds.shard(crate::seeds::Shard {
+            index: shard.index,
+            count: shard.count,
+        });
+        if expected.ok() != Some(shard.seeds) {
+            return Err(LabError::Merge(format!(
+                "{}: shard {}/{} of {} says it ran seeds {}, not its slice of {}",
+                experiment.name(),
+                shard.index,
+                shard.count,
+                dir.display(),
+                shard.seeds,
+                s.settings.seeds
+            )));
+        }
+    }
+    for i in 1..=count {
+        let n = shards.iter().filter(|s| s.0.index == i).count();
+        if n != 1 {
+            let what = if n == 0 {
+                "is missing"
+            } else {
+                "is given more than once"
+            };
+            return Err(LabError::Merge(format!(
+                "{}: shard {i}/{count} {what}",
+                experiment.name()
+            )));
+        }
+    }
+    let mut tables = Vec::new();
+    for (name, keys) in experiment.tables() {
+        let mut merged: Option<Table> = None;
+        for (_, dir, _) in &shards {
+            let path = dir.join(format!("{name}.csv"));
+            let t = Table::from_csv(&name, &read(&path)?, keys).map_err(|reason| {
+                LabError::BadFile {
+                    path: path.clone(),
+                    reason,
+                }
+            })?;
+            match &mut merged {
+                None => merged = Some(t),
+                Some(m) if m.header == t.header => m.rows.extend(t.rows),
+                Some(_) => {
+                    return Err(LabError::BadFile {
+                        path,
+                        reason: format!(
+                            "its columns differ from those of the first shard's {name}.csv"
+                        ),
+                    });
+                }
+            }
+        }
+        let mut t = merged.expect("at least one shard");
+        t.sort()?;
+        tables.push(t);
+    }
+    let (_, _, s) = shards.swap_remove(0);
+    Ok(Outcome {
+        experiment,
+        settings: s.settings,
+        shard: None,
+        base_config: s.base_config,
+        tables,
+    })
+}

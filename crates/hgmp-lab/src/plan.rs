@@ -1,0 +1,182 @@
+//! From the command line's options to the missions of an experiment: the config with the user's
+//! overrides, each cell's values on top, each seed of the (shard's) range; and the settings that
+//! the summary records (and that shards must share to be merged).
+
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+use hgmp_model::params::Params;
+use serde::{Deserialize, Serialize};
+
+use crate::error::LabError;
+use crate::experiments::{Cell, Experiment};
+use crate::runner::Mission;
+use crate::seeds::{SeedRange, Shard};
+
+/// What the user asked for, for every selected experiment.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Options {
+    /// The config file; `None`: the paper's defaults.
+    pub config: Option<PathBuf>,
+    /// `--set KEY=VALUE`, applied to every mission.
+    pub overrides: Vec<String>,
+    /// Seeds of each setup of E1, E4 and E5 (`--missions N`: 0..N).
+    pub seeds: SeedRange,
+    /// Seeds of each cell of E2 and E3 (`--cells N`: 0..N).
+    pub cell_seeds: SeedRange,
+    /// Run only this slice of the seeds.
+    pub shard: Option<Shard>,
+    /// Degree of the E2/E3 surface fit.
+    pub degree: u32,
+    /// E4's D0 as a fraction of mu_1.
+    pub d0: f64,
+}
+
+impl Options {
+    /// The options with the defaults: paper config, 200 missions, 20 per cell, degree
+    /// 3, D0 = 0.7 mu_1.
+    pub fn new(config: Option<PathBuf>) -> Self {
+        Options {
+            config,
+            overrides: Vec::new(),
+            seeds: SeedRange { start: 0, end: 200 },
+            cell_seeds: SeedRange { start: 0, end: 20 },
+            shard: None,
+            degree: 3,
+            d0: 0.7,
+        }
+    }
+}
+
+/// The settings a summary records: what decides its results besides the config.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct RunSettings {
+    /// The config file as given (`null`: the paper's defaults).
+    pub config: Option<String>,
+    pub overrides: Vec<String>,
+    /// The seeds of every cell (of the whole run, also in a shard's summary).
+    pub seeds: SeedRange,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub degree: Option<u32>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub d0: Option<f64>,
+}
+
+/// Which slice a shard ran.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub struct ShardInfo {
+    pub index: u32,
+    pub count: u32,
+    pub seeds: SeedRange,
+}
+
+/// An experiment ready to run.
+#[derive(Debug)]
+pub struct Plan {
+    pub experiment: Experiment,
+    pub settings: RunSettings,
+    pub shard: Option<ShardInfo>,
+    /// The config with the user's overrides, before the cells' values.
+    pub base: Params,
+    pub cells: Vec<Cell>,
+    /// By cell, then seed.
+    pub missions: Vec<Mission>,
+}
+
+fn load(config: Option<&Path>, overrides: &[String]) -> Result<Params, LabError> {
+    Ok(match config {
+        Some(path) => hgmp_config::load(path, overrides)?,
+        None => hgmp_config::parse("", Path::new("."), overrides)?,
+    })
+}
+
+/// The key of a `KEY=VALUE` override, as the config reads it.
+fn override_key(text: &str) -> &str {
+    text.split_once('=').map_or(text, |(k, _)| k).trim()
+}
+
+/// Plan `experiment` with `options`: every mission of its cells and (shard's) seeds.
+pub fn plan(experiment: Experiment, options: &Options) -> Result<Plan, LabError> {
+    for o in &options.overrides {
+        let key = override_key(o);
+        if key == "mission.seed" || experiment.swept_keys().contains(&key) {
+            return Err(LabError::Conflict {
+                key: key.to_owned(),
+                experiment: format!("{} ({})", experiment.name(), experiment.id()),
+            });
+        }
+    }
+    if experiment.is_sweep() && options.degree > 10 {
+        return Err(LabError::BadOption(format!(
+            "--degree {}: at most 10",
+            options.degree
+        )));
+    }
+    if !options.d0.is_finite() {
+        return Err(LabError::BadOption(format!(
+            "--d0 {}: not a finite number",
+            options.d0
+        )));
+    }
+    let seeds = if experiment.is_sweep() {
+        options.cell_seeds
+    } else {
+        options.seeds
+    };
+    let (run_seeds, shard) = match options.shard {
+        Some(s) => {
+            let r = seeds.shard(s)?;
+            let info = ShardInfo {
+                index: s.index,
+                count: s.count,
+                seeds: r,
+            };
+            (r, Some(info))
+        }
+        None => (seeds, None),
+    };
+    let config = options.config.as_deref();
+    let base = load(config, &options.overrides)?;
+    let cells = experiment.cells(&base);
+    let mut missions = Vec::new();
+    for (i, cell) in cells.iter().enumerate() {
+        let mut overrides = options.overrides.clone();
+        overrides.extend(cell.overrides());
+        let mut params = load(config, &overrides)?;
+        params.seed = run_seeds.start;
+        hgmp_model::world::World::new(&params).map_err(|source| LabError::World {
+            what: format!("{} cell {i} ({})", experiment.name(), describe(cell)),
+            source,
+        })?;
+        let params = Arc::new(params);
+        for seed in run_seeds.iter() {
+            missions.push(Mission {
+                cell: i,
+                seed,
+                params: Arc::clone(&params),
+            });
+        }
+    }
+    let settings = RunSettings {
+        config: options.config.as_ref().map(|p| p.display().to_string()),
+        overrides: options.overrides.clone(),
+        seeds,
+        degree: experiment.is_sweep().then_some(options.degree),
+        d0: (experiment == Experiment::Queue).then_some(options.d0),
+    };
+    Ok(Plan {
+        experiment,
+        settings,
+        shard,
+        base,
+        cells,
+        missions,
+    })
+}
+
+fn describe(cell: &Cell) -> String {
+    if cell.settings.is_empty() {
+        return "the config as given".into();
+    }
+    cell.overrides().collect::<Vec<_>>().join(", ")
+}
