@@ -35,19 +35,77 @@ pub enum Exit {
     Terminated,
 }
 
-/// The ports of a hunter that talks to gatherers.
+/// What a process needs to open ports later.
+struct Opener {
+    env: MissionEnv,
+    params: Params,
+}
+
+/// How long a port opened late (the service exists) may take to open.
+const LATE_OPEN: Duration = Duration::from_secs(2);
+
+/// A hunter's ports to one gatherer: its request/response client and a notifier of its event.
+struct GathererLink {
+    client: RrClient,
+    notifier: Notifier<S>,
+    _service: services::Rr,
+}
+
+/// The ports of a hunter that talks to gatherers. Links to gatherers are opened the first time
+/// the hunter negotiates with each: most hunters talk to few gatherers, and opening every pair
+/// at start-up grows with hunters x gatherers (a minute for 192 agents).
 struct HunterPorts {
     ready_sub: Sub<ReadinessWire>,
-    clients: Vec<RrClient>,
-    gatherer_notifiers: Vec<Notifier<S>>,
+    links: Vec<Option<GathererLink>>,
+}
+
+impl HunterPorts {
+    fn link(&mut self, node: &Node<S>, o: &Opener, j: u32) -> Result<&GathererLink, IpcError> {
+        let slot = self
+            .links
+            .get_mut(j as usize)
+            .ok_or_else(|| IpcError::Other(format!("no gatherer {j}")))?;
+        if slot.is_none() {
+            let deadline = Instant::now() + LATE_OPEN;
+            let rr = services::open_gatherer(node, &o.env, j, deadline)?;
+            let client = rr
+                .client_builder()
+                .create()
+                .map_err(|e| IpcError::iox("client", e))?;
+            let gs =
+                slots::slot(&o.params, AgentId::gatherer(j)).expect("a gatherer of the mission");
+            let notifier = services::notifier(node, &o.env, &format!("ev/{gs}"), deadline)?;
+            *slot = Some(GathererLink {
+                client,
+                notifier,
+                _service: rr,
+            });
+        }
+        Ok(slot.as_ref().expect("just opened"))
+    }
 }
 
 /// The ports of a gatherer.
 struct GathererPorts {
     ready_pub: Pub<ReadinessWire>,
     server: RrServer,
-    /// Notifiers of every hunter's `ev/<slot>`, by hunter index.
-    hunter_notifiers: Vec<Notifier<S>>,
+    /// Notifiers of hunters' `ev/<slot>`, by hunter index, opened when first needed.
+    hunter_notifiers: Vec<Option<Notifier<S>>>,
+}
+
+impl GathererPorts {
+    fn wake_hunter(&mut self, node: &Node<S>, o: &Opener, i: u32) {
+        let Some(slot) = self.hunter_notifiers.get_mut(i as usize) else {
+            return;
+        };
+        if slot.is_none() {
+            let deadline = Instant::now() + LATE_OPEN;
+            *slot = services::notifier(node, &o.env, &format!("ev/{i}"), deadline).ok();
+        }
+        if let Some(n) = slot {
+            let _ = n.notify();
+        }
+    }
 }
 
 /// One agent process.
@@ -55,7 +113,7 @@ pub struct AgentProcess {
     me: AgentId,
     slot: u32,
     mission: u64,
-    params: Params,
+    opener: Opener,
     agents: Vec<AgentId>,
     agent: Agent,
     world_timeout: Duration,
@@ -144,29 +202,9 @@ impl AgentProcess {
                     .create()
                     .map_err(|e| port("ready", &e))?;
                 factories.push(Box::new(ready));
-                let mut clients = Vec::new();
-                let mut gatherer_notifiers = Vec::new();
-                for &j in &gatherers {
-                    let rr = services::open_gatherer(&node, &env, j, deadline)?;
-                    clients.push(
-                        rr.client_builder()
-                            .create()
-                            .map_err(|e| port("client", &e))?,
-                    );
-                    factories.push(Box::new(rr));
-                    let gs = slots::slot(&params, AgentId::gatherer(j))
-                        .expect("a gatherer of the mission");
-                    gatherer_notifiers.push(services::notifier(
-                        &node,
-                        &env,
-                        &format!("ev/{gs}"),
-                        deadline,
-                    )?);
-                }
                 hunter = Some(HunterPorts {
                     ready_sub,
-                    clients,
-                    gatherer_notifiers,
+                    links: gatherers.iter().map(|_| None).collect(),
                 });
             }
             Role::Gatherer => {
@@ -182,19 +220,10 @@ impl AgentProcess {
                     .create()
                     .map_err(|e| port("server", &e))?;
                 factories.push(Box::new(rr));
-                let mut hunter_notifiers = Vec::new();
-                for &i in &hunters {
-                    hunter_notifiers.push(services::notifier(
-                        &node,
-                        &env,
-                        &format!("ev/{i}"),
-                        deadline,
-                    )?);
-                }
                 gatherer = Some(GathererPorts {
                     ready_pub,
                     server,
-                    hunter_notifiers,
+                    hunter_notifiers: hunters.iter().map(|_| None).collect(),
                 });
             }
             Role::Generalist => {}
@@ -204,7 +233,10 @@ impl AgentProcess {
             me,
             slot,
             mission: env.id,
-            params,
+            opener: Opener {
+                env: env.clone(),
+                params,
+            },
             agents,
             agent,
             world_timeout: Duration::from_millis(rt.world_timeout_ms),
@@ -440,9 +472,7 @@ impl AgentProcess {
         g.ready_pub
             .send_copy(convert::readiness_to_wire(h, &r))
             .map_err(|e| IpcError::iox("sending readiness", e))?;
-        if let Some(n) = g.hunter_notifiers.get(r.hunter as usize) {
-            let _ = n.notify();
-        }
+        g.wake_hunter(&self.node, &self.opener, r.hunter);
         Ok(())
     }
 
@@ -475,7 +505,7 @@ impl AgentProcess {
                 continue;
             }
             // The sender must be the gatherer it names.
-            let from = slots::slot(&self.params, AgentId::gatherer(w.gatherer));
+            let from = slots::slot(&self.opener.params, AgentId::gatherer(w.gatherer));
             if from != Some(w.header.sender) {
                 self.refused += 1;
                 continue;
@@ -487,6 +517,8 @@ impl AgentProcess {
             slot: self.slot,
             tick,
             ports,
+            node: &self.node,
+            opener: &self.opener,
             listener: &self.listener,
             deadline: self.reply_deadline,
             refused: 0,
@@ -535,7 +567,8 @@ impl AgentProcess {
                 },
             )
             .is_ok()
-                && slots::slot(&self.params, AgentId::hunter(w.hunter)) == Some(w.header.sender);
+                && slots::slot(&self.opener.params, AgentId::hunter(w.hunter))
+                    == Some(w.header.sender);
             let resp: Option<GathererResponse> = if ok {
                 match convert::request_from_wire(&w) {
                     Ok(req) => g.handle_request(w.hunter, req).ok(),
@@ -561,9 +594,7 @@ impl AgentProcess {
                 .send()
                 .map_err(|e| IpcError::iox("sending a response", e))?;
             drop(active);
-            if let Some(n) = ports.hunter_notifiers.get(w.hunter as usize) {
-                let _ = n.notify();
-            }
+            ports.wake_hunter(&self.node, &self.opener, w.hunter);
         }
         Ok(any)
     }
@@ -575,6 +606,8 @@ struct IpcPeers<'a> {
     slot: u32,
     tick: u32,
     ports: &'a mut HunterPorts,
+    node: &'a Node<S>,
+    opener: &'a Opener,
     listener: &'a Listener<S>,
     deadline: Duration,
     refused: u32,
@@ -587,19 +620,24 @@ impl Peers for IpcPeers<'_> {
         from_hunter: u32,
         req: HunterRequest,
     ) -> Option<GathererResponse> {
-        let client = self.ports.clients.get(gatherer as usize)?;
+        let link = match self.ports.link(self.node, self.opener, gatherer) {
+            Ok(l) => l,
+            Err(e) => {
+                warn!(gatherer, "cannot reach the gatherer: {e}");
+                return None;
+            }
+        };
         let h = Header::new(
             self.mission,
             self.tick,
             self.slot,
             hunter_to_gatherer::kind::REQUEST,
         );
-        let pending = client
+        let pending = link
+            .client
             .send_copy(convert::request_to_wire(h, from_hunter, &req))
             .ok()?;
-        if let Some(n) = self.ports.gatherer_notifiers.get(gatherer as usize) {
-            let _ = n.notify();
-        }
+        let _ = link.notifier.notify();
         let end = Instant::now() + self.deadline;
         loop {
             match pending.receive() {

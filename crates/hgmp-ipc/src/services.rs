@@ -34,7 +34,7 @@ pub type Sub<T> = Subscriber<S, T, ()>;
 pub type RrClient = Client<S, RequestWire, (), ResponseWire, ()>;
 pub type RrServer = Server<S, RequestWire, (), ResponseWire, ()>;
 type PubSub<T> = publish_subscribe::PortFactory<S, T, ()>;
-type Rr = request_response::PortFactory<S, RequestWire, (), ResponseWire, ()>;
+pub type Rr = request_response::PortFactory<S, RequestWire, (), ResponseWire, ()>;
 
 /// Extra nodes and subscribers allowed beyond the mission's own processes (observers, tools).
 pub const SPARE: usize = 4;
