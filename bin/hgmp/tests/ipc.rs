@@ -227,6 +227,8 @@ fn a_killed_agent_is_named_and_the_mission_ends_cleanly() {
     let report: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(m.path("w.json")).unwrap()).unwrap();
     assert_eq!(report["mission"]["ticks"], 300);
+    // Given up on after 3 missed deadlines: its tasks went back to hidden.
+    assert_eq!(report["mission"]["agents_lost"], 1);
     for mut a in agents {
         let _ = a.wait();
     }

@@ -43,6 +43,9 @@ pub fn run(
         for (id, step) in transport.moves(tick)? {
             let _ = world.handle_step(id, &step);
         }
+        for id in transport.take_lost() {
+            world.handle_agent_lost(id);
+        }
         world.end_tick();
         on_tick(world);
     }

@@ -64,6 +64,12 @@ pub trait Transport {
     /// The mission is over; agents may stop.
     fn finish(&mut self, report: &Report) -> Result<(), TransportError>;
 
+    /// Agents the transport gave up on (dead or silent) since the last call; the world returns
+    /// their tasks to `hidden`. The in-process transport never loses one.
+    fn take_lost(&mut self) -> Vec<AgentId> {
+        Vec::new()
+    }
+
     /// Messages the agents refused as not fitting their state (counted into the report).
     fn refused_messages(&self) -> u32 {
         0

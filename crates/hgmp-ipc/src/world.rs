@@ -64,6 +64,8 @@ pub struct IpcWorld {
     missed_in_a_row: Vec<u32>,
     /// Slots given up on: no longer waited for (fault handling proper is the next step).
     lost: Vec<bool>,
+    /// Lost slots already handed to the world.
+    reported_lost: Vec<bool>,
     invalid: u32,
     // Declared last: dropped after the ports.
     _services: Services,
@@ -147,6 +149,7 @@ impl IpcWorld {
             misses: Vec::new(),
             missed_in_a_row: vec![0; n_agents],
             lost: vec![false; n_agents],
+            reported_lost: vec![false; n_agents],
             invalid: 0,
             _services: sv,
             node,
@@ -510,6 +513,17 @@ impl Transport for IpcWorld {
 
     fn finish(&mut self, report: &Report) -> Result<(), TransportError> {
         self.signal(report.mission.ticks, phase::FINISH, 0)
+    }
+
+    fn take_lost(&mut self) -> Vec<AgentId> {
+        let mut out = Vec::new();
+        for (slot, lost) in self.lost.iter().enumerate() {
+            if *lost && !self.reported_lost[slot] {
+                self.reported_lost[slot] = true;
+                out.push(self.agents[slot]);
+            }
+        }
+        out
     }
 
     fn refused_messages(&self) -> u32 {

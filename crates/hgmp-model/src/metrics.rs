@@ -83,6 +83,10 @@ pub struct MissionReport {
     pub dropped_unprofitable: u32,
     pub dropped_patience: u32,
     pub tasks_spawned: u32,
+    /// Agents the runtime reported lost (dead or silent), and the tasks they held, were
+    /// assigned or had claimed, which went back to `hidden`.
+    pub agents_lost: u32,
+    pub tasks_returned: u32,
     pub distance_hunters: f64,
     pub distance_gatherers: f64,
     pub distance_generalists: f64,

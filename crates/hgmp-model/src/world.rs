@@ -89,6 +89,8 @@ struct Body {
     gathered_last_tick: Vec<TaskId>,
     /// Hunters: the task held.
     holding: Option<TaskId>,
+    /// False once the runtime reported the agent lost: it is offered nothing and moves no more.
+    alive: bool,
     /// The last tick whose step was applied (one step message per tick).
     stepped: Option<u32>,
 }
@@ -157,6 +159,7 @@ impl World {
                     book: AgentBook::default(),
                     gathered_last_tick: Vec::new(),
                     holding: None,
+                    alive: true,
                     stepped: None,
                 }
             })
@@ -313,8 +316,11 @@ impl World {
         for i in 0..self.bodies.len() {
             let id = self.bodies[i].id;
             let offered = match id.role {
-                Role::Hunter if self.bodies[i].holding.is_none() => self.sight(i, &offered_now),
-                Role::Generalist if self.bodies[i].holding.is_none() => self.sight(i, &offered_now),
+                Role::Hunter | Role::Generalist
+                    if self.bodies[i].alive && self.bodies[i].holding.is_none() =>
+                {
+                    self.sight(i, &offered_now)
+                }
                 _ => None,
             };
             if let Some(s) = offered {
@@ -476,6 +482,14 @@ impl World {
         let gi = self
             .slot(AgentId::gatherer(a.gatherer))
             .expect("checked above");
+        if !self.bodies[gi].alive {
+            // A negotiation with a lost party ends without agreement; the hunter believes it
+            // sold the task, so the task goes back to hidden rather than stay held by nobody.
+            self.bodies[hi].holding = None;
+            self.tasks[a.task as usize].state = TaskState::Hidden;
+            self.mission.tasks_returned += 1;
+            return Ok(());
+        }
         let odometer = self.bodies[gi].odometer;
         let task = &mut self.tasks[a.task as usize];
         task.state = TaskState::Assigned {
@@ -508,6 +522,35 @@ impl World {
         Err(e)
     }
 
+    /// The runtime lost an agent (it died or stopped answering): every task it held, was
+    /// assigned or had claimed goes back to `hidden` (SPEC section 8), and the agent is offered
+    /// nothing and moves no more. Returns the tasks returned. Calling it again does nothing.
+    pub fn handle_agent_lost(&mut self, id: AgentId) -> Vec<TaskId> {
+        let Some(i) = self.slot(id) else {
+            return Vec::new();
+        };
+        if !self.bodies[i].alive {
+            return Vec::new();
+        }
+        self.bodies[i].alive = false;
+        self.bodies[i].holding = None;
+        let mut returned = Vec::new();
+        for t in &mut self.tasks {
+            let theirs = match t.state {
+                TaskState::Held { hunter } => id == AgentId::hunter(hunter),
+                TaskState::Assigned { agent } => agent == id,
+                _ => false,
+            };
+            if theirs {
+                t.state = TaskState::Hidden;
+                returned.push(t.id);
+            }
+        }
+        self.mission.tasks_returned += returned.len() as u32;
+        self.mission.agents_lost += 1;
+        returned
+    }
+
     /// Phase 5: apply an agent's steps. An illegal step (not adjacent, blocked, beyond the
     /// agent's speed) ends the move there and is refused. Gatherers and generalists gather an
     /// assigned task of theirs when they stand on it.
@@ -523,6 +566,12 @@ impl World {
             Role::Gatherer => self.params.speed_gatherer,
             Role::Generalist => self.params.speed_generalist,
         } as usize;
+        if !self.bodies[i].alive {
+            return self.refuse(ProtocolError::UnknownAgent {
+                what: "step of a lost agent",
+                agent: id,
+            });
+        }
         if self.bodies[i].stepped == Some(self.tick) {
             return self.refuse(ProtocolError::Duplicate { from: id });
         }

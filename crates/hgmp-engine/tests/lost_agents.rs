@@ -1,0 +1,137 @@
+//! A transport that loses agents mid-mission (as the iceoryx2 runtime does when one dies or
+//! stops answering): their tasks go back to hidden, nothing is lost or counted twice, and the
+//! mission goes on with the others.
+
+use hgmp_engine::inproc::InProc;
+use hgmp_engine::transport::{Announced, Transport, TransportError};
+use hgmp_model::messages::{AgentId, Announcement, MapShare, NegotiationReport, Observation, Step};
+use hgmp_model::metrics::Report;
+use hgmp_model::params::Params;
+use hgmp_model::world::{TaskState, World};
+
+/// In-process agents, except that `lose` go silent from the given tick on.
+struct Losing {
+    inner: InProc,
+    lose: Vec<(u32, AgentId)>,
+    lost: Vec<AgentId>,
+    pending: Vec<AgentId>,
+}
+
+impl Losing {
+    fn silenced(&self, id: AgentId) -> bool {
+        self.lost.contains(&id)
+    }
+}
+
+impl Transport for Losing {
+    fn observe(&mut self, tick: u32, o: Vec<(AgentId, Observation)>) -> Result<(), TransportError> {
+        for &(t, id) in &self.lose {
+            if t == tick && !self.lost.contains(&id) {
+                self.lost.push(id);
+                self.pending.push(id);
+            }
+        }
+        self.inner.observe(tick, o)
+    }
+    fn announce(&mut self, tick: u32) -> Result<Announced, TransportError> {
+        let mut a = self.inner.announce(tick)?;
+        let lost = self.lost.clone();
+        a.shares.retain(|s| !lost.contains(&s.from));
+        a.announcements
+            .retain(|x| !lost.contains(&AgentId::hunter(x.hunter)));
+        a.drops
+            .retain(|x| !lost.contains(&AgentId::hunter(x.hunter)));
+        Ok(a)
+    }
+    fn ready(
+        &mut self,
+        tick: u32,
+        board: &[Announcement],
+        shares: &[MapShare],
+    ) -> Result<(), TransportError> {
+        self.inner.ready(tick, board, shares)
+    }
+    fn negotiate(&mut self, tick: u32) -> Result<Vec<NegotiationReport>, TransportError> {
+        let mut r = self.inner.negotiate(tick)?;
+        r.retain(|x| !self.silenced(AgentId::hunter(x.hunter)));
+        Ok(r)
+    }
+    fn moves(&mut self, tick: u32) -> Result<Vec<(AgentId, Step)>, TransportError> {
+        let mut m = self.inner.moves(tick)?;
+        m.retain(|(id, _)| !self.silenced(*id));
+        Ok(m)
+    }
+    fn finish(&mut self, report: &Report) -> Result<(), TransportError> {
+        self.inner.finish(report)
+    }
+    fn take_lost(&mut self) -> Vec<AgentId> {
+        std::mem::take(&mut self.pending)
+    }
+}
+
+#[test]
+fn lost_agents_return_their_tasks_and_the_mission_goes_on() {
+    let mut returned = 0;
+    for seed in 0..4 {
+        let mut p = Params::paper();
+        p.seed = seed;
+        p.gatherer_queue = 10;
+        let mut world = World::new(&p).unwrap();
+        let lose = vec![
+            (150, AgentId::gatherer(0)),
+            (250, AgentId::hunter(1)),
+            (400, AgentId::hunter(2)),
+        ];
+        let mut t = Losing {
+            inner: InProc::new(&world),
+            lose: lose.clone(),
+            lost: Vec::new(),
+            pending: Vec::new(),
+        };
+        let mut frozen: Vec<(AgentId, u32)> = Vec::new();
+        let report = hgmp_engine::run(&mut world, &mut t, |w| {
+            w.check_invariant()
+                .unwrap_or_else(|e| panic!("seed {seed} tick {}: {e}", w.tick()));
+            for &(tick, id) in &lose {
+                if w.tick() > tick {
+                    // Nothing is held by, assigned to or claimed by a lost agent.
+                    for task in w.tasks() {
+                        let theirs = match task.state {
+                            TaskState::Held { hunter } => AgentId::hunter(hunter) == id,
+                            TaskState::Assigned { agent } => agent == id,
+                            _ => false,
+                        };
+                        assert!(
+                            !theirs,
+                            "seed {seed}: task {} still with lost {id}",
+                            task.id
+                        );
+                    }
+                }
+                if w.tick() == tick + 2 {
+                    frozen.push((id, w.report().agent(id).unwrap().tasks));
+                }
+            }
+        })
+        .unwrap();
+        assert_eq!(report.mission.agents_lost, 3);
+        returned += report.mission.tasks_returned;
+        for (id, tasks) in frozen {
+            assert_eq!(
+                report.agent(id).unwrap().tasks,
+                tasks,
+                "seed {seed}: lost {id} kept working"
+            );
+        }
+        // The others go on: the remaining gatherer still gathers after the first loss.
+        assert!(
+            report.agent(AgentId::gatherer(1)).unwrap().tasks > 0 || report.mission.gathered > 0
+        );
+        assert_eq!(report.mission.ticks, p.iterations);
+    }
+    // The losses did hit agents with tasks (a gatherer with a plan of up to 10, holding hunters).
+    assert!(
+        returned > 0,
+        "no task was ever returned: the test does not test anything"
+    );
+}
