@@ -426,22 +426,20 @@ impl Transport for IpcWorld {
         shares: &[MapShare],
     ) -> Result<(), TransportError> {
         let h = self.header(tick, world_to_agent::kind::BOARD);
-        let slot_of: Vec<(AgentId, u32)> = self
-            .agents
-            .iter()
-            .enumerate()
-            .map(|(i, &a)| (a, i as u32))
-            .collect();
+        // Slots are in sender order, which is `AgentId`'s order: a binary search finds one.
+        let slot_of = |id: AgentId| {
+            self.agents
+                .binary_search(&id)
+                .map_or(u32::MAX, |i| i as u32)
+        };
         let items: Vec<BoardItem> = board
             .iter()
             .map(|a| convert::announcement_to_item(h, a))
-            .chain(shares.iter().map(|s| {
-                let slot = slot_of
+            .chain(
+                shares
                     .iter()
-                    .find(|(a, _)| *a == s.from)
-                    .map_or(u32::MAX, |x| x.1);
-                convert::share_to_item(h, slot, s)
-            }))
+                    .map(|s| convert::share_to_item(h, slot_of(s.from), s)),
+            )
             .collect();
         let sample = self
             .board_pub
