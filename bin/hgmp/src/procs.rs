@@ -79,6 +79,12 @@ pub fn world(cmd: WorldCmd) -> Result<(), Failure> {
         }
     })
     .map_err(|e| Failure::Run(e.into()))?;
+    for l in &out.losses {
+        eprintln!(
+            "warning: {} lost in tick {}: {}; its tasks went back to hidden",
+            l.agent, l.tick, l.why
+        );
+    }
     for m in &out.misses {
         eprintln!(
             "warning: {} missed the deadline of phase {} in tick {}",

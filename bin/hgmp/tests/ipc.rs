@@ -220,10 +220,8 @@ fn a_killed_agent_is_named_and_the_mission_ends_cleanly() {
     let o = wait_with_watchdog(world, MINUTE);
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(o.status.success(), "{err}");
-    assert!(
-        err.contains("gatherer:1 missed the deadline of phase"),
-        "{err}"
-    );
+    // Seen dead by iceoryx2's dead-node detection (or, failing that, after 3 missed deadlines).
+    assert!(err.contains("gatherer:1 lost in tick"), "{err}");
     let report: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(m.path("w.json")).unwrap()).unwrap();
     assert_eq!(report["mission"]["ticks"], 300);

@@ -24,8 +24,19 @@ use iceoryx2::prelude::*;
 use std::time::{Duration, Instant};
 use tracing::{info, warn};
 
+/// How often a waiting world asks iceoryx2 for dead nodes.
+const DEAD_CHECK: Duration = Duration::from_millis(20);
+
 /// Deadlines missed in a row after which the world stops waiting for an agent.
 pub const LOST_AFTER: u32 = 3;
+
+/// An agent the world gave up on, when and why.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Loss {
+    pub agent: AgentId,
+    pub tick: u32,
+    pub why: &'static str,
+}
 
 /// A phase an agent did not finish in time.
 #[derive(Clone, Debug, PartialEq, Eq)]
@@ -64,6 +75,10 @@ pub struct IpcWorld {
     missed_in_a_row: Vec<u32>,
     /// Slots given up on: no longer waited for (fault handling proper is the next step).
     lost: Vec<bool>,
+    /// Every loss, in order.
+    pub losses: Vec<Loss>,
+    /// The tick of the phase being waited for (for the record of losses).
+    tick: u32,
     /// Lost slots already handed to the world.
     reported_lost: Vec<bool>,
     invalid: u32,
@@ -150,10 +165,40 @@ impl IpcWorld {
             missed_in_a_row: vec![0; n_agents],
             lost: vec![false; n_agents],
             reported_lost: vec![false; n_agents],
+            losses: Vec::new(),
+            tick: 0,
             invalid: 0,
             _services: sv,
             node,
         })
+    }
+
+    /// Slots whose process iceoryx2 sees dead: marked lost (their stale resources removed).
+    fn find_dead(&mut self) -> Vec<usize> {
+        let mut dead = Vec::new();
+        let joined = &self.joined;
+        let _ = Node::<S>::list(self.node.config(), |state| {
+            if let iceoryx2::node::NodeState::Dead(v) = &state {
+                let id = *iceoryx2::node::NodeView::id(v);
+                if let Some(slot) = joined.iter().position(|j| *j == Some(id)) {
+                    dead.push(slot);
+                }
+                let _ = v.clone().try_remove_stale_resources();
+            }
+            CallbackProgression::Continue
+        });
+        dead.retain(|&slot| !self.lost[slot]);
+        for &slot in &dead {
+            let agent = self.agents[slot];
+            warn!(%agent, "the process is dead (iceoryx2 dead-node detection): the mission goes on without it");
+            self.lost[slot] = true;
+            self.losses.push(Loss {
+                agent,
+                tick: self.tick,
+                why: "its process died (iceoryx2 dead-node detection)",
+            });
+        }
+        dead
     }
 
     /// Wait (at most `timeout`) until no other node of the mission is alive.
@@ -285,7 +330,7 @@ impl IpcWorld {
     ) -> Result<Vec<Option<ToWorld>>, TransportError> {
         let n = self.agents.len();
         let mut got: Vec<Option<ToWorld>> = vec![None; n];
-        let want: Vec<bool> = self
+        let mut want: Vec<bool> = self
             .agents
             .iter()
             .zip(&self.lost)
@@ -294,6 +339,8 @@ impl IpcWorld {
         let mut missing = want.iter().filter(|&&w| w).count();
         let start = Instant::now();
         let end = start + self.deadline;
+        let mut next_dead_check = start + DEAD_CHECK;
+        self.tick = tick;
         while missing > 0 {
             while let Some(s) = self
                 .up_sub
@@ -331,6 +378,20 @@ impl IpcWorld {
                 std::hint::spin_loop();
                 continue;
             }
+            if now >= next_dead_check {
+                // A process that died is seen by iceoryx2's dead-node detection at once: stop
+                // waiting for it rather than for the deadline.
+                next_dead_check = now + DEAD_CHECK;
+                for slot in self.find_dead() {
+                    if want[slot] && got[slot].is_none() {
+                        want[slot] = false;
+                        missing -= 1;
+                    }
+                }
+                if missing == 0 {
+                    break;
+                }
+            }
             if now >= end {
                 for (slot, g) in got.iter().enumerate() {
                     if want[slot] && g.is_none() {
@@ -345,6 +406,11 @@ impl IpcWorld {
                         if self.missed_in_a_row[slot] >= LOST_AFTER {
                             warn!(%agent, tick, "no reply in {LOST_AFTER} phases in a row: the mission goes on without it");
                             self.lost[slot] = true;
+                            self.losses.push(Loss {
+                                agent,
+                                tick,
+                                why: "no reply in 3 phases in a row",
+                            });
                         }
                     }
                 }
@@ -539,6 +605,7 @@ pub struct WorldArgs {
 
 /// What a world process produced.
 pub struct WorldOutcome {
+    pub losses: Vec<Loss>,
     pub params: hgmp_model::params::Params,
     pub report: Report,
     pub digests: String,
@@ -597,6 +664,7 @@ pub fn serve(args: &WorldArgs, mut on_tick: impl FnMut(&World)) -> Result<WorldO
         let _ = transport.signal(world.tick(), phase::ABORT, 0);
     }
     let misses = std::mem::take(&mut transport.misses);
+    let losses = std::mem::take(&mut transport.losses);
     // Let the agents go before removing the mission's files.
     transport.wait_for_agents_to_leave(Duration::from_secs(2));
     drop(transport);
@@ -612,5 +680,6 @@ pub fn serve(args: &WorldArgs, mut on_tick: impl FnMut(&World)) -> Result<WorldO
         report,
         digests,
         misses,
+        losses,
     })
 }
