@@ -232,3 +232,72 @@ fn a_killed_agent_is_named_and_the_mission_ends_cleanly() {
     }
     m.assert_clean();
 }
+
+#[test]
+fn agents_leave_within_a_second_when_the_world_is_killed() {
+    let m = Mission::new("world-killed");
+    let mut run = m.hgmp();
+    run.args([
+        "run",
+        "-q",
+        "--mission",
+        &m.name,
+        "--set",
+        "mission.iterations=1000000",
+    ]);
+    let run = run
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    // Wait until every agent process is up, then SIGKILL the world.
+    let start = std::time::Instant::now();
+    let world_pid = loop {
+        let procs = support::processes_naming(&format!("--mission {}", m.name));
+        let agents = procs
+            .iter()
+            .filter(|p| p.contains(" hunter ") || p.contains(" gatherer "))
+            .count();
+        let world = procs.iter().find(|p| p.contains(" world ")).and_then(|p| {
+            p.strip_prefix("pid ")?
+                .split(':')
+                .next()?
+                .parse::<u32>()
+                .ok()
+        });
+        if let (6, Some(pid)) = (agents, world) {
+            break pid;
+        }
+        assert!(
+            start.elapsed() < MINUTE,
+            "the mission did not start: {procs:?}"
+        );
+        std::thread::sleep(Duration::from_millis(20));
+    };
+    std::thread::sleep(Duration::from_millis(300));
+    let killed = std::time::Instant::now();
+    assert!(
+        std::process::Command::new("kill")
+            .args(["-9", &world_pid.to_string()])
+            .status()
+            .unwrap()
+            .success()
+    );
+    loop {
+        let agents = support::processes_naming(&format!("--mission {}", m.name))
+            .into_iter()
+            .filter(|p| p.contains(" hunter ") || p.contains(" gatherer "))
+            .count();
+        if agents == 0 {
+            break;
+        }
+        assert!(
+            killed.elapsed() < Duration::from_secs(1),
+            "agents still alive 1 s after the world died"
+        );
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    let o = wait_with_watchdog(run, MINUTE);
+    assert!(!o.status.success(), "the launcher must report the failure");
+    m.assert_clean();
+}

@@ -41,6 +41,9 @@ struct Opener {
     params: Params,
 }
 
+/// How often an idle agent checks that its world's process is alive.
+const WORLD_CHECK: Duration = Duration::from_millis(250);
+
 /// How long a port opened late (the service exists) may take to open.
 const LATE_OPEN: Duration = Duration::from_secs(2);
 
@@ -130,6 +133,8 @@ pub struct AgentProcess {
     gatherer: Option<GathererPorts>,
     refused: u32,
     last_heard: Instant,
+    last_world_check: Instant,
+    mission_name: String,
     // Declared last: dropped after the ports.
     _factories: Vec<Box<dyn std::any::Any>>,
     node: Node<S>,
@@ -252,6 +257,8 @@ impl AgentProcess {
             gatherer,
             refused: 0,
             last_heard: Instant::now(),
+            last_world_check: Instant::now(),
+            mission_name: mission.to_string(),
             _factories: factories,
             node,
         };
@@ -262,6 +269,23 @@ impl AgentProcess {
         proc.send(j)?;
         info!(agent = %me, slot, "joined mission {mission}");
         Ok(proc)
+    }
+
+    /// Whether a live node named `world` is in the mission.
+    fn world_alive(&self) -> bool {
+        let mut alive = false;
+        let _ = Node::<S>::list(self.node.config(), |state| {
+            if let iceoryx2::node::NodeState::Alive(v) = &state
+                && iceoryx2::node::NodeView::details(v)
+                    .as_ref()
+                    .is_some_and(|d| d.name().as_str() == "world")
+            {
+                alive = true;
+                return CallbackProgression::Stop;
+            }
+            CallbackProgression::Continue
+        });
+        alive
     }
 
     fn header(&self, tick: u32, kind: u16) -> Header {
@@ -335,6 +359,16 @@ impl AgentProcess {
                     mission: format!("{:x}", self.mission),
                     ms: self.world_timeout.as_millis() as u64,
                 });
+            }
+            // Quiet for a while: is the world still there? (A few hundred microseconds, only when
+            // idle; a dead world is seen within about WORLD_CHECK.)
+            if self.last_heard.elapsed() > WORLD_CHECK
+                && self.last_world_check.elapsed() > WORLD_CHECK
+            {
+                self.last_world_check = Instant::now();
+                if !self.world_alive() {
+                    return Err(IpcError::WorldGone(self.mission_name.clone()));
+                }
             }
             services::block(&self.listener, Duration::from_millis(100))?;
             if services::termination_requested(&self.node) {

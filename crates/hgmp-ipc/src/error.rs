@@ -19,6 +19,8 @@ pub enum IpcError {
     JoinTimeout { timeout_ms: u64, missing: String },
     #[error("no word from the world of mission {mission} for {ms} ms: it is gone")]
     WorldSilent { mission: String, ms: u64 },
+    #[error("the world of mission {0} is gone (its process died): leaving")]
+    WorldGone(String),
     #[error("the world ended the mission: {0}")]
     Aborted(String),
     #[error(
