@@ -56,6 +56,10 @@ pub enum LabError {
     #[error("cannot read {}: {source}", path.display())]
     Read { path: PathBuf, source: io::Error },
 
+    /// A figure could not be drawn.
+    #[error("drawing figure {name}: {reason}")]
+    Figure { name: String, reason: String },
+
     /// An output file could not be written.
     #[error("cannot write {}: {source}", path.display())]
     Write { path: PathBuf, source: io::Error },
@@ -78,7 +82,10 @@ impl LabError {
     pub fn is_input(&self) -> bool {
         !matches!(
             self,
-            LabError::Mission { .. } | LabError::Threads { .. } | LabError::Write { .. }
+            LabError::Mission { .. }
+                | LabError::Threads { .. }
+                | LabError::Write { .. }
+                | LabError::Figure { .. }
         )
     }
 }

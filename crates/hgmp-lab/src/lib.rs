@@ -5,6 +5,7 @@
 
 pub mod error;
 pub mod experiments;
+pub mod figures;
 pub mod fit;
 pub mod output;
 pub mod plan;

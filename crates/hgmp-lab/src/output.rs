@@ -85,10 +85,11 @@ struct SummaryIn {
     base_config: serde_json::Value,
 }
 
-/// An experiment's files: (file name, text).
-pub type Files = Vec<(String, String)>;
+/// An experiment's files: (file name, bytes).
+pub type Files = Vec<(String, Vec<u8>)>;
 
-/// The files of `outcome`: its tables as CSV, then its JSON summary.
+/// The files of `outcome`: its tables as CSV, its JSON summary, then (for a whole run, not a
+/// shard) its figures as PNG and SVG.
 pub fn render(outcome: &Outcome) -> Result<Files, LabError> {
     let ctx = Context {
         degree: outcome.settings.degree.unwrap_or(3),
@@ -99,8 +100,12 @@ pub fn render(outcome: &Outcome) -> Result<Files, LabError> {
     let mut files: Files = outcome
         .tables
         .iter()
-        .map(|t| (format!("{}.csv", t.name), t.to_csv()))
+        .map(|t| (format!("{}.csv", t.name), t.to_csv().into_bytes()))
         .collect();
+    let figures = match outcome.shard {
+        None => crate::figures::draw(outcome.experiment, &outcome.tables, &statistics)?,
+        Some(_) => Vec::new(),
+    };
     let summary = SummaryOut {
         experiment: outcome.experiment.name(),
         id: outcome.experiment.id(),
@@ -108,14 +113,18 @@ pub fn render(outcome: &Outcome) -> Result<Files, LabError> {
         settings: &outcome.settings,
         shard: outcome.shard,
         missions: outcome.tables[0].rows.len(),
-        files: files.iter().map(|f| f.0.clone()).collect(),
+        files: files.iter().chain(&figures).map(|f| f.0.clone()).collect(),
         notes: NOTES,
         statistics,
         base_config: &outcome.base_config,
     };
     let mut json = serde_json::to_string_pretty(&summary).expect("a summary always serialises");
     json.push('\n');
-    files.push((format!("{}.json", outcome.experiment.name()), json));
+    files.push((
+        format!("{}.json", outcome.experiment.name()),
+        json.into_bytes(),
+    ));
+    files.extend(figures);
     Ok(files)
 }
 

@@ -172,6 +172,8 @@ pub fn mission_columns(m: &MissionReport) -> Vec<(&'static str, String)> {
         ("dropped_unprofitable", u(m.dropped_unprofitable)),
         ("dropped_patience", u(m.dropped_patience)),
         ("tasks_spawned", u(m.tasks_spawned)),
+        ("agents_lost", u(m.agents_lost)),
+        ("tasks_returned", u(m.tasks_returned)),
         ("distance_hunters", num(m.distance_hunters)),
         ("distance_gatherers", num(m.distance_gatherers)),
         ("distance_generalists", num(m.distance_generalists)),

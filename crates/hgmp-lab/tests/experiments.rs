@@ -50,14 +50,22 @@ fn files(e: Experiment) -> &'static Files {
 
 fn json(files: &Files, name: &str) -> serde_json::Value {
     let text = &files.iter().find(|f| f.0 == name).unwrap().1;
-    serde_json::from_str(text).unwrap()
+    serde_json::from_slice(text).unwrap()
 }
 
 #[test]
 fn fairness_summary_has_the_documented_fields() {
     let files = files(Experiment::Fairness);
     let names: Vec<&str> = files.iter().map(|f| f.0.as_str()).collect();
-    assert_eq!(names, ["fairness.csv", "fairness.json"]);
+    assert_eq!(
+        names,
+        [
+            "fairness.csv",
+            "fairness.json",
+            "fig6-fairness.png",
+            "fig6-fairness.svg"
+        ]
+    );
     let j = json(files, "fairness.json");
     assert_eq!(j["experiment"], "fairness");
     assert_eq!(j["id"], "E1");
@@ -109,7 +117,7 @@ fn fairness_summary_has_the_documented_fields() {
     assert_eq!(t["dof"], 3.0);
     assert!(s["gatherers_anova"]["unavailable"].is_string());
     // The CSV: a header and one row per mission, with the agents' columns.
-    let csv = &files[0].1;
+    let csv = std::str::from_utf8(&files[0].1).unwrap();
     let t = Table::from_csv("fairness", csv, 2).unwrap();
     assert_eq!(t.rows.len(), 4);
     assert_eq!(&t.header[..3], ["cell", "seed", "scheme"]);
@@ -221,7 +229,7 @@ fn outputs_do_not_depend_on_the_number_of_threads() {
 #[test]
 fn single_type_reweighing_reproduces_the_recorded_eta_t() {
     let out = files(Experiment::SingleType);
-    let t = Table::from_csv("single-type", &out[0].1, 2).unwrap();
+    let t = Table::from_csv("single-type", std::str::from_utf8(&out[0].1).unwrap(), 2).unwrap();
     let eta = t.column("eta_t").unwrap();
     // paper.toml: rho_h = 0.2, rho_g = 1.
     for r in 0..t.rows.len() {
@@ -270,7 +278,11 @@ fn bad_input_is_refused_before_running() {
 fn queue_summary_has_the_documented_fields() {
     let files = files(Experiment::Queue);
     let names: Vec<&str> = files.iter().map(|f| f.0.as_str()).collect();
-    assert_eq!(names, ["queue.csv", "queue-convergence.csv", "queue.json"]);
+    assert_eq!(
+        &names[..3],
+        ["queue.csv", "queue-convergence.csv", "queue.json"]
+    );
+    assert_eq!(names.len(), 9, "{names:?}");
     let j = json(files, "queue.json");
     assert_eq!(j["settings"]["d0"], 0.7);
     let s = &j["statistics"];
