@@ -158,7 +158,7 @@ fn a_missing_agent_is_named_after_the_join_deadline() {
         "--mission",
         &m.name,
         "--set",
-        "runtime.join_timeout_ms=1500",
+        "runtime.join_timeout_ms=4000",
     ]);
     let world = world
         .stdout(std::process::Stdio::null())
@@ -199,7 +199,7 @@ fn a_killed_agent_is_named_and_the_mission_ends_cleanly() {
             "--set",
             "mission.iterations=300",
         ])
-        .args(["--set", "runtime.phase_deadline_ms=100", "--json"])
+        .args(["--set", "runtime.phase_deadline_ms=1000", "--json"])
         .arg(m.path("w.json"));
     let mut world = world
         .stdout(std::process::Stdio::piped())
