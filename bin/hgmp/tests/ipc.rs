@@ -5,7 +5,7 @@
 mod support;
 
 use std::time::Duration;
-use support::{Mission, PAPER_TEAM, both, spawn_agents, wait_with_watchdog, watchdog};
+use support::{Mission, PAPER_TEAM, both, spawn_agents, spawn_world, wait_with_watchdog, watchdog};
 
 const MINUTE: Duration = Duration::from_secs(60);
 
@@ -114,15 +114,8 @@ fn two_missions_at_once_do_not_cross_talk() {
 #[test]
 fn pieces_started_by_hand_join_and_match() {
     let m = Mission::new("by-hand");
-    let mut world = m.hgmp();
-    world
-        .args(["world", "--mission", &m.name, "--seed", "9", "--json"])
-        .arg(m.path("w.json"));
-    let world = world
-        .stdout(std::process::Stdio::null())
-        .stderr(std::process::Stdio::piped())
-        .spawn()
-        .unwrap();
+    let json = m.path("w.json");
+    let world = spawn_world(&m, &["--seed", "9", "--json", json.to_str().unwrap()]);
     let agents = spawn_agents(&m, &PAPER_TEAM);
     let o = wait_with_watchdog(world, MINUTE);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
@@ -152,19 +145,7 @@ fn pieces_started_by_hand_join_and_match() {
 #[test]
 fn a_missing_agent_is_named_after_the_join_deadline() {
     let m = Mission::new("missing");
-    let mut world = m.hgmp();
-    world.args([
-        "world",
-        "--mission",
-        &m.name,
-        "--set",
-        "runtime.join_timeout_ms=4000",
-    ]);
-    let world = world
-        .stdout(std::process::Stdio::null())
-        .stderr(std::process::Stdio::piped())
-        .spawn()
-        .unwrap();
+    let world = spawn_world(&m, &["--set", "runtime.join_timeout_ms=4000"]);
     let agents = spawn_agents(&m, &PAPER_TEAM[..5]);
     let o = wait_with_watchdog(world, MINUTE);
     assert!(!o.status.success());
@@ -189,23 +170,18 @@ fn a_missing_agent_is_named_after_the_join_deadline() {
 #[test]
 fn a_killed_agent_is_named_and_the_mission_ends_cleanly() {
     let m = Mission::new("killed");
-    let mut world = m.hgmp();
-    world
-        .args([
-            "world",
-            "--mission",
-            &m.name,
-            "--progress",
-            "--set",
-            "mission.iterations=300",
-        ])
-        .args(["--set", "runtime.phase_deadline_ms=1000", "--json"])
-        .arg(m.path("w.json"));
-    let mut world = world
-        .stdout(std::process::Stdio::piped())
-        .stderr(std::process::Stdio::piped())
-        .spawn()
-        .unwrap();
+    let json = m.path("w.json");
+    let args = [
+        "--progress",
+        "--set",
+        "mission.iterations=300",
+        "--set",
+        "runtime.phase_deadline_ms=1000",
+    ];
+    let mut world = spawn_world(
+        &m,
+        &[&args[..], &["--json", json.to_str().unwrap()]].concat(),
+    );
     let mut agents = spawn_agents(&m, &PAPER_TEAM);
     // Wait for the first progress line, then kill gatherer 1.
     use std::io::BufRead;

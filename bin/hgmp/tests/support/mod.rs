@@ -145,6 +145,22 @@ pub fn both(m: &Mission, args: &[&str], timeout: Duration) -> ((String, String),
     (out.pop().unwrap(), ipc)
 }
 
+/// Start this mission's world by hand (`hgmp world --mission ..` and `args`); its standard
+/// output is piped only with `--progress`, so that an unread pipe never fills.
+pub fn spawn_world(m: &Mission, args: &[&str]) -> Child {
+    let mut c = m.hgmp();
+    c.args(["world", "--mission", &m.name]).args(args);
+    let out = if args.contains(&"--progress") {
+        Stdio::piped()
+    } else {
+        Stdio::null()
+    };
+    c.stdout(out)
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("the world starts")
+}
+
 /// Start agent processes of this mission by hand (`hgmp hunter --mission .. --id ..`).
 pub fn spawn_agents(m: &Mission, agents: &[(&str, u32)]) -> Vec<Child> {
     agents
