@@ -5,7 +5,10 @@ use std::path::PathBuf;
 
 use anyhow::anyhow;
 use clap::Args;
-use hgmp_lab::{Experiment, LabError, Options, Progress, SeedRange, Shard};
+use hgmp_lab::{Experiment, LabError, Mission, Options, Progress, SeedRange, Shard};
+use hgmp_model::metrics::Report;
+
+use crate::run::TransportKind;
 
 use crate::Failure;
 
@@ -50,6 +53,11 @@ pub struct ExperimentArgs {
     /// E4's improvement D0, as a fraction of the mean eta_t at q_max = 1 [default: 0.7].
     #[arg(long, value_name = "X")]
     pub d0: Option<f64>,
+    /// How each mission runs: `inproc` (this process, fastest) or `ipc` (a world process and one
+    /// process per agent, as `hgmp run`; same results, for checking a sample, e.g.
+    /// `--transport ipc --missions 5`).
+    #[arg(long, value_enum, default_value = "inproc")]
+    pub transport: TransportKind,
     /// Print nothing but errors (no progress bar, no list of files).
     #[arg(long, short)]
     pub quiet: bool,
@@ -89,7 +97,16 @@ pub fn experiment(args: ExperimentArgs) -> Result<(), Failure> {
                 bar.inc(1);
             }
         };
-        let results = hgmp_lab::run(&experiments, &options, jobs, &on_progress).map_err(failure)?;
+        let results = match args.transport {
+            TransportKind::Inproc => hgmp_lab::run(&experiments, &options, jobs, &on_progress),
+            TransportKind::Ipc => {
+                let exe = std::env::current_exe()
+                    .map_err(|e| Failure::Run(anyhow!("finding the hgmp executable: {e}")))?;
+                let exec = |m: &Mission| run_processes(&exe, m);
+                hgmp_lab::run_with(&experiments, &options, jobs, &on_progress, &exec)
+            }
+        }
+        .map_err(failure)?;
         bar.finish_and_clear();
         results
     };
@@ -112,6 +129,7 @@ fn merge_only(args: &ExperimentArgs) -> Result<(), Failure> {
         ("--seeds", args.seeds.is_some()),
         ("--shard", args.shard.is_some()),
         ("--jobs", args.jobs.is_some()),
+        ("--transport", args.transport != TransportKind::Inproc),
         ("--degree", args.degree.is_some()),
         ("--d0", args.d0.is_some()),
     ];
@@ -128,6 +146,37 @@ fn merge_only(args: &ExperimentArgs) -> Result<(), Failure> {
         ));
     }
     Ok(())
+}
+
+/// One mission as real processes (the world and one per agent), its report read back.
+fn run_processes(exe: &std::path::Path, m: &Mission) -> Result<Report, LabError> {
+    let what = || {
+        format!(
+            "multi-process mission of cell {} with seed {}",
+            m.cell, m.seed
+        )
+    };
+    let launch = hgmp_ipc::launch::LaunchArgs {
+        exe: exe.to_owned(),
+        mission: None,
+        config: m.source.config.clone(),
+        overrides: m.overrides(),
+        log_dir: None,
+    };
+    let launched = hgmp_ipc::launch::launch(&launch, |_| {}).map_err(|e| LabError::Runtime {
+        what: what(),
+        reason: e.to_string(),
+    })?;
+    if !launched.leftovers.is_empty() {
+        eprintln!(
+            "warning: mission {} left {:?}",
+            launched.mission, launched.leftovers
+        );
+    }
+    hgmp_engine::output::from_json(&launched.report_json).map_err(|e| LabError::Runtime {
+        what: what(),
+        reason: format!("reading the world's report: {e}"),
+    })
 }
 
 fn options(args: &ExperimentArgs) -> Result<Options, Failure> {

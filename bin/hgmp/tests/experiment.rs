@@ -126,3 +126,45 @@ fn bad_input_exits_with_code_2() {
     }
     assert!(!out.exists(), "nothing is written on bad input");
 }
+
+/// `--transport ipc` runs each mission as real processes: the same files as in-process, and
+/// nothing left in the runtime directory.
+#[test]
+fn a_multi_process_sample_gives_the_same_files() {
+    let tmp = tempfile::tempdir().unwrap();
+    let rt = tmp.path().join("rt");
+    for (name, n) in [("fairness", "5"), ("single-type", "2")] {
+        let (inproc, ipc) = (tmp.path().join("in"), tmp.path().join("ipc"));
+        ok(&experiment(&[name, "--missions", n], &inproc));
+        let mut args = vec!["experiment", name, "--missions", n, "--transport", "ipc"];
+        args.extend(SHORT);
+        args.extend(["-q", "--out", ipc.to_str().unwrap()]);
+        let out = Command::new(env!("CARGO_BIN_EXE_hgmp"))
+            .args(&args)
+            .current_dir(Path::new(env!("CARGO_MANIFEST_DIR")).join("../.."))
+            .env("HGMP_RUNTIME_DIR", &rt)
+            .output()
+            .unwrap();
+        ok(&out);
+        let mut files: Vec<_> = std::fs::read_dir(&inproc)
+            .unwrap()
+            .map(|e| e.unwrap().file_name())
+            .collect();
+        files.sort();
+        assert!(files.len() >= 3, "{files:?}");
+        for f in files {
+            let f = f.to_str().unwrap();
+            assert!(
+                std::fs::read(inproc.join(f)).unwrap() == std::fs::read(ipc.join(f)).unwrap(),
+                "{name}: {f} differs between the transports"
+            );
+        }
+        let left: Vec<_> = std::fs::read_dir(&rt)
+            .map(|rd| rd.map(|e| e.unwrap().path()).collect())
+            .unwrap_or_default();
+        assert!(left.is_empty(), "left in the runtime dir: {left:?}");
+    }
+    let bad = hgmp(&["experiment", "merge", "x", "--transport", "ipc"]);
+    assert_eq!(bad.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&bad.stderr).contains("--transport"));
+}

@@ -48,6 +48,10 @@ pub enum LabError {
         source: hgmp_engine::EngineError,
     },
 
+    /// A mission run by another runtime (the multi-process one) failed.
+    #[error("{what}: {reason}")]
+    Runtime { what: String, reason: String },
+
     /// The worker threads could not be started.
     #[error("starting {jobs} worker threads: {reason}")]
     Threads { jobs: usize, reason: String },
@@ -83,6 +87,7 @@ impl LabError {
         !matches!(
             self,
             LabError::Mission { .. }
+                | LabError::Runtime { .. }
                 | LabError::Threads { .. }
                 | LabError::Write { .. }
                 | LabError::Figure { .. }

@@ -9,6 +9,7 @@ pub mod figures;
 pub mod fit;
 pub mod output;
 pub mod plan;
+pub mod report;
 pub mod runner;
 pub mod seeds;
 pub mod stats;
@@ -20,8 +21,46 @@ pub use error::LabError;
 pub use experiments::Experiment;
 pub use output::Files;
 pub use plan::Options;
-pub use runner::Progress;
+pub use runner::{Mission, Progress};
 pub use seeds::{SeedRange, Shard};
+
+/// What a run or a merge gives: each experiment's files, and `report.md` (the paper's claims
+/// beside this run's values) when the five experiments are all there and the run is whole.
+#[derive(Debug, PartialEq)]
+pub struct Results {
+    pub experiments: Vec<(Experiment, Files)>,
+    pub report: Option<String>,
+}
+
+impl Results {
+    /// The files of `e`, if it ran.
+    pub fn files(&self, e: Experiment) -> Option<&Files> {
+        self.experiments.iter().find(|r| r.0 == e).map(|r| &r.1)
+    }
+}
+
+/// The results of rendered outcomes, with the report when all five are whole runs.
+fn results(outcomes: &[output::Outcome]) -> Result<Results, LabError> {
+    let mut experiments = Vec::new();
+    let mut stats = Vec::new();
+    for o in outcomes {
+        let (files, s) = output::render(o)?;
+        experiments.push((o.experiment, files));
+        stats.push((o.experiment, s, &o.settings, o.tables[0].rows.len()));
+    }
+    let all = Experiment::ALL
+        .iter()
+        .all(|e| outcomes.iter().any(|o| o.experiment == *e));
+    let whole = outcomes.iter().all(|o| o.shard.is_none());
+    let report = (all && whole).then(|| {
+        let refs: Vec<_> = stats.iter().map(|s| (s.0, &s.1, s.2, s.3)).collect();
+        report::render(&refs)
+    });
+    Ok(Results {
+        experiments,
+        report,
+    })
+}
 
 /// Plan every experiment of `experiments` (all input errors come out here, before anything
 /// runs), run all their missions together on `jobs` threads, and render each one's files.
@@ -30,7 +69,18 @@ pub fn run(
     options: &Options,
     jobs: usize,
     on_progress: &(dyn Fn(Progress) + Sync),
-) -> Result<Vec<(Experiment, Files)>, LabError> {
+) -> Result<Results, LabError> {
+    run_with(experiments, options, jobs, on_progress, &runner::inproc)
+}
+
+/// As [`run`], each mission run by `exec` (e.g. as real processes; the results must not change).
+pub fn run_with(
+    experiments: &[Experiment],
+    options: &Options,
+    jobs: usize,
+    on_progress: &(dyn Fn(Progress) + Sync),
+    exec: runner::Exec<'_>,
+) -> Result<Results, LabError> {
     let plans: Vec<plan::Plan> = experiments
         .iter()
         .map(|&e| plan::plan(e, options))
@@ -39,28 +89,32 @@ pub fn run(
         .iter()
         .flat_map(|p| p.missions.iter().cloned())
         .collect();
-    let mut reports = runner::run(&missions, jobs, on_progress)?.into_iter();
-    let mut out = Vec::new();
+    let mut reports = runner::run(&missions, jobs, on_progress, exec)?.into_iter();
+    let mut outcomes = Vec::new();
     for p in &plans {
         let mine: Vec<_> = reports.by_ref().take(p.missions.len()).collect();
-        out.push((p.experiment, output::render(&output::outcome(p, &mine))?));
+        outcomes.push(output::outcome(p, &mine));
     }
-    Ok(out)
+    results(&outcomes)
 }
 
 /// Merge the shards' outputs in `dirs` into the files of whole runs.
-pub fn merge(dirs: &[PathBuf]) -> Result<Vec<(Experiment, Files)>, LabError> {
-    output::merge(dirs)?
-        .iter()
-        .map(|o| Ok((o.experiment, output::render(o)?)))
-        .collect()
+pub fn merge(dirs: &[PathBuf]) -> Result<Results, LabError> {
+    results(&output::merge(dirs)?)
 }
 
-/// Write every experiment's files into `dir`; the paths written.
-pub fn write(dir: &Path, results: &[(Experiment, Files)]) -> Result<Vec<PathBuf>, LabError> {
+/// Write every experiment's files, and `report.md` if there is one, into `dir`; the paths
+/// written.
+pub fn write(dir: &Path, results: &Results) -> Result<Vec<PathBuf>, LabError> {
     let mut paths = Vec::new();
-    for (_, files) in results {
+    for (_, files) in &results.experiments {
         paths.extend(output::write(dir, files)?);
+    }
+    if let Some(report) = &results.report {
+        paths.extend(output::write(
+            dir,
+            &vec![("report.md".to_owned(), report.clone().into_bytes())],
+        )?);
     }
     Ok(paths)
 }

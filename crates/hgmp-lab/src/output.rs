@@ -72,7 +72,7 @@ struct SummaryOut<'a> {
     missions: usize,
     files: Vec<String>,
     notes: &'static [&'static str],
-    statistics: Statistics,
+    statistics: &'a Statistics,
     base_config: &'a serde_json::Value,
 }
 
@@ -89,8 +89,8 @@ struct SummaryIn {
 pub type Files = Vec<(String, Vec<u8>)>;
 
 /// The files of `outcome`: its tables as CSV, its JSON summary, then (for a whole run, not a
-/// shard) its figures as PNG and SVG.
-pub fn render(outcome: &Outcome) -> Result<Files, LabError> {
+/// shard) its figures as PNG and SVG; with the statistics they were drawn from.
+pub fn render(outcome: &Outcome) -> Result<(Files, Statistics), LabError> {
     let ctx = Context {
         degree: outcome.settings.degree.unwrap_or(3),
         d0: outcome.settings.d0.unwrap_or(0.7),
@@ -115,7 +115,7 @@ pub fn render(outcome: &Outcome) -> Result<Files, LabError> {
         missions: outcome.tables[0].rows.len(),
         files: files.iter().chain(&figures).map(|f| f.0.clone()).collect(),
         notes: NOTES,
-        statistics,
+        statistics: &statistics,
         base_config: &outcome.base_config,
     };
     let mut json = serde_json::to_string_pretty(&summary).expect("a summary always serialises");
@@ -125,7 +125,7 @@ pub fn render(outcome: &Outcome) -> Result<Files, LabError> {
         json.into_bytes(),
     ));
     files.extend(figures);
-    Ok(files)
+    Ok((files, statistics))
 }
 
 /// Write `files` into `dir` (created if needed); the paths written.

@@ -10,7 +10,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::error::LabError;
 use crate::experiments::{Cell, Experiment};
-use crate::runner::Mission;
+use crate::runner::{Mission, Source};
 use crate::seeds::{SeedRange, Shard};
 
 /// What the user asked for, for every selected experiment.
@@ -149,11 +149,16 @@ pub fn plan(experiment: Experiment, options: &Options) -> Result<Plan, LabError>
             source,
         })?;
         let params = Arc::new(params);
+        let source = Arc::new(Source {
+            config: options.config.clone(),
+            overrides,
+        });
         for seed in run_seeds.iter() {
             missions.push(Mission {
                 cell: i,
                 seed,
                 params: Arc::clone(&params),
+                source: Arc::clone(&source),
             });
         }
     }

@@ -3,6 +3,7 @@
 //! missions (same parameters and seed, e.g. E1 and E4's q_max = 4) are run once.
 
 use std::collections::BTreeMap;
+use std::path::PathBuf;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
@@ -12,13 +13,24 @@ use rayon::prelude::*;
 
 use crate::error::LabError;
 
-/// One mission of an experiment: its cell (index into the experiment's cells), its seed, and
-/// the cell's parameters (shared by the cell's missions; their own seed is ignored).
+/// One mission of an experiment: its cell (index into the experiment's cells), its seed, the
+/// cell's parameters (shared by the cell's missions; their own seed is ignored) and where they
+/// come from (so that another process can load the same parameters).
 #[derive(Clone, Debug)]
 pub struct Mission {
     pub cell: usize,
     pub seed: u64,
     pub params: Arc<Params>,
+    pub source: Arc<Source>,
+}
+
+/// The config file and overrides that give a cell's parameters.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Source {
+    /// `None`: the paper's defaults.
+    pub config: Option<PathBuf>,
+    /// The user's `--set` overrides, then the cell's values.
+    pub overrides: Vec<String>,
 }
 
 impl Mission {
@@ -28,6 +40,25 @@ impl Mission {
         p.seed = self.seed;
         p
     }
+
+    /// The overrides that give this mission's parameters from `source.config`, seed included.
+    pub fn overrides(&self) -> Vec<String> {
+        let mut o = self.source.overrides.clone();
+        o.push(format!("mission.seed={}", self.seed));
+        o
+    }
+}
+
+/// How one mission is run: in this process by default, or by a caller's runtime (the
+/// multi-process one, for `--transport ipc`). Called from the worker threads.
+pub type Exec<'a> = &'a (dyn Fn(&Mission) -> Result<Report, LabError> + Sync);
+
+/// Run a mission with the in-process engine.
+pub fn inproc(m: &Mission) -> Result<Report, LabError> {
+    hgmp_engine::run_inproc(&m.params()).map_err(|source| LabError::Mission {
+        what: format!("mission of cell {} with seed {}", m.cell, m.seed),
+        source,
+    })
 }
 
 /// How far a run is: `done` of `total` distinct missions finished.
@@ -43,6 +74,7 @@ pub fn run(
     missions: &[Mission],
     jobs: usize,
     on_progress: &(dyn Fn(Progress) + Sync),
+    exec: Exec<'_>,
 ) -> Result<Vec<Report>, LabError> {
     // Distinct missions by the cell's parameters and the seed; the BTreeMaps keep this stable.
     let mut texts: BTreeMap<*const Params, String> = BTreeMap::new();
@@ -76,11 +108,7 @@ pub fn run(
         unique
             .par_iter()
             .map(|m| {
-                let report =
-                    hgmp_engine::run_inproc(&m.params()).map_err(|source| LabError::Mission {
-                        what: format!("mission of cell {} with seed {}", m.cell, m.seed),
-                        source,
-                    })?;
+                let report = exec(m)?;
                 let done = done.fetch_add(1, Ordering::Relaxed) + 1;
                 on_progress(Progress { done, total });
                 Ok(report)

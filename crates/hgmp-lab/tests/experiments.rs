@@ -6,7 +6,7 @@ use std::sync::OnceLock;
 
 use hgmp_lab::experiments::single_type;
 use hgmp_lab::table::Table;
-use hgmp_lab::{Experiment, Files, LabError, Options, SeedRange, Shard};
+use hgmp_lab::{Experiment, Files, LabError, Options, Results, SeedRange, Shard};
 
 /// Small, short missions: a 24x24 grid, 10 tasks, 120 ticks.
 fn options(seeds: u64) -> Options {
@@ -27,7 +27,7 @@ fn options(seeds: u64) -> Options {
     o
 }
 
-fn run(exps: &[Experiment], o: &Options, jobs: usize) -> Vec<(Experiment, Files)> {
+fn run(exps: &[Experiment], o: &Options, jobs: usize) -> Results {
     hgmp_lab::run(exps, o, jobs, &|_| {}).unwrap()
 }
 
@@ -39,13 +39,13 @@ const SETUPS: [Experiment; 3] = [
 ];
 
 /// E1, E4 and E5 on seeds 0..4 with 2 threads, run once for the tests that read it.
-fn whole() -> &'static [(Experiment, Files)] {
-    static WHOLE: OnceLock<Vec<(Experiment, Files)>> = OnceLock::new();
+fn whole() -> &'static Results {
+    static WHOLE: OnceLock<Results> = OnceLock::new();
     WHOLE.get_or_init(|| run(&SETUPS, &options(4), 2))
 }
 
 fn files(e: Experiment) -> &'static Files {
-    &whole().iter().find(|r| r.0 == e).unwrap().1
+    whole().files(e).unwrap()
 }
 
 fn json(files: &Files, name: &str) -> serde_json::Value {
@@ -146,9 +146,10 @@ fn shards(exps: &[Experiment], o: &Options, count: u32, root: &std::path::Path) 
     dirs
 }
 
-fn assert_same(whole: &[(Experiment, Files)], merged: &[(Experiment, Files)]) {
-    assert_eq!(whole.len(), merged.len());
-    for ((e1, f1), (e2, f2)) in whole.iter().zip(merged) {
+fn assert_same(whole: &Results, merged: &Results) {
+    assert_eq!(whole.report, merged.report);
+    assert_eq!(whole.experiments.len(), merged.experiments.len());
+    for ((e1, f1), (e2, f2)) in whole.experiments.iter().zip(&merged.experiments) {
         assert_eq!(e1, e2);
         assert_eq!(f1.len(), f2.len());
         for (a, b) in f1.iter().zip(f2) {
@@ -201,7 +202,7 @@ fn sweeps_merge_into_the_bytes_of_one_run() {
         &whole,
         &hgmp_lab::merge(&shards(&exps, &o, 2, dir.path())).unwrap(),
     );
-    let j = json(&whole[0].1, "margins-gatherer.json");
+    let j = json(&whole.experiments[0].1, "margins-gatherer.json");
     let s = &j["statistics"];
     assert_eq!(
         (s["x"].as_str(), s["y"].as_str()),
@@ -217,13 +218,21 @@ fn sweeps_merge_into_the_bytes_of_one_run() {
     assert_eq!(cells[0]["missions"], 2);
     assert_eq!(j["settings"]["degree"], 3);
     assert!(s["fit"].get("r_squared").is_some() || s["fit"].get("unavailable").is_some());
-    let h = json(&whole[1].1, "margins-hunter.json");
+    let h = json(&whole.experiments[1].1, "margins-hunter.json");
     assert_eq!(h["statistics"]["cells"][440]["x"].as_f64(), Some(1.0));
 }
 
 #[test]
 fn outputs_do_not_depend_on_the_number_of_threads() {
-    assert!(run(&SETUPS, &options(4), 1) == whole());
+    assert!(run(&SETUPS, &options(4), 1) == *whole());
+}
+
+#[test]
+fn only_all_five_write_a_report() {
+    assert!(whole().report.is_none());
+    let dir = tempfile::tempdir().unwrap();
+    hgmp_lab::write(dir.path(), whole()).unwrap();
+    assert!(!dir.path().join("report.md").exists());
 }
 
 #[test]

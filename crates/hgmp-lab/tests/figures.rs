@@ -47,4 +47,29 @@ fn every_figure_is_written_as_png_and_svg() {
         assert!(svg.contains("<svg") && svg.contains("</svg>"), "{name}.svg");
         assert!(svg.contains("Fig. "), "{name}.svg has no title");
     }
+    // All five whole: report.md, one table row per claim, every experiment's runs listed.
+    let report = std::fs::read_to_string(dir.path().join("report.md")).unwrap();
+    assert_eq!(Some(&report), results.report.as_ref());
+    let rows: Vec<&str> = report.lines().filter(|l| l.starts_with("| E")).collect();
+    for e in Experiment::ALL {
+        let run = format!("| {} | `{}` | ", e.id(), e.name());
+        assert!(
+            rows.iter()
+                .any(|r| r.starts_with(&run) && r.contains(" | 0..2 | ")),
+            "no run row {run}"
+        );
+    }
+    let claims = report.split("## Claims").nth(1).unwrap();
+    let claims = claims.lines().filter(|l| l.starts_with("| E")).count();
+    // E1: 2, E2: 3, E3 + E2/E3: 2, E4: 3, E5: 2 per baseline (two baselines).
+    assert_eq!(claims, 14, "{report}");
+    for r in &rows[Experiment::ALL.len()..] {
+        let verdict = r.rsplit(" | ").next().unwrap();
+        assert!(
+            verdict.starts_with("yes")
+                || verdict.starts_with("**no**")
+                || verdict.starts_with("unknown"),
+            "{r}"
+        );
+    }
 }
