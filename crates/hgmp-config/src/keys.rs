@@ -183,6 +183,13 @@ static KEYS: &[KeyDoc] = &[
         "respawn a task whenever one is gathered, and forget explored tiles",
     ),
     key(
+        "mission.recovery_window",
+        Integer,
+        "20",
+        "0..=10000000",
+        "ticks a lost gatherer's tasks wait for it to rejoin before they go back to hidden",
+    ),
+    key(
         "reward.hunt",
         Number,
         "140",

@@ -76,6 +76,7 @@ pub(crate) struct RawTasks {
 pub(crate) struct RawMission {
     pub iterations: Option<i64>,
     pub seed: Option<i64>,
+    pub recovery_window: Option<i64>,
     pub perpetual: Option<bool>,
 }
 

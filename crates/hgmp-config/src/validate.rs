@@ -197,6 +197,13 @@ fn params(raw: &RawConfig, f: &Fields<'_>, base_dir: &Path) -> Result<Params, Co
             d.bargain_order,
             OFFER_ORDERS,
         )?,
+        recovery_window: f.uint(
+            "mission.recovery_window",
+            raw.mission.recovery_window,
+            d.recovery_window,
+            0..=10_000_000,
+            "",
+        )?,
     })
 }
 

@@ -75,6 +75,18 @@ impl InProc {
     pub fn agents(&self) -> &[Agent] {
         &self.agents
     }
+
+    /// Put `agent` in the place of the agent with its id (a restarted agent, with a fresh
+    /// state). False if the mission has no such agent.
+    pub fn replace(&mut self, agent: Agent) -> bool {
+        match self.agents.iter_mut().find(|a| a.id() == agent.id()) {
+            Some(slot) => {
+                *slot = agent;
+                true
+            }
+            None => false,
+        }
+    }
 }
 
 impl Transport for InProc {

@@ -27,6 +27,10 @@ pub fn run(
 ) -> Result<Report, EngineError> {
     while !world.finished() {
         let tick = world.tick();
+        for id in transport.begin_tick(tick)? {
+            // Refused (and counted) if the world did not know it lost.
+            let _ = world.handle_agent_rejoined(id);
+        }
         transport.observe(tick, world.observe())?;
         let said = transport.announce(tick)?;
         for a in &said.announcements {

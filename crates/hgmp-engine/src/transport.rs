@@ -36,6 +36,12 @@ pub enum TransportError {
 
 /// One call per phase; see the module doc.
 pub trait Transport {
+    /// Before phase 1: the lost agents that are back (restarted or resumed) and take part from
+    /// this tick on, in sender order. The in-process transport loses none, so has none.
+    fn begin_tick(&mut self, _tick: u32) -> Result<Vec<AgentId>, TransportError> {
+        Ok(Vec::new())
+    }
+
     /// Phase 1: hand every agent its observation.
     fn observe(
         &mut self,

@@ -28,6 +28,8 @@ pub enum ProtocolError {
     StaleTask { what: &'static str, task: TaskId },
     #[error("{what} names agent {agent}, which is not in this mission")]
     UnknownAgent { what: &'static str, agent: AgentId },
+    #[error("{agent} rejoined, but it was not lost")]
+    NotLost { agent: AgentId },
     #[error(
         "the agreement for task {task} does not match its negotiation (task, hunter or participants)"
     )]

@@ -121,6 +121,23 @@ impl Gatherer {
         self.plan.retain(|e| !obs.gathered.contains(&e.task));
         self.negotiation = Negotiation::Idle;
         self.readiness = None;
+        if !obs.recovered.is_empty() {
+            // Back after a fault, within the recovery window: the tasks the world still has
+            // assigned to this gatherer rejoin its plan, in the order of a new path.
+            for r in &obs.recovered {
+                if !self.plan.iter().any(|e| e.task == r.task) {
+                    self.plan.push(PlanEntry {
+                        task: r.task,
+                        tile: r.tile,
+                        share: r.share,
+                        agreed_odometer: r.agreed_odometer,
+                    });
+                }
+            }
+            let entries = std::mem::take(&mut self.plan);
+            let (route, _) = self.route(&entries);
+            self.plan = route.order.iter().map(|&i| entries[i]).collect();
+        }
     }
 
     /// Phase 2: where this gatherer sensed (its own tile by default).

@@ -75,6 +75,20 @@ pub struct Observation {
     pub offered: Option<Sighting>,
     /// Tasks this agent gathered in the previous tick's move phase.
     pub gathered: Vec<TaskId>,
+    /// A gatherer that rejoined within the recovery window: the tasks still assigned to it,
+    /// to take back into its plan (empty otherwise).
+    pub recovered: Vec<AssignedTask>,
+}
+
+/// A task assigned to a gatherer, as the world's books hold it.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct AssignedTask {
+    pub task: TaskId,
+    pub tile: Tile,
+    /// The gatherer's share P^g of the agreement.
+    pub share: f64,
+    /// The gatherer's odometer when it was agreed.
+    pub agreed_odometer: f64,
 }
 
 /// A task and where it lies.

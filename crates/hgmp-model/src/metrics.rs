@@ -87,6 +87,10 @@ pub struct MissionReport {
     /// assigned or had claimed, which went back to `hidden`.
     pub agents_lost: u32,
     pub tasks_returned: u32,
+    /// Lost agents that came back (restarted or resumed), and the tasks gatherers got back
+    /// within the recovery window.
+    pub agents_rejoined: u32,
+    pub tasks_recovered: u32,
     pub distance_hunters: f64,
     pub distance_gatherers: f64,
     pub distance_generalists: f64,
@@ -103,11 +107,85 @@ pub struct MissionReport {
     pub invalid_messages: u32,
 }
 
+/// Where every task is at the end, and whether any is lost or counted twice (SPEC section 8:
+/// both must be 0, through every fault).
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct TaskTally {
+    /// Every task that existed (the first ones and the respawned).
+    pub total: u32,
+    pub hidden: u32,
+    pub held: u32,
+    pub assigned: u32,
+    pub gathered: u32,
+    /// Tasks in no valid state: off their tile, held or assigned by an agent that does not
+    /// have them, or waiting for a lost gatherer past the recovery window.
+    pub lost: u32,
+    /// Gathers counted beyond the gathered tasks, and tasks that two agents have at once.
+    pub duplicated: u32,
+}
+
+/// A fault the launcher injected (SIGKILL, SIGSTOP, SIGCONT, an agent made to abort or to
+/// stop answering).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct FaultRecord {
+    pub tick: u32,
+    /// `kill`, `stop`, `continue`, `crash` or `silence`.
+    pub kind: String,
+    pub agent: String,
+    /// False when it could not be carried out (the agent was not running); `note` says why.
+    pub executed: bool,
+    #[serde(default, skip_serializing_if = "String::is_empty")]
+    pub note: String,
+}
+
+/// The world gave up on an agent.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Detection {
+    pub agent: String,
+    pub tick: u32,
+    /// `dead node` (iceoryx2's dead-node detection) or `deadline` (phases missed in a row).
+    pub how: String,
+    /// Ticks since the fault that caused it (none if no injected fault did).
+    pub after_ticks: Option<u32>,
+    /// Milliseconds from the fault's execution to the detection: a measurement of this run,
+    /// the one field of the report that is not a function of the config and seed.
+    pub after_ms: Option<f64>,
+}
+
+/// A lost agent came back.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Recovery {
+    pub agent: String,
+    pub tick: u32,
+    /// `restart` (the launcher's policy) or `rejoin` (resumed or restarted by hand).
+    pub how: String,
+    /// Tasks it got back (gatherers within the recovery window).
+    pub tasks_recovered: u32,
+}
+
+/// The faults of a mission and what became of them.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct FaultLog {
+    /// Faults carried out (`continue` is not counted: it ends a `stop`).
+    pub injected: u32,
+    /// Injected faults after which the world gave up on the agent.
+    pub detected: u32,
+    /// Injected faults after which the agent came back.
+    pub recovered: u32,
+    pub events: Vec<FaultRecord>,
+    pub detections: Vec<Detection>,
+    pub recoveries: Vec<Recovery>,
+}
+
 /// The whole result of a mission.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Report {
     pub mission: MissionReport,
     pub agents: Vec<AgentReport>,
+    #[serde(default)]
+    pub tasks: TaskTally,
+    #[serde(default)]
+    pub faults: FaultLog,
 }
 
 impl Report {

@@ -163,6 +163,9 @@ pub struct Params {
     pub forget_after: u32,
     pub auction_price: AuctionPrice,
     pub bargain_order: OfferOrder,
+    /// Ticks a lost gatherer's assigned tasks wait for it to rejoin before they go back to
+    /// `hidden` (SPEC section 8; 0: at once).
+    pub recovery_window: u32,
 }
 
 impl Params {
@@ -209,6 +212,7 @@ impl Params {
             forget_after: 500,
             auction_price: AuctionPrice::Second,
             bargain_order: OfferOrder::Random,
+            recovery_window: 20,
         }
     }
 

@@ -12,10 +12,10 @@ use crate::explore::Discs;
 use crate::grid::{Grid, Tile};
 use crate::known_map::KnownMap;
 use crate::messages::{
-    AgentId, Announcement, Drop, DropReason, NegotiationKind, NegotiationReport, Observation, Role,
-    Sighting, Step, TaskId,
+    AgentId, Announcement, AssignedTask, Drop, DropReason, NegotiationKind, NegotiationReport,
+    Observation, Role, Sighting, Step, TaskId,
 };
-use crate::metrics::{AgentBook, AgentReport, MissionReport, Report, effectiveness};
+use crate::metrics::{AgentBook, AgentReport, MissionReport, Report, TaskTally, effectiveness};
 use crate::params::{CostModel, Obstacles, Params, Scheme, StartPlacement};
 use crate::reasoning::Reasoner;
 use crate::rng::{self, Stream};
@@ -93,6 +93,10 @@ struct Body {
     alive: bool,
     /// The last tick whose step was applied (one step message per tick).
     stepped: Option<u32>,
+    /// Gatherers: the tick it was lost, while its assigned tasks wait for it (recovery window).
+    suspended_since: Option<u32>,
+    /// Tasks to hand back in its next observation (it rejoined in time).
+    recovered: Vec<AssignedTask>,
 }
 
 /// The world state machine.
@@ -161,6 +165,8 @@ impl World {
                     holding: None,
                     alive: true,
                     stepped: None,
+                    suspended_since: None,
+                    recovered: Vec::new(),
                 }
             })
             .collect();
@@ -354,6 +360,7 @@ impl World {
                     },
                     offered,
                     gathered: std::mem::take(&mut b.gathered_last_tick),
+                    recovered: std::mem::take(&mut b.recovered),
                 },
             ));
         }
@@ -522,9 +529,11 @@ impl World {
         Err(e)
     }
 
-    /// The runtime lost an agent (it died or stopped answering): every task it held, was
-    /// assigned or had claimed goes back to `hidden` (SPEC section 8), and the agent is offered
-    /// nothing and moves no more. Returns the tasks returned. Calling it again does nothing.
+    /// The runtime lost an agent (it died or stopped answering): it is offered nothing and
+    /// moves no more; the task a hunter held and a generalist's claim go back to `hidden` at
+    /// once (SPEC section 8). A gatherer's assigned tasks wait `recovery_window` ticks for it
+    /// to rejoin, then go back to `hidden` too (at once with a window of 0). Returns the tasks
+    /// returned now. Calling it again does nothing.
     pub fn handle_agent_lost(&mut self, id: AgentId) -> Vec<TaskId> {
         let Some(i) = self.slot(id) else {
             return Vec::new();
@@ -532,8 +541,20 @@ impl World {
         if !self.bodies[i].alive {
             return Vec::new();
         }
-        self.bodies[i].alive = false;
-        self.bodies[i].holding = None;
+        let b = &mut self.bodies[i];
+        b.alive = false;
+        b.holding = None;
+        b.recovered.clear();
+        self.mission.agents_lost += 1;
+        if id.role == Role::Gatherer && self.params.recovery_window > 0 {
+            b.suspended_since = Some(self.tick);
+            return Vec::new();
+        }
+        self.return_tasks(id)
+    }
+
+    /// Every task held by, assigned to or claimed by `id` goes back to `hidden`.
+    fn return_tasks(&mut self, id: AgentId) -> Vec<TaskId> {
         let mut returned = Vec::new();
         for t in &mut self.tasks {
             let theirs = match t.state {
@@ -547,8 +568,67 @@ impl World {
             }
         }
         self.mission.tasks_returned += returned.len() as u32;
-        self.mission.agents_lost += 1;
         returned
+    }
+
+    /// A lost agent is back (restarted, or resumed after it was given up on) with a fresh
+    /// state, from the next observation on. A gatherer back within the recovery window gets
+    /// the tasks still assigned to it in that observation (`Observation::recovered`). Returns
+    /// those tasks; refused for an agent that is not lost.
+    pub fn handle_agent_rejoined(&mut self, id: AgentId) -> Result<Vec<TaskId>, ProtocolError> {
+        let Some(i) = self.slot(id) else {
+            return self.refuse(ProtocolError::UnknownAgent {
+                what: "rejoin",
+                agent: id,
+            }).map(|_| Vec::new());
+        };
+        if self.bodies[i].alive {
+            return self
+                .refuse(ProtocolError::NotLost { agent: id })
+                .map(|_| Vec::new());
+        }
+        let recovered: Vec<AssignedTask> = self
+            .tasks
+            .iter()
+            .filter(|t| t.state == TaskState::Assigned { agent: id })
+            .map(|t| AssignedTask {
+                task: t.id,
+                tile: t.tile,
+                share: t.share_gatherer,
+                agreed_odometer: t.assigned_odometer,
+            })
+            .collect();
+        let b = &mut self.bodies[i];
+        b.alive = true;
+        b.stepped = None;
+        b.suspended_since = None;
+        b.gathered_last_tick.clear();
+        b.recovered = recovered;
+        self.mission.agents_rejoined += 1;
+        self.mission.tasks_recovered += b.recovered.len() as u32;
+        Ok(b.recovered.iter().map(|r| r.task).collect())
+    }
+
+    /// Whether the runtime reported `id` lost and it has not rejoined.
+    pub fn is_lost(&self, id: AgentId) -> bool {
+        self.slot(id).is_some_and(|i| !self.bodies[i].alive)
+    }
+
+    /// Lost gatherers whose recovery window ends this tick: their tasks go back to `hidden`.
+    fn expire_windows(&mut self) {
+        let (tick, window) = (self.tick, self.params.recovery_window);
+        let expired: Vec<AgentId> = self
+            .bodies
+            .iter_mut()
+            .filter(|b| b.suspended_since.is_some_and(|t| tick >= t + window))
+            .map(|b| {
+                b.suspended_since = None;
+                b.id
+            })
+            .collect();
+        for id in expired {
+            self.return_tasks(id);
+        }
     }
 
     /// Phase 5: apply an agent's steps. An illegal step (not adjacent, blocked, beyond the
@@ -648,6 +728,7 @@ impl World {
             }
         }
         self.spawn_queue = 0;
+        self.expire_windows();
         let (gamma, cost) = self.totals();
         self.mission.eta_t_per_tick.push(effectiveness(gamma, cost));
         self.tick += 1;
@@ -833,7 +914,67 @@ impl World {
         } else {
             0.0
         };
-        Report { mission: m, agents }
+        let tasks = self.tally();
+        Report {
+            mission: m,
+            agents,
+            tasks,
+            faults: Default::default(),
+        }
+    }
+
+    /// Where every task is, and how many are lost or counted twice.
+    pub fn tally(&self) -> TaskTally {
+        let mut t = TaskTally {
+            total: self.tasks.len() as u32,
+            ..TaskTally::default()
+        };
+        let mut holders = vec![0u32; self.tasks.len()];
+        for b in &self.bodies {
+            if let Some(task) = b.holding
+                && let Some(h) = holders.get_mut(task as usize)
+            {
+                *h += 1;
+            }
+        }
+        for task in &self.tasks {
+            let on_tile = self.task_at[task.tile as usize] == task.id;
+            let valid = match task.state {
+                TaskState::Hidden => {
+                    t.hidden += 1;
+                    on_tile
+                }
+                TaskState::Held { hunter } => {
+                    t.held += 1;
+                    on_tile
+                        && self
+                            .slot(AgentId::hunter(hunter))
+                            .is_some_and(|i| self.bodies[i].holding == Some(task.id))
+                }
+                TaskState::Assigned { agent } => {
+                    t.assigned += 1;
+                    on_tile
+                        && self.slot(agent).is_some_and(|i| {
+                            let b = &self.bodies[i];
+                            let holds = agent.role != Role::Generalist
+                                || b.holding == Some(task.id);
+                            holds && (b.alive || b.suspended_since.is_some())
+                        })
+                }
+                TaskState::Gathered => {
+                    t.gathered += 1;
+                    !on_tile
+                }
+            };
+            if !valid {
+                t.lost += 1;
+            }
+            if holders[task.id as usize] > 1 {
+                t.duplicated += holders[task.id as usize] - 1;
+            }
+        }
+        t.duplicated += self.mission.gathered.saturating_sub(t.gathered);
+        t
     }
 }
 

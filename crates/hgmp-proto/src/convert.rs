@@ -6,10 +6,10 @@ use crate::agent_to_world::{ToWorld, role};
 use crate::gatherer_to_hunter::{ReadinessWire, ResponseWire, response};
 use crate::header::Header;
 use crate::hunter_to_gatherer::{RequestWire, request};
-use crate::world_to_agent::{BoardItem, ObservationWire, item};
+use crate::world_to_agent::{self, BoardItem, ObservationWire, item, status};
 use crate::{MAX_GATHERED, MAX_GATHERERS, MAX_STEPS, NONE, PROTOCOL_VERSION};
 use hgmp_model::messages::{
-    AgentId, Agreement, Announcement, Drop, DropReason, GathererResponse, HunterRequest, MapShare,
+    AgentId, Agreement, Announcement, AssignedTask, Drop, DropReason, GathererResponse, HunterRequest, MapShare,
     NegotiationKind, NegotiationReport, Observation, Readiness, Role, Sighting, Step,
 };
 use thiserror::Error;
@@ -125,7 +125,53 @@ pub fn observation_to_wire(h: Header, agent: u32, o: &Observation) -> Observatio
         offered_tile: o.offered.map_or(NONE, |s| s.tile),
         gathered_len: n as u32,
         gathered,
+        status: status::MEMBER,
+        _reserved: 0,
     }
+}
+
+/// A task handed back to the gatherer of `agent` (slot): an extra entry of the observation
+/// slice, after the agents' own. The task's share and agreed odometer ride in the odometer
+/// fields.
+pub fn recovered_to_wire(h: Header, agent: u32, r: &AssignedTask) -> ObservationWire {
+    ObservationWire {
+        header: Header {
+            kind: world_to_agent::kind::RECOVERED,
+            ..h
+        },
+        agent,
+        tile: r.tile,
+        odometer: r.share,
+        since_gather: r.agreed_odometer,
+        offered_task: r.task,
+        offered_tile: r.tile,
+        gathered_len: 0,
+        gathered: [NONE; MAX_GATHERED],
+        status: status::MEMBER,
+        _reserved: 0,
+    }
+}
+
+/// Decode an entry of [`recovered_to_wire`].
+pub fn recovered_from_wire(w: &ObservationWire) -> Result<AssignedTask, ProtoError> {
+    if w.offered_task == NONE || w.tile == NONE {
+        return Err(ProtoError::Field {
+            field: "offered_task",
+            value: w.offered_task as u64,
+        });
+    }
+    if !(w.since_gather.is_finite() && w.since_gather >= 0.0) {
+        return Err(ProtoError::Field {
+            field: "since_gather",
+            value: w.since_gather.to_bits(),
+        });
+    }
+    Ok(AssignedTask {
+        task: w.offered_task,
+        tile: w.tile,
+        share: share("share", w.odometer)?,
+        agreed_odometer: w.since_gather,
+    })
 }
 
 pub fn observation_from_wire(w: &ObservationWire) -> Result<Observation, ProtoError> {
@@ -158,6 +204,7 @@ pub fn observation_from_wire(w: &ObservationWire) -> Result<Observation, ProtoEr
         since_gather: w.since_gather,
         offered,
         gathered: w.gathered[..w.gathered_len as usize].to_vec(),
+        recovered: Vec::new(),
     })
 }
 
@@ -552,15 +599,42 @@ mod tests {
             since_gather: 1.0,
             offered: Some(Sighting { task: 4, tile: 9 }),
             gathered: vec![1, 2],
+            recovered: Vec::new(),
         };
         let w = observation_to_wire(h(world_to_agent::kind::OBSERVATION), 3, &o);
         assert_eq!(observation_from_wire(&w).unwrap(), o);
+        assert_eq!(w.status, status::MEMBER);
         let mut bad = w;
         bad.gathered_len = 99;
         assert!(observation_from_wire(&bad).is_err());
         bad = w;
         bad.offered_tile = NONE;
         assert!(observation_from_wire(&bad).is_err());
+    }
+
+    #[test]
+    fn recovered_round_trip_and_checks() {
+        let r = AssignedTask {
+            task: 5,
+            tile: 77,
+            share: 0.4,
+            agreed_odometer: 12.0,
+        };
+        let w = recovered_to_wire(h(world_to_agent::kind::OBSERVATION), 4, &r);
+        assert_eq!(w.header.kind, world_to_agent::kind::RECOVERED);
+        assert_eq!(w.agent, 4);
+        assert_eq!(recovered_from_wire(&w).unwrap(), r);
+        for share in [f64::NAN, -0.1, 1.5, f64::INFINITY] {
+            let mut bad = w;
+            bad.odometer = share;
+            assert!(recovered_from_wire(&bad).is_err(), "{share}");
+        }
+        let mut bad = w;
+        bad.offered_task = NONE;
+        assert!(recovered_from_wire(&bad).is_err());
+        bad = w;
+        bad.since_gather = f64::NAN;
+        assert!(recovered_from_wire(&bad).is_err());
     }
 
     #[test]

@@ -9,6 +9,18 @@ pub mod kind {
     pub const PHASE: u16 = 1;
     pub const OBSERVATION: u16 = 2;
     pub const BOARD: u16 = 3;
+    /// An extra entry of the observation slice: a task handed back to a gatherer that
+    /// rejoined within the recovery window.
+    pub const RECOVERED: u16 = 4;
+}
+
+/// Values of [`ObservationWire::status`].
+pub mod status {
+    /// The world counts this agent in: it answers the phases.
+    pub const MEMBER: u32 = 0;
+    /// The world gave up on this agent (dead or silent): a process that still reads this has
+    /// lost its place and must join again, with a fresh state.
+    pub const LOST: u32 = 1;
 }
 
 /// Phase numbers of [`Phase::phase`]: the five of SPEC section 7, then the end of the mission.
@@ -68,6 +80,9 @@ pub struct ObservationWire {
     pub offered_tile: u32,
     pub gathered_len: u32,
     pub gathered: [u32; crate::MAX_GATHERED],
+    /// [`status`]: member or lost.
+    pub status: u32,
+    pub _reserved: u32,
 }
 
 /// What a board item is.

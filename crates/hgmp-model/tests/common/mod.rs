@@ -111,6 +111,7 @@ pub fn obs(tick: u32, tile: Tile, odometer: f64) -> Observation {
         since_gather: 0.0,
         offered: None,
         gathered: Vec::new(),
+        recovered: Vec::new(),
     }
 }
 
