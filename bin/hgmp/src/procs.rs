@@ -5,7 +5,7 @@
 use crate::run::{ConfigArgs, write_outputs};
 use crate::{Failure, logging, summary};
 use clap::Args;
-use hgmp_ipc::agent::{AgentProcess, Exit};
+use hgmp_ipc::agent::{AgentProcess, Behaviour, Exit};
 use hgmp_ipc::launch::Progress;
 use hgmp_ipc::world::{WorldArgs, serve};
 use hgmp_model::messages::{AgentId, Role};
@@ -34,7 +34,16 @@ pub struct WorldCmd {
     /// Write this process's log to DIR/world.log.
     #[arg(long, value_name = "DIR")]
     pub log_dir: Option<PathBuf>,
+    /// Run under a launcher (`hgmp run` passes it): before every tick, wait on standard input
+    /// for the launcher to inject the faults of that tick and restart agents; print losses and
+    /// rejoins on standard output.
+    #[arg(long, hide = true)]
+    pub supervised: bool,
 }
+
+/// Ticks between two snapshots of the report (`--json PATH` also writes `PATH.partial`), so
+/// that a world killed mid-mission leaves what it measured.
+const SNAPSHOT_EVERY: u32 = 50;
 
 #[derive(Args, Debug)]
 pub struct AgentCmd {
@@ -50,6 +59,27 @@ pub struct AgentCmd {
     /// Write this process's log to DIR/<role>-<id>.log.
     #[arg(long, value_name = "DIR")]
     pub log_dir: Option<PathBuf>,
+    /// Fault: abort (SIGABRT) on receiving the observation of tick T (repeatable).
+    #[arg(long, value_name = "T")]
+    pub crash_at: Vec<u32>,
+    /// Fault: answer nothing for N ticks from tick T, then carry on (repeatable).
+    #[arg(long, value_name = "T:N", value_parser = parse_silence)]
+    pub silence: Vec<(u32, u32)>,
+    /// Test fixture: join, then never answer again.
+    #[arg(long, hide = true)]
+    pub hang_after_join: bool,
+    /// Test fixture: do not leave on SIGTERM.
+    #[arg(long, hide = true)]
+    pub ignore_sigterm: bool,
+}
+
+fn parse_silence(text: &str) -> Result<(u32, u32), String> {
+    let (t, n) = text
+        .split_once(':')
+        .ok_or_else(|| format!("`{text}`: expected T:N (from tick T, N ticks)"))?;
+    let t: u32 = t.parse().map_err(|_| format!("`{t}` is not a tick"))?;
+    let n: u32 = n.parse().map_err(|_| format!("`{n}` is not a number of ticks"))?;
+    Ok((t, t.saturating_add(n)))
 }
 
 pub fn world(cmd: WorldCmd) -> Result<(), Failure> {
@@ -58,11 +88,20 @@ pub fn world(cmd: WorldCmd) -> Result<(), Failure> {
         mission: cmd.mission.clone(),
         config: cmd.config.config.clone(),
         overrides: cmd.config.all_overrides(),
+        supervised: cmd.supervised,
     };
     // Check the config first, so that bad input is reported as such (exit code 2).
     cmd.config.load()?;
     let progress = cmd.progress;
+    let partial = cmd.json.as_ref().map(|p| partial_path(p));
     let out = serve(&args, |w| {
+        if let Some(path) = &partial
+            && w.tick() % SNAPSHOT_EVERY == 0
+        {
+            let mut r = w.report();
+            r.complete = false;
+            write_atomically(path, &hgmp_engine::output::to_json(w.params(), &r));
+        }
         // At most ~100 lines per mission: the launcher wakes for each one.
         let every = (w.params().iterations / 100).max(1);
         if progress && (w.tick() % every == 0 || w.tick() == w.params().iterations) {
@@ -81,7 +120,7 @@ pub fn world(cmd: WorldCmd) -> Result<(), Failure> {
     .map_err(|e| Failure::Run(e.into()))?;
     for l in &out.losses {
         eprintln!(
-            "warning: {} lost in tick {}: {}; its tasks went back to hidden",
+            "warning: {} lost in tick {}: {}",
             l.agent, l.tick, l.why
         );
     }
@@ -100,10 +139,34 @@ pub fn world(cmd: WorldCmd) -> Result<(), Failure> {
     if let Some(path) = &cmd.digests {
         std::fs::write(path, &out.digests).map_err(|e| Failure::Run(e.into()))?;
     }
+    if let Some(p) = &partial {
+        let _ = std::fs::remove_file(p);
+    }
     if !progress {
         print!("{}", summary::render(&out.params, &out.report));
     }
-    Ok(())
+    match out.failure {
+        None => Ok(()),
+        Some(e) => Err(Failure::Run(anyhow::anyhow!(
+            "{e} (the report of the {} ticks run is marked incomplete)",
+            out.report.mission.ticks
+        ))),
+    }
+}
+
+/// Where `--json PATH` keeps its snapshots while the mission runs.
+pub fn partial_path(json: &std::path::Path) -> PathBuf {
+    let mut s = json.as_os_str().to_owned();
+    s.push(".partial");
+    PathBuf::from(s)
+}
+
+/// Write `text` to `path` through a temporary file and a rename: a reader never sees half.
+fn write_atomically(path: &std::path::Path, text: &str) {
+    let tmp = partial_path(&partial_path(path));
+    if std::fs::write(&tmp, text).is_ok() {
+        let _ = std::fs::rename(&tmp, path);
+    }
 }
 
 pub fn agent(role: Role, cmd: AgentCmd) -> Result<(), Failure> {
@@ -115,8 +178,15 @@ pub fn agent(role: Role, cmd: AgentCmd) -> Result<(), Failure> {
         &format!("{}-{}", role.name(), cmd.id),
         cmd.log_dir.as_deref(),
     )?;
+    let behaviour = Behaviour {
+        crash_at: cmd.crash_at.clone(),
+        silence: cmd.silence.clone(),
+        hang_after_join: cmd.hang_after_join,
+        ignore_sigterm: cmd.ignore_sigterm,
+    };
     let proc = AgentProcess::join(&cmd.mission, me, Duration::from_millis(cmd.join_timeout_ms))
-        .map_err(|e| Failure::Run(e.into()))?;
+        .map_err(|e| Failure::Run(e.into()))?
+        .with_behaviour(behaviour);
     match proc.run().map_err(|e| Failure::Run(e.into()))? {
         Exit::Finished => Ok(()),
         Exit::Terminated => {

@@ -42,15 +42,21 @@ impl ConfigArgs {
     }
 
     pub fn load(&self) -> Result<Params, Failure> {
+        self.load_mission().map(|m| m.params)
+    }
+
+    /// The whole config: parameters, runtime settings, faults and restarts.
+    pub fn load_mission(&self) -> Result<hgmp_config::Mission, Failure> {
         let overrides = self.all_overrides();
         let parsed = match &self.config {
-            Some(path) => hgmp_config::load(path, &overrides),
-            None => hgmp_config::parse("", Path::new("."), &overrides),
+            Some(path) => hgmp_config::load_mission(path, &overrides),
+            None => hgmp_config::parse_mission("", Path::new("."), &overrides),
         };
-        let params = parsed.map_err(|e| Failure::Input(e.to_string()))?;
+        let mission = parsed.map_err(|e| Failure::Input(e.to_string()))?;
         // Building the world checks what only a built grid can tell (enough free tiles).
-        hgmp_model::world::World::new(&params).map_err(|e| Failure::Input(e.to_string()))?;
-        Ok(params)
+        hgmp_model::world::World::new(&mission.params)
+            .map_err(|e| Failure::Input(e.to_string()))?;
+        Ok(mission)
     }
 }
 
@@ -77,6 +83,12 @@ pub struct RunArgs {
     /// Write one log file per process to this directory (ipc).
     #[arg(long, value_name = "DIR")]
     pub log_dir: Option<PathBuf>,
+    /// Inject a fault (ipc, repeatable), as a `[[faults]]` entry in one line: KIND TARGET and
+    /// key=value words, e.g. "kill gatherer:1 at=200", "stop gatherer:0 at=100 duration=100",
+    /// "kill random every=50", "crash hunter rate=0.01". KIND: kill, stop, continue, crash,
+    /// silence; TARGET: ROLE:INDEX, a role, or random.
+    #[arg(long = "fault", value_name = "FAULT")]
+    pub faults: Vec<String>,
     /// Print nothing but errors.
     #[arg(long, short)]
     pub quiet: bool,
@@ -92,7 +104,19 @@ pub struct ValidateArgs {
 }
 
 pub fn run(args: RunArgs) -> Result<(), Failure> {
-    let params = args.config.load()?;
+    let mission = args.config.load_mission()?;
+    let params = mission.params.clone();
+    let faults = args
+        .faults
+        .iter()
+        .map(|f| hgmp_config::faults::parse_fault(f).map_err(|e| Failure::Input(e.to_string())))
+        .collect::<Result<Vec<_>, _>>()?;
+    if args.transport == TransportKind::Inproc && (!faults.is_empty() || !mission.faults.is_empty())
+    {
+        return Err(Failure::Input(
+            "faults are signals to agent processes: they need --transport ipc".into(),
+        ));
+    }
     let (report, digests) = match args.transport {
         TransportKind::Inproc => {
             let mut digests = String::new();
@@ -102,7 +126,7 @@ pub fn run(args: RunArgs) -> Result<(), Failure> {
             .map_err(|e| Failure::Input(e.to_string()))?;
             (report, digests)
         }
-        TransportKind::Ipc => run_ipc(&args, &params)?,
+        TransportKind::Ipc => run_ipc(&args, &params, faults)?,
     };
     if let Some(path) = &args.digests {
         std::fs::write(path, &digests).with_context(|| format!("writing {}", path.display()))?;
@@ -111,10 +135,21 @@ pub fn run(args: RunArgs) -> Result<(), Failure> {
     if !args.quiet {
         print!("{}", summary::render(&params, &report));
     }
+    if !report.complete {
+        return Err(Failure::Run(anyhow::anyhow!(
+            "the mission was interrupted after {} of {} ticks; the report is marked incomplete",
+            report.mission.ticks,
+            params.iterations
+        )));
+    }
     Ok(())
 }
 
-fn run_ipc(args: &RunArgs, params: &Params) -> Result<(Report, String), Failure> {
+fn run_ipc(
+    args: &RunArgs,
+    params: &Params,
+    faults: Vec<hgmp_model::faults::FaultSpec>,
+) -> Result<(Report, String), Failure> {
     let exe = std::env::current_exe().context("finding the hgmp executable")?;
     let launch = hgmp_ipc::launch::LaunchArgs {
         exe,
@@ -122,6 +157,7 @@ fn run_ipc(args: &RunArgs, params: &Params) -> Result<(Report, String), Failure>
         config: args.config.config.clone(),
         overrides: args.config.all_overrides(),
         log_dir: args.log_dir.clone(),
+        faults,
     };
     let bar = if args.quiet {
         indicatif::ProgressBar::hidden()

@@ -101,6 +101,15 @@ pub enum ConfigError {
         message: String,
     },
 
+    /// A `[[faults]]` entry, `--fault` text or `[restart]` setting that is not valid.
+    #[error("{origin}{entry}: {reason}")]
+    Fault {
+        origin: Origin,
+        /// `faults[1]`, `restart.agents[0]`, `--fault "..."`.
+        entry: String,
+        reason: String,
+    },
+
     /// The map file of `grid.map` could not be read.
     #[error("{origin}`grid.map` = {value}: cannot read {}: {error}", path.display())]
     MapRead {

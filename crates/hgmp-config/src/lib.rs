@@ -7,6 +7,7 @@
 #![forbid(unsafe_code)]
 
 mod error;
+pub mod faults;
 mod fields;
 mod grid;
 mod keys;
@@ -70,6 +71,10 @@ pub struct Mission {
     pub params: Params,
     /// How the multi-process runtime waits; never changes the results.
     pub runtime: Runtime,
+    /// `[[faults]]`: what the launcher does to agents, and when.
+    pub faults: Vec<hgmp_model::faults::FaultSpec>,
+    /// `[restart]`: when the launcher restarts a lost agent.
+    pub restart: faults::Restart,
 }
 
 /// Read the config file at `path`, apply `overrides`, validate; the model's part only.
@@ -116,6 +121,7 @@ fn run(
         origin: file.clone(),
         message: e.to_string().trim_end().to_owned(),
     })?;
+    let (faults, restart) = faults::take(&mut table, &file)?;
     let mut origins = Origins::new(file);
     overrides::apply(&mut table, overrides, &mut origins)?;
     schema::check(&table, &origins)?;
@@ -126,5 +132,8 @@ fn run(
                 origin: origins.file(),
                 message: e.to_string().trim_end().replace('\n', " "),
             })?;
-    validate::validate(raw, &origins, base_dir)
+    let mut mission = validate::validate(raw, &origins, base_dir)?;
+    mission.faults = faults;
+    mission.restart = restart;
+    Ok(mission)
 }

@@ -59,7 +59,12 @@ pub(crate) fn validate(
     let f = Fields { origins };
     let params = params(&raw, &f, base_dir)?;
     let runtime = runtime(&raw.runtime, &f)?;
-    Ok(Mission { params, runtime })
+    Ok(Mission {
+        params,
+        runtime,
+        faults: Vec::new(),
+        restart: Default::default(),
+    })
 }
 
 /// The `[runtime]` section: bounds on how long processes wait for each other.

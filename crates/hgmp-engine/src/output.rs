@@ -1,20 +1,26 @@
 //! The mission report as files: JSON (everything, stable field names and order, so that the
 //! same mission gives the same bytes) and CSV (one row per agent).
 
-use hgmp_model::metrics::{AgentReport, MissionReport, Report};
+use hgmp_model::metrics::{AgentReport, FaultLog, MissionReport, Report, TaskTally};
 use hgmp_model::params::Params;
 use serde::Serialize;
 
 /// The version of the report layout; bump it when a field changes meaning.
-pub const REPORT_VERSION: u32 = 1;
+pub const REPORT_VERSION: u32 = 2;
 
 /// What `--json` writes.
 #[derive(Serialize)]
 pub struct JsonReport<'a> {
     pub report_version: u32,
     pub hgmp_version: &'static str,
+    /// False: the mission was interrupted; the numbers are those of `mission.ticks` ticks.
+    pub complete: bool,
     pub config: &'a Params,
     pub mission: &'a MissionReport,
+    /// Where the tasks are: `lost` and `duplicated` must be 0.
+    pub tasks: &'a TaskTally,
+    /// Injected faults, detections and recoveries (empty without faults).
+    pub faults: &'a FaultLog,
     pub agents: &'a [AgentReport],
 }
 
@@ -24,8 +30,11 @@ pub fn to_json(params: &Params, report: &Report) -> String {
     let j = JsonReport {
         report_version: REPORT_VERSION,
         hgmp_version: env!("CARGO_PKG_VERSION"),
+        complete: report.complete,
         config: params,
         mission: &report.mission,
+        tasks: &report.tasks,
+        faults: &report.faults,
         agents: &report.agents,
     };
     let mut s = serde_json::to_string_pretty(&j).expect("a report always serialises");
@@ -43,7 +52,7 @@ pub fn to_csv(report: &Report) -> Result<String, csv::Error> {
     Ok(String::from_utf8(bytes).expect("csv of numbers and names is UTF-8"))
 }
 
-/// Read back the mission and agents of a JSON report (the other fields are ignored).
+/// Read back a JSON report (`config` and the versions are ignored).
 pub fn from_json(text: &str) -> Result<Report, serde_json::Error> {
     serde_json::from_str(text)
 }

@@ -41,6 +41,20 @@ struct Opener {
     params: Params,
 }
 
+/// Faults an agent plays on itself (the launcher's `crash` and `silence`), and the misbehaving
+/// fixtures of the tests. The default behaves.
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+pub struct Behaviour {
+    /// Abort (SIGABRT) on receiving the observation of this tick.
+    pub crash_at: Vec<u32>,
+    /// Answer nothing from the first tick to the second (excluded), then carry on.
+    pub silence: Vec<(u32, u32)>,
+    /// Join, then never read or answer anything again (until killed).
+    pub hang_after_join: bool,
+    /// Do not leave on SIGTERM (only SIGKILL ends it, or the end of the mission).
+    pub ignore_sigterm: bool,
+}
+
 /// How often an idle agent checks that its world's process is alive.
 const WORLD_CHECK: Duration = Duration::from_millis(250);
 
@@ -135,6 +149,12 @@ pub struct AgentProcess {
     last_heard: Instant,
     last_world_check: Instant,
     mission_name: String,
+    /// False once the world's observation says it gave up on this agent, until it is taken in
+    /// again: meanwhile the agent answers nothing.
+    member: bool,
+    behaviour: Behaviour,
+    grid: Arc<hgmp_model::grid::Grid>,
+    discs: Arc<Discs>,
     // Declared last: dropped after the ports.
     _factories: Vec<Box<dyn std::any::Any>>,
     node: Node<S>,
@@ -154,7 +174,7 @@ impl AgentProcess {
             hgmp_model::world::build_grid(&params).map_err(|e| IpcError::Other(e.to_string()))?,
         );
         let discs = Arc::new(Discs::new(&params));
-        let agent = Agent::new(me, &params, grid, discs);
+        let agent = Agent::new(me, &params, grid.clone(), discs.clone());
         let deadline = Instant::now() + join_timeout;
         let node = services::node(&env, &format!("{}-{}", me.role.name(), me.index))?;
         let port =
@@ -259,16 +279,54 @@ impl AgentProcess {
             last_heard: Instant::now(),
             last_world_check: Instant::now(),
             mission_name: mission.to_string(),
+            member: true,
+            behaviour: Behaviour::default(),
+            grid,
+            discs,
             _factories: factories,
             node,
         };
-        let mut j = ToWorld::new(proc.header(0, agent_to_world::kind::JOIN));
-        j.pid_or_phase = std::process::id();
-        j.role = convert::role_to_wire(me.role);
-        j.index = me.index;
-        proc.send(j)?;
+        proc.send_join()?;
         info!(agent = %me, slot, "joined mission {mission}");
         Ok(proc)
+    }
+
+    /// Play `behaviour` (faults injected into this process, test fixtures).
+    pub fn with_behaviour(mut self, behaviour: Behaviour) -> Self {
+        self.behaviour = behaviour;
+        self
+    }
+
+    fn send_join(&mut self) -> Result<(), IpcError> {
+        let mut j = ToWorld::new(self.header(0, agent_to_world::kind::JOIN));
+        j.pid_or_phase = std::process::id();
+        j.role = convert::role_to_wire(self.me.role);
+        j.index = self.me.index;
+        self.send(j)
+    }
+
+    /// The world gave up on this agent (it was dead to it, or silent): start afresh, as a
+    /// restarted process would, and ask to be taken in again.
+    fn start_afresh(&mut self, tick: u32) -> Result<(), IpcError> {
+        if self.member {
+            warn!(agent = %self.me, tick, "the world gave up on this agent: joining again with a fresh state");
+            self.agent = Agent::new(
+                self.me,
+                &self.opener.params,
+                self.grid.clone(),
+                self.discs.clone(),
+            );
+            self.member = false;
+        }
+        self.send_join()
+    }
+
+    /// Whether a fault silences this agent in `tick`.
+    fn silent(&self, tick: u32) -> bool {
+        self.behaviour
+            .silence
+            .iter()
+            .any(|&(from, to)| (from..to).contains(&tick))
     }
 
     /// Whether a live node named `world` is in the mission.
@@ -308,6 +366,12 @@ impl AgentProcess {
 
     /// React to the world until it finishes the mission.
     pub fn run(mut self) -> Result<Exit, IpcError> {
+        if self.behaviour.hang_after_join {
+            warn!(agent = %self.me, "fixture: hanging after the join");
+            loop {
+                std::thread::sleep(Duration::from_secs(3600));
+            }
+        }
         loop {
             let mut busy = self.serve_requests()?;
             while let Some(s) = self
@@ -329,6 +393,22 @@ impl AgentProcess {
                 ) {
                     warn!("refused a phase message: {e}");
                     self.refused += 1;
+                    continue;
+                }
+                let tick = p.header.tick;
+                let gated = matches!(
+                    p.phase,
+                    phase::OBSERVE
+                        | phase::ANNOUNCE
+                        | phase::READY
+                        | phase::NEGOTIATE
+                        | phase::MOVE
+                );
+                if gated && p.phase == phase::OBSERVE && self.behaviour.crash_at.contains(&tick) {
+                    warn!(agent = %self.me, tick, "fault: crash (abort)");
+                    std::process::abort();
+                }
+                if gated && (self.silent(tick) || (!self.member && p.phase != phase::OBSERVE)) {
                     continue;
                 }
                 match p.phase {
@@ -371,7 +451,7 @@ impl AgentProcess {
                 }
             }
             services::block(&self.listener, Duration::from_millis(100))?;
-            if services::termination_requested(&self.node) {
+            if services::termination_requested(&self.node) && !self.behaviour.ignore_sigterm {
                 return Ok(Exit::Terminated);
             }
         }
@@ -380,6 +460,7 @@ impl AgentProcess {
     fn observe(&mut self, p: Phase) -> Result<(), IpcError> {
         let tick = p.header.tick;
         let mut mine = None;
+        let mut recovered = Vec::new();
         while let Some(s) = self
             .obs_sub
             .receive()
@@ -404,9 +485,44 @@ impl AgentProcess {
                     mine = Some(*w);
                 }
             }
+            // After the agents' own: tasks handed back to a gatherer that rejoined.
+            recovered.clear();
+            for w in items.iter().skip(self.agents.len()) {
+                let ok = convert::check(
+                    &w.header,
+                    Expect {
+                        mission: self.mission,
+                        kind: world_to_agent::kind::RECOVERED,
+                        tick: Some(tick),
+                    },
+                )
+                .is_ok();
+                if !ok {
+                    self.refused += 1;
+                } else if w.agent == self.slot {
+                    match convert::recovered_from_wire(w) {
+                        Ok(r) => recovered.push(r),
+                        Err(e) => {
+                            warn!(tick, "refused a recovered task: {e}");
+                            self.refused += 1;
+                        }
+                    }
+                }
+            }
+        }
+        match mine {
+            Some(w) if w.status == world_to_agent::status::LOST => {
+                return self.start_afresh(tick);
+            }
+            Some(_) if !self.member => {
+                info!(agent = %self.me, tick, recovered = recovered.len(), "taken in again");
+                self.member = true;
+            }
+            _ => {}
         }
         match mine.map(|w| convert::observation_from_wire(&w)) {
-            Some(Ok(obs)) => {
+            Some(Ok(mut obs)) => {
+                obs.recovered = recovered;
                 if self.agent.observe(&obs).is_err() {
                     self.refused += 1;
                 }

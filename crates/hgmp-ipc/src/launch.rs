@@ -6,7 +6,11 @@ use crate::env::{MissionEnv, runtime_root};
 use crate::error::IpcError;
 use crate::slots;
 use hgmp_model::messages::AgentId;
-use std::io::{BufRead, BufReader};
+use crate::inject::{self, AgentChild, Journal};
+use crate::supervise::{self, WorldLine};
+use hgmp_model::faults::{self, FaultEvent, FaultKind, FaultSpec};
+use std::io::{BufRead, BufReader, Write};
+use tracing::info;
 use std::path::PathBuf;
 use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
@@ -20,6 +24,8 @@ pub struct LaunchArgs {
     pub config: Option<PathBuf>,
     pub overrides: Vec<String>,
     pub log_dir: Option<PathBuf>,
+    /// Faults beyond the config's `[[faults]]` (`hgmp run --fault`).
+    pub faults: Vec<FaultSpec>,
 }
 
 /// One line of the world's progress (`--progress` output).
@@ -60,6 +66,9 @@ pub struct Launched {
     pub digests: String,
     /// What was left of the mission after cleanup (should be empty).
     pub leftovers: Vec<PathBuf>,
+    /// The world's exit status, if it failed (the report is then its last snapshot, or what
+    /// it wrote when interrupted, marked incomplete).
+    pub world_failed: Option<String>,
 }
 
 /// Child processes that are killed and reaped when dropped, whatever happened.
@@ -111,6 +120,9 @@ fn log_args(dir: &Option<PathBuf>) -> Vec<String> {
 }
 
 /// Run a mission as processes: the world, then every agent; `on_progress` sees each tick.
+/// With faults (`[[faults]]`, `LaunchArgs::faults`) or restarts (`[restart]`), the world runs
+/// supervised: the launcher plays each tick's faults before the tick begins and restarts lost
+/// agents by their rule (see `supervise` and `inject`).
 pub fn launch(
     args: &LaunchArgs,
     mut on_progress: impl FnMut(Progress),
@@ -121,11 +133,21 @@ pub fn launch(
         Some(p) => hgmp_config::load_mission(p, &args.overrides)?,
         None => hgmp_config::parse_mission("", std::path::Path::new("."), &args.overrides)?,
     };
+    let team = slots::agents(&mission.params);
+    let specs: Vec<FaultSpec> = mission.faults.iter().chain(&args.faults).copied().collect();
+    let schedule = faults::schedule(
+        &specs,
+        &team,
+        mission.params.iterations,
+        mission.params.seed,
+    );
+    let supervised = !schedule.is_empty() || mission.restart.any();
     let out = runtime_root().join(format!("{name}.out"));
     std::fs::create_dir_all(&out)
         .map_err(|e| IpcError::io(format!("creating {}", out.display()), e))?;
     let (report_path, digests_path) = (out.join("report.json"), out.join("digests.txt"));
-    let result = (|| {
+    let mut journal = Journal::default();
+    let result = (|| -> Result<(String, String, std::process::ExitStatus), IpcError> {
         let mut world_cmd = Command::new(&args.exe);
         world_cmd
             .arg("world")
@@ -137,6 +159,11 @@ pub fn launch(
             .arg(&report_path)
             .arg("--digests")
             .arg(&digests_path);
+        if supervised {
+            world_cmd.arg("--supervised").stdin(Stdio::piped());
+        } else {
+            world_cmd.stdin(Stdio::null());
+        }
         if let Some(c) = &args.config {
             world_cmd.arg("--config").arg(c);
         }
@@ -145,61 +172,143 @@ pub fn launch(
         }
         world_cmd
             .args(log_args(&args.log_dir))
-            .stdout(Stdio::piped())
-            .stdin(Stdio::null());
+            .stdout(Stdio::piped());
         let mut world = world_cmd
             .spawn()
             .map_err(|e| IpcError::io("starting the world process", e))?;
         let stdout = world.stdout.take().expect("piped");
+        let mut to_world = world.stdin.take();
         let mut children = Children(vec![("world".into(), world)]);
-        for id in slots::agents(&mission.params) {
-            children
-                .0
-                .push((id.to_string(), spawn_agent(args, &name, id)?));
+        let mut agents: Vec<AgentChild> = Vec::new();
+        for &id in &team {
+            agents.push(AgentChild {
+                id,
+                child: spawn_agent(args, &name, id, &schedule, 0)?,
+                stopped: false,
+                restarts: 0,
+                restart_at: None,
+            });
         }
         for line in BufReader::new(stdout).lines() {
             let Ok(line) = line else { break };
             if let Some(p) = Progress::parse(&line) {
                 on_progress(p);
+                continue;
+            }
+            match WorldLine::parse(&line) {
+                Some(WorldLine::Tick(t)) => {
+                    let now: Vec<FaultEvent> =
+                        schedule.iter().filter(|e| e.tick == t).copied().collect();
+                    inject::play(&now, &mut agents, &mut journal);
+                    let mut restarted = Vec::new();
+                    for a in agents.iter_mut().filter(|a| a.restart_at == Some(t)) {
+                        a.restart_at = None;
+                        a.restarts += 1;
+                        a.stopped = false;
+                        info!(agent = %a.id, tick = t, restarts = a.restarts, "restarting");
+                        a.child = spawn_agent(args, &name, a.id, &schedule, t)?;
+                        restarted.push(a.id);
+                    }
+                    if let Some(w) = to_world.as_mut() {
+                        // A world that is gone shows as the end of its output.
+                        let _ = writeln!(w, "{}", supervise::go_line(t, &restarted));
+                        let _ = w.flush();
+                    }
+                }
+                Some(WorldLine::Lost { agent, tick, how }) => {
+                    journal.losses.push((agent, tick, Instant::now()));
+                    info!(%agent, tick, how, "the world lost an agent");
+                    inject::lost(agent, tick, &mission.restart, &mut agents);
+                }
+                Some(WorldLine::Rejoined { .. }) | None => {}
             }
         }
+        drop(to_world);
         let status = children.0[0]
             .1
             .wait()
             .map_err(|e| IpcError::io("waiting for the world", e))?;
         children.0.remove(0);
+        // A stopped agent cannot hear the end of the mission: let it go on, then finish.
+        for a in agents.iter_mut().filter(|a| a.stopped) {
+            let _ = nix::sys::signal::kill(
+                nix::unistd::Pid::from_raw(a.child.id() as i32),
+                nix::sys::signal::Signal::SIGCONT,
+            );
+        }
+        children
+            .0
+            .extend(agents.into_iter().map(|a| (a.id.to_string(), a.child)));
         // The world told the agents to finish; give them a moment, then make sure.
         children.finish(Duration::from_secs(5));
-        if !status.success() {
-            return Err(IpcError::Other(format!(
-                "the world process of mission {name} failed ({status})"
-            )));
-        }
-        let report_json = std::fs::read_to_string(&report_path)
-            .map_err(|e| IpcError::io(format!("reading {}", report_path.display()), e))?;
+        let report_json = match std::fs::read_to_string(&report_path) {
+            Ok(text) => text,
+            // A world that was killed leaves its last snapshot (marked incomplete).
+            Err(_) => std::fs::read_to_string(partial(&report_path)).map_err(|_| {
+                IpcError::Other(format!(
+                    "the world process of mission {name} failed ({status}) and left no report"
+                ))
+            })?,
+        };
         let digests = std::fs::read_to_string(&digests_path).unwrap_or_default();
-        Ok((report_json, digests))
+        Ok((report_json, digests, status))
     })();
     env.cleanup();
     let _ = std::fs::remove_dir_all(&out);
     let leftovers = env.leftovers();
-    let (report_json, digests) = result?;
+    let (mut report_json, digests, status) = result?;
+    if supervised {
+        let mut report = hgmp_engine::output::from_json(&report_json)
+            .map_err(|e| IpcError::Other(format!("reading the world's report: {e}")))?;
+        inject::merge(&mut report, &journal);
+        report_json = hgmp_engine::output::to_json(&mission.params, &report);
+    }
     Ok(Launched {
         mission: name,
         report_json,
         digests,
         leftovers,
+        world_failed: (!status.success()).then(|| status.to_string()),
     })
 }
 
-fn spawn_agent(args: &LaunchArgs, mission: &str, id: AgentId) -> Result<Child, IpcError> {
-    Command::new(&args.exe)
-        .arg(id.role.name())
+/// `PATH.partial`: the snapshots `hgmp world --json PATH` writes as it goes.
+fn partial(path: &std::path::Path) -> PathBuf {
+    let mut s = path.as_os_str().to_owned();
+    s.push(".partial");
+    PathBuf::from(s)
+}
+
+/// Start agent `id`; it plays the `crash` and `silence` faults of `schedule` after tick `from`.
+fn spawn_agent(
+    args: &LaunchArgs,
+    mission: &str,
+    id: AgentId,
+    schedule: &[FaultEvent],
+    from: u32,
+) -> Result<Child, IpcError> {
+    let mut cmd = Command::new(&args.exe);
+    cmd.arg(id.role.name())
         .arg("--mission")
         .arg(mission)
         .arg("--id")
-        .arg(id.index.to_string())
-        .args(log_args(&args.log_dir))
+        .arg(id.index.to_string());
+    for e in schedule
+        .iter()
+        .filter(|e| e.agent == id && e.tick >= from)
+    {
+        match e.kind {
+            FaultKind::Crash => {
+                cmd.arg("--crash-at").arg(e.tick.to_string());
+            }
+            FaultKind::Silence => {
+                cmd.arg("--silence")
+                    .arg(format!("{}:{}", e.tick, e.duration.unwrap_or(1)));
+            }
+            _ => {}
+        }
+    }
+    cmd.args(log_args(&args.log_dir))
         .stdin(Stdio::null())
         .stdout(Stdio::null())
         .spawn()

@@ -9,9 +9,11 @@
 pub mod agent;
 pub mod env;
 pub mod error;
+pub mod inject;
 pub mod launch;
 pub mod services;
 pub mod slots;
+pub mod supervise;
 pub mod world;
 
 pub use env::{MissionEnv, MissionFile};

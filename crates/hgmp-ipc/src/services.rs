@@ -241,10 +241,12 @@ pub fn node(env: &MissionEnv, name: &str) -> Result<Node<S>, IpcError> {
 
 /// Block on `listener` for at most `timeout`, draining what woke it.
 pub fn block(listener: &Listener<S>, timeout: Duration) -> Result<(), IpcError> {
-    listener
-        .timed_wait(|_| {}, timeout)
-        .map(|_| ())
-        .map_err(|e| IpcError::iox("waiting on a listener", e))
+    match listener.timed_wait(|_| {}, timeout) {
+        // A signal woke the wait (SIGCONT after a SIGSTOP, SIGINT, ...): the caller looks at
+        // what there is and asks `termination_requested`.
+        Ok(_) | Err(iceoryx2::port::listener::ListenerWaitError::InterruptSignal) => Ok(()),
+        Err(e) => Err(IpcError::iox("waiting on a listener", e)),
+    }
 }
 
 /// Whether SIGINT or SIGTERM asked this process to stop.

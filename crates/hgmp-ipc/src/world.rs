@@ -8,6 +8,7 @@ use crate::env::{MissionEnv, MissionFile};
 use crate::error::IpcError;
 use crate::services::{self, Pub, S, Services, Sizes, Sub};
 use crate::slots;
+use crate::supervise::{self, Supervisor, WorldLine};
 use hgmp_engine::transport::{Announced, Transport, TransportError};
 use hgmp_model::messages::{
     AgentId, Announcement, MapShare, NegotiationReport, Observation, Role, Step,
@@ -36,6 +37,8 @@ pub struct Loss {
     pub agent: AgentId,
     pub tick: u32,
     pub why: &'static str,
+    /// `supervise::DEAD_NODE` or `supervise::DEADLINE`.
+    pub how: &'static str,
 }
 
 /// A phase an agent did not finish in time.
@@ -81,6 +84,17 @@ pub struct IpcWorld {
     tick: u32,
     /// Lost slots already handed to the world.
     reported_lost: Vec<bool>,
+    /// JOIN messages that came while the world waited for something else: (slot, node, pid).
+    pending_joins: Vec<(usize, iceoryx2::identifiers::UniqueNodeId, u32)>,
+    /// Slots that rejoined at the start of this tick (their recovered tasks go out with it),
+    /// and whether the launcher restarted them (else they came back by themselves).
+    rejoined_now: Vec<(usize, bool)>,
+    /// Every agent that came back, in order.
+    pub recoveries: Vec<hgmp_model::metrics::Recovery>,
+    /// How long the world waits for a restarted agent to join.
+    join_timeout: Duration,
+    /// The launcher, when it supervises the world (`hgmp world --supervised`).
+    supervisor: Option<Supervisor>,
     invalid: u32,
     // Declared last: dropped after the ports.
     _services: Services,
@@ -112,10 +126,11 @@ impl IpcWorld {
             .publisher_builder()
             .create()
             .map_err(|e| port("phase", &e))?;
+        // One observation per agent, then the tasks handed back to rejoining gatherers.
         let obs_pub = sv
             .obs
             .publisher_builder()
-            .initial_max_slice_len(agents.len().max(1))
+            .initial_max_slice_len(agents.len().max(1) + sizes.gatherers * p.gatherer_queue as usize)
             .create()
             .map_err(|e| port("obs", &e))?;
         let board_pub = sv
@@ -165,6 +180,11 @@ impl IpcWorld {
             missed_in_a_row: vec![0; n_agents],
             lost: vec![false; n_agents],
             reported_lost: vec![false; n_agents],
+            pending_joins: Vec::new(),
+            rejoined_now: Vec::new(),
+            recoveries: Vec::new(),
+            join_timeout: Duration::from_secs(20),
+            supervisor: None,
             losses: Vec::new(),
             tick: 0,
             invalid: 0,
@@ -196,6 +216,7 @@ impl IpcWorld {
                 agent,
                 tick: self.tick,
                 why: "its process died (iceoryx2 dead-node detection)",
+                how: supervise::DEAD_NODE,
             });
         }
         dead
@@ -237,6 +258,31 @@ impl IpcWorld {
         &self.pids
     }
 
+    /// The slot a JOIN message is for, if it is a well-formed join of an agent of the mission.
+    fn join_slot(&self, m: &ToWorld) -> Option<usize> {
+        let ok = convert::check(
+            &m.header,
+            Expect {
+                mission: self.mission,
+                kind: kind::JOIN,
+                tick: None,
+            },
+        )
+        .is_ok();
+        let slot = m.header.sender as usize;
+        let fits = ok
+            && slot < self.agents.len()
+            && convert::role_from_wire(m.role).ok() == Some(self.agents[slot].role)
+            && m.index == self.agents[slot].index;
+        fits.then_some(slot)
+    }
+
+    /// Set the supervisor (the launcher) and how long to wait for restarted agents.
+    pub fn supervise(&mut self, supervisor: Supervisor, join_timeout: Duration) {
+        self.supervisor = Some(supervisor);
+        self.join_timeout = join_timeout;
+    }
+
     /// Wait until every agent has joined, or name the missing ones after `timeout`.
     pub fn wait_for_joins(&mut self, timeout: Duration) -> Result<(), IpcError> {
         let end = Instant::now() + timeout;
@@ -247,27 +293,18 @@ impl IpcWorld {
                 .map_err(|e| IpcError::iox("receiving on up", e))?
             {
                 let m = *s.payload();
-                let ok = convert::check(
-                    &m.header,
-                    Expect {
-                        mission: self.mission,
-                        kind: kind::JOIN,
-                        tick: None,
-                    },
-                )
-                .is_ok();
-                let slot = m.header.sender as usize;
-                let fits = ok
-                    && slot < self.agents.len()
-                    && convert::role_from_wire(m.role).ok() == Some(self.agents[slot].role)
-                    && m.index == self.agents[slot].index;
-                if !fits {
+                let Some(slot) = self.join_slot(&m) else {
                     self.invalid += 1;
                     warn!(sender = m.header.sender, "refused a join message");
                     continue;
-                }
+                };
                 if self.joined[slot].is_none() {
                     info!(agent = %self.agents[slot], pid = m.pid_or_phase, "joined");
+                } else if self.joined[slot] != Some(s.header().node_id()) {
+                    // A slot is taken by the first process that joins it.
+                    self.invalid += 1;
+                    warn!(agent = %self.agents[slot], "refused a second join for a taken slot");
+                    continue;
                 }
                 self.joined[slot] = Some(s.header().node_id());
                 self.pids[slot] = m.pid_or_phase;
@@ -289,6 +326,38 @@ impl IpcWorld {
                 });
             }
             services::block(&self.listener, Duration::from_millis(50))?;
+        }
+    }
+
+    /// Keep a JOIN that came during a phase for the start of the next tick (a lost agent
+    /// coming back); any other join is refused.
+    fn stash_join(&mut self, m: &ToWorld, node: iceoryx2::identifiers::UniqueNodeId) {
+        match self.join_slot(m) {
+            Some(slot) if self.lost[slot] && self.reported_lost[slot] => {
+                self.pending_joins.push((slot, node, m.pid_or_phase))
+            }
+            _ => {
+                self.invalid += 1;
+                warn!(sender = m.header.sender, "refused a join message");
+            }
+        }
+    }
+
+    /// Take the stashed joins of lost slots in: those slots take part again from this tick.
+    fn admit(&mut self, out: &mut Vec<AgentId>) {
+        for (slot, node, pid) in std::mem::take(&mut self.pending_joins) {
+            if !self.lost[slot] {
+                continue;
+            }
+            let agent = self.agents[slot];
+            info!(%agent, pid, tick = self.tick, "rejoined");
+            self.joined[slot] = Some(node);
+            self.pids[slot] = pid;
+            self.lost[slot] = false;
+            self.reported_lost[slot] = false;
+            self.missed_in_a_row[slot] = 0;
+            self.rejoined_now.push((slot, false));
+            out.push(agent);
         }
     }
 
@@ -348,6 +417,10 @@ impl IpcWorld {
                 .map_err(|e| other("receiving on up", e))?
             {
                 let m = *s.payload();
+                if m.header.kind == kind::JOIN {
+                    self.stash_join(&m, s.header().node_id());
+                    continue;
+                }
                 let slot = m.header.sender as usize;
                 let from_joined = slot < n && self.joined[slot] == Some(s.header().node_id());
                 let header_ok = kinds.iter().any(|&k| {
@@ -410,6 +483,7 @@ impl IpcWorld {
                                 agent,
                                 tick,
                                 why: "no reply in 3 phases in a row",
+                                how: supervise::DEADLINE,
                             });
                         }
                     }
@@ -431,17 +505,92 @@ fn other(what: &str, e: impl std::fmt::Debug) -> TransportError {
 }
 
 impl Transport for IpcWorld {
+    fn begin_tick(&mut self, tick: u32) -> Result<Vec<AgentId>, TransportError> {
+        self.tick = tick;
+        let expected = match &mut self.supervisor {
+            Some(s) => s.begin(tick).map_err(TransportError::Other)?,
+            None => Vec::new(),
+        };
+        let mut back = Vec::new();
+        let end = Instant::now() + self.join_timeout;
+        loop {
+            while let Some(s) = self
+                .up_sub
+                .receive()
+                .map_err(|e| other("receiving on up", e))?
+            {
+                let m = *s.payload();
+                if m.header.kind == kind::JOIN {
+                    self.stash_join(&m, s.header().node_id());
+                } else {
+                    // A late reply to the last tick, or noise.
+                    self.invalid += 1;
+                }
+            }
+            self.admit(&mut back);
+            let waiting: Vec<&AgentId> = expected.iter().filter(|a| !back.contains(a)).collect();
+            if waiting.is_empty() {
+                break;
+            }
+            if Instant::now() >= end {
+                for a in waiting {
+                    warn!(agent = %a, tick, "a restarted agent did not join in time");
+                }
+                break;
+            }
+            services::block(&self.listener, Duration::from_millis(50))
+                .map_err(|e| TransportError::Other(e.to_string()))?;
+            if services::termination_requested(&self.node) {
+                return Err(TransportError::Other("interrupted by a signal".into()));
+            }
+        }
+        for (slot, restarted) in &mut self.rejoined_now {
+            *restarted = expected.contains(&self.agents[*slot]);
+        }
+        back.sort();
+        Ok(back)
+    }
+
     fn observe(
         &mut self,
         tick: u32,
         observations: Vec<(AgentId, Observation)>,
     ) -> Result<(), TransportError> {
         let h = self.header(tick, world_to_agent::kind::OBSERVATION);
-        let wires: Vec<ObservationWire> = observations
+        let mut wires: Vec<ObservationWire> = observations
             .iter()
             .enumerate()
-            .map(|(slot, (_, o))| convert::observation_to_wire(h, slot as u32, o))
+            .map(|(slot, (_, o))| {
+                let mut w = convert::observation_to_wire(h, slot as u32, o);
+                if self.lost[slot] {
+                    w.status = world_to_agent::status::LOST;
+                }
+                w
+            })
             .collect();
+        for (slot, restarted) in std::mem::take(&mut self.rejoined_now) {
+            let recovered = &observations[slot].1.recovered;
+            wires.extend(
+                recovered
+                    .iter()
+                    .map(|r| convert::recovered_to_wire(h, slot as u32, r)),
+            );
+            let agent = self.agents[slot];
+            let line = WorldLine::Rejoined {
+                agent,
+                tick,
+                recovered: recovered.len() as u32,
+            };
+            if let Some(s) = &self.supervisor {
+                s.say(&line);
+            }
+            self.recoveries.push(hgmp_model::metrics::Recovery {
+                agent: agent.to_string(),
+                tick,
+                how: if restarted { "restart" } else { "rejoin" }.into(),
+                tasks_recovered: recovered.len() as u32,
+            });
+        }
         let sample = self
             .obs_pub
             .loan_slice_uninit(wires.len())
@@ -587,6 +736,17 @@ impl Transport for IpcWorld {
                 out.push(self.agents[slot]);
             }
         }
+        if let Some(s) = &self.supervisor {
+            for agent in &out {
+                if let Some(l) = self.losses.iter().rev().find(|l| l.agent == *agent) {
+                    s.say(&WorldLine::Lost {
+                        agent: *agent,
+                        tick: l.tick,
+                        how: l.how.to_owned(),
+                    });
+                }
+            }
+        }
         out
     }
 
@@ -601,10 +761,15 @@ pub struct WorldArgs {
     pub mission: String,
     pub config: Option<std::path::PathBuf>,
     pub overrides: Vec<String>,
+    /// Under a launcher (`supervise`): wait for its `go` before every tick, tell it of losses
+    /// and rejoins.
+    pub supervised: bool,
 }
 
 /// What a world process produced.
 pub struct WorldOutcome {
+    /// Why the mission stopped before its end (the report is then marked incomplete).
+    pub failure: Option<IpcError>,
     pub losses: Vec<Loss>,
     pub params: hgmp_model::params::Params,
     pub report: Report,
@@ -647,6 +812,12 @@ pub fn serve(args: &WorldArgs, mut on_tick: impl FnMut(&World)) -> Result<WorldO
         Duration::from_micros(rt.spin_us),
         rt.fuse_phases,
     )?;
+    if args.supervised {
+        transport.supervise(
+            Supervisor::stdio(),
+            Duration::from_millis(rt.join_timeout_ms),
+        );
+    }
     env.write_mission(&file)?;
     info!(mission = %args.mission, agents = world.agents().count(), "waiting for agents");
     let mut digests = String::new();
@@ -665,17 +836,42 @@ pub fn serve(args: &WorldArgs, mut on_tick: impl FnMut(&World)) -> Result<WorldO
     }
     let misses = std::mem::take(&mut transport.misses);
     let losses = std::mem::take(&mut transport.losses);
+    let recoveries = std::mem::take(&mut transport.recoveries);
     // Let the agents go before removing the mission's files.
     transport.wait_for_agents_to_leave(Duration::from_secs(2));
     drop(transport);
     env.cleanup();
-    let report = ran?;
+    let (mut report, failure) = match ran {
+        Ok(r) => (r, None),
+        // Nothing ran: no report to keep.
+        Err(e) if world.tick() == 0 => return Err(e),
+        Err(e) => {
+            // What was measured so far is still a report: marked incomplete.
+            warn!(tick = world.tick(), "mission interrupted: {e}");
+            let mut r = world.report();
+            r.complete = false;
+            (r, Some(e))
+        }
+    };
+    report.faults.detections = losses
+        .iter()
+        .map(|l| hgmp_model::metrics::Detection {
+            agent: l.agent.to_string(),
+            tick: l.tick,
+            how: l.how.to_owned(),
+            after_ticks: None,
+            after_ms: None,
+        })
+        .collect();
+    report.faults.recoveries = recoveries;
     info!(
         gathered = report.mission.gathered,
         ticks = report.mission.ticks,
-        "mission finished"
+        complete = report.complete,
+        "mission ended"
     );
     Ok(WorldOutcome {
+        failure,
         params: mission.params,
         report,
         digests,

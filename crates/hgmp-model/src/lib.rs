@@ -9,6 +9,7 @@
 pub mod distance;
 pub mod error;
 pub mod explore;
+pub mod faults;
 pub mod gatherer;
 pub mod generalist;
 pub mod grid;

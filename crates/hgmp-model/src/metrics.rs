@@ -186,6 +186,14 @@ pub struct Report {
     pub tasks: TaskTally,
     #[serde(default)]
     pub faults: FaultLog,
+    /// False for the report of a mission that was interrupted (Ctrl-C, the world killed):
+    /// what was measured up to `mission.ticks`.
+    #[serde(default = "yes")]
+    pub complete: bool,
+}
+
+fn yes() -> bool {
+    true
 }
 
 impl Report {

@@ -15,6 +15,8 @@ pub enum Stream {
     Hunter(u32),
     Gatherer(u32),
     Generalist(u32),
+    /// The fault schedule, one stream per `[[faults]]` entry.
+    Faults(u32),
 }
 
 impl Stream {
@@ -25,6 +27,7 @@ impl Stream {
             Stream::Hunter(i) => (3, i as u64),
             Stream::Gatherer(i) => (4, i as u64),
             Stream::Generalist(i) => (5, i as u64),
+            Stream::Faults(i) => (6, i as u64),
         }
     }
 }

@@ -920,6 +920,7 @@ impl World {
             agents,
             tasks,
             faults: Default::default(),
+            complete: self.finished(),
         }
     }
 
