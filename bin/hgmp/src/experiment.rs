@@ -163,6 +163,7 @@ fn run_processes(exe: &std::path::Path, m: &Mission) -> Result<Report, LabError>
         overrides: m.overrides(),
         log_dir: None,
         faults: Vec::new(),
+        snapshots: Vec::new(),
     };
     let launched = hgmp_ipc::launch::launch(&launch, |_| {}).map_err(|e| LabError::Runtime {
         what: what(),

@@ -5,6 +5,7 @@ mod experiment;
 mod logging;
 mod procs;
 mod run;
+mod scenario;
 mod summary;
 
 use clap::{Parser, Subcommand};
@@ -35,6 +36,9 @@ enum Command {
     Generalist(procs::AgentCmd),
     /// Reproduce the paper's experiments (section 5): sweeps of in-process missions, statistics.
     Experiment(experiment::ExperimentArgs),
+    /// Run scenario files (a mission, its faults and [[expect]] checks) as real processes and
+    /// report each expectation (exit code 1 if one fails; --junit for CI).
+    Scenario(scenario::ScenarioArgs),
 }
 
 /// An error of the user's input (exit code 2) or of the run (exit code 1).
@@ -59,6 +63,7 @@ fn main() -> ExitCode {
         Command::Gatherer(args) => procs::agent(Role::Gatherer, args),
         Command::Generalist(args) => procs::agent(Role::Generalist, args),
         Command::Experiment(args) => experiment::experiment(args),
+        Command::Scenario(args) => scenario::scenario(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

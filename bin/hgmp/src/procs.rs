@@ -39,6 +39,10 @@ pub struct WorldCmd {
     /// rejoins on standard output.
     #[arg(long, hide = true)]
     pub supervised: bool,
+    /// Also write the report as it is after T ticks to `PATH.tick-T` (with `--json PATH`;
+    /// repeatable; for `hgmp scenario`'s checks at a tick).
+    #[arg(long, value_name = "T", hide = true)]
+    pub snapshot_at: Vec<u32>,
 }
 
 /// Ticks between two snapshots of the report (`--json PATH` also writes `PATH.partial`), so
@@ -78,7 +82,9 @@ fn parse_silence(text: &str) -> Result<(u32, u32), String> {
         .split_once(':')
         .ok_or_else(|| format!("`{text}`: expected T:N (from tick T, N ticks)"))?;
     let t: u32 = t.parse().map_err(|_| format!("`{t}` is not a tick"))?;
-    let n: u32 = n.parse().map_err(|_| format!("`{n}` is not a number of ticks"))?;
+    let n: u32 = n
+        .parse()
+        .map_err(|_| format!("`{n}` is not a number of ticks"))?;
     Ok((t, t.saturating_add(n)))
 }
 
@@ -102,6 +108,16 @@ pub fn world(cmd: WorldCmd) -> Result<(), Failure> {
             r.complete = false;
             write_atomically(path, &hgmp_engine::output::to_json(w.params(), &r));
         }
+        if let Some(json) = &cmd.json
+            && cmd.snapshot_at.contains(&w.tick())
+        {
+            let mut r = w.report();
+            r.complete = w.finished();
+            write_atomically(
+                &snapshot_path(json, w.tick()),
+                &hgmp_engine::output::to_json(w.params(), &r),
+            );
+        }
         // At most ~100 lines per mission: the launcher wakes for each one.
         let every = (w.params().iterations / 100).max(1);
         if progress && (w.tick() % every == 0 || w.tick() == w.params().iterations) {
@@ -119,10 +135,7 @@ pub fn world(cmd: WorldCmd) -> Result<(), Failure> {
     })
     .map_err(|e| Failure::Run(e.into()))?;
     for l in &out.losses {
-        eprintln!(
-            "warning: {} lost in tick {}: {}",
-            l.agent, l.tick, l.why
-        );
+        eprintln!("warning: {} lost in tick {}: {}", l.agent, l.tick, l.why);
     }
     for m in &out.misses {
         eprintln!(
@@ -161,6 +174,13 @@ pub fn partial_path(json: &std::path::Path) -> PathBuf {
     PathBuf::from(s)
 }
 
+/// Where `--snapshot-at T` writes the report after T ticks.
+pub fn snapshot_path(json: &std::path::Path, tick: u32) -> PathBuf {
+    let mut s = json.as_os_str().to_owned();
+    s.push(format!(".tick-{tick}"));
+    PathBuf::from(s)
+}
+
 /// Write `text` to `path` through a temporary file and a rename: a reader never sees half.
 fn write_atomically(path: &std::path::Path, text: &str) {
     let tmp = partial_path(&partial_path(path));
@@ -194,4 +214,21 @@ pub fn agent(role: Role, cmd: AgentCmd) -> Result<(), Failure> {
             Ok(())
         }
     }
+}
+
+/// How many live processes have `word` (a mission name) in their command line.
+pub fn processes_naming(word: &str) -> usize {
+    let Ok(rd) = std::fs::read_dir("/proc") else {
+        return 0;
+    };
+    rd.filter_map(|e| e.ok())
+        .filter(|e| {
+            e.file_name()
+                .to_string_lossy()
+                .bytes()
+                .all(|b| b.is_ascii_digit())
+        })
+        .filter_map(|e| std::fs::read(e.path().join("cmdline")).ok())
+        .filter(|cmd| cmd.split(|&b| b == 0).any(|arg| arg == word.as_bytes()))
+        .count()
 }

@@ -158,6 +158,7 @@ fn run_ipc(
         overrides: args.config.all_overrides(),
         log_dir: args.log_dir.clone(),
         faults,
+        snapshots: Vec::new(),
     };
     let bar = if args.quiet {
         indicatif::ProgressBar::hidden()

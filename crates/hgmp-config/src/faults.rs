@@ -92,7 +92,10 @@ impl Restart {
     /// Whether any agent may be restarted.
     pub fn any(&self) -> bool {
         self.default.mode != RestartMode::Never
-            || self.agents.iter().any(|(_, r)| r.mode != RestartMode::Never)
+            || self
+                .agents
+                .iter()
+                .any(|(_, r)| r.mode != RestartMode::Never)
     }
 }
 
@@ -124,7 +127,8 @@ pub fn parse_target(text: &str) -> Option<Target> {
     }
 }
 
-const TARGETS: &str = r#""ROLE:INDEX" (e.g. "gatherer:1"), "hunter", "gatherer", "generalist" or "random""#;
+const TARGETS: &str =
+    r#""ROLE:INDEX" (e.g. "gatherer:1"), "hunter", "gatherer", "generalist" or "random""#;
 
 fn tick(t: &Table, key: &str, o: &Origin, entry: &str) -> Result<Option<u32>, ConfigError> {
     match t.get(key) {
@@ -193,7 +197,11 @@ fn fault(t: &Table, o: &Origin, entry: &str) -> Result<FaultSpec, ConfigError> {
     let when = match (at, every, rate) {
         (Some(at), None, None) => {
             if from.is_some() || t.contains_key("until") {
-                return Err(err(o, entry, "`from` and `until` go with `every` or `rate`, not `at`"));
+                return Err(err(
+                    o,
+                    entry,
+                    "`from` and `until` go with `every` or `rate`, not `at`",
+                ));
             }
             When::At(at)
         }
@@ -284,7 +292,11 @@ fn restart_rule(
             entry,
             format!(
                 "unknown key `{k}` (keys: {})",
-                KEYS.iter().chain(extra).copied().collect::<Vec<_>>().join(", ")
+                KEYS.iter()
+                    .chain(extra)
+                    .copied()
+                    .collect::<Vec<_>>()
+                    .join(", ")
             ),
         ));
     }
@@ -310,11 +322,63 @@ fn restart_rule(
     })
 }
 
-/// Take `faults` and `restart` out of the config tree (the rest is checked by the schema).
-pub(crate) fn take(
-    table: &mut Table,
-    origin: &Origin,
-) -> Result<(Vec<FaultSpec>, Restart), ConfigError> {
+/// One `[[expect]]` of a scenario file: a check on the report (`hgmp scenario` reads it;
+/// `hgmp run` ignores it).
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Expectation {
+    /// E.g. `tasks.lost == 0`, `invariant`, `agent gatherer:1 alive`, `detected within 2`.
+    pub check: String,
+    /// Check the report as it was after this many ticks (default: at the end).
+    pub at: Option<u32>,
+}
+
+fn expectations(v: Option<Value>, origin: &Origin) -> Result<Vec<Expectation>, ConfigError> {
+    let Some(v) = v else { return Ok(Vec::new()) };
+    let Value::Array(list) = v else {
+        return Err(err(
+            origin,
+            "expect",
+            "write each expectation as an [[expect]] table",
+        ));
+    };
+    let mut out = Vec::new();
+    for (i, e) in list.iter().enumerate() {
+        let entry = format!("expect[{i}]");
+        let Value::Table(t) = e else {
+            return Err(err(origin, &entry, "not a table: write [[expect]]"));
+        };
+        if let Some(k) = t.keys().find(|k| !["check", "at"].contains(&k.as_str())) {
+            return Err(err(
+                origin,
+                &entry,
+                format!("unknown key `{k}` (keys: check, at)"),
+            ));
+        }
+        let check = match t.get("check") {
+            Some(Value::String(s)) if !s.trim().is_empty() => s.trim().to_owned(),
+            _ => {
+                return Err(err(
+                    origin,
+                    &entry,
+                    "`check` (a non-empty string) is missing",
+                ));
+            }
+        };
+        out.push(Expectation {
+            check,
+            at: tick(t, "at", origin, &entry)?,
+        });
+    }
+    Ok(out)
+}
+
+/// What `take` takes out of a config: the fault schedule, the restart rules, the expectations.
+pub(crate) type Taken = (Vec<FaultSpec>, Restart, Vec<Expectation>);
+
+/// Take `faults`, `restart` and `expect` out of the config tree (the rest is checked by the
+/// schema).
+pub(crate) fn take(table: &mut Table, origin: &Origin) -> Result<Taken, ConfigError> {
+    let expect = expectations(table.remove("expect"), origin)?;
     let mut faults = Vec::new();
     match table.remove("faults") {
         None => {}
@@ -347,7 +411,11 @@ pub(crate) fn take(
                     for (i, a) in list.iter().enumerate() {
                         let entry = format!("restart.agents[{i}]");
                         let Value::Table(a) = a else {
-                            return Err(err(origin, &entry, "not a table: write [[restart.agents]]"));
+                            return Err(err(
+                                origin,
+                                &entry,
+                                "not a table: write [[restart.agents]]",
+                            ));
                         };
                         let target = match a.get("target") {
                             Some(Value::String(s)) => parse_target(s).ok_or_else(|| {
@@ -364,13 +432,17 @@ pub(crate) fn take(
                     }
                 }
                 Some(_) => {
-                    return Err(err(origin, "restart.agents", "write [[restart.agents]] tables"));
+                    return Err(err(
+                        origin,
+                        "restart.agents",
+                        "write [[restart.agents]] tables",
+                    ));
                 }
             }
         }
         Some(_) => return Err(err(origin, "restart", "not a table: write [restart]")),
     }
-    Ok((faults, restart))
+    Ok((faults, restart, expect))
 }
 
 #[cfg(test)]
@@ -402,7 +474,7 @@ mod tests {
             policy = "never"
             "#,
         );
-        let (f, r) = take(&mut t, &Origin::Text).unwrap();
+        let (f, r, _) = take(&mut t, &Origin::Text).unwrap();
         assert!(t.is_empty());
         assert_eq!(f.len(), 2);
         assert_eq!(
@@ -459,6 +531,9 @@ mod tests {
             ("[restart]\nretries = 1", "unknown key `retries`"),
             ("[[restart.agents]]\npolicy = \"always\"", "`target`"),
             ("[[faults]]\nkind = \"kill\"\nat = 3", "`target` is missing"),
+            ("[[expect]]\nat = 3", "`check`"),
+            ("[[expect]]\ncheck = \"x\"\nwhen = 3", "unknown key `when`"),
+            ("expect = 1", "[[expect]]"),
         ] {
             let mut t = table(toml_text);
             let e = take(&mut t, &Origin::Text).unwrap_err().to_string();

@@ -75,6 +75,8 @@ pub struct Mission {
     pub faults: Vec<hgmp_model::faults::FaultSpec>,
     /// `[restart]`: when the launcher restarts a lost agent.
     pub restart: faults::Restart,
+    /// `[[expect]]`: what `hgmp scenario` checks.
+    pub expect: Vec<faults::Expectation>,
 }
 
 /// Read the config file at `path`, apply `overrides`, validate; the model's part only.
@@ -121,7 +123,7 @@ fn run(
         origin: file.clone(),
         message: e.to_string().trim_end().to_owned(),
     })?;
-    let (faults, restart) = faults::take(&mut table, &file)?;
+    let (faults, restart, expect) = faults::take(&mut table, &file)?;
     let mut origins = Origins::new(file);
     overrides::apply(&mut table, overrides, &mut origins)?;
     schema::check(&table, &origins)?;
@@ -135,5 +137,6 @@ fn run(
     let mut mission = validate::validate(raw, &origins, base_dir)?;
     mission.faults = faults;
     mission.restart = restart;
+    mission.expect = expect;
     Ok(mission)
 }

@@ -64,6 +64,7 @@ pub(crate) fn validate(
         runtime,
         faults: Vec::new(),
         restart: Default::default(),
+        expect: Vec::new(),
     })
 }
 

@@ -33,7 +33,12 @@ impl Losing {
 
     /// `id` restarts (a fresh state machine) at `tick`.
     fn restart_at(&mut self, world: &World, tick: u32, id: AgentId) {
-        let fresh = Agent::new(id, world.params(), world.grid().clone(), world.discs().clone());
+        let fresh = Agent::new(
+            id,
+            world.params(),
+            world.grid().clone(),
+            world.discs().clone(),
+        );
         self.back.push((tick, fresh));
     }
 }
@@ -209,7 +214,10 @@ fn a_gatherer_back_within_the_window_gets_its_tasks_back() {
         recovered += before;
         gathered_after += report.agent(g).unwrap().tasks;
     }
-    assert!(recovered > 0, "the lost gatherer never had a task: nothing tested");
+    assert!(
+        recovered > 0,
+        "the lost gatherer never had a task: nothing tested"
+    );
     assert!(gathered_after > 0);
 }
 

@@ -5,7 +5,7 @@
 use hgmp_config::faults::{Restart, RestartMode};
 use hgmp_model::faults::{FaultEvent, FaultKind};
 use hgmp_model::messages::AgentId;
-use hgmp_model::metrics::{FaultLog, FaultRecord, Report};
+use hgmp_model::metrics::{Detection, FaultLog, FaultRecord, Recovery, Report};
 use nix::sys::signal::{Signal, kill};
 use nix::unistd::Pid;
 use std::process::Child;
@@ -29,8 +29,12 @@ pub struct Journal {
     pub events: Vec<FaultRecord>,
     /// When each executed event happened (same order as `events`).
     pub at: Vec<Instant>,
-    /// (agent, tick, when the world said it lost it).
-    pub losses: Vec<(AgentId, u32, Instant)>,
+    /// (agent, tick, how, when the world said it lost it).
+    pub losses: Vec<(AgentId, u32, String, Instant)>,
+    /// (agent, tick, tasks recovered): the world took it in again.
+    pub rejoins: Vec<(AgentId, u32, u32)>,
+    /// (agent, tick): the launcher restarted it for that tick.
+    pub restarts: Vec<(AgentId, u32)>,
 }
 
 fn signal(child: &Child, s: Signal) -> Result<(), String> {
@@ -136,10 +140,47 @@ pub fn lost(id: AgentId, tick: u32, restart: &Restart, children: &mut [AgentChil
     c.restart_at = Some(tick.saturating_add(1).saturating_add(backoff));
 }
 
-/// Fill `report.faults` from the launcher's journal and the world's detections and recoveries.
-pub fn merge(report: &mut Report, journal: &Journal) {
+/// Fill `report.faults` from the launcher's journal (the faults before tick `upto`) and the
+/// world's detections and recoveries.
+pub fn merge(report: &mut Report, journal: &Journal, upto: u32) {
+    // The world's own lists are complete only at the end; the launcher heard every loss and
+    // rejoin as it happened, so snapshots get them too.
+    report.faults.detections = journal
+        .losses
+        .iter()
+        .filter(|l| l.1 < upto)
+        .map(|l| Detection {
+            agent: l.0.to_string(),
+            tick: l.1,
+            how: l.2.clone(),
+            after_ticks: None,
+            after_ms: None,
+        })
+        .collect();
+    report.faults.recoveries = journal
+        .rejoins
+        .iter()
+        .filter(|r| r.1 < upto)
+        .map(|r| Recovery {
+            agent: r.0.to_string(),
+            tick: r.1,
+            how: if journal.restarts.contains(&(r.0, r.1)) {
+                "restart"
+            } else {
+                "rejoin"
+            }
+            .into(),
+            tasks_recovered: r.2,
+        })
+        .collect();
     let mut log = FaultLog {
-        events: journal.events.clone(),
+        // Played in tick order: the faults before `upto` are a prefix.
+        events: journal
+            .events
+            .iter()
+            .take_while(|e| e.tick < upto)
+            .cloned()
+            .collect(),
         detections: std::mem::take(&mut report.faults.detections),
         recoveries: std::mem::take(&mut report.faults.recoveries),
         ..FaultLog::default()
@@ -162,7 +203,7 @@ pub fn merge(report: &mut Report, journal: &Journal) {
             .losses
             .iter()
             .find(|l| l.0.to_string() == d.agent && l.1 == d.tick)
-            .map(|l| l.2);
+            .map(|l| l.3);
         if let Some(seen) = seen {
             let ms = seen.saturating_duration_since(journal.at[i]).as_secs_f64() * 1e3;
             d.after_ms = Some((ms * 1000.0).round() / 1000.0);

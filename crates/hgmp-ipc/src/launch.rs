@@ -4,16 +4,16 @@
 
 use crate::env::{MissionEnv, runtime_root};
 use crate::error::IpcError;
-use crate::slots;
-use hgmp_model::messages::AgentId;
 use crate::inject::{self, AgentChild, Journal};
+use crate::slots;
 use crate::supervise::{self, WorldLine};
 use hgmp_model::faults::{self, FaultEvent, FaultKind, FaultSpec};
+use hgmp_model::messages::AgentId;
 use std::io::{BufRead, BufReader, Write};
-use tracing::info;
 use std::path::PathBuf;
 use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
+use tracing::info;
 
 /// What to launch.
 #[derive(Clone, Debug)]
@@ -26,6 +26,8 @@ pub struct LaunchArgs {
     pub log_dir: Option<PathBuf>,
     /// Faults beyond the config's `[[faults]]` (`hgmp run --fault`).
     pub faults: Vec<FaultSpec>,
+    /// Ticks after which the world also writes its report (`Launched::snapshots`).
+    pub snapshots: Vec<u32>,
 }
 
 /// One line of the world's progress (`--progress` output).
@@ -66,6 +68,8 @@ pub struct Launched {
     pub digests: String,
     /// What was left of the mission after cleanup (should be empty).
     pub leftovers: Vec<PathBuf>,
+    /// The reports after the ticks of `LaunchArgs::snapshots` that the mission reached.
+    pub snapshots: Vec<(u32, String)>,
     /// The world's exit status, if it failed (the report is then its last snapshot, or what
     /// it wrote when interrupted, marked incomplete).
     pub world_failed: Option<String>,
@@ -147,7 +151,8 @@ pub fn launch(
         .map_err(|e| IpcError::io(format!("creating {}", out.display()), e))?;
     let (report_path, digests_path) = (out.join("report.json"), out.join("digests.txt"));
     let mut journal = Journal::default();
-    let result = (|| -> Result<(String, String, std::process::ExitStatus), IpcError> {
+    type Ran = (String, String, std::process::ExitStatus, Vec<(u32, String)>);
+    let result = (|| -> Result<Ran, IpcError> {
         let mut world_cmd = Command::new(&args.exe);
         world_cmd
             .arg("world")
@@ -159,6 +164,9 @@ pub fn launch(
             .arg(&report_path)
             .arg("--digests")
             .arg(&digests_path);
+        for t in &args.snapshots {
+            world_cmd.arg("--snapshot-at").arg(t.to_string());
+        }
         if supervised {
             world_cmd.arg("--supervised").stdin(Stdio::piped());
         } else {
@@ -208,6 +216,7 @@ pub fn launch(
                         info!(agent = %a.id, tick = t, restarts = a.restarts, "restarting");
                         a.child = spawn_agent(args, &name, a.id, &schedule, t)?;
                         restarted.push(a.id);
+                        journal.restarts.push((a.id, t));
                     }
                     if let Some(w) = to_world.as_mut() {
                         // A world that is gone shows as the end of its output.
@@ -216,11 +225,16 @@ pub fn launch(
                     }
                 }
                 Some(WorldLine::Lost { agent, tick, how }) => {
-                    journal.losses.push((agent, tick, Instant::now()));
                     info!(%agent, tick, how, "the world lost an agent");
+                    journal.losses.push((agent, tick, how, Instant::now()));
                     inject::lost(agent, tick, &mission.restart, &mut agents);
                 }
-                Some(WorldLine::Rejoined { .. }) | None => {}
+                Some(WorldLine::Rejoined {
+                    agent,
+                    tick,
+                    recovered,
+                }) => journal.rejoins.push((agent, tick, recovered)),
+                None => {}
             }
         }
         drop(to_world);
@@ -251,23 +265,42 @@ pub fn launch(
             })?,
         };
         let digests = std::fs::read_to_string(&digests_path).unwrap_or_default();
-        Ok((report_json, digests, status))
+        let snapshots = args
+            .snapshots
+            .iter()
+            .filter_map(|&t| {
+                let mut p = report_path.as_os_str().to_owned();
+                p.push(format!(".tick-{t}"));
+                std::fs::read_to_string(PathBuf::from(p))
+                    .ok()
+                    .map(|s| (t, s))
+            })
+            .collect();
+        Ok((report_json, digests, status, snapshots))
     })();
     env.cleanup();
     let _ = std::fs::remove_dir_all(&out);
     let leftovers = env.leftovers();
-    let (mut report_json, digests, status) = result?;
+    let (mut report_json, digests, status, mut snapshots) = result?;
     if supervised {
-        let mut report = hgmp_engine::output::from_json(&report_json)
-            .map_err(|e| IpcError::Other(format!("reading the world's report: {e}")))?;
-        inject::merge(&mut report, &journal);
-        report_json = hgmp_engine::output::to_json(&mission.params, &report);
+        let merged = |text: &str| -> Result<String, IpcError> {
+            let mut report = hgmp_engine::output::from_json(text)
+                .map_err(|e| IpcError::Other(format!("reading the world's report: {e}")))?;
+            let upto = report.mission.ticks;
+            inject::merge(&mut report, &journal, upto);
+            Ok(hgmp_engine::output::to_json(&mission.params, &report))
+        };
+        report_json = merged(&report_json)?;
+        for (_, s) in &mut snapshots {
+            *s = merged(s)?;
+        }
     }
     Ok(Launched {
         mission: name,
         report_json,
         digests,
         leftovers,
+        snapshots,
         world_failed: (!status.success()).then(|| status.to_string()),
     })
 }
@@ -293,10 +326,7 @@ fn spawn_agent(
         .arg(mission)
         .arg("--id")
         .arg(id.index.to_string());
-    for e in schedule
-        .iter()
-        .filter(|e| e.agent == id && e.tick >= from)
-    {
+    for e in schedule.iter().filter(|e| e.agent == id && e.tick >= from) {
         match e.kind {
             FaultKind::Crash => {
                 cmd.arg("--crash-at").arg(e.tick.to_string());

@@ -129,7 +129,10 @@ impl Supervisor {
             }
             let mut words = line.split_whitespace();
             if words.next() != Some("go") {
-                return Err(format!("unexpected line from the launcher: {:?}", line.trim()));
+                return Err(format!(
+                    "unexpected line from the launcher: {:?}",
+                    line.trim()
+                ));
             }
             let t: Option<u32> = words.next().and_then(|w| w.parse().ok());
             if t != Some(tick) {

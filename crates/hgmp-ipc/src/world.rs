@@ -130,7 +130,9 @@ impl IpcWorld {
         let obs_pub = sv
             .obs
             .publisher_builder()
-            .initial_max_slice_len(agents.len().max(1) + sizes.gatherers * p.gatherer_queue as usize)
+            .initial_max_slice_len(
+                agents.len().max(1) + sizes.gatherers * p.gatherer_queue as usize,
+            )
             .create()
             .map_err(|e| port("obs", &e))?;
         let board_pub = sv

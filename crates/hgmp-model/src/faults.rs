@@ -62,9 +62,17 @@ pub enum Target {
 pub enum When {
     At(u32),
     /// Every `every` ticks from `from` to `until` (included).
-    Every { every: u32, from: u32, until: u32 },
+    Every {
+        every: u32,
+        from: u32,
+        until: u32,
+    },
     /// At each tick of [from, until] with probability `rate`.
-    Rate { rate: f64, from: u32, until: u32 },
+    Rate {
+        rate: f64,
+        from: u32,
+        until: u32,
+    },
 }
 
 /// One entry of `[[faults]]` or `--fault`.
@@ -89,7 +97,12 @@ pub struct FaultEvent {
 /// Every fault of `specs` in a mission of `team` over `iterations` ticks with `seed`, by tick
 /// (then agent, kind). A `stop` with a duration brings its `continue`; a tick beyond the
 /// mission, or a target the team does not have, gives nothing.
-pub fn schedule(specs: &[FaultSpec], team: &[AgentId], iterations: u32, seed: u64) -> Vec<FaultEvent> {
+pub fn schedule(
+    specs: &[FaultSpec],
+    team: &[AgentId],
+    iterations: u32,
+    seed: u64,
+) -> Vec<FaultEvent> {
     let mut out = Vec::new();
     for (i, spec) in specs.iter().enumerate() {
         let mut rng = rng::stream(seed, Stream::Faults(i as u32));

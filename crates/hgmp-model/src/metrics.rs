@@ -122,6 +122,8 @@ pub struct TaskTally {
     pub lost: u32,
     /// Gathers counted beyond the gathered tasks, and tasks that two agents have at once.
     pub duplicated: u32,
+    /// Ticks at whose end the world's task-state invariant check failed (checked every tick).
+    pub invariant_breaks: u32,
 }
 
 /// A fault the launcher injected (SIGKILL, SIGSTOP, SIGCONT, an agent made to abort or to

@@ -118,6 +118,8 @@ pub struct World {
     board_wait_total: u64,
     spawn_queue: usize,
     tick: u32,
+    /// Ticks at whose end the task-state invariant did not hold (0, or a bug).
+    invariant_breaks: u32,
 }
 
 impl World {
@@ -200,6 +202,7 @@ impl World {
             board_wait_total: 0,
             spawn_queue: 0,
             tick: 0,
+            invariant_breaks: 0,
         };
         for _ in 0..params.tasks {
             world.spawn();
@@ -577,10 +580,12 @@ impl World {
     /// those tasks; refused for an agent that is not lost.
     pub fn handle_agent_rejoined(&mut self, id: AgentId) -> Result<Vec<TaskId>, ProtocolError> {
         let Some(i) = self.slot(id) else {
-            return self.refuse(ProtocolError::UnknownAgent {
-                what: "rejoin",
-                agent: id,
-            }).map(|_| Vec::new());
+            return self
+                .refuse(ProtocolError::UnknownAgent {
+                    what: "rejoin",
+                    agent: id,
+                })
+                .map(|_| Vec::new());
         };
         if self.bodies[i].alive {
             return self
@@ -729,6 +734,9 @@ impl World {
         }
         self.spawn_queue = 0;
         self.expire_windows();
+        if self.check_invariant().is_err() {
+            self.invariant_breaks += 1;
+        }
         let (gamma, cost) = self.totals();
         self.mission.eta_t_per_tick.push(effectiveness(gamma, cost));
         self.tick += 1;
@@ -957,8 +965,8 @@ impl World {
                     on_tile
                         && self.slot(agent).is_some_and(|i| {
                             let b = &self.bodies[i];
-                            let holds = agent.role != Role::Generalist
-                                || b.holding == Some(task.id);
+                            let holds =
+                                agent.role != Role::Generalist || b.holding == Some(task.id);
                             holds && (b.alive || b.suspended_since.is_some())
                         })
                 }
@@ -975,6 +983,7 @@ impl World {
             }
         }
         t.duplicated += self.mission.gathered.saturating_sub(t.gathered);
+        t.invariant_breaks = self.invariant_breaks;
         t
     }
 }

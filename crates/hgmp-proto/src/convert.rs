@@ -9,8 +9,9 @@ use crate::hunter_to_gatherer::{RequestWire, request};
 use crate::world_to_agent::{self, BoardItem, ObservationWire, item, status};
 use crate::{MAX_GATHERED, MAX_GATHERERS, MAX_STEPS, NONE, PROTOCOL_VERSION};
 use hgmp_model::messages::{
-    AgentId, Agreement, Announcement, AssignedTask, Drop, DropReason, GathererResponse, HunterRequest, MapShare,
-    NegotiationKind, NegotiationReport, Observation, Readiness, Role, Sighting, Step,
+    AgentId, Agreement, Announcement, AssignedTask, Drop, DropReason, GathererResponse,
+    HunterRequest, MapShare, NegotiationKind, NegotiationReport, Observation, Readiness, Role,
+    Sighting, Step,
 };
 use thiserror::Error;
 
