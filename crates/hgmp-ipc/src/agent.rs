@@ -132,6 +132,8 @@ pub struct AgentProcess {
     hunter: Option<HunterPorts>,
     gatherer: Option<GathererPorts>,
     refused: u32,
+    /// The node each slot joined from, as the world last published it in `obs` (0: none).
+    nodes: Vec<u128>,
     last_heard: Instant,
     last_world_check: Instant,
     mission_name: String,
@@ -256,6 +258,7 @@ impl AgentProcess {
             hunter,
             gatherer,
             refused: 0,
+            nodes: Vec::new(),
             last_heard: Instant::now(),
             last_world_check: Instant::now(),
             mission_name: mission.to_string(),
@@ -402,6 +405,12 @@ impl AgentProcess {
                     && w.agent == self.slot;
                 if ok {
                     mine = Some(*w);
+                    if items.len() == self.agents.len() {
+                        self.nodes = items
+                            .iter()
+                            .map(|w| convert::node_from_wire(w.node))
+                            .collect();
+                    }
                 }
             }
         }
@@ -522,6 +531,7 @@ impl AgentProcess {
             .map_err(|e| IpcError::iox("receiving readiness", e))?
         {
             let w = *s.payload();
+            let node = s.header().node_id().value();
             let ok = convert::check(
                 &w.header,
                 Expect {
@@ -538,9 +548,9 @@ impl AgentProcess {
             if w.hunter != h.id() {
                 continue;
             }
-            // The sender must be the gatherer it names.
+            // The sender must be the gatherer it names, publishing from the node it joined from.
             let from = slots::slot(&self.opener.params, AgentId::gatherer(w.gatherer));
-            if from != Some(w.header.sender) {
+            if from != Some(w.header.sender) || !joined_from(&self.nodes, w.header.sender, node) {
                 self.refused += 1;
                 continue;
             }
@@ -585,13 +595,19 @@ impl AgentProcess {
             return Ok(false);
         };
         let mut any = false;
-        while let Some(active) = ports
-            .server
-            .receive()
-            .map_err(|e| IpcError::iox("receiving a request", e))?
+        // At most this many at a time, so that a flood of requests cannot keep the gatherer
+        // from the world's phases (the caller comes back while there are more).
+        let mut budget = 64;
+        while budget > 0
+            && let Some(active) = ports
+                .server
+                .receive()
+                .map_err(|e| IpcError::iox("receiving a request", e))?
         {
+            budget -= 1;
             any = true;
             let w = *active.payload();
+            let node = active.header().node_id().value();
             let ok = convert::check(
                 &w.header,
                 Expect {
@@ -602,7 +618,9 @@ impl AgentProcess {
             )
             .is_ok()
                 && slots::slot(&self.opener.params, AgentId::hunter(w.hunter))
-                    == Some(w.header.sender);
+                    == Some(w.header.sender)
+                // ... from the node that hunter joined from: nobody speaks for another agent.
+                && joined_from(&self.nodes, w.header.sender, node);
             let resp: Option<GathererResponse> = if ok {
                 match convert::request_from_wire(&w) {
                     Ok(req) => g.handle_request(w.hunter, req).ok(),
@@ -621,17 +639,24 @@ impl AgentProcess {
                 gatherer_to_hunter::kind::RESPONSE,
             );
             let wire = convert::response_to_wire(h, w.hunter, resp.as_ref());
-            active
-                .loan_uninit()
-                .map_err(|e| IpcError::iox("loaning a response", e))?
-                .write_payload(wire)
-                .send()
-                .map_err(|e| IpcError::iox("sending a response", e))?;
+            // A client that went away (or a flood of them) is no reason for a gatherer to stop.
+            if let Err(e) = active.send_copy(wire) {
+                debug!("cannot answer a request: {e:?}");
+            }
             drop(active);
-            ports.wake_hunter(&self.node, &self.opener, w.hunter);
+            if ok {
+                ports.wake_hunter(&self.node, &self.opener, w.hunter);
+            }
         }
         Ok(any)
     }
+}
+
+/// Whether `node` is the node the agent of `slot` joined from (as the world said in `obs`).
+fn joined_from(nodes: &[u128], slot: u32, node: u128) -> bool {
+    nodes
+        .get(slot as usize)
+        .is_some_and(|&n| n != 0 && n == node)
 }
 
 /// A hunter's requests to gatherers over request/response, each with a deadline.

@@ -44,6 +44,12 @@ pub struct MissionEnv {
 
 impl MissionEnv {
     pub fn new(name: &str) -> Result<Self, IpcError> {
+        Self::in_root(name, &runtime_root())
+    }
+
+    /// The mission `name` whose runtime directories are under `root` (what `$HGMP_RUNTIME_DIR`
+    /// says for [`MissionEnv::new`]): for a test or tool that joins another process's mission.
+    pub fn in_root(name: &str, root: &Path) -> Result<Self, IpcError> {
         let ok = !name.is_empty()
             && name.len() <= 64
             && name
@@ -53,7 +59,7 @@ impl MissionEnv {
             return Err(IpcError::MissionName(name.into()));
         }
         let id = hgmp_proto::mission_id(name);
-        let dir = runtime_root().join(name);
+        let dir = root.join(name);
         let prefix = format!("hgmp_{:012x}_", id & 0xffff_ffff_ffff);
         let mut config = Config::default();
         config.global.prefix =

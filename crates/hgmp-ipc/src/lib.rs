@@ -9,6 +9,7 @@
 pub mod agent;
 pub mod env;
 pub mod error;
+pub mod hostile;
 pub mod launch;
 pub mod services;
 pub mod slots;

@@ -27,6 +27,9 @@ use tracing::{info, warn};
 /// How often a waiting world asks iceoryx2 for dead nodes.
 const DEAD_CHECK: Duration = Duration::from_millis(20);
 
+/// Most samples the barrier takes from `up` before it looks at the clock again.
+const DRAIN_BUDGET: u32 = 256;
+
 /// Deadlines missed in a row after which the world stops waiting for an agent.
 pub const LOST_AFTER: u32 = 3;
 
@@ -261,7 +264,9 @@ impl IpcWorld {
                     && slot < self.agents.len()
                     && convert::role_from_wire(m.role).ok() == Some(self.agents[slot].role)
                     && m.index == self.agents[slot].index;
-                if !fits {
+                let node = s.header().node_id();
+                // First join wins: a JOIN for a slot that joined from another node is forged.
+                if !fits || self.joined[slot].is_some_and(|j| j != node) {
                     self.invalid += 1;
                     warn!(sender = m.header.sender, "refused a join message");
                     continue;
@@ -269,7 +274,7 @@ impl IpcWorld {
                 if self.joined[slot].is_none() {
                     info!(agent = %self.agents[slot], pid = m.pid_or_phase, "joined");
                 }
-                self.joined[slot] = Some(s.header().node_id());
+                self.joined[slot] = Some(node);
                 self.pids[slot] = m.pid_or_phase;
             }
             if self.joined.iter().all(|j| j.is_some()) {
@@ -342,11 +347,16 @@ impl IpcWorld {
         let mut next_dead_check = start + DEAD_CHECK;
         self.tick = tick;
         while missing > 0 {
-            while let Some(s) = self
-                .up_sub
-                .receive()
-                .map_err(|e| other("receiving on up", e))?
+            // A flood on `up` must not keep the world from its deadline: look at the clock
+            // after at most this many samples.
+            let mut budget = DRAIN_BUDGET;
+            while budget > 0
+                && let Some(s) = self
+                    .up_sub
+                    .receive()
+                    .map_err(|e| other("receiving on up", e))?
             {
+                budget -= 1;
                 let m = *s.payload();
                 let slot = m.header.sender as usize;
                 let from_joined = slot < n && self.joined[slot] == Some(s.header().node_id());
@@ -369,6 +379,9 @@ impl IpcWorld {
                 got[slot] = Some(m);
                 self.missed_in_a_row[slot] = 0;
                 missing -= 1;
+                if missing == 0 {
+                    break;
+                }
             }
             if missing == 0 {
                 break;
@@ -416,6 +429,10 @@ impl IpcWorld {
                 }
                 break;
             }
+            if budget == 0 {
+                // More may be waiting (a flood): read on rather than wait for a notification.
+                continue;
+            }
             services::block(&self.listener, (end - now).min(Duration::from_millis(100)))
                 .map_err(|e| TransportError::Other(e.to_string()))?;
             if services::termination_requested(&self.node) {
@@ -440,7 +457,13 @@ impl Transport for IpcWorld {
         let wires: Vec<ObservationWire> = observations
             .iter()
             .enumerate()
-            .map(|(slot, (_, o))| convert::observation_to_wire(h, slot as u32, o))
+            .map(|(slot, (_, o))| {
+                let mut w = convert::observation_to_wire(h, slot as u32, o);
+                // Who may speak for each slot: agents check readiness and requests against it.
+                let node = self.joined.get(slot).copied().flatten();
+                w.node = convert::node_to_wire(node.map_or(0, |n| n.value()));
+                w
+            })
             .collect();
         let sample = self
             .obs_pub

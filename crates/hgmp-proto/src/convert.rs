@@ -125,7 +125,18 @@ pub fn observation_to_wire(h: Header, agent: u32, o: &Observation) -> Observatio
         offered_tile: o.offered.map_or(NONE, |s| s.tile),
         gathered_len: n as u32,
         gathered,
+        node: [0; 2],
     }
+}
+
+/// An iceoryx2 node id (`UniqueNodeId::value`) as [`ObservationWire::node`].
+pub fn node_to_wire(id: u128) -> [u64; 2] {
+    [id as u64, (id >> 64) as u64]
+}
+
+/// [`ObservationWire::node`] as a node id (0: none).
+pub fn node_from_wire(w: [u64; 2]) -> u128 {
+    w[0] as u128 | (w[1] as u128) << 64
 }
 
 pub fn observation_from_wire(w: &ObservationWire) -> Result<Observation, ProtoError> {
@@ -656,6 +667,13 @@ mod tests {
         ] {
             let w = response_to_wire(h(gatherer_to_hunter::kind::RESPONSE), 1, Some(&r));
             assert_eq!(response_from_wire(&w).unwrap(), Some(r));
+        }
+    }
+
+    #[test]
+    fn node_ids_round_trip() {
+        for id in [0u128, 1, u64::MAX as u128, u128::MAX, 0x1234 << 70 | 0x99] {
+            assert_eq!(node_from_wire(node_to_wire(id)), id);
         }
     }
 

@@ -3,7 +3,7 @@
 use iceoryx2::prelude::*;
 
 /// Bumped whenever a wire type changes layout or meaning.
-pub const PROTOCOL_VERSION: u16 = 1;
+pub const PROTOCOL_VERSION: u16 = 2;
 
 /// Who sent a message and when: receivers drop anything whose mission, version or tick is not
 /// the one they expect, and check the sender against the port it came from.

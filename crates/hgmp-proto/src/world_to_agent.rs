@@ -68,6 +68,10 @@ pub struct ObservationWire {
     pub offered_tile: u32,
     pub gathered_len: u32,
     pub gathered: [u32; crate::MAX_GATHERED],
+    /// The iceoryx2 node id (`UniqueNodeId::value`, low word first) the agent of this slot
+    /// joined from, 0 if none: how agents know who may speak for a slot on the ports they share
+    /// (readiness, requests), since only the world can publish on `obs`.
+    pub node: [u64; 2],
 }
 
 /// What a board item is.
