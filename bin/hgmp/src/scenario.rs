@@ -112,6 +112,27 @@ fn alive(v: &Value, agent: &str) -> bool {
     }
 }
 
+/// Whether `text` is a check this runner can read (before any mission runs).
+pub fn syntax(text: &str) -> Result<(), String> {
+    let words: Vec<&str> = text.split_whitespace().collect();
+    let ticks = |k: &str| {
+        k.parse::<u64>()
+            .map(|_| ())
+            .map_err(|_| format!("`{text}`: `{k}` is not a number of ticks"))
+    };
+    match words.as_slice() {
+        ["invariant"] | ["agent", _, "alive" | "dead"] => Ok(()),
+        ["detected" | "recovered", "within", k] => ticks(k),
+        [_, op, _] => compare(0.0, op, 0.0)
+            .map(|_| ())
+            .map_err(|e| format!("`{text}`: {e}")),
+        _ => Err(format!(
+            "cannot read `{text}`: write PATH OP VALUE, invariant, agent ROLE:INDEX alive|dead, \
+             detected within K or recovered within K"
+        )),
+    }
+}
+
 /// Check one expectation against a report (as JSON, with `run` added).
 pub fn check(v: &Value, text: &str) -> Result<(bool, String), String> {
     let words: Vec<&str> = text.split_whitespace().collect();
@@ -224,11 +245,7 @@ fn run_one(path: &Path, args: &ScenarioArgs) -> Result<ScenarioResult, Failure> 
     }
     // Bad checks are the user's mistake: refuse them before anything runs.
     for e in &mission.expect {
-        if let Err(why) = check(&Value::Null, &e.check)
-            && why.starts_with("cannot read")
-        {
-            return Err(Failure::Input(format!("{}: {why}", path.display())));
-        }
+        syntax(&e.check).map_err(|why| Failure::Input(format!("{}: {why}", path.display())))?;
     }
     let mut snapshots: Vec<u32> = mission.expect.iter().filter_map(|e| e.at).collect();
     snapshots.sort();
@@ -428,11 +445,10 @@ mod tests {
                 .unwrap_err()
                 .contains("operator")
         );
-        assert!(
-            check(&v, "make it so")
-                .unwrap_err()
-                .starts_with("cannot read")
-        );
+        assert!(syntax("make it so").unwrap_err().contains("unknown operator `it`"));
+        assert!(syntax("make it").unwrap_err().starts_with("cannot read"));
+        assert!(syntax("detected within soon").is_err());
+        assert!(syntax("tasks.lost == 0").is_ok() && syntax("agent hunter:1 dead").is_ok());
     }
 
     #[test]

@@ -90,7 +90,10 @@ fn paper_toml_is_the_paper() {
         mission,
         Mission {
             params: Params::paper(),
-            runtime: Runtime::default()
+            runtime: Runtime::default(),
+            faults: Vec::new(),
+            restart: Default::default(),
+            expect: Vec::new(),
         }
     );
 }
@@ -309,6 +312,7 @@ fn every_key_has_an_effect() {
         ("cost.rho_hunter", "0"),
         ("cost.rho_gatherer", "0.5"),
         ("map.forget_after", "1"),
+        ("mission.recovery_window", "0"),
         ("auction.price", "\"first\""),
         ("bargain.order", "\"generous_first\""),
         ("runtime.phase_deadline_ms", "250"),

@@ -10,6 +10,7 @@ pub mod agent;
 pub mod env;
 pub mod error;
 pub mod inject;
+pub mod hostile;
 pub mod launch;
 pub mod services;
 pub mod slots;

@@ -28,6 +28,9 @@ use tracing::{info, warn};
 /// How often a waiting world asks iceoryx2 for dead nodes.
 const DEAD_CHECK: Duration = Duration::from_millis(20);
 
+/// Most samples the barrier takes from `up` before it looks at the clock again.
+const DRAIN_BUDGET: u32 = 256;
+
 /// Deadlines missed in a row after which the world stops waiting for an agent.
 pub const LOST_AFTER: u32 = 3;
 
@@ -295,20 +298,20 @@ impl IpcWorld {
                 .map_err(|e| IpcError::iox("receiving on up", e))?
             {
                 let m = *s.payload();
-                let Some(slot) = self.join_slot(&m) else {
+                let node = s.header().node_id();
+                // First join wins: a JOIN for a slot that joined from another node is forged.
+                let Some(slot) = self
+                    .join_slot(&m)
+                    .filter(|&slot| self.joined[slot].is_none_or(|j| j == node))
+                else {
                     self.invalid += 1;
                     warn!(sender = m.header.sender, "refused a join message");
                     continue;
                 };
                 if self.joined[slot].is_none() {
                     info!(agent = %self.agents[slot], pid = m.pid_or_phase, "joined");
-                } else if self.joined[slot] != Some(s.header().node_id()) {
-                    // A slot is taken by the first process that joins it.
-                    self.invalid += 1;
-                    warn!(agent = %self.agents[slot], "refused a second join for a taken slot");
-                    continue;
                 }
-                self.joined[slot] = Some(s.header().node_id());
+                self.joined[slot] = Some(node);
                 self.pids[slot] = m.pid_or_phase;
             }
             if self.joined.iter().all(|j| j.is_some()) {
@@ -413,11 +416,16 @@ impl IpcWorld {
         let mut next_dead_check = start + DEAD_CHECK;
         self.tick = tick;
         while missing > 0 {
-            while let Some(s) = self
-                .up_sub
-                .receive()
-                .map_err(|e| other("receiving on up", e))?
+            // A flood on `up` must not keep the world from its deadline: look at the clock
+            // after at most this many samples.
+            let mut budget = DRAIN_BUDGET;
+            while budget > 0
+                && let Some(s) = self
+                    .up_sub
+                    .receive()
+                    .map_err(|e| other("receiving on up", e))?
             {
+                budget -= 1;
                 let m = *s.payload();
                 if m.header.kind == kind::JOIN {
                     self.stash_join(&m, s.header().node_id());
@@ -444,6 +452,9 @@ impl IpcWorld {
                 got[slot] = Some(m);
                 self.missed_in_a_row[slot] = 0;
                 missing -= 1;
+                if missing == 0 {
+                    break;
+                }
             }
             if missing == 0 {
                 break;
@@ -491,6 +502,10 @@ impl IpcWorld {
                     }
                 }
                 break;
+            }
+            if budget == 0 {
+                // More may be waiting (a flood): read on rather than wait for a notification.
+                continue;
             }
             services::block(&self.listener, (end - now).min(Duration::from_millis(100)))
                 .map_err(|e| TransportError::Other(e.to_string()))?;
@@ -567,6 +582,9 @@ impl Transport for IpcWorld {
                 if self.lost[slot] {
                     w.status = world_to_agent::status::LOST;
                 }
+                // Who may speak for each slot: agents check readiness and requests against it.
+                let node = self.joined.get(slot).copied().flatten();
+                w.node = convert::node_to_wire(node.map_or(0, |n| n.value()));
                 w
             })
             .collect();

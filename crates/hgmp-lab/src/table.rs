@@ -174,6 +174,8 @@ pub fn mission_columns(m: &MissionReport) -> Vec<(&'static str, String)> {
         ("tasks_spawned", u(m.tasks_spawned)),
         ("agents_lost", u(m.agents_lost)),
         ("tasks_returned", u(m.tasks_returned)),
+        ("agents_rejoined", u(m.agents_rejoined)),
+        ("tasks_recovered", u(m.tasks_recovered)),
         ("distance_hunters", num(m.distance_hunters)),
         ("distance_gatherers", num(m.distance_gatherers)),
         ("distance_generalists", num(m.distance_generalists)),

@@ -83,6 +83,10 @@ pub struct ObservationWire {
     /// [`status`]: member or lost.
     pub status: u32,
     pub _reserved: u32,
+    /// The iceoryx2 node id (`UniqueNodeId::value`, low word first) the agent of this slot
+    /// joined from, 0 if none: how agents know who may speak for a slot on the ports they share
+    /// (readiness, requests), since only the world can publish on `obs`.
+    pub node: [u64; 2],
 }
 
 /// What a board item is.
