@@ -445,7 +445,11 @@ mod tests {
                 .unwrap_err()
                 .contains("operator")
         );
-        assert!(syntax("make it so").unwrap_err().contains("unknown operator `it`"));
+        assert!(
+            syntax("make it so")
+                .unwrap_err()
+                .contains("unknown operator `it`")
+        );
         assert!(syntax("make it").unwrap_err().starts_with("cannot read"));
         assert!(syntax("detected within soon").is_err());
         assert!(syntax("tasks.lost == 0").is_ok() && syntax("agent hunter:1 dead").is_ok());

@@ -9,8 +9,8 @@
 pub mod agent;
 pub mod env;
 pub mod error;
-pub mod inject;
 pub mod hostile;
+pub mod inject;
 pub mod launch;
 pub mod services;
 pub mod slots;

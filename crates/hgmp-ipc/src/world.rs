@@ -23,7 +23,7 @@ use iceoryx2::port::listener::Listener;
 use iceoryx2::port::notifier::Notifier;
 use iceoryx2::prelude::*;
 use std::time::{Duration, Instant};
-use tracing::{info, warn};
+use tracing::{debug, info, warn};
 
 /// How often a waiting world asks iceoryx2 for dead nodes.
 const DEAD_CHECK: Duration = Duration::from_millis(20);
@@ -305,7 +305,7 @@ impl IpcWorld {
                     .filter(|&slot| self.joined[slot].is_none_or(|j| j == node))
                 else {
                     self.invalid += 1;
-                    warn!(sender = m.header.sender, "refused a join message");
+                    debug!(sender = m.header.sender, "refused a join message");
                     continue;
                 };
                 if self.joined[slot].is_none() {
@@ -342,8 +342,10 @@ impl IpcWorld {
                 self.pending_joins.push((slot, node, m.pid_or_phase))
             }
             _ => {
+                // Counted, not logged at warn: a flood of forged joins must not fill a log
+                // pipe and block the world.
                 self.invalid += 1;
-                warn!(sender = m.header.sender, "refused a join message");
+                debug!(sender = m.header.sender, "refused a join message");
             }
         }
     }
