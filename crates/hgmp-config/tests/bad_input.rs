@@ -219,7 +219,7 @@ const CONFIGS: &[Case] = &[
         "one-tile grid",
         "[grid]\nwidth = 1\nheight = 1\n",
         &[],
-        &["the grid is 1 x 1 tiles; a mission needs at least 2"],
+        &["`grid.width` = 1 and `grid.height` = 1 make 1 tile; a mission needs at least 2 tiles"],
     ),
     (
         "obstacles 0.9",
@@ -797,6 +797,35 @@ fn maps_that_parse_but_do_not_fit() {
     ];
     for (label, text, overrides, needles) in cases {
         check(label, &error_of(text, &dir, overrides), needles);
+    }
+}
+
+/// `grid.map` must name a regular file of at most the size of the largest map: a directory, a
+/// device (`/dev/zero` never ends) or a huge file is refused before it is read.
+#[test]
+fn maps_that_are_not_map_files() {
+    let dir = scratch("not-files");
+    fs::create_dir_all(dir.join("sub")).expect("dir");
+    let big = fs::File::create(dir.join("big.map")).expect("create");
+    big.set_len(2 * 4098 * 4096 + 1).expect("sparse file");
+    let mut cases = vec![
+        ("sub", "not a regular file"),
+        (
+            "big.map",
+            "larger than 33570816 bytes, more than a 4096 x 4096 map needs",
+        ),
+    ];
+    if Path::new("/dev/zero").exists() {
+        cases.push(("/dev/zero", "not a regular file"));
+    }
+    for (name, needle) in cases {
+        let e = error_of(&format!("[grid]\nmap = \"{name}\"\n"), &dir, &[]);
+        check(
+            name,
+            &e,
+            &[&format!("`grid.map` = \"{name}\": cannot read"), needle],
+        );
+        assert!(matches!(e, ConfigError::MapRead { .. }), "{name}: {e:?}");
     }
 }
 

@@ -30,8 +30,61 @@ pub enum ProtoError {
     Sender { got: u32, want: u32 },
     #[error("field `{field}` has the invalid value {value}")]
     Field { field: &'static str, value: u64 },
-    #[error("field `{field}` is {value}, not a finite number in [0, 1]")]
+    #[error("field `{field}` is {value:?}, not a finite number in [0, 1]")]
     Share { field: &'static str, value: f64 },
+    /// A float field outside its range (NaN, infinite, negative cost).
+    #[error("field `{field}` is {value:?}, not {expected}")]
+    Number {
+        field: &'static str,
+        value: f64,
+        expected: &'static str,
+    },
+    /// Two fields that must both be `NONE` or neither.
+    #[error("field `{field}` is {} but `{other}` is {}: both must be NONE or neither", show(*.value), show(*.other_value))]
+    Pair {
+        field: &'static str,
+        value: u32,
+        other: &'static str,
+        other_value: u32,
+    },
+    /// A field only a hunter may set, set by another agent.
+    #[error("field `{field}` is set by {from}, but only hunters may set it")]
+    NotHunter { field: &'static str, from: AgentId },
+}
+
+/// A `u32` field's value in messages: `NONE` by name.
+fn show(v: u32) -> String {
+    if v == NONE {
+        "NONE".to_owned()
+    } else {
+        v.to_string()
+    }
+}
+
+/// A finite float, or the error naming `field`.
+fn finite(field: &'static str, v: f64) -> Result<f64, ProtoError> {
+    if v.is_finite() {
+        Ok(v)
+    } else {
+        Err(ProtoError::Number {
+            field,
+            value: v,
+            expected: "a finite number",
+        })
+    }
+}
+
+/// A finite float >= 0 (a cost), or the error naming `field`.
+fn cost(field: &'static str, v: f64) -> Result<f64, ProtoError> {
+    if v.is_finite() && v >= 0.0 {
+        Ok(v)
+    } else {
+        Err(ProtoError::Number {
+            field,
+            value: v,
+            expected: "a finite number >= 0",
+        })
+    }
 }
 
 /// What a receiver expects of a header.
@@ -135,19 +188,17 @@ pub fn observation_from_wire(w: &ObservationWire) -> Result<Observation, ProtoEr
             value: w.gathered_len as u64,
         });
     }
-    if !(w.odometer.is_finite() && w.since_gather.is_finite()) {
-        return Err(ProtoError::Field {
-            field: "odometer",
-            value: w.odometer.to_bits(),
-        });
-    }
+    finite("odometer", w.odometer)?;
+    finite("since_gather", w.since_gather)?;
     let offered = match (unopt(w.offered_task), unopt(w.offered_tile)) {
         (Some(task), Some(tile)) => Some(Sighting { task, tile }),
         (None, None) => None,
         _ => {
-            return Err(ProtoError::Field {
+            return Err(ProtoError::Pair {
                 field: "offered_task",
-                value: w.offered_task as u64,
+                value: w.offered_task,
+                other: "offered_tile",
+                other_value: w.offered_tile,
             });
         }
     };
@@ -203,12 +254,7 @@ pub fn item_from_wire(
 ) -> Result<Board, ProtoError> {
     match w.item {
         item::ANNOUNCEMENT => {
-            if !(w.cost.is_finite() && w.cost >= 0.0) {
-                return Err(ProtoError::Field {
-                    field: "cost",
-                    value: w.cost.to_bits(),
-                });
-            }
+            cost("cost", w.cost)?;
             Ok(Board::Announcement(Announcement {
                 hunter: w.agent,
                 task: w.task,
@@ -279,14 +325,22 @@ pub fn announce_from_wire(m: &ToWorld, from: AgentId) -> Result<Announced, Proto
         tile: m.share_tile,
         target: unopt(m.share_target),
     };
+    let hunter_only = |field| {
+        if from.role == Role::Hunter {
+            Ok(())
+        } else {
+            Err(ProtoError::NotHunter { field, from })
+        }
+    };
     let announcement = match m.has_announcement {
         0 => None,
-        1 if from.role == Role::Hunter && m.ann_cost.is_finite() && m.ann_cost >= 0.0 => {
+        1 => {
+            hunter_only("has_announcement")?;
             Some(Announcement {
                 hunter: from.index,
                 task: m.ann_task,
                 tile: m.ann_tile,
-                cost: m.ann_cost,
+                cost: cost("ann_cost", m.ann_cost)?,
                 first_posted: m.ann_first_posted,
             })
         }
@@ -299,10 +353,9 @@ pub fn announce_from_wire(m: &ToWorld, from: AgentId) -> Result<Announced, Proto
     };
     let drop = match m.has_drop {
         0 => None,
-        1 if from.role == Role::Hunter => Some(Drop {
-            hunter: from.index,
-            task: m.drop_task,
-            reason: match m.drop_reason {
+        1 => {
+            hunter_only("has_drop")?;
+            let reason = match m.drop_reason {
                 1 => DropReason::Unprofitable,
                 2 => DropReason::Patience,
                 v => {
@@ -311,8 +364,13 @@ pub fn announce_from_wire(m: &ToWorld, from: AgentId) -> Result<Announced, Proto
                         value: v as u64,
                     });
                 }
-            },
-        }),
+            };
+            Some(Drop {
+                hunter: from.index,
+                task: m.drop_task,
+                reason,
+            })
+        }
         v => {
             return Err(ProtoError::Field {
                 field: "has_drop",
@@ -560,7 +618,16 @@ mod tests {
         assert!(observation_from_wire(&bad).is_err());
         bad = w;
         bad.offered_tile = NONE;
-        assert!(observation_from_wire(&bad).is_err());
+        assert_eq!(
+            observation_from_wire(&bad).unwrap_err().to_string(),
+            "field `offered_task` is 4 but `offered_tile` is NONE: both must be NONE or neither"
+        );
+        bad = w;
+        bad.since_gather = f64::INFINITY;
+        assert_eq!(
+            observation_from_wire(&bad).unwrap_err().to_string(),
+            "field `since_gather` is inf, not a finite number"
+        );
     }
 
     #[test]
@@ -620,8 +687,21 @@ mod tests {
             announce_from_wire(&w, AgentId::hunter(1)).unwrap(),
             (share, Some(a), Some(d))
         );
-        // A gatherer cannot announce.
-        assert!(announce_from_wire(&w, AgentId::gatherer(1)).is_err());
+        // A gatherer cannot announce, and the error says so.
+        assert_eq!(
+            announce_from_wire(&w, AgentId::gatherer(1))
+                .unwrap_err()
+                .to_string(),
+            "field `has_announcement` is set by gatherer:1, but only hunters may set it"
+        );
+        let mut bad = w;
+        bad.ann_cost = -1.0;
+        assert_eq!(
+            announce_from_wire(&bad, AgentId::hunter(1))
+                .unwrap_err()
+                .to_string(),
+            "field `ann_cost` is -1.0, not a finite number >= 0"
+        );
         for r in [
             HunterRequest::Offer {
                 task: 1,
