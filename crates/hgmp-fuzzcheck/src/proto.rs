@@ -272,7 +272,17 @@ fn observation(header: Header, b: &mut Bytes<'_>) {
         offered_tile: b.u32(),
         gathered_len: b.u32() % 16,
         gathered: array(b),
+        status: b.u32(),
+        _reserved: 0,
+        node: [u64::from(b.u32()), u64::from(b.u32())],
     };
+    // The same bytes as an entry of a rejoining gatherer's recovered tasks.
+    if let Ok(r) = convert::recovered_from_wire(&w) {
+        assert!((0.0..=1.0).contains(&r.share), "share {} accepted", r.share);
+        assert!(r.agreed_odometer.is_finite() && r.agreed_odometer >= 0.0);
+        let again = convert::recovered_to_wire(header, w.agent, &r);
+        assert_eq!(convert::recovered_from_wire(&again), Ok(r));
+    }
     let fields = [
         ("agent", u(w.agent)),
         ("tile", u(w.tile)),
