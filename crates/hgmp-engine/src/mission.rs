@@ -25,6 +25,16 @@ pub fn run(
     transport: &mut impl Transport,
     mut on_tick: impl FnMut(&World),
 ) -> Result<Report, EngineError> {
+    run_inspected(world, transport, |w, _| on_tick(w))
+}
+
+/// As [`run`], with `on_tick` seeing the transport too (an observer that draws what the agents
+/// plan, e.g. the gatherers' paths of the in-process transport). It must not change anything.
+pub fn run_inspected<T: Transport>(
+    world: &mut World,
+    transport: &mut T,
+    mut on_tick: impl FnMut(&World, &T),
+) -> Result<Report, EngineError> {
     while !world.finished() {
         let tick = world.tick();
         transport.observe(tick, world.observe())?;
@@ -47,7 +57,7 @@ pub fn run(
             world.handle_agent_lost(id);
         }
         world.end_tick();
-        on_tick(world);
+        on_tick(world, transport);
     }
     let mut report = world.report();
     report.mission.invalid_messages += transport.refused_messages();

@@ -12,8 +12,8 @@ use crate::explore::Discs;
 use crate::grid::{Grid, Tile};
 use crate::known_map::KnownMap;
 use crate::messages::{
-    AgentId, Announcement, Drop, DropReason, NegotiationKind, NegotiationReport, Observation, Role,
-    Sighting, Step, TaskId,
+    AgentId, Agreement, Announcement, Drop, DropReason, NegotiationKind, NegotiationReport,
+    Observation, Role, Sighting, Step, TaskId,
 };
 use crate::metrics::{AgentBook, AgentReport, MissionReport, Report, effectiveness};
 use crate::params::{CostModel, Obstacles, Params, Scheme, StartPlacement};
@@ -77,6 +77,22 @@ pub enum WorldError {
     },
 }
 
+/// What happened in one tick, for recordings and observers (it changes nothing in the mission).
+/// Cleared when the next tick begins (`observe`); complete after `end_tick`.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct TickLog {
+    /// Agreements booked in phase 4, in hunter order.
+    pub agreements: Vec<Agreement>,
+    /// Tasks dropped by their hunters in phase 2.
+    pub drops: Vec<Drop>,
+    /// Tasks gathered in phase 5, by whom.
+    pub gathered: Vec<(AgentId, TaskId)>,
+    /// Tasks spawned at the end of the tick.
+    pub spawned: Vec<TaskId>,
+    /// Agents the runtime reported lost in this tick.
+    pub lost: Vec<AgentId>,
+}
+
 /// An agent as the world sees it.
 #[derive(Clone, Debug, PartialEq)]
 struct Body {
@@ -114,6 +130,7 @@ pub struct World {
     board_wait_total: u64,
     spawn_queue: usize,
     tick: u32,
+    log: TickLog,
 }
 
 impl World {
@@ -194,6 +211,7 @@ impl World {
             board_wait_total: 0,
             spawn_queue: 0,
             tick: 0,
+            log: TickLog::default(),
         };
         for _ in 0..params.tasks {
             world.spawn();
@@ -234,6 +252,32 @@ impl World {
     /// The board as posted in the last announce phase, in hunter order.
     pub fn board(&self) -> &[Announcement] {
         &self.board
+    }
+
+    /// What happened in the last tick (agreements, drops, gathers, spawns, losses).
+    pub fn last_tick(&self) -> &TickLog {
+        &self.log
+    }
+
+    /// The team's known map (what hunters have explored, with forgetting).
+    pub fn known(&self) -> &KnownMap {
+        &self.known
+    }
+
+    /// An agent's books so far (tasks, booked cost, distance, incentives).
+    pub fn book(&self, id: AgentId) -> Option<&AgentBook> {
+        self.slot(id).map(|i| &self.bodies[i].book)
+    }
+
+    /// False once the runtime reported the agent lost (None: no such agent).
+    pub fn alive(&self, id: AgentId) -> Option<bool> {
+        self.slot(id).map(|i| self.bodies[i].alive)
+    }
+
+    /// The mission's running counters (gathered, agreements, ...). The fields that `report`
+    /// derives (ticks, gamma_t, cost_total, eta_t, distances, ...) are not filled in here.
+    pub fn counters(&self) -> &MissionReport {
+        &self.mission
     }
 
     /// True once a non-perpetual mission has gathered every task, or the last tick has passed.
@@ -300,6 +344,7 @@ impl World {
         });
         self.task_at[tile as usize] = id;
         self.mission.tasks_spawned += 1;
+        self.log.spawned.push(id);
     }
 
     /// Phase 1: sensing, the exclusive sensor's offers, and each agent's observation, in sender
@@ -307,6 +352,7 @@ impl World {
     pub fn observe(&mut self) -> Vec<(AgentId, Observation)> {
         let tick = self.tick;
         self.board.clear();
+        self.log = TickLog::default();
         for b in &self.bodies {
             let disc = self.discs.of(b.id.role);
             self.known.see_disc(&self.grid, disc, b.tile, tick);
@@ -424,6 +470,7 @@ impl World {
         self.tasks[d.task as usize].state = TaskState::Hidden;
         self.blacklist[d.hunter as usize].insert(d.task);
         self.mission.dropped_tasks += 1;
+        self.log.drops.push(*d);
         match d.reason {
             DropReason::Unprofitable => self.mission.dropped_unprofitable += 1,
             DropReason::Patience => self.mission.dropped_patience += 1,
@@ -507,6 +554,7 @@ impl World {
         self.board_wait_total += wait as u64;
         self.mission.board_wait_max = self.mission.board_wait_max.max(wait);
         self.mission.agreements += 1;
+        self.log.agreements.push(a);
         let reasoner = self.hunter_reasoner;
         let h = &mut self.bodies[hi];
         h.holding = None;
@@ -548,6 +596,7 @@ impl World {
         }
         self.mission.tasks_returned += returned.len() as u32;
         self.mission.agents_lost += 1;
+        self.log.lost.push(id);
         returned
     }
 
@@ -628,6 +677,7 @@ impl World {
         b.mark = b.odometer;
         b.book.tasks += 1;
         b.gathered_last_tick.push(task);
+        self.log.gathered.push((b.id, task));
         if b.id.role == Role::Gatherer {
             let r = self.gatherer_reasoner;
             b.book.cost += cost;
