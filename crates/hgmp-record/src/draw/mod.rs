@@ -1,0 +1,310 @@
+//! Pictures of a recorded mission: an animated GIF of every K-th tick, or one tick as a PNG.
+//! What moves (agents, tasks, the board) comes from the recorded frames; what only the agents
+//! know (the team's explored map and frontier, the gatherers' planned paths) comes from a
+//! re-simulation run alongside, checked against the recording's digest at every tick.
+//!
+//! Colours (palette in `canvas.rs`): unknown tiles dark grey, explored light grey, frontier sky
+//! blue, obstacles black; hidden tasks vermillion, held orange, assigned reddish purple; hunters
+//! blue discs, gatherers bluish-green squares with their planned path in the same colour,
+//! generalists yellow; an orange line from each waiting hunter to its task; lost agents grey.
+
+pub mod canvas;
+
+use crate::error::RecordError;
+use crate::format::{Frame, RoleRec, TaskStateRec};
+use crate::reader::Recording;
+use crate::replay::resimulate;
+use canvas::{Canvas, Ink};
+use hgmp_engine::host::Agent;
+use hgmp_engine::inproc::InProc;
+use hgmp_model::distance::Distances;
+use hgmp_model::grid::{Grid, Tile};
+use hgmp_model::world::World;
+use std::io::Write;
+
+/// Height of the caption band above the grid, in pixels.
+pub const CAPTION: u32 = 20;
+
+/// How to draw.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Style {
+    /// Pixels per tile (1..=32).
+    pub scale: u32,
+    /// GIF: one frame every `every` ticks (1..).
+    pub every: u32,
+    /// GIF: hundredths of a second per frame.
+    pub delay_cs: u16,
+}
+
+impl Default for Style {
+    fn default() -> Self {
+        Style {
+            scale: 6,
+            every: 10,
+            delay_cs: 8,
+        }
+    }
+}
+
+impl Style {
+    fn check(&self) -> Result<(), RecordError> {
+        if !(1..=32).contains(&self.scale) {
+            return Err(RecordError::Draw(format!(
+                "scale {} is outside 1..=32",
+                self.scale
+            )));
+        }
+        if self.every == 0 {
+            return Err(RecordError::Draw("every must be at least 1".into()));
+        }
+        Ok(())
+    }
+
+    /// The picture's size for a `w` x `h` grid.
+    pub fn size(&self, w: u32, h: u32) -> (u32, u32) {
+        (w * self.scale, h * self.scale + CAPTION)
+    }
+}
+
+/// The gatherers' planned paths after a tick: from each gatherer's tile through its plan.
+fn planned_paths(world: &World, agents: &InProc, dist: &mut Distances) -> Vec<Vec<Tile>> {
+    let grid = world.grid();
+    let mut goals = Vec::new();
+    let mut out = Vec::new();
+    for a in agents.agents() {
+        let Agent::Gatherer(g) = a else { continue };
+        let Some(mut cur) = world.position(a.id()) else {
+            continue;
+        };
+        let mut path = vec![cur];
+        for e in g.plan() {
+            let live = world
+                .tasks()
+                .get(e.task as usize)
+                .is_some_and(|t| t.state != hgmp_model::world::TaskState::Gathered);
+            if !live {
+                continue;
+            }
+            goals.push(e.tile);
+            // Bounded: a shortest path never has more steps than the grid has tiles.
+            for _ in 0..grid.len() {
+                match dist.step_toward(grid, cur, e.tile) {
+                    Some(n) => {
+                        cur = n;
+                        path.push(n);
+                    }
+                    None => break,
+                }
+            }
+        }
+        out.push(path);
+    }
+    // The cache keeps only the fields of current goals.
+    dist.retain(|t| goals.contains(&t));
+    out
+}
+
+/// Draw one tick: `world` is the re-simulation after that tick, `f` the recorded frame.
+fn scene(rec: &Recording, world: &World, paths: &[Vec<Tile>], f: &Frame, s: &Style) -> Canvas {
+    let grid: &Grid = world.grid();
+    let (w, h) = (grid.width(), grid.height());
+    let k = s.scale as i64;
+    let (cw, ch) = s.size(w, h);
+    let mut c = Canvas::new(cw, ch, canvas::WHITE);
+    let top = CAPTION as i64;
+    let known = world.known();
+    let tick = world.tick().saturating_sub(1);
+    for t in 0..grid.len() as Tile {
+        let ink = if !grid.is_free(t) {
+            canvas::BLACK
+        } else if known.is_frontier(grid, t, tick) {
+            canvas::FRONTIER
+        } else if known.is_known(t, tick) {
+            canvas::EXPLORED
+        } else {
+            canvas::UNKNOWN
+        };
+        let (x, y) = grid.xy(t);
+        c.rect(x as i64 * k, top + y as i64 * k, k, k, ink);
+    }
+    let centre = |t: Tile| {
+        let (x, y) = grid.xy(t);
+        (x as i64 * k + k / 2, top + y as i64 * k + k / 2)
+    };
+    for p in paths {
+        for pair in p.windows(2) {
+            c.line(centre(pair[0]), centre(pair[1]), canvas::GATHERER);
+        }
+    }
+    let task_r = (k / 3).max(1);
+    for t in &f.tasks {
+        let ink = match t.state {
+            TaskStateRec::Hidden => canvas::HIDDEN,
+            TaskStateRec::Held(_) => canvas::HELD,
+            TaskStateRec::Assigned(_) => canvas::ASSIGNED,
+        };
+        let (x, y) = centre(t.tile);
+        c.rect(x - task_r, y - task_r, 2 * task_r + 1, 2 * task_r + 1, ink);
+    }
+    let marker = (k / 2).max(2);
+    for (a, r) in f.agents.iter().zip(&rec.header.agents) {
+        if let (Some(task), RoleRec::Hunter) = (a.holding, r.role)
+            && let Some(t) = f.tasks.iter().find(|t| t.id == task)
+        {
+            c.line(centre(a.tile), centre(t.tile), canvas::HELD);
+        }
+    }
+    for (a, r) in f.agents.iter().zip(&rec.header.agents) {
+        let (x, y) = centre(a.tile);
+        let ink: Ink = match (a.alive, r.role) {
+            (false, _) => canvas::LOST,
+            (_, RoleRec::Hunter) => canvas::HUNTER,
+            (_, RoleRec::Gatherer) => canvas::GATHERER,
+            (_, RoleRec::Generalist) => canvas::GENERALIST,
+        };
+        match r.role {
+            RoleRec::Hunter => {
+                c.disc(x, y, marker + 1, canvas::WHITE);
+                c.disc(x, y, marker, ink);
+            }
+            _ => {
+                c.rect(
+                    x - marker - 1,
+                    y - marker - 1,
+                    2 * marker + 3,
+                    2 * marker + 3,
+                    canvas::WHITE,
+                );
+                c.rect(x - marker, y - marker, 2 * marker + 1, 2 * marker + 1, ink);
+            }
+        }
+    }
+    let eta = if f.eta_t.is_finite() {
+        format!("{:.4}", f.eta_t)
+    } else {
+        "-".into()
+    };
+    c.text(
+        4,
+        3,
+        14.0,
+        &format!(
+            "tick {}/{}   gathered {}   eta_t {eta}",
+            f.tick + 1,
+            rec.params.iterations,
+            f.gathered_total
+        ),
+    );
+    c
+}
+
+/// Re-simulate, checking each tick against the recording, and hand each tick that `want`
+/// selects to `draw`.
+fn drawn_ticks(
+    rec: &Recording,
+    s: &Style,
+    want: impl Fn(u32) -> bool,
+    mut draw: impl FnMut(Canvas) -> Result<(), RecordError>,
+) -> Result<u32, RecordError> {
+    s.check()?;
+    if rec.frames.is_empty() {
+        return Err(RecordError::Draw("the recording has no frame".into()));
+    }
+    let mut dist: Option<Distances> = None;
+    let mut drawn = 0;
+    let mut failed: Option<RecordError> = None;
+    resimulate(rec, |w, agents, f| {
+        if failed.is_some() {
+            return;
+        }
+        if w.digest() != f.digest {
+            failed = Some(RecordError::Draw(format!(
+                "the recording differs from its re-simulation at tick {} (a mission with \
+                 faults cannot be re-simulated past them): nothing drawn from there",
+                f.tick
+            )));
+            return;
+        }
+        if want(f.tick) {
+            let dist = dist.get_or_insert_with(|| Distances::new(w.grid()));
+            let paths = planned_paths(w, agents, dist);
+            match draw(scene(rec, w, &paths, f, s)) {
+                Ok(()) => drawn += 1,
+                Err(e) => failed = Some(e),
+            }
+        }
+    })?;
+    match failed {
+        Some(e) => Err(e),
+        None => Ok(drawn),
+    }
+}
+
+/// Draw the recording as an animated GIF (ticks 0, K, 2K, ...): returns the number of frames.
+pub fn gif(rec: &Recording, s: &Style, out: impl Write) -> Result<u32, RecordError> {
+    let (w, h) = s.size(rec.params.grid_width, rec.params.grid_height);
+    let (w16, h16) = (u16::try_from(w), u16::try_from(h));
+    let (Ok(w16), Ok(h16)) = (w16, h16) else {
+        return Err(RecordError::Draw(format!(
+            "{w}x{h} pixels is larger than a GIF can be (65535): use a smaller --scale"
+        )));
+    };
+    let gif_err = |e: gif::EncodingError| RecordError::Draw(format!("writing the GIF: {e}"));
+    let mut enc = gif::Encoder::new(out, w16, h16, &canvas::palette_bytes()).map_err(gif_err)?;
+    enc.set_repeat(gif::Repeat::Infinite).map_err(gif_err)?;
+    let every = s.every;
+    drawn_ticks(
+        rec,
+        s,
+        |t| t % every == 0,
+        |c| {
+            let frame = gif::Frame {
+                width: w16,
+                height: h16,
+                delay: s.delay_cs,
+                buffer: std::borrow::Cow::Owned(c.pixels),
+                ..gif::Frame::default()
+            };
+            enc.write_frame(&frame).map_err(gif_err)
+        },
+    )
+}
+
+/// Draw one tick as a PNG.
+pub fn png(rec: &Recording, tick: u32, s: &Style, out: impl Write) -> Result<(), RecordError> {
+    if tick as usize >= rec.frames.len() {
+        return Err(RecordError::Draw(format!(
+            "tick {tick} is not in the recording (ticks 0..={})",
+            rec.frames.len().saturating_sub(1)
+        )));
+    }
+    let mut picture = None;
+    let cut = Recording {
+        frames: rec.frames[..=tick as usize].to_vec(),
+        end: None,
+        ..rec.clone()
+    };
+    drawn_ticks(
+        &cut,
+        s,
+        |t| t == tick,
+        |c| {
+            picture = Some(c);
+            Ok(())
+        },
+    )?;
+    let c = picture.ok_or_else(|| RecordError::Draw(format!("tick {tick} was not drawn")))?;
+    write_png(&c, out)
+}
+
+/// An indexed-colour PNG of `c`.
+pub fn write_png(c: &Canvas, out: impl Write) -> Result<(), RecordError> {
+    let png_err = |e: png::EncodingError| RecordError::Draw(format!("writing the PNG: {e}"));
+    let mut enc = png::Encoder::new(out, c.width, c.height);
+    enc.set_color(png::ColorType::Indexed);
+    enc.set_depth(png::BitDepth::Eight);
+    enc.set_palette(canvas::palette_bytes());
+    let mut w = enc.write_header().map_err(png_err)?;
+    w.write_image_data(&c.pixels).map_err(png_err)?;
+    w.finish().map_err(png_err)
+}

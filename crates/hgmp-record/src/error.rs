@@ -1,0 +1,42 @@
+//! What can be wrong with a recording, each error naming where (byte offset, record, tick).
+
+use thiserror::Error;
+
+/// Why a recording cannot be read, written or replayed.
+#[derive(Debug, Error)]
+#[non_exhaustive]
+pub enum RecordError {
+    #[error("not an HGMP recording (the first bytes are not the magic \"HGMPREC\")")]
+    NotARecording,
+    #[error("recording format version {found}; this hgmp reads version {supported}")]
+    Version { found: u32, supported: u32 },
+    #[error("the recording ends inside its header (byte {offset}): nothing to read")]
+    NoHeader { offset: u64 },
+    #[error("record {record} at byte {offset} is corrupt: {what}")]
+    Corrupt {
+        record: u64,
+        offset: u64,
+        what: String,
+    },
+    #[error("the header's configuration is invalid: {0}")]
+    BadParams(String),
+    #[error("{what}: {error}")]
+    Io {
+        what: String,
+        #[source]
+        error: std::io::Error,
+    },
+    #[error("re-simulating the mission failed: {0}")]
+    Simulation(String),
+    #[error("drawing failed: {0}")]
+    Draw(String),
+}
+
+impl RecordError {
+    pub(crate) fn io(what: impl Into<String>, error: std::io::Error) -> Self {
+        RecordError::Io {
+            what: what.into(),
+            error,
+        }
+    }
+}

@@ -1,0 +1,224 @@
+//! The recording's types, as they are written (postcard, field order is the format): the header
+//! and one frame per tick. docs/recording.md describes the bytes for other tools; change a type
+//! here only together with [`FORMAT_VERSION`] and that page.
+
+use serde::{Deserialize, Serialize};
+
+/// The first 8 bytes of every recording.
+pub const MAGIC: [u8; 8] = *b"HGMPREC\n";
+
+/// The layout of the records after the magic; bumped whenever a type of this module changes.
+pub const FORMAT_VERSION: u32 = 1;
+
+/// The first record: everything needed to run the mission again.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Header {
+    /// Equal to [`FORMAT_VERSION`] of the writer (also written in clear after the magic).
+    pub format_version: u32,
+    /// `hgmp_proto::PROTOCOL_VERSION` of the runtime that ran the mission.
+    pub protocol_version: u16,
+    /// The hgmp release that wrote the recording.
+    pub hgmp_version: String,
+    /// The mission seed (also in `params`).
+    pub seed: u64,
+    /// Which runtime ran it: `inproc` or `ipc` (informative only: both give the same mission).
+    pub transport: String,
+    /// The full validated configuration.
+    pub params: ParamsRec,
+    /// The agents in sender order; frames list agents in this order.
+    pub agents: Vec<AgentRef>,
+}
+
+/// A record after the header.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub enum Record {
+    /// The world after one tick.
+    Frame(Frame),
+    /// The mission ended normally: its final report.
+    End(End),
+}
+
+/// The last record of a mission that ran to its end.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct End {
+    pub ticks: u32,
+    /// The report exactly as `hgmp run --json` writes it.
+    pub report_json: String,
+}
+
+/// An agent: role and index within the role.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Serialize, Deserialize)]
+pub struct AgentRef {
+    pub role: RoleRec,
+    pub index: u32,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Serialize, Deserialize)]
+pub enum RoleRec {
+    Hunter,
+    Gatherer,
+    Generalist,
+}
+
+/// The world at the end of one tick (after the move phase and the respawns).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Frame {
+    /// The tick that just ended (0 for the first).
+    pub tick: u32,
+    /// `World::digest()` after the tick: a replay must compute the same.
+    pub digest: u64,
+    /// Every agent, in the header's order.
+    pub agents: Vec<AgentFrame>,
+    /// Every task not yet gathered, by id.
+    pub tasks: Vec<TaskFrame>,
+    /// The board of this tick's announce phase, in hunter order.
+    pub board: Vec<BoardEntry>,
+    /// Agreements booked in this tick.
+    pub agreements: Vec<AgreementRec>,
+    /// Tasks dropped by their hunters in this tick.
+    pub drops: Vec<DropRec>,
+    /// Tasks gathered in this tick: (agent slot, task).
+    pub gathered: Vec<(u32, u32)>,
+    /// Tasks spawned at the end of this tick: (task, tile).
+    pub spawned: Vec<(u32, u32)>,
+    /// Faults: agent slots the runtime reported lost in this tick.
+    pub lost: Vec<u32>,
+    /// Tasks gathered so far (gamma_t).
+    pub gathered_total: u32,
+    /// Agreements so far.
+    pub agreements_total: u32,
+    /// eta_t after this tick.
+    pub eta_t: f64,
+}
+
+/// One agent after a tick.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct AgentFrame {
+    pub tile: u32,
+    pub alive: bool,
+    /// Hunters: the task held; generalists: the task claimed.
+    pub holding: Option<u32>,
+    /// Agreements (hunters) or tasks gathered (gatherers, generalists) so far.
+    pub tasks: u32,
+    /// Booked cost so far (generalists: their distance).
+    pub cost: f64,
+    /// Distance moved so far.
+    pub distance: f64,
+}
+
+/// A task that exists (not gathered).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct TaskFrame {
+    pub id: u32,
+    pub tile: u32,
+    pub state: TaskStateRec,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub enum TaskStateRec {
+    Hidden,
+    /// Held by this hunter (index among hunters).
+    Held(u32),
+    /// Assigned to (or claimed by) this agent slot.
+    Assigned(u32),
+}
+
+/// A board announcement.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct BoardEntry {
+    pub hunter: u32,
+    pub task: u32,
+    pub tile: u32,
+    pub cost: f64,
+    pub first_posted: u32,
+}
+
+/// An agreement: the task goes to the gatherer with these shares of I_ex.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct AgreementRec {
+    pub hunter: u32,
+    pub gatherer: u32,
+    pub task: u32,
+    pub share_hunter: f64,
+    pub share_gatherer: f64,
+    pub kind: KindRec,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub enum KindRec {
+    Bargain,
+    Auction,
+}
+
+/// A hunter gave its task up.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub struct DropRec {
+    pub hunter: u32,
+    pub task: u32,
+    /// 0: unprofitable (state 3), 1: patience ran out.
+    pub reason: u8,
+}
+
+/// The mission's parameters (`hgmp_model::params::Params`), field by field.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ParamsRec {
+    /// 0: hunter-gatherer, 1: single-type.
+    pub scheme: u8,
+    pub grid_width: u32,
+    pub grid_height: u32,
+    /// 4 or 8.
+    pub connectivity: u8,
+    pub obstacles: ObstaclesRec,
+    pub hunters: u32,
+    pub gatherers: u32,
+    pub generalists: u32,
+    /// 0: border, 1: random.
+    pub start: u8,
+    pub speed_hunter: u32,
+    pub speed_gatherer: u32,
+    pub speed_generalist: u32,
+    pub tasks: u32,
+    pub iterations: u32,
+    pub seed: u64,
+    pub perpetual: bool,
+    pub reward_hunt: f64,
+    pub reward_gather: f64,
+    pub reward_extra: f64,
+    pub hunter_alpha: f64,
+    pub hunter_beta: f64,
+    pub hunter_sensing_radius: f64,
+    pub hunter_patience: u32,
+    /// 0: nearest, 1: coordinated.
+    pub hunter_frontier: u8,
+    pub gatherer_alpha: f64,
+    pub gatherer_beta: f64,
+    pub gatherer_queue: u32,
+    pub gatherer_sensing_radius: f64,
+    /// 0: optimal, 1: greedy.
+    pub gatherer_ordering: u8,
+    /// 0: leg, 1: cumulative.
+    pub gatherer_cost_model: u8,
+    /// 0: stay, 1: toward_board.
+    pub gatherer_idle: u8,
+    pub rho_hunter: f64,
+    pub rho_gatherer: f64,
+    pub forget_after: u32,
+    /// 0: second, 1: first.
+    pub auction_price: u8,
+    /// 0: random, 1: generous_first.
+    pub bargain_order: u8,
+}
+
+/// Blocked tiles before the world is built.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub enum ObstaclesRec {
+    None,
+    Random {
+        density: f64,
+    },
+    /// A map file's blocked tiles, row-major, one bit per tile (bit i % 8 of byte i / 8).
+    Map {
+        name: String,
+        blocked: Vec<u8>,
+    },
+}

@@ -1,0 +1,336 @@
+//! Reading a recording back. Every record is checked (length, CRC-32, postcard decoding, tick
+//! order, every index against the header) before anyone uses it: a corrupt file is an error that
+//! says where, never a panic. A file that simply stops (the mission was killed while it was being
+//! written) reads up to its last complete frame, and says that it was cut short.
+
+use crate::crc::crc32;
+use crate::error::RecordError;
+use crate::format::{End, FORMAT_VERSION, Frame, Header, MAGIC, Record, RoleRec, TaskStateRec};
+use hgmp_model::params::Params;
+use std::path::Path;
+
+/// The largest record a reader accepts (a frame of 2048 agents and a full 4096 x 4096 board is
+/// far below it); a larger length field is corruption.
+pub const MAX_RECORD: u32 = 64 << 20;
+
+/// A recording as read.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Recording {
+    pub header: Header,
+    /// The header's configuration, checked.
+    pub params: Params,
+    /// One per tick, ticks 0, 1, 2, ... in order.
+    pub frames: Vec<Frame>,
+    /// The end record, if the mission ran to its end.
+    pub end: Option<End>,
+    /// Why the recording stops early, if it does: it ends inside a record, or without the end
+    /// record (the mission was killed).
+    pub cut_short: Option<String>,
+}
+
+impl Recording {
+    /// Read the recording in `path`.
+    pub fn read_file(path: &Path) -> Result<Recording, RecordError> {
+        let bytes = std::fs::read(path)
+            .map_err(|e| RecordError::io(format!("reading {}", path.display()), e))?;
+        Recording::read(&bytes)
+    }
+
+    /// Read a recording from its bytes.
+    pub fn read(bytes: &[u8]) -> Result<Recording, RecordError> {
+        if bytes.len() < MAGIC.len() || bytes[..MAGIC.len()] != MAGIC {
+            return Err(RecordError::NotARecording);
+        }
+        let Some(v) = bytes.get(8..12) else {
+            return Err(RecordError::NoHeader {
+                offset: bytes.len() as u64,
+            });
+        };
+        let version = u32::from_le_bytes([v[0], v[1], v[2], v[3]]);
+        if version != FORMAT_VERSION {
+            return Err(RecordError::Version {
+                found: version,
+                supported: FORMAT_VERSION,
+            });
+        }
+        let mut r = Records { bytes, pos: 12, n: 0 };
+        let header: Header = match r.next() {
+            Next::Record(offset, payload) => decode(payload, 0, offset)?,
+            Next::Eof | Next::Partial(_) => {
+                return Err(RecordError::NoHeader {
+                    offset: bytes.len() as u64,
+                });
+            }
+            Next::Corrupt(e) => return Err(e),
+        };
+        if header.format_version != FORMAT_VERSION {
+            return Err(corrupt(
+                0,
+                12,
+                format!(
+                    "the header says format version {}, the file {FORMAT_VERSION}",
+                    header.format_version
+                ),
+            ));
+        }
+        let params = header.params.to_params()?;
+        let shape = Shape::new(&params, &header)?;
+        let mut frames: Vec<Frame> = Vec::new();
+        let mut end = None;
+        let mut cut_short = None;
+        loop {
+            match r.next() {
+                Next::Record(offset, payload) => {
+                    let record = r.n - 1;
+                    if end.is_some() {
+                        return Err(corrupt(record, offset, "data after the end record".into()));
+                    }
+                    match decode::<Record>(payload, record, offset)? {
+                        Record::Frame(f) => {
+                            let want = frames.len() as u32;
+                            shape
+                                .check(&f, want)
+                                .map_err(|what| corrupt(record, offset, what))?;
+                            frames.push(f);
+                        }
+                        Record::End(e) => {
+                            if e.ticks != frames.len() as u32 {
+                                return Err(corrupt(
+                                    record,
+                                    offset,
+                                    format!(
+                                        "the end record says {} ticks, the recording has {}",
+                                        e.ticks,
+                                        frames.len()
+                                    ),
+                                ));
+                            }
+                            end = Some(e);
+                        }
+                    }
+                }
+                Next::Eof => {
+                    if end.is_none() {
+                        cut_short = Some(format!(
+                            "the recording stops after {} ticks without its end record (the \
+                             mission did not finish)",
+                            frames.len()
+                        ));
+                    }
+                    break;
+                }
+                Next::Partial(what) => {
+                    cut_short = Some(format!(
+                        "the recording stops after {} complete ticks: {what}",
+                        frames.len()
+                    ));
+                    break;
+                }
+                Next::Corrupt(e) => return Err(e),
+            }
+        }
+        Ok(Recording {
+            header,
+            params,
+            frames,
+            end,
+            cut_short,
+        })
+    }
+}
+
+fn corrupt(record: u64, offset: u64, what: String) -> RecordError {
+    RecordError::Corrupt {
+        record,
+        offset,
+        what,
+    }
+}
+
+fn decode<T: serde::de::DeserializeOwned>(
+    payload: &[u8],
+    record: u64,
+    offset: u64,
+) -> Result<T, RecordError> {
+    match postcard::take_from_bytes::<T>(payload) {
+        Ok((v, [])) => Ok(v),
+        Ok((_, rest)) => Err(corrupt(
+            record,
+            offset,
+            format!("{} bytes left over after decoding", rest.len()),
+        )),
+        Err(e) => Err(corrupt(record, offset, format!("cannot decode: {e}"))),
+    }
+}
+
+/// The records of a file: `[length u32 LE][crc32 u32 LE][payload]`.
+struct Records<'a> {
+    bytes: &'a [u8],
+    pos: usize,
+    n: u64,
+}
+
+enum Next<'a> {
+    Record(u64, &'a [u8]),
+    Eof,
+    /// The file ends inside a record.
+    Partial(String),
+    Corrupt(RecordError),
+}
+
+impl<'a> Records<'a> {
+    fn next(&mut self) -> Next<'a> {
+        let rest = &self.bytes[self.pos..];
+        let offset = self.pos as u64;
+        if rest.is_empty() {
+            return Next::Eof;
+        }
+        if rest.len() < 8 {
+            return Next::Partial(format!(
+                "record {} at byte {offset} has {} of its 8 header bytes",
+                self.n,
+                rest.len()
+            ));
+        }
+        let len = u32::from_le_bytes([rest[0], rest[1], rest[2], rest[3]]);
+        let crc = u32::from_le_bytes([rest[4], rest[5], rest[6], rest[7]]);
+        if len > MAX_RECORD {
+            return Next::Corrupt(corrupt(
+                self.n,
+                offset,
+                format!("length {len} is above the limit of {MAX_RECORD} bytes"),
+            ));
+        }
+        let Some(payload) = rest.get(8..8 + len as usize) else {
+            return Next::Partial(format!(
+                "record {} at byte {offset} has {} of its {len} bytes",
+                self.n,
+                rest.len() - 8
+            ));
+        };
+        if crc32(payload) != crc {
+            return Next::Corrupt(corrupt(
+                self.n,
+                offset,
+                format!(
+                    "checksum mismatch (stored {crc:08x}, computed {:08x})",
+                    crc32(payload)
+                ),
+            ));
+        }
+        self.pos += 8 + len as usize;
+        self.n += 1;
+        Next::Record(offset, payload)
+    }
+}
+
+/// What every frame must fit: the header's agents and grid.
+struct Shape {
+    roles: Vec<RoleRec>,
+    hunters: u32,
+    tiles: u32,
+}
+
+impl Shape {
+    fn new(p: &Params, header: &Header) -> Result<Shape, RecordError> {
+        let expected = hgmp_model::world::World::new(p)
+            .map_err(|e| RecordError::BadParams(e.to_string()))?
+            .agents()
+            .map(crate::format::AgentRef::from)
+            .collect::<Vec<_>>();
+        if expected != header.agents {
+            return Err(RecordError::BadParams(format!(
+                "the header lists {} agents, the configuration makes {}",
+                header.agents.len(),
+                expected.len()
+            )));
+        }
+        Ok(Shape {
+            roles: header.agents.iter().map(|a| a.role).collect(),
+            hunters: p.hunters,
+            tiles: p.grid_width * p.grid_height,
+        })
+    }
+
+    fn check(&self, f: &Frame, tick: u32) -> Result<(), String> {
+        if f.tick != tick {
+            return Err(format!("frame of tick {} where tick {tick} was due", f.tick));
+        }
+        let t = f.tick;
+        if f.agents.len() != self.roles.len() {
+            return Err(format!(
+                "tick {t}: {} agents, the header has {}",
+                f.agents.len(),
+                self.roles.len()
+            ));
+        }
+        let tile = |what: &str, v: u32| {
+            if v < self.tiles {
+                Ok(())
+            } else {
+                Err(format!("tick {t}: {what} on tile {v}, outside the grid"))
+            }
+        };
+        let slot = |what: &str, v: u32| {
+            if (v as usize) < self.roles.len() {
+                Ok(())
+            } else {
+                Err(format!("tick {t}: {what} names agent slot {v}, which does not exist"))
+            }
+        };
+        let hunter = |what: &str, v: u32| {
+            if v < self.hunters {
+                Ok(())
+            } else {
+                Err(format!("tick {t}: {what} names hunter {v}, which does not exist"))
+            }
+        };
+        let finite = |what: &str, v: f64| {
+            if v.is_finite() || v.is_nan() && what == "eta_t" {
+                Ok(())
+            } else {
+                Err(format!("tick {t}: {what} is {v}"))
+            }
+        };
+        for a in &f.agents {
+            tile("an agent", a.tile)?;
+            finite("a distance", a.distance)?;
+            finite("a cost", a.cost)?;
+        }
+        for x in &f.tasks {
+            tile("a task", x.tile)?;
+            match x.state {
+                TaskStateRec::Hidden => {}
+                TaskStateRec::Held(h) => hunter("a held task", h)?,
+                TaskStateRec::Assigned(s) => slot("an assigned task", s)?,
+            }
+        }
+        for b in &f.board {
+            hunter("the board", b.hunter)?;
+            tile("a board entry", b.tile)?;
+        }
+        for a in &f.agreements {
+            hunter("an agreement", a.hunter)?;
+            let g = self.roles.iter().filter(|r| **r == RoleRec::Gatherer).count();
+            if a.gatherer as usize >= g {
+                return Err(format!(
+                    "tick {t}: an agreement names gatherer {}, which does not exist",
+                    a.gatherer
+                ));
+            }
+        }
+        for d in &f.drops {
+            hunter("a drop", d.hunter)?;
+        }
+        for &(s, _) in &f.gathered {
+            slot("a gathered task", s)?;
+        }
+        for &(_, tl) in &f.spawned {
+            tile("a spawned task", tl)?;
+        }
+        for &s in &f.lost {
+            slot("a lost agent", s)?;
+        }
+        Ok(())
+    }
+}

@@ -1,0 +1,96 @@
+//! Replay: run the recorded mission again in this process from the header (same config, same
+//! seed, hence the same mission) and compare it with the recording tick by tick.
+
+use crate::error::RecordError;
+use crate::format::Frame;
+use crate::reader::Recording;
+use hgmp_engine::inproc::InProc;
+use hgmp_model::world::World;
+
+/// The first tick whose digest differs.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Mismatch {
+    pub tick: u32,
+    pub recorded: u64,
+    pub replayed: u64,
+}
+
+/// What a verification found.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Verified {
+    /// Ticks compared (every frame of the recording).
+    pub ticks: u32,
+    pub first_mismatch: Option<Mismatch>,
+    /// Whether the re-simulated report is byte for byte the recorded one (None: the recording
+    /// has no end record).
+    pub report_matches: Option<bool>,
+    /// The first tick in which the recorded mission lost an agent: a re-simulation has no
+    /// faults, so it cannot follow the mission from there (or from the deadlines the agent
+    /// missed before).
+    pub first_fault: Option<u32>,
+}
+
+impl Verified {
+    pub fn ok(&self) -> bool {
+        self.first_mismatch.is_none() && self.report_matches != Some(false)
+    }
+}
+
+/// Run the recording's mission again, calling `on_tick(world, agents, recorded frame)` after
+/// every tick that the recording has. Stops after the last recorded frame.
+pub fn resimulate(
+    rec: &Recording,
+    mut on_tick: impl FnMut(&World, &InProc, &Frame),
+) -> Result<hgmp_model::metrics::Report, RecordError> {
+    let mut params = rec.params.clone();
+    if rec.end.is_none() {
+        // A recording cut short: simulate only its ticks. `iterations` decides only when the
+        // mission ends (and tau_max in the report, not compared here), never its course.
+        params.iterations = (rec.frames.len() as u32).max(1);
+    }
+    let mut world = World::new(&params).map_err(|e| RecordError::Simulation(e.to_string()))?;
+    let mut transport = InProc::new(&world);
+    hgmp_engine::run_inspected(&mut world, &mut transport, |w, t| {
+        if let Some(f) = rec.frames.get(w.tick() as usize - 1) {
+            on_tick(w, t, f);
+        }
+    })
+    .map_err(|e| RecordError::Simulation(e.to_string()))
+}
+
+/// Re-simulate and check every tick's digest and the final report against the recording.
+pub fn verify(rec: &Recording) -> Result<Verified, RecordError> {
+    let mut first_mismatch = None;
+    let mut ticks = 0;
+    let report = resimulate(rec, |w, _, f| {
+        ticks += 1;
+        let replayed = w.digest();
+        if first_mismatch.is_none() && replayed != f.digest {
+            first_mismatch = Some(Mismatch {
+                tick: f.tick,
+                recorded: f.digest,
+                replayed,
+            });
+        }
+    })?;
+    if (ticks as usize) < rec.frames.len() && first_mismatch.is_none() {
+        // The re-simulation ended early (a non-perpetual mission gathered everything sooner).
+        let f = &rec.frames[ticks as usize];
+        first_mismatch = Some(Mismatch {
+            tick: f.tick,
+            recorded: f.digest,
+            replayed: 0,
+        });
+    }
+    let report_matches = rec
+        .end
+        .as_ref()
+        .map(|e| hgmp_engine::output::to_json(&rec.params, &report) == e.report_json);
+    let first_fault = rec.frames.iter().find(|f| !f.lost.is_empty()).map(|f| f.tick);
+    Ok(Verified {
+        ticks,
+        first_mismatch,
+        report_matches,
+        first_fault,
+    })
+}

@@ -1,0 +1,310 @@
+//! Recordings of in-process missions: written while the mission runs, read back, verified by
+//! re-simulation; cut short, corrupted and fuzzed files; the GIF and PNG drawings.
+
+use hgmp_model::metrics::Report;
+use hgmp_model::params::Params;
+use hgmp_model::world::World;
+use hgmp_record::capture::{Recorder, header};
+use hgmp_record::draw::{self, Style};
+use hgmp_record::{RecordError, Recording, Writer, crc32};
+use proptest::prelude::*;
+use std::path::Path;
+
+fn params(extra: &[&str]) -> Params {
+    let mut o: Vec<String> = [
+        "grid.width=24",
+        "grid.height=20",
+        "tasks.count=8",
+        "mission.iterations=120",
+    ]
+    .iter()
+    .map(|s| s.to_string())
+    .collect();
+    o.extend(extra.iter().map(|s| s.to_string()));
+    hgmp_config::parse("", Path::new("."), &o).expect("a valid test config")
+}
+
+/// Record a mission in process; the bytes, the report and the `--digests` lines.
+fn record(p: &Params) -> (Vec<u8>, Report, String) {
+    let world = World::new(p).expect("a world");
+    let w = Writer::new(Vec::new(), &header(p, world.agents(), "inproc")).expect("a header");
+    let mut rec = Recorder::new(w);
+    let mut digests = String::new();
+    let report = hgmp_engine::run_inproc_observed(p, |w| {
+        rec.tick(w);
+        digests.push_str(&hgmp_engine::digest_line(w));
+    })
+    .expect("a mission");
+    (rec.finish(p, &report).expect("the end"), report, digests)
+}
+
+fn configs() -> Vec<Params> {
+    let mut out = Vec::new();
+    for seed in [0u64, 1, 7] {
+        out.push(params(&[&format!("mission.seed={seed}")]));
+    }
+    out.push(params(&["mission.seed=3", "grid.obstacles=0.2", "gatherer.queue=10"]));
+    out.push(params(&[
+        "mission.seed=4",
+        "scheme=\"single-type\"",
+        "agents.generalists=5",
+    ]));
+    out.push(params(&[
+        "mission.seed=5",
+        "mission.perpetual=false",
+        "grid.connectivity=8",
+        "auction.price=\"first\"",
+    ]));
+    out
+}
+
+#[test]
+fn recordings_read_back_and_verify_for_several_seeds_and_configs() {
+    for p in configs() {
+        let (bytes, report, digests) = record(&p);
+        let rec = Recording::read(&bytes).expect("a readable recording");
+        assert_eq!(rec.params, p, "the header gives back the configuration");
+        assert_eq!(rec.header.seed, p.seed);
+        assert_eq!(rec.frames.len() as u32, report.mission.ticks);
+        assert!(rec.cut_short.is_none(), "{:?}", rec.cut_short);
+        let end = rec.end.as_ref().expect("an end record");
+        assert_eq!(end.report_json, hgmp_engine::output::to_json(&p, &report));
+        // The recorded digests are the ones `--digests` writes.
+        let recorded: String = rec
+            .frames
+            .iter()
+            .map(|f| format!("{} {:016x}\n", f.tick, f.digest))
+            .collect();
+        assert_eq!(recorded, digests);
+        let last = rec.frames.last().expect("frames");
+        assert_eq!(last.gathered_total, report.mission.gathered);
+        assert_eq!(last.agreements_total, report.mission.agreements);
+        let v = hgmp_record::replay::verify(&rec).expect("a replay");
+        assert!(v.ok(), "{v:?}");
+        assert_eq!(v.ticks, report.mission.ticks);
+        assert_eq!(v.report_matches, Some(true));
+    }
+}
+
+#[test]
+fn frames_hold_the_mission_events() {
+    let p = params(&["mission.seed=2", "mission.iterations=300"]);
+    let (bytes, report, _) = record(&p);
+    let rec = Recording::read(&bytes).expect("readable");
+    let agreements: usize = rec.frames.iter().map(|f| f.agreements.len()).sum();
+    let gathered: usize = rec.frames.iter().map(|f| f.gathered.len()).sum();
+    let spawned: usize = rec.frames.iter().map(|f| f.spawned.len()).sum();
+    assert!(agreements > 0 && gathered > 0, "a mission with some trade");
+    assert_eq!(agreements as u32, report.mission.agreements);
+    assert_eq!(gathered as u32, report.mission.gathered);
+    assert_eq!(spawned as u32, report.mission.tasks_spawned);
+    for f in &rec.frames {
+        // Perpetual: always `tasks.count` tasks; shares sum to 1.
+        assert_eq!(f.tasks.len() as u32, p.tasks);
+        for a in &f.agreements {
+            assert!((a.share_hunter + a.share_gatherer - 1.0).abs() < 1e-9);
+        }
+        for b in &f.board {
+            assert!(f.tasks.iter().any(|t| t.id == b.task));
+        }
+    }
+}
+
+#[test]
+fn a_recording_cut_short_reads_up_to_its_last_complete_frame() {
+    let p = params(&["mission.seed=1"]);
+    let (bytes, _, _) = record(&p);
+    let full = Recording::read(&bytes).expect("readable");
+    // Offsets where each record ends, from a scan of the length fields.
+    let mut ends = Vec::new();
+    let mut pos = 12;
+    while pos < bytes.len() {
+        let len = u32::from_le_bytes(bytes[pos..pos + 4].try_into().unwrap()) as usize;
+        pos += 8 + len;
+        ends.push(pos);
+    }
+    // ends[0]: the header; ends[k]: frame k - 1.
+    for k in [1usize, 2, 50, 119] {
+        for cut in [ends[k], ends[k] + 3, ends[k] + 9, ends[k + 1] - 1] {
+            let rec = Recording::read(&bytes[..cut]).expect("a cut recording still reads");
+            assert_eq!(rec.frames.len(), k, "cut at byte {cut}");
+            assert_eq!(rec.frames[..], full.frames[..k]);
+            assert!(rec.end.is_none());
+            let why = rec.cut_short.as_deref().expect("says it was cut short");
+            assert!(why.contains(&format!("after {k}")), "{why}");
+            let v = hgmp_record::replay::verify(&rec).expect("a replay of the prefix");
+            assert!(v.ok() && v.ticks as usize == k, "{v:?}");
+            assert_eq!(v.report_matches, None);
+        }
+    }
+    // Inside the header there is nothing to read.
+    for cut in [0, 5, 8, 11, 12, 20, ends[0] - 1] {
+        assert!(Recording::read(&bytes[..cut]).is_err(), "cut at {cut}");
+    }
+}
+
+#[test]
+fn corrupted_recordings_give_errors_that_say_where() {
+    let p = params(&["mission.seed=0"]);
+    let (bytes, _, _) = record(&p);
+    let mut b = bytes.clone();
+    b[0] = b'X';
+    assert!(matches!(
+        Recording::read(&b),
+        Err(RecordError::NotARecording)
+    ));
+    let mut b = bytes.clone();
+    b[8] = 9;
+    let e = Recording::read(&b).unwrap_err();
+    assert_eq!(
+        e.to_string(),
+        "recording format version 9; this hgmp reads version 1"
+    );
+    // A flipped bit in the middle of the file: the checksum of that record.
+    let mut b = bytes.clone();
+    let at = b.len() / 2;
+    b[at] ^= 0x10;
+    let e = Recording::read(&b).unwrap_err().to_string();
+    assert!(e.contains("corrupt") && e.contains("byte"), "{e}");
+    // A record whose checksum is right but whose content is not postcard of a frame.
+    let hl = u32::from_le_bytes(bytes[12..16].try_into().unwrap()) as usize;
+    let mut b = bytes[..12 + 8 + hl].to_vec();
+    let junk = [7u8, 1, 2, 3];
+    b.extend_from_slice(&(junk.len() as u32).to_le_bytes());
+    b.extend_from_slice(&crc32(&junk).to_le_bytes());
+    b.extend_from_slice(&junk);
+    let e = Recording::read(&b).unwrap_err().to_string();
+    assert!(e.starts_with("record 1 at byte"), "{e}");
+    // A frame out of order: frame 0 twice.
+    let f0_len = u32::from_le_bytes(bytes[20 + hl..24 + hl].try_into().unwrap()) as usize;
+    let f0 = bytes[20 + hl..28 + hl + f0_len].to_vec();
+    let mut b = bytes[..28 + hl + f0_len].to_vec();
+    b.extend_from_slice(&f0);
+    let e = Recording::read(&b).unwrap_err().to_string();
+    assert!(e.contains("frame of tick 0 where tick 1 was due"), "{e}");
+    // A length field beyond the limit.
+    let mut b = bytes[..20 + hl].to_vec();
+    b.extend_from_slice(&u32::MAX.to_le_bytes());
+    b.extend_from_slice(&[0; 8]);
+    let e = Recording::read(&b).unwrap_err().to_string();
+    assert!(e.contains("above the limit"), "{e}");
+}
+
+/// Re-checksum every record after a mutation, so that the decoder and the checks behind the
+/// checksum see the damage too.
+fn rechecksum(b: &mut [u8]) {
+    let mut pos = 12;
+    while pos + 8 <= b.len() {
+        let len = u32::from_le_bytes(b[pos..pos + 4].try_into().unwrap()) as usize;
+        let Some(payload) = b.get(pos + 8..pos + 8 + len) else {
+            return;
+        };
+        let c = crc32(payload);
+        b[pos + 4..pos + 8].copy_from_slice(&c.to_le_bytes());
+        pos += 8 + len;
+    }
+}
+
+fn sample() -> &'static [u8] {
+    use std::sync::OnceLock;
+    static BYTES: OnceLock<Vec<u8>> = OnceLock::new();
+    BYTES.get_or_init(|| {
+        record(&params(&["mission.seed=9", "mission.iterations=25"])).0
+    })
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 300, .. ProptestConfig::default() })]
+
+    /// Mutated and truncated recordings: the reader answers Ok or Err, never panics; whatever it
+    /// accepts can be summarised and replayed without a panic.
+    #[test]
+    fn the_reader_never_panics(
+        edits in proptest::collection::vec((any::<prop::sample::Index>(), any::<u8>()), 0..6),
+        cut in any::<prop::sample::Index>(),
+        fix_crc in any::<bool>(),
+        truncate in any::<bool>(),
+    ) {
+        let mut b = sample().to_vec();
+        for (i, v) in &edits {
+            let at = i.index(b.len());
+            b[at] = *v;
+        }
+        if fix_crc {
+            rechecksum(&mut b);
+        }
+        if truncate {
+            b.truncate(cut.index(b.len() + 1));
+        }
+        if let Ok(rec) = Recording::read(&b) {
+            let _ = rec.frames.iter().map(|f| f.gathered_total).max();
+            let _ = hgmp_record::replay::verify(&rec);
+        }
+    }
+}
+
+#[test]
+fn the_gif_has_one_frame_per_k_ticks_and_the_grid_size() {
+    let p = params(&["mission.seed=3", "grid.obstacles=0.15"]);
+    let (bytes, _, _) = record(&p);
+    let rec = Recording::read(&bytes).expect("readable");
+    for (every, scale) in [(10u32, 4u32), (7, 3), (1, 1)] {
+        let style = Style {
+            every,
+            scale,
+            ..Style::default()
+        };
+        let mut out = Vec::new();
+        let n = draw::gif(&rec, &style, &mut out).expect("a gif");
+        assert_eq!(n, 120u32.div_ceil(every));
+        let mut opts = gif::DecodeOptions::new();
+        opts.set_color_output(gif::ColorOutput::Indexed);
+        let mut d = opts.read_info(&out[..]).expect("a decodable gif");
+        assert_eq!(
+            (d.width() as u32, d.height() as u32),
+            (24 * scale, 20 * scale + draw::CAPTION)
+        );
+        let mut frames = 0;
+        while d.read_next_frame().expect("a frame").is_some() {
+            frames += 1;
+        }
+        assert_eq!(frames, n);
+    }
+}
+
+#[test]
+fn a_png_of_one_tick_shows_the_map_agents_and_caption() {
+    let p = params(&["mission.seed=3", "grid.obstacles=0.15"]);
+    let (bytes, _, _) = record(&p);
+    let rec = Recording::read(&bytes).expect("readable");
+    let style = Style {
+        scale: 8,
+        ..Style::default()
+    };
+    let mut out = Vec::new();
+    draw::png(&rec, 8, &style, &mut out).expect("a png");
+    let d = png::Decoder::new(std::io::Cursor::new(&out));
+    let mut r = d.read_info().expect("a decodable png");
+    assert_eq!((r.info().width, r.info().height), (192, 160 + draw::CAPTION));
+    let mut px = vec![0; r.output_buffer_size().expect("a size")];
+    r.next_frame(&mut px).expect("pixels");
+    use hgmp_record::draw::canvas as c;
+    let count = |ink: u8| px.iter().filter(|&&p| p == ink).count();
+    for (ink, what) in [
+        (c::BLACK, "obstacles"),
+        (c::EXPLORED, "explored tiles"),
+        (c::FRONTIER, "frontier"),
+        (c::HUNTER, "hunters"),
+        (c::GATHERER, "gatherers"),
+        (c::HIDDEN, "hidden tasks"),
+    ] {
+        assert!(count(ink) > 0, "no {what} drawn");
+    }
+    // The caption band has text in it.
+    let caption_dark = px[..(192 * draw::CAPTION) as usize]
+        .iter()
+        .filter(|&&p| p >= 18)
+        .count();
+    assert!(caption_dark > 50, "the caption is empty");
+    assert!(draw::png(&rec, 500, &style, &mut Vec::new()).is_err());
+}
