@@ -4,8 +4,10 @@
 mod experiment;
 mod logging;
 mod procs;
+mod replay;
 mod run;
 mod summary;
+mod watch;
 
 use clap::{Parser, Subcommand};
 use hgmp_model::messages::Role;
@@ -33,6 +35,10 @@ enum Command {
     Gatherer(procs::AgentCmd),
     /// A generalist process (single-type baseline) joining a mission.
     Generalist(procs::AgentCmd),
+    /// Read a recording (`hgmp run --record FILE.hgr`): its report, a verified replay, a GIF or PNG.
+    Replay(replay::ReplayArgs),
+    /// A live terminal view of a running multi-process mission (read-only; `q` quits the view).
+    Watch(watch::WatchArgs),
     /// Reproduce the paper's experiments (section 5): sweeps of in-process missions, statistics.
     Experiment(experiment::ExperimentArgs),
 }
@@ -59,6 +65,8 @@ fn main() -> ExitCode {
         Command::Gatherer(args) => procs::agent(Role::Gatherer, args),
         Command::Generalist(args) => procs::agent(Role::Generalist, args),
         Command::Experiment(args) => experiment::experiment(args),
+        Command::Replay(args) => replay::replay(args),
+        Command::Watch(args) => watch::watch(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -2,7 +2,7 @@
 //! multi-process mission, which `hgmp run` starts for you (or start them by hand, each in its
 //! own terminal, with the same `--mission`).
 
-use crate::run::{ConfigArgs, write_outputs};
+use crate::run::{ConfigArgs, start_recording, write_outputs};
 use crate::{Failure, logging, summary};
 use clap::Args;
 use hgmp_ipc::agent::{AgentProcess, Exit};
@@ -10,7 +10,7 @@ use hgmp_ipc::launch::Progress;
 use hgmp_ipc::world::{WorldArgs, serve};
 use hgmp_model::messages::{AgentId, Role};
 use std::path::PathBuf;
-use std::time::Duration;
+use std::time::{Duration, Instant};
 
 #[derive(Args, Debug)]
 pub struct WorldCmd {
@@ -28,6 +28,12 @@ pub struct WorldCmd {
     /// Write the world's digest after every tick to this file.
     #[arg(long, value_name = "PATH")]
     pub digests: Option<PathBuf>,
+    /// Write a recording of the mission to this file (see `hgmp run --record`).
+    #[arg(long, value_name = "FILE")]
+    pub record: Option<PathBuf>,
+    /// Make each tick last at least this many milliseconds (for watching; results unchanged).
+    #[arg(long, value_name = "MS", value_parser = clap::value_parser!(u64).range(0..=5000))]
+    pub pace_ms: Option<u64>,
     /// Print one machine-readable progress line per tick on standard output (for `hgmp run`).
     #[arg(long)]
     pub progress: bool,
@@ -60,9 +66,29 @@ pub fn world(cmd: WorldCmd) -> Result<(), Failure> {
         overrides: cmd.config.all_overrides(),
     };
     // Check the config first, so that bad input is reported as such (exit code 2).
-    cmd.config.load()?;
+    let params = cmd.config.load()?;
     let progress = cmd.progress;
+    let mut recorder = match &cmd.record {
+        Some(path) => Some(start_recording(path, &params, "ipc")?),
+        None => None,
+    };
+    let env = hgmp_ipc::MissionEnv::new(&cmd.mission).map_err(|e| Failure::Run(e.into()))?;
+    let mut live = Live::default();
+    let pace = cmd.pace_ms.map(Duration::from_millis);
+    let mut tick_start = Instant::now();
     let out = serve(&args, |w| {
+        if let Some(r) = &mut recorder {
+            r.tick(w);
+        }
+        live.tick(&env, w);
+        if let Some(pace) = pace {
+            let end = tick_start + pace;
+            let now = Instant::now();
+            if now < end {
+                std::thread::sleep(end - now);
+            }
+            tick_start = Instant::now();
+        }
         // At most ~100 lines per mission: the launcher wakes for each one.
         let every = (w.params().iterations / 100).max(1);
         if progress && (w.tick() % every == 0 || w.tick() == w.params().iterations) {
@@ -91,6 +117,10 @@ pub fn world(cmd: WorldCmd) -> Result<(), Failure> {
             m.agent, m.phase, m.tick
         );
     }
+    if let (Some(r), Some(path)) = (recorder, &cmd.record) {
+        r.finish(&out.params, &out.report)
+            .map_err(|e| Failure::Run(anyhow::anyhow!("writing {}: {e}", path.display())))?;
+    }
     write_outputs(
         &out.params,
         &out.report,
@@ -104,6 +134,41 @@ pub fn world(cmd: WorldCmd) -> Result<(), Failure> {
         print!("{}", summary::render(&out.params, &out.report));
     }
     Ok(())
+}
+
+/// The world's live feed for `hgmp watch`, made at the first tick (the mission's directory
+/// exists by then) and dropped after the last, before the world cleans the mission up. A feed
+/// that cannot be made is a warning: watching is never worth failing a mission for.
+#[derive(Default)]
+struct Live {
+    feed: Option<hgmp_ipc::live::LiveFeed>,
+    failed: bool,
+}
+
+impl Live {
+    fn tick(&mut self, env: &hgmp_ipc::MissionEnv, w: &hgmp_model::world::World) {
+        if self.feed.is_none() && !self.failed && !w.finished() {
+            match hgmp_ipc::live::LiveFeed::create(env) {
+                Ok(f) => self.feed = Some(f),
+                Err(e) => {
+                    tracing::warn!("no live feed for watchers: {e}");
+                    self.failed = true;
+                }
+            }
+        }
+        let Some(feed) = &mut self.feed else { return };
+        if feed.watched() {
+            let bytes = hgmp_record::encode_frame(&hgmp_record::capture::frame(w));
+            let _ = feed.publish(&bytes);
+            if w.finished() {
+                // An empty frame: the mission is over, watchers let go of it.
+                let _ = feed.publish(&[]);
+            }
+        }
+        if w.finished() {
+            self.feed = None;
+        }
+    }
 }
 
 pub fn agent(role: Role, cmd: AgentCmd) -> Result<(), Failure> {

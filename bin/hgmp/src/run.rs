@@ -74,6 +74,15 @@ pub struct RunArgs {
     /// compare two runs or two transports tick by tick.
     #[arg(long, value_name = "PATH")]
     pub digests: Option<PathBuf>,
+    /// Write a recording of the mission to this file (`.hgr`): a header and one frame per tick,
+    /// flushed as the mission runs (`hgmp replay` reads it; docs/recording.md describes it).
+    /// With `ipc` the world process writes it.
+    #[arg(long, value_name = "FILE")]
+    pub record: Option<PathBuf>,
+    /// Make each tick last at least this many milliseconds (ipc), to watch a mission with
+    /// `hgmp watch`; it changes nothing in the mission's results.
+    #[arg(long, value_name = "MS", value_parser = clap::value_parser!(u64).range(0..=5000))]
+    pub pace_ms: Option<u64>,
     /// Write one log file per process to this directory (ipc).
     #[arg(long, value_name = "DIR")]
     pub log_dir: Option<PathBuf>,
@@ -96,10 +105,21 @@ pub fn run(args: RunArgs) -> Result<(), Failure> {
     let (report, digests) = match args.transport {
         TransportKind::Inproc => {
             let mut digests = String::new();
+            let mut recorder = match &args.record {
+                Some(path) => Some(start_recording(path, &params, "inproc")?),
+                None => None,
+            };
             let report = hgmp_engine::run_inproc_observed(&params, |w| {
-                digests.push_str(&hgmp_engine::digest_line(w))
+                digests.push_str(&hgmp_engine::digest_line(w));
+                if let Some(r) = &mut recorder {
+                    r.tick(w);
+                }
             })
             .map_err(|e| Failure::Input(e.to_string()))?;
+            if let (Some(r), Some(path)) = (recorder, &args.record) {
+                r.finish(&params, &report)
+                    .with_context(|| format!("writing the recording {}", path.display()))?;
+            }
             (report, digests)
         }
         TransportKind::Ipc => run_ipc(&args, &params)?,
@@ -122,6 +142,7 @@ fn run_ipc(args: &RunArgs, params: &Params) -> Result<(Report, String), Failure>
         config: args.config.config.clone(),
         overrides: args.config.all_overrides(),
         log_dir: args.log_dir.clone(),
+        world_args: world_args(args.record.as_deref(), args.pace_ms),
     };
     let bar = if args.quiet {
         indicatif::ProgressBar::hidden()
@@ -151,6 +172,34 @@ fn run_ipc(args: &RunArgs, params: &Params) -> Result<(Report, String), Failure>
     let report = hgmp_engine::output::from_json(&launched.report_json)
         .context("reading the world's report")?;
     Ok((report, launched.digests))
+}
+
+/// The world process's arguments for `--record` and `--pace-ms`.
+fn world_args(record: Option<&Path>, pace_ms: Option<u64>) -> Vec<String> {
+    let mut out = Vec::new();
+    if let Some(path) = record {
+        // The world runs in this directory too, but an absolute path says which file for sure.
+        let path = std::path::absolute(path).unwrap_or_else(|_| path.to_path_buf());
+        out.extend(["--record".to_string(), path.display().to_string()]);
+    }
+    if let Some(ms) = pace_ms {
+        out.extend(["--pace-ms".to_string(), ms.to_string()]);
+    }
+    out
+}
+
+/// A recorder writing to `path`, its header already written.
+pub fn start_recording(
+    path: &Path,
+    params: &Params,
+    transport: &str,
+) -> Result<hgmp_record::capture::Recorder<std::io::BufWriter<std::fs::File>>, Failure> {
+    let world =
+        hgmp_model::world::World::new(params).map_err(|e| Failure::Input(e.to_string()))?;
+    let header = hgmp_record::capture::header(params, world.agents(), transport);
+    let writer = hgmp_record::Writer::create(path, &header)
+        .with_context(|| format!("starting the recording {}", path.display()))?;
+    Ok(hgmp_record::capture::Recorder::new(writer))
 }
 
 /// Write the JSON and CSV reports where asked.

@@ -20,6 +20,8 @@ pub struct LaunchArgs {
     pub config: Option<PathBuf>,
     pub overrides: Vec<String>,
     pub log_dir: Option<PathBuf>,
+    /// More arguments for the world process (`--record FILE`, `--pace-ms MS`).
+    pub world_args: Vec<String>,
 }
 
 /// One line of the world's progress (`--progress` output).
@@ -144,6 +146,7 @@ pub fn launch(
             world_cmd.arg("--set").arg(o);
         }
         world_cmd
+            .args(&args.world_args)
             .args(log_args(&args.log_dir))
             .stdout(Stdio::piped())
             .stdin(Stdio::null());

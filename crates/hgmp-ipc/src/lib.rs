@@ -10,6 +10,7 @@ pub mod agent;
 pub mod env;
 pub mod error;
 pub mod launch;
+pub mod live;
 pub mod services;
 pub mod slots;
 pub mod world;

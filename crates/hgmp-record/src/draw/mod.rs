@@ -189,8 +189,8 @@ fn scene(rec: &Recording, world: &World, paths: &[Vec<Tile>], f: &Frame, s: &Sty
         3,
         14.0,
         &format!(
-            "tick {}/{}   gathered {}   eta_t {eta}",
-            f.tick + 1,
+            "tick {} of {}   gathered {}   eta_t {eta}",
+            f.tick,
             rec.params.iterations,
             f.gathered_total
         ),

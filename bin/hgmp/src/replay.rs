@@ -1,0 +1,200 @@
+//! `hgmp replay FILE.hgr`: read a recording; print its report (`--summary`, the default), check
+//! it against a re-simulation (`--verify`), draw it (`--gif`, `--png-tick`).
+
+use crate::{Failure, summary};
+use anyhow::Context;
+use clap::Args;
+use comfy_table::{Table, presets::UTF8_FULL_CONDENSED};
+use hgmp_record::Recording;
+use hgmp_record::draw::{self, Style};
+use std::path::PathBuf;
+use std::time::Instant;
+
+#[derive(Args, Debug)]
+pub struct ReplayArgs {
+    /// The recording (written by `hgmp run --record FILE.hgr`).
+    pub file: PathBuf,
+    /// Re-simulate the mission from the header and check every tick's digest (and the final
+    /// report) against the recording; exit code 1 at the first tick that differs.
+    #[arg(long)]
+    pub verify: bool,
+    /// Print the recorded report without re-simulating (the default when nothing else is asked).
+    #[arg(long)]
+    pub summary: bool,
+    /// Write the recorded JSON report to this file.
+    #[arg(long, value_name = "PATH")]
+    pub json: Option<PathBuf>,
+    /// Draw the mission as an animated GIF.
+    #[arg(long, value_name = "OUT.gif")]
+    pub gif: Option<PathBuf>,
+    /// GIF: one frame every K ticks.
+    #[arg(long, value_name = "K", default_value = "10", value_parser = clap::value_parser!(u32).range(1..))]
+    pub every: u32,
+    /// Pixels per tile.
+    #[arg(long, value_name = "S", default_value = "6", value_parser = clap::value_parser!(u32).range(1..=32))]
+    pub scale: u32,
+    /// GIF: hundredths of a second per frame.
+    #[arg(long, value_name = "CS", default_value = "8")]
+    pub delay: u16,
+    /// Draw tick T (from 0) as a PNG: `--png-tick T OUT.png`.
+    #[arg(long, num_args = 2, value_names = ["T", "OUT.png"])]
+    pub png_tick: Vec<String>,
+}
+
+pub fn replay(args: ReplayArgs) -> Result<(), Failure> {
+    let rec = Recording::read_file(&args.file)
+        .map_err(|e| Failure::Input(format!("{}: {e}", args.file.display())))?;
+    let style = Style {
+        scale: args.scale,
+        every: args.every,
+        delay_cs: args.delay,
+    };
+    let nothing_else =
+        !args.verify && args.gif.is_none() && args.png_tick.is_empty() && args.json.is_none();
+    println!("{}", describe(&rec));
+    if let Some(why) = &rec.cut_short {
+        eprintln!("note: {why}");
+    }
+    if args.summary || nothing_else {
+        print!("{}", summarise(&rec)?);
+    }
+    if let Some(path) = &args.json {
+        let Some(end) = &rec.end else {
+            return Err(Failure::Input(format!(
+                "{}: no report in the recording (it was cut short)",
+                args.file.display()
+            )));
+        };
+        std::fs::write(path, &end.report_json)
+            .with_context(|| format!("writing {}", path.display()))?;
+    }
+    if args.verify {
+        verify(&rec)?;
+    }
+    if let Some(path) = &args.gif {
+        let start = Instant::now();
+        let file = std::fs::File::create(path)
+            .with_context(|| format!("creating {}", path.display()))?;
+        let frames = draw::gif(&rec, &style, std::io::BufWriter::new(file))
+            .map_err(|e| Failure::Run(anyhow::anyhow!("{}: {e}", path.display())))?;
+        let (w, h) = style.size(rec.params.grid_width, rec.params.grid_height);
+        let bytes = std::fs::metadata(path).map_or(0, |m| m.len());
+        println!(
+            "wrote {}: {frames} frames, {w}x{h} pixels, {} KiB, in {:.2} s",
+            path.display(),
+            bytes / 1024,
+            start.elapsed().as_secs_f64()
+        );
+    }
+    if let [tick, out] = &args.png_tick[..] {
+        let tick: u32 = tick
+            .parse()
+            .map_err(|_| Failure::Input(format!("--png-tick: {tick:?} is not a tick number")))?;
+        let path = PathBuf::from(out);
+        let file = std::fs::File::create(&path)
+            .with_context(|| format!("creating {}", path.display()))?;
+        draw::png(&rec, tick, &style, std::io::BufWriter::new(file)).map_err(|e| match e {
+            hgmp_record::RecordError::Draw(m) if m.contains("not in the recording") => {
+                Failure::Input(m)
+            }
+            e => Failure::Run(anyhow::anyhow!("{}: {e}", path.display())),
+        })?;
+        println!("wrote {}: tick {tick}", path.display());
+    }
+    Ok(())
+}
+
+/// One line about the recording.
+fn describe(rec: &Recording) -> String {
+    let h = &rec.header;
+    let p = &rec.params;
+    format!(
+        "recording: format {}, protocol {}, hgmp {}, {} transport, {} scheme, {}x{}, {} agents, \
+         seed {}, {} of {} ticks{}",
+        h.format_version,
+        h.protocol_version,
+        h.hgmp_version,
+        h.transport,
+        p.scheme.name(),
+        p.grid_width,
+        p.grid_height,
+        h.agents.len(),
+        h.seed,
+        rec.frames.len(),
+        p.iterations,
+        if rec.end.is_some() {
+            ", complete"
+        } else {
+            ", cut short"
+        }
+    )
+}
+
+/// The recorded report; for a recording cut short, what its last frame says.
+fn summarise(rec: &Recording) -> Result<String, Failure> {
+    if let Some(end) = &rec.end {
+        let report = hgmp_engine::output::from_json(&end.report_json)
+            .map_err(|e| Failure::Input(format!("the recorded report is not readable: {e}")))?;
+        return Ok(summary::render(&rec.params, &report));
+    }
+    let Some(f) = rec.frames.last() else {
+        return Ok("no tick was recorded\n".into());
+    };
+    let mut t = Table::new();
+    t.load_style(UTF8_FULL_CONDENSED);
+    t.set_header(["role", "id", "alive", "tasks", "cost", "distance", "eta"]);
+    for (a, r) in f.agents.iter().zip(&rec.header.agents) {
+        let eta = hgmp_model::metrics::effectiveness(a.tasks, a.cost);
+        t.add_row([
+            r.role.name().to_string(),
+            r.index.to_string(),
+            if a.alive { "yes" } else { "lost" }.to_string(),
+            a.tasks.to_string(),
+            format!("{:.1}", a.cost),
+            format!("{:.1}", a.distance),
+            format!("{eta:.4}"),
+        ]);
+    }
+    Ok(format!(
+        "{t}\nat the last recorded tick {}: gathered {}, agreements {}, eta_t {:.4}\n",
+        f.tick, f.gathered_total, f.agreements_total, f.eta_t
+    ))
+}
+
+fn verify(rec: &Recording) -> Result<(), Failure> {
+    let start = Instant::now();
+    let v = hgmp_record::replay::verify(rec).map_err(|e| Failure::Run(e.into()))?;
+    let secs = start.elapsed().as_secs_f64();
+    if let Some(fault) = v.first_fault {
+        eprintln!(
+            "note: the mission lost an agent in tick {fault}; a re-simulation has no faults, so \
+             it can only match the ticks before"
+        );
+    }
+    if let Some(m) = v.first_mismatch {
+        return Err(Failure::Run(anyhow::anyhow!(
+            "tick {} differs: recorded digest {:016x}, re-simulated {:016x} ({} ticks compared)",
+            m.tick,
+            m.recorded,
+            m.replayed,
+            v.ticks
+        )));
+    }
+    if v.report_matches == Some(false) {
+        return Err(Failure::Run(anyhow::anyhow!(
+            "every tick matches, but the re-simulated report differs from the recorded one"
+        )));
+    }
+    println!(
+        "verified: {} ticks match the re-simulation{} ({:.2} s, {:.0} ticks/s)",
+        v.ticks,
+        if v.report_matches == Some(true) {
+            ", and so does the report"
+        } else {
+            ""
+        },
+        secs,
+        v.ticks as f64 / secs.max(1e-9)
+    );
+    Ok(())
+}

@@ -1,0 +1,526 @@
+//! `hgmp watch --mission NAME`: a live terminal view of a running multi-process mission. The
+//! viewer is a read-only observer process: it subscribes to the world's live feed
+//! (`hgmp_ipc::live`) and never sends anything, so attaching or detaching it cannot change the
+//! mission. `q` quits the viewer, not the mission.
+
+use crate::Failure;
+use anyhow::Context;
+use clap::Args;
+use hgmp_ipc::MissionEnv;
+use hgmp_ipc::live::LiveWatch;
+use hgmp_model::grid::Grid;
+use hgmp_model::messages::{AgentId, Role};
+use hgmp_model::params::Params;
+use hgmp_record::format::{Frame, KindRec, TaskStateRec};
+use ratatui::Terminal;
+use ratatui::backend::{Backend, TestBackend};
+use ratatui::crossterm::event::{self, Event, KeyCode, KeyEventKind};
+use ratatui::layout::{Constraint, Layout, Rect};
+use ratatui::style::{Color, Modifier, Style};
+use ratatui::text::{Line, Span};
+use ratatui::widgets::{Block, Borders, Cell, Paragraph, Row, Table};
+use std::collections::VecDeque;
+use std::path::PathBuf;
+use std::time::{Duration, Instant};
+
+#[derive(Args, Debug)]
+pub struct WatchArgs {
+    /// The mission to watch (started with `hgmp run --mission NAME` or `hgmp world --mission NAME`).
+    #[arg(long)]
+    pub mission: String,
+    /// How long to wait for the mission to appear, in milliseconds.
+    #[arg(long, default_value = "20000", value_name = "MS")]
+    pub timeout_ms: u64,
+    /// No terminal: when the mission ends (or after `--frames`), print the screen as text of
+    /// this size (COLSxROWS) and exit. For scripts and tests.
+    #[arg(long, value_name = "COLSxROWS")]
+    pub headless: Option<String>,
+    /// Headless: print the screen after this many frames instead of at the mission's end.
+    #[arg(long, value_name = "N")]
+    pub frames: Option<u64>,
+    /// Also write the printed screen to this file (headless).
+    #[arg(long, value_name = "PATH")]
+    pub out: Option<PathBuf>,
+}
+
+/// How many agreements and faults the view keeps.
+const RECENT: usize = 8;
+
+// Okabe-Ito, as in the GIF (README: colours).
+const BLUE: Color = Color::Rgb(0, 114, 178);
+const GREEN: Color = Color::Rgb(0, 158, 115);
+const YELLOW: Color = Color::Rgb(240, 228, 66);
+const VERMILLION: Color = Color::Rgb(213, 94, 0);
+const ORANGE: Color = Color::Rgb(230, 159, 0);
+const PURPLE: Color = Color::Rgb(204, 121, 167);
+const GREY: Color = Color::Rgb(120, 120, 120);
+
+/// What the viewer knows: the mission's shape and the frames received so far.
+pub struct WatchState {
+    pub mission: String,
+    pub params: Params,
+    pub grid: Grid,
+    pub agents: Vec<AgentId>,
+    pub frame: Option<Frame>,
+    pub frames_received: u64,
+    pub agreements: VecDeque<String>,
+    pub faults: VecDeque<String>,
+    pub finished: bool,
+    /// (when, tick) of recent frames, for the tick rate.
+    rate: VecDeque<(Instant, u32)>,
+    latency_last: Option<Duration>,
+    latency_sum: Duration,
+}
+
+impl WatchState {
+    pub fn new(mission: &str, params: Params) -> Result<Self, Failure> {
+        let grid = hgmp_model::world::build_grid(&params)
+            .map_err(|e| Failure::Input(format!("mission {mission}: {e}")))?;
+        Ok(WatchState {
+            mission: mission.into(),
+            agents: hgmp_ipc::slots::agents(&params),
+            params,
+            grid,
+            frame: None,
+            frames_received: 0,
+            agreements: VecDeque::new(),
+            faults: VecDeque::new(),
+            finished: false,
+            rate: VecDeque::new(),
+            latency_last: None,
+            latency_sum: Duration::ZERO,
+        })
+    }
+
+    fn name(&self, slot: u32) -> String {
+        self.agents
+            .get(slot as usize)
+            .map_or_else(|| format!("slot {slot}"), |a| a.to_string())
+    }
+
+    /// Take one received frame.
+    pub fn apply(&mut self, f: Frame, latency: Duration, now: Instant) {
+        for a in &f.agreements {
+            let kind = match a.kind {
+                KindRec::Bargain => "bargain",
+                KindRec::Auction => "auction",
+            };
+            push(
+                &mut self.agreements,
+                format!(
+                    "t{} hunter:{} -> gatherer:{} task {} {kind} P^h {:.2} P^g {:.2}",
+                    f.tick, a.hunter, a.gatherer, a.task, a.share_hunter, a.share_gatherer
+                ),
+            );
+        }
+        for &slot in &f.lost {
+            let who = self.name(slot);
+            push(
+                &mut self.faults,
+                format!("t{} {who} lost; its tasks went back to hidden", f.tick),
+            );
+        }
+        self.rate.push_back((now, f.tick));
+        while self.rate.len() > 2
+            && now.duration_since(self.rate[0].0) > Duration::from_secs(2)
+        {
+            self.rate.pop_front();
+        }
+        self.frames_received += 1;
+        self.latency_last = Some(latency);
+        self.latency_sum += latency;
+        self.frame = Some(f);
+    }
+
+    fn tick_rate(&self) -> f64 {
+        match (self.rate.front(), self.rate.back()) {
+            (Some(a), Some(b)) if b.0 > a.0 => {
+                (b.1 - a.1) as f64 / b.0.duration_since(a.0).as_secs_f64()
+            }
+            _ => 0.0,
+        }
+    }
+
+    /// Draw the whole screen.
+    pub fn render(&self, f: &mut ratatui::Frame) {
+        let [status, body] =
+            Layout::vertical([Constraint::Length(3), Constraint::Min(5)]).areas(f.area());
+        f.render_widget(self.status(), status);
+        let [left, right] =
+            Layout::horizontal([Constraint::Percentage(50), Constraint::Percentage(50)])
+                .areas(body);
+        f.render_widget(self.grid_view(left), left);
+        let n = self.agents.len() as u16;
+        let [table, board, agreements, faults] = Layout::vertical([
+            Constraint::Length(n + 3),
+            Constraint::Length((self.params.hunters.min(6) as u16) + 2),
+            Constraint::Length(RECENT as u16 / 2 + 2),
+            Constraint::Min(3),
+        ])
+        .areas(right);
+        f.render_widget(self.agent_table(), table);
+        f.render_widget(self.board(), board);
+        f.render_widget(list("recent agreements", &self.agreements), agreements);
+        f.render_widget(list("faults", &self.faults), faults);
+    }
+
+    fn status(&self) -> Paragraph<'_> {
+        let (tick, gathered, eta) = match &self.frame {
+            Some(f) => (
+                format!("{} of {}", f.tick, self.params.iterations),
+                f.gathered_total.to_string(),
+                format!("{:.4}", f.eta_t),
+            ),
+            None => ("-".into(), "-".into(), "-".into()),
+        };
+        let latency = match self.latency_last {
+            Some(l) => format!(
+                "{:.2} ms (mean {:.2} ms)",
+                l.as_secs_f64() * 1e3,
+                self.latency_sum.as_secs_f64() * 1e3 / self.frames_received.max(1) as f64
+            ),
+            None => "-".into(),
+        };
+        let state = if self.finished {
+            "mission finished; q quits"
+        } else if self.frame.is_none() {
+            "waiting for the first frame; q quits the viewer, not the mission"
+        } else {
+            "live; q quits the viewer, not the mission"
+        };
+        Paragraph::new(vec![
+            Line::from(vec![
+                Span::styled(
+                    format!("mission {}  ", self.mission),
+                    Style::default().add_modifier(Modifier::BOLD),
+                ),
+                Span::raw(format!(
+                    "tick {tick}  gathered {gathered}  eta_t {eta}  {:.0} ticks/s  latency {latency}",
+                    self.tick_rate()
+                )),
+            ]),
+            Line::from(state),
+        ])
+        .block(Block::default().borders(Borders::BOTTOM))
+    }
+
+    /// The grid, scaled so that it fits: each cell shows a block of tiles, two characters wide.
+    fn grid_view(&self, area: Rect) -> Paragraph<'_> {
+        let (w, h) = (self.grid.width(), self.grid.height());
+        let cols = (area.width.saturating_sub(2) / 2).max(1) as u32;
+        let rows = area.height.saturating_sub(2).max(1) as u32;
+        let b = w.div_ceil(cols).max(h.div_ceil(rows)).max(1);
+        let (bw, bh) = (w.div_ceil(b), h.div_ceil(b));
+        // What each block shows, the most important thing winning.
+        let mut cells: Vec<(u8, Span<'static>)> = vec![(0, Span::raw("  ")); (bw * bh) as usize];
+        let mut put = |tile: u32, rank: u8, span: Span<'static>| {
+            let (x, y) = self.grid.xy(tile);
+            let i = ((y / b) * bw + x / b) as usize;
+            if let Some(c) = cells.get_mut(i)
+                && rank > c.0
+            {
+                *c = (rank, span);
+            }
+        };
+        for t in 0..self.grid.len() as u32 {
+            if !self.grid.is_free(t) {
+                put(t, 1, Span::styled("██", Style::default().fg(GREY)));
+            }
+        }
+        if let Some(f) = &self.frame {
+            for t in &f.tasks {
+                let (rank, s, c) = match t.state {
+                    TaskStateRec::Hidden => (2, "• ", VERMILLION),
+                    TaskStateRec::Held(_) => (3, "◆ ", ORANGE),
+                    TaskStateRec::Assigned(_) => (3, "+ ", PURPLE),
+                };
+                put(t.tile, rank, Span::styled(s, Style::default().fg(c)));
+            }
+            for (a, id) in f.agents.iter().zip(&self.agents) {
+                let (letter, colour) = match (a.alive, id.role) {
+                    (false, _) => ('x', GREY),
+                    (_, Role::Hunter) => ('H', BLUE),
+                    (_, Role::Gatherer) => ('G', GREEN),
+                    (_, Role::Generalist) => ('S', YELLOW),
+                };
+                put(
+                    a.tile,
+                    4,
+                    Span::styled(
+                        format!("{letter}{}", id.index % 10),
+                        Style::default().fg(colour).add_modifier(Modifier::BOLD),
+                    ),
+                );
+            }
+        }
+        let lines: Vec<Line> = (0..bh)
+            .map(|y| {
+                Line::from(
+                    (0..bw)
+                        .map(|x| cells[(y * bw + x) as usize].1.clone())
+                        .collect::<Vec<_>>(),
+                )
+            })
+            .collect();
+        Paragraph::new(lines).block(Block::default().borders(Borders::ALL).title(format!(
+            " {w}x{h} grid, {b}x{b} tiles per cell: H hunter, G gatherer, S generalist, • hidden, ◆ held, + assigned "
+        )))
+    }
+
+    fn agent_table(&self) -> Table<'_> {
+        let header = Row::new(["role", "id", "state", "tasks", "distance", "eta", "alive"])
+            .style(Style::default().add_modifier(Modifier::BOLD));
+        let rows: Vec<Row> = match &self.frame {
+            None => Vec::new(),
+            Some(f) => f
+                .agents
+                .iter()
+                .zip(&self.agents)
+                .enumerate()
+                .map(|(slot, (a, id))| {
+                    let queue = f
+                        .tasks
+                        .iter()
+                        .filter(|t| t.state == TaskStateRec::Assigned(slot as u32))
+                        .count();
+                    let state = match (a.alive, id.role, a.holding) {
+                        (false, _, _) => "lost".to_string(),
+                        (_, Role::Hunter, Some(t)) => {
+                            let since = f
+                                .board
+                                .iter()
+                                .find(|b| b.task == t)
+                                .map_or(String::new(), |b| {
+                                    format!(", waiting {}", f.tick.saturating_sub(b.first_posted))
+                                });
+                            format!("holds task {t}{since}")
+                        }
+                        (_, Role::Hunter, None) => "exploring".into(),
+                        (_, Role::Gatherer, _) if queue > 0 => format!("gathering, plan {queue}"),
+                        (_, Role::Gatherer, _) => "idle".into(),
+                        (_, Role::Generalist, Some(t)) => format!("to task {t}"),
+                        (_, Role::Generalist, None) => "exploring".into(),
+                    };
+                    let eta = hgmp_model::metrics::effectiveness(a.tasks, a.cost);
+                    let colour = match (a.alive, id.role) {
+                        (false, _) => GREY,
+                        (_, Role::Hunter) => BLUE,
+                        (_, Role::Gatherer) => GREEN,
+                        (_, Role::Generalist) => YELLOW,
+                    };
+                    Row::new(vec![
+                        Cell::from(id.role.name()).style(Style::default().fg(colour)),
+                        Cell::from(id.index.to_string()),
+                        Cell::from(state),
+                        Cell::from(a.tasks.to_string()),
+                        Cell::from(format!("{:.0}", a.distance)),
+                        Cell::from(format!("{eta:.4}")),
+                        Cell::from(if a.alive { "yes" } else { "no" }),
+                    ])
+                })
+                .collect(),
+        };
+        Table::new(
+            rows,
+            [
+                Constraint::Length(10),
+                Constraint::Length(3),
+                Constraint::Min(22),
+                Constraint::Length(5),
+                Constraint::Length(8),
+                Constraint::Length(7),
+                Constraint::Length(5),
+            ],
+        )
+        .header(header)
+        .block(Block::default().borders(Borders::ALL).title(" agents "))
+    }
+
+    fn board(&self) -> Paragraph<'_> {
+        let lines: Vec<Line> = match &self.frame {
+            Some(f) if !f.board.is_empty() => f
+                .board
+                .iter()
+                .map(|b| {
+                    let (x, y) = self.grid.xy(b.tile);
+                    Line::from(format!(
+                        "hunter:{} task {} at ({x},{y}) cost {:.1} posted t{}",
+                        b.hunter, b.task, b.cost, b.first_posted
+                    ))
+                })
+                .collect(),
+            _ => vec![Line::from("(empty)")],
+        };
+        Paragraph::new(lines).block(Block::default().borders(Borders::ALL).title(" board "))
+    }
+}
+
+fn push(q: &mut VecDeque<String>, s: String) {
+    q.push_front(s);
+    q.truncate(RECENT);
+}
+
+fn list<'a>(title: &'a str, items: &'a VecDeque<String>) -> Paragraph<'a> {
+    let lines: Vec<Line> = if items.is_empty() {
+        vec![Line::from("(none)")]
+    } else {
+        items.iter().map(|s| Line::from(s.as_str())).collect()
+    };
+    Paragraph::new(lines).block(
+        Block::default()
+            .borders(Borders::ALL)
+            .title(format!(" {title} ")),
+    )
+}
+
+/// The screen as text, one line per terminal row (trailing blanks trimmed).
+pub fn screen_text(state: &WatchState, cols: u16, rows: u16) -> String {
+    let mut t = Terminal::new(TestBackend::new(cols, rows)).expect("a test terminal");
+    t.draw(|f| state.render(f)).expect("drawing to a buffer");
+    let buf = t.backend().buffer();
+    let mut out = String::new();
+    for y in 0..rows {
+        let mut line = String::new();
+        for x in 0..cols {
+            line.push_str(buf[(x, y)].symbol());
+        }
+        out.push_str(line.trim_end());
+        out.push('\n');
+    }
+    out
+}
+
+fn parse_size(s: &str) -> Result<(u16, u16), Failure> {
+    let bad = || Failure::Input(format!("--headless {s:?}: expected COLSxROWS, e.g. 120x40"));
+    let (c, r) = s.split_once('x').ok_or_else(bad)?;
+    let (c, r): (u16, u16) = (c.parse().map_err(|_| bad())?, r.parse().map_err(|_| bad())?);
+    if c < 40 || r < 12 {
+        return Err(Failure::Input(format!("--headless {s}: at least 40x12")));
+    }
+    Ok((c, r))
+}
+
+/// Take every frame received since the last call. Returns false once the mission is over (the
+/// subscription is then dropped, so that the world can clean up without waiting for us).
+fn pump(watch: &mut Option<LiveWatch>, state: &mut WatchState) -> Result<(), Failure> {
+    let Some(w) = watch else { return Ok(()) };
+    let samples = w.drain().map_err(|e| Failure::Run(e.into()))?;
+    let now = Instant::now();
+    for s in samples {
+        if s.frame.is_empty() {
+            state.finished = true;
+            continue;
+        }
+        match hgmp_record::decode_frame(&s.frame) {
+            Ok(f) if f.agents.len() == state.agents.len() => state.apply(f, s.latency, now),
+            _ => tracing::warn!("ignored a live frame that does not fit the mission"),
+        }
+    }
+    if state.finished || w.termination_requested() {
+        *watch = None;
+    }
+    Ok(())
+}
+
+pub fn watch(args: WatchArgs) -> Result<(), Failure> {
+    let env = MissionEnv::new(&args.mission).map_err(|e| Failure::Input(e.to_string()))?;
+    let timeout = Duration::from_millis(args.timeout_ms);
+    let file = env
+        .read_mission(timeout)
+        .map_err(|e| Failure::Run(e.into()))?;
+    let params = file.mission().map_err(|e| Failure::Run(e.into()))?.params;
+    let mut state = WatchState::new(&args.mission, params)?;
+    let mut watch = Some(LiveWatch::open(&env, timeout).map_err(|e| Failure::Run(e.into()))?);
+    if let Some(size) = &args.headless {
+        let (cols, rows) = parse_size(size)?;
+        let end = Instant::now() + Duration::from_secs(3600);
+        while watch.is_some() && Instant::now() < end {
+            pump(&mut watch, &mut state)?;
+            if args.frames.is_some_and(|n| state.frames_received >= n) {
+                break;
+            }
+            std::thread::sleep(Duration::from_millis(20));
+        }
+        drop(watch);
+        let text = screen_text(&state, cols, rows);
+        print!("{text}");
+        if let Some(p) = &args.out {
+            std::fs::write(p, &text).with_context(|| format!("writing {}", p.display()))?;
+        }
+        return Ok(());
+    }
+    let mut terminal = ratatui::init();
+    let result = run_terminal(&mut terminal, &mut watch, &mut state);
+    ratatui::restore();
+    result
+}
+
+fn run_terminal<B: Backend>(
+    terminal: &mut Terminal<B>,
+    watch: &mut Option<LiveWatch>,
+    state: &mut WatchState,
+) -> Result<(), Failure> {
+    loop {
+        pump(watch, state)?;
+        terminal
+            .draw(|f| state.render(f))
+            .context("drawing the terminal")?;
+        if event::poll(Duration::from_millis(50)).context("reading the terminal")?
+            && let Event::Key(k) = event::read().context("reading the terminal")?
+            && k.kind == KeyEventKind::Press
+            && matches!(k.code, KeyCode::Char('q') | KeyCode::Esc)
+        {
+            return Ok(());
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn state() -> WatchState {
+        let p = hgmp_config::parse(
+            "",
+            std::path::Path::new("."),
+            &["grid.width=30".into(), "grid.height=20".into()],
+        )
+        .expect("a config");
+        WatchState::new("demo", p).expect("a state")
+    }
+
+    #[test]
+    fn the_first_screen_before_any_frame() {
+        let s = screen_text(&state(), 120, 36);
+        assert!(s.contains("mission demo"), "{s}");
+        assert!(s.contains("waiting for the first frame"), "{s}");
+        assert!(s.contains("30x20 grid"), "{s}");
+        assert!(s.contains(" agents "), "{s}");
+        assert!(s.contains(" board "), "{s}");
+        assert!(s.contains("(empty)"), "{s}");
+    }
+
+    #[test]
+    fn a_frame_shows_agents_tasks_board_and_events() {
+        let mut st = state();
+        let p = st.params.clone();
+        let mut frames = Vec::new();
+        hgmp_engine::run_inproc_observed(&p, |w| frames.push(hgmp_record::capture::frame(w)))
+            .expect("a mission");
+        let now = Instant::now();
+        for f in frames.into_iter().take(400) {
+            st.apply(f, Duration::from_micros(40), now);
+        }
+        let s = screen_text(&st, 140, 40);
+        assert!(s.contains("tick 399 of 1000"), "{s}");
+        assert!(s.contains("hunter"), "{s}");
+        assert!(s.contains("gatherer"), "{s}");
+        assert!(s.contains("H0") && s.contains("G1"), "{s}");
+        assert!(s.contains("latency 0.04 ms"), "{s}");
+        assert!(
+            st.agreements.is_empty() || s.contains("-> gatherer:"),
+            "{s}"
+        );
+        assert!(!st.agreements.is_empty(), "400 ticks with some agreement");
+    }
+}

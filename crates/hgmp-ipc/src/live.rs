@@ -1,0 +1,162 @@
+//! The live feed of a running mission, for read-only observers such as `hgmp watch`: the world
+//! process publishes each tick's frame (opaque bytes, a postcard `hgmp_record::Frame`) on
+//! `hgmp/<mission>/live`, preceded by the wall-clock time it was sent. The feed has its own node
+//! (`world-live`) and service, inside the mission's prefix and runtime directory, and is never
+//! read by the mission itself: nothing a watcher does (attach, detach, die, lag) can change the
+//! mission's course. With nobody subscribed the world only checks the subscriber count.
+
+use crate::env::MissionEnv;
+use crate::error::IpcError;
+use crate::services::{self, Pub, S, Sub};
+use iceoryx2::prelude::*;
+use iceoryx2::service::port_factory::PortFactory;
+use iceoryx2::service::port_factory::publish_subscribe;
+use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
+
+/// Watchers that may attach to one mission at the same time.
+pub const MAX_WATCHERS: usize = 8;
+
+/// The live service's name under the mission.
+pub const SERVICE: &str = "live";
+
+/// Bytes before the frame: the send time, nanoseconds since the Unix epoch, little-endian.
+pub const STAMP: usize = 8;
+
+fn now_ns() -> u64 {
+    SystemTime::now()
+        .duration_since(UNIX_EPOCH)
+        .map_or(0, |d| d.as_nanos() as u64)
+}
+
+/// The world's side: the publisher of frames.
+pub struct LiveFeed {
+    publisher: Pub<[u8]>,
+    service: publish_subscribe::PortFactory<S, [u8], ()>,
+    _node: Node<S>,
+}
+
+impl LiveFeed {
+    /// Create the mission's live service (the world process does this once its services exist).
+    pub fn create(env: &MissionEnv) -> Result<Self, IpcError> {
+        let node = services::node(env, "world-live")?;
+        let service = node
+            .service_builder(&env.service(SERVICE)?)
+            .publish_subscribe::<[u8]>()
+            .max_publishers(1)
+            .max_subscribers(MAX_WATCHERS)
+            .max_nodes(MAX_WATCHERS + 1)
+            .subscriber_max_buffer_size(4)
+            .history_size(1)
+            // A slow or dead watcher never blocks the world.
+            .enable_safe_overflow(true)
+            .create()
+            .map_err(|e| IpcError::iox("creating service live", e))?;
+        let publisher = service
+            .publisher_builder()
+            .initial_max_slice_len(4096)
+            .allocation_strategy(AllocationStrategy::PowerOfTwo)
+            .create()
+            .map_err(|e| IpcError::iox("creating the live publisher", e))?;
+        Ok(LiveFeed {
+            publisher,
+            service,
+            _node: node,
+        })
+    }
+
+    /// Whether any watcher is attached (if not, there is no need to build a frame).
+    pub fn watched(&self) -> bool {
+        self.service.dynamic_config().number_of_subscribers() > 0
+    }
+
+    /// Publish one frame's bytes, stamped with the current time.
+    pub fn publish(&mut self, frame: &[u8]) -> Result<(), IpcError> {
+        let stamp = now_ns().to_le_bytes();
+        let sample = self
+            .publisher
+            .loan_slice_uninit(STAMP + frame.len())
+            .map_err(|e| IpcError::iox("loaning a live sample", e))?;
+        sample
+            .write_from_fn(|i| {
+                if i < STAMP {
+                    stamp[i]
+                } else {
+                    frame[i - STAMP]
+                }
+            })
+            .send()
+            .map_err(|e| IpcError::iox("sending a live sample", e))?;
+        Ok(())
+    }
+}
+
+/// One frame as a watcher receives it.
+#[derive(Clone, Debug, PartialEq)]
+pub struct LiveSample {
+    /// The frame's bytes.
+    pub frame: Vec<u8>,
+    /// Time from the world's send to this receive.
+    pub latency: Duration,
+}
+
+/// A watcher's side: a subscriber of the live service.
+pub struct LiveWatch {
+    subscriber: Sub<[u8]>,
+    node: Node<S>,
+}
+
+impl LiveWatch {
+    /// Attach to the mission's live feed, waiting up to `timeout` for the world to create it.
+    pub fn open(env: &MissionEnv, timeout: Duration) -> Result<Self, IpcError> {
+        let node = services::node(env, &format!("watch-{}", std::process::id()))?;
+        let name = env.service(SERVICE)?;
+        let end = Instant::now() + timeout;
+        let service = loop {
+            match node
+                .service_builder(&name)
+                .publish_subscribe::<[u8]>()
+                .open()
+            {
+                Ok(s) => break s,
+                Err(e) if Instant::now() >= end => {
+                    return Err(IpcError::iox(
+                        format!("opening the live feed of mission {}", env.name),
+                        e,
+                    ));
+                }
+                Err(_) => std::thread::sleep(Duration::from_millis(20)),
+            }
+        };
+        let subscriber = service
+            .subscriber_builder()
+            .create()
+            .map_err(|e| IpcError::iox("creating the live subscriber", e))?;
+        Ok(LiveWatch { subscriber, node })
+    }
+
+    /// Every frame received since the last call, oldest first.
+    pub fn drain(&mut self) -> Result<Vec<LiveSample>, IpcError> {
+        let mut out = Vec::new();
+        while let Some(s) = self
+            .subscriber
+            .receive()
+            .map_err(|e| IpcError::iox("receiving a live frame", e))?
+        {
+            let bytes = s.payload();
+            if bytes.len() < STAMP {
+                continue;
+            }
+            let sent = u64::from_le_bytes(bytes[..STAMP].try_into().expect("8 bytes"));
+            out.push(LiveSample {
+                frame: bytes[STAMP..].to_vec(),
+                latency: Duration::from_nanos(now_ns().saturating_sub(sent)),
+            });
+        }
+        Ok(out)
+    }
+
+    /// Whether SIGINT or SIGTERM asked the watcher to stop.
+    pub fn termination_requested(&self) -> bool {
+        services::termination_requested(&self.node)
+    }
+}
