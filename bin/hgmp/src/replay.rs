@@ -73,8 +73,8 @@ pub fn replay(args: ReplayArgs) -> Result<(), Failure> {
     }
     if let Some(path) = &args.gif {
         let start = Instant::now();
-        let file = std::fs::File::create(path)
-            .with_context(|| format!("creating {}", path.display()))?;
+        let file =
+            std::fs::File::create(path).with_context(|| format!("creating {}", path.display()))?;
         let frames = draw::gif(&rec, &style, std::io::BufWriter::new(file))
             .map_err(|e| Failure::Run(anyhow::anyhow!("{}: {e}", path.display())))?;
         let (w, h) = style.size(rec.params.grid_width, rec.params.grid_height);
@@ -91,8 +91,8 @@ pub fn replay(args: ReplayArgs) -> Result<(), Failure> {
             .parse()
             .map_err(|_| Failure::Input(format!("--png-tick: {tick:?} is not a tick number")))?;
         let path = PathBuf::from(out);
-        let file = std::fs::File::create(&path)
-            .with_context(|| format!("creating {}", path.display()))?;
+        let file =
+            std::fs::File::create(&path).with_context(|| format!("creating {}", path.display()))?;
         draw::png(&rec, tick, &style, std::io::BufWriter::new(file)).map_err(|e| match e {
             hgmp_record::RecordError::Draw(m) if m.contains("not in the recording") => {
                 Failure::Input(m)

@@ -121,9 +121,7 @@ impl WatchState {
             );
         }
         self.rate.push_back((now, f.tick));
-        while self.rate.len() > 2
-            && now.duration_since(self.rate[0].0) > Duration::from_secs(2)
-        {
+        while self.rate.len() > 2 && now.duration_since(self.rate[0].0) > Duration::from_secs(2) {
             self.rate.pop_front();
         }
         self.frames_received += 1;
@@ -160,8 +158,11 @@ impl WatchState {
         .areas(right);
         f.render_widget(self.agent_table(), table);
         f.render_widget(self.board(), board);
-        f.render_widget(list("recent agreements", &self.agreements), agreements);
-        f.render_widget(list("faults", &self.faults), faults);
+        f.render_widget(
+            list("recent agreements (since attached)", &self.agreements),
+            agreements,
+        );
+        f.render_widget(list("faults (since attached)", &self.faults), faults);
     }
 
     fn status(&self) -> Paragraph<'_> {
@@ -195,7 +196,7 @@ impl WatchState {
                     Style::default().add_modifier(Modifier::BOLD),
                 ),
                 Span::raw(format!(
-                    "tick {tick}  gathered {gathered}  eta_t {eta}  {:.0} ticks/s  latency {latency}",
+                    "tick {tick}  gathered {gathered}  eta_t {eta}  {:.0} ticks/s  frame age {latency}",
                     self.tick_rate()
                 )),
             ]),
@@ -486,7 +487,7 @@ mod tests {
             &["grid.width=30".into(), "grid.height=20".into()],
         )
         .expect("a config");
-        WatchState::new("demo", p).expect("a state")
+        WatchState::new("demo", p).ok().expect("a state")
     }
 
     #[test]
@@ -516,7 +517,7 @@ mod tests {
         assert!(s.contains("hunter"), "{s}");
         assert!(s.contains("gatherer"), "{s}");
         assert!(s.contains("H0") && s.contains("G1"), "{s}");
-        assert!(s.contains("latency 0.04 ms"), "{s}");
+        assert!(s.contains("frame age 0.04 ms"), "{s}");
         assert!(
             st.agreements.is_empty() || s.contains("-> gatherer:"),
             "{s}"

@@ -46,9 +46,18 @@ fn recordings_of_both_transports_verify_against_each_other() {
     let m = Mission::new("rec-both");
     let cases: &[(&str, &[&str])] = &[
         ("config/paper.toml", &["--seed", "0"]),
-        ("config/paper.toml", &["--seed", "11", "--set", "mission.iterations=400"]),
-        ("config/obstacles.toml", &["--seed", "2", "--set", "mission.iterations=300"]),
-        ("config/single-type.toml", &["--seed", "5", "--set", "mission.iterations=300"]),
+        (
+            "config/paper.toml",
+            &["--seed", "11", "--set", "mission.iterations=400"],
+        ),
+        (
+            "config/obstacles.toml",
+            &["--seed", "2", "--set", "mission.iterations=300"],
+        ),
+        (
+            "config/single-type.toml",
+            &["--seed", "5", "--set", "mission.iterations=300"],
+        ),
     ];
     for (i, (config, extra)) in cases.iter().enumerate() {
         let mut args = vec!["--config", config];
@@ -98,14 +107,25 @@ fn summary_prints_the_recorded_report_without_re_simulating() {
         "s.hgr",
     );
     let mut c2 = m.hgmp();
-    c2.args(["run", "--transport", "inproc", "--config", "config/paper.toml", "--seed", "3"]);
+    c2.args([
+        "run",
+        "--transport",
+        "inproc",
+        "--config",
+        "config/paper.toml",
+        "--seed",
+        "3",
+    ]);
     let run_summary = ok(&watchdog(c2, T), "run");
     let out = ok(
         &replay(&m, &["--summary", rec.to_str().unwrap()]),
         "replay --summary",
     );
     assert!(out.starts_with("recording: format 1, protocol 1"), "{out}");
-    assert!(out.contains("seed 3, 1000 of 1000 ticks, complete"), "{out}");
+    assert!(
+        out.contains("seed 3, 1000 of 1000 ticks, complete"),
+        "{out}"
+    );
     assert!(out.ends_with(&run_summary), "{out}\n---\n{run_summary}");
 }
 
@@ -114,12 +134,19 @@ fn a_killed_mission_leaves_a_recording_readable_to_its_last_tick() {
     let m = Mission::new("rec-killed");
     let rec = m.path("killed.hgr");
     let mut c = m.hgmp();
-    c.args(["run", "-q", "--mission", &m.name, "--config", "config/paper.toml"])
-        .args(["--set", "mission.iterations=100000", "--pace-ms", "2"])
-        .arg("--record")
-        .arg(&rec)
-        .stdout(Stdio::null())
-        .stderr(Stdio::piped());
+    c.args([
+        "run",
+        "-q",
+        "--mission",
+        &m.name,
+        "--config",
+        "config/paper.toml",
+    ])
+    .args(["--set", "mission.iterations=100000", "--pace-ms", "2"])
+    .arg("--record")
+    .arg(&rec)
+    .stdout(Stdio::null())
+    .stderr(Stdio::piped());
     let launcher = c.spawn().expect("hgmp run starts");
     // Wait for some ticks on disk, then kill the world process with SIGKILL.
     let end = Instant::now() + T;
@@ -141,7 +168,12 @@ fn a_killed_mission_leaves_a_recording_readable_to_its_last_tick() {
     let r = Recording::read_file(&rec).expect("a killed mission's recording reads");
     assert!(r.end.is_none());
     assert!(r.frames.len() >= 50, "{} frames", r.frames.len());
-    assert!(r.cut_short.as_deref().unwrap().contains("without its end record"));
+    assert!(
+        r.cut_short
+            .as_deref()
+            .unwrap()
+            .contains("without its end record")
+    );
     let o = replay(&m, &["--verify", rec.to_str().unwrap()]);
     let text = ok(&o, "verify of a cut recording");
     assert!(
@@ -149,7 +181,10 @@ fn a_killed_mission_leaves_a_recording_readable_to_its_last_tick() {
         "{text}"
     );
     assert!(String::from_utf8_lossy(&o.stderr).contains("cut short") || r.cut_short.is_some());
-    let o = ok(&replay(&m, &["--summary", rec.to_str().unwrap()]), "summary");
+    let o = ok(
+        &replay(&m, &["--summary", rec.to_str().unwrap()]),
+        "summary",
+    );
     assert!(o.contains("at the last recorded tick"), "{o}");
     m.assert_clean();
 }
@@ -160,7 +195,12 @@ fn bad_recordings_are_input_errors_that_say_what_is_wrong() {
     let (rec, _) = record(
         &m,
         "inproc",
-        &["--config", "config/paper.toml", "--set", "mission.iterations=50"],
+        &[
+            "--config",
+            "config/paper.toml",
+            "--set",
+            "mission.iterations=50",
+        ],
         "b.hgr",
     );
     let bytes = std::fs::read(&rec).unwrap();
@@ -186,7 +226,15 @@ fn bad_recordings_are_input_errors_that_say_what_is_wrong() {
         assert!(err.contains(want) && err.contains("bad"), "case {i}: {err}");
         assert!(!err.contains("panicked"), "{err}");
     }
-    let o = replay(&m, &["--png-tick", "50", m.path("x.png").to_str().unwrap(), rec.to_str().unwrap()]);
+    let o = replay(
+        &m,
+        &[
+            "--png-tick",
+            "50",
+            m.path("x.png").to_str().unwrap(),
+            rec.to_str().unwrap(),
+        ],
+    );
     assert_eq!(o.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&o.stderr).contains("tick 50 is not in the recording"));
 }
@@ -197,14 +245,27 @@ fn replay_draws_a_gif_and_a_png() {
     let (rec, _) = record(
         &m,
         "inproc",
-        &["--config", "config/obstacles.toml", "--set", "mission.iterations=200"],
+        &[
+            "--config",
+            "config/obstacles.toml",
+            "--set",
+            "mission.iterations=200",
+        ],
         "g.hgr",
     );
     let gif = m.path("m.gif");
     let out = ok(
         &replay(
             &m,
-            &[rec.to_str().unwrap(), "--gif", gif.to_str().unwrap(), "--every", "20", "--scale", "3"],
+            &[
+                rec.to_str().unwrap(),
+                "--gif",
+                gif.to_str().unwrap(),
+                "--every",
+                "20",
+                "--scale",
+                "3",
+            ],
         ),
         "gif",
     );
@@ -213,7 +274,15 @@ fn replay_draws_a_gif_and_a_png() {
     assert!(std::fs::read(&gif).unwrap().starts_with(b"GIF89a"));
     let png = m.path("t.png");
     let out = ok(
-        &replay(&m, &[rec.to_str().unwrap(), "--png-tick", "150", png.to_str().unwrap()]),
+        &replay(
+            &m,
+            &[
+                rec.to_str().unwrap(),
+                "--png-tick",
+                "150",
+                png.to_str().unwrap(),
+            ],
+        ),
         "png",
     );
     assert!(out.contains("tick 150"), "{out}");
@@ -255,7 +324,11 @@ fn watching_a_mission_does_not_change_its_result() {
     let early = support::wait_with_watchdog(early, T);
     let full = support::wait_with_watchdog(full, T);
     let run = support::wait_with_watchdog(launcher, T);
-    assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
+    assert!(
+        run.status.success(),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
     assert_eq!(
         std::fs::read_to_string(&json).unwrap(),
         unwatched,
@@ -267,7 +340,14 @@ fn watching_a_mission_does_not_change_its_result() {
     let full = ok(&full, "full watcher");
     assert!(full.contains("mission finished"), "{full}");
     assert!(full.contains("tick 399 of 400"), "{full}");
-    for w in ["hunter", "gatherer", " board ", "recent agreements", "faults", "ticks/s"] {
+    for w in [
+        "hunter",
+        "gatherer",
+        " board ",
+        "recent agreements",
+        "faults",
+        "ticks/s",
+    ] {
         assert!(full.contains(w), "{w} missing:\n{full}");
     }
     m.assert_clean();

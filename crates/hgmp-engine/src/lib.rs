@@ -9,6 +9,4 @@ pub mod mission;
 pub mod output;
 pub mod transport;
 
-pub use mission::{
-    EngineError, digest_line, run, run_inproc, run_inproc_observed, run_inspected,
-};
+pub use mission::{EngineError, digest_line, run, run_inproc, run_inproc_observed, run_inspected};

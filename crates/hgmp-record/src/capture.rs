@@ -7,12 +7,12 @@ use crate::format::{
     KindRec, ParamsRec, TaskFrame, TaskStateRec,
 };
 use crate::writer::Writer;
-use hgmp_model::metrics::Report;
-use hgmp_model::params::Params;
-use std::io::Write;
 use hgmp_model::messages::{AgentId, DropReason, NegotiationKind, Role};
+use hgmp_model::metrics::Report;
 use hgmp_model::metrics::effectiveness;
+use hgmp_model::params::Params;
 use hgmp_model::world::{TaskState, World};
+use std::io::Write;
 
 /// The header of a recording of the mission of `params`, whose agents are `agents` in sender
 /// order (`World::agents`).
@@ -67,7 +67,9 @@ impl<W: Write> Recorder<W> {
         if let Some(e) = self.error {
             return Err(e);
         }
-        let w = self.writer.expect("a recorder without error has its writer");
+        let w = self
+            .writer
+            .expect("a recorder without error has its writer");
         w.end(&End {
             ticks: self.ticks,
             report_json: hgmp_engine::output::to_json(params, report),

@@ -53,7 +53,11 @@ impl Recording {
                 supported: FORMAT_VERSION,
             });
         }
-        let mut r = Records { bytes, pos: 12, n: 0 };
+        let mut r = Records {
+            bytes,
+            pos: 12,
+            n: 0,
+        };
         let header: Header = match r.next() {
             Next::Record(offset, payload) => decode(payload, 0, offset)?,
             Next::Eof | Next::Partial(_) => {
@@ -254,7 +258,10 @@ impl Shape {
 
     fn check(&self, f: &Frame, tick: u32) -> Result<(), String> {
         if f.tick != tick {
-            return Err(format!("frame of tick {} where tick {tick} was due", f.tick));
+            return Err(format!(
+                "frame of tick {} where tick {tick} was due",
+                f.tick
+            ));
         }
         let t = f.tick;
         if f.agents.len() != self.roles.len() {
@@ -275,18 +282,22 @@ impl Shape {
             if (v as usize) < self.roles.len() {
                 Ok(())
             } else {
-                Err(format!("tick {t}: {what} names agent slot {v}, which does not exist"))
+                Err(format!(
+                    "tick {t}: {what} names agent slot {v}, which does not exist"
+                ))
             }
         };
         let hunter = |what: &str, v: u32| {
             if v < self.hunters {
                 Ok(())
             } else {
-                Err(format!("tick {t}: {what} names hunter {v}, which does not exist"))
+                Err(format!(
+                    "tick {t}: {what} names hunter {v}, which does not exist"
+                ))
             }
         };
         let finite = |what: &str, v: f64| {
-            if v.is_finite() || v.is_nan() && what == "eta_t" {
+            if v.is_finite() {
                 Ok(())
             } else {
                 Err(format!("tick {t}: {what} is {v}"))
@@ -311,7 +322,11 @@ impl Shape {
         }
         for a in &f.agreements {
             hunter("an agreement", a.hunter)?;
-            let g = self.roles.iter().filter(|r| **r == RoleRec::Gatherer).count();
+            let g = self
+                .roles
+                .iter()
+                .filter(|r| **r == RoleRec::Gatherer)
+                .count();
             if a.gatherer as usize >= g {
                 return Err(format!(
                     "tick {t}: an agreement names gatherer {}, which does not exist",

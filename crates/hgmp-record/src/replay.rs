@@ -86,7 +86,11 @@ pub fn verify(rec: &Recording) -> Result<Verified, RecordError> {
         .end
         .as_ref()
         .map(|e| hgmp_engine::output::to_json(&rec.params, &report) == e.report_json);
-    let first_fault = rec.frames.iter().find(|f| !f.lost.is_empty()).map(|f| f.tick);
+    let first_fault = rec
+        .frames
+        .iter()
+        .find(|f| !f.lost.is_empty())
+        .map(|f| f.tick);
     Ok(Verified {
         ticks,
         first_mismatch,

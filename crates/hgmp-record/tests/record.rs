@@ -43,7 +43,11 @@ fn configs() -> Vec<Params> {
     for seed in [0u64, 1, 7] {
         out.push(params(&[&format!("mission.seed={seed}")]));
     }
-    out.push(params(&["mission.seed=3", "grid.obstacles=0.2", "gatherer.queue=10"]));
+    out.push(params(&[
+        "mission.seed=3",
+        "grid.obstacles=0.2",
+        "gatherer.queue=10",
+    ]));
     out.push(params(&[
         "mission.seed=4",
         "scheme=\"single-type\"",
@@ -208,9 +212,7 @@ fn rechecksum(b: &mut [u8]) {
 fn sample() -> &'static [u8] {
     use std::sync::OnceLock;
     static BYTES: OnceLock<Vec<u8>> = OnceLock::new();
-    BYTES.get_or_init(|| {
-        record(&params(&["mission.seed=9", "mission.iterations=25"])).0
-    })
+    BYTES.get_or_init(|| record(&params(&["mission.seed=9", "mission.iterations=25"])).0)
 }
 
 proptest! {
@@ -285,7 +287,10 @@ fn a_png_of_one_tick_shows_the_map_agents_and_caption() {
     draw::png(&rec, 8, &style, &mut out).expect("a png");
     let d = png::Decoder::new(std::io::Cursor::new(&out));
     let mut r = d.read_info().expect("a decodable png");
-    assert_eq!((r.info().width, r.info().height), (192, 160 + draw::CAPTION));
+    assert_eq!(
+        (r.info().width, r.info().height),
+        (192, 160 + draw::CAPTION)
+    );
     let mut px = vec![0; r.output_buffer_size().expect("a size")];
     r.next_frame(&mut px).expect("pixels");
     use hgmp_record::draw::canvas as c;
@@ -307,4 +312,80 @@ fn a_png_of_one_tick_shows_the_map_agents_and_caption() {
         .count();
     assert!(caption_dark > 50, "the caption is empty");
     assert!(draw::png(&rec, 500, &style, &mut Vec::new()).is_err());
+}
+
+#[test]
+fn planned_paths_and_waiting_lines_are_drawn() {
+    use hgmp_record::draw::canvas as c;
+    use hgmp_record::format::TaskStateRec;
+    let p = params(&[
+        "mission.seed=2",
+        "mission.iterations=300",
+        "gatherer.queue=4",
+    ]);
+    let (bytes, _, _) = record(&p);
+    let rec = Recording::read(&bytes).expect("readable");
+    let style = Style {
+        scale: 8,
+        ..Style::default()
+    };
+    let pixels = |tick: u32| {
+        let mut out = Vec::new();
+        draw::png(&rec, tick, &style, &mut out).expect("a png");
+        let mut r = png::Decoder::new(std::io::Cursor::new(out))
+            .read_info()
+            .expect("a png");
+        let mut px = vec![0; r.output_buffer_size().expect("a size")];
+        r.next_frame(&mut px).expect("pixels");
+        px
+    };
+    let marker =
+        |ink: u8| (2 * (8 / 2) + 1) * (2 * (8 / 2) + 1) * if ink == c::GATHERER { 2 } else { 0 };
+    // A tick where a gatherer has a task to go to far from where it stands.
+    let busy = rec
+        .frames
+        .iter()
+        .find(|f| {
+            f.tasks.iter().any(|t| match t.state {
+                TaskStateRec::Assigned(s) => {
+                    let g = f.agents[s as usize].tile;
+                    let (gx, gy) = (g % 24, g / 24);
+                    let (tx, ty) = (t.tile % 24, t.tile / 24);
+                    gx.abs_diff(tx) + gy.abs_diff(ty) > 4
+                }
+                _ => false,
+            })
+        })
+        .expect("a gatherer on its way");
+    let px = pixels(busy.tick);
+    let green = px.iter().filter(|&&p| p == c::GATHERER).count();
+    assert!(
+        green > marker(c::GATHERER),
+        "no planned path at tick {}",
+        busy.tick
+    );
+    // A tick where a hunter waits with its task away from its own tile.
+    let waiting = rec
+        .frames
+        .iter()
+        .find(|f| {
+            f.agents.iter().take(p.hunters as usize).any(|a| {
+                a.holding
+                    .is_some_and(|t| f.tasks.iter().any(|x| x.id == t && x.tile != a.tile))
+            })
+        })
+        .expect("a waiting hunter");
+    let px = pixels(waiting.tick);
+    // Each held task is a 5x5 square at scale 8; the lines add more orange pixels.
+    let held = waiting
+        .tasks
+        .iter()
+        .filter(|t| matches!(t.state, TaskStateRec::Held(_)))
+        .count();
+    let orange = px.iter().filter(|&&p| p == c::HELD).count();
+    assert!(
+        orange > held * 25,
+        "no line from a waiting hunter at tick {}",
+        waiting.tick
+    );
 }

@@ -190,9 +190,7 @@ fn scene(rec: &Recording, world: &World, paths: &[Vec<Tile>], f: &Frame, s: &Sty
         14.0,
         &format!(
             "tick {} of {}   gathered {}   eta_t {eta}",
-            f.tick,
-            rec.params.iterations,
-            f.gathered_total
+            f.tick, rec.params.iterations, f.gathered_total
         ),
     );
     c
