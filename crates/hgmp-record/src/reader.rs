@@ -92,20 +92,35 @@ impl Recording {
                     match decode::<Record>(payload, record, offset)? {
                         Record::Frame(f) => {
                             let want = frames.len() as u32;
+                            if want >= params.iterations {
+                                return Err(corrupt(
+                                    record,
+                                    offset,
+                                    format!(
+                                        "a frame beyond the mission's {} ticks",
+                                        params.iterations
+                                    ),
+                                ));
+                            }
                             shape
                                 .check(&f, want)
                                 .map_err(|what| corrupt(record, offset, what))?;
                             frames.push(f);
                         }
                         Record::End(e) => {
-                            if e.ticks != frames.len() as u32 {
+                            // A perpetual mission runs all its ticks; another may end
+                            // early, when every task is gathered.
+                            let short = params.perpetual && e.ticks != params.iterations;
+                            if e.ticks != frames.len() as u32 || short {
                                 return Err(corrupt(
                                     record,
                                     offset,
                                     format!(
-                                        "the end record says {} ticks, the recording has {}",
+                                        "the end record says {} ticks, the recording has {} \
+                                         of the mission's {}",
                                         e.ticks,
-                                        frames.len()
+                                        frames.len(),
+                                        params.iterations
                                     ),
                                 ));
                             }
