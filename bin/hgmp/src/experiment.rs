@@ -164,6 +164,7 @@ fn run_processes(exe: &std::path::Path, m: &Mission) -> Result<Report, LabError>
         log_dir: None,
         faults: Vec::new(),
         snapshots: Vec::new(),
+        world_args: Vec::new(),
     };
     let launched = hgmp_ipc::launch::launch(&launch, |_| {}).map_err(|e| LabError::Runtime {
         what: what(),

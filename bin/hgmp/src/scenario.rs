@@ -258,6 +258,7 @@ fn run_one(path: &Path, args: &ScenarioArgs) -> Result<ScenarioResult, Failure> 
         log_dir: args.log_dir.as_ref().map(|d| d.join(&name)),
         faults: Vec::new(),
         snapshots,
+        world_args: Vec::new(),
     };
     let start = Instant::now();
     let launched = match hgmp_ipc::launch::launch(&launch, |_| {}) {

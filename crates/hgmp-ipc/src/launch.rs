@@ -28,6 +28,8 @@ pub struct LaunchArgs {
     pub faults: Vec<FaultSpec>,
     /// Ticks after which the world also writes its report (`Launched::snapshots`).
     pub snapshots: Vec<u32>,
+    /// More arguments for the world process (`--record FILE`, `--pace-ms MS`).
+    pub world_args: Vec<String>,
 }
 
 /// One line of the world's progress (`--progress` output).
@@ -179,6 +181,7 @@ pub fn launch(
             world_cmd.arg("--set").arg(o);
         }
         world_cmd
+            .args(&args.world_args)
             .args(log_args(&args.log_dir))
             .stdout(Stdio::piped());
         let mut world = world_cmd

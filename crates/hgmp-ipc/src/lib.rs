@@ -12,6 +12,7 @@ pub mod error;
 pub mod hostile;
 pub mod inject;
 pub mod launch;
+pub mod live;
 pub mod services;
 pub mod slots;
 pub mod supervise;
