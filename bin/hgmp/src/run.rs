@@ -98,6 +98,9 @@ pub struct RunArgs {
     /// silence; TARGET: ROLE:INDEX, a role, or random.
     #[arg(long = "fault", value_name = "FAULT")]
     pub faults: Vec<String>,
+    /// Restart lost agents (ipc): never, on-failure or always; overrides `[restart] policy`.
+    #[arg(long, value_name = "POLICY", value_parser = ["never", "on-failure", "always"])]
+    pub restart: Option<String>,
     /// Print nothing but errors.
     #[arg(long, short)]
     pub quiet: bool,
@@ -178,6 +181,7 @@ fn run_ipc(
         overrides: args.config.all_overrides(),
         log_dir: args.log_dir.clone(),
         faults,
+        restart: args.restart.clone(),
         snapshots: Vec::new(),
         world_args: world_args(args.record.as_deref(), args.pace_ms),
     };

@@ -259,6 +259,7 @@ fn run_one(path: &Path, args: &ScenarioArgs) -> Result<ScenarioResult, Failure> 
         faults: Vec::new(),
         snapshots,
         world_args: Vec::new(),
+        restart: None,
     };
     let start = Instant::now();
     let launched = match hgmp_ipc::launch::launch(&launch, |_| {}) {

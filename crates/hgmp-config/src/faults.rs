@@ -47,6 +47,11 @@ impl RestartMode {
     pub fn name(self) -> &'static str {
         Self::NAMES.iter().find(|n| n.1 == self).map_or("", |n| n.0)
     }
+
+    /// `never`, `on-failure` or `always`.
+    pub fn from_name(name: &str) -> Option<RestartMode> {
+        Self::NAMES.iter().find(|n| n.0 == name).map(|n| n.1)
+    }
 }
 
 /// How one agent is restarted.

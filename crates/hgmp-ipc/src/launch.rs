@@ -28,6 +28,9 @@ pub struct LaunchArgs {
     pub faults: Vec<FaultSpec>,
     /// Ticks after which the world also writes its report (`Launched::snapshots`).
     pub snapshots: Vec<u32>,
+    /// `never`, `on-failure` or `always`: the restart policy of every agent, instead of the
+    /// config's `[restart] policy` (its per-agent rules still apply).
+    pub restart: Option<String>,
     /// More arguments for the world process (`--record FILE`, `--pace-ms MS`).
     pub world_args: Vec<String>,
 }
@@ -139,6 +142,11 @@ pub fn launch(
         Some(p) => hgmp_config::load_mission(p, &args.overrides)?,
         None => hgmp_config::parse_mission("", std::path::Path::new("."), &args.overrides)?,
     };
+    let mut mission = mission;
+    if let Some(policy) = &args.restart {
+        mission.restart.default.mode = hgmp_config::faults::RestartMode::from_name(policy)
+            .ok_or_else(|| IpcError::Other(format!("unknown restart policy {policy:?}")))?;
+    }
     let team = slots::agents(&mission.params);
     let specs: Vec<FaultSpec> = mission.faults.iter().chain(&args.faults).copied().collect();
     let schedule = faults::schedule(

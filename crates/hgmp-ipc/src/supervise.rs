@@ -118,33 +118,30 @@ impl Supervisor {
     pub fn begin(&mut self, tick: u32) -> Result<Vec<AgentId>, String> {
         self.say(&WorldLine::Tick(tick));
         let mut line = String::new();
-        loop {
-            line.clear();
-            let n = self
-                .input
-                .read_line(&mut line)
-                .map_err(|e| format!("reading the launcher's answer: {e}"))?;
-            if n == 0 {
-                return Err("the launcher closed the world's input".into());
-            }
-            let mut words = line.split_whitespace();
-            if words.next() != Some("go") {
-                return Err(format!(
-                    "unexpected line from the launcher: {:?}",
-                    line.trim()
-                ));
-            }
-            let t: Option<u32> = words.next().and_then(|w| w.parse().ok());
-            if t != Some(tick) {
-                return Err(format!(
-                    "the launcher answered {:?} to tick {tick}",
-                    line.trim()
-                ));
-            }
-            return words
-                .map(|w| parse_agent(w).ok_or_else(|| format!("bad agent {w:?} in {line:?}")))
-                .collect();
+        let n = self
+            .input
+            .read_line(&mut line)
+            .map_err(|e| format!("reading the launcher's answer: {e}"))?;
+        if n == 0 {
+            return Err("the launcher closed the world's input".into());
         }
+        let mut words = line.split_whitespace();
+        if words.next() != Some("go") {
+            return Err(format!(
+                "unexpected line from the launcher: {:?}",
+                line.trim()
+            ));
+        }
+        let t: Option<u32> = words.next().and_then(|w| w.parse().ok());
+        if t != Some(tick) {
+            return Err(format!(
+                "the launcher answered {:?} to tick {tick}",
+                line.trim()
+            ));
+        }
+        words
+            .map(|w| parse_agent(w).ok_or_else(|| format!("bad agent {w:?} in {line:?}")))
+            .collect()
     }
 }
 
