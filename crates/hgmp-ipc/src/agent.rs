@@ -386,6 +386,9 @@ impl AgentProcess {
                 self.last_heard = Instant::now();
                 let p = *s.payload();
                 drop(s);
+                if services::termination_requested(&self.node) && !self.behaviour.ignore_sigterm {
+                    return Ok(Exit::Terminated);
+                }
                 if let Err(e) = convert::check(
                     &p.header,
                     Expect {

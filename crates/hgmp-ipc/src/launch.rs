@@ -12,6 +12,7 @@ use hgmp_model::messages::AgentId;
 use std::io::{BufRead, BufReader, Write};
 use std::path::PathBuf;
 use std::process::{Child, Command, Stdio};
+use std::sync::{Mutex, Once};
 use std::time::{Duration, Instant};
 use tracing::info;
 
@@ -78,6 +79,31 @@ pub struct Launched {
     /// The world's exit status, if it failed (the report is then its last snapshot, or what
     /// it wrote when interrupted, marked incomplete).
     pub world_failed: Option<String>,
+}
+
+/// The world processes this launcher runs (several with `hgmp experiment --transport ipc`).
+static WORLDS: Mutex<Vec<u32>> = Mutex::new(Vec::new());
+
+/// Ctrl-C (SIGINT) and SIGTERM do not end the launcher: they are passed on to its worlds, which
+/// stop at once, write what they measured (marked incomplete) and tell their agents to leave;
+/// the launcher then collects the report and cleans up as after any mission. (Ctrl-C in a
+/// terminal reaches every process of the group anyway.)
+fn forward_interrupts() {
+    static ONCE: Once = Once::new();
+    ONCE.call_once(|| {
+        let set = ctrlc::set_handler(|| {
+            let worlds = WORLDS.lock().map(|w| w.clone()).unwrap_or_default();
+            for pid in worlds {
+                let _ = nix::sys::signal::kill(
+                    nix::unistd::Pid::from_raw(pid as i32),
+                    nix::sys::signal::Signal::SIGINT,
+                );
+            }
+        });
+        if let Err(e) = set {
+            tracing::warn!("cannot handle Ctrl-C: {e}");
+        }
+    });
 }
 
 /// Child processes that are killed and reaped when dropped, whatever happened.
@@ -197,6 +223,11 @@ pub fn launch(
             .map_err(|e| IpcError::io("starting the world process", e))?;
         let stdout = world.stdout.take().expect("piped");
         let mut to_world = world.stdin.take();
+        let world_pid = world.id();
+        forward_interrupts();
+        if let Ok(mut w) = WORLDS.lock() {
+            w.push(world_pid);
+        }
         let mut children = Children(vec![("world".into(), world)]);
         let mut agents: Vec<AgentChild> = Vec::new();
         for &id in &team {
@@ -253,6 +284,9 @@ pub fn launch(
             .1
             .wait()
             .map_err(|e| IpcError::io("waiting for the world", e))?;
+        if let Ok(mut w) = WORLDS.lock() {
+            w.retain(|&p| p != world_pid);
+        }
         children.0.remove(0);
         // A stopped agent cannot hear the end of the mission: let it go on, then finish.
         for a in agents.iter_mut().filter(|a| a.stopped) {

@@ -526,6 +526,10 @@ fn other(what: &str, e: impl std::fmt::Debug) -> TransportError {
 impl Transport for IpcWorld {
     fn begin_tick(&mut self, tick: u32) -> Result<Vec<AgentId>, TransportError> {
         self.tick = tick;
+        // Every tick, not only when the world waits: with quick agents it may never block.
+        if services::termination_requested(&self.node) {
+            return Err(TransportError::Other("interrupted by a signal".into()));
+        }
         let expected = match &mut self.supervisor {
             Some(s) => s.begin(tick).map_err(TransportError::Other)?,
             None => Vec::new(),
