@@ -168,7 +168,7 @@ fn a_killed_world_leaves_the_report_so_far() {
     let r = json(&report);
     assert_eq!(r["complete"], false);
     let ticks = r["mission"]["ticks"].as_u64().unwrap();
-    assert!(ticks >= 50 && ticks % 50 == 0, "{ticks}");
+    assert!(ticks >= 50 && ticks.is_multiple_of(50), "{ticks}");
     assert_eq!(r["tasks"]["lost"], 0);
     m.assert_clean();
 }
