@@ -70,16 +70,21 @@ pub fn run_inspected<T: Transport>(
 }
 
 /// A whole mission in this process: a pure function of the parameters (seed included).
+/// The fast path of experiments: the invariant is not checked at every tick.
 pub fn run_inproc(params: &Params) -> Result<Report, EngineError> {
-    run_inproc_observed(params, |_| {})
+    let mut world = World::new(params)?;
+    let mut transport = InProc::new(&world);
+    run(&mut world, &mut transport, |_| {})
 }
 
-/// As [`run_inproc`], with `on_tick` called after every tick.
+/// As [`run_inproc`], with `on_tick` called after every tick, and the task-state invariant
+/// checked at every tick (as the world process does; `hgmp run`).
 pub fn run_inproc_observed(
     params: &Params,
     on_tick: impl FnMut(&World),
 ) -> Result<Report, EngineError> {
     let mut world = World::new(params)?;
+    world.check_every_tick(true);
     let mut transport = InProc::new(&world);
     run(&mut world, &mut transport, on_tick)
 }

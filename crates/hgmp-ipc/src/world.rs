@@ -822,6 +822,7 @@ pub fn serve(args: &WorldArgs, mut on_tick: impl FnMut(&World)) -> Result<WorldO
     };
     let mission = file.mission()?;
     let mut world = World::new(&mission.params).map_err(|e| IpcError::Other(e.to_string()))?;
+    world.check_every_tick(true);
     debug_assert_eq!(
         world.agents().collect::<Vec<_>>(),
         slots::agents(&mission.params)

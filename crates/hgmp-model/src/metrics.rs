@@ -122,7 +122,8 @@ pub struct TaskTally {
     pub lost: u32,
     /// Gathers counted beyond the gathered tasks, and tasks that two agents have at once.
     pub duplicated: u32,
-    /// Ticks at whose end the world's task-state invariant check failed (checked every tick).
+    /// Ticks at whose end the world's task-state invariant check failed (checked every tick by
+    /// `hgmp run` and the world process; not by experiments, where it stays 0).
     pub invariant_breaks: u32,
 }
 

@@ -136,6 +136,8 @@ pub struct World {
     tick: u32,
     /// Ticks at whose end the task-state invariant did not hold (0, or a bug).
     invariant_breaks: u32,
+    /// Check the invariant at the end of every tick (`check_every_tick`).
+    checking: bool,
     log: TickLog,
 }
 
@@ -220,6 +222,7 @@ impl World {
             spawn_queue: 0,
             tick: 0,
             invariant_breaks: 0,
+            checking: false,
             log: TickLog::default(),
         };
         for _ in 0..params.tasks {
@@ -663,6 +666,14 @@ impl World {
         Ok(b.recovered.iter().map(|r| r.task).collect())
     }
 
+    /// Check the task-state invariant at the end of every tick and count the ticks it fails
+    /// (`tasks.invariant_breaks` in the report). Off by default: it costs about 15% of an
+    /// in-process mission, which experiments do not pay; `hgmp run` (both transports) and the
+    /// world process turn it on.
+    pub fn check_every_tick(&mut self, on: bool) {
+        self.checking = on;
+    }
+
     /// Whether the runtime reported `id` lost and it has not rejoined.
     pub fn is_lost(&self, id: AgentId) -> bool {
         self.slot(id).is_some_and(|i| !self.bodies[i].alive)
@@ -784,7 +795,7 @@ impl World {
         }
         self.spawn_queue = 0;
         self.expire_windows();
-        if self.check_invariant().is_err() {
+        if self.checking && self.check_invariant().is_err() {
             self.invariant_breaks += 1;
         }
         let (gamma, cost) = self.totals();
