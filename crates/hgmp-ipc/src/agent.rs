@@ -620,6 +620,7 @@ impl AgentProcess {
             let s = self.agent.step(tick);
             let mut m = convert::step_to_wire(self.header(tick, agent_to_world::kind::STEP), &s);
             m.readiness_sent = sent as u32;
+            m.refused = self.refused;
             self.send(m)
         } else {
             self.done(tick, phase::READY)
@@ -704,7 +705,8 @@ impl AgentProcess {
             g.end_negotiation();
         }
         let s = self.agent.step(tick);
-        let m = convert::step_to_wire(self.header(tick, agent_to_world::kind::STEP), &s);
+        let mut m = convert::step_to_wire(self.header(tick, agent_to_world::kind::STEP), &s);
+        m.refused = self.refused;
         self.send(m)
     }
 

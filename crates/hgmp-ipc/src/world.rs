@@ -96,6 +96,10 @@ pub struct IpcWorld {
     pub recoveries: Vec<hgmp_model::metrics::Recovery>,
     /// How long the world waits for a restarted agent to join.
     join_timeout: Duration,
+    /// What each slot's current process said it refused so far (with its last step), and what
+    /// earlier processes of the slot had refused.
+    agent_refused: Vec<u32>,
+    agent_refused_before: Vec<u32>,
     /// The launcher, when it supervises the world (`hgmp world --supervised`).
     supervisor: Option<Supervisor>,
     invalid: u32,
@@ -189,6 +193,8 @@ impl IpcWorld {
             rejoined_now: Vec::new(),
             recoveries: Vec::new(),
             join_timeout: Duration::from_secs(20),
+            agent_refused: vec![0; n_agents],
+            agent_refused_before: vec![0; n_agents],
             supervisor: None,
             losses: Vec::new(),
             tick: 0,
@@ -363,6 +369,7 @@ impl IpcWorld {
             self.lost[slot] = false;
             self.reported_lost[slot] = false;
             self.missed_in_a_row[slot] = 0;
+            self.agent_refused_before[slot] += std::mem::take(&mut self.agent_refused[slot]);
             self.rejoined_now.push((slot, false));
             out.push(agent);
         }
@@ -739,6 +746,7 @@ impl Transport for IpcWorld {
         let mut steps = Vec::new();
         for (slot, m) in got.iter().enumerate() {
             let Some(m) = m else { continue };
+            self.agent_refused[slot] = self.agent_refused[slot].max(m.refused);
             match convert::step_from_wire(m) {
                 Ok(s) => steps.push((self.agents[slot], s)),
                 Err(e) => {
@@ -776,8 +784,10 @@ impl Transport for IpcWorld {
         out
     }
 
+    /// What the world refused, and what the agents said they refused.
     fn refused_messages(&self) -> u32 {
-        self.invalid
+        let agents = self.agent_refused.iter().chain(&self.agent_refused_before);
+        agents.fold(self.invalid, |sum, &n| sum.saturating_add(n))
     }
 }
 

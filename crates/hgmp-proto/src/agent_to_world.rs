@@ -69,6 +69,10 @@ pub struct ToWorld {
     // STEP
     pub steps_len: u32,
     pub steps: [u32; MAX_STEPS],
+    /// STEP: how many messages this agent process has refused so far (the world adds them to
+    /// the report's `invalid_messages`).
+    pub refused: u32,
+    pub _reserved: u32,
 }
 
 impl ToWorld {
@@ -102,6 +106,8 @@ impl ToWorld {
             participants: [0; MAX_GATHERERS / 64],
             steps_len: 0,
             steps: [0; MAX_STEPS],
+            refused: 0,
+            _reserved: 0,
         }
     }
 }
