@@ -43,7 +43,7 @@ pub fn render(params: &Params, report: &Report) -> String {
     let mut mission = Table::new();
     mission.load_style(UTF8_FULL_CONDENSED);
     mission.set_header(["mission", "value"]);
-    let rows: Vec<(&str, String)> = vec![
+    let mut rows: Vec<(&str, String)> = vec![
         ("scheme", m.scheme.clone()),
         ("seed", m.seed.to_string()),
         ("ticks", m.ticks.to_string()),
@@ -71,6 +71,31 @@ pub fn render(params: &Params, report: &Report) -> String {
         ),
         ("authors' score", format!("{:.3}", m.authors_score)),
     ];
+    let f = &report.faults;
+    if m.agents_lost > 0 || f.injected > 0 {
+        let t = &report.tasks;
+        rows.extend([
+            (
+                "faults injected / detected / recovered",
+                format!("{} / {} / {}", f.injected, f.detected, f.recovered),
+            ),
+            (
+                "agents lost / rejoined",
+                format!("{} / {}", m.agents_lost, m.agents_rejoined),
+            ),
+            (
+                "tasks returned / recovered",
+                format!("{} / {}", m.tasks_returned, m.tasks_recovered),
+            ),
+            (
+                "tasks lost / duplicated",
+                format!("{} / {}", t.lost, t.duplicated),
+            ),
+        ]);
+    }
+    if !report.complete {
+        rows.push(("complete", "no: interrupted".into()));
+    }
     for (k, v) in rows {
         mission.add_row([k.to_string(), v]);
     }
