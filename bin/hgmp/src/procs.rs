@@ -6,7 +6,7 @@ use crate::run::{ConfigArgs, start_recording, write_outputs};
 use crate::{Failure, logging, summary};
 use clap::Args;
 use hgmp_ipc::agent::{AgentProcess, Behaviour, Exit};
-use hgmp_ipc::launch::Progress;
+use hgmp_ipc::launch::{Progress, partial_path, snapshot_path};
 use hgmp_ipc::world::{WorldArgs, serve};
 use hgmp_model::messages::{AgentId, Role};
 use std::path::PathBuf;
@@ -195,20 +195,6 @@ pub fn world(cmd: WorldCmd) -> Result<(), Failure> {
             out.report.mission.ticks
         ))),
     }
-}
-
-/// Where `--json PATH` keeps its snapshots while the mission runs.
-pub fn partial_path(json: &std::path::Path) -> PathBuf {
-    let mut s = json.as_os_str().to_owned();
-    s.push(".partial");
-    PathBuf::from(s)
-}
-
-/// Where `--snapshot-at T` writes the report after T ticks.
-pub fn snapshot_path(json: &std::path::Path, tick: u32) -> PathBuf {
-    let mut s = json.as_os_str().to_owned();
-    s.push(format!(".tick-{tick}"));
-    PathBuf::from(s)
 }
 
 /// Write `text` to `path` through a temporary file and a rename: a reader never sees half.

@@ -199,11 +199,11 @@ pub fn check(v: &Value, text: &str) -> Result<(bool, String), String> {
                     .filter_map(|r| r["tick"].as_u64())
                     .find(|&r| r > t);
                 match back {
-                    Some(r) => worst = worst.max(r - t),
+                    Some(r) => {
+                        worst = worst.max(r - t);
+                        ok &= r - t <= k;
+                    }
                     None => ok = false,
-                }
-                if back.is_none_or(|r| r - t > k) {
-                    ok = false;
                 }
             }
             Ok((

@@ -164,11 +164,10 @@ pub fn launch(
 ) -> Result<Launched, IpcError> {
     let name = args.mission.clone().unwrap_or_else(crate::env::unique_name);
     let env = MissionEnv::new(&name)?;
-    let mission = match &args.config {
+    let mut mission = match &args.config {
         Some(p) => hgmp_config::load_mission(p, &args.overrides)?,
         None => hgmp_config::parse_mission("", std::path::Path::new("."), &args.overrides)?,
     };
-    let mut mission = mission;
     if let Some(policy) = &args.restart {
         mission.restart.default.mode = hgmp_config::faults::RestartMode::from_name(policy)
             .ok_or_else(|| IpcError::Other(format!("unknown restart policy {policy:?}")))?;
@@ -303,7 +302,7 @@ pub fn launch(
         let report_json = match std::fs::read_to_string(&report_path) {
             Ok(text) => text,
             // A world that was killed leaves its last snapshot (marked incomplete).
-            Err(_) => std::fs::read_to_string(partial(&report_path)).map_err(|_| {
+            Err(_) => std::fs::read_to_string(partial_path(&report_path)).map_err(|_| {
                 IpcError::Other(format!(
                     "the world process of mission {name} failed ({status}) and left no report"
                 ))
@@ -314,11 +313,8 @@ pub fn launch(
             .snapshots
             .iter()
             .filter_map(|&t| {
-                let mut p = report_path.as_os_str().to_owned();
-                p.push(format!(".tick-{t}"));
-                std::fs::read_to_string(PathBuf::from(p))
-                    .ok()
-                    .map(|s| (t, s))
+                let text = std::fs::read_to_string(snapshot_path(&report_path, t));
+                text.ok().map(|s| (t, s))
             })
             .collect();
         Ok((report_json, digests, status, snapshots))
@@ -351,9 +347,18 @@ pub fn launch(
 }
 
 /// `PATH.partial`: the snapshots `hgmp world --json PATH` writes as it goes.
-fn partial(path: &std::path::Path) -> PathBuf {
+pub fn partial_path(json: &std::path::Path) -> PathBuf {
+    with_suffix(json, ".partial")
+}
+
+/// `PATH.tick-T`: the report after T ticks, which `hgmp world --snapshot-at T` writes.
+pub fn snapshot_path(json: &std::path::Path, tick: u32) -> PathBuf {
+    with_suffix(json, &format!(".tick-{tick}"))
+}
+
+fn with_suffix(path: &std::path::Path, suffix: &str) -> PathBuf {
     let mut s = path.as_os_str().to_owned();
-    s.push(".partial");
+    s.push(suffix);
     PathBuf::from(s)
 }
 
