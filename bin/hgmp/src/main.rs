@@ -47,10 +47,15 @@ enum Command {
     Scenario(scenario::ScenarioArgs),
 }
 
-/// An error of the user's input (exit code 2) or of the run (exit code 1).
+/// An error of the user's input (exit code 2), of the run (exit code 1), or a mission that ran
+/// to its end with results that may differ from the in-process run (exit code 3).
 pub enum Failure {
     Input(String),
     Run(anyhow::Error),
+    /// Exit code 3, with this message: the mission is complete, but degraded.
+    Degraded(String),
+    /// Exit code 1; what went wrong was said already (by another process).
+    Quiet,
 }
 
 impl From<anyhow::Error> for Failure {
@@ -83,5 +88,10 @@ fn main() -> ExitCode {
             eprintln!("error: {e:#}");
             ExitCode::from(1)
         }
+        Err(Failure::Degraded(msg)) => {
+            eprintln!("warning: {msg}");
+            ExitCode::from(3)
+        }
+        Err(Failure::Quiet) => ExitCode::from(1),
     }
 }

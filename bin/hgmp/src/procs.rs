@@ -40,9 +40,14 @@ pub struct WorldCmd {
     /// Write this process's log to DIR/world.log.
     #[arg(long, value_name = "DIR")]
     pub log_dir: Option<PathBuf>,
-    /// Run under a launcher (`hgmp run` passes it): before every tick, wait on standard input
-    /// for the launcher to inject the faults of that tick and restart agents; print losses and
-    /// rejoins on standard output.
+    /// Started by a launcher (`hgmp run` passes it): read the launcher's lines on standard
+    /// input (agents' processes that exited, stop) and end the mission when it closes (the
+    /// launcher is gone: then --json, --csv and --digests are written); send ready, started,
+    /// losses, rejoins and the reports on standard output instead of writing them.
+    #[arg(long, hide = true)]
+    pub launched: bool,
+    /// With --launched: before every tick, wait for the launcher to inject the faults of that
+    /// tick and restart agents.
     #[arg(long, hide = true)]
     pub supervised: bool,
     /// Also write the report as it is after T ticks to `PATH.tick-T` (with `--json PATH`;
@@ -100,8 +105,10 @@ pub fn world(cmd: WorldCmd) -> Result<(), Failure> {
         mission: cmd.mission.clone(),
         config: cmd.config.config.clone(),
         overrides: cmd.config.all_overrides(),
+        launched: cmd.launched,
         supervised: cmd.supervised,
     };
+    let launched = cmd.launched;
     // Check the config first, so that bad input is reported as such (exit code 2).
     let params = cmd.config.load()?;
     let progress = cmd.progress;
@@ -114,23 +121,28 @@ pub fn world(cmd: WorldCmd) -> Result<(), Failure> {
     let mut live = Live::default();
     let pace = cmd.pace_ms.map(Duration::from_millis);
     let mut tick_start = Instant::now();
-    let out = serve(&args, |w| {
-        if let Some(path) = &partial
-            && w.tick() % SNAPSHOT_EVERY == 0
-        {
+    let served = serve(&args, |w| {
+        if w.tick() % SNAPSHOT_EVERY == 0 && (launched || partial.is_some()) {
             let mut r = w.report();
             r.complete = false;
-            write_atomically(path, &hgmp_engine::output::to_json(w.params(), &r));
+            let text = hgmp_engine::output::to_json(w.params(), &r);
+            match &partial {
+                _ if launched => hgmp_ipc::supervise::say_block("partial", &text),
+                Some(path) => write_atomically(path, &text),
+                None => {}
+            }
         }
-        if let Some(json) = &cmd.json
-            && cmd.snapshot_at.contains(&w.tick())
-        {
+        if cmd.snapshot_at.contains(&w.tick()) && (launched || cmd.json.is_some()) {
             let mut r = w.report();
             r.complete = w.finished();
-            write_atomically(
-                &snapshot_path(json, w.tick()),
-                &hgmp_engine::output::to_json(w.params(), &r),
-            );
+            let text = hgmp_engine::output::to_json(w.params(), &r);
+            match &cmd.json {
+                _ if launched => {
+                    hgmp_ipc::supervise::say_block(&format!("tick-{}", w.tick()), &text)
+                }
+                Some(json) => write_atomically(&snapshot_path(json, w.tick()), &text),
+                None => {}
+            }
         }
         if let Some(r) = &mut recorder {
             r.tick(w);
@@ -158,8 +170,18 @@ pub fn world(cmd: WorldCmd) -> Result<(), Failure> {
             use std::io::Write;
             let _ = writeln!(std::io::stdout(), "{}", p.line());
         }
-    })
-    .map_err(|e| Failure::Run(e.into()))?;
+    });
+    let out = match served {
+        Ok(out) => out,
+        // The launcher stopped the mission before it began: it says why.
+        Err(hgmp_ipc::IpcError::Stopped(why)) if launched && why.starts_with("stopped by") => {
+            return Err(Failure::Quiet);
+        }
+        Err(e @ hgmp_ipc::IpcError::MissionRunning { .. }) => {
+            return Err(Failure::Input(e.to_string()));
+        }
+        Err(e) => return Err(Failure::Run(e.into())),
+    };
     for l in &out.losses {
         eprintln!("warning: {} lost in tick {}: {}", l.agent, l.tick, l.why);
     }
@@ -173,14 +195,22 @@ pub fn world(cmd: WorldCmd) -> Result<(), Failure> {
         r.finish(&out.params, &out.report)
             .map_err(|e| Failure::Run(anyhow::anyhow!("writing {}: {e}", path.display())))?;
     }
-    write_outputs(
-        &out.params,
-        &out.report,
-        cmd.json.as_deref(),
-        cmd.csv.as_deref(),
-    )?;
-    if let Some(path) = &cmd.digests {
-        std::fs::write(path, &out.digests).map_err(|e| Failure::Run(e.into()))?;
+    if launched && !out.launcher_gone {
+        // The launcher writes the files (after adding what it saw of the faults).
+        let json = hgmp_engine::output::to_json(&out.params, &out.report);
+        hgmp_ipc::supervise::say_block("final", &json);
+        hgmp_ipc::supervise::say_block("digests", &out.digests);
+    } else {
+        // By hand, or the launcher is gone: the files the user asked for.
+        write_outputs(
+            &out.params,
+            &out.report,
+            cmd.json.as_deref(),
+            cmd.csv.as_deref(),
+        )?;
+        if let Some(path) = &cmd.digests {
+            std::fs::write(path, &out.digests).map_err(|e| Failure::Run(e.into()))?;
+        }
     }
     if let Some(p) = &partial {
         let _ = std::fs::remove_file(p);
@@ -189,7 +219,10 @@ pub fn world(cmd: WorldCmd) -> Result<(), Failure> {
         print!("{}", summary::render(&out.params, &out.report));
     }
     match out.failure {
-        None => Ok(()),
+        None if out.report.degraded.is_empty() => Ok(()),
+        // A launcher says it itself (with what it adds of the faults).
+        None if launched => Ok(()),
+        None => Err(Failure::Degraded(summary::degraded_message(&out.report))),
         Some(e) => Err(Failure::Run(anyhow::anyhow!(
             "{e} (the report of the {} ticks run is marked incomplete)",
             out.report.mission.ticks
@@ -259,7 +292,7 @@ pub fn agent(role: Role, cmd: AgentCmd) -> Result<(), Failure> {
         .map_err(|e| Failure::Run(e.into()))?
         .with_behaviour(behaviour);
     match proc.run().map_err(|e| Failure::Run(e.into()))? {
-        Exit::Finished => Ok(()),
+        Exit::Finished | Exit::Aborted => Ok(()),
         Exit::Terminated => {
             eprintln!("{me}: stopped by a signal");
             Ok(())

@@ -159,11 +159,19 @@ pub fn run(args: RunArgs) -> Result<(), Failure> {
         print!("{}", summary::render(&params, &report));
     }
     if !report.complete {
+        let why = report
+            .degraded
+            .first()
+            .map(|d| format!(" ({d})"))
+            .unwrap_or_default();
         return Err(Failure::Run(anyhow::anyhow!(
-            "the mission was interrupted after {} of {} ticks; the report is marked incomplete",
+            "the mission was interrupted after {} of {} ticks{why}; the report is marked incomplete",
             report.mission.ticks,
             params.iterations
         )));
+    }
+    if !report.degraded.is_empty() {
+        return Err(Failure::Degraded(summary::degraded_message(&report)));
     }
     Ok(())
 }
@@ -183,7 +191,7 @@ fn run_ipc(
         faults,
         restart: args.restart.clone(),
         snapshots: Vec::new(),
-        world_args: world_args(args.record.as_deref(), args.pace_ms),
+        world_args: world_args(args),
     };
     let bar = if args.quiet {
         indicatif::ProgressBar::hidden()
@@ -202,7 +210,10 @@ fn run_ipc(
         bar.set_position(p.tick as u64);
         bar.set_message(format!("gathered {} eta_t {:.4}", p.gathered, p.eta_t));
     })
-    .map_err(|e| Failure::Run(e.into()))?;
+    .map_err(|e| match e {
+        e @ hgmp_ipc::IpcError::MissionRunning { .. } => Failure::Input(e.to_string()),
+        e => Failure::Run(e.into()),
+    })?;
     bar.finish_and_clear();
     if !launched.leftovers.is_empty() {
         eprintln!(
@@ -215,15 +226,25 @@ fn run_ipc(
     Ok((report, launched.digests))
 }
 
-/// The world process's arguments for `--record` and `--pace-ms`.
-fn world_args(record: Option<&Path>, pace_ms: Option<u64>) -> Vec<String> {
+/// The world process's arguments for `--record` and `--pace-ms`, and the report files, which a
+/// launched world writes only if this launcher is gone before the mission ends.
+fn world_args(args: &RunArgs) -> Vec<String> {
     let mut out = Vec::new();
-    if let Some(path) = record {
-        // The world runs in this directory too, but an absolute path says which file for sure.
-        let path = std::path::absolute(path).unwrap_or_else(|_| path.to_path_buf());
-        out.extend(["--record".to_string(), path.display().to_string()]);
+    let files = [
+        ("--record", &args.record),
+        ("--json", &args.json),
+        ("--csv", &args.csv),
+        ("--digests", &args.digests),
+    ];
+    for (flag, path) in files {
+        if let Some(path) = path {
+            // The world runs in this directory too, but an absolute path says which file for
+            // sure.
+            let path = std::path::absolute(path).unwrap_or_else(|_| path.to_path_buf());
+            out.extend([flag.to_string(), path.display().to_string()]);
+        }
     }
-    if let Some(ms) = pace_ms {
+    if let Some(ms) = args.pace_ms {
         out.extend(["--pace-ms".to_string(), ms.to_string()]);
     }
     out

@@ -17,7 +17,12 @@ fn num(x: f64) -> String {
 pub fn render(params: &Params, report: &Report) -> String {
     let mut agents = Table::new();
     agents.load_style(UTF8_FULL_CONDENSED);
-    agents.set_header([
+    // Which agents were lost, and when, only when one was.
+    let faulted = report
+        .agents
+        .iter()
+        .any(|a| !a.alive || a.lost_at.is_some());
+    let mut header = vec![
         "role",
         "id",
         "tasks",
@@ -26,9 +31,13 @@ pub fn render(params: &Params, report: &Report) -> String {
         "eta",
         "incentive",
         "utility",
-    ]);
+    ];
+    if faulted {
+        header.push("status");
+    }
+    agents.set_header(header);
     for a in &report.agents {
-        agents.add_row([
+        let mut row = vec![
             a.role.name().to_string(),
             a.id.to_string(),
             a.tasks.to_string(),
@@ -37,7 +46,11 @@ pub fn render(params: &Params, report: &Report) -> String {
             num(a.eta),
             format!("{:.1}", a.incentive),
             format!("{:.1}", a.utility),
-        ]);
+        ];
+        if faulted {
+            row.push(agent_status(a));
+        }
+        agents.add_row(row);
     }
     let m = &report.mission;
     let mut mission = Table::new();
@@ -96,6 +109,9 @@ pub fn render(params: &Params, report: &Report) -> String {
     if !report.complete {
         rows.push(("complete", "no: interrupted".into()));
     }
+    if !report.degraded.is_empty() {
+        rows.push(("degraded", report.degraded.join("\n")));
+    }
     for (k, v) in rows {
         mission.add_row([k.to_string(), v]);
     }
@@ -121,4 +137,24 @@ pub fn render(params: &Params, report: &Report) -> String {
         "eta = tasks / cost; an agent with no task and no cost has eta 0."
     );
     out
+}
+
+/// The one-line message of a mission that ran to its end but is degraded (exit code 3).
+pub fn degraded_message(report: &Report) -> String {
+    format!(
+        "the mission ran to its end, but its results may differ from the in-process run of the \
+         same config and seed: {}",
+        report.degraded.join("; ")
+    )
+}
+
+/// `alive`, or when it was lost and whether it came back.
+fn agent_status(a: &hgmp_model::metrics::AgentReport) -> String {
+    match (a.alive, a.lost_at, a.rejoined_at) {
+        (true, None, _) => "alive".into(),
+        (true, Some(l), Some(r)) => format!("lost in tick {l}, back in tick {r}"),
+        (true, Some(l), None) => format!("lost in tick {l}, back"),
+        (false, Some(l), _) => format!("lost in tick {l}"),
+        (false, None, _) => "lost".into(),
+    }
 }

@@ -349,7 +349,8 @@ static KEYS: &[KeyDoc] = &[
         Integer,
         "10000",
         "1..=3600000",
-        "how long an agent waits without hearing from its world before it exits with a message",
+        "how long an agent goes without hearing from its world before it says it is waiting; it \
+         leaves only when the world's process is gone (checked every 250 ms while idle)",
     ),
     key(
         "runtime.spin_us",

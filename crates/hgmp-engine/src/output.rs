@@ -6,7 +6,7 @@ use hgmp_model::params::Params;
 use serde::Serialize;
 
 /// The version of the report layout; bump it when a field changes meaning.
-pub const REPORT_VERSION: u32 = 2;
+pub const REPORT_VERSION: u32 = 3;
 
 /// What `--json` writes.
 #[derive(Serialize)]
@@ -15,6 +15,8 @@ pub struct JsonReport<'a> {
     pub hgmp_version: &'static str,
     /// False: the mission was interrupted; the numbers are those of `mission.ticks` ticks.
     pub complete: bool,
+    /// Why the results may differ from the in-process run (empty: they cannot).
+    pub degraded: &'a [String],
     pub config: &'a Params,
     pub mission: &'a MissionReport,
     /// Where the tasks are: `lost` and `duplicated` must be 0.
@@ -31,6 +33,7 @@ pub fn to_json(params: &Params, report: &Report) -> String {
         report_version: REPORT_VERSION,
         hgmp_version: env!("CARGO_PKG_VERSION"),
         complete: report.complete,
+        degraded: &report.degraded,
         config: params,
         mission: &report.mission,
         tasks: &report.tasks,

@@ -5,6 +5,7 @@
 
 use crate::env::MissionEnv;
 use crate::error::IpcError;
+use crate::liveness::ProcId;
 use crate::services::{self, Pub, RrClient, RrServer, S, Sub};
 use crate::slots;
 use hgmp_engine::host::{self, Agent, Peers};
@@ -33,6 +34,8 @@ pub enum Exit {
     Finished,
     /// SIGINT or SIGTERM.
     Terminated,
+    /// The world ended the mission early and told its agents to leave (it says why).
+    Aborted,
 }
 
 /// What a process needs to open ports later.
@@ -146,6 +149,12 @@ pub struct AgentProcess {
     hunter: Option<HunterPorts>,
     gatherer: Option<GathererPorts>,
     refused: u32,
+    /// Requests to gatherers that got no answer before the deadline (told with each step).
+    unanswered: u32,
+    /// The world's process, from the mission file.
+    world: ProcId,
+    /// Said once that the world is silent but alive.
+    said_waiting: bool,
     /// The node each slot joined from, as the world last published it in `obs` (0: none).
     nodes: Vec<u128>,
     last_heard: Instant,
@@ -278,6 +287,9 @@ impl AgentProcess {
             hunter,
             gatherer,
             refused: 0,
+            unanswered: 0,
+            world: file.world(),
+            said_waiting: false,
             nodes: Vec::new(),
             last_heard: Instant::now(),
             last_world_check: Instant::now(),
@@ -332,8 +344,14 @@ impl AgentProcess {
             .any(|&(from, to)| (from..to).contains(&tick))
     }
 
-    /// Whether a live node named `world` is in the mission.
+    /// Whether the world is alive: its process (from the mission file) runs, or stopped, or
+    /// a live node named `world` is in the mission. An agent never leaves a world that is
+    /// alive, whatever the world waits for (the other agents' joins, a restarted agent, a
+    /// SIGSTOP): it leaves when both say it is gone.
     fn world_alive(&self) -> bool {
+        if self.world.alive() {
+            return true;
+        }
         let mut alive = false;
         let _ = Node::<S>::list(self.node.config(), |state| {
             if let iceoryx2::node::NodeState::Alive(v) = &state
@@ -429,7 +447,8 @@ impl AgentProcess {
                         return Ok(Exit::Finished);
                     }
                     phase::ABORT => {
-                        return Err(IpcError::Aborted("the world aborted the mission".into()));
+                        info!(agent = %self.me, "the world ended the mission: leaving");
+                        return Ok(Exit::Aborted);
                     }
                     other => {
                         warn!(phase = other, "unknown phase");
@@ -440,20 +459,23 @@ impl AgentProcess {
             if busy {
                 continue;
             }
-            if self.last_heard.elapsed() > self.world_timeout {
-                return Err(IpcError::WorldSilent {
-                    mission: format!("{:x}", self.mission),
-                    ms: self.world_timeout.as_millis() as u64,
-                });
-            }
-            // Quiet for a while: is the world still there? (A few hundred microseconds, only when
-            // idle; a dead world is seen within about WORLD_CHECK.)
+            // Quiet for a while: is the world still there? (A few microseconds, only when idle;
+            // a dead world is seen within about WORLD_CHECK.)
             if self.last_heard.elapsed() > WORLD_CHECK
                 && self.last_world_check.elapsed() > WORLD_CHECK
             {
                 self.last_world_check = Instant::now();
                 if !self.world_alive() {
                     return Err(IpcError::WorldGone(self.mission_name.clone()));
+                }
+                if self.last_heard.elapsed() > self.world_timeout && !self.said_waiting {
+                    self.said_waiting = true;
+                    info!(
+                        agent = %self.me,
+                        pid = self.world.pid,
+                        "no word from the world for {} ms; its process is alive: waiting",
+                        self.last_heard.elapsed().as_millis()
+                    );
                 }
             }
             services::block(&self.listener, Duration::from_millis(100))?;
@@ -621,6 +643,7 @@ impl AgentProcess {
             let mut m = convert::step_to_wire(self.header(tick, agent_to_world::kind::STEP), &s);
             m.readiness_sent = sent as u32;
             m.refused = self.refused;
+            m.unanswered = self.unanswered;
             self.send(m)
         } else {
             self.done(tick, phase::READY)
@@ -686,9 +709,11 @@ impl AgentProcess {
             listener: &self.listener,
             deadline: self.reply_deadline,
             refused: 0,
+            unanswered: 0,
         };
         let (report, refused) = host::negotiate(h, &mut readiness, &mut peers);
         self.refused += refused + peers.refused;
+        self.unanswered += peers.unanswered;
         let m = match report {
             Some(r) => convert::report_to_wire(self.header(tick, agent_to_world::kind::REPORT), &r),
             None => {
@@ -707,6 +732,7 @@ impl AgentProcess {
         let s = self.agent.step(tick);
         let mut m = convert::step_to_wire(self.header(tick, agent_to_world::kind::STEP), &s);
         m.refused = self.refused;
+        m.unanswered = self.unanswered;
         self.send(m)
     }
 
@@ -791,6 +817,8 @@ struct IpcPeers<'a> {
     listener: &'a Listener<S>,
     deadline: Duration,
     refused: u32,
+    /// Requests that got no answer (the gatherer could not be reached, or was too slow).
+    unanswered: u32,
 }
 
 impl Peers for IpcPeers<'_> {
@@ -804,6 +832,7 @@ impl Peers for IpcPeers<'_> {
             Ok(l) => l,
             Err(e) => {
                 warn!(gatherer, "cannot reach the gatherer: {e}");
+                self.unanswered += 1;
                 return None;
             }
         };
@@ -813,10 +842,13 @@ impl Peers for IpcPeers<'_> {
             self.slot,
             hunter_to_gatherer::kind::REQUEST,
         );
-        let pending = link
+        let Ok(pending) = link
             .client
             .send_copy(convert::request_to_wire(h, from_hunter, &req))
-            .ok()?;
+        else {
+            self.unanswered += 1;
+            return None;
+        };
         let _ = link.notifier.notify();
         let end = Instant::now() + self.deadline;
         loop {
@@ -846,11 +878,15 @@ impl Peers for IpcPeers<'_> {
                     };
                 }
                 Ok(None) => {}
-                Err(_) => return None,
+                Err(_) => {
+                    self.unanswered += 1;
+                    return None;
+                }
             }
             let now = Instant::now();
             if now >= end {
                 warn!(gatherer, tick = self.tick, "no answer before the deadline");
+                self.unanswered += 1;
                 return None;
             }
             let _ = services::block(self.listener, (end - now).min(Duration::from_millis(100)));

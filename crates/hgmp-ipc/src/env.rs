@@ -18,6 +18,19 @@ pub struct MissionFile {
     pub base_dir: PathBuf,
     pub overrides: Vec<String>,
     pub world_pid: u32,
+    /// The world process's start time (`liveness::ProcId`), so that agents know it for sure.
+    #[serde(default)]
+    pub world_start: u64,
+}
+
+impl MissionFile {
+    /// The world process that wrote this file, as the kernel knows it.
+    pub fn world(&self) -> crate::liveness::ProcId {
+        crate::liveness::ProcId {
+            pid: self.world_pid,
+            start: self.world_start,
+        }
+    }
 }
 
 impl MissionFile {
@@ -113,24 +126,27 @@ impl MissionEnv {
             .map_err(|e| IpcError::io(format!("writing {}", self.mission_file().display()), e))
     }
 
-    /// Read the mission file, waiting up to `timeout` for the world to write it.
+    /// Read the mission file, waiting up to `timeout` for the world to write it. The file of a
+    /// world that is dead (a crashed earlier run of the name) is not the mission: wait for the
+    /// next world to write its own.
     pub fn read_mission(&self, timeout: Duration) -> Result<MissionFile, IpcError> {
         let start = Instant::now();
         loop {
-            match std::fs::read_to_string(self.mission_file()) {
-                Ok(text) => {
-                    return serde_json::from_str(&text).map_err(|e| {
-                        IpcError::Other(format!(
-                            "{}: not a mission file: {e}",
-                            self.mission_file().display()
-                        ))
-                    });
+            if let Ok(text) = std::fs::read_to_string(self.mission_file()) {
+                let file: MissionFile = serde_json::from_str(&text).map_err(|e| {
+                    IpcError::Other(format!(
+                        "{}: not a mission file: {e}",
+                        self.mission_file().display()
+                    ))
+                })?;
+                if file.world().alive() {
+                    return Ok(file);
                 }
-                Err(_) if start.elapsed() < timeout => {
-                    std::thread::sleep(Duration::from_millis(10))
-                }
-                Err(_) => return Err(IpcError::NoMission(self.name.clone())),
             }
+            if start.elapsed() >= timeout {
+                return Err(IpcError::NoMission(self.name.clone()));
+            }
+            std::thread::sleep(Duration::from_millis(10));
         }
     }
 

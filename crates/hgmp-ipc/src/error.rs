@@ -15,10 +15,8 @@ pub enum IpcError {
     Config(#[from] hgmp_config::ConfigError),
     #[error("{what}: {why}")]
     Io { what: String, why: std::io::Error },
-    #[error("agents missing after the join deadline of {timeout_ms} ms: {missing}")]
+    #[error("no agent joined for {timeout_ms} ms (runtime.join_timeout_ms); missing: {missing}")]
     JoinTimeout { timeout_ms: u64, missing: String },
-    #[error("no word from the world of mission {mission} for {ms} ms: it is gone")]
-    WorldSilent { mission: String, ms: u64 },
     #[error("the world of mission {0} is gone (its process died): leaving")]
     WorldGone(String),
     #[error("the world ended the mission: {0}")]
@@ -27,6 +25,12 @@ pub enum IpcError {
         "mission {0} was not found: no world has created it (is `hgmp world --mission {0}` running?)"
     )]
     NoMission(String),
+    #[error("mission {name} is already running{}: choose another --mission name, or stop it first", pid.map(|p| format!(" (its world is pid {p})")).unwrap_or_default())]
+    MissionRunning { name: String, pid: Option<u32> },
+    /// The mission was ended from outside: by a signal, by its launcher, or because its
+    /// launcher is gone.
+    #[error("{0}")]
+    Stopped(String),
     #[error("{0}")]
     Other(String),
 }

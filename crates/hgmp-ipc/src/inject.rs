@@ -21,6 +21,42 @@ pub struct AgentChild {
     pub restarts: u32,
     /// The tick at which it is to be restarted, once lost.
     pub restart_at: Option<u32>,
+    /// Its current process joined the mission (before the start, or as a rejoin).
+    pub joined: bool,
+    /// The launcher saw its current process exit (and told the world).
+    pub exit_seen: bool,
+}
+
+impl AgentChild {
+    pub fn new(id: AgentId, child: Child) -> Self {
+        AgentChild {
+            id,
+            child,
+            stopped: false,
+            restarts: 0,
+            restart_at: None,
+            joined: false,
+            exit_seen: false,
+        }
+    }
+
+    /// A new process for the agent (the old one is dead).
+    pub fn respawn(&mut self, child: Child) {
+        self.child = child;
+        self.stopped = false;
+        self.joined = false;
+        self.exit_seen = false;
+    }
+
+    /// The exit status of its process, the first time it is seen exited.
+    pub fn exited_now(&mut self) -> Option<std::process::ExitStatus> {
+        if self.exit_seen {
+            return None;
+        }
+        let status = self.child.try_wait().ok().flatten()?;
+        self.exit_seen = true;
+        Some(status)
+    }
 }
 
 /// What the launcher did and saw, for the report.
@@ -35,6 +71,8 @@ pub struct Journal {
     pub rejoins: Vec<(AgentId, u32, u32)>,
     /// (agent, tick): the launcher restarted it for that tick.
     pub restarts: Vec<(AgentId, u32)>,
+    /// Agents restarted because they died before the mission started (results unchanged).
+    pub early_restarts: Vec<AgentId>,
 }
 
 fn signal(child: &Child, s: Signal) -> Result<(), String> {
@@ -189,6 +227,9 @@ pub fn merge(report: &mut Report, journal: &Journal, upto: u32) {
         .filter(|&i| log.events[i].executed && log.events[i].kind != "continue")
         .collect();
     log.injected = faults.len() as u32;
+    // Every loss is a detection, whether a fault of the schedule or something from outside
+    // (a kill by hand) caused it; those without a cause have no `after_*`.
+    log.detected = log.detections.len() as u32;
     let mut matched = vec![false; log.events.len()];
     for d in log.detections.iter_mut() {
         // The latest fault on that agent at or before the detection, not matched yet.
@@ -208,7 +249,8 @@ pub fn merge(report: &mut Report, journal: &Journal, upto: u32) {
             let ms = seen.saturating_duration_since(journal.at[i]).as_secs_f64() * 1e3;
             d.after_ms = Some((ms * 1000.0).round() / 1000.0);
         }
-        log.detected += 1;
+    }
+    for d in &log.detections {
         if log
             .recoveries
             .iter()

@@ -7,14 +7,16 @@ use crate::error::IpcError;
 use crate::inject::{self, AgentChild, Journal};
 use crate::slots;
 use crate::supervise::{self, WorldLine};
+use hgmp_config::faults::RestartMode;
 use hgmp_model::faults::{self, FaultEvent, FaultKind, FaultSpec};
 use hgmp_model::messages::AgentId;
-use std::io::{BufRead, BufReader, Write};
+use std::io::{BufRead, BufReader, Read, Write};
 use std::path::PathBuf;
 use std::process::{Child, Command, Stdio};
+use std::sync::mpsc::{Receiver, RecvTimeoutError, channel};
 use std::sync::{Mutex, Once};
 use std::time::{Duration, Instant};
-use tracing::info;
+use tracing::{info, warn};
 
 /// What to launch.
 #[derive(Clone, Debug)]
@@ -154,16 +156,79 @@ fn log_args(dir: &Option<PathBuf>) -> Vec<String> {
     }
 }
 
-/// Run a mission as processes: the world, then every agent; `on_progress` sees each tick.
-/// With faults (`[[faults]]`, `LaunchArgs::faults`) or restarts (`[restart]`), the world runs
+/// What the world's output carries to its launcher (read by a thread of its own).
+enum FromWorld {
+    Line(WorldLine),
+    Progress(Progress),
+    /// A report (`final`, `partial`, `tick-T`) or the digests (`digests`).
+    Block(String, String),
+    /// Its output ended: the world exited (or closed it).
+    End,
+}
+
+/// Read the world's output lines and blocks into a channel.
+fn read_world(out: std::process::ChildStdout) -> Receiver<FromWorld> {
+    let (tx, rx) = channel();
+    std::thread::spawn(move || {
+        let mut r = BufReader::new(out);
+        loop {
+            let mut line = String::new();
+            match r.read_line(&mut line) {
+                Ok(0) | Err(_) => break,
+                Ok(_) => {}
+            }
+            let line = line.trim_end_matches('\n');
+            let msg = if let Some(p) = Progress::parse(line) {
+                FromWorld::Progress(p)
+            } else {
+                match WorldLine::parse(line) {
+                    Some(WorldLine::Block { kind, len }) => {
+                        let mut bytes = vec![0; len];
+                        if r.read_exact(&mut bytes).is_err() {
+                            break;
+                        }
+                        FromWorld::Block(kind, String::from_utf8_lossy(&bytes).into_owned())
+                    }
+                    Some(l) => FromWorld::Line(l),
+                    None => continue,
+                }
+            };
+            if tx.send(msg).is_err() {
+                return;
+            }
+        }
+        let _ = tx.send(FromWorld::End);
+    });
+    rx
+}
+
+/// How often the launcher looks at its agent processes while it waits for the world.
+const WATCH: Duration = Duration::from_millis(10);
+
+/// Write a line to the world (a world that is gone shows as the end of its output).
+fn tell(to_world: &mut Option<std::process::ChildStdin>, line: &str) {
+    if let Some(w) = to_world.as_mut() {
+        let _ = writeln!(w, "{line}");
+        let _ = w.flush();
+    }
+}
+
+/// Run a mission as processes: the world, then (once it is ready) every agent; `on_progress`
+/// sees each tick. The launcher watches every agent process from its start: one that exits is
+/// reported to the world at once (`died`), even before it joined; before the mission starts
+/// it is restarted by its `[restart]` rule, or the mission is stopped with the reason. With
+/// faults (`[[faults]]`, `LaunchArgs::faults`) or restarts (`[restart]`), the world runs
 /// supervised: the launcher plays each tick's faults before the tick begins and restarts lost
-/// agents by their rule (see `supervise` and `inject`).
+/// agents by their rule (see `supervise` and `inject`). The world's reports come over its
+/// output: the launcher writes no file of its own.
 pub fn launch(
     args: &LaunchArgs,
     mut on_progress: impl FnMut(Progress),
 ) -> Result<Launched, IpcError> {
     let name = args.mission.clone().unwrap_or_else(crate::env::unique_name);
     let env = MissionEnv::new(&name)?;
+    // A running mission of this name is refused before anything starts.
+    crate::lock::MissionLock::check_free(&runtime_root(), &name)?;
     let mut mission = match &args.config {
         Some(p) => hgmp_config::load_mission(p, &args.overrides)?,
         None => hgmp_config::parse_mission("", std::path::Path::new("."), &args.overrides)?,
@@ -181,31 +246,28 @@ pub fn launch(
         mission.params.seed,
     );
     let supervised = !schedule.is_empty() || mission.restart.any();
-    let out = runtime_root().join(format!("{name}.out"));
-    std::fs::create_dir_all(&out)
-        .map_err(|e| IpcError::io(format!("creating {}", out.display()), e))?;
-    let (report_path, digests_path) = (out.join("report.json"), out.join("digests.txt"));
     let mut journal = Journal::default();
-    type Ran = (String, String, std::process::ExitStatus, Vec<(u32, String)>);
-    let result = (|| -> Result<Ran, IpcError> {
+    #[derive(Default)]
+    struct Got {
+        report: Option<String>,
+        partial: Option<String>,
+        digests: String,
+        snapshots: Vec<(u32, String)>,
+    }
+    let mut got = Got::default();
+    let mut stop_reason: Option<String> = None;
+    let result = (|| -> Result<std::process::ExitStatus, IpcError> {
         let mut world_cmd = Command::new(&args.exe);
         world_cmd
             .arg("world")
-            .arg("--mission")
-            .arg(&name)
+            .arg(format!("--mission={name}"))
+            .arg("--launched")
             .arg("--progress");
-        world_cmd
-            .arg("--json")
-            .arg(&report_path)
-            .arg("--digests")
-            .arg(&digests_path);
         for t in &args.snapshots {
             world_cmd.arg("--snapshot-at").arg(t.to_string());
         }
         if supervised {
-            world_cmd.arg("--supervised").stdin(Stdio::piped());
-        } else {
-            world_cmd.stdin(Stdio::null());
+            world_cmd.arg("--supervised");
         }
         if let Some(c) = &args.config {
             world_cmd.arg("--config").arg(c);
@@ -216,11 +278,12 @@ pub fn launch(
         world_cmd
             .args(&args.world_args)
             .args(log_args(&args.log_dir))
+            .stdin(Stdio::piped())
             .stdout(Stdio::piped());
         let mut world = world_cmd
             .spawn()
             .map_err(|e| IpcError::io("starting the world process", e))?;
-        let stdout = world.stdout.take().expect("piped");
+        let rx = read_world(world.stdout.take().expect("piped"));
         let mut to_world = world.stdin.take();
         let world_pid = world.id();
         forward_interrupts();
@@ -229,54 +292,114 @@ pub fn launch(
         }
         let mut children = Children(vec![("world".into(), world)]);
         let mut agents: Vec<AgentChild> = Vec::new();
-        for &id in &team {
-            agents.push(AgentChild {
-                id,
-                child: spawn_agent(args, &name, id, &schedule, 0)?,
-                stopped: false,
-                restarts: 0,
-                restart_at: None,
-            });
-        }
-        for line in BufReader::new(stdout).lines() {
-            let Ok(line) = line else { break };
-            if let Some(p) = Progress::parse(&line) {
-                on_progress(p);
-                continue;
-            }
-            match WorldLine::parse(&line) {
-                Some(WorldLine::Tick(t)) => {
+        let mut started = false;
+        let mut lost: Vec<AgentId> = Vec::new();
+        let mut last_tick = 0;
+        loop {
+            let msg = match rx.recv_timeout(WATCH) {
+                Ok(m) => Some(m),
+                Err(RecvTimeoutError::Timeout) => None,
+                Err(RecvTimeoutError::Disconnected) => Some(FromWorld::End),
+            };
+            match msg {
+                Some(FromWorld::End) => break,
+                Some(FromWorld::Progress(p)) => on_progress(p),
+                Some(FromWorld::Block(kind, text)) => match kind.as_str() {
+                    "final" => got.report = Some(text),
+                    "partial" => got.partial = Some(text),
+                    "digests" => got.digests = text,
+                    k => {
+                        if let Some(t) = k.strip_prefix("tick-").and_then(|t| t.parse().ok()) {
+                            got.snapshots.push((t, text));
+                        }
+                    }
+                },
+                Some(FromWorld::Line(WorldLine::Ready)) if agents.is_empty() => {
+                    for &id in &team {
+                        let child = spawn_agent(args, &name, id, &schedule, 0)?;
+                        agents.push(AgentChild::new(id, child));
+                    }
+                }
+                Some(FromWorld::Line(WorldLine::Started)) => {
+                    started = true;
+                    for a in &mut agents {
+                        a.joined = true;
+                    }
+                }
+                Some(FromWorld::Line(WorldLine::Tick(t))) => {
+                    last_tick = t;
                     let now: Vec<FaultEvent> =
                         schedule.iter().filter(|e| e.tick == t).copied().collect();
                     inject::play(&now, &mut agents, &mut journal);
+                    // The processes the faults ended are the world's to know before the tick.
+                    stop_reason = stop_reason.take().or(watch(
+                        &mut agents,
+                        &mut to_world,
+                        started,
+                        t,
+                        &mission.restart,
+                        args,
+                        &name,
+                        &schedule,
+                        &mut journal,
+                    )?);
                     let mut restarted = Vec::new();
                     for a in agents.iter_mut().filter(|a| a.restart_at == Some(t)) {
                         a.restart_at = None;
                         a.restarts += 1;
                         a.stopped = false;
                         info!(agent = %a.id, tick = t, restarts = a.restarts, "restarting");
-                        a.child = spawn_agent(args, &name, a.id, &schedule, t)?;
+                        a.respawn(spawn_agent(args, &name, a.id, &schedule, t)?);
                         restarted.push(a.id);
                         journal.restarts.push((a.id, t));
                     }
-                    if let Some(w) = to_world.as_mut() {
-                        // A world that is gone shows as the end of its output.
-                        let _ = writeln!(w, "{}", supervise::go_line(t, &restarted));
-                        let _ = w.flush();
+                    let none_back = agents
+                        .iter()
+                        .all(|a| lost.contains(&a.id) && a.restart_at.is_none());
+                    if none_back
+                        && restarted.is_empty()
+                        && !agents.is_empty()
+                        && stop_reason.is_none()
+                    {
+                        let why = "every agent was lost and none will be restarted";
+                        tell(&mut to_world, &supervise::stop_line(why));
+                        stop_reason = Some(why.to_owned());
+                    } else {
+                        tell(&mut to_world, &supervise::go_line(t, &restarted));
                     }
                 }
-                Some(WorldLine::Lost { agent, tick, how }) => {
+                Some(FromWorld::Line(WorldLine::Lost { agent, tick, how })) => {
                     info!(%agent, tick, how, "the world lost an agent");
                     journal.losses.push((agent, tick, how, Instant::now()));
+                    if !lost.contains(&agent) {
+                        lost.push(agent);
+                    }
                     inject::lost(agent, tick, &mission.restart, &mut agents);
                 }
-                Some(WorldLine::Rejoined {
+                Some(FromWorld::Line(WorldLine::Rejoined {
                     agent,
                     tick,
                     recovered,
-                }) => journal.rejoins.push((agent, tick, recovered)),
-                None => {}
+                })) => {
+                    lost.retain(|a| *a != agent);
+                    if let Some(a) = agents.iter_mut().find(|a| a.id == agent) {
+                        a.joined = true;
+                    }
+                    journal.rejoins.push((agent, tick, recovered));
+                }
+                Some(FromWorld::Line(_)) | None => {}
             }
+            stop_reason = stop_reason.take().or(watch(
+                &mut agents,
+                &mut to_world,
+                started,
+                last_tick,
+                &mission.restart,
+                args,
+                &name,
+                &schedule,
+                &mut journal,
+            )?);
         }
         drop(to_world);
         let status = children.0[0]
@@ -299,30 +422,21 @@ pub fn launch(
             .extend(agents.into_iter().map(|a| (a.id.to_string(), a.child)));
         // The world told the agents to finish; give them a moment, then make sure.
         children.finish(Duration::from_secs(5));
-        let report_json = match std::fs::read_to_string(&report_path) {
-            Ok(text) => text,
-            // A world that was killed leaves its last snapshot (marked incomplete).
-            Err(_) => std::fs::read_to_string(partial_path(&report_path)).map_err(|_| {
-                IpcError::Other(format!(
-                    "the world process of mission {name} failed ({status}) and left no report"
-                ))
-            })?,
-        };
-        let digests = std::fs::read_to_string(&digests_path).unwrap_or_default();
-        let snapshots = args
-            .snapshots
-            .iter()
-            .filter_map(|&t| {
-                let text = std::fs::read_to_string(snapshot_path(&report_path, t));
-                text.ok().map(|s| (t, s))
-            })
-            .collect();
-        Ok((report_json, digests, status, snapshots))
+        Ok(status)
     })();
     env.cleanup();
-    let _ = std::fs::remove_dir_all(&out);
     let leftovers = env.leftovers();
-    let (mut report_json, digests, status, mut snapshots) = result?;
+    let status = result?;
+    // A world that was killed leaves its last snapshot (marked incomplete).
+    let Some(mut report_json) = got.report.or(got.partial) else {
+        return Err(match stop_reason {
+            Some(why) => IpcError::Stopped(format!("mission {name} stopped: {why}")),
+            None => IpcError::Other(format!(
+                "the world process of mission {name} failed ({status}) and left no report"
+            )),
+        });
+    };
+    let mut snapshots = got.snapshots;
     if supervised {
         let merged = |text: &str| -> Result<String, IpcError> {
             let mut report = hgmp_engine::output::from_json(text)
@@ -339,11 +453,66 @@ pub fn launch(
     Ok(Launched {
         mission: name,
         report_json,
-        digests,
+        digests: got.digests,
         leftovers,
         snapshots,
         world_failed: (!status.success()).then(|| status.to_string()),
     })
+}
+
+/// Look at every agent process: one that exited is reported to the world (`died`). Before the
+/// mission starts, it is restarted at once by its rule, or the mission is stopped; a restarted
+/// process that died before it joined is restarted again by its rule (the world, which never
+/// had it, will not report it lost). Returns why it stopped the mission, if it did.
+#[allow(clippy::too_many_arguments)]
+fn watch(
+    agents: &mut [AgentChild],
+    to_world: &mut Option<std::process::ChildStdin>,
+    started: bool,
+    tick: u32,
+    restart: &hgmp_config::faults::Restart,
+    args: &LaunchArgs,
+    name: &str,
+    schedule: &[FaultEvent],
+    journal: &mut Journal,
+) -> Result<Option<String>, IpcError> {
+    let mut stopped = None;
+    for i in 0..agents.len() {
+        let Some(status) = agents[i].exited_now() else {
+            continue;
+        };
+        let (id, pid) = (agents[i].id, agents[i].child.id());
+        tell(to_world, &supervise::died_line(id, pid));
+        if !started {
+            let rule = restart.rule(id);
+            let wanted = match rule.mode {
+                RestartMode::Never => false,
+                RestartMode::OnFailure => !status.success(),
+                RestartMode::Always => true,
+            };
+            if wanted && agents[i].restarts < rule.max {
+                agents[i].restarts += 1;
+                warn!(agent = %id, %status, "died before the mission started: restarting it");
+                journal.early_restarts.push(id);
+                agents[i].respawn(spawn_agent(args, name, id, schedule, 0)?);
+            } else {
+                let why = format!(
+                    "{id} died before the mission started ({status}){}",
+                    if wanted {
+                        " and has no restart left"
+                    } else {
+                        "; no restart policy covers it (see --restart)"
+                    }
+                );
+                tell(to_world, &supervise::stop_line(&why));
+                stopped = Some(why);
+            }
+        } else if !agents[i].joined && agents[i].restart_at.is_none() {
+            warn!(agent = %id, %status, "a restarted agent died before it joined");
+            inject::lost(id, tick, restart, agents);
+        }
+    }
+    Ok(stopped)
 }
 
 /// `PATH.partial`: the snapshots `hgmp world --json PATH` writes as it goes.
@@ -372,8 +541,7 @@ fn spawn_agent(
 ) -> Result<Child, IpcError> {
     let mut cmd = Command::new(&args.exe);
     cmd.arg(id.role.name())
-        .arg("--mission")
-        .arg(mission)
+        .arg(format!("--mission={mission}"))
         .arg("--id")
         .arg(id.index.to_string());
     for e in schedule.iter().filter(|e| e.agent == id && e.tick >= from) {

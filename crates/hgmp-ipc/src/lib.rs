@@ -7,12 +7,15 @@
 //! starts them all and leaves nothing behind. No model rule lives here.
 
 pub mod agent;
+pub mod degraded;
 pub mod env;
 pub mod error;
 pub mod hostile;
 pub mod inject;
 pub mod launch;
 pub mod live;
+pub mod liveness;
+pub mod lock;
 pub mod services;
 pub mod slots;
 pub mod supervise;

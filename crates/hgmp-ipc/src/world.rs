@@ -6,6 +6,7 @@
 
 use crate::env::{MissionEnv, MissionFile};
 use crate::error::IpcError;
+use crate::liveness::ProcId;
 use crate::services::{self, Pub, S, Services, Sizes, Sub};
 use crate::slots;
 use crate::supervise::{self, Supervisor, WorldLine};
@@ -40,7 +41,7 @@ pub struct Loss {
     pub agent: AgentId,
     pub tick: u32,
     pub why: &'static str,
-    /// `supervise::DEAD_NODE` or `supervise::DEADLINE`.
+    /// `supervise::DEAD_NODE`, `supervise::EXITED` or `supervise::DEADLINE`.
     pub how: &'static str,
 }
 
@@ -75,11 +76,13 @@ pub struct IpcWorld {
     /// The node id each slot joined from: later messages must come from it.
     joined: Vec<Option<iceoryx2::identifiers::UniqueNodeId>>,
     pids: Vec<u32>,
+    /// The process each slot joined from, where it runs on this host (checked for death).
+    procs: Vec<Option<ProcId>>,
     /// Agents that missed a phase deadline, in order.
     pub misses: Vec<Miss>,
     /// Deadlines missed in a row, by slot.
     missed_in_a_row: Vec<u32>,
-    /// Slots given up on: no longer waited for (fault handling proper is the next step).
+    /// Slots given up on: no longer waited for (until they join again).
     lost: Vec<bool>,
     /// Every loss, in order.
     pub losses: Vec<Loss>,
@@ -96,12 +99,20 @@ pub struct IpcWorld {
     pub recoveries: Vec<hgmp_model::metrics::Recovery>,
     /// How long the world waits for a restarted agent to join.
     join_timeout: Duration,
+    /// Requests each agent said got no answer from a gatherer in time: (agent, count), in the
+    /// order they were first reported; and what each slot's current process said last.
+    pub unanswered: Vec<(AgentId, u32)>,
+    unanswered_last: Vec<u32>,
     /// What each slot's current process said it refused so far (with its last step), and what
     /// earlier processes of the slot had refused.
     agent_refused: Vec<u32>,
     agent_refused_before: Vec<u32>,
-    /// The launcher, when it supervises the world (`hgmp world --supervised`).
+    /// The launcher, when it started the world (`hgmp world --launched`).
     supervisor: Option<Supervisor>,
+    /// Agents whose process the launcher saw exit before they joined (again).
+    died_unjoined: Vec<AgentId>,
+    /// Why the mission was ended from outside (a signal, the launcher), once it was.
+    pub stopped: Option<String>,
     invalid: u32,
     // Declared last: dropped after the ports.
     _services: Services,
@@ -172,6 +183,7 @@ impl IpcWorld {
             mission: env.id,
             joined: vec![None; agents.len()],
             pids: vec![0; agents.len()],
+            procs: vec![None; agents.len()],
             agents,
             deadline,
             spin,
@@ -193,9 +205,13 @@ impl IpcWorld {
             rejoined_now: Vec::new(),
             recoveries: Vec::new(),
             join_timeout: Duration::from_secs(20),
+            unanswered: Vec::new(),
+            unanswered_last: vec![0; n_agents],
             agent_refused: vec![0; n_agents],
             agent_refused_before: vec![0; n_agents],
             supervisor: None,
+            died_unjoined: Vec::new(),
+            stopped: None,
             losses: Vec::new(),
             tick: 0,
             invalid: 0,
@@ -204,8 +220,57 @@ impl IpcWorld {
         })
     }
 
-    /// Slots whose process iceoryx2 sees dead: marked lost (their stale resources removed).
+    /// Slots whose process is dead, marked lost: iceoryx2 sees its node dead (its stale
+    /// resources are removed), the launcher saw it exit, or the kernel has no such process any
+    /// more (a process killed while its node was being made leaves no dead node).
     fn find_dead(&mut self) -> Vec<usize> {
+        let mut dead: Vec<(usize, &'static str)> = Vec::new();
+        for slot in self.dead_nodes() {
+            dead.push((slot, supervise::DEAD_NODE));
+        }
+        for slot in self.exited() {
+            dead.push((slot, supervise::EXITED));
+        }
+        self.mark_dead(dead)
+    }
+
+    /// As [`Self::find_dead`], from what the launcher said only (cheap: at every tick).
+    fn launcher_dead(&mut self) -> Vec<usize> {
+        let dead = self
+            .launcher_deaths()
+            .into_iter()
+            .map(|slot| (slot, supervise::EXITED))
+            .collect();
+        self.mark_dead(dead)
+    }
+
+    fn mark_dead(&mut self, dead: Vec<(usize, &'static str)>) -> Vec<usize> {
+        let mut out = Vec::new();
+        for (slot, how) in dead {
+            if self.lost[slot] || out.contains(&slot) {
+                continue;
+            }
+            let agent = self.agents[slot];
+            let why = if how == supervise::DEAD_NODE {
+                "its process died (iceoryx2 dead-node detection)"
+            } else {
+                "its process exited"
+            };
+            warn!(%agent, "{why}: the mission goes on without it");
+            self.lost[slot] = true;
+            self.losses.push(Loss {
+                agent,
+                tick: self.tick,
+                why,
+                how,
+            });
+            out.push(slot);
+        }
+        out
+    }
+
+    /// Joined slots whose iceoryx2 node is dead (their stale resources removed).
+    fn dead_nodes(&self) -> Vec<usize> {
         let mut dead = Vec::new();
         let joined = &self.joined;
         let _ = Node::<S>::list(self.node.config(), |state| {
@@ -218,30 +283,81 @@ impl IpcWorld {
             }
             CallbackProgression::Continue
         });
-        dead.retain(|&slot| !self.lost[slot]);
-        for &slot in &dead {
-            let agent = self.agents[slot];
-            warn!(%agent, "the process is dead (iceoryx2 dead-node detection): the mission goes on without it");
-            self.lost[slot] = true;
-            self.losses.push(Loss {
-                agent,
-                tick: self.tick,
-                why: "its process died (iceoryx2 dead-node detection)",
-                how: supervise::DEAD_NODE,
-            });
-        }
         dead
     }
 
-    /// Wait (at most `timeout`) until no other node of the mission is alive.
+    /// Joined slots whose process exited: the launcher said so (for the process the slot
+    /// joined with), or the kernel has it no more. Deaths of processes that had not joined
+    /// are kept in `died_unjoined`.
+    fn exited(&mut self) -> Vec<usize> {
+        let mut out = self.launcher_deaths();
+        for (slot, p) in self.procs.iter().enumerate() {
+            if p.is_some_and(|p| !p.alive()) && self.joined[slot].is_some() {
+                out.push(slot);
+            }
+        }
+        out
+    }
+
+    /// Joined slots whose process the launcher saw exit.
+    fn launcher_deaths(&mut self) -> Vec<usize> {
+        let mut out = Vec::new();
+        let died = match &mut self.supervisor {
+            Some(s) => s.take_died(),
+            None => Vec::new(),
+        };
+        for (agent, pid) in died {
+            match self.agents.binary_search(&agent) {
+                Ok(slot) if self.joined[slot].is_some() && self.pids[slot] == pid => out.push(slot),
+                Ok(_) => self.died_unjoined.push(agent),
+                Err(_) => {}
+            }
+        }
+        out
+    }
+
+    /// Why the mission must end now: a signal, or the launcher (it said stop, or is gone).
+    fn must_stop(&mut self) -> Option<String> {
+        if self.stopped.is_none() {
+            if services::termination_requested(&self.node) {
+                self.stopped = Some("interrupted by a signal".into());
+            } else if let Some(why) = self.supervisor.as_mut().and_then(|s| s.ended()) {
+                self.stopped = Some(why);
+            }
+        }
+        self.stopped.clone()
+    }
+
+    fn check_stop(&mut self) -> Result<(), TransportError> {
+        match self.must_stop() {
+            Some(why) => Err(TransportError::Other(why)),
+            None => Ok(()),
+        }
+    }
+
+    /// Whether the launcher that started this world is gone (its input closed).
+    pub fn launcher_gone(&self) -> bool {
+        self.stopped
+            .as_deref()
+            .is_some_and(|s| s.starts_with("the launcher is gone"))
+    }
+
+    /// Wait (at most `timeout`) until no agent's node of the mission is alive (observers and
+    /// the world's own nodes do not count).
     pub fn wait_for_agents_to_leave(&self, timeout: Duration) {
         let end = Instant::now() + timeout;
-        let me = *self.node.id();
+        let names: Vec<String> = self
+            .agents
+            .iter()
+            .map(|a| format!("{}-{}", a.role.name(), a.index))
+            .collect();
         loop {
             let mut others = 0;
             let _ = Node::<S>::list(self.node.config(), |state| {
                 if let iceoryx2::node::NodeState::Alive(v) = &state
-                    && *iceoryx2::node::NodeView::id(v) != me
+                    && iceoryx2::node::NodeView::details(v)
+                        .as_ref()
+                        .is_some_and(|d| names.iter().any(|n| n == d.name().as_str()))
                 {
                     others += 1;
                 }
@@ -294,10 +410,58 @@ impl IpcWorld {
         self.join_timeout = join_timeout;
     }
 
-    /// Wait until every agent has joined, or name the missing ones after `timeout`.
+    /// Forget the process a slot joined from (it died before the mission started): the slot
+    /// waits for a new process to join.
+    fn unbind(&mut self, slot: usize, why: &str) {
+        if self.joined[slot].is_some() {
+            info!(agent = %self.agents[slot], "{why}: waiting for it to join again");
+        }
+        self.joined[slot] = None;
+        self.pids[slot] = 0;
+        self.procs[slot] = None;
+    }
+
+    /// Bind `slot` to the process that sent its JOIN; false if that process is gone already.
+    fn bind(&mut self, slot: usize, node: iceoryx2::identifiers::UniqueNodeId, pid: u32) -> bool {
+        let proc = ProcId::of(pid);
+        if pid != 0 && proc.is_none() {
+            return false;
+        }
+        self.joined[slot] = Some(node);
+        self.pids[slot] = pid;
+        self.procs[slot] = proc;
+        true
+    }
+
+    /// Whether the process bound to `slot` is known to be dead.
+    fn bound_dead(&self, slot: usize) -> bool {
+        self.procs[slot].is_some_and(|p| !p.alive())
+    }
+
+    /// Wait until every agent has joined, or name the missing ones when `timeout` passed with
+    /// no new join (a large team on few cores takes longer to start than `timeout`, but it
+    /// keeps joining). A process
+    /// that dies after its JOIN (the launcher says so, or the kernel has it no more) frees its
+    /// slot for the next process of that agent (the launcher's restart, or one started by hand).
     pub fn wait_for_joins(&mut self, timeout: Duration) -> Result<(), IpcError> {
-        let end = Instant::now() + timeout;
+        let mut end = Instant::now() + timeout;
         loop {
+            if let Some(why) = self.must_stop() {
+                return Err(IpcError::Stopped(why));
+            }
+            for slot in self.exited() {
+                self.unbind(
+                    slot,
+                    &format!("{} died before the mission started", self.agents[slot]),
+                );
+            }
+            self.died_unjoined.clear();
+            for slot in self.dead_nodes() {
+                self.unbind(
+                    slot,
+                    &format!("{} died before the mission started", self.agents[slot]),
+                );
+            }
             while let Some(s) = self
                 .up_sub
                 .receive()
@@ -305,25 +469,29 @@ impl IpcWorld {
             {
                 let m = *s.payload();
                 let node = s.header().node_id();
-                // First join wins: a JOIN for a slot that joined from another node is forged.
-                let Some(slot) = self
-                    .join_slot(&m)
-                    .filter(|&slot| self.joined[slot].is_none_or(|j| j == node))
-                else {
+                // First join wins: a JOIN for a slot that joined from another node is forged,
+                // unless the process that joined first is dead.
+                let Some(slot) = self.join_slot(&m).filter(|&slot| {
+                    self.joined[slot].is_none_or(|j| j == node) || self.bound_dead(slot)
+                }) else {
                     self.invalid += 1;
                     debug!(sender = m.header.sender, "refused a join message");
                     continue;
                 };
-                if self.joined[slot].is_none() {
-                    info!(agent = %self.agents[slot], pid = m.pid_or_phase, "joined");
+                let first = self.joined[slot] != Some(node);
+                if !self.bind(slot, node, m.pid_or_phase) {
+                    debug!(agent = %self.agents[slot], "a join from a process that is gone");
+                    continue;
                 }
-                self.joined[slot] = Some(node);
-                self.pids[slot] = m.pid_or_phase;
+                if first {
+                    info!(agent = %self.agents[slot], pid = m.pid_or_phase, "joined");
+                    end = Instant::now() + timeout;
+                }
             }
             if self.joined.iter().all(|j| j.is_some()) {
                 return Ok(());
             }
-            if Instant::now() >= end || services::termination_requested(&self.node) {
+            if Instant::now() >= end {
                 let missing: Vec<String> = self
                     .agents
                     .iter()
@@ -343,7 +511,11 @@ impl IpcWorld {
     /// Keep a JOIN that came during a phase for the start of the next tick (a lost agent
     /// coming back); any other join is refused.
     fn stash_join(&mut self, m: &ToWorld, node: iceoryx2::identifiers::UniqueNodeId) {
-        match self.join_slot(m) {
+        let slot = self.join_slot(m);
+        if let Some(slot) = slot {
+            self.died_unjoined.retain(|a| *a != self.agents[slot]);
+        }
+        match slot {
             Some(slot) if self.lost[slot] && self.reported_lost[slot] => {
                 self.pending_joins.push((slot, node, m.pid_or_phase))
             }
@@ -363,13 +535,16 @@ impl IpcWorld {
                 continue;
             }
             let agent = self.agents[slot];
+            if !self.bind(slot, node, pid) {
+                debug!(%agent, "a join from a process that is gone");
+                continue;
+            }
             info!(%agent, pid, tick = self.tick, "rejoined");
-            self.joined[slot] = Some(node);
-            self.pids[slot] = pid;
             self.lost[slot] = false;
             self.reported_lost[slot] = false;
             self.missed_in_a_row[slot] = 0;
             self.agent_refused_before[slot] += std::mem::take(&mut self.agent_refused[slot]);
+            self.unanswered_last[slot] = 0;
             self.rejoined_now.push((slot, false));
             out.push(agent);
         }
@@ -474,9 +649,10 @@ impl IpcWorld {
                 continue;
             }
             if now >= next_dead_check {
-                // A process that died is seen by iceoryx2's dead-node detection at once: stop
-                // waiting for it rather than for the deadline.
+                // A process that died is seen at once (iceoryx2's dead-node detection, the
+                // launcher, the kernel): stop waiting for it rather than for the deadline.
                 next_dead_check = now + DEAD_CHECK;
+                self.check_stop()?;
                 for slot in self.find_dead() {
                     if want[slot] && got[slot].is_none() {
                         want[slot] = false;
@@ -516,11 +692,9 @@ impl IpcWorld {
                 // More may be waiting (a flood): read on rather than wait for a notification.
                 continue;
             }
-            services::block(&self.listener, (end - now).min(Duration::from_millis(100)))
+            services::block(&self.listener, (end - now).min(DEAD_CHECK))
                 .map_err(|e| TransportError::Other(e.to_string()))?;
-            if services::termination_requested(&self.node) {
-                return Err(TransportError::Other("interrupted by a signal".into()));
-            }
+            self.check_stop()?;
         }
         Ok(got)
     }
@@ -534,15 +708,24 @@ impl Transport for IpcWorld {
     fn begin_tick(&mut self, tick: u32) -> Result<Vec<AgentId>, TransportError> {
         self.tick = tick;
         // Every tick, not only when the world waits: with quick agents it may never block.
-        if services::termination_requested(&self.node) {
-            return Err(TransportError::Other("interrupted by a signal".into()));
-        }
+        self.check_stop()?;
         let expected = match &mut self.supervisor {
-            Some(s) => s.begin(tick).map_err(TransportError::Other)?,
-            None => Vec::new(),
+            Some(s) if s.per_tick() => {
+                let node = &self.node;
+                let begun = s.begin(tick, || services::termination_requested(node));
+                begun.map_err(|why| {
+                    self.stopped = Some(why.clone());
+                    TransportError::Other(why)
+                })?
+            }
+            _ => Vec::new(),
         };
+        // The launcher's word on processes that exited comes before its `go`: a fault it
+        // played for this tick is seen in this tick.
+        self.launcher_dead();
         let mut back = Vec::new();
         let end = Instant::now() + self.join_timeout;
+        let mut all_lost_since: Option<Instant> = None;
         loop {
             while let Some(s) = self
                 .up_sub
@@ -558,11 +741,42 @@ impl Transport for IpcWorld {
                 }
             }
             self.admit(&mut back);
-            let waiting: Vec<&AgentId> = expected.iter().filter(|a| !back.contains(a)).collect();
-            if waiting.is_empty() {
+            self.launcher_dead();
+            let died = &self.died_unjoined;
+            let waiting: Vec<&AgentId> = expected
+                .iter()
+                .filter(|a| !back.contains(a) && !died.contains(a))
+                .collect();
+            for a in expected.iter().filter(|a| died.contains(a)) {
+                warn!(agent = %a, tick, "a restarted agent died before it joined");
+            }
+            self.died_unjoined.retain(|a| !expected.contains(a));
+            let all_lost = self.lost.iter().all(|&l| l) && self.pending_joins.is_empty();
+            if waiting.is_empty() && !all_lost {
                 break;
             }
-            if Instant::now() >= end {
+            if all_lost && waiting.is_empty() {
+                // Nobody is left to run the mission. A launcher that restarts agents says
+                // `stop` when none will come back; otherwise wait for one to join again.
+                let per_tick = self.supervisor.as_ref().is_some_and(|s| s.per_tick());
+                let since = *all_lost_since.get_or_insert_with(Instant::now);
+                let last = self
+                    .losses
+                    .last()
+                    .map(|l| format!(" (the last, {}, in tick {})", l.agent, l.tick));
+                if per_tick {
+                    break;
+                }
+                if self.supervisor.is_some() || since.elapsed() >= self.join_timeout {
+                    let why = format!(
+                        "every agent was lost{} and none joined again",
+                        last.unwrap_or_default()
+                    );
+                    self.stopped = Some(why.clone());
+                    return Err(TransportError::Other(why));
+                }
+            }
+            if Instant::now() >= end && !waiting.is_empty() {
                 for a in waiting {
                     warn!(agent = %a, tick, "a restarted agent did not join in time");
                 }
@@ -570,9 +784,7 @@ impl Transport for IpcWorld {
             }
             services::block(&self.listener, Duration::from_millis(50))
                 .map_err(|e| TransportError::Other(e.to_string()))?;
-            if services::termination_requested(&self.node) {
-                return Err(TransportError::Other("interrupted by a signal".into()));
-            }
+            self.check_stop()?;
         }
         for (slot, restarted) in &mut self.rejoined_now {
             *restarted = expected.contains(&self.agents[*slot]);
@@ -747,6 +959,15 @@ impl Transport for IpcWorld {
         for (slot, m) in got.iter().enumerate() {
             let Some(m) = m else { continue };
             self.agent_refused[slot] = self.agent_refused[slot].max(m.refused);
+            let more = m.unanswered.saturating_sub(self.unanswered_last[slot]);
+            if more > 0 {
+                self.unanswered_last[slot] = m.unanswered;
+                let agent = self.agents[slot];
+                match self.unanswered.iter_mut().find(|(a, _)| *a == agent) {
+                    Some((_, n)) => *n += more,
+                    None => self.unanswered.push((agent, more)),
+                }
+            }
             match convert::step_from_wire(m) {
                 Ok(s) => steps.push((self.agents[slot], s)),
                 Err(e) => {
@@ -797,8 +1018,11 @@ pub struct WorldArgs {
     pub mission: String,
     pub config: Option<std::path::PathBuf>,
     pub overrides: Vec<String>,
-    /// Under a launcher (`supervise`): wait for its `go` before every tick, tell it of losses
-    /// and rejoins.
+    /// Started by a launcher (`supervise`): read its lines on standard input (an agent's
+    /// process exited, stop; its input closing means it is gone), print ready, started, losses
+    /// and rejoins on standard output.
+    pub launched: bool,
+    /// Also wait for the launcher's `go` before every tick (it plays faults and restarts).
     pub supervised: bool,
 }
 
@@ -806,6 +1030,8 @@ pub struct WorldArgs {
 pub struct WorldOutcome {
     /// Why the mission stopped before its end (the report is then marked incomplete).
     pub failure: Option<IpcError>,
+    /// The launcher that started the world is gone (its input closed).
+    pub launcher_gone: bool,
     pub losses: Vec<Loss>,
     pub params: hgmp_model::params::Params,
     pub report: Report,
@@ -813,8 +1039,9 @@ pub struct WorldOutcome {
     pub misses: Vec<Miss>,
 }
 
-/// Run a whole mission as the world server: write the mission file, create the services, wait
-/// for the agents, tick to the end, tell the agents to stop. `on_tick` sees every tick (progress).
+/// Run a whole mission as the world server: take the mission's name, write the mission file,
+/// create the services, wait for the agents, tick to the end, tell the agents to stop.
+/// `on_tick` sees every tick (progress).
 pub fn serve(args: &WorldArgs, mut on_tick: impl FnMut(&World)) -> Result<WorldOutcome, IpcError> {
     let env = MissionEnv::new(&args.mission)?;
     let config_text = match &args.config {
@@ -823,12 +1050,14 @@ pub fn serve(args: &WorldArgs, mut on_tick: impl FnMut(&World)) -> Result<WorldO
         None => String::new(),
     };
     let base_dir = crate::env::base_dir_of(args.config.as_deref());
+    let me = crate::liveness::ProcId::me();
     let file = MissionFile {
         name: args.mission.clone(),
         config_text,
         base_dir,
         overrides: args.overrides.clone(),
-        world_pid: std::process::id(),
+        world_pid: me.pid,
+        world_start: me.start,
     };
     let mission = file.mission()?;
     let mut world = World::new(&mission.params).map_err(|e| IpcError::Other(e.to_string()))?;
@@ -837,6 +1066,9 @@ pub fn serve(args: &WorldArgs, mut on_tick: impl FnMut(&World)) -> Result<WorldO
         world.agents().collect::<Vec<_>>(),
         slots::agents(&mission.params)
     );
+    // The name is this world's before anything of the mission is touched: a second world of
+    // a running mission's name is refused here and harms nothing.
+    let _lock = crate::lock::MissionLock::acquire(&crate::env::runtime_root(), &args.mission)?;
     // A crashed earlier run of the same name may have left files behind.
     env.cleanup();
     std::fs::create_dir_all(&env.dir)
@@ -849,23 +1081,33 @@ pub fn serve(args: &WorldArgs, mut on_tick: impl FnMut(&World)) -> Result<WorldO
         Duration::from_micros(rt.spin_us),
         rt.fuse_phases,
     )?;
-    if args.supervised {
+    transport.join_timeout = Duration::from_millis(rt.join_timeout_ms);
+    if args.launched || args.supervised {
         transport.supervise(
-            Supervisor::stdio(),
+            Supervisor::stdio(args.supervised),
             Duration::from_millis(rt.join_timeout_ms),
         );
     }
     env.write_mission(&file)?;
+    if args.launched {
+        supervise::say(&WorldLine::Ready, None);
+    }
     info!(mission = %args.mission, agents = world.agents().count(), "waiting for agents");
     let mut digests = String::new();
     let ran = (|| {
         transport.wait_for_joins(Duration::from_millis(rt.join_timeout_ms))?;
+        if args.launched {
+            supervise::say(&WorldLine::Started, None);
+        }
         transport.start()?;
         hgmp_engine::run(&mut world, &mut transport, |w| {
             digests.push_str(&hgmp_engine::digest_line(w));
             on_tick(w);
         })
-        .map_err(|e| IpcError::Other(e.to_string()))
+        .map_err(|e| match transport.stopped.clone() {
+            Some(why) => IpcError::Stopped(why),
+            None => IpcError::Other(e.to_string()),
+        })
     })();
     if ran.is_err() {
         // Tell the agents to leave rather than wait for a world that is gone.
@@ -874,6 +1116,8 @@ pub fn serve(args: &WorldArgs, mut on_tick: impl FnMut(&World)) -> Result<WorldO
     let misses = std::mem::take(&mut transport.misses);
     let losses = std::mem::take(&mut transport.losses);
     let recoveries = std::mem::take(&mut transport.recoveries);
+    let unanswered = std::mem::take(&mut transport.unanswered);
+    let launcher_gone = transport.launcher_gone();
     // Let the agents go before removing the mission's files.
     transport.wait_for_agents_to_leave(Duration::from_secs(2));
     drop(transport);
@@ -900,7 +1144,15 @@ pub fn serve(args: &WorldArgs, mut on_tick: impl FnMut(&World)) -> Result<WorldO
             after_ms: None,
         })
         .collect();
+    report.faults.detected = report.faults.detections.len() as u32;
     report.faults.recoveries = recoveries;
+    report.degraded = crate::degraded::reasons(
+        failure.as_ref().map(|e| (world.tick(), e.to_string())),
+        &losses,
+        &misses,
+        &unanswered,
+        &report.faults.recoveries,
+    );
     info!(
         gathered = report.mission.gathered,
         ticks = report.mission.ticks,
@@ -909,6 +1161,7 @@ pub fn serve(args: &WorldArgs, mut on_tick: impl FnMut(&World)) -> Result<WorldO
     );
     Ok(WorldOutcome {
         failure,
+        launcher_gone,
         params: mission.params,
         report,
         digests,

@@ -287,6 +287,9 @@ fn blank_agent() -> AgentReport {
         incentive: 0.0,
         utility: 0.0,
         authors_score: 0.0,
+        alive: true,
+        lost_at: None,
+        rejoined_at: None,
     }
 }
 

@@ -53,6 +53,16 @@ pub struct AgentReport {
     pub utility: f64,
     /// The authors' per-agent score: tau_max / distance * count (0 when it did not move).
     pub authors_score: f64,
+    /// False if the runtime lost the agent (its process died or stopped answering) and it was
+    /// not back at the end.
+    #[serde(default = "yes")]
+    pub alive: bool,
+    /// The tick in which the runtime last lost it (none: never lost).
+    #[serde(default)]
+    pub lost_at: Option<u32>,
+    /// The tick from which it last took part again after a loss (none: never rejoined).
+    #[serde(default)]
+    pub rejoined_at: Option<u32>,
 }
 
 /// Mission totals.
@@ -193,6 +203,11 @@ pub struct Report {
     /// what was measured up to `mission.ticks`.
     #[serde(default = "yes")]
     pub complete: bool,
+    /// Why this mission's results may differ from the in-process run of the same config and
+    /// seed (agents lost, phase deadlines missed, answers that never came), one line each;
+    /// empty when nothing of the kind happened. The in-process engine never degrades.
+    #[serde(default)]
+    pub degraded: Vec<String>,
 }
 
 fn yes() -> bool {

@@ -113,6 +113,9 @@ struct Body {
     suspended_since: Option<u32>,
     /// Tasks to hand back in its next observation (it rejoined in time).
     recovered: Vec<AssignedTask>,
+    /// The tick it was last lost in, and last rejoined in (for the report).
+    lost_at: Option<u32>,
+    rejoined_at: Option<u32>,
 }
 
 /// The world state machine.
@@ -188,6 +191,8 @@ impl World {
                     stepped: None,
                     suspended_since: None,
                     recovered: Vec::new(),
+                    lost_at: None,
+                    rejoined_at: None,
                 }
             })
             .collect();
@@ -597,6 +602,7 @@ impl World {
         }
         let b = &mut self.bodies[i];
         b.alive = false;
+        b.lost_at = Some(self.tick);
         b.holding = None;
         b.recovered.clear();
         self.mission.agents_lost += 1;
@@ -657,6 +663,7 @@ impl World {
             .collect();
         let b = &mut self.bodies[i];
         b.alive = true;
+        b.rejoined_at = Some(self.tick);
         b.stepped = None;
         b.suspended_since = None;
         b.gathered_last_tick.clear();
@@ -961,6 +968,9 @@ impl World {
                 } else {
                     0.0
                 },
+                alive: b.alive,
+                lost_at: b.lost_at,
+                rejoined_at: b.rejoined_at,
             });
         }
         let ratio = if p.rho_gatherer > 0.0 {
@@ -990,6 +1000,7 @@ impl World {
             tasks,
             faults: Default::default(),
             complete: self.finished(),
+            degraded: Vec::new(),
         }
     }
 

@@ -72,7 +72,9 @@ pub struct ToWorld {
     /// STEP: how many messages this agent process has refused so far (the world adds them to
     /// the report's `invalid_messages`).
     pub refused: u32,
-    pub _reserved: u32,
+    /// STEP: how many requests this (hunter) process sent to gatherers that got no answer
+    /// before the deadline, so far (the world names them in the report's `degraded`).
+    pub unanswered: u32,
 }
 
 impl ToWorld {
@@ -107,7 +109,7 @@ impl ToWorld {
             steps_len: 0,
             steps: [0; MAX_STEPS],
             refused: 0,
-            _reserved: 0,
+            unanswered: 0,
         }
     }
 }
