@@ -80,9 +80,16 @@ pub struct AgentCmd {
     /// Fault: answer nothing for N ticks from tick T, then carry on (repeatable).
     #[arg(long, value_name = "T:N", value_parser = parse_silence)]
     pub silence: Vec<(u32, u32)>,
+    /// Started by `hgmp run`: the launcher says what went wrong with the mission, so a world
+    /// that is gone ends this process quietly (exit code 1).
+    #[arg(long, hide = true)]
+    pub launched: bool,
     /// Test fixture: join, then never answer again.
     #[arg(long, hide = true)]
     pub hang_after_join: bool,
+    /// Test fixture: join, then exit at once (as if killed right after the join).
+    #[arg(long, hide = true)]
+    pub exit_after_join: bool,
     /// Test fixture: do not leave on SIGTERM.
     #[arg(long, hide = true)]
     pub ignore_sigterm: bool,
@@ -286,12 +293,20 @@ pub fn agent(role: Role, cmd: AgentCmd) -> Result<(), Failure> {
         crash_at: cmd.crash_at.clone(),
         silence: cmd.silence.clone(),
         hang_after_join: cmd.hang_after_join,
+        exit_after_join: cmd.exit_after_join,
         ignore_sigterm: cmd.ignore_sigterm,
     };
+    let quiet = |e: hgmp_ipc::IpcError| match e {
+        hgmp_ipc::IpcError::WorldGone(_) if cmd.launched => {
+            tracing::info!("{e}");
+            Failure::Quiet
+        }
+        e => Failure::Run(e.into()),
+    };
     let proc = AgentProcess::join(&cmd.mission, me, Duration::from_millis(cmd.join_timeout_ms))
-        .map_err(|e| Failure::Run(e.into()))?
+        .map_err(quiet)?
         .with_behaviour(behaviour);
-    match proc.run().map_err(|e| Failure::Run(e.into()))? {
+    match proc.run().map_err(quiet)? {
         Exit::Finished | Exit::Aborted => Ok(()),
         Exit::Terminated => {
             eprintln!("{me}: stopped by a signal");

@@ -112,7 +112,7 @@ fn world_pid(m: &Mission) -> u32 {
     }
 }
 
-/// `hgmp run` of a long mission, in its own process group; waits until ~`ticks` have run.
+/// `hgmp run` of a long mission, in its own process group, recording to `r.hgr` beside `json`.
 fn long_run(m: &Mission, json: &std::path::Path) -> std::process::Child {
     use std::os::unix::process::CommandExt;
     let mut c = m.hgmp();
@@ -126,22 +126,19 @@ fn long_run(m: &Mission, json: &std::path::Path) -> std::process::Child {
     ])
     .args(["--set", "mission.iterations=1000000", "--json"])
     .arg(json)
+    .arg("--record")
+    .arg(m.path("r.hgr"))
     .stdout(Stdio::piped())
     .stderr(Stdio::piped())
     .process_group(0);
     c.spawn().expect("hgmp run starts")
 }
 
-/// Wait until the world's first snapshot of its report exists (50 ticks have run).
+/// Wait until the recording holds more than 50 ticks (about 420 bytes a tick).
 fn wait_for_ticks(m: &Mission) {
-    let snap = m
-        .dir
-        .path()
-        .join("rt")
-        .join(format!("{}.out", m.name))
-        .join("report.json.partial");
+    let rec = m.path("r.hgr");
     let end = Instant::now() + T;
-    while !snap.exists() {
+    while std::fs::metadata(&rec).map_or(0, |md| md.len()) < 2000 + 420 * 60 {
         assert!(Instant::now() < end, "the mission never ran 50 ticks");
         std::thread::sleep(Duration::from_millis(20));
     }

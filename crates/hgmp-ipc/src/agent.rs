@@ -54,6 +54,8 @@ pub struct Behaviour {
     pub silence: Vec<(u32, u32)>,
     /// Join, then never read or answer anything again (until killed).
     pub hang_after_join: bool,
+    /// Join, then exit at once without leaving (as a process killed right after its JOIN).
+    pub exit_after_join: bool,
     /// Do not leave on SIGTERM (only SIGKILL ends it, or the end of the mission).
     pub ignore_sigterm: bool,
 }
@@ -387,6 +389,10 @@ impl AgentProcess {
 
     /// React to the world until it finishes the mission.
     pub fn run(mut self) -> Result<Exit, IpcError> {
+        if self.behaviour.exit_after_join {
+            warn!(agent = %self.me, "fixture: exiting right after the join");
+            std::process::exit(9);
+        }
         if self.behaviour.hang_after_join {
             warn!(agent = %self.me, "fixture: hanging after the join");
             loop {

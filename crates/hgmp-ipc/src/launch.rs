@@ -420,8 +420,10 @@ pub fn launch(
         children
             .0
             .extend(agents.into_iter().map(|a| (a.id.to_string(), a.child)));
-        // The world told the agents to finish; give them a moment, then make sure.
-        children.finish(Duration::from_secs(5));
+        // The world told the agents to finish; give them a moment, then make sure. After a
+        // failed world, agents that never joined wait for nothing: a short moment only.
+        let grace = if status.success() { 5000 } else { 500 };
+        children.finish(Duration::from_millis(grace));
         Ok(status)
     })();
     env.cleanup();
@@ -543,7 +545,8 @@ fn spawn_agent(
     cmd.arg(id.role.name())
         .arg(format!("--mission={mission}"))
         .arg("--id")
-        .arg(id.index.to_string());
+        .arg(id.index.to_string())
+        .arg("--launched");
     for e in schedule.iter().filter(|e| e.agent == id && e.tick >= from) {
         match e.kind {
             FaultKind::Crash => {

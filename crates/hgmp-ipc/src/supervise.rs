@@ -306,21 +306,15 @@ impl Supervisor {
         self.say(&WorldLine::Tick(tick));
         loop {
             self.poll();
+            // A `go` the launcher said before it went counts.
+            if let Some((t, _)) = self.gos.first() {
+                if *t != tick {
+                    return Err(format!("the launcher answered go {t} to tick {tick}"));
+                }
+                return Ok(self.gos.remove(0).1);
+            }
             if let Some(why) = &self.ended {
                 return Err(why.clone());
-            }
-            if let Some(i) = self.gos.iter().position(|(t, _)| *t == tick) {
-                let (_, agents) = self.gos.remove(i);
-                if !self.gos.is_empty() {
-                    return Err(format!(
-                        "the launcher answered {:?} to tick {tick}",
-                        self.gos
-                    ));
-                }
-                return Ok(agents);
-            }
-            if let Some((t, _)) = self.gos.first() {
-                return Err(format!("the launcher answered go {t} to tick {tick}"));
             }
             if interrupted() {
                 return Err("interrupted by a signal".into());
