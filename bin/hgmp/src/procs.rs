@@ -307,7 +307,12 @@ pub fn agent(role: Role, cmd: AgentCmd) -> Result<(), Failure> {
         .map_err(quiet)?
         .with_behaviour(behaviour);
     match proc.run().map_err(quiet)? {
-        Exit::Finished | Exit::Aborted => Ok(()),
+        Exit::Finished => Ok(()),
+        // The world says why; a launcher says it to the user.
+        Exit::Aborted if cmd.launched => Err(Failure::Quiet),
+        Exit::Aborted => Err(Failure::Run(anyhow::anyhow!(
+            "{me}: the world ended the mission early: leaving"
+        ))),
         Exit::Terminated => {
             eprintln!("{me}: stopped by a signal");
             Ok(())

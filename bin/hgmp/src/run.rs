@@ -211,7 +211,9 @@ fn run_ipc(
         bar.set_message(format!("gathered {} eta_t {:.4}", p.gathered, p.eta_t));
     })
     .map_err(|e| match e {
-        e @ hgmp_ipc::IpcError::MissionRunning { .. } => Failure::Input(e.to_string()),
+        e @ (hgmp_ipc::IpcError::MissionRunning { .. } | hgmp_ipc::IpcError::TooLarge { .. }) => {
+            Failure::Input(e.to_string())
+        }
         e => Failure::Run(e.into()),
     })?;
     bar.finish_and_clear();

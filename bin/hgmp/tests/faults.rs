@@ -230,9 +230,18 @@ fn fixture_agents_that_hang_or_ignore_sigterm() {
         .status()
         .unwrap();
     let o = wait_with_watchdog(world, T);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    // It ran to its end without gatherer:1: complete, but degraded (exit code 3).
+    assert_eq!(
+        o.status.code(),
+        Some(3),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
     let r = json(&report);
     assert_eq!(r["mission"]["ticks"], 300);
+    assert_eq!(r["complete"], true);
+    let why = r["degraded"][0].as_str().unwrap();
+    assert!(why.starts_with("gatherer:1 lost in tick 0"), "{why}");
     let dets = r["faults"]["detections"].as_array().unwrap();
     // The hanging gatherer is given up on by the deadlines; the hunter that ignored SIGTERM is
     // still counted in and did its work.

@@ -159,7 +159,7 @@ fn a_missing_agent_is_named_after_the_join_deadline() {
         let o = wait_with_watchdog(a, MINUTE);
         assert!(!o.status.success());
         assert!(
-            String::from_utf8_lossy(&o.stderr).contains("aborted"),
+            String::from_utf8_lossy(&o.stderr).contains("the world ended the mission early"),
             "{}",
             String::from_utf8_lossy(&o.stderr)
         );
@@ -195,7 +195,8 @@ fn a_killed_agent_is_named_and_the_mission_ends_cleanly() {
     std::thread::spawn(move || for _ in lines {});
     let o = wait_with_watchdog(world, MINUTE);
     let err = String::from_utf8_lossy(&o.stderr);
-    assert!(o.status.success(), "{err}");
+    // Complete without gatherer:1: degraded, exit code 3.
+    assert_eq!(o.status.code(), Some(3), "{err}");
     // Seen dead by iceoryx2's dead-node detection (or, failing that, after 3 missed deadlines).
     assert!(err.contains("gatherer:1 lost in tick"), "{err}");
     let report: serde_json::Value =
@@ -229,7 +230,7 @@ fn agents_leave_within_a_second_when_the_world_is_killed() {
     // Wait until every agent process is up, then SIGKILL the world.
     let start = std::time::Instant::now();
     let world_pid = loop {
-        let procs = support::processes_naming(&format!("--mission {}", m.name));
+        let procs = support::processes_naming(&format!("--mission={}", m.name));
         let agents = procs
             .iter()
             .filter(|p| p.contains(" hunter ") || p.contains(" gatherer "))
@@ -260,7 +261,7 @@ fn agents_leave_within_a_second_when_the_world_is_killed() {
             .success()
     );
     loop {
-        let agents = support::processes_naming(&format!("--mission {}", m.name))
+        let agents = support::processes_naming(&format!("--mission={}", m.name))
             .into_iter()
             .filter(|p| p.contains(" hunter ") || p.contains(" gatherer "))
             .count();

@@ -165,6 +165,12 @@ impl MissionEnv {
         if self.dir.exists() {
             out.push(self.dir.clone());
         }
+        if let Some(root) = self.dir.parent() {
+            let lock = crate::lock::lock_path(root, &self.name);
+            if lock.exists() {
+                out.push(lock);
+            }
+        }
         out
     }
 
@@ -173,6 +179,13 @@ impl MissionEnv {
     /// files no iceoryx2 call removes), and the runtime directory. Call it when no process of
     /// the mission is alive any more.
     pub fn cleanup(&self) {
+        // The name's lock file, if its world is gone (taking the lock and letting go of it
+        // removes the file; a live world keeps it).
+        if let Some(root) = self.dir.parent()
+            && crate::lock::lock_path(root, &self.name).exists()
+        {
+            drop(crate::lock::MissionLock::acquire(root, &self.name));
+        }
         if self.dir.exists() {
             let _ = Node::<ipc::Service>::list(&self.config, |state| {
                 if let NodeState::Dead(view) = state {

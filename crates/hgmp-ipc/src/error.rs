@@ -27,6 +27,8 @@ pub enum IpcError {
     NoMission(String),
     #[error("mission {name} is already running{}: choose another --mission name, or stop it first", pid.map(|p| format!(" (its world is pid {p})")).unwrap_or_default())]
     MissionRunning { name: String, pid: Option<u32> },
+    #[error("a mission of {agents} agent processes does not fit on this machine: {why}")]
+    TooLarge { agents: u64, why: String },
     /// The mission was ended from outside: by a signal, by its launcher, or because its
     /// launcher is gone.
     #[error("{0}")]

@@ -238,6 +238,7 @@ pub fn launch(
             .ok_or_else(|| IpcError::Other(format!("unknown restart policy {policy:?}")))?;
     }
     let team = slots::agents(&mission.params);
+    crate::preflight::check(team.len() as u64)?;
     let specs: Vec<FaultSpec> = mission.faults.iter().chain(&args.faults).copied().collect();
     let schedule = faults::schedule(
         &specs,

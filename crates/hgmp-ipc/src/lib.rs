@@ -16,6 +16,7 @@ pub mod launch;
 pub mod live;
 pub mod liveness;
 pub mod lock;
+pub mod preflight;
 pub mod services;
 pub mod slots;
 pub mod supervise;
