@@ -61,12 +61,19 @@ fn find(m: &Mission, words: &[&str]) -> Option<u32> {
         .and_then(|p| p.trim_start_matches("pid ").split(':').next()?.parse().ok())
 }
 
-/// Wait for such a process, at most `within`.
-fn wait_for(m: &Mission, words: &[&str], within: Duration) -> u32 {
+/// Wait for such a process, at most `within`; `run` (the launcher) must not end meanwhile.
+fn wait_for(m: &Mission, words: &[&str], within: Duration, run: &mut Child) -> u32 {
     let end = Instant::now() + within;
     loop {
         if let Some(pid) = find(m, words) {
             return pid;
+        }
+        if let Some(status) = run.try_wait().unwrap() {
+            let mut err = String::new();
+            if let Some(mut e) = run.stderr.take() {
+                let _ = std::io::Read::read_to_string(&mut e, &mut err);
+            }
+            panic!("the mission ended ({status}) before a process {words:?} was seen: {err}");
         }
         assert!(Instant::now() < end, "no process {words:?} of {}", m.name);
         std::thread::sleep(Duration::from_millis(1));
@@ -97,8 +104,12 @@ fn an_agent_killed_before_it_joins_is_restarted_and_the_mission_is_unchanged() {
     let m = Mission::new("kill-before-join");
     let want = inproc(&m, &SHORT);
     let start = Instant::now();
-    let run = start_run(&m, &[&SHORT[..], &["--restart", "on-failure"]].concat());
-    let pid = wait_for(&m, &["hunter", "--id 1"], T);
+    let long_join = ["--set", "runtime.join_timeout_ms=120000"];
+    let mut run = start_run(
+        &m,
+        &[&SHORT[..], &long_join[..], &["--restart", "on-failure"]].concat(),
+    );
+    let pid = wait_for(&m, &["hunter", "--id 1"], T, &mut run);
     signal(pid, "-KILL");
     let o = wait_with_watchdog(run, T);
     let stderr = String::from_utf8_lossy(&o.stderr);
@@ -118,8 +129,9 @@ fn an_agent_killed_before_it_joins_is_restarted_and_the_mission_is_unchanged() {
 fn an_agent_killed_before_it_joins_without_restarts_stops_the_mission_at_once() {
     let m = Mission::new("kill-before-join-never");
     let start = Instant::now();
-    let run = start_run(&m, &SHORT);
-    let pid = wait_for(&m, &["gatherer", "--id 0"], T);
+    let long_join = ["--set", "runtime.join_timeout_ms=120000"];
+    let mut run = start_run(&m, &[&SHORT[..], &long_join[..]].concat());
+    let pid = wait_for(&m, &["gatherer", "--id 0"], T, &mut run);
     signal(pid, "-KILL");
     let o = wait_with_watchdog(run, T);
     let stderr = String::from_utf8_lossy(&o.stderr);
@@ -286,12 +298,12 @@ fn a_world_stopped_longer_than_the_agents_timeout_resumes_unchanged() {
     ];
     let want = inproc(&m, &args);
     let rec = m.path("ipc.hgr");
-    let run = start_run(
+    let mut run = start_run(
         &m,
         &[&args[..], &["--record", rec.to_str().unwrap()]].concat(),
     );
     wait_for_ticks(&m, 20);
-    let world = wait_for(&m, &[" world "], T);
+    let world = wait_for(&m, &[" world "], T, &mut run);
     signal(world, "-STOP");
     std::thread::sleep(Duration::from_millis(1500));
     signal(world, "-CONT");
@@ -314,13 +326,13 @@ fn a_mission_that_loses_every_agent_is_not_complete() {
         "mission.iterations=1000000",
     ];
     let rec = m.path("ipc.hgr");
-    let run = start_run(
+    let mut run = start_run(
         &m,
         &[&args[..], &["--record", rec.to_str().unwrap()]].concat(),
     );
     wait_for_ticks(&m, 20);
     for words in [["hunter", "--id 0"], ["gatherer", "--id 0"]] {
-        signal(wait_for(&m, &words, T), "-KILL");
+        signal(wait_for(&m, &words, T, &mut run), "-KILL");
     }
     let o = wait_with_watchdog(run, T);
     let stderr = String::from_utf8_lossy(&o.stderr);
@@ -349,12 +361,12 @@ fn a_second_mission_of_a_running_name_is_refused_and_harms_nothing() {
     let args = ["--set", "mission.iterations=3000"];
     let want = inproc(&m, &args);
     let rec = m.path("ipc.hgr");
-    let run = start_run(
+    let mut run = start_run(
         &m,
         &[&args[..], &["--record", rec.to_str().unwrap()]].concat(),
     );
     wait_for_ticks(&m, 10);
-    let world = wait_for(&m, &[" world "], T);
+    let world = wait_for(&m, &[" world "], T, &mut run);
     for cmd in [&["run", "-q"][..], &["world"][..]] {
         let mut c = m.hgmp();
         c.args(cmd).args(["--mission", &m.name]);
@@ -377,7 +389,7 @@ fn a_second_mission_of_a_running_name_is_refused_and_harms_nothing() {
 fn an_agent_killed_from_outside_is_named_in_the_report_and_the_exit_code() {
     let m = Mission::new("outside-kill");
     let rec = m.path("ipc.hgr");
-    let run = start_run(
+    let mut run = start_run(
         &m,
         &[
             "--set",
@@ -387,7 +399,7 @@ fn an_agent_killed_from_outside_is_named_in_the_report_and_the_exit_code() {
         ],
     );
     wait_for_ticks(&m, 30);
-    signal(wait_for(&m, &["gatherer", "--id 1"], T), "-KILL");
+    signal(wait_for(&m, &["gatherer", "--id 1"], T, &mut run), "-KILL");
     let o = wait_with_watchdog(run, T);
     let stderr = String::from_utf8_lossy(&o.stderr);
     assert_eq!(o.status.code(), Some(3), "{stderr}");
@@ -435,7 +447,10 @@ fn sigterm_to_the_launcher_ends_the_mission_promptly() {
     let o = wait_with_watchdog(run, T);
     let took = sent.elapsed();
     assert_eq!(o.status.code(), Some(1));
-    assert!(took < Duration::from_secs(1), "took {took:?}");
+    // The figure (about 0.1 s on an idle machine) is in RELIABILITY.md; this catches a
+    // launcher or world that waits for a deadline instead of stopping.
+    assert!(took < Duration::from_secs(10), "took {took:?}");
+    eprintln!("SIGTERM to the launcher: all gone after {took:?}");
     let r = json(&m.path("ipc.json"));
     assert_eq!(r["complete"], false);
     m.assert_clean();

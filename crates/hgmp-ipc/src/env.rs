@@ -174,18 +174,23 @@ impl MissionEnv {
         out
     }
 
+    /// [`Self::cleanup`], and the name's lock file of a world that is gone (a SIGKILLed world
+    /// leaves it): for the launcher and tools, after the world's process has ended. Never
+    /// call it from the world that holds the name.
+    pub fn cleanup_after_world(&self) {
+        self.cleanup();
+        if let Some(root) = self.dir.parent()
+            && crate::lock::lock_path(root, &self.name).exists()
+        {
+            crate::lock::MissionLock::remove_stale(root, &self.name);
+        }
+    }
+
     /// Remove everything of this mission: stale resources of dead nodes, shared memory with the
     /// prefix (iceoryx2 leaves a counter file, and a process killed while starting can leave
     /// files no iceoryx2 call removes), and the runtime directory. Call it when no process of
     /// the mission is alive any more.
     pub fn cleanup(&self) {
-        // The name's lock file, if its world is gone (taking the lock and letting go of it
-        // removes the file; a live world keeps it).
-        if let Some(root) = self.dir.parent()
-            && crate::lock::lock_path(root, &self.name).exists()
-        {
-            drop(crate::lock::MissionLock::acquire(root, &self.name));
-        }
         if self.dir.exists() {
             let _ = Node::<ipc::Service>::list(&self.config, |state| {
                 if let NodeState::Dead(view) = state {
@@ -197,6 +202,8 @@ impl MissionEnv {
         for p in self.leftovers() {
             if p == self.dir {
                 let _ = std::fs::remove_dir_all(&p);
+            } else if p.extension().is_some_and(|e| e == "lock") {
+                // The name's lock is its world's to remove (see `cleanup_after_world`).
             } else {
                 let _ = std::fs::remove_file(&p);
             }

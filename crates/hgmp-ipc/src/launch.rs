@@ -427,7 +427,7 @@ pub fn launch(
         children.finish(Duration::from_millis(grace));
         Ok(status)
     })();
-    env.cleanup();
+    env.cleanup_after_world();
     let leftovers = env.leftovers();
     let status = result?;
     // A world that was killed leaves its last snapshot (marked incomplete).

@@ -78,6 +78,27 @@ impl MissionLock {
         Err(busy(name, &path))
     }
 
+    /// Remove the lock file of `name` if no process holds it (its world died without removing
+    /// it). A lock held by a live world, in this process or another, is left alone.
+    pub fn remove_stale(root: &Path, name: &str) {
+        let path = lock_path(root, name);
+        let Ok(file) = OpenOptions::new().read(true).write(true).open(&path) else {
+            return;
+        };
+        let mine = {
+            let mut text = String::new();
+            let _ = File::open(&path).and_then(|mut f| f.read_to_string(&mut text));
+            text.trim().parse::<u32>().ok() == Some(std::process::id())
+        };
+        if mine {
+            return;
+        }
+        if let Ok(locked) = Flock::lock(file, FlockArg::LockExclusiveNonblock) {
+            let _ = std::fs::remove_file(&path);
+            drop(locked);
+        }
+    }
+
     /// Whether the name is free now (nothing is taken: for a launcher's early check).
     pub fn check_free(root: &Path, name: &str) -> Result<(), IpcError> {
         let path = lock_path(root, name);
