@@ -14,8 +14,9 @@ use std::time::Instant;
 pub struct ReplayArgs {
     /// The recording (written by `hgmp run --record FILE.hgr`).
     pub file: PathBuf,
-    /// Re-simulate the mission from the header and check every tick's digest (and the final
-    /// report) against the recording; exit code 1 at the first tick that differs.
+    /// Re-simulate the mission from the header and check every recorded frame, field by field
+    /// (and the final report), against the re-simulation; exit code 1 at the first tick that
+    /// differs, naming the field.
     #[arg(long)]
     pub verify: bool,
     /// Print the recorded report without re-simulating (the default when nothing else is asked).
@@ -173,8 +174,10 @@ fn verify(rec: &Recording) -> Result<(), Failure> {
     }
     if let Some(m) = v.first_mismatch {
         return Err(Failure::Run(anyhow::anyhow!(
-            "tick {} differs: recorded digest {:016x}, re-simulated {:016x} ({} ticks compared)",
+            "tick {} differs from the re-simulation: {} (digests: recorded {:016x}, \
+             re-simulated {:016x}; {} ticks compared)",
             m.tick,
+            m.what,
             m.recorded,
             m.replayed,
             v.ticks

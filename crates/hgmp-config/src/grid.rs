@@ -1,11 +1,9 @@
 //! The `[grid]` section: size, connectivity and obstacles, from the keys or from a map file.
 //! Also says how many tasks fit, since `tasks.count` must stay below the free tiles.
 
-use std::fs::File;
-use std::io::{self, Read};
 use std::path::Path;
 
-use hgmp_model::map::{MAX_SIDE, parse_movingai};
+use hgmp_model::map::parse_movingai;
 use hgmp_model::params::{Connectivity, Obstacles};
 
 use crate::error::ConfigError;
@@ -131,7 +129,7 @@ fn from_map(
         ));
     }
     let path = base_dir.join(name);
-    let text = read_map(&path).map_err(|error| ConfigError::MapRead {
+    let text = crate::files::read_text(&path, crate::files::MAP).map_err(|error| ConfigError::MapRead {
         origin: origin.clone(),
         value: show_str(name),
         path: path.clone(),
@@ -181,31 +179,4 @@ fn from_map(
         max_tasks: free.saturating_sub(1),
         max_tasks_reason: format!("fewer than the {free} free tiles of map {}", show_str(name)),
     })
-}
-
-/// Largest map file read: a `MAX_SIDE` x `MAX_SIDE` map with `\r\n` line ends and room to spare.
-const MAX_MAP_BYTES: u64 = 2 * (MAX_SIDE as u64 + 2) * MAX_SIDE as u64;
-
-/// The text of a map file: a regular file (not a device or pipe, which could block or never
-/// end), at most `MAX_MAP_BYTES`, UTF-8.
-fn read_map(path: &Path) -> io::Result<String> {
-    let file = File::open(path)?;
-    if !file.metadata()?.is_file() {
-        return Err(io::Error::new(
-            io::ErrorKind::InvalidInput,
-            "not a regular file",
-        ));
-    }
-    let mut bytes = Vec::new();
-    file.take(MAX_MAP_BYTES + 1).read_to_end(&mut bytes)?;
-    if bytes.len() as u64 > MAX_MAP_BYTES {
-        return Err(io::Error::new(
-            io::ErrorKind::InvalidData,
-            format!(
-                "larger than {MAX_MAP_BYTES} bytes, more than a {MAX_SIDE} x {MAX_SIDE} map needs"
-            ),
-        ));
-    }
-    String::from_utf8(bytes)
-        .map_err(|_| io::Error::new(io::ErrorKind::InvalidData, "the file is not UTF-8 text"))
 }

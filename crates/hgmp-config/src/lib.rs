@@ -9,6 +9,7 @@
 mod error;
 pub mod faults;
 mod fields;
+pub mod files;
 mod grid;
 mod keys;
 mod overrides;
@@ -17,7 +18,6 @@ mod schema;
 mod suggest;
 mod validate;
 
-use std::fs;
 use std::path::Path;
 
 use hgmp_model::params::Params;
@@ -96,7 +96,7 @@ pub fn parse(text: &str, base_dir: &Path, overrides: &[String]) -> Result<Params
 
 /// As `load`, with the `[runtime]` settings too.
 pub fn load_mission(path: &Path, overrides: &[String]) -> Result<Mission, ConfigError> {
-    let text = fs::read_to_string(path).map_err(|error| ConfigError::Read {
+    let text = files::read_text(path, files::CONFIG).map_err(|error| ConfigError::Read {
         path: path.to_path_buf(),
         error,
     })?;

@@ -808,24 +808,63 @@ fn maps_that_are_not_map_files() {
     fs::create_dir_all(dir.join("sub")).expect("dir");
     let big = fs::File::create(dir.join("big.map")).expect("create");
     big.set_len(2 * 4098 * 4096 + 1).expect("sparse file");
+    let limit = "a map file must be a regular file of at most 33570816 bytes";
     let mut cases = vec![
-        ("sub", "not a regular file"),
-        (
-            "big.map",
-            "larger than 33570816 bytes, more than a 4096 x 4096 map needs",
-        ),
+        ("sub", "it is a directory; "),
+        ("big.map", "it has 33570817 bytes; "),
     ];
     if Path::new("/dev/zero").exists() {
-        cases.push(("/dev/zero", "not a regular file"));
+        cases.push(("/dev/zero", "it is a character device; "));
     }
     for (name, needle) in cases {
         let e = error_of(&format!("[grid]\nmap = \"{name}\"\n"), &dir, &[]);
         check(
             name,
             &e,
-            &[&format!("`grid.map` = \"{name}\": cannot read"), needle],
+            &[&format!("`grid.map` = \"{name}\": cannot read"), needle, limit],
         );
         assert!(matches!(e, ConfigError::MapRead { .. }), "{name}: {e:?}");
+    }
+}
+
+/// A config file is read like a map: a regular file of at most 1 MiB. `/dev/zero`, a FIFO
+/// (which would block the open) or a directory is refused before anything is read.
+#[test]
+fn config_files_that_are_not_config_files() {
+    let dir = scratch("not-configs");
+    let big = dir.join("big.toml");
+    fs::File::create(&big)
+        .expect("create")
+        .set_len((1 << 20) + 1)
+        .expect("sparse file");
+    let fifo = dir.join("fifo.toml");
+    let made_fifo = std::process::Command::new("mkfifo")
+        .arg(&fifo)
+        .status()
+        .is_ok_and(|s| s.success());
+    let mut cases = vec![
+        (big, "it has 1048577 bytes; "),
+        (dir.clone(), "it is a directory; "),
+    ];
+    if made_fifo {
+        cases.push((fifo, "it is a FIFO; "));
+    }
+    for dev in ["/dev/zero", "/dev/urandom"] {
+        if Path::new(dev).exists() {
+            cases.push((PathBuf::from(dev), "it is a character device; "));
+        }
+    }
+    for (path, needle) in cases {
+        let e = load(&path, &[]).expect_err("not a config file");
+        check(
+            &path.display().to_string(),
+            &e,
+            &[
+                &format!("cannot read {}: {needle}", path.display()),
+                "a config file must be a regular file of at most 1 MiB (1048576 bytes)",
+            ],
+        );
+        assert!(matches!(e, ConfigError::Read { .. }), "{e:?}");
     }
 }
 

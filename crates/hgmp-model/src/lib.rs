@@ -16,6 +16,7 @@ pub mod grid;
 pub mod hunter;
 pub mod known_map;
 pub mod map;
+pub mod memory;
 pub mod messages;
 pub mod metrics;
 pub mod ordering;

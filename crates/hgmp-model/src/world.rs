@@ -115,6 +115,9 @@ struct Body {
     recovered: Vec<AssignedTask>,
 }
 
+/// The bytes of one agent's body, for `Params::memory_estimate` (its vectors are short).
+pub(crate) const BODY_BYTES: usize = std::mem::size_of::<Body>();
+
 /// The world state machine.
 #[derive(Debug)]
 pub struct World {

@@ -10,6 +10,7 @@
 #![forbid(unsafe_code)]
 
 pub mod capture;
+mod compare;
 mod crc;
 pub mod draw;
 pub mod error;

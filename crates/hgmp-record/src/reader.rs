@@ -29,9 +29,10 @@ pub struct Recording {
 }
 
 impl Recording {
-    /// Read the recording in `path`.
+    /// Read the recording in `path`: a regular file of at most 4 GiB
+    /// (`hgmp_config::files::RECORDING`), its size checked before it is read.
     pub fn read_file(path: &Path) -> Result<Recording, RecordError> {
-        let bytes = std::fs::read(path)
+        let bytes = hgmp_config::files::read_limited(path, hgmp_config::files::RECORDING)
             .map_err(|e| RecordError::io(format!("reading {}", path.display()), e))?;
         Recording::read(&bytes)
     }

@@ -2,17 +2,23 @@
 //! seed, hence the same mission) and compare it with the recording tick by tick.
 
 use crate::error::RecordError;
+use crate::{capture, compare};
 use crate::format::Frame;
 use crate::reader::Recording;
 use hgmp_engine::inproc::InProc;
 use hgmp_model::world::World;
 
-/// The first tick whose digest differs.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+/// The first tick whose recorded frame is not the re-simulated one.
+#[derive(Clone, Debug, PartialEq, Eq)]
 pub struct Mismatch {
     pub tick: u32,
+    /// The recorded frame's digest.
     pub recorded: u64,
+    /// The re-simulated world's digest (0: the re-simulation had ended).
     pub replayed: u64,
+    /// The first field that differs and both values: `agents[2].tile: recorded 5,
+    /// re-simulated 7`.
+    pub what: String,
 }
 
 /// What a verification found.
@@ -58,18 +64,22 @@ pub fn resimulate(
     .map_err(|e| RecordError::Simulation(e.to_string()))
 }
 
-/// Re-simulate and check every tick's digest and the final report against the recording.
+/// Re-simulate and check every recorded frame, field by field (the digest is one of them),
+/// against the frame of the re-simulated world, and the final report against the recording.
 pub fn verify(rec: &Recording) -> Result<Verified, RecordError> {
     let mut first_mismatch = None;
     let mut ticks = 0;
     let report = resimulate(rec, |w, _, f| {
         ticks += 1;
-        let replayed = w.digest();
-        if first_mismatch.is_none() && replayed != f.digest {
+        if first_mismatch.is_some() {
+            return;
+        }
+        if let Some(what) = compare::frames(f, &capture::frame(w)) {
             first_mismatch = Some(Mismatch {
                 tick: f.tick,
                 recorded: f.digest,
-                replayed,
+                replayed: w.digest(),
+                what,
             });
         }
     })?;
@@ -80,6 +90,7 @@ pub fn verify(rec: &Recording) -> Result<Verified, RecordError> {
             tick: f.tick,
             recorded: f.digest,
             replayed: 0,
+            what: format!("the re-simulated mission ended after {ticks} ticks"),
         });
     }
     let report_matches = rec

@@ -194,6 +194,79 @@ fn corrupted_recordings_give_errors_that_say_where() {
     assert!(e.contains("above the limit"), "{e}");
 }
 
+/// The recording with `edit` applied to its frames, every record written (and checksummed)
+/// anew: a file that reads as sound.
+fn edited(bytes: &[u8], edit: impl Fn(&mut Vec<hgmp_record::Frame>)) -> Recording {
+    let rec = Recording::read(bytes).expect("a recording");
+    let mut frames = rec.frames.clone();
+    edit(&mut frames);
+    let mut w = Writer::new(Vec::new(), &rec.header).expect("a header");
+    for f in &frames {
+        w.frame(f).expect("a frame");
+    }
+    let out = w.end(rec.end.as_ref().expect("an end")).expect("the end");
+    Recording::read(&out).expect("an edited recording reads as sound")
+}
+
+/// `--verify` compares every field of every frame with the re-simulation, not only the
+/// digests: an edited frame whose digest (and checksum) is right is found, by tick and field.
+#[test]
+fn verify_finds_an_edited_frame_whose_digest_is_right() {
+    let p = params(&["mission.seed=2"]);
+    let (bytes, _, _) = record(&p);
+    let tiles = p.grid_width * p.grid_height;
+    let rec = edited(&bytes, |f| f[5].agents[1].tile = (f[5].agents[1].tile + 1) % tiles);
+    let recorded = rec.frames[5].agents[1].tile;
+    let v = hgmp_record::replay::verify(&rec).expect("a replay");
+    let m = v.first_mismatch.expect("the edited tile is found");
+    assert_eq!(m.tick, 5);
+    assert_eq!(m.recorded, m.replayed, "the digest itself was left right");
+    assert!(
+        m.what.starts_with(&format!("agents[1].tile: recorded {recorded}, re-simulated ")),
+        "{}",
+        m.what
+    );
+
+    let rec = edited(&bytes, |f| f[70].eta_t += 0.5);
+    let m = hgmp_record::replay::verify(&rec)
+        .expect("a replay")
+        .first_mismatch
+        .expect("the edited eta_t is found");
+    assert_eq!(m.tick, 70);
+    assert!(m.what.starts_with("eta_t: recorded "), "{}", m.what);
+}
+
+/// `Recording::read_file` reads a regular file of at most 4 GiB, checked before it reads.
+#[test]
+fn recordings_that_are_not_files_or_too_big_are_refused() {
+    let dir = tempfile::tempdir().expect("a temp dir");
+    let big = dir.path().join("big.hgr");
+    std::fs::File::create(&big)
+        .expect("create")
+        .set_len((4 << 30) + 1)
+        .expect("a sparse file");
+    let mut cases = vec![
+        (big, "it has 4294967297 bytes; "),
+        (dir.path().to_owned(), "it is a directory; "),
+    ];
+    for dev in ["/dev/zero", "/dev/urandom"] {
+        if Path::new(dev).exists() {
+            cases.push((dev.into(), "it is a character device; "));
+        }
+    }
+    for (path, says) in cases {
+        let e = Recording::read_file(&path).expect_err("refused").to_string();
+        assert_eq!(
+            e,
+            format!(
+                "reading {}: {says}a recording must be a regular file of at most 4 GiB \
+                 (4294967296 bytes)",
+                path.display()
+            )
+        );
+    }
+}
+
 /// Re-checksum every record after a mutation, so that the decoder and the checks behind the
 /// checksum see the damage too.
 fn rechecksum(b: &mut [u8]) {
