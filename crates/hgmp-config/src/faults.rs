@@ -23,9 +23,12 @@
 
 use hgmp_model::faults::{FaultKind, FaultSpec, Target, When};
 use hgmp_model::messages::{AgentId, Role};
+use hgmp_model::params::Params;
 use toml::{Table, Value};
 
 use crate::error::{ConfigError, Origin};
+
+pub use crate::fault_fit::{check_fault, check_target, describe};
 
 /// When the launcher restarts an agent that the world lost.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -278,6 +281,34 @@ pub fn parse_fault(text: &str) -> Result<FaultSpec, ConfigError> {
         }
     }
     fault(&t, &o, &entry)
+}
+
+/// `--fault` text checked against the mission of `params`: as [`parse_fault`], and refused if
+/// it cannot fire there (an agent the team does not have, ticks after the mission's last).
+pub fn parse_fault_for(text: &str, params: &Params) -> Result<FaultSpec, ConfigError> {
+    let spec = parse_fault(text)?;
+    check_fault(&spec, params)
+        .map_err(|reason| err(&Origin::Text, &format!("--fault {text:?}"), reason))?;
+    Ok(spec)
+}
+
+/// Check every `[[faults]]` entry and `[[restart.agents]]` target of a config (from `origin`)
+/// against its mission: each must be able to fire, or to match an agent.
+pub(crate) fn check_all(
+    faults: &[FaultSpec],
+    restart: &Restart,
+    params: &Params,
+    origin: &Origin,
+) -> Result<(), ConfigError> {
+    for (i, f) in faults.iter().enumerate() {
+        check_fault(f, params)
+            .map_err(|reason| err(origin, &format!("faults[{i}] ({})", describe(f)), reason))?;
+    }
+    for (i, (target, _)) in restart.agents.iter().enumerate() {
+        check_target(*target, params)
+            .map_err(|reason| err(origin, &format!("restart.agents[{i}]"), reason))?;
+    }
+    Ok(())
 }
 
 fn restart_rule(

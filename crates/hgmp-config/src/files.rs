@@ -86,7 +86,11 @@ fn kind(t: fs::FileType) -> &'static str {
             return "a socket";
         }
     }
-    if t.is_dir() { "a directory" } else { "not a regular file" }
+    if t.is_dir() {
+        "a directory"
+    } else {
+        "not a regular file"
+    }
 }
 
 /// The bytes of the file at `path`, if it is a regular file of at most `limit.bytes`.

@@ -129,11 +129,13 @@ fn from_map(
         ));
     }
     let path = base_dir.join(name);
-    let text = crate::files::read_text(&path, crate::files::MAP).map_err(|error| ConfigError::MapRead {
-        origin: origin.clone(),
-        value: show_str(name),
-        path: path.clone(),
-        error,
+    let text = crate::files::read_text(&path, crate::files::MAP).map_err(|error| {
+        ConfigError::MapRead {
+            origin: origin.clone(),
+            value: show_str(name),
+            path: path.clone(),
+            error,
+        }
     })?;
     let map = parse_movingai(&text).map_err(|error| ConfigError::Map {
         origin,

@@ -7,6 +7,7 @@
 #![forbid(unsafe_code)]
 
 mod error;
+mod fault_fit;
 pub mod faults;
 mod fields;
 pub mod files;
@@ -135,6 +136,7 @@ fn run(
                 message: e.to_string().trim_end().replace('\n', " "),
             })?;
     let mut mission = validate::validate(raw, &origins, base_dir)?;
+    faults::check_all(&faults, &restart, &mission.params, &origins.file())?;
     mission.faults = faults;
     mission.restart = restart;
     mission.expect = expect;

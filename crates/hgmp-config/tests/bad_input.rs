@@ -821,7 +821,11 @@ fn maps_that_are_not_map_files() {
         check(
             name,
             &e,
-            &[&format!("`grid.map` = \"{name}\": cannot read"), needle, limit],
+            &[
+                &format!("`grid.map` = \"{name}\": cannot read"),
+                needle,
+                limit,
+            ],
         );
         assert!(matches!(e, ConfigError::MapRead { .. }), "{name}: {e:?}");
     }
@@ -978,4 +982,51 @@ fn no_input_panics() {
             let _ = parse("", &dir, &[format!("{}={v}", k.name)]);
         }
     }
+}
+
+/// `[[faults]]` and `[[restart.agents]]` are checked against the mission as the overrides left
+/// it: a fault that cannot fire (an agent the team does not have, a tick after the last) and a
+/// restart rule for nobody are refused, not dropped.
+#[test]
+fn faults_and_restart_rules_must_fit_the_mission() {
+    let dir = scratch("fault-fit");
+    let text = "[[faults]]\nkind = \"kill\"\ntarget = \"gatherer:1\"\nat = 10\n\
+                [[faults]]\nkind = \"stop\"\ntarget = \"hunter\"\nevery = 100\nuntil = 900\nduration = 5\n\
+                [[restart.agents]]\ntarget = \"hunter:3\"\npolicy = \"always\"\n";
+    hgmp_config::parse_mission(text, &dir, &[]).expect("fits the paper's mission");
+    let cases: &[(&[&str], &str)] = &[
+        (
+            &["agents.gatherers=1"],
+            "faults[0] (kill gatherer:1 at=10): target \"gatherer:1\" names an agent the mission \
+             does not have: `agents.gatherers` = 1 (allowed: gatherer:0 to gatherer:0)",
+        ),
+        (
+            &["mission.iterations=10"],
+            "faults[0] (kill gatherer:1 at=10): `at` = 10 is after the mission: `at` must be at \
+             most the mission's last tick, 9 (`mission.iterations` = 10)",
+        ),
+        (
+            &["mission.iterations=500"],
+            "faults[1] (stop hunter every=100 from=100 until=900 duration=5): `until` = 900 is \
+             after the mission",
+        ),
+        (
+            &["agents.hunters=3"],
+            "restart.agents[0]: target \"hunter:3\" names an agent the mission does not have: \
+             `agents.hunters` = 3 (allowed: hunter:0 to hunter:2)",
+        ),
+    ];
+    for (overrides, says) in cases {
+        let o: Vec<String> = overrides.iter().map(|s| s.to_string()).collect();
+        let e = hgmp_config::parse_mission(text, &dir, &o).expect_err(says);
+        check(says, &e, &[says]);
+        assert!(matches!(e, ConfigError::Fault { .. }), "{e:?}");
+    }
+    let p = parse("", &dir, &[]).expect("the paper");
+    let e = hgmp_config::faults::parse_fault_for("kill gatherer:7 at=10", &p).unwrap_err();
+    assert_eq!(
+        e.to_string(),
+        "--fault \"kill gatherer:7 at=10\": target \"gatherer:7\" names an agent the mission \
+         does not have: `agents.gatherers` = 2 (allowed: gatherer:0 to gatherer:1)"
+    );
 }

@@ -147,7 +147,7 @@ pub fn write(dir: &Path, files: &Files) -> Result<Vec<PathBuf>, LabError> {
 }
 
 fn read(path: &Path) -> Result<String, LabError> {
-    fs::read_to_string(path).map_err(|source| LabError::Read {
+    hgmp_config::files::read_text(path, hgmp_config::files::RESULTS).map_err(|source| LabError::Read {
         path: path.to_owned(),
         source,
     })
