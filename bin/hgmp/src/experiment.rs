@@ -61,6 +61,9 @@ pub struct ExperimentArgs {
     /// Print nothing but errors (no progress bar, no list of files).
     #[arg(long, short)]
     pub quiet: bool,
+    /// The memory all missions run at once may take (each mission's estimate times --jobs).
+    #[command(flatten)]
+    pub memory: crate::memory::MemoryArgs,
 }
 
 fn failure(e: LabError) -> Failure {
@@ -83,12 +86,17 @@ pub fn experiment(args: ExperimentArgs) -> Result<(), Failure> {
                 args.dirs[0].display()
             )));
         }
-        let options = options(&args)?;
+        let mut options = options(&args)?;
         let jobs = match args.jobs {
             Some(0) => return Err(Failure::Input("--jobs 0: at least one thread".into())),
             Some(j) => j,
             None => std::thread::available_parallelism().map_or(1, |n| n.get()),
         };
+        options.memory = Some(hgmp_lab::MemoryBudget {
+            bytes: args.memory.budget().bytes,
+            jobs,
+            processes: args.transport == TransportKind::Ipc,
+        });
         let bar = progress_bar(args.quiet);
         let on_progress = |p: Progress| {
             if p.done == 0 {
@@ -132,6 +140,7 @@ fn merge_only(args: &ExperimentArgs) -> Result<(), Failure> {
         ("--transport", args.transport != TransportKind::Inproc),
         ("--degree", args.degree.is_some()),
         ("--d0", args.d0.is_some()),
+        ("--max-memory", args.memory.max_memory.is_some()),
     ];
     if let Some((flag, _)) = given.iter().find(|g| g.1) {
         return Err(Failure::Input(format!(

@@ -3,6 +3,8 @@
 
 mod experiment;
 mod logging;
+mod memory;
+mod outputs;
 mod procs;
 mod replay;
 mod run;

@@ -104,6 +104,14 @@ pub fn world(cmd: WorldCmd) -> Result<(), Failure> {
     };
     // Check the config first, so that bad input is reported as such (exit code 2).
     let params = cmd.config.load()?;
+    crate::outputs::check_outputs(
+        &crate::outputs::Outputs::default()
+            .file("--json", cmd.json.as_deref())
+            .file("--csv", cmd.csv.as_deref())
+            .file("--digests", cmd.digests.as_deref())
+            .file("--record", cmd.record.as_deref())
+            .input("the config file", cmd.config.config.as_deref()),
+    )?;
     let progress = cmd.progress;
     let partial = cmd.json.as_ref().map(|p| partial_path(p));
     let mut recorder = match &cmd.record {

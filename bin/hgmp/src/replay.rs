@@ -43,8 +43,11 @@ pub struct ReplayArgs {
 }
 
 pub fn replay(args: ReplayArgs) -> Result<(), Failure> {
-    let rec = Recording::read_file(&args.file)
-        .map_err(|e| Failure::Input(format!("{}: {e}", args.file.display())))?;
+    let rec = Recording::read_file(&args.file).map_err(|e| match e {
+        // "reading PATH: ..." names the file already.
+        hgmp_record::RecordError::Io { .. } => Failure::Input(e.to_string()),
+        e => Failure::Input(format!("{}: {e}", args.file.display())),
+    })?;
     let style = Style {
         scale: args.scale,
         every: args.every,

@@ -1,5 +1,7 @@
 //! `hgmp run` and `hgmp validate`.
 
+use crate::memory::MemoryArgs;
+use crate::outputs::{Outputs, check_outputs};
 use crate::{Failure, summary};
 use anyhow::Context;
 use clap::{Args, ValueEnum};
@@ -26,9 +28,20 @@ pub struct ConfigArgs {
     /// Override a config key, e.g. `--set gatherer.queue=10` (repeatable).
     #[arg(long = "set", value_name = "KEY=VALUE")]
     pub overrides: Vec<String>,
-    /// The mission seed (overrides `mission.seed`).
-    #[arg(long)]
+    /// The mission seed, 0 to 9223372036854775807 (overrides `mission.seed`).
+    #[arg(long, value_parser = parse_seed, allow_negative_numbers = true)]
     pub seed: Option<u64>,
+}
+
+/// A seed: an integer from 0 to `i64::MAX` (what a config's `mission.seed` can hold).
+fn parse_seed(text: &str) -> Result<u64, String> {
+    let range = format!("seeds are non-negative integers, from 0 to {}", i64::MAX);
+    match text.trim().parse::<i128>() {
+        Ok(n) if (0..=i128::from(i64::MAX)).contains(&n) => Ok(n as u64),
+        Ok(n) if n < 0 => Err(format!("negative: {range}")),
+        Ok(_) => Err(format!("too large: {range}")),
+        Err(_) => Err(format!("not an integer: {range}")),
+    }
 }
 
 impl ConfigArgs {
@@ -45,19 +58,31 @@ impl ConfigArgs {
         self.load_mission().map(|m| m.params)
     }
 
-    /// The whole config: parameters, runtime settings, faults and restarts.
-    pub fn load_mission(&self) -> Result<hgmp_config::Mission, Failure> {
+    /// The whole config (parameters, runtime settings, faults and restarts), validated but not
+    /// built: nothing of the mission's size is allocated yet.
+    pub fn parse(&self) -> Result<hgmp_config::Mission, Failure> {
         let overrides = self.all_overrides();
         let parsed = match &self.config {
             Some(path) => hgmp_config::load_mission(path, &overrides),
             None => hgmp_config::parse_mission("", Path::new("."), &overrides),
         };
-        let mission = parsed.map_err(|e| Failure::Input(e.to_string()))?;
-        // Building the world checks what only a built grid can tell (enough free tiles).
-        hgmp_model::world::World::new(&mission.params)
-            .map_err(|e| Failure::Input(e.to_string()))?;
+        parsed.map_err(|e| Failure::Input(e.to_string()))
+    }
+
+    /// As [`ConfigArgs::parse`], and the world built once to check what only a built grid can
+    /// tell (enough free tiles).
+    pub fn load_mission(&self) -> Result<hgmp_config::Mission, Failure> {
+        let mission = self.parse()?;
+        check_world(&mission.params)?;
         Ok(mission)
     }
+}
+
+/// Build the world of `params` once: what only a built grid can tell (enough free tiles).
+fn check_world(params: &Params) -> Result<(), Failure> {
+    hgmp_model::world::World::new(params)
+        .map(|_| ())
+        .map_err(|e| Failure::Input(e.to_string()))
 }
 
 #[derive(Args, Debug)]
@@ -104,6 +129,8 @@ pub struct RunArgs {
     /// Print nothing but errors.
     #[arg(long, short)]
     pub quiet: bool,
+    #[command(flatten)]
+    pub memory: MemoryArgs,
 }
 
 #[derive(Args, Debug)]
@@ -113,15 +140,26 @@ pub struct ValidateArgs {
     /// Override a config key (repeatable), checked like the file.
     #[arg(long = "set", value_name = "KEY=VALUE")]
     pub overrides: Vec<String>,
+    /// How the mission would run, for its memory estimate (see `hgmp run --transport`).
+    #[arg(long, value_enum, default_value = "ipc")]
+    pub transport: TransportKind,
+    #[command(flatten)]
+    pub memory: MemoryArgs,
 }
 
 pub fn run(args: RunArgs) -> Result<(), Failure> {
-    let mission = args.config.load_mission()?;
+    let mission = args.config.parse()?;
     let params = mission.params.clone();
+    if let Some(name) = &args.mission {
+        hgmp_ipc::MissionEnv::new(name).map_err(|e| Failure::Input(format!("--mission: {e}")))?;
+    }
     let faults = args
         .faults
         .iter()
-        .map(|f| hgmp_config::faults::parse_fault(f).map_err(|e| Failure::Input(e.to_string())))
+        .map(|f| {
+            hgmp_config::faults::parse_fault_for(f, &params)
+                .map_err(|e| Failure::Input(e.to_string()))
+        })
         .collect::<Result<Vec<_>, _>>()?;
     if args.transport == TransportKind::Inproc && (!faults.is_empty() || !mission.faults.is_empty())
     {
@@ -129,6 +167,19 @@ pub fn run(args: RunArgs) -> Result<(), Failure> {
             "faults are signals to agent processes: they need --transport ipc".into(),
         ));
     }
+    check_outputs(
+        &Outputs::default()
+            .file("--json", args.json.as_deref())
+            .file("--csv", args.csv.as_deref())
+            .file("--digests", args.digests.as_deref())
+            .file("--record", args.record.as_deref())
+            .dir("--log-dir", args.log_dir.as_deref())
+            .input("the config file", args.config.config.as_deref()),
+    )?;
+    args.memory
+        .budget()
+        .check_mission(&params, args.transport == TransportKind::Ipc)?;
+    check_world(&params)?;
     let (report, digests) = match args.transport {
         TransportKind::Inproc => {
             let mut digests = String::new();
@@ -263,11 +314,20 @@ pub fn write_outputs(
 pub fn validate(args: ValidateArgs) -> Result<(), Failure> {
     let params = hgmp_config::load(&args.config, &args.overrides)
         .map_err(|e| Failure::Input(e.to_string()))?;
+    let processes = args.transport == TransportKind::Ipc;
+    args.memory.budget().check_mission(&params, processes)?;
     let world = hgmp_model::world::World::new(&params)
         .map_err(|e| Failure::Input(format!("{}: {e}", args.config.display())))?;
     let free = world.grid().free_tiles().len();
+    let estimate = params.memory_estimate();
+    let (needs, how) = if processes {
+        (estimate.processes(), "as processes")
+    } else {
+        (estimate.in_process(), "in one process")
+    };
     println!(
-        "{}: ok: {} scheme, {}x{} grid ({} free tiles), {} agents, {} tasks, {} ticks, seed {}",
+        "{}: ok: {} scheme, {}x{} grid ({} free tiles), {} agents, {} tasks, {} ticks, seed {}, \
+         about {} of memory {how}",
         args.config.display(),
         params.scheme.name(),
         params.grid_width,
@@ -276,7 +336,8 @@ pub fn validate(args: ValidateArgs) -> Result<(), Failure> {
         params.agent_count(),
         params.tasks,
         params.iterations,
-        params.seed
+        params.seed,
+        hgmp_model::memory::show_bytes(needs)
     );
     Ok(())
 }

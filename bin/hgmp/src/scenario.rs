@@ -41,6 +41,8 @@ pub struct ScenarioArgs {
     /// Write one log file per process under DIR/<file stem>/.
     #[arg(long, value_name = "DIR")]
     pub log_dir: Option<PathBuf>,
+    #[command(flatten)]
+    pub memory: crate::memory::MemoryArgs,
 }
 
 /// One expectation's result.
@@ -354,10 +356,26 @@ fn junit(results: &[ScenarioResult]) -> quick_junit::Report {
 }
 
 pub fn scenario(args: ScenarioArgs) -> Result<(), Failure> {
-    // Every file is read and its checks parsed before any runs.
+    // Every file is read and its checks parsed, and every output checked, before any runs.
+    let budget = args.memory.budget();
     for f in &args.files {
-        hgmp_config::load_mission(f, &args.overrides).map_err(|e| Failure::Input(e.to_string()))?;
+        let m = hgmp_config::load_mission(f, &args.overrides)
+            .map_err(|e| Failure::Input(e.to_string()))?;
+        budget
+            .check_mission(&m.params, true)
+            .map_err(|e| match e {
+                Failure::Input(why) => Failure::Input(format!("{}: {why}", f.display())),
+                other => other,
+            })?;
     }
+    let mut outputs = crate::outputs::Outputs::default()
+        .file("--junit", args.junit.as_deref())
+        .dir("--out", args.out.as_deref())
+        .dir("--log-dir", args.log_dir.as_deref());
+    for f in &args.files {
+        outputs = outputs.input("the scenario file", Some(f));
+    }
+    crate::outputs::check_outputs(&outputs)?;
     let mut results = Vec::new();
     for f in &args.files {
         let r = run_one(f, &args)?;

@@ -35,6 +35,17 @@ fn check_table(table: &Table, prefix: &str, origins: &Origins) -> Result<(), Con
             });
         }
         if let Some(doc) = keys::find(&key) {
+            if let (Kind::Integer, Value::String(text)) = (doc.kind, value)
+                && is_integer_beyond_toml(text)
+            {
+                // `--set mission.seed=9223372036854775808`: an integer, too large for TOML.
+                return Err(ConfigError::OutOfRange {
+                    origin: origins.of(&key),
+                    key,
+                    value: text.trim().to_owned(),
+                    allowed: doc.allowed.to_owned(),
+                });
+            }
             if !fits(doc.kind, value) {
                 return Err(wrong_type(
                     origins,
@@ -64,6 +75,17 @@ fn check_table(table: &Table, prefix: &str, origins: &Origins) -> Result<(), Con
         }
     }
     Ok(())
+}
+
+/// An integer (digits, `_` between them, an optional sign) that TOML could not read because it
+/// is outside `i64`: an override keeps such text as a string.
+fn is_integer_beyond_toml(text: &str) -> bool {
+    let t = text.trim();
+    let digits = t.strip_prefix(['-', '+']).unwrap_or(t);
+    !digits.is_empty()
+        && digits.bytes().all(|b| b.is_ascii_digit() || b == b'_')
+        && digits.bytes().any(|b| b.is_ascii_digit())
+        && t.replace('_', "").parse::<i64>().is_err()
 }
 
 fn fits(kind: Kind, value: &Value) -> bool {

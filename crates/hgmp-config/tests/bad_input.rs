@@ -356,6 +356,21 @@ const CONFIGS: &[Case] = &[
         &["`mission.seed` = -1 is out of range (allowed: 0..=9223372036854775807)"],
     ),
     (
+        "seed beyond i64, by override",
+        "",
+        &["mission.seed=9223372036854775808"],
+        &[
+            "override `mission.seed=9223372036854775808`: `mission.seed` = 9223372036854775808 \
+             is out of range (allowed: 0..=9223372036854775807)",
+        ],
+    ),
+    (
+        "a team beyond i64, by override",
+        "",
+        &["agents.hunters=-99999999999999999999"],
+        &["`agents.hunters` = -99999999999999999999 is out of range (allowed: "],
+    ),
+    (
         "no iterations",
         "[mission]\niterations = 0\n",
         &[],

@@ -50,8 +50,10 @@ impl MissionEnv {
     /// The mission `name` whose runtime directories are under `root` (what `$HGMP_RUNTIME_DIR`
     /// says for [`MissionEnv::new`]): for a test or tool that joins another process's mission.
     pub fn in_root(name: &str, root: &Path) -> Result<Self, IpcError> {
-        let ok = !name.is_empty()
-            && name.len() <= 64
+        // The first character must not be `-`: the name goes on the child processes' command
+        // lines (`--mission NAME`), where `-x` would read as an option.
+        let ok = name.len() <= 64
+            && name.bytes().next().is_some_and(|b| b.is_ascii_alphanumeric())
             && name
                 .bytes()
                 .all(|b| b.is_ascii_alphanumeric() || b == b'_' || b == b'-');

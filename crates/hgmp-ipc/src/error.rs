@@ -9,7 +9,10 @@ pub enum IpcError {
     /// An iceoryx2 call failed; `what` says which, `why` is iceoryx2's error.
     #[error("iceoryx2: {what}: {why}")]
     Iox { what: String, why: String },
-    #[error("mission name {0:?} is not valid: use 1 to 64 characters of A-Z a-z 0-9 _ -")]
+    #[error(
+        "mission name {0:?} is not valid: use 1 to 64 characters of A-Z a-z 0-9 _ -, the first a \
+         letter or digit"
+    )]
     MissionName(String),
     #[error("{0}")]
     Config(#[from] hgmp_config::ConfigError),

@@ -4,6 +4,7 @@
 use std::io;
 use std::path::PathBuf;
 
+use hgmp_model::memory::show_bytes;
 use thiserror::Error;
 
 /// Why an experiment could not be planned, run, written or merged.
@@ -39,6 +40,22 @@ pub enum LabError {
     World {
         what: String,
         source: hgmp_model::world::WorldError,
+    },
+
+    /// The missions run at once would need more memory than the budget (`--max-memory`).
+    #[error(
+        "{what}: {at_once} missions at a time need about {} of memory ({} each), more than the \
+         budget of {}: lower --jobs, make the missions smaller, or raise the budget with \
+         --max-memory",
+        show_bytes(each.saturating_mul(*at_once as u64)),
+        show_bytes(*each),
+        show_bytes(*budget)
+    )]
+    Memory {
+        what: String,
+        each: u64,
+        at_once: usize,
+        budget: u64,
     },
 
     /// A mission failed while running.

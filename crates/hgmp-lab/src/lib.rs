@@ -20,7 +20,7 @@ use std::path::{Path, PathBuf};
 pub use error::LabError;
 pub use experiments::Experiment;
 pub use output::Files;
-pub use plan::Options;
+pub use plan::{MemoryBudget, Options};
 pub use runner::{Mission, Progress};
 pub use seeds::{SeedRange, Shard};
 

@@ -30,6 +30,19 @@ pub struct Options {
     pub degree: u32,
     /// E4's D0 as a fraction of mu_1.
     pub d0: f64,
+    /// The memory the missions run at once may take (`--max-memory`); `None`: unchecked.
+    pub memory: Option<MemoryBudget>,
+}
+
+/// The memory budget of a run: each cell's mission, times the missions run at once, must fit,
+/// checked (`Params::memory_estimate`) before its world is built.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct MemoryBudget {
+    pub bytes: u64,
+    /// Missions run at once (`--jobs`).
+    pub jobs: usize,
+    /// Missions run as processes (`--transport ipc`), each with its world and agent processes.
+    pub processes: bool,
 }
 
 impl Options {
@@ -44,6 +57,7 @@ impl Options {
             shard: None,
             degree: 3,
             d0: 0.7,
+            memory: None,
         }
     }
 }
@@ -144,8 +158,27 @@ pub fn plan(experiment: Experiment, options: &Options) -> Result<Plan, LabError>
         overrides.extend(cell.overrides());
         let mut params = load(config, &overrides)?;
         params.seed = run_seeds.start;
+        let what = || format!("{} cell {i} ({})", experiment.name(), describe(cell));
+        if let Some(b) = options.memory {
+            let e = params.memory_estimate();
+            let each = if b.processes {
+                e.processes()
+            } else {
+                e.in_process()
+            };
+            let missions = run_seeds.len().saturating_mul(cells.len() as u64);
+            let at_once = (b.jobs as u64).clamp(1, missions.max(1)) as usize;
+            if each.saturating_mul(at_once as u64) > b.bytes {
+                return Err(LabError::Memory {
+                    what: what(),
+                    each,
+                    at_once,
+                    budget: b.bytes,
+                });
+            }
+        }
         hgmp_model::world::World::new(&params).map_err(|source| LabError::World {
-            what: format!("{} cell {i} ({})", experiment.name(), describe(cell)),
+            what: what(),
             source,
         })?;
         let params = Arc::new(params);

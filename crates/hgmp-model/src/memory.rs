@@ -26,8 +26,16 @@
 //! own grid and a fixed cost of its own ([`PROCESS_BYTES`]), plus iceoryx2's shared memory
 //! ([`SHARED_BYTES_PER_AGENT`]).
 //!
-//! Measured (`bin/hgmp/tests/inputs.rs` checks the first): see [`PROCESS_BYTES`] and the test
-//! `the_memory_estimate_is_close_to_the_peak_rss`.
+//! Measured against the peak resident memory (VmHWM) of in-process missions in
+//! `bin/hgmp/tests/inputs.rs` (`the_memory_estimate_is_within_twice_the_peak`): the estimate is
+//! above the peak and below twice it (512 x 512 open, 16 hunters, 8 gatherers, 200 ticks: 69
+//! MiB measured, 104 MiB estimated; 192 x 192 with 10 % obstacles, 32 hunters, 4 gatherers: 59
+//! MiB, 76 MiB). The bound on cached distance fields is reached when the board is crowded
+//! (256 x 256, obstacles, 64 hunters, 2 gatherers: 120 MiB measured, 174 MiB estimated); with few
+//! waiting hunters a gatherer holds fewer, and the estimate can be 3.5 times the peak (512 x 512
+//! with obstacles, 16 hunters, 8 gatherers: 130 MiB, 450 MiB). Multi-process missions, as the
+//! sum of their processes' `Pss`: paper 42 MiB, estimate 51 MiB; 48 agents 239 MiB, 322 MiB;
+//! 512 x 512 with 24 agents 174 MiB, 271 MiB.
 
 use crate::explore::Discs;
 use crate::gatherer::Gatherer;
@@ -39,15 +47,16 @@ use crate::params::{Connectivity, Obstacles, Params, PlanOrdering, Scheme};
 use crate::world::{BODY_BYTES, TaskRecord};
 use std::mem::size_of;
 
-/// The resident memory of one `hgmp` process before its mission's structures: code, the
-/// allocator, iceoryx2's node (measured: an agent process of a 10x10 mission peaks at 5-7 MiB;
-/// counted with room to spare).
-pub const PROCESS_BYTES: u64 = 8 << 20;
+/// The memory of one `hgmp` process before its mission's structures: code, the allocator,
+/// iceoryx2's node and its share of the shared memory (measured as the proportional set size,
+/// `Pss` of /proc/PID/smaps_rollup, of every process of running multi-process missions on a
+/// 100 x 100 grid, debug build: 42 MiB for the paper's 8 processes, 239 MiB for 50; 4.8 to
+/// 5.3 MiB a process).
+pub const PROCESS_BYTES: u64 = 6 << 20;
 
-/// iceoryx2's shared memory (/dev/shm) per agent of a multi-process mission: its slots in the
-/// observation and board slices that every subscriber maps, its event and request services
-/// (measured: about 0.3 MiB per agent with 6, 49 and 201 agents; counted as 1 MiB).
-pub const SHARED_BYTES_PER_AGENT: u64 = 1 << 20;
+/// iceoryx2's shared memory (/dev/shm) per agent beyond what [`PROCESS_BYTES`] holds: the
+/// observation and board slices grow with the team, and every subscriber maps them.
+pub const SHARED_BYTES_PER_AGENT: u64 = 256 << 10;
 
 /// Bytes per tick of the report and its per-tick series: `eta_t_per_tick` (8, up to 16 with
 /// spare capacity), the digest lines (26, 52), the report's JSON text (up to 24, then copied).
@@ -251,6 +260,7 @@ mod tests {
         assert!(e.gatherer < 1 << 20, "{e:?}");
         assert!(e.in_process() < 16 << 20, "{}", show_bytes(e.in_process()));
         assert!(e.processes() > 8 * PROCESS_BYTES);
+        assert!(e.processes() < 64 << 20, "{}", show_bytes(e.processes()));
 
         let mut big = paper.clone();
         (big.grid_width, big.grid_height) = (4096, 4096);
