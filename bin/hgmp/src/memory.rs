@@ -165,7 +165,10 @@ pub fn in_process(e: &Estimate) -> String {
 
 /// How a multi-process mission's estimate adds up.
 pub fn as_processes(e: &Estimate) -> String {
-    let mut parts = vec![format!("the world process {}", show_bytes(e.world_process()))];
+    let mut parts = vec![format!(
+        "the world process {}",
+        show_bytes(e.world_process())
+    )];
     parts.extend(team_parts(e, true));
     parts.push(format!(
         "shared memory {}",

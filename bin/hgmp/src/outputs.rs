@@ -137,11 +137,7 @@ fn check_dir(flag: &str, path: &Path) -> Result<PathBuf, Failure> {
     match fs::metadata(path) {
         Ok(m) if m.is_dir() => {}
         Ok(m) => {
-            return Err(refuse(
-                flag,
-                path,
-                format!("is {}, not a folder", kind(&m)),
-            ));
+            return Err(refuse(flag, path, format!("is {}, not a folder", kind(&m))));
         }
         Err(_) => fs::create_dir_all(path)
             .map_err(|e| refuse(flag, path, format!("cannot create the folder: {e}")))?,
@@ -240,7 +236,9 @@ mod tests {
         )));
         let missing = dir.join("nope/x.json");
         assert_eq!(
-            message(check_outputs(&Outputs::default().file("--csv", Some(&missing)))),
+            message(check_outputs(
+                &Outputs::default().file("--csv", Some(&missing))
+            )),
             format!(
                 "--csv {}: the folder {} does not exist",
                 missing.display(),
@@ -249,16 +247,25 @@ mod tests {
         );
         let folder = dir.join("sub");
         assert!(
-            message(check_outputs(&Outputs::default().file("--digests", Some(&folder))))
-                .ends_with("is a folder: give a file name")
+            message(check_outputs(
+                &Outputs::default().file("--digests", Some(&folder))
+            ))
+            .ends_with("is a folder: give a file name")
         );
         let in_a_file = config.join("x.log");
         assert!(
-            message(check_outputs(&Outputs::default().dir("--log-dir", Some(&in_a_file))))
-                .starts_with(&format!("--log-dir {}: cannot create the folder", in_a_file.display()))
+            message(check_outputs(
+                &Outputs::default().dir("--log-dir", Some(&in_a_file))
+            ))
+            .starts_with(&format!(
+                "--log-dir {}: cannot create the folder",
+                in_a_file.display()
+            ))
         );
         assert_eq!(
-            message(check_outputs(&Outputs::default().dir("--log-dir", Some(&config)))),
+            message(check_outputs(
+                &Outputs::default().dir("--log-dir", Some(&config))
+            )),
             format!("--log-dir {}: is a file, not a folder", config.display())
         );
         if Path::new("/dev/full").exists() {

@@ -361,12 +361,10 @@ pub fn scenario(args: ScenarioArgs) -> Result<(), Failure> {
     for f in &args.files {
         let m = hgmp_config::load_mission(f, &args.overrides)
             .map_err(|e| Failure::Input(e.to_string()))?;
-        budget
-            .check_mission(&m.params, true)
-            .map_err(|e| match e {
-                Failure::Input(why) => Failure::Input(format!("{}: {why}", f.display())),
-                other => other,
-            })?;
+        budget.check_mission(&m.params, true).map_err(|e| match e {
+            Failure::Input(why) => Failure::Input(format!("{}: {why}", f.display())),
+            other => other,
+        })?;
     }
     let mut outputs = crate::outputs::Outputs::default()
         .file("--junit", args.junit.as_deref())

@@ -53,7 +53,10 @@ impl MissionEnv {
         // The first character must not be `-`: the name goes on the child processes' command
         // lines (`--mission NAME`), where `-x` would read as an option.
         let ok = name.len() <= 64
-            && name.bytes().next().is_some_and(|b| b.is_ascii_alphanumeric())
+            && name
+                .bytes()
+                .next()
+                .is_some_and(|b| b.is_ascii_alphanumeric())
             && name
                 .bytes()
                 .all(|b| b.is_ascii_alphanumeric() || b == b'_' || b == b'-');

@@ -44,11 +44,11 @@ pub enum LabError {
 
     /// The missions run at once would need more memory than the budget (`--max-memory`).
     #[error(
-        "{what}: {at_once} missions at a time need about {} of memory ({} each), more than the \
-         budget of {}: lower --jobs, make the missions smaller, or raise the budget with \
-         --max-memory",
-        show_bytes(each.saturating_mul(*at_once as u64)),
+        "{what}: a mission needs about {} of memory, {} for the {at_once} run at once (--jobs), \
+         more than the budget of {}: lower --jobs, make the missions smaller, or raise the \
+         budget with --max-memory",
         show_bytes(*each),
+        show_bytes(each.saturating_mul(*at_once as u64)),
         show_bytes(*budget)
     )]
     Memory {

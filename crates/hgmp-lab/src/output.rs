@@ -147,9 +147,11 @@ pub fn write(dir: &Path, files: &Files) -> Result<Vec<PathBuf>, LabError> {
 }
 
 fn read(path: &Path) -> Result<String, LabError> {
-    hgmp_config::files::read_text(path, hgmp_config::files::RESULTS).map_err(|source| LabError::Read {
-        path: path.to_owned(),
-        source,
+    hgmp_config::files::read_text(path, hgmp_config::files::RESULTS).map_err(|source| {
+        LabError::Read {
+            path: path.to_owned(),
+            source,
+        }
     })
 }
 

@@ -172,10 +172,8 @@ impl Params {
         let gathers = u64::from(self.iterations) * collectors * u64::from(speed);
         let tasks = 2 * (u64::from(self.tasks) + gathers) * size_of::<TaskRecord>() as u64;
         let agents = hunters + gatherers + generalists;
-        let world = 8 * t
-            + tasks
-            + agents * BODY_BYTES as u64
-            + hunters * size_of::<Announcement>() as u64;
+        let world =
+            8 * t + tasks + agents * BODY_BYTES as u64 + hunters * size_of::<Announcement>() as u64;
         let world_build = 16 * t;
 
         let known = 4 * t;
@@ -256,7 +254,10 @@ mod tests {
         // 100 x 100, open: hunters hold a known map and a searcher (24 bytes a tile each);
         // gatherers no field.
         assert_eq!(e.team, [4, 2, 0]);
-        assert!(e.hunter >= 24 * 10_000 && e.hunter < 24 * 10_000 + 4096, "{e:?}");
+        assert!(
+            e.hunter >= 24 * 10_000 && e.hunter < 24 * 10_000 + 4096,
+            "{e:?}"
+        );
         assert!(e.gatherer < 1 << 20, "{e:?}");
         assert!(e.in_process() < 16 << 20, "{}", show_bytes(e.in_process()));
         assert!(e.processes() > 8 * PROCESS_BYTES);

@@ -2,9 +2,9 @@
 //! seed, hence the same mission) and compare it with the recording tick by tick.
 
 use crate::error::RecordError;
-use crate::{capture, compare};
 use crate::format::Frame;
 use crate::reader::Recording;
+use crate::{capture, compare};
 use hgmp_engine::inproc::InProc;
 use hgmp_model::world::World;
 

@@ -215,14 +215,18 @@ fn verify_finds_an_edited_frame_whose_digest_is_right() {
     let p = params(&["mission.seed=2"]);
     let (bytes, _, _) = record(&p);
     let tiles = p.grid_width * p.grid_height;
-    let rec = edited(&bytes, |f| f[5].agents[1].tile = (f[5].agents[1].tile + 1) % tiles);
+    let rec = edited(&bytes, |f| {
+        f[5].agents[1].tile = (f[5].agents[1].tile + 1) % tiles
+    });
     let recorded = rec.frames[5].agents[1].tile;
     let v = hgmp_record::replay::verify(&rec).expect("a replay");
     let m = v.first_mismatch.expect("the edited tile is found");
     assert_eq!(m.tick, 5);
     assert_eq!(m.recorded, m.replayed, "the digest itself was left right");
     assert!(
-        m.what.starts_with(&format!("agents[1].tile: recorded {recorded}, re-simulated ")),
+        m.what.starts_with(&format!(
+            "agents[1].tile: recorded {recorded}, re-simulated "
+        )),
         "{}",
         m.what
     );
@@ -255,7 +259,9 @@ fn recordings_that_are_not_files_or_too_big_are_refused() {
         }
     }
     for (path, says) in cases {
-        let e = Recording::read_file(&path).expect_err("refused").to_string();
+        let e = Recording::read_file(&path)
+            .expect_err("refused")
+            .to_string();
         assert_eq!(
             e,
             format!(
