@@ -209,11 +209,12 @@ mod tests {
         let same = dir.join("sub/../a.json");
         let config = dir.join("c.toml");
         fs::write(&config, "").unwrap();
+        let csv = dir.join("a.csv");
         let ok = Outputs::default()
             .file("--json", Some(&a))
-            .file("--csv", Some(&dir.join("a.csv")))
+            .file("--csv", Some(&csv))
             .input("the config file", Some(&config));
-        check_outputs(&ok).expect("distinct files");
+        assert!(check_outputs(&ok).is_ok(), "distinct files");
         assert!(!a.exists(), "checking leaves no file behind");
 
         let twice = Outputs::default()
