@@ -329,3 +329,34 @@ fn queue_summary_has_the_documented_fields() {
     assert_eq!(ticks, (1..=12).map(|i| i * 10).collect::<Vec<_>>());
     assert_eq!(curves[0]["mean_eta_t"].as_array().unwrap().len(), 12);
 }
+
+/// `--max-memory`: each cell's mission, times the missions run at once, must fit the budget;
+/// checked before any world is built, and an input error.
+#[test]
+fn missions_beyond_the_memory_budget_are_refused_when_planned() {
+    let mut o = options(4);
+    let each = hgmp_config::parse("", std::path::Path::new("."), &o.overrides)
+        .unwrap()
+        .memory_estimate()
+        .in_process();
+    o.memory = Some(hgmp_lab::MemoryBudget {
+        bytes: 3 * each,
+        jobs: 3,
+        processes: false,
+    });
+    hgmp_lab::plan::plan(Experiment::Fairness, &o).expect("three at once fit");
+    o.memory = Some(hgmp_lab::MemoryBudget {
+        bytes: 3 * each,
+        jobs: 4,
+        processes: false,
+    });
+    let e = hgmp_lab::plan::plan(Experiment::Fairness, &o).unwrap_err();
+    assert!(matches!(e, LabError::Memory { at_once: 4, .. }), "{e:?}");
+    assert!(e.is_input());
+    let text = e.to_string();
+    assert!(text.contains("for the 4 run at once (--jobs)"), "{text}");
+    assert!(
+        text.contains("raise the budget with --max-memory"),
+        "{text}"
+    );
+}
