@@ -43,6 +43,14 @@ pub struct ReplayArgs {
 }
 
 pub fn replay(args: ReplayArgs) -> Result<(), Failure> {
+    let png = args.png_tick.get(1).map(std::path::Path::new);
+    crate::outputs::check_outputs(
+        &crate::outputs::Outputs::default()
+            .file("--json", args.json.as_deref())
+            .file("--gif", args.gif.as_deref())
+            .file("--png-tick", png)
+            .input("the recording", Some(&args.file)),
+    )?;
     let rec = Recording::read_file(&args.file).map_err(|e| match e {
         // "reading PATH: ..." names the file already.
         hgmp_record::RecordError::Io { .. } => Failure::Input(e.to_string()),

@@ -494,6 +494,18 @@ fn replay_verify_finds_an_edited_frame() {
     ok(&args);
     ok(&["replay", "--verify", s(&rec)]);
 
+    // An output over the recording would destroy it: refused before anything is written.
+    let before = std::fs::read(&rec).unwrap();
+    refused(
+        &["replay", s(&rec), "--json", s(&rec)],
+        &[&format!(
+            "--json {}: is the recording {}: it would be overwritten",
+            s(&rec),
+            s(&rec)
+        )],
+    );
+    assert_eq!(std::fs::read(&rec).unwrap(), before);
+
     let r = hgmp_record::Recording::read_file(&rec).expect("a recording");
     let mut w = hgmp_record::Writer::new(Vec::new(), &r.header).expect("a header");
     for f in &r.frames {

@@ -55,7 +55,8 @@ use std::mem::size_of;
 pub const PROCESS_BYTES: u64 = 6 << 20;
 
 /// iceoryx2's shared memory (/dev/shm) per agent beyond what [`PROCESS_BYTES`] holds: the
-/// observation and board slices grow with the team, and every subscriber maps them.
+/// observation and board slices grow with the team, and every subscriber maps them. An
+/// allowance, not measured apart: the `Pss` measured above already includes the shared pages.
 pub const SHARED_BYTES_PER_AGENT: u64 = 256 << 10;
 
 /// Bytes per tick of the report and its per-tick series: `eta_t_per_tick` (8, up to 16 with
