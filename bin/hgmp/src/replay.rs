@@ -14,8 +14,9 @@ use std::time::Instant;
 pub struct ReplayArgs {
     /// The recording (written by `hgmp run --record FILE.hgr`).
     pub file: PathBuf,
-    /// Re-simulate the mission from the header and check every tick's digest (and the final
-    /// report) against the recording; exit code 1 at the first tick that differs.
+    /// Re-simulate the mission from the header and check every recorded frame, field by field
+    /// (and the final report), against the re-simulation; exit code 1 at the first tick that
+    /// differs, naming the field.
     #[arg(long)]
     pub verify: bool,
     /// Print the recorded report without re-simulating (the default when nothing else is asked).
@@ -42,8 +43,19 @@ pub struct ReplayArgs {
 }
 
 pub fn replay(args: ReplayArgs) -> Result<(), Failure> {
-    let rec = Recording::read_file(&args.file)
-        .map_err(|e| Failure::Input(format!("{}: {e}", args.file.display())))?;
+    let png = args.png_tick.get(1).map(std::path::Path::new);
+    crate::outputs::check_outputs(
+        &crate::outputs::Outputs::default()
+            .file("--json", args.json.as_deref())
+            .file("--gif", args.gif.as_deref())
+            .file("--png-tick", png)
+            .input("the recording", Some(&args.file)),
+    )?;
+    let rec = Recording::read_file(&args.file).map_err(|e| match e {
+        // "reading PATH: ..." names the file already.
+        hgmp_record::RecordError::Io { .. } => Failure::Input(e.to_string()),
+        e => Failure::Input(format!("{}: {e}", args.file.display())),
+    })?;
     let style = Style {
         scale: args.scale,
         every: args.every,
@@ -173,8 +185,10 @@ fn verify(rec: &Recording) -> Result<(), Failure> {
     }
     if let Some(m) = v.first_mismatch {
         return Err(Failure::Run(anyhow::anyhow!(
-            "tick {} differs: recorded digest {:016x}, re-simulated {:016x} ({} ticks compared)",
+            "tick {} differs from the re-simulation: {} (digests: recorded {:016x}, \
+             re-simulated {:016x}; {} ticks compared)",
             m.tick,
+            m.what,
             m.recorded,
             m.replayed,
             v.ticks

@@ -7,8 +7,10 @@
 #![forbid(unsafe_code)]
 
 mod error;
+mod fault_fit;
 pub mod faults;
 mod fields;
+pub mod files;
 mod grid;
 mod keys;
 mod overrides;
@@ -17,7 +19,6 @@ mod schema;
 mod suggest;
 mod validate;
 
-use std::fs;
 use std::path::Path;
 
 use hgmp_model::params::Params;
@@ -96,7 +97,7 @@ pub fn parse(text: &str, base_dir: &Path, overrides: &[String]) -> Result<Params
 
 /// As `load`, with the `[runtime]` settings too.
 pub fn load_mission(path: &Path, overrides: &[String]) -> Result<Mission, ConfigError> {
-    let text = fs::read_to_string(path).map_err(|error| ConfigError::Read {
+    let text = files::read_text(path, files::CONFIG).map_err(|error| ConfigError::Read {
         path: path.to_path_buf(),
         error,
     })?;
@@ -135,6 +136,7 @@ fn run(
                 message: e.to_string().trim_end().replace('\n', " "),
             })?;
     let mut mission = validate::validate(raw, &origins, base_dir)?;
+    faults::check_all(&faults, &restart, &mission.params, &origins.file())?;
     mission.faults = faults;
     mission.restart = restart;
     mission.expect = expect;

@@ -356,6 +356,21 @@ const CONFIGS: &[Case] = &[
         &["`mission.seed` = -1 is out of range (allowed: 0..=9223372036854775807)"],
     ),
     (
+        "seed beyond i64, by override",
+        "",
+        &["mission.seed=9223372036854775808"],
+        &[
+            "override `mission.seed=9223372036854775808`: `mission.seed` = 9223372036854775808 \
+             is out of range (allowed: 0..=9223372036854775807)",
+        ],
+    ),
+    (
+        "a team beyond i64, by override",
+        "",
+        &["agents.hunters=-99999999999999999999"],
+        &["`agents.hunters` = -99999999999999999999 is out of range (allowed: "],
+    ),
+    (
         "no iterations",
         "[mission]\niterations = 0\n",
         &[],
@@ -808,24 +823,67 @@ fn maps_that_are_not_map_files() {
     fs::create_dir_all(dir.join("sub")).expect("dir");
     let big = fs::File::create(dir.join("big.map")).expect("create");
     big.set_len(2 * 4098 * 4096 + 1).expect("sparse file");
+    let limit = "a map file must be a regular file of at most 33570816 bytes";
     let mut cases = vec![
-        ("sub", "not a regular file"),
-        (
-            "big.map",
-            "larger than 33570816 bytes, more than a 4096 x 4096 map needs",
-        ),
+        ("sub", "it is a directory; "),
+        ("big.map", "it has 33570817 bytes; "),
     ];
     if Path::new("/dev/zero").exists() {
-        cases.push(("/dev/zero", "not a regular file"));
+        cases.push(("/dev/zero", "it is a character device; "));
     }
     for (name, needle) in cases {
         let e = error_of(&format!("[grid]\nmap = \"{name}\"\n"), &dir, &[]);
         check(
             name,
             &e,
-            &[&format!("`grid.map` = \"{name}\": cannot read"), needle],
+            &[
+                &format!("`grid.map` = \"{name}\": cannot read"),
+                needle,
+                limit,
+            ],
         );
         assert!(matches!(e, ConfigError::MapRead { .. }), "{name}: {e:?}");
+    }
+}
+
+/// A config file is read like a map: a regular file of at most 1 MiB. `/dev/zero`, a FIFO
+/// (which would block the open) or a directory is refused before anything is read.
+#[test]
+fn config_files_that_are_not_config_files() {
+    let dir = scratch("not-configs");
+    let big = dir.join("big.toml");
+    fs::File::create(&big)
+        .expect("create")
+        .set_len((1 << 20) + 1)
+        .expect("sparse file");
+    let fifo = dir.join("fifo.toml");
+    let made_fifo = std::process::Command::new("mkfifo")
+        .arg(&fifo)
+        .status()
+        .is_ok_and(|s| s.success());
+    let mut cases = vec![
+        (big, "it has 1048577 bytes; "),
+        (dir.clone(), "it is a directory; "),
+    ];
+    if made_fifo {
+        cases.push((fifo, "it is a FIFO; "));
+    }
+    for dev in ["/dev/zero", "/dev/urandom"] {
+        if Path::new(dev).exists() {
+            cases.push((PathBuf::from(dev), "it is a character device; "));
+        }
+    }
+    for (path, needle) in cases {
+        let e = load(&path, &[]).expect_err("not a config file");
+        check(
+            &path.display().to_string(),
+            &e,
+            &[
+                &format!("cannot read {}: {needle}", path.display()),
+                "a config file must be a regular file of at most 1 MiB (1048576 bytes)",
+            ],
+        );
+        assert!(matches!(e, ConfigError::Read { .. }), "{e:?}");
     }
 }
 
@@ -939,4 +997,51 @@ fn no_input_panics() {
             let _ = parse("", &dir, &[format!("{}={v}", k.name)]);
         }
     }
+}
+
+/// `[[faults]]` and `[[restart.agents]]` are checked against the mission as the overrides left
+/// it: a fault that cannot fire (an agent the team does not have, a tick after the last) and a
+/// restart rule for nobody are refused, not dropped.
+#[test]
+fn faults_and_restart_rules_must_fit_the_mission() {
+    let dir = scratch("fault-fit");
+    let text = "[[faults]]\nkind = \"kill\"\ntarget = \"gatherer:1\"\nat = 10\n\
+                [[faults]]\nkind = \"stop\"\ntarget = \"hunter\"\nevery = 100\nuntil = 900\nduration = 5\n\
+                [[restart.agents]]\ntarget = \"hunter:3\"\npolicy = \"always\"\n";
+    hgmp_config::parse_mission(text, &dir, &[]).expect("fits the paper's mission");
+    let cases: &[(&[&str], &str)] = &[
+        (
+            &["agents.gatherers=1"],
+            "faults[0] (kill gatherer:1 at=10): target \"gatherer:1\" names an agent the mission \
+             does not have: `agents.gatherers` = 1 (allowed: gatherer:0 to gatherer:0)",
+        ),
+        (
+            &["mission.iterations=10"],
+            "faults[0] (kill gatherer:1 at=10): `at` = 10 is after the mission: `at` must be at \
+             most the mission's last tick, 9 (`mission.iterations` = 10)",
+        ),
+        (
+            &["mission.iterations=500"],
+            "faults[1] (stop hunter every=100 from=100 until=900 duration=5): `until` = 900 is \
+             after the mission",
+        ),
+        (
+            &["agents.hunters=3"],
+            "restart.agents[0]: target \"hunter:3\" names an agent the mission does not have: \
+             `agents.hunters` = 3 (allowed: hunter:0 to hunter:2)",
+        ),
+    ];
+    for (overrides, says) in cases {
+        let o: Vec<String> = overrides.iter().map(|s| s.to_string()).collect();
+        let e = hgmp_config::parse_mission(text, &dir, &o).expect_err(says);
+        check(says, &e, &[says]);
+        assert!(matches!(e, ConfigError::Fault { .. }), "{e:?}");
+    }
+    let p = parse("", &dir, &[]).expect("the paper");
+    let e = hgmp_config::faults::parse_fault_for("kill gatherer:7 at=10", &p).unwrap_err();
+    assert_eq!(
+        e.to_string(),
+        "--fault \"kill gatherer:7 at=10\": target \"gatherer:7\" names an agent the mission \
+         does not have: `agents.gatherers` = 2 (allowed: gatherer:0 to gatherer:1)"
+    );
 }
