@@ -197,6 +197,8 @@ mod tests {
         match r {
             Err(Failure::Input(m)) => m,
             Err(Failure::Run(e)) => panic!("not an input error: {e}"),
+            Err(Failure::Degraded(m)) => panic!("not an input error: {m}"),
+            Err(Failure::Quiet) => panic!("not an input error"),
             Ok(()) => panic!("accepted"),
         }
     }

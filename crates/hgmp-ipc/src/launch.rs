@@ -238,7 +238,10 @@ pub fn launch(
             .ok_or_else(|| IpcError::Other(format!("unknown restart policy {policy:?}")))?;
     }
     let team = slots::agents(&mission.params);
-    crate::preflight::check(team.len() as u64)?;
+    crate::preflight::check(
+        team.len() as u64,
+        mission.params.memory_estimate().processes(),
+    )?;
     let specs: Vec<FaultSpec> = mission.faults.iter().chain(&args.faults).copied().collect();
     let schedule = faults::schedule(
         &specs,

@@ -6,7 +6,8 @@
 //! raise, instead of failing midway. The soft open-file limit is raised to the hard one when
 //! that is enough (children inherit it).
 //!
-//! The per-agent figures are measured (BENCHMARKS.md, 150 agents on this machine: the world
+//! Memory comes from the model's estimate (`hgmp_model::memory`); the other per-agent figures
+//! are measured (BENCHMARKS.md, 150 agents on this machine: the world
 //! held 1,641 descriptors and 1,158 maps, a hunter 334 and 284, a process 12-20 MB resident;
 //! /dev/shm held 57 MB in 10,295 files) and rounded up.
 
@@ -25,15 +26,16 @@ pub struct Needs {
     pub processes: u64,
 }
 
-/// The estimate for `n` agents.
-pub fn needs(n: u64) -> Needs {
+/// The estimate for `n` agents whose processes need `memory` bytes together
+/// (`Params::memory_estimate().processes()`).
+pub fn needs(n: u64, memory: u64) -> Needs {
     Needs {
         world_files: 12 * n + 128,
         agent_files: 3 * n + 128,
         world_maps: 9 * n + 512,
         shm_bytes: 3 * 1024 * n * n + (4 << 20),
         shm_files: n * n / 2 + 64 * n + 256,
-        memory: (24 << 20) * (n + 1),
+        memory,
         processes: n + 2,
     }
 }
@@ -139,10 +141,11 @@ pub fn shortfalls(n: u64, need: &Needs, have: &Limits) -> Vec<String> {
     out
 }
 
-/// Check that `n` agent processes fit on this machine, raising the soft open-file limit to
-/// what they need (up to the hard limit) on the way; the reasons if they do not fit.
-pub fn check(n: u64) -> Result<(), IpcError> {
-    let need = needs(n);
+/// Check that `n` agent processes needing `memory` bytes together fit on this machine,
+/// raising the soft open-file limit to what they need (up to the hard limit) on the way; the
+/// reasons if they do not fit.
+pub fn check(n: u64, memory: u64) -> Result<(), IpcError> {
+    let need = needs(n, memory);
     let have = Limits::of_this_machine();
     let files = need.world_files.max(need.agent_files);
     if files > have.files.0 && files <= have.files.1 {
@@ -174,8 +177,8 @@ mod tests {
 
     #[test]
     fn the_paper_mission_fits_and_each_shortfall_is_named() {
-        assert!(shortfalls(6, &needs(6), &roomy()).is_empty());
-        assert!(shortfalls(500, &needs(500), &roomy()).is_empty());
+        assert!(shortfalls(6, &needs(6, 50 << 20), &roomy()).is_empty());
+        assert!(shortfalls(500, &needs(500, 4 << 30), &roomy()).is_empty());
         let tight = Limits {
             files: (1024, 1024),
             max_map_count: Some(1000),
@@ -183,7 +186,7 @@ mod tests {
             mem_available: Some(1 << 20),
             processes: 10,
         };
-        let s = shortfalls(150, &needs(150), &tight);
+        let s = shortfalls(150, &needs(150, 2 << 30), &tight);
         assert_eq!(s.len(), 6, "{s:?}");
         assert!(
             s[0].contains("open files") && s[0].contains("ulimit -n 1928"),
@@ -196,7 +199,7 @@ mod tests {
     #[test]
     fn the_estimates_cover_what_was_measured() {
         // 150 agents, measured here (see the module's doc).
-        let n = needs(150);
+        let n = needs(150, 0);
         assert!(n.world_files >= 1641 && n.agent_files >= 334);
         assert!(n.world_maps >= 1158);
         assert!(n.shm_bytes >= 57 << 20 && n.shm_files >= 10_295);

@@ -1045,7 +1045,7 @@ pub struct WorldOutcome {
 pub fn serve(args: &WorldArgs, mut on_tick: impl FnMut(&World)) -> Result<WorldOutcome, IpcError> {
     let env = MissionEnv::new(&args.mission)?;
     let config_text = match &args.config {
-        Some(p) => std::fs::read_to_string(p)
+        Some(p) => hgmp_config::files::read_text(p, hgmp_config::files::CONFIG)
             .map_err(|e| IpcError::io(format!("reading {}", p.display()), e))?,
         None => String::new(),
     };
