@@ -132,7 +132,7 @@ pub fn world(cmd: WorldCmd) -> Result<(), Failure> {
         Some(path) => Some(start_recording(path, &params, "ipc")?),
         None => None,
     };
-    let env = hgmp_ipc::MissionEnv::new(&cmd.mission).map_err(|e| Failure::Run(e.into()))?;
+    let env = hgmp_ipc::MissionEnv::new(&cmd.mission).map_err(|e| Failure::Input(e.to_string()))?;
     let mut live = Live::default();
     let pace = cmd.pace_ms.map(Duration::from_millis);
     let mut tick_start = Instant::now();

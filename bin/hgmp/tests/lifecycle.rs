@@ -152,8 +152,8 @@ fn an_agent_killed_before_it_joins_without_restarts_stops_the_mission_at_once() 
 
 #[test]
 fn an_agent_dead_right_after_its_join_frees_its_slot_for_the_next() {
-    // By hand: the world, five agents, one that dies right after its JOIN, then its
-    // replacement. The replacement's JOIN must be taken (the first process is dead).
+    // By hand: the world, an agent that dies right after its JOIN, then the five others and
+    // its replacement. The replacement's JOIN must be taken (the first process is dead).
     let m = Mission::new("exit-after-join");
     let want = inproc(&m, &SHORT);
     let (j, d) = (m.path("ipc.json"), m.path("ipc.digests"));
@@ -168,7 +168,6 @@ fn an_agent_dead_right_after_its_join_frees_its_slot_for_the_next() {
             d.to_str().unwrap(),
         ],
     );
-    let mut agents = spawn_agents(&m, &PAPER_TEAM[..5]);
     let mut c = m.hgmp();
     c.args([
         "gatherer",
@@ -180,7 +179,7 @@ fn an_agent_dead_right_after_its_join_frees_its_slot_for_the_next() {
     ]);
     let o = watchdog(c, T);
     assert_eq!(o.status.code(), Some(9));
-    agents.extend(spawn_agents(&m, &PAPER_TEAM[5..]));
+    let agents = spawn_agents(&m, &PAPER_TEAM);
     let o = wait_with_watchdog(world, T);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     for a in agents {
@@ -453,5 +452,26 @@ fn sigterm_to_the_launcher_ends_the_mission_promptly() {
     eprintln!("SIGTERM to the launcher: all gone after {took:?}");
     let r = json(&m.path("ipc.json"));
     assert_eq!(r["complete"], false);
+    m.assert_clean();
+}
+
+#[test]
+fn a_runtime_path_too_long_for_iceoryx2_is_refused_before_anything_starts() {
+    // iceoryx2's event sockets live under the mission's runtime directory: a path too long
+    // for a Unix socket failed deep inside (`ResourceCreationFailed`) with nothing named.
+    let m = Mission::new("long-path");
+    let long = "a-mission-name-that-is-long-but-valid-0123456789";
+    for cmd in [&["run", "-q"][..], &["world"][..]] {
+        let mut c = m.hgmp();
+        c.args(cmd).args(["--mission", long]);
+        let o = watchdog(c, T);
+        let stderr = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{cmd:?}: {stderr}");
+        assert!(
+            stderr.contains("too long for iceoryx2's sockets")
+                && stderr.contains("choose a shorter --mission name or HGMP_RUNTIME_DIR"),
+            "{stderr}"
+        );
+    }
     m.assert_clean();
 }

@@ -390,6 +390,8 @@ impl AgentProcess {
     /// React to the world until it finishes the mission.
     pub fn run(mut self) -> Result<Exit, IpcError> {
         if self.behaviour.exit_after_join {
+            // Long enough for the world to take the JOIN in, short of any deadline.
+            std::thread::sleep(Duration::from_millis(200));
             warn!(agent = %self.me, "fixture: exiting right after the join");
             std::process::exit(9);
         }

@@ -10,6 +10,9 @@ use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
+/// The longest path of a Unix socket (`sun_path` less its terminating NUL).
+const MAX_SOCKET_PATH: usize = 107;
+
 /// What the world writes for its agents: enough to rebuild the same parameters.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct MissionFile {
@@ -76,8 +79,17 @@ impl MissionEnv {
         if !ok {
             return Err(IpcError::MissionName(name.into()));
         }
-        let id = hgmp_proto::mission_id(name);
         let dir = root.join(name);
+        // iceoryx2's event sockets live in `DIR/iox/` as `PREFIX<up to 39 digits>.event`, and a
+        // Unix socket path has at most 107 bytes: say so here rather than fail deep inside.
+        let longest = dir.as_os_str().len() + "/iox/".len() + 18 + 39 + ".event".len();
+        if longest > MAX_SOCKET_PATH {
+            return Err(IpcError::PathTooLong {
+                dir: dir.clone(),
+                over: longest - MAX_SOCKET_PATH,
+            });
+        }
+        let id = hgmp_proto::mission_id(name);
         let prefix = format!("hgmp_{:012x}_", id & 0xffff_ffff_ffff);
         let mut config = Config::default();
         config.global.prefix =

@@ -14,6 +14,15 @@ pub enum IpcError {
          letter or digit"
     )]
     MissionName(String),
+    #[error(
+        "the mission's runtime directory {dir:?} is {over} bytes too long for iceoryx2's sockets \
+         (at most 107 bytes with the file names inside): choose a shorter --mission name or \
+         HGMP_RUNTIME_DIR"
+    )]
+    PathTooLong {
+        dir: std::path::PathBuf,
+        over: usize,
+    },
     #[error("{0}")]
     Config(#[from] hgmp_config::ConfigError),
     #[error("{what}: {why}")]

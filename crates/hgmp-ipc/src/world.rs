@@ -489,7 +489,18 @@ impl IpcWorld {
                 }
             }
             if self.joined.iter().all(|j| j.is_some()) {
-                return Ok(());
+                // A last look before the start: a process that died right after its JOIN
+                // frees its slot now, not as a loss in the first tick.
+                let dead: Vec<usize> = self.exited().into_iter().chain(self.dead_nodes()).collect();
+                self.died_unjoined.clear();
+                if dead.is_empty() {
+                    return Ok(());
+                }
+                for slot in dead {
+                    let why = format!("{} died before the mission started", self.agents[slot]);
+                    self.unbind(slot, &why);
+                }
+                continue;
             }
             if Instant::now() >= end {
                 let missing: Vec<String> = self

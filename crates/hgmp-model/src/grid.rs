@@ -2,7 +2,11 @@
 //! order (`y * width + x`); every tie in the model that depends on position is broken by this
 //! index, so iteration orders here are part of the model's determinism.
 
-use crate::params::Connectivity;
+use crate::params::{Connectivity, Obstacles, Params};
+use crate::rng::{self, Stream};
+use crate::search;
+use crate::world::WorldError;
+use rand::RngExt;
 
 /// A tile index, `y * width + x`.
 pub type Tile = u32;
@@ -207,6 +211,37 @@ impl IntoIterator for Neighbors {
     fn into_iter(self) -> Self::IntoIter {
         self.items.into_iter().take(self.len)
     }
+}
+
+/// The mission's grid: the obstacles of the parameters, restricted to the largest connected
+/// free region so that every free tile is reachable.
+pub fn build_grid(params: &Params) -> Result<Grid, WorldError> {
+    let (w, h) = (params.grid_width, params.grid_height);
+    let n = (w as usize) * (h as usize);
+    let blocked = match &params.obstacles {
+        Obstacles::None => return Ok(Grid::open(w, h, params.connectivity)),
+        Obstacles::Random { density } => {
+            let mut rng = rng::stream(params.seed, Stream::Map);
+            (0..n).map(|_| rng.random::<f64>() < *density).collect()
+        }
+        Obstacles::Map { blocked, .. } => {
+            if blocked.len() != n {
+                return Err(WorldError::MapSize {
+                    got_w: 0,
+                    got_h: 0,
+                    want_w: w,
+                    want_h: h,
+                });
+            }
+            blocked.clone()
+        }
+    };
+    Ok(search::largest_region(&Grid::new(
+        w,
+        h,
+        blocked,
+        params.connectivity,
+    )))
 }
 
 #[cfg(test)]

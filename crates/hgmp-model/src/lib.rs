@@ -24,4 +24,5 @@ pub mod params;
 pub mod reasoning;
 pub mod rng;
 pub mod search;
+pub mod wire;
 pub mod world;

@@ -2,8 +2,7 @@
 
 use iceoryx2::prelude::*;
 
-/// Bumped whenever a wire type changes layout or meaning.
-pub const PROTOCOL_VERSION: u16 = 2;
+pub use hgmp_model::wire::PROTOCOL_VERSION;
 
 /// Who sent a message and when: receivers drop anything whose mission, version or tick is not
 /// the one they expect, and check the sender against the port it came from.
@@ -42,10 +41,5 @@ impl Header {
 /// A stable 64-bit id of a mission name (FNV-1a), so that a message from another mission that
 /// somehow reaches a port is recognised and dropped.
 pub fn mission_id(name: &str) -> u64 {
-    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
-    for b in name.bytes() {
-        h ^= b as u64;
-        h = h.wrapping_mul(0x0100_0000_01b3);
-    }
-    h
+    hgmp_model::wire::fnv1a(name.as_bytes())
 }

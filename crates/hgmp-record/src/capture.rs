@@ -23,7 +23,7 @@ pub fn header(
 ) -> Header {
     Header {
         format_version: FORMAT_VERSION,
-        protocol_version: hgmp_proto::PROTOCOL_VERSION,
+        protocol_version: hgmp_model::wire::PROTOCOL_VERSION,
         hgmp_version: env!("CARGO_PKG_VERSION").into(),
         seed: params.seed,
         transport: transport.into(),

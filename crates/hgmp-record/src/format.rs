@@ -15,7 +15,7 @@ pub const FORMAT_VERSION: u32 = 1;
 pub struct Header {
     /// Equal to [`FORMAT_VERSION`] of the writer (also written in clear after the magic).
     pub format_version: u32,
-    /// `hgmp_proto::PROTOCOL_VERSION` of the runtime that ran the mission.
+    /// `hgmp_model::wire::PROTOCOL_VERSION` of the runtime that ran the mission.
     pub protocol_version: u16,
     /// The hgmp release that wrote the recording.
     pub hgmp_version: String,

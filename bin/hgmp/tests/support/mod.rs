@@ -20,7 +20,12 @@ pub struct Mission {
 impl Mission {
     pub fn new(test: &str) -> Self {
         Mission {
-            name: format!("t-{test}-{}", std::process::id()),
+            // Short: iceoryx2's socket paths (runtime dir + name + file) must fit 107 bytes.
+            name: format!(
+                "t{:06x}-{}",
+                hgmp_model::wire::fnv1a(test.as_bytes()) & 0xff_ffff,
+                std::process::id()
+            ),
             dir: tempfile::tempdir().expect("a temp dir"),
         }
     }

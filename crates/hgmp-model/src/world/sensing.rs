@@ -1,0 +1,139 @@
+//! Phase 1 and the spawning of tasks: what each agent senses, the exclusive sensor (the
+//! nearest hidden task in sight, never the same to two hunters in one tick), and where a new
+//! task appears.
+
+use super::*;
+
+impl World {
+    /// Put a new hidden task on a uniformly random free tile that holds no task and is unknown
+    /// to the team (any free task-less tile if none is unknown).
+    pub(super) fn spawn(&mut self) {
+        let tick = self.tick;
+        let ok = |w: &World, t: Tile, need_unknown: bool| {
+            w.grid.is_free(t)
+                && w.task_at[t as usize] == NO_TASK
+                && (!need_unknown || !w.known.is_known(t, tick))
+        };
+        let n = self.grid.len() as u32;
+        let mut chosen = None;
+        // Rejection sampling is uniform over the accepted set; a bounded number of tries, then an
+        // exact draw from the full candidate list.
+        for _ in 0..64 {
+            let t = self.rng.random_range(0..n);
+            if ok(self, t, true) {
+                chosen = Some(t);
+                break;
+            }
+        }
+        if chosen.is_none() {
+            let mut cands: Vec<Tile> = (0..n).filter(|&t| ok(self, t, true)).collect();
+            if cands.is_empty() {
+                cands = (0..n).filter(|&t| ok(self, t, false)).collect();
+            }
+            if cands.is_empty() {
+                return;
+            }
+            chosen = Some(cands[self.rng.random_range(0..cands.len())]);
+        }
+        let tile = chosen.expect("a tile was chosen");
+        let id = self.tasks.len() as TaskId;
+        self.tasks.push(TaskRecord {
+            id,
+            tile,
+            state: TaskState::Hidden,
+            spawned_tick: tick,
+            hunt_cost: 0.0,
+            share_gatherer: 0.0,
+            assigned_odometer: 0.0,
+        });
+        self.task_at[tile as usize] = id;
+        self.mission.tasks_spawned += 1;
+        self.log.spawned.push(id);
+    }
+
+    /// Phase 1: sensing, the exclusive sensor's offers, and each agent's observation, in sender
+    /// order.
+    pub fn observe(&mut self) -> Vec<(AgentId, Observation)> {
+        let tick = self.tick;
+        self.board.clear();
+        self.log = TickLog::default();
+        for b in &self.bodies {
+            let disc = self.discs.of(b.id.role);
+            self.known.see_disc(&self.grid, disc, b.tile, tick);
+        }
+        let mut offered_now: BTreeSet<TaskId> = BTreeSet::new();
+        let mut out = Vec::with_capacity(self.bodies.len());
+        for i in 0..self.bodies.len() {
+            let id = self.bodies[i].id;
+            let offered = match id.role {
+                Role::Hunter | Role::Generalist
+                    if self.bodies[i].alive && self.bodies[i].holding.is_none() =>
+                {
+                    self.sight(i, &offered_now)
+                }
+                _ => None,
+            };
+            if let Some(s) = offered {
+                offered_now.insert(s.task);
+                let b = &mut self.bodies[i];
+                let cost = b.odometer - b.mark;
+                b.mark = b.odometer;
+                b.holding = Some(s.task);
+                let odometer = b.odometer;
+                let t = &mut self.tasks[s.task as usize];
+                t.hunt_cost = cost;
+                t.state = match id.role {
+                    Role::Hunter => TaskState::Held { hunter: id.index },
+                    _ => {
+                        t.assigned_odometer = odometer;
+                        TaskState::Assigned { agent: id }
+                    }
+                };
+            }
+            let b = &mut self.bodies[i];
+            out.push((
+                id,
+                Observation {
+                    tick,
+                    tile: b.tile,
+                    odometer: b.odometer,
+                    since_gather: if id.role == Role::Hunter {
+                        0.0
+                    } else {
+                        b.odometer - b.mark
+                    },
+                    offered,
+                    gathered: std::mem::take(&mut b.gathered_last_tick),
+                    recovered: std::mem::take(&mut b.recovered),
+                },
+            ));
+        }
+        out
+    }
+
+    /// The nearest hidden task in agent `i`'s disc (ties: lower task id) that is not on its
+    /// blacklist and was not offered to a lower-id agent this tick.
+    pub(super) fn sight(&self, i: usize, taken: &BTreeSet<TaskId>) -> Option<Sighting> {
+        let b = &self.bodies[i];
+        let disc = self.discs.of(b.id.role);
+        let black = (b.id.role == Role::Hunter).then(|| &self.blacklist[b.id.index as usize]);
+        let mut best: Option<(f64, TaskId, Tile)> = None;
+        for t in disc.tiles(&self.grid, b.tile) {
+            let task = self.task_at[t as usize];
+            if task == NO_TASK
+                || self.tasks[task as usize].state != TaskState::Hidden
+                || taken.contains(&task)
+            {
+                continue;
+            }
+            if black.is_some_and(|bl| bl.contains(&task)) {
+                continue;
+            }
+            let d = self.grid.euclid(b.tile, t);
+            if best.is_none_or(|(bd, bt, _)| d < bd || (d == bd && task < bt)) {
+                best = Some((d, task, t));
+            }
+        }
+        best.map(|(_, task, tile)| Sighting { task, tile })
+    }
+}
