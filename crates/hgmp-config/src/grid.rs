@@ -3,6 +3,7 @@
 
 use std::path::Path;
 
+use hgmp_model::limits::GRID_SIDE;
 use hgmp_model::map::parse_movingai;
 use hgmp_model::params::{Connectivity, Obstacles};
 
@@ -51,8 +52,14 @@ fn from_keys(
     connectivity: Connectivity,
     f: &Fields<'_>,
 ) -> Result<GridSpec, ConfigError> {
-    let width = f.uint("grid.width", raw.width, 100, 1..=4096, "")?;
-    let height = f.uint("grid.height", raw.height, 100, 1..=4096, "")?;
+    let width = f.uint("grid.width", raw.width, 100, GRID_SIDE.0..=GRID_SIDE.1, "")?;
+    let height = f.uint(
+        "grid.height",
+        raw.height,
+        100,
+        GRID_SIDE.0..=GRID_SIDE.1,
+        "",
+    )?;
     let tiles = u64::from(width) * u64::from(height);
     if tiles < 2 {
         return Err(f.conflict(

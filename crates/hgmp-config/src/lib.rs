@@ -136,6 +136,9 @@ fn run(
                 message: e.to_string().trim_end().replace('\n', " "),
             })?;
     let mut mission = validate::validate(raw, &origins, base_dir)?;
+    // The one statement of every limit (`hgmp_model::limits`) agrees with the checks above,
+    // which say more (the origin of a value, the rule it broke).
+    debug_assert_eq!(mission.params.check(), Ok(()));
     faults::check_all(&faults, &restart, &mission.params, &origins.file())?;
     mission.faults = faults;
     mission.restart = restart;

@@ -5,6 +5,7 @@
 
 use std::path::Path;
 
+use hgmp_model::limits;
 use hgmp_model::params::{
     AuctionPrice, CostModel, Frontier, IdleBehaviour, Margins, OfferOrder, Params, PlanOrdering,
     Scheme, StartPlacement,
@@ -49,7 +50,7 @@ pub(crate) const OFFER_ORDERS: &[(&str, OfferOrder)] = &[
     ("generous_first", OfferOrder::GenerousFirst),
 ];
 
-const MAX_SPEED: u32 = 10;
+const MAX_SPEED: u32 = limits::SPEED.1;
 
 pub(crate) fn validate(
     raw: RawConfig,
@@ -146,7 +147,7 @@ fn params(raw: &RawConfig, f: &Fields<'_>, base_dir: &Path) -> Result<Params, Co
             "mission.iterations",
             raw.mission.iterations,
             d.iterations,
-            1..=10_000_000,
+            1..=limits::TICKS.1,
             "",
         )?,
         seed: f.seed("mission.seed", raw.mission.seed, d.seed)?,
@@ -188,7 +189,7 @@ fn params(raw: &RawConfig, f: &Fields<'_>, base_dir: &Path) -> Result<Params, Co
             "map.forget_after",
             raw.map.forget_after,
             d.forget_after,
-            1..=10_000_000,
+            1..=limits::TICKS.1,
             "",
         )?,
         auction_price: f.choice(
@@ -207,7 +208,7 @@ fn params(raw: &RawConfig, f: &Fields<'_>, base_dir: &Path) -> Result<Params, Co
             "mission.recovery_window",
             raw.mission.recovery_window,
             d.recovery_window,
-            0..=10_000_000,
+            0..=limits::TICKS.1,
             "",
         )?,
     })
@@ -218,7 +219,7 @@ fn non_negative(x: f64) -> bool {
 }
 
 fn margin(x: f64) -> bool {
-    (0.0..=10.0).contains(&x)
+    (limits::MARGIN.0..=limits::MARGIN.1).contains(&x)
 }
 
 struct Team {
@@ -242,7 +243,7 @@ fn team(raw: &RawAgents, scheme: Scheme, f: &Fields<'_>, d: &Params) -> Result<T
         "agents.hunters",
         raw.hunters,
         d.hunters,
-        lo..=1024,
+        lo..=limits::TEAM.1,
         note,
         rule,
     )?;
@@ -250,7 +251,7 @@ fn team(raw: &RawAgents, scheme: Scheme, f: &Fields<'_>, d: &Params) -> Result<T
         "agents.gatherers",
         raw.gatherers,
         d.gatherers,
-        lo..=1024,
+        lo..=limits::TEAM.1,
         note,
         rule,
     )?;
@@ -263,7 +264,7 @@ fn team(raw: &RawAgents, scheme: Scheme, f: &Fields<'_>, d: &Params) -> Result<T
             raw.generalists,
             hunters + gatherers,
             "default: hunters + gatherers",
-            1..=2048,
+            limits::GENERALISTS.0..=limits::GENERALISTS.1,
             "",
         )?,
         start: f.choice("agents.start", raw.start.as_deref(), d.start, STARTS)?,
@@ -323,14 +324,14 @@ fn hunter(raw: &RawHunter, f: &Fields<'_>, d: &Params) -> Result<Role, ConfigErr
             "hunter.sensing_radius",
             raw.sensing_radius,
             d.hunter_sensing_radius,
-            |r| (1.5..=50.0).contains(&r),
+            |r| (limits::HUNTER_RADIUS.0..=limits::HUNTER_RADIUS.1).contains(&r),
             "1.5..=50",
         )?,
         patience: f.uint(
             "hunter.patience",
             raw.patience,
             d.hunter_patience,
-            1..=1_000_000,
+            1..=limits::PATIENCE.1,
             "",
         )?,
         frontier: f.choice(
@@ -361,8 +362,14 @@ fn gatherer(raw: &RawGatherer, f: &Fields<'_>, d: &Params) -> Result<Gatherer, C
     )?;
     // Held-Karp is exponential in the queue; greedy ordering allows longer plans.
     let (max_queue, note) = match ordering {
-        PlanOrdering::Optimal => (10, r#" with gatherer.ordering = "optimal""#),
-        PlanOrdering::Greedy => (64, r#" with gatherer.ordering = "greedy""#),
+        PlanOrdering::Optimal => (
+            limits::QUEUE_OPTIMAL.1,
+            r#" with gatherer.ordering = "optimal""#,
+        ),
+        PlanOrdering::Greedy => (
+            limits::QUEUE_GREEDY.1,
+            r#" with gatherer.ordering = "greedy""#,
+        ),
     };
     Ok(Gatherer {
         margins: Margins {
@@ -381,7 +388,7 @@ fn gatherer(raw: &RawGatherer, f: &Fields<'_>, d: &Params) -> Result<Gatherer, C
             "gatherer.sensing_radius",
             raw.sensing_radius,
             d.gatherer_sensing_radius,
-            |r| r > 0.0 && r <= 50.0,
+            |r| r > 0.0 && r <= limits::GATHERER_RADIUS_MAX,
             "0 < r <= 50",
         )?,
         ordering,

@@ -1,7 +1,16 @@
 //! What an agent does in each phase, whatever carries its messages: the glue between the
 //! model's state machines and a transport. The in-process transport calls these for every agent;
 //! an agent process of the iceoryx2 runtime calls them for itself. No model rule lives here,
-//! only the call order of SPEC section 7.
+//! only the call order of SPEC section 7, which every transport follows by calling these:
+//!
+//! 1. [`Agent::observe`] (phase 1), 2. [`Agent::announce`] (phase 2), 3. [`Agent::ready`]
+//!    (phase 3), 4. [`negotiate`] for each hunter with readiness messages, then
+//!    [`Agent::end_negotiation`] for every agent (phase 4), 5. [`Agent::step`] (phase 5).
+//!
+//! [`Agent::step`] may be asked more than once in a tick and gives the same step each time
+//! (it changes nothing an agent decides by): the iceoryx2 runtime's fused phases ask for it
+//! with the reply to phase 3, and again in phase 5 when someone negotiated
+//! (`tests/call_order.rs` checks it).
 
 use hgmp_model::error::ProtocolError;
 use hgmp_model::explore::Discs;
@@ -129,7 +138,15 @@ impl Agent {
         }
     }
 
-    /// Phase 5.
+    /// Phase 4 is over (whether or not this agent negotiated): a gatherer forgets a
+    /// negotiation that did not end in agreement.
+    pub fn end_negotiation(&mut self) {
+        if let Agent::Gatherer(g) = self {
+            g.end_negotiation();
+        }
+    }
+
+    /// Phase 5: the step; the same however often it is asked in a tick (see the module doc).
     pub fn step(&mut self, tick: u32) -> Step {
         match self {
             Agent::Hunter(h) => h.poll_step(tick),

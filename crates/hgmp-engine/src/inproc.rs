@@ -151,9 +151,7 @@ impl Transport for InProc {
             inbox.clear();
         }
         for a in rest.iter_mut() {
-            if let Agent::Gatherer(g) = a {
-                g.end_negotiation();
-            }
+            a.end_negotiation();
         }
         Ok(reports)
     }

@@ -734,9 +734,7 @@ impl AgentProcess {
     }
 
     fn step(&mut self, tick: u32) -> Result<(), IpcError> {
-        if let Agent::Gatherer(g) = &mut self.agent {
-            g.end_negotiation();
-        }
+        self.agent.end_negotiation();
         let s = self.agent.step(tick);
         let mut m = convert::step_to_wire(self.header(tick, agent_to_world::kind::STEP), &s);
         m.refused = self.refused;

@@ -15,6 +15,7 @@ pub mod generalist;
 pub mod grid;
 pub mod hunter;
 pub mod known_map;
+pub mod limits;
 pub mod map;
 pub mod memory;
 pub mod messages;

@@ -1,6 +1,7 @@
 //! The validated parameters of one mission (SPEC.md section 1). Built by `hgmp-config` from TOML;
 //! the model trusts these values (ranges are checked there), so nothing here parses or fails.
 
+use crate::messages::{AgentId, Role};
 use serde::Serialize;
 
 /// Which scheme a mission runs.
@@ -213,6 +214,30 @@ impl Params {
             auction_price: AuctionPrice::Second,
             bargain_order: OfferOrder::Random,
             recovery_window: 20,
+        }
+    }
+
+    /// Every agent of the mission in sender order (hunters, then gatherers; or generalists):
+    /// the order messages are handled in, and each agent's slot (its index here) on the wire.
+    pub fn agents(&self) -> Vec<AgentId> {
+        match self.scheme {
+            Scheme::HunterGatherer => (0..self.hunters)
+                .map(AgentId::hunter)
+                .chain((0..self.gatherers).map(AgentId::gatherer))
+                .collect(),
+            Scheme::SingleType => (0..self.generalists).map(AgentId::generalist).collect(),
+        }
+    }
+
+    /// The slot of `id` in [`Params::agents`], if it is an agent of the mission.
+    pub fn slot_of(&self, id: AgentId) -> Option<u32> {
+        match (self.scheme, id.role) {
+            (Scheme::HunterGatherer, Role::Hunter) if id.index < self.hunters => Some(id.index),
+            (Scheme::HunterGatherer, Role::Gatherer) if id.index < self.gatherers => {
+                Some(self.hunters + id.index)
+            }
+            (Scheme::SingleType, Role::Generalist) if id.index < self.generalists => Some(id.index),
+            _ => None,
         }
     }
 

@@ -20,11 +20,11 @@ pub use header::{Header, PROTOCOL_VERSION, mission_id};
 pub const NONE: u32 = u32::MAX;
 
 /// Most tiles an agent may step through in one tick (`agents.speed.*` is at most 10).
-pub const MAX_STEPS: usize = 10;
+pub const MAX_STEPS: usize = hgmp_model::limits::MAX_STEPS;
 
 /// Most tasks a gatherer can gather in one tick (its start tile and one per step).
 pub const MAX_GATHERED: usize = MAX_STEPS + 1;
 
 /// Most gatherers in a mission (`agents.gatherers` is at most 1024): the size of the
 /// participants bit set of a negotiation report.
-pub const MAX_GATHERERS: usize = 1024;
+pub const MAX_GATHERERS: usize = hgmp_model::limits::MAX_GATHERERS;

@@ -4,6 +4,7 @@
 
 use crate::error::RecordError;
 use crate::format::{AgentRef, ObstaclesRec, ParamsRec, RoleRec};
+use hgmp_model::limits;
 use hgmp_model::messages::{AgentId, Role};
 use hgmp_model::params::{
     AuctionPrice, Connectivity, CostModel, Frontier, IdleBehaviour, Margins, Obstacles, OfferOrder,
@@ -152,7 +153,7 @@ impl ParamsRec {
                 }
             }
         };
-        let margin = |key, v| number(key, v, 0.0, 10.0);
+        let margin = |key, v| number(key, v, limits::MARGIN.0, limits::MARGIN.1);
         let p = Params {
             scheme: choice(
                 "scheme",
@@ -167,19 +168,34 @@ impl ParamsRec {
                 v => return Err(bad("grid.connectivity", v, "4 or 8")),
             },
             obstacles,
-            hunters: uint("agents.hunters", self.hunters, 0, 1024)?,
-            gatherers: uint("agents.gatherers", self.gatherers, 0, 1024)?,
-            generalists: uint("agents.generalists", self.generalists, 0, 2048)?,
+            hunters: uint("agents.hunters", self.hunters, 0, limits::TEAM.1)?,
+            gatherers: uint("agents.gatherers", self.gatherers, 0, limits::TEAM.1)?,
+            generalists: uint(
+                "agents.generalists",
+                self.generalists,
+                0,
+                limits::GENERALISTS.1,
+            )?,
             start: choice(
                 "agents.start",
                 self.start,
                 &[StartPlacement::Border, StartPlacement::Random],
             )?,
-            speed_hunter: uint("agents.speed.hunter", self.speed_hunter, 1, 10)?,
-            speed_gatherer: uint("agents.speed.gatherer", self.speed_gatherer, 1, 10)?,
-            speed_generalist: uint("agents.speed.generalist", self.speed_generalist, 1, 10)?,
+            speed_hunter: uint("agents.speed.hunter", self.speed_hunter, 1, limits::SPEED.1)?,
+            speed_gatherer: uint(
+                "agents.speed.gatherer",
+                self.speed_gatherer,
+                1,
+                limits::SPEED.1,
+            )?,
+            speed_generalist: uint(
+                "agents.speed.generalist",
+                self.speed_generalist,
+                1,
+                limits::SPEED.1,
+            )?,
             tasks: uint("tasks.count", self.tasks, 1, (n as u32).max(1))?,
-            iterations: uint("mission.iterations", self.iterations, 1, 10_000_000)?,
+            iterations: uint("mission.iterations", self.iterations, 1, limits::TICKS.1)?,
             seed: self.seed,
             perpetual: self.perpetual,
             reward_hunt: number("reward.hunt", self.reward_hunt, 0.0, f64::MAX)?,
@@ -192,10 +208,15 @@ impl ParamsRec {
             hunter_sensing_radius: number(
                 "hunter.sensing_radius",
                 self.hunter_sensing_radius,
-                1.5,
-                50.0,
+                limits::HUNTER_RADIUS.0,
+                limits::HUNTER_RADIUS.1,
             )?,
-            hunter_patience: uint("hunter.patience", self.hunter_patience, 1, 1_000_000)?,
+            hunter_patience: uint(
+                "hunter.patience",
+                self.hunter_patience,
+                1,
+                limits::PATIENCE.1,
+            )?,
             hunter_frontier: choice(
                 "hunter.frontier",
                 self.hunter_frontier,
@@ -205,12 +226,17 @@ impl ParamsRec {
                 alpha: margin("gatherer.alpha", self.gatherer_alpha)?,
                 beta: margin("gatherer.beta", self.gatherer_beta)?,
             },
-            gatherer_queue: uint("gatherer.queue", self.gatherer_queue, 1, 64)?,
+            gatherer_queue: uint(
+                "gatherer.queue",
+                self.gatherer_queue,
+                1,
+                limits::QUEUE_GREEDY.1,
+            )?,
             gatherer_sensing_radius: number(
                 "gatherer.sensing_radius",
                 self.gatherer_sensing_radius,
                 0.0,
-                50.0,
+                limits::GATHERER_RADIUS_MAX,
             )?,
             gatherer_ordering: choice(
                 "gatherer.ordering",
@@ -229,7 +255,7 @@ impl ParamsRec {
             )?,
             rho_hunter: number("cost.rho_hunter", self.rho_hunter, 0.0, f64::MAX)?,
             rho_gatherer: number("cost.rho_gatherer", self.rho_gatherer, 0.0, f64::MAX)?,
-            forget_after: uint("map.forget_after", self.forget_after, 1, 10_000_000)?,
+            forget_after: uint("map.forget_after", self.forget_after, 1, limits::TICKS.1)?,
             auction_price: choice(
                 "auction.price",
                 self.auction_price,
@@ -244,19 +270,16 @@ impl ParamsRec {
                 "mission.recovery_window",
                 self.recovery_window,
                 0,
-                10_000_000,
+                limits::TICKS.1,
             )?,
         };
         if p.agent_count() == 0 {
             return Err(RecordError::BadParams("the mission has no agent".into()));
         }
-        if p.gatherer_queue > 10 && p.gatherer_ordering == PlanOrdering::Optimal {
-            return Err(bad(
-                "gatherer.queue",
-                p.gatherer_queue,
-                "1..=10 with optimal ordering",
-            ));
-        }
+        // Every limit, as the config reader applies it (a recording cannot hold what a config
+        // could not say).
+        p.check()
+            .map_err(|e| RecordError::BadParams(e.to_string()))?;
         Ok(p)
     }
 }

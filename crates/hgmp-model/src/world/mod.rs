@@ -167,13 +167,7 @@ impl World {
                 tasks: params.tasks,
             });
         }
-        let ids: Vec<AgentId> = match params.scheme {
-            Scheme::HunterGatherer => (0..params.hunters)
-                .map(AgentId::hunter)
-                .chain((0..params.gatherers).map(AgentId::gatherer))
-                .collect(),
-            Scheme::SingleType => (0..params.generalists).map(AgentId::generalist).collect(),
-        };
+        let ids = params.agents();
         let mut starts = match params.start {
             StartPlacement::Border => grid.border_tiles(),
             StartPlacement::Random => free.clone(),
@@ -314,17 +308,6 @@ impl World {
     }
 
     fn slot(&self, id: AgentId) -> Option<usize> {
-        let nh = self.params.hunters;
-        let i = match (self.params.scheme, id.role) {
-            (Scheme::HunterGatherer, Role::Hunter) if id.index < nh => id.index,
-            (Scheme::HunterGatherer, Role::Gatherer) if id.index < self.params.gatherers => {
-                nh + id.index
-            }
-            (Scheme::SingleType, Role::Generalist) if id.index < self.params.generalists => {
-                id.index
-            }
-            _ => return None,
-        };
-        Some(i as usize)
+        self.params.slot_of(id).map(|s| s as usize)
     }
 }
