@@ -311,8 +311,10 @@ mod tests {
         }
         let a = serde_json::to_value(blank_agent()).unwrap();
         let fields: Vec<&str> = agent_columns(&blank_agent()).iter().map(|c| c.0).collect();
+        // Whether the runtime lost an agent is no metric of the model: experiments lose none.
+        let runtime = ["alive", "lost_at", "rejoined_at"];
         for key in a.as_object().unwrap().keys() {
-            if key != "role" && key != "id" {
+            if key != "role" && key != "id" && !runtime.contains(&key.as_str()) {
                 assert!(
                     fields.contains(&key.as_str()),
                     "no column for agent `{key}`"
