@@ -38,11 +38,14 @@ fn inproc(m: &Mission, args: &[&str]) -> (String, String) {
     (read(&j), read(&d))
 }
 
-/// `hgmp run` of this mission with `args`, its report and digests in the mission's folder.
+/// `hgmp run` of this mission with `args`, its report, digests and recording (`ipc.hgr`, which
+/// tells how far it is: [`wait_for_ticks`]) in the mission's folder.
 fn start_run(m: &Mission, args: &[&str]) -> Child {
     let mut c = m.hgmp();
     c.args(["run", "-q", "--mission", &m.name])
         .args(args)
+        .arg("--record")
+        .arg(m.path("ipc.hgr"))
         .arg("--json")
         .arg(m.path("ipc.json"))
         .arg("--digests")
@@ -89,9 +92,8 @@ fn signal(pid: u32, sig: &str) {
 
 /// Wait until the mission's recording has `ticks` frames or so (about 420 bytes each).
 fn wait_for_ticks(m: &Mission, ticks: u64) {
-    let rec = m.path("ipc.hgr");
     let end = Instant::now() + T;
-    while std::fs::metadata(&rec).map_or(0, |md| md.len()) < 2000 + 420 * ticks {
+    while std::fs::metadata(m.path("ipc.hgr")).map_or(0, |md| md.len()) < 2000 + 420 * ticks {
         assert!(Instant::now() < end, "the mission never ran {ticks} ticks");
         std::thread::sleep(Duration::from_millis(10));
     }
@@ -255,16 +257,7 @@ fn a_large_team_that_takes_long_to_join_runs_whole() {
 #[test]
 fn a_killed_launcher_takes_its_mission_with_it() {
     let m = Mission::new("launcher-killed");
-    let rec = m.path("ipc.hgr");
-    let run = start_run(
-        &m,
-        &[
-            "--set",
-            "mission.iterations=1000000",
-            "--record",
-            rec.to_str().unwrap(),
-        ],
-    );
+    let run = start_run(&m, &["--set", "mission.iterations=1000000"]);
     wait_for_ticks(&m, 60);
     let killed = Instant::now();
     signal(run.id(), "-KILL");
@@ -296,11 +289,7 @@ fn a_world_stopped_longer_than_the_agents_timeout_resumes_unchanged() {
         "runtime.world_timeout_ms=300",
     ];
     let want = inproc(&m, &args);
-    let rec = m.path("ipc.hgr");
-    let mut run = start_run(
-        &m,
-        &[&args[..], &["--record", rec.to_str().unwrap()]].concat(),
-    );
+    let mut run = start_run(&m, &args);
     wait_for_ticks(&m, 20);
     let world = wait_for(&m, &[" world "], T, &mut run);
     signal(world, "-STOP");
@@ -324,11 +313,7 @@ fn a_mission_that_loses_every_agent_is_not_complete() {
         "--set",
         "mission.iterations=1000000",
     ];
-    let rec = m.path("ipc.hgr");
-    let mut run = start_run(
-        &m,
-        &[&args[..], &["--record", rec.to_str().unwrap()]].concat(),
-    );
+    let mut run = start_run(&m, &args);
     wait_for_ticks(&m, 20);
     for words in [["hunter", "--id 0"], ["gatherer", "--id 0"]] {
         signal(wait_for(&m, &words, T, &mut run), "-KILL");
@@ -359,11 +344,7 @@ fn a_second_mission_of_a_running_name_is_refused_and_harms_nothing() {
     let m = Mission::new("same-name");
     let args = ["--set", "mission.iterations=3000"];
     let want = inproc(&m, &args);
-    let rec = m.path("ipc.hgr");
-    let mut run = start_run(
-        &m,
-        &[&args[..], &["--record", rec.to_str().unwrap()]].concat(),
-    );
+    let mut run = start_run(&m, &args);
     wait_for_ticks(&m, 10);
     let world = wait_for(&m, &[" world "], T, &mut run);
     for cmd in [&["run", "-q"][..], &["world"][..]] {
@@ -387,16 +368,7 @@ fn a_second_mission_of_a_running_name_is_refused_and_harms_nothing() {
 #[test]
 fn an_agent_killed_from_outside_is_named_in_the_report_and_the_exit_code() {
     let m = Mission::new("outside-kill");
-    let rec = m.path("ipc.hgr");
-    let mut run = start_run(
-        &m,
-        &[
-            "--set",
-            "mission.iterations=400",
-            "--record",
-            rec.to_str().unwrap(),
-        ],
-    );
+    let mut run = start_run(&m, &["--set", "mission.iterations=400"]);
     wait_for_ticks(&m, 30);
     signal(wait_for(&m, &["gatherer", "--id 1"], T, &mut run), "-KILL");
     let o = wait_with_watchdog(run, T);
@@ -430,16 +402,7 @@ fn an_agent_killed_from_outside_is_named_in_the_report_and_the_exit_code() {
 #[test]
 fn sigterm_to_the_launcher_ends_the_mission_promptly() {
     let m = Mission::new("sigterm");
-    let rec = m.path("ipc.hgr");
-    let run = start_run(
-        &m,
-        &[
-            "--set",
-            "mission.iterations=1000000",
-            "--record",
-            rec.to_str().unwrap(),
-        ],
-    );
+    let run = start_run(&m, &["--set", "mission.iterations=1000000"]);
     wait_for_ticks(&m, 30);
     let sent = Instant::now();
     signal(run.id(), "-TERM");

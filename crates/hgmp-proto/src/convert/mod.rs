@@ -192,8 +192,8 @@ pub type Announced = (MapShare, Option<Announcement>, Option<Drop>);
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::{agent_to_world, gatherer_to_hunter, hunter_to_gatherer, world_to_agent};
     use crate::world_to_agent::status;
+    use crate::{agent_to_world, gatherer_to_hunter, hunter_to_gatherer, world_to_agent};
     use hgmp_model::messages::*;
 
     fn h(kind: u16) -> Header {
