@@ -86,7 +86,7 @@ impl HunterPorts {
         let slot = self
             .links
             .get_mut(j as usize)
-            .ok_or_else(|| IpcError::Other(format!("no gatherer {j}")))?;
+            .ok_or(IpcError::NoGatherer(j))?;
         if slot.is_none() {
             let deadline = Instant::now() + LATE_OPEN;
             let rr = services::open_gatherer(node, &o.env, j, deadline)?;
@@ -180,12 +180,12 @@ impl AgentProcess {
         let file = env.read_mission(join_timeout)?;
         let m = file.mission()?;
         let params = m.params;
-        let slot = slots::slot(&params, me)
-            .ok_or_else(|| IpcError::Other(format!("{me} is not an agent of mission {mission}")))?;
+        let slot = slots::slot(&params, me).ok_or_else(|| IpcError::NotAnAgent {
+            agent: me,
+            mission: mission.to_string(),
+        })?;
         let agents = slots::agents(&params);
-        let grid = Arc::new(
-            hgmp_model::world::build_grid(&params).map_err(|e| IpcError::Other(e.to_string()))?,
-        );
+        let grid = Arc::new(hgmp_model::world::build_grid(&params)?);
         let discs = Arc::new(Discs::new(&params));
         let agent = Agent::new(me, &params, grid.clone(), discs.clone());
         let deadline = Instant::now() + join_timeout;

@@ -138,12 +138,11 @@ impl MissionEnv {
         let start = Instant::now();
         loop {
             if let Ok(text) = std::fs::read_to_string(self.mission_file()) {
-                let file: MissionFile = serde_json::from_str(&text).map_err(|e| {
-                    IpcError::Other(format!(
-                        "{}: not a mission file: {e}",
-                        self.mission_file().display()
-                    ))
-                })?;
+                let file: MissionFile =
+                    serde_json::from_str(&text).map_err(|why| IpcError::BadMissionFile {
+                        path: self.mission_file(),
+                        why,
+                    })?;
                 if file.world().alive() {
                     return Ok(file);
                 }

@@ -1,5 +1,6 @@
-//! Errors of the multi-process runtime.
+//! Errors of the multi-process runtime, and why a mission was stopped from outside.
 
+use hgmp_model::messages::AgentId;
 use thiserror::Error;
 
 /// What went wrong in a world, agent or launcher process.
@@ -33,11 +34,35 @@ pub enum IpcError {
     #[error("a mission of {agents} agent processes does not fit on this machine: {why}")]
     TooLarge { agents: u64, why: String },
     /// The mission was ended from outside: by a signal, by its launcher, or because its
-    /// launcher is gone.
+    /// launcher is gone (the text of a [`Stop`], or the launcher's account of one).
     #[error("{0}")]
     Stopped(String),
+    #[error("{agent} is not an agent of mission {mission}")]
+    NotAnAgent { agent: AgentId, mission: String },
+    #[error("no gatherer {0}")]
+    NoGatherer(u32),
+    #[error("{path}: not a mission file: {why}")]
+    BadMissionFile {
+        path: std::path::PathBuf,
+        why: serde_json::Error,
+    },
+    /// The mission's parameters build no world (map, team).
     #[error("{0}")]
-    Other(String),
+    World(#[from] hgmp_model::world::WorldError),
+    /// The tick loop failed (not stopped from outside).
+    #[error("{0}")]
+    Engine(#[from] hgmp_engine::EngineError),
+    #[error("{0}")]
+    Transport(#[from] hgmp_engine::transport::TransportError),
+    #[error("unknown restart policy {0:?}")]
+    RestartPolicy(String),
+    #[error("the world process of mission {name} failed ({status}) and left no report")]
+    WorldFailed {
+        name: String,
+        status: std::process::ExitStatus,
+    },
+    #[error("reading the world's report: {0}")]
+    WorldReport(serde_json::Error),
 }
 
 impl IpcError {
@@ -55,4 +80,26 @@ impl IpcError {
             why,
         }
     }
+}
+
+/// Why a world ends its mission before the last tick, from outside the model.
+#[derive(Clone, Debug, PartialEq, Eq, Error)]
+#[non_exhaustive]
+pub enum Stop {
+    /// SIGINT or SIGTERM.
+    #[error("interrupted by a signal")]
+    Signal,
+    /// The launcher's input closed or failed.
+    #[error("the launcher is gone ({0})")]
+    LauncherGone(String),
+    /// The launcher said `stop REASON`.
+    #[error("stopped by the launcher: {0}")]
+    ByLauncher(String),
+    #[error("unexpected line from the launcher: {0:?}")]
+    BadLine(String),
+    #[error("the launcher answered go {go} to tick {tick}")]
+    WrongGo { go: u32, tick: u32 },
+    /// Every agent was lost and none came back; the last loss, if any.
+    #[error("every agent was lost{} and none joined again", last.map(|(a, t)| format!(" (the last, {a}, in tick {t})")).unwrap_or_default())]
+    AllLost { last: Option<(AgentId, u32)> },
 }

@@ -235,7 +235,7 @@ pub fn launch(
     };
     if let Some(policy) = &args.restart {
         mission.restart.default.mode = hgmp_config::faults::RestartMode::from_name(policy)
-            .ok_or_else(|| IpcError::Other(format!("unknown restart policy {policy:?}")))?;
+            .ok_or_else(|| IpcError::RestartPolicy(policy.clone()))?;
     }
     let team = slots::agents(&mission.params);
     crate::preflight::check(
@@ -437,16 +437,13 @@ pub fn launch(
     let Some(mut report_json) = got.report.or(got.partial) else {
         return Err(match stop_reason {
             Some(why) => IpcError::Stopped(format!("mission {name} stopped: {why}")),
-            None => IpcError::Other(format!(
-                "the world process of mission {name} failed ({status}) and left no report"
-            )),
+            None => IpcError::WorldFailed { name, status },
         });
     };
     let mut snapshots = got.snapshots;
     if supervised {
         let merged = |text: &str| -> Result<String, IpcError> {
-            let mut report = hgmp_engine::output::from_json(text)
-                .map_err(|e| IpcError::Other(format!("reading the world's report: {e}")))?;
+            let mut report = hgmp_engine::output::from_json(text).map_err(IpcError::WorldReport)?;
             let upto = report.mission.ticks;
             inject::merge(&mut report, &journal, upto);
             Ok(hgmp_engine::output::to_json(&mission.params, &report))

@@ -20,7 +20,8 @@ pub mod preflight;
 pub mod services;
 pub mod slots;
 pub mod supervise;
+pub mod wire;
 pub mod world;
 
 pub use env::{MissionEnv, MissionFile};
-pub use error::IpcError;
+pub use error::{IpcError, Stop};

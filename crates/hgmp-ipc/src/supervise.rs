@@ -24,6 +24,7 @@
 //! AGENT is `role:index` (`gatherer:1`). `progress` lines (see `launch::Progress`) go the same
 //! way. Worlds started by hand neither print nor read any of this.
 
+use crate::error::Stop;
 use hgmp_model::messages::{AgentId, Role};
 use std::io::{BufRead, Write};
 use std::sync::mpsc::{Receiver, RecvTimeoutError, TryRecvError, channel};
@@ -204,7 +205,7 @@ pub struct Supervisor {
     per_tick: bool,
     gos: Vec<(u32, Vec<AgentId>)>,
     died: Vec<(AgentId, u32)>,
-    ended: Option<String>,
+    ended: Option<Stop>,
 }
 
 impl Supervisor {
@@ -251,16 +252,13 @@ impl Supervisor {
             FromLauncher::Go(t, a) => self.gos.push((t, a)),
             FromLauncher::Died(a, pid) => self.died.push((a, pid)),
             FromLauncher::Stop(why) => {
-                self.ended
-                    .get_or_insert(format!("stopped by the launcher: {why}"));
+                self.ended.get_or_insert(Stop::ByLauncher(why));
             }
             FromLauncher::Gone(why) => {
-                self.ended
-                    .get_or_insert(format!("the launcher is gone ({why})"));
+                self.ended.get_or_insert(Stop::LauncherGone(why));
             }
             FromLauncher::Bad(line) => {
-                self.ended
-                    .get_or_insert(format!("unexpected line from the launcher: {line:?}"));
+                self.ended.get_or_insert(Stop::BadLine(line));
             }
         }
     }
@@ -280,7 +278,7 @@ impl Supervisor {
     }
 
     /// Why the mission must end now (the launcher said stop, or is gone), if it must.
-    pub fn ended(&mut self) -> Option<String> {
+    pub fn ended(&mut self) -> Option<Stop> {
         self.poll();
         self.ended.clone()
     }
@@ -302,14 +300,14 @@ impl Supervisor {
         &mut self,
         tick: u32,
         interrupted: impl Fn() -> bool,
-    ) -> Result<Vec<AgentId>, String> {
+    ) -> Result<Vec<AgentId>, Stop> {
         self.say(&WorldLine::Tick(tick));
         loop {
             self.poll();
             // A `go` the launcher said before it went counts.
             if let Some((t, _)) = self.gos.first() {
                 if *t != tick {
-                    return Err(format!("the launcher answered go {t} to tick {tick}"));
+                    return Err(Stop::WrongGo { go: *t, tick });
                 }
                 return Ok(self.gos.remove(0).1);
             }
@@ -317,7 +315,7 @@ impl Supervisor {
                 return Err(why.clone());
             }
             if interrupted() {
-                return Err("interrupted by a signal".into());
+                return Err(Stop::Signal);
             }
             match self.rx.recv_timeout(Duration::from_millis(50)) {
                 Ok(m) => self.take(m),
@@ -376,10 +374,12 @@ mod tests {
         let mut s = over(&input, true);
         assert_eq!(s.begin(5, || false).unwrap(), vec![AgentId::gatherer(0)]);
         // Input closed: an error, not a hang.
-        let e = s.begin(6, || false).unwrap_err();
+        let e = s.begin(6, || false).unwrap_err().to_string();
         assert!(e.contains("the launcher is gone"), "{e}");
         let mut s = over("go 4\n", true);
-        assert!(s.begin(5, || false).unwrap_err().contains("answered"));
+        let e = s.begin(5, || false).unwrap_err();
+        assert_eq!(e, Stop::WrongGo { go: 4, tick: 5 });
+        assert_eq!(e.to_string(), "the launcher answered go 4 to tick 5");
     }
 
     #[test]
@@ -398,7 +398,11 @@ mod tests {
             std::thread::sleep(Duration::from_millis(1));
         }
         let why = s.ended().unwrap();
-        assert!(why.contains("every agent was lost"), "{why}");
+        assert_eq!(why, Stop::ByLauncher("every agent was lost".into()));
+        assert_eq!(
+            why.to_string(),
+            "stopped by the launcher: every agent was lost"
+        );
         assert!(s.begin(1, || false).is_err());
         assert_eq!(
             parse_from_launcher("died robot:1 4"),

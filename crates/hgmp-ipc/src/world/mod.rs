@@ -1,0 +1,378 @@
+//! The world-server process: creates the mission's services, waits for its agents to join, and
+//! runs the engine's tick loop over [`IpcWorld`], the iceoryx2 `Transport`. Each phase ends at a
+//! barrier: the world waits for every live agent's message of that phase, up to the phase
+//! deadline; an agent that misses it is named in the log and the report, and the mission goes
+//! on without its message.
+//!
+//! - `roster.rs`: the slots' book (binding, deadlines, losses, rejoins, counts), sans-IO.
+//! - this file: the world's ports and what it sees of dead processes and stop requests.
+//! - `barrier.rs`: the waits (the joins before the start, a phase's barrier, the start of a
+//!   tick) and the reading of `up`.
+//! - `phases.rs`: the engine's `Transport`, one method a phase.
+//! - `serve.rs`: `hgmp world`, a whole mission from the mission file to the report.
+
+mod barrier;
+mod phases;
+pub mod roster;
+mod serve;
+
+pub use roster::{LOST_AFTER, Loss, Miss, Roster};
+pub use serve::{WorldArgs, WorldOutcome, serve};
+
+use crate::env::MissionEnv;
+use crate::error::{IpcError, Stop};
+use crate::liveness::ProcId;
+use crate::services::{self, Pub, S, Services, Sizes, Sub};
+use crate::supervise::{self, Supervisor};
+use hgmp_engine::transport::TransportError;
+use hgmp_model::messages::{AgentId, Role};
+use hgmp_model::world::World;
+use hgmp_proto::agent_to_world::{ToWorld, kind};
+use hgmp_proto::convert;
+use hgmp_proto::header::{Header, WORLD};
+use hgmp_proto::world_to_agent::{self, BoardItem, ObservationWire, Phase, phase};
+use iceoryx2::port::listener::Listener;
+use iceoryx2::port::notifier::Notifier;
+use iceoryx2::prelude::*;
+use std::time::{Duration, Instant};
+use tracing::info;
+
+/// How often a waiting world asks iceoryx2 for dead nodes.
+const DEAD_CHECK: Duration = Duration::from_millis(20);
+
+/// Most samples the barrier takes from `up` before it looks at the clock again.
+const DRAIN_BUDGET: u32 = 256;
+
+/// The world's side of the iceoryx2 transport.
+pub struct IpcWorld {
+    mission: u64,
+    /// The slots, who joined from where, and what became of them.
+    roster: Roster,
+    deadline: Duration,
+    /// Busy-poll this long for replies before blocking (keeps a core awake: see BENCHMARKS.md).
+    spin: Duration,
+    /// `runtime.fuse_phases`: phase 2's results come with the reply to phase 1, and the steps
+    /// with the reply to phase 3; phases 4 and 5 are only signalled if someone is ready.
+    fuse: bool,
+    /// Fused replies waiting for the phase they belong to.
+    pending_announce: Vec<Option<ToWorld>>,
+    pending_steps: Vec<Option<ToWorld>>,
+    readiness_sent: bool,
+    phase_pub: Pub<Phase>,
+    obs_pub: Pub<[ObservationWire]>,
+    board_pub: Pub<[BoardItem]>,
+    up_sub: Sub<ToWorld>,
+    listener: Listener<S>,
+    notifiers: Vec<Notifier<S>>,
+    /// The tick of the phase being waited for (for the record of losses).
+    tick: u32,
+    /// Every agent that came back, in order.
+    recoveries: Vec<hgmp_model::metrics::Recovery>,
+    /// How long the world waits for a restarted agent to join.
+    join_timeout: Duration,
+    /// The launcher, when it started the world (`hgmp world --launched`).
+    supervisor: Option<Supervisor>,
+    /// Why the mission was ended from outside (a signal, the launcher), once it was.
+    stopped: Option<Stop>,
+    /// Messages the world refused.
+    invalid: u32,
+    // Declared last: dropped after the ports.
+    _services: Services,
+    node: Node<S>,
+}
+
+impl IpcWorld {
+    /// Create the mission's services and the world's ports.
+    pub fn create(
+        env: &MissionEnv,
+        world: &World,
+        deadline: Duration,
+        spin: Duration,
+        fuse: bool,
+    ) -> Result<Self, IpcError> {
+        let agents: Vec<AgentId> = world.agents().collect();
+        let p = world.params();
+        let sizes = Sizes {
+            agents: agents.len(),
+            hunters: agents.iter().filter(|a| a.role == Role::Hunter).count(),
+            gatherers: agents.iter().filter(|a| a.role == Role::Gatherer).count(),
+        };
+        let node = services::node(env, "world")?;
+        let sv = services::create(&node, env, sizes)?;
+        let port =
+            |what: &str, e: &dyn std::fmt::Debug| IpcError::iox(format!("world port {what}"), e);
+        let phase_pub = sv
+            .phase
+            .publisher_builder()
+            .create()
+            .map_err(|e| port("phase", &e))?;
+        // One observation per agent, then the tasks handed back to rejoining gatherers.
+        let obs_pub = sv
+            .obs
+            .publisher_builder()
+            .initial_max_slice_len(
+                agents.len().max(1) + sizes.gatherers * p.gatherer_queue as usize,
+            )
+            .create()
+            .map_err(|e| port("obs", &e))?;
+        let board_pub = sv
+            .board
+            .publisher_builder()
+            .initial_max_slice_len(agents.len() + p.hunters as usize + 1)
+            .create()
+            .map_err(|e| port("board", &e))?;
+        let up_sub = sv
+            .up
+            .subscriber_builder()
+            .create()
+            .map_err(|e| port("up", &e))?;
+        let listener = sv
+            .world_event
+            .listener_builder()
+            .create()
+            .map_err(|e| port("ev/world", &e))?;
+        let notifiers = sv
+            .agent_events
+            .iter()
+            .map(|f| {
+                f.notifier_builder()
+                    .create()
+                    .map_err(|e| port("ev/<slot>", &e))
+            })
+            .collect::<Result<_, _>>()?;
+        Ok(IpcWorld {
+            mission: env.id,
+            roster: Roster::new(agents),
+            deadline,
+            spin,
+            fuse,
+            pending_announce: Vec::new(),
+            pending_steps: Vec::new(),
+            readiness_sent: true,
+            phase_pub,
+            obs_pub,
+            board_pub,
+            up_sub,
+            listener,
+            notifiers,
+            tick: 0,
+            recoveries: Vec::new(),
+            join_timeout: Duration::from_secs(20),
+            supervisor: None,
+            stopped: None,
+            invalid: 0,
+            _services: sv,
+            node,
+        })
+    }
+
+    /// The slots and the world's records of them (misses, losses, unanswered requests).
+    pub fn roster(&self) -> &Roster {
+        &self.roster
+    }
+
+    /// Why the mission was ended from outside, if it was.
+    pub fn stopped(&self) -> Option<&Stop> {
+        self.stopped.as_ref()
+    }
+
+    /// Every agent that came back, in order.
+    pub fn recoveries(&self) -> &[hgmp_model::metrics::Recovery] {
+        &self.recoveries
+    }
+
+    /// Set the supervisor (the launcher) and how long to wait for restarted agents.
+    pub fn supervise(&mut self, supervisor: Supervisor, join_timeout: Duration) {
+        self.supervisor = Some(supervisor);
+        self.join_timeout = join_timeout;
+    }
+
+    /// Slots whose process is dead, marked lost: iceoryx2 sees its node dead (its stale
+    /// resources are removed), the launcher saw it exit, or the kernel has no such process any
+    /// more (a process killed while its node was being made leaves no dead node).
+    fn find_dead(&mut self) -> Vec<usize> {
+        let mut dead: Vec<(usize, &'static str)> = Vec::new();
+        for slot in self.dead_nodes() {
+            dead.push((slot, supervise::DEAD_NODE));
+        }
+        for slot in self.exited() {
+            dead.push((slot, supervise::EXITED));
+        }
+        self.mark_dead(dead)
+    }
+
+    /// As [`Self::find_dead`], from what the launcher said only (cheap: at every tick).
+    fn launcher_dead(&mut self) -> Vec<usize> {
+        let dead = self
+            .launcher_deaths()
+            .into_iter()
+            .map(|slot| (slot, supervise::EXITED))
+            .collect();
+        self.mark_dead(dead)
+    }
+
+    fn mark_dead(&mut self, dead: Vec<(usize, &'static str)>) -> Vec<usize> {
+        let tick = self.tick;
+        let lost =
+            |(slot, how): (usize, &'static str)| self.roster.lose(slot, tick, how).then_some(slot);
+        dead.into_iter().filter_map(lost).collect()
+    }
+
+    /// Joined slots whose iceoryx2 node is dead (their stale resources removed).
+    fn dead_nodes(&self) -> Vec<usize> {
+        let mut dead = Vec::new();
+        let _ = Node::<S>::list(self.node.config(), |state| {
+            if let iceoryx2::node::NodeState::Dead(v) = &state {
+                let id = iceoryx2::node::NodeView::id(v).value();
+                if let Some(slot) = self.roster.slot_of_node(id) {
+                    dead.push(slot);
+                }
+                let _ = v.clone().try_remove_stale_resources();
+            }
+            CallbackProgression::Continue
+        });
+        dead
+    }
+
+    /// Joined slots whose process exited: the launcher said so (for the process the slot
+    /// joined with), or the kernel has it no more. Deaths of processes that had not joined
+    /// are kept in the roster (`died_unjoined`).
+    fn exited(&mut self) -> Vec<usize> {
+        let mut out = self.launcher_deaths();
+        out.extend(self.roster.exited(ProcId::alive));
+        out
+    }
+
+    /// Joined slots whose process the launcher saw exit.
+    fn launcher_deaths(&mut self) -> Vec<usize> {
+        let died = match &mut self.supervisor {
+            Some(s) => s.take_died(),
+            None => Vec::new(),
+        };
+        let seen = |(agent, pid)| self.roster.launcher_saw_exit(agent, pid);
+        died.into_iter().filter_map(seen).collect()
+    }
+
+    /// Why the mission must end now: a signal, or the launcher (it said stop, or is gone).
+    fn must_stop(&mut self) -> Option<Stop> {
+        if self.stopped.is_none() {
+            if services::termination_requested(&self.node) {
+                self.stopped = Some(Stop::Signal);
+            } else if let Some(why) = self.supervisor.as_mut().and_then(|s| s.ended()) {
+                self.stopped = Some(why);
+            }
+        }
+        self.stopped.clone()
+    }
+
+    fn check_stop(&mut self) -> Result<(), TransportError> {
+        match self.must_stop() {
+            Some(why) => Err(TransportError::Other(why.to_string())),
+            None => Ok(()),
+        }
+    }
+
+    /// Stop the mission for `why` (an error for the engine).
+    fn stop(&mut self, why: Stop) -> TransportError {
+        let e = TransportError::Other(why.to_string());
+        self.stopped = Some(why);
+        e
+    }
+
+    /// Whether the launcher that started this world is gone (its input closed).
+    pub fn launcher_gone(&self) -> bool {
+        matches!(self.stopped, Some(Stop::LauncherGone(_)))
+    }
+
+    /// Wait (at most `timeout`) until no agent's node of the mission is alive (observers and
+    /// the world's own nodes do not count).
+    pub fn wait_for_agents_to_leave(&self, timeout: Duration) {
+        let end = Instant::now() + timeout;
+        let names: Vec<String> = self
+            .roster
+            .agents()
+            .iter()
+            .map(|a| format!("{}-{}", a.role.name(), a.index))
+            .collect();
+        loop {
+            let mut others = 0;
+            let _ = Node::<S>::list(self.node.config(), |state| {
+                if let iceoryx2::node::NodeState::Alive(v) = &state
+                    && iceoryx2::node::NodeView::details(v)
+                        .as_ref()
+                        .is_some_and(|d| names.iter().any(|n| n == d.name().as_str()))
+                {
+                    others += 1;
+                }
+                CallbackProgression::Continue
+            });
+            if others == 0 || Instant::now() >= end {
+                return;
+            }
+            std::thread::sleep(Duration::from_millis(2));
+        }
+    }
+
+    /// The agents the world stopped waiting for.
+    pub fn lost(&self) -> Vec<AgentId> {
+        self.roster.lost_agents()
+    }
+
+    /// The process ids the agents joined with, in slot order (0: not joined).
+    pub fn pids(&self) -> Vec<u32> {
+        self.roster.pids()
+    }
+
+    /// The slot a JOIN message is for, if it is a well-formed join of an agent of the mission.
+    fn join_slot(&self, m: &ToWorld) -> Option<usize> {
+        if !crate::wire::fits(&m.header, self.mission, kind::JOIN, None) {
+            return None;
+        }
+        let role = convert::role_from_wire(m.role).ok();
+        self.roster.join_slot(m.header.sender, role, m.index)
+    }
+
+    /// Forget the process a slot joined from (it died before the mission started): the slot
+    /// waits for a new process to join.
+    fn unbind(&mut self, slot: usize) {
+        let agent = self.roster.agent(slot);
+        if self.roster.unbind(slot) {
+            info!(%agent, "{agent} died before the mission started: waiting for it to join again");
+        }
+    }
+
+    fn header(&self, tick: u32, kind: u16) -> Header {
+        Header::new(self.mission, tick, WORLD, kind)
+    }
+
+    /// Publish the start of a phase and wake every agent.
+    fn signal(&mut self, tick: u32, p: u32, items: u32) -> Result<(), TransportError> {
+        let msg = Phase {
+            header: self.header(tick, world_to_agent::kind::PHASE),
+            phase: p,
+            items,
+        };
+        self.phase_pub
+            .send_copy(msg)
+            .map_err(|e| other("publishing the phase", e))?;
+        for n in &self.notifiers {
+            // A dead agent's listener is gone; the deadline tells who is missing.
+            let _ = n.notify();
+        }
+        Ok(())
+    }
+
+    /// Publish the start of the mission (every agent joined).
+    pub fn start(&mut self) -> Result<(), IpcError> {
+        Ok(self.signal(0, phase::START, 0)?)
+    }
+
+    /// Tell the agents to leave rather than wait for a world that is gone.
+    pub fn abort(&mut self, tick: u32) -> Result<(), IpcError> {
+        Ok(self.signal(tick, phase::ABORT, 0)?)
+    }
+}
+
+fn other(what: &str, e: impl std::fmt::Debug) -> TransportError {
+    TransportError::Other(format!("{what}: {e:?}"))
+}

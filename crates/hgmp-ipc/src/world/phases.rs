@@ -1,0 +1,242 @@
+//! [`IpcWorld`] as the engine's `Transport`: each phase publishes its data, signals the phase
+//! and waits at the barrier; with fused phases (`runtime.fuse_phases`) the replies of phases 2
+//! and 5 come with those of phases 1 and 3, and phases 4 and 5 are skipped when no gatherer is
+//! ready.
+
+use super::{IpcWorld, other};
+use crate::supervise::WorldLine;
+use hgmp_engine::transport::{Announced, Transport, TransportError};
+use hgmp_model::messages::{
+    AgentId, Announcement, MapShare, NegotiationReport, Observation, Role, Step,
+};
+use hgmp_model::metrics::Report;
+use hgmp_proto::agent_to_world::{ToWorld, kind};
+use hgmp_proto::convert;
+use hgmp_proto::world_to_agent::{self, BoardItem, ObservationWire, phase};
+use tracing::warn;
+
+impl IpcWorld {
+    /// A message of `slot` that does not decode: refused, counted, named in the log.
+    fn refuse(&mut self, slot: usize, what: &str, e: impl std::fmt::Display) {
+        warn!(agent = %self.roster.agent(slot), "refused {what}: {e}");
+        self.invalid += 1;
+    }
+
+    /// Tell the launcher of the slots taken in this tick and record how they came back.
+    fn rejoined(&mut self, tick: u32, slot: usize, restarted: bool, recovered: u32) {
+        let agent = self.roster.agent(slot);
+        let line = WorldLine::Rejoined {
+            agent,
+            tick,
+            recovered,
+        };
+        if let Some(s) = &self.supervisor {
+            s.say(&line);
+        }
+        self.recoveries.push(hgmp_model::metrics::Recovery {
+            agent: agent.to_string(),
+            tick,
+            how: if restarted { "restart" } else { "rejoin" }.into(),
+            tasks_recovered: recovered,
+        });
+    }
+
+    /// The replies of a barrier, decoded by `decode`; what does not decode is refused.
+    fn decode<T, E: std::fmt::Display>(
+        &mut self,
+        got: &[Option<ToWorld>],
+        what: &str,
+        mut decode: impl FnMut(&ToWorld, AgentId) -> Result<T, E>,
+    ) -> Vec<T> {
+        let mut out = Vec::new();
+        for (slot, m) in got.iter().enumerate() {
+            let Some(m) = m else { continue };
+            match decode(m, self.roster.agent(slot)) {
+                Ok(v) => out.push(v),
+                Err(e) => self.refuse(slot, what, e),
+            }
+        }
+        out
+    }
+}
+
+impl Transport for IpcWorld {
+    fn begin_tick(&mut self, tick: u32) -> Result<Vec<AgentId>, TransportError> {
+        self.tick = tick;
+        // Every tick, not only when the world waits: with quick agents it may never block.
+        self.check_stop()?;
+        let begun = match &mut self.supervisor {
+            Some(s) if s.per_tick() => {
+                let node = &self.node;
+                s.begin(tick, || crate::services::termination_requested(node))
+            }
+            _ => Ok(Vec::new()),
+        };
+        let expected = begun.map_err(|why| self.stop(why))?;
+        // The launcher's word on processes that exited comes before its `go`: a fault it
+        // played for this tick is seen in this tick.
+        self.launcher_dead();
+        self.take_in(tick, &expected)
+    }
+
+    fn observe(
+        &mut self,
+        tick: u32,
+        observations: Vec<(AgentId, Observation)>,
+    ) -> Result<(), TransportError> {
+        let h = self.header(tick, world_to_agent::kind::OBSERVATION);
+        let mut wires: Vec<ObservationWire> = observations
+            .iter()
+            .enumerate()
+            .map(|(slot, (_, o))| {
+                let mut w = convert::observation_to_wire(h, slot as u32, o);
+                if self.roster.is_lost(slot) {
+                    w.status = world_to_agent::status::LOST;
+                }
+                // Who may speak for each slot: agents check readiness and requests against it.
+                w.node = convert::node_to_wire(self.roster.node(slot).unwrap_or(0));
+                w
+            })
+            .collect();
+        for (slot, restarted) in self.roster.take_rejoined() {
+            let recovered = &observations[slot].1.recovered;
+            wires.extend(
+                recovered
+                    .iter()
+                    .map(|r| convert::recovered_to_wire(h, slot as u32, r)),
+            );
+            self.rejoined(tick, slot, restarted, recovered.len() as u32);
+        }
+        let sample = self
+            .obs_pub
+            .loan_slice_uninit(wires.len())
+            .map_err(|e| other("loaning obs", e))?;
+        sample
+            .write_from_fn(|i| wires[i])
+            .send()
+            .map_err(|e| other("sending obs", e))?;
+        self.signal(tick, phase::OBSERVE, wires.len() as u32)?;
+        if self.fuse {
+            self.pending_announce =
+                self.barrier(tick, phase::OBSERVE, &[kind::ANNOUNCE], |_| true)?;
+        } else {
+            self.barrier(tick, phase::OBSERVE, &[kind::DONE], |_| true)?;
+        }
+        Ok(())
+    }
+
+    fn announce(&mut self, tick: u32) -> Result<Announced, TransportError> {
+        let got = if self.fuse {
+            std::mem::take(&mut self.pending_announce)
+        } else {
+            self.signal(tick, phase::ANNOUNCE, 0)?;
+            self.barrier(tick, phase::ANNOUNCE, &[kind::ANNOUNCE], |_| true)?
+        };
+        let mut out = Announced::default();
+        for (share, a, d) in self.decode(&got, "an announcement", convert::announce_from_wire) {
+            out.shares.push(share);
+            out.announcements.extend(a);
+            out.drops.extend(d);
+        }
+        Ok(out)
+    }
+
+    fn ready(
+        &mut self,
+        tick: u32,
+        board: &[Announcement],
+        shares: &[MapShare],
+    ) -> Result<(), TransportError> {
+        let h = self.header(tick, world_to_agent::kind::BOARD);
+        // Slots are in sender order, which is `AgentId`'s order: a binary search finds one.
+        let slot_of = |id: AgentId| self.roster.slot_of(id).map_or(u32::MAX, |i| i as u32);
+        let items: Vec<BoardItem> = board
+            .iter()
+            .map(|a| convert::announcement_to_item(h, a))
+            .chain(
+                shares
+                    .iter()
+                    .map(|s| convert::share_to_item(h, slot_of(s.from), s)),
+            )
+            .collect();
+        let sample = self
+            .board_pub
+            .loan_slice_uninit(items.len())
+            .map_err(|e| other("loaning board", e))?;
+        sample
+            .write_from_fn(|i| items[i])
+            .send()
+            .map_err(|e| other("sending board", e))?;
+        self.signal(tick, phase::READY, items.len() as u32)?;
+        if self.fuse {
+            self.pending_steps = self.barrier(tick, phase::READY, &[kind::STEP], |_| true)?;
+            // An agent that missed the deadline may have sent readiness: play safe.
+            self.readiness_sent = self
+                .pending_steps
+                .iter()
+                .any(|m| m.is_none_or(|m| m.readiness_sent != 0));
+        } else {
+            self.barrier(tick, phase::READY, &[kind::DONE], |_| true)?;
+        }
+        Ok(())
+    }
+
+    fn negotiate(&mut self, tick: u32) -> Result<Vec<NegotiationReport>, TransportError> {
+        if self.fuse && !self.readiness_sent {
+            // Nobody is ready: nobody negotiates, and the steps sent with phase 3 stand.
+            return Ok(Vec::new());
+        }
+        self.signal(tick, phase::NEGOTIATE, 0)?;
+        let mut got = self.barrier(tick, phase::NEGOTIATE, &[kind::DONE, kind::REPORT], |a| {
+            a.role == Role::Hunter
+        })?;
+        for m in &mut got {
+            *m = m.filter(|m| m.header.kind == kind::REPORT);
+        }
+        Ok(self.decode(&got, "a report", |m, a| {
+            convert::report_from_wire(m, a.index)
+        }))
+    }
+
+    fn moves(&mut self, tick: u32) -> Result<Vec<(AgentId, Step)>, TransportError> {
+        let got = if self.fuse && !self.readiness_sent {
+            std::mem::take(&mut self.pending_steps)
+        } else {
+            self.signal(tick, phase::MOVE, 0)?;
+            self.barrier(tick, phase::MOVE, &[kind::STEP], |_| true)?
+        };
+        for (slot, m) in got.iter().enumerate() {
+            if let Some(m) = m {
+                self.roster.said(slot, m.refused, m.unanswered);
+            }
+        }
+        Ok(self.decode(&got, "a step", |m, a| {
+            convert::step_from_wire(m).map(|s| (a, s))
+        }))
+    }
+
+    fn finish(&mut self, report: &Report) -> Result<(), TransportError> {
+        self.signal(report.mission.ticks, phase::FINISH, 0)
+    }
+
+    fn take_lost(&mut self) -> Vec<AgentId> {
+        let out = self.roster.take_lost();
+        if let Some(s) = &self.supervisor {
+            for agent in &out {
+                if let Some(l) = self.roster.last_loss_of(*agent) {
+                    s.say(&WorldLine::Lost {
+                        agent: *agent,
+                        tick: l.tick,
+                        how: l.how.to_owned(),
+                    });
+                }
+            }
+        }
+        out
+    }
+
+    /// What the world refused, and what the agents said they refused.
+    fn refused_messages(&self) -> u32 {
+        self.roster.refused(self.invalid)
+    }
+}
