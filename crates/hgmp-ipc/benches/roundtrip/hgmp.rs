@@ -1,0 +1,136 @@
+//! Case a, HGMP's own exchange, through the agent's code: the hunter asks with
+//! `agent::request_over` (what `IpcPeers::request` runs), the gatherer answers with
+//! `agent::serve_requests` (what a gatherer agent runs), over the mission's `gatherer/0`
+//! request/response service and the `ev/<slot>` events. Only the decision is the benchmark's
+//! own (`common::decide`), and the gatherer's loop around `serve_requests` (spin or block,
+//! then look again), which is the agent's loop without the world's phases.
+
+use crate::Side;
+use crate::common::{
+    GATHERER_SLOT, HUNTER_SLOT, Mode, R, REPLY_TIMEOUT, STOP, decide, err, expect, offer,
+};
+use crate::kids::{Kid, Pinger, child_block};
+use hgmp_ipc::agent::{self, GathererLink};
+use hgmp_ipc::env::MissionEnv;
+use hgmp_ipc::services::{self, S};
+use hgmp_proto::Header;
+use hgmp_proto::hunter_to_gatherer::{self, RequestWire};
+use iceoryx2::port::listener::Listener;
+use std::time::{Duration, Instant};
+
+/// HGMP's gatherer: the ports of a gatherer agent and its serving of requests.
+pub fn child(name: &str, mode: Mode, parent: u32) -> R<()> {
+    let env = MissionEnv::new(name).map_err(err("mission"))?;
+    let deadline = Instant::now() + Duration::from_secs(10);
+    let node = services::node(&env, "gatherer-0").map_err(err("node"))?;
+    let rr = services::open_gatherer(&node, &env, 0, deadline).map_err(err("gatherer/0"))?;
+    let server: services::RrServer = rr.server_builder().create().map_err(err("server"))?;
+    let listener = services::listener(&node, &env, &format!("ev/{GATHERER_SLOT}"), deadline)
+        .map_err(err("listener"))?;
+    let hunter = services::notifier(&node, &env, &format!("ev/{HUNTER_SLOT}"), deadline)
+        .map_err(err("notifier"))?;
+    let mut idle_since = Instant::now();
+    loop {
+        let mut stop = false;
+        let served = agent::serve_requests(
+            &server,
+            env.id,
+            GATHERER_SLOT,
+            |w, _node| {
+                stop |= w.request == STOP;
+                w.header.sender == w.hunter
+            },
+            |_, req| Some(decide(&req)),
+            |_| {
+                let _ = hunter.notify();
+            },
+        )
+        .map_err(err("serving"))?;
+        if stop {
+            return Ok(());
+        }
+        if served.requests > 0 {
+            idle_since = Instant::now();
+            continue;
+        }
+        if mode == Mode::Spin && idle_since.elapsed() < mode.spin() {
+            std::hint::spin_loop();
+            continue;
+        }
+        if !child_block(&listener, parent) {
+            return Err("the parent is gone".into());
+        }
+    }
+}
+
+/// HGMP's hunter: `agent::request_over`, as `IpcPeers::request` calls it.
+pub struct Hgmp {
+    mission: u64,
+    mode: Mode,
+    link: GathererLink,
+    listener: Listener<S>,
+    kid: Kid,
+}
+
+impl Pinger for Hgmp {
+    fn once(&mut self, i: u32) -> R<()> {
+        let (req, want) = offer(i);
+        let h = Header::new(
+            self.mission,
+            i,
+            HUNTER_SLOT,
+            hunter_to_gatherer::kind::REQUEST,
+        );
+        let got = agent::request_over(
+            &self.link,
+            &self.listener,
+            h,
+            HUNTER_SLOT,
+            &req,
+            REPLY_TIMEOUT,
+            self.mode.spin(),
+        );
+        expect(i, got, want)
+    }
+
+    fn stop(&mut self) {
+        // A request of the mission (so that the gatherer looks at it) with no valid number.
+        let w = RequestWire {
+            header: Header::new(
+                self.mission,
+                0,
+                HUNTER_SLOT,
+                hunter_to_gatherer::kind::REQUEST,
+            ),
+            request: STOP,
+            hunter: HUNTER_SLOT,
+            ..Default::default()
+        };
+        let _ = agent::GathererLink::send_raw(&self.link, w);
+        self.kid.finish(Duration::from_secs(5));
+    }
+}
+
+pub fn pinger(side: &Side, mode: Mode) -> R<Hgmp> {
+    let svcs = &side.services;
+    let client = svcs.gatherers[0]
+        .client_builder()
+        .create()
+        .map_err(err("client"))?;
+    let gatherer = svcs.agent_events[GATHERER_SLOT as usize]
+        .notifier_builder()
+        .create()
+        .map_err(err("notifier"))?;
+    let listener = svcs.agent_events[HUNTER_SLOT as usize]
+        .listener_builder()
+        .create()
+        .map_err(err("listener"))?;
+    let kid = Kid::spawn(&["hgmp", mode.name(), &side.env.name])?;
+    Ok(Hgmp {
+        mission: side.env.id,
+        mode,
+        link: GathererLink::new(client, gatherer),
+        listener,
+        kid,
+    })
+}

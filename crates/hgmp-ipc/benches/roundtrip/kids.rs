@@ -1,0 +1,120 @@
+//! The children (gatherers) of the benchmark: spawned as this executable with `child KIND MODE
+//! ARG`, pinned where asked, killed and reaped when dropped; and the hunter's side of a case.
+
+use crate::common::{IDLE_BLOCK, Mode, R, err};
+use hgmp_ipc::services::S;
+use iceoryx2::port::listener::Listener;
+use std::path::Path;
+use std::process::{Child, Command, Stdio};
+use std::time::{Duration, Instant};
+
+/// The hunter's side of one case.
+pub trait Pinger {
+    /// One full round trip of iteration `i`, checked.
+    fn once(&mut self, i: u32) -> R<()>;
+    /// Ask the child to exit, and reap it.
+    fn stop(&mut self);
+}
+
+/// The CPU the children are pinned to (`pin=same`: 0, `pin=split`: 1), if any.
+pub static GATHERER_CPU: std::sync::OnceLock<Option<&'static str>> = std::sync::OnceLock::new();
+
+/// Pin this process to CPU 0 with `taskset` (no unsafe code in this workspace).
+pub fn pin_self() -> R<()> {
+    let st = Command::new("taskset")
+        .args(["-p", "-c", "0", &std::process::id().to_string()])
+        .stdout(Stdio::null())
+        .status()
+        .map_err(err("taskset"))?;
+    if st.success() {
+        Ok(())
+    } else {
+        Err(format!("taskset -p -c 0: {st}"))
+    }
+}
+
+/// A child process of this benchmark; killed and reaped when dropped.
+pub struct Kid {
+    what: String,
+    child: Option<Child>,
+}
+
+impl Kid {
+    pub fn spawn(args: &[&str]) -> R<Kid> {
+        let exe = std::env::current_exe().map_err(err("current_exe"))?;
+        let mut cmd = match GATHERER_CPU.get().copied().flatten() {
+            // taskset execs the benchmark: the child is still this pid.
+            Some(cpu) => {
+                let mut c = Command::new("taskset");
+                c.arg("-c").arg(cpu).arg(exe);
+                c
+            }
+            None => Command::new(exe),
+        };
+        let child = cmd
+            .arg("child")
+            .args(args)
+            .stdin(Stdio::null())
+            .stdout(Stdio::null())
+            .spawn()
+            .map_err(err("spawning a child"))?;
+        Ok(Kid {
+            what: args.join(" "),
+            child: Some(child),
+        })
+    }
+
+    pub fn alive(&mut self) -> bool {
+        matches!(self.child.as_mut().map(|c| c.try_wait()), Some(Ok(None)))
+    }
+
+    /// Wait up to `grace` for the child to exit by itself, then kill it; reap it either way.
+    pub fn finish(&mut self, grace: Duration) {
+        let Some(mut c) = self.child.take() else {
+            return;
+        };
+        let end = Instant::now() + grace;
+        loop {
+            match c.try_wait() {
+                Ok(Some(st)) if st.success() => return,
+                Ok(Some(st)) => {
+                    eprintln!("child `{}` ended with {st}", self.what);
+                    return;
+                }
+                Ok(None) if Instant::now() < end => std::thread::sleep(Duration::from_millis(2)),
+                _ => break,
+            }
+        }
+        eprintln!("child `{}` did not exit; killing it", self.what);
+        let _ = c.kill();
+        let _ = c.wait();
+    }
+}
+
+impl Drop for Kid {
+    fn drop(&mut self) {
+        if let Some(mut c) = self.child.take() {
+            let _ = c.kill();
+            let _ = c.wait();
+        }
+    }
+}
+
+/// Block on a child's listener; false if the parent is gone (the child then exits).
+pub fn child_block(listener: &Listener<S>, parent: u32) -> bool {
+    let t = Instant::now();
+    let _ = listener.timed_wait(|_| {}, IDLE_BLOCK);
+    t.elapsed() < IDLE_BLOCK || std::os::unix::process::parent_id() == parent
+}
+
+pub fn child(args: &[String]) -> R<()> {
+    let parent = std::os::unix::process::parent_id();
+    let get = |i: usize| args.get(i).map(String::as_str).unwrap_or("");
+    let mode = Mode::parse(get(1));
+    match get(0) {
+        "hgmp" => crate::hgmp::child(get(2), mode, parent),
+        "raw" => crate::raw::child(get(2), mode, parent),
+        "socket" => crate::socket::child(Path::new(get(2)), mode),
+        other => Err(format!("unknown child kind {other:?}")),
+    }
+}

@@ -1,0 +1,136 @@
+//! Case b, raw iceoryx2 request/response ping-pong of a `u64`, with the same waiting strategy
+//! (an event service per side, `Listener::timed_wait`): what HGMP's exchange costs on top.
+
+use crate::Side;
+use crate::common::{Mode, R, SPIN, err, wait_for};
+use crate::kids::{Kid, Pinger, child_block};
+use hgmp_ipc::env::MissionEnv;
+use hgmp_ipc::services::S;
+use iceoryx2::port::client::Client;
+use iceoryx2::port::listener::Listener;
+use iceoryx2::port::notifier::Notifier;
+use iceoryx2::port::server::Server;
+use iceoryx2::prelude::*;
+use std::time::{Duration, Instant};
+
+/// Raw iceoryx2: answer `v` with `v + 1`.
+pub fn child(name: &str, mode: Mode, parent: u32) -> R<()> {
+    let env = MissionEnv::new(name).map_err(err("mission"))?;
+    let node = NodeBuilder::new()
+        .config(&env.config)
+        .create::<S>()
+        .map_err(err("node"))?;
+    let rr = node
+        .service_builder(&env.service("raw/rr").map_err(err("name"))?)
+        .request_response::<u64, u64>()
+        .open()
+        .map_err(err("raw/rr"))?;
+    let server: Server<S, u64, (), u64, ()> =
+        rr.server_builder().create().map_err(err("server"))?;
+    let ev_g = node
+        .service_builder(&env.service("raw/ev/g").map_err(err("name"))?)
+        .event()
+        .open()
+        .map_err(err("raw/ev/g"))?;
+    let ev_h = node
+        .service_builder(&env.service("raw/ev/h").map_err(err("name"))?)
+        .event()
+        .open()
+        .map_err(err("raw/ev/h"))?;
+    let listener = ev_g.listener_builder().create().map_err(err("listener"))?;
+    let notifier = ev_h.notifier_builder().create().map_err(err("notifier"))?;
+    let mut idle_since = Instant::now();
+    loop {
+        if let Some(active) = server.receive().map_err(err("receiving a request"))? {
+            let v = *active.payload();
+            if v == u64::MAX {
+                return Ok(());
+            }
+            active.send_copy(v + 1).map_err(err("sending a response"))?;
+            drop(active);
+            let _ = notifier.notify();
+            idle_since = Instant::now();
+            continue;
+        }
+        if mode == Mode::Spin && idle_since.elapsed() < SPIN {
+            std::hint::spin_loop();
+            continue;
+        }
+        if !child_block(&listener, parent) {
+            return Err("the parent is gone".into());
+        }
+    }
+}
+
+/// Raw iceoryx2 ping-pong.
+pub struct Raw {
+    mode: Mode,
+    client: Client<S, u64, (), u64, ()>,
+    gatherer: Notifier<S>,
+    listener: Listener<S>,
+    kid: Kid,
+}
+
+impl Pinger for Raw {
+    fn once(&mut self, i: u32) -> R<()> {
+        let v = i as u64;
+        let pending = self.client.send_copy(v).map_err(err("sending"))?;
+        let _ = self.gatherer.notify();
+        let got = wait_for(
+            self.mode,
+            "raw",
+            || {
+                Ok(pending
+                    .receive()
+                    .map_err(err("receiving"))?
+                    .map(|r| *r.payload()))
+            },
+            || {
+                let _ = self.listener.timed_wait(|_| {}, Duration::from_millis(100));
+            },
+        )?;
+        if got != v + 1 {
+            return Err(format!("raw: reply {got} to {v}"));
+        }
+        Ok(())
+    }
+
+    fn stop(&mut self) {
+        let _ = self.client.send_copy(u64::MAX);
+        let _ = self.gatherer.notify();
+        self.kid.finish(Duration::from_secs(5));
+    }
+}
+
+pub fn pinger(side: &Side, mode: Mode) -> R<Raw> {
+    let open_ev = |what: &str| {
+        side.node
+            .service_builder(&side.env.service(what).map_err(err("name"))?)
+            .event()
+            .open()
+            .map_err(err(what))
+    };
+    let rr = side
+        .node
+        .service_builder(&side.env.service("raw/rr").map_err(err("name"))?)
+        .request_response::<u64, u64>()
+        .open()
+        .map_err(err("raw/rr"))?;
+    let client = rr.client_builder().create().map_err(err("client"))?;
+    let gatherer = open_ev("raw/ev/g")?
+        .notifier_builder()
+        .create()
+        .map_err(err("notifier"))?;
+    let listener = open_ev("raw/ev/h")?
+        .listener_builder()
+        .create()
+        .map_err(err("listener"))?;
+    let kid = Kid::spawn(&["raw", mode.name(), &side.env.name])?;
+    Ok(Raw {
+        mode,
+        client,
+        gatherer,
+        listener,
+        kid,
+    })
+}

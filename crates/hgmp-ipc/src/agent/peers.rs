@@ -1,0 +1,144 @@
+//! A hunter's side of negotiation: `host::negotiate` asks gatherers through [`IpcPeers`], one
+//! request over request/response at a time, each with a deadline. [`request_over`] is the one
+//! exchange, public so that the round-trip benchmark (`benches/roundtrip`) measures it.
+
+use super::ports::{GathererLink, HunterPorts, Opener};
+use crate::services::{self, S};
+use hgmp_engine::host::Peers;
+use hgmp_model::messages::{GathererResponse, HunterRequest};
+use hgmp_proto::convert;
+use hgmp_proto::gatherer_to_hunter::{self, ResponseWire};
+use hgmp_proto::header::Header;
+use hgmp_proto::hunter_to_gatherer;
+use iceoryx2::port::listener::Listener;
+use iceoryx2::prelude::*;
+use std::time::{Duration, Instant};
+use tracing::warn;
+
+/// What came of one request.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Answer {
+    /// The gatherer's response (none: it refused the request).
+    Response(Option<GathererResponse>),
+    /// A reply that was not a response of this tick to this hunter, or did not decode.
+    Refused,
+    /// No reply: the request could not be sent, or the gatherer's client port failed.
+    Unanswered,
+    /// No reply before the deadline.
+    Late,
+}
+
+/// The reply `w` to a request sent with `request` (the request's header) for hunter
+/// `from_hunter`: a response of that mission and tick to that hunter, decoded.
+pub fn read_response(w: &ResponseWire, request: &Header, from_hunter: u32) -> Answer {
+    let kind = gatherer_to_hunter::kind::RESPONSE;
+    let ok = crate::wire::fits(&w.header, request.mission, kind, Some(request.tick))
+        && w.hunter == from_hunter;
+    match convert::response_from_wire(w) {
+        Ok(resp) if ok => Answer::Response(resp),
+        _ => Answer::Refused,
+    }
+}
+
+/// Send `req` (with `header`) for hunter `from_hunter` over `link` and wait for the response of
+/// tick `header.tick`: poll for up to `spin`, then block on `listener` (the hunter's own
+/// event, which the gatherer notifies) until `deadline` has passed.
+pub fn request_over(
+    link: &GathererLink,
+    listener: &Listener<S>,
+    header: Header,
+    from_hunter: u32,
+    req: &HunterRequest,
+    deadline: Duration,
+    spin: Duration,
+) -> Answer {
+    let Ok(pending) = link
+        .client
+        .send_copy(convert::request_to_wire(header, from_hunter, req))
+    else {
+        return Answer::Unanswered;
+    };
+    let _ = link.notifier.notify();
+    let start = Instant::now();
+    let end = start + deadline;
+    loop {
+        match pending.receive() {
+            Ok(Some(r)) => return read_response(r.payload(), &header, from_hunter),
+            Ok(None) => {}
+            Err(_) => return Answer::Unanswered,
+        }
+        let now = Instant::now();
+        if now - start < spin {
+            std::hint::spin_loop();
+            continue;
+        }
+        if now >= end {
+            return Answer::Late;
+        }
+        let _ = services::block(listener, (end - now).min(Duration::from_millis(100)));
+    }
+}
+
+/// A hunter's requests to gatherers over request/response, each with a deadline.
+pub(super) struct IpcPeers<'a> {
+    pub mission: u64,
+    pub slot: u32,
+    pub tick: u32,
+    pub ports: &'a mut HunterPorts,
+    pub node: &'a Node<S>,
+    pub opener: &'a Opener,
+    pub listener: &'a Listener<S>,
+    pub deadline: Duration,
+    pub refused: u32,
+    /// Requests that got no answer (the gatherer could not be reached, or was too slow).
+    pub unanswered: u32,
+}
+
+impl Peers for IpcPeers<'_> {
+    fn request(
+        &mut self,
+        gatherer: u32,
+        from_hunter: u32,
+        req: HunterRequest,
+    ) -> Option<GathererResponse> {
+        let link = match self.ports.link(self.node, self.opener, gatherer) {
+            Ok(l) => l,
+            Err(e) => {
+                warn!(gatherer, "cannot reach the gatherer: {e}");
+                self.unanswered += 1;
+                return None;
+            }
+        };
+        let h = Header::new(
+            self.mission,
+            self.tick,
+            self.slot,
+            hunter_to_gatherer::kind::REQUEST,
+        );
+        let answer = request_over(
+            link,
+            self.listener,
+            h,
+            from_hunter,
+            &req,
+            self.deadline,
+            Duration::ZERO,
+        );
+        match answer {
+            Answer::Response(r) => r,
+            Answer::Refused => {
+                self.refused += 1;
+                None
+            }
+            Answer::Unanswered => {
+                self.unanswered += 1;
+                None
+            }
+            Answer::Late => {
+                warn!(gatherer, tick = self.tick, "no answer before the deadline");
+                self.unanswered += 1;
+                None
+            }
+        }
+    }
+}

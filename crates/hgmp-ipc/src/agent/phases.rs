@@ -1,0 +1,278 @@
+//! What an agent does in each phase the world signals: the model's part is
+//! `hgmp_engine::host` (through `Agent`), the part here is reading and checking what the world
+//! and the other agents sent, and sending the answer.
+
+use super::AgentProcess;
+use super::gatherer::serve_requests;
+use super::peers::IpcPeers;
+use crate::error::IpcError;
+use crate::slots;
+use crate::wire::fits;
+use hgmp_engine::host::{self, Agent};
+use hgmp_model::messages::{AgentId, Announcement, MapShare, Readiness};
+use hgmp_proto::agent_to_world::{self, ToWorld};
+use hgmp_proto::convert::{self, Board};
+use hgmp_proto::gatherer_to_hunter;
+use hgmp_proto::world_to_agent::{self, Phase, phase};
+use iceoryx2::prelude::*;
+use tracing::{info, warn};
+
+/// Whether `node` is the node the agent of `slot` joined from (as the world said in `obs`).
+fn joined_from(nodes: &[u128], slot: u32, node: u128) -> bool {
+    nodes
+        .get(slot as usize)
+        .is_some_and(|&n| n != 0 && n == node)
+}
+
+impl AgentProcess {
+    pub(super) fn observe(&mut self, p: Phase) -> Result<(), IpcError> {
+        let tick = p.header.tick;
+        let mut mine = None;
+        let mut recovered = Vec::new();
+        while let Some(s) = self
+            .ports
+            .obs_sub
+            .receive()
+            .map_err(|e| IpcError::iox("receiving observations", e))?
+        {
+            let items = s.payload();
+            if items.len() != p.items as usize {
+                continue;
+            }
+            if let Some(w) = items.get(self.slot as usize) {
+                let kind = world_to_agent::kind::OBSERVATION;
+                if fits(&w.header, self.mission, kind, Some(tick)) && w.agent == self.slot {
+                    mine = Some(*w);
+                    if items.len() == self.agents.len() {
+                        self.nodes = items
+                            .iter()
+                            .map(|w| convert::node_from_wire(w.node))
+                            .collect();
+                    }
+                }
+            }
+            // After the agents' own: tasks handed back to a gatherer that rejoined.
+            recovered.clear();
+            for w in items.iter().skip(self.agents.len()) {
+                let kind = world_to_agent::kind::RECOVERED;
+                if !fits(&w.header, self.mission, kind, Some(tick)) {
+                    self.refused += 1;
+                } else if w.agent == self.slot {
+                    match convert::recovered_from_wire(w) {
+                        Ok(r) => recovered.push(r),
+                        Err(e) => {
+                            warn!(tick, "refused a recovered task: {e}");
+                            self.refused += 1;
+                        }
+                    }
+                }
+            }
+        }
+        match mine {
+            Some(w) if w.status == world_to_agent::status::LOST => {
+                return self.start_afresh(tick);
+            }
+            Some(_) if !self.member => {
+                info!(agent = %self.me, tick, recovered = recovered.len(), "taken in again");
+                self.member = true;
+            }
+            _ => {}
+        }
+        match mine.map(|w| convert::observation_from_wire(&w)) {
+            Some(Ok(mut obs)) => {
+                obs.recovered = recovered;
+                if self.agent.observe(&obs).is_err() {
+                    self.refused += 1;
+                }
+            }
+            Some(Err(e)) => {
+                warn!(tick, "refused an observation: {e}");
+                self.refused += 1;
+            }
+            None => {
+                warn!(tick, "no observation for this tick");
+                self.refused += 1;
+            }
+        }
+        if self.fuse {
+            // Phase 2 needs nothing but this agent's own observation.
+            self.announce(tick)
+        } else {
+            self.done(tick, phase::OBSERVE)
+        }
+    }
+
+    pub(super) fn announce(&mut self, tick: u32) -> Result<(), IpcError> {
+        let two = self.agent.announce(tick);
+        let m = convert::announce_to_wire(
+            self.header(tick, agent_to_world::kind::ANNOUNCE),
+            &two.share,
+            two.announcement.as_ref(),
+            two.drop.as_ref(),
+        );
+        self.send(m)
+    }
+
+    pub(super) fn ready(&mut self, p: Phase) -> Result<(), IpcError> {
+        let tick = p.header.tick;
+        let mut board: Vec<Announcement> = Vec::new();
+        let mut shares: Vec<MapShare> = Vec::new();
+        while let Some(s) = self
+            .ports
+            .board_sub
+            .receive()
+            .map_err(|e| IpcError::iox("receiving the board", e))?
+        {
+            let items = s.payload();
+            if items.len() != p.items as usize {
+                continue;
+            }
+            board.clear();
+            shares.clear();
+            for w in items.iter() {
+                if !fits(
+                    &w.header,
+                    self.mission,
+                    world_to_agent::kind::BOARD,
+                    Some(tick),
+                ) {
+                    self.refused += 1;
+                    continue;
+                }
+                let agents = &self.agents;
+                match convert::item_from_wire(w, |slot| agents.get(slot as usize).copied()) {
+                    Ok(Board::Announcement(a)) => board.push(a),
+                    Ok(Board::Share(_, s)) => shares.push(s),
+                    Err(e) => {
+                        warn!(tick, "refused a board item: {e}");
+                        self.refused += 1;
+                    }
+                }
+            }
+        }
+        let sent = match self.agent.ready(tick, &board, &shares) {
+            Some(r) => {
+                self.send_readiness(tick, r)?;
+                true
+            }
+            None => false,
+        };
+        if self.fuse {
+            // The step this agent takes if nobody negotiates this tick (then the world skips
+            // phases 4 and 5); otherwise it is asked again in phase 5.
+            let s = self.agent.step(tick);
+            let mut m = convert::step_to_wire(self.header(tick, agent_to_world::kind::STEP), &s);
+            m.readiness_sent = sent as u32;
+            m.refused = self.refused;
+            m.unanswered = self.unanswered;
+            self.send(m)
+        } else {
+            self.done(tick, phase::READY)
+        }
+    }
+
+    fn send_readiness(&mut self, tick: u32, r: Readiness) -> Result<(), IpcError> {
+        let h = self.header(tick, gatherer_to_hunter::kind::READINESS);
+        let Some(g) = self.ports.gatherer.as_mut() else {
+            return Ok(());
+        };
+        g.ready_pub
+            .send_copy(convert::readiness_to_wire(h, &r))
+            .map_err(|e| IpcError::iox("sending readiness", e))?;
+        g.hunters.ring(&self.node, &self.opener, r.hunter);
+        Ok(())
+    }
+
+    pub(super) fn negotiate(&mut self, tick: u32) -> Result<(), IpcError> {
+        let (Agent::Hunter(h), Some(ports)) = (&mut self.agent, self.ports.hunter.as_mut()) else {
+            // Gatherers answer requests as they come; generalists do not negotiate.
+            return Ok(());
+        };
+        let mut readiness = Vec::new();
+        while let Some(s) = ports
+            .ready_sub
+            .receive()
+            .map_err(|e| IpcError::iox("receiving readiness", e))?
+        {
+            let w = *s.payload();
+            let node = s.header().node_id().value();
+            let kind = gatherer_to_hunter::kind::READINESS;
+            if !fits(&w.header, self.mission, kind, Some(tick)) {
+                self.refused += 1;
+                continue;
+            }
+            if w.hunter != h.id() {
+                continue;
+            }
+            // The sender must be the gatherer it names, publishing from the node it joined from.
+            let from = slots::slot(&self.opener.params, AgentId::gatherer(w.gatherer));
+            if from != Some(w.header.sender) || !joined_from(&self.nodes, w.header.sender, node) {
+                self.refused += 1;
+                continue;
+            }
+            readiness.push(convert::readiness_from_wire(&w));
+        }
+        let mut peers = IpcPeers {
+            mission: self.mission,
+            slot: self.slot,
+            tick,
+            ports,
+            node: &self.node,
+            opener: &self.opener,
+            listener: &self.ports.listener,
+            deadline: self.reply_deadline,
+            refused: 0,
+            unanswered: 0,
+        };
+        let (report, refused) = host::negotiate(h, &mut readiness, &mut peers);
+        self.refused += refused + peers.refused;
+        self.unanswered += peers.unanswered;
+        let m = match report {
+            Some(r) => convert::report_to_wire(self.header(tick, agent_to_world::kind::REPORT), &r),
+            None => {
+                let mut m = ToWorld::new(self.header(tick, agent_to_world::kind::DONE));
+                m.pid_or_phase = phase::NEGOTIATE;
+                m
+            }
+        };
+        self.send(m)
+    }
+
+    pub(super) fn step(&mut self, tick: u32) -> Result<(), IpcError> {
+        if let Agent::Gatherer(g) = &mut self.agent {
+            g.end_negotiation();
+        }
+        let s = self.agent.step(tick);
+        let mut m = convert::step_to_wire(self.header(tick, agent_to_world::kind::STEP), &s);
+        m.refused = self.refused;
+        m.unanswered = self.unanswered;
+        self.send(m)
+    }
+
+    /// A gatherer answers every pending request; true if there was one.
+    pub(super) fn serve_requests(&mut self) -> Result<bool, IpcError> {
+        let (Agent::Gatherer(g), Some(ports)) = (&mut self.agent, self.ports.gatherer.as_mut())
+        else {
+            return Ok(false);
+        };
+        let (params, nodes) = (&self.opener.params, &self.nodes);
+        // The hunter a request names, from the node that hunter joined from: nobody speaks for
+        // another agent.
+        let may_ask = |w: &hgmp_proto::hunter_to_gatherer::RequestWire, node| {
+            slots::slot(params, AgentId::hunter(w.hunter)) == Some(w.header.sender)
+                && joined_from(nodes, w.header.sender, node)
+        };
+        let hunters = &mut ports.hunters;
+        let (node, opener) = (&self.node, &self.opener);
+        let served = serve_requests(
+            &ports.server,
+            self.mission,
+            self.slot,
+            may_ask,
+            |hunter, req| g.handle_request(hunter, req).ok(),
+            |hunter| hunters.ring(node, opener, hunter),
+        )?;
+        self.refused += served.refused;
+        Ok(served.requests > 0)
+    }
+}

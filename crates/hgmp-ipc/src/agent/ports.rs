@@ -1,0 +1,219 @@
+//! An agent's ports: those every agent opens when it joins (phase, obs, board, up, its own
+//! event, the world's), a hunter's readiness subscriber and its links to gatherers (opened the
+//! first time it negotiates with each), a gatherer's readiness publisher, request server and
+//! notifiers of hunters' events.
+
+use crate::env::MissionEnv;
+use crate::error::IpcError;
+use crate::services::{self, Pub, RrClient, RrServer, S, Sub};
+use crate::slots;
+use hgmp_model::messages::{AgentId, Role};
+use hgmp_model::params::Params;
+use hgmp_proto::agent_to_world::ToWorld;
+use hgmp_proto::gatherer_to_hunter::ReadinessWire;
+use hgmp_proto::world_to_agent::{BoardItem, ObservationWire, Phase};
+use iceoryx2::port::listener::Listener;
+use iceoryx2::port::notifier::Notifier;
+use iceoryx2::prelude::*;
+use std::time::{Duration, Instant};
+
+/// How long a port opened late (the service exists) may take to open.
+const LATE_OPEN: Duration = Duration::from_secs(2);
+
+/// What a process needs to open ports later.
+pub(super) struct Opener {
+    pub env: MissionEnv,
+    pub params: Params,
+}
+
+/// A hunter's ports to one gatherer: its request/response client and a notifier of its event.
+pub struct GathererLink {
+    pub(crate) client: RrClient,
+    pub(crate) notifier: Notifier<S>,
+    _service: Option<services::Rr>,
+}
+
+impl GathererLink {
+    /// A link over ports opened elsewhere (the caller keeps their services).
+    pub fn new(client: RrClient, notifier: Notifier<S>) -> Self {
+        GathererLink {
+            client,
+            notifier,
+            _service: None,
+        }
+    }
+
+    /// Send `w` as it is and wake the gatherer, without waiting for an answer (a benchmark's
+    /// or a test's message that no hunter would send).
+    #[doc(hidden)]
+    pub fn send_raw(&self, w: hgmp_proto::hunter_to_gatherer::RequestWire) -> bool {
+        let sent = self.client.send_copy(w).is_ok();
+        let _ = self.notifier.notify();
+        sent
+    }
+}
+
+/// The ports of a hunter that talks to gatherers. Links to gatherers are opened the first time
+/// the hunter negotiates with each: most hunters talk to few gatherers, and opening every pair
+/// at start-up grows with hunters x gatherers (a minute for 192 agents).
+pub(super) struct HunterPorts {
+    pub ready_sub: Sub<ReadinessWire>,
+    links: Vec<Option<GathererLink>>,
+}
+
+impl HunterPorts {
+    pub fn link(&mut self, node: &Node<S>, o: &Opener, j: u32) -> Result<&GathererLink, IpcError> {
+        let slot = self
+            .links
+            .get_mut(j as usize)
+            .ok_or(IpcError::NoGatherer(j))?;
+        if slot.is_none() {
+            let deadline = Instant::now() + LATE_OPEN;
+            let rr = services::open_gatherer(node, &o.env, j, deadline)?;
+            let client = rr
+                .client_builder()
+                .create()
+                .map_err(|e| IpcError::iox("client", e))?;
+            let gs =
+                slots::slot(&o.params, AgentId::gatherer(j)).expect("a gatherer of the mission");
+            let notifier = services::notifier(node, &o.env, &format!("ev/{gs}"), deadline)?;
+            *slot = Some(GathererLink {
+                client,
+                notifier,
+                _service: Some(rr),
+            });
+        }
+        Ok(slot.as_ref().expect("just opened"))
+    }
+}
+
+/// Notifiers of hunters' `ev/<slot>`, by hunter index, opened when first needed.
+pub(super) struct Bells(Vec<Option<Notifier<S>>>);
+
+impl Bells {
+    /// Wake hunter `i` (a hunter's slot is its index).
+    pub fn ring(&mut self, node: &Node<S>, o: &Opener, i: u32) {
+        let Some(slot) = self.0.get_mut(i as usize) else {
+            return;
+        };
+        if slot.is_none() {
+            let deadline = Instant::now() + LATE_OPEN;
+            *slot = services::notifier(node, &o.env, &format!("ev/{i}"), deadline).ok();
+        }
+        if let Some(n) = slot {
+            let _ = n.notify();
+        }
+    }
+}
+
+/// The ports of a gatherer.
+pub(super) struct GathererPorts {
+    pub ready_pub: Pub<ReadinessWire>,
+    pub server: RrServer,
+    pub hunters: Bells,
+}
+
+/// Every port of one agent, and the services they came from (kept open while they live).
+pub(super) struct Ports {
+    pub phase_sub: Sub<Phase>,
+    pub obs_sub: Sub<[ObservationWire]>,
+    pub board_sub: Sub<[BoardItem]>,
+    pub up_pub: Pub<ToWorld>,
+    pub world_notifier: Notifier<S>,
+    pub listener: Listener<S>,
+    pub hunter: Option<HunterPorts>,
+    pub gatherer: Option<GathererPorts>,
+    _factories: Vec<Box<dyn std::any::Any>>,
+}
+
+impl Ports {
+    /// Open the world's services (waiting for them until `deadline`) and create `me`'s ports.
+    pub fn open(
+        node: &Node<S>,
+        env: &MissionEnv,
+        params: &Params,
+        me: AgentId,
+        slot: u32,
+        deadline: Instant,
+    ) -> Result<Self, IpcError> {
+        let port =
+            |what: &str, e: &dyn std::fmt::Debug| IpcError::iox(format!("{me} port {what}"), e);
+        let phase = services::open_pubsub::<Phase>(node, env, "phase", deadline)?;
+        let obs = services::open_slices::<ObservationWire>(node, env, "obs", deadline)?;
+        let board = services::open_slices::<BoardItem>(node, env, "board", deadline)?;
+        let up = services::open_pubsub::<ToWorld>(node, env, "up", deadline)?;
+        let phase_sub = phase
+            .subscriber_builder()
+            .create()
+            .map_err(|e| port("phase", &e))?;
+        let obs_sub = obs
+            .subscriber_builder()
+            .create()
+            .map_err(|e| port("obs", &e))?;
+        let board_sub = board
+            .subscriber_builder()
+            .create()
+            .map_err(|e| port("board", &e))?;
+        let up_pub = up
+            .publisher_builder()
+            .create()
+            .map_err(|e| port("up", &e))?;
+        let world_notifier = services::notifier(node, env, "ev/world", deadline)?;
+        let listener = services::listener(node, env, &format!("ev/{slot}"), deadline)?;
+        let mut factories: Vec<Box<dyn std::any::Any>> = vec![
+            Box::new(phase),
+            Box::new(obs),
+            Box::new(board),
+            Box::new(up),
+        ];
+        let agents = slots::agents(params);
+        let count = |role| agents.iter().filter(|a| a.role == role).count();
+        let mut hunter = None;
+        let mut gatherer = None;
+        match me.role {
+            Role::Hunter => {
+                let ready = services::open_pubsub::<ReadinessWire>(node, env, "ready", deadline)?;
+                let ready_sub = ready
+                    .subscriber_builder()
+                    .create()
+                    .map_err(|e| port("ready", &e))?;
+                factories.push(Box::new(ready));
+                hunter = Some(HunterPorts {
+                    ready_sub,
+                    links: (0..count(Role::Gatherer)).map(|_| None).collect(),
+                });
+            }
+            Role::Gatherer => {
+                let ready = services::open_pubsub::<ReadinessWire>(node, env, "ready", deadline)?;
+                let ready_pub = ready
+                    .publisher_builder()
+                    .create()
+                    .map_err(|e| port("ready", &e))?;
+                factories.push(Box::new(ready));
+                let rr = services::open_gatherer(node, env, me.index, deadline)?;
+                let server = rr
+                    .server_builder()
+                    .create()
+                    .map_err(|e| port("server", &e))?;
+                factories.push(Box::new(rr));
+                gatherer = Some(GathererPorts {
+                    ready_pub,
+                    server,
+                    hunters: Bells((0..count(Role::Hunter)).map(|_| None).collect()),
+                });
+            }
+            Role::Generalist => {}
+        }
+        Ok(Ports {
+            phase_sub,
+            obs_sub,
+            board_sub,
+            up_pub,
+            world_notifier,
+            listener,
+            hunter,
+            gatherer,
+            _factories: factories,
+        })
+    }
+}
