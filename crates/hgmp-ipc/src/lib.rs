@@ -10,6 +10,7 @@ pub mod agent;
 pub mod degraded;
 pub mod env;
 pub mod error;
+#[cfg(feature = "fixtures")]
 pub mod hostile;
 pub mod inject;
 pub mod launch;
