@@ -182,6 +182,17 @@ pub fn open_slices<T: std::fmt::Debug + ZeroCopySend + 'static>(
     })
 }
 
+/// Open the event service `name`, retrying until `deadline`.
+fn open_event(
+    node: &Node<S>,
+    env: &MissionEnv,
+    name: &str,
+    deadline: Instant,
+) -> Result<iceoryx2::service::port_factory::event::PortFactory<S>, IpcError> {
+    let sn = env.service(name)?;
+    retry(name, deadline, || node.service_builder(&sn).event().open())
+}
+
 /// Open an event service and make a notifier on it.
 pub fn notifier(
     node: &Node<S>,
@@ -189,9 +200,8 @@ pub fn notifier(
     name: &str,
     deadline: Instant,
 ) -> Result<Notifier<S>, IpcError> {
-    let sn = env.service(name)?;
-    let f = retry(name, deadline, || node.service_builder(&sn).event().open())?;
-    f.notifier_builder()
+    open_event(node, env, name, deadline)?
+        .notifier_builder()
         .create()
         .map_err(|e| IpcError::iox(format!("notifier on {name}"), e))
 }
@@ -203,9 +213,8 @@ pub fn listener(
     name: &str,
     deadline: Instant,
 ) -> Result<Listener<S>, IpcError> {
-    let sn = env.service(name)?;
-    let f = retry(name, deadline, || node.service_builder(&sn).event().open())?;
-    f.listener_builder()
+    open_event(node, env, name, deadline)?
+        .listener_builder()
         .create()
         .map_err(|e| IpcError::iox(format!("listener on {name}"), e))
 }

@@ -9,7 +9,7 @@ use crate::Side;
 use crate::common::{
     GATHERER_SLOT, HUNTER_SLOT, Mode, R, REPLY_TIMEOUT, STOP, decide, err, expect, offer,
 };
-use crate::kids::{Kid, Pinger, child_block};
+use crate::kids::{Kid, Pinger, Served, serve_loop};
 use hgmp_ipc::agent::{self, GathererLink};
 use hgmp_ipc::env::MissionEnv;
 use hgmp_ipc::services::{self, S};
@@ -29,8 +29,7 @@ pub fn child(name: &str, mode: Mode, parent: u32) -> R<()> {
         .map_err(err("listener"))?;
     let hunter = services::notifier(&node, &env, &format!("ev/{HUNTER_SLOT}"), deadline)
         .map_err(err("notifier"))?;
-    let mut idle_since = Instant::now();
-    loop {
+    serve_loop(mode, parent, &listener, || {
         let mut stop = false;
         let served = agent::serve_requests(
             &server,
@@ -46,21 +45,12 @@ pub fn child(name: &str, mode: Mode, parent: u32) -> R<()> {
             },
         )
         .map_err(err("serving"))?;
-        if stop {
-            return Ok(());
-        }
-        if served.requests > 0 {
-            idle_since = Instant::now();
-            continue;
-        }
-        if mode == Mode::Spin && idle_since.elapsed() < mode.spin() {
-            std::hint::spin_loop();
-            continue;
-        }
-        if !child_block(&listener, parent) {
-            return Err("the parent is gone".into());
-        }
-    }
+        Ok(match (stop, served.requests) {
+            (true, _) => Served::Stop,
+            (false, 0) => Served::Idle,
+            _ => Served::Busy,
+        })
+    })
 }
 
 /// HGMP's hunter: `agent::request_over`, as `IpcPeers::request` calls it.

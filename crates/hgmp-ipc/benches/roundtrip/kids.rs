@@ -100,8 +100,46 @@ impl Drop for Kid {
     }
 }
 
+/// What a child's `serve` did once.
+pub enum Served {
+    /// Answered something: look again at once.
+    Busy,
+    /// Nothing waited.
+    Idle,
+    /// The parent asked it to exit.
+    Stop,
+}
+
+/// A child's loop: `serve` what waits; when idle, poll on (spin mode, up to `SPIN` since the
+/// last answer) and then block on `listener`. Ends when asked, or when the parent is gone.
+pub fn serve_loop(
+    mode: Mode,
+    parent: u32,
+    listener: &Listener<S>,
+    mut serve: impl FnMut() -> R<Served>,
+) -> R<()> {
+    let mut idle_since = Instant::now();
+    loop {
+        match serve()? {
+            Served::Stop => return Ok(()),
+            Served::Busy => {
+                idle_since = Instant::now();
+                continue;
+            }
+            Served::Idle => {}
+        }
+        if idle_since.elapsed() < mode.spin() {
+            std::hint::spin_loop();
+            continue;
+        }
+        if !child_block(listener, parent) {
+            return Err("the parent is gone".into());
+        }
+    }
+}
+
 /// Block on a child's listener; false if the parent is gone (the child then exits).
-pub fn child_block(listener: &Listener<S>, parent: u32) -> bool {
+fn child_block(listener: &Listener<S>, parent: u32) -> bool {
     let t = Instant::now();
     let _ = listener.timed_wait(|_| {}, IDLE_BLOCK);
     t.elapsed() < IDLE_BLOCK || std::os::unix::process::parent_id() == parent

@@ -2,8 +2,8 @@
 //! (an event service per side, `Listener::timed_wait`): what HGMP's exchange costs on top.
 
 use crate::Side;
-use crate::common::{Mode, R, SPIN, err, wait_for};
-use crate::kids::{Kid, Pinger, child_block};
+use crate::common::{Mode, R, err, wait_for};
+use crate::kids::{Kid, Pinger, Served, serve_loop};
 use hgmp_ipc::env::MissionEnv;
 use hgmp_ipc::services::S;
 use iceoryx2::port::client::Client;
@@ -11,7 +11,7 @@ use iceoryx2::port::listener::Listener;
 use iceoryx2::port::notifier::Notifier;
 use iceoryx2::port::server::Server;
 use iceoryx2::prelude::*;
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 /// Raw iceoryx2: answer `v` with `v + 1`.
 pub fn child(name: &str, mode: Mode, parent: u32) -> R<()> {
@@ -39,27 +39,19 @@ pub fn child(name: &str, mode: Mode, parent: u32) -> R<()> {
         .map_err(err("raw/ev/h"))?;
     let listener = ev_g.listener_builder().create().map_err(err("listener"))?;
     let notifier = ev_h.notifier_builder().create().map_err(err("notifier"))?;
-    let mut idle_since = Instant::now();
-    loop {
-        if let Some(active) = server.receive().map_err(err("receiving a request"))? {
-            let v = *active.payload();
-            if v == u64::MAX {
-                return Ok(());
-            }
-            active.send_copy(v + 1).map_err(err("sending a response"))?;
-            drop(active);
-            let _ = notifier.notify();
-            idle_since = Instant::now();
-            continue;
+    serve_loop(mode, parent, &listener, || {
+        let Some(active) = server.receive().map_err(err("receiving a request"))? else {
+            return Ok(Served::Idle);
+        };
+        let v = *active.payload();
+        if v == u64::MAX {
+            return Ok(Served::Stop);
         }
-        if mode == Mode::Spin && idle_since.elapsed() < SPIN {
-            std::hint::spin_loop();
-            continue;
-        }
-        if !child_block(&listener, parent) {
-            return Err("the parent is gone".into());
-        }
-    }
+        active.send_copy(v + 1).map_err(err("sending a response"))?;
+        drop(active);
+        let _ = notifier.notify();
+        Ok(Served::Busy)
+    })
 }
 
 /// Raw iceoryx2 ping-pong.
