@@ -10,6 +10,7 @@ pub mod agent;
 pub mod degraded;
 pub mod env;
 pub mod error;
+#[cfg(feature = "fixtures")]
 pub mod hostile;
 pub mod inject;
 pub mod launch;
@@ -20,7 +21,8 @@ pub mod preflight;
 pub mod services;
 pub mod slots;
 pub mod supervise;
+pub mod wire;
 pub mod world;
 
 pub use env::{MissionEnv, MissionFile};
-pub use error::IpcError;
+pub use error::{IpcError, Stop};
