@@ -441,7 +441,8 @@ fn report(header: Header, b: &mut Bytes<'_>) {
             assert_eq!(r.hunter, hunter);
             assert!(r.participants.iter().all(|&g| (g as usize) < MAX_GATHERERS));
             assert!(r.participants.is_sorted(), "participants out of order");
-            let again = convert::report_to_wire(header, &r);
+            let again =
+                convert::report_to_wire(header, &r).expect("a decoded report fits the wire");
             assert_eq!(convert::report_from_wire(&again, hunter).as_ref(), Ok(&r));
         }
         Err(e) => check_refused(&e, &to_world_fields(&m), Ctx::default()),
@@ -453,7 +454,7 @@ fn step(header: Header, b: &mut Bytes<'_>) {
     match convert::step_from_wire(&m) {
         Ok(s) => {
             assert!(s.tiles.len() <= MAX_STEPS);
-            let again = convert::step_to_wire(header, &s);
+            let again = convert::step_to_wire(header, &s).expect("a decoded step fits the wire");
             assert_eq!(convert::step_from_wire(&again).as_ref(), Ok(&s));
         }
         Err(e) => check_refused(&e, &to_world_fields(&m), Ctx::default()),

@@ -7,6 +7,9 @@ use thiserror::Error;
 #[derive(Debug, Error)]
 #[non_exhaustive]
 pub enum IpcError {
+    /// A message this process was to send does not fit its wire type.
+    #[error("cannot send: {0}")]
+    Encode(#[from] hgmp_proto::convert::ProtoError),
     /// An iceoryx2 call failed; `what` says which, `why` is iceoryx2's error.
     #[error("iceoryx2: {what}: {why}")]
     Iox { what: String, why: String },

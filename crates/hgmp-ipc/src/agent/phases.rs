@@ -161,7 +161,7 @@ impl AgentProcess {
             // The step this agent takes if nobody negotiates this tick (then the world skips
             // phases 4 and 5); otherwise it is asked again in phase 5.
             let s = self.agent.step(tick);
-            let mut m = convert::step_to_wire(self.header(tick, agent_to_world::kind::STEP), &s);
+            let mut m = convert::step_to_wire(self.header(tick, agent_to_world::kind::STEP), &s)?;
             m.readiness_sent = sent as u32;
             m.refused = self.refused;
             m.unanswered = self.unanswered;
@@ -228,7 +228,9 @@ impl AgentProcess {
         self.refused += refused + peers.refused;
         self.unanswered += peers.unanswered;
         let m = match report {
-            Some(r) => convert::report_to_wire(self.header(tick, agent_to_world::kind::REPORT), &r),
+            Some(r) => {
+                convert::report_to_wire(self.header(tick, agent_to_world::kind::REPORT), &r)?
+            }
             None => {
                 let mut m = ToWorld::new(self.header(tick, agent_to_world::kind::DONE));
                 m.pid_or_phase = phase::NEGOTIATE;
@@ -241,7 +243,7 @@ impl AgentProcess {
     pub(super) fn step(&mut self, tick: u32) -> Result<(), IpcError> {
         self.agent.end_negotiation();
         let s = self.agent.step(tick);
-        let mut m = convert::step_to_wire(self.header(tick, agent_to_world::kind::STEP), &s);
+        let mut m = convert::step_to_wire(self.header(tick, agent_to_world::kind::STEP), &s)?;
         m.refused = self.refused;
         m.unanswered = self.unanswered;
         self.send(m)

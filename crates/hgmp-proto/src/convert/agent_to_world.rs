@@ -120,7 +120,7 @@ fn kind_from_wire(field: &'static str, k: u32) -> Result<NegotiationKind, ProtoE
 }
 
 /// Phase 4: a hunter's report.
-pub fn report_to_wire(h: Header, r: &NegotiationReport) -> ToWorld {
+pub fn report_to_wire(h: Header, r: &NegotiationReport) -> Result<ToWorld, ProtoError> {
     let mut m = ToWorld::new(h);
     m.role = role::HUNTER;
     m.index = r.hunter;
@@ -129,9 +129,14 @@ pub fn report_to_wire(h: Header, r: &NegotiationReport) -> ToWorld {
     m.rep_offers_sent = r.offers_sent as u32;
     m.rep_offers_rejected = r.offers_rejected as u32;
     for &g in &r.participants {
-        if (g as usize) < MAX_GATHERERS {
-            m.participants[g as usize / 64] |= 1 << (g % 64);
+        if g as usize >= MAX_GATHERERS {
+            return Err(ProtoError::TooLarge {
+                what: "participant gatherer",
+                got: g as usize,
+                max: MAX_GATHERERS - 1,
+            });
         }
+        m.participants[g as usize / 64] |= 1 << (g % 64);
     }
     if let Some(a) = &r.agreement {
         m.has_agreement = 1;
@@ -140,7 +145,7 @@ pub fn report_to_wire(h: Header, r: &NegotiationReport) -> ToWorld {
         m.agr_share_hunter = a.share_hunter;
         m.agr_share_gatherer = a.share_gatherer;
     }
-    m
+    Ok(m)
 }
 
 pub fn report_from_wire(m: &ToWorld, hunter: u32) -> Result<NegotiationReport, ProtoError> {
@@ -188,12 +193,19 @@ pub fn report_from_wire(m: &ToWorld, hunter: u32) -> Result<NegotiationReport, P
 }
 
 /// Phase 5: a step.
-pub fn step_to_wire(h: Header, s: &Step) -> ToWorld {
+pub fn step_to_wire(h: Header, s: &Step) -> Result<ToWorld, ProtoError> {
     let mut m = ToWorld::new(h);
-    let n = s.tiles.len().min(MAX_STEPS);
+    let n = s.tiles.len();
+    if n > MAX_STEPS {
+        return Err(ProtoError::TooLarge {
+            what: "a step of tiles",
+            got: n,
+            max: MAX_STEPS,
+        });
+    }
     m.steps_len = n as u32;
-    m.steps[..n].copy_from_slice(&s.tiles[..n]);
-    m
+    m.steps[..n].copy_from_slice(&s.tiles);
+    Ok(m)
 }
 
 pub fn step_from_wire(m: &ToWorld) -> Result<Step, ProtoError> {

@@ -58,6 +58,14 @@ pub enum ProtoError {
     /// A field only a hunter may set, set by another agent.
     #[error("field `{field}` is set by {from}, but only hunters may set it")]
     NotHunter { field: &'static str, from: AgentId },
+    /// A model message that does not fit its wire type (never for parameters within
+    /// `hgmp_model::limits`; a message is never cut short silently).
+    #[error("{what} {got} does not fit the wire (at most {max})")]
+    TooLarge {
+        what: &'static str,
+        got: usize,
+        max: usize,
+    },
 }
 
 /// A `u32` field's value in messages: `NONE` by name.
@@ -274,8 +282,15 @@ mod tests {
                 kind: NegotiationKind::Auction,
             }),
         };
-        let w = report_to_wire(h(agent_to_world::kind::REPORT), &r);
+        let w = report_to_wire(h(agent_to_world::kind::REPORT), &r).unwrap();
         assert_eq!(report_from_wire(&w, 2).unwrap(), r);
+        // A gatherer beyond the wire's bit set is an error, never dropped silently.
+        let mut far = r.clone();
+        far.participants.push(crate::MAX_GATHERERS as u32);
+        assert!(matches!(
+            report_to_wire(h(agent_to_world::kind::REPORT), &far),
+            Err(ProtoError::TooLarge { .. })
+        ));
         let mut bad = w;
         bad.agr_share_hunter = f64::NAN;
         assert!(matches!(
@@ -401,7 +416,16 @@ mod tests {
             &Step {
                 tiles: vec![1, 2, 3],
             },
-        );
+        )
+        .unwrap();
         assert_eq!(step_from_wire(&s).unwrap().tiles, vec![1, 2, 3]);
+        // More tiles than the wire holds: an error, not a shorter step.
+        let long = Step {
+            tiles: vec![1; crate::MAX_STEPS + 1],
+        };
+        assert!(matches!(
+            step_to_wire(hd, &long),
+            Err(ProtoError::TooLarge { .. })
+        ));
     }
 }
