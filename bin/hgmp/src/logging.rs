@@ -1,19 +1,45 @@
-//! Logs: `RUST_LOG` filters (default `warn`), every line tagged with the process's role and id;
-//! `--log-dir DIR` writes one file per process instead of standard error.
+//! Logs, every line tagged with the process's role and id (`hgmp{process=hunter-2}`).
+//!
+//! - On standard error: `RUST_LOG` filters; without it, warnings (`warn`), or only errors for a
+//!   process that `hgmp run` started (`--launched`): the launcher says, once, what went wrong
+//!   with the mission (a lost agent, an interruption), so its processes do not say it again.
+//!   No timestamps unless `RUST_LOG` is set; colour only on a terminal, and never with
+//!   `NO_COLOR` set (<https://no-color.org>).
+//! - `--log-dir DIR` writes one file per process instead (`DIR/world.log`, `DIR/hunter-0.log`,
+//!   ...): `RUST_LOG` filters, `info` by default (joins, faults, restarts, the mission's end).
 
 use crate::Failure;
 use crate::outputs::{Outputs, check_outputs};
+use std::io::IsTerminal;
 use std::path::Path;
 use tracing_subscriber::EnvFilter;
 
-/// Install the subscriber for a process named `who` (`world`, `hunter-0`, ...) and return the
-/// span that tags its lines (keep it entered for the life of the process). A log folder that
-/// cannot be made or written is bad input, named with its path (exit code 2).
-pub fn init(who: &str, log_dir: Option<&Path>) -> Result<tracing::span::EnteredSpan, Failure> {
-    let filter = EnvFilter::try_from_default_env().unwrap_or_else(|_| EnvFilter::new("warn"));
-    let builder = tracing_subscriber::fmt()
-        .with_env_filter(filter)
-        .with_target(false);
+/// Whether standard error gets ANSI colours: a terminal, and `NO_COLOR` unset or empty.
+pub fn colour() -> bool {
+    std::io::stderr().is_terminal() && std::env::var_os("NO_COLOR").is_none_or(|v| v.is_empty())
+}
+
+/// The filter: `RUST_LOG` if set (and valid), else `default`.
+fn filter(default: &str) -> (EnvFilter, bool) {
+    match std::env::var("RUST_LOG") {
+        Ok(s) if !s.trim().is_empty() => match EnvFilter::try_new(&s) {
+            Ok(f) => (f, true),
+            Err(_) => (EnvFilter::new(default), false),
+        },
+        _ => (EnvFilter::new(default), false),
+    }
+}
+
+/// Install the subscriber for a process named `who` (`world`, `hunter-0`, `launcher`, ...) and
+/// return the span that tags its lines (keep it entered for the life of the process).
+/// `launched`: started by `hgmp run` (standard error then shows only errors, unless `RUST_LOG`
+/// says otherwise). A log folder that cannot be made or written is bad input, named with its
+/// path (exit code 2).
+pub fn init(
+    who: &str,
+    log_dir: Option<&Path>,
+    launched: bool,
+) -> Result<tracing::span::EnteredSpan, Failure> {
     match log_dir {
         Some(dir) => {
             check_outputs(&Outputs::default().dir("--log-dir", Some(dir)))?;
@@ -25,12 +51,28 @@ pub fn init(who: &str, log_dir: Option<&Path>) -> Result<tracing::span::EnteredS
                     path.display()
                 ))
             })?;
-            builder
+            let (filter, _) = filter("info");
+            tracing_subscriber::fmt()
+                .with_env_filter(filter)
+                .with_target(false)
                 .with_ansi(false)
                 .with_writer(std::sync::Mutex::new(file))
                 .init();
         }
-        None => builder.with_writer(std::io::stderr).init(),
+        None => {
+            let (filter, asked) = filter(if launched { "error" } else { "warn" });
+            let builder = tracing_subscriber::fmt()
+                .with_env_filter(filter)
+                .with_target(false)
+                .with_ansi(colour())
+                .with_writer(std::io::stderr);
+            if asked {
+                builder.init();
+            } else {
+                builder.without_time().init();
+            }
+        }
     }
-    Ok(tracing::info_span!("hgmp", process = who).entered())
+    // At level ERROR, so that the tag is on every line whatever the filter lets through.
+    Ok(tracing::error_span!("hgmp", process = who).entered())
 }

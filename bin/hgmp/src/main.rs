@@ -18,7 +18,7 @@ use std::process::ExitCode;
 
 /// HGMP: the hunter-and-gatherer multi-robot task allocation scheme (Dadvar et al., 2020).
 #[derive(Parser, Debug)]
-#[command(name = "hgmp", version, about, long_about = None)]
+#[command(name = "hgmp", version, about, long_about = None, after_help = EXIT_CODES)]
 struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -48,6 +48,19 @@ enum Command {
     /// report each expectation (exit code 1 if one fails; --junit for CI).
     Scenario(scenario::ScenarioArgs),
 }
+
+/// The exit codes, the same for every subcommand (`hgmp --help` shows them; so does the README).
+const EXIT_CODES: &str = "\
+Exit codes (every subcommand):
+  0  done: the mission ran to its end and nothing degraded it (scenario: every check passed;
+     replay --verify: identical)
+  1  failed or interrupted: Ctrl-C (SIGINT) or SIGTERM to `hgmp run` or its world, the world
+     killed, every agent lost (the report, if any, has complete: false); a scenario check that
+     failed; a replay that differs
+  2  bad input: a config, override, map, flag, output path, fault that cannot fire, a mission
+     name in use, a mission too large for the machine (nothing was started)
+  3  complete but degraded: an agent lost, a phase deadline missed (the report's `degraded`)
+An agent process that the world or a signal told to leave exits with 0.";
 
 /// An error of the user's input (exit code 2), of the run (exit code 1), or a mission that ran
 /// to its end with results that may differ from the in-process run (exit code 3).

@@ -107,10 +107,19 @@ fn parse_silence(text: &str) -> Result<(u32, u32), String> {
 }
 
 pub fn world(cmd: WorldCmd) -> Result<(), Failure> {
-    let _span = logging::init("world", cmd.log_dir.as_deref())?;
+    let _span = logging::init("world", cmd.log_dir.as_deref(), cmd.launched)?;
+    let launched = cmd.launched;
+    // Under a launcher, what this process says names it (it shares the launcher's terminal).
+    world_inner(cmd).map_err(|e| match e {
+        Failure::Run(e) if launched => Failure::Run(e.context("the world process")),
+        e => e,
+    })
+}
+
+fn world_inner(cmd: WorldCmd) -> Result<(), Failure> {
     let args = WorldArgs {
         mission: cmd.mission.clone(),
-        config: cmd.config.config.clone(),
+        config: cmd.config.path().map(std::path::Path::to_path_buf),
         overrides: cmd.config.all_overrides(),
         launched: cmd.launched,
         supervised: cmd.supervised,
@@ -124,7 +133,7 @@ pub fn world(cmd: WorldCmd) -> Result<(), Failure> {
             .file("--csv", cmd.csv.as_deref())
             .file("--digests", cmd.digests.as_deref())
             .file("--record", cmd.record.as_deref())
-            .input("the config file", cmd.config.config.as_deref()),
+            .input("the config file", cmd.config.path()),
     )?;
     let progress = cmd.progress;
     let partial = cmd.json.as_ref().map(|p| partial_path(p));
@@ -197,15 +206,8 @@ pub fn world(cmd: WorldCmd) -> Result<(), Failure> {
         }
         Err(e) => return Err(Failure::Run(e.into())),
     };
-    for l in &out.losses {
-        eprintln!("warning: {} lost in tick {}: {}", l.agent, l.tick, l.why);
-    }
-    for m in &out.misses {
-        eprintln!(
-            "warning: {} missed the deadline of phase {} in tick {}",
-            m.agent, m.phase, m.tick
-        );
-    }
+    // Losses and missed deadlines were logged as they happened (a warning each), and are in the
+    // report's `degraded` lines, which the exit message gives: nothing more to say here.
     if let (Some(r), Some(path)) = (recorder, &cmd.record) {
         r.finish(&out.params, &out.report)
             .map_err(|e| Failure::Run(anyhow::anyhow!("writing {}: {e}", path.display())))?;
@@ -238,6 +240,8 @@ pub fn world(cmd: WorldCmd) -> Result<(), Failure> {
         // A launcher says it itself (with what it adds of the faults).
         None if launched => Ok(()),
         None => Err(Failure::Degraded(summary::degraded_message(&out.report))),
+        // Interrupted or failed: the launcher says it, once, for the whole mission.
+        Some(_) if launched => Err(Failure::Quiet),
         Some(e) => Err(Failure::Run(anyhow::anyhow!(
             "{e} (the report of the {} ticks run is marked incomplete)",
             out.report.mission.ticks
@@ -296,7 +300,17 @@ pub fn agent(role: Role, cmd: AgentCmd) -> Result<(), Failure> {
     let _span = logging::init(
         &format!("{}-{}", role.name(), cmd.id),
         cmd.log_dir.as_deref(),
+        cmd.launched,
     )?;
+    // What an agent process says names it: several share a terminal.
+    agent_inner(me, cmd).map_err(|e| match e {
+        Failure::Run(e) => Failure::Run(e.context(me.to_string())),
+        Failure::Input(m) => Failure::Input(format!("{me}: {m}")),
+        e => e,
+    })
+}
+
+fn agent_inner(me: AgentId, cmd: AgentCmd) -> Result<(), Failure> {
     let behaviour = Behaviour {
         crash_at: cmd.crash_at.clone(),
         silence: cmd.silence.clone(),
@@ -319,8 +333,10 @@ pub fn agent(role: Role, cmd: AgentCmd) -> Result<(), Failure> {
         // The world says why; a launcher says it to the user.
         Exit::Aborted if cmd.launched => Err(Failure::Quiet),
         Exit::Aborted => Err(Failure::Run(anyhow::anyhow!(
-            "{me}: the world ended the mission early: leaving"
+            "the world ended the mission early: leaving"
         ))),
+        // Ctrl-C reaches every process of the terminal's group: the launcher says it once.
+        Exit::Terminated if cmd.launched => Ok(()),
         Exit::Terminated => {
             eprintln!("{me}: stopped by a signal");
             Ok(())

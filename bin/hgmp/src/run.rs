@@ -25,6 +25,10 @@ pub struct ConfigArgs {
     /// defaults.
     #[arg(long, short)]
     pub config: Option<PathBuf>,
+    /// The mission config as a positional argument: `hgmp run config/paper.toml` is
+    /// `hgmp run --config config/paper.toml`.
+    #[arg(value_name = "CONFIG", conflicts_with = "config")]
+    pub config_file: Option<PathBuf>,
     /// Override a config key, e.g. `--set gatherer.queue=10` (repeatable).
     #[arg(long = "set", value_name = "KEY=VALUE")]
     pub overrides: Vec<String>,
@@ -45,6 +49,11 @@ fn parse_seed(text: &str) -> Result<u64, String> {
 }
 
 impl ConfigArgs {
+    /// The config file, given as `--config FILE` or as the positional `FILE`.
+    pub fn path(&self) -> Option<&Path> {
+        self.config.as_deref().or(self.config_file.as_deref())
+    }
+
     /// The overrides, with `--seed` last.
     pub fn all_overrides(&self) -> Vec<String> {
         let mut overrides = self.overrides.clone();
@@ -62,7 +71,7 @@ impl ConfigArgs {
     /// built: nothing of the mission's size is allocated yet.
     pub fn parse(&self) -> Result<hgmp_config::Mission, Failure> {
         let overrides = self.all_overrides();
-        let parsed = match &self.config {
+        let parsed = match self.path() {
             Some(path) => hgmp_config::load_mission(path, &overrides),
             None => hgmp_config::parse_mission("", Path::new("."), &overrides),
         };
@@ -174,12 +183,13 @@ pub fn run(args: RunArgs) -> Result<(), Failure> {
             .file("--digests", args.digests.as_deref())
             .file("--record", args.record.as_deref())
             .dir("--log-dir", args.log_dir.as_deref())
-            .input("the config file", args.config.config.as_deref()),
+            .input("the config file", args.config.path()),
     )?;
     args.memory
         .budget()
         .check_mission(&params, args.transport == TransportKind::Ipc)?;
     check_world(&params)?;
+    let mut world_failed = None;
     let (report, digests) = match args.transport {
         TransportKind::Inproc => {
             let mut digests = String::new();
@@ -200,7 +210,11 @@ pub fn run(args: RunArgs) -> Result<(), Failure> {
             }
             (report, digests)
         }
-        TransportKind::Ipc => run_ipc(&args, &params, faults)?,
+        TransportKind::Ipc => {
+            let (report, digests, failed) = run_ipc(&args, &params, faults)?;
+            world_failed = failed;
+            (report, digests)
+        }
     };
     if let Some(path) = &args.digests {
         std::fs::write(path, &digests).with_context(|| format!("writing {}", path.display()))?;
@@ -210,15 +224,9 @@ pub fn run(args: RunArgs) -> Result<(), Failure> {
         print!("{}", summary::render(&params, &report));
     }
     if !report.complete {
-        let why = report
-            .degraded
-            .first()
-            .map(|d| format!(" ({d})"))
-            .unwrap_or_default();
         return Err(Failure::Run(anyhow::anyhow!(
-            "the mission was interrupted after {} of {} ticks{why}; the report is marked incomplete",
-            report.mission.ticks,
-            params.iterations
+            "{}",
+            interrupted(&report, params.iterations, world_failed.as_deref())
         )));
     }
     if !report.degraded.is_empty() {
@@ -227,16 +235,47 @@ pub fn run(args: RunArgs) -> Result<(), Failure> {
     Ok(())
 }
 
+/// One line for a mission that stopped before its end: why, after how many ticks. `world_failed`
+/// is the world process's exit status if it failed (`signal: 9 (SIGKILL)` names a kill).
+pub fn interrupted(report: &Report, iterations: u32, world_failed: Option<&str>) -> String {
+    let ticks = report.mission.ticks;
+    // The world's first `degraded` line says why it stopped: "stopped after N ticks: WHY".
+    let said = report.degraded.first().map(|d| {
+        d.strip_prefix(&format!("stopped after {ticks} ticks: "))
+            .unwrap_or(d)
+            .to_string()
+    });
+    let why = match (world_failed, said) {
+        (Some(status), _) if status.contains("signal") => {
+            format!("the world process was killed ({status})")
+        }
+        (_, Some(said)) => said,
+        (Some(status), None) => format!("the world process failed ({status})"),
+        (None, None) => "the mission was interrupted".to_string(),
+    };
+    format!("{why} after {ticks} of {iterations} ticks; the report is marked incomplete")
+}
+
 fn run_ipc(
     args: &RunArgs,
     params: &Params,
     faults: Vec<hgmp_model::faults::FaultSpec>,
-) -> Result<(Report, String), Failure> {
+) -> Result<(Report, String, Option<String>), Failure> {
+    // The launcher's own log (faults played, restarts): with --log-dir, or when RUST_LOG asks.
+    let _span = if args.log_dir.is_some() || std::env::var_os("RUST_LOG").is_some() {
+        Some(crate::logging::init(
+            "launcher",
+            args.log_dir.as_deref(),
+            false,
+        )?)
+    } else {
+        None
+    };
     let exe = std::env::current_exe().context("finding the hgmp executable")?;
     let launch = hgmp_ipc::launch::LaunchArgs {
         exe,
         mission: args.mission.clone(),
-        config: args.config.config.clone(),
+        config: args.config.path().map(Path::to_path_buf),
         overrides: args.config.all_overrides(),
         log_dir: args.log_dir.clone(),
         faults,
@@ -276,7 +315,7 @@ fn run_ipc(
     }
     let report = hgmp_engine::output::from_json(&launched.report_json)
         .context("reading the world's report")?;
-    Ok((report, launched.digests))
+    Ok((report, launched.digests, launched.world_failed))
 }
 
 /// The world process's arguments for `--record` and `--pace-ms`, and the report files, which a
