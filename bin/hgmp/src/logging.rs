@@ -1,6 +1,6 @@
 //! Logs, every line tagged with the process's role and id (`hgmp{process=hunter-2}`).
 //!
-//! - On standard error: `RUST_LOG` filters; without it, warnings (`warn`), or only errors for a
+//! - On standard error: `RUST_LOG` filters (`LEVEL` and `TARGET=LEVEL` directives); without it, warnings (`warn`), or only errors for a
 //!   process that `hgmp run` started (`--launched`): the launcher says, once, what went wrong
 //!   with the mission (a lost agent, an interruption), so its processes do not say it again.
 //!   No timestamps unless `RUST_LOG` is set; colour only on a terminal, and never with
@@ -12,21 +12,29 @@ use crate::Failure;
 use crate::outputs::{Outputs, check_outputs};
 use std::io::IsTerminal;
 use std::path::Path;
-use tracing_subscriber::EnvFilter;
+use tracing_subscriber::layer::SubscriberExt;
+use tracing_subscriber::util::SubscriberInitExt;
+use tracing_subscriber::filter::Targets;
 
 /// Whether standard error gets ANSI colours: a terminal, and `NO_COLOR` unset or empty.
 pub fn colour() -> bool {
     std::io::stderr().is_terminal() && std::env::var_os("NO_COLOR").is_none_or(|v| v.is_empty())
 }
 
-/// The filter: `RUST_LOG` if set (and valid), else `default`.
-fn filter(default: &str) -> (EnvFilter, bool) {
+/// The filter: `RUST_LOG` if set (and valid: `LEVEL` and `TARGET=LEVEL` directives, comma
+/// separated, e.g. `info,hgmp_ipc::world=debug`), else `default`. (Targets, not `EnvFilter`:
+/// the same directives without span and field filters, and without the regex engine's build.)
+fn filter(default: &str) -> (Targets, bool) {
+    let fallback = || default.parse::<Targets>().expect("a valid default filter");
     match std::env::var("RUST_LOG") {
-        Ok(s) if !s.trim().is_empty() => match EnvFilter::try_new(&s) {
+        Ok(s) if !s.trim().is_empty() => match s.parse::<Targets>() {
             Ok(f) => (f, true),
-            Err(_) => (EnvFilter::new(default), false),
+            Err(e) => {
+                eprintln!("warning: RUST_LOG={s:?} ignored: {e}");
+                (fallback(), false)
+            }
         },
-        _ => (EnvFilter::new(default), false),
+        _ => (fallback(), false),
     }
 }
 
@@ -53,23 +61,23 @@ pub fn init(
             })?;
             let (filter, _) = filter("info");
             tracing_subscriber::fmt()
-                .with_env_filter(filter)
                 .with_target(false)
                 .with_ansi(false)
                 .with_writer(std::sync::Mutex::new(file))
+                .finish()
+                .with(filter)
                 .init();
         }
         None => {
             let (filter, asked) = filter(if launched { "error" } else { "warn" });
             let builder = tracing_subscriber::fmt()
-                .with_env_filter(filter)
                 .with_target(false)
                 .with_ansi(colour())
                 .with_writer(std::io::stderr);
             if asked {
-                builder.init();
+                builder.finish().with(filter).init();
             } else {
-                builder.without_time().init();
+                builder.without_time().finish().with(filter).init();
             }
         }
     }
