@@ -136,7 +136,77 @@ pub fn render(params: &Params, report: &Report) -> String {
         out,
         "eta = tasks / cost; an agent with no task and no cost has eta 0."
     );
+    if let Some(why) = why_nothing_gathered(params, report) {
+        let _ = writeln!(out, "{why}");
+    }
     out
+}
+
+/// For a mission that gathered nothing, one line saying why, from what the report counted, so
+/// that an empty result reads as the model's, not as a broken program. `None` if it gathered.
+pub fn why_nothing_gathered(params: &Params, report: &Report) -> Option<String> {
+    let m = &report.mission;
+    if m.gathered > 0 || m.ticks == 0 {
+        return None;
+    }
+    let ticks = m.ticks;
+    let held = m.dropped_tasks + report.tasks.held + report.tasks.assigned;
+    let why = if params.tasks == 0 {
+        "the mission has no tasks (`mission.tasks` = 0)".to_string()
+    } else if held == 0 && m.offers_sent == 0 {
+        format!(
+            "no agent found a task in {ticks} ticks (sensing radius {}, {} tasks on a {}x{} grid)",
+            params.hunter_sensing_radius, params.tasks, params.grid_width, params.grid_height
+        )
+    } else if m.agreements == 0 && m.offers_sent == 0 && m.auctions == 0 {
+        let g = &params.gatherer_margins;
+        let r_u = g.alpha * params.reward_gather + g.beta * params.reward_extra;
+        format!(
+            "no gatherer ever sent readiness for an announced task: every one lay beyond the \
+             gatherers' uncertainty radius R_u = alpha_g I_g + beta_g I_ex = {r_u:.1} (their cost \
+             to it was higher), so the hunters dropped {} tasks ({} out of patience, {} \
+             unprofitable); more gatherers, `reward.*` or `gatherer.alpha`/`beta` change that",
+            m.dropped_tasks, m.dropped_patience, m.dropped_unprofitable
+        )
+    } else if m.agreements == 0 {
+        format!(
+            "no negotiation ended in an agreement: {} offers sent, {} rejected, {} auctions \
+             failed (the hunters' and gatherers' profit intervals never met)",
+            m.offers_sent, m.rejected_offers, m.failed_auctions
+        )
+    } else {
+        format!(
+            "{} agreements, but no gatherer reached its task within the {ticks} ticks",
+            m.agreements
+        )
+    };
+    Some(format!("nothing gathered: {why}."))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The paper's defaults with seed 9 gather nothing: the summary says why.
+    #[test]
+    fn a_mission_that_gathers_nothing_says_why() {
+        let mut params = Params::paper();
+        params.seed = 9;
+        let report = hgmp_engine::run_inproc(&params).unwrap();
+        assert_eq!(report.mission.gathered, 0);
+        let why = why_nothing_gathered(&params, &report).unwrap();
+        assert!(
+            why.starts_with("nothing gathered: no gatherer ever sent readiness"),
+            "{why}"
+        );
+        assert!(why.contains("R_u = alpha_g I_g + beta_g I_ex = 42.0"), "{why}");
+        assert!(render(&params, &report).contains(&why));
+        // A mission that gathered says nothing of the kind.
+        params.seed = 7;
+        let report = hgmp_engine::run_inproc(&params).unwrap();
+        assert!(report.mission.gathered > 0);
+        assert_eq!(why_nothing_gathered(&params, &report), None);
+    }
 }
 
 /// The one-line message of a mission that ran to its end but is degraded (exit code 3).
