@@ -12,9 +12,9 @@ use crate::Failure;
 use crate::outputs::{Outputs, check_outputs};
 use std::io::IsTerminal;
 use std::path::Path;
+use tracing_subscriber::filter::Targets;
 use tracing_subscriber::layer::SubscriberExt;
 use tracing_subscriber::util::SubscriberInitExt;
-use tracing_subscriber::filter::Targets;
 
 /// Whether standard error gets ANSI colours: a terminal, and `NO_COLOR` unset or empty.
 pub fn colour() -> bool {

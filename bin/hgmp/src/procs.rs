@@ -278,6 +278,25 @@ impl Live {
             }
         }
         let Some(feed) = &mut self.feed else { return };
+        if feed.summary_watched() {
+            let m = w.report().mission;
+            let agents: Vec<_> = w.agents().collect();
+            let summary = hgmp_ipc::live::LiveSummary {
+                tick: w.tick(),
+                iterations: w.params().iterations,
+                gathered: m.gathered,
+                agents: agents.len() as u32,
+                agents_alive: agents
+                    .iter()
+                    .filter(|a| w.alive(**a).unwrap_or(false))
+                    .count() as u32,
+                finished: u32::from(w.finished()),
+                board: w.board().len() as u32,
+                eta_t: m.eta_t,
+                ..Default::default()
+            };
+            let _ = feed.publish_summary(summary);
+        }
         if feed.watched() {
             let bytes = hgmp_record::encode_frame(&hgmp_record::capture::frame(w));
             let _ = feed.publish(&bytes);

@@ -199,7 +199,10 @@ mod tests {
             why.starts_with("nothing gathered: no gatherer ever sent readiness"),
             "{why}"
         );
-        assert!(why.contains("R_u = alpha_g I_g + beta_g I_ex = 42.0"), "{why}");
+        assert!(
+            why.contains("R_u = alpha_g I_g + beta_g I_ex = 42.0"),
+            "{why}"
+        );
         assert!(render(&params, &report).contains(&why));
         // A mission that gathered says nothing of the kind.
         params.seed = 7;

@@ -4,6 +4,10 @@
 //! (`world-live`) and service, inside the mission's prefix and runtime directory, and is never
 //! read by the mission itself: nothing a watcher does (attach, detach, die, lag) can change the
 //! mission's course. With nobody subscribed the world only checks the subscriber count.
+//!
+//! Next to it, `hgmp/<mission>/live/summary` carries a [`LiveSummary`] per tick: a fixed-size
+//! `#[repr(C)]` message (type name `hgmp::LiveSummary`) that other languages read without a
+//! postcard decoder (docs/live.md; `examples/python/live_summary.py`).
 
 use crate::env::MissionEnv;
 use crate::error::IpcError;
@@ -28,10 +32,47 @@ fn now_ns() -> u64 {
         .map_or(0, |d| d.as_nanos() as u64)
 }
 
+/// The summary service's name under the mission.
+pub const SUMMARY_SERVICE: &str = "live/summary";
+
+/// The version of [`LiveSummary`]'s layout (its `version` field); a change of the layout
+/// changes it.
+pub const SUMMARY_VERSION: u32 = 1;
+
+/// One tick of a running mission in a fixed layout, for readers in any language: 48 bytes,
+/// alignment 8, little-endian on the machines HGMP runs on, no padding (docs/live.md has the
+/// table and a Python `ctypes` twin).
+#[derive(Clone, Copy, Debug, Default, PartialEq, ZeroCopySend)]
+#[repr(C)]
+#[type_name("hgmp::LiveSummary")]
+pub struct LiveSummary {
+    /// [`SUMMARY_VERSION`].
+    pub version: u32,
+    /// The tick just completed (1 after the first tick).
+    pub tick: u32,
+    /// `mission.iterations`: the mission's last tick.
+    pub iterations: u32,
+    /// Tasks gathered so far (`mission.gathered`).
+    pub gathered: u32,
+    /// Agents of the mission, and of them alive.
+    pub agents: u32,
+    pub agents_alive: u32,
+    /// 1 in the summary of the mission's last tick, else 0.
+    pub finished: u32,
+    /// Tasks on the board (announced and not yet agreed) after this tick.
+    pub board: u32,
+    /// `mission.eta_t` so far: tasks gathered per unit of weighted cost.
+    pub eta_t: f64,
+    /// When the world sent it, nanoseconds since the Unix epoch.
+    pub sent_ns: u64,
+}
+
 /// The world's side: the publisher of frames.
 pub struct LiveFeed {
     publisher: Pub<[u8]>,
     service: publish_subscribe::PortFactory<S, [u8], ()>,
+    summary: Pub<LiveSummary>,
+    summary_service: publish_subscribe::PortFactory<S, LiveSummary, ()>,
     _node: Node<S>,
 }
 
@@ -57,11 +98,49 @@ impl LiveFeed {
             .allocation_strategy(AllocationStrategy::PowerOfTwo)
             .create()
             .map_err(|e| IpcError::iox("creating the live publisher", e))?;
+        let summary_service = node
+            .service_builder(&env.service(SUMMARY_SERVICE)?)
+            .publish_subscribe::<LiveSummary>()
+            .max_publishers(1)
+            .max_subscribers(MAX_WATCHERS)
+            .max_nodes(MAX_WATCHERS + 1)
+            .subscriber_max_buffer_size(16)
+            .history_size(1)
+            .enable_safe_overflow(true)
+            .create()
+            .map_err(|e| IpcError::iox("creating service live/summary", e))?;
+        let summary = summary_service
+            .publisher_builder()
+            .create()
+            .map_err(|e| IpcError::iox("creating the live summary publisher", e))?;
         Ok(LiveFeed {
             publisher,
             service,
+            summary,
+            summary_service,
             _node: node,
         })
+    }
+
+    /// Whether any reader of the summary is attached.
+    pub fn summary_watched(&self) -> bool {
+        self.summary_service
+            .dynamic_config()
+            .number_of_subscribers()
+            > 0
+    }
+
+    /// Publish one tick's summary (its `version` and `sent_ns` are filled in here).
+    pub fn publish_summary(&mut self, summary: LiveSummary) -> Result<(), IpcError> {
+        let summary = LiveSummary {
+            version: SUMMARY_VERSION,
+            sent_ns: now_ns(),
+            ..summary
+        };
+        self.summary
+            .send_copy(summary)
+            .map_err(|e| IpcError::iox("sending a live summary", e))?;
+        Ok(())
     }
 
     /// Whether any watcher is attached (if not, there is no need to build a frame).
@@ -158,5 +237,22 @@ impl LiveWatch {
     /// Whether SIGINT or SIGTERM asked the watcher to stop.
     pub fn termination_requested(&self) -> bool {
         services::termination_requested(&self.node)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The layout docs/live.md and the Python example rely on.
+    #[test]
+    fn the_summary_layout_is_fixed() {
+        assert_eq!(std::mem::size_of::<LiveSummary>(), 48);
+        assert_eq!(std::mem::align_of::<LiveSummary>(), 8);
+        assert_eq!(std::mem::offset_of!(LiveSummary, tick), 4);
+        assert_eq!(std::mem::offset_of!(LiveSummary, gathered), 12);
+        assert_eq!(std::mem::offset_of!(LiveSummary, finished), 24);
+        assert_eq!(std::mem::offset_of!(LiveSummary, eta_t), 32);
+        assert_eq!(std::mem::offset_of!(LiveSummary, sent_ns), 40);
     }
 }
