@@ -66,6 +66,9 @@ pub struct WatchState {
     pub agreements: VecDeque<String>,
     pub faults: VecDeque<String>,
     pub finished: bool,
+    /// A terminal the user types into (`q` quits); false for `--headless`, whose screen is
+    /// printed once and has no keys.
+    pub interactive: bool,
     /// (when, tick) of recent frames, for the tick rate.
     rate: VecDeque<(Instant, u32)>,
     latency_last: Option<Duration>,
@@ -77,6 +80,7 @@ impl WatchState {
         let grid = hgmp_model::world::build_grid(&params)
             .map_err(|e| Failure::Input(format!("mission {mission}: {e}")))?;
         Ok(WatchState {
+            interactive: true,
             mission: mission.into(),
             agents: hgmp_ipc::slots::agents(&params),
             params,
@@ -156,7 +160,7 @@ impl WatchState {
             Constraint::Min(3),
         ])
         .areas(right);
-        f.render_widget(self.agent_table(), table);
+        f.render_widget(self.agent_table(table.width), table);
         f.render_widget(self.board(), board);
         f.render_widget(
             list("recent agreements (since attached)", &self.agreements),
@@ -182,12 +186,15 @@ impl WatchState {
             ),
             None => "-".into(),
         };
-        let state = if self.finished {
-            "mission finished; q quits"
-        } else if self.frame.is_none() {
-            "waiting for the first frame; q quits the viewer, not the mission"
-        } else {
-            "live; q quits the viewer, not the mission"
+        let state = match (self.finished, self.frame.is_none(), self.interactive) {
+            (true, _, true) => "mission finished; q quits",
+            (true, _, false) => "mission finished",
+            (false, true, true) => {
+                "waiting for the first frame; q quits the viewer, not the mission"
+            }
+            (false, true, false) => "waiting for the first frame",
+            (false, false, true) => "live; q quits the viewer, not the mission",
+            (false, false, false) => "live",
         };
         Paragraph::new(vec![
             Line::from(vec![
@@ -268,9 +275,52 @@ impl WatchState {
         )))
     }
 
-    fn agent_table(&self) -> Table<'_> {
-        let header = Row::new(["role", "id", "state", "tasks", "distance", "eta", "alive"])
-            .style(Style::default().add_modifier(Modifier::BOLD));
+    /// The agents' table for a box `width` columns wide: the columns that fit, whole, in the
+    /// order role, id, state, tasks, alive, eta, distance (never a header cut to `rol`).
+    fn agent_table(&self, width: u16) -> Table<'_> {
+        let role_width = self
+            .agents
+            .iter()
+            .map(|a| a.role.name().len() as u16)
+            .max()
+            .unwrap_or(4)
+            .max(4);
+        // (header, width, how the state column may shrink), in the order they are given up.
+        const STATE_MIN: u16 = 12;
+        let all: [(&str, u16); 7] = [
+            ("role", role_width),
+            ("id", 3),
+            ("state", STATE_MIN),
+            ("tasks", 5),
+            ("alive", 5),
+            ("eta", 7),
+            ("distance", 8),
+        ];
+        let inner = width.saturating_sub(2);
+        let mut shown = 0;
+        let mut used = 0u16;
+        for (i, (_, w)) in all.iter().enumerate() {
+            let need = used + w + u16::from(i > 0);
+            if need > inner && i >= 3 {
+                break;
+            }
+            used = need;
+            shown = i + 1;
+        }
+        // Columns in display order, kept if shown.
+        let order = ["role", "id", "state", "tasks", "distance", "eta", "alive"];
+        let keep: Vec<&str> = order
+            .into_iter()
+            .filter(|h| all[..shown].iter().any(|(k, _)| k == h))
+            .collect();
+        let widths: Vec<Constraint> = keep
+            .iter()
+            .map(|h| match *h {
+                "state" => Constraint::Min(STATE_MIN),
+                h => Constraint::Length(all.iter().find(|(k, _)| *k == h).map_or(3, |c| c.1)),
+            })
+            .collect();
+        let header = Row::new(keep.clone()).style(Style::default().add_modifier(Modifier::BOLD));
         let rows: Vec<Row> = match &self.frame {
             None => Vec::new(),
             Some(f) => f
@@ -309,32 +359,25 @@ impl WatchState {
                         (_, Role::Gatherer) => GREEN,
                         (_, Role::Generalist) => YELLOW,
                     };
-                    Row::new(vec![
-                        Cell::from(id.role.name()).style(Style::default().fg(colour)),
-                        Cell::from(id.index.to_string()),
-                        Cell::from(state),
-                        Cell::from(a.tasks.to_string()),
-                        Cell::from(format!("{:.0}", a.distance)),
-                        Cell::from(format!("{eta:.4}")),
-                        Cell::from(if a.alive { "yes" } else { "no" }),
-                    ])
+                    let cells: Vec<Cell> = keep
+                        .iter()
+                        .map(|h| match *h {
+                            "role" => Cell::from(id.role.name()).style(Style::default().fg(colour)),
+                            "id" => Cell::from(id.index.to_string()),
+                            "state" => Cell::from(state.clone()),
+                            "tasks" => Cell::from(a.tasks.to_string()),
+                            "distance" => Cell::from(format!("{:.0}", a.distance)),
+                            "eta" => Cell::from(format!("{eta:.4}")),
+                            _ => Cell::from(if a.alive { "yes" } else { "no" }),
+                        })
+                        .collect();
+                    Row::new(cells)
                 })
                 .collect(),
         };
-        Table::new(
-            rows,
-            [
-                Constraint::Length(10),
-                Constraint::Length(3),
-                Constraint::Min(22),
-                Constraint::Length(5),
-                Constraint::Length(8),
-                Constraint::Length(7),
-                Constraint::Length(5),
-            ],
-        )
-        .header(header)
-        .block(Block::default().borders(Borders::ALL).title(" agents "))
+        Table::new(rows, widths)
+            .header(header)
+            .block(Block::default().borders(Borders::ALL).title(" agents "))
     }
 
     fn board(&self) -> Paragraph<'_> {
@@ -434,6 +477,7 @@ pub fn watch(args: WatchArgs) -> Result<(), Failure> {
     let mut watch = Some(LiveWatch::open(&env, timeout).map_err(|e| Failure::Run(e.into()))?);
     if let Some(size) = &args.headless {
         let (cols, rows) = parse_size(size)?;
+        state.interactive = false;
         let end = Instant::now() + Duration::from_secs(3600);
         while watch.is_some() && Instant::now() < end {
             pump(&mut watch, &mut state)?;
@@ -499,6 +543,42 @@ mod tests {
         assert!(s.contains(" agents "), "{s}");
         assert!(s.contains(" board "), "{s}");
         assert!(s.contains("(empty)"), "{s}");
+    }
+
+    /// The agents' columns fit the terminal: whole headers at 100 columns (not `rol`, `ali`),
+    /// every column at 160; a headless screen does not offer keys.
+    #[test]
+    fn the_agents_columns_fit_the_width_and_headless_has_no_keys() {
+        let mut st = state();
+        let narrow = screen_text(&st, 100, 36);
+        let header = narrow
+            .lines()
+            .find(|l| l.contains("role"))
+            .expect("a header line");
+        // The agents' box is the right half: every word of its header is a whole header.
+        let words: Vec<&str> = header
+            .split(|c: char| !c.is_ascii_alphanumeric() && c != '_')
+            .filter(|w| !w.is_empty())
+            .collect();
+        let known = ["role", "id", "state", "tasks", "distance", "eta", "alive"];
+        let agents: Vec<&&str> = words.iter().filter(|w| !w.contains("grid")).collect();
+        assert!(words.contains(&"role") && words.contains(&"state"), "{header}");
+        for w in agents {
+            assert!(known.contains(w), "a cut header `{w}`: {header}");
+        }
+        let wide = screen_text(&st, 160, 36);
+        let header = wide.lines().find(|l| l.contains("role")).unwrap();
+        for h in ["role", "id", "state", "tasks", "distance", "eta", "alive"] {
+            assert!(header.contains(h), "{h}: {header}");
+        }
+        assert!(wide.contains("q quits"), "{wide}");
+        st.interactive = false;
+        let headless = screen_text(&st, 160, 36);
+        assert!(!headless.contains("q quits"), "{headless}");
+        assert!(
+            headless.contains("waiting for the first frame"),
+            "{headless}"
+        );
     }
 
     #[test]

@@ -897,15 +897,17 @@ fn report(cases: &[Stats]) {
         let ratio = |x: &str, p: f64| q("a hgmp", p) / q(x, p);
         let (ab50, ab99) = (ratio("b raw iceoryx2", 0.5), ratio("b raw iceoryx2", 0.99));
         let (ac50, ac99) = (ratio("c unix socket", 0.5), ratio("c unix socket", 0.99));
+        // The targets are on the medians (p50); p99 is shown, not judged.
+        let verdict = |ok: bool| if ok { "met" } else { "NOT met" };
         println!(
-            "{:<6} a/b p50 {:.2} p99 {:.2}  (target <= 1.5: {})   a/c p50 {:.2} p99 {:.2}  (target < 1: {})",
+            "{:<6} a/b p50 {:.2} (target p50 <= 1.5: {}), p99 {:.2}   a/c p50 {:.2} (target p50 < 1: {}), p99 {:.2}",
             mode.name(),
             ab50,
+            verdict(ab50 <= 1.5),
             ab99,
-            if ab50 <= 1.5 { "met" } else { "NOT met" },
             ac50,
+            verdict(ac50 < 1.0),
             ac99,
-            if ac50 < 1.0 { "met" } else { "NOT met" },
         );
     }
 }
