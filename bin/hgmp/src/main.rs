@@ -60,7 +60,7 @@ Exit codes (every subcommand):
   2  bad input: a config, override, map, flag, output path, fault that cannot fire, a mission
      name in use, a mission too large for the machine (nothing was started)
   3  complete but degraded: an agent lost, a phase deadline missed (the report's `degraded`)
-An agent process that the world or a signal told to leave exits with 0.";
+Agent processes that the world or a signal told to leave print nothing: the launcher says why.";
 
 /// An error of the user's input (exit code 2), of the run (exit code 1), or a mission that ran
 /// to its end with results that may differ from the in-process run (exit code 3).

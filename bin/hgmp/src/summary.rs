@@ -183,6 +183,26 @@ pub fn why_nothing_gathered(params: &Params, report: &Report) -> Option<String> 
     Some(format!("nothing gathered: {why}."))
 }
 
+/// The one-line message of a mission that ran to its end but is degraded (exit code 3).
+pub fn degraded_message(report: &Report) -> String {
+    format!(
+        "the mission ran to its end, but its results may differ from the in-process run of the \
+         same config and seed: {}",
+        report.degraded.join("; ")
+    )
+}
+
+/// `alive`, or when it was lost and whether it came back.
+fn agent_status(a: &hgmp_model::metrics::AgentReport) -> String {
+    match (a.alive, a.lost_at, a.rejoined_at) {
+        (true, None, _) => "alive".into(),
+        (true, Some(l), Some(r)) => format!("lost in tick {l}, back in tick {r}"),
+        (true, Some(l), None) => format!("lost in tick {l}, back"),
+        (false, Some(l), _) => format!("lost in tick {l}"),
+        (false, None, _) => "lost".into(),
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -209,25 +229,5 @@ mod tests {
         let report = hgmp_engine::run_inproc(&params).unwrap();
         assert!(report.mission.gathered > 0);
         assert_eq!(why_nothing_gathered(&params, &report), None);
-    }
-}
-
-/// The one-line message of a mission that ran to its end but is degraded (exit code 3).
-pub fn degraded_message(report: &Report) -> String {
-    format!(
-        "the mission ran to its end, but its results may differ from the in-process run of the \
-         same config and seed: {}",
-        report.degraded.join("; ")
-    )
-}
-
-/// `alive`, or when it was lost and whether it came back.
-fn agent_status(a: &hgmp_model::metrics::AgentReport) -> String {
-    match (a.alive, a.lost_at, a.rejoined_at) {
-        (true, None, _) => "alive".into(),
-        (true, Some(l), Some(r)) => format!("lost in tick {l}, back in tick {r}"),
-        (true, Some(l), None) => format!("lost in tick {l}, back"),
-        (false, Some(l), _) => format!("lost in tick {l}"),
-        (false, None, _) => "lost".into(),
     }
 }

@@ -562,7 +562,10 @@ mod tests {
             .collect();
         let known = ["role", "id", "state", "tasks", "distance", "eta", "alive"];
         let agents: Vec<&&str> = words.iter().filter(|w| !w.contains("grid")).collect();
-        assert!(words.contains(&"role") && words.contains(&"state"), "{header}");
+        assert!(
+            words.contains(&"role") && words.contains(&"state"),
+            "{header}"
+        );
         for w in agents {
             assert!(known.contains(w), "a cut header `{w}`: {header}");
         }

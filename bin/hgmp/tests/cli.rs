@@ -146,3 +146,67 @@ fn validate_accepts_every_shipped_config() {
         }
     }
 }
+
+/// `hgmp run FILE` is `hgmp run --config FILE` (issue 15); both at once is an error (exit 2);
+/// `hgmp --help` lists the exit codes.
+#[test]
+fn the_config_as_a_positional_argument_and_the_exit_codes_in_help() {
+    let dir = tempfile::tempdir().unwrap();
+    let (a, b) = (dir.path().join("a.json"), dir.path().join("b.json"));
+    let cfg = repo().join("config/paper.toml");
+    let common = [
+        "--transport",
+        "inproc",
+        "-q",
+        "--set",
+        "mission.iterations=50",
+    ];
+    let o = hgmp(
+        &[
+            &["run", cfg.to_str().unwrap(), "--json", a.to_str().unwrap()][..],
+            &common,
+        ]
+        .concat(),
+    );
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let o = hgmp(
+        &[
+            &[
+                "run",
+                "--config",
+                cfg.to_str().unwrap(),
+                "--json",
+                b.to_str().unwrap(),
+            ][..],
+            &common,
+        ]
+        .concat(),
+    );
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_eq!(std::fs::read(&a).unwrap(), std::fs::read(&b).unwrap());
+    // A positional config that is not there is named, exit 2.
+    let o = hgmp(&[&["run", "config/nope.toml"][..], &common].concat());
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        String::from_utf8_lossy(&o.stderr).contains("config/nope.toml"),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let o = hgmp(&[
+        "run",
+        "--config",
+        cfg.to_str().unwrap(),
+        cfg.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    let help = String::from_utf8_lossy(&hgmp(&["--help"]).stdout).into_owned();
+    for line in [
+        "Exit codes",
+        "  0  done",
+        "  1  failed or interrupted",
+        "  2  bad input",
+        "  3  complete but degraded",
+    ] {
+        assert!(help.contains(line), "{line}: {help}");
+    }
+}

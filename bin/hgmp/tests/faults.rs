@@ -157,10 +157,13 @@ fn a_killed_world_leaves_the_report_so_far() {
         .unwrap();
     let o = wait_with_watchdog(run, T);
     assert_eq!(o.status.code(), Some(1));
+    // One line, from the launcher, naming the world and how it died (not one per agent).
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(stderr.lines().count(), 1, "{stderr}");
     assert!(
-        String::from_utf8_lossy(&o.stderr).contains("marked incomplete"),
-        "{}",
-        String::from_utf8_lossy(&o.stderr)
+        stderr.starts_with("error: the world process was killed (signal: 9 (SIGKILL)) after ")
+            && stderr.contains("marked incomplete"),
+        "{stderr}"
     );
     let r = json(&report);
     assert_eq!(r["complete"], false);
@@ -186,6 +189,12 @@ fn ctrl_c_writes_the_report_so_far() {
     let o = wait_with_watchdog(run, T);
     let stderr = String::from_utf8_lossy(&o.stderr);
     assert_eq!(o.status.code(), Some(1), "{stderr}");
+    // Every process got the SIGINT; one line says it, no colour codes off a terminal.
+    assert_eq!(stderr.lines().count(), 1, "{stderr}");
+    assert!(
+        stderr.starts_with("error: interrupted by a signal after ") && !stderr.contains('\x1b'),
+        "{stderr}"
+    );
     let r = json(&report);
     assert_eq!(r["complete"], false, "{stderr}");
     assert!(r["mission"]["ticks"].as_u64().unwrap() >= 50);

@@ -447,6 +447,12 @@ fn sigterm_to_the_launcher_ends_the_mission_promptly() {
     let o = wait_with_watchdog(run, T);
     let took = sent.elapsed();
     assert_eq!(o.status.code(), Some(1));
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(stderr.lines().count(), 1, "{stderr}");
+    assert!(
+        stderr.starts_with("error: interrupted by a signal after "),
+        "{stderr}"
+    );
     // The figure (about 0.1 s on an idle machine) is in RELIABILITY.md; this catches a
     // launcher or world that waits for a deadline instead of stopping.
     assert!(took < Duration::from_secs(10), "took {took:?}");
