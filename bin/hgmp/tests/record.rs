@@ -336,7 +336,9 @@ fn watching_a_mission_does_not_change_its_result() {
     );
     let early = ok(&early, "early watcher");
     assert!(early.contains(&format!("mission {}", m.name)), "{early}");
-    assert!(early.contains("live; q quits the viewer"), "{early}");
+    // A headless screen has no keys to offer (issue 15).
+    assert!(early.lines().any(|l| l.trim() == "live"), "{early}");
+    assert!(!early.contains("q quits"), "{early}");
     let full = ok(&full, "full watcher");
     assert!(full.contains("mission finished"), "{full}");
     assert!(full.contains("tick 399 of 400"), "{full}");
