@@ -96,17 +96,32 @@ fn main() -> ExitCode {
     match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(Failure::Input(msg)) => {
-            eprintln!("error: {msg}");
+            say_err(format_args!("error: {msg}"));
             ExitCode::from(2)
         }
         Err(Failure::Run(e)) => {
-            eprintln!("error: {e:#}");
+            say_err(format_args!("error: {e:#}"));
             ExitCode::from(1)
         }
         Err(Failure::Degraded(msg)) => {
-            eprintln!("warning: {msg}");
+            say_err(format_args!("warning: {msg}"));
             ExitCode::from(3)
         }
         Err(Failure::Quiet) => ExitCode::from(1),
     }
+}
+
+/// A line on standard error; a closed pipe (`hgmp run ... 2>&1 | head`) is no reason to panic
+/// before the launcher has cleaned up.
+pub fn say_err(line: std::fmt::Arguments<'_>) {
+    use std::io::Write;
+    let _ = writeln!(std::io::stderr(), "{line}");
+}
+
+/// Text on standard output, as `print!` but without panicking on a closed pipe.
+pub fn say_out(text: &str) {
+    use std::io::Write;
+    let mut out = std::io::stdout().lock();
+    let _ = out.write_all(text.as_bytes());
+    let _ = out.flush();
 }

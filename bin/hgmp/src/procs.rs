@@ -233,7 +233,7 @@ fn world_inner(cmd: WorldCmd) -> Result<(), Failure> {
         let _ = std::fs::remove_file(p);
     }
     if !progress {
-        print!("{}", summary::render(&out.params, &out.report));
+        crate::say_out(&summary::render(&out.params, &out.report));
     }
     match out.failure {
         None if out.report.degraded.is_empty() => Ok(()),

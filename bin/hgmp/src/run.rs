@@ -221,7 +221,7 @@ pub fn run(args: RunArgs) -> Result<(), Failure> {
     }
     write_outputs(&params, &report, args.json.as_deref(), args.csv.as_deref())?;
     if !args.quiet {
-        print!("{}", summary::render(&params, &report));
+        crate::say_out(&summary::render(&params, &report));
     }
     if !report.complete {
         return Err(Failure::Run(anyhow::anyhow!(
@@ -308,10 +308,10 @@ fn run_ipc(
     })?;
     bar.finish_and_clear();
     if !launched.leftovers.is_empty() {
-        eprintln!(
+        crate::say_err(format_args!(
             "warning: mission {} left {:?}",
             launched.mission, launched.leftovers
-        );
+        ));
     }
     let report = hgmp_engine::output::from_json(&launched.report_json)
         .context("reading the world's report")?;

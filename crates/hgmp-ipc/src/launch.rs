@@ -108,6 +108,15 @@ fn forward_interrupts() {
     });
 }
 
+/// Removes a launched mission's files when dropped (after its processes are gone).
+struct Cleanup<'a>(&'a MissionEnv);
+
+impl Drop for Cleanup<'_> {
+    fn drop(&mut self) {
+        self.0.cleanup_after_world();
+    }
+}
+
 /// Child processes that are killed and reaped when dropped, whatever happened.
 struct Children(Vec<(String, Child)>);
 
@@ -229,6 +238,9 @@ pub fn launch(
     let env = MissionEnv::new(&name)?;
     // A running mission of this name is refused before anything starts.
     crate::lock::MissionLock::check_free(&runtime_root(), &name)?;
+    // However this ends, a panic included (a closed pipe while printing, say), the mission's
+    // files go: its children are killed first (`Children`), then this cleans up.
+    let _cleanup = Cleanup(&env);
     let mut mission = match &args.config {
         Some(p) => hgmp_config::load_mission(p, &args.overrides)?,
         None => hgmp_config::parse_mission("", std::path::Path::new("."), &args.overrides)?,
