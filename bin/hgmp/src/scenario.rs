@@ -2,14 +2,9 @@
 //! and `[[expect]]`) as real processes, check its expectations against the report, print one
 //! line per expectation, and optionally write JUnit XML for CI systems.
 //!
-//! An expectation's `check` is one of:
-//! - `PATH OP VALUE`: a number of the JSON report by its dotted path (`tasks.lost`,
-//!   `mission.gathered`, `faults.detections.0.after_ticks`, `run.leftovers`), OP one of
-//!   `== != < <= > >=`, VALUE a number or another path (`faults.detected == faults.injected`);
-//! - `invariant`: no task lost or counted twice, and the invariant held at every tick;
-//! - `agent ROLE:INDEX alive` / `dead`: whether the world counted the agent in at the end;
-//! - `detected within K`: every injected fault was detected at most K ticks after it;
-//! - `recovered within K`: every detected fault's agent was back at most K ticks later.
+//! An expectation's `check` is an `hgmp_config::check::Check` (its module lists the forms),
+//! read with the config; the report paths it names are checked against the report's layout
+//! before anything runs (`mission.gamma_tt` is refused, with "did you mean `mission.gamma_t`").
 //!
 //! `at = T` checks the report as it was after T ticks instead of at the end. `run.leftovers`
 //! counts what the mission left on the machine (shared memory, files, processes) and
@@ -23,6 +18,7 @@ use clap::Args;
 use serde_json::Value;
 
 use crate::Failure;
+use hgmp_config::check::{Check, Operand};
 
 #[derive(Args, Debug)]
 pub struct ScenarioArgs {
@@ -77,23 +73,11 @@ fn number_at(v: &Value, path: &str) -> Result<f64, String> {
     }
 }
 
-fn operand(v: &Value, text: &str) -> Result<f64, String> {
-    match text.parse::<f64>() {
-        Ok(x) => Ok(x),
-        Err(_) => number_at(v, text),
+fn operand(v: &Value, o: &Operand) -> Result<f64, String> {
+    match o {
+        Operand::Number(x) => Ok(*x),
+        Operand::Path(p) => number_at(v, p),
     }
-}
-
-fn compare(a: f64, op: &str, b: f64) -> Result<bool, String> {
-    Ok(match op {
-        "==" => a == b,
-        "!=" => a != b,
-        "<" => a < b,
-        "<=" => a <= b,
-        ">" => a > b,
-        ">=" => a >= b,
-        _ => return Err(format!("unknown operator `{op}` (use == != < <= > >=)")),
-    })
 }
 
 /// Whether `agent` is counted in at the end: its last detection is followed by a recovery.
@@ -114,32 +98,80 @@ fn alive(v: &Value, agent: &str) -> bool {
     }
 }
 
-/// Whether `text` is a check this runner can read (before any mission runs).
-pub fn syntax(text: &str) -> Result<(), String> {
-    let words: Vec<&str> = text.split_whitespace().collect();
-    let ticks = |k: &str| {
-        k.parse::<u64>()
-            .map(|_| ())
-            .map_err(|_| format!("`{text}`: `{k}` is not a number of ticks"))
-    };
-    match words.as_slice() {
-        ["invariant"] | ["agent", _, "alive" | "dead"] => Ok(()),
-        ["detected" | "recovered", "within", k] => ticks(k),
-        [_, op, _] => compare(0.0, op, 0.0)
-            .map(|_| ())
-            .map_err(|e| format!("`{text}`: {e}")),
-        _ => Err(format!(
-            "cannot read `{text}`: write PATH OP VALUE, invariant, agent ROLE:INDEX alive|dead, \
-             detected within K or recovered within K"
-        )),
+/// The shape of a report as `hgmp scenario` reads it (every array with one element), to check
+/// the paths of `[[expect]]` before a mission runs.
+fn report_shape(params: &hgmp_model::params::Params) -> Value {
+    use hgmp_model::metrics::{Detection, FaultRecord, Recovery};
+    let mut r = hgmp_model::world::World::new(params)
+        .expect("a validated mission builds")
+        .report();
+    r.faults.events.push(FaultRecord {
+        tick: 0,
+        kind: String::new(),
+        agent: String::new(),
+        executed: true,
+        note: String::new(),
+    });
+    r.faults.detections.push(Detection {
+        agent: String::new(),
+        tick: 0,
+        how: String::new(),
+        after_ticks: Some(0),
+        after_ms: Some(0.0),
+    });
+    r.faults.recoveries.push(Recovery {
+        agent: String::new(),
+        tick: 0,
+        how: String::new(),
+        tasks_recovered: 0,
+    });
+    r.degraded.push(String::new());
+    let mut v: Value = serde_json::from_str(&hgmp_engine::output::to_json(params, &r))
+        .expect("a report reads back");
+    v["run"] = serde_json::json!({ "leftovers": 0, "seconds": 0.0 });
+    v
+}
+
+/// Whether `path` names something of a report of `shape`; else what is wrong, with the
+/// closest name at the step that failed.
+fn known_path(shape: &Value, path: &str) -> Result<(), String> {
+    let mut cur = shape;
+    let mut done = Vec::new();
+    for seg in path.split('.') {
+        let next = match cur {
+            Value::Object(m) => m.get(seg),
+            // Any index: the shape has one element of each array.
+            Value::Array(a) => seg.parse::<usize>().ok().and(a.first()),
+            _ => None,
+        };
+        let Some(next) = next else {
+            let here = if done.is_empty() {
+                String::new()
+            } else {
+                format!("{}.", done.join("."))
+            };
+            let hint = match cur {
+                Value::Object(m) => {
+                    let keys: Vec<&str> = m.keys().map(String::as_str).collect();
+                    hgmp_config::check::did_you_mean(seg, &keys)
+                        .map(|k| format!(": did you mean `{here}{k}`?"))
+                        .unwrap_or_else(|| format!(" (under `{here}`: {})", keys.join(", ")))
+                }
+                Value::Array(_) => format!(": `{here}` is a list, index it by number"),
+                _ => format!(": `{}` is a number", done.join(".")),
+            };
+            return Err(format!("the report has no `{path}`{hint}"));
+        };
+        done.push(seg);
+        cur = next;
     }
+    Ok(())
 }
 
 /// Check one expectation against a report (as JSON, with `run` added).
-pub fn check(v: &Value, text: &str) -> Result<(bool, String), String> {
-    let words: Vec<&str> = text.split_whitespace().collect();
-    match words.as_slice() {
-        ["invariant"] => {
+pub fn check(v: &Value, c: &Check) -> Result<(bool, String), String> {
+    match c {
+        Check::Invariant => {
             let (lost, dup, breaks) = (
                 number_at(v, "tasks.lost")?,
                 number_at(v, "tasks.duplicated")?,
@@ -150,17 +182,11 @@ pub fn check(v: &Value, text: &str) -> Result<(bool, String), String> {
                 format!("lost {lost}, duplicated {dup}, ticks broken {breaks}"),
             ))
         }
-        ["agent", id, state @ ("alive" | "dead")] => {
-            let a = alive(v, id);
-            Ok((
-                a == (*state == "alive"),
-                if a { "alive" } else { "dead" }.into(),
-            ))
+        Check::Agent { agent, alive: want } => {
+            let a = alive(v, &agent.to_string());
+            Ok((a == *want, if a { "alive" } else { "dead" }.into()))
         }
-        ["detected", "within", k] => {
-            let k: u64 = k
-                .parse()
-                .map_err(|_| format!("`{k}` is not a number of ticks"))?;
+        Check::DetectedWithin(k) => {
             let injected = number_at(v, "faults.injected")? as u64;
             let worst = v["faults"]["detections"]
                 .as_array()
@@ -171,17 +197,14 @@ pub fn check(v: &Value, text: &str) -> Result<(bool, String), String> {
             let detected = worst.len() as u64;
             let max = worst.iter().copied().max();
             Ok((
-                detected == injected && max.is_none_or(|m| m <= k),
+                detected == injected && max.is_none_or(|m| m <= *k),
                 format!(
                     "{detected} of {injected} detected, at most {} ticks after",
                     max.map_or("-".into(), |m| m.to_string())
                 ),
             ))
         }
-        ["recovered", "within", k] => {
-            let k: u64 = k
-                .parse()
-                .map_err(|_| format!("`{k}` is not a number of ticks"))?;
+        Check::RecoveredWithin(k) => {
             let empty = Vec::new();
             let recs = v["faults"]["recoveries"].as_array().unwrap_or(&empty);
             let dets = v["faults"]["detections"].as_array().unwrap_or(&empty);
@@ -203,7 +226,7 @@ pub fn check(v: &Value, text: &str) -> Result<(bool, String), String> {
                 match back {
                     Some(r) => {
                         worst = worst.max(r - t);
-                        ok &= r - t <= k;
+                        ok &= r - t <= *k;
                     }
                     None => ok = false,
                 }
@@ -213,14 +236,10 @@ pub fn check(v: &Value, text: &str) -> Result<(bool, String), String> {
                 format!("{counted} losses, back at most {worst} ticks later"),
             ))
         }
-        [lhs, op, rhs] => {
+        Check::Compare { lhs, op, rhs } => {
             let (a, b) = (operand(v, lhs)?, operand(v, rhs)?);
-            Ok((compare(a, op, b)?, format!("{lhs} = {a}")))
+            Ok((op.holds(a, b), format!("{lhs} = {a}")))
         }
-        _ => Err(format!(
-            "cannot read `{text}`: write PATH OP VALUE, invariant, agent ROLE:INDEX alive|dead, \
-             detected within K or recovered within K"
-        )),
     }
 }
 
@@ -245,9 +264,15 @@ fn run_one(path: &Path, args: &ScenarioArgs) -> Result<ScenarioResult, Failure> 
             path.display()
         )));
     }
-    // Bad checks are the user's mistake: refuse them before anything runs.
+    // Bad checks are the user's mistake: refuse them before anything runs (their syntax was
+    // checked with the config; here the report paths they name).
+    let shape = report_shape(&mission.params);
     for e in &mission.expect {
-        syntax(&e.check).map_err(|why| Failure::Input(format!("{}: {why}", path.display())))?;
+        for p in e.check.paths() {
+            known_path(&shape, p).map_err(|why| {
+                Failure::Input(format!("{}: `{}`: {why}", path.display(), e.check))
+            })?;
+        }
     }
     let mut snapshots: Vec<u32> = mission.expect.iter().filter_map(|e| e.at).collect();
     snapshots.sort();
@@ -308,7 +333,7 @@ fn run_one(path: &Path, args: &ScenarioArgs) -> Result<ScenarioResult, Failure> 
                 Err(why) => (false, why),
             };
             Outcome {
-                check: e.check.clone(),
+                check: e.check.to_string(),
                 at: e.at,
                 pass,
                 observed,
@@ -450,27 +475,31 @@ mod tests {
             ("detected within 0", false),
             ("recovered within 5", false),
         ] {
-            let (got, observed) = check(&v, text).unwrap();
+            let c = Check::parse(text).unwrap();
+            let (got, observed) = check(&v, &c).unwrap();
             assert_eq!(got, pass, "{text}: {observed}");
         }
-        assert!(
-            check(&v, "tasks.gone == 0")
-                .unwrap_err()
-                .contains("no `tasks.gone`")
-        );
-        assert!(
-            check(&v, "tasks.lost ~ 0")
-                .unwrap_err()
-                .contains("operator")
-        );
-        assert!(
-            syntax("make it so")
-                .unwrap_err()
-                .contains("unknown operator `it`")
-        );
-        assert!(syntax("make it").unwrap_err().starts_with("cannot read"));
-        assert!(syntax("detected within soon").is_err());
-        assert!(syntax("tasks.lost == 0").is_ok() && syntax("agent hunter:1 dead").is_ok());
+        let gone = Check::parse("tasks.gone == 0").unwrap();
+        assert!(check(&v, &gone).unwrap_err().contains("no `tasks.gone`"));
+    }
+
+    #[test]
+    fn report_paths_are_checked_before_a_run_with_a_suggestion() {
+        let shape = report_shape(&hgmp_model::params::Params::paper());
+        for ok in [
+            "mission.gamma_t",
+            "tasks.lost",
+            "faults.detections.3.after_ticks",
+            "agents.5.eta",
+            "run.leftovers",
+            "config.gatherer_queue",
+        ] {
+            known_path(&shape, ok).unwrap_or_else(|e| panic!("{ok}: {e}"));
+        }
+        let e = known_path(&shape, "mission.gamma_tt").unwrap_err();
+        assert!(e.contains("did you mean `mission.gamma_t`?"), "{e}");
+        let e = known_path(&shape, "faults.detections.after_ticks").unwrap_err();
+        assert!(e.contains("is a list"), "{e}");
     }
 
     #[test]

@@ -88,6 +88,24 @@ fn a_failing_or_unreadable_expectation_is_reported() {
         "{}",
         String::from_utf8_lossy(&o.stderr)
     );
+    // A report path that does not exist: refused before the mission runs, with a suggestion.
+    // (A mission of a million ticks: had it run first, this would take minutes.)
+    std::fs::write(
+        &file,
+        "[mission]\niterations = 1000000\n[[expect]]\ncheck = \"mission.gamma_tt > 0\"\n",
+    )
+    .unwrap();
+    let mut c = m.hgmp();
+    c.arg("scenario").arg(&file);
+    let started = Instant::now();
+    let o = watchdog(c, T);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.contains("did you mean `mission.gamma_t`?"), "{err}");
+    assert!(
+        started.elapsed() < Duration::from_secs(5),
+        "it ran the mission first"
+    );
     m.assert_clean();
 }
 

@@ -360,10 +360,10 @@ fn restart_rule(
 
 /// One `[[expect]]` of a scenario file: a check on the report (`hgmp scenario` reads it;
 /// `hgmp run` ignores it).
-#[derive(Clone, Debug, PartialEq, Eq)]
+#[derive(Clone, Debug, PartialEq)]
 pub struct Expectation {
     /// E.g. `tasks.lost == 0`, `invariant`, `agent gatherer:1 alive`, `detected within 2`.
-    pub check: String,
+    pub check: crate::check::Check,
     /// Check the report as it was after this many ticks (default: at the end).
     pub at: Option<u32>,
 }
@@ -391,7 +391,9 @@ fn expectations(v: Option<Value>, origin: &Origin) -> Result<Vec<Expectation>, C
             ));
         }
         let check = match t.get("check") {
-            Some(Value::String(s)) if !s.trim().is_empty() => s.trim().to_owned(),
+            Some(Value::String(s)) if !s.trim().is_empty() => {
+                crate::check::Check::parse(s.trim()).map_err(|why| err(origin, &entry, why))?
+            }
             _ => {
                 return Err(err(
                     origin,

@@ -6,6 +6,7 @@
 //! every key for `config/README.md` and `--keys`.
 #![forbid(unsafe_code)]
 
+pub mod check;
 mod error;
 mod fault_fit;
 pub mod faults;
