@@ -208,8 +208,14 @@ mod tests {
 
     #[test]
     fn bad_checks_say_why() {
+        // Three words read as PATH OP VALUE: the operator is what is wrong.
         assert!(
             Check::parse("make it so")
+                .unwrap_err()
+                .contains("unknown operator `it`")
+        );
+        assert!(
+            Check::parse("make it")
                 .unwrap_err()
                 .starts_with("cannot read")
         );
