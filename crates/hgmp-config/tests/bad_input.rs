@@ -1,5 +1,8 @@
 //! Broken configs, overrides and maps, each with the text its error message must contain: the
 //! key (or line) and the reason. Also: no input makes the loader panic.
+//!
+//! Longer than the house's ~600 lines on purpose: it is a table of cases, one per bad input,
+//! each beside the message it must give; split, the same table would only be harder to read.
 
 use std::fs;
 use std::path::{Path, PathBuf};
