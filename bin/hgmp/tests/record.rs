@@ -269,8 +269,9 @@ fn replay_draws_a_gif_and_a_png() {
         ),
         "gif",
     );
-    // config/maps/warehouse.map is 100x100.
-    assert!(out.contains("10 frames, 300x320 pixels"), "{out}");
+    // config/maps/warehouse.map is 100x100: at scale 3, 300 pixels and the margins, as wide as
+    // the legend needs; caption, margins, grid and legend high.
+    assert!(out.contains("10 frames, 564x360 pixels"), "{out}");
     assert!(std::fs::read(&gif).unwrap().starts_with(b"GIF89a"));
     let png = m.path("t.png");
     let out = ok(

@@ -341,9 +341,13 @@ fn the_gif_has_one_frame_per_k_ticks_and_the_grid_size() {
         let mut opts = gif::DecodeOptions::new();
         opts.set_color_output(gif::ColorOutput::Indexed);
         let mut d = opts.read_info(&out[..]).expect("a decodable gif");
+        let m = style.margin();
         assert_eq!(
             (d.width() as u32, d.height() as u32),
-            (24 * scale, 20 * scale + draw::CAPTION)
+            (
+                (24 * scale + 2 * m).max(draw::MIN_WIDTH),
+                draw::CAPTION + 20 * scale + 2 * m + draw::LEGEND
+            )
         );
         let mut frames = 0;
         while d.read_next_frame().expect("a frame").is_some() {
@@ -366,9 +370,12 @@ fn a_png_of_one_tick_shows_the_map_agents_and_caption() {
     draw::png(&rec, 8, &style, &mut out).expect("a png");
     let d = png::Decoder::new(std::io::Cursor::new(&out));
     let mut r = d.read_info().expect("a decodable png");
+    let (width, height) = style.size(24, 20);
+    assert_eq!((r.info().width, r.info().height), (width, height));
     assert_eq!(
-        (r.info().width, r.info().height),
-        (192, 160 + draw::CAPTION)
+        width,
+        draw::MIN_WIDTH,
+        "narrow grids get the legend's width"
     );
     let mut px = vec![0; r.output_buffer_size().expect("a size")];
     r.next_frame(&mut px).expect("pixels");
@@ -385,11 +392,46 @@ fn a_png_of_one_tick_shows_the_map_agents_and_caption() {
         assert!(count(ink) > 0, "no {what} drawn");
     }
     // The caption band has text in it.
-    let caption_dark = px[..(192 * draw::CAPTION) as usize]
+    let caption_dark = px[..(width * draw::CAPTION) as usize]
         .iter()
         .filter(|&&p| p >= 18)
         .count();
     assert!(caption_dark > 50, "the caption is empty");
+    // The legend strip: a swatch of every colour, and its names.
+    let legend = &px[(width * (height - draw::LEGEND)) as usize..];
+    for ink in [
+        c::UNKNOWN,
+        c::EXPLORED,
+        c::FRONTIER,
+        c::BLACK,
+        c::HIDDEN,
+        c::HELD,
+        c::ASSIGNED,
+        c::HUNTER,
+        c::GATHERER,
+        c::GENERALIST,
+        c::LOST,
+    ] {
+        assert!(
+            legend.contains(&ink),
+            "no swatch of ink {ink} in the legend"
+        );
+    }
+    assert!(
+        legend.iter().filter(|&&p| p >= 18).count() > 300,
+        "the legend has no names"
+    );
+    // Agents start on the border: their markers reach into the margin, whole, not clipped.
+    let (left, top) = style.origin();
+    let margin_ink = (top as u32..height - draw::LEGEND)
+        .flat_map(|y| (0..left as u32).map(move |x| (x, y)))
+        .map(|(x, y)| px[(y * width + x) as usize])
+        .filter(|&p| p == c::HUNTER || p == c::GATHERER)
+        .count();
+    let frame = &rec.frames[8];
+    if frame.agents.iter().any(|a| a.tile % 24 == 0) {
+        assert!(margin_ink > 0, "an agent on the left border was clipped");
+    }
     assert!(draw::png(&rec, 500, &style, &mut Vec::new()).is_err());
 }
 

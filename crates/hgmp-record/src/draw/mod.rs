@@ -7,6 +7,9 @@
 //! blue, obstacles black; hidden tasks vermillion, held orange, assigned reddish purple; hunters
 //! blue discs, gatherers bluish-green squares with their planned path in the same colour,
 //! generalists yellow; an orange line from each waiting hunter to its task; lost agents grey.
+//! Held tasks also have a black outline, so that they differ from hidden ones in shape too (at
+//! scale 1 a task is 3 pixels wide). A white margin round the grid keeps the markers of agents
+//! on the border whole, and a legend strip under it names every colour.
 
 pub mod canvas;
 
@@ -24,6 +27,26 @@ use std::io::Write;
 
 /// Height of the caption band above the grid, in pixels.
 pub const CAPTION: u32 = 20;
+
+/// Height of the legend strip under the grid, and the narrowest picture that holds it.
+pub const LEGEND: u32 = 34;
+pub const MIN_WIDTH: u32 = 564;
+
+/// The legend: each colour (or mark) and what it stands for, in two rows.
+const KEY: [(Ink, &str); 12] = [
+    (canvas::UNKNOWN, "unknown"),
+    (canvas::EXPLORED, "explored"),
+    (canvas::FRONTIER, "frontier"),
+    (canvas::BLACK, "obstacle"),
+    (canvas::HIDDEN, "hidden task"),
+    (canvas::HELD, "held task"),
+    (canvas::ASSIGNED, "assigned task"),
+    (canvas::HUNTER, "hunter"),
+    (canvas::GATHERER, "gatherer, path"),
+    (canvas::GENERALIST, "generalist"),
+    (canvas::LOST, "lost agent"),
+    (canvas::HELD, "waiting line"),
+];
 
 /// How to draw.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -60,9 +83,24 @@ impl Style {
         Ok(())
     }
 
-    /// The picture's size for a `w` x `h` grid.
+    /// The white margin round the grid: room for the markers of agents on its border.
+    pub fn margin(&self) -> u32 {
+        self.scale / 2 + 2
+    }
+
+    /// The picture's size for a `w` x `h` grid: caption, margin, grid, margin, legend.
     pub fn size(&self, w: u32, h: u32) -> (u32, u32) {
-        (w * self.scale, h * self.scale + CAPTION)
+        let m = self.margin();
+        (
+            (w * self.scale + 2 * m).max(MIN_WIDTH),
+            CAPTION + h * self.scale + 2 * m + LEGEND,
+        )
+    }
+
+    /// Where the grid's top left tile starts.
+    pub fn origin(&self) -> (i64, i64) {
+        let m = self.margin() as i64;
+        (m, CAPTION as i64 + m)
     }
 }
 
@@ -111,7 +149,7 @@ fn scene(rec: &Recording, world: &World, paths: &[Vec<Tile>], f: &Frame, s: &Sty
     let k = s.scale as i64;
     let (cw, ch) = s.size(w, h);
     let mut c = Canvas::new(cw, ch, canvas::WHITE);
-    let top = CAPTION as i64;
+    let (left, top) = s.origin();
     let known = world.known();
     let tick = world.tick().saturating_sub(1);
     for t in 0..grid.len() as Tile {
@@ -125,11 +163,11 @@ fn scene(rec: &Recording, world: &World, paths: &[Vec<Tile>], f: &Frame, s: &Sty
             canvas::UNKNOWN
         };
         let (x, y) = grid.xy(t);
-        c.rect(x as i64 * k, top + y as i64 * k, k, k, ink);
+        c.rect(left + x as i64 * k, top + y as i64 * k, k, k, ink);
     }
     let centre = |t: Tile| {
         let (x, y) = grid.xy(t);
-        (x as i64 * k + k / 2, top + y as i64 * k + k / 2)
+        (left + x as i64 * k + k / 2, top + y as i64 * k + k / 2)
     };
     for p in paths {
         for pair in p.windows(2) {
@@ -144,6 +182,11 @@ fn scene(rec: &Recording, world: &World, paths: &[Vec<Tile>], f: &Frame, s: &Sty
             TaskStateRec::Assigned(_) => canvas::ASSIGNED,
         };
         let (x, y) = centre(t.tile);
+        if ink == canvas::HELD {
+            // An outline: held and hidden differ in shape, not only in hue.
+            let o = task_r + 1;
+            c.rect(x - o, y - o, 2 * o + 1, 2 * o + 1, canvas::BLACK);
+        }
         c.rect(x - task_r, y - task_r, 2 * task_r + 1, 2 * task_r + 1, ink);
     }
     let marker = (k / 2).max(2);
@@ -193,7 +236,31 @@ fn scene(rec: &Recording, world: &World, paths: &[Vec<Tile>], f: &Frame, s: &Sty
             f.tick, rec.params.iterations, f.gathered_total
         ),
     );
+    legend(&mut c, ch - LEGEND);
     c
+}
+
+/// The legend strip from row `y0` down: a swatch and a name for every colour, six a row.
+fn legend(c: &mut Canvas, y0: u32) {
+    let cell = (c.width / 6) as i64;
+    for (i, (ink, name)) in KEY.iter().enumerate() {
+        let x = 4 + (i % 6) as i64 * cell;
+        let y = y0 as i64 + 3 + (i / 6) as i64 * 16;
+        match i {
+            // Held tasks with their outline; the waiting line as a line.
+            5 => {
+                c.rect(x, y, 11, 11, canvas::BLACK);
+                c.rect(x + 1, y + 1, 9, 9, *ink);
+            }
+            11 => c.line((x, y + 5), (x + 10, y + 5), *ink),
+            _ => {
+                // A grey frame shows white-ish swatches (explored) against the strip.
+                c.rect(x, y, 11, 11, canvas::UNKNOWN);
+                c.rect(x + 1, y + 1, 9, 9, *ink);
+            }
+        }
+        c.text(x + 15, y - 1, 11.0, name);
+    }
 }
 
 /// Re-simulate, checking each tick against the recording, and hand each tick that `want`
