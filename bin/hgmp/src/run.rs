@@ -348,8 +348,7 @@ pub fn start_recording(
     params: &Params,
     transport: &str,
 ) -> Result<hgmp_record::capture::Recorder<std::io::BufWriter<std::fs::File>>, Failure> {
-    let world = hgmp_model::world::World::new(params).map_err(|e| Failure::Input(e.to_string()))?;
-    let header = hgmp_record::capture::header(params, world.agents(), transport);
+    let header = hgmp_record::capture::header(params, params.agents(), transport);
     let writer = hgmp_record::Writer::create(path, &header)
         .with_context(|| format!("starting the recording {}", path.display()))?;
     Ok(hgmp_record::capture::Recorder::new(writer))

@@ -82,7 +82,7 @@ impl WatchState {
         Ok(WatchState {
             interactive: true,
             mission: mission.into(),
-            agents: hgmp_ipc::slots::agents(&params),
+            agents: params.agents(),
             params,
             grid,
             frame: None,

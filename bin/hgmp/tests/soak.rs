@@ -15,19 +15,11 @@ use std::os::unix::process::CommandExt;
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
-use support::{Mission, wait_with_watchdog, watchdog};
+use support::{Mission, PAPER_TEAM, wait_with_watchdog, watchdog};
 
 const T: Duration = Duration::from_secs(120);
 const ITERATIONS: &str = "mission.iterations=300";
 const SEEDS: u64 = 3;
-const ROLES: [(&str, u32); 6] = [
-    ("hunter", 0),
-    ("hunter", 1),
-    ("hunter", 2),
-    ("hunter", 3),
-    ("gatherer", 0),
-    ("gatherer", 1),
-];
 
 /// A small, seeded generator for the test's own draws (xorshift64*).
 struct Draw(u64);
@@ -87,7 +79,7 @@ fn random_outside_kills_never_give_a_silent_wrong_result() {
         let m = Mission::new(&format!("soak-{i}"));
         let seed = draw.below(SEEDS);
         let restart = draw.below(2) == 1;
-        let (role, id) = ROLES[draw.below(6) as usize];
+        let (role, id) = PAPER_TEAM[draw.below(6) as usize];
         // 0: the moment its process appears; else that many ms after the start (the join
         // takes some 50-300 ms here, a debug mission of 300 ticks 1-3 s).
         let at_ms = [0, 0, 50, 200, 600, 1000, 1500, 2500][draw.below(8) as usize];

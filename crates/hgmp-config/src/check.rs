@@ -10,7 +10,7 @@
 //! - `detected within K`: every injected fault was detected at most K ticks after it;
 //! - `recovered within K`: every detected fault's agent was back at most K ticks later.
 
-use hgmp_model::messages::{AgentId, Role};
+use hgmp_model::messages::AgentId;
 use std::fmt;
 
 /// A comparison.
@@ -89,20 +89,6 @@ pub enum Check {
 const FORMS: &str = "write PATH OP VALUE, invariant, agent ROLE:INDEX alive|dead, detected \
                      within K or recovered within K";
 
-fn agent(text: &str) -> Option<AgentId> {
-    let (role, index) = text.split_once(':')?;
-    let role = match role {
-        "hunter" => Role::Hunter,
-        "gatherer" => Role::Gatherer,
-        "generalist" => Role::Generalist,
-        _ => return None,
-    };
-    Some(AgentId {
-        role,
-        index: index.parse().ok()?,
-    })
-}
-
 fn operand(text: &str) -> Operand {
     match text.parse::<f64>() {
         Ok(x) => Operand::Number(x),
@@ -121,7 +107,7 @@ impl Check {
         match words.as_slice() {
             ["invariant"] => Ok(Check::Invariant),
             ["agent", a, state @ ("alive" | "dead")] => Ok(Check::Agent {
-                agent: agent(a).ok_or_else(|| {
+                agent: AgentId::parse(a).ok_or_else(|| {
                     format!("`{text}`: `{a}` is not an agent (write ROLE:INDEX, e.g. gatherer:1)")
                 })?,
                 alive: *state == "alive",

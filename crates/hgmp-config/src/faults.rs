@@ -117,21 +117,12 @@ fn err(origin: &Origin, entry: &str, reason: impl Into<String>) -> ConfigError {
 
 /// `gatherer:1`, `hunter`, `random`, ...
 pub fn parse_target(text: &str) -> Option<Target> {
-    let role = |r: &str| match r {
-        "hunter" => Some(Role::Hunter),
-        "gatherer" => Some(Role::Gatherer),
-        "generalist" => Some(Role::Generalist),
-        _ => None,
-    };
     if text == "random" {
         return Some(Target::Random);
     }
     match text.split_once(':') {
-        Some((r, i)) => Some(Target::Agent(AgentId {
-            role: role(r)?,
-            index: i.parse().ok()?,
-        })),
-        None => role(text).map(Target::Role),
+        Some(_) => AgentId::parse(text).map(Target::Agent),
+        None => Role::from_name(text).map(Target::Role),
     }
 }
 

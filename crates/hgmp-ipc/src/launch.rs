@@ -5,7 +5,6 @@
 use crate::env::{MissionEnv, runtime_root};
 use crate::error::IpcError;
 use crate::inject::{self, AgentChild, Journal};
-use crate::slots;
 use crate::supervise::{self, WorldLine};
 use hgmp_config::faults::RestartMode;
 use hgmp_model::faults::{self, FaultEvent, FaultKind, FaultSpec};
@@ -249,7 +248,7 @@ pub fn launch(
         mission.restart.default.mode = hgmp_config::faults::RestartMode::from_name(policy)
             .ok_or_else(|| IpcError::RestartPolicy(policy.clone()))?;
     }
-    let team = slots::agents(&mission.params);
+    let team = mission.params.agents();
     crate::preflight::check(
         team.len() as u64,
         mission.params.memory_estimate().processes(),
@@ -263,6 +262,11 @@ pub fn launch(
     );
     let supervised = !schedule.is_empty() || mission.restart.any();
     let mut journal = Journal::default();
+    let spawner = Spawner {
+        args,
+        mission: &name,
+        schedule: &schedule,
+    };
     #[derive(Default)]
     struct Got {
         report: Option<String>,
@@ -332,7 +336,7 @@ pub fn launch(
                 },
                 Some(FromWorld::Line(WorldLine::Ready)) if agents.is_empty() => {
                     for &id in &team {
-                        let child = spawn_agent(args, &name, id, &schedule, 0)?;
+                        let child = spawner.agent(id, 0)?;
                         agents.push(AgentChild::new(id, child));
                     }
                 }
@@ -351,12 +355,9 @@ pub fn launch(
                     stop_reason = stop_reason.take().or(watch(
                         &mut agents,
                         &mut to_world,
-                        started,
-                        t,
+                        (started, t),
                         &mission.restart,
-                        args,
-                        &name,
-                        &schedule,
+                        &spawner,
                         &mut journal,
                     )?);
                     let mut restarted = Vec::new();
@@ -365,7 +366,7 @@ pub fn launch(
                         a.restarts += 1;
                         a.stopped = false;
                         info!(agent = %a.id, tick = t, restarts = a.restarts, "restarting");
-                        a.respawn(spawn_agent(args, &name, a.id, &schedule, t)?);
+                        a.respawn(spawner.agent(a.id, t)?);
                         restarted.push(a.id);
                         journal.restarts.push((a.id, t));
                     }
@@ -408,12 +409,9 @@ pub fn launch(
             stop_reason = stop_reason.take().or(watch(
                 &mut agents,
                 &mut to_world,
-                started,
-                last_tick,
+                (started, last_tick),
                 &mission.restart,
-                args,
-                &name,
-                &schedule,
+                &spawner,
                 &mut journal,
             )?);
         }
@@ -479,16 +477,12 @@ pub fn launch(
 /// mission starts, it is restarted at once by its rule, or the mission is stopped; a restarted
 /// process that died before it joined is restarted again by its rule (the world, which never
 /// had it, will not report it lost). Returns why it stopped the mission, if it did.
-#[allow(clippy::too_many_arguments)]
 fn watch(
     agents: &mut [AgentChild],
     to_world: &mut Option<std::process::ChildStdin>,
-    started: bool,
-    tick: u32,
+    (started, tick): (bool, u32),
     restart: &hgmp_config::faults::Restart,
-    args: &LaunchArgs,
-    name: &str,
-    schedule: &[FaultEvent],
+    spawner: &Spawner<'_>,
     journal: &mut Journal,
 ) -> Result<Option<String>, IpcError> {
     let mut stopped = None;
@@ -509,7 +503,7 @@ fn watch(
                 agents[i].restarts += 1;
                 warn!(agent = %id, %status, "died before the mission started: restarting it");
                 journal.early_restarts.push(id);
-                agents[i].respawn(spawn_agent(args, name, id, schedule, 0)?);
+                agents[i].respawn(spawner.agent(id, 0)?);
             } else {
                 let why = format!(
                     "{id} died before the mission started ({status}){}",
@@ -546,35 +540,43 @@ fn with_suffix(path: &std::path::Path, suffix: &str) -> PathBuf {
     PathBuf::from(s)
 }
 
-/// Start agent `id`; it plays the `crash` and `silence` faults of `schedule` after tick `from`.
-fn spawn_agent(
-    args: &LaunchArgs,
-    mission: &str,
-    id: AgentId,
-    schedule: &[FaultEvent],
-    from: u32,
-) -> Result<Child, IpcError> {
-    let mut cmd = Command::new(&args.exe);
-    cmd.arg(id.role.name())
-        .arg(format!("--mission={mission}"))
-        .arg("--id")
-        .arg(id.index.to_string())
-        .arg("--launched");
-    for e in schedule.iter().filter(|e| e.agent == id && e.tick >= from) {
-        match e.kind {
-            FaultKind::Crash => {
-                cmd.arg("--crash-at").arg(e.tick.to_string());
+/// What starts an agent's process: the launch, the mission's name, its fault schedule.
+struct Spawner<'a> {
+    args: &'a LaunchArgs,
+    mission: &'a str,
+    schedule: &'a [FaultEvent],
+}
+
+impl Spawner<'_> {
+    /// Start agent `id`; it plays the `crash` and `silence` faults of the schedule from tick
+    /// `from` on.
+    fn agent(&self, id: AgentId, from: u32) -> Result<Child, IpcError> {
+        let mut cmd = Command::new(&self.args.exe);
+        cmd.arg(id.role.name())
+            .arg(format!("--mission={}", self.mission))
+            .arg("--id")
+            .arg(id.index.to_string())
+            .arg("--launched");
+        for e in self
+            .schedule
+            .iter()
+            .filter(|e| e.agent == id && e.tick >= from)
+        {
+            match e.kind {
+                FaultKind::Crash => {
+                    cmd.arg("--crash-at").arg(e.tick.to_string());
+                }
+                FaultKind::Silence => {
+                    cmd.arg("--silence")
+                        .arg(format!("{}:{}", e.tick, e.duration.unwrap_or(1)));
+                }
+                _ => {}
             }
-            FaultKind::Silence => {
-                cmd.arg("--silence")
-                    .arg(format!("{}:{}", e.tick, e.duration.unwrap_or(1)));
-            }
-            _ => {}
         }
+        cmd.args(log_args(&self.args.log_dir))
+            .stdin(Stdio::null())
+            .stdout(Stdio::null())
+            .spawn()
+            .map_err(|e| IpcError::io(format!("starting {id}"), e))
     }
-    cmd.args(log_args(&args.log_dir))
-        .stdin(Stdio::null())
-        .stdout(Stdio::null())
-        .spawn()
-        .map_err(|e| IpcError::io(format!("starting {id}"), e))
 }

@@ -19,7 +19,6 @@ pub mod liveness;
 pub mod lock;
 pub mod preflight;
 pub mod services;
-pub mod slots;
 pub mod supervise;
 pub mod wire;
 pub mod world;

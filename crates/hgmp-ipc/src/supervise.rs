@@ -25,24 +25,14 @@
 //! way. Worlds started by hand neither print nor read any of this.
 
 use crate::error::Stop;
-use hgmp_model::messages::{AgentId, Role};
+use hgmp_model::messages::AgentId;
 use std::io::{BufRead, Write};
 use std::sync::mpsc::{Receiver, RecvTimeoutError, TryRecvError, channel};
 use std::time::Duration;
 
 /// Parse `role:index`.
 pub fn parse_agent(text: &str) -> Option<AgentId> {
-    let (role, index) = text.split_once(':')?;
-    let role = match role {
-        "hunter" => Role::Hunter,
-        "gatherer" => Role::Gatherer,
-        "generalist" => Role::Generalist,
-        _ => return None,
-    };
-    Some(AgentId {
-        role,
-        index: index.parse().ok()?,
-    })
+    AgentId::parse(text)
 }
 
 /// How the world noticed a lost agent.

@@ -8,7 +8,7 @@
 use hgmp_engine::output;
 use hgmp_ipc::agent::{AgentProcess, Exit};
 use hgmp_ipc::world::IpcWorld;
-use hgmp_ipc::{MissionEnv, MissionFile, slots};
+use hgmp_ipc::{MissionEnv, MissionFile};
 use hgmp_model::world::World;
 use std::time::Duration;
 
@@ -89,7 +89,9 @@ fn over_ipc(test: &str, overrides: &[&str]) -> Outcome {
     )
     .expect("the world's services");
     env.write_mission(&file).expect("the mission file");
-    let agents: Vec<_> = slots::agents(&mission.params)
+    let agents: Vec<_> = mission
+        .params
+        .agents()
         .into_iter()
         .map(|id| {
             let env = env.clone();

@@ -25,6 +25,13 @@ impl Role {
             Role::Generalist => "generalist",
         }
     }
+
+    /// The role of [`Role::name`].
+    pub fn from_name(name: &str) -> Option<Role> {
+        [Role::Hunter, Role::Gatherer, Role::Generalist]
+            .into_iter()
+            .find(|r| r.name() == name)
+    }
 }
 
 /// An agent: its role and its index within the role. Ordered by role, then index: this is the
@@ -53,6 +60,17 @@ impl AgentId {
             role: Role::Generalist,
             index,
         }
+    }
+}
+
+impl AgentId {
+    /// `role:index` (`gatherer:1`), as `Display` writes it.
+    pub fn parse(text: &str) -> Option<AgentId> {
+        let (role, index) = text.split_once(':')?;
+        Some(AgentId {
+            role: Role::from_name(role)?,
+            index: index.parse().ok()?,
+        })
     }
 }
 

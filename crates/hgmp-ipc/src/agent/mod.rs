@@ -21,7 +21,6 @@ use crate::env::MissionEnv;
 use crate::error::IpcError;
 use crate::liveness::ProcId;
 use crate::services::{self, S};
-use crate::slots;
 use hgmp_engine::host::Agent;
 use hgmp_model::explore::Discs;
 use hgmp_model::messages::AgentId;
@@ -117,11 +116,11 @@ impl AgentProcess {
         let file = env.read_mission(join_timeout)?;
         let m = file.mission()?;
         let params = m.params;
-        let slot = slots::slot(&params, me).ok_or_else(|| IpcError::NotAnAgent {
+        let slot = params.slot_of(me).ok_or_else(|| IpcError::NotAnAgent {
             agent: me,
             mission: env.name.clone(),
         })?;
-        let agents = slots::agents(&params);
+        let agents = params.agents();
         let grid = Arc::new(hgmp_model::world::build_grid(&params)?);
         let discs = Arc::new(Discs::new(&params));
         let agent = Agent::new(me, &params, grid.clone(), discs.clone());

@@ -6,7 +6,6 @@ use super::AgentProcess;
 use super::gatherer::serve_requests;
 use super::peers::IpcPeers;
 use crate::error::IpcError;
-use crate::slots;
 use crate::wire::fits;
 use hgmp_engine::host::{self, Agent};
 use hgmp_model::messages::{AgentId, Announcement, MapShare, Readiness};
@@ -205,7 +204,7 @@ impl AgentProcess {
                 continue;
             }
             // The sender must be the gatherer it names, publishing from the node it joined from.
-            let from = slots::slot(&self.opener.params, AgentId::gatherer(w.gatherer));
+            let from = self.opener.params.slot_of(AgentId::gatherer(w.gatherer));
             if from != Some(w.header.sender) || !joined_from(&self.nodes, w.header.sender, node) {
                 self.refused += 1;
                 continue;
@@ -259,7 +258,7 @@ impl AgentProcess {
         // The hunter a request names, from the node that hunter joined from: nobody speaks for
         // another agent.
         let may_ask = |w: &hgmp_proto::hunter_to_gatherer::RequestWire, node| {
-            slots::slot(params, AgentId::hunter(w.hunter)) == Some(w.header.sender)
+            params.slot_of(AgentId::hunter(w.hunter)) == Some(w.header.sender)
                 && joined_from(nodes, w.header.sender, node)
         };
         let hunters = &mut ports.hunters;

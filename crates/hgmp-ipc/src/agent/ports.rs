@@ -6,7 +6,6 @@
 use crate::env::MissionEnv;
 use crate::error::IpcError;
 use crate::services::{self, Pub, RrClient, RrServer, S, Sub};
-use crate::slots;
 use hgmp_model::messages::{AgentId, Role};
 use hgmp_model::params::Params;
 use hgmp_proto::agent_to_world::ToWorld;
@@ -74,8 +73,10 @@ impl HunterPorts {
                 .client_builder()
                 .create()
                 .map_err(|e| IpcError::iox("client", e))?;
-            let gs =
-                slots::slot(&o.params, AgentId::gatherer(j)).expect("a gatherer of the mission");
+            let gs = o
+                .params
+                .slot_of(AgentId::gatherer(j))
+                .expect("a gatherer of the mission");
             let notifier = services::notifier(node, &o.env, &format!("ev/{gs}"), deadline)?;
             *slot = Some(GathererLink {
                 client,
@@ -166,7 +167,7 @@ impl Ports {
             Box::new(board),
             Box::new(up),
         ];
-        let agents = slots::agents(params);
+        let agents = params.agents();
         let count = |role| agents.iter().filter(|a| a.role == role).count();
         let mut hunter = None;
         let mut gatherer = None;

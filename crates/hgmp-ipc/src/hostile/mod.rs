@@ -21,7 +21,6 @@ mod attacks;
 use crate::env::MissionEnv;
 use crate::error::IpcError;
 use crate::services::{self, Pub, RrClient, S, Sub};
-use crate::slots;
 use hgmp_model::messages::{AgentId, Role};
 use hgmp_proto::agent_to_world::{ToWorld, kind};
 use hgmp_proto::gatherer_to_hunter::{ReadinessWire, ResponseWire};
@@ -137,7 +136,7 @@ impl Hostile {
     pub fn attach(env: &MissionEnv, opts: Options, timeout: Duration) -> Result<Self, IpcError> {
         let file = env.read_mission(timeout)?;
         let params = file.mission()?.params;
-        let agents = slots::agents(&params);
+        let agents = params.agents();
         let deadline = Instant::now() + timeout;
         let node = services::node(env, "hostile")?;
         let phase = services::open_pubsub::<Phase>(&node, env, "phase", deadline)?;

@@ -136,9 +136,9 @@ impl IpcWorld {
         let end = Instant::now() + self.join_timeout;
         let mut all_lost_since: Option<Instant> = None;
         loop {
+            self.launcher_dead();
             self.read_joins()?;
             back.extend(self.roster.admit(tick, ProcId::of));
-            self.launcher_dead();
             let died = self.roster.died_unjoined();
             let waiting: Vec<&AgentId> = expected
                 .iter()

@@ -73,9 +73,8 @@ impl Transport for IpcWorld {
             _ => Ok(Vec::new()),
         };
         let expected = begun.map_err(|why| self.stop(why))?;
-        // The launcher's word on processes that exited comes before its `go`: a fault it
-        // played for this tick is seen in this tick.
-        self.launcher_dead();
+        // The launcher's word on processes that exited comes before its `go`, and `take_in`
+        // reads it first: a fault played for this tick is seen in this tick.
         self.take_in(tick, &expected)
     }
 

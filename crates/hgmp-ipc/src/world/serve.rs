@@ -3,7 +3,6 @@
 use super::{IpcWorld, Loss, Miss};
 use crate::env::{MissionEnv, MissionFile};
 use crate::error::IpcError;
-use crate::slots;
 use crate::supervise::{self, Supervisor, WorldLine};
 use hgmp_model::metrics::Report;
 use hgmp_model::world::World;
@@ -60,10 +59,7 @@ pub fn serve(args: &WorldArgs, mut on_tick: impl FnMut(&World)) -> Result<WorldO
     let mission = file.mission()?;
     let mut world = World::new(&mission.params)?;
     world.check_every_tick(true);
-    debug_assert_eq!(
-        world.agents().collect::<Vec<_>>(),
-        slots::agents(&mission.params)
-    );
+    debug_assert_eq!(world.agents().collect::<Vec<_>>(), mission.params.agents());
     // The name is this world's before anything of the mission is touched: a second world of
     // a running mission's name is refused here and harms nothing.
     let _lock = crate::lock::MissionLock::acquire(&crate::env::runtime_root(), &args.mission)?;
