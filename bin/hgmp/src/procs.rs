@@ -6,11 +6,11 @@ use crate::run::{ConfigArgs, start_recording, write_outputs};
 use crate::{Failure, logging, summary};
 use clap::Args;
 use hgmp_ipc::agent::{AgentProcess, Behaviour, Exit};
-use hgmp_ipc::launch::{Progress, partial_path, snapshot_path};
+use hgmp_ipc::world::duties::{Reports, WorldDuties};
 use hgmp_ipc::world::{WorldArgs, serve};
 use hgmp_model::messages::{AgentId, Role};
 use std::path::PathBuf;
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 #[derive(Args, Debug)]
 pub struct WorldCmd {
@@ -55,10 +55,6 @@ pub struct WorldCmd {
     #[arg(long, value_name = "T", hide = true)]
     pub snapshot_at: Vec<u32>,
 }
-
-/// Ticks between two snapshots of the report (`--json PATH` also writes `PATH.partial`), so
-/// that a world killed mid-mission leaves what it measured.
-const SNAPSHOT_EVERY: u32 = 50;
 
 #[derive(Args, Debug)]
 pub struct AgentCmd {
@@ -135,66 +131,23 @@ fn world_inner(cmd: WorldCmd) -> Result<(), Failure> {
             .file("--record", cmd.record.as_deref())
             .input("the config file", cmd.config.path()),
     )?;
-    let progress = cmd.progress;
-    let partial = cmd.json.as_ref().map(|p| partial_path(p));
-    let mut recorder = match &cmd.record {
+    let reports = match &cmd.json {
+        _ if launched => Reports::Launcher,
+        Some(json) => Reports::Files(json.clone()),
+        None => Reports::Nowhere,
+    };
+    let recorder = match &cmd.record {
         Some(path) => Some(start_recording(path, &params, "ipc")?),
         None => None,
     };
     let env = hgmp_ipc::MissionEnv::new(&cmd.mission).map_err(|e| Failure::Input(e.to_string()))?;
-    let mut live = Live::default();
-    let pace = cmd.pace_ms.map(Duration::from_millis);
-    let mut tick_start = Instant::now();
-    let served = serve(&args, |w| {
-        if w.tick() % SNAPSHOT_EVERY == 0 && (launched || partial.is_some()) {
-            let mut r = w.report();
-            r.complete = false;
-            let text = hgmp_engine::output::to_json(w.params(), &r);
-            match &partial {
-                _ if launched => hgmp_ipc::supervise::say_block("partial", &text),
-                Some(path) => write_atomically(path, &text),
-                None => {}
-            }
-        }
-        if cmd.snapshot_at.contains(&w.tick()) && (launched || cmd.json.is_some()) {
-            let mut r = w.report();
-            r.complete = w.finished();
-            let text = hgmp_engine::output::to_json(w.params(), &r);
-            match &cmd.json {
-                _ if launched => {
-                    hgmp_ipc::supervise::say_block(&format!("tick-{}", w.tick()), &text)
-                }
-                Some(json) => write_atomically(&snapshot_path(json, w.tick()), &text),
-                None => {}
-            }
-        }
-        if let Some(r) = &mut recorder {
-            r.tick(w);
-        }
-        live.tick(&env, w);
-        if let Some(pace) = pace {
-            let end = tick_start + pace;
-            let now = Instant::now();
-            if now < end {
-                std::thread::sleep(end - now);
-            }
-            tick_start = Instant::now();
-        }
-        // At most ~100 lines per mission: the launcher wakes for each one.
-        let every = (w.params().iterations / 100).max(1);
-        if progress && (w.tick() % every == 0 || w.tick() == w.params().iterations) {
-            let m = w.report();
-            let p = Progress {
-                tick: w.tick(),
-                iterations: w.params().iterations,
-                gathered: m.mission.gathered,
-                eta_t: m.mission.eta_t,
-            };
-            // The launcher may be gone: a closed pipe must not end the mission.
-            use std::io::Write;
-            let _ = writeln!(std::io::stdout(), "{}", p.line());
-        }
-    });
+    let mut duties = WorldDuties::new(reports)
+        .with_snapshots_at(cmd.snapshot_at.clone())
+        .with_recorder(recorder)
+        .with_live_feed(env)
+        .with_pace(cmd.pace_ms.map(Duration::from_millis))
+        .with_progress(cmd.progress.then(std::io::stdout));
+    let served = serve(&args, |w| duties.tick(w));
     let out = match served {
         Ok(out) => out,
         // The launcher stopped the mission before it began: it says why.
@@ -208,6 +161,7 @@ fn world_inner(cmd: WorldCmd) -> Result<(), Failure> {
     };
     // Losses and missed deadlines were logged as they happened (a warning each), and are in the
     // report's `degraded` lines, which the exit message gives: nothing more to say here.
+    let recorder = duties.finish();
     if let (Some(r), Some(path)) = (recorder, &cmd.record) {
         r.finish(&out.params, &out.report)
             .map_err(|e| Failure::Run(anyhow::anyhow!("writing {}: {e}", path.display())))?;
@@ -229,10 +183,7 @@ fn world_inner(cmd: WorldCmd) -> Result<(), Failure> {
             std::fs::write(path, &out.digests).map_err(|e| Failure::Run(e.into()))?;
         }
     }
-    if let Some(p) = &partial {
-        let _ = std::fs::remove_file(p);
-    }
-    if !progress {
+    if !cmd.progress {
         crate::say_out(&summary::render(&out.params, &out.report));
     }
     match out.failure {
@@ -246,68 +197,6 @@ fn world_inner(cmd: WorldCmd) -> Result<(), Failure> {
             "{e} (the report of the {} ticks run is marked incomplete)",
             out.report.mission.ticks
         ))),
-    }
-}
-
-/// Write `text` to `path` through a temporary file and a rename: a reader never sees half.
-fn write_atomically(path: &std::path::Path, text: &str) {
-    let tmp = partial_path(&partial_path(path));
-    if std::fs::write(&tmp, text).is_ok() {
-        let _ = std::fs::rename(&tmp, path);
-    }
-}
-
-/// The world's live feed for `hgmp watch`, made at the first tick (the mission's directory
-/// exists by then) and dropped after the last, before the world cleans the mission up. A feed
-/// that cannot be made is a warning: watching is never worth failing a mission for.
-#[derive(Default)]
-struct Live {
-    feed: Option<hgmp_ipc::live::LiveFeed>,
-    failed: bool,
-}
-
-impl Live {
-    fn tick(&mut self, env: &hgmp_ipc::MissionEnv, w: &hgmp_model::world::World) {
-        if self.feed.is_none() && !self.failed && !w.finished() {
-            match hgmp_ipc::live::LiveFeed::create(env) {
-                Ok(f) => self.feed = Some(f),
-                Err(e) => {
-                    tracing::warn!("no live feed for watchers: {e}");
-                    self.failed = true;
-                }
-            }
-        }
-        let Some(feed) = &mut self.feed else { return };
-        if feed.summary_watched() {
-            let m = w.report().mission;
-            let agents: Vec<_> = w.agents().collect();
-            let summary = hgmp_ipc::live::LiveSummary {
-                tick: w.tick(),
-                iterations: w.params().iterations,
-                gathered: m.gathered,
-                agents: agents.len() as u32,
-                agents_alive: agents
-                    .iter()
-                    .filter(|a| w.alive(**a).unwrap_or(false))
-                    .count() as u32,
-                finished: u32::from(w.finished()),
-                board: w.board().len() as u32,
-                eta_t: m.eta_t,
-                ..Default::default()
-            };
-            let _ = feed.publish_summary(summary);
-        }
-        if feed.watched() {
-            let bytes = hgmp_record::encode_frame(&hgmp_record::capture::frame(w));
-            let _ = feed.publish(&bytes);
-            if w.finished() {
-                // An empty frame: the mission is over, watchers let go of it.
-                let _ = feed.publish(&[]);
-            }
-        }
-        if w.finished() {
-            self.feed = None;
-        }
     }
 }
 

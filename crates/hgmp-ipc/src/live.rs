@@ -169,6 +169,67 @@ impl LiveFeed {
     }
 }
 
+/// The world's side of the feed, made at the first tick (the mission's directory exists by
+/// then) and dropped after the last, before the world cleans the mission up. A feed that
+/// cannot be made is a warning: watching is never worth failing a mission for.
+#[derive(Default)]
+pub struct LiveWorld {
+    feed: Option<LiveFeed>,
+    failed: bool,
+}
+
+impl LiveWorld {
+    /// After a tick: publish the summary and the frame, if anybody watches them.
+    pub fn tick(&mut self, env: &MissionEnv, w: &hgmp_model::world::World) {
+        if self.feed.is_none() && !self.failed && !w.finished() {
+            match LiveFeed::create(env) {
+                Ok(f) => self.feed = Some(f),
+                Err(e) => {
+                    tracing::warn!("no live feed for watchers: {e}");
+                    self.failed = true;
+                }
+            }
+        }
+        let Some(feed) = &mut self.feed else { return };
+        if feed.summary_watched() {
+            let _ = feed.publish_summary(LiveSummary::of(w));
+        }
+        if feed.watched() {
+            let bytes = hgmp_record::encode_frame(&hgmp_record::capture::frame(w));
+            let _ = feed.publish(&bytes);
+            if w.finished() {
+                // An empty frame: the mission is over, watchers let go of it.
+                let _ = feed.publish(&[]);
+            }
+        }
+        if w.finished() {
+            self.feed = None;
+        }
+    }
+}
+
+impl LiveSummary {
+    /// The summary of the world after its tick.
+    pub fn of(w: &hgmp_model::world::World) -> Self {
+        let m = w.report().mission;
+        let agents: Vec<_> = w.agents().collect();
+        LiveSummary {
+            tick: w.tick(),
+            iterations: w.params().iterations,
+            gathered: m.gathered,
+            agents: agents.len() as u32,
+            agents_alive: agents
+                .iter()
+                .filter(|a| w.alive(**a).unwrap_or(false))
+                .count() as u32,
+            finished: u32::from(w.finished()),
+            board: w.board().len() as u32,
+            eta_t: m.eta_t,
+            ..Default::default()
+        }
+    }
+}
+
 /// One frame as a watcher receives it.
 #[derive(Clone, Debug, PartialEq)]
 pub struct LiveSample {

@@ -12,6 +12,7 @@
 //! - `serve.rs`: `hgmp world`, a whole mission from the mission file to the report.
 
 mod barrier;
+pub mod duties;
 mod phases;
 pub mod roster;
 mod serve;

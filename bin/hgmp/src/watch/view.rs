@@ -1,50 +1,16 @@
-//! `hgmp watch --mission NAME`: a live terminal view of a running multi-process mission. The
-//! viewer is a read-only observer process: it subscribes to the world's live feed
-//! (`hgmp_ipc::live`) and never sends anything, so attaching or detaching it cannot change the
-//! mission. `q` quits the viewer, not the mission.
+//! Drawing the viewer's screen (ratatui): the status line, the grid, the agents, the board and
+//! the recent agreements and faults.
 
-use crate::Failure;
-use anyhow::Context;
-use clap::Args;
-use hgmp_ipc::MissionEnv;
-use hgmp_ipc::live::LiveWatch;
-use hgmp_model::grid::Grid;
-use hgmp_model::messages::{AgentId, Role};
-use hgmp_model::params::Params;
-use hgmp_record::format::{Frame, KindRec, TaskStateRec};
+use super::state::{RECENT, WatchState};
+use hgmp_model::messages::Role;
+use hgmp_record::format::TaskStateRec;
 use ratatui::Terminal;
-use ratatui::backend::{Backend, TestBackend};
-use ratatui::crossterm::event::{self, Event, KeyCode, KeyEventKind};
+use ratatui::backend::TestBackend;
 use ratatui::layout::{Constraint, Layout, Rect};
 use ratatui::style::{Color, Modifier, Style};
 use ratatui::text::{Line, Span};
 use ratatui::widgets::{Block, Borders, Cell, Paragraph, Row, Table};
 use std::collections::VecDeque;
-use std::path::PathBuf;
-use std::time::{Duration, Instant};
-
-#[derive(Args, Debug)]
-pub struct WatchArgs {
-    /// The mission to watch (started with `hgmp run --mission NAME` or `hgmp world --mission NAME`).
-    #[arg(long)]
-    pub mission: String,
-    /// How long to wait for the mission to appear, in milliseconds.
-    #[arg(long, default_value = "20000", value_name = "MS")]
-    pub timeout_ms: u64,
-    /// No terminal: when the mission ends (or after `--frames`), print the screen as text of
-    /// this size (COLSxROWS) and exit. For scripts and tests.
-    #[arg(long, value_name = "COLSxROWS")]
-    pub headless: Option<String>,
-    /// Headless: print the screen after this many frames instead of at the mission's end.
-    #[arg(long, value_name = "N")]
-    pub frames: Option<u64>,
-    /// Also write the printed screen to this file (headless).
-    #[arg(long, value_name = "PATH")]
-    pub out: Option<PathBuf>,
-}
-
-/// How many agreements and faults the view keeps.
-const RECENT: usize = 8;
 
 // Okabe-Ito, as in the GIF (README: colours).
 const BLUE: Color = Color::Rgb(0, 114, 178);
@@ -55,94 +21,7 @@ const ORANGE: Color = Color::Rgb(230, 159, 0);
 const PURPLE: Color = Color::Rgb(204, 121, 167);
 const GREY: Color = Color::Rgb(120, 120, 120);
 
-/// What the viewer knows: the mission's shape and the frames received so far.
-pub struct WatchState {
-    pub mission: String,
-    pub params: Params,
-    pub grid: Grid,
-    pub agents: Vec<AgentId>,
-    pub frame: Option<Frame>,
-    pub frames_received: u64,
-    pub agreements: VecDeque<String>,
-    pub faults: VecDeque<String>,
-    pub finished: bool,
-    /// A terminal the user types into (`q` quits); false for `--headless`, whose screen is
-    /// printed once and has no keys.
-    pub interactive: bool,
-    /// (when, tick) of recent frames, for the tick rate.
-    rate: VecDeque<(Instant, u32)>,
-    latency_last: Option<Duration>,
-    latency_sum: Duration,
-}
-
 impl WatchState {
-    pub fn new(mission: &str, params: Params) -> Result<Self, Failure> {
-        let grid = hgmp_model::world::build_grid(&params)
-            .map_err(|e| Failure::Input(format!("mission {mission}: {e}")))?;
-        Ok(WatchState {
-            interactive: true,
-            mission: mission.into(),
-            agents: params.agents(),
-            params,
-            grid,
-            frame: None,
-            frames_received: 0,
-            agreements: VecDeque::new(),
-            faults: VecDeque::new(),
-            finished: false,
-            rate: VecDeque::new(),
-            latency_last: None,
-            latency_sum: Duration::ZERO,
-        })
-    }
-
-    fn name(&self, slot: u32) -> String {
-        self.agents
-            .get(slot as usize)
-            .map_or_else(|| format!("slot {slot}"), |a| a.to_string())
-    }
-
-    /// Take one received frame.
-    pub fn apply(&mut self, f: Frame, latency: Duration, now: Instant) {
-        for a in &f.agreements {
-            let kind = match a.kind {
-                KindRec::Bargain => "bargain",
-                KindRec::Auction => "auction",
-            };
-            push(
-                &mut self.agreements,
-                format!(
-                    "t{} hunter:{} -> gatherer:{} task {} {kind} P^h {:.2} P^g {:.2}",
-                    f.tick, a.hunter, a.gatherer, a.task, a.share_hunter, a.share_gatherer
-                ),
-            );
-        }
-        for &slot in &f.lost {
-            let who = self.name(slot);
-            push(
-                &mut self.faults,
-                format!("t{} {who} lost; its tasks went back to hidden", f.tick),
-            );
-        }
-        self.rate.push_back((now, f.tick));
-        while self.rate.len() > 2 && now.duration_since(self.rate[0].0) > Duration::from_secs(2) {
-            self.rate.pop_front();
-        }
-        self.frames_received += 1;
-        self.latency_last = Some(latency);
-        self.latency_sum += latency;
-        self.frame = Some(f);
-    }
-
-    fn tick_rate(&self) -> f64 {
-        match (self.rate.front(), self.rate.back()) {
-            (Some(a), Some(b)) if b.0 > a.0 => {
-                (b.1 - a.1) as f64 / b.0.duration_since(a.0).as_secs_f64()
-            }
-            _ => 0.0,
-        }
-    }
-
     /// Draw the whole screen.
     pub fn render(&self, f: &mut ratatui::Frame) {
         let [status, body] =
@@ -399,11 +278,6 @@ impl WatchState {
     }
 }
 
-fn push(q: &mut VecDeque<String>, s: String) {
-    q.push_front(s);
-    q.truncate(RECENT);
-}
-
 fn list<'a>(title: &'a str, items: &'a VecDeque<String>) -> Paragraph<'a> {
     let lines: Vec<Line> = if items.is_empty() {
         vec![Line::from("(none)")]
@@ -434,95 +308,10 @@ pub fn screen_text(state: &WatchState, cols: u16, rows: u16) -> String {
     out
 }
 
-fn parse_size(s: &str) -> Result<(u16, u16), Failure> {
-    let bad = || Failure::Input(format!("--headless {s:?}: expected COLSxROWS, e.g. 120x40"));
-    let (c, r) = s.split_once('x').ok_or_else(bad)?;
-    let (c, r): (u16, u16) = (c.parse().map_err(|_| bad())?, r.parse().map_err(|_| bad())?);
-    if c < 40 || r < 12 {
-        return Err(Failure::Input(format!("--headless {s}: at least 40x12")));
-    }
-    Ok((c, r))
-}
-
-/// Take every frame received since the last call. Returns false once the mission is over (the
-/// subscription is then dropped, so that the world can clean up without waiting for us).
-fn pump(watch: &mut Option<LiveWatch>, state: &mut WatchState) -> Result<(), Failure> {
-    let Some(w) = watch else { return Ok(()) };
-    let samples = w.drain().map_err(|e| Failure::Run(e.into()))?;
-    let now = Instant::now();
-    for s in samples {
-        if s.frame.is_empty() {
-            state.finished = true;
-            continue;
-        }
-        match hgmp_record::decode_frame(&s.frame) {
-            Ok(f) if f.agents.len() == state.agents.len() => state.apply(f, s.latency, now),
-            _ => tracing::warn!("ignored a live frame that does not fit the mission"),
-        }
-    }
-    if state.finished || w.termination_requested() {
-        *watch = None;
-    }
-    Ok(())
-}
-
-pub fn watch(args: WatchArgs) -> Result<(), Failure> {
-    let env = MissionEnv::new(&args.mission).map_err(|e| Failure::Input(e.to_string()))?;
-    let timeout = Duration::from_millis(args.timeout_ms);
-    let file = env
-        .read_mission(timeout)
-        .map_err(|e| Failure::Run(e.into()))?;
-    let params = file.mission().map_err(|e| Failure::Run(e.into()))?.params;
-    let mut state = WatchState::new(&args.mission, params)?;
-    let mut watch = Some(LiveWatch::open(&env, timeout).map_err(|e| Failure::Run(e.into()))?);
-    if let Some(size) = &args.headless {
-        let (cols, rows) = parse_size(size)?;
-        state.interactive = false;
-        let end = Instant::now() + Duration::from_secs(3600);
-        while watch.is_some() && Instant::now() < end {
-            pump(&mut watch, &mut state)?;
-            if args.frames.is_some_and(|n| state.frames_received >= n) {
-                break;
-            }
-            std::thread::sleep(Duration::from_millis(20));
-        }
-        drop(watch);
-        let text = screen_text(&state, cols, rows);
-        print!("{text}");
-        if let Some(p) = &args.out {
-            std::fs::write(p, &text).with_context(|| format!("writing {}", p.display()))?;
-        }
-        return Ok(());
-    }
-    let mut terminal = ratatui::init();
-    let result = run_terminal(&mut terminal, &mut watch, &mut state);
-    ratatui::restore();
-    result
-}
-
-fn run_terminal<B: Backend>(
-    terminal: &mut Terminal<B>,
-    watch: &mut Option<LiveWatch>,
-    state: &mut WatchState,
-) -> Result<(), Failure> {
-    loop {
-        pump(watch, state)?;
-        terminal
-            .draw(|f| state.render(f))
-            .context("drawing the terminal")?;
-        if event::poll(Duration::from_millis(50)).context("reading the terminal")?
-            && let Event::Key(k) = event::read().context("reading the terminal")?
-            && k.kind == KeyEventKind::Press
-            && matches!(k.code, KeyCode::Char('q') | KeyCode::Esc)
-        {
-            return Ok(());
-        }
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
+    use std::time::{Duration, Instant};
 
     fn state() -> WatchState {
         let p = hgmp_config::parse(
