@@ -3,7 +3,7 @@
 
 use std::path::Path;
 
-use hgmp_model::limits::GRID_SIDE;
+use hgmp_model::limits::{self, GRID_SIDE};
 use hgmp_model::map::parse_movingai;
 use hgmp_model::params::{Connectivity, Obstacles};
 
@@ -73,7 +73,7 @@ fn from_keys(
         "grid.obstacles",
         raw.obstacles,
         0.0,
-        |p| (0.0..0.9).contains(&p),
+        |p| (0.0..limits::OBSTACLE_DENSITY_BELOW).contains(&p),
         "0 <= p < 0.9",
     )?;
     let (obstacles, max_tasks, reason) = if density > 0.0 {

@@ -3,7 +3,7 @@
 //! are sized from these) all use them, and [`Params::check`] is the one test of a whole
 //! `Params` against them.
 
-use crate::params::{Params, PlanOrdering, Scheme};
+use crate::params::{Obstacles, Params, PlanOrdering, Scheme};
 
 /// Tiles along each side of the grid.
 pub const GRID_SIDE: (u32, u32) = (1, 4096);
@@ -25,6 +25,8 @@ pub const MARGIN: (f64, f64) = (0.0, 10.0);
 /// A hunter's sensing radius (it must see past its own tile), and a gatherer's (> 0).
 pub const HUNTER_RADIUS: (f64, f64) = (1.5, 50.0);
 pub const GATHERER_RADIUS_MAX: f64 = 50.0;
+/// Random obstacles' density, `0 <= p < OBSTACLE_DENSITY_BELOW`.
+pub const OBSTACLE_DENSITY_BELOW: f64 = 0.9;
 
 /// The most tiles one step message carries (the fastest agent's steps).
 pub const MAX_STEPS: usize = SPEED.1 as usize;
@@ -72,6 +74,15 @@ impl Params {
     pub fn check(&self) -> Result<(), LimitError> {
         int("grid.width", self.grid_width, GRID_SIDE)?;
         int("grid.height", self.grid_height, GRID_SIDE)?;
+        if let Obstacles::Random { density: d } = self.obstacles {
+            let ok = (0.0..OBSTACLE_DENSITY_BELOW).contains(&d);
+            real(
+                "grid.obstacles",
+                d,
+                ok,
+                format!("0 <= p < {OBSTACLE_DENSITY_BELOW}"),
+            )?;
+        }
         match self.scheme {
             Scheme::HunterGatherer => {
                 int("agents.hunters", self.hunters, TEAM)?;

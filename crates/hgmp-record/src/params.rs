@@ -112,33 +112,27 @@ fn choice<T: Copy>(key: &str, v: u8, options: &[T]) -> Result<T, RecordError> {
         .ok_or_else(|| bad(key, v, &format!("0..={}", options.len() - 1)))
 }
 
-fn uint(key: &str, v: u32, lo: u32, hi: u32) -> Result<u32, RecordError> {
-    if (lo..=hi).contains(&v) {
-        Ok(v)
-    } else {
-        Err(bad(key, v, &format!("{lo}..={hi}")))
-    }
-}
-
-fn number(key: &str, v: f64, lo: f64, hi: f64) -> Result<f64, RecordError> {
-    if v.is_finite() && (lo..=hi).contains(&v) {
-        Ok(v)
-    } else {
-        Err(bad(key, v, &format!("{lo}..={hi}")))
-    }
-}
-
 impl ParamsRec {
-    /// The model's parameters, each value checked against the ranges of `hgmp-config`.
+    /// The model's parameters: the choices decoded here, every range judged by
+    /// [`Params::check`] (the limits the config reader applies: a recording cannot hold what a
+    /// config could not say). Only the grid's size is checked first, before the map's tiles
+    /// are unpacked.
     pub fn to_params(&self) -> Result<Params, RecordError> {
-        let w = uint("grid.width", self.grid_width, 1, 4096)?;
-        let h = uint("grid.height", self.grid_height, 1, 4096)?;
+        let limit = |e: limits::LimitError| RecordError::BadParams(e.to_string());
+        let side = |key, v: u32| {
+            let (lo, hi) = limits::GRID_SIDE;
+            if (lo..=hi).contains(&v) {
+                Ok(v)
+            } else {
+                Err(bad(key, v, &format!("{lo}..={hi}")))
+            }
+        };
+        let w = side("grid.width", self.grid_width)?;
+        let h = side("grid.height", self.grid_height)?;
         let n = w as usize * h as usize;
         let obstacles = match &self.obstacles {
             ObstaclesRec::None => Obstacles::None,
-            ObstaclesRec::Random { density } => Obstacles::Random {
-                density: number("grid.obstacles", *density, 0.0, 0.9)?,
-            },
+            ObstaclesRec::Random { density } => Obstacles::Random { density: *density },
             ObstaclesRec::Map { name, blocked } => {
                 if blocked.len() != n.div_ceil(8) {
                     return Err(bad(
@@ -153,7 +147,6 @@ impl ParamsRec {
                 }
             }
         };
-        let margin = |key, v| number(key, v, limits::MARGIN.0, limits::MARGIN.1);
         let p = Params {
             scheme: choice(
                 "scheme",
@@ -168,76 +161,41 @@ impl ParamsRec {
                 v => return Err(bad("grid.connectivity", v, "4 or 8")),
             },
             obstacles,
-            hunters: uint("agents.hunters", self.hunters, 0, limits::TEAM.1)?,
-            gatherers: uint("agents.gatherers", self.gatherers, 0, limits::TEAM.1)?,
-            generalists: uint(
-                "agents.generalists",
-                self.generalists,
-                0,
-                limits::GENERALISTS.1,
-            )?,
+            hunters: self.hunters,
+            gatherers: self.gatherers,
+            generalists: self.generalists,
             start: choice(
                 "agents.start",
                 self.start,
                 &[StartPlacement::Border, StartPlacement::Random],
             )?,
-            speed_hunter: uint("agents.speed.hunter", self.speed_hunter, 1, limits::SPEED.1)?,
-            speed_gatherer: uint(
-                "agents.speed.gatherer",
-                self.speed_gatherer,
-                1,
-                limits::SPEED.1,
-            )?,
-            speed_generalist: uint(
-                "agents.speed.generalist",
-                self.speed_generalist,
-                1,
-                limits::SPEED.1,
-            )?,
-            tasks: uint("tasks.count", self.tasks, 1, (n as u32).max(1))?,
-            iterations: uint("mission.iterations", self.iterations, 1, limits::TICKS.1)?,
+            speed_hunter: self.speed_hunter,
+            speed_gatherer: self.speed_gatherer,
+            speed_generalist: self.speed_generalist,
+            tasks: self.tasks,
+            iterations: self.iterations,
             seed: self.seed,
             perpetual: self.perpetual,
-            reward_hunt: number("reward.hunt", self.reward_hunt, 0.0, f64::MAX)?,
-            reward_gather: number("reward.gather", self.reward_gather, 0.0, f64::MAX)?,
-            reward_extra: number("reward.extra", self.reward_extra, 0.0, f64::MAX)?,
+            reward_hunt: self.reward_hunt,
+            reward_gather: self.reward_gather,
+            reward_extra: self.reward_extra,
             hunter_margins: Margins {
-                alpha: margin("hunter.alpha", self.hunter_alpha)?,
-                beta: margin("hunter.beta", self.hunter_beta)?,
+                alpha: self.hunter_alpha,
+                beta: self.hunter_beta,
             },
-            hunter_sensing_radius: number(
-                "hunter.sensing_radius",
-                self.hunter_sensing_radius,
-                limits::HUNTER_RADIUS.0,
-                limits::HUNTER_RADIUS.1,
-            )?,
-            hunter_patience: uint(
-                "hunter.patience",
-                self.hunter_patience,
-                1,
-                limits::PATIENCE.1,
-            )?,
+            hunter_sensing_radius: self.hunter_sensing_radius,
+            hunter_patience: self.hunter_patience,
             hunter_frontier: choice(
                 "hunter.frontier",
                 self.hunter_frontier,
                 &[Frontier::Nearest, Frontier::Coordinated],
             )?,
             gatherer_margins: Margins {
-                alpha: margin("gatherer.alpha", self.gatherer_alpha)?,
-                beta: margin("gatherer.beta", self.gatherer_beta)?,
+                alpha: self.gatherer_alpha,
+                beta: self.gatherer_beta,
             },
-            gatherer_queue: uint(
-                "gatherer.queue",
-                self.gatherer_queue,
-                1,
-                limits::QUEUE_GREEDY.1,
-            )?,
-            gatherer_sensing_radius: number(
-                "gatherer.sensing_radius",
-                self.gatherer_sensing_radius,
-                0.0,
-                limits::GATHERER_RADIUS_MAX,
-            )?,
+            gatherer_queue: self.gatherer_queue,
+            gatherer_sensing_radius: self.gatherer_sensing_radius,
             gatherer_ordering: choice(
                 "gatherer.ordering",
                 self.gatherer_ordering,
@@ -253,9 +211,9 @@ impl ParamsRec {
                 self.gatherer_idle,
                 &[IdleBehaviour::Stay, IdleBehaviour::TowardBoard],
             )?,
-            rho_hunter: number("cost.rho_hunter", self.rho_hunter, 0.0, f64::MAX)?,
-            rho_gatherer: number("cost.rho_gatherer", self.rho_gatherer, 0.0, f64::MAX)?,
-            forget_after: uint("map.forget_after", self.forget_after, 1, limits::TICKS.1)?,
+            rho_hunter: self.rho_hunter,
+            rho_gatherer: self.rho_gatherer,
+            forget_after: self.forget_after,
             auction_price: choice(
                 "auction.price",
                 self.auction_price,
@@ -266,20 +224,12 @@ impl ParamsRec {
                 self.bargain_order,
                 &[OfferOrder::Random, OfferOrder::GenerousFirst],
             )?,
-            recovery_window: uint(
-                "mission.recovery_window",
-                self.recovery_window,
-                0,
-                limits::TICKS.1,
-            )?,
+            recovery_window: self.recovery_window,
         };
+        p.check().map_err(limit)?;
         if p.agent_count() == 0 {
             return Err(RecordError::BadParams("the mission has no agent".into()));
         }
-        // Every limit, as the config reader applies it (a recording cannot hold what a config
-        // could not say).
-        p.check()
-            .map_err(|e| RecordError::BadParams(e.to_string()))?;
         Ok(p)
     }
 }
@@ -323,5 +273,40 @@ impl RoleRec {
 impl std::fmt::Display for AgentRef {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         write!(f, "{}:{}", self.role.name(), self.index)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn refused(edit: impl Fn(&mut ParamsRec)) -> String {
+        let mut rec = ParamsRec::from(&Params::paper());
+        edit(&mut rec);
+        rec.to_params().unwrap_err().to_string()
+    }
+
+    #[test]
+    fn a_header_is_held_to_the_config_readers_limits() {
+        assert_eq!(
+            ParamsRec::from(&Params::paper()).to_params().unwrap(),
+            Params::paper()
+        );
+        // Each refused by the model's one statement of the limits, naming its key.
+        let cases: [(&str, fn(&mut ParamsRec)); 5] = [
+            ("gatherer.sensing_radius", |r| {
+                r.gatherer_sensing_radius = 0.0
+            }),
+            ("grid.obstacles", |r| {
+                r.obstacles = ObstaclesRec::Random { density: 0.9 }
+            }),
+            ("agents.hunters", |r| r.hunters = 5000),
+            ("gatherer.queue", |r| r.gatherer_queue = 11),
+            ("grid.width", |r| r.grid_width = 5000),
+        ];
+        for (key, edit) in cases {
+            let e = refused(edit);
+            assert!(e.contains(key), "{key}: {e}");
+        }
     }
 }
