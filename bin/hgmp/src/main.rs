@@ -7,6 +7,7 @@ mod memory;
 mod outputs;
 mod procs;
 mod replay;
+mod report_files;
 mod run;
 mod scenario;
 mod summary;

@@ -2,7 +2,8 @@
 //! multi-process mission, which `hgmp run` starts for you (or start them by hand, each in its
 //! own terminal, with the same `--mission`).
 
-use crate::run::{ConfigArgs, start_recording, write_outputs};
+use crate::report_files::ReportFiles;
+use crate::run::{ConfigArgs, start_recording};
 use crate::{Failure, logging, summary};
 use clap::Args;
 use hgmp_ipc::agent::{AgentProcess, Behaviour, Exit};
@@ -19,21 +20,8 @@ pub struct WorldCmd {
     pub mission: String,
     #[command(flatten)]
     pub config: ConfigArgs,
-    /// Write the full report as JSON to this file.
-    #[arg(long, value_name = "PATH")]
-    pub json: Option<PathBuf>,
-    /// Write one CSV row per agent to this file.
-    #[arg(long, value_name = "PATH")]
-    pub csv: Option<PathBuf>,
-    /// Write the world's digest after every tick to this file.
-    #[arg(long, value_name = "PATH")]
-    pub digests: Option<PathBuf>,
-    /// Write a recording of the mission to this file (see `hgmp run --record`).
-    #[arg(long, value_name = "FILE")]
-    pub record: Option<PathBuf>,
-    /// Make each tick last at least this many milliseconds (for watching; results unchanged).
-    #[arg(long, value_name = "MS", value_parser = clap::value_parser!(u64).range(0..=5000))]
-    pub pace_ms: Option<u64>,
+    #[command(flatten)]
+    pub files: ReportFiles,
     /// Print one machine-readable progress line per tick on standard output (for `hgmp run`).
     #[arg(long)]
     pub progress: bool,
@@ -124,19 +112,16 @@ fn world_inner(cmd: WorldCmd) -> Result<(), Failure> {
     // Check the config first, so that bad input is reported as such (exit code 2).
     let params = cmd.config.load()?;
     crate::outputs::check_outputs(
-        &crate::outputs::Outputs::default()
-            .file("--json", cmd.json.as_deref())
-            .file("--csv", cmd.csv.as_deref())
-            .file("--digests", cmd.digests.as_deref())
-            .file("--record", cmd.record.as_deref())
+        &cmd.files
+            .outputs(crate::outputs::Outputs::default())
             .input("the config file", cmd.config.path()),
     )?;
-    let reports = match &cmd.json {
+    let reports = match &cmd.files.json {
         _ if launched => Reports::Launcher,
         Some(json) => Reports::Files(json.clone()),
         None => Reports::Nowhere,
     };
-    let recorder = match &cmd.record {
+    let recorder = match &cmd.files.record {
         Some(path) => Some(start_recording(path, &params, "ipc")?),
         None => None,
     };
@@ -145,7 +130,7 @@ fn world_inner(cmd: WorldCmd) -> Result<(), Failure> {
         .with_snapshots_at(cmd.snapshot_at.clone())
         .with_recorder(recorder)
         .with_live_feed(env)
-        .with_pace(cmd.pace_ms.map(Duration::from_millis))
+        .with_pace(cmd.files.pace_ms.map(Duration::from_millis))
         .with_progress(cmd.progress.then(std::io::stdout));
     let served = serve(&args, |w| duties.tick(w));
     let out = match served {
@@ -162,7 +147,7 @@ fn world_inner(cmd: WorldCmd) -> Result<(), Failure> {
     // Losses and missed deadlines were logged as they happened (a warning each), and are in the
     // report's `degraded` lines, which the exit message gives: nothing more to say here.
     let recorder = duties.finish();
-    if let (Some(r), Some(path)) = (recorder, &cmd.record) {
+    if let (Some(r), Some(path)) = (recorder, &cmd.files.record) {
         r.finish(&out.params, &out.report)
             .map_err(|e| Failure::Run(anyhow::anyhow!("writing {}: {e}", path.display())))?;
     }
@@ -173,15 +158,7 @@ fn world_inner(cmd: WorldCmd) -> Result<(), Failure> {
         hgmp_ipc::supervise::say_block("digests", &out.digests);
     } else {
         // By hand, or the launcher is gone: the files the user asked for.
-        write_outputs(
-            &out.params,
-            &out.report,
-            cmd.json.as_deref(),
-            cmd.csv.as_deref(),
-        )?;
-        if let Some(path) = &cmd.digests {
-            std::fs::write(path, &out.digests).map_err(|e| Failure::Run(e.into()))?;
-        }
+        cmd.files.write(&out.params, &out.report, &out.digests)?;
     }
     if !cmd.progress {
         crate::say_out(&summary::render(&out.params, &out.report));

@@ -2,6 +2,7 @@
 
 use crate::memory::MemoryArgs;
 use crate::outputs::{Outputs, check_outputs};
+use crate::report_files::ReportFiles;
 use crate::{Failure, summary};
 use anyhow::Context;
 use clap::{Args, ValueEnum};
@@ -104,25 +105,8 @@ pub struct RunArgs {
     /// The mission's name (ipc): every service lives under it. Default: a unique name.
     #[arg(long)]
     pub mission: Option<String>,
-    /// Write the full report as JSON to this file.
-    #[arg(long, value_name = "PATH")]
-    pub json: Option<PathBuf>,
-    /// Write one CSV row per agent to this file.
-    #[arg(long, value_name = "PATH")]
-    pub csv: Option<PathBuf>,
-    /// Write the world's digest after every tick to this file (`tick digest`, one per line), to
-    /// compare two runs or two transports tick by tick.
-    #[arg(long, value_name = "PATH")]
-    pub digests: Option<PathBuf>,
-    /// Write a recording of the mission to this file (`.hgr`): a header and one frame per tick,
-    /// flushed as the mission runs (`hgmp replay` reads it; docs/recording.md describes it).
-    /// With `ipc` the world process writes it.
-    #[arg(long, value_name = "FILE")]
-    pub record: Option<PathBuf>,
-    /// Make each tick last at least this many milliseconds (ipc), to watch a mission with
-    /// `hgmp watch`; it changes nothing in the mission's results.
-    #[arg(long, value_name = "MS", value_parser = clap::value_parser!(u64).range(0..=5000))]
-    pub pace_ms: Option<u64>,
+    #[command(flatten)]
+    pub files: ReportFiles,
     /// Write one log file per process to this directory (ipc).
     #[arg(long, value_name = "DIR")]
     pub log_dir: Option<PathBuf>,
@@ -177,11 +161,9 @@ pub fn run(args: RunArgs) -> Result<(), Failure> {
         ));
     }
     check_outputs(
-        &Outputs::default()
-            .file("--json", args.json.as_deref())
-            .file("--csv", args.csv.as_deref())
-            .file("--digests", args.digests.as_deref())
-            .file("--record", args.record.as_deref())
+        &args
+            .files
+            .outputs(Outputs::default())
             .dir("--log-dir", args.log_dir.as_deref())
             .input("the config file", args.config.path()),
     )?;
@@ -193,7 +175,7 @@ pub fn run(args: RunArgs) -> Result<(), Failure> {
     let (report, digests) = match args.transport {
         TransportKind::Inproc => {
             let mut digests = String::new();
-            let mut recorder = match &args.record {
+            let mut recorder = match &args.files.record {
                 Some(path) => Some(start_recording(path, &params, "inproc")?),
                 None => None,
             };
@@ -204,7 +186,7 @@ pub fn run(args: RunArgs) -> Result<(), Failure> {
                 }
             })
             .map_err(|e| Failure::Input(e.to_string()))?;
-            if let (Some(r), Some(path)) = (recorder, &args.record) {
+            if let (Some(r), Some(path)) = (recorder, &args.files.record) {
                 r.finish(&params, &report)
                     .with_context(|| format!("writing the recording {}", path.display()))?;
             }
@@ -216,10 +198,7 @@ pub fn run(args: RunArgs) -> Result<(), Failure> {
             (report, digests)
         }
     };
-    if let Some(path) = &args.digests {
-        std::fs::write(path, &digests).with_context(|| format!("writing {}", path.display()))?;
-    }
-    write_outputs(&params, &report, args.json.as_deref(), args.csv.as_deref())?;
+    args.files.write(&params, &report, &digests)?;
     if !args.quiet {
         crate::say_out(&summary::render(&params, &report));
     }
@@ -281,7 +260,7 @@ fn run_ipc(
         faults,
         restart: args.restart.clone(),
         snapshots: Vec::new(),
-        world_args: world_args(args),
+        world_args: args.files.world_args(),
     };
     let bar = if args.quiet {
         indicatif::ProgressBar::hidden()
@@ -318,30 +297,6 @@ fn run_ipc(
     Ok((report, launched.digests, launched.world_failed))
 }
 
-/// The world process's arguments for `--record` and `--pace-ms`, and the report files, which a
-/// launched world writes only if this launcher is gone before the mission ends.
-fn world_args(args: &RunArgs) -> Vec<String> {
-    let mut out = Vec::new();
-    let files = [
-        ("--record", &args.record),
-        ("--json", &args.json),
-        ("--csv", &args.csv),
-        ("--digests", &args.digests),
-    ];
-    for (flag, path) in files {
-        if let Some(path) = path {
-            // The world runs in this directory too, but an absolute path says which file for
-            // sure.
-            let path = std::path::absolute(path).unwrap_or_else(|_| path.to_path_buf());
-            out.extend([flag.to_string(), path.display().to_string()]);
-        }
-    }
-    if let Some(ms) = args.pace_ms {
-        out.extend(["--pace-ms".to_string(), ms.to_string()]);
-    }
-    out
-}
-
 /// A recorder writing to `path`, its header already written.
 pub fn start_recording(
     path: &Path,
@@ -352,24 +307,6 @@ pub fn start_recording(
     let writer = hgmp_record::Writer::create(path, &header)
         .with_context(|| format!("starting the recording {}", path.display()))?;
     Ok(hgmp_record::capture::Recorder::new(writer))
-}
-
-/// Write the JSON and CSV reports where asked.
-pub fn write_outputs(
-    params: &Params,
-    report: &Report,
-    json: Option<&Path>,
-    csv: Option<&Path>,
-) -> Result<(), Failure> {
-    if let Some(path) = json {
-        let text = hgmp_engine::output::to_json(params, report);
-        std::fs::write(path, text).with_context(|| format!("writing {}", path.display()))?;
-    }
-    if let Some(path) = csv {
-        let text = hgmp_engine::output::to_csv(report).context("formatting the CSV")?;
-        std::fs::write(path, text).with_context(|| format!("writing {}", path.display()))?;
-    }
-    Ok(())
 }
 
 pub fn validate(args: ValidateArgs) -> Result<(), Failure> {

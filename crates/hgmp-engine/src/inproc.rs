@@ -108,9 +108,7 @@ impl Transport for InProc {
         let mut out = Announced::default();
         for a in &mut self.agents {
             let two = a.announce(tick);
-            out.shares.push(two.share);
-            out.announcements.extend(two.announcement);
-            out.drops.extend(two.drop);
+            out.push(two.share, two.announcement, two.drop);
         }
         Ok(out)
     }

@@ -18,6 +18,20 @@ pub struct Announced {
     pub drops: Vec<Drop>,
 }
 
+impl Announced {
+    /// Add what one agent said (agents in sender order).
+    pub fn push(
+        &mut self,
+        share: MapShare,
+        announcement: Option<Announcement>,
+        drop: Option<Drop>,
+    ) {
+        self.shares.push(share);
+        self.announcements.extend(announcement);
+        self.drops.extend(drop);
+    }
+}
+
 /// A transport failed so that the mission cannot go on.
 #[derive(Debug, Error)]
 #[non_exhaustive]

@@ -293,7 +293,8 @@ mod tests {
             Params::paper()
         );
         // Each refused by the model's one statement of the limits, naming its key.
-        let cases: [(&str, fn(&mut ParamsRec)); 5] = [
+        type Edit = fn(&mut ParamsRec);
+        let cases: [(&str, Edit); 5] = [
             ("gatherer.sensing_radius", |r| {
                 r.gatherer_sensing_radius = 0.0
             }),

@@ -133,9 +133,7 @@ impl Transport for IpcWorld {
         };
         let mut out = Announced::default();
         for (share, a, d) in self.decode(&got, "an announcement", convert::announce_from_wire) {
-            out.shares.push(share);
-            out.announcements.extend(a);
-            out.drops.extend(d);
+            out.push(share, a, d);
         }
         Ok(out)
     }
