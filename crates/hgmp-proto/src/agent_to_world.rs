@@ -20,8 +20,6 @@ pub mod kind {
     /// Phase 5: the step (`steps_len` tiles). With fused phases also the reply to READY: the
     /// step the agent will take if nobody negotiates this tick, and `readiness_sent`.
     pub const STEP: u16 = 14;
-    /// The agent gives up (bad input from the world, an internal error) and exits.
-    pub const LEAVE: u16 = 15;
 }
 
 /// Role numbers on the wire.
