@@ -11,6 +11,7 @@ mod report_files;
 mod run;
 mod scenario;
 mod summary;
+mod timings;
 mod watch;
 
 use clap::{Parser, Subcommand};

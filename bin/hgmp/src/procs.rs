@@ -107,6 +107,7 @@ fn world_inner(cmd: WorldCmd) -> Result<(), Failure> {
         overrides: cmd.config.all_overrides(),
         launched: cmd.launched,
         supervised: cmd.supervised,
+        timings: cmd.files.timings.is_some(),
     };
     let launched = cmd.launched;
     // Check the config first, so that bad input is reported as such (exit code 2).
@@ -154,6 +155,9 @@ fn world_inner(cmd: WorldCmd) -> Result<(), Failure> {
     if launched && !out.launcher_gone {
         // The launcher writes the files (after adding what it saw of the faults).
         let json = hgmp_engine::output::to_json(&out.params, &out.report);
+        if let Some(book) = &out.timings {
+            hgmp_ipc::supervise::say_block("timings", &book.to_json());
+        }
         hgmp_ipc::supervise::say_block("final", &json);
         hgmp_ipc::supervise::say_block("digests", &out.digests);
     } else {
@@ -162,6 +166,11 @@ fn world_inner(cmd: WorldCmd) -> Result<(), Failure> {
     }
     if !cmd.progress {
         crate::say_out(&summary::render(&out.params, &out.report));
+    }
+    if let (Some(path), Some(book)) = (&cmd.files.timings, &out.timings)
+        && (!launched || out.launcher_gone)
+    {
+        crate::timings::write(path, book)?;
     }
     match out.failure {
         None if out.report.degraded.is_empty() => Ok(()),

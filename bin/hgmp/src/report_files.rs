@@ -31,6 +31,12 @@ pub struct ReportFiles {
     /// `hgmp watch`; it changes nothing in the mission's results.
     #[arg(long, value_name = "MS", value_parser = clap::value_parser!(u64).range(0..=5000))]
     pub pace_ms: Option<u64>,
+    /// Write where the mission's time went to this file (JSON), or `-` for a table after the
+    /// summary: each phase's barrier, each kind of message from sent to handled (HdrHistogram
+    /// percentiles), the slowest agents, ticks per second, the start-up. Beside the report,
+    /// never in it (docs/timings.md); in-process only the ticks.
+    #[arg(long, value_name = "PATH|-")]
+    pub timings: Option<PathBuf>,
 }
 
 impl ReportFiles {
@@ -41,6 +47,12 @@ impl ReportFiles {
             .file("--csv", self.csv.as_deref())
             .file("--digests", self.digests.as_deref())
             .file("--record", self.record.as_deref())
+            .file(
+                "--timings",
+                self.timings
+                    .as_deref()
+                    .filter(|p| !crate::timings::is_table(p)),
+            )
     }
 
     /// The same flags for a world process. The world runs in this directory too, but an
@@ -61,6 +73,10 @@ impl ReportFiles {
         }
         if let Some(ms) = self.pace_ms {
             out.extend(["--pace-ms".to_string(), ms.to_string()]);
+        }
+        if let Some(path) = &self.timings {
+            let path = crate::timings::world_arg(path);
+            out.extend(["--timings".to_string(), path.display().to_string()]);
         }
         out
     }

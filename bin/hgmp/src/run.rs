@@ -141,6 +141,10 @@ pub struct ValidateArgs {
 }
 
 pub fn run(args: RunArgs) -> Result<(), Failure> {
+    if args.files.timings.is_some() {
+        hgmp_ipc::timings::enable();
+        hgmp_ipc::timings::mark("launch");
+    }
     let mission = args.config.parse()?;
     let params = mission.params.clone();
     if let Some(name) = &args.mission {
@@ -172,14 +176,16 @@ pub fn run(args: RunArgs) -> Result<(), Failure> {
         .check_mission(&params, args.transport == TransportKind::Ipc)?;
     check_world(&params)?;
     let mut world_failed = None;
-    let (report, digests) = match args.transport {
+    let (report, digests, book) = match args.transport {
         TransportKind::Inproc => {
             let mut digests = String::new();
             let mut recorder = match &args.files.record {
                 Some(path) => Some(start_recording(path, &params, "inproc")?),
                 None => None,
             };
+            let mut last = None;
             let report = hgmp_engine::run_inproc_observed(&params, |w| {
+                hgmp_ipc::timings::tick_done(&mut last);
                 digests.push_str(&hgmp_engine::digest_line(w));
                 if let Some(r) = &mut recorder {
                     r.tick(w);
@@ -190,17 +196,23 @@ pub fn run(args: RunArgs) -> Result<(), Failure> {
                 r.finish(&params, &report)
                     .with_context(|| format!("writing the recording {}", path.display()))?;
             }
-            (report, digests)
+            if let Some(at) = last {
+                hgmp_ipc::timings::mark_at("last_tick", at);
+            }
+            (report, digests, Some(hgmp_ipc::timings::take()))
         }
         TransportKind::Ipc => {
-            let (report, digests, failed) = run_ipc(&args, &params, faults)?;
-            world_failed = failed;
-            (report, digests)
+            let (report, launched) = run_ipc(&args, &params, faults)?;
+            world_failed = launched.world_failed;
+            (report, launched.digests, launched.timings)
         }
     };
     args.files.write(&params, &report, &digests)?;
     if !args.quiet {
         crate::say_out(&summary::render(&params, &report));
+    }
+    if let (Some(path), Some(book)) = (&args.files.timings, &book) {
+        crate::timings::write(path, book)?;
     }
     if !report.complete {
         return Err(Failure::Run(anyhow::anyhow!(
@@ -239,7 +251,7 @@ fn run_ipc(
     args: &RunArgs,
     params: &Params,
     faults: Vec<hgmp_model::faults::FaultSpec>,
-) -> Result<(Report, String, Option<String>), Failure> {
+) -> Result<(Report, hgmp_ipc::launch::Launched), Failure> {
     // The launcher's own log (faults played, restarts): with --log-dir, or when RUST_LOG asks.
     let _span = if args.log_dir.is_some() || std::env::var_os("RUST_LOG").is_some() {
         Some(crate::logging::init(
@@ -294,7 +306,7 @@ fn run_ipc(
     }
     let report = hgmp_engine::output::from_json(&launched.report_json)
         .context("reading the world's report")?;
-    Ok((report, launched.digests, launched.world_failed))
+    Ok((report, launched))
 }
 
 /// A recorder writing to `path`, its header already written.

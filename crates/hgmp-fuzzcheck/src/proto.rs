@@ -100,6 +100,7 @@ fn header(b: &mut Bytes<'_>) -> Header {
         version: b.u16(),
         kind: b.u16(),
         _reserved: b.u32(),
+        sent_ns: b.u64(),
     }
 }
 

@@ -24,6 +24,9 @@ pub struct MissionFile {
     /// The world process's start time (`liveness::ProcId`), so that agents know it for sure.
     #[serde(default)]
     pub world_start: u64,
+    /// `--timings`: agents measure too, and leave their book in the mission's directory.
+    #[serde(default)]
+    pub timings: bool,
 }
 
 impl MissionFile {

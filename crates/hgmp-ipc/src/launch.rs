@@ -80,6 +80,9 @@ pub struct Launched {
     /// The world's exit status, if it failed (the report is then its last snapshot, or what
     /// it wrote when interrupted, marked incomplete).
     pub world_failed: Option<String>,
+    /// With `--timings` (in `LaunchArgs::world_args`): the mission's measurements, this
+    /// launcher's marks (`launch`, `spawned`) with the world's and the agents' books.
+    pub timings: Option<crate::timings::Book>,
 }
 
 /// The world processes this launcher runs (several with `hgmp experiment --transport ipc`).
@@ -273,6 +276,7 @@ pub fn launch(
         partial: Option<String>,
         digests: String,
         snapshots: Vec<(u32, String)>,
+        timings: Option<String>,
     }
     let mut got = Got::default();
     let mut stop_reason: Option<String> = None;
@@ -328,6 +332,7 @@ pub fn launch(
                     "final" => got.report = Some(text),
                     "partial" => got.partial = Some(text),
                     "digests" => got.digests = text,
+                    "timings" => got.timings = Some(text),
                     k => {
                         if let Some(t) = k.strip_prefix("tick-").and_then(|t| t.parse().ok()) {
                             got.snapshots.push((t, text));
@@ -339,6 +344,7 @@ pub fn launch(
                         let child = spawner.agent(id, 0)?;
                         agents.push(AgentChild::new(id, child));
                     }
+                    crate::timings::mark("spawned");
                 }
                 Some(FromWorld::Line(WorldLine::Started)) => {
                     started = true;
@@ -470,6 +476,14 @@ pub fn launch(
         leftovers,
         snapshots,
         world_failed: (!status.success()).then(|| status.to_string()),
+        timings: got.timings.map(|text| {
+            let mut book = crate::timings::take();
+            match crate::timings::Book::from_json(&text) {
+                Ok(world) => book.merge(world),
+                Err(e) => tracing::warn!("the world's timings do not read: {e}"),
+            }
+            book
+        }),
     })
 }
 

@@ -20,6 +20,7 @@ pub mod lock;
 pub mod preflight;
 pub mod services;
 pub mod supervise;
+pub mod timings;
 pub mod wire;
 pub mod world;
 

@@ -45,6 +45,7 @@ struct Outcome {
 fn file(name: &str, overrides: &[&str]) -> MissionFile {
     let me = hgmp_ipc::liveness::ProcId::me();
     MissionFile {
+        timings: false,
         name: name.into(),
         config_text: String::new(),
         base_dir: ".".into(),

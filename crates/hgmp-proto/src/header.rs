@@ -20,6 +20,9 @@ pub struct Header {
     /// Which message this is (each module numbers its own kinds).
     pub kind: u16,
     pub _reserved: u32,
+    /// When the sender made the message: its host's `CLOCK_MONOTONIC` in nanoseconds, or 0
+    /// (`hgmp run --timings` is off). Only the timing report reads it; no rule depends on it.
+    pub sent_ns: u64,
 }
 
 /// The world's sender slot.
@@ -34,7 +37,13 @@ impl Header {
             version: PROTOCOL_VERSION,
             kind,
             _reserved: 0,
+            sent_ns: 0,
         }
+    }
+
+    /// The same header with its send time (see [`Header::sent_ns`]).
+    pub fn sent_at(self, sent_ns: u64) -> Self {
+        Header { sent_ns, ..self }
     }
 }
 

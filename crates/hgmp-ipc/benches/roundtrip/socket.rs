@@ -17,8 +17,8 @@ use std::os::unix::net::{UnixListener, UnixStream};
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
-const REQ_LEN: usize = 48;
-const RESP_LEN: usize = 40;
+const REQ_LEN: usize = 56;
+const RESP_LEN: usize = 48;
 
 /// The gatherer's side: the agent's check and answer, the benchmark's decision.
 fn answer(mission: u64, w: &RequestWire) -> ResponseWire {
@@ -34,6 +34,7 @@ fn header_bytes(h: &Header, b: &mut [u8]) {
     b[16..18].copy_from_slice(&h.version.to_le_bytes());
     b[18..20].copy_from_slice(&h.kind.to_le_bytes());
     b[20..24].copy_from_slice(&h._reserved.to_le_bytes());
+    b[24..32].copy_from_slice(&h.sent_ns.to_le_bytes());
 }
 
 fn u32_at(b: &[u8], at: usize) -> u32 {
@@ -52,46 +53,47 @@ fn header_from(b: &[u8]) -> Header {
         version: u16::from_le_bytes([b[16], b[17]]),
         kind: u16::from_le_bytes([b[18], b[19]]),
         _reserved: u32_at(b, 20),
+        sent_ns: u64_at(b, 24),
     }
 }
 
 fn request_bytes(w: &RequestWire) -> [u8; REQ_LEN] {
     let mut b = [0u8; REQ_LEN];
     header_bytes(&w.header, &mut b);
-    b[24..28].copy_from_slice(&w.request.to_le_bytes());
-    b[28..32].copy_from_slice(&w.hunter.to_le_bytes());
-    b[32..36].copy_from_slice(&w.task.to_le_bytes());
-    b[36..40].copy_from_slice(&w.index.to_le_bytes());
-    b[40..48].copy_from_slice(&w.share_gatherer.to_le_bytes());
+    b[32..36].copy_from_slice(&w.request.to_le_bytes());
+    b[36..40].copy_from_slice(&w.hunter.to_le_bytes());
+    b[40..44].copy_from_slice(&w.task.to_le_bytes());
+    b[44..48].copy_from_slice(&w.index.to_le_bytes());
+    b[48..56].copy_from_slice(&w.share_gatherer.to_le_bytes());
     b
 }
 
 fn request_from(b: &[u8; REQ_LEN]) -> RequestWire {
     RequestWire {
         header: header_from(b),
-        request: u32_at(b, 24),
-        hunter: u32_at(b, 28),
-        task: u32_at(b, 32),
-        index: u32_at(b, 36),
-        share_gatherer: f64::from_bits(u64_at(b, 40)),
+        request: u32_at(b, 32),
+        hunter: u32_at(b, 36),
+        task: u32_at(b, 40),
+        index: u32_at(b, 44),
+        share_gatherer: f64::from_bits(u64_at(b, 48)),
     }
 }
 
 fn response_bytes(w: &ResponseWire) -> [u8; RESP_LEN] {
     let mut b = [0u8; RESP_LEN];
     header_bytes(&w.header, &mut b);
-    b[24..28].copy_from_slice(&w.response.to_le_bytes());
-    b[28..32].copy_from_slice(&w.hunter.to_le_bytes());
-    b[32..40].copy_from_slice(&w.bid.to_le_bytes());
+    b[32..36].copy_from_slice(&w.response.to_le_bytes());
+    b[36..40].copy_from_slice(&w.hunter.to_le_bytes());
+    b[40..48].copy_from_slice(&w.bid.to_le_bytes());
     b
 }
 
 fn response_from(b: &[u8; RESP_LEN]) -> ResponseWire {
     ResponseWire {
         header: header_from(b),
-        response: u32_at(b, 24),
-        hunter: u32_at(b, 28),
-        bid: f64::from_bits(u64_at(b, 32)),
+        response: u32_at(b, 32),
+        hunter: u32_at(b, 36),
+        bid: f64::from_bits(u64_at(b, 40)),
     }
 }
 

@@ -37,9 +37,10 @@ pub fn answer_request(
     decide: impl FnOnce(u32, HunterRequest) -> Option<GathererResponse>,
 ) -> (ResponseWire, bool) {
     let resp = if may_ask {
-        convert::request_from_wire(w)
-            .ok()
-            .and_then(|req| decide(w.hunter, req))
+        convert::request_from_wire(w).ok().and_then(|req| {
+            crate::timings::handled(request_name(&req), w.header.sent_ns);
+            decide(w.hunter, req)
+        })
     } else {
         None
     };
@@ -48,7 +49,8 @@ pub fn answer_request(
         w.header.tick,
         slot,
         gatherer_to_hunter::kind::RESPONSE,
-    );
+    )
+    .sent_at(crate::timings::stamp());
     (
         convert::response_to_wire(h, w.hunter, resp.as_ref()),
         resp.is_none(),
@@ -90,4 +92,14 @@ pub fn serve_requests(
         }
     }
     Ok(served)
+}
+
+/// A request's name in the timing report.
+fn request_name(r: &HunterRequest) -> &'static str {
+    match r {
+        HunterRequest::Offer { .. } => "offer",
+        HunterRequest::BidRequest { .. } => "bid_request",
+        HunterRequest::Award { .. } => "award",
+        HunterRequest::Regret { .. } => "regret",
+    }
 }

@@ -114,6 +114,9 @@ impl AgentProcess {
         join_timeout: Duration,
     ) -> Result<Self, IpcError> {
         let file = env.read_mission(join_timeout)?;
+        if file.timings {
+            crate::timings::enable();
+        }
         let m = file.mission()?;
         let params = m.params;
         let slot = params.slot_of(me).ok_or_else(|| IpcError::NotAnAgent {
@@ -219,8 +222,16 @@ impl AgentProcess {
         alive
     }
 
+    /// `--timings`: leave this process's book for the world.
+    fn leave_timings(&self) {
+        if crate::timings::on() {
+            let book = crate::timings::take();
+            crate::timings::leave_book(&self.opener.env.dir, self.slot, &book);
+        }
+    }
+
     fn header(&self, tick: u32, kind: u16) -> Header {
-        Header::new(self.mission, tick, self.slot, kind)
+        Header::new(self.mission, tick, self.slot, kind).sent_at(crate::timings::stamp())
     }
 
     fn send(&mut self, m: ToWorld) -> Result<(), IpcError> {
@@ -279,6 +290,7 @@ impl AgentProcess {
                     self.refused += 1;
                     continue;
                 }
+                crate::timings::handled("phase_signal", p.header.sent_ns);
                 let tick = p.header.tick;
                 let gated = matches!(
                     p.phase,
@@ -304,10 +316,12 @@ impl AgentProcess {
                     phase::MOVE => self.step(p.header.tick)?,
                     phase::FINISH => {
                         info!(agent = %self.me, refused = self.refused, "mission finished");
+                        self.leave_timings();
                         return Ok(Exit::Finished);
                     }
                     phase::ABORT => {
                         info!(agent = %self.me, "the world ended the mission: leaving");
+                        self.leave_timings();
                         return Ok(Exit::Aborted);
                     }
                     other => {

@@ -63,7 +63,17 @@ pub fn request_over(
     let end = start + deadline;
     loop {
         match pending.receive() {
-            Ok(Some(r)) => return read_response(r.payload(), &header, from_hunter),
+            Ok(Some(r)) => {
+                let answer = read_response(r.payload(), &header, from_hunter);
+                if let Answer::Response(Some(resp)) = &answer {
+                    crate::timings::handled(response_name(resp), r.payload().header.sent_ns);
+                    if header.sent_ns != 0 {
+                        let rtt = crate::timings::now_ns().saturating_sub(header.sent_ns);
+                        crate::timings::record("message/round_trip", rtt);
+                    }
+                }
+                return answer;
+            }
             Ok(None) => {}
             Err(_) => return Answer::Unanswered,
         }
@@ -114,7 +124,8 @@ impl Peers for IpcPeers<'_> {
             self.tick,
             self.slot,
             hunter_to_gatherer::kind::REQUEST,
-        );
+        )
+        .sent_at(crate::timings::stamp());
         let answer = request_over(
             link,
             self.listener,
@@ -140,5 +151,14 @@ impl Peers for IpcPeers<'_> {
                 None
             }
         }
+    }
+}
+
+/// A response's name in the timing report.
+fn response_name(r: &GathererResponse) -> &'static str {
+    match r {
+        GathererResponse::Accept | GathererResponse::Reject => "reply",
+        GathererResponse::Bid(_) => "bid",
+        GathererResponse::Ack => "ack",
     }
 }

@@ -41,6 +41,7 @@ impl AgentProcess {
             if let Some(w) = items.get(self.slot as usize) {
                 let kind = world_to_agent::kind::OBSERVATION;
                 if fits(&w.header, self.mission, kind, Some(tick)) && w.agent == self.slot {
+                    crate::timings::handled("observation", w.header.sent_ns);
                     mine = Some(*w);
                     if items.len() == self.agents.len() {
                         self.nodes = items
@@ -128,6 +129,9 @@ impl AgentProcess {
             }
             board.clear();
             shares.clear();
+            if let Some(w) = items.first() {
+                crate::timings::handled("board", w.header.sent_ns);
+            }
             for w in items.iter() {
                 if !fits(
                     &w.header,
@@ -209,6 +213,7 @@ impl AgentProcess {
                 self.refused += 1;
                 continue;
             }
+            crate::timings::handled("readiness", w.header.sent_ns);
             readiness.push(convert::readiness_from_wire(&w));
         }
         let mut peers = IpcPeers {

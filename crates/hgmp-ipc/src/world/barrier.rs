@@ -194,6 +194,7 @@ impl IpcWorld {
         let mut want = self.roster.expected(expected);
         let mut missing = want.iter().filter(|&&w| w).count();
         let start = Instant::now();
+        let start_ns = crate::timings::stamp();
         let end = start + self.deadline;
         let mut next_dead_check = start + DEAD_CHECK;
         self.tick = tick;
@@ -223,6 +224,9 @@ impl IpcWorld {
                 if !(from_joined && header_ok && phase_ok && want[slot]) || got[slot].is_some() {
                     self.invalid += 1;
                     continue;
+                }
+                if start_ns != 0 {
+                    self.timed_reply(slot, &m, start_ns);
                 }
                 got[slot] = Some(m);
                 self.roster.answered(slot);
@@ -266,7 +270,26 @@ impl IpcWorld {
                 .map_err(|e| TransportError::Other(e.to_string()))?;
             self.check_stop()?;
         }
+        if start_ns != 0 {
+            let name = format!("phase/{}", phase::name(p));
+            crate::timings::record(&name, crate::timings::now_ns().saturating_sub(start_ns));
+        }
         Ok(got)
+    }
+
+    /// `--timings`: slot `slot`'s reply `m` came in a barrier that began at `start_ns`.
+    fn timed_reply(&self, slot: usize, m: &ToWorld, start_ns: u64) {
+        let now = crate::timings::now_ns();
+        let agent = format!("agent/{}", self.roster.agent(slot));
+        crate::timings::record(&agent, now.saturating_sub(start_ns));
+        let kind = match m.header.kind {
+            kind::DONE => "done",
+            kind::ANNOUNCE => "announcement",
+            kind::REPORT => "negotiation_report",
+            kind::STEP => "step",
+            _ => "other",
+        };
+        crate::timings::handled(kind, m.header.sent_ns);
     }
 
     /// The deadline of phase `p` passed: every slot wanted that did not answer missed it.

@@ -343,7 +343,7 @@ impl IpcWorld {
     }
 
     fn header(&self, tick: u32, kind: u16) -> Header {
-        Header::new(self.mission, tick, WORLD, kind)
+        Header::new(self.mission, tick, WORLD, kind).sent_at(crate::timings::stamp())
     }
 
     /// Publish the start of a phase and wake every agent.

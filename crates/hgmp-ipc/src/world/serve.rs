@@ -21,6 +21,8 @@ pub struct WorldArgs {
     pub launched: bool,
     /// Also wait for the launcher's `go` before every tick (it plays faults and restarts).
     pub supervised: bool,
+    /// Measure where the time goes (`timings`): the outcome then has the mission's book.
+    pub timings: bool,
 }
 
 /// What a world process produced.
@@ -34,6 +36,8 @@ pub struct WorldOutcome {
     pub report: Report,
     pub digests: String,
     pub misses: Vec<Miss>,
+    /// With `WorldArgs::timings`: the world's and every agent's measurements.
+    pub timings: Option<crate::timings::Book>,
 }
 
 /// Run a whole mission as the world server: take the mission's name, write the mission file,
@@ -41,6 +45,10 @@ pub struct WorldOutcome {
 /// `on_tick` sees every tick (progress).
 pub fn serve(args: &WorldArgs, mut on_tick: impl FnMut(&World)) -> Result<WorldOutcome, IpcError> {
     let env = MissionEnv::new(&args.mission)?;
+    if args.timings {
+        crate::timings::enable();
+        crate::timings::mark("world_start");
+    }
     let config_text = match &args.config {
         Some(p) => hgmp_config::files::read_text(p, hgmp_config::files::CONFIG)
             .map_err(|e| IpcError::io(format!("reading {}", p.display()), e))?,
@@ -55,6 +63,7 @@ pub fn serve(args: &WorldArgs, mut on_tick: impl FnMut(&World)) -> Result<WorldO
         overrides: args.overrides.clone(),
         world_pid: me.pid,
         world_start: me.start,
+        timings: args.timings,
     };
     let mission = file.mission()?;
     let mut world = World::new(&mission.params)?;
@@ -88,8 +97,10 @@ pub fn serve(args: &WorldArgs, mut on_tick: impl FnMut(&World)) -> Result<WorldO
     }
     info!(mission = %args.mission, agents = world.agents().count(), "waiting for agents");
     let mut digests = String::new();
+    let mut last_tick = None;
     let ran = (|| {
         transport.wait_for_joins(Duration::from_millis(rt.join_timeout_ms))?;
+        crate::timings::mark("joined");
         if args.launched {
             supervise::say(&WorldLine::Started, None);
         }
@@ -97,6 +108,7 @@ pub fn serve(args: &WorldArgs, mut on_tick: impl FnMut(&World)) -> Result<WorldO
         hgmp_engine::run(&mut world, &mut transport, |w| {
             digests.push_str(&hgmp_engine::digest_line(w));
             on_tick(w);
+            crate::timings::tick_done(&mut last_tick);
         })
         .map_err(|e| match transport.stopped() {
             Some(why) => IpcError::Stopped(why.to_string()),
@@ -115,6 +127,14 @@ pub fn serve(args: &WorldArgs, mut on_tick: impl FnMut(&World)) -> Result<WorldO
     // Let the agents go before removing the mission's files.
     transport.wait_for_agents_to_leave(Duration::from_secs(2));
     drop(transport);
+    let timings = crate::timings::on().then(|| {
+        if let Some(at) = last_tick {
+            crate::timings::mark_at("last_tick", at);
+        }
+        let mut book = crate::timings::take();
+        crate::timings::gather_books(&env.dir, &mut book);
+        book
+    });
     env.cleanup();
     let (mut report, failure) = match ran {
         Ok(r) => (r, None),
@@ -161,5 +181,6 @@ pub fn serve(args: &WorldArgs, mut on_tick: impl FnMut(&World)) -> Result<WorldO
         digests,
         misses,
         losses,
+        timings,
     })
 }
