@@ -121,7 +121,7 @@ fn summary_prints_the_recorded_report_without_re_simulating() {
         &replay(&m, &["--summary", rec.to_str().unwrap()]),
         "replay --summary",
     );
-    assert!(out.starts_with("recording: format 1, protocol 2"), "{out}");
+    assert!(out.starts_with("recording: format 1, protocol 3"), "{out}");
     assert!(
         out.contains("seed 3, 1000 of 1000 ticks, complete"),
         "{out}"

@@ -48,8 +48,9 @@ pub struct Sizes {
 }
 
 impl Sizes {
+    /// The agents, the world and its exit watcher (`world::exits`), and the spares.
     fn nodes(&self) -> usize {
-        self.agents + 1 + SPARE
+        self.agents + 2 + SPARE
     }
 }
 
@@ -117,7 +118,8 @@ pub fn create(node: &Node<S>, env: &MissionEnv, n: Sizes) -> Result<Services, Ip
     let event = |s: String, listeners: usize| -> Result<event::PortFactory<S>, IpcError> {
         node.service_builder(&env.service(&s)?)
             .event()
-            .max_notifiers(all + 1)
+            // Every agent, the world and the world's exit watcher.
+            .max_notifiers(all + 2)
             .max_listeners(listeners)
             .max_nodes(nodes)
             .create()

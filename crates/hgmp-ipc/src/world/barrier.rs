@@ -195,6 +195,9 @@ impl IpcWorld {
         let mut missing = want.iter().filter(|&&w| w).count();
         let start = Instant::now();
         let start_ns = crate::timings::stamp();
+        if let Some(e) = &mut self.exits {
+            e.sync(self.roster.watched_pids());
+        }
         let end = start + self.deadline;
         let mut next_dead_check = start + DEAD_CHECK;
         self.tick = tick;
@@ -268,6 +271,11 @@ impl IpcWorld {
             }
             services::block(&self.listener, (end - now).min(DEAD_CHECK))
                 .map_err(|e| TransportError::Other(e.to_string()))?;
+            if self.exits.as_ref().is_some_and(|e| e.take_exited()) {
+                // A process exited: look at once rather than at the next periodic look.
+                debug!("a watched process exited");
+                next_dead_check = Instant::now();
+            }
             self.check_stop()?;
         }
         if start_ns != 0 {

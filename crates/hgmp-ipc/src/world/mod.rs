@@ -13,6 +13,7 @@
 
 mod barrier;
 pub mod duties;
+mod exits;
 mod phases;
 pub mod roster;
 mod serve;
@@ -77,6 +78,8 @@ pub struct IpcWorld {
     stopped: Option<Stop>,
     /// Messages the world refused.
     invalid: u32,
+    /// A pidfd per joined process: a barrier wakes when one exits (none: no pidfds here).
+    exits: Option<exits::Exits>,
     // Declared last: dropped after the ports.
     _services: Services,
     node: Node<S>,
@@ -162,6 +165,7 @@ impl IpcWorld {
             supervisor: None,
             stopped: None,
             invalid: 0,
+            exits: exits::Exits::start(env),
             _services: sv,
             node,
         })
@@ -192,14 +196,23 @@ impl IpcWorld {
     /// resources are removed), the launcher saw it exit, or the kernel has no such process any
     /// more (a process killed while its node was being made leaves no dead node).
     fn find_dead(&mut self) -> Vec<usize> {
-        let mut dead: Vec<(usize, &'static str)> = Vec::new();
-        for slot in self.dead_nodes() {
-            dead.push((slot, supervise::DEAD_NODE));
-        }
-        for slot in self.exited() {
-            dead.push((slot, supervise::EXITED));
-        }
-        self.mark_dead(dead)
+        // The cheap looks first (the launcher's word, the kernel's), so that a death they see
+        // counts before iceoryx2's node listing and its cleanup of the dead node's resources.
+        let exited = self
+            .exited()
+            .into_iter()
+            .map(|s| (s, supervise::EXITED))
+            .collect();
+        let mut lost = self.mark_dead(exited);
+        let dead = self.dead_nodes();
+        lost.extend(
+            self.mark_dead(
+                dead.into_iter()
+                    .map(|s| (s, supervise::DEAD_NODE))
+                    .collect(),
+            ),
+        );
+        lost
     }
 
     /// As [`Self::find_dead`], from what the launcher said only (cheap: at every tick).

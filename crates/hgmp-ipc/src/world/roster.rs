@@ -141,6 +141,18 @@ impl Roster {
         self.slots.iter().map(|s| s.pid).collect()
     }
 
+    /// The process ids to watch for an exit, in slot order: joined and not lost (0: none).
+    pub fn watched_pids(&self) -> Vec<u32> {
+        let watched = |s: &Slot| {
+            if s.node.is_some() && !s.lost {
+                s.pid
+            } else {
+                0
+            }
+        };
+        self.slots.iter().map(watched).collect()
+    }
+
     pub fn all_joined(&self) -> bool {
         self.slots.iter().all(|s| s.node.is_some())
     }
