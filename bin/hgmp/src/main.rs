@@ -2,6 +2,7 @@
 //! exits with code 2 and a message naming what is wrong; other failures exit with 1.
 
 mod experiment;
+mod hosts;
 mod logging;
 mod memory;
 mod outputs;

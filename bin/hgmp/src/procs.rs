@@ -54,6 +54,8 @@ pub struct WorldCmd {
     /// repeatable; for `hgmp scenario`'s checks at a tick).
     #[arg(long, value_name = "T", hide = true)]
     pub snapshot_at: Vec<u32>,
+    #[command(flatten)]
+    pub hosts: crate::hosts::WorldHosts,
 }
 
 /// Ticks between two snapshots of the report (`--json PATH` also writes `PATH.partial`), so
@@ -93,6 +95,8 @@ pub struct AgentCmd {
     /// Test fixture: do not leave on SIGTERM.
     #[arg(long, hide = true)]
     pub ignore_sigterm: bool,
+    #[command(flatten)]
+    pub hosts: crate::hosts::AgentHosts,
 }
 
 fn parse_silence(text: &str) -> Result<(u32, u32), String> {
@@ -142,6 +146,8 @@ fn world_inner(cmd: WorldCmd) -> Result<(), Failure> {
         None => None,
     };
     let env = hgmp_ipc::MissionEnv::new(&cmd.mission).map_err(|e| Failure::Input(e.to_string()))?;
+    // Agents on other hosts: a Zenoh bridge on a thread (none without --listen/--remote).
+    let bridge = crate::hosts::world_bridge(&cmd.mission, &cmd.hosts, Duration::from_secs(30))?;
     let mut live = Live::default();
     let pace = cmd.pace_ms.map(Duration::from_millis);
     let mut tick_start = Instant::now();
@@ -196,7 +202,10 @@ fn world_inner(cmd: WorldCmd) -> Result<(), Failure> {
         }
     });
     let out = match served {
-        Ok(out) => out,
+        Ok(out) => {
+            bridge.join()?;
+            out
+        }
         // The launcher stopped the mission before it began: it says why.
         Err(hgmp_ipc::IpcError::Stopped(why)) if launched && why.starts_with("stopped by") => {
             return Err(Failure::Quiet);
@@ -344,10 +353,16 @@ fn agent_inner(me: AgentId, cmd: AgentCmd) -> Result<(), Failure> {
         }
         e => Failure::Run(e.into()),
     };
-    let proc = AgentProcess::join(&cmd.mission, me, Duration::from_millis(cmd.join_timeout_ms))
-        .map_err(quiet)?
-        .with_behaviour(behaviour);
-    match proc.run().map_err(quiet)? {
+    let join_timeout = Duration::from_millis(cmd.join_timeout_ms);
+    // The world on another host: this process also runs this host's Zenoh bridge.
+    let bridge = crate::hosts::agent_bridge(&cmd.mission, me, &cmd.hosts, join_timeout)?;
+    let proc = match AgentProcess::join(&cmd.mission, me, join_timeout) {
+        Ok(p) => p.with_behaviour(behaviour),
+        Err(e) => return Err(bridge.failed().unwrap_or_else(|| quiet(e))),
+    };
+    let ran = proc.run().map_err(quiet);
+    bridge.finish()?;
+    match ran? {
         Exit::Finished => Ok(()),
         // The world says why; a launcher says it to the user.
         Exit::Aborted if cmd.launched => Err(Failure::Quiet),

@@ -1,0 +1,138 @@
+//! Agents on several hosts (`--listen`, `--remote`, `--connect`, `--zenoh-config`): the
+//! options of `hgmp world` and of the agent commands that start a Zenoh bridge
+//! (`hgmp_zenoh`) beside the process. Without them no Zenoh code runs.
+
+use crate::Failure;
+use clap::Args;
+use hgmp_model::messages::AgentId;
+use std::path::PathBuf;
+use std::time::Duration;
+
+/// The world's side: where remote agents connect, and which agents run elsewhere.
+#[derive(Args, Debug, Default)]
+pub struct WorldHosts {
+    /// Listen for agents on other hosts on this Zenoh endpoint (`tcp/0.0.0.0:7447`;
+    /// repeatable). Needs --remote.
+    #[arg(long, value_name = "ENDPOINT")]
+    pub listen: Vec<String>,
+    /// The agents that join from other hosts (`gatherer:1,hunter:3`); the world waits for
+    /// them as for local ones.
+    #[arg(long, value_name = "AGENTS", value_parser = parse_agents)]
+    pub remote: Option<Vec<AgentId>>,
+    /// A Zenoh JSON5 config file (endpoints, scouting, TLS); --listen adds to it. Multicast
+    /// scouting stays off unless the file sets it.
+    #[arg(long, value_name = "FILE")]
+    pub zenoh_config: Option<PathBuf>,
+}
+
+/// An agent's side: the world's host to connect to.
+#[derive(Args, Debug, Default)]
+pub struct AgentHosts {
+    /// The world runs on another host: connect to it on this Zenoh endpoint
+    /// (`tcp/HOST:7447`; repeatable). This process then also runs the host's bridge.
+    #[arg(long, value_name = "ENDPOINT")]
+    pub connect: Vec<String>,
+    /// A Zenoh JSON5 config file; --connect adds to it.
+    #[arg(long, value_name = "FILE")]
+    pub zenoh_config: Option<PathBuf>,
+}
+
+fn parse_agents(text: &str) -> Result<Vec<AgentId>, String> {
+    let v = hgmp_zenoh::parse_agents(text)?;
+    if v.is_empty() {
+        return Err("no agent named".into());
+    }
+    Ok(v)
+}
+
+/// A running bridge, if one was asked for.
+pub struct Bridge(Option<hgmp_zenoh::BridgeHandle>);
+
+impl Bridge {
+    /// Wait for the bridge to hand the mission's end to the other hosts (the world's side).
+    pub fn join(self) -> Result<(), Failure> {
+        match self.0 {
+            Some(b) => b
+                .join()
+                .map_err(|e| Failure::Run(anyhow::anyhow!("the zenoh bridge: {e}"))),
+            None => Ok(()),
+        }
+    }
+
+    /// The bridge's error, if it ended with one (it could not reach the world, ...).
+    pub fn failed(self) -> Option<Failure> {
+        let b = self.0?;
+        // It waits for the world as long as the agent did: give it a moment to say why.
+        let end = std::time::Instant::now() + Duration::from_secs(2);
+        while !b.is_finished() && std::time::Instant::now() < end {
+            std::thread::sleep(Duration::from_millis(20));
+        }
+        if !b.is_finished() {
+            return None;
+        }
+        b.join()
+            .err()
+            .map(|e| Failure::Run(anyhow::anyhow!("the zenoh bridge: {e}")))
+    }
+
+    /// End the bridge (this host's agents are done) and wait for its cleanup.
+    pub fn finish(self) -> Result<(), Failure> {
+        match self.0 {
+            Some(b) => b
+                .finish()
+                .map_err(|e| Failure::Run(anyhow::anyhow!("the zenoh bridge: {e}"))),
+            None => Ok(()),
+        }
+    }
+}
+
+fn input(e: hgmp_zenoh::BridgeError) -> Failure {
+    Failure::Input(e.to_string())
+}
+
+/// Start the world's host's bridge, if `--listen` or `--remote` asks for one.
+pub fn world_bridge(mission: &str, h: &WorldHosts, join: Duration) -> Result<Bridge, Failure> {
+    let remote = h.remote.clone().unwrap_or_default();
+    if h.listen.is_empty() && h.zenoh_config.is_none() && remote.is_empty() {
+        return Ok(Bridge(None));
+    }
+    if remote.is_empty() {
+        return Err(Failure::Input(
+            "--listen needs --remote: the agents that join from other hosts".into(),
+        ));
+    }
+    let args = hgmp_zenoh::BridgeArgs {
+        mission: mission.into(),
+        side: hgmp_zenoh::Side::Home { remote },
+        zenoh: hgmp_zenoh::ZenohOpts {
+            listen: h.listen.clone(),
+            connect: Vec::new(),
+            config: h.zenoh_config.clone(),
+        },
+        join_timeout: join,
+    };
+    Ok(Bridge(Some(hgmp_zenoh::spawn(args).map_err(input)?)))
+}
+
+/// Start this host's bridge for agent `me`, if `--connect` asks for one.
+pub fn agent_bridge(
+    mission: &str,
+    me: AgentId,
+    h: &AgentHosts,
+    join: Duration,
+) -> Result<Bridge, Failure> {
+    if h.connect.is_empty() && h.zenoh_config.is_none() {
+        return Ok(Bridge(None));
+    }
+    let args = hgmp_zenoh::BridgeArgs {
+        mission: mission.into(),
+        side: hgmp_zenoh::Side::Remote { local: vec![me] },
+        zenoh: hgmp_zenoh::ZenohOpts {
+            listen: Vec::new(),
+            connect: h.connect.clone(),
+            config: h.zenoh_config.clone(),
+        },
+        join_timeout: join,
+    };
+    Ok(Bridge(Some(hgmp_zenoh::spawn(args).map_err(input)?)))
+}

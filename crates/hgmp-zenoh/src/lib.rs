@@ -1,0 +1,161 @@
+//! Agents on several hosts: a mission's iceoryx2 services carried between hosts over Zenoh.
+//!
+//! On one host nothing changes: agents and the world talk over iceoryx2 shared memory and no
+//! Zenoh code runs. When agents live on other hosts, each host runs one **bridge** (a thread
+//! of the world process on the world's host, of the agent process or of `hgmp bridge` on the
+//! others) that stands in, on its own host's shared memory, for every agent that is not there:
+//!
+//! - on the world's host ([`Side::Home`]), a *proxy* per remote agent: an iceoryx2 node of the
+//!   agent's own name that publishes the agent's messages on `up`, its readiness on `ready`,
+//!   serves its `gatherer/<j>` requests, and listens on its `ev/<slot>`; the world sees an
+//!   ordinary local agent (its JOIN carries pid 0: no local process to watch);
+//! - on another host ([`Side::Remote`]), a proxy world (node `world`: the mission file, every
+//!   service, the `phase`, `obs` and `board` publishers) and a proxy per agent elsewhere.
+//!
+//! Between bridges: one ordered stream each way (`hgmp/<m>/down` from the world's host,
+//! `hgmp/<m>/up` from the others; [`codec::Frame`]), a queryable per gatherer for requests and
+//! their responses (`hgmp/<m>/gatherer/<j>`), a queryable for the mission file, and liveliness
+//! tokens. The model, the agents and the world are the same code as on one host; the world's
+//! barrier orders every result by slot, so the results are the same bytes.
+//! `docs/architecture.md` ("Agents on several hosts") explains the choice.
+
+pub mod codec;
+mod home;
+mod keys;
+mod proxy;
+mod remote;
+mod session;
+mod wake;
+
+pub use session::ZenohOpts;
+
+use hgmp_ipc::IpcError;
+use hgmp_model::messages::AgentId;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::Duration;
+
+/// Why a bridge could not run.
+#[derive(Debug, thiserror::Error)]
+pub enum BridgeError {
+    #[error("zenoh: {0}")]
+    Zenoh(String),
+    #[error("the zenoh config: {0}")]
+    Config(String),
+    #[error(transparent)]
+    Ipc(#[from] IpcError),
+    #[error("{0} is not an agent of mission {1}")]
+    NotAnAgent(AgentId, String),
+    #[error(
+        "no world of mission {0} answered over zenoh within {1} ms (is it started with --listen, and is --connect its address?)"
+    )]
+    NoWorld(String, u128),
+    #[error("the mission file from the world's host: {0}")]
+    BadMissionFile(String),
+    #[error("the wake-up socket: {0}")]
+    Wake(String),
+}
+
+impl BridgeError {
+    pub(crate) fn zenoh(what: &str, e: impl std::fmt::Display) -> Self {
+        BridgeError::Zenoh(format!("{what}: {e}"))
+    }
+}
+
+/// Which end of the mission a bridge is.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum Side {
+    /// On the world's host: stand in for these agents, which join from other hosts.
+    Home { remote: Vec<AgentId> },
+    /// On another host: these agents run here; the world and the others are elsewhere.
+    Remote { local: Vec<AgentId> },
+}
+
+/// What a bridge needs.
+#[derive(Clone, Debug)]
+pub struct BridgeArgs {
+    pub mission: String,
+    pub side: Side,
+    pub zenoh: ZenohOpts,
+    /// How long to wait for the world (its services at home, its answer over Zenoh remotely).
+    pub join_timeout: Duration,
+}
+
+/// A bridge running on its own thread.
+pub struct BridgeHandle {
+    stop: Arc<AtomicBool>,
+    poke: wake::Poke,
+    thread: Option<std::thread::JoinHandle<Result<(), BridgeError>>>,
+}
+
+impl BridgeHandle {
+    /// Whether the bridge has ended (the mission finished, or it failed).
+    pub fn is_finished(&self) -> bool {
+        self.thread.as_ref().is_none_or(|t| t.is_finished())
+    }
+
+    /// Ask the bridge to end (it finishes what it forwards, cleans up) and wait for it.
+    pub fn finish(mut self) -> Result<(), BridgeError> {
+        self.stop.store(true, Ordering::Relaxed);
+        self.poke.poke();
+        match self.thread.take().map(|t| t.join()) {
+            Some(Ok(r)) => r,
+            Some(Err(_)) => Err(BridgeError::Zenoh("the bridge thread panicked".into())),
+            None => Ok(()),
+        }
+    }
+
+    /// Wait for the bridge to end on its own.
+    pub fn join(mut self) -> Result<(), BridgeError> {
+        match self.thread.take().map(|t| t.join()) {
+            Some(Ok(r)) => r,
+            Some(Err(_)) => Err(BridgeError::Zenoh("the bridge thread panicked".into())),
+            None => Ok(()),
+        }
+    }
+}
+
+impl Drop for BridgeHandle {
+    fn drop(&mut self) {
+        self.stop.store(true, Ordering::Relaxed);
+        self.poke.poke();
+        if let Some(t) = self.thread.take() {
+            let _ = t.join();
+        }
+    }
+}
+
+/// Start a bridge on a thread of this process. The Zenoh session is opened first (so that a
+/// bad config or endpoint is an error here, not later on the thread).
+pub fn spawn(args: BridgeArgs) -> Result<BridgeHandle, BridgeError> {
+    let session = session::open(&args)?;
+    let stop = Arc::new(AtomicBool::new(false));
+    let wake = wake::Wake::new()?;
+    let poke = wake.poke();
+    let flag = stop.clone();
+    let thread = std::thread::Builder::new()
+        .name("zenoh-bridge".into())
+        .spawn(move || match &args.side {
+            Side::Home { remote } => home::run(&args, remote, session, wake, flag),
+            Side::Remote { local } => remote::run(&args, local, session, wake, flag),
+        })
+        .map_err(|e| BridgeError::Wake(format!("starting the bridge thread: {e}")))?;
+    Ok(BridgeHandle {
+        stop,
+        poke,
+        thread: Some(thread),
+    })
+}
+
+/// Parse `gatherer:1,hunter:3` (agents as `role:index`, comma-separated).
+pub fn parse_agents(text: &str) -> Result<Vec<AgentId>, String> {
+    let mut out = Vec::new();
+    for part in text.split(',').map(str::trim).filter(|p| !p.is_empty()) {
+        let id = AgentId::parse(part)
+            .ok_or_else(|| format!("`{part}`: expected role:index, as gatherer:1"))?;
+        if !out.contains(&id) {
+            out.push(id);
+        }
+    }
+    Ok(out)
+}
