@@ -17,8 +17,8 @@ pub struct WorldHosts {
     pub listen: Vec<String>,
     /// The agents that join from other hosts (`gatherer:1,hunter:3`); the world waits for
     /// them as for local ones.
-    #[arg(long, value_name = "AGENTS", value_parser = parse_agents)]
-    pub remote: Option<Vec<AgentId>>,
+    #[arg(long, value_name = "AGENTS")]
+    pub remote: Option<String>,
     /// A Zenoh JSON5 config file (endpoints, scouting, TLS); --listen adds to it. Multicast
     /// scouting stays off unless the file sets it.
     #[arg(long, value_name = "FILE")]
@@ -92,7 +92,10 @@ fn input(e: hgmp_zenoh::BridgeError) -> Failure {
 
 /// Start the world's host's bridge, if `--listen` or `--remote` asks for one.
 pub fn world_bridge(mission: &str, h: &WorldHosts, join: Duration) -> Result<Bridge, Failure> {
-    let remote = h.remote.clone().unwrap_or_default();
+    let remote = match &h.remote {
+        Some(text) => parse_agents(text).map_err(|e| Failure::Input(format!("--remote {e}")))?,
+        None => Vec::new(),
+    };
     if h.listen.is_empty() && h.zenoh_config.is_none() && remote.is_empty() {
         return Ok(Bridge(None));
     }

@@ -73,9 +73,19 @@ pub fn config(opts: &ZenohOpts, side: &Side) -> Result<zenoh::Config, BridgeErro
 /// Open the bridge's session.
 pub fn open(args: &BridgeArgs) -> Result<zenoh::Session, BridgeError> {
     let c = config(&args.zenoh, &args.side)?;
-    zenoh::open(c)
-        .wait()
-        .map_err(|e| BridgeError::zenoh("opening the session", e))
+    // A client whose world's host is not up yet: try again until the join timeout.
+    let end = std::time::Instant::now() + args.join_timeout;
+    loop {
+        match zenoh::open(c.clone()).wait() {
+            Ok(s) => return Ok(s),
+            Err(e)
+                if std::time::Instant::now() >= end || matches!(args.side, Side::Home { .. }) =>
+            {
+                return Err(BridgeError::zenoh("opening the session", e));
+            }
+            Err(_) => std::thread::sleep(std::time::Duration::from_millis(250)),
+        }
+    }
 }
 
 #[cfg(test)]
