@@ -183,7 +183,7 @@ pub enum Frame {
     /// Either way: a gatherer's readiness for a hunter on another host.
     Ready(ReadinessWire),
     /// Remote host -> world host: what an agent tells the world.
-    Up(ToWorld),
+    Up(Box<ToWorld>),
 }
 
 mod tag {
@@ -241,7 +241,7 @@ impl Frame {
             Frame::Obs(v) => slice_to_bytes(tag::OBS, v),
             Frame::Board(v) => slice_to_bytes(tag::BOARD, v),
             Frame::Ready(m) => one_to_bytes(tag::READY, m),
-            Frame::Up(m) => one_to_bytes(tag::UP, m),
+            Frame::Up(m) => one_to_bytes(tag::UP, m.as_ref()),
         }
     }
 
@@ -252,7 +252,7 @@ impl Frame {
             tag::OBS => Frame::Obs(slice_from_bytes(rest)?),
             tag::BOARD => Frame::Board(slice_from_bytes(rest)?),
             tag::READY => Frame::Ready(ReadinessWire::from_bytes(rest)?),
-            tag::UP => Frame::Up(ToWorld::from_bytes(rest)?),
+            tag::UP => Frame::Up(Box::new(ToWorld::from_bytes(rest)?)),
             other => return Err(CodecError::Tag(other)),
         })
     }
@@ -300,7 +300,7 @@ mod tests {
                 task: 3,
                 _reserved: 0,
             }),
-            Frame::Up(up),
+            Frame::Up(Box::new(up)),
         ];
         for f in frames {
             let b = f.to_bytes();

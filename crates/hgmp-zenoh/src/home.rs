@@ -123,7 +123,7 @@ pub fn run(
         for msg in core.inbound() {
             match msg {
                 Inbound::Stream(b) => match Frame::from_bytes(&b) {
-                    Ok(Frame::Up(m)) => up(&mut core, &world_bell, m),
+                    Ok(Frame::Up(m)) => up(&mut core, &world_bell, *m),
                     Ok(Frame::Ready(w)) => {
                         if core.ready_in(w) {
                             send_frames(&down, [Frame::Ready(w)])?;

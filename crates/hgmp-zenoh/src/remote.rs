@@ -304,7 +304,7 @@ fn serve(
         let mut frames = Vec::new();
         for (m, node) in ups {
             if let Some(m) = from_local(core, m, node) {
-                frames.push(Frame::Up(m));
+                frames.push(Frame::Up(Box::new(m)));
             }
         }
         send_frames(upstream, frames)?;

@@ -115,7 +115,13 @@ mod tests {
             listen: vec!["no-such-proto/x".into()],
             ..Default::default()
         };
-        assert!(config(&opts, &Side::Home { remote: vec![] }).is_err());
+        let args = BridgeArgs {
+            mission: "m".into(),
+            side: Side::Home { remote: vec![] },
+            zenoh: opts,
+            join_timeout: std::time::Duration::from_secs(1),
+        };
+        assert!(open(&args).is_err());
         let dir = tempfile::tempdir().unwrap();
         let f = dir.path().join("z.json5");
         std::fs::write(&f, "{ mode: 12 ").unwrap();
