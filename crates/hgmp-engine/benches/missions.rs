@@ -1,6 +1,7 @@
 //! Missions per second of the in-process engine, one thread, release build. Prints medians over
 //! several repetitions; run with `cargo bench -p hgmp-engine --bench missions` (add `-- quick`
-//! for a short run).
+//! for a short run, and words to run only the cases whose names contain one of them, e.g.
+//! `-- quick paper large`).
 
 use hgmp_model::params::{Params, PlanOrdering};
 use std::time::{Duration, Instant};
@@ -30,6 +31,11 @@ fn per_mission(base: &Params, seeds: u64, reps: usize) -> (Duration, u64) {
 
 fn main() {
     let quick = std::env::args().any(|a| a == "quick");
+    let words: Vec<String> = std::env::args()
+        .skip(1)
+        .filter(|a| a != "quick" && !a.starts_with('-'))
+        .collect();
+    let wanted = |name: &str| words.is_empty() || words.iter().any(|w| name.contains(w.as_str()));
     let (seeds, reps) = if quick { (20, 3) } else { (100, 5) };
     println!(
         "hgmp in-process engine, one thread ({} seeds x {} repetitions, median)",
@@ -57,7 +63,7 @@ fn main() {
         "{:<18} {:>12} {:>14} {:>10}",
         "case", "ms/mission", "missions/s", "gathered"
     );
-    for (name, p) in &cases {
+    for (name, p) in cases.iter().filter(|(name, _)| wanted(name)) {
         let (d, g) = per_mission(p, seeds, reps);
         println!(
             "{:<18} {:>12.3} {:>14.1} {:>10}",
@@ -66,6 +72,9 @@ fn main() {
             1.0 / d.as_secs_f64(),
             g / seeds
         );
+    }
+    if !wanted("large 1000x1000") {
+        return;
     }
     let mut large = Params::paper();
     large.grid_width = 1000;

@@ -1,20 +1,25 @@
 //! Frontier exploration (Yamauchi 1997) as hunters and generalists do it: the team's known map,
 //! the nearest frontier by path distance, and the steps toward it. The known map is updated from
-//! the agent's own sensing and from the shares of the others.
+//! the agent's own sensing and from the shares of the others; explorers of one process that know
+//! the same map share one copy of it and its frontier field (`team_map.rs`).
 
 use crate::grid::{Grid, Tile};
 use crate::known_map::{Disc, KnownMap};
 use crate::messages::{AgentId, MapShare, Role};
 use crate::params::{Frontier, Params};
-use crate::search::Searcher;
+use crate::search::{Found, Searcher};
+use crate::team_map::{Group, MapHandle, Seen, TeamMaps};
 use std::sync::Arc;
 
-/// The sensing discs of the three roles (every agent can mark any sender's disc).
+/// The sensing discs of the three roles (every agent can mark any sender's disc), and the
+/// known maps that the explorers built with these discs share (one mission's agents in one
+/// process share one `Arc<Discs>`).
 #[derive(Clone, Debug)]
 pub struct Discs {
     pub hunter: Disc,
     pub gatherer: Disc,
     pub generalist: Disc,
+    pub(crate) teams: TeamMaps,
 }
 
 impl Discs {
@@ -24,6 +29,7 @@ impl Discs {
             gatherer: Disc::new(params.gatherer_sensing_radius),
             // Generalists explore like hunters and see as far.
             generalist: Disc::new(params.hunter_sensing_radius),
+            teams: TeamMaps::default(),
         }
     }
 
@@ -42,7 +48,10 @@ pub struct Explorer {
     me: AgentId,
     grid: Arc<Grid>,
     discs: Arc<Discs>,
-    known: KnownMap,
+    known: MapHandle,
+    /// This tick's own sensing, until its place among the shares (sender order) is known: the
+    /// updates of explorers that know the same are then the same sequence (`team_map.rs`).
+    own: Option<Seen>,
     searcher: Searcher,
     frontier: Frontier,
     radius: f64,
@@ -57,7 +66,8 @@ impl Explorer {
         let forget = params.perpetual.then_some(params.forget_after);
         Explorer {
             me,
-            known: KnownMap::new(grid.len(), forget),
+            known: MapHandle::new(&discs.teams, &grid, forget),
+            own: None,
             searcher: Searcher::new(grid.len()),
             grid,
             discs,
@@ -68,8 +78,18 @@ impl Explorer {
         }
     }
 
-    pub fn known(&self) -> &KnownMap {
-        &self.known
+    /// A copy of this agent's known map (for tests and observers).
+    pub fn known(&mut self) -> KnownMap {
+        self.flush();
+        self.known.group().map.clone()
+    }
+
+    /// Apply what this agent sensed and was shared to its map.
+    fn flush(&mut self) {
+        if let Some(own) = self.own.take() {
+            self.known.push(own);
+        }
+        self.known.flush(&self.discs);
     }
 
     pub fn target(&self) -> Option<Tile> {
@@ -83,18 +103,35 @@ impl Explorer {
 
     /// Phase 1: mark what this agent senses from `tile`; forget last tick's peer targets.
     pub fn sense(&mut self, tile: Tile, tick: u32) {
-        let disc = self.discs.of(self.me.role);
-        self.known.see_disc(&self.grid, disc, tile, tick);
+        self.flush();
+        self.own = Some(Seen {
+            tick,
+            role: self.me.role,
+            centre: tile,
+        });
         self.peer_targets.clear();
     }
 
     /// Phase 2-3: another agent's share (the caller hands them over in sender order).
     pub fn handle_share(&mut self, share: &MapShare, tick: u32) {
-        if share.from == self.me || !self.grid.contains(share.tile) {
+        // The own sensing came first; it may move past shares of the same tick (they stamp the
+        // same tick, in any order), but not past any other.
+        if share.from == self.me || self.own.is_some_and(|o| o.tick != tick) {
+            if let Some(own) = self.own.take() {
+                self.known.push(own);
+            }
+        }
+        if share.from == self.me {
             return;
         }
-        let disc = self.discs.of(share.from.role);
-        self.known.see_disc(&self.grid, disc, share.tile, tick);
+        if !self.grid.contains(share.tile) {
+            return;
+        }
+        self.known.push(Seen {
+            tick,
+            role: share.from.role,
+            centre: share.tile,
+        });
         if share.from.role == self.me.role
             && share.from.index < self.me.index
             && let Some(t) = share.target.filter(|&t| self.grid.contains(t))
@@ -109,8 +146,19 @@ impl Explorer {
         let mut out = Vec::with_capacity(speed as usize);
         let mut cur = tile;
         self.target = None;
+        self.flush();
+        let mut group = self.known.group();
         for _ in 0..speed {
-            let Some(found) = self.nearest_frontier(cur, tick) else {
+            let Some(found) = nearest_frontier(
+                &mut group,
+                &mut self.searcher,
+                &self.grid,
+                self.frontier,
+                &self.peer_targets,
+                self.radius,
+                cur,
+                tick,
+            ) else {
                 break;
             };
             if self.target.is_none() {
@@ -121,22 +169,47 @@ impl Explorer {
         }
         out
     }
+}
 
-    fn nearest_frontier(&mut self, from: Tile, tick: u32) -> Option<crate::search::Found> {
-        let (grid, known) = (&*self.grid, &self.known);
-        let passable = |t: Tile| known.is_known(t, tick);
-        if self.frontier == Frontier::Coordinated && !self.peer_targets.is_empty() {
-            let peers = &self.peer_targets;
-            let radius = self.radius;
-            let free_of_peers = |t: Tile| {
-                known.is_frontier(grid, t, tick)
-                    && peers.iter().all(|&p| grid.euclid(p, t) >= radius)
-            };
-            if let Some(f) = self.searcher.nearest(grid, from, passable, free_of_peers) {
-                return Some(f);
-            }
+/// The nearest frontier from `from` on the group's map (the explorer's own): the breadth-first
+/// or Dijkstra search of `search.rs`, or the same answer read from the group's frontier field
+/// when searches on this map have been costly enough to pay for one.
+#[allow(clippy::too_many_arguments)]
+fn nearest_frontier(
+    group: &mut Group,
+    searcher: &mut Searcher,
+    grid: &Grid,
+    frontier: Frontier,
+    peers: &[Tile],
+    radius: f64,
+    from: Tile,
+    tick: u32,
+) -> Option<Found> {
+    let Group {
+        map: known,
+        version,
+        frontier: cache,
+        ..
+    } = group;
+    let known = &*known;
+    let passable = |t: Tile| known.is_known(t, tick);
+    if frontier == Frontier::Coordinated && !peers.is_empty() {
+        let free_of_peers = |t: Tile| {
+            known.is_frontier(grid, t, tick) && peers.iter().all(|&p| grid.euclid(p, t) >= radius)
+        };
+        let found = searcher.nearest(grid, from, passable, free_of_peers);
+        cache.add_work(searcher.reached());
+        if found.is_some() {
+            return found;
         }
-        self.searcher
-            .nearest(grid, from, passable, |t| known.is_frontier(grid, t, tick))
     }
+    if let Some(answer) = cache
+        .field(*version, grid, known, tick)
+        .and_then(|f| f.nearest(grid, known, tick, from))
+    {
+        return answer;
+    }
+    let found = searcher.nearest(grid, from, passable, |t| known.is_frontier(grid, t, tick));
+    cache.add_work(searcher.reached());
+    found
 }

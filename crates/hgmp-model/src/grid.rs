@@ -151,6 +151,29 @@ impl Grid {
             items: [(0, 0.0); 8],
             len: 0,
         };
+        if self.connectivity == Connectivity::Four {
+            // The same moves in the same order as the general loop below, without its checks.
+            let w = self.width;
+            let mut push = |n: Tile| {
+                if !self.blocked[n as usize] {
+                    out.items[out.len] = (n, 1.0);
+                    out.len += 1;
+                }
+            };
+            if y > 0 {
+                push(t - w);
+            }
+            if x > 0 {
+                push(t - 1);
+            }
+            if x + 1 < w {
+                push(t + 1);
+            }
+            if y + 1 < self.height {
+                push(t + w);
+            }
+            return out;
+        }
         let (w, h) = (self.width as i64, self.height as i64);
         let free = |dx: i64, dy: i64| {
             let (nx, ny) = (x as i64 + dx, y as i64 + dy);

@@ -11,6 +11,8 @@ const NEVER: u32 = u32::MAX;
 #[derive(Clone, Debug)]
 pub struct Disc {
     offsets: Vec<(i32, i32)>,
+    /// The same tiles as rows `(dy, dx_min, dx_max)`, ascending: a disc's row is one span.
+    rows: Vec<(i32, i32, i32)>,
 }
 
 impl Disc {
@@ -24,7 +26,30 @@ impl Disc {
                 }
             }
         }
-        Disc { offsets }
+        let mut rows: Vec<(i32, i32, i32)> = Vec::new();
+        for &(dx, dy) in &offsets {
+            match rows.last_mut() {
+                Some(row) if row.0 == dy => row.2 = dx,
+                _ => rows.push((dy, dx, dx)),
+            }
+        }
+        Disc { offsets, rows }
+    }
+
+    /// The disc around `centre` clipped to the grid, as ascending runs `start..end` of tiles.
+    pub fn spans(
+        &self,
+        grid: &Grid,
+        centre: Tile,
+    ) -> impl Iterator<Item = std::ops::Range<usize>> + '_ {
+        let (cx, cy) = grid.xy(centre);
+        let (w, h) = (grid.width() as i32, grid.height() as i32);
+        let (cx, cy) = (cx as i32, cy as i32);
+        self.rows.iter().filter_map(move |&(dy, lo, hi)| {
+            let y = cy + dy;
+            let (x0, x1) = ((cx + lo).max(0), (cx + hi).min(w - 1));
+            (y >= 0 && y < h && x0 <= x1).then(|| (y * w + x0) as usize..(y * w + x1) as usize + 1)
+        })
     }
 
     /// The tiles of the disc around `centre` that lie on the grid, ascending.
@@ -54,14 +79,47 @@ impl KnownMap {
         }
     }
 
+    /// Ticks after which a seen tile is unknown again; `None`: never.
+    pub fn forget_after(&self) -> Option<u32> {
+        self.forget_after
+    }
+
     pub fn see(&mut self, tile: Tile, tick: u32) {
         self.last_seen[tile as usize] = tick;
     }
 
     /// Mark every tile of `disc` around `centre` as seen at `tick`.
     pub fn see_disc(&mut self, grid: &Grid, disc: &Disc, centre: Tile, tick: u32) {
-        for t in disc.tiles(grid, centre) {
-            self.last_seen[t as usize] = tick;
+        for span in disc.spans(grid, centre) {
+            self.last_seen[span].fill(tick);
+        }
+    }
+
+    /// As [`KnownMap::see_disc`], pushing `(tile, previous stamp)` to `undo` for every stamp it
+    /// changes, in the order it changes them.
+    pub(crate) fn see_disc_undoable(
+        &mut self,
+        grid: &Grid,
+        disc: &Disc,
+        centre: Tile,
+        tick: u32,
+        undo: &mut Vec<(Tile, u32)>,
+    ) {
+        for span in disc.spans(grid, centre) {
+            let start = span.start;
+            for (i, s) in self.last_seen[span].iter_mut().enumerate() {
+                if *s != tick {
+                    undo.push(((start + i) as Tile, *s));
+                    *s = tick;
+                }
+            }
+        }
+    }
+
+    /// Put back the stamps `undo` recorded, latest first.
+    pub(crate) fn undo(&mut self, undo: &[(Tile, u32)]) {
+        for &(t, s) in undo.iter().rev() {
+            self.last_seen[t as usize] = s;
         }
     }
 
@@ -107,6 +165,21 @@ mod tests {
         assert_eq!(Disc::new(1.0).tiles(&g, g.tile(10, 10)).count(), 1);
         // Clipped at the corner: the quarter disc.
         assert_eq!(d.tiles(&g, 0).count(), 9);
+    }
+
+    #[test]
+    fn spans_cover_the_clipped_disc_in_order() {
+        for (w, h) in [(1, 1), (3, 7), (20, 20)] {
+            let g = Grid::open(w, h, Connectivity::Four);
+            for r in [0.5, 1.0, 2.5, 3.0, 4.2] {
+                let d = Disc::new(r);
+                for c in 0..g.len() as Tile {
+                    let spans: Vec<Tile> = d.spans(&g, c).flatten().map(|t| t as Tile).collect();
+                    let tiles: Vec<Tile> = d.tiles(&g, c).collect();
+                    assert_eq!(spans, tiles, "{w}x{h} radius {r} centre {c}");
+                }
+            }
+        }
     }
 
     #[test]

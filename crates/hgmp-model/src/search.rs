@@ -25,9 +25,9 @@ pub struct Found {
 /// A Dijkstra queue entry. `BinaryHeap` is a max-heap, so the order is reversed: the smallest
 /// distance pops first, then (between equal distances) the lowest tile.
 #[derive(Clone, Copy, Debug)]
-struct Open {
-    dist: f64,
-    tile: Tile,
+pub(crate) struct Open {
+    pub dist: f64,
+    pub tile: Tile,
 }
 
 impl Ord for Open {
@@ -70,6 +70,8 @@ pub struct Searcher {
     first: Vec<Tile>,
     queue: VecDeque<Tile>,
     heap: BinaryHeap<Open>,
+    /// Tiles reached by the last search (the work it did).
+    reached_count: usize,
 }
 
 impl Searcher {
@@ -78,10 +80,12 @@ impl Searcher {
             generation: 0,
             reached: vec![0; tiles],
             settled: vec![0; tiles],
-            dist: vec![f64::INFINITY; tiles],
+            // Read only where `reached` says so: zeroed memory, which costs nothing until used.
+            dist: vec![0.0; tiles],
             first: vec![0; tiles],
-            queue: VecDeque::with_capacity(tiles),
-            heap: BinaryHeap::with_capacity(tiles),
+            queue: VecDeque::new(),
+            heap: BinaryHeap::new(),
+            reached_count: 0,
         }
     }
 
@@ -126,7 +130,7 @@ impl Searcher {
         if self.reached.len() < tiles {
             self.reached.resize(tiles, 0);
             self.settled.resize(tiles, 0);
-            self.dist.resize(tiles, f64::INFINITY);
+            self.dist.resize(tiles, 0.0);
             self.first.resize(tiles, 0);
         }
         self.generation = self.generation.wrapping_add(1);
@@ -138,10 +142,17 @@ impl Searcher {
         }
         self.queue.clear();
         self.heap.clear();
+        self.reached_count = 0;
+    }
+
+    /// Tiles the last [`Searcher::nearest`] reached: how much work it did.
+    pub fn reached(&self) -> usize {
+        self.reached_count
     }
 
     fn reach(&mut self, t: Tile, dist: f64, first: Tile) {
         let i = t as usize;
+        self.reached_count += 1;
         self.reached[i] = self.generation;
         self.dist[i] = dist;
         self.first[i] = first;

@@ -1,0 +1,295 @@
+//! Known maps shared between the explorers of one process that know the same thing.
+//!
+//! Every hunter keeps the team's known map (SPEC section 3) and, with no fault, every hunter's
+//! copy gets the same updates: its own sensing and the others' shares are the same discs at the
+//! same tick. In one process (the in-process engine) that would be N copies of one map, each
+//! updated N times a tick, and N searches over it. Instead explorers that know the same map hold
+//! one [`Group`]: each records what it sensed and was shared as a batch of [`Seen`] updates, and
+//! the first to need the map applies its batch to the group's map; the others find their batch
+//! equal to the one applied (the same updates in the same order, which gives the same map) and
+//! move on without applying it again. An explorer whose batch differs (a fresh agent, one that
+//! missed a tick) leaves the group with a copy of its own map: the group's map rolled back to the
+//! explorer's version (the group keeps an undo record of every update an older member has not
+//! caught up with) plus its batch. So an explorer's map is always exactly what it would be with
+//! a copy of its own; sharing changes only the cost. The group also caches the frontier field
+//! of its map (`frontier.rs`).
+
+use std::collections::{BTreeMap, VecDeque};
+use std::sync::{Arc, Mutex, MutexGuard, Weak};
+
+use crate::explore::Discs;
+use crate::frontier::FrontierField;
+use crate::grid::{Grid, Tile};
+use crate::known_map::KnownMap;
+use crate::messages::Role;
+
+/// One update of a known map: the disc of `role` around `centre`, seen at `tick`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) struct Seen {
+    pub tick: u32,
+    pub role: Role,
+    pub centre: Tile,
+}
+
+/// The step from one version of a group's map to the next.
+#[derive(Debug)]
+struct Transition {
+    batch: Vec<Seen>,
+    /// `(tile, stamp before)` for every stamp the batch changed, in the order changed.
+    undo: Vec<(Tile, u32)>,
+}
+
+/// When to build the frontier field: once plain searches on one map at one tick have reached
+/// more tiles than this share of the grid (or the field was built for the previous map).
+const FIELD_AFTER: usize = 2;
+
+/// The frontier field of a group's map and what it took to decide to build it.
+#[derive(Debug, Default)]
+pub(crate) struct FrontierCache {
+    key: Option<(u64, u32)>,
+    work: usize,
+    built: bool,
+    built_before: bool,
+    field: FrontierField,
+}
+
+impl FrontierCache {
+    /// The field for the map at `(version, tick)`, if searches there are worth one.
+    pub fn field(
+        &mut self,
+        version: u64,
+        grid: &Grid,
+        known: &KnownMap,
+        tick: u32,
+    ) -> Option<&FrontierField> {
+        if self.key != Some((version, tick)) {
+            self.key = Some((version, tick));
+            self.built_before = self.built;
+            self.built = false;
+            self.work = 0;
+        }
+        if !self.built && (self.built_before || self.work > grid.len() / FIELD_AFTER) {
+            self.field.compute(grid, known, tick);
+            self.built = true;
+        }
+        self.built.then_some(&self.field)
+    }
+
+    /// A plain search on the current map reached `tiles` tiles.
+    pub fn add_work(&mut self, tiles: usize) {
+        self.work += tiles;
+    }
+}
+
+/// A known map and the explorers that share it.
+#[derive(Debug)]
+pub(crate) struct Group {
+    grid: Arc<Grid>,
+    pub map: KnownMap,
+    pub version: u64,
+    /// `log[i]` leads from version `version - log.len() + i` to the next.
+    log: VecDeque<Transition>,
+    /// How many members are at each version.
+    members: BTreeMap<u64, usize>,
+    pub frontier: FrontierCache,
+}
+
+impl Group {
+    fn new(grid: Arc<Grid>, map: KnownMap) -> Self {
+        Group {
+            grid,
+            map,
+            version: 0,
+            log: VecDeque::new(),
+            members: BTreeMap::from([(0, 1)]),
+            frontier: FrontierCache::default(),
+        }
+    }
+
+    fn oldest_logged(&self) -> u64 {
+        self.version - self.log.len() as u64
+    }
+
+    fn leave(&mut self, version: u64) {
+        if let Some(n) = self.members.get_mut(&version) {
+            *n -= 1;
+            if *n == 0 {
+                self.members.remove(&version);
+            }
+        }
+        self.trim();
+    }
+
+    fn join(&mut self, version: u64) {
+        *self.members.entry(version).or_insert(0) += 1;
+    }
+
+    /// Forget the transitions no member needs any more.
+    fn trim(&mut self) {
+        let oldest = self.members.keys().next().copied().unwrap_or(self.version);
+        while !self.log.is_empty() && self.oldest_logged() < oldest {
+            self.log.pop_front();
+        }
+    }
+}
+
+/// Apply `batch` to `map`, recording what it overwrites in `undo` if given.
+fn apply(
+    map: &mut KnownMap,
+    grid: &Grid,
+    discs: &Discs,
+    batch: &[Seen],
+    undo: Option<&mut Vec<(Tile, u32)>>,
+) {
+    match undo {
+        Some(undo) => {
+            for s in batch {
+                map.see_disc_undoable(grid, discs.of(s.role), s.centre, s.tick, undo);
+            }
+        }
+        None => {
+            for s in batch {
+                map.see_disc(grid, discs.of(s.role), s.centre, s.tick);
+            }
+        }
+    }
+}
+
+fn lock(group: &Mutex<Group>) -> MutexGuard<'_, Group> {
+    // A panic while the lock was held leaves no half-applied batch behind that a later flush
+    // would trust: the batch is logged only after it was applied.
+    group.lock().unwrap_or_else(|e| e.into_inner())
+}
+
+/// The groups whose map is still empty, which explorers created now join. Lives in [`Discs`],
+/// which every agent of a mission in one process shares.
+#[derive(Debug, Default)]
+pub struct TeamMaps {
+    fresh: Mutex<Vec<Weak<Mutex<Group>>>>,
+}
+
+impl Clone for TeamMaps {
+    /// A copy shares no group (the explorers that join it start on their own).
+    fn clone(&self) -> Self {
+        TeamMaps::default()
+    }
+}
+
+/// One explorer's known map: a version of its group's map plus the updates since.
+#[derive(Debug)]
+pub(crate) struct MapHandle {
+    group: Arc<Mutex<Group>>,
+    version: u64,
+    pending: Vec<Seen>,
+}
+
+impl MapHandle {
+    /// An empty map on `grid` (forgetting after `forget` ticks), shared with the other
+    /// explorers of `teams` whose map is still empty.
+    pub fn new(teams: &TeamMaps, grid: &Arc<Grid>, forget: Option<u32>) -> Self {
+        let mut fresh = teams.fresh.lock().unwrap_or_else(|e| e.into_inner());
+        fresh.retain(|w| w.strong_count() > 0);
+        for w in fresh.iter() {
+            let Some(group) = w.upgrade() else { continue };
+            let mut g = lock(&group);
+            if g.version == 0 && Arc::ptr_eq(&g.grid, grid) && g.map.forget_after() == forget {
+                g.join(0);
+                drop(g);
+                return MapHandle {
+                    group,
+                    version: 0,
+                    pending: Vec::new(),
+                };
+            }
+        }
+        let group = Arc::new(Mutex::new(Group::new(
+            grid.clone(),
+            KnownMap::new(grid.len(), forget),
+        )));
+        fresh.push(Arc::downgrade(&group));
+        MapHandle {
+            group,
+            version: 0,
+            pending: Vec::new(),
+        }
+    }
+
+    pub fn push(&mut self, seen: Seen) {
+        self.pending.push(seen);
+    }
+
+    /// Apply the pending updates; afterwards the group's map is this explorer's map.
+    pub fn flush(&mut self, discs: &Discs) {
+        let mut g = lock(&self.group);
+        if self.pending.is_empty() && self.version == g.version {
+            return;
+        }
+        let v = self.version;
+        let grid = g.grid.clone();
+        if v == g.version {
+            // The first of the group to need this version: apply the batch, and keep it (with
+            // its undo record) for the members still behind, if any.
+            if g.members.values().sum::<usize>() > 1 {
+                let mut undo = Vec::new();
+                apply(&mut g.map, &grid, discs, &self.pending, Some(&mut undo));
+                let batch = std::mem::take(&mut self.pending);
+                g.log.push_back(Transition { batch, undo });
+            } else {
+                apply(&mut g.map, &grid, discs, &self.pending, None);
+                self.pending.clear();
+            }
+            g.version += 1;
+            g.leave(v);
+            g.join(v + 1);
+            self.version = v + 1;
+            return;
+        }
+        let caught_up = v + 1 == g.version
+            && g.log
+                .get((v - g.oldest_logged()) as usize)
+                .is_some_and(|t| t.batch == self.pending);
+        if caught_up {
+            g.leave(v);
+            g.join(v + 1);
+            self.version = v + 1;
+            self.pending.clear();
+            return;
+        }
+        // Diverged (or behind by more than one batch): a map of its own.
+        let mut map = g.map.clone();
+        let skip = (v - g.oldest_logged()) as usize;
+        for t in g.log.iter().skip(skip).rev() {
+            map.undo(&t.undo);
+        }
+        g.leave(v);
+        drop(g);
+        apply(&mut map, &grid, discs, &self.pending, None);
+        self.pending.clear();
+        self.group = Arc::new(Mutex::new(Group::new(grid, map)));
+        self.version = 0;
+    }
+
+    /// The group, whose map is this explorer's once [`MapHandle::flush`]ed.
+    pub fn group(&self) -> MutexGuard<'_, Group> {
+        let g = lock(&self.group);
+        debug_assert!(self.pending.is_empty() && g.version == self.version);
+        g
+    }
+}
+
+impl Clone for MapHandle {
+    fn clone(&self) -> Self {
+        lock(&self.group).join(self.version);
+        MapHandle {
+            group: self.group.clone(),
+            version: self.version,
+            pending: self.pending.clone(),
+        }
+    }
+}
+
+impl Drop for MapHandle {
+    fn drop(&mut self) {
+        lock(&self.group).leave(self.version);
+    }
+}
