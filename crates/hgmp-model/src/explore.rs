@@ -185,6 +185,7 @@ fn nearest_frontier(
     from: Tile,
     tick: u32,
 ) -> Option<Found> {
+    let members = group.members();
     let Group {
         map: known,
         version,
@@ -204,7 +205,7 @@ fn nearest_frontier(
         }
     }
     if let Some(answer) = cache
-        .field(*version, grid, known, tick)
+        .field(*version, members, grid, known, tick)
         .and_then(|f| f.nearest(grid, known, tick, from))
     {
         return answer;

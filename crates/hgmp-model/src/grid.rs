@@ -145,6 +145,7 @@ impl Grid {
 
     /// The tiles one legal step away from `t` with the step's cost, in ascending tile order.
     /// Blocked tiles are never neighbours; a diagonal step needs both orthogonal tiles free.
+    #[inline]
     pub fn neighbors(&self, t: Tile) -> Neighbors {
         let (x, y) = self.xy(t);
         let mut out = Neighbors {
@@ -154,24 +155,20 @@ impl Grid {
         if self.connectivity == Connectivity::Four {
             // The same moves in the same order as the general loop below, without its checks.
             let w = self.width;
-            let mut push = |n: Tile| {
-                if !self.blocked[n as usize] {
-                    out.items[out.len] = (n, 1.0);
-                    out.len += 1;
+            let free = |n: Tile| !self.blocked[n as usize];
+            let mut len = 0;
+            for (ok, n) in [
+                (y > 0, t.wrapping_sub(w)),
+                (x > 0, t.wrapping_sub(1)),
+                (x + 1 < w, t + 1),
+                (y + 1 < self.height, t + w),
+            ] {
+                if ok && free(n) {
+                    out.items[len] = (n, 1.0);
+                    len += 1;
                 }
-            };
-            if y > 0 {
-                push(t - w);
             }
-            if x > 0 {
-                push(t - 1);
-            }
-            if x + 1 < w {
-                push(t + 1);
-            }
-            if y + 1 < self.height {
-                push(t + w);
-            }
+            out.len = len;
             return out;
         }
         let (w, h) = (self.width as i64, self.height as i64);

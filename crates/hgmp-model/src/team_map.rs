@@ -39,36 +39,44 @@ struct Transition {
     undo: Vec<(Tile, u32)>,
 }
 
-/// When to build the frontier field: once plain searches on one map at one tick have reached
-/// more tiles than this share of the grid (or the field was built for the previous map).
-const FIELD_AFTER: usize = 2;
+/// What the frontier field costs to build, in tiles a plain search reaches, per tile of the
+/// grid (a pass over every tile for the frontiers, then a search over the known ones).
+const FIELD_COST: usize = 2;
 
 /// The frontier field of a group's map and what it took to decide to build it.
 #[derive(Debug, Default)]
 pub(crate) struct FrontierCache {
     key: Option<(u64, u32)>,
+    /// Plain searches at `key` and the tiles they reached.
+    searches: usize,
     work: usize,
     built: bool,
-    built_before: bool,
     field: FrontierField,
 }
 
 impl FrontierCache {
-    /// The field for the map at `(version, tick)`, if searches there are worth one.
+    /// The field for the map at `(version, tick)`, if it is worth building: when the searches
+    /// still to come (about one per member that has not searched yet), at the cost of those
+    /// done, would reach more tiles than the field costs.
     pub fn field(
         &mut self,
         version: u64,
+        members: usize,
         grid: &Grid,
         known: &KnownMap,
         tick: u32,
     ) -> Option<&FrontierField> {
         if self.key != Some((version, tick)) {
             self.key = Some((version, tick));
-            self.built_before = self.built;
             self.built = false;
+            self.searches = 0;
             self.work = 0;
         }
-        if !self.built && (self.built_before || self.work > grid.len() / FIELD_AFTER) {
+        if !self.built
+            && self.searches > 0
+            && members.saturating_sub(self.searches) * (self.work / self.searches)
+                > FIELD_COST * grid.len()
+        {
             self.field.compute(grid, known, tick);
             self.built = true;
         }
@@ -77,6 +85,7 @@ impl FrontierCache {
 
     /// A plain search on the current map reached `tiles` tiles.
     pub fn add_work(&mut self, tiles: usize) {
+        self.searches += 1;
         self.work += tiles;
     }
 }
@@ -104,6 +113,11 @@ impl Group {
             members: BTreeMap::from([(0, 1)]),
             frontier: FrontierCache::default(),
         }
+    }
+
+    /// How many explorers share this group.
+    pub fn members(&self) -> usize {
+        self.members.values().sum()
     }
 
     fn oldest_logged(&self) -> u64 {
@@ -229,7 +243,7 @@ impl MapHandle {
         if v == g.version {
             // The first of the group to need this version: apply the batch, and keep it (with
             // its undo record) for the members still behind, if any.
-            if g.members.values().sum::<usize>() > 1 {
+            if g.members() > 1 {
                 let mut undo = Vec::new();
                 apply(&mut g.map, &grid, discs, &self.pending, Some(&mut undo));
                 let batch = std::mem::take(&mut self.pending);
