@@ -73,9 +73,15 @@ fn main() {
             g / seeds
         );
     }
-    if !wanted("large 1000x1000") {
-        return;
+    if wanted("large 1000x1000") {
+        large(quick);
     }
+    if wanted("swarm 300x300") {
+        swarm(quick);
+    }
+}
+
+fn large(quick: bool) {
     let mut large = Params::paper();
     large.grid_width = 1000;
     large.grid_height = 1000;
@@ -91,4 +97,26 @@ fn main() {
         g
     );
     println!("large: 40 hunters, 20 gatherers, 500 tasks, 1000 ticks");
+}
+
+/// `config/swarm.toml`: the paper's mission with 500 agents on a 300x300 grid.
+fn swarm(quick: bool) {
+    let mut swarm = Params::paper();
+    swarm.grid_width = 300;
+    swarm.grid_height = 300;
+    swarm.hunters = 333;
+    swarm.gatherers = 167;
+    swarm.tasks = 450;
+    let (d, g) = per_mission(&swarm, 1, if quick { 1 } else { 3 });
+    println!(
+        "{:<18} {:>12.1} {:>14.3} {:>10}",
+        "swarm 300x300",
+        d.as_secs_f64() * 1e3,
+        1.0 / d.as_secs_f64(),
+        g
+    );
+    println!(
+        "swarm: 333 hunters, 167 gatherers, 450 tasks, 1000 ticks: {:.2} ms per tick",
+        d.as_secs_f64() * 1e3 / swarm.iterations as f64
+    );
 }

@@ -116,10 +116,10 @@ impl Explorer {
     pub fn handle_share(&mut self, share: &MapShare, tick: u32) {
         // The own sensing came first; it may move past shares of the same tick (they stamp the
         // same tick, in any order), but not past any other.
-        if share.from == self.me || self.own.is_some_and(|o| o.tick != tick) {
-            if let Some(own) = self.own.take() {
-                self.known.push(own);
-            }
+        if (share.from == self.me || self.own.is_some_and(|o| o.tick != tick))
+            && let Some(own) = self.own.take()
+        {
+            self.known.push(own);
         }
         if share.from == self.me {
             return;
@@ -206,7 +206,7 @@ fn nearest_frontier(
     }
     if let Some(answer) = cache
         .field(*version, members, grid, known, tick)
-        .and_then(|f| f.nearest(grid, known, tick, from))
+        .and_then(|f| f.nearest(grid, from))
     {
         return answer;
     }

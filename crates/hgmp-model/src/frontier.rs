@@ -28,6 +28,8 @@ pub struct FrontierField {
     /// The lowest-index frontier at `dist` (valid where `dist` is finite).
     label: Vec<Tile>,
     settled: Vec<bool>,
+    /// Known (and so passable) at the field's tick.
+    known: Vec<bool>,
     queue: VecDeque<Tile>,
     heap: BinaryHeap<Open>,
 }
@@ -42,14 +44,30 @@ impl FrontierField {
         self.label.resize(n, 0);
         self.queue.clear();
         self.heap.clear();
-        for t in 0..n as Tile {
-            if known.is_frontier(grid, t, tick) {
-                self.dist[t as usize] = 0.0;
-                self.label[t as usize] = t;
-                self.queue.push_back(t);
+        self.known.clear();
+        self.known
+            .extend((0..n as Tile).map(|t| known.is_known(t, tick)));
+        // The frontiers, as `KnownMap::is_frontier` says, from the known tiles at hand.
+        let (w, h) = (grid.width() as usize, grid.height() as usize);
+        let kn = &self.known;
+        for y in 0..h {
+            for x in 0..w {
+                let t = y * w + x;
+                if kn[t]
+                    && grid.is_free(t as Tile)
+                    && ((x > 0 && !kn[t - 1])
+                        || (x + 1 < w && !kn[t + 1])
+                        || (y > 0 && !kn[t - w])
+                        || (y + 1 < h && !kn[t + w]))
+                {
+                    self.dist[t] = 0.0;
+                    self.label[t] = t as Tile;
+                    self.queue.push_back(t as Tile);
+                }
             }
         }
-        let passable = |t: Tile| known.is_known(t, tick);
+        let kn = &self.known;
+        let passable = |t: Tile| kn[t as usize];
         match grid.connectivity() {
             Connectivity::Four => {
                 // Layer by layer: every tile of layer d is expanded before any of layer d + 1,
@@ -109,20 +127,15 @@ impl FrontierField {
     /// What `Searcher::nearest` from `start`, entering known tiles, with the frontiers as goals,
     /// finds on the map this field was computed from. `None` when the field cannot tell: the
     /// start is itself a frontier (the search looks for another one).
-    pub fn nearest(
-        &self,
-        grid: &Grid,
-        known: &KnownMap,
-        tick: u32,
-        start: Tile,
-    ) -> Option<Option<Found>> {
+    pub fn nearest(&self, grid: &Grid, start: Tile) -> Option<Option<Found>> {
         if self.dist[start as usize] == 0.0 {
             return None;
         }
         let neighbours = grid.neighbors(start);
+        // Only known tiles have a finite distance.
         let via = |&(n, cost): &(Tile, f64)| {
             let d = self.dist[n as usize];
-            (d.is_finite() && known.is_known(n, tick)).then_some((n, cost + d))
+            d.is_finite().then_some((n, cost + d))
         };
         let Some(best) = neighbours
             .as_slice()
@@ -214,7 +227,7 @@ mod tests {
                     |t| known.is_known(t, tick),
                     |t| known.is_frontier(&grid, t, tick),
                 );
-                match field.nearest(&grid, &known, tick, start) {
+                match field.nearest(&grid, start) {
                     None => prop_assert!(known.is_frontier(&grid, start, tick)),
                     Some(got) => {
                         prop_assert_eq!(got.map(|f| (f.goal, f.first_step)), want.map(|f| (f.goal, f.first_step)), "start {}", start);

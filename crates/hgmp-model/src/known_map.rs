@@ -63,6 +63,20 @@ impl Disc {
     }
 }
 
+/// The stamps some updates overwrote: runs `(start, len)` of tiles, their old stamps in order.
+#[derive(Clone, Debug, Default)]
+pub(crate) struct Undo {
+    spans: Vec<(Tile, u32)>,
+    stamps: Vec<u32>,
+}
+
+impl Undo {
+    pub fn clear(&mut self) {
+        self.spans.clear();
+        self.stamps.clear();
+    }
+}
+
 /// Last-seen stamps of every tile.
 #[derive(Clone, Debug, PartialEq)]
 pub struct KnownMap {
@@ -95,31 +109,29 @@ impl KnownMap {
         }
     }
 
-    /// As [`KnownMap::see_disc`], pushing `(tile, previous stamp)` to `undo` for every stamp it
-    /// changes, in the order it changes them.
+    /// As [`KnownMap::see_disc`], saving in `undo` the stamps it overwrites.
     pub(crate) fn see_disc_undoable(
         &mut self,
         grid: &Grid,
         disc: &Disc,
         centre: Tile,
         tick: u32,
-        undo: &mut Vec<(Tile, u32)>,
+        undo: &mut Undo,
     ) {
         for span in disc.spans(grid, centre) {
-            let start = span.start;
-            for (i, s) in self.last_seen[span].iter_mut().enumerate() {
-                if *s != tick {
-                    undo.push(((start + i) as Tile, *s));
-                    *s = tick;
-                }
-            }
+            undo.spans.push((span.start as Tile, span.len() as u32));
+            undo.stamps.extend_from_slice(&self.last_seen[span.clone()]);
+            self.last_seen[span].fill(tick);
         }
     }
 
-    /// Put back the stamps `undo` recorded, latest first.
-    pub(crate) fn undo(&mut self, undo: &[(Tile, u32)]) {
-        for &(t, s) in undo.iter().rev() {
-            self.last_seen[t as usize] = s;
+    /// Put back the stamps `undo` saved, latest first.
+    pub(crate) fn undo(&mut self, undo: &Undo) {
+        let mut end = undo.stamps.len();
+        for &(start, len) in undo.spans.iter().rev() {
+            let (start, len) = (start as usize, len as usize);
+            self.last_seen[start..start + len].copy_from_slice(&undo.stamps[end - len..end]);
+            end -= len;
         }
     }
 

@@ -14,13 +14,13 @@
 //! a copy of its own; sharing changes only the cost. The group also caches the frontier field
 //! of its map (`frontier.rs`).
 
-use std::collections::{BTreeMap, VecDeque};
+use std::collections::VecDeque;
 use std::sync::{Arc, Mutex, MutexGuard, Weak};
 
 use crate::explore::Discs;
 use crate::frontier::FrontierField;
 use crate::grid::{Grid, Tile};
-use crate::known_map::KnownMap;
+use crate::known_map::{KnownMap, Undo};
 use crate::messages::Role;
 
 /// One update of a known map: the disc of `role` around `centre`, seen at `tick`.
@@ -32,11 +32,11 @@ pub(crate) struct Seen {
 }
 
 /// The step from one version of a group's map to the next.
-#[derive(Debug)]
+#[derive(Debug, Default)]
 struct Transition {
     batch: Vec<Seen>,
-    /// `(tile, stamp before)` for every stamp the batch changed, in the order changed.
-    undo: Vec<(Tile, u32)>,
+    /// The stamps the batch overwrote.
+    undo: Undo,
 }
 
 /// What the frontier field costs to build, in tiles a plain search reaches, per tile of the
@@ -98,8 +98,10 @@ pub(crate) struct Group {
     pub version: u64,
     /// `log[i]` leads from version `version - log.len() + i` to the next.
     log: VecDeque<Transition>,
-    /// How many members are at each version.
-    members: BTreeMap<u64, usize>,
+    /// How many members are at each version, ascending (a handful of versions at most).
+    members: Vec<(u64, usize)>,
+    /// Transitions no longer needed, kept for their buffers.
+    spare: Vec<Transition>,
     pub frontier: FrontierCache,
 }
 
@@ -110,14 +112,15 @@ impl Group {
             map,
             version: 0,
             log: VecDeque::new(),
-            members: BTreeMap::from([(0, 1)]),
+            members: vec![(0, 1)],
+            spare: Vec::new(),
             frontier: FrontierCache::default(),
         }
     }
 
     /// How many explorers share this group.
     pub fn members(&self) -> usize {
-        self.members.values().sum()
+        self.members.iter().map(|m| m.1).sum()
     }
 
     fn oldest_logged(&self) -> u64 {
@@ -125,36 +128,35 @@ impl Group {
     }
 
     fn leave(&mut self, version: u64) {
-        if let Some(n) = self.members.get_mut(&version) {
-            *n -= 1;
-            if *n == 0 {
-                self.members.remove(&version);
+        if let Some(i) = self.members.iter().position(|m| m.0 == version) {
+            self.members[i].1 -= 1;
+            if self.members[i].1 == 0 {
+                self.members.remove(i);
             }
         }
         self.trim();
     }
 
     fn join(&mut self, version: u64) {
-        *self.members.entry(version).or_insert(0) += 1;
+        match self.members.iter().position(|m| m.0 >= version) {
+            Some(i) if self.members[i].0 == version => self.members[i].1 += 1,
+            Some(i) => self.members.insert(i, (version, 1)),
+            None => self.members.push((version, 1)),
+        }
     }
 
     /// Forget the transitions no member needs any more.
     fn trim(&mut self) {
-        let oldest = self.members.keys().next().copied().unwrap_or(self.version);
+        let oldest = self.members.first().map_or(self.version, |m| m.0);
         while !self.log.is_empty() && self.oldest_logged() < oldest {
-            self.log.pop_front();
+            let t = self.log.pop_front().expect("not empty");
+            self.spare.push(t);
         }
     }
 }
 
 /// Apply `batch` to `map`, recording what it overwrites in `undo` if given.
-fn apply(
-    map: &mut KnownMap,
-    grid: &Grid,
-    discs: &Discs,
-    batch: &[Seen],
-    undo: Option<&mut Vec<(Tile, u32)>>,
-) {
+fn apply(map: &mut KnownMap, grid: &Grid, discs: &Discs, batch: &[Seen], undo: Option<&mut Undo>) {
     match undo {
         Some(undo) => {
             for s in batch {
@@ -244,10 +246,12 @@ impl MapHandle {
             // The first of the group to need this version: apply the batch, and keep it (with
             // its undo record) for the members still behind, if any.
             if g.members() > 1 {
-                let mut undo = Vec::new();
-                apply(&mut g.map, &grid, discs, &self.pending, Some(&mut undo));
-                let batch = std::mem::take(&mut self.pending);
-                g.log.push_back(Transition { batch, undo });
+                let mut t = g.spare.pop().unwrap_or_default();
+                t.undo.clear();
+                apply(&mut g.map, &grid, discs, &self.pending, Some(&mut t.undo));
+                t.batch.clear();
+                std::mem::swap(&mut t.batch, &mut self.pending);
+                g.log.push_back(t);
             } else {
                 apply(&mut g.map, &grid, discs, &self.pending, None);
                 self.pending.clear();
@@ -305,5 +309,71 @@ impl Clone for MapHandle {
 impl Drop for MapHandle {
     fn drop(&mut self) {
         lock(&self.group).leave(self.version);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::params::{Connectivity, Params};
+    use proptest::prelude::*;
+
+    proptest! {
+        /// Handles that share, lag, diverge, are cloned and dropped always hold exactly the map
+        /// a private copy with the same updates would.
+        #[test]
+        fn shared_maps_equal_private_copies(
+            ticks in proptest::collection::vec(
+                (
+                    proptest::collection::vec((0u32..64, 0u8..3), 1..6),
+                    proptest::collection::vec(0u8..8, 5),
+                ),
+                1..30,
+            ),
+        ) {
+            let grid = Arc::new(Grid::open(8, 8, Connectivity::Four));
+            let mut params = Params::paper();
+            params.gatherer_sensing_radius = 2.0;
+            let discs = Discs::new(&params);
+            let roles = [Role::Hunter, Role::Gatherer, Role::Generalist];
+            let mut handles: Vec<(MapHandle, KnownMap)> = (0..5)
+                .map(|_| (MapHandle::new(&discs.teams, &grid, Some(4)), KnownMap::new(64, Some(4))))
+                .collect();
+            for (tick, (updates, fate)) in ticks.iter().enumerate() {
+                let tick = tick as u32;
+                for (i, (h, reference)) in handles.iter_mut().enumerate() {
+                    let what = fate[i % fate.len()];
+                    if what == 0 {
+                        continue; // not called this tick
+                    }
+                    for (k, &(centre, role)) in updates.iter().enumerate() {
+                        if what == 1 && k == 0 {
+                            continue; // missed one update
+                        }
+                        let seen = Seen { tick, role: roles[role as usize], centre };
+                        h.push(seen);
+                        reference.see_disc(&grid, discs.of(seen.role), centre, tick);
+                    }
+                    if what != 2 {
+                        h.flush(&discs);
+                        prop_assert_eq!(&h.group().map, &*reference);
+                    }
+                }
+                match fate[0] {
+                    6 => {
+                        let copy = (handles[1].0.clone(), handles[1].1.clone());
+                        handles.push(copy);
+                    }
+                    7 if handles.len() > 2 => {
+                        handles.remove(2);
+                    }
+                    _ => {}
+                }
+            }
+            for (h, reference) in handles.iter_mut() {
+                h.flush(&discs);
+                prop_assert_eq!(&h.group().map, &*reference);
+            }
+        }
     }
 }
