@@ -7,7 +7,7 @@ use crate::grid::{Grid, Tile};
 use crate::known_map::{Disc, KnownMap};
 use crate::messages::{AgentId, MapShare, Role};
 use crate::params::{Frontier, Params};
-use crate::search::{Found, Searcher};
+use crate::search::Found;
 use crate::team_map::{Group, MapHandle, Seen, TeamMaps};
 use std::sync::Arc;
 
@@ -52,7 +52,6 @@ pub struct Explorer {
     /// This tick's own sensing, until its place among the shares (sender order) is known: the
     /// updates of explorers that know the same are then the same sequence (`team_map.rs`).
     own: Option<Seen>,
-    searcher: Searcher,
     frontier: Frontier,
     radius: f64,
     /// The frontier this agent headed for in its last move.
@@ -68,7 +67,6 @@ impl Explorer {
             me,
             known: MapHandle::new(&discs.teams, &grid, forget),
             own: None,
-            searcher: Searcher::new(grid.len()),
             grid,
             discs,
             frontier: params.hunter_frontier,
@@ -151,7 +149,6 @@ impl Explorer {
         for _ in 0..speed {
             let Some(found) = nearest_frontier(
                 &mut group,
-                &mut self.searcher,
                 &self.grid,
                 self.frontier,
                 &self.peer_targets,
@@ -174,10 +171,8 @@ impl Explorer {
 /// The nearest frontier from `from` on the group's map (the explorer's own): the breadth-first
 /// or Dijkstra search of `search.rs`, or the same answer read from the group's frontier field
 /// when searches on this map have been costly enough to pay for one.
-#[allow(clippy::too_many_arguments)]
 fn nearest_frontier(
     group: &mut Group,
-    searcher: &mut Searcher,
     grid: &Grid,
     frontier: Frontier,
     peers: &[Tile],
@@ -190,6 +185,7 @@ fn nearest_frontier(
         map: known,
         version,
         frontier: cache,
+        searcher,
         ..
     } = group;
     let known = &*known;

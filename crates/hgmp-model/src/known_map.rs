@@ -135,15 +135,15 @@ impl KnownMap {
         }
     }
 
+    #[inline]
     pub fn is_known(&self, tile: Tile, tick: u32) -> bool {
+        // `tick - seen <= f` (saturating), as `seen >= tick - f`.
         let seen = self.last_seen[tile as usize];
-        seen != NEVER
-            && self
-                .forget_after
-                .is_none_or(|f| tick.saturating_sub(seen) <= f)
+        seen != NEVER && seen >= self.forget_after.map_or(0, |f| tick.saturating_sub(f))
     }
 
     /// A known free tile with an unknown tile among its four orthogonal cells.
+    #[inline]
     pub fn is_frontier(&self, grid: &Grid, tile: Tile, tick: u32) -> bool {
         if !grid.is_free(tile) || !self.is_known(tile, tick) {
             return false;

@@ -12,7 +12,7 @@
 //! explorer's version (the group keeps an undo record of every update an older member has not
 //! caught up with) plus its batch. So an explorer's map is always exactly what it would be with
 //! a copy of its own; sharing changes only the cost. The group also caches the frontier field
-//! of its map (`frontier.rs`).
+//! of its map (`frontier.rs`) and one set of search buffers.
 
 use std::collections::VecDeque;
 use std::sync::{Arc, Mutex, MutexGuard, Weak};
@@ -22,6 +22,7 @@ use crate::frontier::FrontierField;
 use crate::grid::{Grid, Tile};
 use crate::known_map::{KnownMap, Undo};
 use crate::messages::Role;
+use crate::search::Searcher;
 
 /// One update of a known map: the disc of `role` around `centre`, seen at `tick`.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -103,10 +104,13 @@ pub(crate) struct Group {
     /// Transitions no longer needed, kept for their buffers.
     spare: Vec<Transition>,
     pub frontier: FrontierCache,
+    /// Search scratch for the members, who search one at a time: one set of buffers touched.
+    pub searcher: Searcher,
 }
 
 impl Group {
     fn new(grid: Arc<Grid>, map: KnownMap) -> Self {
+        let map_len = grid.len();
         Group {
             grid,
             map,
@@ -115,6 +119,7 @@ impl Group {
             members: vec![(0, 1)],
             spare: Vec::new(),
             frontier: FrontierCache::default(),
+            searcher: Searcher::new(map_len),
         }
     }
 
@@ -241,19 +246,20 @@ impl MapHandle {
             return;
         }
         let v = self.version;
-        let grid = g.grid.clone();
         if v == g.version {
             // The first of the group to need this version: apply the batch, and keep it (with
             // its undo record) for the members still behind, if any.
             if g.members() > 1 {
                 let mut t = g.spare.pop().unwrap_or_default();
                 t.undo.clear();
-                apply(&mut g.map, &grid, discs, &self.pending, Some(&mut t.undo));
+                let Group { map, grid, .. } = &mut *g;
+                apply(map, grid, discs, &self.pending, Some(&mut t.undo));
                 t.batch.clear();
                 std::mem::swap(&mut t.batch, &mut self.pending);
                 g.log.push_back(t);
             } else {
-                apply(&mut g.map, &grid, discs, &self.pending, None);
+                let Group { map, grid, .. } = &mut *g;
+                apply(map, grid, discs, &self.pending, None);
                 self.pending.clear();
             }
             g.version += 1;
@@ -274,6 +280,7 @@ impl MapHandle {
             return;
         }
         // Diverged (or behind by more than one batch): a map of its own.
+        let grid = g.grid.clone();
         let mut map = g.map.clone();
         let skip = (v - g.oldest_logged()) as usize;
         for t in g.log.iter().skip(skip).rev() {

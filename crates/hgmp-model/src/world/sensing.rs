@@ -118,7 +118,7 @@ impl World {
         let disc = self.discs.of(b.id.role);
         let black = (b.id.role == Role::Hunter).then(|| &self.blacklist[b.id.index as usize]);
         let mut best: Option<(f64, TaskId, Tile)> = None;
-        for t in disc.tiles(&self.grid, b.tile) {
+        for t in disc.spans(&self.grid, b.tile).flatten().map(|t| t as Tile) {
             let task = self.task_at[t as usize];
             if task == NO_TASK
                 || self.tasks[task as usize].state != TaskState::Hidden
