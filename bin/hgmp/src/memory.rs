@@ -144,12 +144,20 @@ fn team_parts(e: &Estimate, processes: bool) -> Vec<String> {
             let (noun, each) = match (processes, n == 1) {
                 (true, true) => (format!("{role} process"), e.agent_process(bytes)),
                 (true, false) => (format!("{role} processes"), e.agent_process(bytes)),
-                (false, true) => (role.to_string(), bytes),
-                (false, false) => (format!("{role}s"), bytes),
+                (false, true) => (role.to_string(), in_process_agent(e, role, bytes)),
+                (false, false) => (format!("{role}s"), in_process_agent(e, role, bytes)),
             };
             format!("{n} {noun} of {} each", show_bytes(each))
         })
         .collect()
+}
+
+/// One agent in a process with the others: explorers without a known map of their own.
+fn in_process_agent(e: &Estimate, role: &str, bytes: u64) -> u64 {
+    match role {
+        "gatherer" => bytes,
+        _ => bytes - e.explorer,
+    }
 }
 
 /// How an in-process mission's estimate adds up.
@@ -159,6 +167,12 @@ pub fn in_process(e: &Estimate) -> String {
         format!("the world {}", show_bytes(e.world)),
     ];
     parts.extend(team_parts(e, false));
+    if e.team[0] + e.team[2] > 0 {
+        parts.push(format!(
+            "the explorers' shared map {}",
+            show_bytes(e.team_map)
+        ));
+    }
     parts.push(format!("the report {}", show_bytes(e.report)));
     format!("in one process: {}", parts.join(", "))
 }

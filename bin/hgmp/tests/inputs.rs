@@ -136,6 +136,10 @@ const HUGE: &[&str] = &[
     "agents.gatherers=1024",
     "--set",
     "tasks.count=100000",
+    // Obstacles: every gatherer caches distance fields. (Without, the explorers of one process
+    // share one known map and the mission would fit in one process.)
+    "--set",
+    "grid.obstacles=0.1",
 ];
 
 #[test]
@@ -243,8 +247,9 @@ fn peak_kib(args: &[&str]) -> u64 {
 
 /// The estimate against reality: for mid-size in-process missions, one open and one with
 /// obstacles (whose gatherers cache distance fields), the estimate is above the measured peak
-/// resident memory and below twice it. (Measured when written: 69 MiB against 104 MiB
-/// estimated, and 59 MiB against 76 MiB; see `hgmp_model::memory` for more.)
+/// resident memory and below twice it. (Measured when the explorers began to share one known
+/// map in one process: 16.7 MiB against 19.0 MiB estimated, and 31.3 MiB against 50.1 MiB; see
+/// `hgmp_model::memory` for more.)
 #[test]
 fn the_memory_estimate_is_within_twice_the_peak() {
     let cases: [&[&str]; 2] = [

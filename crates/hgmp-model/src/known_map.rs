@@ -1,7 +1,8 @@
 //! The team's common knowledge of the map: for each tile, the tick it was last seen. In perpetual
 //! mode a tile seen more than `forget_after` ticks ago is unknown again. Every hunter keeps its
 //! own copy, updated from the shares of phase 2; the world keeps one too (for respawns). Since
-//! all copies get the same updates, they agree.
+//! all copies get the same updates, they agree, and explorers in one process that provably
+//! agree hold one copy between them (`team_map.rs`).
 
 use crate::grid::{Grid, Tile};
 

@@ -12,6 +12,7 @@
 //! | | while it is built: the free tiles, start tiles and pool; a respawn's candidates | 16 T, freed |
 //! | | tasks (initial plus at most one spawned per gather), agent bodies, board | `size_of` each |
 //! | each hunter, generalist | known map 4 T; searcher: distances 8 T, marks and first steps 8 T, BFS queue 4 T (8-connected: Dijkstra marks and heap 20 T instead of the queue) | 24 T (40 T) |
+//! | | in one process, the explorers share one known map and searcher (`team_map.rs`), with a frontier field: distances 8 T, labels 4 T, known and settled marks 2 T, queue 4 T (8-connected: heap 16 T) | once: 24 T + 18 T (40 T + 30 T) |
 //! | each gatherer (a map or obstacles) | searcher 12 T (28 T); a distance field of 8 T per target: its plan and every task on the board, at most `gatherer.queue` + min(hunters, tasks) | |
 //! | each generalist (a map or obstacles) | as a gatherer, with at most 2 fields | |
 //! | the report | `eta_t_per_tick`, the digest lines and the JSON report: 128 bytes per tick | |
@@ -28,9 +29,9 @@
 //!
 //! Measured against the peak resident memory (VmHWM) of in-process missions in
 //! `bin/hgmp/tests/inputs.rs` (`the_memory_estimate_is_within_twice_the_peak`): the estimate is
-//! above the peak and below twice it (512 x 512 open, 16 hunters, 8 gatherers, 200 ticks: 69
-//! MiB measured, 104 MiB estimated; 192 x 192 with 10 % obstacles, 32 hunters, 4 gatherers: 59
-//! MiB, 76 MiB). The bound on cached distance fields is reached when the board is crowded
+//! above the peak and below twice it (512 x 512 open, 16 hunters, 8 gatherers, 200 ticks: 16.7
+//! MiB measured, 19.0 MiB estimated; 192 x 192 with 10 % obstacles, 32 hunters, 4 gatherers:
+//! 31.3 MiB, 50.1 MiB; before the explorers shared their map, 69 and 59 MiB). The bound on cached distance fields is reached when the board is crowded
 //! (256 x 256, obstacles, 64 hunters, 2 gatherers: 120 MiB measured, 174 MiB estimated); with few
 //! waiting hunters a gatherer holds fewer, and the estimate can be 3.5 times the peak (512 x 512
 //! with obstacles, 16 hunters, 8 gatherers: 130 MiB, 450 MiB). Multi-process missions, as the
@@ -75,7 +76,8 @@ pub struct Estimate {
     pub world: u64,
     /// The extra peak while the world is built (freed before the first tick).
     pub world_build: u64,
-    /// One hunter's state machine.
+    /// One hunter's state machine, with a known map and searcher of its own (as in an agent
+    /// process).
     pub hunter: u64,
     /// One gatherer's state machine.
     pub gatherer: u64,
@@ -85,6 +87,11 @@ pub struct Estimate {
     pub report: u64,
     /// The team: hunters, gatherers, generalists.
     pub team: [u64; 3],
+    /// What of `hunter` and `generalist` is the explorer's known map and searcher, which the
+    /// explorers of one process share.
+    pub explorer: u64,
+    /// The one known map, searcher and frontier field the explorers of one process share.
+    pub team_map: u64,
 }
 
 impl Estimate {
@@ -92,6 +99,13 @@ impl Estimate {
     pub fn agents(&self) -> u64 {
         let [h, g, x] = self.team;
         h * self.hunter + g * self.gatherer + x * self.generalist
+    }
+
+    /// Every agent's state machine in one process: the explorers share one known map.
+    pub fn agents_in_process(&self) -> u64 {
+        let [h, _, x] = self.team;
+        let shared = if h + x > 0 { self.team_map } else { 0 };
+        self.agents() - (h + x) * self.explorer + shared
     }
 
     /// Number of agents.
@@ -108,7 +122,7 @@ impl Estimate {
             + self
                 .grid_build
                 .max(self.world + self.world_build)
-                .max(self.world + self.agents())
+                .max(self.world + self.agents_in_process())
     }
 
     /// The world process of the multi-process runtime.
@@ -190,6 +204,7 @@ impl Params {
             }
         };
         let hunter = size_of::<Hunter>() as u64 + known + nearest;
+        let frontier_field = if eight { 30 * t } else { 18 * t };
         let board = u64::from(self.tasks).min(hunters);
         let queue = u64::from(self.gatherer_queue);
         let held_karp = match self.gatherer_ordering {
@@ -210,6 +225,8 @@ impl Params {
             generalist,
             report,
             team: [hunters, gatherers, generalists],
+            explorer: known + nearest,
+            team_map: known + nearest + frontier_field,
         }
     }
 }
@@ -268,9 +285,11 @@ mod tests {
         (big.grid_width, big.grid_height) = (4096, 4096);
         (big.hunters, big.gatherers, big.tasks) = (1024, 1024, 100_000);
         let b = big.memory_estimate();
-        // 1024 hunters of 24 bytes a tile, 2^24 tiles: 384 GiB.
-        assert!(b.in_process() > 384 << 30, "{}", show_bytes(b.in_process()));
-        assert!(b.processes() > b.in_process());
+        // 1024 hunter processes of 24 bytes a tile, 2^24 tiles: 384 GiB; in one process their
+        // explorers share one map, searcher and frontier field of 42 bytes a tile.
+        assert!(b.processes() > 384 << 30, "{}", show_bytes(b.processes()));
+        assert!(b.in_process() > 42 << 24, "{}", show_bytes(b.in_process()));
+        assert!(b.in_process() < 2 << 30, "{}", show_bytes(b.in_process()));
 
         // Obstacles: every gatherer caches distance fields, more with a longer plan.
         let mut walls = paper.clone();
