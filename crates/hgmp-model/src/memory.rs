@@ -31,7 +31,8 @@
 //! `bin/hgmp/tests/inputs.rs` (`the_memory_estimate_is_within_twice_the_peak`): the estimate is
 //! above the peak and below twice it (512 x 512 open, 16 hunters, 8 gatherers, 200 ticks: 16.7
 //! MiB measured, 19.0 MiB estimated; 192 x 192 with 10 % obstacles, 32 hunters, 4 gatherers:
-//! 31.3 MiB, 50.1 MiB; before the explorers shared their map, 69 and 59 MiB). The bound on cached distance fields is reached when the board is crowded
+//! 31.3 MiB, 50.1 MiB; before the explorers shared their map, 69 and 59 MiB; the figures
+//! below were measured before that too). The bound on cached distance fields is reached when the board is crowded
 //! (256 x 256, obstacles, 64 hunters, 2 gatherers: 120 MiB measured, 174 MiB estimated); with few
 //! waiting hunters a gatherer holds fewer, and the estimate can be 3.5 times the peak (512 x 512
 //! with obstacles, 16 hunters, 8 gatherers: 130 MiB, 450 MiB). Multi-process missions, as the
