@@ -1,6 +1,7 @@
 //! Missions per second of the in-process engine, one thread, release build. Prints medians over
 //! several repetitions; run with `cargo bench -p hgmp-engine --bench missions` (add `-- quick`
-//! for a short run).
+//! for a short run, and words to run only the cases whose names contain one of them, e.g.
+//! `-- quick paper large`).
 
 use hgmp_model::params::{Params, PlanOrdering};
 use std::time::{Duration, Instant};
@@ -30,6 +31,11 @@ fn per_mission(base: &Params, seeds: u64, reps: usize) -> (Duration, u64) {
 
 fn main() {
     let quick = std::env::args().any(|a| a == "quick");
+    let words: Vec<String> = std::env::args()
+        .skip(1)
+        .filter(|a| a != "quick" && !a.starts_with('-'))
+        .collect();
+    let wanted = |name: &str| words.is_empty() || words.iter().any(|w| name.contains(w.as_str()));
     let (seeds, reps) = if quick { (20, 3) } else { (100, 5) };
     println!(
         "hgmp in-process engine, one thread ({} seeds x {} repetitions, median)",
@@ -57,7 +63,7 @@ fn main() {
         "{:<18} {:>12} {:>14} {:>10}",
         "case", "ms/mission", "missions/s", "gathered"
     );
-    for (name, p) in &cases {
+    for (name, p) in cases.iter().filter(|(name, _)| wanted(name)) {
         let (d, g) = per_mission(p, seeds, reps);
         println!(
             "{:<18} {:>12.3} {:>14.1} {:>10}",
@@ -67,6 +73,15 @@ fn main() {
             g / seeds
         );
     }
+    if wanted("large 1000x1000") {
+        large(quick);
+    }
+    if wanted("swarm 300x300") {
+        swarm(quick);
+    }
+}
+
+fn large(quick: bool) {
     let mut large = Params::paper();
     large.grid_width = 1000;
     large.grid_height = 1000;
@@ -82,4 +97,26 @@ fn main() {
         g
     );
     println!("large: 40 hunters, 20 gatherers, 500 tasks, 1000 ticks");
+}
+
+/// `config/swarm.toml`: the paper's mission with 500 agents on a 300x300 grid.
+fn swarm(quick: bool) {
+    let mut swarm = Params::paper();
+    swarm.grid_width = 300;
+    swarm.grid_height = 300;
+    swarm.hunters = 333;
+    swarm.gatherers = 167;
+    swarm.tasks = 450;
+    let (d, g) = per_mission(&swarm, 1, if quick { 1 } else { 3 });
+    println!(
+        "{:<18} {:>12.1} {:>14.3} {:>10}",
+        "swarm 300x300",
+        d.as_secs_f64() * 1e3,
+        1.0 / d.as_secs_f64(),
+        g
+    );
+    println!(
+        "swarm: 333 hunters, 167 gatherers, 450 tasks, 1000 ticks: {:.2} ms per tick",
+        d.as_secs_f64() * 1e3 / swarm.iterations as f64
+    );
 }

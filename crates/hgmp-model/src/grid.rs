@@ -145,12 +145,32 @@ impl Grid {
 
     /// The tiles one legal step away from `t` with the step's cost, in ascending tile order.
     /// Blocked tiles are never neighbours; a diagonal step needs both orthogonal tiles free.
+    #[inline]
     pub fn neighbors(&self, t: Tile) -> Neighbors {
         let (x, y) = self.xy(t);
         let mut out = Neighbors {
             items: [(0, 0.0); 8],
             len: 0,
         };
+        if self.connectivity == Connectivity::Four {
+            // The same moves in the same order as the general loop below, without its checks.
+            let w = self.width;
+            let free = |n: Tile| !self.blocked[n as usize];
+            let mut len = 0;
+            for (ok, n) in [
+                (y > 0, t.wrapping_sub(w)),
+                (x > 0, t.wrapping_sub(1)),
+                (x + 1 < w, t + 1),
+                (y + 1 < self.height, t + w),
+            ] {
+                if ok && free(n) {
+                    out.items[len] = (n, 1.0);
+                    len += 1;
+                }
+            }
+            out.len = len;
+            return out;
+        }
         let (w, h) = (self.width as i64, self.height as i64);
         let free = |dx: i64, dy: i64| {
             let (nx, ny) = (x as i64 + dx, y as i64 + dy);

@@ -1,7 +1,8 @@
 //! The team's common knowledge of the map: for each tile, the tick it was last seen. In perpetual
 //! mode a tile seen more than `forget_after` ticks ago is unknown again. Every hunter keeps its
 //! own copy, updated from the shares of phase 2; the world keeps one too (for respawns). Since
-//! all copies get the same updates, they agree.
+//! all copies get the same updates, they agree, and explorers in one process that provably
+//! agree hold one copy between them (`team_map.rs`).
 
 use crate::grid::{Grid, Tile};
 
@@ -11,6 +12,8 @@ const NEVER: u32 = u32::MAX;
 #[derive(Clone, Debug)]
 pub struct Disc {
     offsets: Vec<(i32, i32)>,
+    /// The same tiles as rows `(dy, dx_min, dx_max)`, ascending: a disc's row is one span.
+    rows: Vec<(i32, i32, i32)>,
 }
 
 impl Disc {
@@ -24,7 +27,30 @@ impl Disc {
                 }
             }
         }
-        Disc { offsets }
+        let mut rows: Vec<(i32, i32, i32)> = Vec::new();
+        for &(dx, dy) in &offsets {
+            match rows.last_mut() {
+                Some(row) if row.0 == dy => row.2 = dx,
+                _ => rows.push((dy, dx, dx)),
+            }
+        }
+        Disc { offsets, rows }
+    }
+
+    /// The disc around `centre` clipped to the grid, as ascending runs `start..end` of tiles.
+    pub fn spans(
+        &self,
+        grid: &Grid,
+        centre: Tile,
+    ) -> impl Iterator<Item = std::ops::Range<usize>> + '_ {
+        let (cx, cy) = grid.xy(centre);
+        let (w, h) = (grid.width() as i32, grid.height() as i32);
+        let (cx, cy) = (cx as i32, cy as i32);
+        self.rows.iter().filter_map(move |&(dy, lo, hi)| {
+            let y = cy + dy;
+            let (x0, x1) = ((cx + lo).max(0), (cx + hi).min(w - 1));
+            (y >= 0 && y < h && x0 <= x1).then(|| (y * w + x0) as usize..(y * w + x1) as usize + 1)
+        })
     }
 
     /// The tiles of the disc around `centre` that lie on the grid, ascending.
@@ -35,6 +61,20 @@ impl Disc {
             let (x, y) = (cx as i32 + dx, cy as i32 + dy);
             (x >= 0 && y >= 0 && x < w && y < h).then(|| (y * w + x) as Tile)
         })
+    }
+}
+
+/// The stamps some updates overwrote: runs `(start, len)` of tiles, their old stamps in order.
+#[derive(Clone, Debug, Default)]
+pub(crate) struct Undo {
+    spans: Vec<(Tile, u32)>,
+    stamps: Vec<u32>,
+}
+
+impl Undo {
+    pub fn clear(&mut self) {
+        self.spans.clear();
+        self.stamps.clear();
     }
 }
 
@@ -54,26 +94,57 @@ impl KnownMap {
         }
     }
 
+    /// Ticks after which a seen tile is unknown again; `None`: never.
+    pub fn forget_after(&self) -> Option<u32> {
+        self.forget_after
+    }
+
     pub fn see(&mut self, tile: Tile, tick: u32) {
         self.last_seen[tile as usize] = tick;
     }
 
     /// Mark every tile of `disc` around `centre` as seen at `tick`.
     pub fn see_disc(&mut self, grid: &Grid, disc: &Disc, centre: Tile, tick: u32) {
-        for t in disc.tiles(grid, centre) {
-            self.last_seen[t as usize] = tick;
+        for span in disc.spans(grid, centre) {
+            self.last_seen[span].fill(tick);
         }
     }
 
+    /// As [`KnownMap::see_disc`], saving in `undo` the stamps it overwrites.
+    pub(crate) fn see_disc_undoable(
+        &mut self,
+        grid: &Grid,
+        disc: &Disc,
+        centre: Tile,
+        tick: u32,
+        undo: &mut Undo,
+    ) {
+        for span in disc.spans(grid, centre) {
+            undo.spans.push((span.start as Tile, span.len() as u32));
+            undo.stamps.extend_from_slice(&self.last_seen[span.clone()]);
+            self.last_seen[span].fill(tick);
+        }
+    }
+
+    /// Put back the stamps `undo` saved, latest first.
+    pub(crate) fn undo(&mut self, undo: &Undo) {
+        let mut end = undo.stamps.len();
+        for &(start, len) in undo.spans.iter().rev() {
+            let (start, len) = (start as usize, len as usize);
+            self.last_seen[start..start + len].copy_from_slice(&undo.stamps[end - len..end]);
+            end -= len;
+        }
+    }
+
+    #[inline]
     pub fn is_known(&self, tile: Tile, tick: u32) -> bool {
+        // `tick - seen <= f` (saturating), as `seen >= tick - f`.
         let seen = self.last_seen[tile as usize];
-        seen != NEVER
-            && self
-                .forget_after
-                .is_none_or(|f| tick.saturating_sub(seen) <= f)
+        seen != NEVER && seen >= self.forget_after.map_or(0, |f| tick.saturating_sub(f))
     }
 
     /// A known free tile with an unknown tile among its four orthogonal cells.
+    #[inline]
     pub fn is_frontier(&self, grid: &Grid, tile: Tile, tick: u32) -> bool {
         if !grid.is_free(tile) || !self.is_known(tile, tick) {
             return false;
@@ -107,6 +178,21 @@ mod tests {
         assert_eq!(Disc::new(1.0).tiles(&g, g.tile(10, 10)).count(), 1);
         // Clipped at the corner: the quarter disc.
         assert_eq!(d.tiles(&g, 0).count(), 9);
+    }
+
+    #[test]
+    fn spans_cover_the_clipped_disc_in_order() {
+        for (w, h) in [(1, 1), (3, 7), (20, 20)] {
+            let g = Grid::open(w, h, Connectivity::Four);
+            for r in [0.5, 1.0, 2.5, 3.0, 4.2] {
+                let d = Disc::new(r);
+                for c in 0..g.len() as Tile {
+                    let spans: Vec<Tile> = d.spans(&g, c).flatten().map(|t| t as Tile).collect();
+                    let tiles: Vec<Tile> = d.tiles(&g, c).collect();
+                    assert_eq!(spans, tiles, "{w}x{h} radius {r} centre {c}");
+                }
+            }
+        }
     }
 
     #[test]
