@@ -425,22 +425,29 @@ fn sigterm_to_the_launcher_ends_the_mission_promptly() {
 }
 
 #[test]
-fn a_runtime_path_too_long_for_iceoryx2_is_refused_before_anything_starts() {
-    // iceoryx2's event sockets live under the mission's runtime directory: a path too long
-    // for a Unix socket failed deep inside (`ResourceCreationFailed`) with nothing named.
+fn a_long_runtime_path_runs_because_iceoryx2s_sockets_are_in_dev_shm() {
+    // iceoryx2's event sockets once lived under the mission's runtime directory, where a long
+    // path failed deep inside (`ResourceCreationFailed`): they are in /dev/shm now, named by
+    // the mission's prefix, so a name this long runs and leaves nothing behind.
     let m = Mission::new("long-path");
-    let long = "a-mission-name-that-is-long-but-valid-0123456789";
-    for cmd in [&["run", "-q"][..], &["world"][..]] {
-        let mut c = m.hgmp();
-        c.args(cmd).args(["--mission", long]);
-        let o = watchdog(c, T);
-        let stderr = String::from_utf8_lossy(&o.stderr);
-        assert_eq!(o.status.code(), Some(2), "{cmd:?}: {stderr}");
-        assert!(
-            stderr.contains("too long for iceoryx2's sockets")
-                && stderr.contains("choose a shorter --mission name or HGMP_RUNTIME_DIR"),
-            "{stderr}"
-        );
-    }
+    let long = format!(
+        "a-mission-name-that-is-long-but-valid-{}",
+        std::process::id()
+    );
+    let mut c = m.hgmp();
+    c.args([
+        "run",
+        "-q",
+        "--mission",
+        &long,
+        "--set",
+        "mission.iterations=20",
+    ]);
+    let o = watchdog(c, T);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let leftover = hgmp_ipc::MissionEnv::in_root(&long, &m.dir.path().join("rt"))
+        .expect("a valid mission")
+        .leftovers();
+    assert!(leftover.is_empty(), "{leftover:?}");
     m.assert_clean();
 }

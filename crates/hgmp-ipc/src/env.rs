@@ -58,7 +58,22 @@ pub struct MissionEnv {
     pub id: u64,
     pub dir: PathBuf,
     pub prefix: String,
+    /// iceoryx2's root path: its node and service files and event sockets.
+    pub iox_root: PathBuf,
     pub config: Config,
+}
+
+/// Where iceoryx2 keeps a mission's node and service files and event sockets: in `/dev/shm`
+/// (`PREFIX` + `iox/`) where there is one, so that the hundreds of small files a mission makes
+/// (and the fsyncs iceoryx2 asks for) are in memory, not on a disk (a world's start-up took
+/// ~150 ms on ext4, most of it creating and syncing these); else in the mission's directory.
+fn iox_root(dir: &Path, prefix: &str) -> PathBuf {
+    let shm = Path::new("/dev/shm");
+    if shm.is_dir() {
+        shm.join(format!("{prefix}iox"))
+    } else {
+        dir.join("iox")
+    }
 }
 
 impl MissionEnv {
@@ -83,21 +98,22 @@ impl MissionEnv {
             return Err(IpcError::MissionName(name.into()));
         }
         let dir = root.join(name);
-        // iceoryx2's event sockets live in `DIR/iox/` as `PREFIX<up to 39 digits>.event`, and a
+        let id = hgmp_proto::mission_id(name);
+        let prefix = format!("hgmp_{:012x}_", id & 0xffff_ffff_ffff);
+        let iox_root = iox_root(&dir, &prefix);
+        // iceoryx2's event sockets live in its root as `PREFIX<up to 39 digits>.event`, and a
         // Unix socket path has at most 107 bytes: say so here rather than fail deep inside.
-        let longest = dir.as_os_str().len() + "/iox/".len() + 18 + 39 + ".event".len();
+        let longest = iox_root.as_os_str().len() + 1 + 18 + 39 + ".event".len();
         if longest > MAX_SOCKET_PATH {
             return Err(IpcError::PathTooLong {
                 dir: dir.clone(),
                 over: longest - MAX_SOCKET_PATH,
             });
         }
-        let id = hgmp_proto::mission_id(name);
-        let prefix = format!("hgmp_{:012x}_", id & 0xffff_ffff_ffff);
         let mut config = Config::default();
         config.global.prefix =
             FileName::new(prefix.as_bytes()).map_err(|e| IpcError::iox("prefix", e))?;
-        let root = format!("{}/iox/", dir.display());
+        let root = format!("{}/", iox_root.display());
         config.global.set_root_path(
             &iceoryx2::prelude::Path::new(root.as_bytes())
                 .map_err(|e| IpcError::iox("root path", e))?,
@@ -107,6 +123,7 @@ impl MissionEnv {
             id,
             dir,
             prefix,
+            iox_root,
             config,
         })
     }
@@ -127,8 +144,8 @@ impl MissionEnv {
             .map_err(|e| IpcError::io(format!("creating {}", self.dir.display()), e))?;
         // The mission's iceoryx2 config, for iceoryx2's own tools (`iox2`, see the README);
         let iox = format!(
-            "[global]\nroot-path = \"{}/iox/\"\nprefix = \"{}\"\n",
-            self.dir.display(),
+            "[global]\nroot-path = \"{}/\"\nprefix = \"{}\"\n",
+            self.iox_root.display(),
             self.prefix
         );
         // iceoryx2's tools read `config/iceoryx2.toml` of the directory they run in.
@@ -210,7 +227,7 @@ impl MissionEnv {
     /// files no iceoryx2 call removes), and the runtime directory. Call it when no process of
     /// the mission is alive any more.
     pub fn cleanup(&self) {
-        if self.dir.exists() {
+        if self.dir.exists() || self.iox_root.exists() {
             let _ = Node::<ipc::Service>::list(&self.config, |state| {
                 if let NodeState::Dead(view) = state {
                     let _ = view.try_remove_stale_resources();
@@ -219,7 +236,7 @@ impl MissionEnv {
             });
         }
         for p in self.leftovers() {
-            if p == self.dir {
+            if p == self.dir || p.is_dir() {
                 let _ = std::fs::remove_dir_all(&p);
             } else if p.extension().is_some_and(|e| e == "lock") {
                 // The name's lock is its world's to remove (see `cleanup_after_world`).
