@@ -2,7 +2,6 @@
 //! ARG`, pinned where asked, killed and reaped when dropped; and the hunter's side of a case.
 
 use crate::common::{IDLE_BLOCK, Mode, R, err};
-use hgmp_ipc::services::S;
 use iceoryx2::port::listener::Listener;
 use std::path::Path;
 use std::process::{Child, Command, Stdio};
@@ -112,7 +111,7 @@ pub enum Served {
 
 /// A child's loop: `serve` what waits; when idle, poll on (spin mode, up to `SPIN` since the
 /// last answer) and then block on `listener`. Ends when asked, or when the parent is gone.
-pub fn serve_loop(
+pub fn serve_loop<S: iceoryx2::service::Service>(
     mode: Mode,
     parent: u32,
     listener: &Listener<S>,
@@ -139,7 +138,7 @@ pub fn serve_loop(
 }
 
 /// Block on a child's listener; false if the parent is gone (the child then exits).
-fn child_block(listener: &Listener<S>, parent: u32) -> bool {
+fn child_block<S: iceoryx2::service::Service>(listener: &Listener<S>, parent: u32) -> bool {
     let t = Instant::now();
     let _ = listener.timed_wait(|_| {}, IDLE_BLOCK);
     t.elapsed() < IDLE_BLOCK || std::os::unix::process::parent_id() == parent
@@ -151,7 +150,8 @@ pub fn child(args: &[String]) -> R<()> {
     let mode = Mode::parse(get(1));
     match get(0) {
         "hgmp" => crate::hgmp::child(get(2), mode, parent),
-        "raw" => crate::raw::child(get(2), mode, parent),
+        "raw" => crate::raw::child::<hgmp_ipc::services::S>("raw", get(2), mode, parent),
+        "sem" => crate::raw::child::<crate::sem::Sem>("sem", get(2), mode, parent),
         "socket" => crate::socket::child(Path::new(get(2)), mode),
         other => Err(format!("unknown child kind {other:?}")),
     }

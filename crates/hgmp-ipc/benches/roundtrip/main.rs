@@ -29,6 +29,7 @@ mod common;
 mod hgmp;
 mod kids;
 mod raw;
+mod sem;
 mod socket;
 
 use common::{Mode, R, SPIN, err};
@@ -46,6 +47,32 @@ pub struct Side {
     pub services: services::Services,
     _raw: Vec<Box<dyn std::any::Any>>,
     pub node: Node<S>,
+    pub sem_node: Node<sem::Sem>,
+}
+
+/// Case b's (or d's) services, `KIND/rr`, `KIND/ev/g`, `KIND/ev/h`, on `node`.
+fn raw_services<Svc: iceoryx2::service::Service + 'static>(
+    env: &MissionEnv,
+    node: &Node<Svc>,
+    kind: &str,
+) -> R<Vec<Box<dyn std::any::Any>>> {
+    let svc = |what: &str| env.service(&format!("{kind}/{what}")).map_err(err("name"));
+    let rr = node
+        .service_builder(&svc("rr")?)
+        .request_response::<u64, u64>()
+        .create()
+        .map_err(err("rr"))?;
+    let ev_g = node
+        .service_builder(&svc("ev/g")?)
+        .event()
+        .create()
+        .map_err(err("ev/g"))?;
+    let ev_h = node
+        .service_builder(&svc("ev/h")?)
+        .event()
+        .create()
+        .map_err(err("ev/h"))?;
+    Ok(vec![Box::new(rr), Box::new(ev_g), Box::new(ev_h)])
 }
 
 fn side(env: MissionEnv) -> R<Side> {
@@ -56,26 +83,19 @@ fn side(env: MissionEnv) -> R<Side> {
         gatherers: 1,
     };
     let svcs = services::create(&node, &env, sizes).map_err(err("services"))?;
-    let rr = node
-        .service_builder(&env.service("raw/rr").map_err(err("name"))?)
-        .request_response::<u64, u64>()
-        .create()
-        .map_err(err("raw/rr"))?;
-    let ev_g = node
-        .service_builder(&env.service("raw/ev/g").map_err(err("name"))?)
-        .event()
-        .create()
-        .map_err(err("raw/ev/g"))?;
-    let ev_h = node
-        .service_builder(&env.service("raw/ev/h").map_err(err("name"))?)
-        .event()
-        .create()
-        .map_err(err("raw/ev/h"))?;
+    let sem_node = NodeBuilder::new()
+        .name(&NodeName::new("hunter-0-sem").map_err(err("node name"))?)
+        .config(&env.config)
+        .create::<sem::Sem>()
+        .map_err(err("sem node"))?;
+    let mut raw = raw_services(&env, &node, "raw")?;
+    raw.extend(raw_services(&env, &sem_node, "sem")?);
     Ok(Side {
         env,
         services: svcs,
-        _raw: vec![Box::new(rr), Box::new(ev_g), Box::new(ev_h)],
+        _raw: raw,
         node,
+        sem_node,
     })
 }
 
@@ -129,7 +149,11 @@ fn run(sides: &[Side], iters: u32, warm: u32, rounds: u32) -> R<Vec<Stats>> {
         });
         cases.push(Case {
             stats: stats("b raw iceoryx2"),
-            pinger: Box::new(raw::pinger(side, mode)?),
+            pinger: Box::new(raw::pinger(side, &side.node, "raw", mode)?),
+        });
+        cases.push(Case {
+            stats: stats("d raw sem events"),
+            pinger: Box::new(raw::pinger(side, &side.sem_node, "sem", mode)?),
         });
         cases.push(Case {
             stats: stats("c unix socket"),
@@ -143,10 +167,10 @@ fn run(sides: &[Side], iters: u32, warm: u32, rounds: u32) -> R<Vec<Stats>> {
             i = i.wrapping_add(1);
         }
     }
-    // Cases 0-2 block, 3-5 spin. Each round runs the blocking three, then the spinning three,
-    // each trio in an order rotated by one every round: which case comes first after a switch
+    // Cases 0-3 block, 4-7 spin. Each round runs the blocking four, then the spinning four,
+    // each four in an order rotated by one every round: which case comes first after a switch
     // of mode changes where the scheduler puts the processes (see the top of this file), so
-    // every case gets each position equally often (`rounds` is a multiple of 3).
+    // every case gets each position equally often (`rounds` is a multiple of 4).
     for r in 0..rounds {
         // Ctrl-C: iceoryx2's handler keeps the signal; stop here and clean up.
         if sides
@@ -156,8 +180,8 @@ fn run(sides: &[Side], iters: u32, warm: u32, rounds: u32) -> R<Vec<Stats>> {
             return Err("interrupted".into());
         }
         let n = (iters * (r + 1) / rounds - iters * r / rounds) as usize;
-        let order = [0, 1, 2].map(|k| (k + r as usize) % 3);
-        for idx in order.iter().copied().chain(order.iter().map(|k| k + 3)) {
+        let order = [0, 1, 2, 3].map(|k| (k + r as usize) % 4);
+        for idx in order.iter().copied().chain(order.iter().map(|k| k + 4)) {
             let c = &mut cases[idx];
             // A few unrecorded round trips after switching cases.
             for _ in 0..20 {
@@ -223,6 +247,13 @@ fn report(cases: &[Stats]) {
             ac50,
             verdict(ac50 < 1.0),
             ac99,
+        );
+        let dx = |x: &str| q("d raw sem events", 0.5) / q(x, 0.5);
+        println!(
+            "{:<6} semaphore events: d/b p50 {:.2}, d/c p50 {:.2}",
+            mode.name(),
+            dx("b raw iceoryx2"),
+            dx("c unix socket"),
         );
     }
 }

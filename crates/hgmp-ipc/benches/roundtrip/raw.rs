@@ -1,11 +1,12 @@
 //! Case b, raw iceoryx2 request/response ping-pong of a `u64`, with the same waiting strategy
-//! (an event service per side, `Listener::timed_wait`): what HGMP's exchange costs on top.
+//! (an event service per side, `Listener::timed_wait`): what HGMP's exchange costs on top. Case
+//! d is the same with semaphore events (`sem.rs`): generic over the service type, the
+//! services named under `KIND/` (`raw/` or `sem/`).
 
 use crate::Side;
 use crate::common::{Mode, R, err, wait_for};
 use crate::kids::{Kid, Pinger, Served, serve_loop};
 use hgmp_ipc::env::MissionEnv;
-use hgmp_ipc::services::S;
 use iceoryx2::port::client::Client;
 use iceoryx2::port::listener::Listener;
 use iceoryx2::port::notifier::Notifier;
@@ -14,29 +15,30 @@ use iceoryx2::prelude::*;
 use std::time::Duration;
 
 /// Raw iceoryx2: answer `v` with `v + 1`.
-pub fn child(name: &str, mode: Mode, parent: u32) -> R<()> {
+pub fn child<S: Service>(kind: &str, name: &str, mode: Mode, parent: u32) -> R<()> {
     let env = MissionEnv::new(name).map_err(err("mission"))?;
     let node = NodeBuilder::new()
         .config(&env.config)
         .create::<S>()
         .map_err(err("node"))?;
+    let svc = |what: &str| env.service(&format!("{kind}/{what}")).map_err(err("name"));
     let rr = node
-        .service_builder(&env.service("raw/rr").map_err(err("name"))?)
+        .service_builder(&svc("rr")?)
         .request_response::<u64, u64>()
         .open()
-        .map_err(err("raw/rr"))?;
+        .map_err(err("rr"))?;
     let server: Server<S, u64, (), u64, ()> =
         rr.server_builder().create().map_err(err("server"))?;
     let ev_g = node
-        .service_builder(&env.service("raw/ev/g").map_err(err("name"))?)
+        .service_builder(&svc("ev/g")?)
         .event()
         .open()
-        .map_err(err("raw/ev/g"))?;
+        .map_err(err("ev/g"))?;
     let ev_h = node
-        .service_builder(&env.service("raw/ev/h").map_err(err("name"))?)
+        .service_builder(&svc("ev/h")?)
         .event()
         .open()
-        .map_err(err("raw/ev/h"))?;
+        .map_err(err("ev/h"))?;
     let listener = ev_g.listener_builder().create().map_err(err("listener"))?;
     let notifier = ev_h.notifier_builder().create().map_err(err("notifier"))?;
     serve_loop(mode, parent, &listener, || {
@@ -55,7 +57,7 @@ pub fn child(name: &str, mode: Mode, parent: u32) -> R<()> {
 }
 
 /// Raw iceoryx2 ping-pong.
-pub struct Raw {
+pub struct Raw<S: Service> {
     mode: Mode,
     client: Client<S, u64, (), u64, ()>,
     gatherer: Notifier<S>,
@@ -63,7 +65,7 @@ pub struct Raw {
     kid: Kid,
 }
 
-impl Pinger for Raw {
+impl<S: Service> Pinger for Raw<S> {
     fn once(&mut self, i: u32) -> R<()> {
         let v = i as u64;
         let pending = self.client.send_copy(v).map_err(err("sending"))?;
@@ -94,30 +96,34 @@ impl Pinger for Raw {
     }
 }
 
-pub fn pinger(side: &Side, mode: Mode) -> R<Raw> {
+/// The parent's side of case b (`kind` "raw", `node` the side's node) or d ("sem").
+pub fn pinger<S: Service>(side: &Side, node: &Node<S>, kind: &str, mode: Mode) -> R<Raw<S>> {
+    let svc = |what: &str| {
+        side.env
+            .service(&format!("{kind}/{what}"))
+            .map_err(err("name"))
+    };
     let open_ev = |what: &str| {
-        side.node
-            .service_builder(&side.env.service(what).map_err(err("name"))?)
+        node.service_builder(&svc(what)?)
             .event()
             .open()
             .map_err(err(what))
     };
-    let rr = side
-        .node
-        .service_builder(&side.env.service("raw/rr").map_err(err("name"))?)
+    let rr = node
+        .service_builder(&svc("rr")?)
         .request_response::<u64, u64>()
         .open()
-        .map_err(err("raw/rr"))?;
+        .map_err(err("rr"))?;
     let client = rr.client_builder().create().map_err(err("client"))?;
-    let gatherer = open_ev("raw/ev/g")?
+    let gatherer = open_ev("ev/g")?
         .notifier_builder()
         .create()
         .map_err(err("notifier"))?;
-    let listener = open_ev("raw/ev/h")?
+    let listener = open_ev("ev/h")?
         .listener_builder()
         .create()
         .map_err(err("listener"))?;
-    let kid = Kid::spawn(&["raw", mode.name(), &side.env.name])?;
+    let kid = Kid::spawn(&[kind, mode.name(), &side.env.name])?;
     Ok(Raw {
         mode,
         client,
