@@ -184,9 +184,14 @@ pub fn run(args: RunArgs) -> Result<(), Failure> {
                 None => None,
             };
             let mut last = None;
+            let want_digests = args.files.digests.is_some();
             let report = hgmp_engine::run_inproc_observed(&params, |w| {
                 hgmp_ipc::timings::tick_done(&mut last);
-                digests.push_str(&hgmp_engine::digest_line(w));
+                // The digest hashes every task each tick (~10% of a paper mission): only
+                // when asked for.
+                if want_digests {
+                    digests.push_str(&hgmp_engine::digest_line(w));
+                }
                 if let Some(r) = &mut recorder {
                     r.tick(w);
                 }
