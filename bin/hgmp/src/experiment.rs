@@ -174,6 +174,7 @@ fn run_processes(exe: &std::path::Path, m: &Mission) -> Result<Report, LabError>
         faults: Vec::new(),
         snapshots: Vec::new(),
         world_args: Vec::new(),
+        remote: Vec::new(),
         restart: None,
     };
     let launched = hgmp_ipc::launch::launch(&launch, |_| {}).map_err(|e| LabError::Runtime {

@@ -25,6 +25,64 @@ pub struct WorldHosts {
     pub zenoh_config: Option<PathBuf>,
 }
 
+impl WorldHosts {
+    /// Whether any of these options is given.
+    pub fn wanted(&self) -> bool {
+        !self.listen.is_empty() || self.remote.is_some() || self.zenoh_config.is_some()
+    }
+
+    /// The agents named by --remote (none without it), checked against the mission: each
+    /// must be one of its agents, and no fault may target one (faults are signals to this
+    /// host's processes).
+    pub fn remote_agents(
+        &self,
+        params: &hgmp_model::params::Params,
+        faults: &[hgmp_model::faults::FaultSpec],
+        config_faults: &[hgmp_model::faults::FaultSpec],
+    ) -> Result<Vec<AgentId>, Failure> {
+        let Some(text) = &self.remote else {
+            return Ok(Vec::new());
+        };
+        let remote = parse_agents(text).map_err(|e| Failure::Input(format!("--remote {e}")))?;
+        for a in &remote {
+            if params.slot_of(*a).is_none() {
+                return Err(Failure::Input(format!(
+                    "--remote {a}: the mission has no such agent"
+                )));
+            }
+        }
+        for f in faults.iter().chain(config_faults) {
+            if let hgmp_model::faults::Target::Agent(a) = f.target
+                && remote.contains(&a)
+            {
+                return Err(Failure::Input(format!(
+                    "a fault targets {a}, which runs on another host: faults are signals to this host's processes"
+                )));
+            }
+        }
+        Ok(remote)
+    }
+
+    /// The same options for the world process a launcher starts (paths made absolute).
+    pub fn world_args(&self) -> Vec<String> {
+        let mut out = Vec::new();
+        for e in &self.listen {
+            out.extend(["--listen".to_string(), e.clone()]);
+        }
+        if let Some(r) = &self.remote {
+            out.extend(["--remote".to_string(), r.clone()]);
+        }
+        if let Some(f) = &self.zenoh_config {
+            let abs = std::path::absolute(f).unwrap_or_else(|_| f.clone());
+            out.extend([
+                "--zenoh-config".to_string(),
+                abs.to_string_lossy().into_owned(),
+            ]);
+        }
+        out
+    }
+}
+
 /// An agent's side: the world's host to connect to.
 #[derive(Args, Debug, Default)]
 pub struct AgentHosts {

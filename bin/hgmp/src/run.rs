@@ -124,6 +124,10 @@ pub struct RunArgs {
     pub quiet: bool,
     #[command(flatten)]
     pub memory: MemoryArgs,
+    /// Agents on other hosts (ipc): `--listen tcp/0.0.0.0:7447 --remote gatherer:1` starts
+    /// the world with them and only the local agents, and waits for the named ones to join.
+    #[command(flatten)]
+    pub hosts: crate::hosts::WorldHosts,
 }
 
 #[derive(Args, Debug)]
@@ -164,6 +168,15 @@ pub fn run(args: RunArgs) -> Result<(), Failure> {
             "faults are signals to agent processes: they need --transport ipc".into(),
         ));
     }
+    let remote = args
+        .hosts
+        .remote_agents(&params, &faults, &mission.faults)?;
+    if args.transport == TransportKind::Inproc && args.hosts.wanted() {
+        return Err(Failure::Input(
+            "--listen, --remote and --zenoh-config start agents on other hosts: they need --transport ipc"
+                .into(),
+        ));
+    }
     check_outputs(
         &args
             .files
@@ -202,7 +215,7 @@ pub fn run(args: RunArgs) -> Result<(), Failure> {
             (report, digests, Some(hgmp_ipc::timings::take()))
         }
         TransportKind::Ipc => {
-            let (report, launched) = run_ipc(&args, &params, faults)?;
+            let (report, launched) = run_ipc(&args, &params, faults, remote)?;
             world_failed = launched.world_failed;
             (report, launched.digests, launched.timings)
         }
@@ -251,6 +264,7 @@ fn run_ipc(
     args: &RunArgs,
     params: &Params,
     faults: Vec<hgmp_model::faults::FaultSpec>,
+    remote: Vec<hgmp_model::messages::AgentId>,
 ) -> Result<(Report, hgmp_ipc::launch::Launched), Failure> {
     // The launcher's own log (faults played, restarts): with --log-dir, or when RUST_LOG asks.
     let _span = if args.log_dir.is_some() || std::env::var_os("RUST_LOG").is_some() {
@@ -272,7 +286,8 @@ fn run_ipc(
         faults,
         restart: args.restart.clone(),
         snapshots: Vec::new(),
-        world_args: args.files.world_args(),
+        world_args: [args.files.world_args(), args.hosts.world_args()].concat(),
+        remote,
     };
     let bar = if args.quiet {
         indicatif::ProgressBar::hidden()

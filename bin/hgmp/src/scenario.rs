@@ -286,6 +286,7 @@ fn run_one(path: &Path, args: &ScenarioArgs) -> Result<ScenarioResult, Failure> 
         faults: Vec::new(),
         snapshots,
         world_args: Vec::new(),
+        remote: Vec::new(),
         restart: None,
     };
     let start = Instant::now();

@@ -33,8 +33,11 @@ pub struct LaunchArgs {
     /// `never`, `on-failure` or `always`: the restart policy of every agent, instead of the
     /// config's `[restart] policy` (its per-agent rules still apply).
     pub restart: Option<String>,
-    /// More arguments for the world process (`--record FILE`, `--pace-ms MS`).
+    /// More arguments for the world process (`--record FILE`, `--pace-ms MS`, and
+    /// `--listen`/`--remote` for agents on other hosts).
     pub world_args: Vec<String>,
+    /// Agents that join from other hosts (`hgmp run --remote`): not started here.
+    pub remote: Vec<AgentId>,
 }
 
 /// One line of the world's progress (`--progress` output).
@@ -252,6 +255,12 @@ pub fn launch(
             .ok_or_else(|| IpcError::RestartPolicy(policy.clone()))?;
     }
     let team = mission.params.agents();
+    // The agents this launcher starts (and plays faults on): not those of other hosts.
+    let local: Vec<AgentId> = team
+        .iter()
+        .copied()
+        .filter(|a| !args.remote.contains(a))
+        .collect();
     crate::preflight::check(
         team.len() as u64,
         mission.params.memory_estimate().processes(),
@@ -259,7 +268,7 @@ pub fn launch(
     let specs: Vec<FaultSpec> = mission.faults.iter().chain(&args.faults).copied().collect();
     let schedule = faults::schedule(
         &specs,
-        &team,
+        &local,
         mission.params.iterations,
         mission.params.seed,
     );
@@ -340,7 +349,7 @@ pub fn launch(
                     }
                 },
                 Some(FromWorld::Line(WorldLine::Ready)) if agents.is_empty() => {
-                    for &id in &team {
+                    for &id in &local {
                         let child = spawner.agent(id, 0)?;
                         agents.push(AgentChild::new(id, child));
                     }
@@ -379,9 +388,11 @@ pub fn launch(
                     let none_back = agents
                         .iter()
                         .all(|a| lost.contains(&a.id) && a.restart_at.is_none());
+                    // Agents of other hosts may still be there, or come back: the world decides.
                     if none_back
                         && restarted.is_empty()
                         && !agents.is_empty()
+                        && args.remote.is_empty()
                         && stop_reason.is_none()
                     {
                         let why = "every agent was lost and none will be restarted";

@@ -7,6 +7,7 @@
 //! starts them all and leaves nothing behind. No model rule lives here.
 
 pub mod agent;
+pub mod away;
 pub mod degraded;
 pub mod env;
 pub mod error;

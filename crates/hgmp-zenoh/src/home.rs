@@ -105,6 +105,8 @@ pub fn run(
         .wait()
         .map_err(|e| BridgeError::zenoh("declaring the world's liveliness", e))?;
     let _alive = core.watch_alive(keys.alive("host/**"))?;
+    let _agents_alive = core.watch_alive(keys.agents_alive())?;
+    let mut tokens = Tokens::new(&params, remote);
     let ws = WaitSetBuilder::new()
         .signal_handling_mode(iceoryx2::signal_handling_mode::SignalHandlingMode::Disabled)
         .create::<S>()
@@ -140,13 +142,22 @@ pub fn run(
                 Inbound::Mission(q) => {
                     let _ = q.reply(keys.mission(), file_text.clone()).wait();
                 }
-                Inbound::Alive(alive) => {
-                    hosts = if alive {
-                        hosts + 1
-                    } else {
-                        hosts.saturating_sub(1)
-                    };
-                }
+                Inbound::Alive(key, alive) => match keys.agent_slot(&key) {
+                    Some(slot) => {
+                        if tokens.seen(slot, alive, core.mission()) {
+                            // The world looks at once rather than at its next periodic look.
+                            let _ = world_bell.notify();
+                        }
+                    }
+                    None if key.starts_with(&keys.alive("host/")) => {
+                        hosts = if alive {
+                            hosts + 1
+                        } else {
+                            hosts.saturating_sub(1)
+                        };
+                    }
+                    None => core.refused += 1,
+                },
             }
         }
         // Phases first, then what came before them: a phase reaches the other hosts after the
@@ -202,6 +213,7 @@ pub fn run(
         warn!(refused = core.refused, "the bridge refused messages");
     }
     drop(listeners);
+    hgmp_ipc::away::clear(core.mission());
     drop(core);
     let _ = session.close().wait();
     Ok(())
@@ -224,4 +236,46 @@ fn up(core: &mut Core, world_bell: &iceoryx2::port::notifier::Notifier<S>, mut m
         warn!(agent = %p.agent, "a proxy could not publish to the world");
     }
     let _ = world_bell.notify();
+}
+
+/// The remote agents' liveliness tokens, counted by slot: a slot whose last token went is gone
+/// for the world (`hgmp_ipc::away`) until a token of it comes again.
+struct Tokens {
+    /// By slot: tokens alive (only the slots named by `--remote` count).
+    alive: Vec<Option<u32>>,
+}
+
+impl Tokens {
+    fn new(params: &hgmp_model::params::Params, remote: &[AgentId]) -> Tokens {
+        let mut alive: Vec<Option<u32>> = vec![None; params.agents().len()];
+        for a in remote {
+            if let Some(s) = params.slot_of(*a) {
+                alive[s as usize] = Some(0);
+            }
+        }
+        Tokens { alive }
+    }
+
+    /// A token of `slot` came or went; true if the slot is gone now.
+    fn seen(&mut self, slot: usize, came: bool, mission: u64) -> bool {
+        let Some(Some(n)) = self.alive.get_mut(slot) else {
+            // Not a slot of another host: a token for a local agent is noise.
+            return false;
+        };
+        if came {
+            *n += 1;
+            hgmp_ipc::away::set(mission, slot, false);
+            return false;
+        }
+        *n = n.saturating_sub(1);
+        if *n > 0 {
+            return false;
+        }
+        info!(
+            slot,
+            "a remote agent's liveliness token went: the world loses it"
+        );
+        hgmp_ipc::away::set(mission, slot, true);
+        true
+    }
 }

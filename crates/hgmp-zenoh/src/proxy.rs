@@ -47,8 +47,8 @@ pub enum Inbound {
     Reply(u64, Option<Vec<u8>>),
     /// A question for the mission file (world's host only).
     Mission(Query),
-    /// A bridge's liveliness token came or went.
-    Alive(bool),
+    /// A liveliness token (its key) came (true) or went.
+    Alive(String, bool),
 }
 
 /// A stand-in for the agent of one slot, which runs on another host: an iceoryx2 node with the
@@ -553,7 +553,7 @@ impl Core {
             .history(true)
             .callback(move |s| {
                 let alive = s.kind() == zenoh::sample::SampleKind::Put;
-                let _ = tx.send(Inbound::Alive(alive));
+                let _ = tx.send(Inbound::Alive(s.key_expr().as_str().to_owned(), alive));
                 poke.poke();
             })
             .wait()

@@ -187,6 +187,19 @@ pub fn run(
             .declare_token(keys.alive(&host))
             .wait()
             .map_err(|e| BridgeError::zenoh("declaring liveliness", e))?;
+        // A token per agent of this host: the world's host loses it when it goes (this
+        // process died, or the link is cut and the session's lease ran out).
+        let zid = session.zid().to_string();
+        let mut _agent_tokens = Vec::new();
+        for (slot, _) in here.iter().enumerate().filter(|(_, h)| **h) {
+            _agent_tokens.push(
+                session
+                    .liveliness()
+                    .declare_token(keys.agent_alive(slot, &zid))
+                    .wait()
+                    .map_err(|e| BridgeError::zenoh("declaring an agent's liveliness", e))?,
+            );
+        }
         let _world = core.watch_alive(keys.alive("world"))?;
         let ws = WaitSetBuilder::new()
             .signal_handling_mode(iceoryx2::signal_handling_mode::SignalHandlingMode::Disabled)
@@ -270,8 +283,8 @@ fn serve(
                 Inbound::Query(q) => core.on_query(q),
                 Inbound::Reply(id, b) => core.on_reply(id, b),
                 Inbound::Mission(_) => {}
-                Inbound::Alive(true) => world_seen = true,
-                Inbound::Alive(false) => {
+                Inbound::Alive(_, true) => world_seen = true,
+                Inbound::Alive(_, false) => {
                     if ended.is_none() {
                         warn!("the world's host is gone: telling this host's agents to leave");
                         let h = Header::new(core.mission(), 0, WORLD, world_to_agent::kind::PHASE);

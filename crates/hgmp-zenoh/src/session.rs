@@ -43,18 +43,17 @@ pub fn config(opts: &ZenohOpts, side: &Side) -> Result<zenoh::Config, BridgeErro
                 .map_err(|e| BridgeError::Config(format!("{}: {e}", path.display())))?;
             (c, text)
         }
-        None => {
-            let mut c = zenoh::Config::default();
-            // The world's host is where the others connect; the others are its clients, so
-            // every message between two hosts goes through the world's host, in order.
-            let mode = match side {
-                Side::Home { .. } => "\"peer\"",
-                Side::Remote { .. } => "\"client\"",
-            };
-            c.insert_json5("mode", mode).map_err(bad)?;
-            (c, String::new())
-        }
+        None => (zenoh::Config::default(), String::new()),
     };
+    if !file_text.contains("mode") {
+        // The world's host is where the others connect; the others are its clients, so
+        // every message between two hosts goes through the world's host, in order.
+        let mode = match side {
+            Side::Home { .. } => "\"peer\"",
+            Side::Remote { .. } => "\"client\"",
+        };
+        c.insert_json5("mode", mode).map_err(bad)?;
+    }
     if !file_text.contains("multicast") {
         c.insert_json5("scouting/multicast/enabled", "false")
             .map_err(bad)?;

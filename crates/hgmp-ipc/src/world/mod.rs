@@ -254,6 +254,9 @@ impl IpcWorld {
     fn exited(&mut self) -> Vec<usize> {
         let mut out = self.launcher_deaths();
         out.extend(self.roster.exited(ProcId::alive));
+        // Agents of other hosts whose liveliness token went (this process's bridge says so).
+        let away = crate::away::gone(self.mission);
+        out.extend(away.into_iter().filter(|&s| self.roster.node(s).is_some()));
         out
     }
 
