@@ -187,6 +187,17 @@ pub enum Frame {
     Up(Box<ToWorld>),
 }
 
+impl Frame {
+    /// The slot a frame of an agent speaks for (`Up`, `Ready`); none for the world's frames.
+    pub fn sender(&self) -> Option<usize> {
+        match self {
+            Frame::Up(m) => Some(m.header.sender as usize),
+            Frame::Ready(w) => Some(w.header.sender as usize),
+            Frame::Phase(_) | Frame::Obs(_) | Frame::Board(_) => None,
+        }
+    }
+}
+
 mod tag {
     pub const PHASE: u8 = 1;
     pub const OBS: u8 = 2;

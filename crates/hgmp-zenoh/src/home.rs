@@ -88,7 +88,7 @@ pub fn run(
         listeners.push(l);
     }
     let down = core.publisher(keys.down())?;
-    let _up = core.subscribe(keys.up())?;
+    let _up = core.subscribe(keys.ups())?;
     let _gatherers = core.declare_gatherers()?;
     let (mtx, mpoke) = (core.tx.clone(), core.poke.clone());
     let _mission_q = session
@@ -124,7 +124,13 @@ pub fn run(
     loop {
         for msg in core.inbound() {
             match msg {
-                Inbound::Stream(b) => match Frame::from_bytes(&b) {
+                Inbound::Stream(key, b) => match Frame::from_bytes(&b) {
+                    // Each slot's frames on its own key: a host may speak only for the
+                    // slots whose keys it may put on (Zenoh's access control).
+                    Ok(f) if keys.up_slot(&key) != f.sender() => {
+                        warn!(key, "refused a frame that speaks for another slot");
+                        core.refused += 1;
+                    }
                     Ok(Frame::Up(m)) => up(&mut core, &world_bell, *m),
                     Ok(Frame::Ready(w)) => {
                         if core.ready_in(w) {

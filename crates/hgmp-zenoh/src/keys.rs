@@ -17,14 +17,38 @@ impl Keys {
         format!("{}/down", self.base)
     }
 
-    /// The other hosts -> the world's host: agents' messages to the world, readiness.
-    pub fn up(&self) -> String {
-        format!("{}/up", self.base)
+    /// Another host -> the world's host: what the agent of `slot` says (its messages to the
+    /// world, a gatherer's readiness). One key per slot, so that Zenoh's access control can
+    /// let a host's certificate put only on its own agents' keys (docs/multi-host.md).
+    pub fn up(&self, slot: usize) -> String {
+        format!("{}/up/{slot}", self.base)
     }
 
-    /// Gatherer `j`'s queryable: a hunter's request in, the gatherer's response out.
+    /// Every slot's `up` key.
+    pub fn ups(&self) -> String {
+        format!("{}/up/*", self.base)
+    }
+
+    /// The slot of an `up` key.
+    pub fn up_slot(&self, key: &str) -> Option<usize> {
+        number(key.strip_prefix(&format!("{}/up/", self.base))?)
+    }
+
+    /// Gatherer `j`'s queryable (every hunter's requests): `gatherer/<j>/<hunter's slot>`.
     pub fn gatherer(&self, j: u32) -> String {
-        format!("{}/gatherer/{j}", self.base)
+        format!("{}/gatherer/{j}/*", self.base)
+    }
+
+    /// Where the hunter of `slot` sends its requests to gatherer `j`.
+    pub fn request(&self, j: u32, slot: usize) -> String {
+        format!("{}/gatherer/{j}/{slot}", self.base)
+    }
+
+    /// The gatherer and the hunter's slot of a request's key.
+    pub fn request_of(&self, key: &str) -> Option<(u32, usize)> {
+        let rest = key.strip_prefix(&format!("{}/gatherer/", self.base))?;
+        let (j, slot) = rest.split_once('/')?;
+        Some((j.parse().ok()?, number(slot)?))
     }
 
     /// The world's host's queryable: the mission file.
@@ -54,8 +78,16 @@ impl Keys {
         if zid.is_empty() || zid.contains('/') {
             return None;
         }
-        slot.parse().ok()
+        number(slot)
     }
+}
+
+/// A decimal number, digits only (no sign, no slash).
+fn number(text: &str) -> Option<usize> {
+    if text.is_empty() || !text.bytes().all(|b| b.is_ascii_digit()) {
+        return None;
+    }
+    text.parse().ok()
 }
 
 #[cfg(test)]
@@ -71,5 +103,18 @@ mod tests {
         assert_eq!(k.agent_slot("hgmp/m1/alive/agent/x/abc"), None);
         assert_eq!(k.agent_slot("hgmp/m1/alive/agent/3"), None);
         assert_eq!(k.agent_slot("hgmp/m1/alive/agent/3/a/b"), None);
+        assert_eq!(k.agent_slot("hgmp/m1/alive/agent/+3/abc"), None);
+    }
+
+    #[test]
+    fn up_and_request_keys_name_their_slot() {
+        let k = Keys::new("m1");
+        assert_eq!(k.up_slot(&k.up(5)), Some(5));
+        assert_eq!(k.up_slot("hgmp/m1/up/5/x"), None);
+        assert_eq!(k.up_slot("hgmp/m1/up/"), None);
+        assert_eq!(k.up_slot("hgmp/m2/up/5"), None);
+        assert_eq!(k.request_of(&k.request(1, 3)), Some((1, 3)));
+        assert_eq!(k.request_of("hgmp/m1/gatherer/1"), None);
+        assert_eq!(k.request_of("hgmp/m1/gatherer/1/3/4"), None);
     }
 }

@@ -24,6 +24,7 @@ mod home;
 mod keys;
 mod proxy;
 mod remote;
+mod requests;
 mod session;
 mod wake;
 

@@ -1,35 +1,32 @@
 //! What both ends of a bridge do: stand-ins ([`Proxy`]) for the agents that are not on this
-//! host, readiness between hosts, and a hunter's requests to a gatherer on another host (a
-//! Zenoh query to the gatherer's queryable; the gatherer's host hands it to the gatherer over
-//! iceoryx2 request/response and replies with its response).
+//! host, and readiness between hosts (a hunter's requests to a gatherer on another host are
+//! `requests.rs`).
 //!
 //! Who may speak for a slot is checked here as the agents check it: a message from this host's
 //! shared memory must come from the node its slot joined from (`Core::nodes`), and a message
 //! from the network must be of this mission, for a slot that is not on this host.
 
 use crate::BridgeError;
-use crate::codec::{Frame, Wire};
+use crate::codec::Frame;
 use crate::keys::Keys;
+use crate::requests::{Incoming, Outgoing};
 use crate::wake::Poke;
 use hgmp_ipc::MissionEnv;
 use hgmp_ipc::services::{self, Pub, RrClient, RrServer, S, Sub};
 use hgmp_model::messages::{AgentId, Role};
 use hgmp_model::params::Params;
 use hgmp_proto::agent_to_world::ToWorld;
-use hgmp_proto::gatherer_to_hunter::{self, ReadinessWire, ResponseWire};
-use hgmp_proto::hunter_to_gatherer::{self, RequestWire};
-use iceoryx2::active_request::ActiveRequest;
-use iceoryx2::pending_response::PendingResponse;
+use hgmp_proto::gatherer_to_hunter::{self, ReadinessWire};
 use iceoryx2::port::listener::Listener;
 use iceoryx2::port::notifier::Notifier;
 use iceoryx2::prelude::*;
 use std::collections::BTreeMap;
 use std::sync::mpsc::{Receiver, Sender};
 use std::time::{Duration, Instant};
-use tracing::{debug, warn};
+use tracing::warn;
 use zenoh::Wait;
 use zenoh::qos::CongestionControl;
-use zenoh::query::{ConsolidationMode, Query};
+use zenoh::query::Query;
 
 /// How long a port opened late (the service exists) may take to open.
 const LATE_OPEN: Duration = Duration::from_secs(2);
@@ -39,8 +36,8 @@ pub const BUDGET: usize = 4096;
 
 /// What Zenoh's callbacks hand the bridge thread.
 pub enum Inbound {
-    /// A frame of the other side's ordered stream.
-    Stream(Vec<u8>),
+    /// A frame of the other side's ordered stream, and its key.
+    Stream(String, Vec<u8>),
     /// A request for a gatherer on this host.
     Query(Query),
     /// The answer (none: the query ended without one) to an outgoing request.
@@ -142,7 +139,7 @@ impl Proxy {
     }
 
     /// A client of gatherer `j` (of slot `slot`) from this proxy's node, opened when first used.
-    fn client(
+    pub(crate) fn client(
         &mut self,
         env: &MissionEnv,
         j: u32,
@@ -167,24 +164,6 @@ impl Proxy {
     }
 }
 
-type Active = ActiveRequest<S, RequestWire, (), ResponseWire, ()>;
-type Pending = PendingResponse<S, RequestWire, (), ResponseWire, ()>;
-
-/// A local hunter's request to a gatherer elsewhere, waiting for the Zenoh reply.
-struct Outgoing {
-    active: Active,
-    gatherer: usize,
-    hunter: u32,
-    since: Instant,
-}
-
-/// A hunter's request from elsewhere, handed to a local gatherer, waiting for its response.
-struct Incoming {
-    query: Query,
-    pending: Pending,
-    since: Instant,
-}
-
 /// The state both ends of a bridge share.
 pub struct Core {
     pub env: MissionEnv,
@@ -206,9 +185,9 @@ pub struct Core {
     pub deadline: Duration,
     /// Messages refused (hostile or stale input), from either side.
     pub refused: u64,
-    outgoing: BTreeMap<u64, Outgoing>,
-    next_request: u64,
-    incoming: Vec<Incoming>,
+    pub(crate) outgoing: BTreeMap<u64, Outgoing>,
+    pub(crate) next_request: u64,
+    pub(crate) incoming: Vec<Incoming>,
 }
 
 impl Core {
@@ -251,11 +230,11 @@ impl Core {
         self.env.id
     }
 
-    fn is_here(&self, slot: usize) -> bool {
+    pub(crate) fn is_here(&self, slot: usize) -> bool {
         self.here.get(slot).copied().unwrap_or(false)
     }
 
-    fn slot(&self, id: AgentId) -> Option<usize> {
+    pub(crate) fn slot(&self, id: AgentId) -> Option<usize> {
         self.params.slot_of(id).map(|s| s as usize)
     }
 
@@ -340,183 +319,6 @@ impl Core {
         false
     }
 
-    /// Requests of this host's hunters to gatherers elsewhere: sent as Zenoh queries.
-    pub fn serve_proxies(&mut self) -> Result<(), BridgeError> {
-        for g in 0..self.proxies.len() {
-            let mut taken = 0;
-            while taken < BUDGET {
-                let Some(server) = self.proxies[g].as_ref().and_then(|p| p.server.as_ref()) else {
-                    break;
-                };
-                let Some(active) = server
-                    .receive()
-                    .map_err(|e| hgmp_ipc::IpcError::iox("a proxy receiving a request", e))?
-                else {
-                    break;
-                };
-                taken += 1;
-                let w = *active.payload();
-                let node = active.header().node_id().value();
-                let sender = w.header.sender as usize;
-                let ok = hgmp_ipc::wire::fits(
-                    &w.header,
-                    self.mission(),
-                    hunter_to_gatherer::kind::REQUEST,
-                    None,
-                ) && self.slot(AgentId::hunter(w.hunter)) == Some(sender)
-                    && self.is_here(sender)
-                    && node != 0
-                    && self.nodes.get(sender) == Some(&node);
-                if !ok {
-                    self.refused += 1;
-                    continue;
-                }
-                let id = self.next_request;
-                self.next_request += 1;
-                let (tx, poke) = (self.tx.clone(), self.poke.clone());
-                let key = self.keys.gatherer(self.agents[g].index);
-                let sent = self
-                    .session
-                    .get(key)
-                    .payload(w.to_bytes())
-                    .consolidation(ConsolidationMode::None)
-                    .congestion_control(CongestionControl::Block)
-                    .timeout(self.deadline)
-                    .callback(move |reply| {
-                        let bytes = reply.result().ok().map(|s| s.payload().to_bytes().to_vec());
-                        let _ = tx.send(Inbound::Reply(id, bytes));
-                        poke.poke();
-                    })
-                    .wait();
-                if let Err(e) = sent {
-                    // The hunter's own deadline ends the request.
-                    warn!("cannot send a request over zenoh: {e}");
-                    continue;
-                }
-                self.outgoing.insert(
-                    id,
-                    Outgoing {
-                        active,
-                        gatherer: g,
-                        hunter: w.hunter,
-                        since: Instant::now(),
-                    },
-                );
-            }
-        }
-        Ok(())
-    }
-
-    /// The answer to outgoing request `id` (a query's end without one is `None`).
-    pub fn on_reply(&mut self, id: u64, bytes: Option<Vec<u8>>) {
-        let Some(bytes) = bytes else {
-            // The query ended. A reply came first (and took the request) or none will.
-            return;
-        };
-        let Some(o) = self.outgoing.remove(&id) else {
-            return;
-        };
-        let w = match ResponseWire::from_bytes(&bytes) {
-            Ok(w) => w,
-            Err(e) => {
-                warn!("refused a response from the network: {e}");
-                self.refused += 1;
-                return;
-            }
-        };
-        let kind = gatherer_to_hunter::kind::RESPONSE;
-        if !hgmp_ipc::wire::fits(&w.header, self.mission(), kind, None)
-            || w.header.sender as usize != o.gatherer
-            || w.hunter != o.hunter
-        {
-            self.refused += 1;
-            return;
-        }
-        if let Err(e) = o.active.send_copy(w) {
-            debug!("the hunter went away before its response: {e:?}");
-        }
-        let env = &self.env;
-        if let Some(p) = self.proxies[o.gatherer].as_mut() {
-            p.ring(env, o.hunter);
-        }
-    }
-
-    /// A request from a hunter elsewhere for a gatherer here: handed to the gatherer through
-    /// the hunter's proxy.
-    pub fn on_query(&mut self, query: Query) {
-        let gatherer = query
-            .key_expr()
-            .as_str()
-            .rsplit('/')
-            .next()
-            .and_then(|j| j.parse::<u32>().ok());
-        let w = query
-            .payload()
-            .map(|p| p.to_bytes())
-            .ok_or(crate::codec::CodecError::Empty)
-            .and_then(|b| RequestWire::from_bytes(&b));
-        let (Some(j), Ok(w)) = (gatherer, w) else {
-            self.refused += 1;
-            return;
-        };
-        let gs = self.slot(AgentId::gatherer(j));
-        let sender = w.header.sender as usize;
-        let ok = hgmp_ipc::wire::fits(
-            &w.header,
-            self.mission(),
-            hunter_to_gatherer::kind::REQUEST,
-            None,
-        ) && gs.is_some_and(|g| self.is_here(g))
-            && self.slot(AgentId::hunter(w.hunter)) == Some(sender)
-            && !self.is_here(sender);
-        let (Some(gs), true) = (gs, ok) else {
-            self.refused += 1;
-            return;
-        };
-        let env = &self.env;
-        let Some(proxy) = self.proxies.get_mut(sender).and_then(|p| p.as_mut()) else {
-            self.refused += 1;
-            return;
-        };
-        let pending = match proxy.client(env, j, gs as u32) {
-            Ok((client, notifier)) => {
-                let p = client.send_copy(w);
-                let _ = notifier.notify();
-                p
-            }
-            Err(e) => {
-                warn!(gatherer = j, "cannot reach the gatherer: {e}");
-                return;
-            }
-        };
-        match pending {
-            Ok(pending) => self.incoming.push(Incoming {
-                query,
-                pending,
-                since: Instant::now(),
-            }),
-            Err(e) => warn!(gatherer = j, "cannot send a request: {e:?}"),
-        }
-    }
-
-    /// Reply to the requests whose gatherers answered; forget those too old to matter.
-    pub fn poll_incoming(&mut self) {
-        let deadline = self.deadline;
-        self.incoming.retain(|inc| match inc.pending.receive() {
-            Ok(Some(r)) => {
-                let bytes = r.payload().to_bytes();
-                if let Err(e) = inc.query.reply(inc.query.key_expr().clone(), bytes).wait() {
-                    debug!("cannot reply to a request: {e}");
-                }
-                false
-            }
-            Ok(None) => inc.since.elapsed() < deadline * 2,
-            Err(_) => false,
-        });
-        self.outgoing
-            .retain(|_, o| o.since.elapsed() < deadline * 2);
-    }
-
     /// Take what Zenoh's callbacks handed over (at most [`BUDGET`]).
     pub fn inbound(&mut self) -> Vec<Inbound> {
         self.rx.try_iter().take(BUDGET).collect()
@@ -537,7 +339,8 @@ impl Core {
         self.session
             .declare_subscriber(key)
             .callback(move |s| {
-                let _ = tx.send(Inbound::Stream(s.payload().to_bytes().to_vec()));
+                let key = s.key_expr().as_str().to_owned();
+                let _ = tx.send(Inbound::Stream(key, s.payload().to_bytes().to_vec()));
                 poke.poke();
             })
             .wait()

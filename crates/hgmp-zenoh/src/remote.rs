@@ -178,7 +178,15 @@ pub fn run(
             }
         }
         env.write_mission(&file)?;
-        let upstream = core.publisher(keys.up())?;
+        let mut upstream = Upstream(Vec::new());
+        for (slot, h) in here.iter().enumerate() {
+            let p = if *h {
+                Some(core.publisher(keys.up(slot))?)
+            } else {
+                None
+            };
+            upstream.0.push(p);
+        }
         let _down = core.subscribe(keys.down())?;
         let _gatherers = core.declare_gatherers()?;
         let host = format!("host/{}", session.zid());
@@ -231,7 +239,7 @@ pub fn run(
 fn serve(
     core: &mut Core,
     ports: &WorldPorts,
-    upstream: &zenoh::pubsub::Publisher<'static>,
+    upstream: &Upstream,
     ws: &WaitSet<S>,
     listeners: &[iceoryx2::port::listener::Listener<S>],
     wake: &Wake,
@@ -243,7 +251,7 @@ fn serve(
     loop {
         for msg in core.inbound() {
             match msg {
-                Inbound::Stream(b) => match Frame::from_bytes(&b) {
+                Inbound::Stream(_, b) => match Frame::from_bytes(&b) {
                     Ok(Frame::Phase(p)) => {
                         if world_frame(core, &p.header) {
                             publish_phase(core, ports, p);
@@ -313,14 +321,14 @@ fn serve(
             ups.push((*s.payload(), s.header().node_id().value()));
         }
         let ready = core.ready_out()?;
-        send_frames(upstream, ready)?;
+        upstream.send(ready)?;
         let mut frames = Vec::new();
         for (m, node) in ups {
             if let Some(m) = from_local(core, m, node) {
                 frames.push(Frame::Up(Box::new(m)));
             }
         }
-        send_frames(upstream, frames)?;
+        upstream.send(frames)?;
         core.serve_proxies()?;
         core.poll_incoming();
         if stop.load(Ordering::Relaxed) {
@@ -333,6 +341,22 @@ fn serve(
         }
         let _ = world_seen;
         proxy::wait(ws, listeners, wake, Duration::from_millis(100));
+    }
+}
+
+/// This host's agents' `up` publishers, by slot (a key per slot).
+struct Upstream(Vec<Option<zenoh::pubsub::Publisher<'static>>>);
+
+impl Upstream {
+    /// Each frame on the key of the slot it speaks for, in order.
+    fn send(&self, frames: Vec<Frame>) -> Result<(), BridgeError> {
+        for f in frames {
+            let slot = f.sender();
+            if let Some(p) = slot.and_then(|s| self.0.get(s)).and_then(|p| p.as_ref()) {
+                send_frames(p, [f])?;
+            }
+        }
+        Ok(())
     }
 }
 
