@@ -1,0 +1,155 @@
+//! The recipe of docs/multi-host.md ("Security"): mutual TLS, and Zenoh's access control on
+//! the world's host pinning each host's certificate (its common name) to its own agents' keys
+//! (`hgmp/<m>/up/<slot>`, one per slot). A host with a valid certificate that puts on another
+//! slot's key is dropped by the world's host's Zenoh before the bridge sees it; the bridge
+//! itself refuses a frame whose key is not its sender's slot. In one process, over TLS on the
+//! loopback; the certificates are made with the `openssl` command (skipped without it).
+
+use std::path::Path;
+use std::process::Command;
+use std::sync::mpsc;
+use std::time::{Duration, Instant};
+use zenoh::Wait;
+
+fn openssl(dir: &Path, args: &str) -> bool {
+    Command::new("openssl")
+        .args(args.split(' '))
+        .current_dir(dir)
+        .output()
+        .is_ok_and(|o| o.status.success())
+}
+
+/// A CA and certificates for `world` (127.0.0.1) and the host `host-b`, in `dir`.
+fn pki(dir: &Path) -> bool {
+    let ec = "-newkey ec -pkeyopt ec_paramgen_curve:prime256v1 -nodes";
+    std::fs::write(
+        dir.join("w.ext"),
+        "subjectAltName=IP:127.0.0.1\nextendedKeyUsage=serverAuth\n",
+    )
+    .unwrap();
+    std::fs::write(dir.join("b.ext"), "extendedKeyUsage=clientAuth\n").unwrap();
+    openssl(
+        dir,
+        &format!(
+            "req -x509 {ec} -days 2 -subj /CN=ca -keyout ca.key -out ca.crt \
+             -addext basicConstraints=critical,CA:TRUE -addext keyUsage=critical,keyCertSign,cRLSign"
+        ),
+    ) && [("world", "w.ext"), ("host-b", "b.ext")]
+        .iter()
+        .all(|(n, ext)| {
+            openssl(
+                dir,
+                &format!("req {ec} -subj /CN={n} -keyout {n}.key -out {n}.csr"),
+            ) && openssl(
+                dir,
+                &format!(
+                    "x509 -req -in {n}.csr -CA ca.crt -CAkey ca.key -CAcreateserial -days 2 \
+                     -out {n}.crt -extfile {ext}"
+                ),
+            )
+        })
+}
+
+fn free_port() -> u16 {
+    std::net::TcpListener::bind("127.0.0.1:0")
+        .unwrap()
+        .local_addr()
+        .unwrap()
+        .port()
+}
+
+#[test]
+fn a_host_with_a_valid_certificate_cannot_put_on_another_slots_key() {
+    if Command::new("openssl").arg("version").output().is_err() {
+        eprintln!("SKIPPED: no `openssl` on PATH to make the test certificates");
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    assert!(pki(d), "openssl made the certificates");
+    let f = |n: &str| format!("{:?}", d.join(n).display().to_string());
+    let port = free_port();
+    let endpoint = format!("tls/127.0.0.1:{port}");
+    // The world's host: gatherer:1 (slot 5) is host-b's; hunter:3 (slot 3) is not.
+    let mut home = zenoh::Config::default();
+    for (k, v) in [
+        ("mode", "\"peer\"".to_string()),
+        ("scouting/multicast/enabled", "false".into()),
+        ("listen/endpoints", format!("[\"{endpoint}\"]")),
+        ("transport/link/tls/root_ca_certificate", f("ca.crt")),
+        ("transport/link/tls/listen_private_key", f("world.key")),
+        ("transport/link/tls/listen_certificate", f("world.crt")),
+        ("transport/link/tls/enable_mtls", "true".into()),
+        (
+            "access_control",
+            r#"{
+                enabled: true,
+                default_permission: "allow",
+                rules: [{ id: "not-b", messages: ["put"], flows: ["ingress"], permission: "deny",
+                          key_exprs: ["hgmp/m1/up/0", "hgmp/m1/up/1", "hgmp/m1/up/2",
+                                      "hgmp/m1/up/3", "hgmp/m1/up/4"] }],
+                subjects: [{ id: "host-b", cert_common_names: ["host-b"] }],
+                policies: [{ rules: ["not-b"], subjects: ["host-b"] }],
+            }"#
+            .into(),
+        ),
+    ] {
+        home.insert_json5(k, &v)
+            .unwrap_or_else(|e| panic!("{k}: {e}"));
+    }
+    let home = zenoh::open(home)
+        .wait()
+        .expect("the world's host's session");
+    let (tx, rx) = mpsc::channel();
+    let _sub = home
+        .declare_subscriber("hgmp/m1/up/*")
+        .callback(move |s| {
+            let _ = tx.send((
+                s.key_expr().as_str().to_owned(),
+                s.payload().to_bytes().to_vec(),
+            ));
+        })
+        .wait()
+        .unwrap();
+    let mut b = zenoh::Config::default();
+    for (k, v) in [
+        ("mode", "\"client\"".to_string()),
+        ("scouting/multicast/enabled", "false".into()),
+        ("connect/endpoints", format!("[\"{endpoint}\"]")),
+        ("transport/link/tls/root_ca_certificate", f("ca.crt")),
+        ("transport/link/tls/connect_private_key", f("host-b.key")),
+        ("transport/link/tls/connect_certificate", f("host-b.crt")),
+        ("transport/link/tls/enable_mtls", "true".into()),
+    ] {
+        b.insert_json5(k, &v).unwrap_or_else(|e| panic!("{k}: {e}"));
+    }
+    let b = zenoh::open(b)
+        .wait()
+        .expect("host-b joins with its certificate");
+    // Until the subscription reached host-b: its own slot's key, again and again.
+    let end = Instant::now() + Duration::from_secs(20);
+    let mut got = Vec::new();
+    while got.is_empty() {
+        assert!(Instant::now() < end, "nothing came from host-b");
+        b.put("hgmp/m1/up/5", "hello").wait().unwrap();
+        got.extend(rx.recv_timeout(Duration::from_millis(100)));
+    }
+    // Another slot's key, then its own: the first is dropped, the second (after it on the
+    // same link) comes.
+    b.put("hgmp/m1/up/3", "forged").wait().unwrap();
+    b.put("hgmp/m1/up/5", "last").wait().unwrap();
+    let end = Instant::now() + Duration::from_secs(10);
+    loop {
+        let left = end.saturating_duration_since(Instant::now());
+        let (key, bytes) = rx.recv_timeout(left).expect("host-b's last put comes");
+        assert_ne!(
+            key, "hgmp/m1/up/3",
+            "a put on another slot's key went through"
+        );
+        if bytes == b"last" {
+            break;
+        }
+    }
+    let _ = b.close().wait();
+    let _ = home.close().wait();
+}
