@@ -197,3 +197,45 @@ pub fn agent_bridge(
     };
     Ok(Bridge(Some(hgmp_zenoh::spawn(args).map_err(input)?)))
 }
+
+/// `hgmp bridge`: this host's bridge for several of its agents.
+#[derive(Args, Debug)]
+pub struct BridgeCmd {
+    /// The mission (its world runs on the host of --connect).
+    #[arg(long)]
+    pub mission: String,
+    /// The agents that run on this host (`gatherer:1,hunter:3`), each started as usual
+    /// (`hgmp gatherer --mission M --id 1`, without --connect).
+    #[arg(long, value_name = "AGENTS")]
+    pub local: String,
+    #[command(flatten)]
+    pub hosts: AgentHosts,
+    /// How long to wait for the world's host to answer, in milliseconds.
+    #[arg(long, default_value = "20000", value_name = "MS")]
+    pub join_timeout_ms: u64,
+    /// Write this process's log to DIR/bridge.log.
+    #[arg(long, value_name = "DIR")]
+    pub log_dir: Option<PathBuf>,
+}
+
+pub fn bridge(cmd: BridgeCmd) -> Result<(), Failure> {
+    let _span = crate::logging::init("bridge", cmd.log_dir.as_deref(), false)?;
+    let local = parse_agents(&cmd.local).map_err(|e| Failure::Input(format!("--local {e}")))?;
+    if cmd.hosts.connect.is_empty() && cmd.hosts.zenoh_config.is_none() {
+        return Err(Failure::Input(
+            "hgmp bridge needs --connect (or a --zenoh-config that connects)".into(),
+        ));
+    }
+    hgmp_ipc::MissionEnv::new(&cmd.mission).map_err(|e| Failure::Input(e.to_string()))?;
+    let args = hgmp_zenoh::BridgeArgs {
+        mission: cmd.mission.clone(),
+        side: hgmp_zenoh::Side::Remote { local },
+        zenoh: hgmp_zenoh::ZenohOpts {
+            listen: Vec::new(),
+            connect: cmd.hosts.connect.clone(),
+            config: cmd.hosts.zenoh_config.clone(),
+        },
+        join_timeout: Duration::from_millis(cmd.join_timeout_ms),
+    };
+    Bridge(Some(hgmp_zenoh::spawn(args).map_err(input)?)).join()
+}

@@ -41,6 +41,9 @@ enum Command {
     Gatherer(procs::AgentCmd),
     /// A generalist process (single-type baseline) joining a mission.
     Generalist(procs::AgentCmd),
+    /// This host's bridge to a mission whose world runs on another host, for several agents
+    /// of this host (started as usual, without --connect).
+    Bridge(hosts::BridgeCmd),
     /// Read a recording (`hgmp run --record FILE.hgr`): its report, a verified replay, a GIF or PNG.
     Replay(replay::ReplayArgs),
     /// A live terminal view of a running multi-process mission (read-only; `q` quits the view).
@@ -91,6 +94,7 @@ fn main() -> ExitCode {
         Command::Hunter(args) => procs::agent(Role::Hunter, args),
         Command::Gatherer(args) => procs::agent(Role::Gatherer, args),
         Command::Generalist(args) => procs::agent(Role::Generalist, args),
+        Command::Bridge(args) => hosts::bridge(args),
         Command::Experiment(args) => experiment::experiment(args),
         Command::Scenario(args) => scenario::scenario(args),
         Command::Replay(args) => replay::replay(args),

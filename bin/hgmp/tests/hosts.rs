@@ -3,7 +3,8 @@
 //! process side), talking over Zenoh TCP; the report and the per-tick digests must be the bytes
 //! of the in-process run of the same config and seed. Three seeds of two configs; one seed of
 //! each is started by `hgmp run --listen --remote` (the launcher starts only the local agents),
-//! the others by `hgmp world` and the agents by hand.
+//! the others by `hgmp world` and the agents by hand; one seed's remote agents share one
+//! `hgmp bridge` (and one /dev/shm) on their host.
 //!
 //! Needs root and `ip`/`unshare` (CI runs as root); otherwise each test says loudly that it is
 //! skipped. Every namespace and link it makes is removed by a guard, on every path.
@@ -24,6 +25,9 @@ enum Start {
     ByHand,
     /// `hgmp run --listen --remote`: the launcher starts the world and the local agents.
     Run,
+    /// As `ByHand`, and on the other host one `hgmp bridge` for its agents, which are
+    /// started as on one host (without --connect), all in one /dev/shm.
+    Bridge,
 }
 
 /// The mission with `config` and `seed` across two hosts: world and `home` agents in the
@@ -52,7 +56,7 @@ fn across(
     );
     let a = match start {
         Start::Run => format!("{}\n", bounded(&format!("run -q {common}"), &log)),
-        Start::ByHand => {
+        Start::ByHand | Start::Bridge => {
             let mut a = bounded(&format!("world {common}"), &log);
             a.push_str(" &\nw=$!\n");
             for (r, i) in home {
@@ -68,17 +72,37 @@ fn across(
     };
     let t0 = Instant::now();
     let world = hosts.spawn(0, m, "rt-a", &a);
-    let others: Vec<Child> = away
-        .iter()
-        .enumerate()
-        .map(|(k, (r, i))| {
-            let b = bounded(
-                &format!("{r} --mission {} --id {i} --connect {endpoint}", m.name),
+    let others: Vec<Child> = if start == Start::Bridge {
+        let mut b = bounded(
+            &format!(
+                "bridge --mission {} --local {} --connect {endpoint}",
+                m.name,
+                remote.join(",")
+            ),
+            &log,
+        );
+        b.push_str(" &\nb=$!\n");
+        for (r, i) in away {
+            b.push_str(&bounded(
+                &format!("{r} --mission {} --id {i}", m.name),
                 &log,
-            );
-            hosts.spawn(1, m, &format!("rt-b{k}"), &b)
-        })
-        .collect();
+            ));
+            b.push_str(" &\n");
+        }
+        b.push_str("wait $b; s=$?; wait; exit $s\n");
+        vec![hosts.spawn(1, m, "rt-b0", &b)]
+    } else {
+        away.iter()
+            .enumerate()
+            .map(|(k, (r, i))| {
+                let b = bounded(
+                    &format!("{r} --mission {} --id {i} --connect {endpoint}", m.name),
+                    &log,
+                );
+                hosts.spawn(1, m, &format!("rt-b{k}"), &b)
+            })
+            .collect()
+    };
     assert_ok(world, 2 * MINUTE, "world's host", &log);
     let secs = t0.elapsed().as_secs_f64();
     for o in others {
@@ -125,10 +149,10 @@ fn assert_same_across_hosts(
     for &(seed, start) in seeds {
         let (jin, din, _) = inproc(&m, config, seed);
         let (jz, dz, secs) = across(&hosts, &m, (config, seed, start), home, away);
-        let how = if start == Start::Run {
-            "hgmp run --remote"
-        } else {
-            "by hand"
+        let how = match start {
+            Start::Run => "hgmp run --remote",
+            Start::ByHand => "by hand",
+            Start::Bridge => "hgmp bridge for both remote agents",
         };
         eprintln!("{test}: {config} seed {seed} across two hosts ({how}) in {secs:.2} s");
         for (t, (a, b)) in din.lines().zip(dz.lines()).enumerate() {
@@ -155,7 +179,7 @@ fn paper_across_two_hosts_matches_inproc() {
     assert_same_across_hosts(
         "hosts-paper",
         "config/paper.toml",
-        &[(1, Start::ByHand), (2, Start::Run), (3, Start::ByHand)],
+        &[(1, Start::ByHand), (2, Start::Run), (3, Start::Bridge)],
         &[("hunter", 0), ("hunter", 1), ("hunter", 2), ("gatherer", 0)],
         &[("gatherer", 1), ("hunter", 3)],
     );

@@ -178,14 +178,27 @@ pub fn run(
             }
         }
         env.write_mission(&file)?;
-        let mut upstream = Upstream(Vec::new());
+        let mut upstream = Upstream {
+            pubs: Vec::new(),
+            tokens: Vec::new(),
+            session: session.clone(),
+            keys: crate::keys::Keys::new(&env.name),
+            zid: session.zid().to_string(),
+            next_look: Instant::now(),
+        };
         for (slot, h) in here.iter().enumerate() {
             let p = if *h {
                 Some(core.publisher(keys.up(slot))?)
             } else {
                 None
             };
-            upstream.0.push(p);
+            upstream.pubs.push(p);
+            upstream.tokens.push(None);
+            if *h {
+                // A token per agent of this host: the world's host loses the agent when it
+                // goes (its process died, or the link is cut and the lease ran out).
+                upstream.declare(slot)?;
+            }
         }
         let _down = core.subscribe(keys.down())?;
         let _gatherers = core.declare_gatherers()?;
@@ -195,19 +208,6 @@ pub fn run(
             .declare_token(keys.alive(&host))
             .wait()
             .map_err(|e| BridgeError::zenoh("declaring liveliness", e))?;
-        // A token per agent of this host: the world's host loses it when it goes (this
-        // process died, or the link is cut and the session's lease ran out).
-        let zid = session.zid().to_string();
-        let mut _agent_tokens = Vec::new();
-        for (slot, _) in here.iter().enumerate().filter(|(_, h)| **h) {
-            _agent_tokens.push(
-                session
-                    .liveliness()
-                    .declare_token(keys.agent_alive(slot, &zid))
-                    .wait()
-                    .map_err(|e| BridgeError::zenoh("declaring an agent's liveliness", e))?,
-            );
-        }
         let _world = core.watch_alive(keys.alive("world"))?;
         let ws = WaitSetBuilder::new()
             .signal_handling_mode(iceoryx2::signal_handling_mode::SignalHandlingMode::Disabled)
@@ -222,7 +222,14 @@ pub fn run(
         }
         info!(mission = %env.name, local = local.len(), "bridge up: connected to the world's host");
         let r = serve(
-            &mut core, &ports, &upstream, &ws, &listeners, &wake, &stop, local,
+            &mut core,
+            &ports,
+            &mut upstream,
+            &ws,
+            &listeners,
+            &wake,
+            &stop,
+            local,
         );
         drop(guards);
         if core.refused > 0 {
@@ -239,7 +246,7 @@ pub fn run(
 fn serve(
     core: &mut Core,
     ports: &WorldPorts,
-    upstream: &Upstream,
+    upstream: &mut Upstream,
     ws: &WaitSet<S>,
     listeners: &[iceoryx2::port::listener::Listener<S>],
     wake: &Wake,
@@ -329,6 +336,7 @@ fn serve(
             }
         }
         upstream.send(frames)?;
+        upstream.look(core);
         core.serve_proxies()?;
         core.poll_incoming();
         if stop.load(Ordering::Relaxed) {
@@ -344,19 +352,70 @@ fn serve(
     }
 }
 
-/// This host's agents' `up` publishers, by slot (a key per slot).
-struct Upstream(Vec<Option<zenoh::pubsub::Publisher<'static>>>);
+/// What this host's agents say to the world's host: their `up` publishers (a key per slot)
+/// and their liveliness tokens, by slot.
+struct Upstream {
+    pubs: Vec<Option<zenoh::pubsub::Publisher<'static>>>,
+    /// A token while the agent's node here lives (or it has not joined yet).
+    tokens: Vec<Option<zenoh::liveliness::LivelinessToken>>,
+    session: zenoh::Session,
+    keys: crate::keys::Keys,
+    zid: String,
+    next_look: Instant,
+}
 
 impl Upstream {
-    /// Each frame on the key of the slot it speaks for, in order.
-    fn send(&self, frames: Vec<Frame>) -> Result<(), BridgeError> {
+    fn declare(&mut self, slot: usize) -> Result<(), BridgeError> {
+        let t = self
+            .session
+            .liveliness()
+            .declare_token(self.keys.agent_alive(slot, &self.zid))
+            .wait()
+            .map_err(|e| BridgeError::zenoh("declaring an agent's liveliness", e))?;
+        self.tokens[slot] = Some(t);
+        Ok(())
+    }
+
+    /// Each frame on the key of the slot it speaks for, in order; an agent that joins again
+    /// gets its token back first (the world's host clears the loss before it reads the JOIN).
+    fn send(&mut self, frames: Vec<Frame>) -> Result<(), BridgeError> {
         for f in frames {
-            let slot = f.sender();
-            if let Some(p) = slot.and_then(|s| self.0.get(s)).and_then(|p| p.as_ref()) {
+            let Some(slot) = f
+                .sender()
+                .filter(|&s| self.pubs.get(s).is_some_and(|p| p.is_some()))
+            else {
+                continue;
+            };
+            if let Frame::Up(m) = &f
+                && m.header.kind == kind::JOIN
+                && self.tokens[slot].is_none()
+            {
+                self.declare(slot)?;
+            }
+            if let Some(p) = &self.pubs[slot] {
                 send_frames(p, [f])?;
             }
         }
         Ok(())
+    }
+
+    /// Every 100 ms: drop the token of an agent whose node here is dead (its process died;
+    /// several agents share this bridge under `hgmp bridge`).
+    fn look(&mut self, core: &Core) {
+        if Instant::now() < self.next_look {
+            return;
+        }
+        self.next_look = Instant::now() + Duration::from_millis(100);
+        for slot in 0..self.tokens.len() {
+            let node = core.nodes[slot];
+            if self.tokens[slot].is_some() && node != 0 && !node_alive(core, node) {
+                info!(
+                    slot,
+                    "an agent of this host is gone: its liveliness token goes"
+                );
+                self.tokens[slot] = None;
+            }
+        }
     }
 }
 
