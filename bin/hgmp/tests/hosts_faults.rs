@@ -310,3 +310,53 @@ fn remote_agents_leave_when_the_worlds_host_goes_away() {
     assert!(hosts.wait_empty(Duration::from_secs(10)));
     assert_rt_clean(&m, &["rt-b0", "rt-b1"]);
 }
+
+#[test]
+fn an_agent_killed_under_a_shared_bridge_is_lost_at_once() {
+    if skip("hosts-bridge-kill") {
+        return;
+    }
+    let hosts = Hosts::new().expect("two network namespaces");
+    let m = Mission::new("hosts-bridge-kill");
+    let home = start_home(&hosts, &m, "", "gatherer:1,hunter:3");
+    let log = m.path("rt-b0.log");
+    // One bridge for both remote agents, which run as on one host; the bridge lives on.
+    let b = format!(
+        "\"$HGMP\" bridge --mission {name} --local gatherer:1,hunter:3 --connect {} 2>>{log} &\n\
+         b=$!\n\
+         \"$HGMP\" gatherer --mission {name} --id 1 2>>{log} >/dev/null &\n\
+         echo $! > {}\n\
+         {} &\n\
+         wait $b; s=$?; wait; exit $s\n",
+        hosts.endpoint("tcp"),
+        m.path("rt-b0.pid").display(),
+        bounded(
+            &format!("hunter --mission {} --id 3", m.name),
+            &m.path("rt-b0.log")
+        ),
+        name = m.name,
+        log = log.display(),
+    );
+    let away = hosts.spawn(1, &m, "rt-b0", &b);
+    wait_tick(&m, 150, MINUTE);
+    let killed_at = tick(&m);
+    kill9(&pid_of(&m, "rt-b0"));
+    let r = report(home, &m);
+    let o = wait_with_watchdog(away, MINUTE);
+    assert!(o.status.success(), "the shared bridge: {}", output(&o));
+    assert_eq!(r["tasks"]["lost"], 0, "{}", r["tasks"]);
+    assert_eq!(r["tasks"]["duplicated"], 0, "{}", r["tasks"]);
+    let g = agent(&r, "gatherer:1");
+    let lost_at = g["lost_at"].as_u64().expect("gatherer:1 was lost");
+    eprintln!("killed after tick {killed_at}, lost in tick {lost_at} (its bridge lives on)");
+    // Its token went with its node (looked at every 100 ms), not after three deadlines.
+    assert!(
+        lost_at <= u64::from(killed_at) + 30,
+        "lost in tick {lost_at}, killed at {killed_at}"
+    );
+    assert!(
+        agent(&r, "hunter:3")["lost_at"].is_null(),
+        "hunter:3 lives on"
+    );
+    assert_clean(hosts, &m, &["rt-a", "rt-b0"]);
+}
