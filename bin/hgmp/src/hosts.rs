@@ -25,6 +25,64 @@ pub struct WorldHosts {
     pub zenoh_config: Option<PathBuf>,
 }
 
+impl WorldHosts {
+    /// Whether any of these options is given.
+    pub fn wanted(&self) -> bool {
+        !self.listen.is_empty() || self.remote.is_some() || self.zenoh_config.is_some()
+    }
+
+    /// The agents named by --remote (none without it), checked against the mission: each
+    /// must be one of its agents, and no fault may target one (faults are signals to this
+    /// host's processes).
+    pub fn remote_agents(
+        &self,
+        params: &hgmp_model::params::Params,
+        faults: &[hgmp_model::faults::FaultSpec],
+        config_faults: &[hgmp_model::faults::FaultSpec],
+    ) -> Result<Vec<AgentId>, Failure> {
+        let Some(text) = &self.remote else {
+            return Ok(Vec::new());
+        };
+        let remote = parse_agents(text).map_err(|e| Failure::Input(format!("--remote {e}")))?;
+        for a in &remote {
+            if params.slot_of(*a).is_none() {
+                return Err(Failure::Input(format!(
+                    "--remote {a}: the mission has no such agent"
+                )));
+            }
+        }
+        for f in faults.iter().chain(config_faults) {
+            if let hgmp_model::faults::Target::Agent(a) = f.target
+                && remote.contains(&a)
+            {
+                return Err(Failure::Input(format!(
+                    "a fault targets {a}, which runs on another host: faults are signals to this host's processes"
+                )));
+            }
+        }
+        Ok(remote)
+    }
+
+    /// The same options for the world process a launcher starts (paths made absolute).
+    pub fn world_args(&self) -> Vec<String> {
+        let mut out = Vec::new();
+        for e in &self.listen {
+            out.extend(["--listen".to_string(), e.clone()]);
+        }
+        if let Some(r) = &self.remote {
+            out.extend(["--remote".to_string(), r.clone()]);
+        }
+        if let Some(f) = &self.zenoh_config {
+            let abs = std::path::absolute(f).unwrap_or_else(|_| f.clone());
+            out.extend([
+                "--zenoh-config".to_string(),
+                abs.to_string_lossy().into_owned(),
+            ]);
+        }
+        out
+    }
+}
+
 /// An agent's side: the world's host to connect to.
 #[derive(Args, Debug, Default)]
 pub struct AgentHosts {
@@ -138,4 +196,46 @@ pub fn agent_bridge(
         join_timeout: join,
     };
     Ok(Bridge(Some(hgmp_zenoh::spawn(args).map_err(input)?)))
+}
+
+/// `hgmp bridge`: this host's bridge for several of its agents.
+#[derive(Args, Debug)]
+pub struct BridgeCmd {
+    /// The mission (its world runs on the host of --connect).
+    #[arg(long)]
+    pub mission: String,
+    /// The agents that run on this host (`gatherer:1,hunter:3`), each started as usual
+    /// (`hgmp gatherer --mission M --id 1`, without --connect).
+    #[arg(long, value_name = "AGENTS")]
+    pub local: String,
+    #[command(flatten)]
+    pub hosts: AgentHosts,
+    /// How long to wait for the world's host to answer, in milliseconds.
+    #[arg(long, default_value = "20000", value_name = "MS")]
+    pub join_timeout_ms: u64,
+    /// Write this process's log to DIR/bridge.log.
+    #[arg(long, value_name = "DIR")]
+    pub log_dir: Option<PathBuf>,
+}
+
+pub fn bridge(cmd: BridgeCmd) -> Result<(), Failure> {
+    let _span = crate::logging::init("bridge", cmd.log_dir.as_deref(), false)?;
+    let local = parse_agents(&cmd.local).map_err(|e| Failure::Input(format!("--local {e}")))?;
+    if cmd.hosts.connect.is_empty() && cmd.hosts.zenoh_config.is_none() {
+        return Err(Failure::Input(
+            "hgmp bridge needs --connect (or a --zenoh-config that connects)".into(),
+        ));
+    }
+    hgmp_ipc::MissionEnv::new(&cmd.mission).map_err(|e| Failure::Input(e.to_string()))?;
+    let args = hgmp_zenoh::BridgeArgs {
+        mission: cmd.mission.clone(),
+        side: hgmp_zenoh::Side::Remote { local },
+        zenoh: hgmp_zenoh::ZenohOpts {
+            listen: Vec::new(),
+            connect: cmd.hosts.connect.clone(),
+            config: cmd.hosts.zenoh_config.clone(),
+        },
+        join_timeout: Duration::from_millis(cmd.join_timeout_ms),
+    };
+    Bridge(Some(hgmp_zenoh::spawn(args).map_err(input)?)).join()
 }

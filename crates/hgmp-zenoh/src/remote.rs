@@ -178,7 +178,28 @@ pub fn run(
             }
         }
         env.write_mission(&file)?;
-        let upstream = core.publisher(keys.up())?;
+        let mut upstream = Upstream {
+            pubs: Vec::new(),
+            tokens: Vec::new(),
+            session: session.clone(),
+            keys: crate::keys::Keys::new(&env.name),
+            zid: session.zid().to_string(),
+            next_look: Instant::now(),
+        };
+        for (slot, h) in here.iter().enumerate() {
+            let p = if *h {
+                Some(core.publisher(keys.up(slot))?)
+            } else {
+                None
+            };
+            upstream.pubs.push(p);
+            upstream.tokens.push(None);
+            if *h {
+                // A token per agent of this host: the world's host loses the agent when it
+                // goes (its process died, or the link is cut and the lease ran out).
+                upstream.declare(slot)?;
+            }
+        }
         let _down = core.subscribe(keys.down())?;
         let _gatherers = core.declare_gatherers()?;
         let host = format!("host/{}", session.zid());
@@ -201,7 +222,14 @@ pub fn run(
         }
         info!(mission = %env.name, local = local.len(), "bridge up: connected to the world's host");
         let r = serve(
-            &mut core, &ports, &upstream, &ws, &listeners, &wake, &stop, local,
+            &mut core,
+            &ports,
+            &mut upstream,
+            &ws,
+            &listeners,
+            &wake,
+            &stop,
+            local,
         );
         drop(guards);
         if core.refused > 0 {
@@ -218,7 +246,7 @@ pub fn run(
 fn serve(
     core: &mut Core,
     ports: &WorldPorts,
-    upstream: &zenoh::pubsub::Publisher<'static>,
+    upstream: &mut Upstream,
     ws: &WaitSet<S>,
     listeners: &[iceoryx2::port::listener::Listener<S>],
     wake: &Wake,
@@ -230,7 +258,7 @@ fn serve(
     loop {
         for msg in core.inbound() {
             match msg {
-                Inbound::Stream(b) => match Frame::from_bytes(&b) {
+                Inbound::Stream(_, b) => match Frame::from_bytes(&b) {
                     Ok(Frame::Phase(p)) => {
                         if world_frame(core, &p.header) {
                             publish_phase(core, ports, p);
@@ -270,8 +298,8 @@ fn serve(
                 Inbound::Query(q) => core.on_query(q),
                 Inbound::Reply(id, b) => core.on_reply(id, b),
                 Inbound::Mission(_) => {}
-                Inbound::Alive(true) => world_seen = true,
-                Inbound::Alive(false) => {
+                Inbound::Alive(_, true) => world_seen = true,
+                Inbound::Alive(_, false) => {
                     if ended.is_none() {
                         warn!("the world's host is gone: telling this host's agents to leave");
                         let h = Header::new(core.mission(), 0, WORLD, world_to_agent::kind::PHASE);
@@ -300,14 +328,15 @@ fn serve(
             ups.push((*s.payload(), s.header().node_id().value()));
         }
         let ready = core.ready_out()?;
-        send_frames(upstream, ready)?;
+        upstream.send(ready)?;
         let mut frames = Vec::new();
         for (m, node) in ups {
             if let Some(m) = from_local(core, m, node) {
                 frames.push(Frame::Up(Box::new(m)));
             }
         }
-        send_frames(upstream, frames)?;
+        upstream.send(frames)?;
+        upstream.look(core);
         core.serve_proxies()?;
         core.poll_incoming();
         if stop.load(Ordering::Relaxed) {
@@ -320,6 +349,73 @@ fn serve(
         }
         let _ = world_seen;
         proxy::wait(ws, listeners, wake, Duration::from_millis(100));
+    }
+}
+
+/// What this host's agents say to the world's host: their `up` publishers (a key per slot)
+/// and their liveliness tokens, by slot.
+struct Upstream {
+    pubs: Vec<Option<zenoh::pubsub::Publisher<'static>>>,
+    /// A token while the agent's node here lives (or it has not joined yet).
+    tokens: Vec<Option<zenoh::liveliness::LivelinessToken>>,
+    session: zenoh::Session,
+    keys: crate::keys::Keys,
+    zid: String,
+    next_look: Instant,
+}
+
+impl Upstream {
+    fn declare(&mut self, slot: usize) -> Result<(), BridgeError> {
+        let t = self
+            .session
+            .liveliness()
+            .declare_token(self.keys.agent_alive(slot, &self.zid))
+            .wait()
+            .map_err(|e| BridgeError::zenoh("declaring an agent's liveliness", e))?;
+        self.tokens[slot] = Some(t);
+        Ok(())
+    }
+
+    /// Each frame on the key of the slot it speaks for, in order; an agent that joins again
+    /// gets its token back first (the world's host clears the loss before it reads the JOIN).
+    fn send(&mut self, frames: Vec<Frame>) -> Result<(), BridgeError> {
+        for f in frames {
+            let Some(slot) = f
+                .sender()
+                .filter(|&s| self.pubs.get(s).is_some_and(|p| p.is_some()))
+            else {
+                continue;
+            };
+            if let Frame::Up(m) = &f
+                && m.header.kind == kind::JOIN
+                && self.tokens[slot].is_none()
+            {
+                self.declare(slot)?;
+            }
+            if let Some(p) = &self.pubs[slot] {
+                send_frames(p, [f])?;
+            }
+        }
+        Ok(())
+    }
+
+    /// Every 100 ms: drop the token of an agent whose node here is dead (its process died;
+    /// several agents share this bridge under `hgmp bridge`).
+    fn look(&mut self, core: &Core) {
+        if Instant::now() < self.next_look {
+            return;
+        }
+        self.next_look = Instant::now() + Duration::from_millis(100);
+        for slot in 0..self.tokens.len() {
+            let node = core.nodes[slot];
+            if self.tokens[slot].is_some() && node != 0 && !node_alive(core, node) {
+                info!(
+                    slot,
+                    "an agent of this host is gone: its liveliness token goes"
+                );
+                self.tokens[slot] = None;
+            }
+        }
     }
 }
 
