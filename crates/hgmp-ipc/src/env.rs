@@ -102,6 +102,15 @@ impl MissionEnv {
             &iceoryx2::prelude::Path::new(root.as_bytes())
                 .map_err(|e| IpcError::iox("root path", e))?,
         );
+        // iceoryx2 scans for dead nodes whenever a node is made or dropped and a service opened,
+        // reading every node's details file (a TOML copy of the whole config): with 500 agents
+        // each opening a dozen services, half a million parses, most of a minute of start-up.
+        // The world does it instead: when it sees a death (`IpcWorld::dead_nodes`) and at the
+        // end; a port that finds its service full of a dead node's ports cleans that service and
+        // tries again (`stale::port`).
+        config.global.node.cleanup_dead_nodes_on_creation = false;
+        config.global.node.cleanup_dead_nodes_on_destruction = false;
+        config.global.service.cleanup_dead_nodes_on_open = false;
         Ok(MissionEnv {
             name: name.into(),
             id,

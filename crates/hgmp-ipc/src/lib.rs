@@ -19,6 +19,7 @@ pub mod liveness;
 pub mod lock;
 pub mod preflight;
 pub mod services;
+pub mod stale;
 pub mod supervise;
 pub mod timings;
 pub mod wire;

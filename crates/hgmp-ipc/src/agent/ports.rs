@@ -69,9 +69,7 @@ impl HunterPorts {
         if slot.is_none() {
             let deadline = Instant::now() + LATE_OPEN;
             let rr = services::open_gatherer(node, &o.env, j, deadline)?;
-            let client = rr
-                .client_builder()
-                .create()
+            let client = crate::stale::port(&rr, |f| f.client_builder().create())
                 .map_err(|e| IpcError::iox("client", e))?;
             let gs = o
                 .params
@@ -143,21 +141,13 @@ impl Ports {
         let obs = services::open_slices::<ObservationWire>(node, env, "obs", deadline)?;
         let board = services::open_slices::<BoardItem>(node, env, "board", deadline)?;
         let up = services::open_pubsub::<ToWorld>(node, env, "up", deadline)?;
-        let phase_sub = phase
-            .subscriber_builder()
-            .create()
+        let phase_sub = crate::stale::port(&phase, |f| f.subscriber_builder().create())
             .map_err(|e| port("phase", &e))?;
-        let obs_sub = obs
-            .subscriber_builder()
-            .create()
+        let obs_sub = crate::stale::port(&obs, |f| f.subscriber_builder().create())
             .map_err(|e| port("obs", &e))?;
-        let board_sub = board
-            .subscriber_builder()
-            .create()
+        let board_sub = crate::stale::port(&board, |f| f.subscriber_builder().create())
             .map_err(|e| port("board", &e))?;
-        let up_pub = up
-            .publisher_builder()
-            .create()
+        let up_pub = crate::stale::port(&up, |f| f.publisher_builder().create())
             .map_err(|e| port("up", &e))?;
         let world_notifier = services::notifier(node, env, "ev/world", deadline)?;
         let listener = services::listener(node, env, &format!("ev/{slot}"), deadline)?;
@@ -174,9 +164,7 @@ impl Ports {
         match me.role {
             Role::Hunter => {
                 let ready = services::open_pubsub::<ReadinessWire>(node, env, "ready", deadline)?;
-                let ready_sub = ready
-                    .subscriber_builder()
-                    .create()
+                let ready_sub = crate::stale::port(&ready, |f| f.subscriber_builder().create())
                     .map_err(|e| port("ready", &e))?;
                 factories.push(Box::new(ready));
                 hunter = Some(HunterPorts {
@@ -186,15 +174,11 @@ impl Ports {
             }
             Role::Gatherer => {
                 let ready = services::open_pubsub::<ReadinessWire>(node, env, "ready", deadline)?;
-                let ready_pub = ready
-                    .publisher_builder()
-                    .create()
+                let ready_pub = crate::stale::port(&ready, |f| f.publisher_builder().create())
                     .map_err(|e| port("ready", &e))?;
                 factories.push(Box::new(ready));
                 let rr = services::open_gatherer(node, env, me.index, deadline)?;
-                let server = rr
-                    .server_builder()
-                    .create()
+                let server = crate::stale::port(&rr, |f| f.server_builder().create())
                     .map_err(|e| port("server", &e))?;
                 factories.push(Box::new(rr));
                 gatherer = Some(GathererPorts {

@@ -31,8 +31,10 @@ impl IpcWorld {
                 self.unbind(slot);
             }
             self.roster.forget_unjoined(|_| true);
-            for slot in self.dead_nodes() {
-                self.unbind(slot);
+            if self.node_list_due() {
+                for slot in self.dead_nodes() {
+                    self.unbind(slot);
+                }
             }
             while let Some(s) = self
                 .up_sub

@@ -42,6 +42,11 @@ use tracing::info;
 /// How often a waiting world asks iceoryx2 for dead nodes.
 const DEAD_CHECK: Duration = Duration::from_millis(20);
 
+/// How often the world lists iceoryx2's nodes when nothing else saw a death: a listing reads
+/// and parses every node's details file (about 50 us each, 25 ms with 500 agents), and the
+/// launcher's, the kernel's and the pidfd watcher's looks see a local death first anyway.
+const NODE_LIST: Duration = Duration::from_millis(500);
+
 /// Most samples the barrier takes from `up` before it looks at the clock again.
 const DRAIN_BUDGET: u32 = 256;
 
@@ -80,6 +85,8 @@ pub struct IpcWorld {
     invalid: u32,
     /// A pidfd per joined process: a barrier wakes when one exits (none: no pidfds here).
     exits: Option<exits::Exits>,
+    /// When [`Self::dead_nodes`] is next due without a death seen otherwise (`NODE_LIST`).
+    next_node_list: Instant,
     // Declared last: dropped after the ports.
     _services: Services,
     node: Node<S>,
@@ -166,6 +173,7 @@ impl IpcWorld {
             stopped: None,
             invalid: 0,
             exits: exits::Exits::start(env),
+            next_node_list: Instant::now(),
             _services: sv,
             node,
         })
@@ -204,6 +212,9 @@ impl IpcWorld {
             .map(|s| (s, supervise::EXITED))
             .collect();
         let mut lost = self.mark_dead(exited);
+        if lost.is_empty() && !self.node_list_due() {
+            return lost;
+        }
         let dead = self.dead_nodes();
         lost.extend(
             self.mark_dead(
@@ -230,6 +241,17 @@ impl IpcWorld {
         let lost =
             |(slot, how): (usize, &'static str)| self.roster.lose(slot, tick, how).then_some(slot);
         dead.into_iter().filter_map(lost).collect()
+    }
+
+    /// Whether the periodic listing of iceoryx2's nodes is due (`NODE_LIST`); if so, the next
+    /// is due a period later.
+    fn node_list_due(&mut self) -> bool {
+        let now = Instant::now();
+        if now < self.next_node_list {
+            return false;
+        }
+        self.next_node_list = now + NODE_LIST;
+        true
     }
 
     /// Joined slots whose iceoryx2 node is dead (their stale resources removed).
