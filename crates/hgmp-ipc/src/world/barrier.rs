@@ -27,11 +27,19 @@ impl IpcWorld {
             if let Some(why) = self.must_stop() {
                 return Err(IpcError::Stopped(why.to_string()));
             }
-            for slot in self.exited() {
+            // The launcher's word at every wake; the kernel's and iceoryx2's looks (a file
+            // a slot) every `NODE_LIST`, not at each of 500 joins.
+            let due = self.node_list_due();
+            let exited = if due {
+                self.exited()
+            } else {
+                self.launcher_deaths()
+            };
+            for slot in exited {
                 self.unbind(slot);
             }
             self.roster.forget_unjoined(|_| true);
-            if self.node_list_due() {
+            if due {
                 for slot in self.dead_nodes() {
                     self.unbind(slot);
                 }
@@ -202,6 +210,7 @@ impl IpcWorld {
         }
         let end = start + self.deadline;
         let mut next_dead_check = start + DEAD_CHECK;
+        let mut exit_seen = false;
         self.tick = tick;
         while missing > 0 {
             // A flood on `up` must not keep the world from its deadline: look at the clock
@@ -253,7 +262,7 @@ impl IpcWorld {
                 // launcher, the kernel): stop waiting for it rather than for the deadline.
                 next_dead_check = now + DEAD_CHECK;
                 self.check_stop()?;
-                for slot in self.find_dead() {
+                for slot in self.find_dead(std::mem::take(&mut exit_seen)) {
                     if want[slot] && got[slot].is_none() {
                         want[slot] = false;
                         missing -= 1;
@@ -277,6 +286,7 @@ impl IpcWorld {
                 // A process exited: look at once rather than at the next periodic look.
                 debug!("a watched process exited");
                 next_dead_check = Instant::now();
+                exit_seen = true;
             }
             self.check_stop()?;
         }

@@ -203,16 +203,21 @@ impl IpcWorld {
     /// Slots whose process is dead, marked lost: iceoryx2 sees its node dead (its stale
     /// resources are removed), the launcher saw it exit, or the kernel has no such process any
     /// more (a process killed while its node was being made leaves no dead node).
-    fn find_dead(&mut self) -> Vec<usize> {
+    fn find_dead(&mut self, exit_seen: bool) -> Vec<usize> {
         // The cheap looks first (the launcher's word, the kernel's), so that a death they see
         // counts before iceoryx2's node listing and its cleanup of the dead node's resources.
-        let exited = self
-            .exited()
-            .into_iter()
-            .map(|s| (s, supervise::EXITED))
-            .collect();
+        // The kernel's look reads /proc for every slot (25,000 files a second with 500 agents
+        // at every `DEAD_CHECK`): with the pidfd watcher it is taken when the watcher saw an
+        // exit, and otherwise with the periodic node listing (`NODE_LIST`).
+        let due = exit_seen || self.exits.is_none() || self.node_list_due();
+        let exited = if due {
+            self.exited()
+        } else {
+            self.launcher_deaths()
+        };
+        let exited = exited.into_iter().map(|s| (s, supervise::EXITED)).collect();
         let mut lost = self.mark_dead(exited);
-        if lost.is_empty() && !self.node_list_due() {
+        if lost.is_empty() && !due {
             return lost;
         }
         let dead = self.dead_nodes();
