@@ -203,5 +203,33 @@ mod tests {
         assert!(n.world_files >= 1641 && n.agent_files >= 334);
         assert!(n.world_maps >= 1158);
         assert!(n.shm_bytes >= 57 << 20 && n.shm_files >= 10_295);
+        // 500 agents (config/swarm.toml), measured here in issue 14: the world held 2,879
+        // descriptors and 1,729 maps, hunter 0 43 and 56; /dev/shm held 258 MB in 59,604 files.
+        let n = needs(500, 0);
+        assert!(n.world_files >= 2_879 && n.agent_files >= 43);
+        assert!(n.world_maps >= 1_729);
+        assert!(n.shm_bytes >= 258 << 20 && n.shm_files >= 59_604);
+    }
+
+    #[test]
+    fn the_swarm_fits_this_machine() {
+        // The 2-core machine of BENCHMARKS.md: `ulimit -n` 20,000 (soft and hard),
+        // vm.max_map_count 65,530, /dev/shm 24 GiB with 3 million inodes, 23 GiB available.
+        let here = Limits {
+            files: (20_000, 20_000),
+            max_map_count: Some(65_530),
+            shm: Some((24 << 30, 3_085_432)),
+            mem_available: Some(23 << 30),
+            processes: u64::MAX,
+        };
+        assert!(shortfalls(500, &needs(500, 2 << 30), &here).is_empty());
+        // With the usual 1,024 open files it says what to raise.
+        let usual = Limits {
+            files: (1024, 1024),
+            ..here
+        };
+        let s = shortfalls(500, &needs(500, 2 << 30), &usual);
+        assert_eq!(s.len(), 1, "{s:?}");
+        assert!(s[0].contains("ulimit -n 6128"), "{s:?}");
     }
 }

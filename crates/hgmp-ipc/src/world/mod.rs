@@ -396,7 +396,14 @@ impl IpcWorld {
         self.phase_pub
             .send_copy(msg)
             .map_err(|e| other("publishing the phase", e))?;
-        for n in &self.notifiers {
+        // Only hunters act on phase 4 (gatherers answer requests whenever they come and
+        // generalists do not negotiate): waking the others costs a wake-up each and gives
+        // nothing; they read the phase with the next one.
+        let hunters_only = p == phase::NEGOTIATE;
+        for (slot, n) in self.notifiers.iter().enumerate() {
+            if hunters_only && self.roster.agent(slot).role != Role::Hunter {
+                continue;
+            }
             // A dead agent's listener is gone; the deadline tells who is missing.
             let _ = n.notify();
         }
