@@ -42,6 +42,11 @@ use tracing::info;
 /// How often a waiting world asks iceoryx2 for dead nodes.
 const DEAD_CHECK: Duration = Duration::from_millis(20);
 
+/// How often the world lists iceoryx2's nodes when nothing else saw a death: a listing reads
+/// and parses every node's details file (about 50 us each, 25 ms with 500 agents), and the
+/// launcher's, the kernel's and the pidfd watcher's looks see a local death first anyway.
+const NODE_LIST: Duration = Duration::from_millis(500);
+
 /// Most samples the barrier takes from `up` before it looks at the clock again.
 const DRAIN_BUDGET: u32 = 256;
 
@@ -80,6 +85,8 @@ pub struct IpcWorld {
     invalid: u32,
     /// A pidfd per joined process: a barrier wakes when one exits (none: no pidfds here).
     exits: Option<exits::Exits>,
+    /// When [`Self::dead_nodes`] is next due without a death seen otherwise (`NODE_LIST`).
+    next_node_list: Instant,
     // Declared last: dropped after the ports.
     _services: Services,
     node: Node<S>,
@@ -166,6 +173,7 @@ impl IpcWorld {
             stopped: None,
             invalid: 0,
             exits: exits::Exits::start(env),
+            next_node_list: Instant::now(),
             _services: sv,
             node,
         })
@@ -195,15 +203,23 @@ impl IpcWorld {
     /// Slots whose process is dead, marked lost: iceoryx2 sees its node dead (its stale
     /// resources are removed), the launcher saw it exit, or the kernel has no such process any
     /// more (a process killed while its node was being made leaves no dead node).
-    fn find_dead(&mut self) -> Vec<usize> {
+    fn find_dead(&mut self, exit_seen: bool) -> Vec<usize> {
         // The cheap looks first (the launcher's word, the kernel's), so that a death they see
         // counts before iceoryx2's node listing and its cleanup of the dead node's resources.
-        let exited = self
-            .exited()
-            .into_iter()
-            .map(|s| (s, supervise::EXITED))
-            .collect();
+        // The kernel's look reads /proc for every slot (25,000 files a second with 500 agents
+        // at every `DEAD_CHECK`): with the pidfd watcher it is taken when the watcher saw an
+        // exit, and otherwise with the periodic node listing (`NODE_LIST`).
+        let due = exit_seen || self.exits.is_none() || self.node_list_due();
+        let exited = if due {
+            self.exited()
+        } else {
+            self.launcher_deaths()
+        };
+        let exited = exited.into_iter().map(|s| (s, supervise::EXITED)).collect();
         let mut lost = self.mark_dead(exited);
+        if lost.is_empty() && !due {
+            return lost;
+        }
         let dead = self.dead_nodes();
         lost.extend(
             self.mark_dead(
@@ -230,6 +246,17 @@ impl IpcWorld {
         let lost =
             |(slot, how): (usize, &'static str)| self.roster.lose(slot, tick, how).then_some(slot);
         dead.into_iter().filter_map(lost).collect()
+    }
+
+    /// Whether the periodic listing of iceoryx2's nodes is due (`NODE_LIST`); if so, the next
+    /// is due a period later.
+    fn node_list_due(&mut self) -> bool {
+        let now = Instant::now();
+        if now < self.next_node_list {
+            return false;
+        }
+        self.next_node_list = now + NODE_LIST;
+        true
     }
 
     /// Joined slots whose iceoryx2 node is dead (their stale resources removed).
@@ -372,7 +399,14 @@ impl IpcWorld {
         self.phase_pub
             .send_copy(msg)
             .map_err(|e| other("publishing the phase", e))?;
-        for n in &self.notifiers {
+        // Only hunters act on phase 4 (gatherers answer requests whenever they come and
+        // generalists do not negotiate): waking the others costs a wake-up each and gives
+        // nothing; they read the phase with the next one.
+        let hunters_only = p == phase::NEGOTIATE;
+        for (slot, n) in self.notifiers.iter().enumerate() {
+            if hunters_only && self.roster.agent(slot).role != Role::Hunter {
+                continue;
+            }
             // A dead agent's listener is gone; the deadline tells who is missing.
             let _ = n.notify();
         }
