@@ -179,25 +179,7 @@ mod tests {
 
     /// Grids up to 16x16, both connectivities, up to half the tiles blocked.
     fn arb_grid() -> impl Strategy<Value = Grid> {
-        (
-            1u32..=16,
-            1u32..=16,
-            any::<bool>(),
-            0u8..=5,
-            prop::collection::vec(0u8..10, 256),
-        )
-            .prop_map(|(w, h, eight, density, noise)| {
-                let blocked = noise[..(w * h) as usize]
-                    .iter()
-                    .map(|&r| r < density)
-                    .collect();
-                let c = if eight {
-                    Connectivity::Eight
-                } else {
-                    Connectivity::Four
-                };
-                Grid::new(w, h, blocked, c)
-            })
+        crate::search::tests::arb_grid_up_to(16)
     }
 
     proptest! {

@@ -383,12 +383,17 @@ pub(crate) mod tests {
     }
 
     pub(crate) fn arb_grid() -> impl Strategy<Value = Grid> {
+        arb_grid_up_to(8)
+    }
+
+    /// Grids up to `side` x `side`, both connectivities, up to half the tiles blocked.
+    pub(crate) fn arb_grid_up_to(side: u32) -> impl Strategy<Value = Grid> {
         (
-            1u32..=8,
-            1u32..=8,
+            1u32..=side,
+            1u32..=side,
             any::<bool>(),
             0u8..=5,
-            prop::collection::vec(0u8..10, 64),
+            prop::collection::vec(0u8..10, (side * side) as usize),
         )
             .prop_map(|(w, h, eight, density, noise)| {
                 let blocked = noise[..(w * h) as usize]
