@@ -330,6 +330,48 @@ static KEYS: &[KeyDoc] = &[
         "order of a hunter's three offers: shuffled (the paper), or most generous first",
     ),
     key(
+        "comms.latency_to_hunter",
+        Integer,
+        "0",
+        "0..=1000",
+        "ticks a negotiation message towards a hunter takes (readiness, replies, bids); 0: the same phase",
+    ),
+    key(
+        "comms.latency_to_gatherer",
+        Integer,
+        "0",
+        "0..=1000",
+        "ticks a negotiation message towards a gatherer takes (offers, bid requests, awards, regrets)",
+    ),
+    key(
+        "comms.loss",
+        Number,
+        "0.0",
+        "0 <= p < 1",
+        "probability that a negotiation message is lost (a counter-based draw, the same in every process)",
+    ),
+    key(
+        "comms.range",
+        Number,
+        "unlimited",
+        "0 < r <= 1000000 (leave it out for unlimited)",
+        "tiles (Euclidean, between the two agents when it is sent) beyond which a negotiation message is not delivered",
+    ),
+    key(
+        "comms.board",
+        Str,
+        r#""global""#,
+        r#""global", "in_range""#,
+        "announcements a gatherer considers: all, or only those of hunters within comms.range",
+    ),
+    key(
+        "comms.timeout",
+        Integer,
+        "latency_to_hunter + latency_to_gatherer + 1",
+        "1..=100000",
+        "ticks a party waits for the reply it needs before it gives up (a missing reply is a rejection, a missing bid no bid)",
+    ),
+    key(
         "runtime.phase_deadline_ms",
         Integer,
         "5000",
@@ -458,6 +500,7 @@ mod tests {
                 "map",
                 "auction",
                 "bargain",
+                "comms",
                 "runtime"
             ]
         );

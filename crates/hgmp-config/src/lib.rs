@@ -7,6 +7,7 @@
 #![forbid(unsafe_code)]
 
 pub mod check;
+mod comms;
 mod error;
 mod fault_fit;
 pub mod faults;

@@ -33,6 +33,8 @@ pub(crate) struct RawConfig {
     #[serde(default)]
     pub bargain: RawBargain,
     #[serde(default)]
+    pub comms: RawComms,
+    #[serde(default)]
     pub runtime: RawRuntime,
 }
 
@@ -133,6 +135,17 @@ pub(crate) struct RawAuction {
 #[serde(deny_unknown_fields)]
 pub(crate) struct RawBargain {
     pub order: Option<String>,
+}
+
+#[derive(Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct RawComms {
+    pub latency_to_hunter: Option<i64>,
+    pub latency_to_gatherer: Option<i64>,
+    pub loss: Option<f64>,
+    pub range: Option<f64>,
+    pub board: Option<String>,
+    pub timeout: Option<i64>,
 }
 
 #[derive(Debug, Default, Deserialize)]

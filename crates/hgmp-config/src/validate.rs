@@ -211,6 +211,7 @@ fn params(raw: &RawConfig, f: &Fields<'_>, base_dir: &Path) -> Result<Params, Co
             0..=limits::TICKS.1,
             "",
         )?,
+        comms: crate::comms::comms(&raw.comms, f)?,
     })
 }
 
@@ -420,6 +421,7 @@ mod tests {
             ("gatherer.idle", allowed_words(IDLES)),
             ("auction.price", allowed_words(PRICES)),
             ("bargain.order", allowed_words(OFFER_ORDERS)),
+            ("comms.board", allowed_words(crate::comms::BOARDS)),
         ];
         for (key, words) in cases {
             assert_eq!(find(key).map(|k| k.allowed), Some(words.as_str()), "{key}");

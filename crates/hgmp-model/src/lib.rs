@@ -6,6 +6,7 @@
 //! those messages; the results depend only on the parameters and the seed.
 #![forbid(unsafe_code)]
 
+pub mod comms;
 pub mod distance;
 pub mod error;
 pub mod explore;

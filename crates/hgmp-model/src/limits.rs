@@ -32,6 +32,14 @@ pub const OBSTACLE_DENSITY_BELOW: f64 = 0.9;
 pub const MAX_STEPS: usize = SPEED.1 as usize;
 /// The most gatherers a mission has (the wire's participant bit set is sized from it).
 pub const MAX_GATHERERS: usize = TEAM.1 as usize;
+/// `comms.latency_to_hunter`, `comms.latency_to_gatherer` (ticks).
+pub const LATENCY: (u32, u32) = (0, 1000);
+/// `comms.timeout` (ticks).
+pub const COMMS_TIMEOUT: (u32, u32) = (1, 100_000);
+/// `comms.loss`: a probability below this.
+pub const LOSS_BELOW: f64 = 1.0;
+/// `comms.range` (tiles; above 0).
+pub const RANGE_MAX: f64 = 1.0e6;
 
 /// A parameter outside its limits: the key (as in config files), its value, what is allowed.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
@@ -128,6 +136,24 @@ impl Params {
             r > 0.0 && r <= GATHERER_RADIUS_MAX,
             format!("0 < r <= {GATHERER_RADIUS_MAX}"),
         )?;
+        let c = &self.comms;
+        int("comms.latency_to_hunter", c.latency_to_hunter, LATENCY)?;
+        int("comms.latency_to_gatherer", c.latency_to_gatherer, LATENCY)?;
+        int("comms.timeout", c.timeout, COMMS_TIMEOUT)?;
+        real(
+            "comms.loss",
+            c.loss,
+            (0.0..LOSS_BELOW).contains(&c.loss),
+            format!("0 <= p < {LOSS_BELOW}"),
+        )?;
+        if let Some(r) = c.range {
+            real(
+                "comms.range",
+                r,
+                r > 0.0 && r <= RANGE_MAX,
+                format!("0 < r <= {RANGE_MAX} (leave it out for unlimited)"),
+            )?;
+        }
         for (key, v) in [
             ("reward.hunt", self.reward_hunt),
             ("reward.gather", self.reward_gather),

@@ -115,6 +115,37 @@ pub struct MissionReport {
     pub incentive_gatherers: f64,
     /// Messages the world refused (wrong state, unknown ids, bad values).
     pub invalid_messages: u32,
+    /// The negotiation's messages, when the network is not perfect (SPEC section 12; absent
+    /// with the defaults, so that those reports are the same bytes as before).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub comms: Option<CommsReport>,
+}
+
+/// What became of the negotiation's messages, of one kind or of all.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub struct MessageCounts {
+    pub sent: u32,
+    /// Reached the receiver while it still waited for it.
+    pub delivered: u32,
+    /// Reached the receiver after it had given up on it (timed out) or moved on.
+    pub late: u32,
+    pub lost: u32,
+    pub out_of_range: u32,
+    /// Still on their way when the mission ended: sent - delivered - late - lost - out_of_range.
+    pub in_flight: u32,
+}
+
+/// The report's `comms` section.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct CommsReport {
+    pub total: MessageCounts,
+    /// By kind: readiness, offer, reply, bid_request, bid, award, regret.
+    pub by_kind: std::collections::BTreeMap<String, MessageCounts>,
+    /// Conversations that ended because a reply never came (hunters and gatherers).
+    pub timeouts: u32,
+    /// Agreements the world voided as notary: one party reported it, the other did not within
+    /// the timeout.
+    pub voided: u32,
 }
 
 /// Where every task is at the end, and whether any is lost or counted twice (SPEC section 8:

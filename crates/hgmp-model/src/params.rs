@@ -1,6 +1,7 @@
 //! The validated parameters of one mission (SPEC.md section 1). Built by `hgmp-config` from TOML;
 //! the model trusts these values (ranges are checked there), so nothing here parses or fails.
 
+use crate::comms::Comms;
 use crate::messages::{AgentId, Role};
 use serde::Serialize;
 
@@ -167,6 +168,9 @@ pub struct Params {
     /// Ticks a lost gatherer's assigned tasks wait for it to rejoin before they go back to
     /// `hidden` (SPEC section 8; 0: at once).
     pub recovery_window: u32,
+    /// How negotiation messages travel (SPEC section 12); perfect by default.
+    #[serde(skip_serializing_if = "Comms::is_perfect")]
+    pub comms: Comms,
 }
 
 impl Params {
@@ -214,6 +218,7 @@ impl Params {
             auction_price: AuctionPrice::Second,
             bargain_order: OfferOrder::Random,
             recovery_window: 20,
+            comms: Comms::perfect(),
         }
     }
 

@@ -8,7 +8,7 @@ use serde::{Deserialize, Serialize};
 pub const MAGIC: [u8; 8] = *b"HGMPREC\n";
 
 /// The layout of the records after the magic; bumped whenever a type of this module changes.
-pub const FORMAT_VERSION: u32 = 1;
+pub const FORMAT_VERSION: u32 = 2;
 
 /// The first record: everything needed to run the mission again.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -209,6 +209,21 @@ pub struct ParamsRec {
     pub bargain_order: u8,
     /// Ticks a lost gatherer's tasks wait for it.
     pub recovery_window: u32,
+    /// The `[comms]` section (version 2 on).
+    pub comms: CommsRec,
+}
+
+/// The negotiation's network (`hgmp_model::comms::Comms`).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct CommsRec {
+    pub latency_to_hunter: u32,
+    pub latency_to_gatherer: u32,
+    pub loss: f64,
+    /// None: unlimited.
+    pub range: Option<f64>,
+    /// 0: global, 1: in_range.
+    pub board: u8,
+    pub timeout: u32,
 }
 
 /// Blocked tiles before the world is built.

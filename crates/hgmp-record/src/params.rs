@@ -3,7 +3,8 @@
 //! never a panic (or a huge allocation) in the model.
 
 use crate::error::RecordError;
-use crate::format::{AgentRef, ObstaclesRec, ParamsRec, RoleRec};
+use crate::format::{AgentRef, CommsRec, ObstaclesRec, ParamsRec, RoleRec};
+use hgmp_model::comms::{BoardScope, Comms};
 use hgmp_model::limits;
 use hgmp_model::messages::{AgentId, Role};
 use hgmp_model::params::{
@@ -85,6 +86,17 @@ impl From<&Params> for ParamsRec {
                 OfferOrder::GenerousFirst => 1,
             },
             recovery_window: p.recovery_window,
+            comms: CommsRec {
+                latency_to_hunter: p.comms.latency_to_hunter,
+                latency_to_gatherer: p.comms.latency_to_gatherer,
+                loss: p.comms.loss,
+                range: p.comms.range,
+                board: match p.comms.board {
+                    BoardScope::Global => 0,
+                    BoardScope::InRange => 1,
+                },
+                timeout: p.comms.timeout,
+            },
         }
     }
 }
@@ -225,6 +237,18 @@ impl ParamsRec {
                 &[OfferOrder::Random, OfferOrder::GenerousFirst],
             )?,
             recovery_window: self.recovery_window,
+            comms: Comms {
+                latency_to_hunter: self.comms.latency_to_hunter,
+                latency_to_gatherer: self.comms.latency_to_gatherer,
+                loss: self.comms.loss,
+                range: self.comms.range,
+                board: choice(
+                    "comms.board",
+                    self.comms.board,
+                    &[BoardScope::Global, BoardScope::InRange],
+                )?,
+                timeout: self.comms.timeout,
+            },
         };
         p.check().map_err(limit)?;
         if p.agent_count() == 0 {
