@@ -18,6 +18,7 @@ use hgmp_model::gatherer::Gatherer;
 use hgmp_model::generalist::Generalist;
 use hgmp_model::grid::Grid;
 use hgmp_model::hunter::Hunter;
+use hgmp_model::link::ToHunter;
 use hgmp_model::messages::{
     AgentId, Announcement, Drop, GathererResponse, HunterRequest, MapShare, NegotiationReport,
     Observation, Readiness, Role, Step,
@@ -43,14 +44,21 @@ pub struct PhaseTwo {
     pub drop: Option<Drop>,
 }
 
-/// The gatherers a hunter talks to in phase 4. `None` means the gatherer did not answer.
+/// What came back for one request.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Reply {
+    /// The gatherer's response.
+    Said(GathererResponse),
+    /// The gatherer took the request, but nothing reaches the hunter (an imperfect network
+    /// lost the answer, or the request came too late to be answered).
+    Nothing,
+    /// No answer: the gatherer could not be reached, refused the request, or was too slow.
+    NoAnswer,
+}
+
+/// The gatherers a hunter talks to in phase 4.
 pub trait Peers {
-    fn request(
-        &mut self,
-        gatherer: u32,
-        from_hunter: u32,
-        req: HunterRequest,
-    ) -> Option<GathererResponse>;
+    fn request(&mut self, gatherer: u32, from_hunter: u32, req: HunterRequest) -> Reply;
 }
 
 impl Agent {
@@ -132,6 +140,11 @@ impl Agent {
                 None
             }
             Agent::Gatherer(g) => {
+                if g.link().comms().range.is_some() {
+                    for s in shares {
+                        g.handle_share(s);
+                    }
+                }
                 g.handle_board(board);
                 g.poll_readiness()
             }
@@ -156,34 +169,43 @@ impl Agent {
     }
 }
 
-/// Phase 4 for one hunter: hand over the readiness messages (gatherer order), run the bargain or
-/// the auction through `peers`, and return the report for the world (if it negotiated) and the
-/// number of responses it refused.
+/// Phase 4 for one hunter: hand over the readiness messages that reached it (gatherer order),
+/// then rounds of deliveries and requests through `peers` until nothing more is due in this
+/// tick (on a perfect network: the whole bargain or auction; on an imperfect one, what is due
+/// now of a conversation that may span ticks, SPEC section 12). Returns the report for the
+/// world (when a negotiation ended) and the number of messages it refused.
 pub fn negotiate(
     hunter: &mut Hunter,
     readiness: &mut [Readiness],
     peers: &mut impl Peers,
 ) -> (Option<NegotiationReport>, u32) {
     let mut refused = 0;
+    let tick = hunter.tick();
     readiness.sort_by_key(|r| r.gatherer);
     for r in readiness.iter() {
-        if hunter.handle_readiness(r).is_err() {
-            refused += 1;
-        }
+        hunter.receive(r.gatherer, tick, ToHunter::Readiness(*r));
     }
-    if !hunter.begin_negotiation() {
-        return (None, refused);
-    }
-    while let Some((g, req)) = hunter.poll_request() {
-        match peers.request(g, hunter.id(), req) {
-            Some(resp) => {
-                if hunter.handle_response(g, resp).is_err() {
-                    refused += 1;
-                    hunter.handle_silence(g);
-                }
+    loop {
+        while let Some((from, msg)) = hunter.take_due() {
+            if hunter.deliver(from, msg).is_err() {
+                refused += 1;
             }
-            None => hunter.handle_silence(g),
+        }
+        hunter.act();
+        let Some((g, req)) = hunter.poll_request() else {
+            break;
+        };
+        match peers.request(g, hunter.id(), req) {
+            Reply::Said(resp) => hunter.receive(g, tick, ToHunter::Response(resp)),
+            Reply::Nothing => {}
+            Reply::NoAnswer => hunter.handle_silence(g),
         }
     }
     (hunter.take_report(), refused)
+}
+
+/// Whether every hunter must take part in phase 4 in every tick (an imperfect network: a
+/// conversation may be due although no readiness came this tick).
+pub fn talks_every_tick(params: &Params) -> bool {
+    !params.comms.is_perfect()
 }

@@ -2,11 +2,10 @@
 //! by function call in sender order. This is the deterministic reference the iceoryx2 runtime
 //! must match, and the fast path for experiments.
 
-use crate::host::{self, Agent, Peers};
+use crate::host::{self, Agent, Peers, Reply};
 use crate::transport::{Announced, Transport, TransportError};
 use hgmp_model::messages::{
-    AgentId, Announcement, GathererResponse, HunterRequest, MapShare, NegotiationReport,
-    Observation, Readiness, Step,
+    AgentId, Announcement, HunterRequest, MapShare, NegotiationReport, Observation, Readiness, Step,
 };
 use hgmp_model::metrics::Report;
 use hgmp_model::world::World;
@@ -18,6 +17,8 @@ pub struct InProc {
     hunters: usize,
     readiness: Vec<Vec<Readiness>>,
     refused: u32,
+    /// Every hunter negotiates every tick (an imperfect network).
+    every_tick: bool,
 }
 
 struct GathererPeers<'a> {
@@ -26,20 +27,16 @@ struct GathererPeers<'a> {
 }
 
 impl Peers for GathererPeers<'_> {
-    fn request(
-        &mut self,
-        gatherer: u32,
-        from_hunter: u32,
-        req: HunterRequest,
-    ) -> Option<GathererResponse> {
+    fn request(&mut self, gatherer: u32, from_hunter: u32, req: HunterRequest) -> Reply {
         let Some(Agent::Gatherer(g)) = self.gatherers.get_mut(gatherer as usize) else {
-            return None;
+            return Reply::NoAnswer;
         };
-        match g.handle_request(from_hunter, req) {
-            Ok(resp) => Some(resp),
+        match g.answer(from_hunter, req) {
+            Ok(Some(resp)) => Reply::Said(resp),
+            Ok(None) => Reply::Nothing,
             Err(_) => {
                 *self.refused += 1;
-                None
+                Reply::NoAnswer
             }
         }
     }
@@ -68,6 +65,7 @@ impl InProc {
             hunters,
             readiness: vec![Vec::new(); hunters],
             refused: 0,
+            every_tick: host::talks_every_tick(world.params()),
         }
     }
 
@@ -138,7 +136,7 @@ impl Transport for InProc {
             refused: &mut self.refused,
         };
         for (a, inbox) in hunters.iter_mut().zip(self.readiness.iter_mut()) {
-            if inbox.is_empty() {
+            if inbox.is_empty() && !self.every_tick {
                 continue;
             }
             if let Agent::Hunter(h) = a {

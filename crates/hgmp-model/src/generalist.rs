@@ -93,9 +93,7 @@ impl Generalist {
     #[must_use]
     pub fn poll_step(&mut self, tick: u32) -> Step {
         let Some(c) = self.claim else {
-            return Step {
-                tiles: self.explorer.steps(self.tile, tick, self.speed),
-            };
+            return Step::through(self.explorer.steps(self.tile, tick, self.speed));
         };
         let mut tiles = Vec::with_capacity(self.speed as usize);
         let mut cur = self.tile;
@@ -106,6 +104,6 @@ impl Generalist {
             tiles.push(next);
             cur = next;
         }
-        Step { tiles }
+        Step::through(tiles)
     }
 }

@@ -18,6 +18,7 @@ pub mod grid;
 pub mod hunter;
 pub mod known_map;
 pub mod limits;
+pub mod link;
 pub mod map;
 pub mod memory;
 pub mod messages;

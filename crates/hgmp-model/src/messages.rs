@@ -96,6 +96,27 @@ pub struct Observation {
     /// A gatherer that rejoined within the recovery window: the tasks still assigned to it,
     /// to take back into its plan (empty otherwise).
     pub recovered: Vec<AssignedTask>,
+    /// The world as notary (SPEC section 12, imperfect networks only): the agreements this agent
+    /// reported that the world booked or voided in the last tick.
+    pub settled: Vec<Settlement>,
+}
+
+/// What the world made of an agreement an agent reported (SPEC section 12).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+pub struct Settlement {
+    pub task: TaskId,
+    /// True: both parties reported it and the task is assigned. False: voided, the task stays
+    /// with the hunter (and leaves the gatherer's plan).
+    pub agreed: bool,
+}
+
+/// Phase 5, gatherer -> world (imperfect networks only): the agreement it made this tick, for
+/// the world as notary.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct Claim {
+    pub hunter: u32,
+    pub task: TaskId,
+    pub share_gatherer: f64,
 }
 
 /// A task assigned to a gatherer, as the world's books hold it.
@@ -221,8 +242,23 @@ pub struct NegotiationReport {
 }
 
 /// Phase 5, agent -> world: the tiles it steps through this tick (at most its speed; empty to
-/// stay).
-#[derive(Clone, Debug, Default, PartialEq, Eq, Serialize)]
+/// stay), and (imperfect networks) the agreement a gatherer made and the agent's message counts
+/// of this tick.
+#[derive(Clone, Debug, Default, PartialEq, Serialize)]
 pub struct Step {
     pub tiles: Vec<Tile>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub claim: Option<Claim>,
+    #[serde(skip)]
+    pub tally: crate::comms::Tally,
+}
+
+impl Step {
+    /// A step through `tiles` and nothing else.
+    pub fn through(tiles: Vec<Tile>) -> Step {
+        Step {
+            tiles,
+            ..Step::default()
+        }
+    }
 }

@@ -29,9 +29,7 @@ fn invalid(w: &World) -> u32 {
 }
 
 fn step(tiles: &[Tile]) -> Step {
-    Step {
-        tiles: tiles.to_vec(),
-    }
+    Step::through(tiles.to_vec())
 }
 
 #[test]

@@ -90,9 +90,7 @@ fn assign_and_gather(radius: f64) -> (World, u32, BTreeSet<Tile>) {
     let mut walked = 0.0;
     loop {
         let at = w.position(g).unwrap();
-        let step = Step {
-            tiles: d.step_toward(&grid, at, goal).into_iter().collect(),
-        };
+        let step = Step::through(d.step_toward(&grid, at, goal).into_iter().collect());
         walked += step.tiles.len() as f64;
         w.handle_step(g, &step).unwrap();
         w.check_invariant().unwrap();
@@ -174,7 +172,7 @@ fn a_gatherer_gathers_only_its_own_assigned_task() {
         while w.position(g) != Some(goal) {
             w.observe();
             let next = d.step_toward(&grid, w.position(g).unwrap(), goal).unwrap();
-            w.handle_step(g, &Step { tiles: vec![next] }).unwrap();
+            w.handle_step(g, &Step::through(vec![next])).unwrap();
             w.end_tick();
         }
     }

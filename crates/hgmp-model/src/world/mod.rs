@@ -13,7 +13,7 @@ use crate::grid::{Grid, Tile};
 use crate::known_map::KnownMap;
 use crate::messages::{
     AgentId, Agreement, Announcement, AssignedTask, Drop, DropReason, NegotiationKind,
-    NegotiationReport, Observation, Role, Sighting, Step, TaskId,
+    NegotiationReport, Observation, Role, Settlement, Sighting, Step, TaskId,
 };
 use crate::metrics::{AgentBook, AgentReport, MissionReport, Report, TaskTally, effectiveness};
 use crate::params::{CostModel, Params, Scheme, StartPlacement};
@@ -28,6 +28,7 @@ use thiserror::Error;
 
 mod books;
 mod faults;
+mod notary;
 mod rules;
 mod sensing;
 
@@ -123,6 +124,8 @@ struct Body {
     /// The tick it was last lost in, and last rejoined in (for the report).
     lost_at: Option<u32>,
     rejoined_at: Option<u32>,
+    /// The world's word on agreements it reported, for its next observation (SPEC section 12).
+    settled: Vec<Settlement>,
 }
 
 /// The bytes of one agent's body, for `Params::memory_estimate` (its vectors are short).
@@ -152,6 +155,12 @@ pub struct World {
     /// Check the invariant at the end of every tick (`check_every_tick`).
     checking: bool,
     log: TickLog,
+    /// Agreements reported by one party, waiting for the other (imperfect networks).
+    notary: notary::Notary,
+    /// The agents' counts of negotiation messages, summed.
+    comms: crate::comms::Tally,
+    /// Agreements the notary voided.
+    voided: u32,
 }
 
 impl World {
@@ -197,6 +206,7 @@ impl World {
                     recovered: Vec::new(),
                     lost_at: None,
                     rejoined_at: None,
+                    settled: Vec::new(),
                 }
             })
             .collect();
@@ -233,6 +243,9 @@ impl World {
             invariant_breaks: 0,
             checking: false,
             log: TickLog::default(),
+            notary: notary::Notary::default(),
+            comms: crate::comms::Tally::default(),
+            voided: 0,
         };
         for _ in 0..params.tasks {
             world.spawn();

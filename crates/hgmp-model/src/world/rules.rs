@@ -98,16 +98,30 @@ impl World {
             }
             return Ok(());
         };
-        let gi = self
-            .slot(AgentId::gatherer(a.gatherer))
-            .expect("checked above");
+        if !self.params.comms.is_perfect() {
+            // The world is the notary: the gatherer must report it too (SPEC section 12).
+            self.notary.hunter_says(a, self.tick);
+            return Ok(());
+        }
+        self.book_agreement(a);
+        Ok(())
+    }
+
+    /// Assign the task of agreement `a` (checked) to its gatherer and book the hunter's side.
+    pub(super) fn book_agreement(&mut self, a: Agreement) {
+        let (Some(hi), Some(gi)) = (
+            self.slot(AgentId::hunter(a.hunter)),
+            self.slot(AgentId::gatherer(a.gatherer)),
+        ) else {
+            return;
+        };
         if !self.bodies[gi].alive {
             // A negotiation with a lost party ends without agreement; the hunter believes it
             // sold the task, so the task goes back to hidden rather than stay held by nobody.
             self.bodies[hi].holding = None;
             self.tasks[a.task as usize].state = TaskState::Hidden;
             self.mission.tasks_returned += 1;
-            return Ok(());
+            return;
         }
         let odometer = self.bodies[gi].odometer;
         let task = &mut self.tasks[a.task as usize];
@@ -134,7 +148,6 @@ impl World {
         h.book.cost += hunt_cost;
         h.book.incentive += reasoner.earned(a.share_hunter);
         h.book.utility += reasoner.utility(a.share_hunter, hunt_cost);
-        Ok(())
     }
 
     pub(super) fn refuse(&mut self, e: ProtocolError) -> Result<(), ProtocolError> {
@@ -167,6 +180,14 @@ impl World {
             return self.refuse(ProtocolError::Duplicate { from: id });
         }
         self.bodies[i].stepped = Some(self.tick);
+        self.comms.add(&step.tally);
+        if let Some(c) = step.claim {
+            if id.role == Role::Gatherer && !self.params.comms.is_perfect() {
+                self.notary.gatherer_says(id.index, c, self.tick);
+            } else {
+                self.mission.invalid_messages += 1;
+            }
+        }
         let holding = id.role == Role::Hunter && self.bodies[i].holding.is_some();
         self.try_gather(i);
         let mut refused = None;
@@ -234,6 +255,9 @@ impl World {
 
     /// Phase 5 ends: respawn what was gathered, record eta_t, advance the tick.
     pub fn end_tick(&mut self) {
+        if !self.params.comms.is_perfect() {
+            self.settle_agreements();
+        }
         if self.params.perpetual {
             for _ in 0..std::mem::take(&mut self.spawn_queue) {
                 self.spawn();

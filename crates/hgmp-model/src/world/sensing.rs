@@ -105,6 +105,7 @@ impl World {
                     offered,
                     gathered: std::mem::take(&mut b.gathered_last_tick),
                     recovered: std::mem::take(&mut b.recovered),
+                    settled: std::mem::take(&mut b.settled),
                 },
             ));
         }

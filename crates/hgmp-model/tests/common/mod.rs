@@ -112,6 +112,7 @@ pub fn obs(tick: u32, tile: Tile, odometer: f64) -> Observation {
         offered: None,
         gathered: Vec::new(),
         recovered: Vec::new(),
+        settled: Vec::new(),
     }
 }
 

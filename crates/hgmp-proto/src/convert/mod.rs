@@ -218,6 +218,7 @@ mod tests {
             offered: Some(Sighting { task: 4, tile: 9 }),
             gathered: vec![1, 2],
             recovered: Vec::new(),
+            settled: Vec::new(),
         };
         let w = observation_to_wire(h(world_to_agent::kind::OBSERVATION), 3, &o);
         assert_eq!(observation_from_wire(&w).unwrap(), o);
@@ -411,18 +412,10 @@ mod tests {
         let mut old = hd;
         old.version = 0;
         assert!(matches!(check(&old, e), Err(ProtoError::Version { .. })));
-        let s = step_to_wire(
-            hd,
-            &Step {
-                tiles: vec![1, 2, 3],
-            },
-        )
-        .unwrap();
+        let s = step_to_wire(hd, &Step::through(vec![1, 2, 3])).unwrap();
         assert_eq!(step_from_wire(&s).unwrap().tiles, vec![1, 2, 3]);
         // More tiles than the wire holds: an error, not a shorter step.
-        let long = Step {
-            tiles: vec![1; crate::MAX_STEPS + 1],
-        };
+        let long = Step::through(vec![1; crate::MAX_STEPS + 1]);
         assert!(matches!(
             step_to_wire(hd, &long),
             Err(ProtoError::TooLarge { .. })

@@ -101,6 +101,7 @@ pub fn observation_from_wire(w: &ObservationWire) -> Result<Observation, ProtoEr
         offered,
         gathered: w.gathered[..w.gathered_len as usize].to_vec(),
         recovered: Vec::new(),
+        settled: Vec::new(),
     })
 }
 

@@ -6,15 +6,14 @@
 //! `handle_board` then `poll_readiness` (phase 3); `handle_request` for each request, then
 //! `end_negotiation` (phase 4); `poll_step` (phase 5).
 
+use crate::comms::BoardScope;
 use crate::distance::Distances;
-use crate::error::ProtocolError;
 use crate::grid::{Grid, Tile};
-use crate::messages::{
-    AgentId, Announcement, GathererResponse, HunterRequest, MapShare, Observation, Readiness, Step,
-};
+use crate::link::Link;
+use crate::messages::{AgentId, Announcement, Claim, MapShare, Observation, Readiness, Step};
 use crate::ordering::{self, Route};
 use crate::params::{CostModel, IdleBehaviour, Params, PlanOrdering};
-use crate::reasoning::{self, MarginState, ProfitInterval, Reasoner};
+use crate::reasoning::{MarginState, ProfitInterval, Reasoner};
 use serde::Serialize;
 use std::sync::Arc;
 
@@ -33,6 +32,9 @@ pub struct PlanEntry {
 struct Candidate {
     hunter: u32,
     task: u32,
+    tile: Tile,
+    /// The tick it was chosen in (its plan is that tick's).
+    tick: u32,
     interval: ProfitInterval,
     /// Upsilon plus the candidate, in the order of Gamma'.
     plan: Vec<PlanEntry>,
@@ -43,10 +45,10 @@ struct Candidate {
 enum Negotiation {
     /// No readiness sent this tick.
     Idle,
-    /// Readiness sent: an offer or a bid request may come.
-    AwaitingHunter(Candidate),
-    /// Bid placed: an award or a regret will come.
-    AwaitingAward(Candidate),
+    /// Readiness sent (or an offer rejected) in tick `since`: an offer or a bid request may come.
+    AwaitingHunter { c: Candidate, since: u32 },
+    /// Bid placed in tick `since`: an award or a regret will come.
+    AwaitingAward { c: Candidate, since: u32 },
     /// This tick's negotiation is over (agreement or not).
     Done,
 }
@@ -72,6 +74,11 @@ pub struct Gatherer {
     readiness: Option<Readiness>,
     /// The oldest task on the board (for `gatherer.idle = "toward_board"`).
     oldest_on_board: Option<Tile>,
+    /// Its end of the negotiation network (SPEC section 12).
+    link: Link,
+    /// The agreement made this tick, for the world as notary (imperfect networks).
+    claim: Option<Claim>,
+    tick: u32,
 }
 
 impl Gatherer {
@@ -97,7 +104,15 @@ impl Gatherer {
             negotiation: Negotiation::Idle,
             readiness: None,
             oldest_on_board: None,
+            link: Link::new(AgentId::gatherer(id), params),
+            claim: None,
+            tick: 0,
         }
+    }
+
+    /// Its end of the negotiation network: this tick's message counts.
+    pub fn link(&self) -> &Link {
+        &self.link
     }
 
     pub fn id(&self) -> u32 {
@@ -119,9 +134,24 @@ impl Gatherer {
         self.odometer = obs.odometer;
         self.since_gather = obs.since_gather;
         self.plan.retain(|e| !obs.gathered.contains(&e.task));
-        self.negotiation = Negotiation::Idle;
+        self.tick = obs.tick;
+        self.link.begin_tick(obs.tick);
+        self.claim = None;
+        // A conversation may span ticks on an imperfect network; on a perfect one it always
+        // ends within the tick.
+        if self.link.perfect() || matches!(self.negotiation, Negotiation::Done) {
+            self.negotiation = Negotiation::Idle;
+        }
         self.readiness = None;
-        if !obs.recovered.is_empty() {
+        let voided: Vec<u32> = obs
+            .settled
+            .iter()
+            .filter(|s| !s.agreed)
+            .map(|s| s.task)
+            .collect();
+        let replan = !voided.is_empty() && self.plan.iter().any(|e| voided.contains(&e.task));
+        self.plan.retain(|e| !voided.contains(&e.task));
+        if replan || !obs.recovered.is_empty() {
             // Back after a fault, within the recovery window: the tasks the world still has
             // assigned to this gatherer rejoin its plan, in the order of a new path.
             for r in &obs.recovered {
@@ -149,12 +179,22 @@ impl Gatherer {
         }
     }
 
+    /// Phase 3: where another agent stands this tick (its map share).
+    pub fn handle_share(&mut self, share: &MapShare) {
+        self.link.note_share(share);
+    }
+
     /// Phase 3: ChoosePartner (Algorithm 2) over the board, which the caller hands over in
     /// hunter order. Waiting hunters are tried oldest announcement first (ties: lower hunter id).
+    /// On an imperfect network a gatherer still in a conversation chooses nobody; one whose
+    /// hunter went silent for the timeout is free again.
     pub fn handle_board(&mut self, board: &[Announcement]) {
+        let in_range = self.link.comms().board == BoardScope::InRange;
+        let (link, tile) = (&self.link, self.tile);
         let mut waiting: Vec<&Announcement> = board
             .iter()
             .filter(|a| self.grid.contains(a.tile))
+            .filter(|a| !in_range || link.reaches(tile, AgentId::hunter(a.hunter)))
             .collect();
         waiting.sort_by_key(|a| (a.first_posted, a.hunter));
         self.oldest_on_board = waiting.first().map(|a| a.tile);
@@ -165,6 +205,9 @@ impl Gatherer {
             .chain(waiting.iter().map(|a| a.tile))
             .collect();
         self.distances.retain(|t| keep.contains(&t));
+        if !self.link.perfect() && self.still_talking() {
+            return;
+        }
         if self.plan.len() >= self.queue {
             return;
         }
@@ -178,7 +221,10 @@ impl Gatherer {
                     hunter: a.hunter,
                     task: a.task,
                 });
-                self.negotiation = Negotiation::AwaitingHunter(candidate);
+                self.negotiation = Negotiation::AwaitingHunter {
+                    c: candidate,
+                    since: self.tick,
+                };
                 return;
             }
         }
@@ -212,6 +258,8 @@ impl Gatherer {
         Some(Candidate {
             hunter: a.hunter,
             task: a.task,
+            tile: a.tile,
+            tick: self.tick,
             interval,
             plan,
         })
@@ -253,95 +301,6 @@ impl Gatherer {
         (route, costs)
     }
 
-    /// Phase 3: the readiness message chosen by `handle_board`.
-    pub fn poll_readiness(&mut self) -> Option<Readiness> {
-        self.readiness.take()
-    }
-
-    /// Phase 4: a hunter's request.
-    pub fn handle_request(
-        &mut self,
-        from: u32,
-        req: HunterRequest,
-    ) -> Result<GathererResponse, ProtocolError> {
-        let wrong = || ProtocolError::WrongRequest { from, got: req };
-        let neg = std::mem::replace(&mut self.negotiation, Negotiation::Done);
-        let (next, resp) = match (neg, req) {
-            (
-                Negotiation::AwaitingHunter(c),
-                HunterRequest::Offer {
-                    task,
-                    share_gatherer,
-                    ..
-                },
-            ) if c.hunter == from && c.task == task => {
-                if !share_gatherer.is_finite() {
-                    self.negotiation = Negotiation::AwaitingHunter(c);
-                    return Err(ProtocolError::BadShare {
-                        what: "offer",
-                        value: share_gatherer,
-                    });
-                }
-                if c.interval.contains(share_gatherer) {
-                    self.commit(c, share_gatherer);
-                    (Negotiation::Done, GathererResponse::Accept)
-                } else {
-                    (Negotiation::AwaitingHunter(c), GathererResponse::Reject)
-                }
-            }
-            (Negotiation::AwaitingHunter(c), HunterRequest::BidRequest { task })
-                if c.hunter == from && c.task == task =>
-            {
-                let b = reasoning::bid(c.interval);
-                (Negotiation::AwaitingAward(c), GathererResponse::Bid(b))
-            }
-            (
-                Negotiation::AwaitingAward(c),
-                HunterRequest::Award {
-                    task,
-                    share_gatherer,
-                },
-            ) if c.hunter == from && c.task == task => {
-                if !(share_gatherer.is_finite() && (0.0..=1.0).contains(&share_gatherer)) {
-                    self.negotiation = Negotiation::AwaitingAward(c);
-                    return Err(ProtocolError::BadShare {
-                        what: "award",
-                        value: share_gatherer,
-                    });
-                }
-                self.commit(c, share_gatherer);
-                (Negotiation::Done, GathererResponse::Ack)
-            }
-            (Negotiation::AwaitingAward(c), HunterRequest::Regret { task })
-                if c.hunter == from && c.task == task =>
-            {
-                (Negotiation::Done, GathererResponse::Ack)
-            }
-            (neg, _) => {
-                self.negotiation = neg;
-                return Err(wrong());
-            }
-        };
-        self.negotiation = next;
-        Ok(resp)
-    }
-
-    /// Agreement: Upsilon gets the task, Gamma <- Gamma'.
-    fn commit(&mut self, c: Candidate, share: f64) {
-        self.plan = c.plan;
-        for e in &mut self.plan {
-            if e.task == c.task {
-                e.share = share;
-                e.agreed_odometer = self.odometer;
-            }
-        }
-    }
-
-    /// Phase 4 is over: a negotiation that did not end in agreement is forgotten.
-    pub fn end_negotiation(&mut self) {
-        self.negotiation = Negotiation::Idle;
-    }
-
     /// Phase 5: up to `speed` steps along Gamma (or the idle behaviour).
     #[must_use]
     pub fn poll_step(&mut self) -> Step {
@@ -368,6 +327,12 @@ impl Gatherer {
             tiles.push(step);
             cur = step;
         }
-        Step { tiles }
+        Step {
+            tiles,
+            claim: self.claim,
+            tally: self.link.tally,
+        }
     }
 }
+
+mod talk;
