@@ -73,6 +73,14 @@ pub struct ToWorld {
     /// STEP: how many requests this (hunter) process sent to gatherers that got no answer
     /// before the deadline, so far (the world names them in the report's `degraded`).
     pub unanswered: u32,
+    /// STEP (imperfect networks): the agreement a gatherer made this tick, for the world as
+    /// notary (SPEC section 12).
+    pub has_claim: u32,
+    pub claim_hunter: u32,
+    pub claim_task: u32,
+    /// STEP: this tick's counts of negotiation messages (`hgmp_model::comms::Tally::to_words`).
+    pub comms: [u32; hgmp_model::comms::TALLY_WORDS],
+    pub claim_share: f64,
 }
 
 impl ToWorld {
@@ -108,6 +116,11 @@ impl ToWorld {
             steps: [0; MAX_STEPS],
             refused: 0,
             unanswered: 0,
+            has_claim: 0,
+            claim_hunter: 0,
+            claim_task: 0,
+            comms: [0; hgmp_model::comms::TALLY_WORDS],
+            claim_share: 0.0,
         }
     }
 }

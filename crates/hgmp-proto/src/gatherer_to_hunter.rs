@@ -31,6 +31,9 @@ pub mod response {
     pub const ACK: u32 = 4;
     /// The request did not fit the gatherer's state.
     pub const REFUSED: u32 = 5;
+    /// The request was taken, but nothing reaches the hunter (an imperfect network lost the
+    /// answer, or the request came too late to be answered; SPEC section 12).
+    pub const NOTHING: u32 = 6;
 }
 
 /// A gatherer's answer to a hunter's request.

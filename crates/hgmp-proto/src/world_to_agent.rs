@@ -12,6 +12,9 @@ pub mod kind {
     /// An extra entry of the observation slice: a task handed back to a gatherer that
     /// rejoined within the recovery window.
     pub const RECOVERED: u16 = 4;
+    /// An extra entry of the observation slice: the world's word on an agreement the agent
+    /// reported (imperfect networks, SPEC section 12).
+    pub const SETTLED: u16 = 5;
 }
 
 /// Values of [`ObservationWire::status`].

@@ -129,6 +129,7 @@ macro_rules! wire {
     (@len gathered) => { hgmp_proto::MAX_GATHERED };
     (@len participants) => { hgmp_proto::MAX_GATHERERS / 64 };
     (@len node) => { 2 };
+    (@len comms) => { hgmp_model::comms::TALLY_WORDS };
     (@w header, $w:ident, $v:expr) => { $v.write($w) };
     (@w u32s, $w:ident, $v:expr) => { for x in $v.iter() { $w.u32(*x) } };
     (@w u64s, $w:ident, $v:expr) => { for x in $v.iter() { $w.u64(*x) } };
@@ -161,6 +162,7 @@ wire!(ToWorld, || ToWorld::new(Header::default()), {
     has_agreement: u32, agr_gatherer: u32, agr_kind: u32, readiness_sent: u32,
     agr_share_hunter: f64, agr_share_gatherer: f64, participants: u64s,
     steps_len: u32, steps: u32s, refused: u32, unanswered: u32,
+    has_claim: u32, claim_hunter: u32, claim_task: u32, comms: u32s, claim_share: f64,
 });
 wire!(ReadinessWire, ReadinessWire::default, {
     header: header, gatherer: u32, hunter: u32, task: u32, _reserved: u32,

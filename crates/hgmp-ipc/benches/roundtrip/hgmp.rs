@@ -39,7 +39,7 @@ pub fn child(name: &str, mode: Mode, parent: u32) -> R<()> {
                 stop |= w.request == STOP;
                 w.header.sender == w.hunter
             },
-            |_, req| Some(decide(&req)),
+            |_, req| Ok(Some(decide(&req))),
             |_| {
                 let _ = hunter.notify();
             },

@@ -24,7 +24,7 @@ const RESP_LEN: usize = 48;
 fn answer(mission: u64, w: &RequestWire) -> ResponseWire {
     let ok = hgmp_ipc::wire::fits(&w.header, mission, hunter_to_gatherer::kind::REQUEST, None)
         && w.header.sender == w.hunter;
-    agent::answer_request(mission, GATHERER_SLOT, w, ok, |_, r| Some(decide(&r))).0
+    agent::answer_request(mission, GATHERER_SLOT, w, ok, |_, r| Ok(Some(decide(&r)))).0
 }
 
 fn header_bytes(h: &Header, b: &mut [u8]) {

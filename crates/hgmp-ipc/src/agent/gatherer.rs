@@ -26,6 +26,10 @@ pub struct Served {
     pub refused: u32,
 }
 
+/// What a gatherer's `decide` makes of a request: `Err` refuses it; `Ok(None)` takes it but
+/// nothing reaches the hunter (SPEC section 12); `Ok(Some(r))` answers `r`.
+pub type Decision = Result<Option<GathererResponse>, ()>;
+
 /// Gatherer `slot`'s answer to `w`: if it is a request of `mission` from someone who
 /// `may_ask`, decoded and handed to `decide`. The response on the wire (empty if refused) and
 /// whether the request was refused.
@@ -34,15 +38,17 @@ pub fn answer_request(
     slot: u32,
     w: &RequestWire,
     may_ask: bool,
-    decide: impl FnOnce(u32, HunterRequest) -> Option<GathererResponse>,
+    decide: impl FnOnce(u32, HunterRequest) -> Decision,
 ) -> (ResponseWire, bool) {
-    let resp = if may_ask {
-        convert::request_from_wire(w).ok().and_then(|req| {
-            crate::timings::handled(request_name(&req), w.header.sent_ns);
-            decide(w.hunter, req)
-        })
+    let decision: Decision = if may_ask {
+        convert::request_from_wire(w)
+            .map_err(|_| ())
+            .and_then(|req| {
+                crate::timings::handled(request_name(&req), w.header.sent_ns);
+                decide(w.hunter, req)
+            })
     } else {
-        None
+        Err(())
     };
     let h = Header::new(
         mission,
@@ -51,10 +57,11 @@ pub fn answer_request(
         gatherer_to_hunter::kind::RESPONSE,
     )
     .sent_at(crate::timings::stamp());
-    (
-        convert::response_to_wire(h, w.hunter, resp.as_ref()),
-        resp.is_none(),
-    )
+    match decision {
+        Ok(Some(resp)) => (convert::response_to_wire(h, w.hunter, Some(&resp)), false),
+        Ok(None) => (convert::nothing_to_wire(h, w.hunter), false),
+        Err(()) => (convert::response_to_wire(h, w.hunter, None), true),
+    }
 }
 
 /// Answer every pending request on `server` (at most [`REQUEST_BUDGET`]), as gatherer `slot`
@@ -66,7 +73,7 @@ pub fn serve_requests(
     mission: u64,
     slot: u32,
     mut may_ask: impl FnMut(&RequestWire, u128) -> bool,
-    mut decide: impl FnMut(u32, HunterRequest) -> Option<GathererResponse>,
+    mut decide: impl FnMut(u32, HunterRequest) -> Decision,
     mut wake: impl FnMut(u32),
 ) -> Result<Served, IpcError> {
     let mut served = Served::default();

@@ -4,7 +4,7 @@
 
 use super::ports::{GathererLink, HunterPorts, Opener};
 use crate::services::{self, S};
-use hgmp_engine::host::Peers;
+use hgmp_engine::host::{Peers, Reply};
 use hgmp_model::messages::{GathererResponse, HunterRequest};
 use hgmp_proto::convert;
 use hgmp_proto::gatherer_to_hunter::{self, ResponseWire};
@@ -20,6 +20,8 @@ use tracing::warn;
 pub enum Answer {
     /// The gatherer's response (none: it refused the request).
     Response(Option<GathererResponse>),
+    /// The gatherer took the request, but nothing reaches the hunter (SPEC section 12).
+    Nothing,
     /// A reply that was not a response of this tick to this hunter, or did not decode.
     Refused,
     /// No reply: the request could not be sent, or the gatherer's client port failed.
@@ -35,6 +37,7 @@ pub fn read_response(w: &ResponseWire, request: &Header, from_hunter: u32) -> An
     let ok = crate::wire::fits(&w.header, request.mission, kind, Some(request.tick))
         && w.hunter == from_hunter;
     match convert::response_from_wire(w) {
+        Ok(None) if ok && w.response == gatherer_to_hunter::response::NOTHING => Answer::Nothing,
         Ok(resp) if ok => Answer::Response(resp),
         _ => Answer::Refused,
     }
@@ -105,18 +108,13 @@ pub(super) struct IpcPeers<'a> {
 }
 
 impl Peers for IpcPeers<'_> {
-    fn request(
-        &mut self,
-        gatherer: u32,
-        from_hunter: u32,
-        req: HunterRequest,
-    ) -> Option<GathererResponse> {
+    fn request(&mut self, gatherer: u32, from_hunter: u32, req: HunterRequest) -> Reply {
         let link = match self.ports.link(self.node, self.opener, gatherer) {
             Ok(l) => l,
             Err(e) => {
                 warn!(gatherer, "cannot reach the gatherer: {e}");
                 self.unanswered += 1;
-                return None;
+                return Reply::NoAnswer;
             }
         };
         let h = Header::new(
@@ -136,19 +134,21 @@ impl Peers for IpcPeers<'_> {
             Duration::ZERO,
         );
         match answer {
-            Answer::Response(r) => r,
+            Answer::Response(Some(r)) => Reply::Said(r),
+            Answer::Response(None) => Reply::NoAnswer,
+            Answer::Nothing => Reply::Nothing,
             Answer::Refused => {
                 self.refused += 1;
-                None
+                Reply::NoAnswer
             }
             Answer::Unanswered => {
                 self.unanswered += 1;
-                None
+                Reply::NoAnswer
             }
             Answer::Late => {
                 warn!(gatherer, tick = self.tick, "no answer before the deadline");
                 self.unanswered += 1;
-                None
+                Reply::NoAnswer
             }
         }
     }

@@ -28,6 +28,7 @@ impl AgentProcess {
         let tick = p.header.tick;
         let mut mine = None;
         let mut recovered = Vec::new();
+        let mut settled = Vec::new();
         while let Some(s) = self
             .ports
             .obs_sub
@@ -53,17 +54,24 @@ impl AgentProcess {
             }
             // After the agents' own: tasks handed back to a gatherer that rejoined.
             recovered.clear();
+            settled.clear();
             for w in items.iter().skip(self.agents.len()) {
-                let kind = world_to_agent::kind::RECOVERED;
-                if !fits(&w.header, self.mission, kind, Some(tick)) {
+                let kind = w.header.kind;
+                let known = [
+                    world_to_agent::kind::RECOVERED,
+                    world_to_agent::kind::SETTLED,
+                ];
+                if !known.contains(&kind) || !fits(&w.header, self.mission, kind, Some(tick)) {
                     self.refused += 1;
                 } else if w.agent == self.slot {
-                    match convert::recovered_from_wire(w) {
-                        Ok(r) => recovered.push(r),
-                        Err(e) => {
-                            warn!(tick, "refused a recovered task: {e}");
-                            self.refused += 1;
-                        }
+                    let took = if kind == world_to_agent::kind::RECOVERED {
+                        convert::recovered_from_wire(w).map(|r| recovered.push(r))
+                    } else {
+                        convert::settled_from_wire(w).map(|s| settled.push(s))
+                    };
+                    if let Err(e) = took {
+                        warn!(tick, "refused an entry of the observation: {e}");
+                        self.refused += 1;
                     }
                 }
             }
@@ -81,6 +89,7 @@ impl AgentProcess {
         match mine.map(|w| convert::observation_from_wire(&w)) {
             Some(Ok(mut obs)) => {
                 obs.recovered = recovered;
+                obs.settled = settled;
                 if self.agent.observe(&obs).is_err() {
                     self.refused += 1;
                 }
@@ -273,7 +282,7 @@ impl AgentProcess {
             self.mission,
             self.slot,
             may_ask,
-            |hunter, req| g.handle_request(hunter, req).ok(),
+            |hunter, req| g.answer(hunter, req).map_err(|_| ()),
             |hunter| hunters.ring(node, opener, hunter),
         )?;
         self.refused += served.refused;

@@ -97,6 +97,13 @@ impl Transport for IpcWorld {
                 w
             })
             .collect();
+        for (slot, (_, o)) in observations.iter().enumerate() {
+            wires.extend(
+                o.settled
+                    .iter()
+                    .map(|s| convert::settled_to_wire(h, slot as u32, s)),
+            );
+        }
         for (slot, restarted) in self.roster.take_rejoined() {
             let recovered = &observations[slot].1.recovered;
             wires.extend(
@@ -179,7 +186,7 @@ impl Transport for IpcWorld {
     }
 
     fn negotiate(&mut self, tick: u32) -> Result<Vec<NegotiationReport>, TransportError> {
-        if self.fuse && !self.readiness_sent {
+        if self.fuse && !self.readiness_sent && !self.talks_every_tick {
             // Nobody is ready: nobody negotiates, and the steps sent with phase 3 stand.
             return Ok(Vec::new());
         }
@@ -196,7 +203,7 @@ impl Transport for IpcWorld {
     }
 
     fn moves(&mut self, tick: u32) -> Result<Vec<(AgentId, Step)>, TransportError> {
-        let got = if self.fuse && !self.readiness_sent {
+        let got = if self.fuse && !self.readiness_sent && !self.talks_every_tick {
             std::mem::take(&mut self.pending_steps)
         } else {
             self.signal(tick, phase::MOVE, 0)?;

@@ -4,8 +4,9 @@ use super::*;
 use crate::agent_to_world::{ToWorld, role};
 use crate::header::Header;
 use crate::{MAX_GATHERERS, MAX_STEPS};
+use hgmp_model::comms::Tally;
 use hgmp_model::messages::{
-    AgentId, Agreement, Announcement, Drop, DropReason, MapShare, NegotiationKind,
+    AgentId, Agreement, Announcement, Claim, Drop, DropReason, MapShare, NegotiationKind,
     NegotiationReport, Role, Step,
 };
 
@@ -205,6 +206,13 @@ pub fn step_to_wire(h: Header, s: &Step) -> Result<ToWorld, ProtoError> {
     }
     m.steps_len = n as u32;
     m.steps[..n].copy_from_slice(&s.tiles);
+    if let Some(c) = s.claim {
+        m.has_claim = 1;
+        m.claim_hunter = c.hunter;
+        m.claim_task = c.task;
+        m.claim_share = c.share_gatherer;
+    }
+    m.comms = s.tally.to_words();
     Ok(m)
 }
 
@@ -216,7 +224,23 @@ pub fn step_from_wire(m: &ToWorld) -> Result<Step, ProtoError> {
             value: n as u64,
         });
     }
+    let claim = match m.has_claim {
+        0 => None,
+        1 => Some(Claim {
+            hunter: m.claim_hunter,
+            task: m.claim_task,
+            share_gatherer: share("claim_share", m.claim_share)?,
+        }),
+        v => {
+            return Err(ProtoError::Field {
+                field: "has_claim",
+                value: v as u64,
+            });
+        }
+    };
     Ok(Step {
         tiles: m.steps[..n].to_vec(),
+        claim,
+        tally: Tally::from_words(&m.comms),
     })
 }

@@ -41,13 +41,25 @@ pub fn response_to_wire(h: Header, hunter: u32, r: Option<&GathererResponse>) ->
 }
 
 /// `Ok(None)`: the gatherer refused the request.
+/// The reply to a request taken but not answered to the hunter ([`response::NOTHING`]).
+pub fn nothing_to_wire(h: Header, hunter: u32) -> ResponseWire {
+    ResponseWire {
+        header: h,
+        response: response::NOTHING,
+        hunter,
+        bid: 0.0,
+    }
+}
+
+/// Decode a response: `None` when the gatherer refused the request or has nothing to say
+/// (tell them apart by `w.response`).
 pub fn response_from_wire(w: &ResponseWire) -> Result<Option<GathererResponse>, ProtoError> {
     Ok(match w.response {
         response::ACCEPT => Some(GathererResponse::Accept),
         response::REJECT => Some(GathererResponse::Reject),
         response::BID => Some(GathererResponse::Bid(share("bid", w.bid)?)),
         response::ACK => Some(GathererResponse::Ack),
-        response::REFUSED => None,
+        response::REFUSED | response::NOTHING => None,
         v => {
             return Err(ProtoError::Field {
                 field: "response",

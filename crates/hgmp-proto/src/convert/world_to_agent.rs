@@ -5,7 +5,9 @@ use super::*;
 use crate::header::Header;
 use crate::world_to_agent::{self, BoardItem, ObservationWire, item, status};
 use crate::{MAX_GATHERED, NONE};
-use hgmp_model::messages::{AgentId, Announcement, AssignedTask, MapShare, Observation, Sighting};
+use hgmp_model::messages::{
+    AgentId, Announcement, AssignedTask, MapShare, Observation, Settlement, Sighting,
+};
 
 pub fn observation_to_wire(h: Header, agent: u32, o: &Observation) -> ObservationWire {
     let mut gathered = [NONE; MAX_GATHERED];
@@ -48,6 +50,52 @@ pub fn recovered_to_wire(h: Header, agent: u32, r: &AssignedTask) -> Observation
         _reserved: 0,
         node: [0; 2],
     }
+}
+
+/// The world's word on an agreement of the agent of `agent` (slot): an extra entry of the
+/// observation slice; `_reserved` is 1 for agreed, 2 for voided.
+pub fn settled_to_wire(h: Header, agent: u32, s: &Settlement) -> ObservationWire {
+    ObservationWire {
+        header: Header {
+            kind: world_to_agent::kind::SETTLED,
+            ..h
+        },
+        agent,
+        tile: NONE,
+        odometer: 0.0,
+        since_gather: 0.0,
+        offered_task: s.task,
+        offered_tile: NONE,
+        gathered_len: 0,
+        gathered: [NONE; MAX_GATHERED],
+        status: status::MEMBER,
+        _reserved: if s.agreed { 1 } else { 2 },
+        node: [0; 2],
+    }
+}
+
+/// Decode an entry of [`settled_to_wire`].
+pub fn settled_from_wire(w: &ObservationWire) -> Result<Settlement, ProtoError> {
+    let agreed = match w._reserved {
+        1 => true,
+        2 => false,
+        v => {
+            return Err(ProtoError::Field {
+                field: "settled",
+                value: v as u64,
+            });
+        }
+    };
+    if w.offered_task == NONE {
+        return Err(ProtoError::Field {
+            field: "offered_task",
+            value: w.offered_task as u64,
+        });
+    }
+    Ok(Settlement {
+        task: w.offered_task,
+        agreed,
+    })
 }
 
 /// Decode an entry of [`recovered_to_wire`].
