@@ -5,32 +5,11 @@
 mod support;
 
 use std::time::Duration;
-use support::{Mission, PAPER_TEAM, both, spawn_agents, spawn_world, wait_with_watchdog, watchdog};
+use support::{
+    Mission, PAPER_TEAM, assert_equivalent, spawn_agents, spawn_world, wait_with_watchdog, watchdog,
+};
 
 const MINUTE: Duration = Duration::from_secs(60);
-
-fn assert_equivalent(test: &str, config: &str, seeds: &[u64], extra: &[&str]) {
-    let m = Mission::new(test);
-    for seed in seeds {
-        let seed = seed.to_string();
-        let mut args = vec!["--config", config, "--seed", &seed];
-        args.extend_from_slice(extra);
-        let ((jin, din), (jipc, dipc)) = both(&m, &args, MINUTE);
-        assert_eq!(
-            din.lines().count(),
-            dipc.lines().count(),
-            "{config} seed {seed}: tick counts"
-        );
-        for (t, (a, b)) in din.lines().zip(dipc.lines()).enumerate() {
-            assert_eq!(
-                a, b,
-                "{config} seed {seed}: digests differ first at line {t}"
-            );
-        }
-        assert!(jin == jipc, "{config} seed {seed}: reports differ");
-        m.assert_clean();
-    }
-}
 
 #[test]
 fn paper_matches_inproc() {

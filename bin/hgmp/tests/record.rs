@@ -58,6 +58,22 @@ fn recordings_of_both_transports_verify_against_each_other() {
             "config/single-type.toml",
             &["--seed", "5", "--set", "mission.iterations=300"],
         ),
+        // An imperfect network (SPEC section 12): conversations over ticks, the notary.
+        (
+            "config/paper.toml",
+            &[
+                "--seed",
+                "4",
+                "--set",
+                "mission.iterations=400",
+                "--set",
+                "comms.latency_to_hunter=2",
+                "--set",
+                "comms.loss=0.1",
+                "--set",
+                "comms.range=40",
+            ],
+        ),
     ];
     for (i, (config, extra)) in cases.iter().enumerate() {
         let mut args = vec!["--config", config];
@@ -121,7 +137,7 @@ fn summary_prints_the_recorded_report_without_re_simulating() {
         &replay(&m, &["--summary", rec.to_str().unwrap()]),
         "replay --summary",
     );
-    assert!(out.starts_with("recording: format 1, protocol 3"), "{out}");
+    assert!(out.starts_with("recording: format 2, protocol 4"), "{out}");
     assert!(
         out.contains("seed 3, 1000 of 1000 ticks, complete"),
         "{out}"

@@ -152,6 +152,35 @@ pub fn both(m: &Mission, args: &[&str], timeout: Duration) -> ((String, String),
     (out.pop().unwrap(), ipc)
 }
 
+/// Run the mission of `config` for each seed (with `extra` arguments) in both transports and
+/// require the same digests, tick by tick, and the same report, byte for byte; nothing left
+/// behind after each.
+pub fn assert_equivalent(test: &str, config: &str, seeds: &[u64], extra: &[&str]) {
+    let m = Mission::new(test);
+    for seed in seeds {
+        let seed = seed.to_string();
+        let mut args = vec!["--config", config, "--seed", &seed];
+        args.extend_from_slice(extra);
+        let ((jin, din), (jipc, dipc)) = both(&m, &args, Duration::from_secs(60));
+        assert_eq!(
+            din.lines().count(),
+            dipc.lines().count(),
+            "{config} {extra:?} seed {seed}: tick counts"
+        );
+        for (t, (a, b)) in din.lines().zip(dipc.lines()).enumerate() {
+            assert_eq!(
+                a, b,
+                "{config} {extra:?} seed {seed}: digests differ first at line {t}"
+            );
+        }
+        assert!(
+            jin == jipc,
+            "{config} {extra:?} seed {seed}: reports differ"
+        );
+        m.assert_clean();
+    }
+}
+
 /// Start this mission's world by hand (`hgmp world --mission ..` and `args`); its standard
 /// output is piped only with `--progress`, so that an unread pipe never fills.
 pub fn spawn_world(m: &Mission, args: &[&str]) -> Child {
