@@ -79,6 +79,15 @@ impl Agent {
         }
     }
 
+    /// Its end of the negotiation network (none for generalists, which do not negotiate).
+    pub fn link(&self) -> Option<&hgmp_model::link::Link> {
+        match self {
+            Agent::Hunter(h) => Some(h.link()),
+            Agent::Gatherer(g) => Some(g.link()),
+            Agent::Generalist(_) => None,
+        }
+    }
+
     /// Phase 1.
     pub fn observe(&mut self, obs: &Observation) -> Result<(), ProtocolError> {
         match self {

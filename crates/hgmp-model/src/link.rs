@@ -40,6 +40,18 @@ pub struct Link {
     order: u32,
     /// This tick's counts (reset when the tick begins).
     pub tally: Tally,
+    /// This tick's messages sent, in sending order (for observers: the replay's drawing).
+    sent: Vec<Sent>,
+}
+
+/// A message an agent sent, and its fate.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Sent {
+    pub from: AgentId,
+    pub to: AgentId,
+    pub kind: Kind,
+    pub tick: u32,
+    pub fate: Fate,
 }
 
 impl Link {
@@ -56,6 +68,7 @@ impl Link {
             held: Vec::new(),
             order: 0,
             tally: Tally::default(),
+            sent: Vec::new(),
         }
     }
 
@@ -73,6 +86,13 @@ impl Link {
         self.tick = tick;
         self.seq = 0;
         self.tally = Tally::default();
+        self.sent.clear();
+    }
+
+    /// The messages this agent sent in this tick, with their fates (empty on a perfect
+    /// network, where nothing is drawn).
+    pub fn sent(&self) -> &[Sent] {
+        &self.sent
     }
 
     /// Where another agent stood this tick (its map share).
@@ -122,6 +142,13 @@ impl Link {
         );
         self.seq += 1;
         self.tally.sent(kind, fate);
+        self.sent.push(Sent {
+            from: self.me,
+            to,
+            kind,
+            tick: self.tick,
+            fate,
+        });
         fate
     }
 
