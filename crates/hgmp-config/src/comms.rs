@@ -39,12 +39,6 @@ pub(crate) fn comms(raw: &RawComms, f: &Fields<'_>) -> Result<Comms, ConfigError
         BoardScope::Global,
         BOARDS,
     )?;
-    if board == BoardScope::InRange && range.is_none() {
-        return Err(f.conflict(
-            &["comms.board", "comms.range"],
-            "`comms.board = \"in_range\"` needs `comms.range` (the range is unlimited)".to_owned(),
-        ));
-    }
     let timeout = f.uint_labelled(
         "comms.timeout",
         raw.timeout,

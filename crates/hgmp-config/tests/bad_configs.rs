@@ -444,6 +444,81 @@ const CONFIGS: &[Case] = &[
         &[],
         &["`runtime.spin_us` = 9223372036854775807 is out of range"],
     ),
+    (
+        "negative latency",
+        "[comms]\nlatency_to_hunter = -1\n",
+        &[],
+        &["`comms.latency_to_hunter` = -1 is out of range (allowed: 0..=1000)"],
+    ),
+    (
+        "latency as a number of seconds",
+        "[comms]\nlatency_to_gatherer = 0.5\n",
+        &[],
+        &["comms.latency_to_gatherer", "an integer"],
+    ),
+    (
+        "huge latency",
+        "",
+        &["comms.latency_to_gatherer=5000"],
+        &["`comms.latency_to_gatherer` = 5000 is out of range (allowed: 0..=1000)"],
+    ),
+    (
+        "certain loss",
+        "[comms]\nloss = 1.0\n",
+        &[],
+        &["`comms.loss` = 1.0 is out of range (allowed: 0 <= p < 1)"],
+    ),
+    (
+        "negative loss",
+        "",
+        &["comms.loss=-0.1"],
+        &["`comms.loss` = -0.1 is out of range (allowed: 0 <= p < 1)"],
+    ),
+    (
+        "loss not a number",
+        "[comms]\nloss = nan\n",
+        &[],
+        &["comms.loss"],
+    ),
+    (
+        "range zero",
+        "[comms]\nrange = 0\n",
+        &[],
+        &[
+            "`comms.range` = 0.0 is out of range",
+            "leave it out for unlimited",
+        ],
+    ),
+    (
+        "negative range",
+        "",
+        &["comms.range=-3"],
+        &["`comms.range` = -3.0 is out of range"],
+    ),
+    (
+        "range as a word",
+        "[comms]\nrange = \"far\"\n",
+        &[],
+        &["comms.range", "a number"],
+    ),
+    (
+        "unknown board",
+        "[comms]\nboard = \"local\"\n",
+        &[],
+        &["`comms.board`", "\"global\", \"in_range\""],
+    ),
+    (
+        "timeout zero",
+        "[comms]\ntimeout = 0\n",
+        &[],
+        &["`comms.timeout` = 0 is out of range (allowed: 1..=100000)"],
+    ),
+    (
+        "misspelt comms key",
+        "[comms]\nlatency = 2\n",
+        &[],
+        &["unknown key `comms.latency`"],
+    ),
 ];
 
 #[test]

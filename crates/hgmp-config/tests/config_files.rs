@@ -107,7 +107,8 @@ fn paper_toml_writes_out_every_key_but_the_map() {
     let expected: BTreeSet<String> = keys()
         .iter()
         .map(|k| k.name.to_owned())
-        .filter(|k| k != "grid.map")
+        // Not values: none (a map), unlimited (range), a formula (timeout).
+        .filter(|k| !["grid.map", "comms.range", "comms.timeout"].contains(&k.as_str()))
         .collect();
     assert_eq!(written, expected);
 }
@@ -140,6 +141,8 @@ fn reference_toml_runs_as_the_authors_code() {
     expected.hunter_patience = 50;
     expected.hunter_sensing_radius = 3.0;
     expected.forget_after = 500;
+    expected.comms.latency_to_hunter = 1;
+    expected.comms.timeout = 2;
     assert_eq!(load_config("reference.toml"), expected);
 }
 
@@ -242,8 +245,9 @@ fn flood_fill(w: usize, h: usize, blocked: &[bool]) -> (usize, usize) {
 
 #[test]
 fn defaults_in_keys_are_the_papers() {
-    // Setting every key to its documented default changes nothing. Two defaults are not values:
-    // `grid.map` (none) and `agents.generalists` (hunters + gatherers).
+    // Setting every key to its documented default changes nothing. Four defaults are not values:
+    // `grid.map` (none), `agents.generalists` (hunters + gatherers), `comms.range` (unlimited)
+    // and `comms.timeout` (the latencies + 1).
     let mut overrides = Vec::new();
     let mut not_values = Vec::new();
     for k in keys() {
@@ -253,7 +257,15 @@ fn defaults_in_keys_are_the_papers() {
             not_values.push(k.name);
         }
     }
-    assert_eq!(not_values, ["grid.map", "agents.generalists"]);
+    assert_eq!(
+        not_values,
+        [
+            "grid.map",
+            "agents.generalists",
+            "comms.range",
+            "comms.timeout"
+        ]
+    );
     assert_eq!(
         parse("", Path::new("."), &overrides).expect("defaults"),
         Params::paper()
@@ -315,6 +327,12 @@ fn every_key_has_an_effect() {
         ("mission.recovery_window", "0"),
         ("auction.price", "\"first\""),
         ("bargain.order", "\"generous_first\""),
+        ("comms.latency_to_hunter", "2"),
+        ("comms.latency_to_gatherer", "1"),
+        ("comms.loss", "0.1"),
+        ("comms.range", "30"),
+        ("comms.board", "\"in_range\""),
+        ("comms.timeout", "5"),
         ("runtime.phase_deadline_ms", "250"),
         ("runtime.join_timeout_ms", "1"),
         ("runtime.world_timeout_ms", "3600000"),

@@ -58,13 +58,13 @@ impl Comms {
     }
 
     /// True when no knob makes the network imperfect: the mission is that of sections 5-7
-    /// exactly (the timeout then never matters).
+    /// exactly (the timeout then never matters, nor the board's scope: with an unlimited
+    /// range every hunter is in range).
     pub fn is_perfect(&self) -> bool {
         self.latency_to_hunter == 0
             && self.latency_to_gatherer == 0
             && self.loss == 0.0
             && self.range.is_none()
-            && self.board == BoardScope::Global
     }
 
     /// The default timeout for these latencies: a reply can take both of them.
