@@ -3,6 +3,7 @@
 //! for a short run, and words to run only the cases whose names contain one of them, e.g.
 //! `-- quick paper large`).
 
+use hgmp_model::comms::Comms;
 use hgmp_model::params::{Params, PlanOrdering};
 use std::time::{Duration, Instant};
 
@@ -51,12 +52,46 @@ fn main() {
         greedy10.gatherer_ordering = PlanOrdering::Greedy;
         let mut single = Params::paper();
         single.scheme = hgmp_model::params::Scheme::SingleType;
+        // An imperfect network (SPEC section 12): the comms cases.
+        let with = |f: &dyn Fn(&mut Comms)| {
+            let mut p = Params::paper();
+            f(&mut p.comms);
+            p.comms.timeout =
+                Comms::default_timeout(p.comms.latency_to_hunter, p.comms.latency_to_gatherer);
+            p
+        };
         vec![
             ("paper (q_max 4)", paper),
             ("q_max 1", q1),
             ("q_max 10", q10),
             ("q_max 10 greedy", greedy10),
             ("single-type", single),
+            (
+                "comms latency 1",
+                with(&|c| {
+                    c.latency_to_hunter = 1;
+                    c.latency_to_gatherer = 1;
+                }),
+            ),
+            (
+                "comms latency 8",
+                with(&|c| {
+                    c.latency_to_hunter = 8;
+                    c.latency_to_gatherer = 8;
+                }),
+            ),
+            ("comms loss 0.2", with(&|c| c.loss = 0.2)),
+            ("comms range 20", with(&|c| c.range = Some(20.0))),
+            ("comms authors", with(&|c| c.latency_to_hunter = 1)),
+            (
+                "comms all",
+                with(&|c| {
+                    c.latency_to_hunter = 2;
+                    c.latency_to_gatherer = 2;
+                    c.loss = 0.2;
+                    c.range = Some(30.0);
+                }),
+            ),
         ]
     };
     println!(

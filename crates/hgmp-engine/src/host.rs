@@ -192,7 +192,12 @@ pub fn negotiate(
     let tick = hunter.tick();
     readiness.sort_by_key(|r| r.gatherer);
     for r in readiness.iter() {
-        hunter.receive(r.gatherer, tick, ToHunter::Readiness(*r));
+        if hunter
+            .receive(r.gatherer, tick, ToHunter::Readiness(*r))
+            .is_err()
+        {
+            refused += 1;
+        }
     }
     loop {
         while let Some((from, msg)) = hunter.take_due() {
@@ -205,7 +210,11 @@ pub fn negotiate(
             break;
         };
         match peers.request(g, hunter.id(), req) {
-            Reply::Said(resp) => hunter.receive(g, tick, ToHunter::Response(resp)),
+            Reply::Said(resp) => {
+                if hunter.receive(g, tick, ToHunter::Response(resp)).is_err() {
+                    refused += 1;
+                }
+            }
             Reply::Nothing => {}
             Reply::NoAnswer => hunter.handle_silence(g),
         }

@@ -218,7 +218,8 @@ fn a_lost_offer_times_out_as_a_rejection() {
             hunter: 0,
             task: 4,
         }),
-    );
+    )
+    .unwrap();
     let mut reports = Vec::new();
     for tick in 0..6 {
         if tick > 0 {

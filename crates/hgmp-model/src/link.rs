@@ -95,6 +95,12 @@ impl Link {
         &self.sent
     }
 
+    /// This tick's counts for the step message (none on a perfect network, which counts
+    /// nothing).
+    pub fn step_tally(&self) -> Option<Box<Tally>> {
+        (!self.perfect()).then(|| Box::new(self.tally))
+    }
+
     /// Where another agent stood this tick (its map share).
     pub fn note_share(&mut self, share: &MapShare) {
         if self.comms.range.is_none() {

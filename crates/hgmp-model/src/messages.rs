@@ -249,8 +249,9 @@ pub struct Step {
     pub tiles: Vec<Tile>,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub claim: Option<Claim>,
+    /// Imperfect networks only (none otherwise: a perfect network counts nothing).
     #[serde(skip)]
-    pub tally: crate::comms::Tally,
+    pub tally: Option<Box<crate::comms::Tally>>,
 }
 
 impl Step {

@@ -330,7 +330,7 @@ impl Gatherer {
         Step {
             tiles,
             claim: self.claim,
-            tally: self.link.tally,
+            tally: self.link.step_tally(),
         }
     }
 }

@@ -274,7 +274,7 @@ impl Hunter {
         } else {
             Step::through(self.explorer.steps(self.tile, tick, self.speed))
         };
-        step.tally = self.link.tally;
+        step.tally = self.link.step_tally();
         step
     }
 }

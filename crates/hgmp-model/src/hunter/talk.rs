@@ -45,15 +45,17 @@ impl Hunter {
     }
 
     /// Phase 4: a message from gatherer `from`, sent in tick `sent`, has reached this hunter's
-    /// process: it is held until its delivery tick (at once on a perfect network). An ack is not
-    /// a negotiation message: on an imperfect network it ends nothing and is dropped.
-    pub fn receive(&mut self, from: u32, sent: u32, msg: ToHunter) {
-        if let ToHunter::Response(GathererResponse::Ack) = msg
-            && !self.link.perfect()
-        {
-            return;
+    /// process. On a perfect network it is delivered at once (the result of
+    /// [`Hunter::deliver`]); on an imperfect one it is held until its delivery tick, and an ack,
+    /// which is not a negotiation message and ends nothing there, is dropped.
+    pub fn receive(&mut self, from: u32, sent: u32, msg: ToHunter) -> Result<(), ProtocolError> {
+        if self.link.perfect() {
+            return self.deliver(from, msg);
         }
-        self.link.hold(from, sent, msg);
+        if !matches!(msg, ToHunter::Response(GathererResponse::Ack)) {
+            self.link.hold(from, sent, msg);
+        }
+        Ok(())
     }
 
     /// Phase 4: the next message due now, taken out of the held ones.

@@ -180,7 +180,9 @@ impl World {
             return self.refuse(ProtocolError::Duplicate { from: id });
         }
         self.bodies[i].stepped = Some(self.tick);
-        self.comms.add(&step.tally);
+        if let Some(t) = &step.tally {
+            self.comms.add(t);
+        }
         if let Some(c) = step.claim {
             if id.role == Role::Gatherer && !self.params.comms.is_perfect() {
                 self.notary.gatherer_says(id.index, c, self.tick);

@@ -212,7 +212,9 @@ pub fn step_to_wire(h: Header, s: &Step) -> Result<ToWorld, ProtoError> {
         m.claim_task = c.task;
         m.claim_share = c.share_gatherer;
     }
-    m.comms = s.tally.to_words();
+    if let Some(t) = &s.tally {
+        m.comms = t.to_words();
+    }
     Ok(m)
 }
 
@@ -241,6 +243,7 @@ pub fn step_from_wire(m: &ToWorld) -> Result<Step, ProtoError> {
     Ok(Step {
         tiles: m.steps[..n].to_vec(),
         claim,
-        tally: Tally::from_words(&m.comms),
+        tally: (m.comms != [0; hgmp_model::comms::TALLY_WORDS])
+            .then(|| Box::new(Tally::from_words(&m.comms))),
     })
 }
