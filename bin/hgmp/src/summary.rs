@@ -106,6 +106,23 @@ pub fn render(params: &Params, report: &Report) -> String {
             ),
         ]);
     }
+    if let Some(c) = &m.comms {
+        let k = &c.total;
+        rows.extend([
+            (
+                "messages sent / delivered / late",
+                format!("{} / {} / {}", k.sent, k.delivered, k.late),
+            ),
+            (
+                "messages lost / out of range / in flight",
+                format!("{} / {} / {}", k.lost, k.out_of_range, k.in_flight),
+            ),
+            (
+                "timeouts / agreements voided",
+                format!("{} / {}", c.timeouts, c.voided),
+            ),
+        ]);
+    }
     if !report.complete {
         rows.push(("complete", "no: interrupted".into()));
     }

@@ -108,3 +108,28 @@ fn a_perfect_network_writes_no_comms_section() {
     assert!(!json.contains("\"comms\""), "{json}");
     m.assert_clean();
 }
+
+#[test]
+fn the_summary_says_what_became_of_the_messages() {
+    let m = Mission::new("comms-summary");
+    let mut c = m.hgmp();
+    c.args([
+        "run",
+        "--transport",
+        "inproc",
+        "--config",
+        "config/reference.toml",
+    ])
+    .args(["--set", "mission.iterations=200", "--set", "comms.loss=0.1"]);
+    let o = support::watchdog(c, std::time::Duration::from_secs(60));
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let out = String::from_utf8_lossy(&o.stdout);
+    for row in [
+        "messages sent / delivered / late",
+        "messages lost / out of range / in flight",
+        "timeouts / agreements voided",
+    ] {
+        assert!(out.contains(row), "{row}: {out}");
+    }
+    m.assert_clean();
+}
