@@ -1,8 +1,11 @@
-//! The experiments of SPEC section 11 (E1-E5): plan the missions of each, run them in parallel,
-//! write one CSV row per mission and a JSON summary of the statistics; merge shards' outputs into
-//! the files of one run. Missions are pure functions of their parameters, so outputs are too.
+//! The experiments of SPEC section 11 (E1-E5) and E6 (section 12's network), and the robustness
+//! of the paper's claims to the SPEC's alternative readings: plan the missions of each, run them
+//! in parallel, write one CSV row per mission and a JSON summary of the statistics; merge shards'
+//! outputs into the files of one run. Missions are pure functions of their parameters, so outputs
+//! are too.
 #![forbid(unsafe_code)]
 
+pub mod bootstrap;
 pub mod error;
 pub mod experiments;
 pub mod figures;
@@ -10,6 +13,7 @@ pub mod fit;
 pub mod output;
 pub mod plan;
 pub mod report;
+pub mod robustness;
 pub mod runner;
 pub mod seeds;
 pub mod stats;
@@ -24,12 +28,14 @@ pub use plan::{MemoryBudget, Options};
 pub use runner::{Mission, Progress};
 pub use seeds::{SeedRange, Shard};
 
-/// What a run or a merge gives: each experiment's files, and `report.md` (the paper's claims
-/// beside this run's values) when the five experiments are all there and the run is whole.
-#[derive(Debug, PartialEq)]
+/// What a run or a merge gives: each experiment's files, `report.md` (the paper's claims
+/// beside this run's values) when the five experiments are all there and the run is whole, and
+/// the robustness run's files (names with their folder, `robustness/...`).
+#[derive(Debug, Default, PartialEq)]
 pub struct Results {
     pub experiments: Vec<(Experiment, Files)>,
     pub report: Option<String>,
+    pub robustness: Files,
 }
 
 impl Results {
@@ -59,6 +65,7 @@ fn results(outcomes: &[output::Outcome]) -> Result<Results, LabError> {
     Ok(Results {
         experiments,
         report,
+        robustness: Files::new(),
     })
 }
 
@@ -98,9 +105,21 @@ pub fn run_with(
     results(&outcomes)
 }
 
-/// Merge the shards' outputs in `dirs` into the files of whole runs.
+/// Merge the shards' outputs in `dirs` into the files of whole runs (experiments' and a
+/// robustness run's).
 pub fn merge(dirs: &[PathBuf]) -> Result<Results, LabError> {
-    results(&output::merge(dirs)?)
+    let outcomes = output::merge(dirs)?;
+    let robust = robustness::merge(dirs)?;
+    if outcomes.is_empty() && robust.is_none() {
+        let names: Vec<String> = dirs.iter().map(|d| d.display().to_string()).collect();
+        return Err(LabError::Merge(format!(
+            "no experiment summary (fairness.json, queue.json, robustness.json, ...) in {}",
+            names.join(", ")
+        )));
+    }
+    let mut r = results(&outcomes)?;
+    r.robustness = robust.unwrap_or_default();
+    Ok(r)
 }
 
 /// Write every experiment's files, and `report.md` if there is one, into `dir`; the paths
@@ -116,5 +135,6 @@ pub fn write(dir: &Path, results: &Results) -> Result<Vec<PathBuf>, LabError> {
             &vec![("report.md".to_owned(), report.clone().into_bytes())],
         )?);
     }
+    paths.extend(output::write(dir, &results.robustness)?);
     Ok(paths)
 }

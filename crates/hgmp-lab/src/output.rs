@@ -91,6 +91,11 @@ pub type Files = Vec<(String, Vec<u8>)>;
 /// The files of `outcome`: its tables as CSV, its JSON summary, then (for a whole run, not a
 /// shard) its figures as PNG and SVG; with the statistics they were drawn from.
 pub fn render(outcome: &Outcome) -> Result<(Files, Statistics), LabError> {
+    render_with(outcome, outcome.shard.is_none())
+}
+
+/// As [`render`], drawing the figures only if `figures` (and never for a shard).
+pub fn render_with(outcome: &Outcome, figures: bool) -> Result<(Files, Statistics), LabError> {
     let ctx = Context {
         degree: outcome.settings.degree.unwrap_or(3),
         d0: outcome.settings.d0.unwrap_or(0.7),
@@ -103,8 +108,8 @@ pub fn render(outcome: &Outcome) -> Result<(Files, Statistics), LabError> {
         .map(|t| (format!("{}.csv", t.name), t.to_csv().into_bytes()))
         .collect();
     let figures = match outcome.shard {
-        None => crate::figures::draw(outcome.experiment, &outcome.tables, &statistics)?,
-        Some(_) => Vec::new(),
+        None if figures => crate::figures::draw(outcome.experiment, &outcome.tables, &statistics)?,
+        _ => Vec::new(),
     };
     let summary = SummaryOut {
         experiment: outcome.experiment.name(),
@@ -128,15 +133,17 @@ pub fn render(outcome: &Outcome) -> Result<(Files, Statistics), LabError> {
     Ok((files, statistics))
 }
 
-/// Write `files` into `dir` (created if needed); the paths written.
+/// Write `files` into `dir` (created if needed, as are the folders of names like `a/b.csv`);
+/// the paths written.
 pub fn write(dir: &Path, files: &Files) -> Result<Vec<PathBuf>, LabError> {
-    fs::create_dir_all(dir).map_err(|source| LabError::Write {
-        path: dir.to_owned(),
-        source,
-    })?;
     let mut out = Vec::new();
     for (name, text) in files {
         let path = dir.join(name);
+        let folder = path.parent().unwrap_or(dir);
+        fs::create_dir_all(folder).map_err(|source| LabError::Write {
+            path: folder.to_owned(),
+            source,
+        })?;
         fs::write(&path, text).map_err(|source| LabError::Write {
             path: path.clone(),
             source,
@@ -146,7 +153,7 @@ pub fn write(dir: &Path, files: &Files) -> Result<Vec<PathBuf>, LabError> {
     Ok(out)
 }
 
-fn read(path: &Path) -> Result<String, LabError> {
+pub(crate) fn read(path: &Path) -> Result<String, LabError> {
     hgmp_config::files::read_text(path, hgmp_config::files::RESULTS).map_err(|source| {
         LabError::Read {
             path: path.to_owned(),
@@ -156,7 +163,8 @@ fn read(path: &Path) -> Result<String, LabError> {
 }
 
 /// The outcomes of the whole runs whose shards' outputs are in `dirs`: for each experiment
-/// with a `NAME.json` in some of them, those must be shards 1..N of one run, each once.
+/// with a `NAME.json` in some of them, those must be shards 1..N of one run, each once. None
+/// (an empty list) when no directory holds an experiment's summary.
 pub fn merge(dirs: &[PathBuf]) -> Result<Vec<Outcome>, LabError> {
     for d in dirs {
         if !d.is_dir() {
@@ -167,19 +175,12 @@ pub fn merge(dirs: &[PathBuf]) -> Result<Vec<Outcome>, LabError> {
         }
     }
     let mut outcomes = Vec::new();
-    for experiment in Experiment::ALL {
+    for experiment in Experiment::EVERY {
         let json = format!("{}.json", experiment.name());
         let found: Vec<&PathBuf> = dirs.iter().filter(|d| d.join(&json).is_file()).collect();
         if !found.is_empty() {
             outcomes.push(merge_one(experiment, &found)?);
         }
-    }
-    if outcomes.is_empty() {
-        let names: Vec<String> = dirs.iter().map(|d| d.display().to_string()).collect();
-        return Err(LabError::Merge(format!(
-            "no experiment summary (fairness.json, queue.json, ...) in {}",
-            names.join(", ")
-        )));
     }
     Ok(outcomes)
 }

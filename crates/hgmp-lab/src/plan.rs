@@ -9,7 +9,7 @@ use hgmp_model::params::Params;
 use serde::{Deserialize, Serialize};
 
 use crate::error::LabError;
-use crate::experiments::{Cell, Experiment};
+use crate::experiments::{Cell, Experiment, comms};
 use crate::runner::{Mission, Source};
 use crate::seeds::{SeedRange, Shard};
 
@@ -30,6 +30,8 @@ pub struct Options {
     pub degree: u32,
     /// E4's D0 as a fraction of mu_1.
     pub d0: f64,
+    /// E6's cells (`--full-grid`: the full factorial).
+    pub grid: comms::Grid,
     /// The memory the missions run at once may take (`--max-memory`); `None`: unchecked.
     pub memory: Option<MemoryBudget>,
 }
@@ -46,8 +48,8 @@ pub struct MemoryBudget {
 }
 
 impl Options {
-    /// The options with the defaults: paper config, 200 missions, 20 per cell, degree
-    /// 3, D0 = 0.7 mu_1.
+    /// The options with the issues' defaults: paper config, 200 missions, 20 per cell, degree
+    /// 3, D0 = 0.7 mu_1, E6 on the cross of its axes.
     pub fn new(config: Option<PathBuf>) -> Self {
         Options {
             config,
@@ -57,6 +59,7 @@ impl Options {
             shard: None,
             degree: 3,
             d0: 0.7,
+            grid: comms::Grid::Cross,
             memory: None,
         }
     }
@@ -74,6 +77,8 @@ pub struct RunSettings {
     pub degree: Option<u32>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub d0: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub grid: Option<comms::Grid>,
 }
 
 /// Which slice a shard ran.
@@ -97,7 +102,7 @@ pub struct Plan {
     pub missions: Vec<Mission>,
 }
 
-fn load(config: Option<&Path>, overrides: &[String]) -> Result<Params, LabError> {
+pub(crate) fn load(config: Option<&Path>, overrides: &[String]) -> Result<Params, LabError> {
     Ok(match config {
         Some(path) => hgmp_config::load(path, overrides)?,
         None => hgmp_config::parse("", Path::new("."), overrides)?,
@@ -105,7 +110,7 @@ fn load(config: Option<&Path>, overrides: &[String]) -> Result<Params, LabError>
 }
 
 /// The key of a `KEY=VALUE` override, as the config reads it.
-fn override_key(text: &str) -> &str {
+pub(crate) fn override_key(text: &str) -> &str {
     text.split_once('=').map_or(text, |(k, _)| k).trim()
 }
 
@@ -120,7 +125,7 @@ pub fn plan(experiment: Experiment, options: &Options) -> Result<Plan, LabError>
             });
         }
     }
-    if experiment.is_sweep() && options.degree > 10 {
+    if experiment.has_fit() && options.degree > 10 {
         return Err(LabError::BadOption(format!(
             "--degree {}: at most 10",
             options.degree
@@ -151,7 +156,7 @@ pub fn plan(experiment: Experiment, options: &Options) -> Result<Plan, LabError>
     };
     let config = options.config.as_deref();
     let base = load(config, &options.overrides)?;
-    let cells = experiment.cells(&base);
+    let cells = experiment.cells(&base, options.grid);
     let mut missions = Vec::new();
     for (i, cell) in cells.iter().enumerate() {
         let mut overrides = options.overrides.clone();
@@ -199,8 +204,9 @@ pub fn plan(experiment: Experiment, options: &Options) -> Result<Plan, LabError>
         config: options.config.as_ref().map(|p| p.display().to_string()),
         overrides: options.overrides.clone(),
         seeds,
-        degree: experiment.is_sweep().then_some(options.degree),
+        degree: experiment.has_fit().then_some(options.degree),
         d0: (experiment == Experiment::Queue).then_some(options.d0),
+        grid: (experiment == Experiment::Comms).then_some(options.grid),
     };
     Ok(Plan {
         experiment,

@@ -68,17 +68,12 @@ pub struct Progress {
     pub total: usize,
 }
 
-/// Run `missions` on `jobs` threads; the reports in the order of `missions`. `on_progress` is
-/// called (from the worker threads) once before the first mission and after each one.
-pub fn run(
-    missions: &[Mission],
-    jobs: usize,
-    on_progress: &(dyn Fn(Progress) + Sync),
-    exec: Exec<'_>,
-) -> Result<Vec<Report>, LabError> {
-    // Distinct missions by the cell's parameters and the seed; the BTreeMaps keep this stable.
+/// The distinct missions of `missions` (by the cell's parameters and the seed), in order of
+/// first appearance, and the index into them of each mission.
+pub fn distinct(missions: &[Mission]) -> (Vec<usize>, Vec<&Mission>) {
+    // The BTreeMaps keep this stable.
     let mut texts: BTreeMap<*const Params, String> = BTreeMap::new();
-    let mut distinct: BTreeMap<(String, u64), usize> = BTreeMap::new();
+    let mut seen: BTreeMap<(String, u64), usize> = BTreeMap::new();
     let mut unique: Vec<&Mission> = Vec::new();
     let slots: Vec<usize> = missions
         .iter()
@@ -88,12 +83,24 @@ pub fn run(
                 p.seed = 0;
                 serde_json::to_string(&p).expect("parameters always serialise")
             });
-            *distinct.entry((text.clone(), m.seed)).or_insert_with(|| {
+            *seen.entry((text.clone(), m.seed)).or_insert_with(|| {
                 unique.push(m);
                 unique.len() - 1
             })
         })
         .collect();
+    (slots, unique)
+}
+
+/// Run `missions` on `jobs` threads; the reports in the order of `missions`. `on_progress` is
+/// called (from the worker threads) once before the first mission and after each one.
+pub fn run(
+    missions: &[Mission],
+    jobs: usize,
+    on_progress: &(dyn Fn(Progress) + Sync),
+    exec: Exec<'_>,
+) -> Result<Vec<Report>, LabError> {
+    let (slots, unique) = distinct(missions);
     let total = unique.len();
     let done = AtomicUsize::new(0);
     on_progress(Progress { done: 0, total });

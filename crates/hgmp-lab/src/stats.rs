@@ -272,3 +272,32 @@ pub fn paired_t_test(
         reject_h0: p < alpha,
     })
 }
+
+/// A confidence interval of a mean.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Interval {
+    pub low: f64,
+    pub high: f64,
+    /// Coverage, e.g. 0.95.
+    pub level: f64,
+}
+
+/// The Student-t interval of the mean of the finite `values` (at least two, not all equal).
+pub fn mean_ci(values: &[f64], level: f64) -> Result<Interval, StatsError> {
+    let (v, _) = finite(values);
+    if v.len() < 2 {
+        return Err(StatsError::TooFew {
+            needed: 2,
+            got: v.len(),
+            what: "finite values",
+        });
+    }
+    let (mean, sd) = (v.iter().mean(), v.iter().std_dev());
+    let dist = StudentsT::new(0.0, 1.0, (v.len() - 1) as f64).expect("positive degrees of freedom");
+    let half = dist.inverse_cdf(0.5 + level / 2.0) * sd / (v.len() as f64).sqrt();
+    Ok(Interval {
+        low: mean - half,
+        high: mean + half,
+        level,
+    })
+}

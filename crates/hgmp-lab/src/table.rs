@@ -3,7 +3,7 @@
 //! merge of shards both compute their statistics from these same cells, so they agree to the bit.
 
 use hgmp_model::messages::Role;
-use hgmp_model::metrics::{AgentReport, MissionReport, Report};
+use hgmp_model::metrics::{AgentReport, CommsReport, MissionReport, Report};
 
 use crate::error::LabError;
 
@@ -155,6 +155,8 @@ impl Table {
 /// the seed (which has its own column).
 pub fn mission_columns(m: &MissionReport) -> Vec<(&'static str, String)> {
     let u = |v: u32| v.to_string();
+    let blank = CommsReport::default();
+    let comms = m.comms.as_ref().unwrap_or(&blank);
     vec![
         ("scheme", m.scheme.clone()),
         ("ticks", u(m.ticks)),
@@ -189,6 +191,14 @@ pub fn mission_columns(m: &MissionReport) -> Vec<(&'static str, String)> {
         ("incentive_hunters", num(m.incentive_hunters)),
         ("incentive_gatherers", num(m.incentive_gatherers)),
         ("invalid_messages", u(m.invalid_messages)),
+        // SPEC section 12; a report without its `comms` section (a perfect network) counts 0.
+        ("comms_timeouts", u(comms.timeouts)),
+        ("comms_voided", u(comms.voided)),
+        ("messages_sent", u(comms.total.sent)),
+        ("messages_delivered", u(comms.total.delivered)),
+        ("messages_late", u(comms.total.late)),
+        ("messages_lost", u(comms.total.lost)),
+        ("messages_out_of_range", u(comms.total.out_of_range)),
     ]
 }
 
@@ -305,7 +315,7 @@ mod tests {
             .map(|c| c.0)
             .collect();
         for key in m.as_object().unwrap().keys() {
-            if key != "eta_t_per_tick" && key != "seed" {
+            if key != "eta_t_per_tick" && key != "seed" && key != "comms" {
                 assert!(cols.contains(&key.as_str()), "no column for `{key}`");
             }
         }

@@ -1,6 +1,8 @@
-//! The five experiments of SPEC section 11: their names, the cells (config values) they run,
-//! the tables they write and the statistics they compute from those tables.
+//! The experiments of SPEC section 11 (E1-E5) and of section 12 (E6, the imperfect network):
+//! their names, the cells (config values) they run, the tables they write and the statistics
+//! they compute from those tables.
 
+pub mod comms;
 pub mod fairness;
 pub mod margins;
 pub mod queue;
@@ -29,6 +31,8 @@ pub enum Experiment {
     Queue,
     /// E5: the scheme against the single-type baseline over rho_h / rho_g.
     SingleType,
+    /// E6: eta_t over the negotiation's latency, loss and range (SPEC section 12).
+    Comms,
 }
 
 /// One setting of an experiment: config keys and values (as `--set` text) for its missions.
@@ -52,6 +56,7 @@ pub enum Statistics {
     Margins(Box<margins::Stats>),
     Queue(Box<queue::Stats>),
     SingleType(Box<single_type::Stats>),
+    Comms(Box<comms::Stats>),
 }
 
 /// What the statistics need beside the tables.
@@ -65,12 +70,23 @@ pub struct Context<'a> {
 }
 
 impl Experiment {
+    /// The paper's five (`all`, and the claims of `report.md`).
     pub const ALL: [Experiment; 5] = [
         Experiment::Fairness,
         Experiment::MarginsGatherer,
         Experiment::MarginsHunter,
         Experiment::Queue,
         Experiment::SingleType,
+    ];
+
+    /// Every experiment, the paper's five first.
+    pub const EVERY: [Experiment; 6] = [
+        Experiment::Fairness,
+        Experiment::MarginsGatherer,
+        Experiment::MarginsHunter,
+        Experiment::Queue,
+        Experiment::SingleType,
+        Experiment::Comms,
     ];
 
     /// The command-line name, also the stem of its files.
@@ -81,6 +97,7 @@ impl Experiment {
             Experiment::MarginsHunter => "margins-hunter",
             Experiment::Queue => "queue",
             Experiment::SingleType => "single-type",
+            Experiment::Comms => "comms",
         }
     }
 
@@ -92,24 +109,25 @@ impl Experiment {
             Experiment::MarginsHunter => "E3",
             Experiment::Queue => "E4",
             Experiment::SingleType => "E5",
+            Experiment::Comms => "E6",
         }
     }
 
-    /// The experiments a command-line name selects: one, or all five for `all`.
+    /// The experiments a command-line name selects: one, or the paper's five for `all`.
     pub fn select(name: &str) -> Result<Vec<Experiment>, LabError> {
         if name == "all" {
             return Ok(Self::ALL.to_vec());
         }
-        Self::ALL
+        Self::EVERY
             .into_iter()
             .find(|e| e.name() == name)
             .map(|e| vec![e])
             .ok_or_else(|| LabError::UnknownExperiment {
                 name: name.to_owned(),
-                known: Self::ALL
+                known: Self::EVERY
                     .iter()
                     .map(|e| e.name())
-                    .chain(["all", "merge"])
+                    .chain(["all", "robustness", "merge"])
                     .collect::<Vec<_>>()
                     .join(", "),
             })
@@ -117,6 +135,14 @@ impl Experiment {
 
     /// Whether its seeds are per sweep cell (`--cells`) rather than per setup (`--missions`).
     pub fn is_sweep(self) -> bool {
+        matches!(
+            self,
+            Experiment::MarginsGatherer | Experiment::MarginsHunter | Experiment::Comms
+        )
+    }
+
+    /// Whether it fits a polynomial surface (`--degree`).
+    pub fn has_fit(self) -> bool {
         matches!(
             self,
             Experiment::MarginsGatherer | Experiment::MarginsHunter
@@ -131,17 +157,19 @@ impl Experiment {
             Experiment::MarginsHunter => &["hunter.alpha", "hunter.beta"],
             Experiment::Queue => &["gatherer.queue"],
             Experiment::SingleType => &["scheme", "gatherer.queue", "agents.generalists"],
+            Experiment::Comms => &comms::KEYS,
         }
     }
 
-    /// The cells it runs, given the config with the user's overrides.
-    pub fn cells(self, base: &Params) -> Vec<Cell> {
+    /// The cells it runs, given the config with the user's overrides and E6's grid.
+    pub fn cells(self, base: &Params, grid: comms::Grid) -> Vec<Cell> {
         match self {
             Experiment::Fairness => vec![Cell::default()],
             Experiment::MarginsGatherer => margins::GATHERER.cells(),
             Experiment::MarginsHunter => margins::HUNTER.cells(),
             Experiment::Queue => queue::cells(),
             Experiment::SingleType => single_type::cells(base),
+            Experiment::Comms => comms::cells(grid),
         }
     }
 
@@ -186,6 +214,7 @@ impl Experiment {
                     })?;
                 Statistics::SingleType(Box::new(single_type::summarize(main, rho_g)?))
             }
+            Experiment::Comms => Statistics::Comms(Box::new(comms::summarize(main)?)),
         })
     }
 }

@@ -19,7 +19,7 @@ impl<'a> Heatmap<'a> {
 }
 
 /// Viridis, sampled at 5 stops and interpolated linearly; `t` in [0, 1].
-fn viridis(t: f64) -> RGBColor {
+pub(super) fn viridis(t: f64) -> RGBColor {
     const STOPS: [(f64, f64, f64); 5] = [
         (68.0, 1.0, 84.0),
         (59.0, 82.0, 139.0),
@@ -183,26 +183,34 @@ impl Figure for Heatmap<'_> {
             .label_font(tick_font())
             .position(SeriesLabelPosition::UpperRight)
             .draw()?;
-        // The colour bar.
-        let mut b = ChartBuilder::on(&bar)
-            .margin_top(60)
-            .margin_bottom(80)
-            .margin_right(10)
-            .y_label_area_size(70)
-            .build_cartesian_2d(0.0..1.0, zlo..zhi)?;
-        b.configure_mesh()
-            .disable_mesh()
-            .disable_x_axis()
-            .y_desc("mean eta_t")
-            .label_style(tick_font())
-            .axis_desc_style(label_font())
-            .draw()?;
-        const STEPS: usize = 100;
-        b.draw_series((0..STEPS).map(|i| {
-            let (lo, hi) = (i as f64 / STEPS as f64, (i + 1) as f64 / STEPS as f64);
-            let (v0, v1) = (zlo + (zhi - zlo) * lo, zlo + (zhi - zlo) * hi);
-            Rectangle::new([(0.0, v0), (1.0, v1)], viridis((lo + hi) / 2.0).filled())
-        }))?;
-        Ok(())
+        colour_bar(&bar, zlo, zhi)
     }
+}
+
+/// The viridis colour bar of values `zlo..zhi`, on `bar` (the right strip of a heatmap).
+pub(super) fn colour_bar<DB: DrawingBackend>(
+    bar: &DrawingArea<DB, Shift>,
+    zlo: f64,
+    zhi: f64,
+) -> Drawn<DB> {
+    let mut b = ChartBuilder::on(bar)
+        .margin_top(60)
+        .margin_bottom(80)
+        .margin_right(10)
+        .y_label_area_size(70)
+        .build_cartesian_2d(0.0..1.0, zlo..zhi)?;
+    b.configure_mesh()
+        .disable_mesh()
+        .disable_x_axis()
+        .y_desc("mean eta_t")
+        .label_style(tick_font())
+        .axis_desc_style(label_font())
+        .draw()?;
+    const STEPS: usize = 100;
+    b.draw_series((0..STEPS).map(|i| {
+        let (lo, hi) = (i as f64 / STEPS as f64, (i + 1) as f64 / STEPS as f64);
+        let (v0, v1) = (zlo + (zhi - zlo) * lo, zlo + (zhi - zlo) * hi);
+        Rectangle::new([(0.0, v0), (1.0, v1)], viridis((lo + hi) / 2.0).filled())
+    }))?;
+    Ok(())
 }

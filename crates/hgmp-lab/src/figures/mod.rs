@@ -1,8 +1,9 @@
-//! The paper's figures (Figs. 6-12) of an experiment, drawn from its tables and statistics as
+//! The paper's figures (Figs. 6-12) and E6's of an experiment, drawn from its tables and statistics as
 //! PNG and SVG with plotters. Text uses the DejaVu Sans font compiled into the crate, so no
 //! system font is needed, and the same data gives the same bytes.
 
 mod boxes;
+mod comms;
 mod margins;
 mod queue;
 mod single_type;
@@ -151,6 +152,7 @@ pub fn names(experiment: Experiment) -> &'static [&'static str] {
         Experiment::MarginsHunter => &["fig8-margins-hunter"],
         Experiment::Queue => &["fig9-queue", "fig10-queue-fairness", "fig11-convergence"],
         Experiment::SingleType => &["fig12-single-type"],
+        Experiment::Comms => &["comms-latency", "comms-heatmap", "comms-range"],
     }
 }
 
@@ -180,6 +182,11 @@ pub fn draw(
         }
         Statistics::SingleType(s) => {
             out.extend(render(names[0], &single_type::SingleType { stats: s })?)
+        }
+        Statistics::Comms(s) => {
+            out.extend(render(names[0], &comms::Latency { stats: s })?);
+            out.extend(render(names[1], &comms::Heatmap { stats: s })?);
+            out.extend(render(names[2], &comms::Range { stats: s })?);
         }
     }
     Ok(out)
