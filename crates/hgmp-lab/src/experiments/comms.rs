@@ -1,8 +1,8 @@
 //! E6 (beyond the paper, SPEC section 12): eta_t when the negotiation's messages take time, get
 //! lost or cannot reach a far agent. The cells vary latency (both directions equal), loss and
-//! range; the statistics are each cell's means and the latency and the loss at which eta_t falls
-//! to half of the perfect network's, interpolated between grid points, with a paired bootstrap
-//! over the missions (seeds) for their confidence intervals.
+//! range; the statistics are each cell's means and the latency and the loss at which eta_t (and
+//! the tasks gathered) fall to half of the perfect network's, interpolated between grid points,
+//! with a paired bootstrap over the missions (seeds) for their confidence intervals.
 
 use serde::{Deserialize, Serialize};
 
@@ -79,6 +79,7 @@ pub struct CellStats {
     /// The 95% Student-t interval of the mean eta_t.
     pub eta_t_ci: Computed<Interval>,
     pub gathered: f64,
+    pub gathered_ci: Computed<Interval>,
     pub agreements: f64,
     /// Conversations ended by a timeout (0 where the report has no `comms` section).
     pub timeouts: f64,
@@ -87,16 +88,19 @@ pub struct CellStats {
     pub messages_out_of_range: f64,
 }
 
-/// Where eta_t falls to half of the perfect network's along one axis.
+/// Where a metric's mean falls to half of the perfect network's along one axis.
 #[derive(Debug, Serialize)]
 pub struct Half {
+    /// `eta_t` or `gathered`.
+    pub metric: &'static str,
     /// `latency` (at loss 0) or `loss` (at latency 0), both at unlimited range.
     pub axis: &'static str,
-    /// The axis' grid values and the mean eta_t at each.
+    /// The axis' grid values and the metric's mean at each.
     pub grid: Vec<f64>,
-    pub mean_eta_t: Vec<f64>,
-    pub perfect_eta_t: f64,
-    pub half_eta_t: f64,
+    pub mean: Vec<f64>,
+    /// The mean with the perfect network, and half of it.
+    pub perfect: f64,
+    pub half: f64,
     /// The first value where the curve meets half (linear between grid values); `null`: not
     /// on the grid (see `note`).
     pub at: Option<f64>,
@@ -104,7 +108,7 @@ pub struct Half {
     /// The bootstrap's percentile interval of `at`; a `null` upper bound: beyond the grid.
     pub ci_low: Option<f64>,
     pub ci_high: Option<f64>,
-    /// Resamples in which eta_t stayed above half over the whole grid.
+    /// Resamples in which the mean stayed above half over the whole grid.
     pub resamples_beyond_grid: usize,
     pub bootstrap: Bootstrap,
 }
@@ -113,8 +117,12 @@ pub struct Half {
 #[derive(Debug, Serialize)]
 pub struct Stats {
     pub cells: Vec<CellStats>,
+    /// Where eta_t halves along latency and along loss.
     pub half_latency: Computed<Half>,
     pub half_loss: Computed<Half>,
+    /// Where the tasks gathered halve.
+    pub gathered_half_latency: Computed<Half>,
+    pub gathered_half_loss: Computed<Half>,
 }
 
 /// A cell's missions, as the statistics need them.
@@ -124,6 +132,7 @@ struct Missions {
     range: Option<f64>,
     seeds: Vec<u64>,
     eta: Vec<f64>,
+    gathered: Vec<f64>,
 }
 
 fn mean(v: &[f64]) -> f64 {
@@ -150,6 +159,7 @@ pub fn summarize(table: &Table) -> Result<Stats, LabError> {
                 .map(|&r| table.u64_at(r, seed))
                 .collect::<Result<_, _>>()?,
             eta: table.f64s("eta_t", &rows)?,
+            gathered: table.f64s("gathered", &rows)?,
         };
         let col = |name: &str| -> Result<f64, LabError> { Ok(mean(&table.f64s(name, &rows)?)) };
         cells.push(CellStats {
@@ -159,7 +169,8 @@ pub fn summarize(table: &Table) -> Result<Stats, LabError> {
             missions: rows.len(),
             eta_t: stats::describe(&m.eta),
             eta_t_ci: stats::mean_ci(&m.eta, 0.95).into(),
-            gathered: col("gathered")?,
+            gathered: mean(&m.gathered),
+            gathered_ci: stats::mean_ci(&m.gathered, 0.95).into(),
             agreements: col("agreements")?,
             timeouts: col("comms_timeouts")?,
             voided: col("comms_voided")?,
@@ -195,16 +206,24 @@ pub fn summarize(table: &Table) -> Result<Stats, LabError> {
             .map(|m| if latency { m.latency as f64 } else { m.loss })
             .collect()
     };
+    let (lx, sx) = (xs(&lat, true), xs(&loss, false));
     Ok(Stats {
         cells,
-        half_latency: half("latency", &xs(&lat, true), &eta_of(&lat), boot),
-        half_loss: half("loss", &xs(&loss, false), &eta_of(&loss), boot),
+        half_latency: half("eta_t", "latency", &lx, &of(&lat, false), boot),
+        half_loss: half("eta_t", "loss", &sx, &of(&loss, false), boot),
+        gathered_half_latency: half("gathered", "latency", &lx, &of(&lat, true), boot),
+        gathered_half_loss: half("gathered", "loss", &sx, &of(&loss, true), boot),
     })
 }
 
-/// Each cell's (seeds, eta_t) along a curve.
-fn eta_of<'a>(c: &[&'a Missions]) -> Vec<(&'a [u64], &'a [f64])> {
-    c.iter().map(|m| (&m.seeds[..], &m.eta[..])).collect()
+/// Each cell's (seeds, eta_t or gathered) along a curve.
+fn of<'a>(c: &[&'a Missions], gathered: bool) -> Vec<(&'a [u64], &'a [f64])> {
+    c.iter()
+        .map(|m| {
+            let v = if gathered { &m.gathered } else { &m.eta };
+            (&m.seeds[..], &v[..])
+        })
+        .collect()
 }
 
 /// The first x where the curve of means falls to half of its first point; `None` and why not.
@@ -223,6 +242,7 @@ fn fall_to_half(xs: &[f64], means: &[f64]) -> (Option<f64>, f64, &'static str) {
 /// to half of its first mean, and the bootstrap interval of that point: the same resampled
 /// seeds for every cell, since every cell ran the same seeds (paired).
 pub fn half(
+    metric: &'static str,
     axis: &'static str,
     xs: &[f64],
     cells: &[(&[u64], &[f64])],
@@ -241,7 +261,7 @@ pub fn half(
     let means: Vec<f64> = cells.iter().map(|c| mean(c.1)).collect();
     if !(means[0].is_finite() && means[0] > 0.0) {
         return Computed::unavailable(format!(
-            "the perfect network's mean eta_t is {}, so half of it says nothing",
+            "the perfect network's mean {metric} is {}, so half of it says nothing",
             means[0]
         ));
     }
@@ -260,11 +280,12 @@ pub fn half(
     }
     let (ci_low, ci_high) = boot.interval(&values);
     Computed::Value(Half {
+        metric,
         axis,
         grid: xs.to_vec(),
-        mean_eta_t: means.clone(),
-        perfect_eta_t: means[0],
-        half_eta_t: level,
+        mean: means.clone(),
+        perfect: means[0],
+        half: level,
         at,
         note: note.to_owned(),
         ci_low,
@@ -324,17 +345,17 @@ mod tests {
         // Means 1, 0.9, 0.8, 0.6, 0.2: half (0.5) between 4 and 8, at 4 + 0.1 / 0.4 * 4 = 5.
         let eta = linear(0.1, 20);
         let cells: Vec<(&[u64], &[f64])> = eta.iter().map(|e| (&seeds[..], &e[..])).collect();
-        let h = half("latency", &xs, &cells, Bootstrap::DEFAULT);
+        let h = half("eta_t", "latency", &xs, &cells, Bootstrap::DEFAULT);
         let h = h.value().expect("computed");
         assert!((h.at.unwrap() - 5.0).abs() < 1e-12, "{h:?}");
-        assert!((h.half_eta_t - 0.5).abs() < 1e-12);
+        assert!((h.half - 0.5).abs() < 1e-12);
         let (lo, hi) = (h.ci_low.unwrap(), h.ci_high.unwrap());
         assert!(lo < 5.0 && 5.0 < hi && hi - lo < 1.0, "{lo} {hi}");
         assert_eq!(h.resamples_beyond_grid, 0);
         // Never below half: no point, an open upper bound.
         let flat = linear(0.01, 20);
         let cells: Vec<(&[u64], &[f64])> = flat.iter().map(|e| (&seeds[..], &e[..])).collect();
-        let h = half("loss", &xs, &cells, Bootstrap::DEFAULT);
+        let h = half("eta_t", "loss", &xs, &cells, Bootstrap::DEFAULT);
         let h = h.value().unwrap();
         assert_eq!(h.at, None);
         assert_eq!(h.ci_high, None);
@@ -357,11 +378,11 @@ mod tests {
             })
             .collect();
         let cells: Vec<(&[u64], &[f64])> = noisy.iter().map(|e| (&seeds[..], &e[..])).collect();
-        let h = half("latency", &xs, &cells, Bootstrap::DEFAULT);
+        let h = half("eta_t", "latency", &xs, &cells, Bootstrap::DEFAULT);
         let h = h.value().unwrap();
         let tight = linear(0.1, 20);
         let cells: Vec<(&[u64], &[f64])> = tight.iter().map(|e| (&seeds[..], &e[..])).collect();
-        let t = half("latency", &xs, &cells, Bootstrap::DEFAULT);
+        let t = half("eta_t", "latency", &xs, &cells, Bootstrap::DEFAULT);
         let t = t.value().unwrap();
         let width = |h: &Half| h.ci_high.unwrap() - h.ci_low.unwrap();
         assert!(width(h) > 2.0 * width(t), "{} vs {}", width(h), width(t));
@@ -375,16 +396,28 @@ mod tests {
         let zero = [0.0, 0.0, 0.0];
         let b = Bootstrap::DEFAULT;
         assert!(
-            half("latency", &[0.0], &[(&seeds, &eta)], b)
+            half("eta_t", "latency", &[0.0], &[(&seeds, &eta)], b)
                 .value()
                 .is_none()
         );
         let c = [(&seeds[..], &eta[..]), (&other[..], &eta[..])];
-        assert!(half("latency", &[0.0, 1.0], &c, b).value().is_none());
+        assert!(
+            half("eta_t", "latency", &[0.0, 1.0], &c, b)
+                .value()
+                .is_none()
+        );
         let c = [(&seeds[..], &zero[..]), (&seeds[..], &eta[..])];
-        assert!(half("latency", &[0.0, 1.0], &c, b).value().is_none());
+        assert!(
+            half("eta_t", "latency", &[0.0, 1.0], &c, b)
+                .value()
+                .is_none()
+        );
         let c = [(&seeds[..], &eta[..]), (&seeds[..], &eta[..])];
-        assert!(half("latency", &[1.0, 2.0], &c, b).value().is_none());
+        assert!(
+            half("eta_t", "latency", &[1.0, 2.0], &c, b)
+                .value()
+                .is_none()
+        );
     }
 
     #[test]

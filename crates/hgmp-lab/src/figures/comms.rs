@@ -1,5 +1,5 @@
-//! E6's figures: eta_t against latency (one line per loss, with the half-eta point), the
-//! latency x loss heatmap, and eta_t against range. Latency, loss and range are drawn on
+//! E6's figures: eta_t and the tasks gathered against latency (one line per loss, with the
+//! half point), the latency x loss heatmap of eta_t, and eta_t against range. Latency, loss and range are drawn on
 //! category axes (their grids are not evenly spaced), the values written on the ticks.
 
 use plotters::coord::Shift;
@@ -8,6 +8,7 @@ use plotters::prelude::*;
 use super::margins::{colour_bar, viridis};
 use super::{Drawn, Figure, PALETTE, chart, headroom, label_font, padded, tick_font};
 use crate::experiments::comms::{self, CellStats, Half};
+use crate::stats::Interval;
 
 /// The cells at unlimited range with this loss, by latency.
 fn at_loss(s: &comms::Stats, loss: f64) -> Vec<&CellStats> {
@@ -47,21 +48,35 @@ fn label_of(grid: &[String], x: f64) -> String {
     }
 }
 
-/// A cell on a chart: (x, mean eta_t, low, high of its 95% interval).
+/// A cell on a chart: (x, mean, low, high of its 95% interval).
 type Point = (f64, f64, f64, f64);
 
-/// Mean eta_t with its 95% interval as a whisker.
-fn points(cells: &[&CellStats], x: impl Fn(usize, &CellStats) -> f64) -> Vec<Point> {
+/// Which mean a chart shows.
+#[derive(Clone, Copy, PartialEq, Eq)]
+pub enum Metric {
+    EtaT,
+    Gathered,
+}
+
+impl Metric {
+    fn of<'a>(self, c: &'a CellStats) -> (f64, Option<&'a Interval>) {
+        match self {
+            Metric::EtaT => (c.eta_t.mean, c.eta_t_ci.value()),
+            Metric::Gathered => (c.gathered, c.gathered_ci.value()),
+        }
+    }
+}
+
+/// The metric's mean with its 95% interval as a whisker.
+fn points(cells: &[&CellStats], m: Metric, x: impl Fn(usize, &CellStats) -> f64) -> Vec<Point> {
     cells
         .iter()
         .enumerate()
-        .filter(|(_, c)| c.eta_t.mean.is_finite())
+        .filter(|(_, c)| m.of(c).0.is_finite())
         .map(|(i, c)| {
-            let (lo, hi) = match c.eta_t_ci.value() {
-                Some(ci) => (ci.low, ci.high),
-                None => (c.eta_t.mean, c.eta_t.mean),
-            };
-            (x(i, c), c.eta_t.mean, lo, hi)
+            let (mean, ci) = m.of(c);
+            let (lo, hi) = ci.map_or((mean, mean), |ci| (ci.low, ci.high));
+            (x(i, c), mean, lo, hi)
         })
         .collect()
 }
@@ -89,6 +104,7 @@ fn y_range(p: &[Point]) -> std::ops::Range<f64> {
 
 pub struct Latency<'a> {
     pub stats: &'a comms::Stats,
+    pub metric: Metric,
 }
 
 impl Figure for Latency<'_> {
@@ -100,20 +116,33 @@ impl Figure for Latency<'_> {
             .into_iter()
             .map(|loss| {
                 let cells = at_loss(s, loss);
-                let p = points(&cells, |_, c| position(&grid, c.latency as f64));
+                let p = points(&cells, self.metric, |_, c| {
+                    position(&grid, c.latency as f64)
+                });
                 (loss, p)
             })
             .filter(|l| !l.1.is_empty())
             .collect();
         let all: Vec<_> = lines.iter().flat_map(|l| l.1.iter().copied()).collect();
         let n = grid.len().max(1) as f64;
-        let mut c = chart(root, "E6: eta_t against latency, one line per loss")
-            .build_cartesian_2d(-0.3..n - 0.7, y_range(&all))?;
+        let (title, y_desc, half) = match self.metric {
+            Metric::EtaT => (
+                "E6: eta_t against latency, one line per loss",
+                "mean eta_t (95% interval)",
+                &s.half_latency,
+            ),
+            Metric::Gathered => (
+                "E6: tasks gathered against latency, one line per loss",
+                "mean tasks gathered (95% interval)",
+                &s.gathered_half_latency,
+            ),
+        };
+        let mut c = chart(root, title).build_cartesian_2d(-0.3..n - 0.7, y_range(&all))?;
         c.configure_mesh()
             .x_labels(grid.len())
             .x_label_formatter(&|x| label_of(&names, *x))
             .x_desc("latency, both directions (ticks); unlimited range")
-            .y_desc("mean eta_t (95% interval)")
+            .y_desc(y_desc)
             .label_style(tick_font())
             .axis_desc_style(label_font())
             .draw()?;
@@ -135,7 +164,7 @@ impl Figure for Latency<'_> {
                     .map(|q| Circle::new((q.0 + dx, q.1), 4, color.filled())),
             )?;
         }
-        if let Some(h) = s.half_latency.value() {
+        if let Some(h) = half.value() {
             half_marks(&mut c, h, &grid)?;
         }
         c.configure_series_labels()
@@ -162,21 +191,25 @@ fn half_marks<DB: DrawingBackend>(
     let x1 = grid.len().saturating_sub(1) as f64;
     let style = BLACK.mix(0.6).stroke_width(2);
     c.draw_series(DashedLineSeries::new(
-        [(-0.3, h.half_eta_t), (x1 + 0.3, h.half_eta_t)],
+        [(-0.3, h.half), (x1 + 0.3, h.half)],
         10,
         6,
         style,
     ))?
     .label(format!(
-        "half of the perfect network's ({:.4})",
-        h.half_eta_t
+        "half of the perfect network's, loss 0 ({})",
+        if h.half >= 1.0 {
+            format!("{:.1}", h.half)
+        } else {
+            format!("{:.4}", h.half)
+        }
     ))
     .legend(move |(x, y)| PathElement::new([(x, y), (x + 24, y)], style));
     if let Some(at) = h.at {
         let p = position(grid, at);
         let lo = h.ci_low.map_or(p, |v| position(grid, v));
         let hi = h.ci_high.map_or(x1 + 0.3, |v| position(grid, v));
-        let y = h.half_eta_t;
+        let y = h.half;
         let r = c.y_range();
         let (y0, y1) = (r.start, r.end);
         let cap = (y1 - y0) * 0.015;
@@ -190,12 +223,20 @@ fn half_marks<DB: DrawingBackend>(
         } else {
             ""
         };
-        c.draw_series([Cross::new((p, h.half_eta_t), 9, RED.stroke_width(3))])?
+        c.draw_series([Cross::new((p, h.half), 9, RED.stroke_width(3))])?
             .label(format!(
                 "falls to half at {} {at:.2} (95% bootstrap {}..{}){open}",
                 h.axis,
                 h.ci_low.map_or("-".into(), |v| format!("{v:.2}")),
                 h.ci_high.map_or("-".into(), |v| format!("{v:.2}")),
+            ))
+            .legend(|(x, y)| Cross::new((x + 9, y), 7, RED.stroke_width(3)));
+    } else {
+        let last = h.grid.last().copied().unwrap_or(0.0);
+        c.draw_series(std::iter::empty::<Cross<(f64, f64), i32>>())?
+            .label(format!(
+                "never half up to {} {last} ({} of {} resamples)",
+                h.axis, h.resamples_beyond_grid, h.bootstrap.resamples
             ))
             .legend(|(x, y)| Cross::new((x + 9, y), 7, RED.stroke_width(3)));
     }
@@ -297,7 +338,7 @@ impl Figure for Range<'_> {
             if cells.len() < 2 {
                 continue;
             }
-            let p = points(&cells, |_, c| {
+            let p = points(&cells, Metric::EtaT, |_, c| {
                 ranges.iter().position(|r| *r == c.range).unwrap_or(0) as f64
             });
             lines.push((loss, p));

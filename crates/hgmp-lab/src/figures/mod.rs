@@ -152,7 +152,12 @@ pub fn names(experiment: Experiment) -> &'static [&'static str] {
         Experiment::MarginsHunter => &["fig8-margins-hunter"],
         Experiment::Queue => &["fig9-queue", "fig10-queue-fairness", "fig11-convergence"],
         Experiment::SingleType => &["fig12-single-type"],
-        Experiment::Comms => &["comms-latency", "comms-heatmap", "comms-range"],
+        Experiment::Comms => &[
+            "comms-latency",
+            "comms-gathered",
+            "comms-heatmap",
+            "comms-range",
+        ],
     }
 }
 
@@ -184,9 +189,12 @@ pub fn draw(
             out.extend(render(names[0], &single_type::SingleType { stats: s })?)
         }
         Statistics::Comms(s) => {
-            out.extend(render(names[0], &comms::Latency { stats: s })?);
-            out.extend(render(names[1], &comms::Heatmap { stats: s })?);
-            out.extend(render(names[2], &comms::Range { stats: s })?);
+            use comms::Metric;
+            let latency = |metric| comms::Latency { stats: s, metric };
+            out.extend(render(names[0], &latency(Metric::EtaT))?);
+            out.extend(render(names[1], &latency(Metric::Gathered))?);
+            out.extend(render(names[2], &comms::Heatmap { stats: s })?);
+            out.extend(render(names[3], &comms::Range { stats: s })?);
         }
     }
     Ok(out)
