@@ -18,7 +18,8 @@ pub mod kind {
     /// Phase 4: a hunter's negotiation report.
     pub const REPORT: u16 = 13;
     /// Phase 5: the step (`steps_len` tiles). With fused phases also the reply to READY: the
-    /// step the agent will take if nobody negotiates this tick, and `readiness_sent`.
+    /// step the agent will take if nobody negotiates this tick, and `readiness_sent` (a
+    /// gatherer sent readiness, or, on an imperfect network, a hunter has a conversation due).
     pub const STEP: u16 = 14;
 }
 

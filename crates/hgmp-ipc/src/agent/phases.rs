@@ -162,13 +162,17 @@ impl AgentProcess {
                 }
             }
         }
-        let sent = match self.agent.ready(tick, &board, &shares) {
+        let mut sent = match self.agent.ready(tick, &board, &shares) {
             Some(r) => {
                 self.send_readiness(tick, r)?;
                 true
             }
             None => false,
         };
+        if let Agent::Hunter(h) = &self.agent {
+            // On an imperfect network a conversation may be due without readiness this tick.
+            sent |= h.talking();
+        }
         if self.fuse {
             // The step this agent takes if nobody negotiates this tick (then the world skips
             // phases 4 and 5); otherwise it is asked again in phase 5.

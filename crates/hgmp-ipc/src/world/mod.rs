@@ -65,9 +65,6 @@ pub struct IpcWorld {
     pending_announce: Vec<Option<ToWorld>>,
     pending_steps: Vec<Option<ToWorld>>,
     readiness_sent: bool,
-    /// An imperfect network (SPEC section 12): phases 4 and 5 run every tick, since a
-    /// conversation may be due without readiness in this tick.
-    talks_every_tick: bool,
     phase_pub: Pub<Phase>,
     obs_pub: Pub<[ObservationWire]>,
     board_pub: Pub<[BoardItem]>,
@@ -163,7 +160,6 @@ impl IpcWorld {
             pending_announce: Vec::new(),
             pending_steps: Vec::new(),
             readiness_sent: true,
-            talks_every_tick: hgmp_engine::host::talks_every_tick(p),
             phase_pub,
             obs_pub,
             board_pub,

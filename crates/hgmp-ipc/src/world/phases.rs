@@ -186,8 +186,9 @@ impl Transport for IpcWorld {
     }
 
     fn negotiate(&mut self, tick: u32) -> Result<Vec<NegotiationReport>, TransportError> {
-        if self.fuse && !self.readiness_sent && !self.talks_every_tick {
-            // Nobody is ready: nobody negotiates, and the steps sent with phase 3 stand.
+        if self.fuse && !self.readiness_sent {
+            // Nobody is ready and no hunter has a conversation due (imperfect networks):
+            // nobody negotiates, and the steps sent with phase 3 stand.
             return Ok(Vec::new());
         }
         self.signal(tick, phase::NEGOTIATE, 0)?;
@@ -203,7 +204,7 @@ impl Transport for IpcWorld {
     }
 
     fn moves(&mut self, tick: u32) -> Result<Vec<(AgentId, Step)>, TransportError> {
-        let got = if self.fuse && !self.readiness_sent && !self.talks_every_tick {
+        let got = if self.fuse && !self.readiness_sent {
             std::mem::take(&mut self.pending_steps)
         } else {
             self.signal(tick, phase::MOVE, 0)?;

@@ -137,6 +137,15 @@ impl Hunter {
         &self.link
     }
 
+    /// Whether phase 4 may have something for this hunter to do although no readiness came in
+    /// this tick (imperfect networks): a conversation open, or messages on their way.
+    pub fn talking(&self) -> bool {
+        !matches!(self.negotiation, Negotiation::Idle)
+            || !self.outbox.is_empty()
+            || !self.regrets.is_empty()
+            || self.link.in_flight() > 0
+    }
+
     /// Messages this hunter sent that have not reached their gatherer yet, and messages on
     /// their way to it.
     pub fn in_flight(&self) -> usize {
