@@ -211,12 +211,21 @@ pub struct KindTally {
 }
 
 impl KindTally {
+    /// Saturating: counts come from other processes, which may say anything.
     fn add(&mut self, o: &KindTally) {
-        self.sent += o.sent;
-        self.delivered += o.delivered;
-        self.late += o.late;
-        self.lost += o.lost;
-        self.out_of_range += o.out_of_range;
+        self.sent = self.sent.saturating_add(o.sent);
+        self.delivered = self.delivered.saturating_add(o.delivered);
+        self.late = self.late.saturating_add(o.late);
+        self.lost = self.lost.saturating_add(o.lost);
+        self.out_of_range = self.out_of_range.saturating_add(o.out_of_range);
+    }
+
+    /// Those that reached their end: delivered, late, lost or out of range.
+    fn settled(&self) -> u32 {
+        self.delivered
+            .saturating_add(self.late)
+            .saturating_add(self.lost)
+            .saturating_add(self.out_of_range)
     }
 }
 
@@ -248,7 +257,7 @@ impl Tally {
         for (a, b) in self.kinds.iter_mut().zip(&o.kinds) {
             a.add(b);
         }
-        self.timeouts += o.timeouts;
+        self.timeouts = self.timeouts.saturating_add(o.timeouts);
     }
 
     pub fn is_zero(&self) -> bool {
@@ -298,9 +307,7 @@ impl Tally {
             late: k.late,
             lost: k.lost,
             out_of_range: k.out_of_range,
-            in_flight: k
-                .sent
-                .saturating_sub(k.delivered + k.late + k.lost + k.out_of_range),
+            in_flight: k.sent.saturating_sub(k.settled()),
         };
         let mut all = KindTally::default();
         let mut by_kind = BTreeMap::new();
@@ -415,6 +422,15 @@ mod tests {
     }
 
     const GOLDEN: [u32; 4] = [973951, 700882, 250479, 926653];
+
+    #[test]
+    fn counts_from_other_processes_saturate() {
+        let huge = Tally::from_words(&[u32::MAX; TALLY_WORDS]);
+        let mut t = huge;
+        t.add(&huge);
+        assert_eq!(t, huge);
+        assert_eq!(t.report(0).total.in_flight, 0);
+    }
 
     #[test]
     fn tally_words_round_trip() {

@@ -109,6 +109,12 @@ impl Hostile {
                 m.steps_len = MAX_STEPS as u32 + 1 + (self.next() % 1000) as u32;
                 m.steps = [self.cells + 1; MAX_STEPS];
                 m.pid_or_phase = 1234;
+                // The notary's fields (protocol 4): a claim that is no boolean, a share that is
+                // no share, and message counts out of all proportion.
+                m.has_claim = 5;
+                m.claim_task = NONE - 1;
+                m.claim_share = f64::NAN;
+                m.comms = [u32::MAX; hgmp_model::comms::TALLY_WORDS];
                 self.up(m, |s| &mut s.malformed);
                 for x in bad_numbers {
                     let mut m = ToWorld::new(h);
@@ -120,6 +126,8 @@ impl Hostile {
                     m.has_announcement = 1;
                     m.ann_cost = x;
                     m.steps_len = u32::MAX;
+                    m.has_claim = 1;
+                    m.claim_share = x;
                     self.up(m, |s| &mut s.malformed);
                 }
             }
