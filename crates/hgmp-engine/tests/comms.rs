@@ -44,16 +44,7 @@ fn params(c: Comms) -> Params {
 }
 
 fn obs(tick: u32, tile: Tile, odometer: f64) -> Observation {
-    Observation {
-        tick,
-        tile,
-        odometer,
-        since_gather: 0.0,
-        offered: None,
-        gathered: Vec::new(),
-        recovered: Vec::new(),
-        settled: Vec::new(),
-    }
+    Observation::plain(tick, tile, odometer)
 }
 
 struct Kit {

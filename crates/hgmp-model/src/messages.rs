@@ -101,6 +101,23 @@ pub struct Observation {
     pub settled: Vec<Settlement>,
 }
 
+impl Observation {
+    /// An observation of `tile` in `tick` with nothing offered, gathered, recovered or
+    /// settled, and no distance moved since the last gather (for tests and tools).
+    pub fn plain(tick: u32, tile: Tile, odometer: f64) -> Self {
+        Observation {
+            tick,
+            tile,
+            odometer,
+            since_gather: 0.0,
+            offered: None,
+            gathered: Vec::new(),
+            recovered: Vec::new(),
+            settled: Vec::new(),
+        }
+    }
+}
+
 /// What the world made of an agreement an agent reported (SPEC section 12).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
 pub struct Settlement {

@@ -3,23 +3,17 @@
 //! within the timeout; otherwise both are told there is none, the task stays with the hunter,
 //! and no task is ever assigned to a gatherer that does not know it.
 
+mod common;
+
 use hgmp_model::comms::Comms;
 use hgmp_model::messages::{
     AgentId, Agreement, Claim, NegotiationKind, NegotiationReport, Observation, Settlement, Step,
 };
-use hgmp_model::params::{Params, StartPlacement};
+use hgmp_model::params::Params;
 use hgmp_model::world::{TaskState, World};
 
 fn small(latency: u32) -> Params {
-    let mut p = Params::paper();
-    p.grid_width = 12;
-    p.grid_height = 12;
-    p.hunters = 2;
-    p.gatherers = 2;
-    p.tasks = 4;
-    p.start = StartPlacement::Random;
-    p.hunter_sensing_radius = 20.0; // every free hunter is offered a task at tick 0
-    p.seed = 2;
+    let mut p = common::small_world(2);
     p.comms = Comms {
         latency_to_hunter: latency,
         timeout: Comms::default_timeout(latency, 0),

@@ -2,26 +2,19 @@
 //! drops, announcements and agreements are refused, counted in `invalid_messages`, and change
 //! no task.
 
+mod common;
+
 use hgmp_model::distance::Distances;
 use hgmp_model::error::ProtocolError;
 use hgmp_model::grid::Tile;
 use hgmp_model::messages::{
     AgentId, Agreement, Announcement, Drop, DropReason, NegotiationKind, NegotiationReport, Step,
 };
-use hgmp_model::params::{Obstacles, Params, StartPlacement};
+use hgmp_model::params::{Obstacles, Params};
 use hgmp_model::world::{TaskState, World};
 
 fn small(seed: u64) -> Params {
-    let mut p = Params::paper();
-    p.grid_width = 12;
-    p.grid_height = 12;
-    p.hunters = 2;
-    p.gatherers = 2;
-    p.tasks = 4;
-    p.start = StartPlacement::Random;
-    p.hunter_sensing_radius = 20.0; // every free hunter is offered a task at tick 0
-    p.seed = seed;
-    p
+    common::small_world(seed)
 }
 
 fn invalid(w: &World) -> u32 {

@@ -41,6 +41,21 @@ pub fn unit_params() -> Params {
     p
 }
 
+/// A 12x12 world of 2 hunters, 2 gatherers and 4 tasks, agents anywhere, in which every free
+/// hunter is offered a task at tick 0 (for the world's own rules).
+pub fn small_world(seed: u64) -> Params {
+    let mut p = Params::paper();
+    p.grid_width = 12;
+    p.grid_height = 12;
+    p.hunters = 2;
+    p.gatherers = 2;
+    p.tasks = 4;
+    p.start = hgmp_model::params::StartPlacement::Random;
+    p.hunter_sensing_radius = 20.0;
+    p.seed = seed;
+    p
+}
+
 /// Parameters, grid and discs from which agents are built.
 pub struct Kit {
     pub params: Params,
@@ -104,16 +119,7 @@ impl Kit {
 
 /// An observation with nothing offered or gathered.
 pub fn obs(tick: u32, tile: Tile, odometer: f64) -> Observation {
-    Observation {
-        tick,
-        tile,
-        odometer,
-        since_gather: 0.0,
-        offered: None,
-        gathered: Vec::new(),
-        recovered: Vec::new(),
-        settled: Vec::new(),
-    }
+    Observation::plain(tick, tile, odometer)
 }
 
 /// `o` with a task offered by the sensor.
