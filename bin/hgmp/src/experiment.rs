@@ -1,5 +1,6 @@
-//! `hgmp experiment NAME` runs E1-E5 of SPEC section 11 (or `all`) in parallel and writes each
-//! one's CSV and JSON summary; `hgmp experiment merge DIR...` joins the outputs of `--shard` runs.
+//! `hgmp experiment NAME` runs E1-E5 of SPEC section 11 (or `all`), E6 (`comms`, section 12) or
+//! the robustness of the paper's claims in parallel and writes each one's CSV and JSON summary;
+//! `hgmp experiment merge DIR...` joins the outputs of `--shard` runs.
 
 use std::path::PathBuf;
 
@@ -12,14 +13,17 @@ use crate::run::TransportKind;
 
 use crate::Failure;
 
-/// Run the experiments of SPEC section 11 (E1-E5) and write their CSV and JSON files, or merge
-/// the outputs of shards.
+/// Run the experiments of SPEC section 11 (E1-E5) and section 12 (E6) and write their CSV and
+/// JSON files, or merge the outputs of shards.
 ///
 /// NAME is fairness (E1), margins-gatherer (E2), margins-hunter (E3), queue (E4),
-/// single-type (E5), all, or merge (then: hgmp experiment merge DIR... --out DIR).
+/// single-type (E5), all (E1-E5), comms (E6: latency, loss and range of the negotiation),
+/// robustness (the claims of E1-E5 under each alternative reading of SPEC.md), or merge (then:
+/// hgmp experiment merge DIR... --out DIR).
 #[derive(Args, Debug)]
 pub struct ExperimentArgs {
-    /// fairness, margins-gatherer, margins-hunter, queue, single-type, all, or merge.
+    /// fairness, margins-gatherer, margins-hunter, queue, single-type, all, comms, robustness,
+    /// or merge.
     pub name: String,
     /// merge: the output directories of the shards.
     pub dirs: Vec<PathBuf>,
@@ -32,7 +36,7 @@ pub struct ExperimentArgs {
     /// Missions per setup of E1, E4 and E5: seeds 0..N-1 [default: 200].
     #[arg(long, value_name = "N", conflicts_with = "seeds")]
     pub missions: Option<u64>,
-    /// Missions per cell of the E2 and E3 sweeps: seeds 0..N-1 [default: 20].
+    /// Missions per cell of the E2, E3 and E6 sweeps: seeds 0..N-1 [default: 20].
     #[arg(long, value_name = "N", conflicts_with = "seeds")]
     pub cells: Option<u64>,
     /// The seeds of every setup and sweep cell: A..B (A to B-1) or A..=B.
@@ -53,6 +57,14 @@ pub struct ExperimentArgs {
     /// E4's improvement D0, as a fraction of the mean eta_t at q_max = 1 [default: 0.7].
     #[arg(long, value_name = "X")]
     pub d0: Option<f64>,
+    /// E6: the full factorial latency x loss x range (100 cells) instead of latency x loss at
+    /// unlimited range plus the ranges at latency 0 and loss 0 (28 cells).
+    #[arg(long)]
+    pub full_grid: bool,
+    /// robustness: run only these variants (comma-separated names, e.g.
+    /// `as-given,loss-0.1`) [default: all].
+    #[arg(long, value_name = "NAMES", value_delimiter = ',')]
+    pub variants: Vec<String>,
     /// How each mission runs: `inproc` (this process, fastest) or `ipc` (a world process and one
     /// process per agent, as `hgmp run`; same results, for checking a sample, e.g.
     /// `--transport ipc --missions 5`).
@@ -79,7 +91,20 @@ pub fn experiment(args: ExperimentArgs) -> Result<(), Failure> {
         merge_only(&args)?;
         hgmp_lab::merge(&args.dirs).map_err(failure)?
     } else {
-        let experiments = Experiment::select(&args.name).map_err(failure)?;
+        let robustness = args.name == hgmp_lab::robustness::NAME;
+        let experiments = if robustness {
+            Vec::new()
+        } else {
+            Experiment::select(&args.name).map_err(failure)?
+        };
+        if args.full_grid && experiments != [Experiment::Comms] {
+            return Err(Failure::Input(
+                "--full-grid is for `comms` (E6) only".into(),
+            ));
+        }
+        if !args.variants.is_empty() && !robustness {
+            return Err(Failure::Input("--variants is for `robustness` only".into()));
+        }
         if !args.dirs.is_empty() {
             return Err(Failure::Input(format!(
                 "unexpected argument `{}`: only `merge` takes directories",
@@ -105,14 +130,25 @@ pub fn experiment(args: ExperimentArgs) -> Result<(), Failure> {
                 bar.inc(1);
             }
         };
-        let results = match args.transport {
-            TransportKind::Inproc => hgmp_lab::run(&experiments, &options, jobs, &on_progress),
+        let processes;
+        let exec: hgmp_lab::runner::Exec<'_> = match args.transport {
+            TransportKind::Inproc => &hgmp_lab::runner::inproc,
             TransportKind::Ipc => {
                 let exe = std::env::current_exe()
                     .map_err(|e| Failure::Run(anyhow!("finding the hgmp executable: {e}")))?;
-                let exec = |m: &Mission| run_processes(&exe, m);
-                hgmp_lab::run_with(&experiments, &options, jobs, &on_progress, &exec)
+                processes = move |m: &Mission| run_processes(&exe, m);
+                &processes
             }
+        };
+        let results = if robustness {
+            hgmp_lab::robustness::run(&options, &args.variants, jobs, &on_progress, exec).map(
+                |files| hgmp_lab::Results {
+                    robustness: files,
+                    ..Default::default()
+                },
+            )
+        } else {
+            hgmp_lab::run_with(&experiments, &options, jobs, &on_progress, exec)
         }
         .map_err(failure)?;
         bar.finish_and_clear();
@@ -140,6 +176,8 @@ fn merge_only(args: &ExperimentArgs) -> Result<(), Failure> {
         ("--transport", args.transport != TransportKind::Inproc),
         ("--degree", args.degree.is_some()),
         ("--d0", args.d0.is_some()),
+        ("--full-grid", args.full_grid),
+        ("--variants", !args.variants.is_empty()),
         ("--max-memory", args.memory.max_memory.is_some()),
     ];
     if let Some((flag, _)) = given.iter().find(|g| g.1) {
@@ -215,6 +253,9 @@ fn options(args: &ExperimentArgs) -> Result<Options, Failure> {
     }
     if let Some(d0) = args.d0 {
         o.d0 = d0;
+    }
+    if args.full_grid {
+        o.grid = hgmp_lab::experiments::comms::Grid::Full;
     }
     Ok(o)
 }

@@ -1,5 +1,5 @@
 //! `hgmp experiment` as a user meets it: files written, shards merged into the bytes of one run
-//! with any number of threads, and exit code 2 for bad input.
+//! with any number of threads (E4, E6 and the robustness matrix), and exit code 2 for bad input.
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
@@ -99,6 +99,24 @@ fn bad_input_exits_with_code_2() {
             &["queue", "--set", "gatherer.queue=2"],
             "conflicts with experiment queue",
         ),
+        (
+            &["comms", "--set", "comms.loss=0.1"],
+            "conflicts with experiment comms",
+        ),
+        (
+            &["robustness", "--set", "auction.price=first"],
+            "conflicts with experiment robustness",
+        ),
+        (
+            &["robustness", "--set", "comms.latency_to_gatherer=2"],
+            "conflicts with experiment robustness",
+        ),
+        (&["fairness", "--full-grid"], "--full-grid is for `comms`"),
+        (&["comms", "--variants", "loss-0.1"], "--variants is for"),
+        (
+            &["robustness", "--variants", "as-given,nope"],
+            "no variant `nope`",
+        ),
     ] {
         let o = experiment(args, &out);
         assert_eq!(o.status.code(), Some(2), "{args:?}");
@@ -167,4 +185,152 @@ fn a_multi_process_sample_gives_the_same_files() {
     let bad = hgmp(&["experiment", "merge", "x", "--transport", "ipc"]);
     assert_eq!(bad.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&bad.stderr).contains("--transport"));
+}
+
+fn files_of(dir: &Path) -> Vec<PathBuf> {
+    let mut out = Vec::new();
+    for e in std::fs::read_dir(dir).unwrap() {
+        let p = e.unwrap().path();
+        if p.is_dir() {
+            out.extend(files_of(&p));
+        } else {
+            out.push(p);
+        }
+    }
+    out.sort();
+    out
+}
+
+/// Every file of `a` is in `b` with the same bytes, and `b` has no other.
+fn same_files(a: &Path, b: &Path) {
+    let (fa, fb) = (files_of(a), files_of(b));
+    let rel = |d: &Path, f: &[PathBuf]| -> Vec<PathBuf> {
+        f.iter()
+            .map(|p| p.strip_prefix(d).unwrap().to_owned())
+            .collect()
+    };
+    assert_eq!(
+        rel(a, &fa),
+        rel(b, &fb),
+        "{} and {} hold different files",
+        a.display(),
+        b.display()
+    );
+    for f in &fa {
+        let other = b.join(f.strip_prefix(a).unwrap());
+        assert!(
+            std::fs::read(f).unwrap() == std::fs::read(&other).unwrap(),
+            "{} differs from {}",
+            f.display(),
+            other.display()
+        );
+    }
+}
+
+fn merge(parts: &[PathBuf], out: &Path) {
+    let mut args = vec!["experiment".to_owned(), "merge".to_owned()];
+    args.extend(parts.iter().map(|p| p.display().to_string()));
+    args.extend(["--out".to_owned(), out.display().to_string()]);
+    let args: Vec<&str> = args.iter().map(String::as_str).collect();
+    ok(&hgmp(&args));
+}
+
+/// E6 on its 28 cells: the files of one run, with its three figures, and the merge of two
+/// shards gives the same bytes.
+#[test]
+fn comms_shards_merge_into_the_files_of_one_run() {
+    let tmp = tempfile::tempdir().unwrap();
+    let d = |name: &str| -> PathBuf { tmp.path().join(name) };
+    ok(&experiment(
+        &["comms", "--cells", "2", "--jobs", "2"],
+        &d("one"),
+    ));
+    for i in ["1/2", "2/2"] {
+        let dir = d(&format!("shard{}", &i[..1]));
+        ok(&experiment(&["comms", "--cells", "2", "--shard", i], &dir));
+    }
+    merge(&[d("shard2"), d("shard1")], &d("merged"));
+    same_files(&d("one"), &d("merged"));
+    let csv = read(&d("one"), "comms.csv");
+    assert_eq!(csv.lines().count(), 1 + 28 * 2, "28 cells of 2 missions");
+    let header = csv.lines().next().unwrap();
+    for col in [
+        "comms.latency_to_hunter",
+        "comms.loss",
+        "comms.range",
+        "comms_timeouts",
+    ] {
+        assert!(header.contains(col), "no column {col}: {header}");
+    }
+    let json: serde_json::Value = serde_json::from_str(&read(&d("one"), "comms.json")).unwrap();
+    let s = &json["statistics"];
+    assert_eq!(s["cells"].as_array().unwrap().len(), 28);
+    assert_eq!(json["settings"]["grid"], "cross");
+    for half in ["half_latency", "half_loss"] {
+        let h = &s[half];
+        assert!(
+            h.get("at").is_some() || h.get("unavailable").is_some(),
+            "{half}: {h}"
+        );
+    }
+    for f in ["comms-latency.png", "comms-heatmap.svg", "comms-range.png"] {
+        assert!(d("one").join(f).is_file(), "{f} not drawn");
+    }
+}
+
+/// The robustness matrix of two variants: a run and the merge of its two shards write the same
+/// files; every claim of report.md has a row with both variants.
+#[test]
+fn robustness_shards_merge_into_the_files_of_one_run() {
+    let tmp = tempfile::tempdir().unwrap();
+    let d = |name: &str| -> PathBuf { tmp.path().join(name) };
+    let args = |extra: &[&'static str]| -> Vec<&'static str> {
+        let mut a = vec![
+            "robustness",
+            "--variants",
+            "as-given,gatherer.ordering=greedy",
+            "--missions",
+            "2",
+            "--cells",
+            "2",
+            "--set",
+            "mission.iterations=20",
+        ];
+        a.extend(extra);
+        a
+    };
+    ok(&experiment(&args(&[]), &d("one")));
+    ok(&experiment(&args(&["--shard", "1/2"]), &d("shard1")));
+    ok(&experiment(&args(&["--shard", "2/2"]), &d("shard2")));
+    assert!(
+        !d("shard1").join("robustness.md").exists(),
+        "a shard writes no matrix"
+    );
+    merge(&[d("shard1"), d("shard2")], &d("merged"));
+    same_files(&d("one"), &d("merged"));
+    let md = read(&d("one"), "robustness.md");
+    assert!(md.contains("| V1 | `gatherer.ordering=greedy` |"), "{md}");
+    let json: serde_json::Value =
+        serde_json::from_str(&read(&d("one"), "robustness.json")).unwrap();
+    let claims = json["claims"].as_array().unwrap();
+    assert_eq!(claims.len(), 14, "report.md's 14 claims");
+    for c in claims {
+        let r = c["results"].as_array().unwrap();
+        assert_eq!(r.len(), 2);
+        assert_eq!(r[1]["variant"], "gatherer.ordering=greedy");
+        assert_ne!(r[0]["reproduced"], "-", "{c}");
+    }
+    let csv = read(&d("one"), "robustness.csv");
+    assert_eq!(csv.lines().count(), 1 + 14 * 2);
+    assert!(d("one").join("robustness/as-given/queue.csv").is_file());
+    // A shard given twice is refused.
+    let again = hgmp(&[
+        "experiment",
+        "merge",
+        d("shard1").to_str().unwrap(),
+        d("shard1").to_str().unwrap(),
+        "--out",
+        d("bad").to_str().unwrap(),
+    ]);
+    assert_eq!(again.status.code(), Some(2));
 }

@@ -191,7 +191,18 @@ pub fn markdown(settings: &Settings, variants: &[Variant], rows: &[Row]) -> Stri
     md.push_str(&"---|".repeat(variants.len() + 1));
     md.push('\n');
     for r in rows {
-        let _ = write!(md, "| {} | {} |", r.id, cell(r.claim));
+        // A claim tested against two baselines (E5) is told apart by its criterion.
+        let twice = rows
+            .iter()
+            .filter(|o| o.id == r.id && o.claim == r.claim)
+            .count()
+            > 1;
+        let claim = if twice {
+            format!("{} ({})", r.claim, r.criterion)
+        } else {
+            r.claim.to_owned()
+        };
+        let _ = write!(md, "| {} | {} |", r.id, cell(&claim));
         for e in &r.results {
             let _ = write!(md, " {} |", short(e));
         }
@@ -276,6 +287,17 @@ mod tests {
         }
     }
 
+    fn settings() -> Settings {
+        Settings {
+            config: None,
+            overrides: Vec::new(),
+            seeds: crate::seeds::SeedRange { start: 0, end: 4 },
+            cell_seeds: crate::seeds::SeedRange { start: 0, end: 2 },
+            degree: 3,
+            d0: 0.7,
+        }
+    }
+
     #[test]
     fn the_matrix_matches_claims_across_variants() {
         let vs = [variant("a"), variant("b"), variant("c")];
@@ -297,6 +319,11 @@ mod tests {
         ];
         let rows = rows_of(&vs, &claims);
         assert_eq!(rows.len(), 3);
+        let md = markdown(&settings(), &vs, &rows);
+        assert!(
+            md.contains("| E1 | a claim \\| with a bar (k1) | yes | yes | ? |"),
+            "a claim tested twice shows its criterion: {md}"
+        );
         let verdicts = |r: &Row| r.results.iter().map(|e| e.reproduced).collect::<Vec<_>>();
         assert_eq!(verdicts(&rows[0]), ["yes", "yes", "unknown"]);
         assert_eq!(rows[0].robustness, "holds under every reading");
@@ -308,16 +335,8 @@ mod tests {
         assert_eq!(verdicts(&rows[2]), ["-", "no", "-"]);
         assert_eq!(rows[2].robustness, "fails under every reading");
 
-        let settings = Settings {
-            config: None,
-            overrides: Vec::new(),
-            seeds: crate::seeds::SeedRange { start: 0, end: 4 },
-            cell_seeds: crate::seeds::SeedRange { start: 0, end: 2 },
-            degree: 3,
-            d0: 0.7,
-        };
-        let md = markdown(&settings, &vs, &rows);
-        assert!(md.contains("| E1 | a claim \\| with a bar | **no** | yes | **no** | 1 of 3: depends on the reading |"), "{md}");
+        let md = markdown(&settings(), &vs, &rows);
+        assert!(md.contains("| E1 | a claim \\| with a bar (k2) | **no** | yes | **no** | 1 of 3: depends on the reading |"), "{md}");
         assert!(md.contains("| V2 | `c` | reading c | `c=1` |"), "{md}");
         let csv = csv(&vs, &rows);
         let t = Table::from_csv("robustness", &csv, 0).unwrap();
