@@ -309,69 +309,90 @@ pub struct Range<'a> {
 }
 
 impl Figure for Range<'_> {
+    /// Two panels, eta_t above and the tasks gathered below: the ratio hides the collapse.
     fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Drawn<DB> {
-        let s = self.stats;
-        // Unlimited first, then the ranges from the largest down.
-        let mut ranges: Vec<Option<f64>> = comms::RANGES
-            .iter()
-            .copied()
-            .filter(|r| s.cells.iter().any(|c| c.range == *r))
-            .collect();
-        ranges.sort_by(|a, b| {
-            b.unwrap_or(f64::INFINITY)
-                .total_cmp(&a.unwrap_or(f64::INFINITY))
-        });
-        let names: Vec<String> = ranges
-            .iter()
-            .map(|r| r.map_or("unlimited".into(), |v| format!("{v}")))
-            .collect();
-        let mut lines = Vec::new();
-        for loss in distinct(s, |c| c.loss) {
-            let cells: Vec<&CellStats> = ranges
-                .iter()
-                .filter_map(|r| {
-                    s.cells
-                        .iter()
-                        .find(|c| c.latency == 0 && c.loss == loss && c.range == *r)
-                })
-                .collect();
-            if cells.len() < 2 {
-                continue;
-            }
-            let p = points(&cells, Metric::EtaT, |_, c| {
-                ranges.iter().position(|r| *r == c.range).unwrap_or(0) as f64
-            });
-            lines.push((loss, p));
-        }
-        let all: Vec<_> = lines.iter().flat_map(|l| l.1.iter().copied()).collect();
-        let n = ranges.len().max(1) as f64;
-        let mut c = chart(root, "E6: eta_t against the range of messages (latency 0)")
-            .build_cartesian_2d(-0.3..n - 0.7, y_range(&all))?;
-        c.configure_mesh()
-            .x_labels(ranges.len())
-            .x_label_formatter(&|x| label_of(&names, *x))
-            .x_desc("range (tiles, Euclidean; the grid is 100 x 100 in the paper)")
-            .y_desc("mean eta_t (95% interval)")
-            .label_style(tick_font())
-            .axis_desc_style(label_font())
-            .draw()?;
-        for (i, (loss, p)) in lines.iter().enumerate() {
-            let color = PALETTE[i % PALETTE.len()];
-            c.draw_series(LineSeries::new(
-                p.iter().map(|q| (q.0, q.1)),
-                color.stroke_width(3),
-            ))?
-            .label(format!("loss {loss}"))
-            .legend(move |(x, y)| PathElement::new([(x, y), (x + 24, y)], color.stroke_width(3)));
-            c.draw_series(p.iter().flat_map(|q| whisker(q.0, q.2, q.3, 0.04, color)))?;
-            c.draw_series(p.iter().map(|q| Circle::new((q.0, q.1), 4, color.filled())))?;
-        }
-        c.configure_series_labels()
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK)
-            .label_font(tick_font())
-            .position(SeriesLabelPosition::UpperRight)
-            .draw()?;
-        Ok(())
+        let panels = root.split_evenly((2, 1));
+        range_panel(&panels[0], self.stats, Metric::EtaT)?;
+        range_panel(&panels[1], self.stats, Metric::Gathered)
     }
+}
+
+fn range_panel<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    s: &comms::Stats,
+    metric: Metric,
+) -> Drawn<DB> {
+    // Unlimited first, then the ranges from the largest down.
+    let mut ranges: Vec<Option<f64>> = comms::RANGES
+        .iter()
+        .copied()
+        .filter(|r| s.cells.iter().any(|c| c.range == *r))
+        .collect();
+    ranges.sort_by(|a, b| {
+        b.unwrap_or(f64::INFINITY)
+            .total_cmp(&a.unwrap_or(f64::INFINITY))
+    });
+    let names: Vec<String> = ranges
+        .iter()
+        .map(|r| r.map_or("unlimited".into(), |v| format!("{v}")))
+        .collect();
+    let mut lines = Vec::new();
+    for loss in distinct(s, |c| c.loss) {
+        let cells: Vec<&CellStats> = ranges
+            .iter()
+            .filter_map(|r| {
+                s.cells
+                    .iter()
+                    .find(|c| c.latency == 0 && c.loss == loss && c.range == *r)
+            })
+            .collect();
+        if cells.len() < 2 {
+            continue;
+        }
+        let p = points(&cells, metric, |_, c| {
+            ranges.iter().position(|r| *r == c.range).unwrap_or(0) as f64
+        });
+        lines.push((loss, p));
+    }
+    let all: Vec<_> = lines.iter().flat_map(|l| l.1.iter().copied()).collect();
+    let n = ranges.len().max(1) as f64;
+    let (title, y_desc) = match metric {
+        Metric::EtaT => (
+            "E6: eta_t against the range of messages (latency 0)",
+            "mean eta_t (95%)",
+        ),
+        Metric::Gathered => ("tasks gathered against the range", "mean gathered (95%)"),
+    };
+    let mut b = ChartBuilder::on(root);
+    b.caption(title, super::label_font())
+        .margin(12)
+        .x_label_area_size(50)
+        .y_label_area_size(80);
+    let mut c = b.build_cartesian_2d(-0.3..n - 0.7, y_range(&all))?;
+    c.configure_mesh()
+        .x_labels(ranges.len())
+        .x_label_formatter(&|x| label_of(&names, *x))
+        .x_desc("range (tiles, Euclidean, between the two agents)")
+        .y_desc(y_desc)
+        .label_style(tick_font())
+        .axis_desc_style(label_font())
+        .draw()?;
+    for (i, (loss, p)) in lines.iter().enumerate() {
+        let color = PALETTE[i % PALETTE.len()];
+        c.draw_series(LineSeries::new(
+            p.iter().map(|q| (q.0, q.1)),
+            color.stroke_width(3),
+        ))?
+        .label(format!("loss {loss}"))
+        .legend(move |(x, y)| PathElement::new([(x, y), (x + 24, y)], color.stroke_width(3)));
+        c.draw_series(p.iter().flat_map(|q| whisker(q.0, q.2, q.3, 0.04, color)))?;
+        c.draw_series(p.iter().map(|q| Circle::new((q.0, q.1), 4, color.filled())))?;
+    }
+    c.configure_series_labels()
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .label_font(tick_font())
+        .position(SeriesLabelPosition::UpperRight)
+        .draw()?;
+    Ok(())
 }
