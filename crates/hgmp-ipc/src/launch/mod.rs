@@ -7,15 +7,19 @@ use crate::error::IpcError;
 use crate::inject::{self, AgentChild, Journal};
 use crate::supervise::{self, WorldLine};
 use hgmp_config::faults::RestartMode;
-use hgmp_model::faults::{self, FaultEvent, FaultKind, FaultSpec};
+use hgmp_model::faults::{self, FaultEvent, FaultSpec};
 use hgmp_model::messages::AgentId;
-use std::io::{BufRead, BufReader, Read, Write};
 use std::path::PathBuf;
-use std::process::{Child, Command, Stdio};
-use std::sync::mpsc::{Receiver, RecvTimeoutError, channel};
-use std::sync::{Mutex, Once};
+use std::process::{Command, Stdio};
+use std::sync::mpsc::RecvTimeoutError;
 use std::time::{Duration, Instant};
 use tracing::{info, warn};
+
+mod children;
+mod pipe;
+
+use children::{Children, Cleanup, Spawner, WORLDS, forward_interrupts, log_args};
+use pipe::{FromWorld, WATCH, read_world, tell};
 
 /// What to launch.
 #[derive(Clone, Debug)]
@@ -86,145 +90,6 @@ pub struct Launched {
     /// With `--timings` (in `LaunchArgs::world_args`): the mission's measurements, this
     /// launcher's marks (`launch`, `spawned`) with the world's and the agents' books.
     pub timings: Option<crate::timings::Book>,
-}
-
-/// The world processes this launcher runs (several with `hgmp experiment --transport ipc`).
-static WORLDS: Mutex<Vec<u32>> = Mutex::new(Vec::new());
-
-/// Ctrl-C (SIGINT) and SIGTERM do not end the launcher: they are passed on to its worlds, which
-/// stop at once, write what they measured (marked incomplete) and tell their agents to leave;
-/// the launcher then collects the report and cleans up as after any mission. (Ctrl-C in a
-/// terminal reaches every process of the group anyway.)
-fn forward_interrupts() {
-    static ONCE: Once = Once::new();
-    ONCE.call_once(|| {
-        let set = ctrlc::set_handler(|| {
-            let worlds = WORLDS.lock().map(|w| w.clone()).unwrap_or_default();
-            for pid in worlds {
-                let _ = nix::sys::signal::kill(
-                    nix::unistd::Pid::from_raw(pid as i32),
-                    nix::sys::signal::Signal::SIGINT,
-                );
-            }
-        });
-        if let Err(e) = set {
-            tracing::warn!("cannot handle Ctrl-C: {e}");
-        }
-    });
-}
-
-/// Removes a launched mission's files when dropped (after its processes are gone).
-struct Cleanup<'a>(&'a MissionEnv);
-
-impl Drop for Cleanup<'_> {
-    fn drop(&mut self) {
-        self.0.cleanup_after_world();
-    }
-}
-
-/// Child processes that are killed and reaped when dropped, whatever happened.
-struct Children(Vec<(String, Child)>);
-
-impl Children {
-    /// Wait up to `grace` for every child to exit by itself, then kill the rest.
-    fn finish(&mut self, grace: Duration) {
-        let end = Instant::now() + grace;
-        for (name, c) in &mut self.0 {
-            loop {
-                match c.try_wait() {
-                    Ok(Some(status)) => {
-                        if !status.success() {
-                            tracing::warn!("{name} exited with {status}");
-                        }
-                        break;
-                    }
-                    Ok(None) if Instant::now() < end => {
-                        std::thread::sleep(Duration::from_millis(5))
-                    }
-                    _ => {
-                        tracing::warn!("{name} did not exit in time: killed");
-                        let _ = c.kill();
-                        let _ = c.wait();
-                        break;
-                    }
-                }
-            }
-        }
-        self.0.clear();
-    }
-}
-
-impl Drop for Children {
-    fn drop(&mut self) {
-        for (_, c) in &mut self.0 {
-            let _ = c.kill();
-            let _ = c.wait();
-        }
-    }
-}
-
-fn log_args(dir: &Option<PathBuf>) -> Vec<String> {
-    match dir {
-        Some(d) => vec!["--log-dir".into(), d.display().to_string()],
-        None => Vec::new(),
-    }
-}
-
-/// What the world's output carries to its launcher (read by a thread of its own).
-enum FromWorld {
-    Line(WorldLine),
-    Progress(Progress),
-    /// A report (`final`, `partial`, `tick-T`) or the digests (`digests`).
-    Block(String, String),
-    /// Its output ended: the world exited (or closed it).
-    End,
-}
-
-/// Read the world's output lines and blocks into a channel.
-fn read_world(out: std::process::ChildStdout) -> Receiver<FromWorld> {
-    let (tx, rx) = channel();
-    std::thread::spawn(move || {
-        let mut r = BufReader::new(out);
-        loop {
-            let mut line = String::new();
-            match r.read_line(&mut line) {
-                Ok(0) | Err(_) => break,
-                Ok(_) => {}
-            }
-            let line = line.trim_end_matches('\n');
-            let msg = if let Some(p) = Progress::parse(line) {
-                FromWorld::Progress(p)
-            } else {
-                match WorldLine::parse(line) {
-                    Some(WorldLine::Block { kind, len }) => {
-                        let mut bytes = vec![0; len];
-                        if r.read_exact(&mut bytes).is_err() {
-                            break;
-                        }
-                        FromWorld::Block(kind, String::from_utf8_lossy(&bytes).into_owned())
-                    }
-                    Some(l) => FromWorld::Line(l),
-                    None => continue,
-                }
-            };
-            if tx.send(msg).is_err() {
-                return;
-            }
-        }
-        let _ = tx.send(FromWorld::End);
-    });
-    rx
-}
-
-/// How often the launcher looks at its agent processes while it waits for the world.
-const WATCH: Duration = Duration::from_millis(10);
-
-/// Write a line to the world (a world that is gone shows as the end of its output).
-fn tell(to_world: &mut Option<std::process::ChildStdin>, line: &str) {
-    if let Some(w) = to_world.as_mut() {
-        let _ = writeln!(w, "{line}");
-        let _ = w.flush();
-    }
 }
 
 /// Run a mission as processes: the world, then (once it is ready) every agent; `on_progress`
@@ -563,45 +428,4 @@ fn with_suffix(path: &std::path::Path, suffix: &str) -> PathBuf {
     let mut s = path.as_os_str().to_owned();
     s.push(suffix);
     PathBuf::from(s)
-}
-
-/// What starts an agent's process: the launch, the mission's name, its fault schedule.
-struct Spawner<'a> {
-    args: &'a LaunchArgs,
-    mission: &'a str,
-    schedule: &'a [FaultEvent],
-}
-
-impl Spawner<'_> {
-    /// Start agent `id`; it plays the `crash` and `silence` faults of the schedule from tick
-    /// `from` on.
-    fn agent(&self, id: AgentId, from: u32) -> Result<Child, IpcError> {
-        let mut cmd = Command::new(&self.args.exe);
-        cmd.arg(id.role.name())
-            .arg(format!("--mission={}", self.mission))
-            .arg("--id")
-            .arg(id.index.to_string())
-            .arg("--launched");
-        for e in self
-            .schedule
-            .iter()
-            .filter(|e| e.agent == id && e.tick >= from)
-        {
-            match e.kind {
-                FaultKind::Crash => {
-                    cmd.arg("--crash-at").arg(e.tick.to_string());
-                }
-                FaultKind::Silence => {
-                    cmd.arg("--silence")
-                        .arg(format!("{}:{}", e.tick, e.duration.unwrap_or(1)));
-                }
-                _ => {}
-            }
-        }
-        cmd.args(log_args(&self.args.log_dir))
-            .stdin(Stdio::null())
-            .stdout(Stdio::null())
-            .spawn()
-            .map_err(|e| IpcError::io(format!("starting {id}"), e))
-    }
 }

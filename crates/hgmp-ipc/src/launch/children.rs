@@ -1,0 +1,136 @@
+//! The launcher's child processes: the worlds it forwards interrupts to, the children killed
+//! and reaped whatever happens, the mission's files removed after them, and how an agent's
+//! process is started.
+
+use super::LaunchArgs;
+use crate::env::MissionEnv;
+use crate::error::IpcError;
+use hgmp_model::faults::{FaultEvent, FaultKind};
+use hgmp_model::messages::AgentId;
+use std::path::PathBuf;
+use std::process::{Child, Command, Stdio};
+use std::sync::{Mutex, Once};
+use std::time::{Duration, Instant};
+
+/// The world processes this launcher runs (several with `hgmp experiment --transport ipc`).
+pub(super) static WORLDS: Mutex<Vec<u32>> = Mutex::new(Vec::new());
+
+/// Ctrl-C (SIGINT) and SIGTERM do not end the launcher: they are passed on to its worlds, which
+/// stop at once, write what they measured (marked incomplete) and tell their agents to leave;
+/// the launcher then collects the report and cleans up as after any mission. (Ctrl-C in a
+/// terminal reaches every process of the group anyway.)
+pub(super) fn forward_interrupts() {
+    static ONCE: Once = Once::new();
+    ONCE.call_once(|| {
+        let set = ctrlc::set_handler(|| {
+            let worlds = WORLDS.lock().map(|w| w.clone()).unwrap_or_default();
+            for pid in worlds {
+                let _ = nix::sys::signal::kill(
+                    nix::unistd::Pid::from_raw(pid as i32),
+                    nix::sys::signal::Signal::SIGINT,
+                );
+            }
+        });
+        if let Err(e) = set {
+            tracing::warn!("cannot handle Ctrl-C: {e}");
+        }
+    });
+}
+
+/// Removes a launched mission's files when dropped (after its processes are gone).
+pub(super) struct Cleanup<'a>(pub(super) &'a MissionEnv);
+
+impl Drop for Cleanup<'_> {
+    fn drop(&mut self) {
+        self.0.cleanup_after_world();
+    }
+}
+
+/// Child processes that are killed and reaped when dropped, whatever happened.
+pub(super) struct Children(pub(super) Vec<(String, Child)>);
+
+impl Children {
+    /// Wait up to `grace` for every child to exit by itself, then kill the rest.
+    pub(super) fn finish(&mut self, grace: Duration) {
+        let end = Instant::now() + grace;
+        for (name, c) in &mut self.0 {
+            loop {
+                match c.try_wait() {
+                    Ok(Some(status)) => {
+                        if !status.success() {
+                            tracing::warn!("{name} exited with {status}");
+                        }
+                        break;
+                    }
+                    Ok(None) if Instant::now() < end => {
+                        std::thread::sleep(Duration::from_millis(5))
+                    }
+                    _ => {
+                        tracing::warn!("{name} did not exit in time: killed");
+                        let _ = c.kill();
+                        let _ = c.wait();
+                        break;
+                    }
+                }
+            }
+        }
+        self.0.clear();
+    }
+}
+
+impl Drop for Children {
+    fn drop(&mut self) {
+        for (_, c) in &mut self.0 {
+            let _ = c.kill();
+            let _ = c.wait();
+        }
+    }
+}
+
+pub(super) fn log_args(dir: &Option<PathBuf>) -> Vec<String> {
+    match dir {
+        Some(d) => vec!["--log-dir".into(), d.display().to_string()],
+        None => Vec::new(),
+    }
+}
+
+/// What starts an agent's process: the launch, the mission's name, its fault schedule.
+pub(super) struct Spawner<'a> {
+    pub(super) args: &'a LaunchArgs,
+    pub(super) mission: &'a str,
+    pub(super) schedule: &'a [FaultEvent],
+}
+
+impl Spawner<'_> {
+    /// Start agent `id`; it plays the `crash` and `silence` faults of the schedule from tick
+    /// `from` on.
+    pub(super) fn agent(&self, id: AgentId, from: u32) -> Result<Child, IpcError> {
+        let mut cmd = Command::new(&self.args.exe);
+        cmd.arg(id.role.name())
+            .arg(format!("--mission={}", self.mission))
+            .arg("--id")
+            .arg(id.index.to_string())
+            .arg("--launched");
+        for e in self
+            .schedule
+            .iter()
+            .filter(|e| e.agent == id && e.tick >= from)
+        {
+            match e.kind {
+                FaultKind::Crash => {
+                    cmd.arg("--crash-at").arg(e.tick.to_string());
+                }
+                FaultKind::Silence => {
+                    cmd.arg("--silence")
+                        .arg(format!("{}:{}", e.tick, e.duration.unwrap_or(1)));
+                }
+                _ => {}
+            }
+        }
+        cmd.args(log_args(&self.args.log_dir))
+            .stdin(Stdio::null())
+            .stdout(Stdio::null())
+            .spawn()
+            .map_err(|e| IpcError::io(format!("starting {id}"), e))
+    }
+}
