@@ -55,9 +55,29 @@ pub const LOST: Ink = 11;
 const RAMP: Ink = 12;
 const RAMP_LEN: usize = 12;
 
+/// The inks that only pictures of an imperfect network use (SPEC section 12), after
+/// [`PALETTE`]: a picture of a perfect network keeps the palette, hence the bytes, it had.
+pub const MESSAGE_PALETTE: [[u8; 3]; 2] = [
+    [170, 0, 60],   // 24 crimson: messages from a hunter to a gatherer
+    [100, 40, 170], // 25 violet: messages from a gatherer to a hunter (dashed)
+];
+
+pub const TO_GATHERER: Ink = 24;
+pub const TO_HUNTER: Ink = 25;
+
 /// The palette as `r g b r g b ...` bytes (what GIF and PNG want).
 pub fn palette_bytes() -> Vec<u8> {
     PALETTE.iter().flatten().copied().collect()
+}
+
+/// The palette of a picture with messages drawn ([`MESSAGE_PALETTE`] appended) or without
+/// (exactly [`palette_bytes`]).
+pub fn palette_for(messages: bool) -> Vec<u8> {
+    let mut p = palette_bytes();
+    if messages {
+        p.extend(MESSAGE_PALETTE.iter().flatten());
+    }
+    p
 }
 
 /// An image of palette indices.
@@ -105,6 +125,43 @@ impl Canvas {
         loop {
             self.put(x, y, ink);
             if x == x1 && y == y1 {
+                break;
+            }
+            let e2 = 2 * err;
+            if e2 >= dy {
+                err += dy;
+                x += sx;
+            }
+            if e2 <= dx {
+                err += dx;
+                y += sy;
+            }
+        }
+    }
+
+    /// A line two pixels wide; `dash` (pixels on, pixels off) makes it dashed.
+    pub fn thick_line(&mut self, a: (i64, i64), b: (i64, i64), ink: Ink, dash: Option<(u32, u32)>) {
+        // The second pixel goes across the line's main direction.
+        let (ox, oy) = if (b.0 - a.0).abs() >= (b.1 - a.1).abs() {
+            (0, 1)
+        } else {
+            (1, 0)
+        };
+        let (dx, dy) = ((b.0 - a.0).abs(), -(b.1 - a.1).abs());
+        let (sx, sy) = (
+            if a.0 < b.0 { 1 } else { -1 },
+            if a.1 < b.1 { 1 } else { -1 },
+        );
+        let (mut x, mut y, mut err) = (a.0, a.1, dx + dy);
+        let mut n: u32 = 0;
+        loop {
+            let on = dash.is_none_or(|(on, off)| n % (on + off).max(1) < on);
+            if on {
+                self.put(x, y, ink);
+                self.put(x + ox, y + oy, ink);
+            }
+            n = n.wrapping_add(1);
+            if x == b.0 && y == b.1 {
                 break;
             }
             let e2 = 2 * err;

@@ -10,8 +10,13 @@
 //! Held tasks also have a black outline, so that they differ from hidden ones in shape too (at
 //! scale 1 a task is 3 pixels wide). A white margin round the grid keeps the markers of agents
 //! on the border whole, and a legend strip under it names every colour.
+//!
+//! On an imperfect network (SPEC section 12) the negotiation's messages are drawn too, from the
+//! re-simulation: see [`messages`] for which frames show which. A perfect network's pictures
+//! are what they always were, byte for byte (same palette, same size, same pixels).
 
 pub mod canvas;
+pub mod messages;
 
 use crate::error::RecordError;
 use crate::format::{Frame, RoleRec, TaskStateRec};
@@ -23,6 +28,7 @@ use hgmp_engine::inproc::InProc;
 use hgmp_model::distance::Distances;
 use hgmp_model::grid::{Grid, Tile};
 use hgmp_model::world::World;
+use messages::{Geometry, Messages};
 use std::io::Write;
 
 /// Height of the caption band above the grid, in pixels.
@@ -31,6 +37,8 @@ pub const CAPTION: u32 = 20;
 /// Height of the legend strip under the grid, and the narrowest picture that holds it.
 pub const LEGEND: u32 = 34;
 pub const MIN_WIDTH: u32 = 564;
+/// The legend's extra row when messages are drawn.
+pub const LEGEND_MESSAGES: u32 = 16;
 
 /// The legend: each colour (or mark) and what it stands for, in two rows.
 const KEY: [(Ink, &str); 12] = [
@@ -57,6 +65,9 @@ pub struct Style {
     pub every: u32,
     /// GIF: hundredths of a second per frame.
     pub delay_cs: u16,
+    /// Draw the negotiation's messages when the network is imperfect (a perfect network has
+    /// none to draw).
+    pub messages: bool,
 }
 
 impl Default for Style {
@@ -65,6 +76,7 @@ impl Default for Style {
             scale: 6,
             every: 10,
             delay_cs: 8,
+            messages: true,
         }
     }
 }
@@ -88,13 +100,34 @@ impl Style {
         self.scale / 2 + 2
     }
 
-    /// The picture's size for a `w` x `h` grid: caption, margin, grid, margin, legend.
+    /// The picture's size for a `w` x `h` grid: caption, margin, grid, margin, legend (without
+    /// the row of messages: see [`Style::size_of`]).
     pub fn size(&self, w: u32, h: u32) -> (u32, u32) {
         let m = self.margin();
         (
             (w * self.scale + 2 * m).max(MIN_WIDTH),
             CAPTION + h * self.scale + 2 * m + LEGEND,
         )
+    }
+
+    /// Whether pictures of `rec` show messages: asked for, and an imperfect network.
+    pub fn shows_messages(&self, rec: &Recording) -> bool {
+        self.messages && !rec.params.comms.is_perfect()
+    }
+
+    /// The size of the pictures of `rec`: [`Style::size`], and the legend's row of messages if
+    /// they are drawn.
+    pub fn size_of(&self, rec: &Recording) -> (u32, u32) {
+        let (w, h) = self.size(rec.params.grid_width, rec.params.grid_height);
+        (w, h + self.legend_extra(rec))
+    }
+
+    fn legend_extra(&self, rec: &Recording) -> u32 {
+        if self.shows_messages(rec) {
+            LEGEND_MESSAGES
+        } else {
+            0
+        }
     }
 
     /// Where the grid's top left tile starts.
@@ -142,12 +175,19 @@ fn planned_paths(world: &World, agents: &InProc, dist: &mut Distances) -> Vec<Ve
     out
 }
 
-/// Draw one tick: `world` is the re-simulation after that tick, `f` the recorded frame.
-fn scene(rec: &Recording, world: &World, paths: &[Vec<Tile>], f: &Frame, s: &Style) -> Canvas {
+/// Draw one tick: `world` is the re-simulation after that tick, `f` the recorded frame, `msgs`
+/// the messages of this tick's frame (none: not drawn).
+fn scene(
+    rec: &Recording,
+    world: &World,
+    paths: &[Vec<Tile>],
+    msgs: Option<&Messages>,
+    f: &Frame,
+    s: &Style,
+) -> Canvas {
     let grid: &Grid = world.grid();
-    let (w, h) = (grid.width(), grid.height());
     let k = s.scale as i64;
-    let (cw, ch) = s.size(w, h);
+    let (cw, ch) = s.size_of(rec);
     let mut c = Canvas::new(cw, ch, canvas::WHITE);
     let (left, top) = s.origin();
     let known = world.known();
@@ -197,6 +237,10 @@ fn scene(rec: &Recording, world: &World, paths: &[Vec<Tile>], f: &Frame, s: &Sty
             c.line(centre(a.tile), centre(t.tile), canvas::HELD);
         }
     }
+    let geo = Geometry::new(left, top, grid.width(), s.scale);
+    if let Some(m) = msgs {
+        m.draw_lines(&mut c, rec, f, &geo);
+    }
     for (a, r) in f.agents.iter().zip(&rec.header.agents) {
         let (x, y) = centre(a.tile);
         let ink: Ink = match (a.alive, r.role) {
@@ -222,6 +266,9 @@ fn scene(rec: &Recording, world: &World, paths: &[Vec<Tile>], f: &Frame, s: &Sty
             }
         }
     }
+    if let Some(m) = msgs {
+        m.draw_marks(&mut c, rec, f, &geo);
+    }
     let eta = if f.eta_t.is_finite() {
         format!("{:.4}", f.eta_t)
     } else {
@@ -236,7 +283,11 @@ fn scene(rec: &Recording, world: &World, paths: &[Vec<Tile>], f: &Frame, s: &Sty
             f.tick, rec.params.iterations, f.gathered_total
         ),
     );
-    legend(&mut c, ch - LEGEND);
+    let y0 = ch - LEGEND - s.legend_extra(rec);
+    legend(&mut c, y0);
+    if let Some(m) = msgs {
+        messages::legend_row(&mut c, y0 as i64 + 3 + 2 * 16, m.count());
+    }
     c
 }
 
@@ -278,6 +329,7 @@ fn drawn_ticks(
     let mut dist: Option<Distances> = None;
     let mut drawn = 0;
     let mut failed: Option<RecordError> = None;
+    let mut msgs = s.shows_messages(rec).then(|| Messages::new(rec));
     resimulate(rec, |w, agents, f| {
         if failed.is_some() {
             return;
@@ -290,10 +342,13 @@ fn drawn_ticks(
             )));
             return;
         }
+        if let Some(m) = &mut msgs {
+            m.after_tick(f.tick, agents);
+        }
         if want(f.tick) {
             let dist = dist.get_or_insert_with(|| Distances::new(w.grid()));
             let paths = planned_paths(w, agents, dist);
-            match draw(scene(rec, w, &paths, f, s)) {
+            match draw(scene(rec, w, &paths, msgs.as_ref(), f, s)) {
                 Ok(()) => drawn += 1,
                 Err(e) => failed = Some(e),
             }
@@ -307,7 +362,7 @@ fn drawn_ticks(
 
 /// Draw the recording as an animated GIF (ticks 0, K, 2K, ...): returns the number of frames.
 pub fn gif(rec: &Recording, s: &Style, out: impl Write) -> Result<u32, RecordError> {
-    let (w, h) = s.size(rec.params.grid_width, rec.params.grid_height);
+    let (w, h) = s.size_of(rec);
     let (w16, h16) = (u16::try_from(w), u16::try_from(h));
     let (Ok(w16), Ok(h16)) = (w16, h16) else {
         return Err(RecordError::Draw(format!(
@@ -315,7 +370,8 @@ pub fn gif(rec: &Recording, s: &Style, out: impl Write) -> Result<u32, RecordErr
         )));
     };
     let gif_err = |e: gif::EncodingError| RecordError::Draw(format!("writing the GIF: {e}"));
-    let mut enc = gif::Encoder::new(out, w16, h16, &canvas::palette_bytes()).map_err(gif_err)?;
+    let mut enc = gif::Encoder::new(out, w16, h16, &canvas::palette_for(s.shows_messages(rec)))
+        .map_err(gif_err)?;
     enc.set_repeat(gif::Repeat::Infinite).map_err(gif_err)?;
     let every = s.every;
     drawn_ticks(
@@ -359,16 +415,21 @@ pub fn png(rec: &Recording, tick: u32, s: &Style, out: impl Write) -> Result<(),
         },
     )?;
     let c = picture.ok_or_else(|| RecordError::Draw(format!("tick {tick} was not drawn")))?;
-    write_png(&c, out)
+    write_png_with(&c, &canvas::palette_for(s.shows_messages(rec)), out)
 }
 
-/// An indexed-colour PNG of `c`.
+/// An indexed-colour PNG of `c` in the palette of pictures without messages.
 pub fn write_png(c: &Canvas, out: impl Write) -> Result<(), RecordError> {
+    write_png_with(c, &canvas::palette_bytes(), out)
+}
+
+/// An indexed-colour PNG of `c` in `palette` (`r g b` bytes; every ink of `c` must be in it).
+pub fn write_png_with(c: &Canvas, palette: &[u8], out: impl Write) -> Result<(), RecordError> {
     let png_err = |e: png::EncodingError| RecordError::Draw(format!("writing the PNG: {e}"));
     let mut enc = png::Encoder::new(out, c.width, c.height);
     enc.set_color(png::ColorType::Indexed);
     enc.set_depth(png::BitDepth::Eight);
-    enc.set_palette(canvas::palette_bytes());
+    enc.set_palette(palette.to_vec());
     let mut w = enc.write_header().map_err(png_err)?;
     w.write_image_data(&c.pixels).map_err(png_err)?;
     w.finish().map_err(png_err)
