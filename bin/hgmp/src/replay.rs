@@ -37,6 +37,10 @@ pub struct ReplayArgs {
     /// GIF: hundredths of a second per frame.
     #[arg(long, value_name = "CS", default_value = "8")]
     pub delay: u16,
+    /// Do not draw the negotiation's messages (drawn only on an imperfect network: lines while
+    /// a message is on its way, marks where one was lost or out of range).
+    #[arg(long)]
+    pub no_messages: bool,
     /// Draw tick T (from 0) as a PNG: `--png-tick T OUT.png`.
     #[arg(long, num_args = 2, value_names = ["T", "OUT.png"])]
     pub png_tick: Vec<String>,
@@ -60,6 +64,7 @@ pub fn replay(args: ReplayArgs) -> Result<(), Failure> {
         scale: args.scale,
         every: args.every,
         delay_cs: args.delay,
+        messages: !args.no_messages,
     };
     let nothing_else =
         !args.verify && args.gif.is_none() && args.png_tick.is_empty() && args.json.is_none();
@@ -83,13 +88,22 @@ pub fn replay(args: ReplayArgs) -> Result<(), Failure> {
     if args.verify {
         verify(&rec)?;
     }
+    if (args.gif.is_some() || !args.png_tick.is_empty())
+        && style.shows_messages(&rec)
+        && let Some(fault) = draw::messages::Messages::new(&rec).stop()
+    {
+        eprintln!(
+            "note: the mission lost an agent in tick {fault}; a re-simulation has no faults, so \
+             messages are drawn only before that tick"
+        );
+    }
     if let Some(path) = &args.gif {
         let start = Instant::now();
         let file =
             std::fs::File::create(path).with_context(|| format!("creating {}", path.display()))?;
         let frames = draw::gif(&rec, &style, std::io::BufWriter::new(file))
             .map_err(|e| Failure::Run(anyhow::anyhow!("{}: {e}", path.display())))?;
-        let (w, h) = style.size(rec.params.grid_width, rec.params.grid_height);
+        let (w, h) = style.size_of(&rec);
         let bytes = std::fs::metadata(path).map_or(0, |m| m.len());
         println!(
             "wrote {}: {frames} frames, {w}x{h} pixels, {} KiB, in {:.2} s",

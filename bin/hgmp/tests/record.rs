@@ -307,6 +307,79 @@ fn replay_draws_a_gif_and_a_png() {
 }
 
 #[test]
+fn replay_draws_the_messages_of_an_imperfect_network() {
+    let m = Mission::new("rec-gif-comms");
+    let (rec, _) = record(
+        &m,
+        "inproc",
+        &[
+            "--set",
+            "mission.iterations=120",
+            "--set",
+            "grid.width=40",
+            "--set",
+            "grid.height=40",
+            "--set",
+            "comms.latency_to_hunter=2",
+            "--set",
+            "comms.latency_to_gatherer=1",
+            "--set",
+            "comms.loss=0.2",
+            "--set",
+            "comms.range=20",
+        ],
+        "c.hgr",
+    );
+    let gif = m.path("c.gif");
+    let out = ok(
+        &replay(
+            &m,
+            &[
+                rec.to_str().unwrap(),
+                "--gif",
+                gif.to_str().unwrap(),
+                "--every",
+                "7",
+                "--scale",
+                "4",
+            ],
+        ),
+        "gif",
+    );
+    // 40x40 at scale 4 is narrower than the legend; the legend has a row of messages (16 px).
+    assert!(out.contains("18 frames, 564x238 pixels"), "{out}");
+    let mut opts = gif::DecodeOptions::new();
+    opts.set_color_output(gif::ColorOutput::Indexed);
+    let bytes = std::fs::read(&gif).unwrap();
+    let mut d = opts.read_info(&bytes[..]).expect("a decodable gif");
+    assert_eq!((d.width(), d.height()), (564, 238));
+    let mut frames = 0;
+    while d.read_next_frame().expect("a frame").is_some() {
+        frames += 1;
+    }
+    assert_eq!(frames, 18);
+    // Without messages: the picture of a perfect network's size.
+    let plain = m.path("plain.gif");
+    let out = ok(
+        &replay(
+            &m,
+            &[
+                rec.to_str().unwrap(),
+                "--gif",
+                plain.to_str().unwrap(),
+                "--every",
+                "7",
+                "--scale",
+                "4",
+                "--no-messages",
+            ],
+        ),
+        "gif without messages",
+    );
+    assert!(out.contains("18 frames, 564x222 pixels"), "{out}");
+}
+
+#[test]
 fn watching_a_mission_does_not_change_its_result() {
     let m = Mission::new("watch");
     let args = [
