@@ -330,3 +330,28 @@ fn no_message_is_drawn_from_the_first_lost_agent_on() {
 
 const GIF_BEFORE: (usize, u32) = (207324, 0xa30d6be9);
 const PNG_BEFORE: (usize, u32) = (4610, 0xddfdcf11);
+
+proptest::proptest! {
+    #![proptest_config(proptest::prelude::ProptestConfig::with_cases(12))]
+    /// Frames edited where the digest does not see it (agents anywhere on the grid, on one
+    /// tile, lost): the drawing of messages never panics.
+    #[test]
+    fn edited_frames_never_make_the_drawing_panic(
+        tick in 0u32..60,
+        tiles in proptest::collection::vec(0u32..480, 6),
+        lost in proptest::option::of(0usize..60),
+    ) {
+        let mut rec = lossy();
+        for f in rec.frames.iter_mut().take(tick as usize + 1) {
+            for (a, t) in f.agents.iter_mut().zip(&tiles) {
+                a.tile = *t;
+            }
+        }
+        if let Some(l) = lost {
+            rec.frames[l].lost = vec![1];
+        }
+        let _ = draw::png(&rec, tick, &style(true), &mut Vec::new());
+        let s = Style { every: 9, scale: 1, ..Style::default() };
+        let _ = draw::gif(&rec, &s, &mut Vec::new());
+    }
+}
