@@ -93,6 +93,24 @@ pub struct AgentHosts {
     /// A Zenoh JSON5 config file; --connect adds to it.
     #[arg(long, value_name = "FILE")]
     pub zenoh_config: Option<PathBuf>,
+    /// When the world's host goes out of reach (a partition), wait this many seconds for it
+    /// to come back, then this host's agents rejoin on their own (the world lost them
+    /// meanwhile); past it they leave. 0: leave at once. A world's host that refuses the
+    /// connection (up, no world listening) is left at once.
+    #[arg(long, value_name = "SECONDS", default_value_t = hgmp_zenoh::DEFAULT_REJOIN_FOR.as_secs_f64())]
+    pub rejoin_for: f64,
+}
+
+impl AgentHosts {
+    /// `--rejoin-for`, checked.
+    fn rejoin_for(&self) -> Result<Duration, Failure> {
+        Duration::try_from_secs_f64(self.rejoin_for).map_err(|_| {
+            Failure::Input(format!(
+                "--rejoin-for {}: expected a number of seconds, 0 or more",
+                self.rejoin_for
+            ))
+        })
+    }
 }
 
 fn parse_agents(text: &str) -> Result<Vec<AgentId>, String> {
@@ -171,6 +189,7 @@ pub fn world_bridge(mission: &str, h: &WorldHosts, join: Duration) -> Result<Bri
             config: h.zenoh_config.clone(),
         },
         join_timeout: join,
+        rejoin_for: Duration::ZERO,
     };
     Ok(Bridge(Some(hgmp_zenoh::spawn(args).map_err(input)?)))
 }
@@ -194,6 +213,7 @@ pub fn agent_bridge(
             config: h.zenoh_config.clone(),
         },
         join_timeout: join,
+        rejoin_for: h.rejoin_for()?,
     };
     Ok(Bridge(Some(hgmp_zenoh::spawn(args).map_err(input)?)))
 }
@@ -236,6 +256,7 @@ pub fn bridge(cmd: BridgeCmd) -> Result<(), Failure> {
             config: cmd.hosts.zenoh_config.clone(),
         },
         join_timeout: Duration::from_millis(cmd.join_timeout_ms),
+        rejoin_for: cmd.hosts.rejoin_for()?,
     };
     Bridge(Some(hgmp_zenoh::spawn(args).map_err(input)?)).join()
 }

@@ -23,6 +23,7 @@ pub mod codec;
 mod home;
 mod keys;
 mod proxy;
+mod reach;
 mod remote;
 mod requests;
 mod session;
@@ -80,7 +81,16 @@ pub struct BridgeArgs {
     pub zenoh: ZenohOpts,
     /// How long to wait for the world (its services at home, its answer over Zenoh remotely).
     pub join_timeout: Duration,
+    /// On another host: how long to wait for the world's host to come back when its
+    /// liveliness token goes without the mission's end (a partition), before this host's
+    /// agents are told to leave; zero: at once. A world's host that refuses the connection
+    /// (up, with no world listening) is left at once. Not used on the world's host.
+    pub rejoin_for: Duration,
 }
+
+/// The default of `--rejoin-for`: long enough for a robot out of Wi-Fi range for a while,
+/// short enough that agents whose world's host is really gone do not linger.
+pub const DEFAULT_REJOIN_FOR: Duration = Duration::from_secs(60);
 
 /// A bridge running on its own thread.
 pub struct BridgeHandle {

@@ -5,6 +5,7 @@
 
 use crate::codec::Frame;
 use crate::proxy::{self, BUDGET, Core, Inbound, Proxy, send_frames};
+use crate::reach::{Leave, Rejoin};
 use crate::wake::Wake;
 use crate::{BridgeArgs, BridgeError};
 use hgmp_ipc::services::{self, Pub, S, Sizes, Sub};
@@ -26,7 +27,7 @@ use zenoh::Wait;
 const LEAVE: Duration = Duration::from_secs(3);
 
 /// Ask the world's host for the mission file until `timeout`.
-fn fetch_mission(
+pub(crate) fn fetch_mission(
     session: &zenoh::Session,
     key: &str,
     mission: &str,
@@ -221,15 +222,16 @@ pub fn run(
             guards.push(ws.attach_notification(l).map_err(|e| port("waitset", &e))?);
         }
         info!(mission = %env.name, local = local.len(), "bridge up: connected to the world's host");
+        let endpoints = crate::reach::endpoints(&crate::session::config(&args.zenoh, &args.side)?);
+        let mut rejoin = Rejoin::new(args.rejoin_for, endpoints);
         let r = serve(
             &mut core,
             &ports,
             &mut upstream,
-            &ws,
-            &listeners,
-            &wake,
+            (&ws, &listeners, &wake),
             &stop,
             local,
+            &mut rejoin,
         );
         drop(guards);
         if core.refused > 0 {
@@ -242,25 +244,61 @@ pub fn run(
     result
 }
 
-#[allow(clippy::too_many_arguments)]
+/// What the bridge blocks on.
+type Waits<'a> = (
+    &'a WaitSet<S>,
+    &'a [iceoryx2::port::listener::Listener<S>],
+    &'a Wake,
+);
+
+/// Tell this host's agents that the world ended the mission (they leave).
+fn abort(core: &Core, ports: &WorldPorts) {
+    let h = Header::new(core.mission(), 0, WORLD, world_to_agent::kind::PHASE);
+    publish_phase(
+        core,
+        ports,
+        Phase {
+            header: h,
+            phase: phase::ABORT,
+            items: 0,
+        },
+    );
+}
+
 fn serve(
     core: &mut Core,
     ports: &WorldPorts,
     upstream: &mut Upstream,
-    ws: &WaitSet<S>,
-    listeners: &[iceoryx2::port::listener::Listener<S>],
-    wake: &Wake,
+    (ws, listeners, wake): Waits<'_>,
     stop: &AtomicBool,
     local: &[AgentId],
+    rejoin: &mut Rejoin,
 ) -> Result<(), BridgeError> {
     let mut ended: Option<Instant> = None;
-    let mut world_seen = false;
+    let within = rejoin.within();
+    let leave = |why: Leave| match why {
+        Leave::AtOnce => warn!("the world's host is gone: telling this host's agents to leave"),
+        Leave::Refused => warn!(
+            "the world's host refuses the connection (no world listens there): telling this host's agents to leave"
+        ),
+        Leave::TooLong => warn!(
+            secs = within.as_secs_f64(),
+            "the world's host did not come back within --rejoin-for: telling this host's agents to leave"
+        ),
+    };
     loop {
         for msg in core.inbound() {
             match msg {
                 Inbound::Stream(_, b) => match Frame::from_bytes(&b) {
                     Ok(Frame::Phase(p)) => {
                         if world_frame(core, &p.header) {
+                            // The world's own stream: its host is back, whatever its token says.
+                            if let Some(out) = rejoin.back(Instant::now()) {
+                                info!(
+                                    ms = out.as_millis() as u64,
+                                    "the world's host is back (its phases come again)"
+                                );
+                            }
                             publish_phase(core, ports, p);
                             if matches!(p.phase, phase::FINISH | phase::ABORT) && ended.is_none() {
                                 ended = Some(Instant::now());
@@ -298,24 +336,34 @@ fn serve(
                 Inbound::Query(q) => core.on_query(q),
                 Inbound::Reply(id, b) => core.on_reply(id, b),
                 Inbound::Mission(_) => {}
-                Inbound::Alive(_, true) => world_seen = true,
-                Inbound::Alive(_, false) => {
-                    if ended.is_none() {
-                        warn!("the world's host is gone: telling this host's agents to leave");
-                        let h = Header::new(core.mission(), 0, WORLD, world_to_agent::kind::PHASE);
-                        publish_phase(
-                            core,
-                            ports,
-                            Phase {
-                                header: h,
-                                phase: phase::ABORT,
-                                items: 0,
-                            },
+                Inbound::Alive(_, true) => {
+                    if let Some(out) = rejoin.back(Instant::now()) {
+                        info!(
+                            ms = out.as_millis() as u64,
+                            "the world's host is back: this host's agents rejoin (the world tells them they were lost)"
                         );
-                        ended = Some(Instant::now());
                     }
                 }
+                Inbound::Alive(_, false) if ended.is_none() => match rejoin.cut(Instant::now()) {
+                    Some(why) => {
+                        leave(why);
+                        abort(core, ports);
+                        ended = Some(Instant::now());
+                    }
+                    None => warn!(
+                        secs = within.as_secs_f64(),
+                        "the world's host is out of reach (its token went): waiting for it (--rejoin-for)"
+                    ),
+                },
+                Inbound::Alive(_, false) => {}
             }
+        }
+        if ended.is_none()
+            && let Some(why) = rejoin.poll(Instant::now())
+        {
+            leave(why);
+            abort(core, ports);
+            ended = Some(Instant::now());
         }
         // What this host's agents tell the world, after the readiness they sent before it.
         let mut ups = Vec::new();
@@ -347,7 +395,6 @@ fn serve(
         {
             return Ok(());
         }
-        let _ = world_seen;
         proxy::wait(ws, listeners, wake, Duration::from_millis(100));
     }
 }

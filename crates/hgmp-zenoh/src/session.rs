@@ -119,6 +119,7 @@ mod tests {
             side: Side::Home { remote: vec![] },
             zenoh: opts,
             join_timeout: std::time::Duration::from_secs(1),
+            rejoin_for: std::time::Duration::ZERO,
         };
         assert!(open(&args).is_err());
         let dir = tempfile::tempdir().unwrap();
