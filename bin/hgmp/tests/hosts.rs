@@ -13,8 +13,8 @@ mod support;
 
 use std::process::Child;
 use std::time::{Duration, Instant};
-use support::netns::{Hosts, assert_ok, assert_rt_clean, bounded, output, skip};
-use support::{Mission, watchdog};
+use support::Mission;
+use support::netns::{Hosts, assert_ok, assert_rt_clean, bounded, inproc, skip};
 
 const MINUTE: Duration = Duration::from_secs(60);
 
@@ -112,25 +112,6 @@ fn across(
         std::fs::read_to_string(json).expect("the world's report"),
         std::fs::read_to_string(dig).expect("the world's digests"),
         secs,
-    )
-}
-
-fn inproc(m: &Mission, config: &str, seed: u64) -> (String, String, f64) {
-    let (json, dig) = (m.path("in.json"), m.path("in.dig"));
-    let mut c = m.hgmp();
-    c.args(["run", "-q", "--transport", "inproc", "--mission", &m.name])
-        .args(["--config", config, "--seed", &seed.to_string()])
-        .arg("--json")
-        .arg(&json)
-        .arg("--digests")
-        .arg(&dig);
-    let start = Instant::now();
-    let o = watchdog(c, MINUTE);
-    assert!(o.status.success(), "inproc: {}", output(&o));
-    (
-        std::fs::read_to_string(json).unwrap(),
-        std::fs::read_to_string(dig).unwrap(),
-        start.elapsed().as_secs_f64(),
     )
 }
 

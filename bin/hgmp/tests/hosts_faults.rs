@@ -1,8 +1,11 @@
 //! Faults across two hosts (issue 13; support::netns): a remote agent killed, a partition (the
 //! link between the hosts down, then up), and the world's host gone. A remote agent that is
 //! gone is seen through its Zenoh liveliness token and lost as a local one whose process
-//! exited (the recovery window applies); it rejoins when started again (by hand here, as its
-//! host's supervisor would). No task is lost or counted twice, and nothing is left behind.
+//! exited (the recovery window applies). A killed agent rejoins when started again (by hand
+//! here, as its host's supervisor would); agents cut off by a partition wait for the link
+//! (`--rejoin-for`) and rejoin on their own when it comes back, or leave once that wait is
+//! over; agents whose world's host is gone leave at once. No task is lost or counted twice,
+//! and nothing is left behind (each host's private /dev/shm is checked empty at its end).
 //!
 //! Needs root and `ip`/`unshare` (CI runs as root); otherwise each test says loudly that it is
 //! skipped.
@@ -35,9 +38,14 @@ fn start_home(hosts: &Hosts, m: &Mission, extra: &str, remote: &str) -> Child {
         "RUST_LOG=info {} &\nw=$!\n",
         bounded(
             &format!(
-                "world --mission {} --config config/paper.toml --seed 4 --pace-ms 10 --progress \
+                "world --mission {} --config config/paper.toml --seed 4 {} --progress \
                  --listen {} --remote {remote} --json {} {extra}",
                 m.name,
+                if extra.contains("--pace-ms") {
+                    ""
+                } else {
+                    "--pace-ms 10"
+                },
                 hosts.endpoint("tcp"),
                 m.path("report.json").display(),
             ),
@@ -53,7 +61,7 @@ fn start_home(hosts: &Hosts, m: &Mission, extra: &str, remote: &str) -> Child {
         a.push_str(&format!("{line} &\n"));
     }
     a.push_str("wait $w; s=$?; wait; exit $s\n");
-    hosts.spawn(0, m, "rt-a", &a)
+    hosts.spawn_shm_checked(0, m, "rt-a", &a)
 }
 
 /// Agent `who` (`gatherer 1`) in namespace 1, runtime folder `rt`; its pid written to
@@ -69,7 +77,7 @@ fn start_away(hosts: &Hosts, m: &Mission, who: &str, rt: &str, extra: &str) -> C
         log.display(),
         m.path(&format!("{rt}.pid")).display(),
     );
-    hosts.spawn(1, m, rt, &b)
+    hosts.spawn_shm_checked(1, m, rt, &b)
 }
 
 /// The last tick the world said it finished.
@@ -218,24 +226,85 @@ fn short_lease(m: &Mission) -> String {
 }
 
 #[test]
-fn a_partition_loses_the_remote_agents_and_they_rejoin_after_it() {
+fn a_partition_loses_the_remote_agents_and_they_rejoin_on_their_own_after_it() {
     if skip("hosts-partition") {
         return;
     }
     let hosts = Hosts::new().expect("two network namespaces");
     let m = Mission::new("hosts-partition");
     let z = short_lease(&m);
-    let deadline = "--set runtime.phase_deadline_ms=300";
-    let home = start_home(&hosts, &m, deadline, &format!("gatherer:1,hunter:3 {z}"));
-    let firsts = [
+    // 20 ms a tick: the mission outlasts the partition and the reconnection (Zenoh retries
+    // every 1 to 4 s).
+    let extra = "--pace-ms 20 --set runtime.phase_deadline_ms=300";
+    let home = start_home(&hosts, &m, extra, &format!("gatherer:1,hunter:3 {z}"));
+    let mut aways = [
         start_away(&hosts, &m, "gatherer 1", "rt-b0", &z),
         start_away(&hosts, &m, "hunter 3", "rt-b1", &z),
+    ];
+    wait_tick(&m, 100, MINUTE);
+    hosts.link(1, false).expect("link down");
+    let cut_at = tick(&m);
+    // Past both ends' leases (1 s): the world lost them, they lost the world's token.
+    std::thread::sleep(Duration::from_secs(3));
+    let at = tick(&m);
+    std::thread::sleep(Duration::from_millis(600));
+    assert!(tick(&m) > at, "the mission goes on without them");
+    for a in &mut aways {
+        assert!(
+            a.try_wait().expect("try_wait").is_none(),
+            "a remote agent cut off waits for the link (--rejoin-for); logs: {}",
+            std::fs::read_to_string(m.path("rt-b0.log")).unwrap_or_default()
+        );
+    }
+    hosts.link(1, true).expect("link up");
+    let up_at = tick(&m);
+    let r = report(home, &m);
+    for (a, rt) in aways.into_iter().zip(["rt-b0", "rt-b1"]) {
+        let o = wait_with_watchdog(a, MINUTE);
+        assert!(
+            o.status.success(),
+            "a remote agent that rejoined on its own: {}\nlogs: {}",
+            output(&o),
+            std::fs::read_to_string(m.path(&format!("{rt}.log"))).unwrap_or_default()
+        );
+    }
+    assert_lost_and_back(&r, &["gatherer:1", "hunter:3"]);
+    for name in ["gatherer:1", "hunter:3"] {
+        let a = agent(&r, name);
+        let (lost, back) = (
+            a["lost_at"].as_u64().unwrap(),
+            a["rejoined_at"].as_u64().unwrap(),
+        );
+        eprintln!(
+            "partition: {name} cut off after tick {cut_at}, lost in tick {lost}, link up after \
+             tick {up_at}, back in tick {back} (not restarted)"
+        );
+        assert!(lost + 10 >= u64::from(cut_at), "{name} lost in tick {lost}");
+        assert!(back + 10 >= u64::from(up_at), "{name} back in tick {back}");
+    }
+    assert_clean(hosts, &m, &["rt-a", "rt-b0", "rt-b1"]);
+}
+
+#[test]
+fn a_partition_longer_than_rejoin_for_makes_the_remote_agents_leave() {
+    if skip("hosts-partition-long") {
+        return;
+    }
+    let hosts = Hosts::new().expect("two network namespaces");
+    let m = Mission::new("hosts-partition-long");
+    let z = short_lease(&m);
+    let deadline = "--set runtime.phase_deadline_ms=300";
+    let home = start_home(&hosts, &m, deadline, &format!("gatherer:1,hunter:3 {z}"));
+    let wait = format!("{z} --rejoin-for 1.5");
+    let firsts = [
+        start_away(&hosts, &m, "gatherer 1", "rt-b0", &wait),
+        start_away(&hosts, &m, "hunter 3", "rt-b1", &wait),
     ];
     wait_tick(&m, 120, MINUTE);
     hosts.link(1, false).expect("link down");
     let down = Instant::now();
-    // Cut off from the world's host, the remote agents leave on their own (the world's token
-    // went with the lease), in bounded time.
+    // Cut off from the world's host (its token went with the lease) for longer than
+    // --rejoin-for, the remote agents leave on their own, in bounded time.
     for f in firsts {
         let o = wait_with_watchdog(f, MINUTE);
         assert!(!o.status.success(), "a remote agent cut off says it failed");
@@ -248,6 +317,7 @@ fn a_partition_loses_the_remote_agents_and_they_rejoin_after_it() {
     for rt in ["rt-b0", "rt-b1"] {
         std::fs::remove_file(m.path(&format!("{rt}.pid"))).unwrap();
     }
+    // Started again by hand (as their host's supervisor would): they rejoin.
     let agains = [
         start_away(&hosts, &m, "gatherer 1", "rt-b0", &z),
         start_away(&hosts, &m, "hunter 3", "rt-b1", &z),
@@ -258,9 +328,11 @@ fn a_partition_loses_the_remote_agents_and_they_rejoin_after_it() {
         assert!(o.status.success(), "a rejoined agent: {}", output(&o));
     }
     eprintln!(
-        "partition: the remote agents left {:.2} s after the link went down",
+        "partition: the remote agents left {:.2} s after the link went down (lease 1 s, \
+         --rejoin-for 1.5 s)",
         gone.as_secs_f64()
     );
+    assert!(gone >= Duration::from_millis(1500), "{gone:?}");
     assert!(gone < Duration::from_secs(15), "{gone:?}");
     assert_lost_and_back(&r, &["gatherer:1", "hunter:3"]);
     assert_clean(hosts, &m, &["rt-a", "rt-b0", "rt-b1"]);
@@ -305,6 +377,7 @@ fn remote_agents_leave_when_the_worlds_host_goes_away() {
     }
     let secs = start.elapsed().as_secs_f64();
     eprintln!("the remote agents left {secs:.2} s after the world's host went away");
+    // The host refuses the connection: they leave at once, not after --rejoin-for (60 s).
     assert!(secs < 15.0, "{secs} s");
     // Only the remote host's folders: the killed host's are left as a crash leaves them.
     assert!(hosts.wait_empty(Duration::from_secs(10)));

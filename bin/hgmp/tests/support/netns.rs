@@ -7,7 +7,7 @@
 use super::{Mission, wait_with_watchdog};
 use std::path::Path;
 use std::process::{Child, Command, Output, Stdio};
-use std::time::Duration;
+use std::time::{Duration, Instant};
 
 /// Why this machine cannot make namespaces, if it cannot.
 pub fn cannot() -> Option<String> {
@@ -137,6 +137,17 @@ impl Hosts {
             .expect("ip netns exec starts")
     }
 
+    /// As [`Self::spawn`], and when `script` ends, its private /dev/shm must be empty (exit 96
+    /// and the names on standard error otherwise): nothing of the mission left on that host.
+    pub fn spawn_shm_checked(&self, i: usize, m: &Mission, rt: &str, script: &str) -> Child {
+        let quoted = script.replace('\'', "'\\''");
+        let checked = format!(
+            "sh -c '{quoted}'\ns=$?\nleft=$(ls -A /dev/shm)\n\
+             if [ -n \"$left\" ]; then echo \"left in /dev/shm: $left\" >&2; exit 96; fi\nexit $s\n"
+        );
+        self.spawn(i, m, rt, &checked)
+    }
+
     /// Process ids still running in the namespaces.
     pub fn pids(&self) -> Vec<String> {
         let mut out = Vec::new();
@@ -220,4 +231,24 @@ pub fn assert_rt_clean(m: &Mission, rts: &[&str]) {
             .unwrap_or_default();
         assert!(left.is_empty(), "{} left: {left:?}", dir.display());
     }
+}
+
+/// The mission of `config` and `seed` in-process: (report, digests, seconds).
+pub fn inproc(m: &Mission, config: &str, seed: u64) -> (String, String, f64) {
+    let (json, dig) = (m.path("in.json"), m.path("in.dig"));
+    let mut c = m.hgmp();
+    c.args(["run", "-q", "--transport", "inproc", "--mission", &m.name])
+        .args(["--config", config, "--seed", &seed.to_string()])
+        .arg("--json")
+        .arg(&json)
+        .arg("--digests")
+        .arg(&dig);
+    let start = Instant::now();
+    let o = super::watchdog(c, Duration::from_secs(60));
+    assert!(o.status.success(), "inproc: {}", output(&o));
+    (
+        std::fs::read_to_string(json).unwrap(),
+        std::fs::read_to_string(dig).unwrap(),
+        start.elapsed().as_secs_f64(),
+    )
 }
