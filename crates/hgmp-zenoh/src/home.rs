@@ -202,6 +202,10 @@ pub fn run(
         send_frames(&down, phases.into_iter().map(Frame::Phase))?;
         core.serve_proxies()?;
         core.poll_incoming();
+        hgmp_ipc::away::set_refused(
+            core.mission(),
+            u32::try_from(core.refused).unwrap_or(u32::MAX),
+        );
         if stop.load(Ordering::Relaxed) {
             break;
         }

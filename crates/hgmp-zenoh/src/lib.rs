@@ -21,6 +21,8 @@
 
 pub mod codec;
 mod home;
+#[cfg(feature = "fixtures")]
+pub mod hostile;
 mod keys;
 mod proxy;
 mod reach;

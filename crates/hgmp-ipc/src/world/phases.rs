@@ -232,8 +232,10 @@ impl Transport for IpcWorld {
         out
     }
 
-    /// What the world refused, and what the agents said they refused.
+    /// What the world refused (and its bridge to other hosts), and what the agents said they
+    /// refused.
     fn refused_messages(&self) -> u32 {
-        self.roster.refused(self.invalid)
+        let bridge = crate::away::refused(self.mission);
+        self.roster.refused(self.invalid.saturating_add(bridge))
     }
 }
