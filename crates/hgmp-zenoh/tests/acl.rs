@@ -58,48 +58,103 @@ fn free_port() -> u16 {
         .port()
 }
 
-#[test]
-fn a_host_with_a_valid_certificate_cannot_put_on_another_slots_key() {
+/// The certificates, or why not (the test is then skipped).
+fn certificates() -> Option<tempfile::TempDir> {
     if Command::new("openssl").arg("version").output().is_err() {
         eprintln!("SKIPPED: no `openssl` on PATH to make the test certificates");
-        return;
+        return None;
     }
     let dir = tempfile::tempdir().unwrap();
-    let d = dir.path();
-    assert!(pki(d), "openssl made the certificates");
-    let f = |n: &str| format!("{:?}", d.join(n).display().to_string());
-    let port = free_port();
-    let endpoint = format!("tls/127.0.0.1:{port}");
-    // The world's host: gatherer:1 (slot 5) is host-b's; hunter:3 (slot 3) is not.
+    assert!(pki(dir.path()), "openssl made the certificates");
+    Some(dir)
+}
+
+fn quoted(d: &Path, n: &str) -> String {
+    format!("{:?}", d.join(n).display().to_string())
+}
+
+/// The world's host's session on `endpoint` with mutual TLS, and access control denying
+/// host-b `messages` on `keys` (a JSON list).
+fn world_host(d: &Path, endpoint: &str, messages: &str, keys: &str) -> zenoh::Session {
     let mut home = zenoh::Config::default();
+    let acl = format!(
+        r#"{{
+            enabled: true,
+            default_permission: "allow",
+            rules: [{{ id: "not-b", messages: {messages}, flows: ["ingress"], permission: "deny",
+                      key_exprs: {keys} }}],
+            subjects: [{{ id: "host-b", cert_common_names: ["host-b"] }}],
+            policies: [{{ rules: ["not-b"], subjects: ["host-b"] }}],
+        }}"#
+    );
     for (k, v) in [
         ("mode", "\"peer\"".to_string()),
         ("scouting/multicast/enabled", "false".into()),
         ("listen/endpoints", format!("[\"{endpoint}\"]")),
-        ("transport/link/tls/root_ca_certificate", f("ca.crt")),
-        ("transport/link/tls/listen_private_key", f("world.key")),
-        ("transport/link/tls/listen_certificate", f("world.crt")),
-        ("transport/link/tls/enable_mtls", "true".into()),
         (
-            "access_control",
-            r#"{
-                enabled: true,
-                default_permission: "allow",
-                rules: [{ id: "not-b", messages: ["put"], flows: ["ingress"], permission: "deny",
-                          key_exprs: ["hgmp/m1/up/0", "hgmp/m1/up/1", "hgmp/m1/up/2",
-                                      "hgmp/m1/up/3", "hgmp/m1/up/4"] }],
-                subjects: [{ id: "host-b", cert_common_names: ["host-b"] }],
-                policies: [{ rules: ["not-b"], subjects: ["host-b"] }],
-            }"#
-            .into(),
+            "transport/link/tls/root_ca_certificate",
+            quoted(d, "ca.crt"),
         ),
+        (
+            "transport/link/tls/listen_private_key",
+            quoted(d, "world.key"),
+        ),
+        (
+            "transport/link/tls/listen_certificate",
+            quoted(d, "world.crt"),
+        ),
+        ("transport/link/tls/enable_mtls", "true".into()),
+        ("access_control", acl),
     ] {
         home.insert_json5(k, &v)
             .unwrap_or_else(|e| panic!("{k}: {e}"));
     }
-    let home = zenoh::open(home)
+    zenoh::open(home)
         .wait()
-        .expect("the world's host's session");
+        .expect("the world's host's session")
+}
+
+/// host-b's client session, with its certificate.
+fn host_b(d: &Path, endpoint: &str) -> zenoh::Session {
+    let mut b = zenoh::Config::default();
+    for (k, v) in [
+        ("mode", "\"client\"".to_string()),
+        ("scouting/multicast/enabled", "false".into()),
+        ("connect/endpoints", format!("[\"{endpoint}\"]")),
+        (
+            "transport/link/tls/root_ca_certificate",
+            quoted(d, "ca.crt"),
+        ),
+        (
+            "transport/link/tls/connect_private_key",
+            quoted(d, "host-b.key"),
+        ),
+        (
+            "transport/link/tls/connect_certificate",
+            quoted(d, "host-b.crt"),
+        ),
+        ("transport/link/tls/enable_mtls", "true".into()),
+    ] {
+        b.insert_json5(k, &v).unwrap_or_else(|e| panic!("{k}: {e}"));
+    }
+    zenoh::open(b)
+        .wait()
+        .expect("host-b joins with its certificate")
+}
+
+#[test]
+fn a_host_with_a_valid_certificate_cannot_put_on_another_slots_key() {
+    let Some(dir) = certificates() else { return };
+    let d = dir.path();
+    let port = free_port();
+    let endpoint = format!("tls/127.0.0.1:{port}");
+    // The world's host: gatherer:1 (slot 5) is host-b's; hunter:3 (slot 3) is not.
+    let home = world_host(
+        d,
+        &endpoint,
+        r#"["put"]"#,
+        r#"["hgmp/m1/up/0", "hgmp/m1/up/1", "hgmp/m1/up/2", "hgmp/m1/up/3", "hgmp/m1/up/4"]"#,
+    );
     let (tx, rx) = mpsc::channel();
     let _sub = home
         .declare_subscriber("hgmp/m1/up/*")
@@ -111,21 +166,7 @@ fn a_host_with_a_valid_certificate_cannot_put_on_another_slots_key() {
         })
         .wait()
         .unwrap();
-    let mut b = zenoh::Config::default();
-    for (k, v) in [
-        ("mode", "\"client\"".to_string()),
-        ("scouting/multicast/enabled", "false".into()),
-        ("connect/endpoints", format!("[\"{endpoint}\"]")),
-        ("transport/link/tls/root_ca_certificate", f("ca.crt")),
-        ("transport/link/tls/connect_private_key", f("host-b.key")),
-        ("transport/link/tls/connect_certificate", f("host-b.crt")),
-        ("transport/link/tls/enable_mtls", "true".into()),
-    ] {
-        b.insert_json5(k, &v).unwrap_or_else(|e| panic!("{k}: {e}"));
-    }
-    let b = zenoh::open(b)
-        .wait()
-        .expect("host-b joins with its certificate");
+    let b = host_b(d, &endpoint);
     // Until the subscription reached host-b: its own slot's key, again and again.
     let end = Instant::now() + Duration::from_secs(20);
     let mut got = Vec::new();
@@ -150,6 +191,61 @@ fn a_host_with_a_valid_certificate_cannot_put_on_another_slots_key() {
             break;
         }
     }
+    let _ = b.close().wait();
+    let _ = home.close().wait();
+}
+
+#[test]
+fn a_host_with_a_valid_certificate_cannot_query_for_another_hunter() {
+    let Some(dir) = certificates() else { return };
+    let d = dir.path();
+    let endpoint = format!("tls/127.0.0.1:{}", free_port());
+    // host-b runs hunter:3 (slot 3): its requests to gatherer 0 go on gatherer/0/3; those on
+    // another hunter's slot (and the `down` stream of the world's host) are denied.
+    let home = world_host(
+        d,
+        &endpoint,
+        r#"["put", "query"]"#,
+        r#"["hgmp/m1/down", "hgmp/m1/gatherer/*/0", "hgmp/m1/gatherer/*/1", "hgmp/m1/gatherer/*/2"]"#,
+    );
+    let (tx, rx) = mpsc::channel();
+    let _q = home
+        .declare_queryable("hgmp/m1/gatherer/0/*")
+        .callback(move |q| {
+            let key = q.key_expr().as_str().to_owned();
+            let _ = q.reply(q.key_expr().clone(), "answer").wait();
+            let _ = tx.send(key);
+        })
+        .wait()
+        .unwrap();
+    let b = host_b(d, &endpoint);
+    let ask = |key: &str| -> usize {
+        let replies = b
+            .get(key)
+            .timeout(Duration::from_millis(500))
+            .wait()
+            .unwrap();
+        // Bounded: the query ends after its timeout.
+        std::iter::from_fn(|| replies.recv().ok())
+            .filter(|r| r.result().is_ok())
+            .count()
+    };
+    // Until the queryable reached host-b: its own slot's key.
+    let end = Instant::now() + Duration::from_secs(20);
+    while ask("hgmp/m1/gatherer/0/3") == 0 {
+        assert!(Instant::now() < end, "host-b's own queries got no answer");
+    }
+    assert_eq!(
+        ask("hgmp/m1/gatherer/0/1"),
+        0,
+        "a query for another hunter was answered"
+    );
+    assert_eq!(ask("hgmp/m1/gatherer/0/3"), 1, "its own still are");
+    let seen: Vec<String> = rx.try_iter().collect();
+    assert!(
+        !seen.iter().any(|k| k == "hgmp/m1/gatherer/0/1"),
+        "the world's host saw a denied query: {seen:?}"
+    );
     let _ = b.close().wait();
     let _ = home.close().wait();
 }
