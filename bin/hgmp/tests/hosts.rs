@@ -4,7 +4,8 @@
 //! of the in-process run of the same config and seed. Three seeds of two configs; one seed of
 //! each is started by `hgmp run --listen --remote` (the launcher starts only the local agents),
 //! the others by `hgmp world` and the agents by hand; one seed's remote agents share one
-//! `hgmp bridge` (and one /dev/shm) on their host.
+//! `hgmp bridge` (and one /dev/shm) on their host. One seed is also watched from the remote
+//! host (`hgmp watch --connect`, headless), read-only over Zenoh.
 //!
 //! Needs root and `ip`/`unshare` (CI runs as root); otherwise each test says loudly that it is
 //! skipped. Every namespace and link it makes is removed by a guard, on every path.
@@ -36,7 +37,7 @@ enum Start {
 fn across(
     hosts: &Hosts,
     m: &Mission,
-    (config, seed, start): (&str, u64, Start),
+    (config, seed, start, watch): (&str, u64, Start, bool),
     home: &[(&str, u32)],
     away: &[(&str, u32)],
 ) -> (String, String, f64) {
@@ -71,7 +72,19 @@ fn across(
         }
     };
     let t0 = Instant::now();
-    let world = hosts.spawn(0, m, "rt-a", &a);
+    let world = hosts.spawn_shm_checked(0, m, "rt-a", &a);
+    let screen = m.path(&format!("{seed}.watch"));
+    let watcher = watch.then(|| {
+        let w = bounded(
+            &format!(
+                "watch --mission {} --connect {endpoint} --headless 100x30 --out {}",
+                m.name,
+                screen.display()
+            ),
+            &log,
+        );
+        hosts.spawn_shm_checked(1, m, "rt-w", &w)
+    });
     let others: Vec<Child> = if start == Start::Bridge {
         let mut b = bounded(
             &format!(
@@ -108,6 +121,14 @@ fn across(
     for o in others {
         assert_ok(o, MINUTE, "remote host", &log);
     }
+    if let Some(w) = watcher {
+        assert_ok(w, MINUTE, "the watcher on the remote host", &log);
+        let text = std::fs::read_to_string(&screen).expect("the watcher's screen");
+        assert!(
+            text.contains("mission finished") && text.contains(&m.name) && text.contains(" of "),
+            "the remote watcher saw the mission to its end:\n{text}"
+        );
+    }
     (
         std::fs::read_to_string(json).expect("the world's report"),
         std::fs::read_to_string(dig).expect("the world's digests"),
@@ -118,7 +139,7 @@ fn across(
 fn assert_same_across_hosts(
     test: &str,
     config: &str,
-    seeds: &[(u64, Start)],
+    seeds: &[(u64, Start, bool)],
     home: &[(&str, u32)],
     away: &[(&str, u32)],
 ) {
@@ -127,9 +148,9 @@ fn assert_same_across_hosts(
     }
     let hosts = Hosts::new().expect("two network namespaces");
     let m = Mission::new(test);
-    for &(seed, start) in seeds {
+    for &(seed, start, watch) in seeds {
         let (jin, din, _) = inproc(&m, config, seed);
-        let (jz, dz, secs) = across(&hosts, &m, (config, seed, start), home, away);
+        let (jz, dz, secs) = across(&hosts, &m, (config, seed, start, watch), home, away);
         let how = match start {
             Start::Run => "hgmp run --remote",
             Start::ByHand => "by hand",
@@ -152,7 +173,7 @@ fn assert_same_across_hosts(
     drop(hosts);
     // Nothing of the mission on this host's /dev/shm, in the runtime folders, or running.
     m.assert_clean();
-    assert_rt_clean(&m, &["rt-a", "rt-b0", "rt-b1"]);
+    assert_rt_clean(&m, &["rt-a", "rt-b0", "rt-b1", "rt-w"]);
 }
 
 #[test]
@@ -160,7 +181,11 @@ fn paper_across_two_hosts_matches_inproc() {
     assert_same_across_hosts(
         "hosts-paper",
         "config/paper.toml",
-        &[(1, Start::ByHand), (2, Start::Run), (3, Start::Bridge)],
+        &[
+            (1, Start::ByHand, true),
+            (2, Start::Run, false),
+            (3, Start::Bridge, false),
+        ],
         &[("hunter", 0), ("hunter", 1), ("hunter", 2), ("gatherer", 0)],
         &[("gatherer", 1), ("hunter", 3)],
     );
@@ -171,7 +196,11 @@ fn reference_across_two_hosts_matches_inproc() {
     assert_same_across_hosts(
         "hosts-reference",
         "config/reference.toml",
-        &[(5, Start::Run), (6, Start::ByHand), (7, Start::ByHand)],
+        &[
+            (5, Start::Run, false),
+            (6, Start::ByHand, false),
+            (7, Start::ByHand, false),
+        ],
         &[("hunter", 1), ("hunter", 2), ("hunter", 3), ("gatherer", 1)],
         &[("hunter", 0), ("gatherer", 0)],
     );

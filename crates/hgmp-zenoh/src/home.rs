@@ -107,6 +107,7 @@ pub fn run(
     let _alive = core.watch_alive(keys.alive("host/**"))?;
     let _agents_alive = core.watch_alive(keys.agents_alive())?;
     let mut tokens = Tokens::new(&params, remote);
+    let mut live = crate::watch::Relay::new(&session, &env.name)?;
     let ws = WaitSetBuilder::new()
         .signal_handling_mode(iceoryx2::signal_handling_mode::SignalHandlingMode::Disabled)
         .create::<S>()
@@ -202,6 +203,7 @@ pub fn run(
         send_frames(&down, phases.into_iter().map(Frame::Phase))?;
         core.serve_proxies()?;
         core.poll_incoming();
+        live.pump(&env);
         hgmp_ipc::away::set_refused(
             core.mission(),
             u32::try_from(core.refused).unwrap_or(u32::MAX),

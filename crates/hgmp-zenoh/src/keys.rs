@@ -51,6 +51,11 @@ impl Keys {
         Some((j.parse().ok()?, number(slot)?))
     }
 
+    /// The world's live feed, for watchers on other hosts.
+    pub fn live(&self) -> String {
+        format!("{}/live", self.base)
+    }
+
     /// The world's host's queryable: the mission file.
     pub fn mission(&self) -> String {
         format!("{}/mission", self.base)

@@ -30,6 +30,7 @@ mod remote;
 mod requests;
 mod session;
 mod wake;
+pub mod watch;
 
 pub use session::ZenohOpts;
 

@@ -1,7 +1,8 @@
 //! `hgmp watch --mission NAME`: a live terminal view of a running multi-process mission. The
 //! viewer is a read-only observer process: it subscribes to the world's live feed
 //! (`hgmp_ipc::live`) and never sends anything, so attaching or detaching it cannot change the
-//! mission. `q` quits the viewer, not the mission.
+//! mission. `q` quits the viewer, not the mission. With `--connect` it watches a mission whose
+//! world runs on another host, over Zenoh (`hgmp_zenoh::watch`), as read-only.
 
 use crate::Failure;
 use anyhow::Context;
@@ -38,6 +39,36 @@ pub struct WatchArgs {
     /// Also write the printed screen to this file (headless).
     #[arg(long, value_name = "PATH")]
     pub out: Option<PathBuf>,
+    /// The world runs on another host: watch over Zenoh, connecting to this endpoint (the
+    /// world's `--listen`; repeatable). Read-only: the watcher only subscribes.
+    #[arg(long, value_name = "ENDPOINT")]
+    pub connect: Vec<String>,
+    /// A Zenoh JSON5 config file (TLS, ...); --connect adds to it.
+    #[arg(long, value_name = "FILE")]
+    pub zenoh_config: Option<PathBuf>,
+}
+
+/// Where the frames come from: this host's shared memory, or the world's host over Zenoh.
+enum Feed {
+    Local(LiveWatch),
+    Remote(hgmp_zenoh::watch::RemoteWatch),
+}
+
+impl Feed {
+    fn drain(&mut self) -> Result<Vec<hgmp_ipc::live::LiveSample>, Failure> {
+        match self {
+            Feed::Local(w) => w.drain().map_err(|e| Failure::Run(e.into())),
+            Feed::Remote(w) => Ok(w.drain()),
+        }
+    }
+
+    /// Whether to stop watching: a signal (one host), or the world's token gone (another).
+    fn over(&mut self) -> bool {
+        match self {
+            Feed::Local(w) => w.termination_requested(),
+            Feed::Remote(w) => w.world_gone(),
+        }
+    }
 }
 
 fn parse_size(s: &str) -> Result<(u16, u16), Failure> {
@@ -52,9 +83,9 @@ fn parse_size(s: &str) -> Result<(u16, u16), Failure> {
 
 /// Take every frame received since the last call. Returns false once the mission is over (the
 /// subscription is then dropped, so that the world can clean up without waiting for us).
-fn pump(watch: &mut Option<LiveWatch>, state: &mut WatchState) -> Result<(), Failure> {
+fn pump(watch: &mut Option<Feed>, state: &mut WatchState) -> Result<(), Failure> {
     let Some(w) = watch else { return Ok(()) };
-    let samples = w.drain().map_err(|e| Failure::Run(e.into()))?;
+    let samples = w.drain()?;
     let now = Instant::now();
     for s in samples {
         if s.frame.is_empty() {
@@ -66,21 +97,41 @@ fn pump(watch: &mut Option<LiveWatch>, state: &mut WatchState) -> Result<(), Fai
             _ => tracing::warn!("ignored a live frame that does not fit the mission"),
         }
     }
-    if state.finished || w.termination_requested() {
+    if state.finished || w.over() {
         *watch = None;
     }
     Ok(())
 }
 
-pub fn watch(args: WatchArgs) -> Result<(), Failure> {
+/// The mission file and the feed, on this host or (`--connect`) over Zenoh.
+fn open(args: &WatchArgs, timeout: Duration) -> Result<(hgmp_ipc::MissionFile, Feed), Failure> {
     let env = MissionEnv::new(&args.mission).map_err(|e| Failure::Input(e.to_string()))?;
-    let timeout = Duration::from_millis(args.timeout_ms);
+    if !args.connect.is_empty() || args.zenoh_config.is_some() {
+        let opts = hgmp_zenoh::ZenohOpts {
+            listen: Vec::new(),
+            connect: args.connect.clone(),
+            config: args.zenoh_config.clone(),
+        };
+        let (file, w) = hgmp_zenoh::watch::RemoteWatch::open(&args.mission, &opts, timeout)
+            .map_err(|e| match e {
+                hgmp_zenoh::BridgeError::Config(_) => Failure::Input(e.to_string()),
+                e => Failure::Run(anyhow::anyhow!("watching over zenoh: {e}")),
+            })?;
+        return Ok((file, Feed::Remote(w)));
+    }
     let file = env
         .read_mission(timeout)
         .map_err(|e| Failure::Run(e.into()))?;
+    let w = LiveWatch::open(&env, timeout).map_err(|e| Failure::Run(e.into()))?;
+    Ok((file, Feed::Local(w)))
+}
+
+pub fn watch(args: WatchArgs) -> Result<(), Failure> {
+    let timeout = Duration::from_millis(args.timeout_ms);
+    let (file, feed) = open(&args, timeout)?;
     let params = file.mission().map_err(|e| Failure::Run(e.into()))?.params;
     let mut state = WatchState::new(&args.mission, params)?;
-    let mut watch = Some(LiveWatch::open(&env, timeout).map_err(|e| Failure::Run(e.into()))?);
+    let mut watch = Some(feed);
     if let Some(size) = &args.headless {
         let (cols, rows) = parse_size(size)?;
         state.interactive = false;
@@ -108,7 +159,7 @@ pub fn watch(args: WatchArgs) -> Result<(), Failure> {
 
 fn run_terminal<B: Backend>(
     terminal: &mut Terminal<B>,
-    watch: &mut Option<LiveWatch>,
+    watch: &mut Option<Feed>,
     state: &mut WatchState,
 ) -> Result<(), Failure> {
     loop {
