@@ -329,6 +329,8 @@ impl Core {
         self.session
             .declare_publisher(key)
             .congestion_control(CongestionControl::Block)
+            // Sent at once, not held for a batch: a barrier waits for each of these.
+            .express(true)
             .wait()
             .map_err(|e| BridgeError::zenoh("declaring a publisher", e))
     }

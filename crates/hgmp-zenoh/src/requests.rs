@@ -79,6 +79,7 @@ impl Core {
                     .payload(w.to_bytes())
                     .consolidation(ConsolidationMode::None)
                     .congestion_control(CongestionControl::Block)
+                    .express(true)
                     .timeout(self.deadline)
                     .callback(move |reply| {
                         let bytes = reply.result().ok().map(|s| s.payload().to_bytes().to_vec());
@@ -208,7 +209,12 @@ impl Core {
         self.incoming.retain(|inc| match inc.pending.receive() {
             Ok(Some(r)) => {
                 let bytes = r.payload().to_bytes();
-                if let Err(e) = inc.query.reply(inc.query.key_expr().clone(), bytes).wait() {
+                let sent = inc
+                    .query
+                    .reply(inc.query.key_expr().clone(), bytes)
+                    .express(true)
+                    .wait();
+                if let Err(e) = sent {
                     debug!("cannot reply to a request: {e}");
                 }
                 false
