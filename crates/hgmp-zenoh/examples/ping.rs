@@ -2,8 +2,10 @@
 //! two hosts"): a queryable that replies with a response's size, and a querier, over TCP.
 //!
 //! One process, loopback: `cargo run --release -p hgmp-zenoh --example ping`
-//! Two hosts: `ping listen tcp/0.0.0.0:7448` on one, `ping connect tcp/HOST:7448 [N]` on the
-//! other (the querier prints the median and the 99th percentile).
+//! Two hosts: `ping listen tcp/0.0.0.0:7448` on one, `ping connect tcp/HOST:7448 [N [PAUSE_US]]`
+//! on the other (the querier prints the median and the 99th percentile). PAUSE_US: a pause
+//! between round trips, so that both ends go idle between them as a mission's requests do (a
+//! few per tick); without it they run back to back, every thread awake.
 
 use hgmp_proto::gatherer_to_hunter::ResponseWire;
 use hgmp_proto::hunter_to_gatherer::RequestWire;
@@ -39,7 +41,7 @@ fn serve(endpoint: &str) -> zenoh::Session {
     s
 }
 
-fn query(endpoint: &str, n: usize) {
+fn query(endpoint: &str, n: usize, pause: Duration) {
     let s = zenoh::open(config("client", "connect/endpoints", endpoint))
         .wait()
         .expect("connecting");
@@ -55,6 +57,9 @@ fn query(endpoint: &str, n: usize) {
         let got = replies.recv().is_ok();
         if i >= 100 && got {
             times.push(t.elapsed().as_secs_f64() * 1e6);
+        }
+        if !pause.is_zero() {
+            std::thread::sleep(pause);
         }
     }
     times.sort_by(f64::total_cmp);
@@ -79,10 +84,11 @@ fn main() {
         Some("connect") => query(
             &args[1],
             args.get(2).and_then(|n| n.parse().ok()).unwrap_or(2000),
+            Duration::from_micros(args.get(3).and_then(|n| n.parse().ok()).unwrap_or(0)),
         ),
         _ => {
             let _s = serve("tcp/127.0.0.1:7448");
-            query("tcp/127.0.0.1:7448", 2000);
+            query("tcp/127.0.0.1:7448", 2000, Duration::ZERO);
         }
     }
 }
