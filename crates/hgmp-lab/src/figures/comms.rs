@@ -59,7 +59,7 @@ pub enum Metric {
 }
 
 impl Metric {
-    fn of<'a>(self, c: &'a CellStats) -> (f64, Option<&'a Interval>) {
+    fn of(self, c: &CellStats) -> (f64, Option<&Interval>) {
         match self {
             Metric::EtaT => (c.eta_t.mean, c.eta_t_ci.value()),
             Metric::Gathered => (c.gathered, c.gathered_ci.value()),
