@@ -55,6 +55,24 @@ fn the_cross_is_part_of_the_full_grid_and_shards_merge() {
         assert_eq!(cell, other);
         assert_eq!(cell["missions"], 3);
     }
+    // The cells reach the model: only a lossy network loses messages, only a limited range
+    // leaves some out of range, and the perfect network has no conversation timing out.
+    let sum = |pick: &dyn Fn(&serde_json::Value) -> bool, field: &str| -> f64 {
+        cc.iter()
+            .filter(|c| pick(c))
+            .map(|c| c[field].as_f64().unwrap())
+            .sum()
+    };
+    let perfect =
+        |c: &serde_json::Value| c["latency"] == 0 && c["loss"] == 0.0 && c["range"].is_null();
+    assert_eq!(
+        sum(&perfect, "timeouts") + sum(&perfect, "messages_lost"),
+        0.0
+    );
+    assert!(sum(&|c| c["loss"] == 0.4, "messages_lost") > 0.0);
+    assert_eq!(sum(&|c| c["loss"] == 0.0, "messages_lost"), 0.0);
+    assert!(sum(&|c| c["range"] == 10.0, "messages_out_of_range") > 0.0);
+    assert_eq!(sum(&|c| c["range"].is_null(), "messages_out_of_range"), 0.0);
     for half in ["half_latency", "half_loss"] {
         let h = &c["statistics"][half];
         assert!(h.get("at").is_some(), "{half}: {h}");
