@@ -447,8 +447,26 @@ pub fn claims(results: &[(Experiment, &Statistics)]) -> Vec<Claim> {
     out
 }
 
-fn cell(text: &str) -> String {
+/// `text` in a markdown table cell.
+pub(crate) fn cell(text: &str) -> String {
     text.replace('|', "\\|")
+}
+
+/// The config a run used, as the reports write it.
+pub(crate) fn config_label(config: Option<&str>) -> String {
+    config.map_or("the paper's defaults".to_owned(), |c| format!("`{c}`"))
+}
+
+/// The overrides a run used, as the reports write them.
+pub(crate) fn overrides_label(overrides: &[String]) -> String {
+    if overrides.is_empty() {
+        return "none".to_owned();
+    }
+    overrides
+        .iter()
+        .map(|o| format!("`{}`", cell(o)))
+        .collect::<Vec<_>>()
+        .join(" ")
 }
 
 /// `report.md` for `results` (with each experiment's settings and mission count).
@@ -477,20 +495,8 @@ pub fn render(results: &[(Experiment, &Statistics, &RunSettings, usize)]) -> Str
             e.name(),
             missions,
             settings.seeds,
-            settings
-                .config
-                .as_deref()
-                .map_or("the paper's defaults".to_owned(), |c| format!("`{c}`")),
-            if settings.overrides.is_empty() {
-                "none".to_owned()
-            } else {
-                settings
-                    .overrides
-                    .iter()
-                    .map(|o| format!("`{}`", cell(o)))
-                    .collect::<Vec<_>>()
-                    .join(" ")
-            }
+            config_label(settings.config.as_deref()),
+            overrides_label(&settings.overrides)
         );
     }
     md.push_str(

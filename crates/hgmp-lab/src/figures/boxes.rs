@@ -85,12 +85,7 @@ impl Figure for BoxChart {
         c.draw_series(std::iter::empty::<Circle<(f64, f64), i32>>())?
             .label("mean")
             .legend(|(x, y)| Circle::new((x + 9, y), 4, BLACK.filled()));
-        c.configure_series_labels()
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK)
-            .label_font(tick_font())
-            .position(SeriesLabelPosition::UpperRight)
-            .draw()?;
+        super::legend(&mut c, SeriesLabelPosition::UpperRight)?;
         Ok(())
     }
 }

@@ -167,12 +167,7 @@ impl Figure for Latency<'_> {
         if let Some(h) = half.value() {
             half_marks(&mut c, h, &grid)?;
         }
-        c.configure_series_labels()
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK)
-            .label_font(tick_font())
-            .position(SeriesLabelPosition::UpperRight)
-            .draw()?;
+        super::legend(&mut c, SeriesLabelPosition::UpperRight)?;
         Ok(())
     }
 }
@@ -388,11 +383,6 @@ fn range_panel<DB: DrawingBackend>(
         c.draw_series(p.iter().flat_map(|q| whisker(q.0, q.2, q.3, 0.04, color)))?;
         c.draw_series(p.iter().map(|q| Circle::new((q.0, q.1), 4, color.filled())))?;
     }
-    c.configure_series_labels()
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .label_font(tick_font())
-        .position(SeriesLabelPosition::UpperRight)
-        .draw()?;
+    super::legend(&mut c, SeriesLabelPosition::UpperRight)?;
     Ok(())
 }

@@ -71,6 +71,19 @@ pub fn chart<'a, 'b, DB: DrawingBackend>(
     b
 }
 
+/// The series' legend, in a white box at `at`, as every figure draws it.
+pub fn legend<'a, DB: DrawingBackend + 'a, CT: plotters::coord::CoordTranslate>(
+    c: &mut ChartContext<'a, DB, CT>,
+    at: SeriesLabelPosition,
+) -> Drawn<DB> {
+    c.configure_series_labels()
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .label_font(tick_font())
+        .position(at)
+        .draw()
+}
+
 /// A [lo, hi] range around the finite `values`, padded by 5% (0..1 when there are none).
 pub fn padded(values: impl IntoIterator<Item = f64>) -> std::ops::Range<f64> {
     let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);

@@ -43,12 +43,7 @@ impl Figure for Convergence<'_> {
                     PathElement::new([(x, y), (x + 24, y)], color.stroke_width(3))
                 });
         }
-        c.configure_series_labels()
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK)
-            .label_font(tick_font())
-            .position(SeriesLabelPosition::LowerRight)
-            .draw()?;
+        super::legend(&mut c, SeriesLabelPosition::LowerRight)?;
         Ok(())
     }
 }

@@ -93,12 +93,7 @@ impl Figure for SingleType<'_> {
                     .legend(|(x, y)| Cross::new((x + 9, y), 7, RED.stroke_width(3)));
             }
         }
-        c.configure_series_labels()
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK)
-            .label_font(tick_font())
-            .position(SeriesLabelPosition::UpperRight)
-            .draw()?;
+        super::legend(&mut c, SeriesLabelPosition::UpperRight)?;
         Ok(())
     }
 }

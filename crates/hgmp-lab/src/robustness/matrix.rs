@@ -8,7 +8,7 @@ use serde::Serialize;
 
 use super::{Settings, Variant};
 use crate::experiments::{Experiment, Statistics};
-use crate::report::{self, Claim, Verdict};
+use crate::report::{self, Claim, Verdict, cell};
 use crate::table::Table;
 
 /// One claim under one variant.
@@ -113,10 +113,6 @@ fn rows_of(variants: &[Variant], claims: &[Vec<Claim>]) -> Vec<Row> {
     rows
 }
 
-fn cell(text: &str) -> String {
-    text.replace('|', "\\|")
-}
-
 fn short(e: &Entry) -> &'static str {
     match e.reproduced {
         "yes" => "yes",
@@ -150,20 +146,8 @@ pub fn markdown(settings: &Settings, variants: &[Variant], rows: &[Row]) -> Stri
     let _ = writeln!(
         md,
         "Config: {}; overrides: {}; seeds {} per setup of E1, E4 and E5, {} per E2/E3 cell.\n",
-        settings
-            .config
-            .as_deref()
-            .map_or("the paper's defaults".to_owned(), |c| format!("`{c}`")),
-        if settings.overrides.is_empty() {
-            "none".to_owned()
-        } else {
-            settings
-                .overrides
-                .iter()
-                .map(|o| format!("`{}`", cell(o)))
-                .collect::<Vec<_>>()
-                .join(" ")
-        },
+        report::config_label(settings.config.as_deref()),
+        report::overrides_label(&settings.overrides),
         settings.seeds,
         settings.cell_seeds
     );
