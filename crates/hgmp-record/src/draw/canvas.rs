@@ -117,26 +117,9 @@ impl Canvas {
         }
     }
 
-    /// A line of width 1 (Bresenham).
-    pub fn line(&mut self, (x0, y0): (i64, i64), (x1, y1): (i64, i64), ink: Ink) {
-        let (dx, dy) = ((x1 - x0).abs(), -(y1 - y0).abs());
-        let (sx, sy) = (if x0 < x1 { 1 } else { -1 }, if y0 < y1 { 1 } else { -1 });
-        let (mut x, mut y, mut err) = (x0, y0, dx + dy);
-        loop {
-            self.put(x, y, ink);
-            if x == x1 && y == y1 {
-                break;
-            }
-            let e2 = 2 * err;
-            if e2 >= dy {
-                err += dy;
-                x += sx;
-            }
-            if e2 <= dx {
-                err += dx;
-                y += sy;
-            }
-        }
+    /// A line of width 1.
+    pub fn line(&mut self, a: (i64, i64), b: (i64, i64), ink: Ink) {
+        bresenham(a, b, |x, y| self.put(x, y, ink));
     }
 
     /// A line two pixels wide; `dash` (pixels on, pixels off) makes it dashed.
@@ -147,33 +130,14 @@ impl Canvas {
         } else {
             (1, 0)
         };
-        let (dx, dy) = ((b.0 - a.0).abs(), -(b.1 - a.1).abs());
-        let (sx, sy) = (
-            if a.0 < b.0 { 1 } else { -1 },
-            if a.1 < b.1 { 1 } else { -1 },
-        );
-        let (mut x, mut y, mut err) = (a.0, a.1, dx + dy);
         let mut n: u32 = 0;
-        loop {
-            let on = dash.is_none_or(|(on, off)| n % (on + off).max(1) < on);
-            if on {
+        bresenham(a, b, |x, y| {
+            if dash.is_none_or(|(on, off)| n % (on + off).max(1) < on) {
                 self.put(x, y, ink);
                 self.put(x + ox, y + oy, ink);
             }
             n = n.wrapping_add(1);
-            if x == b.0 && y == b.1 {
-                break;
-            }
-            let e2 = 2 * err;
-            if e2 >= dy {
-                err += dy;
-                x += sx;
-            }
-            if e2 <= dx {
-                err += dx;
-                y += sy;
-            }
-        }
+        });
     }
 
     /// A filled disc of radius `r` pixels centred on (cx, cy).
@@ -215,6 +179,28 @@ impl Canvas {
                     }
                 });
             }
+        }
+    }
+}
+
+/// Every pixel of the line from `a` to `b`, both ends included (Bresenham), in order.
+fn bresenham((x0, y0): (i64, i64), (x1, y1): (i64, i64), mut pixel: impl FnMut(i64, i64)) {
+    let (dx, dy) = ((x1 - x0).abs(), -(y1 - y0).abs());
+    let (sx, sy) = (if x0 < x1 { 1 } else { -1 }, if y0 < y1 { 1 } else { -1 });
+    let (mut x, mut y, mut err) = (x0, y0, dx + dy);
+    loop {
+        pixel(x, y);
+        if x == x1 && y == y1 {
+            break;
+        }
+        let e2 = 2 * err;
+        if e2 >= dy {
+            err += dy;
+            x += sx;
+        }
+        if e2 <= dx {
+            err += dx;
+            y += sy;
         }
     }
 }
