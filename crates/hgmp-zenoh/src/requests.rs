@@ -38,6 +38,16 @@ pub(crate) struct Incoming {
 }
 
 impl Core {
+    /// A request of this mission whose sender is the hunter it speaks for.
+    fn request_fits(&self, w: &RequestWire) -> bool {
+        hgmp_ipc::wire::fits(
+            &w.header,
+            self.mission(),
+            hunter_to_gatherer::kind::REQUEST,
+            None,
+        ) && self.slot(AgentId::hunter(w.hunter)) == Some(w.header.sender as usize)
+    }
+
     /// Requests of this host's hunters to gatherers elsewhere: sent as Zenoh queries.
     pub fn serve_proxies(&mut self) -> Result<(), BridgeError> {
         for g in 0..self.proxies.len() {
@@ -56,12 +66,7 @@ impl Core {
                 let w = *active.payload();
                 let node = active.header().node_id().value();
                 let sender = w.header.sender as usize;
-                let ok = hgmp_ipc::wire::fits(
-                    &w.header,
-                    self.mission(),
-                    hunter_to_gatherer::kind::REQUEST,
-                    None,
-                ) && self.slot(AgentId::hunter(w.hunter)) == Some(sender)
+                let ok = self.request_fits(&w)
                     && self.is_here(sender)
                     && node != 0
                     && self.nodes.get(sender) == Some(&node);
@@ -165,14 +170,8 @@ impl Core {
         }
         let gs = self.slot(AgentId::gatherer(j));
         let sender = w.header.sender as usize;
-        let ok = hgmp_ipc::wire::fits(
-            &w.header,
-            self.mission(),
-            hunter_to_gatherer::kind::REQUEST,
-            None,
-        ) && gs.is_some_and(|g| self.is_here(g))
-            && self.slot(AgentId::hunter(w.hunter)) == Some(sender)
-            && !self.is_here(sender);
+        let ok =
+            self.request_fits(&w) && gs.is_some_and(|g| self.is_here(g)) && !self.is_here(sender);
         let (Some(gs), true) = (gs, ok) else {
             self.refused += 1;
             return;
