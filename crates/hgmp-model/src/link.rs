@@ -5,7 +5,7 @@
 
 use crate::comms::{Comms, Fate, Kind, Send, Tally};
 use crate::grid::Tile;
-use crate::messages::{AgentId, GathererResponse, MapShare, Readiness, Role};
+use crate::messages::{AgentId, GathererResponse, HunterRequest, MapShare, Readiness, Role};
 use crate::params::Params;
 
 /// A message on its way to a hunter.
@@ -187,6 +187,16 @@ impl Link {
     /// Messages held (on their way to this agent).
     pub fn in_flight(&self) -> usize {
         self.held.len()
+    }
+}
+
+/// The kind of a hunter's request in the report.
+pub fn request_kind(r: &HunterRequest) -> Kind {
+    match r {
+        HunterRequest::Offer { .. } => Kind::Offer,
+        HunterRequest::BidRequest { .. } => Kind::BidRequest,
+        HunterRequest::Award { .. } => Kind::Award,
+        HunterRequest::Regret { .. } => Kind::Regret,
     }
 }
 

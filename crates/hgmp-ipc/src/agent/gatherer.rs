@@ -101,12 +101,7 @@ pub fn serve_requests(
     Ok(served)
 }
 
-/// A request's name in the timing report.
+/// A request's name in the timing report: its kind's.
 fn request_name(r: &HunterRequest) -> &'static str {
-    match r {
-        HunterRequest::Offer { .. } => "offer",
-        HunterRequest::BidRequest { .. } => "bid_request",
-        HunterRequest::Award { .. } => "award",
-        HunterRequest::Regret { .. } => "regret",
-    }
+    hgmp_model::link::request_kind(r).name()
 }

@@ -154,11 +154,7 @@ impl Peers for IpcPeers<'_> {
     }
 }
 
-/// A response's name in the timing report.
+/// A response's name in the timing report: its kind's (an ack is none of SPEC section 12's).
 fn response_name(r: &GathererResponse) -> &'static str {
-    match r {
-        GathererResponse::Accept | GathererResponse::Reject => "reply",
-        GathererResponse::Bid(_) => "bid",
-        GathererResponse::Ack => "ack",
-    }
+    hgmp_model::link::response_kind(r).map_or("ack", |k| k.name())
 }

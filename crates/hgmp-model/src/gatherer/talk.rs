@@ -6,7 +6,7 @@
 use super::{Candidate, Gatherer, Negotiation};
 use crate::comms::{Fate, Kind};
 use crate::error::ProtocolError;
-use crate::link::response_kind;
+use crate::link::{request_kind, response_kind};
 use crate::messages::{AgentId, Announcement, Claim, GathererResponse, HunterRequest, Readiness};
 use crate::reasoning;
 
@@ -162,12 +162,7 @@ impl Gatherer {
         if self.link.perfect() {
             return self.handle_request(from, req).map(Some);
         }
-        let kind = match req {
-            HunterRequest::Offer { .. } => Kind::Offer,
-            HunterRequest::BidRequest { .. } => Kind::BidRequest,
-            HunterRequest::Award { .. } => Kind::Award,
-            HunterRequest::Regret { .. } => Kind::Regret,
-        };
+        let kind = request_kind(&req);
         let resp = match self.handle_request(from, req) {
             Ok(resp) => resp,
             Err(ProtocolError::WrongRequest { .. }) => {

@@ -8,7 +8,7 @@
 use super::{Hold, Hunter, Negotiation};
 use crate::comms::{Fate, Kind};
 use crate::error::ProtocolError;
-use crate::link::{ToHunter, response_kind};
+use crate::link::{ToHunter, request_kind, response_kind};
 use crate::messages::{
     AgentId, Agreement, GathererResponse, HunterRequest, NegotiationKind, NegotiationReport,
     Readiness,
@@ -18,13 +18,12 @@ use crate::reasoning::{self, AuctionOutcome};
 use rand::RngExt;
 use rand::seq::SliceRandom;
 
-fn request_kind(r: &HunterRequest) -> Kind {
-    match r {
-        HunterRequest::Offer { .. } => Kind::Offer,
-        HunterRequest::BidRequest { .. } => Kind::BidRequest,
-        HunterRequest::Award { .. } => Kind::Award,
-        HunterRequest::Regret { .. } => Kind::Regret,
-    }
+/// Whether `from` is a bidder asked (among the first `asked`) whose bid has not come.
+fn awaits_bid(bidders: &[u32], answered: &[bool], asked: usize, from: u32) -> bool {
+    bidders[..asked]
+        .iter()
+        .zip(answered)
+        .any(|(&g, &a)| g == from && !a)
 }
 
 impl Hunter {
@@ -122,10 +121,7 @@ impl Hunter {
                     ..
                 },
                 GathererResponse::Bid(_),
-            ) => bidders[..*asked]
-                .iter()
-                .zip(answered)
-                .any(|(&g, &a)| g == from && !a),
+            ) => awaits_bid(bidders, answered, *asked, from),
             _ => false,
         }
     }
@@ -384,11 +380,7 @@ impl Hunter {
                     since,
                 },
                 GathererResponse::Bid(b),
-            ) if bidders[..asked]
-                .iter()
-                .zip(&answered)
-                .any(|(&g, &a)| g == from && !a) =>
-            {
+            ) if awaits_bid(&bidders, &answered, asked, from) => {
                 let i = bidders.iter().position(|&g| g == from).unwrap_or(0);
                 bids[i] = (b.is_finite() && (0.0..=1.0).contains(&b)).then_some(b);
                 answered[i] = true;
@@ -447,11 +439,7 @@ impl Hunter {
                 mut answered,
                 asked,
                 since,
-            } if bidders[..asked]
-                .iter()
-                .zip(&answered)
-                .any(|(&g, &a)| g == from && !a) =>
-            {
+            } if awaits_bid(&bidders, &answered, asked, from) => {
                 if let Some(i) = bidders.iter().position(|&g| g == from) {
                     answered[i] = true;
                 }
