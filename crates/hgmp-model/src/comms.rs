@@ -260,10 +260,6 @@ impl Tally {
         self.timeouts = self.timeouts.saturating_add(o.timeouts);
     }
 
-    pub fn is_zero(&self) -> bool {
-        *self == Tally::default()
-    }
-
     /// The counts as 36 numbers (kind by kind: sent, delivered, late, lost, out of range; then
     /// the timeouts), for the wire.
     pub fn to_words(&self) -> [u32; TALLY_WORDS] {
