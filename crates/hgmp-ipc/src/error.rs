@@ -53,6 +53,11 @@ pub enum IpcError {
     NotAnAgent { agent: AgentId, mission: String },
     #[error("no gatherer {0}")]
     NoGatherer(u32),
+    #[error("{path}: not the mission's bells file ({why})")]
+    Bells {
+        path: std::path::PathBuf,
+        why: String,
+    },
     #[error("{path}: not a mission file: {why}")]
     BadMissionFile {
         path: std::path::PathBuf,

@@ -8,6 +8,9 @@
 
 pub mod agent;
 pub mod away;
+// The workspace's only unsafe code: mapping the bells file and reading its atomics.
+#[allow(unsafe_code)]
+pub mod bells;
 pub mod degraded;
 pub mod env;
 pub mod error;

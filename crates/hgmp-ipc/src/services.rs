@@ -10,8 +10,13 @@
 //! | `up` | pub/sub | all -> world | `ToWorld`: join, announcements, reports, steps, done |
 //! | `ready` | pub/sub | gatherers -> hunters | `ReadinessWire` of phase 3 |
 //! | `gatherer/<j>` | request/response | hunters -> gatherer j | `RequestWire` -> `ResponseWire` |
-//! | `ev/<slot>`, `ev/world` | event | anyone -> that process | "look at your ports" |
+//! | `ev/<slot>`, `ev/world` | event | anyone -> a process that waits on a `WaitSet` | "look at your ports" |
+//!
+//! Beside them, the mission's bells file (`bells.rs`): a futex word per process, how local
+//! processes wake each other; the events are rung too for a process that marked its door
+//! evented (the Zenoh bridge's stand-ins).
 
+use crate::bells::{Bell, Bells, Door};
 use crate::env::MissionEnv;
 use crate::error::IpcError;
 use hgmp_proto::agent_to_world::ToWorld;
@@ -20,7 +25,6 @@ use hgmp_proto::hunter_to_gatherer::RequestWire;
 use hgmp_proto::world_to_agent::{BoardItem, ObservationWire, Phase};
 use iceoryx2::port::client::Client;
 use iceoryx2::port::listener::Listener;
-use iceoryx2::port::notifier::Notifier;
 use iceoryx2::port::publisher::Publisher;
 use iceoryx2::port::server::Server;
 use iceoryx2::port::subscriber::Subscriber;
@@ -65,10 +69,14 @@ pub struct Services {
     /// `ev/<slot>` for every agent slot.
     pub agent_events: Vec<event::PortFactory<S>>,
     pub world_event: event::PortFactory<S>,
+    /// The mission's doorbells (made before any service, so that whoever opens a service finds
+    /// them).
+    pub bells: Bells,
 }
 
 /// Create every service of the mission (the world does this, before any agent starts).
 pub fn create(node: &Node<S>, env: &MissionEnv, n: Sizes) -> Result<Services, IpcError> {
+    let bells = Bells::create(env, n.agents)?;
     let nodes = n.nodes();
     let all = n.agents + SPARE;
     let what = |s: &str| format!("creating service {s}");
@@ -138,6 +146,7 @@ pub fn create(node: &Node<S>, env: &MissionEnv, n: Sizes) -> Result<Services, Ip
         gatherers,
         agent_events,
         world_event,
+        bells,
     })
 }
 
@@ -195,30 +204,39 @@ fn open_event(
     retry(name, deadline, || node.service_builder(&sn).event().open())
 }
 
-/// Open an event service and make a notifier on it.
-pub fn notifier(
+/// A bell that wakes the process at `door`: its futex cell, and a notifier of its iceoryx2
+/// event for when it waits on that.
+pub fn bell(
     node: &Node<S>,
     env: &MissionEnv,
-    name: &str,
+    door: Door,
     deadline: Instant,
-) -> Result<Notifier<S>, IpcError> {
-    open_event(node, env, name, deadline)?
+) -> Result<Bell, IpcError> {
+    let bells = Bells::open(env, deadline)?;
+    let name = door.event_name();
+    let event = open_event(node, env, &name, deadline)?
         .notifier_builder()
         .create()
-        .map_err(|e| IpcError::iox(format!("notifier on {name}"), e))
+        .map_err(|e| IpcError::iox(format!("notifier on {name}"), e))?;
+    Ok(Bell::new(bells, door, Some(event)))
 }
 
-/// Open an event service and make its listener.
+/// Open the iceoryx2 event of `door` and make its listener, for a process that waits on a
+/// `WaitSet`: its door is marked evented, so that bells ring the event too.
 pub fn listener(
     node: &Node<S>,
     env: &MissionEnv,
-    name: &str,
+    door: Door,
     deadline: Instant,
 ) -> Result<Listener<S>, IpcError> {
-    open_event(node, env, name, deadline)?
+    let bells = Bells::open(env, deadline)?;
+    let name = door.event_name();
+    let l = open_event(node, env, &name, deadline)?
         .listener_builder()
         .create()
-        .map_err(|e| IpcError::iox(format!("listener on {name}"), e))
+        .map_err(|e| IpcError::iox(format!("listener on {name}"), e))?;
+    bells.wait_by_event(door);
+    Ok(l)
 }
 
 /// Open gatherer `j`'s request/response service.
@@ -248,16 +266,6 @@ pub fn node(env: &MissionEnv, name: &str) -> Result<Node<S>, IpcError> {
     // so that a SIGTERM during start-up ends the process cleanly too.
     let _ = node.wait(Duration::ZERO);
     Ok(node)
-}
-
-/// Block on `listener` for at most `timeout`, draining what woke it.
-pub fn block(listener: &Listener<S>, timeout: Duration) -> Result<(), IpcError> {
-    match listener.timed_wait(|_| {}, timeout) {
-        // A signal woke the wait (SIGCONT after a SIGSTOP, SIGINT, ...): the caller looks at
-        // what there is and asks `termination_requested`.
-        Ok(_) | Err(iceoryx2::port::listener::ListenerWaitError::InterruptSignal) => Ok(()),
-        Err(e) => Err(IpcError::iox("waiting on a listener", e)),
-    }
 }
 
 /// Whether SIGINT or SIGTERM asked this process to stop.

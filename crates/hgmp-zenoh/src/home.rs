@@ -66,7 +66,7 @@ pub fn run(
         .subscriber_builder()
         .create()
         .map_err(|e| port("ready", &e))?;
-    let world_bell = services::notifier(&node, &env, "ev/world", deadline)?;
+    let world_bell = services::bell(&node, &env, hgmp_ipc::bells::Door::World, deadline)?;
     let (tx, rx) = std::sync::mpsc::channel();
     let keys = crate::keys::Keys::new(&env.name);
     let mut core = Core::new(
@@ -153,7 +153,7 @@ pub fn run(
                     Some(slot) => {
                         if tokens.seen(slot, alive, core.mission()) {
                             // The world looks at once rather than at its next periodic look.
-                            let _ = world_bell.notify();
+                            world_bell.ring();
                         }
                     }
                     None if key.starts_with(&keys.alive("host/")) => {
@@ -232,7 +232,7 @@ pub fn run(
 }
 
 /// A message from an agent elsewhere to the world: published by its proxy.
-fn up(core: &mut Core, world_bell: &iceoryx2::port::notifier::Notifier<S>, mut m: ToWorld) {
+fn up(core: &mut Core, world_bell: &hgmp_ipc::bells::Bell, mut m: ToWorld) {
     let slot = m.header.sender as usize;
     let Some(p) = core.proxies.get(slot).and_then(|p| p.as_ref()) else {
         core.refused += 1;
@@ -247,7 +247,7 @@ fn up(core: &mut Core, world_bell: &iceoryx2::port::notifier::Notifier<S>, mut m
     {
         warn!(agent = %p.agent, "a proxy could not publish to the world");
     }
-    let _ = world_bell.notify();
+    world_bell.ring();
 }
 
 /// The remote agents' liveliness tokens, counted by slot: a slot whose last token went is gone

@@ -18,7 +18,7 @@ use hgmp_model::params::Params;
 use hgmp_proto::agent_to_world::ToWorld;
 use hgmp_proto::gatherer_to_hunter::{self, ReadinessWire};
 use iceoryx2::port::listener::Listener;
-use iceoryx2::port::notifier::Notifier;
+use hgmp_ipc::bells::{Bell, Door};
 use iceoryx2::prelude::*;
 use std::collections::BTreeMap;
 use std::sync::mpsc::{Receiver, Sender};
@@ -55,10 +55,10 @@ pub struct Proxy {
     pub up_pub: Option<Pub<ToWorld>>,
     pub ready_pub: Option<Pub<ReadinessWire>>,
     pub server: Option<RrServer>,
-    /// By gatherer index: a client of that (local) gatherer, and a notifier of its event.
-    clients: Vec<Option<(RrClient, Notifier<S>)>>,
-    /// By hunter index: notifiers of hunters' events.
-    bells: Vec<Option<Notifier<S>>>,
+    /// By gatherer index: a client of that (local) gatherer, and its bell.
+    clients: Vec<Option<(RrClient, Bell)>>,
+    /// By hunter index: hunters' bells.
+    bells: Vec<Option<Bell>>,
     factories: Vec<Box<dyn std::any::Any>>,
     pub node: Node<S>,
 }
@@ -104,7 +104,7 @@ impl Proxy {
         } else {
             (None, None)
         };
-        let listener = services::listener(&node, env, &format!("ev/{slot}"), deadline)?;
+        let listener = services::listener(&node, env, Door::Slot(slot), deadline)?;
         Ok((
             Proxy {
                 agent,
@@ -131,10 +131,10 @@ impl Proxy {
         };
         if bell.is_none() {
             let deadline = Instant::now() + LATE_OPEN;
-            *bell = services::notifier(&self.node, env, &format!("ev/{i}"), deadline).ok();
+            *bell = services::bell(&self.node, env, Door::Slot(i), deadline).ok();
         }
-        if let Some(n) = bell {
-            let _ = n.notify();
+        if let Some(b) = bell {
+            b.ring();
         }
     }
 
@@ -144,7 +144,7 @@ impl Proxy {
         env: &MissionEnv,
         j: u32,
         slot: u32,
-    ) -> Result<&(RrClient, Notifier<S>), BridgeError> {
+    ) -> Result<&(RrClient, Bell), BridgeError> {
         let entry = self
             .clients
             .get_mut(j as usize)
@@ -156,7 +156,7 @@ impl Proxy {
                 .client_builder()
                 .create()
                 .map_err(|e| hgmp_ipc::IpcError::iox("proxy client", e))?;
-            let n = services::notifier(&self.node, env, &format!("ev/{slot}"), deadline)?;
+            let n = services::bell(&self.node, env, Door::Slot(slot), deadline)?;
             self.factories.push(Box::new(rr));
             *entry = Some((client, n));
         }

@@ -15,7 +15,7 @@ use hgmp_proto::agent_to_world::{ToWorld, kind};
 use hgmp_proto::convert;
 use hgmp_proto::header::{Header, WORLD};
 use hgmp_proto::world_to_agent::{self, BoardItem, ObservationWire, Phase, phase};
-use iceoryx2::port::notifier::Notifier;
+use hgmp_ipc::bells::{Bell, Door};
 use iceoryx2::prelude::*;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -68,8 +68,8 @@ struct WorldPorts {
     obs_pub: Pub<[ObservationWire]>,
     board_pub: Pub<[BoardItem]>,
     up_sub: Sub<ToWorld>,
-    /// Notifiers of this host's agents' events.
-    bells: Vec<Notifier<S>>,
+    /// The bells of this host's agents.
+    bells: Vec<Bell>,
 }
 
 pub fn run(
@@ -140,18 +140,22 @@ pub fn run(
                 .iter()
                 .enumerate()
                 .filter(|(s, _)| here[*s])
-                .map(|(_, f)| {
-                    f.notifier_builder()
+                .map(|(s, f)| {
+                    let event = f
+                        .notifier_builder()
                         .create()
-                        .map_err(|e| port("ev/<slot>", &e))
+                        .map_err(|e| port("ev/<slot>", &e))?;
+                    Ok(Bell::new(sv.bells.clone(), Door::Slot(s as u32), Some(event)))
                 })
-                .collect::<Result<_, _>>()?,
+                .collect::<Result<_, hgmp_ipc::IpcError>>()?,
         };
         let world_listener = sv
             .world_event
             .listener_builder()
             .create()
             .map_err(|e| port("ev/world", &e))?;
+        // This host's agents ring the world's door: the bridge waits on a `WaitSet`.
+        sv.bells.wait_by_event(Door::World);
         let ready_sub = sv
             .ready
             .subscriber_builder()
@@ -483,7 +487,7 @@ fn publish_phase(core: &Core, ports: &WorldPorts, p: Phase) {
     }
     let _ = &core.here;
     for b in &ports.bells {
-        let _ = b.notify();
+        b.ring();
     }
 }
 

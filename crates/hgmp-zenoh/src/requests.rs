@@ -182,9 +182,9 @@ impl Core {
             return;
         };
         let pending = match proxy.client(env, j, gs as u32) {
-            Ok((client, notifier)) => {
+            Ok((client, bell)) => {
                 let p = client.send_copy(w);
-                let _ = notifier.notify();
+                bell.ring();
                 p
             }
             Err(e) => {

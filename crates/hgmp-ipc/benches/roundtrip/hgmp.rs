@@ -1,7 +1,8 @@
 //! Case a, HGMP's own exchange, through the agent's code: the hunter asks with
 //! `agent::request_over` (what `IpcPeers::request` runs), the gatherer answers with
 //! `agent::serve_requests` (what a gatherer agent runs), over the mission's `gatherer/0`
-//! request/response service and the `ev/<slot>` events. Only the decision is the benchmark's
+//! request/response service and the mission's bells (`hgmp_ipc::bells`: a futex word per
+//! process). Only the decision is the benchmark's
 //! own (`common::decide`), and the gatherer's loop around `serve_requests` (spin or block,
 //! then look again), which is the agent's loop without the world's phases.
 
@@ -11,11 +12,11 @@ use crate::common::{
 };
 use crate::kids::{Kid, Pinger, Served, serve_loop};
 use hgmp_ipc::agent::{self, GathererLink};
+use hgmp_ipc::bells::{Bells, Door, Waiter};
 use hgmp_ipc::env::MissionEnv;
-use hgmp_ipc::services::{self, S};
+use hgmp_ipc::services;
 use hgmp_proto::Header;
 use hgmp_proto::hunter_to_gatherer::{self, RequestWire};
-use iceoryx2::port::listener::Listener;
 use std::time::{Duration, Instant};
 
 /// HGMP's gatherer: the ports of a gatherer agent and its serving of requests.
@@ -25,11 +26,12 @@ pub fn child(name: &str, mode: Mode, parent: u32) -> R<()> {
     let node = services::node(&env, "gatherer-0").map_err(err("node"))?;
     let rr = services::open_gatherer(&node, &env, 0, deadline).map_err(err("gatherer/0"))?;
     let server: services::RrServer = rr.server_builder().create().map_err(err("server"))?;
-    let listener = services::listener(&node, &env, &format!("ev/{GATHERER_SLOT}"), deadline)
-        .map_err(err("listener"))?;
-    let hunter = services::notifier(&node, &env, &format!("ev/{HUNTER_SLOT}"), deadline)
-        .map_err(err("notifier"))?;
-    serve_loop(mode, parent, &listener, || {
+    let mut waiter = Bells::open(&env, deadline)
+        .map_err(err("bells"))?
+        .waiter(Door::Slot(GATHERER_SLOT));
+    let hunter =
+        services::bell(&node, &env, Door::Slot(HUNTER_SLOT), deadline).map_err(err("bell"))?;
+    serve_loop(mode, parent, |t| waiter.wait(t), || {
         let mut stop = false;
         let served = agent::serve_requests(
             &server,
@@ -40,9 +42,7 @@ pub fn child(name: &str, mode: Mode, parent: u32) -> R<()> {
                 w.header.sender == w.hunter
             },
             |_, req| Ok(Some(decide(&req))),
-            |_| {
-                let _ = hunter.notify();
-            },
+            |_| hunter.ring(),
         )
         .map_err(err("serving"))?;
         Ok(match (stop, served.requests) {
@@ -58,7 +58,7 @@ pub struct Hgmp {
     mission: u64,
     mode: Mode,
     link: GathererLink,
-    listener: Listener<S>,
+    waiter: Waiter,
     kid: Kid,
 }
 
@@ -73,7 +73,7 @@ impl Pinger for Hgmp {
         );
         let got = agent::request_over(
             &self.link,
-            &self.listener,
+            &mut self.waiter,
             h,
             HUNTER_SLOT,
             &req,
@@ -107,20 +107,22 @@ pub fn pinger(side: &Side, mode: Mode) -> R<Hgmp> {
         .client_builder()
         .create()
         .map_err(err("client"))?;
-    let gatherer = svcs.agent_events[GATHERER_SLOT as usize]
+    let event = svcs.agent_events[GATHERER_SLOT as usize]
         .notifier_builder()
         .create()
         .map_err(err("notifier"))?;
-    let listener = svcs.agent_events[HUNTER_SLOT as usize]
-        .listener_builder()
-        .create()
-        .map_err(err("listener"))?;
+    let gatherer = hgmp_ipc::bells::Bell::new(
+        svcs.bells.clone(),
+        Door::Slot(GATHERER_SLOT),
+        Some(event),
+    );
+    let waiter = svcs.bells.waiter(Door::Slot(HUNTER_SLOT));
     let kid = Kid::spawn(&["hgmp", mode.name(), &side.env.name])?;
     Ok(Hgmp {
         mission: side.env.id,
         mode,
         link: GathererLink::new(client, gatherer),
-        listener,
+        waiter,
         kid,
     })
 }

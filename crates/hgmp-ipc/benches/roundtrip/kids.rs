@@ -110,11 +110,12 @@ pub enum Served {
 }
 
 /// A child's loop: `serve` what waits; when idle, poll on (spin mode, up to `SPIN` since the
-/// last answer) and then block on `listener`. Ends when asked, or when the parent is gone.
-pub fn serve_loop<S: iceoryx2::service::Service>(
+/// last answer) and then block with `block` (at most the time it is given). Ends when asked,
+/// or when the parent is gone.
+pub fn serve_loop(
     mode: Mode,
     parent: u32,
-    listener: &Listener<S>,
+    mut block: impl FnMut(Duration),
     mut serve: impl FnMut() -> R<Served>,
 ) -> R<()> {
     let mut idle_since = Instant::now();
@@ -131,17 +132,19 @@ pub fn serve_loop<S: iceoryx2::service::Service>(
             std::hint::spin_loop();
             continue;
         }
-        if !child_block(listener, parent) {
+        let t = Instant::now();
+        block(IDLE_BLOCK);
+        if t.elapsed() >= IDLE_BLOCK && std::os::unix::process::parent_id() != parent {
             return Err("the parent is gone".into());
         }
     }
 }
 
-/// Block on a child's listener; false if the parent is gone (the child then exits).
-fn child_block<S: iceoryx2::service::Service>(listener: &Listener<S>, parent: u32) -> bool {
-    let t = Instant::now();
-    let _ = listener.timed_wait(|_| {}, IDLE_BLOCK);
-    t.elapsed() < IDLE_BLOCK || std::os::unix::process::parent_id() == parent
+/// A blocking wait on an iceoryx2 listener, for [`serve_loop`].
+pub fn on_listener<S: iceoryx2::service::Service>(l: &Listener<S>) -> impl FnMut(Duration) + '_ {
+    move |t| {
+        let _ = l.timed_wait(|_| {}, t);
+    }
 }
 
 pub fn child(args: &[String]) -> R<()> {

@@ -41,7 +41,7 @@ pub fn child<S: Service>(kind: &str, name: &str, mode: Mode, parent: u32) -> R<(
         .map_err(err("ev/h"))?;
     let listener = ev_g.listener_builder().create().map_err(err("listener"))?;
     let notifier = ev_h.notifier_builder().create().map_err(err("notifier"))?;
-    serve_loop(mode, parent, &listener, || {
+    serve_loop(mode, parent, crate::kids::on_listener(&listener), || {
         let Some(active) = server.receive().map_err(err("receiving a request"))? else {
             return Ok(Served::Idle);
         };

@@ -239,7 +239,7 @@ impl AgentProcess {
             .up_pub
             .send_copy(m)
             .map_err(|e| IpcError::iox("sending to the world", e))?;
-        let _ = self.ports.world_notifier.notify();
+        self.ports.world_bell.ring();
         Ok(())
     }
 
@@ -352,7 +352,7 @@ impl AgentProcess {
                     );
                 }
             }
-            services::block(&self.ports.listener, Duration::from_millis(100))?;
+            self.ports.waiter.wait(Duration::from_millis(100));
             if services::termination_requested(&self.node) && !self.behaviour.ignore_sigterm {
                 return Ok(Exit::Terminated);
             }

@@ -3,14 +3,14 @@
 //! exchange, public so that the round-trip benchmark (`benches/roundtrip`) measures it.
 
 use super::ports::{GathererLink, HunterPorts, Opener};
-use crate::services::{self, S};
+use crate::bells::Waiter;
+use crate::services::S;
 use hgmp_engine::host::{Peers, Reply};
 use hgmp_model::messages::{GathererResponse, HunterRequest};
 use hgmp_proto::convert;
 use hgmp_proto::gatherer_to_hunter::{self, ResponseWire};
 use hgmp_proto::header::Header;
 use hgmp_proto::hunter_to_gatherer;
-use iceoryx2::port::listener::Listener;
 use iceoryx2::prelude::*;
 use std::time::{Duration, Instant};
 use tracing::warn;
@@ -44,11 +44,11 @@ pub fn read_response(w: &ResponseWire, request: &Header, from_hunter: u32) -> An
 }
 
 /// Send `req` (with `header`) for hunter `from_hunter` over `link` and wait for the response of
-/// tick `header.tick`: poll for up to `spin`, then block on `listener` (the hunter's own
-/// event, which the gatherer notifies) until `deadline` has passed.
+/// tick `header.tick`: poll for up to `spin`, then wait at the hunter's own door (the gatherer
+/// rings it) until `deadline` has passed.
 pub fn request_over(
     link: &GathererLink,
-    listener: &Listener<S>,
+    waiter: &mut Waiter,
     header: Header,
     from_hunter: u32,
     req: &HunterRequest,
@@ -61,9 +61,10 @@ pub fn request_over(
     else {
         return Answer::Unanswered;
     };
-    let _ = link.notifier.notify();
+    link.bell.ring();
     let start = Instant::now();
     let end = start + deadline;
+    let mut yielded = false;
     loop {
         match pending.receive() {
             Ok(Some(r)) => {
@@ -88,7 +89,15 @@ pub fn request_over(
         if now >= end {
             return Answer::Late;
         }
-        let _ = services::block(listener, (end - now).min(Duration::from_millis(100)));
+        if !yielded {
+            // Once, before sleeping: where the gatherer shares this CPU it answers in our
+            // slice and its ring finds nobody asleep (one system call less a side; on another
+            // CPU the yield returns at once).
+            yielded = true;
+            std::thread::yield_now();
+            continue;
+        }
+        waiter.wait((end - now).min(Duration::from_millis(100)));
     }
 }
 
@@ -100,7 +109,7 @@ pub(super) struct IpcPeers<'a> {
     pub ports: &'a mut HunterPorts,
     pub node: &'a Node<S>,
     pub opener: &'a Opener,
-    pub listener: &'a Listener<S>,
+    pub waiter: &'a mut Waiter,
     pub deadline: Duration,
     pub refused: u32,
     /// Requests that got no answer (the gatherer could not be reached, or was too slow).
@@ -126,7 +135,7 @@ impl Peers for IpcPeers<'_> {
         .sent_at(crate::timings::stamp());
         let answer = request_over(
             link,
-            self.listener,
+            self.waiter,
             h,
             from_hunter,
             &req,

@@ -236,7 +236,7 @@ impl AgentProcess {
             ports,
             node: &self.node,
             opener: &self.opener,
-            listener: &self.ports.listener,
+            waiter: &mut self.ports.waiter,
             deadline: self.reply_deadline,
             refused: 0,
             unanswered: 0,

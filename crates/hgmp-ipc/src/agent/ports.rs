@@ -1,8 +1,9 @@
 //! An agent's ports: those every agent opens when it joins (phase, obs, board, up, its own
-//! event, the world's), a hunter's readiness subscriber and its links to gatherers (opened the
-//! first time it negotiates with each), a gatherer's readiness publisher, request server and
-//! notifiers of hunters' events.
+//! door, the world's bell), a hunter's readiness subscriber and its links to gatherers (opened
+//! the first time it negotiates with each), a gatherer's readiness publisher, request server
+//! and bells of hunters.
 
+use crate::bells::{Bell, Door, Waiter};
 use crate::env::MissionEnv;
 use crate::error::IpcError;
 use crate::services::{self, Pub, RrClient, RrServer, S, Sub};
@@ -11,8 +12,6 @@ use hgmp_model::params::Params;
 use hgmp_proto::agent_to_world::ToWorld;
 use hgmp_proto::gatherer_to_hunter::ReadinessWire;
 use hgmp_proto::world_to_agent::{BoardItem, ObservationWire, Phase};
-use iceoryx2::port::listener::Listener;
-use iceoryx2::port::notifier::Notifier;
 use iceoryx2::prelude::*;
 use std::time::{Duration, Instant};
 
@@ -25,19 +24,19 @@ pub(super) struct Opener {
     pub params: Params,
 }
 
-/// A hunter's ports to one gatherer: its request/response client and a notifier of its event.
+/// A hunter's ports to one gatherer: its request/response client and its bell.
 pub struct GathererLink {
     pub(crate) client: RrClient,
-    pub(crate) notifier: Notifier<S>,
+    pub(crate) bell: Bell,
     _service: Option<services::Rr>,
 }
 
 impl GathererLink {
     /// A link over ports opened elsewhere (the caller keeps their services).
-    pub fn new(client: RrClient, notifier: Notifier<S>) -> Self {
+    pub fn new(client: RrClient, bell: Bell) -> Self {
         GathererLink {
             client,
-            notifier,
+            bell,
             _service: None,
         }
     }
@@ -47,7 +46,7 @@ impl GathererLink {
     #[doc(hidden)]
     pub fn send_raw(&self, w: hgmp_proto::hunter_to_gatherer::RequestWire) -> bool {
         let sent = self.client.send_copy(w).is_ok();
-        let _ = self.notifier.notify();
+        self.bell.ring();
         sent
     }
 }
@@ -75,10 +74,10 @@ impl HunterPorts {
                 .params
                 .slot_of(AgentId::gatherer(j))
                 .expect("a gatherer of the mission");
-            let notifier = services::notifier(node, &o.env, &format!("ev/{gs}"), deadline)?;
+            let bell = services::bell(node, &o.env, Door::Slot(gs), deadline)?;
             *slot = Some(GathererLink {
                 client,
-                notifier,
+                bell,
                 _service: Some(rr),
             });
         }
@@ -86,10 +85,10 @@ impl HunterPorts {
     }
 }
 
-/// Notifiers of hunters' `ev/<slot>`, by hunter index, opened when first needed.
-pub(super) struct Bells(Vec<Option<Notifier<S>>>);
+/// Bells of hunters, by hunter index, opened when first needed.
+pub(super) struct HunterBells(Vec<Option<Bell>>);
 
-impl Bells {
+impl HunterBells {
     /// Wake hunter `i` (a hunter's slot is its index).
     pub fn ring(&mut self, node: &Node<S>, o: &Opener, i: u32) {
         let Some(slot) = self.0.get_mut(i as usize) else {
@@ -97,10 +96,10 @@ impl Bells {
         };
         if slot.is_none() {
             let deadline = Instant::now() + LATE_OPEN;
-            *slot = services::notifier(node, &o.env, &format!("ev/{i}"), deadline).ok();
+            *slot = services::bell(node, &o.env, Door::Slot(i), deadline).ok();
         }
-        if let Some(n) = slot {
-            let _ = n.notify();
+        if let Some(b) = slot {
+            b.ring();
         }
     }
 }
@@ -109,7 +108,7 @@ impl Bells {
 pub(super) struct GathererPorts {
     pub ready_pub: Pub<ReadinessWire>,
     pub server: RrServer,
-    pub hunters: Bells,
+    pub hunters: HunterBells,
 }
 
 /// Every port of one agent, and the services they came from (kept open while they live).
@@ -118,8 +117,9 @@ pub(super) struct Ports {
     pub obs_sub: Sub<[ObservationWire]>,
     pub board_sub: Sub<[BoardItem]>,
     pub up_pub: Pub<ToWorld>,
-    pub world_notifier: Notifier<S>,
-    pub listener: Listener<S>,
+    pub world_bell: Bell,
+    /// This agent's door: the world and its peers ring it.
+    pub waiter: Waiter,
     pub hunter: Option<HunterPorts>,
     pub gatherer: Option<GathererPorts>,
     _factories: Vec<Box<dyn std::any::Any>>,
@@ -149,8 +149,8 @@ impl Ports {
             .map_err(|e| port("board", &e))?;
         let up_pub = crate::stale::port(&up, |f| f.publisher_builder().create())
             .map_err(|e| port("up", &e))?;
-        let world_notifier = services::notifier(node, env, "ev/world", deadline)?;
-        let listener = services::listener(node, env, &format!("ev/{slot}"), deadline)?;
+        let world_bell = services::bell(node, env, Door::World, deadline)?;
+        let waiter = crate::bells::Bells::open(env, deadline)?.waiter(Door::Slot(slot));
         let mut factories: Vec<Box<dyn std::any::Any>> = vec![
             Box::new(phase),
             Box::new(obs),
@@ -184,7 +184,7 @@ impl Ports {
                 gatherer = Some(GathererPorts {
                     ready_pub,
                     server,
-                    hunters: Bells((0..count(Role::Hunter)).map(|_| None).collect()),
+                    hunters: HunterBells((0..count(Role::Hunter)).map(|_| None).collect()),
                 });
             }
             Role::Generalist => {}
@@ -194,8 +194,8 @@ impl Ports {
             obs_sub,
             board_sub,
             up_pub,
-            world_notifier,
-            listener,
+            world_bell,
+            waiter,
             hunter,
             gatherer,
             _factories: factories,

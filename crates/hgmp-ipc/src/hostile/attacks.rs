@@ -152,7 +152,7 @@ impl Hostile {
             m.steps_len = (r % 20) as u32;
             self.up(m, |s| &mut s.flood);
             if i % 256 == 0 {
-                let _ = self.world_notifier.notify();
+                self.world_notifier.ring();
             }
         }
     }
@@ -204,7 +204,7 @@ impl Hostile {
             }
         }
         for slot in 0..self.hunters as usize {
-            let _ = self.agent_notifiers[slot].notify();
+            self.agent_notifiers[slot].ring();
         }
     }
 
@@ -277,7 +277,7 @@ impl Hostile {
                     }
                 }
             }
-            let _ = self.agent_notifiers[(self.hunters + j as u32) as usize].notify();
+            self.agent_notifiers[(self.hunters + j as u32) as usize].ring();
         }
     }
 }

@@ -27,7 +27,7 @@ use hgmp_proto::gatherer_to_hunter::{ReadinessWire, ResponseWire};
 use hgmp_proto::header::Header;
 use hgmp_proto::hunter_to_gatherer::RequestWire;
 use hgmp_proto::world_to_agent::{BoardItem, ObservationWire, Phase, item, phase};
-use iceoryx2::port::notifier::Notifier;
+use crate::bells::{Bell, Door};
 use iceoryx2::prelude::*;
 use std::collections::VecDeque;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -111,8 +111,8 @@ pub struct Hostile {
     ready_pub: Pub<ReadinessWire>,
     clients: Vec<RrClient>,
     pending: VecDeque<Pending>,
-    world_notifier: Notifier<S>,
-    agent_notifiers: Vec<Notifier<S>>,
+    world_notifier: Bell,
+    agent_notifiers: Vec<Bell>,
     /// Honest messages overheard on `up`, replayed later.
     overheard: VecDeque<ToWorld>,
     /// Honest JOINs seen, by slot, with when: forged copies follow a little later.
@@ -165,9 +165,9 @@ impl Hostile {
             clients.push(open("client", rr.client_builder().create())?);
             factories.push(Box::new(rr));
         }
-        let world_notifier = services::notifier(&node, env, "ev/world", deadline)?;
+        let world_notifier = services::bell(&node, env, Door::World, deadline)?;
         let agent_notifiers = (0..agents.len())
-            .map(|slot| services::notifier(&node, env, &format!("ev/{slot}"), deadline))
+            .map(|slot| services::bell(&node, env, Door::Slot(slot as u32), deadline))
             .collect::<Result<_, _>>()?;
         let n = agents.len();
         Ok(Hostile {
@@ -283,7 +283,7 @@ impl Hostile {
             for j in [m, wrong_pid, m] {
                 self.up(j, |s| &mut s.joins);
             }
-            let _ = self.world_notifier.notify();
+            self.world_notifier.ring();
         }
     }
 
@@ -336,7 +336,7 @@ impl Hostile {
         self.forged(tick, p.phase, kinds);
         self.stale(tick, p.phase);
         self.malformed(tick, kinds);
-        let _ = self.world_notifier.notify();
+        self.world_notifier.ring();
         if p.phase == phase::READY {
             self.readiness(tick);
         }

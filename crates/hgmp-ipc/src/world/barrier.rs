@@ -1,12 +1,11 @@
 //! The world's waits: for every agent's JOIN before the start, for every live agent's message
 //! of a phase (the barrier), and for restarted agents at the start of a tick. Each reads `up`,
 //! keeps what fits, counts what does not, looks for dead processes and stop requests, and
-//! blocks on the world's listener between; the roster decides who is expected and who is lost.
+//! waits at the world's door (its bell) between; the roster decides who is expected and who is lost.
 
 use super::{DEAD_CHECK, DRAIN_BUDGET, IpcWorld, other};
 use crate::error::IpcError;
 use crate::liveness::ProcId;
-use crate::services;
 use hgmp_engine::transport::TransportError;
 use hgmp_model::messages::AgentId;
 use hgmp_proto::agent_to_world::{ToWorld, kind};
@@ -96,7 +95,7 @@ impl IpcWorld {
                     missing: missing.join(", "),
                 });
             }
-            services::block(&self.listener, Duration::from_millis(50))?;
+            self.waiter.wait(Duration::from_millis(50));
         }
     }
 
@@ -181,8 +180,7 @@ impl IpcWorld {
                 }
                 break;
             }
-            services::block(&self.listener, Duration::from_millis(50))
-                .map_err(|e| TransportError::Other(e.to_string()))?;
+            self.waiter.wait(Duration::from_millis(50));
             self.check_stop()?;
         }
         self.roster.mark_restarted(expected);
@@ -280,8 +278,7 @@ impl IpcWorld {
                 // More may be waiting (a flood): read on rather than wait for a notification.
                 continue;
             }
-            services::block(&self.listener, (end - now).min(DEAD_CHECK))
-                .map_err(|e| TransportError::Other(e.to_string()))?;
+            self.waiter.wait((end - now).min(DEAD_CHECK));
             if self.exits.as_ref().is_some_and(|e| e.take_exited()) {
                 // A process exited: look at once rather than at the next periodic look.
                 debug!("a watched process exited");

@@ -8,7 +8,6 @@
 //! looks still find it.
 
 use crate::env::MissionEnv;
-use crate::services;
 use rustix::event::{PollFd, PollFlags, poll};
 use rustix::fd::OwnedFd;
 use rustix::process::{Pid, PidfdFlags, pidfd_open};
@@ -95,15 +94,12 @@ fn open(pid: u32) -> Option<OwnedFd> {
 
 /// The thread: wait on the pidfds and the wake pipe; report each exit once.
 fn watch(env: &MissionEnv, wake: &OwnedFd, pids: &Receiver<Vec<u32>>, exited: &Sender<usize>) {
-    // The world's event, from a node of this thread's own (iceoryx2 ports stay in the thread
-    // that made them).
+    // The world's bell (the world made the bells file before it started this thread).
     let deadline = Instant::now() + Duration::from_secs(5);
-    let notifier = services::node(env, "world-exits")
-        .and_then(|node| Ok((services::notifier(&node, env, "ev/world", deadline)?, node)));
-    let (notifier, _node) = match notifier {
-        Ok(n) => {
+    let bells = match crate::bells::Bells::open(env, deadline) {
+        Ok(b) => {
             debug!("exit watcher up");
-            n
+            b
         }
         Err(e) => {
             debug!("no exit watcher: {e}");
@@ -140,7 +136,7 @@ fn watch(env: &MissionEnv, wake: &OwnedFd, pids: &Receiver<Vec<u32>>, exited: &S
             if exited.send(watched[i].0).is_err() {
                 return;
             }
-            let _ = notifier.notify();
+            bells.ring(crate::bells::Door::World);
         }
         if woken {
             let mut buf = [0u8; 64];

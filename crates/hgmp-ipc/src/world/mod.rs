@@ -33,8 +33,7 @@ use hgmp_proto::agent_to_world::{ToWorld, kind};
 use hgmp_proto::convert;
 use hgmp_proto::header::{Header, WORLD};
 use hgmp_proto::world_to_agent::{self, BoardItem, ObservationWire, Phase, phase};
-use iceoryx2::port::listener::Listener;
-use iceoryx2::port::notifier::Notifier;
+use crate::bells::{Bell, Door, Waiter};
 use iceoryx2::prelude::*;
 use std::time::{Duration, Instant};
 use tracing::info;
@@ -69,8 +68,10 @@ pub struct IpcWorld {
     obs_pub: Pub<[ObservationWire]>,
     board_pub: Pub<[BoardItem]>,
     up_sub: Sub<ToWorld>,
-    listener: Listener<S>,
-    notifiers: Vec<Notifier<S>>,
+    /// The world's door: agents ring it with their replies.
+    waiter: Waiter,
+    /// Every agent's bell, by slot.
+    bells: Vec<Bell>,
     /// The tick of the phase being waited for (for the record of losses).
     tick: u32,
     /// Every agent that came back, in order.
@@ -137,20 +138,19 @@ impl IpcWorld {
             .subscriber_builder()
             .create()
             .map_err(|e| port("up", &e))?;
-        let listener = sv
-            .world_event
-            .listener_builder()
-            .create()
-            .map_err(|e| port("ev/world", &e))?;
-        let notifiers = sv
+        let waiter = sv.bells.waiter(Door::World);
+        let bells = sv
             .agent_events
             .iter()
-            .map(|f| {
-                f.notifier_builder()
+            .enumerate()
+            .map(|(slot, f)| {
+                let event = f
+                    .notifier_builder()
                     .create()
-                    .map_err(|e| port("ev/<slot>", &e))
+                    .map_err(|e| port("ev/<slot>", &e))?;
+                Ok(Bell::new(sv.bells.clone(), Door::Slot(slot as u32), Some(event)))
             })
-            .collect::<Result<_, _>>()?;
+            .collect::<Result<_, IpcError>>()?;
         Ok(IpcWorld {
             mission: env.id,
             roster: Roster::new(agents),
@@ -164,8 +164,8 @@ impl IpcWorld {
             obs_pub,
             board_pub,
             up_sub,
-            listener,
-            notifiers,
+            waiter,
+            bells,
             tick: 0,
             recoveries: Vec::new(),
             join_timeout: Duration::from_secs(20),
@@ -403,12 +403,11 @@ impl IpcWorld {
         // generalists do not negotiate): waking the others costs a wake-up each and gives
         // nothing; they read the phase with the next one.
         let hunters_only = p == phase::NEGOTIATE;
-        for (slot, n) in self.notifiers.iter().enumerate() {
+        for (slot, b) in self.bells.iter().enumerate() {
             if hunters_only && self.roster.agent(slot).role != Role::Hunter {
                 continue;
             }
-            // A dead agent's listener is gone; the deadline tells who is missing.
-            let _ = n.notify();
+            b.ring();
         }
         Ok(())
     }
