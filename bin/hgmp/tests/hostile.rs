@@ -179,6 +179,7 @@ fn hostile_traffic_changes_nothing_for_honest_agents() {
         ("joins", stats.joins),
         ("readiness", stats.readiness),
         ("requests", stats.requests),
+        ("bells", stats.bells),
     ] {
         assert!(n > 0, "no {what} messages were sent: {stats:?}");
     }

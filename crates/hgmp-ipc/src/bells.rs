@@ -196,10 +196,28 @@ impl Bells {
     }
 
     fn cell(&self, door: Door) -> Option<&Cell> {
-        let i = door.cell();
+        self.cell_at(door.cell())
+    }
+
+    fn cell_at(&self, i: usize) -> Option<&Cell> {
         // SAFETY: cell `i` lies in the mapping (checked), which lives as long as `self`.
         (i < self.0.cells)
             .then(|| unsafe { &*self.0.ptr.as_ptr().add(HEADER + i * CELL).cast::<Cell>() })
+    }
+
+    /// The hostile fixture's attack on the file: every cell's sleeper count cleared (rings
+    /// then wake nobody), its sequence moved by `salt`, its evented flag set. What honest
+    /// processes lose is wake-ups until their waits time out.
+    #[cfg(feature = "fixtures")]
+    #[doc(hidden)]
+    pub fn scribble(&self, salt: u32) {
+        for i in 0..self.0.cells {
+            if let Some(c) = self.cell_at(i) {
+                c.waiters.store(0, SeqCst);
+                c.seq.fetch_add(salt, SeqCst);
+                c.evented.store(1, SeqCst);
+            }
+        }
     }
 
     /// Wake whoever waits at `door` (nothing but an atomic add when nobody sleeps there).
@@ -232,9 +250,15 @@ impl Bells {
             bells: self.clone(),
             door,
             seen,
+            skip_yields: 0,
         }
     }
 }
+
+/// A yield paid if it returned within this long with the answer there.
+const QUICK_YIELD: Duration = Duration::from_micros(20);
+/// After a yield that did not pay, this many replies are waited for without one.
+const SKIP_YIELDS: u32 = 64;
 
 /// One process's wait at its door: level-triggered like an iceoryx2 listener that is drained
 /// at every wake, since a ring after the last wait returned ends the next one at once.
@@ -242,6 +266,8 @@ pub struct Waiter {
     bells: Bells,
     door: Door,
     seen: u32,
+    /// Replies still to wait for without a yield first (see [`Waiter::yield_once`]).
+    skip_yields: u32,
 }
 
 impl Waiter {
@@ -267,6 +293,31 @@ impl Waiter {
 
     pub fn door(&self) -> Door {
         self.door
+    }
+
+    /// Before sleeping for a reply that is due at once: give the CPU away once, so that a
+    /// peer on this CPU answers in this slice and its ring finds nobody asleep (on one CPU a
+    /// round trip then costs three system calls, not four). With many runnable processes a
+    /// yield instead queues the caller behind them: so it is only taken while yields pay
+    /// (the answer was there within `QUICK_YIELD`, [`Waiter::yield_paid`]); after one that
+    /// did not, the next `SKIP_YIELDS` replies are waited for at once. Some(whether the
+    /// yield returned quickly), or None when no yield was taken.
+    pub fn yield_once(&mut self) -> Option<bool> {
+        if self.skip_yields > 0 {
+            self.skip_yields -= 1;
+            return None;
+        }
+        let t = Instant::now();
+        std::thread::yield_now();
+        Some(t.elapsed() < QUICK_YIELD)
+    }
+
+    /// What came of the last [`Waiter::yield_once`]: it paid if it was quick and the answer
+    /// was there right after it.
+    pub fn yield_paid(&mut self, paid: bool) {
+        if !paid {
+            self.skip_yields = SKIP_YIELDS;
+        }
     }
 }
 

@@ -61,6 +61,9 @@ pub struct ToWorld {
     pub agr_kind: u32,
     /// STEP sent in reply to READY (fused phases): 1 if this gatherer sent a readiness message.
     pub readiness_sent: u32,
+    /// STEP sent in reply to READY (fused phases): the hunter this gatherer sent its readiness
+    /// to (`NONE`: none), so that the world wakes only the agents a negotiation involves.
+    pub ready_for: u32,
     pub agr_share_hunter: f64,
     pub agr_share_gatherer: f64,
     /// Bit g set: gatherer g took part.
@@ -110,6 +113,7 @@ impl ToWorld {
             agr_gatherer: 0,
             agr_kind: 0,
             readiness_sent: 0,
+            ready_for: crate::NONE,
             agr_share_hunter: 0.0,
             agr_share_gatherer: 0.0,
             participants: [0; MAX_GATHERERS / 64],

@@ -40,6 +40,15 @@ pub mod phase {
     /// Every agent has joined: the first tick follows.
     pub const START: u32 = 8;
 
+    /// `Phase::items` of NEGOTIATE and MOVE: only the agents a negotiation involves act
+    /// (fused phases, perfect network). In phase 4 a hunter that holds a readiness message of
+    /// this tick; in phase 5 such a hunter and a gatherer that sent one. The world knows them
+    /// from the replies to READY (`ToWorld::ready_for`) and wakes only them; the others keep
+    /// the step they sent with that reply and send nothing.
+    pub const INVOLVED: u32 = 0;
+    /// `Phase::items` of NEGOTIATE and MOVE: every agent acts (hunters in phase 4).
+    pub const EVERYONE: u32 = 1;
+
     pub fn name(p: u32) -> &'static str {
         match p {
             OBSERVE => "observe",
@@ -63,7 +72,8 @@ pub struct Phase {
     pub header: Header,
     pub phase: u32,
     /// Number of items in the data sample of this phase (observations, board items), so that
-    /// an agent knows the one it reads is complete.
+    /// an agent knows the one it reads is complete; NEGOTIATE and MOVE: who acts
+    /// (`phase::INVOLVED` or `phase::EVERYONE`).
     pub items: u32,
 }
 

@@ -6,9 +6,11 @@
 //!   `IpcPeers::request` runs) over the mission's `gatherer/0` request/response service; the
 //!   gatherer (a child process) answers with `agent::serve_requests` (what a gatherer agent
 //!   runs: check, decode, decide, encode, wake the hunter), the decision being the benchmark's
-//!   (accept if its share is at least 0.5).
-//! - `raw` (`raw.rs`): iceoryx2 request/response ping-pong of a `u64` with the same waiting strategy (an
-//!   event service per side, `Listener::timed_wait`).
+//!   (accept if its share is at least 0.5). Wake-ups through the mission's bells
+//!   (`hgmp_ipc::bells`, a futex word per process), as the runtime does.
+//! - `raw` (`raw.rs`): iceoryx2 request/response ping-pong of a `u64`, woken by iceoryx2's
+//!   default events (an event service per side, `Listener::timed_wait`: what HGMP used before
+//!   the bells); `sem`, the same with iceoryx2's semaphore events (`sem.rs`).
 //! - `socket` (`socket.rs`): the same exchange (same message sizes, same checks and conversions) over a Unix
 //!   domain stream socket, blocking `read`/`write`; in spin mode the socket is non-blocking and
 //!   a read that finds nothing after the spin falls back to a blocking read.

@@ -91,6 +91,10 @@ pub struct AgentProcess {
     /// False once the world's observation says it gave up on this agent, until it is taken in
     /// again: meanwhile the agent answers nothing.
     member: bool,
+    /// The tick in which this agent last took part in a negotiation: a hunter that held
+    /// readiness in phase 4, a gatherer that sent it in phase 3. With `phase::INVOLVED` only
+    /// these act in phases 4 and 5 of that tick.
+    involved_in: Option<u32>,
     behaviour: Behaviour,
     grid: Arc<hgmp_model::grid::Grid>,
     discs: Arc<Discs>,
@@ -150,6 +154,7 @@ impl AgentProcess {
             last_heard: Instant::now(),
             last_world_check: Instant::now(),
             member: true,
+            involved_in: None,
             behaviour: Behaviour::default(),
             grid,
             discs,
@@ -312,8 +317,8 @@ impl AgentProcess {
                     phase::OBSERVE => self.observe(p)?,
                     phase::ANNOUNCE => self.announce(p.header.tick)?,
                     phase::READY => self.ready(p)?,
-                    phase::NEGOTIATE => self.negotiate(p.header.tick)?,
-                    phase::MOVE => self.step(p.header.tick)?,
+                    phase::NEGOTIATE => self.negotiate(p.header.tick, p.items)?,
+                    phase::MOVE => self.step(p.header.tick, p.items)?,
                     phase::FINISH => {
                         info!(agent = %self.me, refused = self.refused, "mission finished");
                         self.leave_timings();

@@ -65,9 +65,14 @@ pub fn request_over(
     let start = Instant::now();
     let end = start + deadline;
     let mut yielded = false;
+    // Whether the yield (if one was taken) returned quickly: judged at the next look.
+    let mut judge: Option<bool> = None;
     loop {
         match pending.receive() {
             Ok(Some(r)) => {
+                if let Some(quick) = judge.take() {
+                    waiter.yield_paid(quick);
+                }
                 let answer = read_response(r.payload(), &header, from_hunter);
                 if let Answer::Response(Some(resp)) = &answer {
                     crate::timings::handled(response_name(resp), r.payload().header.sent_ns);
@@ -78,7 +83,11 @@ pub fn request_over(
                 }
                 return answer;
             }
-            Ok(None) => {}
+            Ok(None) => {
+                if judge.take().is_some() {
+                    waiter.yield_paid(false);
+                }
+            }
             Err(_) => return Answer::Unanswered,
         }
         let now = Instant::now();
@@ -90,12 +99,14 @@ pub fn request_over(
             return Answer::Late;
         }
         if !yielded {
-            // Once, before sleeping: where the gatherer shares this CPU it answers in our
-            // slice and its ring finds nobody asleep (one system call less a side; on another
-            // CPU the yield returns at once).
+            // Once, before sleeping, while yields pay (`Waiter::may_yield`): where the
+            // gatherer shares this CPU it answers in our slice, and its ring finds nobody
+            // asleep.
             yielded = true;
-            std::thread::yield_now();
-            continue;
+            if let Some(quick) = waiter.yield_once() {
+                judge = Some(quick);
+                continue;
+            }
         }
         waiter.wait((end - now).min(Duration::from_millis(100)));
     }

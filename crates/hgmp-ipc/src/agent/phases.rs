@@ -162,9 +162,12 @@ impl AgentProcess {
                 }
             }
         }
+        let mut ready_for = hgmp_proto::NONE;
         let mut sent = match self.agent.ready(tick, &board, &shares) {
             Some(r) => {
+                ready_for = r.hunter;
                 self.send_readiness(tick, r)?;
+                self.involved_in = Some(tick);
                 true
             }
             None => false,
@@ -179,6 +182,7 @@ impl AgentProcess {
             let s = self.agent.step(tick);
             let mut m = convert::step_to_wire(self.header(tick, agent_to_world::kind::STEP), &s)?;
             m.readiness_sent = sent as u32;
+            m.ready_for = ready_for;
             m.refused = self.refused;
             m.unanswered = self.unanswered;
             self.send(m)
@@ -199,7 +203,10 @@ impl AgentProcess {
         Ok(())
     }
 
-    pub(super) fn negotiate(&mut self, tick: u32) -> Result<(), IpcError> {
+    /// Phase 4 (a hunter): negotiate over the readiness of this tick. With `phase::INVOLVED`
+    /// a hunter that holds none (and has no conversation due) sends nothing: the world did
+    /// not wait for it.
+    pub(super) fn negotiate(&mut self, tick: u32, who: u32) -> Result<(), IpcError> {
         let (Agent::Hunter(h), Some(ports)) = (&mut self.agent, self.ports.hunter.as_mut()) else {
             // Gatherers answer requests as they come; generalists do not negotiate.
             return Ok(());
@@ -229,6 +236,10 @@ impl AgentProcess {
             crate::timings::handled("readiness", w.header.sent_ns);
             readiness.push(convert::readiness_from_wire(&w));
         }
+        if who == phase::INVOLVED && readiness.is_empty() && !h.talking() {
+            return Ok(());
+        }
+        self.involved_in = Some(tick);
         let mut peers = IpcPeers {
             mission: self.mission,
             slot: self.slot,
@@ -257,7 +268,12 @@ impl AgentProcess {
         self.send(m)
     }
 
-    pub(super) fn step(&mut self, tick: u32) -> Result<(), IpcError> {
+    /// Phase 5: step again after the negotiation (with `phase::INVOLVED` only if this agent
+    /// took part in it; the others' steps of phase 3 stand).
+    pub(super) fn step(&mut self, tick: u32, who: u32) -> Result<(), IpcError> {
+        if who == phase::INVOLVED && self.involved_in != Some(tick) {
+            return Ok(());
+        }
         self.agent.end_negotiation();
         let s = self.agent.step(tick);
         let mut m = convert::step_to_wire(self.header(tick, agent_to_world::kind::STEP), &s)?;

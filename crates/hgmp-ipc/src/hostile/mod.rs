@@ -10,7 +10,9 @@
 //! - a **flood**: thousands of samples on `up` per tick, and requests to the gatherers'
 //!   request/response services as fast as their limits allow;
 //! - **forged joins**: a JOIN for every slot that already joined (a copy of the honest one, pid
-//!   included), while the world is still waiting for joins.
+//!   included), while the world is still waiting for joins;
+//! - **scribbled bells**: every third tick it attacks, every cell of the mission's bells file overwritten
+//!   (sleepers forgotten, sequences moved, every door marked evented).
 //!
 //! None of it may change the outcome for the honest agents; the world counts what it refuses
 //! in `mission.invalid_messages`. The fixture never claims a slot that has not joined yet
@@ -18,6 +20,7 @@
 
 mod attacks;
 
+use crate::bells::{Bell, Bells, Door};
 use crate::env::MissionEnv;
 use crate::error::IpcError;
 use crate::services::{self, Pub, RrClient, S, Sub};
@@ -27,7 +30,6 @@ use hgmp_proto::gatherer_to_hunter::{ReadinessWire, ResponseWire};
 use hgmp_proto::header::Header;
 use hgmp_proto::hunter_to_gatherer::RequestWire;
 use hgmp_proto::world_to_agent::{BoardItem, ObservationWire, Phase, item, phase};
-use crate::bells::{Bell, Door};
 use iceoryx2::prelude::*;
 use std::collections::VecDeque;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -71,6 +73,8 @@ pub struct Stats {
     pub readiness: u64,
     /// Requests sent to gatherers.
     pub requests: u64,
+    /// Times the bells file was scribbled on.
+    pub bells: u64,
     /// Of those, answered with anything but REFUSED (must stay 0).
     pub requests_answered: u64,
     /// Ticks the fixture attacked (it skips phases it is too slow for), the first and the last.
@@ -113,6 +117,7 @@ pub struct Hostile {
     pending: VecDeque<Pending>,
     world_notifier: Bell,
     agent_notifiers: Vec<Bell>,
+    bells: Bells,
     /// Honest messages overheard on `up`, replayed later.
     overheard: VecDeque<ToWorld>,
     /// Honest JOINs seen, by slot, with when: forged copies follow a little later.
@@ -170,6 +175,7 @@ impl Hostile {
             .map(|slot| services::bell(&node, env, Door::Slot(slot as u32), deadline))
             .collect::<Result<_, _>>()?;
         let n = agents.len();
+        let bells = Bells::open(env, deadline)?;
         Ok(Hostile {
             mission: env.id,
             hunters,
@@ -189,6 +195,7 @@ impl Hostile {
             pending: VecDeque::new(),
             world_notifier,
             agent_notifiers,
+            bells,
             overheard: VecDeque::new(),
             joins_seen: vec![None; n],
             joins_forged: vec![false; n],
@@ -315,6 +322,11 @@ impl Hostile {
             self.stats.last_tick = tick;
             // A flood once a tick, whatever phase the fixture caught.
             self.flood(tick);
+            if self.stats.ticks % 3 == 1 {
+                let salt = self.next() as u32 | 1;
+                self.bells.scribble(salt);
+                self.stats.bells += 1;
+            }
         }
         if p.phase == phase::OBSERVE {
             // Drain observations (nothing to learn: only keep the buffer short).

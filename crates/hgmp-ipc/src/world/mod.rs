@@ -64,6 +64,12 @@ pub struct IpcWorld {
     pending_announce: Vec<Option<ToWorld>>,
     pending_steps: Vec<Option<ToWorld>>,
     readiness_sent: bool,
+    /// This tick's agents that a negotiation involves, by slot (`phases::involved`), or none:
+    /// everyone acts in phases 4 and 5.
+    involved: Option<Vec<bool>>,
+    /// A perfect network (`comms`): conversations end within the tick, so only the agents
+    /// with readiness need phases 4 and 5.
+    perfect_network: bool,
     phase_pub: Pub<Phase>,
     obs_pub: Pub<[ObservationWire]>,
     board_pub: Pub<[BoardItem]>,
@@ -160,6 +166,8 @@ impl IpcWorld {
             pending_announce: Vec::new(),
             pending_steps: Vec::new(),
             readiness_sent: true,
+            involved: None,
+            perfect_network: p.comms.is_perfect(),
             phase_pub,
             obs_pub,
             board_pub,
@@ -389,8 +397,27 @@ impl IpcWorld {
         Header::new(self.mission, tick, WORLD, kind).sent_at(crate::timings::stamp())
     }
 
-    /// Publish the start of a phase and wake every agent.
+    /// Publish the start of a phase and wake every agent (phase 4: every hunter).
     fn signal(&mut self, tick: u32, p: u32, items: u32) -> Result<(), TransportError> {
+        // Only hunters act on phase 4 (gatherers answer requests whenever they come and
+        // generalists do not negotiate): waking the others costs a wake-up each and gives
+        // nothing; they read the phase with the next one.
+        let hunters_only = p == phase::NEGOTIATE;
+        let roster = &self.roster;
+        let wake: Vec<bool> = (0..self.bells.len())
+            .map(|slot| !hunters_only || roster.agent(slot).role == Role::Hunter)
+            .collect();
+        self.signal_to(tick, p, items, &wake)
+    }
+
+    /// Publish the start of a phase and wake the agents `wake` selects (by slot).
+    fn signal_to(
+        &mut self,
+        tick: u32,
+        p: u32,
+        items: u32,
+        wake: &[bool],
+    ) -> Result<(), TransportError> {
         let msg = Phase {
             header: self.header(tick, world_to_agent::kind::PHASE),
             phase: p,
@@ -399,14 +426,7 @@ impl IpcWorld {
         self.phase_pub
             .send_copy(msg)
             .map_err(|e| other("publishing the phase", e))?;
-        // Only hunters act on phase 4 (gatherers answer requests whenever they come and
-        // generalists do not negotiate): waking the others costs a wake-up each and gives
-        // nothing; they read the phase with the next one.
-        let hunters_only = p == phase::NEGOTIATE;
-        for (slot, b) in self.bells.iter().enumerate() {
-            if hunters_only && self.roster.agent(slot).role != Role::Hunter {
-                continue;
-            }
+        for (b, _) in self.bells.iter().zip(wake).filter(|(_, w)| **w) {
             b.ring();
         }
         Ok(())

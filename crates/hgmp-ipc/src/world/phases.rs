@@ -60,6 +60,41 @@ impl IpcWorld {
     }
 }
 
+impl IpcWorld {
+    /// The agents a negotiation involves this tick, by slot, from the replies to READY (fused
+    /// phases): every hunter a gatherer sent readiness to, that gatherer, and a hunter with a
+    /// conversation due. None when a live agent's reply is missing (it may have sent
+    /// readiness) or names no hunter of the mission: then everyone acts.
+    fn involved(&self) -> Option<Vec<bool>> {
+        let want = self.roster.expected(|_| true);
+        let mut inv = vec![false; self.roster.len()];
+        for (slot, m) in self.pending_steps.iter().enumerate() {
+            let Some(m) = m else {
+                if want[slot] {
+                    return None;
+                }
+                continue;
+            };
+            if m.readiness_sent == 0 {
+                continue;
+            }
+            inv[slot] = true;
+            if self.roster.agent(slot).role == Role::Gatherer {
+                inv[self.roster.slot_of(AgentId::hunter(m.ready_for))?] = true;
+            }
+        }
+        Some(inv)
+    }
+
+    /// The agents of the slots `sel` selects, in slot order (`AgentId`'s order).
+    fn agents_of(&self, sel: &[bool]) -> Vec<AgentId> {
+        (0..sel.len())
+            .filter(|&s| sel[s])
+            .map(|s| self.roster.agent(s))
+            .collect()
+    }
+}
+
 impl Transport for IpcWorld {
     fn begin_tick(&mut self, tick: u32) -> Result<Vec<AgentId>, TransportError> {
         self.tick = tick;
@@ -179,6 +214,11 @@ impl Transport for IpcWorld {
                 .pending_steps
                 .iter()
                 .any(|m| m.is_none_or(|m| m.readiness_sent != 0));
+            self.involved = if self.readiness_sent && self.perfect_network {
+                self.involved()
+            } else {
+                None
+            };
         } else {
             self.barrier(tick, phase::READY, &[kind::DONE], |_| true)?;
         }
@@ -191,9 +231,18 @@ impl Transport for IpcWorld {
             // nobody negotiates, and the steps sent with phase 3 stand.
             return Ok(Vec::new());
         }
-        self.signal(tick, phase::NEGOTIATE, 0)?;
+        let hunter = |slot: usize| self.roster.agent(slot).role == Role::Hunter;
+        let (items, wake): (u32, Vec<bool>) = match &self.involved {
+            Some(inv) => (
+                phase::INVOLVED,
+                (0..inv.len()).map(|s| inv[s] && hunter(s)).collect(),
+            ),
+            None => (phase::EVERYONE, (0..self.roster.len()).map(hunter).collect()),
+        };
+        let chosen = self.agents_of(&wake);
+        self.signal_to(tick, phase::NEGOTIATE, items, &wake)?;
         let mut got = self.barrier(tick, phase::NEGOTIATE, &[kind::DONE, kind::REPORT], |a| {
-            a.role == Role::Hunter
+            chosen.binary_search(&a).is_ok()
         })?;
         for m in &mut got {
             *m = m.filter(|m| m.header.kind == kind::REPORT);
@@ -206,8 +255,23 @@ impl Transport for IpcWorld {
     fn moves(&mut self, tick: u32) -> Result<Vec<(AgentId, Step)>, TransportError> {
         let got = if self.fuse && !self.readiness_sent {
             std::mem::take(&mut self.pending_steps)
+        } else if let Some(inv) = self.involved.take() {
+            // Only the agents a negotiation involved step again; the others' steps of phase 3
+            // stand (nothing changed for them since).
+            let chosen = self.agents_of(&inv);
+            self.signal_to(tick, phase::MOVE, phase::INVOLVED, &inv)?;
+            let mut got = self.barrier(tick, phase::MOVE, &[kind::STEP], |a| {
+                chosen.binary_search(&a).is_ok()
+            })?;
+            let fused = std::mem::take(&mut self.pending_steps);
+            for ((g, f), i) in got.iter_mut().zip(fused).zip(&inv) {
+                if !i {
+                    *g = f;
+                }
+            }
+            got
         } else {
-            self.signal(tick, phase::MOVE, 0)?;
+            self.signal(tick, phase::MOVE, phase::EVERYONE)?;
             self.barrier(tick, phase::MOVE, &[kind::STEP], |_| true)?
         };
         for (slot, m) in got.iter().enumerate() {
