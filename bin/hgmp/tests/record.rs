@@ -137,7 +137,11 @@ fn summary_prints_the_recorded_report_without_re_simulating() {
         &replay(&m, &["--summary", rec.to_str().unwrap()]),
         "replay --summary",
     );
-    assert!(out.starts_with("recording: format 2, protocol 4"), "{out}");
+    let head = format!(
+        "recording: format 2, protocol {}",
+        hgmp_model::wire::PROTOCOL_VERSION
+    );
+    assert!(out.starts_with(&head), "{out}");
     assert!(
         out.contains("seed 3, 1000 of 1000 ticks, complete"),
         "{out}"
