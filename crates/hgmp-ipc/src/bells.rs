@@ -333,6 +333,21 @@ impl Bell {
         Bell { bells, door, event }
     }
 
+    /// Whether this bell also notifies an iceoryx2 event.
+    pub fn has_event(&self) -> bool {
+        self.event.is_some()
+    }
+
+    /// Notify `event` too from now on.
+    pub fn set_event(&mut self, event: Notifier<S>) {
+        self.event = Some(event);
+    }
+
+    /// Whether the door's owner waits on its iceoryx2 event.
+    pub fn evented(&self) -> bool {
+        self.bells.evented(self.door)
+    }
+
     /// Wake the process (a dead one's wait is gone: the deadline tells who is missing).
     pub fn ring(&self) {
         self.bells.ring(self.door);

@@ -205,7 +205,7 @@ fn open_event(
 }
 
 /// A bell that wakes the process at `door`: its futex cell, and a notifier of its iceoryx2
-/// event for when it waits on that.
+/// event if it waits on that.
 pub fn bell(
     node: &Node<S>,
     env: &MissionEnv,
@@ -213,6 +213,12 @@ pub fn bell(
     deadline: Instant,
 ) -> Result<Bell, IpcError> {
     let bells = Bells::open(env, deadline)?;
+    // Doors are marked evented before any agent starts (the bridges make their stand-ins
+    // first): a door that is not is never rung through its event, so most bells open no
+    // iceoryx2 port at all.
+    if !bells.evented(door) {
+        return Ok(Bell::new(bells, door, None));
+    }
     let name = door.event_name();
     let event = open_event(node, env, &name, deadline)?
         .notifier_builder()

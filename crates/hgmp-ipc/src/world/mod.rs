@@ -95,7 +95,7 @@ pub struct IpcWorld {
     /// When [`Self::dead_nodes`] is next due without a death seen otherwise (`NODE_LIST`).
     next_node_list: Instant,
     // Declared last: dropped after the ports.
-    _services: Services,
+    services: Services,
     node: Node<S>,
 }
 
@@ -145,18 +145,10 @@ impl IpcWorld {
             .create()
             .map_err(|e| port("up", &e))?;
         let waiter = sv.bells.waiter(Door::World);
-        let bells = sv
-            .agent_events
-            .iter()
-            .enumerate()
-            .map(|(slot, f)| {
-                let event = f
-                    .notifier_builder()
-                    .create()
-                    .map_err(|e| port("ev/<slot>", &e))?;
-                Ok(Bell::new(sv.bells.clone(), Door::Slot(slot as u32), Some(event)))
-            })
-            .collect::<Result<_, IpcError>>()?;
+        // Their iceoryx2 notifiers are made when a door turns out evented (`signal_to`).
+        let bells = (0..sizes.agents)
+            .map(|slot| Bell::new(sv.bells.clone(), Door::Slot(slot as u32), None))
+            .collect();
         Ok(IpcWorld {
             mission: env.id,
             roster: Roster::new(agents),
@@ -182,7 +174,7 @@ impl IpcWorld {
             invalid: 0,
             exits: exits::Exits::start(env),
             next_node_list: Instant::now(),
-            _services: sv,
+            services: sv,
             node,
         })
     }
@@ -426,7 +418,17 @@ impl IpcWorld {
         self.phase_pub
             .send_copy(msg)
             .map_err(|e| other("publishing the phase", e))?;
-        for (b, _) in self.bells.iter().zip(wake).filter(|(_, w)| **w) {
+        for (slot, b) in self.bells.iter_mut().enumerate() {
+            if !wake.get(slot).copied().unwrap_or(false) {
+                continue;
+            }
+            if !b.has_event() && b.evented() {
+                // A bridge's stand-in for a remote agent waits on the iceoryx2 event.
+                match self.services.agent_events[slot].notifier_builder().create() {
+                    Ok(n) => b.set_event(n),
+                    Err(e) => tracing::warn!(slot, "no notifier on ev/{slot}: {e:?}"),
+                }
+            }
             b.ring();
         }
         Ok(())
