@@ -1,9 +1,14 @@
 //! Doorbells: how the processes of a mission wake each other. One futex word per process (cell
-//! 0 the world, cell `1 + slot` an agent) in a small shared-memory file beside iceoryx2's
+//! 1 the world, cell `2 + slot` an agent) in a small shared-memory file beside iceoryx2's
 //! (`<iceoryx2 root>/bells`, so in `/dev/shm` and removed with the mission). A ring bumps the
 //! cell's sequence and makes a `FUTEX_WAKE` only when somebody sleeps on it; a wait is one
 //! `FUTEX_WAIT` with a timeout. iceoryx2 0.10's events (a Unix datagram socket per listener)
 //! cost 8 system calls a side for the same (BENCHMARKS.md, "Wake-ups through futexes").
+//!
+//! Cell 0 is everyone's: where the kernel has `futex_waitv` (Linux 5.16), an agent waits on its
+//! own cell and on that one at once, and the world wakes every agent for a phase with one
+//! ring there, one `FUTEX_WAKE` for all instead of one per agent (with 500 agents the world was
+//! preempted by the agents it woke, again and again, before its fan-out was over).
 //!
 //! Processes that block on iceoryx2 `WaitSet`s instead (the Zenoh bridge's proxies of remote
 //! agents, the remote host's stand-in for the world) mark their cell *evented*: a [`Bell`]
@@ -33,21 +38,25 @@ const HEADER: usize = 64;
 pub enum Door {
     World,
     Slot(u32),
+    /// Every agent that waits on its own door (see the module's doc).
+    Everyone,
 }
 
 impl Door {
     fn cell(self) -> usize {
         match self {
-            Door::World => 0,
-            Door::Slot(s) => 1 + s as usize,
+            Door::Everyone => 0,
+            Door::World => 1,
+            Door::Slot(s) => 2 + s as usize,
         }
     }
 
-    /// The iceoryx2 event service of the same process.
+    /// The iceoryx2 event service of the same process (everyone's door has none).
     pub fn event_name(self) -> String {
         match self {
             Door::World => "ev/world".into(),
             Door::Slot(s) => format!("ev/{s}"),
+            Door::Everyone => "ev/everyone".into(),
         }
     }
 }
@@ -66,6 +75,8 @@ struct Map {
     ptr: NonNull<u8>,
     len: usize,
     cells: usize,
+    /// The world found `futex_waitv`: agents also wait at everyone's door.
+    broadcast: bool,
     path: PathBuf,
     ino: u64,
 }
@@ -113,7 +124,7 @@ impl Bells {
         std::fs::create_dir_all(&env.iox_root)
             .map_err(io(format!("creating {}", env.iox_root.display())))?;
         let tmp = path.with_extension(format!("{}.new", std::process::id()));
-        let cells = agents + 1;
+        let cells = agents + 2;
         let len = HEADER + cells * CELL;
         let file = std::fs::OpenOptions::new()
             .read(true)
@@ -125,11 +136,13 @@ impl Bells {
         file.set_len(len as u64)
             .map_err(io(format!("sizing {}", tmp.display())))?;
         let mut map = map(&file, &path, len, cells)?;
+        map.broadcast = waitv_works();
         // SAFETY: the header lies in the mapping; nobody else has the file yet.
         unsafe {
             let h = map.ptr.as_ptr();
             std::ptr::write_unaligned(h.add(8).cast::<u32>(), VERSION);
             std::ptr::write_unaligned(h.add(12).cast::<u32>(), cells as u32);
+            std::ptr::write_unaligned(h.add(16).cast::<u32>(), u32::from(map.broadcast));
             (*h.cast::<std::sync::atomic::AtomicU64>()).store(MAGIC, SeqCst);
         }
         std::fs::rename(&tmp, &path).map_err(io(format!("renaming {}", tmp.display())))?;
@@ -169,17 +182,18 @@ impl Bells {
             path: path.to_path_buf(),
             why: why.into(),
         };
-        if len < HEADER + CELL {
-            return Err(bad("shorter than one cell"));
+        if len < HEADER + 2 * CELL {
+            return Err(bad("shorter than two cells"));
         }
         let mut map = map(&file, path, len, 0)?;
         // SAFETY: the header lies in the mapping (len >= HEADER).
-        let (magic, version, cells) = unsafe {
+        let (magic, version, cells, broadcast) = unsafe {
             let h = map.ptr.as_ptr();
             (
                 (*h.cast::<std::sync::atomic::AtomicU64>()).load(SeqCst),
                 std::ptr::read_unaligned(h.add(8).cast::<u32>()),
                 std::ptr::read_unaligned(h.add(12).cast::<u32>()) as usize,
+                std::ptr::read_unaligned(h.add(16).cast::<u32>()) == 1,
             )
         };
         if magic != MAGIC || version != VERSION {
@@ -189,6 +203,7 @@ impl Bells {
             return Err(bad("its header counts more cells than it holds"));
         }
         map.cells = cells;
+        map.broadcast = broadcast;
         map.ino = ino;
         let arc = Arc::new(map);
         remember(&arc);
@@ -225,7 +240,8 @@ impl Bells {
         if let Some(c) = self.cell(door) {
             c.seq.fetch_add(1, SeqCst);
             if c.waiters.load(SeqCst) != 0 {
-                let _ = futex::wake(&c.seq, futex::Flags::empty(), u32::MAX);
+                // The kernel reads the count as an int: u32::MAX would be -1, one waiter.
+                let _ = futex::wake(&c.seq, futex::Flags::empty(), i32::MAX as u32);
             }
         }
     }
@@ -243,13 +259,20 @@ impl Bells {
         }
     }
 
-    /// A waiter at `door`.
+    /// Whether agents wait at everyone's door too (the world then rings it for all).
+    pub fn broadcast(&self) -> bool {
+        self.0.broadcast
+    }
+
+    /// A waiter at `door` (an agent's: also at everyone's door, where the kernel allows).
     pub fn waiter(&self, door: Door) -> Waiter {
-        let seen = self.cell(door).map_or(0, |c| c.seq.load(SeqCst));
+        let seq = |d: Door| self.cell(d).map_or(0, |c| c.seq.load(SeqCst));
+        let also_everyone = self.0.broadcast && matches!(door, Door::Slot(_));
         Waiter {
             bells: self.clone(),
             door,
-            seen,
+            seen: seq(door),
+            everyone: also_everyone.then(|| seq(Door::Everyone)),
             skip_yields: 0,
         }
     }
@@ -266,6 +289,8 @@ pub struct Waiter {
     bells: Bells,
     door: Door,
     seen: u32,
+    /// What was last seen at everyone's door, when this waiter waits there too.
+    everyone: Option<u32>,
     /// Replies still to wait for without a yield first (see [`Waiter::yield_once`]).
     skip_yields: u32,
 }
@@ -277,18 +302,37 @@ impl Waiter {
             std::thread::sleep(timeout);
             return;
         };
+        let all = self
+            .everyone
+            .and_then(|seen| Some((self.bells.cell(Door::Everyone)?, seen)));
         c.waiters.fetch_add(1, SeqCst);
+        if let Some((a, _)) = all {
+            a.waiters.fetch_add(1, SeqCst);
+        }
         let now = c.seq.load(SeqCst);
-        if now == self.seen {
-            let ts = futex::Timespec {
-                tv_sec: timeout.as_secs() as i64,
-                tv_nsec: i64::from(timeout.subsec_nanos()),
-            };
-            // Woken, timed out, interrupted, or the word moved first: all mean "look".
-            let _ = futex::wait(&c.seq, futex::Flags::empty(), now, Some(&ts));
+        let now_all = all.map(|(a, _)| a.seq.load(SeqCst));
+        let quiet = now == self.seen && all.is_none_or(|(_, seen)| now_all == Some(seen));
+        if quiet {
+            // Woken, timed out, interrupted, or a word moved first: all mean "look".
+            match (all, now_all) {
+                (Some((a, _)), Some(na)) => {
+                    let _ = wait_either(&c.seq, now, &a.seq, na, timeout);
+                }
+                _ => {
+                    let ts = futex::Timespec {
+                        tv_sec: timeout.as_secs() as i64,
+                        tv_nsec: i64::from(timeout.subsec_nanos()),
+                    };
+                    let _ = futex::wait(&c.seq, futex::Flags::empty(), now, Some(&ts));
+                }
+            }
         }
         c.waiters.fetch_sub(1, SeqCst);
         self.seen = c.seq.load(SeqCst);
+        if let Some((a, _)) = all {
+            a.waiters.fetch_sub(1, SeqCst);
+            self.everyone = Some(a.seq.load(SeqCst));
+        }
     }
 
     pub fn door(&self) -> Door {
@@ -359,6 +403,45 @@ impl Bell {
     }
 }
 
+/// One `futex_waitv` on two words, each expected at its value, until `timeout` from now.
+fn wait_either(
+    a: &AtomicU32,
+    va: u32,
+    b: &AtomicU32,
+    vb: u32,
+    timeout: Duration,
+) -> rustix::io::Result<usize> {
+    let now = rustix::time::clock_gettime(rustix::time::ClockId::Monotonic);
+    let end = Duration::new(now.tv_sec as u64, now.tv_nsec as u32).saturating_add(timeout);
+    let ts = futex::Timespec {
+        tv_sec: end.as_secs() as i64,
+        tv_nsec: i64::from(end.subsec_nanos()),
+    };
+    let word = |w: &AtomicU32, v: u32| {
+        let mut x = futex::Wait::new();
+        x.val = u64::from(v);
+        x.uaddr = futex::WaitPtr::new(w.as_ptr().cast());
+        x.flags = futex::WaitFlags::SIZE_U32;
+        x
+    };
+    futex::waitv(
+        &[word(a, va), word(b, vb)],
+        futex::WaitvFlags::empty(),
+        Some(&ts),
+        futex::ClockId::Monotonic,
+    )
+}
+
+/// Whether this kernel has `futex_waitv`: a wait on a word that does not hold the value
+/// expected returns at once, with EAGAIN, where it does.
+fn waitv_works() -> bool {
+    let w = AtomicU32::new(1);
+    matches!(
+        wait_either(&w, 0, &w, 0, Duration::from_millis(1)),
+        Err(rustix::io::Errno::AGAIN)
+    )
+}
+
 fn map(file: &std::fs::File, path: &Path, len: usize, cells: usize) -> Result<Map, IpcError> {
     use rustix::mm::{MapFlags, ProtFlags, mmap};
     // SAFETY: a fresh shared mapping of the whole file; reached only through atomics.
@@ -377,6 +460,7 @@ fn map(file: &std::fs::File, path: &Path, len: usize, cells: usize) -> Result<Ma
         ptr: NonNull::new(ptr.cast()).expect("mmap never returns null on success"),
         len,
         cells,
+        broadcast: false,
         path: path.to_path_buf(),
         ino: 0,
     })
@@ -451,6 +535,38 @@ mod tests {
         assert!(!b.evented(Door::Slot(7)));
         b.wait_by_event(Door::Slot(0));
         assert!(b.evented(Door::Slot(0)) && !b.evented(Door::World));
+        env.cleanup();
+    }
+
+    #[test]
+    fn everyones_door_wakes_every_agent_and_not_the_world() {
+        let (_root, env) = env();
+        let b = Bells::create(&env, 3).unwrap();
+        if !b.broadcast() {
+            eprintln!("no futex_waitv on this kernel: agents wait at their own doors only");
+            env.cleanup();
+            return;
+        }
+        let mut agents: Vec<Waiter> = (0..3).map(|s| b.waiter(Door::Slot(s))).collect();
+        let mut world = b.waiter(Door::World);
+        let sleepers: Vec<_> = agents
+            .drain(..)
+            .map(|mut w| {
+                std::thread::spawn(move || {
+                    let t = Instant::now();
+                    w.wait(Duration::from_secs(10));
+                    t.elapsed()
+                })
+            })
+            .collect();
+        std::thread::sleep(Duration::from_millis(30));
+        b.ring(Door::Everyone);
+        for s in sleepers {
+            assert!(s.join().unwrap() < Duration::from_secs(5));
+        }
+        let t = Instant::now();
+        world.wait(Duration::from_millis(30));
+        assert!(t.elapsed() >= Duration::from_millis(25), "the world woke too");
         env.cleanup();
     }
 

@@ -418,8 +418,14 @@ impl IpcWorld {
         self.phase_pub
             .send_copy(msg)
             .map_err(|e| other("publishing the phase", e))?;
+        // Every agent: one ring at everyone's door, and each that waits on an iceoryx2 event
+        // (a bridge's stand-in) on its own.
+        let everyone = self.services.bells.broadcast() && wake.iter().all(|w| *w);
+        if everyone {
+            self.services.bells.ring(Door::Everyone);
+        }
         for (slot, b) in self.bells.iter_mut().enumerate() {
-            if !wake.get(slot).copied().unwrap_or(false) {
+            if !wake.get(slot).copied().unwrap_or(false) || (everyone && !b.evented()) {
                 continue;
             }
             if !b.has_event() && b.evented() {
