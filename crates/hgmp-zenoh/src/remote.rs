@@ -8,6 +8,7 @@ use crate::proxy::{self, BUDGET, Core, Inbound, Proxy, send_frames};
 use crate::reach::{Leave, Rejoin};
 use crate::wake::Wake;
 use crate::{BridgeArgs, BridgeError};
+use hgmp_ipc::bells::{Bell, Door};
 use hgmp_ipc::services::{self, Pub, S, Sizes, Sub};
 use hgmp_ipc::{MissionEnv, MissionFile};
 use hgmp_model::messages::{AgentId, Role};
@@ -15,7 +16,6 @@ use hgmp_proto::agent_to_world::{ToWorld, kind};
 use hgmp_proto::convert;
 use hgmp_proto::header::{Header, WORLD};
 use hgmp_proto::world_to_agent::{self, BoardItem, ObservationWire, Phase, phase};
-use hgmp_ipc::bells::{Bell, Door};
 use iceoryx2::prelude::*;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -145,7 +145,11 @@ pub fn run(
                         .notifier_builder()
                         .create()
                         .map_err(|e| port("ev/<slot>", &e))?;
-                    Ok(Bell::new(sv.bells.clone(), Door::Slot(s as u32), Some(event)))
+                    Ok(Bell::new(
+                        sv.bells.clone(),
+                        Door::Slot(s as u32),
+                        Some(event),
+                    ))
                 })
                 .collect::<Result<_, hgmp_ipc::IpcError>>()?,
         };

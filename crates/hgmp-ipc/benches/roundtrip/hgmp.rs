@@ -31,26 +31,31 @@ pub fn child(name: &str, mode: Mode, parent: u32) -> R<()> {
         .waiter(Door::Slot(GATHERER_SLOT));
     let hunter =
         services::bell(&node, &env, Door::Slot(HUNTER_SLOT), deadline).map_err(err("bell"))?;
-    serve_loop(mode, parent, |t| waiter.wait(t), || {
-        let mut stop = false;
-        let served = agent::serve_requests(
-            &server,
-            env.id,
-            GATHERER_SLOT,
-            |w, _node| {
-                stop |= w.request == STOP;
-                w.header.sender == w.hunter
-            },
-            |_, req| Ok(Some(decide(&req))),
-            |_| hunter.ring(),
-        )
-        .map_err(err("serving"))?;
-        Ok(match (stop, served.requests) {
-            (true, _) => Served::Stop,
-            (false, 0) => Served::Idle,
-            _ => Served::Busy,
-        })
-    })
+    serve_loop(
+        mode,
+        parent,
+        |t| waiter.wait(t),
+        || {
+            let mut stop = false;
+            let served = agent::serve_requests(
+                &server,
+                env.id,
+                GATHERER_SLOT,
+                |w, _node| {
+                    stop |= w.request == STOP;
+                    w.header.sender == w.hunter
+                },
+                |_, req| Ok(Some(decide(&req))),
+                |_| hunter.ring(),
+            )
+            .map_err(err("serving"))?;
+            Ok(match (stop, served.requests) {
+                (true, _) => Served::Stop,
+                (false, 0) => Served::Idle,
+                _ => Served::Busy,
+            })
+        },
+    )
 }
 
 /// HGMP's hunter: `agent::request_over`, as `IpcPeers::request` calls it.
@@ -111,11 +116,8 @@ pub fn pinger(side: &Side, mode: Mode) -> R<Hgmp> {
         .notifier_builder()
         .create()
         .map_err(err("notifier"))?;
-    let gatherer = hgmp_ipc::bells::Bell::new(
-        svcs.bells.clone(),
-        Door::Slot(GATHERER_SLOT),
-        Some(event),
-    );
+    let gatherer =
+        hgmp_ipc::bells::Bell::new(svcs.bells.clone(), Door::Slot(GATHERER_SLOT), Some(event));
     let waiter = svcs.bells.waiter(Door::Slot(HUNTER_SLOT));
     let kid = Kid::spawn(&["hgmp", mode.name(), &side.env.name])?;
     Ok(Hgmp {

@@ -21,6 +21,7 @@ mod serve;
 pub use roster::{LOST_AFTER, Loss, Miss, Roster};
 pub use serve::{WorldArgs, WorldOutcome, serve};
 
+use crate::bells::{Bell, Door, Waiter};
 use crate::env::MissionEnv;
 use crate::error::{IpcError, Stop};
 use crate::liveness::ProcId;
@@ -33,7 +34,6 @@ use hgmp_proto::agent_to_world::{ToWorld, kind};
 use hgmp_proto::convert;
 use hgmp_proto::header::{Header, WORLD};
 use hgmp_proto::world_to_agent::{self, BoardItem, ObservationWire, Phase, phase};
-use crate::bells::{Bell, Door, Waiter};
 use iceoryx2::prelude::*;
 use std::time::{Duration, Instant};
 use tracing::info;

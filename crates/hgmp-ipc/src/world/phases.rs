@@ -237,7 +237,10 @@ impl Transport for IpcWorld {
                 phase::INVOLVED,
                 (0..inv.len()).map(|s| inv[s] && hunter(s)).collect(),
             ),
-            None => (phase::EVERYONE, (0..self.roster.len()).map(hunter).collect()),
+            None => (
+                phase::EVERYONE,
+                (0..self.roster.len()).map(hunter).collect(),
+            ),
         };
         let chosen = self.agents_of(&wake);
         self.signal_to(tick, phase::NEGOTIATE, items, &wake)?;

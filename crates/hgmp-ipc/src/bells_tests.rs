@@ -1,0 +1,97 @@
+//! Tests of `bells.rs`: rings and waits in threads of one process, on a real bells file.
+
+use super::*;
+
+fn env() -> (tempfile::TempDir, MissionEnv) {
+    let root = tempfile::tempdir().unwrap();
+    let env = MissionEnv::in_root(&crate::env::unique_name(), root.path()).unwrap();
+    (root, env)
+}
+
+#[test]
+fn a_ring_before_the_wait_ends_it_at_once_and_a_quiet_wait_times_out() {
+    let (_root, env) = env();
+    let made = Bells::create(&env, 2).unwrap();
+    let opened = Bells::open(&env, Instant::now()).unwrap();
+    let mut w = made.waiter(Door::Slot(1));
+    opened.ring(Door::Slot(1));
+    let t = Instant::now();
+    w.wait(Duration::from_secs(5));
+    assert!(t.elapsed() < Duration::from_secs(1));
+    let t = Instant::now();
+    w.wait(Duration::from_millis(30));
+    assert!(t.elapsed() >= Duration::from_millis(25));
+    // Another door's ring does not end this one's wait.
+    opened.ring(Door::World);
+    let t = Instant::now();
+    w.wait(Duration::from_millis(30));
+    assert!(t.elapsed() >= Duration::from_millis(25));
+    env.cleanup();
+    assert!(!env.iox_root.exists());
+}
+
+#[test]
+fn a_sleeper_is_woken_by_another_thread_and_doors_out_of_range_do_nothing() {
+    let (_root, env) = env();
+    let b = Bells::create(&env, 1).unwrap();
+    let mut w = b.waiter(Door::World);
+    let ringer = b.clone();
+    let t = Instant::now();
+    let h = std::thread::spawn(move || {
+        std::thread::sleep(Duration::from_millis(20));
+        ringer.ring(Door::World);
+    });
+    w.wait(Duration::from_secs(10));
+    assert!(t.elapsed() < Duration::from_secs(5));
+    h.join().unwrap();
+    b.ring(Door::Slot(7));
+    assert!(!b.evented(Door::Slot(7)));
+    b.wait_by_event(Door::Slot(0));
+    assert!(b.evented(Door::Slot(0)) && !b.evented(Door::World));
+    env.cleanup();
+}
+
+#[test]
+fn everyones_door_wakes_every_agent_and_not_the_world() {
+    let (_root, env) = env();
+    let b = Bells::create(&env, 3).unwrap();
+    if !b.broadcast() {
+        eprintln!("no futex_waitv on this kernel: agents wait at their own doors only");
+        env.cleanup();
+        return;
+    }
+    let mut agents: Vec<Waiter> = (0..3).map(|s| b.waiter(Door::Slot(s))).collect();
+    let mut world = b.waiter(Door::World);
+    let sleepers: Vec<_> = agents
+        .drain(..)
+        .map(|mut w| {
+            std::thread::spawn(move || {
+                let t = Instant::now();
+                w.wait(Duration::from_secs(10));
+                t.elapsed()
+            })
+        })
+        .collect();
+    std::thread::sleep(Duration::from_millis(30));
+    b.ring(Door::Everyone);
+    for s in sleepers {
+        assert!(s.join().unwrap() < Duration::from_secs(5));
+    }
+    let t = Instant::now();
+    world.wait(Duration::from_millis(30));
+    assert!(
+        t.elapsed() >= Duration::from_millis(25),
+        "the world woke too"
+    );
+    env.cleanup();
+}
+
+#[test]
+fn a_file_that_is_not_a_bells_file_is_named() {
+    let (_root, env) = env();
+    std::fs::create_dir_all(&env.iox_root).unwrap();
+    std::fs::write(path_of(&env), vec![7u8; 4096]).unwrap();
+    let e = Bells::open(&env, Instant::now()).unwrap_err().to_string();
+    assert!(e.contains("bells") && e.contains("version"), "{e}");
+    env.cleanup();
+}
