@@ -60,6 +60,28 @@ fn timings_measure_every_phase_and_message_and_leave_the_report_as_it_is() {
     ] {
         assert!(messages.contains(&k.to_string()), "{k}: {messages:?}");
     }
+    // Phases 4 and 5 woke only the agents a negotiation involved: fewer replies than every
+    // hunter in phase 4 and every agent in phase 5 would give, and some.
+    let count = |section: &str, name: &str| {
+        v[section]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|r| r["name"] == name)
+            .map_or(0, |r| r["count"].as_u64().unwrap())
+    };
+    let negotiations = count("phases", "negotiate");
+    let phase4 = count("messages", "done") + count("messages", "negotiation_report");
+    let phase5 = count("messages", "step") - 6 * 1000;
+    assert!(negotiations > 0, "{v}");
+    assert!(
+        phase4 > 0 && phase4 < 4 * negotiations,
+        "phase 4: {phase4} replies in {negotiations} negotiations"
+    );
+    assert!(
+        phase5 > 0 && phase5 < 6 * negotiations,
+        "phase 5: {phase5} steps in {negotiations} negotiations"
+    );
     let slowest = names(&v, "slowest_agents");
     assert!(!slowest.is_empty() && slowest.len() <= 5, "{slowest:?}");
     assert!(
