@@ -189,12 +189,9 @@ fn nearest_frontier(
         ..
     } = group;
     let known = &*known;
-    let passable = |t: Tile| known.is_known(t, tick);
     if frontier == Frontier::Coordinated && !peers.is_empty() {
-        let free_of_peers = |t: Tile| {
-            known.is_frontier(grid, t, tick) && peers.iter().all(|&p| grid.euclid(p, t) >= radius)
-        };
-        let found = searcher.nearest(grid, from, passable, free_of_peers);
+        let free_of_peers = |t: Tile| peers.iter().all(|&p| grid.euclid(p, t) >= radius);
+        let found = searcher.nearest_frontier(grid, known, tick, from, free_of_peers);
         cache.add_work(searcher.reached());
         if found.is_some() {
             return found;
@@ -206,7 +203,7 @@ fn nearest_frontier(
     {
         return answer;
     }
-    let found = searcher.nearest(grid, from, passable, |t| known.is_frontier(grid, t, tick));
+    let found = searcher.nearest_frontier(grid, known, tick, from, |_| true);
     cache.add_work(searcher.reached());
     found
 }

@@ -138,9 +138,17 @@ impl KnownMap {
 
     #[inline]
     pub fn is_known(&self, tile: Tile, tick: u32) -> bool {
-        // `tick - seen <= f` (saturating), as `seen >= tick - f`.
-        let seen = self.last_seen[tile as usize];
-        seen != NEVER && seen >= self.forget_after.map_or(0, |f| tick.saturating_sub(f))
+        self.at(tick).is_known(tile)
+    }
+
+    /// The map as known at `tick`, for loops that ask about many tiles.
+    #[inline]
+    pub(crate) fn at(&self, tick: u32) -> KnownAt<'_> {
+        KnownAt {
+            last_seen: &self.last_seen,
+            // `tick - seen <= f` (saturating), as `seen >= tick - f`.
+            oldest: self.forget_after.map_or(0, |f| tick.saturating_sub(f)),
+        }
     }
 
     /// A known free tile with an unknown tile among its four orthogonal cells.
@@ -162,6 +170,22 @@ impl KnownMap {
         (0..self.last_seen.len() as Tile)
             .filter(|&t| self.is_known(t, tick))
             .count()
+    }
+}
+
+/// A known map at one tick: whether a tile is known is two comparisons.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct KnownAt<'a> {
+    last_seen: &'a [u32],
+    /// The oldest stamp still known.
+    oldest: u32,
+}
+
+impl KnownAt<'_> {
+    #[inline]
+    pub fn is_known(&self, tile: Tile) -> bool {
+        let seen = self.last_seen[tile as usize];
+        seen != NEVER && seen >= self.oldest
     }
 }
 

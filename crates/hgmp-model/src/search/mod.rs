@@ -9,6 +9,8 @@ use std::collections::{BinaryHeap, VecDeque};
 use crate::grid::{Grid, Tile};
 use crate::params::Connectivity;
 
+mod frontier;
+
 /// Path lengths closer than this are equal. Under 8-connectivity the same length summed in a
 /// different order can differ in its last bits; every tie in the model must ignore that.
 pub const EPSILON: f64 = 1e-9;

@@ -1,0 +1,132 @@
+//! The search every explorer runs every tick: the nearest frontier of its known map (a known
+//! free tile with an unknown tile among its four orthogonal cells, `KnownMap::is_frontier`),
+//! entering known tiles only. The answer is exactly [`Searcher::nearest`]'s with those two
+//! tests as closures; under 4-connectivity it is a breadth-first search written for this case:
+//! the neighbours of a tile and their coordinates come from the expanded tile's, so the search
+//! divides once per expanded tile and asks the known map about each tile without a closure.
+
+use super::{Found, Searcher};
+use crate::grid::{Grid, Tile};
+use crate::known_map::{KnownAt, KnownMap};
+use crate::params::Connectivity;
+
+impl Searcher {
+    /// The nearest frontier of `known` at `tick` other than `start` for which `also` holds, by
+    /// path distance through known tiles (ties: lowest tile index), and the first step toward
+    /// it: what `nearest(grid, start, is_known, |t| is_frontier(t) && also(t))` finds.
+    pub fn nearest_frontier(
+        &mut self,
+        grid: &Grid,
+        known: &KnownMap,
+        tick: u32,
+        start: Tile,
+        also: impl Fn(Tile) -> bool,
+    ) -> Option<Found> {
+        match grid.connectivity() {
+            Connectivity::Eight => self.nearest(
+                grid,
+                start,
+                |t| known.is_known(t, tick),
+                |t| known.is_frontier(grid, t, tick) && also(t),
+            ),
+            Connectivity::Four => {
+                self.begin(grid.len());
+                self.frontier_bfs(grid, known.at(tick), start, also)
+            }
+        }
+    }
+
+    /// `nearest_bfs` with the neighbours of `Grid::neighbors` (up, left, right, down: ascending)
+    /// enumerated in place.
+    fn frontier_bfs(
+        &mut self,
+        grid: &Grid,
+        known: KnownAt<'_>,
+        start: Tile,
+        also: impl Fn(Tile) -> bool,
+    ) -> Option<Found> {
+        let (w, h) = (grid.width(), grid.height());
+        // A known free tile at (x, y) with an unknown orthogonal neighbour.
+        let frontier = |t: Tile, x: u32, y: u32| {
+            (x > 0 && !known.is_known(t - 1))
+                || (x + 1 < w && !known.is_known(t + 1))
+                || (y > 0 && !known.is_known(t - w))
+                || (y + 1 < h && !known.is_known(t + w))
+        };
+        self.reach(start, 0.0, start);
+        self.queue.push_back(start);
+        let mut best: Option<(Tile, f64)> = None;
+        while let Some(u) = self.queue.pop_front() {
+            let du = self.dist[u as usize];
+            // Goals at distance d are all found while layer d - 1 is expanded.
+            if best.is_some_and(|(_, d)| du >= d) {
+                break;
+            }
+            let fu = self.first[u as usize];
+            let (x, y) = (u % w, u / w);
+            let dn = du + 1.0;
+            let around = [
+                (y > 0, u.wrapping_sub(w), x, y.wrapping_sub(1)),
+                (x > 0, u.wrapping_sub(1), x.wrapping_sub(1), y),
+                (x + 1 < w, u + 1, x + 1, y),
+                (y + 1 < h, u + w, x, y + 1),
+            ];
+            for (inside, n, nx, ny) in around {
+                if !inside || !grid.is_free(n) || self.is_reached(n) || !known.is_known(n) {
+                    continue;
+                }
+                self.reach(n, dn, if u == start { n } else { fu });
+                if best.is_none_or(|(g, _)| n < g) && frontier(n, nx, ny) && also(n) {
+                    best = Some((n, dn));
+                }
+                self.queue.push_back(n);
+            }
+        }
+        best.map(|(goal, distance)| Found {
+            goal,
+            first_step: self.first[goal as usize],
+            distance,
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proptest::prelude::*;
+
+    proptest! {
+        /// The same goal, first step, distance and work as the general search, on random grids
+        /// (both connectivities, obstacles), known maps with forgetting, and goal filters.
+        #[test]
+        fn nearest_frontier_is_the_general_search(
+            grid in super::super::tests::arb_grid_up_to(12),
+            stamps in proptest::collection::vec(0u32..12, 1..200),
+            unknown_bits in any::<u64>(),
+            also_bits in any::<u64>(),
+            tick in 0u32..14,
+        ) {
+            let mut known = KnownMap::new(grid.len(), Some(6));
+            for t in 0..grid.len() as Tile {
+                if (unknown_bits >> (t % 64)) & 7 != 0 {
+                    known.see(t, stamps[t as usize % stamps.len()]);
+                }
+            }
+            let also = |t: Tile| (also_bits >> (t % 64)) & 3 != 0;
+            let (mut a, mut b) = (Searcher::new(grid.len()), Searcher::new(0));
+            for start in 0..grid.len() as Tile {
+                for filter in [false, true] {
+                    let want = a.nearest(
+                        &grid,
+                        start,
+                        |t| known.is_known(t, tick),
+                        |t| known.is_frontier(&grid, t, tick) && (!filter || also(t)),
+                    );
+                    let got = b.nearest_frontier(&grid, &known, tick, start, |t| !filter || also(t));
+                    prop_assert_eq!(got, want, "start {}", start);
+                    prop_assert_eq!(a.reached(), b.reached());
+                }
+            }
+        }
+    }
+}
