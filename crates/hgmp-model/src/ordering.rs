@@ -28,20 +28,38 @@ impl Route {
     }
 
     /// The route visiting `order`, with its legs and total.
+    #[cfg(test)]
     fn along(order: Vec<usize>, from_start: &[f64], between: &[f64]) -> Self {
+        let mut route = Route {
+            order,
+            ..Route::empty()
+        };
+        route.measure(from_start, between);
+        route
+    }
+
+    /// The legs and total of `self.order`.
+    fn measure(&mut self, from_start: &[f64], between: &[f64]) {
         let n = from_start.len();
-        let mut legs = Vec::with_capacity(order.len());
+        self.legs.clear();
         let mut at: Option<usize> = None;
-        for &i in &order {
-            legs.push(match at {
+        for &i in &self.order {
+            self.legs.push(match at {
                 None => from_start[i],
                 Some(a) => between[a * n + i],
             });
             at = Some(i);
         }
-        let total = legs.iter().sum();
-        Route { order, legs, total }
+        self.total = self.legs.iter().sum();
     }
+}
+
+/// Scratch space of the orderings, so that a gatherer that orders its plan every tick allocates
+/// nothing once warm. Holds no state between calls.
+#[derive(Clone, Debug, Default)]
+pub struct Orderer {
+    rest: Vec<f64>,
+    visited: Vec<bool>,
 }
 
 /// The shortest open path from the start through every waypoint. `from_start[i]` is the
@@ -52,61 +70,9 @@ impl Route {
 /// # Panics
 /// If `between` is not `n x n`, or `n` exceeds [`MAX_OPTIMAL_WAYPOINTS`].
 pub fn optimal(from_start: &[f64], between: &[f64]) -> Route {
-    let n = from_start.len();
-    assert_eq!(between.len(), n * n, "distance matrix size");
-    assert!(
-        n <= MAX_OPTIMAL_WAYPOINTS,
-        "too many waypoints for the exact ordering"
-    );
-    if n == 0 {
-        return Route::empty();
-    }
-    // rest[s * n + i]: the shortest path that starts at waypoint i and visits every waypoint of
-    // the set s (a bit mask holding i). A suffix table, so that the order can be rebuilt from the
-    // front, taking the lowest waypoint that still allows the optimum at each position.
-    let full = (1usize << n) - 1;
-    let mut rest = vec![f64::INFINITY; (full + 1) * n];
-    for i in 0..n {
-        rest[(1 << i) * n + i] = 0.0;
-    }
-    for s in 1..=full {
-        if s.count_ones() < 2 {
-            continue;
-        }
-        for i in bits(s) {
-            let without = s & !(1 << i);
-            let row = &between[i * n..(i + 1) * n];
-            let mut best = f64::INFINITY;
-            for j in bits(without) {
-                best = best.min(row[j] + rest[without * n + j]);
-            }
-            rest[s * n + i] = best;
-        }
-    }
-    let optimum = (0..n)
-        .map(|i| from_start[i] + rest[full * n + i])
-        .fold(f64::INFINITY, f64::min);
-    // A budget against the optimum, not a tolerance per step, so that ties cannot drift.
-    let budget = optimum + EPSILON;
-    let mut order = Vec::with_capacity(n);
-    let (mut left, mut spent, mut at) = (full, 0.0, None::<usize>);
-    while left != 0 {
-        let leg = |j: usize| match at {
-            None => from_start[j],
-            Some(a) => between[a * n + j],
-        };
-        let cost = |j: usize| spent + leg(j) + rest[left * n + j];
-        // Rounding in the other order of summation could leave no waypoint within the budget;
-        // the cheapest one is then the answer.
-        let next = bits(left)
-            .find(|&j| cost(j) <= budget)
-            .unwrap_or_else(|| lowest_min(bits(left), cost));
-        spent += leg(next);
-        order.push(next);
-        left &= !(1 << next);
-        at = Some(next);
-    }
-    Route::along(order, from_start, between)
+    let mut route = Route::empty();
+    Orderer::default().optimal(from_start, between, &mut route);
+    route
 }
 
 /// Nearest next waypoint first (ties within 1e-9: lowest index).
@@ -114,22 +80,97 @@ pub fn optimal(from_start: &[f64], between: &[f64]) -> Route {
 /// # Panics
 /// If `between` is not `n x n`.
 pub fn greedy(from_start: &[f64], between: &[f64]) -> Route {
-    let n = from_start.len();
-    assert_eq!(between.len(), n * n, "distance matrix size");
-    let mut visited = vec![false; n];
-    let mut order = Vec::with_capacity(n);
-    let mut at: Option<usize> = None;
-    for _ in 0..n {
-        let unvisited = (0..n).filter(|&j| !visited[j]);
-        let next = lowest_min(unvisited, |j| match at {
-            None => from_start[j],
-            Some(a) => between[a * n + j],
-        });
-        visited[next] = true;
-        order.push(next);
-        at = Some(next);
+    let mut route = Route::empty();
+    Orderer::default().greedy(from_start, between, &mut route);
+    route
+}
+
+impl Orderer {
+    /// [`optimal`], into `route`.
+    pub fn optimal(&mut self, from_start: &[f64], between: &[f64], route: &mut Route) {
+        let n = from_start.len();
+        assert_eq!(between.len(), n * n, "distance matrix size");
+        assert!(
+            n <= MAX_OPTIMAL_WAYPOINTS,
+            "too many waypoints for the exact ordering"
+        );
+        route.order.clear();
+        if n == 0 {
+            route.legs.clear();
+            route.total = 0.0;
+            return;
+        }
+        // rest[s * n + i]: the shortest path that starts at waypoint i and visits every waypoint
+        // of the set s (a bit mask holding i). A suffix table, so that the order can be rebuilt
+        // from the front, taking the lowest waypoint that still allows the optimum at each
+        // position.
+        let full = (1usize << n) - 1;
+        let rest = &mut self.rest;
+        rest.clear();
+        rest.resize((full + 1) * n, f64::INFINITY);
+        for i in 0..n {
+            rest[(1 << i) * n + i] = 0.0;
+        }
+        for s in 1..=full {
+            if s.count_ones() < 2 {
+                continue;
+            }
+            for i in bits(s) {
+                let without = s & !(1 << i);
+                let row = &between[i * n..(i + 1) * n];
+                let mut best = f64::INFINITY;
+                for j in bits(without) {
+                    best = best.min(row[j] + rest[without * n + j]);
+                }
+                rest[s * n + i] = best;
+            }
+        }
+        let optimum = (0..n)
+            .map(|i| from_start[i] + rest[full * n + i])
+            .fold(f64::INFINITY, f64::min);
+        // A budget against the optimum, not a tolerance per step, so that ties cannot drift.
+        let budget = optimum + EPSILON;
+        let (mut left, mut spent, mut at) = (full, 0.0, None::<usize>);
+        while left != 0 {
+            let leg = |j: usize| match at {
+                None => from_start[j],
+                Some(a) => between[a * n + j],
+            };
+            let cost = |j: usize| spent + leg(j) + rest[left * n + j];
+            // Rounding in the other order of summation could leave no waypoint within the
+            // budget; the cheapest one is then the answer.
+            let next = bits(left)
+                .find(|&j| cost(j) <= budget)
+                .unwrap_or_else(|| lowest_min(bits(left), cost));
+            spent += leg(next);
+            route.order.push(next);
+            left &= !(1 << next);
+            at = Some(next);
+        }
+        route.measure(from_start, between);
     }
-    Route::along(order, from_start, between)
+
+    /// [`greedy`], into `route`.
+    pub fn greedy(&mut self, from_start: &[f64], between: &[f64], route: &mut Route) {
+        let n = from_start.len();
+        assert_eq!(between.len(), n * n, "distance matrix size");
+        let visited = &mut self.visited;
+        visited.clear();
+        visited.resize(n, false);
+        route.order.clear();
+        let mut at: Option<usize> = None;
+        for _ in 0..n {
+            let unvisited = (0..n).filter(|&j| !visited[j]);
+            let next = lowest_min(unvisited, |j| match at {
+                None => from_start[j],
+                Some(a) => between[a * n + j],
+            });
+            visited[next] = true;
+            route.order.push(next);
+            at = Some(next);
+        }
+        route.measure(from_start, between);
+    }
 }
 
 /// The lowest candidate whose cost is within [`EPSILON`] of the smallest.
@@ -275,6 +316,21 @@ mod tests {
             let best = perms.iter().map(|p| total(p, &from_start, &between)).fold(f64::INFINITY, f64::min);
             let expected = perms.iter().find(|p| total(p, &from_start, &between) <= best + 1e-9).unwrap();
             prop_assert_eq!(&optimal(&from_start, &between).order, expected);
+        }
+
+        /// One orderer and one route reused over many plans (as a gatherer does) answer as
+        /// fresh ones.
+        #[test]
+        fn reused_scratch_changes_nothing(
+            instances in prop::collection::vec(arb_instance(6), 1..6),
+        ) {
+            let (mut orderer, mut route) = (Orderer::default(), Route::empty());
+            for (from_start, between) in &instances {
+                orderer.optimal(from_start, between, &mut route);
+                prop_assert_eq!(&route, &optimal(from_start, between));
+                orderer.greedy(from_start, between, &mut route);
+                prop_assert_eq!(&route, &greedy(from_start, between));
+            }
         }
 
         #[test]

@@ -11,7 +11,7 @@ use crate::distance::Distances;
 use crate::grid::{Grid, Tile};
 use crate::link::Link;
 use crate::messages::{AgentId, Announcement, Claim, MapShare, Observation, Readiness, Step};
-use crate::ordering::{self, Route};
+use crate::ordering::{Orderer, Route};
 use crate::params::{CostModel, IdleBehaviour, Params, PlanOrdering};
 use crate::reasoning::{MarginState, ProfitInterval, Reasoner};
 use serde::Serialize;
@@ -79,6 +79,38 @@ pub struct Gatherer {
     /// The agreement made this tick, for the world as notary (imperfect networks).
     claim: Option<Claim>,
     tick: u32,
+    /// Buffers of the phase 3 choice, reused from tick to tick (they hold nothing between calls).
+    scratch: Scratch,
+}
+
+/// What ChoosePartner and the plan's ordering work in, kept so that they allocate nothing once
+/// warm: the board's waiting announcements (indices, in trying order), the tiles whose distance
+/// fields stay cached, the plan with a candidate, the distances, the route and its costs.
+#[derive(Clone, Debug)]
+struct Scratch {
+    waiting: Vec<usize>,
+    keep: Vec<Tile>,
+    all: Vec<PlanEntry>,
+    from_start: Vec<f64>,
+    between: Vec<f64>,
+    orderer: Orderer,
+    route: Route,
+    costs: Vec<f64>,
+}
+
+impl Default for Scratch {
+    fn default() -> Self {
+        Scratch {
+            waiting: Vec::new(),
+            keep: Vec::new(),
+            all: Vec::new(),
+            from_start: Vec::new(),
+            between: Vec::new(),
+            orderer: Orderer::default(),
+            route: Route::empty(),
+            costs: Vec::new(),
+        }
+    }
 }
 
 impl Gatherer {
@@ -107,6 +139,7 @@ impl Gatherer {
             link: Link::new(AgentId::gatherer(id), params),
             claim: None,
             tick: 0,
+            scratch: Scratch::default(),
         }
     }
 
@@ -165,8 +198,14 @@ impl Gatherer {
                 }
             }
             let entries = std::mem::take(&mut self.plan);
-            let (route, _) = self.route(&entries);
-            self.plan = route.order.iter().map(|&i| entries[i]).collect();
+            self.route(&entries);
+            self.plan = self
+                .scratch
+                .route
+                .order
+                .iter()
+                .map(|&i| entries[i])
+                .collect();
         }
     }
 
@@ -191,27 +230,37 @@ impl Gatherer {
     pub fn handle_board(&mut self, board: &[Announcement]) {
         let in_range = self.link.comms().board == BoardScope::InRange;
         let (link, tile) = (&self.link, self.tile);
-        let mut waiting: Vec<&Announcement> = board
-            .iter()
-            .filter(|a| self.grid.contains(a.tile))
-            .filter(|a| !in_range || link.reaches(tile, AgentId::hunter(a.hunter)))
-            .collect();
-        waiting.sort_by_key(|a| (a.first_posted, a.hunter));
-        self.oldest_on_board = waiting.first().map(|a| a.tile);
-        let keep: Vec<Tile> = self
-            .plan
-            .iter()
-            .map(|e| e.tile)
-            .chain(waiting.iter().map(|a| a.tile))
-            .collect();
+        let mut waiting = std::mem::take(&mut self.scratch.waiting);
+        waiting.clear();
+        waiting.extend(
+            board
+                .iter()
+                .enumerate()
+                .filter(|(_, a)| self.grid.contains(a.tile))
+                .filter(|(_, a)| !in_range || link.reaches(tile, AgentId::hunter(a.hunter)))
+                .map(|(i, _)| i),
+        );
+        // Stable, as the sort of the announcements themselves was.
+        waiting.sort_by_key(|&i| (board[i].first_posted, board[i].hunter));
+        self.oldest_on_board = waiting.first().map(|&i| board[i].tile);
+        let keep = &mut self.scratch.keep;
+        keep.clear();
+        keep.extend(self.plan.iter().map(|e| e.tile));
+        keep.extend(waiting.iter().map(|&i| board[i].tile));
         self.distances.retain(|t| keep.contains(&t));
+        self.choose(board, &waiting);
+        self.scratch.waiting = waiting;
+    }
+
+    /// ChoosePartner's loop over the waiting announcements, in trying order.
+    fn choose(&mut self, board: &[Announcement], waiting: &[usize]) {
         if !self.link.perfect() && self.still_talking() {
             return;
         }
         if self.plan.len() >= self.queue {
             return;
         }
-        for a in waiting {
+        for a in waiting.iter().map(|&i| &board[i]) {
             if self.plan.iter().any(|e| e.task == a.task) {
                 continue;
             }
@@ -238,9 +287,19 @@ impl Gatherer {
             share: 0.0,
             agreed_odometer: self.odometer,
         };
-        let mut all: Vec<PlanEntry> = self.plan.clone();
+        let mut all = std::mem::take(&mut self.scratch.all);
+        all.clear();
+        all.extend_from_slice(&self.plan);
         all.push(entry);
-        let (route, costs) = self.route(&all);
+        self.route(&all);
+        let candidate = self.judge(a, &all);
+        self.scratch.all = all;
+        candidate
+    }
+
+    /// Steps 2-3 for the plan `all` (the candidate last), routed by [`Gatherer::route`].
+    fn judge(&self, a: &Announcement, all: &[PlanEntry]) -> Option<Candidate> {
+        let (route, costs) = (&self.scratch.route, &self.scratch.costs);
         // Step 2: the candidate itself must not be in state 3 under its temporary cost.
         let cand_pos = route.order.iter().position(|&i| i == all.len() - 1)?;
         let cand_cost = costs[cand_pos];
@@ -265,16 +324,28 @@ impl Gatherer {
         })
     }
 
-    /// Gamma over `entries` from the current tile, and each entry's temporary cost c' in path
-    /// order: the cost that would be booked if the path were followed.
-    fn route(&mut self, entries: &[PlanEntry]) -> (Route, Vec<f64>) {
+    /// Gamma over `entries` from the current tile (into `scratch.route`), and each entry's
+    /// temporary cost c' in path order (`scratch.costs`): the cost that would be booked if the
+    /// path were followed.
+    fn route(&mut self, entries: &[PlanEntry]) {
         let n = entries.len();
         let grid = &*self.grid;
-        let from_start: Vec<f64> = entries
-            .iter()
-            .map(|e| self.distances.between(grid, self.tile, e.tile))
-            .collect();
-        let mut between = vec![0.0; n * n];
+        let Scratch {
+            from_start,
+            between,
+            orderer,
+            route,
+            costs,
+            ..
+        } = &mut self.scratch;
+        from_start.clear();
+        from_start.extend(
+            entries
+                .iter()
+                .map(|e| self.distances.between(grid, self.tile, e.tile)),
+        );
+        between.clear();
+        between.resize(n * n, 0.0);
         for i in 0..n {
             for j in (i + 1)..n {
                 let d = self
@@ -284,11 +355,11 @@ impl Gatherer {
                 between[j * n + i] = d;
             }
         }
-        let route = match self.ordering {
-            PlanOrdering::Optimal => ordering::optimal(&from_start, &between),
-            PlanOrdering::Greedy => ordering::greedy(&from_start, &between),
-        };
-        let mut costs = Vec::with_capacity(n);
+        match self.ordering {
+            PlanOrdering::Optimal => orderer.optimal(from_start, between, route),
+            PlanOrdering::Greedy => orderer.greedy(from_start, between, route),
+        }
+        costs.clear();
         let mut along = 0.0;
         for (k, &i) in route.order.iter().enumerate() {
             along += route.legs[k];
@@ -298,7 +369,6 @@ impl Gatherer {
                 CostModel::Cumulative => (self.odometer - entries[i].agreed_odometer) + along,
             });
         }
-        (route, costs)
     }
 
     /// Phase 5: up to `speed` steps along Gamma (or the idle behaviour).
