@@ -54,9 +54,11 @@ impl Searcher {
                 || (y + 1 < h && !known.is_known(t + w))
         };
         self.reach(start, 0.0, start);
-        self.queue.push_back(start);
+        self.queue.push(start);
         let mut best: Option<(Tile, f64)> = None;
-        while let Some(u) = self.queue.pop_front() {
+        let mut head = 0;
+        while let Some(&u) = self.queue.get(head) {
+            head += 1;
             let du = self.dist[u as usize];
             // Goals at distance d are all found while layer d - 1 is expanded.
             if best.is_some_and(|(_, d)| du >= d) {
@@ -79,7 +81,7 @@ impl Searcher {
                 if best.is_none_or(|(g, _)| n < g) && frontier(n, nx, ny) && also(n) {
                     best = Some((n, dn));
                 }
-                self.queue.push_back(n);
+                self.queue.push(n);
             }
         }
         best.map(|(goal, distance)| Found {

@@ -70,7 +70,8 @@ pub struct Searcher {
     settled: Vec<u32>,
     dist: Vec<f64>,
     first: Vec<Tile>,
-    queue: VecDeque<Tile>,
+    /// Breadth-first queue: every tile reached, in order; `head` walks it.
+    queue: Vec<Tile>,
     heap: BinaryHeap<Open>,
     /// Tiles reached by the last search (the work it did).
     reached_count: usize,
@@ -85,7 +86,7 @@ impl Searcher {
             // Read only where `reached` says so: zeroed memory, which costs nothing until used.
             dist: vec![0.0; tiles],
             first: vec![0; tiles],
-            queue: VecDeque::new(),
+            queue: Vec::new(),
             heap: BinaryHeap::new(),
             reached_count: 0,
         }
@@ -176,9 +177,11 @@ impl Searcher {
         is_goal: impl Fn(Tile) -> bool,
     ) -> Option<Found> {
         self.reach(start, 0.0, start);
-        self.queue.push_back(start);
+        self.queue.push(start);
         let mut best: Option<(Tile, f64)> = None;
-        while let Some(u) = self.queue.pop_front() {
+        let mut head = 0;
+        while let Some(&u) = self.queue.get(head) {
+            head += 1;
             let du = self.dist[u as usize];
             // Goals at distance d are all found while layer d - 1 is expanded.
             if best.is_some_and(|(_, d)| du >= d) {
@@ -194,7 +197,7 @@ impl Searcher {
                 if is_goal(n) && best.is_none_or(|(g, _)| n < g) {
                     best = Some((n, dn));
                 }
-                self.queue.push_back(n);
+                self.queue.push(n);
             }
         }
         best.map(|(goal, distance)| Found {
@@ -274,13 +277,15 @@ impl Searcher {
         field[source as usize] = 0.0;
         match grid.connectivity() {
             Connectivity::Four => {
-                self.queue.push_back(source);
-                while let Some(u) = self.queue.pop_front() {
+                self.queue.push(source);
+                let mut head = 0;
+                while let Some(&u) = self.queue.get(head) {
+                    head += 1;
                     let dn = field[u as usize] + 1.0;
                     for (n, _) in grid.neighbors(u) {
                         if field[n as usize] == f64::INFINITY {
                             field[n as usize] = dn;
-                            self.queue.push_back(n);
+                            self.queue.push(n);
                         }
                     }
                 }
