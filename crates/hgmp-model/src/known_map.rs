@@ -184,8 +184,9 @@ pub(crate) struct KnownAt<'a> {
 impl KnownAt<'_> {
     #[inline]
     pub fn is_known(&self, tile: Tile) -> bool {
+        // `oldest <= seen < NEVER`, in one comparison.
         let seen = self.last_seen[tile as usize];
-        seen != NEVER && seen >= self.oldest
+        seen.wrapping_sub(self.oldest) < NEVER.wrapping_sub(self.oldest)
     }
 }
 

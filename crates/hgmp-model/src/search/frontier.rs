@@ -31,14 +31,19 @@ impl Searcher {
             ),
             Connectivity::Four => {
                 self.begin(grid.len());
-                self.frontier_bfs(grid, known.at(tick), start, also)
+                // On an open grid (the paper's) every tile is free: no need to ask.
+                if grid.all_free() {
+                    self.frontier_bfs::<true>(grid, known.at(tick), start, also)
+                } else {
+                    self.frontier_bfs::<false>(grid, known.at(tick), start, also)
+                }
             }
         }
     }
 
     /// `nearest_bfs` with the neighbours of `Grid::neighbors` (up, left, right, down: ascending)
     /// enumerated in place.
-    fn frontier_bfs(
+    fn frontier_bfs<const OPEN: bool>(
         &mut self,
         grid: &Grid,
         known: KnownAt<'_>,
@@ -74,7 +79,11 @@ impl Searcher {
                 (y + 1 < h, u + w, x, y + 1),
             ];
             for (inside, n, nx, ny) in around {
-                if !inside || !grid.is_free(n) || self.is_reached(n) || !known.is_known(n) {
+                if !inside
+                    || (!OPEN && !grid.is_free(n))
+                    || self.is_reached(n)
+                    || !known.is_known(n)
+                {
                     continue;
                 }
                 self.reach(n, dn, if u == start { n } else { fu });
