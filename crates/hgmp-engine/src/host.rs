@@ -170,10 +170,17 @@ impl Agent {
 
     /// Phase 5: the step; the same however often it is asked in a tick (see the module doc).
     pub fn step(&mut self, tick: u32) -> Step {
+        let mut step = Step::default();
+        self.step_into(tick, &mut step);
+        step
+    }
+
+    /// [`Agent::step`] into `step` (overwritten; its buffer reused).
+    pub fn step_into(&mut self, tick: u32, step: &mut Step) {
         match self {
-            Agent::Hunter(h) => h.poll_step(tick),
-            Agent::Gatherer(g) => g.poll_step(),
-            Agent::Generalist(s) => s.poll_step(tick),
+            Agent::Hunter(h) => h.poll_step_into(tick, step),
+            Agent::Gatherer(g) => g.poll_step_into(step),
+            Agent::Generalist(s) => s.poll_step_into(tick, step),
         }
     }
 }

@@ -74,6 +74,71 @@ impl InProc {
         &self.agents
     }
 
+    /// Phase 1, from the observations of [`World::observe_into`] (sender order).
+    pub fn observe_all(&mut self, observations: &[(AgentId, Observation)]) {
+        for (a, (id, obs)) in self.agents.iter_mut().zip(observations) {
+            debug_assert_eq!(*id, a.id());
+            if a.observe(obs).is_err() {
+                self.refused += 1;
+            }
+        }
+    }
+
+    /// Phase 2 into `out` (emptied first; its buffers reused).
+    pub fn announce_into(&mut self, tick: u32, out: &mut Announced) {
+        let Announced {
+            shares,
+            announcements,
+            drops,
+        } = out;
+        shares.clear();
+        announcements.clear();
+        drops.clear();
+        for a in &mut self.agents {
+            let two = a.announce(tick);
+            out.push(two.share, two.announcement, two.drop);
+        }
+    }
+
+    /// Phase 4 into `reports` (emptied first), in hunter order.
+    pub fn negotiate_into(&mut self, reports: &mut Vec<NegotiationReport>) {
+        reports.clear();
+        let (hunters, rest) = self.agents.split_at_mut(self.hunters);
+        let mut peers = GathererPeers {
+            gatherers: rest,
+            refused: &mut self.refused,
+        };
+        for (a, inbox) in hunters.iter_mut().zip(self.readiness.iter_mut()) {
+            if inbox.is_empty() && !self.every_tick {
+                continue;
+            }
+            if let Agent::Hunter(h) = a {
+                let (report, refused) = host::negotiate(h, inbox, &mut peers);
+                *peers.refused += refused;
+                reports.extend(report);
+            }
+            inbox.clear();
+        }
+        for a in rest.iter_mut() {
+            a.end_negotiation();
+        }
+    }
+
+    /// Phase 5 into `steps`, one per agent in sender order (the steps' buffers reused).
+    pub fn moves_into(&mut self, tick: u32, steps: &mut Vec<(AgentId, Step)>) {
+        steps.truncate(self.agents.len());
+        for (k, a) in self.agents.iter_mut().enumerate() {
+            let id = a.id();
+            match steps.get_mut(k) {
+                Some(slot) => {
+                    slot.0 = id;
+                    a.step_into(tick, &mut slot.1);
+                }
+                None => steps.push((id, a.step(tick))),
+            }
+        }
+    }
+
     /// Put `agent` in the place of the agent with its id (a restarted agent, with a fresh
     /// state). False if the mission has no such agent.
     pub fn replace(&mut self, agent: Agent) -> bool {
@@ -93,21 +158,13 @@ impl Transport for InProc {
         _tick: u32,
         observations: Vec<(AgentId, Observation)>,
     ) -> Result<(), TransportError> {
-        for (a, (id, obs)) in self.agents.iter_mut().zip(observations) {
-            debug_assert_eq!(id, a.id());
-            if a.observe(&obs).is_err() {
-                self.refused += 1;
-            }
-        }
+        self.observe_all(&observations);
         Ok(())
     }
 
     fn announce(&mut self, tick: u32) -> Result<Announced, TransportError> {
         let mut out = Announced::default();
-        for a in &mut self.agents {
-            let two = a.announce(tick);
-            out.push(two.share, two.announcement, two.drop);
-        }
+        self.announce_into(tick, &mut out);
         Ok(out)
     }
 
@@ -130,34 +187,14 @@ impl Transport for InProc {
 
     fn negotiate(&mut self, _tick: u32) -> Result<Vec<NegotiationReport>, TransportError> {
         let mut reports = Vec::new();
-        let (hunters, rest) = self.agents.split_at_mut(self.hunters);
-        let mut peers = GathererPeers {
-            gatherers: rest,
-            refused: &mut self.refused,
-        };
-        for (a, inbox) in hunters.iter_mut().zip(self.readiness.iter_mut()) {
-            if inbox.is_empty() && !self.every_tick {
-                continue;
-            }
-            if let Agent::Hunter(h) = a {
-                let (report, refused) = host::negotiate(h, inbox, &mut peers);
-                *peers.refused += refused;
-                reports.extend(report);
-            }
-            inbox.clear();
-        }
-        for a in rest.iter_mut() {
-            a.end_negotiation();
-        }
+        self.negotiate_into(&mut reports);
         Ok(reports)
     }
 
     fn moves(&mut self, tick: u32) -> Result<Vec<(AgentId, Step)>, TransportError> {
-        Ok(self
-            .agents
-            .iter_mut()
-            .map(|a| (a.id(), a.step(tick)))
-            .collect())
+        let mut steps = Vec::with_capacity(self.agents.len());
+        self.moves_into(tick, &mut steps);
+        Ok(steps)
     }
 
     fn finish(&mut self, _report: &Report) -> Result<(), TransportError> {

@@ -2,7 +2,7 @@
 //! loop for the in-process engine and the world-server process.
 
 use crate::inproc::InProc;
-use crate::transport::{Transport, TransportError};
+use crate::transport::{Announced, Transport, TransportError};
 use hgmp_model::metrics::Report;
 use hgmp_model::params::Params;
 use hgmp_model::world::{World, WorldError};
@@ -69,12 +69,53 @@ pub fn run_inspected<T: Transport>(
     Ok(report)
 }
 
+/// [`run_inspected`] over the in-process transport, with what the phases hand over kept in
+/// buffers that live for the whole mission instead of vectors made and dropped every tick. The
+/// same calls in the same order: the transport's `begin_tick`, `take_lost` and `finish` do
+/// nothing in-process, so they are left out (`tests::local_loop_is_the_generic_loop`).
+fn run_local(
+    world: &mut World,
+    transport: &mut InProc,
+    mut on_tick: impl FnMut(&World),
+) -> Result<Report, EngineError> {
+    let mut observations = Vec::new();
+    let mut said = Announced::default();
+    let mut reports = Vec::new();
+    let mut steps = Vec::new();
+    while !world.finished() {
+        let tick = world.tick();
+        world.observe_into(&mut observations);
+        transport.observe_all(&observations);
+        transport.announce_into(tick, &mut said);
+        for a in &said.announcements {
+            let _ = world.handle_announcement(a);
+        }
+        for d in &said.drops {
+            let _ = world.handle_drop(d);
+        }
+        transport.ready(tick, world.board(), &said.shares)?;
+        transport.negotiate_into(&mut reports);
+        for r in &reports {
+            let _ = world.handle_report(r);
+        }
+        transport.moves_into(tick, &mut steps);
+        for (id, step) in &steps {
+            let _ = world.handle_step(*id, step);
+        }
+        world.end_tick();
+        on_tick(world);
+    }
+    let mut report = world.report();
+    report.mission.invalid_messages += transport.refused_messages();
+    Ok(report)
+}
+
 /// A whole mission in this process: a pure function of the parameters (seed included).
 /// The fast path of experiments: the invariant is not checked at every tick.
 pub fn run_inproc(params: &Params) -> Result<Report, EngineError> {
     let mut world = World::new(params)?;
     let mut transport = InProc::new(&world);
-    run(&mut world, &mut transport, |_| {})
+    run_local(&mut world, &mut transport, |_| {})
 }
 
 /// As [`run_inproc`], with `on_tick` called after every tick, and the task-state invariant
@@ -86,10 +127,59 @@ pub fn run_inproc_observed(
     let mut world = World::new(params)?;
     world.check_every_tick(true);
     let mut transport = InProc::new(&world);
-    run(&mut world, &mut transport, on_tick)
+    run_local(&mut world, &mut transport, on_tick)
 }
 
 /// One line per tick, `tick digest` (hex), as `--digests` writes it.
 pub fn digest_line(world: &World) -> String {
     format!("{} {:016x}\n", world.tick() - 1, world.digest())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The in-process loop with its buffers gives the generic loop's missions: every tick's
+    /// digest and the report, on configurations that reach every phase (negotiation, drops,
+    /// generalists, an imperfect network, obstacles, a non-perpetual end).
+    #[test]
+    fn local_loop_is_the_generic_loop() {
+        let mut cases = Vec::new();
+        for seed in 0..3 {
+            let mut p = Params::paper();
+            p.seed = seed;
+            p.iterations = 300;
+            cases.push(p.clone());
+            let mut single = p.clone();
+            single.scheme = hgmp_model::params::Scheme::SingleType;
+            cases.push(single);
+            let mut lossy = p.clone();
+            lossy.comms.latency_to_hunter = 2;
+            lossy.comms.loss = 0.2;
+            lossy.comms.timeout = 4;
+            cases.push(lossy);
+            let mut blocked = p.clone();
+            blocked.obstacles = hgmp_model::params::Obstacles::Random { density: 0.2 };
+            blocked.speed_hunter = 2;
+            cases.push(blocked);
+            let mut once = p;
+            once.perpetual = false;
+            once.tasks = 5;
+            cases.push(once);
+        }
+        for p in &cases {
+            let (mut generic, mut local) = (Vec::new(), Vec::new());
+            let mut world = World::new(p).unwrap();
+            let mut t = InProc::new(&world);
+            let a = run(&mut world, &mut t, |w| generic.push(w.digest())).unwrap();
+            let mut world = World::new(p).unwrap();
+            let mut t = InProc::new(&world);
+            let b = run_local(&mut world, &mut t, |w| local.push(w.digest())).unwrap();
+            assert_eq!(generic, local);
+            assert_eq!(
+                serde_json::to_string(&a).unwrap(),
+                serde_json::to_string(&b).unwrap()
+            );
+        }
+    }
 }

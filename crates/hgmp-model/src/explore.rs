@@ -142,6 +142,13 @@ impl Explorer {
     /// frontier can be reached (the map is fully known for now): the agent waits.
     pub fn steps(&mut self, tile: Tile, tick: u32, speed: u32) -> Vec<Tile> {
         let mut out = Vec::with_capacity(speed as usize);
+        self.steps_into(tile, tick, speed, &mut out);
+        out
+    }
+
+    /// [`Explorer::steps`] into `out` (cleared first), which a caller may reuse tick after tick.
+    pub fn steps_into(&mut self, tile: Tile, tick: u32, speed: u32, out: &mut Vec<Tile>) {
+        out.clear();
         let mut cur = tile;
         self.target = None;
         self.flush();
@@ -164,7 +171,6 @@ impl Explorer {
             out.push(found.first_step);
             cur = found.first_step;
         }
-        out
     }
 }
 

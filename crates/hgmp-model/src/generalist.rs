@@ -92,10 +92,22 @@ impl Generalist {
     /// Phase 5: toward the claimed task, or toward the nearest frontier.
     #[must_use]
     pub fn poll_step(&mut self, tick: u32) -> Step {
+        let mut step = Step::default();
+        self.poll_step_into(tick, &mut step);
+        step
+    }
+
+    /// [`Generalist::poll_step`] into `step` (overwritten; its buffer reused).
+    pub fn poll_step_into(&mut self, tick: u32, step: &mut Step) {
+        step.claim = None;
+        step.tally = None;
         let Some(c) = self.claim else {
-            return Step::through(self.explorer.steps(self.tile, tick, self.speed));
+            self.explorer
+                .steps_into(self.tile, tick, self.speed, &mut step.tiles);
+            return;
         };
-        let mut tiles = Vec::with_capacity(self.speed as usize);
+        let tiles = &mut step.tiles;
+        tiles.clear();
         let mut cur = self.tile;
         for _ in 0..self.speed {
             let Some(next) = self.distances.step_toward(&self.grid, cur, c.tile) else {
@@ -104,6 +116,5 @@ impl Generalist {
             tiles.push(next);
             cur = next;
         }
-        Step::through(tiles)
     }
 }

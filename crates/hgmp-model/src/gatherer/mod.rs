@@ -374,7 +374,15 @@ impl Gatherer {
     /// Phase 5: up to `speed` steps along Gamma (or the idle behaviour).
     #[must_use]
     pub fn poll_step(&mut self) -> Step {
-        let mut tiles = Vec::with_capacity(self.speed as usize);
+        let mut step = Step::default();
+        self.poll_step_into(&mut step);
+        step
+    }
+
+    /// [`Gatherer::poll_step`] into `step` (overwritten; its buffer reused).
+    pub fn poll_step_into(&mut self, step: &mut Step) {
+        let tiles = &mut step.tiles;
+        tiles.clear();
         let mut cur = self.tile;
         let mut next = 0;
         for _ in 0..self.speed {
@@ -391,17 +399,14 @@ impl Gatherer {
                 }
                 None => break,
             };
-            let Some(step) = self.distances.step_toward(&self.grid, cur, goal) else {
+            let Some(to) = self.distances.step_toward(&self.grid, cur, goal) else {
                 break;
             };
-            tiles.push(step);
-            cur = step;
+            tiles.push(to);
+            cur = to;
         }
-        Step {
-            tiles,
-            claim: self.claim,
-            tally: self.link.step_tally(),
-        }
+        step.claim = self.claim;
+        step.tally = self.link.step_tally();
     }
 }
 

@@ -278,13 +278,21 @@ impl Hunter {
     /// Phase 5: a holding hunter stays; a free one heads for the nearest frontier.
     #[must_use]
     pub fn poll_step(&mut self, tick: u32) -> Step {
-        let mut step = if self.hold.is_some() {
-            Step::default()
-        } else {
-            Step::through(self.explorer.steps(self.tile, tick, self.speed))
-        };
-        step.tally = self.link.step_tally();
+        let mut step = Step::default();
+        self.poll_step_into(tick, &mut step);
         step
+    }
+
+    /// [`Hunter::poll_step`] into `step` (overwritten; its buffer reused).
+    pub fn poll_step_into(&mut self, tick: u32, step: &mut Step) {
+        if self.hold.is_some() {
+            step.tiles.clear();
+        } else {
+            self.explorer
+                .steps_into(self.tile, tick, self.speed, &mut step.tiles);
+        }
+        step.claim = None;
+        step.tally = self.link.step_tally();
     }
 }
 

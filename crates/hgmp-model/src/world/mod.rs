@@ -101,6 +101,24 @@ pub struct TickLog {
     pub lost: Vec<AgentId>,
 }
 
+impl TickLog {
+    /// Empty, keeping the buffers.
+    fn clear(&mut self) {
+        let TickLog {
+            agreements,
+            drops,
+            gathered,
+            spawned,
+            lost,
+        } = self;
+        agreements.clear();
+        drops.clear();
+        gathered.clear();
+        spawned.clear();
+        lost.clear();
+    }
+}
+
 /// An agent as the world sees it.
 #[derive(Clone, Debug, PartialEq)]
 struct Body {

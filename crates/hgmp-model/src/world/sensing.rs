@@ -54,15 +54,22 @@ impl World {
     /// Phase 1: sensing, the exclusive sensor's offers, and each agent's observation, in sender
     /// order.
     pub fn observe(&mut self) -> Vec<(AgentId, Observation)> {
+        let mut out = Vec::with_capacity(self.bodies.len());
+        self.observe_into(&mut out);
+        out
+    }
+
+    /// [`World::observe`] into `out` (cleared first), which a caller may reuse tick after tick.
+    pub fn observe_into(&mut self, out: &mut Vec<(AgentId, Observation)>) {
+        out.clear();
         let tick = self.tick;
         self.board.clear();
-        self.log = TickLog::default();
+        self.log.clear();
         for b in &self.bodies {
             let disc = self.discs.of(b.id.role);
             self.known.see_disc(&self.grid, disc, b.tile, tick);
         }
         let mut offered_now: BTreeSet<TaskId> = BTreeSet::new();
-        let mut out = Vec::with_capacity(self.bodies.len());
         for i in 0..self.bodies.len() {
             let id = self.bodies[i].id;
             let offered = match id.role {
@@ -109,7 +116,6 @@ impl World {
                 },
             ));
         }
-        out
     }
 
     /// The nearest hidden task in agent `i`'s disc (ties: lower task id) that is not on its
