@@ -51,13 +51,6 @@ impl Searcher {
         also: impl Fn(Tile) -> bool,
     ) -> Option<Found> {
         let (w, h) = (grid.width(), grid.height());
-        // A known free tile at (x, y) with an unknown orthogonal neighbour.
-        let frontier = |t: Tile, x: u32, y: u32| {
-            (x > 0 && !known.is_known(t - 1))
-                || (x + 1 < w && !known.is_known(t + 1))
-                || (y > 0 && !known.is_known(t - w))
-                || (y + 1 < h && !known.is_known(t + w))
-        };
         self.reach(start, 0.0, start);
         self.queue.push(start);
         let mut best: Option<(Tile, f64)> = None;
@@ -72,25 +65,59 @@ impl Searcher {
             let fu = self.first[u as usize];
             let (x, y) = (u % w, u / w);
             let dn = du + 1.0;
-            let around = [
-                (y > 0, u.wrapping_sub(w), x, y.wrapping_sub(1)),
-                (x > 0, u.wrapping_sub(1), x.wrapping_sub(1), y),
-                (x + 1 < w, u + 1, x + 1, y),
-                (y + 1 < h, u + w, x, y + 1),
-            ];
-            for (inside, n, nx, ny) in around {
-                if !inside
-                    || (!OPEN && !grid.is_free(n))
-                    || self.is_reached(n)
-                    || !known.is_known(n)
-                {
-                    continue;
-                }
-                self.reach(n, dn, if u == start { n } else { fu });
-                if best.is_none_or(|(g, _)| n < g) && frontier(n, nx, ny) && also(n) {
-                    best = Some((n, dn));
-                }
-                self.queue.push(n);
+            let first = |n: Tile| if u == start { n } else { fu };
+            // Up, left, right, down: ascending, as `Grid::neighbors`.
+            if y > 0 {
+                self.frontier_visit::<OPEN>(
+                    grid,
+                    known,
+                    u - w,
+                    x,
+                    y - 1,
+                    dn,
+                    first,
+                    &mut best,
+                    &also,
+                );
+            }
+            if x > 0 {
+                self.frontier_visit::<OPEN>(
+                    grid,
+                    known,
+                    u - 1,
+                    x - 1,
+                    y,
+                    dn,
+                    first,
+                    &mut best,
+                    &also,
+                );
+            }
+            if x + 1 < w {
+                self.frontier_visit::<OPEN>(
+                    grid,
+                    known,
+                    u + 1,
+                    x + 1,
+                    y,
+                    dn,
+                    first,
+                    &mut best,
+                    &also,
+                );
+            }
+            if y + 1 < h {
+                self.frontier_visit::<OPEN>(
+                    grid,
+                    known,
+                    u + w,
+                    x,
+                    y + 1,
+                    dn,
+                    first,
+                    &mut best,
+                    &also,
+                );
             }
         }
         best.map(|(goal, distance)| Found {
@@ -98,6 +125,38 @@ impl Searcher {
             first_step: self.first[goal as usize],
             distance,
         })
+    }
+
+    /// One neighbour `n` at (`x`, `y`) of the tile being expanded: reach it at `dn` if it is
+    /// free, known and new, and keep it as the goal if it is the lowest frontier so far.
+    #[inline(always)]
+    #[allow(clippy::too_many_arguments)]
+    fn frontier_visit<const OPEN: bool>(
+        &mut self,
+        grid: &Grid,
+        known: KnownAt<'_>,
+        n: Tile,
+        x: u32,
+        y: u32,
+        dn: f64,
+        first: impl Fn(Tile) -> Tile,
+        best: &mut Option<(Tile, f64)>,
+        also: &impl Fn(Tile) -> bool,
+    ) {
+        if (!OPEN && !grid.is_free(n)) || self.is_reached(n) || !known.is_known(n) {
+            return;
+        }
+        self.reach(n, dn, first(n));
+        let (w, h) = (grid.width(), grid.height());
+        // A known free tile with an unknown orthogonal neighbour.
+        let frontier = (x > 0 && !known.is_known(n - 1))
+            || (x + 1 < w && !known.is_known(n + 1))
+            || (y > 0 && !known.is_known(n - w))
+            || (y + 1 < h && !known.is_known(n + w));
+        if frontier && best.is_none_or(|(g, _)| n < g) && also(n) {
+            *best = Some((n, dn));
+        }
+        self.queue.push(n);
     }
 }
 
