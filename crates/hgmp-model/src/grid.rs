@@ -104,12 +104,31 @@ impl Grid {
 
     /// Free tiles on the outer border, ascending.
     pub fn border_tiles(&self) -> Vec<Tile> {
-        (0..self.len() as Tile)
-            .filter(|&t| {
-                let (x, y) = self.xy(t);
-                self.is_free(t) && (x == 0 || y == 0 || x + 1 == self.width || y + 1 == self.height)
-            })
-            .collect()
+        let (w, h) = (self.width, self.height);
+        let mut out = Vec::new();
+        for y in 0..h {
+            let row = y * w;
+            if y == 0 || y + 1 == h {
+                out.extend((row..row + w).filter(|&t| self.is_free(t)));
+            } else {
+                // The first and the last tile of the row (one tile if the grid is one wide).
+                for t in [row, row + w - 1] {
+                    if self.is_free(t) && out.last() != Some(&t) {
+                        out.push(t);
+                    }
+                }
+            }
+        }
+        out
+    }
+
+    /// Number of free tiles.
+    pub fn free_count(&self) -> usize {
+        if self.all_free {
+            self.len()
+        } else {
+            self.blocked.iter().filter(|b| !**b).count()
+        }
     }
 
     /// Free tiles, ascending.
@@ -205,6 +224,11 @@ impl Grid {
         if !self.contains(a) || !self.contains(b) {
             return None;
         }
+        if self.connectivity == Connectivity::Four {
+            // `b` is one of the four orthogonal neighbours of `a`, and free.
+            let ((ax, ay), (bx, by)) = (self.xy(a), self.xy(b));
+            return (ax.abs_diff(bx) + ay.abs_diff(by) == 1 && self.is_free(b)).then_some(1.0);
+        }
         self.neighbors(a)
             .into_iter()
             .find(|&(n, _)| n == b)
@@ -280,6 +304,33 @@ mod tests {
         let n4: Vec<Tile> = g4.neighbors(4).into_iter().map(|(t, _)| t).collect();
         assert_eq!(n4, vec![1, 3, 5, 7]);
         assert_eq!(g4.neighbors(0).as_slice().len(), 2);
+    }
+
+    #[test]
+    fn border_tiles_and_steps_match_their_definitions() {
+        for (w, h) in [(1, 1), (1, 4), (4, 1), (2, 3), (5, 4)] {
+            for c in [Connectivity::Four, Connectivity::Eight] {
+                let blocked = (0..w * h).map(|t| t % 3 == 1).collect();
+                let g = Grid::new(w, h, blocked, c);
+                let border: Vec<Tile> = (0..g.len() as Tile)
+                    .filter(|&t| {
+                        let (x, y) = g.xy(t);
+                        g.is_free(t) && (x == 0 || y == 0 || x + 1 == w || y + 1 == h)
+                    })
+                    .collect();
+                assert_eq!(g.border_tiles(), border, "{w}x{h}");
+                assert_eq!(g.free_count(), g.free_tiles().len());
+                for a in 0..g.len() as Tile + 1 {
+                    for b in 0..g.len() as Tile + 1 {
+                        let by_neighbours = (g.contains(a) && g.contains(b))
+                            .then(|| g.neighbors(a).into_iter().find(|&(n, _)| n == b))
+                            .flatten()
+                            .map(|(_, cost)| cost);
+                        assert_eq!(g.step_cost(a, b), by_neighbours, "{w}x{h} {a} -> {b}");
+                    }
+                }
+            }
+        }
     }
 
     #[test]

@@ -187,20 +187,20 @@ impl World {
         let grid = Arc::new(build_grid(params)?);
         let discs = Arc::new(Discs::new(params));
         let mut rng = rng::stream(params.seed, Stream::World);
-        let free = grid.free_tiles();
-        if free.len() <= params.tasks as usize {
+        let free = grid.free_count();
+        if free <= params.tasks as usize {
             return Err(WorldError::TooFewTiles {
-                free: free.len(),
+                free,
                 tasks: params.tasks,
             });
         }
         let ids = params.agents();
         let mut starts = match params.start {
             StartPlacement::Border => grid.border_tiles(),
-            StartPlacement::Random => free.clone(),
+            StartPlacement::Random => grid.free_tiles(),
         };
         if starts.is_empty() {
-            starts = free.clone();
+            starts = grid.free_tiles();
         }
         let mut pool = starts.clone();
         let bodies = ids
