@@ -125,8 +125,10 @@ impl World {
         let disc = self.discs.of(b.id.role);
         let black = (b.id.role == Role::Hunter).then(|| &self.blacklist[b.id.index as usize]);
         let mut best: Option<(f64, TaskId, Tile)> = None;
-        for t in disc.spans(&self.grid, b.tile).flatten().map(|t| t as Tile) {
-            let task = self.task_at[t as usize];
+        // Ascending tiles, row by row; most hold no task.
+        let spans = disc.spans(&self.grid, b.tile);
+        let tiles = spans.flat_map(|span| (span.start as Tile..).zip(&self.task_at[span]));
+        for (t, &task) in tiles {
             if task == NO_TASK
                 || self.tasks[task as usize].state != TaskState::Hidden
                 || taken.contains(&task)
