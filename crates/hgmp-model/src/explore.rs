@@ -78,16 +78,16 @@ impl Explorer {
 
     /// A copy of this agent's known map (for tests and observers).
     pub fn known(&mut self) -> KnownMap {
-        self.flush();
+        self.place_own();
+        self.known.flush(&self.discs);
         self.known.group().map.clone()
     }
 
-    /// Apply what this agent sensed and was shared to its map.
-    fn flush(&mut self) {
+    /// This tick's own sensing joins the updates, if its place among the shares never came.
+    fn place_own(&mut self) {
         if let Some(own) = self.own.take() {
             self.known.push(own);
         }
-        self.known.flush(&self.discs);
     }
 
     pub fn target(&self) -> Option<Tile> {
@@ -101,7 +101,8 @@ impl Explorer {
 
     /// Phase 1: mark what this agent senses from `tile`; forget last tick's peer targets.
     pub fn sense(&mut self, tile: Tile, tick: u32) {
-        self.flush();
+        self.place_own();
+        self.known.flush_pending(&self.discs);
         self.own = Some(Seen {
             tick,
             role: self.me.role,
@@ -151,7 +152,8 @@ impl Explorer {
         out.clear();
         let mut cur = tile;
         self.target = None;
-        self.flush();
+        self.place_own();
+        self.known.flush(&self.discs);
         let mut group = self.known.group();
         for _ in 0..speed {
             let Some(found) = nearest_frontier(

@@ -239,6 +239,14 @@ impl MapHandle {
         self.pending.push(seen);
     }
 
+    /// Apply the updates pending, if any (an explorer whose batch is empty may stay behind
+    /// for now: its map is the same whenever it catches up). Takes no lock when none is.
+    pub fn flush_pending(&mut self, discs: &Discs) {
+        if !self.pending.is_empty() {
+            self.flush(discs);
+        }
+    }
+
     /// Apply the pending updates; afterwards the group's map is this explorer's map.
     pub fn flush(&mut self, discs: &Discs) {
         let mut g = lock(&self.group);
@@ -364,6 +372,8 @@ mod tests {
                     if what != 2 {
                         h.flush(&discs);
                         prop_assert_eq!(&h.group().map, &*reference);
+                    } else if fate[(i + 1) % fate.len()] == 0 {
+                        h.flush_pending(&discs);
                     }
                 }
                 match fate[0] {
