@@ -121,8 +121,9 @@ impl KnownMap {
     ) {
         for span in disc.spans(grid, centre) {
             undo.spans.push((span.start as Tile, span.len() as u32));
-            undo.stamps.extend_from_slice(&self.last_seen[span.clone()]);
-            self.last_seen[span].fill(tick);
+            // One pass: keep each old stamp, write the new one.
+            let row = self.last_seen[span].iter_mut();
+            undo.stamps.extend(row.map(|s| std::mem::replace(s, tick)));
         }
     }
 
