@@ -14,6 +14,7 @@ use crate::messages::{AgentId, Announcement, Claim, MapShare, Observation, Readi
 use crate::ordering::{Orderer, Route};
 use crate::params::{CostModel, IdleBehaviour, Params, PlanOrdering};
 use crate::reasoning::{MarginState, ProfitInterval, Reasoner};
+use refusals::Refusals;
 use serde::Serialize;
 use std::sync::Arc;
 
@@ -81,6 +82,8 @@ pub struct Gatherer {
     tick: u32,
     /// Buffers of the phase 3 choice, reused from tick to tick (they hold nothing between calls).
     scratch: Scratch,
+    /// Announcements ChoosePartner refused in the gatherer's present state.
+    refusals: Refusals,
 }
 
 /// What ChoosePartner and the plan's ordering work in, kept so that they allocate nothing once
@@ -140,6 +143,7 @@ impl Gatherer {
             claim: None,
             tick: 0,
             scratch: Scratch::default(),
+            refusals: Refusals::default(),
         }
     }
 
@@ -260,22 +264,27 @@ impl Gatherer {
         if self.plan.len() >= self.queue {
             return;
         }
+        self.refusals
+            .keep_if_same(self.tile, self.odometer, self.since_gather, &self.plan);
         for a in waiting.iter().map(|&i| &board[i]) {
-            if self.plan.iter().any(|e| e.task == a.task) {
+            if self.plan.iter().any(|e| e.task == a.task) || self.refusals.contains(a.task, a.tile)
+            {
                 continue;
             }
-            if let Some(candidate) = self.consider(a) {
-                self.readiness = Some(Readiness {
-                    gatherer: self.id,
-                    hunter: a.hunter,
-                    task: a.task,
-                });
-                self.negotiation = Negotiation::AwaitingHunter {
-                    c: candidate,
-                    since: self.tick,
-                };
-                return;
-            }
+            let Some(candidate) = self.consider(a) else {
+                self.refusals.add(a.task, a.tile);
+                continue;
+            };
+            self.readiness = Some(Readiness {
+                gatherer: self.id,
+                hunter: a.hunter,
+                task: a.task,
+            });
+            self.negotiation = Negotiation::AwaitingHunter {
+                c: candidate,
+                since: self.tick,
+            };
+            return;
         }
     }
 
@@ -410,4 +419,5 @@ impl Gatherer {
     }
 }
 
+mod refusals;
 mod talk;
