@@ -42,7 +42,9 @@ impl Searcher {
     }
 
     /// `nearest_bfs` with the neighbours of `Grid::neighbors` (up, left, right, down: ascending)
-    /// enumerated in place.
+    /// enumerated in place, layer by layer: each tile reached is queued with its first step,
+    /// and the layers are runs of the queue, so neither distances nor first steps are stored
+    /// per tile.
     fn frontier_bfs<const OPEN: bool>(
         &mut self,
         grid: &Grid,
@@ -50,84 +52,47 @@ impl Searcher {
         start: Tile,
         also: impl Fn(Tile) -> bool,
     ) -> Option<Found> {
-        let (w, h) = (grid.width(), grid.height());
-        self.reach(start, 0.0, start);
-        self.queue.push(start);
-        let mut best: Option<(Tile, f64)> = None;
-        let mut head = 0;
-        while let Some(&u) = self.queue.get(head) {
-            head += 1;
-            let du = self.dist[u as usize];
-            // Goals at distance d are all found while layer d - 1 is expanded.
-            if best.is_some_and(|(_, d)| du >= d) {
-                break;
+        let w = grid.width();
+        self.mark(start);
+        self.trail.clear();
+        self.trail.push((start, start));
+        // The goal found so far: the lowest frontier of the layer after `depth`.
+        let mut best: Option<(Tile, Tile)> = None;
+        // `trail[..layer_end]` holds the tiles up to `depth` steps away.
+        let (mut head, mut layer_end, mut depth) = (0, 1, 0.0);
+        while let Some(&(u, fu)) = self.trail.get(head) {
+            if head == layer_end {
+                // Goals at distance d are all found while layer d - 1 is expanded.
+                if best.is_some() {
+                    break;
+                }
+                depth += 1.0;
+                layer_end = self.trail.len();
             }
-            let fu = self.first[u as usize];
+            head += 1;
             let (x, y) = (u % w, u / w);
-            let dn = du + 1.0;
             let first = |n: Tile| if u == start { n } else { fu };
-            // Up, left, right, down: ascending, as `Grid::neighbors`.
             if y > 0 {
-                self.frontier_visit::<OPEN>(
-                    grid,
-                    known,
-                    u - w,
-                    x,
-                    y - 1,
-                    dn,
-                    first,
-                    &mut best,
-                    &also,
-                );
+                self.frontier_visit::<OPEN>(grid, known, u - w, x, y - 1, first, &mut best, &also);
             }
             if x > 0 {
-                self.frontier_visit::<OPEN>(
-                    grid,
-                    known,
-                    u - 1,
-                    x - 1,
-                    y,
-                    dn,
-                    first,
-                    &mut best,
-                    &also,
-                );
+                self.frontier_visit::<OPEN>(grid, known, u - 1, x - 1, y, first, &mut best, &also);
             }
             if x + 1 < w {
-                self.frontier_visit::<OPEN>(
-                    grid,
-                    known,
-                    u + 1,
-                    x + 1,
-                    y,
-                    dn,
-                    first,
-                    &mut best,
-                    &also,
-                );
+                self.frontier_visit::<OPEN>(grid, known, u + 1, x + 1, y, first, &mut best, &also);
             }
-            if y + 1 < h {
-                self.frontier_visit::<OPEN>(
-                    grid,
-                    known,
-                    u + w,
-                    x,
-                    y + 1,
-                    dn,
-                    first,
-                    &mut best,
-                    &also,
-                );
+            if y + 1 < grid.height() {
+                self.frontier_visit::<OPEN>(grid, known, u + w, x, y + 1, first, &mut best, &also);
             }
         }
-        best.map(|(goal, distance)| Found {
+        best.map(|(goal, first_step)| Found {
             goal,
-            first_step: self.first[goal as usize],
-            distance,
+            first_step,
+            distance: depth + 1.0,
         })
     }
 
-    /// One neighbour `n` at (`x`, `y`) of the tile being expanded: reach it at `dn` if it is
+    /// One neighbour `n` at (`x`, `y`) of the tile being expanded: reach and queue it if it is
     /// free, known and new, and keep it as the goal if it is the lowest frontier so far.
     #[inline(always)]
     #[allow(clippy::too_many_arguments)]
@@ -138,25 +103,25 @@ impl Searcher {
         n: Tile,
         x: u32,
         y: u32,
-        dn: f64,
         first: impl Fn(Tile) -> Tile,
-        best: &mut Option<(Tile, f64)>,
+        best: &mut Option<(Tile, Tile)>,
         also: &impl Fn(Tile) -> bool,
     ) {
         if (!OPEN && !grid.is_free(n)) || self.is_reached(n) || !known.is_known(n) {
             return;
         }
-        self.reach(n, dn, first(n));
+        self.mark(n);
         let (w, h) = (grid.width(), grid.height());
         // A known free tile with an unknown orthogonal neighbour.
         let frontier = (x > 0 && !known.is_known(n - 1))
             || (x + 1 < w && !known.is_known(n + 1))
             || (y > 0 && !known.is_known(n - w))
             || (y + 1 < h && !known.is_known(n + w));
+        let first = first(n);
         if frontier && best.is_none_or(|(g, _)| n < g) && also(n) {
-            *best = Some((n, dn));
+            *best = Some((n, first));
         }
-        self.queue.push(n);
+        self.trail.push((n, first));
     }
 }
 

@@ -72,6 +72,8 @@ pub struct Searcher {
     first: Vec<Tile>,
     /// Breadth-first queue: every tile reached, in order; `head` walks it.
     queue: Vec<Tile>,
+    /// The frontier search's queue: every tile reached, with its first step (`frontier.rs`).
+    trail: Vec<(Tile, Tile)>,
     heap: BinaryHeap<Open>,
     /// Tiles reached by the last search (the work it did).
     reached_count: usize,
@@ -87,6 +89,7 @@ impl Searcher {
             dist: vec![0.0; tiles],
             first: vec![0; tiles],
             queue: Vec::new(),
+            trail: Vec::new(),
             heap: BinaryHeap::new(),
             reached_count: 0,
         }
@@ -151,6 +154,12 @@ impl Searcher {
     /// Tiles the last [`Searcher::nearest`] reached: how much work it did.
     pub fn reached(&self) -> usize {
         self.reached_count
+    }
+
+    /// `t` is reached (for a search that keeps no distance or first step per tile).
+    fn mark(&mut self, t: Tile) {
+        self.reached_count += 1;
+        self.reached[t as usize] = self.generation;
     }
 
     fn reach(&mut self, t: Tile, dist: f64, first: Tile) {
