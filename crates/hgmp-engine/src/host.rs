@@ -137,15 +137,11 @@ impl Agent {
     ) -> Option<Readiness> {
         match self {
             Agent::Hunter(h) => {
-                for s in shares {
-                    h.handle_share(s, tick);
-                }
+                h.handle_shares(shares, tick);
                 None
             }
             Agent::Generalist(s) => {
-                for sh in shares {
-                    s.handle_share(sh, tick);
-                }
+                s.handle_shares(shares, tick);
                 None
             }
             Agent::Gatherer(g) => {

@@ -111,7 +111,15 @@ impl Explorer {
         self.peer_targets.clear();
     }
 
+    /// Phase 2-3: the shares of a tick, in sender order: [`Explorer::handle_share`] for each.
+    pub fn handle_shares(&mut self, shares: &[MapShare], tick: u32) {
+        for share in shares {
+            self.handle_share(share, tick);
+        }
+    }
+
     /// Phase 2-3: another agent's share (the caller hands them over in sender order).
+    #[inline]
     pub fn handle_share(&mut self, share: &MapShare, tick: u32) {
         // The own sensing came first; it may move past shares of the same tick (they stamp the
         // same tick, in any order), but not past any other.

@@ -89,6 +89,11 @@ impl Generalist {
         self.explorer.handle_share(share, tick);
     }
 
+    /// Phase 3: the shares of a tick, in sender order.
+    pub fn handle_shares(&mut self, shares: &[MapShare], tick: u32) {
+        self.explorer.handle_shares(shares, tick);
+    }
+
     /// Phase 5: toward the claimed task, or toward the nearest frontier.
     #[must_use]
     pub fn poll_step(&mut self, tick: u32) -> Step {

@@ -275,6 +275,14 @@ impl Hunter {
         self.link.note_share(share);
     }
 
+    /// Phase 3: the shares of a tick, in sender order: [`Hunter::handle_share`] for each.
+    pub fn handle_shares(&mut self, shares: &[MapShare], tick: u32) {
+        self.explorer.handle_shares(shares, tick);
+        for share in shares {
+            self.link.note_share(share);
+        }
+    }
+
     /// Phase 5: a holding hunter stays; a free one heads for the nearest frontier.
     #[must_use]
     pub fn poll_step(&mut self, tick: u32) -> Step {
