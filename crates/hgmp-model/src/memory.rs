@@ -11,7 +11,7 @@
 //! | world | its known map (`KnownMap`), `task_at` | 8 T |
 //! | | while it is built: the free tiles, start tiles and pool; a respawn's candidates | 16 T, freed |
 //! | | tasks (initial plus at most one spawned per gather), agent bodies, board | `size_of` each |
-//! | each hunter, generalist | known map 4 T; searcher: distances 8 T, marks and first steps 8 T, BFS queue 4 T (8-connected: Dijkstra marks and heap 20 T instead of the queue) | 24 T (40 T) |
+//! | each hunter, generalist | known map 4 T; searcher: distances 8 T, marks and first steps 8 T, BFS queue 4 T (8-connected: Dijkstra marks and heap 20 T instead of the queue; the 4-connected frontier search touches only the marks and a queue of tiles with their first steps, 12 T, counted as 20 T) | 24 T (40 T) |
 //! | | in one process, the explorers share one known map and searcher (`team_map.rs`), with a frontier field: distances 8 T, labels 4 T, known and settled marks 2 T, queue 4 T (8-connected: heap 16 T) | once: 24 T + 18 T (40 T + 30 T) |
 //! | each gatherer (a map or obstacles) | searcher 12 T (28 T); a distance field of 8 T per target: its plan and every task on the board, at most `gatherer.queue` + min(hunters, tasks) | |
 //! | each generalist (a map or obstacles) | as a gatherer, with at most 2 fields | |
