@@ -84,10 +84,11 @@ impl Searcher {
         Searcher {
             generation: 0,
             reached: vec![0; tiles],
-            settled: vec![0; tiles],
-            // Read only where `reached` says so: zeroed memory, which costs nothing until used.
-            dist: vec![0.0; tiles],
-            first: vec![0; tiles],
+            // Made by the first search that keeps them (`keep_all`): the frontier search and a
+            // 4-connected distance field never do.
+            settled: Vec::new(),
+            dist: Vec::new(),
+            first: Vec::new(),
             queue: Vec::new(),
             trail: Vec::new(),
             heap: BinaryHeap::new(),
@@ -108,6 +109,7 @@ impl Searcher {
         is_goal: impl Fn(Tile) -> bool,
     ) -> Option<Found> {
         self.begin(grid.len());
+        self.keep_all(grid.len());
         match grid.connectivity() {
             Connectivity::Four => self.nearest_bfs(grid, start, passable, is_goal),
             Connectivity::Eight => self.nearest_dijkstra(grid, start, passable, is_goal),
@@ -135,9 +137,6 @@ impl Searcher {
     fn begin(&mut self, tiles: usize) {
         if self.reached.len() < tiles {
             self.reached.resize(tiles, 0);
-            self.settled.resize(tiles, 0);
-            self.dist.resize(tiles, 0.0);
-            self.first.resize(tiles, 0);
         }
         self.generation = self.generation.wrapping_add(1);
         if self.generation == 0 {
@@ -149,6 +148,16 @@ impl Searcher {
         self.queue.clear();
         self.heap.clear();
         self.reached_count = 0;
+    }
+
+    /// The settled marks, distances and first steps, for the searches that keep them (read only
+    /// where the marks say so; a mark of 0 is never a search's generation).
+    fn keep_all(&mut self, tiles: usize) {
+        if self.dist.len() < tiles {
+            self.settled.resize(tiles, 0);
+            self.dist.resize(tiles, 0.0);
+            self.first.resize(tiles, 0);
+        }
     }
 
     /// Tiles the last [`Searcher::nearest`] reached: how much work it did.
@@ -300,6 +309,7 @@ impl Searcher {
                 }
             }
             Connectivity::Eight => {
+                self.keep_all(grid.len());
                 // Same relaxation rule as `nearest_dijkstra`, so both give the same lengths.
                 self.heap.push(Open {
                     dist: 0.0,
