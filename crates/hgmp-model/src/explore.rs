@@ -78,16 +78,16 @@ impl Explorer {
 
     /// A copy of this agent's known map (for tests and observers).
     pub fn known(&mut self) -> KnownMap {
-        self.flush();
+        self.place_own();
+        self.known.flush(&self.discs);
         self.known.group().map.clone()
     }
 
-    /// Apply what this agent sensed and was shared to its map.
-    fn flush(&mut self) {
+    /// This tick's own sensing joins the updates, if its place among the shares never came.
+    fn place_own(&mut self) {
         if let Some(own) = self.own.take() {
             self.known.push(own);
         }
-        self.known.flush(&self.discs);
     }
 
     pub fn target(&self) -> Option<Tile> {
@@ -101,7 +101,8 @@ impl Explorer {
 
     /// Phase 1: mark what this agent senses from `tile`; forget last tick's peer targets.
     pub fn sense(&mut self, tile: Tile, tick: u32) {
-        self.flush();
+        self.place_own();
+        self.known.flush_pending(&self.discs);
         self.own = Some(Seen {
             tick,
             role: self.me.role,
@@ -110,7 +111,15 @@ impl Explorer {
         self.peer_targets.clear();
     }
 
+    /// Phase 2-3: the shares of a tick, in sender order: [`Explorer::handle_share`] for each.
+    pub fn handle_shares(&mut self, shares: &[MapShare], tick: u32) {
+        for share in shares {
+            self.handle_share(share, tick);
+        }
+    }
+
     /// Phase 2-3: another agent's share (the caller hands them over in sender order).
+    #[inline]
     pub fn handle_share(&mut self, share: &MapShare, tick: u32) {
         // The own sensing came first; it may move past shares of the same tick (they stamp the
         // same tick, in any order), but not past any other.
@@ -142,9 +151,17 @@ impl Explorer {
     /// frontier can be reached (the map is fully known for now): the agent waits.
     pub fn steps(&mut self, tile: Tile, tick: u32, speed: u32) -> Vec<Tile> {
         let mut out = Vec::with_capacity(speed as usize);
+        self.steps_into(tile, tick, speed, &mut out);
+        out
+    }
+
+    /// [`Explorer::steps`] into `out` (cleared first), which a caller may reuse tick after tick.
+    pub fn steps_into(&mut self, tile: Tile, tick: u32, speed: u32, out: &mut Vec<Tile>) {
+        out.clear();
         let mut cur = tile;
         self.target = None;
-        self.flush();
+        self.place_own();
+        self.known.flush(&self.discs);
         let mut group = self.known.group();
         for _ in 0..speed {
             let Some(found) = nearest_frontier(
@@ -164,7 +181,6 @@ impl Explorer {
             out.push(found.first_step);
             cur = found.first_step;
         }
-        out
     }
 }
 
@@ -189,12 +205,9 @@ fn nearest_frontier(
         ..
     } = group;
     let known = &*known;
-    let passable = |t: Tile| known.is_known(t, tick);
     if frontier == Frontier::Coordinated && !peers.is_empty() {
-        let free_of_peers = |t: Tile| {
-            known.is_frontier(grid, t, tick) && peers.iter().all(|&p| grid.euclid(p, t) >= radius)
-        };
-        let found = searcher.nearest(grid, from, passable, free_of_peers);
+        let free_of_peers = |t: Tile| peers.iter().all(|&p| grid.euclid(p, t) >= radius);
+        let found = searcher.nearest_frontier(grid, known, tick, from, free_of_peers);
         cache.add_work(searcher.reached());
         if found.is_some() {
             return found;
@@ -206,7 +219,7 @@ fn nearest_frontier(
     {
         return answer;
     }
-    let found = searcher.nearest(grid, from, passable, |t| known.is_frontier(grid, t, tick));
+    let found = searcher.nearest_frontier(grid, known, tick, from, |_| true);
     cache.add_work(searcher.reached());
     found
 }

@@ -54,15 +54,22 @@ impl World {
     /// Phase 1: sensing, the exclusive sensor's offers, and each agent's observation, in sender
     /// order.
     pub fn observe(&mut self) -> Vec<(AgentId, Observation)> {
+        let mut out = Vec::with_capacity(self.bodies.len());
+        self.observe_into(&mut out);
+        out
+    }
+
+    /// [`World::observe`] into `out` (cleared first), which a caller may reuse tick after tick.
+    pub fn observe_into(&mut self, out: &mut Vec<(AgentId, Observation)>) {
+        out.clear();
         let tick = self.tick;
         self.board.clear();
-        self.log = TickLog::default();
+        self.log.clear();
         for b in &self.bodies {
             let disc = self.discs.of(b.id.role);
             self.known.see_disc(&self.grid, disc, b.tile, tick);
         }
         let mut offered_now: BTreeSet<TaskId> = BTreeSet::new();
-        let mut out = Vec::with_capacity(self.bodies.len());
         for i in 0..self.bodies.len() {
             let id = self.bodies[i].id;
             let offered = match id.role {
@@ -109,7 +116,6 @@ impl World {
                 },
             ));
         }
-        out
     }
 
     /// The nearest hidden task in agent `i`'s disc (ties: lower task id) that is not on its
@@ -119,8 +125,10 @@ impl World {
         let disc = self.discs.of(b.id.role);
         let black = (b.id.role == Role::Hunter).then(|| &self.blacklist[b.id.index as usize]);
         let mut best: Option<(f64, TaskId, Tile)> = None;
-        for t in disc.spans(&self.grid, b.tile).flatten().map(|t| t as Tile) {
-            let task = self.task_at[t as usize];
+        // Ascending tiles, row by row; most hold no task.
+        let spans = disc.spans(&self.grid, b.tile);
+        let tiles = spans.flat_map(|span| (span.start as Tile..).zip(&self.task_at[span]));
+        for (t, &task) in tiles {
             if task == NO_TASK
                 || self.tasks[task as usize].state != TaskState::Hidden
                 || taken.contains(&task)

@@ -9,6 +9,8 @@ use std::collections::{BinaryHeap, VecDeque};
 use crate::grid::{Grid, Tile};
 use crate::params::Connectivity;
 
+mod frontier;
+
 /// Path lengths closer than this are equal. Under 8-connectivity the same length summed in a
 /// different order can differ in its last bits; every tie in the model must ignore that.
 pub const EPSILON: f64 = 1e-9;
@@ -68,7 +70,10 @@ pub struct Searcher {
     settled: Vec<u32>,
     dist: Vec<f64>,
     first: Vec<Tile>,
-    queue: VecDeque<Tile>,
+    /// Breadth-first queue: every tile reached, in order; `head` walks it.
+    queue: Vec<Tile>,
+    /// The frontier search's queue: every tile reached, with its first step (`frontier.rs`).
+    trail: Vec<(Tile, Tile)>,
     heap: BinaryHeap<Open>,
     /// Tiles reached by the last search (the work it did).
     reached_count: usize,
@@ -79,11 +84,13 @@ impl Searcher {
         Searcher {
             generation: 0,
             reached: vec![0; tiles],
-            settled: vec![0; tiles],
-            // Read only where `reached` says so: zeroed memory, which costs nothing until used.
-            dist: vec![0.0; tiles],
-            first: vec![0; tiles],
-            queue: VecDeque::new(),
+            // Made by the first search that keeps them (`keep_all`): the frontier search and a
+            // 4-connected distance field never do.
+            settled: Vec::new(),
+            dist: Vec::new(),
+            first: Vec::new(),
+            queue: Vec::new(),
+            trail: Vec::new(),
             heap: BinaryHeap::new(),
             reached_count: 0,
         }
@@ -102,6 +109,7 @@ impl Searcher {
         is_goal: impl Fn(Tile) -> bool,
     ) -> Option<Found> {
         self.begin(grid.len());
+        self.keep_all(grid.len());
         match grid.connectivity() {
             Connectivity::Four => self.nearest_bfs(grid, start, passable, is_goal),
             Connectivity::Eight => self.nearest_dijkstra(grid, start, passable, is_goal),
@@ -129,9 +137,6 @@ impl Searcher {
     fn begin(&mut self, tiles: usize) {
         if self.reached.len() < tiles {
             self.reached.resize(tiles, 0);
-            self.settled.resize(tiles, 0);
-            self.dist.resize(tiles, 0.0);
-            self.first.resize(tiles, 0);
         }
         self.generation = self.generation.wrapping_add(1);
         if self.generation == 0 {
@@ -145,9 +150,25 @@ impl Searcher {
         self.reached_count = 0;
     }
 
+    /// The settled marks, distances and first steps, for the searches that keep them (read only
+    /// where the marks say so; a mark of 0 is never a search's generation).
+    fn keep_all(&mut self, tiles: usize) {
+        if self.dist.len() < tiles {
+            self.settled.resize(tiles, 0);
+            self.dist.resize(tiles, 0.0);
+            self.first.resize(tiles, 0);
+        }
+    }
+
     /// Tiles the last [`Searcher::nearest`] reached: how much work it did.
     pub fn reached(&self) -> usize {
         self.reached_count
+    }
+
+    /// `t` is reached (for a search that keeps no distance or first step per tile).
+    fn mark(&mut self, t: Tile) {
+        self.reached_count += 1;
+        self.reached[t as usize] = self.generation;
     }
 
     fn reach(&mut self, t: Tile, dist: f64, first: Tile) {
@@ -174,9 +195,11 @@ impl Searcher {
         is_goal: impl Fn(Tile) -> bool,
     ) -> Option<Found> {
         self.reach(start, 0.0, start);
-        self.queue.push_back(start);
+        self.queue.push(start);
         let mut best: Option<(Tile, f64)> = None;
-        while let Some(u) = self.queue.pop_front() {
+        let mut head = 0;
+        while let Some(&u) = self.queue.get(head) {
+            head += 1;
             let du = self.dist[u as usize];
             // Goals at distance d are all found while layer d - 1 is expanded.
             if best.is_some_and(|(_, d)| du >= d) {
@@ -192,7 +215,7 @@ impl Searcher {
                 if is_goal(n) && best.is_none_or(|(g, _)| n < g) {
                     best = Some((n, dn));
                 }
-                self.queue.push_back(n);
+                self.queue.push(n);
             }
         }
         best.map(|(goal, distance)| Found {
@@ -272,18 +295,21 @@ impl Searcher {
         field[source as usize] = 0.0;
         match grid.connectivity() {
             Connectivity::Four => {
-                self.queue.push_back(source);
-                while let Some(u) = self.queue.pop_front() {
+                self.queue.push(source);
+                let mut head = 0;
+                while let Some(&u) = self.queue.get(head) {
+                    head += 1;
                     let dn = field[u as usize] + 1.0;
                     for (n, _) in grid.neighbors(u) {
                         if field[n as usize] == f64::INFINITY {
                             field[n as usize] = dn;
-                            self.queue.push_back(n);
+                            self.queue.push(n);
                         }
                     }
                 }
             }
             Connectivity::Eight => {
+                self.keep_all(grid.len());
                 // Same relaxation rule as `nearest_dijkstra`, so both give the same lengths.
                 self.heap.push(Open {
                     dist: 0.0,
