@@ -277,15 +277,15 @@ impl Bells {
             door,
             seen: seq(door),
             everyone: also_everyone.then(|| seq(Door::Everyone)),
-            skip_yields: 0,
+            skip_polls: 0,
         }
     }
 }
 
-/// A yield paid if it returned within this long with the answer there.
-const QUICK_YIELD: Duration = Duration::from_micros(20);
-/// After a yield that did not pay, this many replies are waited for without one.
-const SKIP_YIELDS: u32 = 64;
+/// How long a process that waits for a reply due at once polls, yielding, before it sleeps.
+const POLL_WINDOW: Duration = Duration::from_micros(150);
+/// After a poll that did not pay, this many replies are waited for without one.
+const SKIP_POLLS: u32 = 64;
 
 /// One process's wait at its door: level-triggered like an iceoryx2 listener that is drained
 /// at every wake, since a ring after the last wait returned ends the next one at once.
@@ -295,8 +295,8 @@ pub struct Waiter {
     seen: u32,
     /// What was last seen at everyone's door, when this waiter waits there too.
     everyone: Option<u32>,
-    /// Replies still to wait for without a yield first (see [`Waiter::yield_once`]).
-    skip_yields: u32,
+    /// Replies still to wait for without polling first (see [`Waiter::poll_window`]).
+    skip_polls: u32,
 }
 
 impl Waiter {
@@ -343,29 +343,25 @@ impl Waiter {
         self.door
     }
 
-    /// Before sleeping for a reply that is due at once: give the CPU away once, so that a
-    /// peer on this CPU answers in this slice and its ring finds nobody asleep (on one CPU a
-    /// round trip then costs three system calls, not four). With many runnable processes a
-    /// yield instead queues the caller behind them: so it is only taken while yields pay
-    /// (the answer was there within `QUICK_YIELD`, [`Waiter::yield_paid`]); after one that
-    /// did not, the next `SKIP_YIELDS` replies are waited for at once. Some(whether the
-    /// yield returned quickly), or None when no yield was taken.
-    pub fn yield_once(&mut self) -> Option<bool> {
-        if self.skip_yields > 0 {
-            self.skip_yields -= 1;
+    /// Before sleeping for a reply that is due at once: until when to poll for it, giving
+    /// the CPU away between looks (`sched_yield`), or None to sleep at once. Where the peer
+    /// shares this CPU it answers in the slice given away, and its ring finds nobody asleep;
+    /// where it runs on another, the reply is seen without this CPU halting (on a VM a halted
+    /// vCPU takes ~30 us to wake, each way). With many runnable processes a yield instead
+    /// queues the caller behind them, so polls are only made while they pay (the reply came
+    /// within `POLL_WINDOW`); after one that did not, the next `SKIP_POLLS` replies are
+    /// waited for asleep at once.
+    pub fn poll_window(&mut self) -> Option<Instant> {
+        if self.skip_polls > 0 {
+            self.skip_polls -= 1;
             return None;
         }
-        let t = Instant::now();
-        std::thread::yield_now();
-        Some(t.elapsed() < QUICK_YIELD)
+        Some(Instant::now() + POLL_WINDOW)
     }
 
-    /// What came of the last [`Waiter::yield_once`]: it paid if it was quick and the answer
-    /// was there right after it.
-    pub fn yield_paid(&mut self, paid: bool) {
-        if !paid {
-            self.skip_yields = SKIP_YIELDS;
-        }
+    /// The poll window of [`Waiter::poll_window`] passed without the reply.
+    pub fn poll_missed(&mut self) {
+        self.skip_polls = SKIP_POLLS;
     }
 }
 

@@ -64,15 +64,11 @@ pub fn request_over(
     link.bell.ring();
     let start = Instant::now();
     let end = start + deadline;
-    let mut yielded = false;
-    // Whether the yield (if one was taken) returned quickly: judged at the next look.
-    let mut judge: Option<bool> = None;
+    // Until when to poll before sleeping (`Waiter::poll_window`); decided at the first miss.
+    let mut poll: Option<Option<Instant>> = None;
     loop {
         match pending.receive() {
             Ok(Some(r)) => {
-                if let Some(quick) = judge.take() {
-                    waiter.yield_paid(quick);
-                }
                 let answer = read_response(r.payload(), &header, from_hunter);
                 if let Answer::Response(Some(resp)) = &answer {
                     crate::timings::handled(response_name(resp), r.payload().header.sent_ns);
@@ -83,11 +79,7 @@ pub fn request_over(
                 }
                 return answer;
             }
-            Ok(None) => {
-                if judge.take().is_some() {
-                    waiter.yield_paid(false);
-                }
-            }
+            Ok(None) => {}
             Err(_) => return Answer::Unanswered,
         }
         let now = Instant::now();
@@ -98,15 +90,16 @@ pub fn request_over(
         if now >= end {
             return Answer::Late;
         }
-        if !yielded {
-            // Once, before sleeping, while yields pay (`Waiter::may_yield`): where the
-            // gatherer shares this CPU it answers in our slice, and its ring finds nobody
-            // asleep.
-            yielded = true;
-            if let Some(quick) = waiter.yield_once() {
-                judge = Some(quick);
+        match *poll.get_or_insert_with(|| waiter.poll_window()) {
+            Some(until) if now < until => {
+                std::thread::yield_now();
                 continue;
             }
+            Some(_) => {
+                waiter.poll_missed();
+                poll = Some(None);
+            }
+            None => {}
         }
         waiter.wait((end - now).min(Duration::from_millis(100)));
     }
