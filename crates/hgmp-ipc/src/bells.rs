@@ -278,12 +278,16 @@ impl Bells {
             seen: seq(door),
             everyone: also_everyone.then(|| seq(Door::Everyone)),
             skip_polls: 0,
+            polling: None,
+            skip_idle_polls: 0,
         }
     }
 }
 
 /// How long a process that waits for a reply due at once polls, yielding, before it sleeps.
 const POLL_WINDOW: Duration = Duration::from_micros(150);
+/// How long a process with nothing to do polls, yielding, before it sleeps ([`Waiter::idle`]).
+const IDLE_POLL: Duration = Duration::from_micros(200);
 /// After a poll that did not pay, this many replies are waited for without one.
 const SKIP_POLLS: u32 = 64;
 
@@ -297,6 +301,10 @@ pub struct Waiter {
     everyone: Option<u32>,
     /// Replies still to wait for without polling first (see [`Waiter::poll_window`]).
     skip_polls: u32,
+    /// [`Waiter::idle`]: until when the current poll runs, if one does.
+    polling: Option<Instant>,
+    /// [`Waiter::idle`]: sleeps still to take without polling first.
+    skip_idle_polls: u32,
 }
 
 impl Waiter {
@@ -357,6 +365,38 @@ impl Waiter {
             return None;
         }
         Some(Instant::now() + POLL_WINDOW)
+    }
+
+    /// The caller found work: a poll under way paid (see [`Waiter::idle`]).
+    pub fn busy(&mut self) {
+        self.polling = None;
+    }
+
+    /// The caller found nothing to do: give the CPU away and come back to look (within
+    /// `IDLE_POLL` of the last work), or sleep until a ring or `timeout`. As with
+    /// [`Waiter::poll_window`], polls are made while they pay: the next work came within the
+    /// window (the caller says so with [`Waiter::busy`]); after one that did not, the next
+    /// `SKIP_POLLS` waits sleep at once. Between the phases of a small mission this keeps
+    /// both CPUs from halting (a halted vCPU takes ~30 us to wake, each phase and each way);
+    /// with hundreds of processes the yields queue behind others, miss, and stop.
+    pub fn idle(&mut self, timeout: Duration) {
+        let now = Instant::now();
+        match self.polling {
+            None if self.skip_idle_polls == 0 => {
+                self.polling = Some(now + IDLE_POLL);
+                std::thread::yield_now();
+            }
+            None => {
+                self.skip_idle_polls -= 1;
+                self.wait(timeout);
+            }
+            Some(until) if now < until => std::thread::yield_now(),
+            Some(_) => {
+                self.polling = None;
+                self.skip_idle_polls = SKIP_POLLS;
+                self.wait(timeout);
+            }
+        }
     }
 
     /// The poll window of [`Waiter::poll_window`] passed without the reply.

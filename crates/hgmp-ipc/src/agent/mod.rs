@@ -336,6 +336,7 @@ impl AgentProcess {
                 }
             }
             if busy {
+                self.ports.waiter.busy();
                 continue;
             }
             // Quiet for a while: is the world still there? (A few microseconds, only when idle;
@@ -357,7 +358,7 @@ impl AgentProcess {
                     );
                 }
             }
-            self.ports.waiter.wait(Duration::from_millis(100));
+            self.ports.waiter.idle(Duration::from_millis(100));
             if services::termination_requested(&self.node) && !self.behaviour.ignore_sigterm {
                 return Ok(Exit::Terminated);
             }

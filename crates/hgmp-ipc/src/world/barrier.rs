@@ -241,6 +241,7 @@ impl IpcWorld {
                     self.timed_reply(slot, &m, start_ns);
                 }
                 got[slot] = Some(m);
+                self.waiter.busy();
                 self.roster.answered(slot);
                 missing -= 1;
                 if missing == 0 {
@@ -278,7 +279,7 @@ impl IpcWorld {
                 // More may be waiting (a flood): read on rather than wait for a notification.
                 continue;
             }
-            self.waiter.wait((end - now).min(DEAD_CHECK));
+            self.waiter.idle((end - now).min(DEAD_CHECK));
             if self.exits.as_ref().is_some_and(|e| e.take_exited()) {
                 // A process exited: look at once rather than at the next periodic look.
                 debug!("a watched process exited");
