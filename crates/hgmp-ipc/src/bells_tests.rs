@@ -2,15 +2,35 @@
 
 use super::*;
 
-fn env() -> (tempfile::TempDir, MissionEnv) {
+/// A mission of its own under a temporary root, removed (its bells file in /dev/shm too) when
+/// the test ends, even by a panic.
+struct Env {
+    env: MissionEnv,
+    _root: tempfile::TempDir,
+}
+
+impl std::ops::Deref for Env {
+    type Target = MissionEnv;
+    fn deref(&self) -> &MissionEnv {
+        &self.env
+    }
+}
+
+impl Drop for Env {
+    fn drop(&mut self) {
+        self.env.cleanup();
+    }
+}
+
+fn env() -> Env {
     let root = tempfile::tempdir().unwrap();
     let env = MissionEnv::in_root(&crate::env::unique_name(), root.path()).unwrap();
-    (root, env)
+    Env { env, _root: root }
 }
 
 #[test]
 fn a_ring_before_the_wait_ends_it_at_once_and_a_quiet_wait_times_out() {
-    let (_root, env) = env();
+    let env = env();
     let made = Bells::create(&env, 2).unwrap();
     let opened = Bells::open(&env, Instant::now()).unwrap();
     let mut w = made.waiter(Door::Slot(1));
@@ -32,7 +52,7 @@ fn a_ring_before_the_wait_ends_it_at_once_and_a_quiet_wait_times_out() {
 
 #[test]
 fn a_sleeper_is_woken_by_another_thread_and_doors_out_of_range_do_nothing() {
-    let (_root, env) = env();
+    let env = env();
     let b = Bells::create(&env, 1).unwrap();
     let mut w = b.waiter(Door::World);
     let ringer = b.clone();
@@ -48,16 +68,14 @@ fn a_sleeper_is_woken_by_another_thread_and_doors_out_of_range_do_nothing() {
     assert!(!b.evented(Door::Slot(7)));
     b.wait_by_event(Door::Slot(0));
     assert!(b.evented(Door::Slot(0)) && !b.evented(Door::World));
-    env.cleanup();
 }
 
 #[test]
 fn everyones_door_wakes_every_agent_and_not_the_world() {
-    let (_root, env) = env();
+    let env = env();
     let b = Bells::create(&env, 3).unwrap();
     if !b.broadcast() {
         eprintln!("no futex_waitv on this kernel: agents wait at their own doors only");
-        env.cleanup();
         return;
     }
     let mut agents: Vec<Waiter> = (0..3).map(|s| b.waiter(Door::Slot(s))).collect();
@@ -83,15 +101,13 @@ fn everyones_door_wakes_every_agent_and_not_the_world() {
         t.elapsed() >= Duration::from_millis(25),
         "the world woke too"
     );
-    env.cleanup();
 }
 
 #[test]
 fn a_file_that_is_not_a_bells_file_is_named() {
-    let (_root, env) = env();
+    let env = env();
     std::fs::create_dir_all(&env.iox_root).unwrap();
     std::fs::write(path_of(&env), vec![7u8; 4096]).unwrap();
     let e = Bells::open(&env, Instant::now()).unwrap_err().to_string();
     assert!(e.contains("bells") && e.contains("version"), "{e}");
-    env.cleanup();
 }
