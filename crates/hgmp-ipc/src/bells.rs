@@ -347,10 +347,6 @@ impl Waiter {
         }
     }
 
-    pub fn door(&self) -> Door {
-        self.door
-    }
-
     /// Before sleeping for a reply that is due at once: until when to poll for it, giving
     /// the CPU away between looks (`sched_yield`), or None to sleep at once. Where the peer
     /// shares this CPU it answers in the slice given away, and its ring finds nobody asleep;
