@@ -127,6 +127,10 @@ impl MissionEnv {
         config.global.node.cleanup_dead_nodes_on_creation = false;
         config.global.node.cleanup_dead_nodes_on_destruction = false;
         config.global.service.cleanup_dead_nodes_on_open = false;
+        config
+            .defaults
+            .request_response
+            .client_expired_connection_buffer = 4;
         Ok(MissionEnv {
             name: name.into(),
             id,

@@ -275,9 +275,9 @@ pub fn node(env: &MissionEnv, name: &str) -> Result<Node<S>, IpcError> {
 }
 
 /// Whether SIGINT or SIGTERM asked this process to stop.
+/// (iceoryx2's `Node::wait(ZERO)` would say the same after a `nanosleep` of zero, a system
+/// call and a chance for the scheduler to run someone else, at every phase of every agent.)
 pub fn termination_requested(node: &Node<S>) -> bool {
-    matches!(
-        node.wait(Duration::ZERO),
-        Err(iceoryx2::node::NodeWaitFailure::TerminationRequest)
-    )
+    node.signal_handling_mode() == SignalHandlingMode::HandleTerminationRequests
+        && iceoryx2_bb_posix::signal::SignalHandler::termination_requested()
 }

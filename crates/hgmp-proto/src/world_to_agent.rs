@@ -108,6 +108,10 @@ pub mod item {
     pub const ANNOUNCEMENT: u32 = 1;
     /// An agent's map share.
     pub const SHARE: u32 = 2;
+    /// Phase 4 with `phase::INVOLVED`, in a board sample of its own published just before
+    /// the phase: `agent` is the slot of a hunter the negotiation involves (`NONE`: nobody).
+    /// A hunter not named reads no readiness that tick.
+    pub const INVOLVED: u32 = 3;
 }
 
 /// One entry of phase 3's data: an announcement (as the world accepted it) or a map share.

@@ -6,13 +6,14 @@ use super::AgentProcess;
 use super::gatherer::serve_requests;
 use super::peers::IpcPeers;
 use crate::error::IpcError;
+use crate::services::Sub;
 use crate::wire::fits;
 use hgmp_engine::host::{self, Agent};
 use hgmp_model::messages::{AgentId, Announcement, MapShare, Readiness};
 use hgmp_proto::agent_to_world::{self, ToWorld};
 use hgmp_proto::convert::{self, Board};
 use hgmp_proto::gatherer_to_hunter;
-use hgmp_proto::world_to_agent::{self, Phase, phase};
+use hgmp_proto::world_to_agent::{self, BoardItem, Phase, phase};
 use iceoryx2::prelude::*;
 use tracing::{info, warn};
 
@@ -21,6 +22,36 @@ fn joined_from(nodes: &[u128], slot: u32, node: u128) -> bool {
     nodes
         .get(slot as usize)
         .is_some_and(|&n| n != 0 && n == node)
+}
+
+fn is_involved_list(w: &BoardItem) -> bool {
+    w.item == world_to_agent::item::INVOLVED
+}
+
+/// Whether phase 4's list of the hunters involved (the latest sample of `board` that is one)
+/// names `slot`; true if there is none for `tick` (then the hunter reads its readiness).
+fn involved(
+    board: &mut Sub<[BoardItem]>,
+    mission: u64,
+    tick: u32,
+    slot: u32,
+) -> Result<bool, IpcError> {
+    let mut listed = true;
+    while let Some(s) = board
+        .receive()
+        .map_err(|e| IpcError::iox("receiving the involved", e))?
+    {
+        let items = s.payload();
+        let kind = world_to_agent::kind::BOARD;
+        if items.first().is_some_and(is_involved_list)
+            && items
+                .iter()
+                .all(|w| fits(&w.header, mission, kind, Some(tick)))
+        {
+            listed = items.iter().any(|w| is_involved_list(w) && w.agent == slot);
+        }
+    }
+    Ok(listed)
 }
 
 impl AgentProcess {
@@ -133,7 +164,8 @@ impl AgentProcess {
             .map_err(|e| IpcError::iox("receiving the board", e))?
         {
             let items = s.payload();
-            if items.len() != p.items as usize {
+            // Phase 4's list of the hunters involved (`involved`) is not a board.
+            if items.len() != p.items as usize || items.first().is_some_and(is_involved_list) {
                 continue;
             }
             board.clear();
@@ -211,6 +243,14 @@ impl AgentProcess {
             // Gatherers answer requests as they come; generalists do not negotiate.
             return Ok(());
         };
+        if who == phase::INVOLVED && !h.talking() {
+            let listed = involved(&mut self.ports.board_sub, self.mission, tick, self.slot)?;
+            if !listed {
+                // The world says no gatherer is ready for this hunter: nothing to read. What
+                // the readiness queues hold for others stays there, to be passed over later.
+                return Ok(());
+            }
+        }
         let mut readiness = Vec::new();
         while let Some(s) = ports
             .ready_sub
@@ -219,12 +259,14 @@ impl AgentProcess {
         {
             let w = *s.payload();
             let node = s.header().node_id().value();
+            // Readiness for other hunters first: queues skipped in ticks this hunter was not
+            // involved in still hold theirs, of earlier ticks.
+            if w.hunter != h.id() {
+                continue;
+            }
             let kind = gatherer_to_hunter::kind::READINESS;
             if !fits(&w.header, self.mission, kind, Some(tick)) {
                 self.refused += 1;
-                continue;
-            }
-            if w.hunter != h.id() {
                 continue;
             }
             // The sender must be the gatherer it names, publishing from the node it joined from.

@@ -364,6 +364,12 @@ impl Hostile {
             .receive()
             .map_err(|e| IpcError::iox("hostile: board", e))?
         {
+            if s.payload()
+                .iter()
+                .any(|w| w.item != item::ANNOUNCEMENT && w.item != item::SHARE)
+            {
+                continue; // phase 4's list of the hunters involved
+            }
             self.announced = s
                 .payload()
                 .iter()

@@ -46,6 +46,11 @@ const DEAD_CHECK: Duration = Duration::from_millis(20);
 /// launcher's, the kernel's and the pidfd watcher's looks see a local death first anyway.
 const NODE_LIST: Duration = Duration::from_millis(500);
 
+/// At most one part in this many of the world's time goes to periodic node listings: with 500
+/// agents a listing (and the look at /proc that comes with it) takes ~40 ms, on the world's
+/// critical path, so it is then taken every ~2 s instead of every `NODE_LIST`.
+const NODE_LIST_SHARE: u32 = 50;
+
 /// Most samples the barrier takes from `up` before it looks at the clock again.
 const DRAIN_BUDGET: u32 = 256;
 
@@ -210,6 +215,7 @@ impl IpcWorld {
         // at every `DEAD_CHECK`): with the pidfd watcher it is taken when the watcher saw an
         // exit, and otherwise with the periodic node listing (`NODE_LIST`).
         let due = exit_seen || self.exits.is_none() || self.node_list_due();
+        let listed = Instant::now();
         let exited = if due {
             self.exited()
         } else {
@@ -221,6 +227,10 @@ impl IpcWorld {
             return lost;
         }
         let dead = self.dead_nodes();
+        if due {
+            let next = Instant::now() + listed.elapsed() * NODE_LIST_SHARE;
+            self.next_node_list = self.next_node_list.max(next);
+        }
         lost.extend(
             self.mark_dead(
                 dead.into_iter()

@@ -243,6 +243,26 @@ impl Transport for IpcWorld {
             ),
         };
         let chosen = self.agents_of(&wake);
+        if items == phase::INVOLVED {
+            // Who is involved, so that the others need not look at readiness at all (a hunter's
+            // readiness subscriber has a queue per gatherer: 167 to look at with 500 agents).
+            let h = self.header(tick, world_to_agent::kind::BOARD);
+            let mut list: Vec<BoardItem> = (0..wake.len())
+                .filter(|&s| wake[s])
+                .map(|s| convert::involved_to_item(h, s as u32))
+                .collect();
+            if list.is_empty() {
+                list.push(convert::involved_to_item(h, hgmp_proto::NONE));
+            }
+            let sample = self
+                .board_pub
+                .loan_slice_uninit(list.len())
+                .map_err(|e| other("loaning the involved", e))?;
+            sample
+                .write_from_fn(|i| list[i])
+                .send()
+                .map_err(|e| other("sending the involved", e))?;
+        }
         self.signal_to(tick, phase::NEGOTIATE, items, &wake)?;
         let mut got = self.barrier(tick, phase::NEGOTIATE, &[kind::DONE, kind::REPORT], |a| {
             chosen.binary_search(&a).is_ok()

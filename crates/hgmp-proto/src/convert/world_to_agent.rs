@@ -180,6 +180,20 @@ pub fn share_to_item(h: Header, slot: u32, s: &MapShare) -> BoardItem {
     }
 }
 
+/// An entry of phase 4's list of the hunters involved ([`item::INVOLVED`]).
+pub fn involved_to_item(h: Header, slot: u32) -> BoardItem {
+    BoardItem {
+        header: h,
+        item: item::INVOLVED,
+        agent: slot,
+        task: NONE,
+        tile: NONE,
+        extra: NONE,
+        _reserved: 0,
+        cost: 0.0,
+    }
+}
+
 /// A decoded board item.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Board {
