@@ -127,6 +127,9 @@ impl MissionEnv {
         config.global.node.cleanup_dead_nodes_on_creation = false;
         config.global.node.cleanup_dead_nodes_on_destruction = false;
         config.global.service.cleanup_dead_nodes_on_open = false;
+        // A client talks to one server (a gatherer's): room for 4 connections of servers gone,
+        // not iceoryx2's 128, which a hunter's first link to each gatherer zeroed (~0.5 MB of
+        // page faults a link, 9% of the CPU of the first ticks with 500 agents).
         config
             .defaults
             .request_response
