@@ -277,9 +277,9 @@ impl Bells {
             door,
             seen: seq(door),
             everyone: also_everyone.then(|| seq(Door::Everyone)),
-            skip_polls: 0,
+            reply_polls: Polls::default(),
             polling: None,
-            skip_idle_polls: 0,
+            idle_polls: Polls::default(),
         }
     }
 }
@@ -291,6 +291,29 @@ const IDLE_POLL: Duration = Duration::from_micros(200);
 /// After a poll that did not pay, this many replies are waited for without one.
 const SKIP_POLLS: u32 = 64;
 
+/// Polls made while they pay: after one that did not, the next `SKIP_POLLS` waits sleep at
+/// once (the rule of [`Waiter::poll_window`] and [`Waiter::idle`]).
+#[derive(Debug, Default)]
+struct Polls {
+    skip: u32,
+}
+
+impl Polls {
+    /// Until when to poll (`len` from now), or None to sleep at once.
+    fn window(&mut self, len: Duration) -> Option<Instant> {
+        if self.skip > 0 {
+            self.skip -= 1;
+            return None;
+        }
+        Some(Instant::now() + len)
+    }
+
+    /// A poll did not pay.
+    fn missed(&mut self) {
+        self.skip = SKIP_POLLS;
+    }
+}
+
 /// One process's wait at its door: level-triggered like an iceoryx2 listener that is drained
 /// at every wake, since a ring after the last wait returned ends the next one at once.
 pub struct Waiter {
@@ -299,12 +322,12 @@ pub struct Waiter {
     seen: u32,
     /// What was last seen at everyone's door, when this waiter waits there too.
     everyone: Option<u32>,
-    /// Replies still to wait for without polling first (see [`Waiter::poll_window`]).
-    skip_polls: u32,
+    /// Polls for replies ([`Waiter::poll_window`]).
+    reply_polls: Polls,
     /// [`Waiter::idle`]: until when the current poll runs, if one does.
     polling: Option<Instant>,
-    /// [`Waiter::idle`]: sleeps still to take without polling first.
-    skip_idle_polls: u32,
+    /// Polls between work ([`Waiter::idle`]).
+    idle_polls: Polls,
 }
 
 impl Waiter {
@@ -356,11 +379,7 @@ impl Waiter {
     /// within `POLL_WINDOW`); after one that did not, the next `SKIP_POLLS` replies are
     /// waited for asleep at once.
     pub fn poll_window(&mut self) -> Option<Instant> {
-        if self.skip_polls > 0 {
-            self.skip_polls -= 1;
-            return None;
-        }
-        Some(Instant::now() + POLL_WINDOW)
+        self.reply_polls.window(POLL_WINDOW)
     }
 
     /// The caller found work: a poll under way paid (see [`Waiter::idle`]).
@@ -376,20 +395,18 @@ impl Waiter {
     /// both CPUs from halting (a halted vCPU takes ~30 us to wake, each phase and each way);
     /// with hundreds of processes the yields queue behind others, miss, and stop.
     pub fn idle(&mut self, timeout: Duration) {
-        let now = Instant::now();
         match self.polling {
-            None if self.skip_idle_polls == 0 => {
-                self.polling = Some(now + IDLE_POLL);
-                std::thread::yield_now();
-            }
-            None => {
-                self.skip_idle_polls -= 1;
-                self.wait(timeout);
-            }
-            Some(until) if now < until => std::thread::yield_now(),
+            None => match self.idle_polls.window(IDLE_POLL) {
+                Some(until) => {
+                    self.polling = Some(until);
+                    std::thread::yield_now();
+                }
+                None => self.wait(timeout),
+            },
+            Some(until) if Instant::now() < until => std::thread::yield_now(),
             Some(_) => {
                 self.polling = None;
-                self.skip_idle_polls = SKIP_POLLS;
+                self.idle_polls.missed();
                 self.wait(timeout);
             }
         }
@@ -397,7 +414,7 @@ impl Waiter {
 
     /// The poll window of [`Waiter::poll_window`] passed without the reply.
     pub fn poll_missed(&mut self) {
-        self.skip_polls = SKIP_POLLS;
+        self.reply_polls.missed();
     }
 }
 

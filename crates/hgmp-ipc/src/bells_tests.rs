@@ -111,3 +111,20 @@ fn a_file_that_is_not_a_bells_file_is_named() {
     let e = Bells::open(&env, Instant::now()).unwrap_err().to_string();
     assert!(e.contains("bells") && e.contains("version"), "{e}");
 }
+
+/// A poll that did not pay stops the next `SKIP_POLLS` windows, then they come back.
+#[test]
+fn polls_stop_after_a_miss_for_a_while() {
+    let mut p = Polls::default();
+    assert!(p.window(POLL_WINDOW).is_some());
+    assert!(
+        p.window(POLL_WINDOW).is_some(),
+        "a window that paid changes nothing"
+    );
+    p.missed();
+    for _ in 0..SKIP_POLLS {
+        assert!(p.window(POLL_WINDOW).is_none());
+    }
+    let until = p.window(POLL_WINDOW).expect("polls again");
+    assert!(until > Instant::now() + POLL_WINDOW / 2);
+}
