@@ -3,8 +3,9 @@
 //! `agent::serve_requests` (what a gatherer agent runs), over the mission's `gatherer/0`
 //! request/response service and the mission's bells (`hgmp_ipc::bells`: a futex word per
 //! process). Only the decision is the benchmark's
-//! own (`common::decide`), and the gatherer's loop around `serve_requests` (spin or block,
-//! then look again), which is the agent's loop without the world's phases.
+//! own (`common::decide`), and the gatherer's loop around `serve_requests` (spin, or wait as
+//! a gatherer agent does, then look again), which is the agent's loop without the world's
+//! phases.
 
 use crate::Side;
 use crate::common::{
@@ -19,6 +20,19 @@ use hgmp_proto::Header;
 use hgmp_proto::hunter_to_gatherer::{self, RequestWire};
 use std::time::{Duration, Instant};
 
+/// The gatherer agent's wait between requests (`AgentProcess::run`): polls while they pay,
+/// then sleeps at its door (`Waiter::idle`, `Waiter::busy`).
+struct AsAgents<'a>(&'a mut Waiter);
+
+impl crate::kids::Sleep for AsAgents<'_> {
+    fn sleep(&mut self, t: Duration) {
+        self.0.idle(t);
+    }
+    fn served(&mut self) {
+        self.0.busy();
+    }
+}
+
 /// HGMP's gatherer: the ports of a gatherer agent and its serving of requests.
 pub fn child(name: &str, mode: Mode, parent: u32) -> R<()> {
     let env = MissionEnv::new(name).map_err(err("mission"))?;
@@ -31,31 +45,26 @@ pub fn child(name: &str, mode: Mode, parent: u32) -> R<()> {
         .waiter(Door::Slot(GATHERER_SLOT));
     let hunter =
         services::bell(&node, &env, Door::Slot(HUNTER_SLOT), deadline).map_err(err("bell"))?;
-    serve_loop(
-        mode,
-        parent,
-        |t| waiter.wait(t),
-        || {
-            let mut stop = false;
-            let served = agent::serve_requests(
-                &server,
-                env.id,
-                GATHERER_SLOT,
-                |w, _node| {
-                    stop |= w.request == STOP;
-                    w.header.sender == w.hunter
-                },
-                |_, req| Ok(Some(decide(&req))),
-                |_| hunter.ring(),
-            )
-            .map_err(err("serving"))?;
-            Ok(match (stop, served.requests) {
-                (true, _) => Served::Stop,
-                (false, 0) => Served::Idle,
-                _ => Served::Busy,
-            })
-        },
-    )
+    serve_loop(mode, parent, &mut AsAgents(&mut waiter), || {
+        let mut stop = false;
+        let served = agent::serve_requests(
+            &server,
+            env.id,
+            GATHERER_SLOT,
+            |w, _node| {
+                stop |= w.request == STOP;
+                w.header.sender == w.hunter
+            },
+            |_, req| Ok(Some(decide(&req))),
+            |_| hunter.ring(),
+        )
+        .map_err(err("serving"))?;
+        Ok(match (stop, served.requests) {
+            (true, _) => Served::Stop,
+            (false, 0) => Served::Idle,
+            _ => Served::Busy,
+        })
+    })
 }
 
 /// HGMP's hunter: `agent::request_over`, as `IpcPeers::request` calls it.

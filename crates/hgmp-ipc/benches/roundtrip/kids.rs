@@ -109,13 +109,21 @@ pub enum Served {
     Stop,
 }
 
+/// How a child waits when idle (block mode) for [`serve_loop`].
+pub trait Sleep {
+    /// Nothing to serve: wait for a wake-up, at most `t`.
+    fn sleep(&mut self, t: Duration);
+    /// Something was served.
+    fn served(&mut self) {}
+}
+
 /// A child's loop: `serve` what waits; when idle, poll on (spin mode, up to `SPIN` since the
-/// last answer) and then block with `block` (at most the time it is given). Ends when asked,
-/// or when the parent is gone.
+/// last answer) and then `sleep` (at most the time it is given). Ends when asked, or when the
+/// parent is gone.
 pub fn serve_loop(
     mode: Mode,
     parent: u32,
-    mut block: impl FnMut(Duration),
+    sleep: &mut dyn Sleep,
     mut serve: impl FnMut() -> R<Served>,
 ) -> R<()> {
     let mut idle_since = Instant::now();
@@ -124,6 +132,7 @@ pub fn serve_loop(
             Served::Stop => return Ok(()),
             Served::Busy => {
                 idle_since = Instant::now();
+                sleep.served();
                 continue;
             }
             Served::Idle => {}
@@ -133,7 +142,7 @@ pub fn serve_loop(
             continue;
         }
         let t = Instant::now();
-        block(IDLE_BLOCK);
+        sleep.sleep(IDLE_BLOCK);
         if t.elapsed() >= IDLE_BLOCK && std::os::unix::process::parent_id() != parent {
             return Err("the parent is gone".into());
         }
@@ -141,9 +150,11 @@ pub fn serve_loop(
 }
 
 /// A blocking wait on an iceoryx2 listener, for [`serve_loop`].
-pub fn on_listener<S: iceoryx2::service::Service>(l: &Listener<S>) -> impl FnMut(Duration) + '_ {
-    move |t| {
-        let _ = l.timed_wait(|_| {}, t);
+pub struct OnListener<'a, S: iceoryx2::service::Service>(pub &'a Listener<S>);
+
+impl<S: iceoryx2::service::Service> Sleep for OnListener<'_, S> {
+    fn sleep(&mut self, t: Duration) {
+        let _ = self.0.timed_wait(|_| {}, t);
     }
 }
 

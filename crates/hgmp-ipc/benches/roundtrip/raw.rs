@@ -41,19 +41,24 @@ pub fn child<S: Service>(kind: &str, name: &str, mode: Mode, parent: u32) -> R<(
         .map_err(err("ev/h"))?;
     let listener = ev_g.listener_builder().create().map_err(err("listener"))?;
     let notifier = ev_h.notifier_builder().create().map_err(err("notifier"))?;
-    serve_loop(mode, parent, crate::kids::on_listener(&listener), || {
-        let Some(active) = server.receive().map_err(err("receiving a request"))? else {
-            return Ok(Served::Idle);
-        };
-        let v = *active.payload();
-        if v == u64::MAX {
-            return Ok(Served::Stop);
-        }
-        active.send_copy(v + 1).map_err(err("sending a response"))?;
-        drop(active);
-        let _ = notifier.notify();
-        Ok(Served::Busy)
-    })
+    serve_loop(
+        mode,
+        parent,
+        &mut crate::kids::OnListener(&listener),
+        || {
+            let Some(active) = server.receive().map_err(err("receiving a request"))? else {
+                return Ok(Served::Idle);
+            };
+            let v = *active.payload();
+            if v == u64::MAX {
+                return Ok(Served::Stop);
+            }
+            active.send_copy(v + 1).map_err(err("sending a response"))?;
+            drop(active);
+            let _ = notifier.notify();
+            Ok(Served::Busy)
+        },
+    )
 }
 
 /// Raw iceoryx2 ping-pong.
