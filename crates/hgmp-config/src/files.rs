@@ -130,15 +130,18 @@ pub fn read_text(path: &Path, limit: Limit) -> io::Result<String> {
 mod tests {
     use super::*;
 
-    fn scratch(name: &str) -> std::path::PathBuf {
-        let dir = std::env::temp_dir().join(format!("hgmp-config-files-{}", std::process::id()));
-        fs::create_dir_all(&dir).unwrap();
-        dir.join(name)
+    /// A directory of the test's own, removed when the test ends.
+    fn scratch() -> tempfile::TempDir {
+        tempfile::Builder::new()
+            .prefix("hgmp-config-files-")
+            .tempdir()
+            .unwrap()
     }
 
     #[test]
     fn regular_files_within_the_limit_are_read() {
-        let p = scratch("ok.toml");
+        let dir = scratch();
+        let p = dir.path().join("ok.toml");
         fs::write(&p, "x = 1\n").unwrap();
         assert_eq!(read_text(&p, CONFIG).unwrap(), "x = 1\n");
         let exact = Limit { bytes: 6, ..CONFIG };
@@ -147,7 +150,8 @@ mod tests {
 
     #[test]
     fn devices_directories_fifos_and_big_files_are_refused() {
-        let big = scratch("big.toml");
+        let scratch = scratch();
+        let big = scratch.path().join("big.toml");
         File::create(&big)
             .unwrap()
             .set_len(CONFIG.bytes + 1)
@@ -175,8 +179,7 @@ mod tests {
             }
         }
         // A FIFO without a writer: refused at once, not waited on.
-        let fifo = scratch("fifo");
-        let _ = fs::remove_file(&fifo);
+        let fifo = scratch.path().join("fifo");
         if std::process::Command::new("mkfifo")
             .arg(&fifo)
             .status()
