@@ -28,7 +28,7 @@ use std::sync::{Arc, Mutex, Weak};
 use std::time::{Duration, Instant};
 
 const MAGIC: u64 = u64::from_le_bytes(*b"hgmpbell");
-const VERSION: u32 = 1;
+const VERSION: u32 = 2;
 /// A cell a cache line, so that rings of different processes do not share one.
 const CELL: usize = 64;
 const HEADER: usize = 64;
@@ -69,6 +69,13 @@ struct Cell {
     waiters: AtomicU32,
     /// Non-zero: the owner waits on the iceoryx2 event too (see the module's doc).
     evented: AtomicU32,
+    /// 1 + the CPU the last ring came from (0: none yet), for [`Waiter::idle`].
+    rung_from: AtomicU32,
+}
+
+/// 1 + the CPU this thread runs on (the vDSO's `getcpu`: no system call).
+fn this_cpu() -> u32 {
+    rustix::thread::sched_getcpu() as u32 + 1
 }
 
 struct Map {
@@ -236,6 +243,7 @@ impl Bells {
                 c.waiters.store(0, SeqCst);
                 c.seq.fetch_add(salt, SeqCst);
                 c.evented.store(1, SeqCst);
+                c.rung_from.store(salt, SeqCst);
             }
         }
     }
@@ -243,6 +251,7 @@ impl Bells {
     /// Wake whoever waits at `door` (nothing but an atomic add when nobody sleeps there).
     pub fn ring(&self, door: Door) {
         if let Some(c) = self.cell(door) {
+            c.rung_from.store(this_cpu(), SeqCst);
             c.seq.fetch_add(1, SeqCst);
             if c.waiters.load(SeqCst) != 0 {
                 // The kernel reads the count as an int: u32::MAX would be -1, one waiter.
@@ -396,6 +405,8 @@ impl Waiter {
     /// with hundreds of processes the yields queue behind others, miss, and stop.
     pub fn idle(&mut self, timeout: Duration) {
         match self.polling {
+            // Rung last from this CPU: whoever rang needs it, so give it away by sleeping.
+            None if self.rung_from_here() => self.wait(timeout),
             None => match self.idle_polls.window(IDLE_POLL) {
                 Some(until) => {
                     self.polling = Some(until);
@@ -410,6 +421,15 @@ impl Waiter {
                 self.wait(timeout);
             }
         }
+    }
+
+    /// Whether the last ring at this door came from the CPU this process runs on.
+    fn rung_from_here(&self) -> bool {
+        matches!(self.door, Door::Slot(_))
+            && self
+                .bells
+                .cell(self.door)
+                .is_some_and(|c| c.rung_from.load(SeqCst) == this_cpu())
     }
 
     /// The poll window of [`Waiter::poll_window`] passed without the reply.
