@@ -14,6 +14,10 @@ pub struct Disc {
     offsets: Vec<(i32, i32)>,
     /// The same tiles as rows `(dy, dx_min, dx_max)`, ascending: a disc's row is one span.
     rows: Vec<(i32, i32, i32)>,
+    /// The largest `|dx|` and `|dy|` of a tile: a centre this far from every edge needs no
+    /// clipping.
+    reach_x: i32,
+    reach_y: i32,
 }
 
 impl Disc {
@@ -34,7 +38,42 @@ impl Disc {
                 _ => rows.push((dy, dx, dx)),
             }
         }
-        Disc { offsets, rows }
+        let reach_x = rows
+            .iter()
+            .map(|r| r.1.abs().max(r.2.abs()))
+            .max()
+            .unwrap_or(0);
+        let reach_y = rows.iter().map(|r| r.0.abs()).max().unwrap_or(0);
+        Disc {
+            offsets,
+            rows,
+            reach_x,
+            reach_y,
+        }
+    }
+
+    /// [`Disc::spans`] as calls `f(start, end)`, without clipping a disc that lies inside the
+    /// grid (the usual case): the loops that stamp discs.
+    #[inline]
+    fn for_each_span(&self, grid: &Grid, centre: Tile, mut f: impl FnMut(usize, usize)) {
+        let (cx, cy) = grid.xy(centre);
+        let (w, h) = (grid.width() as i32, grid.height() as i32);
+        let (cx, cy) = (cx as i32, cy as i32);
+        if cx >= self.reach_x
+            && cx + self.reach_x < w
+            && cy >= self.reach_y
+            && cy + self.reach_y < h
+        {
+            let c = centre as i32;
+            for &(dy, lo, hi) in &self.rows {
+                let start = c + dy * w;
+                f((start + lo) as usize, (start + hi) as usize + 1);
+            }
+        } else {
+            for span in self.spans(grid, centre) {
+                f(span.start, span.end);
+            }
+        }
     }
 
     /// The disc around `centre` clipped to the grid, as ascending runs `start..end` of tiles.
@@ -64,17 +103,19 @@ impl Disc {
     }
 }
 
-/// The stamps some updates overwrote: runs `(start, len)` of tiles, their old stamps in order.
+/// The stamps some updates overwrote, in the order of the updates and of their spans (the
+/// updates themselves say where they go back: [`KnownMap::undo`]).
 #[derive(Clone, Debug, Default)]
 pub(crate) struct Undo {
-    spans: Vec<(Tile, u32)>,
+    /// `stamps[..len]`; the rest is room kept from earlier records (grown, never shrunk, so a
+    /// disc's room is there without writing it first).
     stamps: Vec<u32>,
+    len: usize,
 }
 
 impl Undo {
     pub fn clear(&mut self) {
-        self.spans.clear();
-        self.stamps.clear();
+        self.len = 0;
     }
 }
 
@@ -105,9 +146,8 @@ impl KnownMap {
 
     /// Mark every tile of `disc` around `centre` as seen at `tick`.
     pub fn see_disc(&mut self, grid: &Grid, disc: &Disc, centre: Tile, tick: u32) {
-        for span in disc.spans(grid, centre) {
-            self.last_seen[span].fill(tick);
-        }
+        let last_seen = &mut self.last_seen;
+        disc.for_each_span(grid, centre, |a, b| fill_row(&mut last_seen[a..b], tick));
     }
 
     /// As [`KnownMap::see_disc`], saving in `undo` the stamps it overwrites.
@@ -119,22 +159,45 @@ impl KnownMap {
         tick: u32,
         undo: &mut Undo,
     ) {
-        for span in disc.spans(grid, centre) {
-            undo.spans.push((span.start as Tile, span.len() as u32));
-            // One pass: keep each old stamp, write the new one.
-            let row = self.last_seen[span].iter_mut();
-            undo.stamps.extend(row.map(|s| std::mem::replace(s, tick)));
+        let last_seen = &mut self.last_seen;
+        // Room for the whole disc, of which the clipped one may use less.
+        let mut end = undo.len;
+        if undo.stamps.len() < end + disc.offsets.len() {
+            undo.stamps
+                .resize((end + disc.offsets.len()).max(2 * end), 0);
         }
+        disc.for_each_span(grid, centre, |a, b| {
+            let row = &mut last_seen[a..b];
+            copy_row(&mut undo.stamps[end..end + row.len()], row);
+            fill_row(row, tick);
+            end += row.len();
+        });
+        undo.len = end;
     }
 
-    /// Put back the stamps `undo` saved, latest first.
-    pub(crate) fn undo(&mut self, undo: &Undo) {
-        let mut end = undo.stamps.len();
-        for &(start, len) in undo.spans.iter().rev() {
-            let (start, len) = (start as usize, len as usize);
-            self.last_seen[start..start + len].copy_from_slice(&undo.stamps[end - len..end]);
+    /// Put back the stamps `undo` saved while `updates` (discs and centres, in the order they
+    /// were seen) were applied: latest first.
+    pub(crate) fn undo<'d>(
+        &mut self,
+        grid: &Grid,
+        updates: impl DoubleEndedIterator<Item = (&'d Disc, Tile)>,
+        undo: &Undo,
+    ) {
+        let mut end = undo.len;
+        let mut spans = Vec::new();
+        for (disc, centre) in updates.rev() {
+            spans.clear();
+            disc.for_each_span(grid, centre, |a, b| spans.push(a..b));
+            let len: usize = spans.iter().map(|s| s.len()).sum();
+            let mut from = end - len;
+            for span in &spans {
+                let n = span.len();
+                self.last_seen[span.clone()].copy_from_slice(&undo.stamps[from..from + n]);
+                from += n;
+            }
             end -= len;
         }
+        debug_assert_eq!(end, 0, "the undo record of other updates");
     }
 
     #[inline]
@@ -174,6 +237,31 @@ impl KnownMap {
     }
 }
 
+/// `row.fill(v)` for the short rows of a disc: a row of 4 to 8 stamps is two overlapping
+/// stores of 4.
+#[inline(always)]
+fn fill_row(row: &mut [u32], v: u32) {
+    let n = row.len();
+    if (4..=8).contains(&n) {
+        row[..4].copy_from_slice(&[v; 4]);
+        row[n - 4..].copy_from_slice(&[v; 4]);
+    } else {
+        row.fill(v);
+    }
+}
+
+/// `to.copy_from_slice(from)` in the same way.
+#[inline(always)]
+fn copy_row(to: &mut [u32], from: &[u32]) {
+    let n = from.len();
+    if (4..=8).contains(&n) && to.len() == n {
+        to[..4].copy_from_slice(&from[..4]);
+        to[n - 4..].copy_from_slice(&from[n - 4..]);
+    } else {
+        to.copy_from_slice(from);
+    }
+}
+
 /// A known map at one tick: whether a tile is known is two comparisons.
 #[derive(Clone, Copy, Debug)]
 pub(crate) struct KnownAt<'a> {
@@ -208,7 +296,7 @@ mod tests {
 
     #[test]
     fn spans_cover_the_clipped_disc_in_order() {
-        for (w, h) in [(1, 1), (3, 7), (20, 20)] {
+        for (w, h) in [(1, 1), (3, 7), (20, 20), (13, 9)] {
             let g = Grid::open(w, h, Connectivity::Four);
             for r in [0.5, 1.0, 2.5, 3.0, 4.2] {
                 let d = Disc::new(r);
@@ -216,6 +304,9 @@ mod tests {
                     let spans: Vec<Tile> = d.spans(&g, c).flatten().map(|t| t as Tile).collect();
                     let tiles: Vec<Tile> = d.tiles(&g, c).collect();
                     assert_eq!(spans, tiles, "{w}x{h} radius {r} centre {c}");
+                    let mut each = Vec::new();
+                    d.for_each_span(&g, c, |a, b| each.extend(a as Tile..b as Tile));
+                    assert_eq!(each, tiles, "{w}x{h} radius {r} centre {c}");
                 }
             }
         }

@@ -292,7 +292,8 @@ impl MapHandle {
         let mut map = g.map.clone();
         let skip = (v - g.oldest_logged()) as usize;
         for t in g.log.iter().skip(skip).rev() {
-            map.undo(&t.undo);
+            let updates = t.batch.iter().map(|s| (discs.of(s.role), s.centre));
+            map.undo(&grid, updates, &t.undo);
         }
         g.leave(v);
         drop(g);
