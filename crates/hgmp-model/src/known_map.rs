@@ -55,7 +55,7 @@ impl Disc {
     /// [`Disc::spans`] as calls `f(start, end)`, without clipping a disc that lies inside the
     /// grid (the usual case): the loops that stamp discs.
     #[inline]
-    fn for_each_span(&self, grid: &Grid, centre: Tile, mut f: impl FnMut(usize, usize)) {
+    pub(crate) fn for_each_span(&self, grid: &Grid, centre: Tile, mut f: impl FnMut(usize, usize)) {
         let (cx, cy) = grid.xy(centre);
         let (w, h) = (grid.width() as i32, grid.height() as i32);
         let (cx, cy) = (cx as i32, cy as i32);

@@ -125,24 +125,29 @@ impl World {
         let disc = self.discs.of(b.id.role);
         let black = (b.id.role == Role::Hunter).then(|| &self.blacklist[b.id.index as usize]);
         let mut best: Option<(f64, TaskId, Tile)> = None;
-        // Ascending tiles, row by row; most hold no task.
-        let spans = disc.spans(&self.grid, b.tile);
-        let tiles = spans.flat_map(|span| (span.start as Tile..).zip(&self.task_at[span]));
-        for (t, &task) in tiles {
-            if task == NO_TASK
-                || self.tasks[task as usize].state != TaskState::Hidden
-                || taken.contains(&task)
-            {
-                continue;
+        // Ascending tiles, row by row; most rows hold no task.
+        disc.for_each_span(&self.grid, b.tile, |a, e| {
+            let row = &self.task_at[a..e];
+            let n = row.len();
+            if (4..=8).contains(&n) && row[..4] == [NO_TASK; 4] && row[n - 4..] == [NO_TASK; 4] {
+                return;
             }
-            if black.is_some_and(|bl| bl.contains(&task)) {
-                continue;
+            for (t, &task) in (a as Tile..).zip(row) {
+                if task == NO_TASK
+                    || self.tasks[task as usize].state != TaskState::Hidden
+                    || taken.contains(&task)
+                {
+                    continue;
+                }
+                if black.is_some_and(|bl| bl.contains(&task)) {
+                    continue;
+                }
+                let d = self.grid.euclid(b.tile, t);
+                if best.is_none_or(|(bd, bt, _)| d < bd || (d == bd && task < bt)) {
+                    best = Some((d, task, t));
+                }
             }
-            let d = self.grid.euclid(b.tile, t);
-            if best.is_none_or(|(bd, bt, _)| d < bd || (d == bd && task < bt)) {
-                best = Some((d, task, t));
-            }
-        }
+        });
         best.map(|(_, task, tile)| Sighting { task, tile })
     }
 }
