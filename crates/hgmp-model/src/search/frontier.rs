@@ -111,18 +111,33 @@ impl Searcher {
             return;
         }
         self.mark(n);
-        let (w, h) = (grid.width(), grid.height());
-        // A known free tile with an unknown orthogonal neighbour.
-        let frontier = (x > 0 && !known.is_known(n - 1))
-            || (x + 1 < w && !known.is_known(n + 1))
-            || (y > 0 && !known.is_known(n - w))
-            || (y + 1 < h && !known.is_known(n + w));
         let first = first(n);
-        if frontier && best.is_none_or(|(g, _)| n < g) && also(n) {
-            *best = Some((n, first));
+        match *best {
+            // Only a lower frontier would do; the search ends with this layer, so nothing more
+            // is queued.
+            Some((g, _)) => {
+                if n < g && is_frontier(grid, known, n, x, y) && also(n) {
+                    *best = Some((n, first));
+                }
+            }
+            None => {
+                if is_frontier(grid, known, n, x, y) && also(n) {
+                    *best = Some((n, first));
+                }
+                self.trail.push((n, first));
+            }
         }
-        self.trail.push((n, first));
     }
+}
+
+/// A known free tile `n` at (`x`, `y`) with an unknown orthogonal neighbour.
+#[inline(always)]
+fn is_frontier(grid: &Grid, known: KnownAt<'_>, n: Tile, x: u32, y: u32) -> bool {
+    let (w, h) = (grid.width(), grid.height());
+    (x > 0 && !known.is_known(n - 1))
+        || (x + 1 < w && !known.is_known(n + 1))
+        || (y > 0 && !known.is_known(n - w))
+        || (y + 1 < h && !known.is_known(n + w))
 }
 
 #[cfg(test)]
