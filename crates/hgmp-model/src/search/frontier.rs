@@ -52,14 +52,14 @@ impl Searcher {
         start: Tile,
         also: impl Fn(Tile) -> bool,
     ) -> Option<Found> {
-        let w = grid.width();
         self.mark(start);
         self.trail.clear();
-        self.trail.push((start, start));
         // The goal found so far: the lowest frontier of the layer after `depth`.
         let mut best: Option<(Tile, Tile)> = None;
-        // `trail[..layer_end]` holds the tiles up to `depth` steps away.
-        let (mut head, mut layer_end, mut depth) = (0, 1, 0.0);
+        // Layer 0, the start (which may be unknown): its neighbours are their own first steps.
+        self.frontier_expand::<OPEN, false>(grid, known, start, |n| n, &mut best, &also);
+        // `trail[..layer_end]` holds the tiles from 1 up to `depth` steps away.
+        let (mut head, mut layer_end, mut depth) = (0, 0, 0.0);
         while let Some(&(u, fu)) = self.trail.get(head) {
             if head == layer_end {
                 // Goals at distance d are all found while layer d - 1 is expanded.
@@ -70,26 +70,47 @@ impl Searcher {
                 layer_end = self.trail.len();
             }
             head += 1;
-            let (x, y) = (u % w, u / w);
-            let first = |n: Tile| if u == start { n } else { fu };
-            if y > 0 {
-                self.frontier_visit::<OPEN>(grid, known, u - w, x, y - 1, first, &mut best, &also);
-            }
-            if x > 0 {
-                self.frontier_visit::<OPEN>(grid, known, u - 1, x - 1, y, first, &mut best, &also);
-            }
-            if x + 1 < w {
-                self.frontier_visit::<OPEN>(grid, known, u + 1, x + 1, y, first, &mut best, &also);
-            }
-            if y + 1 < grid.height() {
-                self.frontier_visit::<OPEN>(grid, known, u + w, x, y + 1, first, &mut best, &also);
-            }
+            self.frontier_expand::<OPEN, true>(grid, known, u, |_| fu, &mut best, &also);
         }
         best.map(|(goal, first_step)| Found {
             goal,
             first_step,
             distance: depth + 1.0,
         })
+    }
+
+    /// Visit the four neighbours of `u`, in ascending order. `KNOWN_U`: `u` is known (every
+    /// tile but the start, which is entered unasked), so a neighbour's side toward `u` is no
+    /// unknown tile and goes untested.
+    #[inline(always)]
+    fn frontier_expand<const OPEN: bool, const KNOWN_U: bool>(
+        &mut self,
+        grid: &Grid,
+        known: KnownAt<'_>,
+        u: Tile,
+        first: impl Fn(Tile) -> Tile,
+        best: &mut Option<(Tile, Tile)>,
+        also: &impl Fn(Tile) -> bool,
+    ) {
+        let w = grid.width();
+        let (x, y) = (u % w, u / w);
+        let skip = |side: Side| if KNOWN_U { side } else { Side::None };
+        if y > 0 {
+            let s = skip(Side::Down);
+            self.frontier_visit::<OPEN>(grid, known, u - w, x, y - 1, s, &first, best, also);
+        }
+        if x > 0 {
+            let s = skip(Side::Right);
+            self.frontier_visit::<OPEN>(grid, known, u - 1, x - 1, y, s, &first, best, also);
+        }
+        if x + 1 < w {
+            let s = skip(Side::Left);
+            self.frontier_visit::<OPEN>(grid, known, u + 1, x + 1, y, s, &first, best, also);
+        }
+        if y + 1 < grid.height() {
+            let s = skip(Side::Up);
+            self.frontier_visit::<OPEN>(grid, known, u + w, x, y + 1, s, &first, best, also);
+        }
     }
 
     /// One neighbour `n` at (`x`, `y`) of the tile being expanded: reach and queue it if it is
@@ -103,7 +124,8 @@ impl Searcher {
         n: Tile,
         x: u32,
         y: u32,
-        first: impl Fn(Tile) -> Tile,
+        known_side: Side,
+        first: &impl Fn(Tile) -> Tile,
         best: &mut Option<(Tile, Tile)>,
         also: &impl Fn(Tile) -> bool,
     ) {
@@ -116,12 +138,12 @@ impl Searcher {
             // Only a lower frontier would do; the search ends with this layer, so nothing more
             // is queued.
             Some((g, _)) => {
-                if n < g && is_frontier(grid, known, n, x, y) && also(n) {
+                if n < g && is_frontier(grid, known, n, x, y, known_side) && also(n) {
                     *best = Some((n, first));
                 }
             }
             None => {
-                if is_frontier(grid, known, n, x, y) && also(n) {
+                if is_frontier(grid, known, n, x, y, known_side) && also(n) {
                     *best = Some((n, first));
                 }
                 self.trail.push((n, first));
@@ -130,14 +152,25 @@ impl Searcher {
     }
 }
 
-/// A known free tile `n` at (`x`, `y`) with an unknown orthogonal neighbour.
+/// A side of a tile whose neighbour is known to be known (the tile the search came from).
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Side {
+    None,
+    Left,
+    Right,
+    Up,
+    Down,
+}
+
+/// A known free tile `n` at (`x`, `y`) with an unknown orthogonal neighbour (the one on
+/// `known_side` is known).
 #[inline(always)]
-fn is_frontier(grid: &Grid, known: KnownAt<'_>, n: Tile, x: u32, y: u32) -> bool {
+fn is_frontier(grid: &Grid, known: KnownAt<'_>, n: Tile, x: u32, y: u32, known_side: Side) -> bool {
     let (w, h) = (grid.width(), grid.height());
-    (x > 0 && !known.is_known(n - 1))
-        || (x + 1 < w && !known.is_known(n + 1))
-        || (y > 0 && !known.is_known(n - w))
-        || (y + 1 < h && !known.is_known(n + w))
+    (known_side != Side::Left && x > 0 && !known.is_known(n - 1))
+        || (known_side != Side::Right && x + 1 < w && !known.is_known(n + 1))
+        || (known_side != Side::Up && y > 0 && !known.is_known(n - w))
+        || (known_side != Side::Down && y + 1 < h && !known.is_known(n + w))
 }
 
 #[cfg(test)]
