@@ -150,6 +150,24 @@ impl KnownMap {
         disc.for_each_span(grid, centre, |a, b| fill_row(&mut last_seen[a..b], tick));
     }
 
+    /// [`KnownMap::see_disc`], calling `f(start, end)` for each span after stamping it: a look
+    /// at the same tiles in the same pass.
+    #[inline(always)]
+    pub(crate) fn see_disc_and(
+        &mut self,
+        grid: &Grid,
+        disc: &Disc,
+        centre: Tile,
+        tick: u32,
+        mut f: impl FnMut(usize, usize),
+    ) {
+        let last_seen = &mut self.last_seen;
+        disc.for_each_span(grid, centre, |a, b| {
+            fill_row(&mut last_seen[a..b], tick);
+            f(a, b);
+        });
+    }
+
     /// As [`KnownMap::see_disc`], saving in `undo` the stamps it overwrites.
     pub(crate) fn see_disc_undoable(
         &mut self,

@@ -65,20 +65,23 @@ impl World {
         let tick = self.tick;
         self.board.clear();
         self.log.clear();
-        for b in &self.bodies {
-            let disc = self.discs.of(b.id.role);
-            self.known.see_disc(&self.grid, disc, b.tile, tick);
-        }
         let mut offered_now: BTreeSet<TaskId> = BTreeSet::new();
         for i in 0..self.bodies.len() {
             let id = self.bodies[i].id;
+            // Each body's disc is stamped on the known map as it comes (nothing here reads the
+            // map), in the same pass as the sensor's look at it.
             let offered = match id.role {
                 Role::Hunter | Role::Generalist
                     if self.bodies[i].alive && self.bodies[i].holding.is_none() =>
                 {
-                    self.sight(i, &offered_now)
+                    self.sight(i, &offered_now, tick)
                 }
-                _ => None,
+                _ => {
+                    let disc = self.discs.of(id.role);
+                    self.known
+                        .see_disc(&self.grid, disc, self.bodies[i].tile, tick);
+                    None
+                }
             };
             if let Some(s) = offered {
                 offered_now.insert(s.task);
@@ -119,22 +122,38 @@ impl World {
     }
 
     /// The nearest hidden task in agent `i`'s disc (ties: lower task id) that is not on its
-    /// blacklist and was not offered to a lower-id agent this tick.
-    pub(super) fn sight(&self, i: usize, taken: &BTreeSet<TaskId>) -> Option<Sighting> {
-        let b = &self.bodies[i];
-        let disc = self.discs.of(b.id.role);
-        let black = (b.id.role == Role::Hunter).then(|| &self.blacklist[b.id.index as usize]);
+    /// blacklist and was not offered to a lower-id agent this tick. The disc is also marked on
+    /// the known map as seen at `tick`, in the same pass.
+    pub(super) fn sight(
+        &mut self,
+        i: usize,
+        taken: &BTreeSet<TaskId>,
+        tick: u32,
+    ) -> Option<Sighting> {
+        let World {
+            bodies,
+            discs,
+            blacklist,
+            known,
+            grid,
+            task_at,
+            tasks,
+            ..
+        } = self;
+        let b = &bodies[i];
+        let disc = discs.of(b.id.role);
+        let black = (b.id.role == Role::Hunter).then(|| &blacklist[b.id.index as usize]);
         let mut best: Option<(f64, TaskId, Tile)> = None;
         // Ascending tiles, row by row; most rows hold no task.
-        disc.for_each_span(&self.grid, b.tile, |a, e| {
-            let row = &self.task_at[a..e];
+        known.see_disc_and(grid, disc, b.tile, tick, |a, e| {
+            let row = &task_at[a..e];
             let n = row.len();
             if (4..=8).contains(&n) && row[..4] == [NO_TASK; 4] && row[n - 4..] == [NO_TASK; 4] {
                 return;
             }
             for (t, &task) in (a as Tile..).zip(row) {
                 if task == NO_TASK
-                    || self.tasks[task as usize].state != TaskState::Hidden
+                    || tasks[task as usize].state != TaskState::Hidden
                     || taken.contains(&task)
                 {
                     continue;
@@ -142,7 +161,7 @@ impl World {
                 if black.is_some_and(|bl| bl.contains(&task)) {
                     continue;
                 }
-                let d = self.grid.euclid(b.tile, t);
+                let d = grid.euclid(b.tile, t);
                 if best.is_none_or(|(bd, bt, _)| d < bd || (d == bd && task < bt)) {
                     best = Some((d, task, t));
                 }
