@@ -6,7 +6,7 @@
 //! |---|---|---|---|
 //! | `phase` | pub/sub | world -> all | `Phase`: tick and phase |
 //! | `obs` | pub/sub, slice | world -> all | every agent's `ObservationWire` of phase 1 |
-//! | `board` | pub/sub, slice | world -> all | phase 3: accepted announcements and map shares |
+//! | `board` | pub/sub, slice | world -> all | phase 3: accepted announcements and map shares; phase 4: the hunters involved (`item::INVOLVED`) |
 //! | `up` | pub/sub | all -> world | `ToWorld`: join, announcements, reports, steps, done |
 //! | `ready` | pub/sub | gatherers -> hunters | `ReadinessWire` of phase 3 |
 //! | `gatherer/<j>` | request/response | hunters -> gatherer j | `RequestWire` -> `ResponseWire` |
