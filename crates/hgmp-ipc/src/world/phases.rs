@@ -4,6 +4,7 @@
 //! ready.
 
 use super::{IpcWorld, other};
+use crate::services::Pub;
 use crate::supervise::WorldLine;
 use hgmp_engine::transport::{Announced, Transport, TransportError};
 use hgmp_model::messages::{
@@ -95,6 +96,19 @@ impl IpcWorld {
     }
 }
 
+/// Publish `items` as one sample of a slice service.
+fn publish_slice<T>(p: &Pub<[T]>, items: &[T], what: &str) -> Result<(), TransportError>
+where
+    T: Copy + std::fmt::Debug + iceoryx2::prelude::ZeroCopySend + 'static,
+{
+    p.loan_slice_uninit(items.len())
+        .map_err(|e| other(&format!("loaning {what}"), e))?
+        .write_from_fn(|i| items[i])
+        .send()
+        .map_err(|e| other(&format!("sending {what}"), e))?;
+    Ok(())
+}
+
 impl Transport for IpcWorld {
     fn begin_tick(&mut self, tick: u32) -> Result<Vec<AgentId>, TransportError> {
         self.tick = tick;
@@ -148,14 +162,7 @@ impl Transport for IpcWorld {
             );
             self.rejoined(tick, slot, restarted, recovered.len() as u32);
         }
-        let sample = self
-            .obs_pub
-            .loan_slice_uninit(wires.len())
-            .map_err(|e| other("loaning obs", e))?;
-        sample
-            .write_from_fn(|i| wires[i])
-            .send()
-            .map_err(|e| other("sending obs", e))?;
+        publish_slice(&self.obs_pub, &wires, "obs")?;
         self.signal(tick, phase::OBSERVE, wires.len() as u32)?;
         if self.fuse {
             self.pending_announce =
@@ -198,14 +205,7 @@ impl Transport for IpcWorld {
                     .map(|s| convert::share_to_item(h, slot_of(s.from), s)),
             )
             .collect();
-        let sample = self
-            .board_pub
-            .loan_slice_uninit(items.len())
-            .map_err(|e| other("loaning board", e))?;
-        sample
-            .write_from_fn(|i| items[i])
-            .send()
-            .map_err(|e| other("sending board", e))?;
+        publish_slice(&self.board_pub, &items, "board")?;
         self.signal(tick, phase::READY, items.len() as u32)?;
         if self.fuse {
             self.pending_steps = self.barrier(tick, phase::READY, &[kind::STEP], |_| true)?;
@@ -254,14 +254,7 @@ impl Transport for IpcWorld {
             if list.is_empty() {
                 list.push(convert::involved_to_item(h, hgmp_proto::NONE));
             }
-            let sample = self
-                .board_pub
-                .loan_slice_uninit(list.len())
-                .map_err(|e| other("loaning the involved", e))?;
-            sample
-                .write_from_fn(|i| list[i])
-                .send()
-                .map_err(|e| other("sending the involved", e))?;
+            publish_slice(&self.board_pub, &list, "the involved")?;
         }
         self.signal_to(tick, phase::NEGOTIATE, items, &wake)?;
         let mut got = self.barrier(tick, phase::NEGOTIATE, &[kind::DONE, kind::REPORT], |a| {
