@@ -51,12 +51,13 @@ impl Door {
         }
     }
 
-    /// The iceoryx2 event service of the same process (everyone's door has none).
-    pub fn event_name(self) -> String {
+    /// The iceoryx2 event service of the same process (everyone's door has none: nobody
+    /// waits there on a `WaitSet`).
+    pub fn event_name(self) -> Option<String> {
         match self {
-            Door::World => "ev/world".into(),
-            Door::Slot(s) => format!("ev/{s}"),
-            Door::Everyone => "ev/everyone".into(),
+            Door::World => Some("ev/world".into()),
+            Door::Slot(s) => Some(format!("ev/{s}")),
+            Door::Everyone => None,
         }
     }
 }

@@ -216,10 +216,9 @@ pub fn bell(
     // Doors are marked evented before any agent starts (the bridges make their stand-ins
     // first): a door that is not is never rung through its event, so most bells open no
     // iceoryx2 port at all.
-    if !bells.evented(door) {
+    let Some(name) = door.event_name().filter(|_| bells.evented(door)) else {
         return Ok(Bell::new(bells, door, None));
-    }
-    let name = door.event_name();
+    };
     let event = open_event(node, env, &name, deadline)?
         .notifier_builder()
         .create()
@@ -236,7 +235,9 @@ pub fn listener(
     deadline: Instant,
 ) -> Result<Listener<S>, IpcError> {
     let bells = Bells::open(env, deadline)?;
-    let name = door.event_name();
+    let name = door
+        .event_name()
+        .ok_or_else(|| IpcError::iox("a listener", "everyone's door has no iceoryx2 event"))?;
     let l = open_event(node, env, &name, deadline)?
         .listener_builder()
         .create()
