@@ -74,6 +74,12 @@ struct Cell {
     rung_from: AtomicU32,
 }
 
+/// Whether rings at `door` note the ringer's CPU: an agent's only (the world polls in its
+/// barrier whoever replied last, and nobody waits at everyone's door alone).
+fn notes_ringer(door: Door) -> bool {
+    matches!(door, Door::Slot(_))
+}
+
 /// 1 + the CPU this thread runs on (the vDSO's `getcpu`: no system call).
 fn this_cpu() -> u32 {
     rustix::thread::sched_getcpu() as u32 + 1
@@ -252,7 +258,9 @@ impl Bells {
     /// Wake whoever waits at `door` (nothing but an atomic add when nobody sleeps there).
     pub fn ring(&self, door: Door) {
         if let Some(c) = self.cell(door) {
-            c.rung_from.store(this_cpu(), SeqCst);
+            if notes_ringer(door) {
+                c.rung_from.store(this_cpu(), SeqCst);
+            }
             c.seq.fetch_add(1, SeqCst);
             if c.waiters.load(SeqCst) != 0 {
                 // The kernel reads the count as an int: u32::MAX would be -1, one waiter.
@@ -426,7 +434,7 @@ impl Waiter {
 
     /// Whether the last ring at this door came from the CPU this process runs on.
     fn rung_from_here(&self) -> bool {
-        matches!(self.door, Door::Slot(_))
+        notes_ringer(self.door)
             && self
                 .bells
                 .cell(self.door)

@@ -114,20 +114,15 @@ impl Explorer {
     /// Phase 2-3: the shares of a tick, in sender order: [`Explorer::handle_share`] for each.
     pub fn handle_shares(&mut self, shares: &[MapShare], tick: u32) {
         for share in shares {
-            self.take_share(share, tick);
+            self.handle_share(share, tick);
         }
     }
 
-    /// Phase 2-3: another agent's share (the caller hands them over in sender order).
-    #[inline]
-    pub fn handle_share(&mut self, share: &MapShare, tick: u32) {
-        self.take_share(share, tick);
-    }
-
-    /// [`Explorer::handle_share`], inlined in the loop of [`Explorer::handle_shares`] (a call per
-    /// share cost about as much as the share).
+    /// Phase 2-3: another agent's share (the caller hands them over in sender order). Inlined
+    /// always: in the loop of [`Explorer::handle_shares`] a call per share cost about as much
+    /// as the share.
     #[inline(always)]
-    fn take_share(&mut self, share: &MapShare, tick: u32) {
+    pub fn handle_share(&mut self, share: &MapShare, tick: u32) {
         // The own sensing came first; it may move past shares of the same tick (they stamp the
         // same tick, in any order), but not past any other.
         if (share.from == self.me || self.own.is_some_and(|o| o.tick != tick))

@@ -272,7 +272,8 @@ fn fill_row(row: &mut [u32], v: u32) {
 #[inline(always)]
 fn copy_row(to: &mut [u32], from: &[u32]) {
     let n = from.len();
-    if (4..=8).contains(&n) && to.len() == n {
+    debug_assert_eq!(to.len(), n);
+    if (4..=8).contains(&n) {
         to[..4].copy_from_slice(&from[..4]);
         to[n - 4..].copy_from_slice(&from[n - 4..]);
     } else {

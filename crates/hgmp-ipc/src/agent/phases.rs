@@ -24,10 +24,6 @@ fn joined_from(nodes: &[u128], slot: u32, node: u128) -> bool {
         .is_some_and(|&n| n != 0 && n == node)
 }
 
-fn is_involved_list(w: &BoardItem) -> bool {
-    w.item == world_to_agent::item::INVOLVED
-}
-
 /// Whether phase 4's list of the hunters involved (the latest sample of `board` that is one)
 /// names `slot`; true if there is none for `tick` (then the hunter reads its readiness).
 fn involved(
@@ -43,12 +39,12 @@ fn involved(
     {
         let items = s.payload();
         let kind = world_to_agent::kind::BOARD;
-        if items.first().is_some_and(is_involved_list)
+        if convert::is_involved_list(items)
             && items
                 .iter()
                 .all(|w| fits(&w.header, mission, kind, Some(tick)))
         {
-            listed = items.iter().any(|w| is_involved_list(w) && w.agent == slot);
+            listed = items.iter().any(|w| w.agent == slot);
         }
     }
     Ok(listed)
@@ -165,7 +161,7 @@ impl AgentProcess {
         {
             let items = s.payload();
             // Phase 4's list of the hunters involved (`involved`) is not a board.
-            if items.len() != p.items as usize || items.first().is_some_and(is_involved_list) {
+            if items.len() != p.items as usize || convert::is_involved_list(items) {
                 continue;
             }
             board.clear();

@@ -364,10 +364,7 @@ impl Hostile {
             .receive()
             .map_err(|e| IpcError::iox("hostile: board", e))?
         {
-            if s.payload()
-                .iter()
-                .any(|w| w.item != item::ANNOUNCEMENT && w.item != item::SHARE)
-            {
+            if hgmp_proto::convert::is_involved_list(s.payload()) {
                 continue; // phase 4's list of the hunters involved
             }
             self.announced = s

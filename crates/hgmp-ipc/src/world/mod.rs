@@ -215,7 +215,7 @@ impl IpcWorld {
         // at every `DEAD_CHECK`): with the pidfd watcher it is taken when the watcher saw an
         // exit, and otherwise with the periodic node listing (`NODE_LIST`).
         let due = exit_seen || self.exits.is_none() || self.node_list_due();
-        let listed = Instant::now();
+        let listed = due.then(Instant::now);
         let exited = if due {
             self.exited()
         } else {
@@ -227,8 +227,8 @@ impl IpcWorld {
             return lost;
         }
         let dead = self.dead_nodes();
-        if due {
-            let next = Instant::now() + listed.elapsed() * NODE_LIST_SHARE;
+        if let Some(t) = listed {
+            let next = Instant::now() + t.elapsed() * NODE_LIST_SHARE;
             self.next_node_list = self.next_node_list.max(next);
         }
         lost.extend(

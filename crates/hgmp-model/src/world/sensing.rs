@@ -74,7 +74,7 @@ impl World {
                 Role::Hunter | Role::Generalist
                     if self.bodies[i].alive && self.bodies[i].holding.is_none() =>
                 {
-                    self.sight(i, &offered_now, tick)
+                    self.sense(i, &offered_now, tick)
                 }
                 _ => {
                     let disc = self.discs.of(id.role);
@@ -121,10 +121,10 @@ impl World {
         }
     }
 
-    /// The nearest hidden task in agent `i`'s disc (ties: lower task id) that is not on its
-    /// blacklist and was not offered to a lower-id agent this tick. The disc is also marked on
-    /// the known map as seen at `tick`, in the same pass.
-    pub(super) fn sight(
+    /// Agent `i`'s sensing at `tick`: its disc marked on the known map, and in the same pass
+    /// the nearest hidden task in it (ties: lower task id) that is not on its blacklist and
+    /// was not offered to a lower-id agent this tick.
+    pub(super) fn sense(
         &mut self,
         i: usize,
         taken: &BTreeSet<TaskId>,

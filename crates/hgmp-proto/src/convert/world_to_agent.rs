@@ -194,6 +194,12 @@ pub fn involved_to_item(h: Header, slot: u32) -> BoardItem {
     }
 }
 
+/// Whether a sample of `board` is phase 4's list of the hunters involved (its items are all
+/// [`item::INVOLVED`]), not a board.
+pub fn is_involved_list(items: &[BoardItem]) -> bool {
+    items.first().is_some_and(|w| w.item == item::INVOLVED)
+}
+
 /// A decoded board item.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Board {
