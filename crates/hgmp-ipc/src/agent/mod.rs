@@ -84,7 +84,7 @@ pub struct AgentProcess {
     /// Said once that the world is silent but alive.
     said_waiting: bool,
     /// The node each slot joined from, as the world last published it in `obs` (0: none).
-    nodes: Vec<u128>,
+    nodes: phases::Nodes,
     last_heard: Instant,
     last_world_check: Instant,
     mission_name: String,
@@ -96,6 +96,9 @@ pub struct AgentProcess {
     /// these act in phases 4 and 5 of that tick.
     involved_in: Option<u32>,
     behaviour: Behaviour,
+    /// The last board read (phase 3), kept for its buffers: 500 agents' board is hundreds of
+    /// announcements and shares, regrown item by item every tick otherwise.
+    board: phases::BoardRead,
     grid: Arc<hgmp_model::grid::Grid>,
     discs: Arc<Discs>,
     // Declared last: the ports (and their services) are dropped before the node.
@@ -150,12 +153,13 @@ impl AgentProcess {
             unanswered: 0,
             world: file.world(),
             said_waiting: false,
-            nodes: Vec::new(),
+            nodes: phases::Nodes::default(),
             last_heard: Instant::now(),
             last_world_check: Instant::now(),
             member: true,
             involved_in: None,
             behaviour: Behaviour::default(),
+            board: phases::BoardRead::default(),
             grid,
             discs,
             ports,

@@ -6,22 +6,45 @@ use super::AgentProcess;
 use super::gatherer::serve_requests;
 use super::peers::IpcPeers;
 use crate::error::IpcError;
-use crate::services::Sub;
+use crate::services::{S, Sub};
 use crate::wire::fits;
 use hgmp_engine::host::{self, Agent};
 use hgmp_model::messages::{AgentId, Announcement, MapShare, Readiness};
 use hgmp_proto::agent_to_world::{self, ToWorld};
 use hgmp_proto::convert::{self, Board};
 use hgmp_proto::gatherer_to_hunter;
-use hgmp_proto::world_to_agent::{self, BoardItem, Phase, phase};
+use hgmp_proto::world_to_agent::{self, BoardItem, ObservationWire, Phase, phase};
 use iceoryx2::prelude::*;
+use iceoryx2::sample::Sample;
 use tracing::{info, warn};
 
+/// What an agent read from a tick's board: its announcements and map shares.
+#[derive(Debug, Default)]
+pub(super) struct BoardRead {
+    board: Vec<Announcement>,
+    shares: Vec<MapShare>,
+}
+
+/// The node each slot joined from, as the world last published it in `obs`: the last sample
+/// of the observations that holds exactly one per slot, held until the next one (read in
+/// place, not copied: 500 agents each copying 500 entries a tick read 30 MB a tick).
+#[derive(Debug, Default)]
+pub(super) struct Nodes(Option<Sample<S, [ObservationWire], ()>>);
+
+impl Nodes {
+    /// The node `slot` joined from (0: none).
+    fn of(&self, slot: u32) -> u128 {
+        self.0
+            .as_ref()
+            .and_then(|s| s.payload().get(slot as usize))
+            .map_or(0, |w| convert::node_from_wire(w.node))
+    }
+}
+
 /// Whether `node` is the node the agent of `slot` joined from (as the world said in `obs`).
-fn joined_from(nodes: &[u128], slot: u32, node: u128) -> bool {
-    nodes
-        .get(slot as usize)
-        .is_some_and(|&n| n != 0 && n == node)
+fn joined_from(nodes: &Nodes, slot: u32, node: u128) -> bool {
+    let n = nodes.of(slot);
+    n != 0 && n == node
 }
 
 /// Whether phase 4's list of the hunters involved (the latest sample of `board` that is one)
@@ -66,17 +89,13 @@ impl AgentProcess {
             if items.len() != p.items as usize {
                 continue;
             }
+            let mut hold_nodes = false;
             if let Some(w) = items.get(self.slot as usize) {
                 let kind = world_to_agent::kind::OBSERVATION;
                 if fits(&w.header, self.mission, kind, Some(tick)) && w.agent == self.slot {
                     crate::timings::handled("observation", w.header.sent_ns);
                     mine = Some(*w);
-                    if items.len() == self.agents.len() {
-                        self.nodes = items
-                            .iter()
-                            .map(|w| convert::node_from_wire(w.node))
-                            .collect();
-                    }
+                    hold_nodes = items.len() == self.agents.len();
                 }
             }
             // After the agents' own: tasks handed back to a gatherer that rejoined.
@@ -101,6 +120,9 @@ impl AgentProcess {
                         self.refused += 1;
                     }
                 }
+            }
+            if hold_nodes {
+                self.nodes = Nodes(Some(s));
             }
         }
         match mine {
@@ -151,8 +173,12 @@ impl AgentProcess {
 
     pub(super) fn ready(&mut self, p: Phase) -> Result<(), IpcError> {
         let tick = p.header.tick;
-        let mut board: Vec<Announcement> = Vec::new();
-        let mut shares: Vec<MapShare> = Vec::new();
+        let BoardRead {
+            mut board,
+            mut shares,
+        } = std::mem::take(&mut self.board);
+        board.clear();
+        shares.clear();
         while let Some(s) = self
             .ports
             .board_sub
@@ -166,6 +192,8 @@ impl AgentProcess {
             }
             board.clear();
             shares.clear();
+            board.reserve(items.len());
+            shares.reserve(items.len());
             if let Some(w) = items.first() {
                 crate::timings::handled("board", w.header.sent_ns);
             }
@@ -191,7 +219,9 @@ impl AgentProcess {
             }
         }
         let mut ready_for = hgmp_proto::NONE;
-        let mut sent = match self.agent.ready(tick, &board, &shares) {
+        let readiness = self.agent.ready(tick, &board, &shares);
+        self.board = BoardRead { board, shares };
+        let mut sent = match readiness {
             Some(r) => {
                 ready_for = r.hunter;
                 self.send_readiness(tick, r)?;
