@@ -33,7 +33,7 @@ const STOP: u32 = u32::MAX;
 const STALL: Duration = Duration::from_secs(20);
 
 /// An agent: wake, read the phase, touch the working set, reply, ring the world; until STOP.
-fn agent(name: &str, slot: u32, touch_kb: usize) -> R<()> {
+fn agent(name: &str, slot: u32, touch_kb: usize, slots: bool) -> R<()> {
     let env = MissionEnv::new(name).map_err(err("env"))?;
     let deadline = Instant::now() + Duration::from_secs(60);
     let node = services::node(&env, &format!("agent-{slot}")).map_err(err("node"))?;
@@ -42,7 +42,12 @@ fn agent(name: &str, slot: u32, touch_kb: usize) -> R<()> {
         .subscriber_builder()
         .create()
         .map_err(err("phase subscriber"))?;
-    let up = services::open_pubsub::<ToWorld>(&node, &env, "up", deadline)
+    let up_name = if slots {
+        format!("lockstep/up/{slot}")
+    } else {
+        "up".into()
+    };
+    let up = services::open_pubsub::<ToWorld>(&node, &env, &up_name, deadline)
         .map_err(err("up"))?
         .publisher_builder()
         .create()
@@ -108,7 +113,7 @@ struct Run {
 }
 
 /// The world's side of one run with `n` agents.
-fn world(n: usize, ticks: u32, touch_kb: usize) -> R<Run> {
+fn world(n: usize, ticks: u32, touch_kb: usize, slots: bool) -> R<Run> {
     let env = MissionEnv::new(&env::unique_name()).map_err(err("env"))?;
     let out = (|| {
         let node = services::node(&env, "world").map_err(err("node"))?;
@@ -123,7 +128,28 @@ fn world(n: usize, ticks: u32, touch_kb: usize) -> R<Run> {
             .publisher_builder()
             .create()
             .map_err(err("phase"))?;
-        let up = svcs.up.subscriber_builder().create().map_err(err("up"))?;
+        // `up=slots`: a reply service per agent, of which the barrier reads those still due.
+        let mut per_slot = Vec::new();
+        let mut subs = Vec::new();
+        for slot in 0..if slots { n } else { 0 } {
+            let name = env.service(&format!("lockstep/up/{slot}"));
+            let f = node
+                .service_builder(&name.map_err(err("name"))?)
+                .publish_subscribe::<ToWorld>()
+                .max_publishers(1)
+                .max_subscribers(1)
+                .subscriber_max_buffer_size(8)
+                .enable_safe_overflow(true)
+                .create()
+                .map_err(err("up/slot"))?;
+            subs.push(
+                f.subscriber_builder()
+                    .create()
+                    .map_err(err("up/slot sub"))?,
+            );
+            per_slot.push(f);
+        }
+        let shared = svcs.up.subscriber_builder().create().map_err(err("up"))?;
         let mut waiter = svcs.bells.waiter(Door::World);
         let exe = std::env::current_exe().map_err(err("current_exe"))?;
         let mut kids: Vec<Child> = Vec::with_capacity(n);
@@ -132,22 +158,40 @@ fn world(n: usize, ticks: u32, touch_kb: usize) -> R<Run> {
                 kids.push(
                     Command::new(&exe)
                         .args(["child", &env.name, &slot.to_string(), &touch_kb.to_string()])
+                        .arg(if slots { "slots" } else { "shared" })
                         .stdin(Stdio::null())
                         .stdout(Stdio::null())
                         .spawn()
                         .map_err(err("spawn"))?,
                 );
             }
+            let mut due = vec![true; n];
             let mut barrier = |tick: u32, p: u32| -> R<()> {
                 let mut got = 0;
                 let mut last = Instant::now();
+                due.fill(true);
                 while got < n {
                     let mut any = false;
-                    while let Some(s) = up.receive().map_err(err("receive"))? {
-                        let m = s.payload();
-                        if m.header.tick == tick && m.pid_or_phase == p {
+                    let mut take = |m: &ToWorld, due: &mut [bool]| {
+                        let slot = m.header.sender as usize;
+                        if m.header.tick == tick && m.pid_or_phase == p && due[slot] {
+                            due[slot] = false;
                             got += 1;
                             any = true;
+                        }
+                    };
+                    if slots {
+                        for (slot, sub) in subs.iter().enumerate() {
+                            if !due[slot] {
+                                continue;
+                            }
+                            while let Some(s) = sub.receive().map_err(err("receive"))? {
+                                take(s.payload(), &mut due);
+                            }
+                        }
+                    } else {
+                        while let Some(s) = shared.receive().map_err(err("receive"))? {
+                            take(s.payload(), &mut due);
                         }
                     }
                     if any {
@@ -223,7 +267,13 @@ fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();
     if args.first().map(String::as_str) == Some("child") {
         let (name, slot, touch) = (&args[1], &args[2], &args[3]);
-        let r = agent(name, slot.parse().unwrap_or(0), touch.parse().unwrap_or(0));
+        let slots = args.get(4).is_some_and(|a| a == "slots");
+        let r = agent(
+            name,
+            slot.parse().unwrap_or(0),
+            touch.parse().unwrap_or(0),
+            slots,
+        );
         if let Err(e) = r {
             eprintln!("lockstep agent {slot}: {e}");
             std::process::exit(1);
@@ -239,27 +289,39 @@ fn main() {
         let touch = list(get("touch").as_deref(), &[0, 352])?;
         let ticks: u32 = get("ticks").map_or(Ok(200), |t| t.parse().map_err(err("ticks")))?;
         let runs = list(get("runs").as_deref(), &[3])?[0].max(1);
+        let ups: Vec<String> = get("up")
+            .unwrap_or_else(|| "shared".into())
+            .split(',')
+            .map(str::to_owned)
+            .collect();
+        if let Some(u) = ups.iter().find(|u| *u != "shared" && *u != "slots") {
+            return Err(format!("up={u}: shared or slots"));
+        }
         println!(
             "hgmp-ipc lockstep floor: two phases a tick, {ticks} ticks, median of {runs} runs, \
              {} CPUs",
             std::thread::available_parallelism().map_or(1, |c| c.get())
         );
         println!(
-            "| agents | touch KB | ticks/s | CPU ms / tick | CPU us / agent / tick | ctx sw / tick |"
+            "| agents | touch KB | up | ticks/s | CPU ms / tick | CPU us / agent / tick | ctx sw / tick |"
         );
-        println!("|---|---|---|---|---|---|");
+        println!("|---|---|---|---|---|---|---|");
         for &n in &agents {
             for &kb in &touch {
-                let mut rs: Vec<Run> = (0..runs).map(|_| world(n, ticks, kb)).collect::<R<_>>()?;
-                rs.sort_by(|a, b| a.ticks_per_s.total_cmp(&b.ticks_per_s));
-                let m = &rs[rs.len() / 2];
-                println!(
-                    "| {n} | {kb} | {:.0} | {:.2} | {:.1} | {:.0} |",
-                    m.ticks_per_s,
-                    m.cpu_ms,
-                    m.cpu_ms * 1000.0 / n as f64,
-                    m.ctx
-                );
+                for up in &ups {
+                    let mut rs: Vec<Run> = (0..runs)
+                        .map(|_| world(n, ticks, kb, up == "slots"))
+                        .collect::<R<_>>()?;
+                    rs.sort_by(|a, b| a.ticks_per_s.total_cmp(&b.ticks_per_s));
+                    let m = &rs[rs.len() / 2];
+                    println!(
+                        "| {n} | {kb} | {up} | {:.0} | {:.2} | {:.1} | {:.0} |",
+                        m.ticks_per_s,
+                        m.cpu_ms,
+                        m.cpu_ms * 1000.0 / n as f64,
+                        m.ctx
+                    );
+                }
             }
         }
         Ok(())

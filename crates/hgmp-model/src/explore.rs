@@ -198,6 +198,10 @@ fn nearest_frontier(
     from: Tile,
     tick: u32,
 ) -> Option<Found> {
+    if group.map.none_unknown_at(tick) {
+        // Every tile is known: no frontier anywhere, as a search over the whole map would say.
+        return None;
+    }
     let members = group.members();
     let Group {
         map: known,
@@ -206,7 +210,6 @@ fn nearest_frontier(
         searcher,
         ..
     } = group;
-    let known = &*known;
     if frontier == Frontier::Coordinated && !peers.is_empty() {
         let free_of_peers = |t: Tile| peers.iter().all(|&p| grid.euclid(p, t) >= radius);
         let found = searcher.nearest_frontier(grid, known, tick, from, free_of_peers);
@@ -215,13 +218,21 @@ fn nearest_frontier(
             return found;
         }
     }
-    if let Some(answer) = cache
+    let found = match cache
         .field(*version, members, grid, known, tick)
         .and_then(|f| f.nearest(grid, from))
     {
-        return answer;
+        Some(answer) => answer,
+        None => {
+            let found = searcher.nearest_frontier(grid, known, tick, from, |_| true);
+            cache.add_work(searcher.reached());
+            found
+        }
+    };
+    if found.is_none() {
+        // No frontier can be reached: perhaps none is left at all, which the next calls
+        // then see at once (`KnownMap::none_unknown_at`).
+        known.note_all_seen();
     }
-    let found = searcher.nearest_frontier(grid, known, tick, from, |_| true);
-    cache.add_work(searcher.reached());
     found
 }

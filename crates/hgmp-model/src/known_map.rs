@@ -120,11 +120,21 @@ impl Undo {
 }
 
 /// Last-seen stamps of every tile.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug)]
 pub struct KnownMap {
     last_seen: Vec<u32>,
     /// `None`: nothing is ever forgotten.
     forget_after: Option<u32>,
+    /// `Some(m)`: every tile has been seen, none before tick `m` (a bound that sightings keep
+    /// true; [`KnownMap::note_all_seen`] makes it exact). `None`: not known to hold.
+    all_seen_since: Option<u32>,
+}
+
+/// Maps are equal when they know the same: the bound they carry is a cache.
+impl PartialEq for KnownMap {
+    fn eq(&self, other: &Self) -> bool {
+        self.last_seen == other.last_seen && self.forget_after == other.forget_after
+    }
 }
 
 impl KnownMap {
@@ -132,6 +142,7 @@ impl KnownMap {
         KnownMap {
             last_seen: vec![NEVER; tiles],
             forget_after,
+            all_seen_since: None,
         }
     }
 
@@ -141,11 +152,41 @@ impl KnownMap {
     }
 
     pub fn see(&mut self, tile: Tile, tick: u32) {
+        self.seen_at(tick);
         self.last_seen[tile as usize] = tick;
+    }
+
+    /// Stamps of `tick` are being written: the bound on the oldest stamp still holds with it.
+    #[inline]
+    fn seen_at(&mut self, tick: u32) {
+        if let Some(m) = &mut self.all_seen_since {
+            *m = (*m).min(tick);
+        }
+    }
+
+    /// Whether no tile is unknown at `tick` (then there is no frontier), as far as the bound
+    /// of [`KnownMap::note_all_seen`] tells: false may be wrong, true never is.
+    #[inline]
+    pub fn none_unknown_at(&self, tick: u32) -> bool {
+        let oldest = self.forget_after.map_or(0, |f| tick.saturating_sub(f));
+        self.all_seen_since.is_some_and(|m| m >= oldest)
+    }
+
+    /// Look at every stamp for the bound of [`KnownMap::none_unknown_at`]: one pass over the
+    /// map, which a search that found no frontier pays for once, instead of a search over
+    /// the whole known map at every later call while the map stays fully known.
+    pub fn note_all_seen(&mut self) {
+        // Stamps are ticks, below NEVER: the largest is NEVER if any tile was never seen.
+        let (oldest, newest) = self
+            .last_seen
+            .iter()
+            .fold((NEVER, 0), |(lo, hi), &v| (lo.min(v), hi.max(v)));
+        self.all_seen_since = (newest != NEVER).then_some(oldest);
     }
 
     /// Mark every tile of `disc` around `centre` as seen at `tick`.
     pub fn see_disc(&mut self, grid: &Grid, disc: &Disc, centre: Tile, tick: u32) {
+        self.seen_at(tick);
         let last_seen = &mut self.last_seen;
         disc.for_each_span(grid, centre, |a, b| fill_row(&mut last_seen[a..b], tick));
     }
@@ -161,6 +202,7 @@ impl KnownMap {
         tick: u32,
         mut f: impl FnMut(usize, usize),
     ) {
+        self.seen_at(tick);
         let last_seen = &mut self.last_seen;
         disc.for_each_span(grid, centre, |a, b| {
             fill_row(&mut last_seen[a..b], tick);
@@ -177,6 +219,7 @@ impl KnownMap {
         tick: u32,
         undo: &mut Undo,
     ) {
+        self.seen_at(tick);
         let last_seen = &mut self.last_seen;
         // Room for the whole disc, of which the clipped one may use less.
         let mut end = undo.len;
@@ -201,6 +244,8 @@ impl KnownMap {
         updates: impl DoubleEndedIterator<Item = (&'d Disc, Tile)>,
         undo: &Undo,
     ) {
+        // Older stamps come back.
+        self.all_seen_since = None;
         let mut end = undo.len;
         let mut spans = Vec::new();
         for (disc, centre) in updates.rev() {
@@ -329,6 +374,39 @@ mod tests {
                 }
             }
         }
+    }
+
+    #[test]
+    fn the_all_seen_bound_is_never_wrong() {
+        let g = Grid::open(4, 1, Connectivity::Four);
+        let mut m = KnownMap::new(4, Some(10));
+        m.note_all_seen();
+        assert!(!m.none_unknown_at(0), "nothing seen yet");
+        for t in 0..3 {
+            m.see(t, 5);
+        }
+        m.note_all_seen();
+        assert!(!m.none_unknown_at(5), "tile 3 never seen");
+        m.see(3, 7);
+        assert!(!m.none_unknown_at(7), "the bound is only made by a look");
+        m.note_all_seen();
+        // Every tile seen at 5 or later: all known up to tick 15, tile 0-2 forgotten at 16.
+        assert!(m.none_unknown_at(15) && !m.none_unknown_at(16));
+        assert!(!m.is_known(0, 16));
+        // A sighting keeps the bound true (an older stamp lowers it).
+        m.see(1, 2);
+        assert!(m.none_unknown_at(12) && !m.none_unknown_at(13));
+        assert!(!m.is_known(1, 13));
+        // An undo brings back older stamps: no bound.
+        let disc = Disc::new(1.0);
+        let mut undo = Undo::default();
+        m.see_disc_undoable(&g, &disc, 0, 20, &mut undo);
+        m.undo(&g, [(&disc, 0)].into_iter(), &undo);
+        assert!(!m.none_unknown_at(12));
+        // Maps that know the same are equal, whatever bound they carry.
+        let mut other = m.clone();
+        other.note_all_seen();
+        assert_eq!(m, other);
     }
 
     #[test]

@@ -15,6 +15,8 @@ pub(super) struct Refusals {
     /// The gatherer's tile, odometer and distance since its last gather (bits), and plan.
     state: Option<(Tile, u64, u64)>,
     plan: Vec<PlanEntry>,
+    /// Sorted: every announcement on the board is looked up here each tick (hundreds of
+    /// both with 500 agents; a scan of the list for each was a fifth of a gatherer's time).
     refused: Vec<(TaskId, Tile)>,
 }
 
@@ -37,11 +39,13 @@ impl Refusals {
     }
 
     pub fn contains(&self, task: TaskId, tile: Tile) -> bool {
-        self.refused.contains(&(task, tile))
+        self.refused.binary_search(&(task, tile)).is_ok()
     }
 
     pub fn add(&mut self, task: TaskId, tile: Tile) {
-        self.refused.push((task, tile));
+        if let Err(at) = self.refused.binary_search(&(task, tile)) {
+            self.refused.insert(at, (task, tile));
+        }
     }
 }
 
