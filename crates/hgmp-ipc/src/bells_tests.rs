@@ -2,31 +2,7 @@
 
 use super::*;
 
-/// A mission of its own under a temporary root, removed (its bells file in /dev/shm too) when
-/// the test ends, even by a panic.
-struct Env {
-    env: MissionEnv,
-    _root: tempfile::TempDir,
-}
-
-impl std::ops::Deref for Env {
-    type Target = MissionEnv;
-    fn deref(&self) -> &MissionEnv {
-        &self.env
-    }
-}
-
-impl Drop for Env {
-    fn drop(&mut self) {
-        self.env.cleanup();
-    }
-}
-
-fn env() -> Env {
-    let root = tempfile::tempdir().unwrap();
-    let env = MissionEnv::in_root(&crate::env::unique_name(), root.path()).unwrap();
-    Env { env, _root: root }
-}
+use crate::test_env::env;
 
 #[test]
 fn a_ring_before_the_wait_ends_it_at_once_and_a_quiet_wait_times_out() {

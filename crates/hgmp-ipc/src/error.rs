@@ -58,6 +58,10 @@ pub enum IpcError {
         path: std::path::PathBuf,
         why: String,
     },
+    #[error(
+        "{path}: not the mission's frontier field file (no magic number, another version, or too short)"
+    )]
+    Field { path: std::path::PathBuf },
     #[error("{path}: not a mission file: {why}")]
     BadMissionFile {
         path: std::path::PathBuf,

@@ -8,12 +8,15 @@
 
 pub mod agent;
 pub mod away;
-// The workspace's only unsafe code: mapping the bells file and reading its atomics.
+// The workspace's only unsafe code: mapping the bells file and reading its atomics, and the
+// frontier field file (`fields`).
 #[allow(unsafe_code)]
 pub mod bells;
 pub mod degraded;
 pub mod env;
 pub mod error;
+#[allow(unsafe_code)]
+pub mod fields;
 #[cfg(feature = "fixtures")]
 pub mod hostile;
 pub mod inject;
@@ -25,6 +28,8 @@ pub mod preflight;
 pub mod services;
 pub mod stale;
 pub mod supervise;
+#[cfg(test)]
+mod test_env;
 pub mod timings;
 pub mod wire;
 pub mod world;

@@ -3,6 +3,7 @@
 //! the agent's own sensing and from the shares of the others; explorers of one process that know
 //! the same map share one copy of it and its frontier field (`team_map.rs`).
 
+use crate::frontier::{MapDigest, SharedField};
 use crate::grid::{Grid, Tile};
 use crate::known_map::{Disc, KnownMap};
 use crate::messages::{AgentId, MapShare, Role};
@@ -20,6 +21,8 @@ pub struct Discs {
     pub gatherer: Disc,
     pub generalist: Disc,
     pub(crate) teams: TeamMaps,
+    /// A frontier field of the team's map from outside this process, if there is one.
+    pub shared_field: Option<Arc<dyn SharedField>>,
 }
 
 impl Discs {
@@ -30,7 +33,14 @@ impl Discs {
             // Generalists explore like hunters and see as far.
             generalist: Disc::new(params.hunter_sensing_radius),
             teams: TeamMaps::default(),
+            shared_field: None,
         }
+    }
+
+    /// Explorers ask `field` first (see [`SharedField`]).
+    pub fn with_shared_field(mut self, field: Arc<dyn SharedField>) -> Self {
+        self.shared_field = Some(field);
+        self
     }
 
     pub fn of(&self, role: Role) -> &Disc {
@@ -58,6 +68,8 @@ pub struct Explorer {
     target: Option<Tile>,
     /// Targets that lower-id agents of the same role shared this tick.
     peer_targets: Vec<Tile>,
+    /// Of every update of the known map since it was empty (for [`Discs::shared_field`]).
+    digest: MapDigest,
 }
 
 impl Explorer {
@@ -73,6 +85,7 @@ impl Explorer {
             radius: params.hunter_sensing_radius,
             target: None,
             peer_targets: Vec::new(),
+            digest: MapDigest::default(),
         }
     }
 
@@ -86,8 +99,15 @@ impl Explorer {
     /// This tick's own sensing joins the updates, if its place among the shares never came.
     fn place_own(&mut self) {
         if let Some(own) = self.own.take() {
-            self.known.push(own);
+            self.push(own);
         }
+    }
+
+    /// An update of the known map.
+    #[inline(always)]
+    fn push(&mut self, seen: Seen) {
+        self.digest.add(seen.tick, seen.role, seen.centre);
+        self.known.push(seen);
     }
 
     pub fn target(&self) -> Option<Tile> {
@@ -128,7 +148,7 @@ impl Explorer {
         if (share.from == self.me || self.own.is_some_and(|o| o.tick != tick))
             && let Some(own) = self.own.take()
         {
-            self.known.push(own);
+            self.push(own);
         }
         if share.from == self.me {
             return;
@@ -136,7 +156,7 @@ impl Explorer {
         if !self.grid.contains(share.tile) {
             return;
         }
-        self.known.push(Seen {
+        self.push(Seen {
             tick,
             role: share.from.role,
             centre: share.tile,
@@ -165,11 +185,12 @@ impl Explorer {
         self.place_own();
         self.known.flush(&self.discs);
         let mut group = self.known.group();
+        let shared = self.discs.shared_field.as_deref().map(|f| (f, self.digest));
         for _ in 0..speed {
             let Some(found) = nearest_frontier(
                 &mut group,
                 &self.grid,
-                self.frontier,
+                (self.frontier, shared),
                 &self.peer_targets,
                 self.radius,
                 cur,
@@ -192,7 +213,7 @@ impl Explorer {
 fn nearest_frontier(
     group: &mut Group,
     grid: &Grid,
-    frontier: Frontier,
+    (frontier, shared): (Frontier, Option<(&dyn SharedField, MapDigest)>),
     peers: &[Tile],
     radius: f64,
     from: Tile,
@@ -218,10 +239,12 @@ fn nearest_frontier(
             return found;
         }
     }
-    let found = match cache
-        .field(*version, members, grid, known, tick)
-        .and_then(|f| f.nearest(grid, from))
-    {
+    let from_shared = || shared.and_then(|(f, digest)| f.nearest(grid, tick, digest, from));
+    let found = match from_shared().or_else(|| {
+        cache
+            .field(*version, members, grid, known, tick)
+            .and_then(|f| f.nearest(grid, from))
+    }) {
         Some(answer) => answer,
         None => {
             let found = searcher.nearest_frontier(grid, known, tick, from, |_| true);

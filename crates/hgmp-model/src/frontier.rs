@@ -17,6 +17,7 @@ use std::collections::{BinaryHeap, VecDeque};
 
 use crate::grid::{Grid, Tile};
 use crate::known_map::KnownMap;
+use crate::messages::Role;
 use crate::params::Connectivity;
 use crate::search::{EPSILON, Found, Open};
 
@@ -32,6 +33,8 @@ pub struct FrontierField {
     known: Vec<bool>,
     queue: VecDeque<Tile>,
     heap: BinaryHeap<Open>,
+    /// Frontier tiles at the field's tick.
+    frontiers: usize,
 }
 
 impl FrontierField {
@@ -66,6 +69,7 @@ impl FrontierField {
                 }
             }
         }
+        self.frontiers = self.queue.len();
         let kn = &self.known;
         let passable = |t: Tile| kn[t as usize];
         match grid.connectivity() {
@@ -128,52 +132,145 @@ impl FrontierField {
     /// finds on the map this field was computed from. `None` when the field cannot tell: the
     /// start is itself a frontier (the search looks for another one).
     pub fn nearest(&self, grid: &Grid, start: Tile) -> Option<Option<Found>> {
-        if self.dist[start as usize] == 0.0 {
-            return None;
-        }
-        let neighbours = grid.neighbors(start);
-        // Only known tiles have a finite distance.
-        let via = |&(n, cost): &(Tile, f64)| {
-            let d = self.dist[n as usize];
-            d.is_finite().then_some((n, cost + d))
-        };
-        let Some(best) = neighbours
-            .as_slice()
-            .iter()
-            .filter_map(via)
-            .map(|(_, d)| d)
-            .reduce(f64::min)
-        else {
-            return Some(None);
-        };
-        let on_best = |&(_, d): &(Tile, f64)| d <= best + EPSILON;
-        let goal = neighbours
-            .as_slice()
-            .iter()
-            .filter_map(via)
-            .filter(on_best)
-            .map(|(n, _)| self.label[n as usize])
-            .min()
-            .expect("a neighbour is on the best path");
-        let first_step = neighbours
-            .as_slice()
-            .iter()
-            .filter_map(via)
-            .filter(on_best)
-            .map(|(n, _)| n)
-            .find(|&n| self.label[n as usize] == goal)
-            .expect("the goal's label came from a neighbour");
-        Some(Some(Found {
-            goal,
-            first_step,
-            distance: best,
-        }))
+        nearest_in(&self.dist, &self.label, grid, start)
     }
+
+    /// The field's distances and labels, tile by tile (for a copy another process reads with
+    /// [`nearest_in`]).
+    pub fn parts(&self) -> (&[f64], &[Tile]) {
+        (&self.dist, &self.label)
+    }
+
+    /// How many frontier tiles the map had.
+    pub fn frontiers(&self) -> usize {
+        self.frontiers
+    }
+}
+
+/// A frontier field kept outside this process (the multi-process runtime's world computes one
+/// a tick for the team's map, from the board's shares). `nearest` answers as
+/// [`FrontierField::nearest`] on the field of the map whose updates have `digest`
+/// ([`MapDigest`]) at `tick`, or None when it holds no field of exactly that map: the caller
+/// then searches its own map, which gives the same answer.
+pub trait SharedField: Send + Sync + std::fmt::Debug {
+    fn nearest(
+        &self,
+        grid: &Grid,
+        tick: u32,
+        digest: MapDigest,
+        from: Tile,
+    ) -> Option<Option<Found>>;
+}
+
+/// An order-free digest of a known map's updates (every disc `(tick, role, centre)` applied
+/// since it was empty): maps with equal digests got the same updates, so (applied tick after
+/// tick) they are the same map. Two sums of a 64-bit mix of each update: a chance match of a
+/// different set is 1 in 2^128.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct MapDigest(pub u64, pub u64);
+
+impl MapDigest {
+    pub fn add(&mut self, tick: u32, role: Role, centre: Tile) {
+        let r = match role {
+            Role::Hunter => 0u64,
+            Role::Gatherer => 1,
+            Role::Generalist => 2,
+        };
+        let key = (u64::from(tick) << 34) | (r << 32) | u64::from(centre);
+        self.0 = self.0.wrapping_add(mix(key));
+        self.1 = self.1.wrapping_add(mix(key ^ 0x9e37_79b9_7f4a_7c15));
+    }
+}
+
+/// splitmix64's finaliser.
+fn mix(mut z: u64) -> u64 {
+    z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+    z ^ (z >> 31)
+}
+
+/// [`FrontierField::nearest`] on a field's `parts`, wherever they are. Also None when they are
+/// not a field of this grid (the caller searches instead): a copy read while it was rewritten
+/// is thrown away by its reader, but what was read from it must not panic.
+pub fn nearest_in(dist: &[f64], label: &[Tile], grid: &Grid, start: Tile) -> Option<Option<Found>> {
+    if dist.len() != grid.len() || label.len() != grid.len() {
+        return None;
+    }
+    if *dist.get(start as usize)? == 0.0 {
+        return None;
+    }
+    let neighbours = grid.neighbors(start);
+    let via = |&(n, cost): &(Tile, f64)| {
+        let d = dist[n as usize];
+        d.is_finite().then_some((n, cost + d))
+    };
+    let Some(best) = neighbours
+        .as_slice()
+        .iter()
+        .filter_map(via)
+        .map(|(_, d)| d)
+        .reduce(f64::min)
+    else {
+        return Some(None);
+    };
+    let on_best = |&(_, d): &(Tile, f64)| d <= best + EPSILON;
+    let goal = neighbours
+        .as_slice()
+        .iter()
+        .filter_map(via)
+        .filter(on_best)
+        .map(|(n, _)| label[n as usize])
+        .min()?;
+    let first_step = neighbours
+        .as_slice()
+        .iter()
+        .filter_map(via)
+        .filter(on_best)
+        .map(|(n, _)| n)
+        .find(|&n| label[n as usize] == goal)?;
+    Some(Some(Found {
+        goal,
+        first_step,
+        distance: best,
+    }))
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn map_digests_ignore_order_and_tell_updates_apart() {
+        let updates = [
+            (3, Role::Hunter, 40),
+            (3, Role::Gatherer, 41),
+            (4, Role::Hunter, 40),
+        ];
+        let (mut a, mut b) = (MapDigest::default(), MapDigest::default());
+        for &(t, r, c) in &updates {
+            a.add(t, r, c);
+        }
+        for &(t, r, c) in updates.iter().rev() {
+            b.add(t, r, c);
+        }
+        assert_eq!(a, b);
+        for (t, r, c) in [
+            (3, Role::Generalist, 40),
+            (5, Role::Hunter, 40),
+            (3, Role::Hunter, 39),
+        ] {
+            let mut c2 = a;
+            c2.add(t, r, c);
+            assert_ne!(c2, a);
+            let mut d = MapDigest::default();
+            d.add(t, r, c);
+            assert!(!updates.iter().any(|&u| {
+                let mut e = MapDigest::default();
+                e.add(u.0, u.1, u.2);
+                e == d
+            }));
+        }
+    }
     use crate::search::Searcher;
     use proptest::prelude::*;
 

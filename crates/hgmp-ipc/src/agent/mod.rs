@@ -132,7 +132,12 @@ impl AgentProcess {
         })?;
         let agents = params.agents();
         let grid = Arc::new(hgmp_model::world::build_grid(&params)?);
-        let discs = Arc::new(Discs::new(&params));
+        // The world's frontier field of the team's map, if it publishes one (`crate::fields`).
+        let discs = match crate::fields::FieldReader::open(&env)? {
+            Some(f) => Discs::new(&params).with_shared_field(Arc::new(f)),
+            None => Discs::new(&params),
+        };
+        let discs = Arc::new(discs);
         let agent = Agent::new(me, &params, grid.clone(), discs.clone());
         let deadline = Instant::now() + join_timeout;
         let node = services::node(&env, &format!("{}-{}", me.role.name(), me.index))?;

@@ -14,6 +14,7 @@
 mod barrier;
 pub mod duties;
 mod exits;
+mod field;
 mod phases;
 pub mod roster;
 mod serve;
@@ -99,6 +100,8 @@ pub struct IpcWorld {
     exits: Option<exits::Exits>,
     /// When [`Self::dead_nodes`] is next due without a death seen otherwise (`NODE_LIST`).
     next_node_list: Instant,
+    /// The team's frontier field, published every tick (`field.rs`), in missions that gain.
+    team_field: Option<field::TeamField>,
     // Declared last: dropped after the ports.
     services: Services,
     node: Node<S>,
@@ -121,6 +124,12 @@ impl IpcWorld {
             gatherers: agents.iter().filter(|a| a.role == Role::Gatherer).count(),
         };
         let node = services::node(env, "world")?;
+        // Before the services, which agents wait for: an agent that found them finds this too.
+        let team_field = if fuse {
+            field::TeamField::create(env, world)?
+        } else {
+            None
+        };
         let sv = services::create(&node, env, sizes)?;
         let port =
             |what: &str, e: &dyn std::fmt::Debug| IpcError::iox(format!("world port {what}"), e);
@@ -179,6 +188,7 @@ impl IpcWorld {
             invalid: 0,
             exits: exits::Exits::start(env),
             next_node_list: Instant::now(),
+            team_field,
             services: sv,
             node,
         })

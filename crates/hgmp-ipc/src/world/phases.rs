@@ -206,6 +206,9 @@ impl Transport for IpcWorld {
             )
             .collect();
         publish_slice(&self.board_pub, &items, "board")?;
+        if let Some(f) = &mut self.team_field {
+            f.publish(tick, shares);
+        }
         self.signal(tick, phase::READY, items.len() as u32)?;
         if self.fuse {
             self.pending_steps = self.barrier(tick, phase::READY, &[kind::STEP], |_| true)?;
