@@ -147,6 +147,21 @@ impl FrontierField {
     }
 }
 
+/// Fewest explorers (hunters and generalists) for which the multi-process world publishes a
+/// field of the team's map: with a handful, their own searches cost less than the world's field
+/// on its critical path (the paper's 4 hunters on 100 x 100).
+pub const SHARED_FIELD_MIN: u32 = 32;
+
+/// Whether the multi-process world publishes a field for this mission: a perfect network
+/// (with an imperfect one each explorer hears its own set of shares) and enough explorers.
+pub fn publishes_field(p: &crate::params::Params) -> bool {
+    let explorers = match p.scheme {
+        crate::params::Scheme::HunterGatherer => p.hunters,
+        crate::params::Scheme::SingleType => p.generalists,
+    };
+    p.comms.is_perfect() && explorers >= SHARED_FIELD_MIN
+}
+
 /// A frontier field kept outside this process (the multi-process runtime's world computes one
 /// a tick for the team's map, from the board's shares). `nearest` answers as
 /// [`FrontierField::nearest`] on the field of the map whose updates have `digest`

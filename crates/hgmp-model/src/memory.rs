@@ -15,6 +15,7 @@
 //! | | in one process, the explorers share one known map and searcher (`team_map.rs`), with a frontier field: distances 8 T, labels 4 T, known and settled marks 2 T, queue 4 T (8-connected: heap 16 T) | once: 24 T + 18 T (40 T + 30 T) |
 //! | each gatherer (a map or obstacles) | searcher 12 T (28 T); a distance field of 8 T per target: its plan and every task on the board, at most `gatherer.queue` + min(hunters, tasks) | |
 //! | each generalist (a map or obstacles) | as a gatherer, with at most 2 fields | |
+//! | the multi-process world, with a perfect network and at least `SHARED_FIELD_MIN` explorers | the team's known map 4 T, its frontier field 18 T (30 T), the field's file in /dev/shm: two slots of distances and labels, 24 T | 46 T (58 T) |
 //! | the report | `eta_t_per_tick`, the digest lines and the JSON report: 128 bytes per tick | |
 //!
 //! with T the tiles of the grid. On an open grid distances are closed-form: gatherers hold no
@@ -93,6 +94,9 @@ pub struct Estimate {
     pub explorer: u64,
     /// The one known map, searcher and frontier field the explorers of one process share.
     pub team_map: u64,
+    /// The multi-process world's copy of the team's map, its frontier field and the field's
+    /// shared-memory file, when it publishes one (`frontier::publishes_field`).
+    pub shared_field: u64,
 }
 
 impl Estimate {
@@ -132,7 +136,7 @@ impl Estimate {
             + self.grid
             + self
                 .grid_build
-                .max(self.world + self.world_build.max(self.report))
+                .max(self.world + self.shared_field + self.world_build.max(self.report))
     }
 
     /// One agent process of `bytes` (`hunter`, `gatherer` or `generalist`).
@@ -228,6 +232,11 @@ impl Params {
             team: [hunters, gatherers, generalists],
             explorer: known + nearest,
             team_map: known + nearest + frontier_field,
+            shared_field: if crate::frontier::publishes_field(self) {
+                known + frontier_field + 24 * t
+            } else {
+                0
+            },
         }
     }
 }

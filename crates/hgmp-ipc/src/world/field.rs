@@ -8,14 +8,9 @@ use hgmp_model::explore::Discs;
 use hgmp_model::frontier::{FrontierField, MapDigest};
 use hgmp_model::grid::Grid;
 use hgmp_model::known_map::KnownMap;
-use hgmp_model::messages::{MapShare, Role};
+use hgmp_model::messages::MapShare;
 use hgmp_model::world::World;
 use std::sync::Arc;
-
-/// Fewest explorers (hunters and generalists) for which the world publishes a field: with a
-/// handful, their own searches cost less than the world's field on its critical path (the
-/// paper's 4 hunters on 100 x 100).
-pub const SHARED_FIELD_MIN: usize = 32;
 
 /// The map every explorer that got every share of every tick since the start knows.
 pub struct TeamField {
@@ -28,12 +23,11 @@ pub struct TeamField {
 }
 
 impl TeamField {
-    /// A field for `world`'s mission, if it is one that gains from it: a perfect network (with
-    /// an imperfect one each explorer hears its own set of shares) and enough explorers.
+    /// A field for `world`'s mission, if it is one that gains from it
+    /// (`hgmp_model::frontier::publishes_field`).
     pub fn create(env: &MissionEnv, world: &World) -> Result<Option<Self>, IpcError> {
         let p = world.params();
-        let explorers = world.agents().filter(|a| a.role != Role::Gatherer).count();
-        if !p.comms.is_perfect() || explorers < SHARED_FIELD_MIN {
+        if !hgmp_model::frontier::publishes_field(p) {
             return Ok(None);
         }
         let grid = world.grid().clone();
