@@ -19,10 +19,10 @@
 use crate::env::MissionEnv;
 use crate::error::IpcError;
 use crate::services::S;
+use crate::shm::Shared;
 use iceoryx2::port::notifier::Notifier;
 use rustix::thread::futex;
 use std::path::{Path, PathBuf};
-use std::ptr::NonNull;
 use std::sync::atomic::{AtomicU32, Ordering::SeqCst};
 use std::sync::{Arc, Mutex, Weak};
 use std::time::{Duration, Instant};
@@ -86,26 +86,12 @@ fn this_cpu() -> u32 {
 }
 
 struct Map {
-    ptr: NonNull<u8>,
-    len: usize,
+    mem: Shared,
     cells: usize,
     /// The world found `futex_waitv`: agents also wait at everyone's door.
     broadcast: bool,
     path: PathBuf,
     ino: u64,
-}
-
-// SAFETY: the mapping is only reached through atomics.
-unsafe impl Send for Map {}
-unsafe impl Sync for Map {}
-
-impl Drop for Map {
-    fn drop(&mut self) {
-        // SAFETY: `ptr` and `len` are the mapping made in `map`, unmapped once.
-        unsafe {
-            let _ = rustix::mm::munmap(self.ptr.as_ptr().cast(), self.len);
-        }
-    }
 }
 
 /// The mission's bells file, mapped (one mapping per file and process, shared by clones).
@@ -140,25 +126,14 @@ impl Bells {
     /// older file of the same name never sees it shrink.
     pub fn create(env: &MissionEnv, agents: usize) -> Result<Bells, IpcError> {
         let path = path_of(env);
-        std::fs::create_dir_all(&env.iox_root)
-            .map_err(io(format!("creating {}", env.iox_root.display())))?;
-        let tmp = path.with_extension(format!("{}.new", std::process::id()));
         let cells = agents + 2;
         let len = HEADER + cells * CELL;
-        let file = std::fs::OpenOptions::new()
-            .read(true)
-            .write(true)
-            .create(true)
-            .truncate(true)
-            .open(&tmp)
-            .map_err(io(format!("creating {}", tmp.display())))?;
-        file.set_len(len as u64)
-            .map_err(io(format!("sizing {}", tmp.display())))?;
+        let (file, tmp) = crate::shm::create_new(&env.iox_root, &path, len)?;
         let mut map = map(&file, &path, len, cells)?;
         map.broadcast = waitv_works();
         // SAFETY: the header lies in the mapping; nobody else has the file yet.
         unsafe {
-            let h = map.ptr.as_ptr();
+            let h = map.mem.base();
             std::ptr::write_unaligned(h.add(8).cast::<u32>(), VERSION);
             std::ptr::write_unaligned(h.add(12).cast::<u32>(), cells as u32);
             std::ptr::write_unaligned(h.add(16).cast::<u32>(), u32::from(map.broadcast));
@@ -207,7 +182,7 @@ impl Bells {
         let mut map = map(&file, path, len, 0)?;
         // SAFETY: the header lies in the mapping (len >= HEADER).
         let (magic, version, cells, broadcast) = unsafe {
-            let h = map.ptr.as_ptr();
+            let h = map.mem.base();
             (
                 (*h.cast::<std::sync::atomic::AtomicU64>()).load(SeqCst),
                 std::ptr::read_unaligned(h.add(8).cast::<u32>()),
@@ -236,7 +211,7 @@ impl Bells {
     fn cell_at(&self, i: usize) -> Option<&Cell> {
         // SAFETY: cell `i` lies in the mapping (checked), which lives as long as `self`.
         (i < self.0.cells)
-            .then(|| unsafe { &*self.0.ptr.as_ptr().add(HEADER + i * CELL).cast::<Cell>() })
+            .then(|| unsafe { &*self.0.mem.base().add(HEADER + i * CELL).cast::<Cell>() })
     }
 
     /// The hostile fixture's attack on the file: every cell's sleeper count cleared (rings
@@ -525,22 +500,8 @@ fn waitv_works() -> bool {
 }
 
 fn map(file: &std::fs::File, path: &Path, len: usize, cells: usize) -> Result<Map, IpcError> {
-    use rustix::mm::{MapFlags, ProtFlags, mmap};
-    // SAFETY: a fresh shared mapping of the whole file; reached only through atomics.
-    let ptr = unsafe {
-        mmap(
-            std::ptr::null_mut(),
-            len,
-            ProtFlags::READ | ProtFlags::WRITE,
-            MapFlags::SHARED,
-            file,
-            0,
-        )
-    }
-    .map_err(|e| IpcError::io(format!("mapping {}", path.display()), e.into()))?;
     Ok(Map {
-        ptr: NonNull::new(ptr.cast()).expect("mmap never returns null on success"),
-        len,
+        mem: Shared::map(file, path, len)?,
         cells,
         broadcast: false,
         path: path.to_path_buf(),

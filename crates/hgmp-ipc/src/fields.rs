@@ -14,11 +14,11 @@
 
 use crate::env::MissionEnv;
 use crate::error::IpcError;
+use crate::shm::Shared;
 use hgmp_model::frontier::{FrontierField, MapDigest, SharedField, nearest_in};
 use hgmp_model::grid::{Grid, Tile};
 use hgmp_model::search::Found;
 use std::path::{Path, PathBuf};
-use std::ptr::NonNull;
 use std::sync::atomic::{AtomicU32, AtomicU64, Ordering};
 
 const MAGIC: u64 = u64::from_le_bytes(*b"hgmpfild");
@@ -36,23 +36,8 @@ struct Slot {
 }
 
 struct Mapping {
-    ptr: NonNull<u8>,
-    len: usize,
+    mem: Shared,
     tiles: usize,
-}
-
-// SAFETY: the mapping is shared memory: the headers are read through atomics, the field's
-// entries only between two reads of the slot's sequence number that must agree.
-unsafe impl Send for Mapping {}
-unsafe impl Sync for Mapping {}
-
-impl Drop for Mapping {
-    fn drop(&mut self) {
-        // SAFETY: `ptr` and `len` are the mapping made in `Mapping::new`, unmapped once.
-        unsafe {
-            let _ = rustix::mm::munmap(self.ptr.as_ptr().cast(), self.len);
-        }
-    }
 }
 
 fn slot_len(tiles: usize) -> usize {
@@ -69,22 +54,8 @@ fn io(what: String) -> impl FnOnce(std::io::Error) -> IpcError {
 
 impl Mapping {
     fn new(file: &std::fs::File, path: &Path, len: usize, tiles: usize) -> Result<Self, IpcError> {
-        use rustix::mm::{MapFlags, ProtFlags, mmap};
-        // SAFETY: a fresh shared mapping of the whole file.
-        let ptr = unsafe {
-            mmap(
-                std::ptr::null_mut(),
-                len,
-                ProtFlags::READ | ProtFlags::WRITE,
-                MapFlags::SHARED,
-                file,
-                0,
-            )
-        }
-        .map_err(|e| IpcError::io(format!("mapping {}", path.display()), e.into()))?;
         Ok(Mapping {
-            ptr: NonNull::new(ptr.cast()).expect("mmap never returns null on success"),
-            len,
+            mem: Shared::map(file, path, len)?,
             tiles,
         })
     }
@@ -93,7 +64,7 @@ impl Mapping {
         let at = HEADER + (tick % 2) as usize * slot_len(self.tiles);
         // SAFETY: both slots lie in the mapping (its length was checked against `tiles`).
         unsafe {
-            let base = self.ptr.as_ptr().add(at);
+            let base = self.mem.base().add(at);
             (&*base.cast::<Slot>(), base.add(SLOT_HEADER))
         }
     }
@@ -106,23 +77,12 @@ impl FieldWriter {
     /// Make the field file for a grid of `tiles` tiles (the world, before any agent starts).
     pub fn create(env: &MissionEnv, tiles: usize) -> Result<Self, IpcError> {
         let path = path_of(env);
-        std::fs::create_dir_all(&env.iox_root)
-            .map_err(io(format!("creating {}", env.iox_root.display())))?;
-        let tmp = path.with_extension(format!("{}.new", std::process::id()));
         let len = HEADER + 2 * slot_len(tiles);
-        let file = std::fs::OpenOptions::new()
-            .read(true)
-            .write(true)
-            .create(true)
-            .truncate(true)
-            .open(&tmp)
-            .map_err(io(format!("creating {}", tmp.display())))?;
-        file.set_len(len as u64)
-            .map_err(io(format!("sizing {}", tmp.display())))?;
+        let (file, tmp) = crate::shm::create_new(&env.iox_root, &path, len)?;
         let m = Mapping::new(&file, &path, len, tiles)?;
         // SAFETY: the header lies in the mapping; nobody else has the file yet.
         unsafe {
-            let h = m.ptr.as_ptr();
+            let h = m.mem.base();
             std::ptr::write_unaligned(h.add(8).cast::<u32>(), VERSION);
             std::ptr::write_unaligned(h.add(12).cast::<u32>(), tiles as u32);
             (*h.cast::<AtomicU64>()).store(MAGIC, Ordering::SeqCst);
@@ -189,7 +149,7 @@ impl FieldReader {
         let mut m = Mapping::new(&file, &path, len, 0)?;
         // SAFETY: the header lies in the mapping (len >= HEADER).
         let (magic, version, tiles) = unsafe {
-            let h = m.ptr.as_ptr();
+            let h = m.mem.base();
             (
                 (*h.cast::<AtomicU64>()).load(Ordering::SeqCst),
                 std::ptr::read_unaligned(h.add(8).cast::<u32>()),

@@ -8,8 +8,8 @@
 
 pub mod agent;
 pub mod away;
-// The workspace's only unsafe code: mapping the bells file and reading its atomics, and the
-// frontier field file (`fields`).
+// The workspace's only unsafe code: mapping a file shared with other processes (`shm`), and
+// reading the bells file's atomics and the frontier field file (`fields`).
 #[allow(unsafe_code)]
 pub mod bells;
 pub mod degraded;
@@ -26,6 +26,8 @@ pub mod liveness;
 pub mod lock;
 pub mod preflight;
 pub mod services;
+#[allow(unsafe_code)]
+pub mod shm;
 pub mod stale;
 pub mod supervise;
 #[cfg(test)]
