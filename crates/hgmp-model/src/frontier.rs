@@ -13,7 +13,7 @@
 //! nearest frontiers, i.e. its label is `G` (it cannot be lower: that frontier would be at `D`
 //! from `s` too). The lowest such neighbour is the search's first step.
 
-use std::collections::{BinaryHeap, VecDeque};
+use std::collections::BinaryHeap;
 
 use crate::grid::{Grid, Tile};
 use crate::known_map::KnownMap;
@@ -31,7 +31,8 @@ pub struct FrontierField {
     settled: Vec<bool>,
     /// Known (and so passable) at the field's tick.
     known: Vec<bool>,
-    queue: VecDeque<Tile>,
+    /// The search's queue: a list read from the front (`head`), never popped.
+    queue: Vec<Tile>,
     heap: BinaryHeap<Open>,
     /// Frontier tiles at the field's tick.
     frontiers: usize,
@@ -48,8 +49,8 @@ impl FrontierField {
         self.queue.clear();
         self.heap.clear();
         self.known.clear();
-        self.known
-            .extend((0..n as Tile).map(|t| known.is_known(t, tick)));
+        let at = known.at(tick);
+        self.known.extend((0..n as Tile).map(|t| at.is_known(t)));
         // The frontiers, as `KnownMap::is_frontier` says, from the known tiles at hand.
         let (w, h) = (grid.width() as usize, grid.height() as usize);
         let kn = &self.known;
@@ -65,7 +66,7 @@ impl FrontierField {
                 {
                     self.dist[t] = 0.0;
                     self.label[t] = t as Tile;
-                    self.queue.push_back(t as Tile);
+                    self.queue.push(t as Tile);
                 }
             }
         }
@@ -76,16 +77,29 @@ impl FrontierField {
             Connectivity::Four => {
                 // Layer by layer: every tile of layer d is expanded before any of layer d + 1,
                 // so a tile's label is final (the lowest of its parents') when it is expanded.
-                while let Some(u) = self.queue.pop_front() {
+                // The neighbours of `grid.neighbors`, in its order, without its array.
+                let (w, h) = (grid.width(), grid.height());
+                let mut head = 0;
+                while let Some(&u) = self.queue.get(head) {
+                    head += 1;
                     let (du, lu) = (self.dist[u as usize], self.label[u as usize]);
                     let dn = du + 1.0;
-                    for (v, _) in grid.neighbors(u) {
+                    let (x, y) = (u % w, u / w);
+                    for (ok, v) in [
+                        (y > 0, u.wrapping_sub(w)),
+                        (x > 0, u.wrapping_sub(1)),
+                        (x + 1 < w, u + 1),
+                        (y + 1 < h, u + w),
+                    ] {
+                        if !ok || !grid.is_free(v) {
+                            continue;
+                        }
                         let vi = v as usize;
                         if self.dist[vi] == f64::INFINITY {
                             if passable(v) {
                                 self.dist[vi] = dn;
                                 self.label[vi] = lu;
-                                self.queue.push_back(v);
+                                self.queue.push(v);
                             }
                         } else if self.dist[vi] == dn && lu < self.label[vi] {
                             self.label[vi] = lu;
