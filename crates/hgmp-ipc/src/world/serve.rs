@@ -119,6 +119,13 @@ pub fn serve(args: &WorldArgs, mut on_tick: impl FnMut(&World)) -> Result<WorldO
         // Tell the agents to leave rather than wait for a world that is gone.
         let _ = transport.abort(world.tick());
     }
+    // Losses seen after the engine last asked (the one that ended it, when every agent was
+    // lost at the start of a tick): the model hears of them before its report is taken.
+    let unreported = if ran.is_err() {
+        transport.roster.take_lost()
+    } else {
+        Vec::new()
+    };
     let misses = std::mem::take(&mut transport.roster.misses);
     let losses = std::mem::take(&mut transport.roster.losses);
     let recoveries = std::mem::take(&mut transport.recoveries);
@@ -143,6 +150,9 @@ pub fn serve(args: &WorldArgs, mut on_tick: impl FnMut(&World)) -> Result<WorldO
         Err(e) => {
             // What was measured so far is still a report: marked incomplete.
             warn!(tick = world.tick(), "mission interrupted: {e}");
+            for id in unreported {
+                world.handle_agent_lost(id);
+            }
             let mut r = world.report();
             r.complete = false;
             (r, Some(e))
