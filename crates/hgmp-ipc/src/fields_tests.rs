@@ -8,8 +8,8 @@ use hgmp_model::params::{Connectivity, Params};
 use std::sync::Arc;
 use std::sync::atomic::AtomicUsize;
 
-/// A map of a 20 x 20 grid with a few discs seen at `tick`, and its digest.
-fn map_of(grid: &Grid, discs: &Discs, tick: u32) -> (MapAndDigest, FrontierField) {
+/// The field of a map of `grid` with a few discs seen at `tick`, and the map's digest.
+fn field_of(grid: &Grid, discs: &Discs, tick: u32) -> (MapDigest, FrontierField) {
     let mut map = hgmp_model::known_map::KnownMap::new(grid.len(), None);
     let mut digest = MapDigest::default();
     for c in [45, 210, 333] {
@@ -18,17 +18,15 @@ fn map_of(grid: &Grid, discs: &Discs, tick: u32) -> (MapAndDigest, FrontierField
     }
     let mut field = FrontierField::default();
     field.compute(grid, &map, tick);
-    ((map, digest), field)
+    (digest, field)
 }
-
-type MapAndDigest = (hgmp_model::known_map::KnownMap, MapDigest);
 
 #[test]
 fn a_reader_answers_for_the_tick_and_digest_written_only() {
     let env = env();
     let grid = Grid::open(20, 20, Connectivity::Four);
     let discs = Discs::new(&Params::paper());
-    let ((_, digest), field) = map_of(&grid, &discs, 3);
+    let (digest, field) = field_of(&grid, &discs, 3);
     let writer = FieldWriter::create(&env, grid.len()).unwrap();
     let reader = FieldReader::open(&env).unwrap().expect("the file is there");
     assert_eq!(

@@ -68,13 +68,15 @@ pub struct Explorer {
     target: Option<Tile>,
     /// Targets that lower-id agents of the same role shared this tick.
     peer_targets: Vec<Tile>,
-    /// Of every update of the known map since it was empty (for [`Discs::shared_field`]).
-    digest: MapDigest,
+    /// Of every update of the known map since it was empty, kept only where there is a
+    /// [`Discs::shared_field`] to ask with it (none in one process: no work there).
+    digest: Option<MapDigest>,
 }
 
 impl Explorer {
     pub fn new(me: AgentId, grid: Arc<Grid>, discs: Arc<Discs>, params: &Params) -> Self {
         let forget = params.perpetual.then_some(params.forget_after);
+        let digest = discs.shared_field.as_ref().map(|_| MapDigest::default());
         Explorer {
             me,
             known: MapHandle::new(&discs.teams, &grid, forget),
@@ -85,7 +87,7 @@ impl Explorer {
             radius: params.hunter_sensing_radius,
             target: None,
             peer_targets: Vec::new(),
-            digest: MapDigest::default(),
+            digest,
         }
     }
 
@@ -106,7 +108,9 @@ impl Explorer {
     /// An update of the known map.
     #[inline(always)]
     fn push(&mut self, seen: Seen) {
-        self.digest.add(seen.tick, seen.role, seen.centre);
+        if let Some(d) = &mut self.digest {
+            d.add(seen.tick, seen.role, seen.centre);
+        }
         self.known.push(seen);
     }
 
@@ -185,7 +189,7 @@ impl Explorer {
         self.place_own();
         self.known.flush(&self.discs);
         let mut group = self.known.group();
-        let shared = self.discs.shared_field.as_deref().map(|f| (f, self.digest));
+        let shared = self.discs.shared_field.as_deref().zip(self.digest);
         for _ in 0..speed {
             let Some(found) = nearest_frontier(
                 &mut group,

@@ -267,6 +267,8 @@ pub fn nearest_in(dist: &[f64], label: &[Tile], grid: &Grid, start: Tile) -> Opt
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::search::Searcher;
+    use proptest::prelude::*;
 
     #[test]
     fn map_digests_ignore_order_and_tell_updates_apart() {
@@ -300,8 +302,6 @@ mod tests {
             }));
         }
     }
-    use crate::search::Searcher;
-    use proptest::prelude::*;
 
     /// Grids up to 16x16, both connectivities, up to half the tiles blocked.
     fn arb_grid() -> impl Strategy<Value = Grid> {

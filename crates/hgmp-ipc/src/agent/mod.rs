@@ -132,10 +132,15 @@ impl AgentProcess {
         })?;
         let agents = params.agents();
         let grid = Arc::new(hgmp_model::world::build_grid(&params)?);
-        // The world's frontier field of the team's map, if it publishes one (`crate::fields`).
-        let discs = match crate::fields::FieldReader::open(&env)? {
-            Some(f) => Discs::new(&params).with_shared_field(Arc::new(f)),
-            None => Discs::new(&params),
+        // The world's frontier field of the team's map, if it publishes one (`crate::fields`):
+        // only a shortcut, so a file that is not one costs the shortcut, not the join.
+        let discs = match crate::fields::FieldReader::open(&env) {
+            Ok(Some(f)) => Discs::new(&params).with_shared_field(Arc::new(f)),
+            Ok(None) => Discs::new(&params),
+            Err(e) => {
+                warn!(agent = %me, "no shared frontier field: {e}");
+                Discs::new(&params)
+            }
         };
         let discs = Arc::new(discs);
         let agent = Agent::new(me, &params, grid.clone(), discs.clone());

@@ -125,11 +125,7 @@ impl IpcWorld {
         };
         let node = services::node(env, "world")?;
         // Before the services, which agents wait for: an agent that found them finds this too.
-        let team_field = if fuse {
-            field::TeamField::create(env, world)?
-        } else {
-            None
-        };
+        let team_field = field::TeamField::create(env, world)?;
         let sv = services::create(&node, env, sizes)?;
         let port =
             |what: &str, e: &dyn std::fmt::Debug| IpcError::iox(format!("world port {what}"), e);
