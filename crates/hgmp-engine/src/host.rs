@@ -88,6 +88,16 @@ impl Agent {
         }
     }
 
+    /// Whether phase 3's map shares mean anything to this agent: an explorer's map, a
+    /// gatherer's view of who is in range on a network with a range (`ready` ignores them
+    /// otherwise, and a transport need not even read them).
+    pub fn reads_shares(&self) -> bool {
+        match self {
+            Agent::Hunter(_) | Agent::Generalist(_) => true,
+            Agent::Gatherer(g) => g.link().comms().range.is_some(),
+        }
+    }
+
     /// Phase 1.
     pub fn observe(&mut self, obs: &Observation) -> Result<(), ProtocolError> {
         match self {
@@ -135,6 +145,7 @@ impl Agent {
         board: &[Announcement],
         shares: &[MapShare],
     ) -> Option<Readiness> {
+        let reads_shares = self.reads_shares();
         match self {
             Agent::Hunter(h) => {
                 h.handle_shares(shares, tick);
@@ -145,7 +156,7 @@ impl Agent {
                 None
             }
             Agent::Gatherer(g) => {
-                if g.link().comms().range.is_some() {
+                if reads_shares {
                     for s in shares {
                         g.handle_share(s);
                     }

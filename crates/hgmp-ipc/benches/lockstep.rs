@@ -5,11 +5,13 @@
 //! everyone's door (`hgmp_ipc::bells`, one `FUTEX_WAKE`), every agent wakes, reads it, in the second
 //! phase writes over its working set (`touch` KB, one store a cache line: a hunter's known map on the
 //! swarm's 300 x 300 grid is 352 KB), publishes a `ToWorld` reply on `up` and rings the world;
-//! the world's barrier takes N replies. What a mission costs beyond this is the model's work
+//! the world's barrier takes N replies. `up` is the mission's (`shards`: a service per 32 slots,
+//! `services::UpSub`), or one service for everyone (`one`, as before the shards), or one per
+//! agent (`slots`, of which the barrier reads those still due). What a mission costs beyond this is the model's work
 //! and the messages' contents.
 //!
 //! Run: `cargo bench -p hgmp-ipc --bench lockstep` (`-- agents=6,96,500 ticks=200 touch=0,352
-//! runs=3`). Prints ticks per second (median of the runs), the CPU of the whole machine per
+//! runs=3 up=shards,one,slots`). Prints ticks per second (median of the runs), the CPU of the whole machine per
 //! tick and per agent and tick, and the context switches per tick.
 
 use hgmp_ipc::bells::{Bells, Door};
@@ -33,7 +35,7 @@ const STOP: u32 = u32::MAX;
 const STALL: Duration = Duration::from_secs(20);
 
 /// An agent: wake, read the phase, touch the working set, reply, ring the world; until STOP.
-fn agent(name: &str, slot: u32, touch_kb: usize, slots: bool) -> R<()> {
+fn agent(name: &str, slot: u32, n: usize, touch_kb: usize, up: Up) -> R<()> {
     let env = MissionEnv::new(name).map_err(err("env"))?;
     let deadline = Instant::now() + Duration::from_secs(60);
     let node = services::node(&env, &format!("agent-{slot}")).map_err(err("node"))?;
@@ -42,16 +44,17 @@ fn agent(name: &str, slot: u32, touch_kb: usize, slots: bool) -> R<()> {
         .subscriber_builder()
         .create()
         .map_err(err("phase subscriber"))?;
-    let up_name = if slots {
-        format!("lockstep/up/{slot}")
-    } else {
-        "up".into()
-    };
-    let up = services::open_pubsub::<ToWorld>(&node, &env, &up_name, deadline)
-        .map_err(err("up"))?
-        .publisher_builder()
-        .create()
-        .map_err(err("up publisher"))?;
+    let up = match up {
+        Up::Slots => {
+            services::open_pubsub::<ToWorld>(&node, &env, &format!("lockstep/up/{slot}"), deadline)
+        }
+        Up::One => services::open_pubsub::<ToWorld>(&node, &env, "lockstep/up", deadline),
+        Up::Shards => services::open_up(&node, &env, slot, n, deadline),
+    }
+    .map_err(err("up"))?
+    .publisher_builder()
+    .create()
+    .map_err(err("up publisher"))?;
     let bells = Bells::open(&env, deadline).map_err(err("bells"))?;
     let mut waiter = bells.waiter(Door::Slot(slot));
     let mut work = vec![0u32; touch_kb * 256];
@@ -113,7 +116,34 @@ struct Run {
 }
 
 /// The world's side of one run with `n` agents.
-fn world(n: usize, ticks: u32, touch_kb: usize, slots: bool) -> R<Run> {
+/// Which `up` the agents reply on.
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Up {
+    Shards,
+    One,
+    Slots,
+}
+
+impl Up {
+    fn parse(s: &str) -> Option<Up> {
+        match s {
+            "shards" => Some(Up::Shards),
+            "one" => Some(Up::One),
+            "slots" => Some(Up::Slots),
+            _ => None,
+        }
+    }
+
+    fn name(self) -> &'static str {
+        match self {
+            Up::Shards => "shards",
+            Up::One => "one",
+            Up::Slots => "slots",
+        }
+    }
+}
+
+fn world(n: usize, ticks: u32, touch_kb: usize, up: Up) -> R<Run> {
     let env = MissionEnv::new(&env::unique_name()).map_err(err("env"))?;
     let out = (|| {
         let node = services::node(&env, "world").map_err(err("node"))?;
@@ -128,15 +158,26 @@ fn world(n: usize, ticks: u32, touch_kb: usize, slots: bool) -> R<Run> {
             .publisher_builder()
             .create()
             .map_err(err("phase"))?;
-        // `up=slots`: a reply service per agent, of which the barrier reads those still due.
+        // `up=slots`: a reply service per agent, of which the barrier reads those still due;
+        // `up=one`: one for everyone.
         let mut per_slot = Vec::new();
         let mut subs = Vec::new();
-        for slot in 0..if slots { n } else { 0 } {
-            let name = env.service(&format!("lockstep/up/{slot}"));
+        let (count, senders) = match up {
+            Up::Slots => (n, 1),
+            Up::One => (1, n),
+            Up::Shards => (0, 0),
+        };
+        for slot in 0..count {
+            let name = if up == Up::One {
+                env.service("lockstep/up")
+            } else {
+                env.service(&format!("lockstep/up/{slot}"))
+            };
             let f = node
                 .service_builder(&name.map_err(err("name"))?)
                 .publish_subscribe::<ToWorld>()
-                .max_publishers(1)
+                .max_publishers(senders)
+                .max_nodes(n + 2)
                 .max_subscribers(1)
                 .subscriber_max_buffer_size(8)
                 .enable_safe_overflow(true)
@@ -149,7 +190,7 @@ fn world(n: usize, ticks: u32, touch_kb: usize, slots: bool) -> R<Run> {
             );
             per_slot.push(f);
         }
-        let shared = svcs.up.subscriber_builder().create().map_err(err("up"))?;
+        let shards = services::UpSub::create(&svcs.up).map_err(err("up"))?;
         let mut waiter = svcs.bells.waiter(Door::World);
         let exe = std::env::current_exe().map_err(err("current_exe"))?;
         let mut kids: Vec<Child> = Vec::with_capacity(n);
@@ -158,7 +199,7 @@ fn world(n: usize, ticks: u32, touch_kb: usize, slots: bool) -> R<Run> {
                 kids.push(
                     Command::new(&exe)
                         .args(["child", &env.name, &slot.to_string(), &touch_kb.to_string()])
-                        .arg(if slots { "slots" } else { "shared" })
+                        .args([up.name(), &n.to_string()])
                         .stdin(Stdio::null())
                         .stdout(Stdio::null())
                         .spawn()
@@ -180,7 +221,7 @@ fn world(n: usize, ticks: u32, touch_kb: usize, slots: bool) -> R<Run> {
                             any = true;
                         }
                     };
-                    if slots {
+                    if up == Up::Slots {
                         for (slot, sub) in subs.iter().enumerate() {
                             if !due[slot] {
                                 continue;
@@ -189,8 +230,12 @@ fn world(n: usize, ticks: u32, touch_kb: usize, slots: bool) -> R<Run> {
                                 take(s.payload(), &mut due);
                             }
                         }
+                    } else if up == Up::One {
+                        while let Some(s) = subs[0].receive().map_err(err("receive"))? {
+                            take(s.payload(), &mut due);
+                        }
                     } else {
-                        while let Some(s) = shared.receive().map_err(err("receive"))? {
+                        while let Some(s) = shards.receive().map_err(err("receive"))? {
                             take(s.payload(), &mut due);
                         }
                     }
@@ -267,12 +312,14 @@ fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();
     if args.first().map(String::as_str) == Some("child") {
         let (name, slot, touch) = (&args[1], &args[2], &args[3]);
-        let slots = args.get(4).is_some_and(|a| a == "slots");
+        let up = args.get(4).and_then(|a| Up::parse(a)).unwrap_or(Up::Shards);
+        let n = args.get(5).and_then(|a| a.parse().ok()).unwrap_or(1);
         let r = agent(
             name,
             slot.parse().unwrap_or(0),
+            n,
             touch.parse().unwrap_or(0),
-            slots,
+            up,
         );
         if let Err(e) = r {
             eprintln!("lockstep agent {slot}: {e}");
@@ -289,14 +336,11 @@ fn main() {
         let touch = list(get("touch").as_deref(), &[0, 352])?;
         let ticks: u32 = get("ticks").map_or(Ok(200), |t| t.parse().map_err(err("ticks")))?;
         let runs = list(get("runs").as_deref(), &[3])?[0].max(1);
-        let ups: Vec<String> = get("up")
-            .unwrap_or_else(|| "shared".into())
+        let ups: Vec<Up> = get("up")
+            .unwrap_or_else(|| "shards".into())
             .split(',')
-            .map(str::to_owned)
-            .collect();
-        if let Some(u) = ups.iter().find(|u| *u != "shared" && *u != "slots") {
-            return Err(format!("up={u}: shared or slots"));
-        }
+            .map(|u| Up::parse(u).ok_or(format!("up={u}: shards, one or slots")))
+            .collect::<R<_>>()?;
         println!(
             "hgmp-ipc lockstep floor: two phases a tick, {ticks} ticks, median of {runs} runs, \
              {} CPUs",
@@ -310,12 +354,13 @@ fn main() {
             for &kb in &touch {
                 for up in &ups {
                     let mut rs: Vec<Run> = (0..runs)
-                        .map(|_| world(n, ticks, kb, up == "slots"))
+                        .map(|_| world(n, ticks, kb, *up))
                         .collect::<R<_>>()?;
                     rs.sort_by(|a, b| a.ticks_per_s.total_cmp(&b.ticks_per_s));
                     let m = &rs[rs.len() / 2];
                     println!(
-                        "| {n} | {kb} | {up} | {:.0} | {:.2} | {:.1} | {:.0} |",
+                        "| {n} | {kb} | {} | {:.0} | {:.2} | {:.1} | {:.0} |",
+                        up.name(),
                         m.ticks_per_s,
                         m.cpu_ms,
                         m.cpu_ms * 1000.0 / n as f64,

@@ -7,7 +7,7 @@
 //! | `phase` | pub/sub | world -> all | `Phase`: tick and phase |
 //! | `obs` | pub/sub, slice | world -> all | every agent's `ObservationWire` of phase 1 |
 //! | `board` | pub/sub, slice | world -> all | phase 3: accepted announcements and map shares; phase 4: the hunters involved (`item::INVOLVED`) |
-//! | `up` | pub/sub | all -> world | `ToWorld`: join, announcements, reports, steps, done |
+//! | `up/<k>` | pub/sub | agents of shard k -> world | `ToWorld`: join, announcements, reports, steps, done ([`UP_SHARD`] slots a shard) |
 //! | `ready` | pub/sub | gatherers -> hunters | `ReadinessWire` of phase 3 |
 //! | `gatherer/<j>` | request/response | hunters -> gatherer j | `RequestWire` -> `ResponseWire` |
 //! | `ev/<slot>`, `ev/world` | event | anyone -> a process that waits on a `WaitSet` | "look at your ports" |
@@ -29,6 +29,7 @@ use iceoryx2::port::publisher::Publisher;
 use iceoryx2::port::server::Server;
 use iceoryx2::port::subscriber::Subscriber;
 use iceoryx2::prelude::*;
+use iceoryx2::sample::Sample;
 use iceoryx2::service::port_factory::{event, publish_subscribe, request_response};
 use std::time::{Duration, Instant};
 
@@ -63,7 +64,8 @@ pub struct Services {
     pub phase: PubSub<Phase>,
     pub obs: PubSub<[ObservationWire]>,
     pub board: PubSub<[BoardItem]>,
-    pub up: PubSub<ToWorld>,
+    /// `up`'s shards, in order ([`up_shard`]).
+    pub up: Vec<PubSub<ToWorld>>,
     pub ready: PubSub<ReadinessWire>,
     pub gatherers: Vec<Rr>,
     /// `ev/<slot>` for every agent slot.
@@ -100,7 +102,11 @@ pub fn create(node: &Node<S>, env: &MissionEnv, n: Sizes) -> Result<Services, Ip
     let phase = pubsub!("phase", Phase, 1, all, 8);
     let obs = pubsub!("obs", [ObservationWire], 1, all, 2);
     let board = pubsub!("board", [BoardItem], 1, all, 2);
-    let up = pubsub!("up", ToWorld, all, 1 + SPARE, 8);
+    let mut up = Vec::new();
+    for k in 0..up_shards(n.agents) {
+        let senders = UP_SHARD.min(n.agents - (k * UP_SHARD).min(n.agents)) + SPARE;
+        up.push(pubsub!(&up_name(k), ToWorld, senders, 1 + SPARE, 8));
+    }
     let ready = pubsub!(
         "ready",
         ReadinessWire,
@@ -148,6 +154,92 @@ pub fn create(node: &Node<S>, env: &MissionEnv, n: Sizes) -> Result<Services, Ip
         world_event,
         bells,
     })
+}
+
+/// Agent slots a shard of `up` carries. iceoryx2's subscriber looks at its publishers' queues
+/// from the first at every receive, so one `up` for 500 agents cost the world ~250 looks a
+/// message (a third of its CPU); a shard of 32 costs it at most 32 + [`SPARE`].
+pub const UP_SHARD: usize = 32;
+
+/// How many shards `up` has in a mission of `agents` agents.
+pub fn up_shards(agents: usize) -> usize {
+    agents.div_ceil(UP_SHARD).max(1)
+}
+
+/// The shard of `up` that slot `slot` sends on (a slot beyond the mission's: the last).
+pub fn up_shard(slot: u32, agents: usize) -> usize {
+    (slot as usize / UP_SHARD).min(up_shards(agents) - 1)
+}
+
+fn up_name(shard: usize) -> String {
+    format!("up/{shard}")
+}
+
+/// Open the shard of `up` that slot `slot` of a mission of `agents` agents sends on.
+pub fn open_up(
+    node: &Node<S>,
+    env: &MissionEnv,
+    slot: u32,
+    agents: usize,
+    deadline: Instant,
+) -> Result<PubSub<ToWorld>, IpcError> {
+    open_pubsub(node, env, &up_name(up_shard(slot, agents)), deadline)
+}
+
+/// Open every shard of `up` of a mission of `agents` agents, in order.
+pub fn open_up_all(
+    node: &Node<S>,
+    env: &MissionEnv,
+    agents: usize,
+    deadline: Instant,
+) -> Result<Vec<PubSub<ToWorld>>, IpcError> {
+    (0..up_shards(agents))
+        .map(|k| open_pubsub(node, env, &up_name(k), deadline))
+        .collect()
+}
+
+/// Most samples read from one shard of `up` in a row before the next is looked at: a flood on
+/// one shard does not keep the world from the others.
+const UP_RUN: usize = 2 * UP_SHARD;
+
+/// A subscriber to every shard of `up`, read as one: it stays on a shard while it has
+/// samples (up to [`UP_RUN`] in a row) and moves on when it has none.
+pub struct UpSub {
+    subs: Vec<Sub<ToWorld>>,
+    next: std::cell::Cell<usize>,
+    run: std::cell::Cell<usize>,
+}
+
+impl UpSub {
+    pub fn create(shards: &[PubSub<ToWorld>]) -> Result<Self, IpcError> {
+        let subs = shards
+            .iter()
+            .map(|f| f.subscriber_builder().create())
+            .collect::<Result<Vec<_>, _>>()
+            .map_err(|e| IpcError::iox("a subscriber to up", e))?;
+        Ok(UpSub {
+            subs,
+            next: Default::default(),
+            run: Default::default(),
+        })
+    }
+
+    /// The next sample of any shard; None when none has one.
+    pub fn receive(&self) -> Result<Option<Sample<S, ToWorld, ()>>, iceoryx2::port::ReceiveError> {
+        let n = self.subs.len();
+        for _ in 0..n {
+            let (next, run) = (self.next.get(), self.run.get());
+            if run < UP_RUN
+                && let Some(s) = self.subs[next].receive()?
+            {
+                self.run.set(run + 1);
+                return Ok(Some(s));
+            }
+            self.next.set((next + 1) % n);
+            self.run.set(0);
+        }
+        Ok(None)
+    }
 }
 
 /// Open a service, retrying while the world has not created it yet.

@@ -114,7 +114,8 @@ pub mod item {
     pub const INVOLVED: u32 = 3;
 }
 
-/// One entry of phase 3's data: an announcement (as the world accepted it) or a map share.
+/// One entry of phase 3's data: an announcement (as the world accepted it) or a map share. The
+/// announcements come first, then the shares: an agent with no use for shares stops at the first.
 #[derive(Clone, Copy, Debug, Default, PartialEq, ZeroCopySend)]
 #[repr(C)]
 #[type_name("hgmp::BoardItem")]

@@ -80,7 +80,7 @@ impl Proxy {
         let node = services::node(env, &format!("{}-{}", agent.role.name(), agent.index))?;
         let mut factories: Vec<Box<dyn std::any::Any>> = Vec::new();
         let up_pub = if up {
-            let f = services::open_pubsub::<ToWorld>(&node, env, "up", deadline)?;
+            let f = services::open_up(&node, env, slot, params.agents().len(), deadline)?;
             let p = f.publisher_builder().create().map_err(|e| port("up", &e))?;
             factories.push(Box::new(f));
             Some(p)

@@ -9,7 +9,7 @@ use crate::reach::{Leave, Rejoin};
 use crate::wake::Wake;
 use crate::{BridgeArgs, BridgeError};
 use hgmp_ipc::bells::{Bell, Door};
-use hgmp_ipc::services::{self, Pub, S, Sizes, Sub};
+use hgmp_ipc::services::{self, Pub, S, Sizes};
 use hgmp_ipc::{MissionEnv, MissionFile};
 use hgmp_model::messages::{AgentId, Role};
 use hgmp_proto::agent_to_world::{ToWorld, kind};
@@ -67,7 +67,7 @@ struct WorldPorts {
     phase_pub: Pub<Phase>,
     obs_pub: Pub<[ObservationWire]>,
     board_pub: Pub<[BoardItem]>,
-    up_sub: Sub<ToWorld>,
+    up_sub: services::UpSub,
     /// The bells of this host's agents.
     bells: Vec<Bell>,
 }
@@ -130,11 +130,7 @@ pub fn run(
                 .allocation_strategy(AllocationStrategy::PowerOfTwo)
                 .create()
                 .map_err(|e| port("board", &e))?,
-            up_sub: sv
-                .up
-                .subscriber_builder()
-                .create()
-                .map_err(|e| port("up", &e))?,
+            up_sub: services::UpSub::create(&sv.up)?,
             bells: sv
                 .agent_events
                 .iter()

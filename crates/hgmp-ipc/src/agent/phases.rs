@@ -179,6 +179,7 @@ impl AgentProcess {
         } = std::mem::take(&mut self.board);
         board.clear();
         shares.clear();
+        let reads_shares = self.agent.reads_shares();
         while let Some(s) = self
             .ports
             .board_sub
@@ -197,7 +198,14 @@ impl AgentProcess {
             if let Some(w) = items.first() {
                 crate::timings::handled("board", w.header.sent_ns);
             }
-            for w in items.iter() {
+            // The announcements come first: an agent that has no use for the shares after them
+            // does not read them (a gatherer's board is 500 items, 32 KB, with 500 agents).
+            let upto = if reads_shares {
+                items.len()
+            } else {
+                items.partition_point(|w| w.item != world_to_agent::item::SHARE)
+            };
+            for w in &items[..upto] {
                 if !fits(
                     &w.header,
                     self.mission,

@@ -140,7 +140,7 @@ impl Ports {
         let phase = services::open_pubsub::<Phase>(node, env, "phase", deadline)?;
         let obs = services::open_slices::<ObservationWire>(node, env, "obs", deadline)?;
         let board = services::open_slices::<BoardItem>(node, env, "board", deadline)?;
-        let up = services::open_pubsub::<ToWorld>(node, env, "up", deadline)?;
+        let up = services::open_up(node, env, slot, params.agents().len(), deadline)?;
         let phase_sub = crate::stale::port(&phase, |f| f.subscriber_builder().create())
             .map_err(|e| port("phase", &e))?;
         let obs_sub = crate::stale::port(&obs, |f| f.subscriber_builder().create())

@@ -108,8 +108,9 @@ pub struct Hostile {
     opts: Options,
     stats: Stats,
     phase_sub: Sub<Phase>,
-    up_sub: Sub<ToWorld>,
-    up_pub: Pub<ToWorld>,
+    up_sub: services::UpSub,
+    /// A publisher on every shard of `up`: a message goes on the shard of the slot it names.
+    up_pubs: Vec<Pub<ToWorld>>,
     board_sub: Sub<[BoardItem]>,
     obs_sub: Sub<[ObservationWire]>,
     ready_pub: Pub<ReadinessWire>,
@@ -145,13 +146,16 @@ impl Hostile {
         let deadline = Instant::now() + timeout;
         let node = services::node(env, "hostile")?;
         let phase = services::open_pubsub::<Phase>(&node, env, "phase", deadline)?;
-        let up = services::open_pubsub::<ToWorld>(&node, env, "up", deadline)?;
+        let up = services::open_up_all(&node, env, agents.len(), deadline)?;
         let board = services::open_slices::<BoardItem>(&node, env, "board", deadline)?;
         let obs = services::open_slices::<ObservationWire>(&node, env, "obs", deadline)?;
         let ready = services::open_pubsub::<ReadinessWire>(&node, env, "ready", deadline)?;
         let phase_sub = open("phase", phase.subscriber_builder().create())?;
-        let up_sub = open("up", up.subscriber_builder().create())?;
-        let up_pub = open("up", up.publisher_builder().create())?;
+        let up_sub = services::UpSub::create(&up)?;
+        let up_pubs = up
+            .iter()
+            .map(|f| open("up", f.publisher_builder().create()))
+            .collect::<Result<_, _>>()?;
         let board_sub = open("board", board.subscriber_builder().create())?;
         let obs_sub = open("obs", obs.subscriber_builder().create())?;
         let ready_pub = open("ready", ready.publisher_builder().create())?;
@@ -187,7 +191,7 @@ impl Hostile {
             stats: Stats::default(),
             phase_sub,
             up_sub,
-            up_pub,
+            up_pubs,
             board_sub,
             obs_sub,
             ready_pub,
@@ -295,7 +299,8 @@ impl Hostile {
     }
 
     fn up(&mut self, m: ToWorld, what: fn(&mut Stats) -> &mut u64) {
-        if self.up_pub.send_copy(m).is_ok() {
+        let shard = services::up_shard(m.header.sender, self.agents.len());
+        if self.up_pubs[shard].send_copy(m).is_ok() {
             *what(&mut self.stats) += 1;
         }
     }

@@ -26,7 +26,7 @@ use crate::bells::{Bell, Door, Waiter};
 use crate::env::MissionEnv;
 use crate::error::{IpcError, Stop};
 use crate::liveness::ProcId;
-use crate::services::{self, Pub, S, Services, Sizes, Sub};
+use crate::services::{self, Pub, S, Services, Sizes};
 use crate::supervise::{self, Supervisor};
 use hgmp_engine::transport::TransportError;
 use hgmp_model::messages::{AgentId, Role};
@@ -79,7 +79,7 @@ pub struct IpcWorld {
     phase_pub: Pub<Phase>,
     obs_pub: Pub<[ObservationWire]>,
     board_pub: Pub<[BoardItem]>,
-    up_sub: Sub<ToWorld>,
+    up_sub: services::UpSub,
     /// The world's door: agents ring it with their replies.
     waiter: Waiter,
     /// Every agent's bell, by slot.
@@ -149,11 +149,7 @@ impl IpcWorld {
             .initial_max_slice_len(agents.len() + p.hunters as usize + 1)
             .create()
             .map_err(|e| port("board", &e))?;
-        let up_sub = sv
-            .up
-            .subscriber_builder()
-            .create()
-            .map_err(|e| port("up", &e))?;
+        let up_sub = services::UpSub::create(&sv.up)?;
         let waiter = sv.bells.waiter(Door::World);
         // Their iceoryx2 notifiers are made when a door turns out evented (`signal_to`).
         let bells = (0..sizes.agents)
