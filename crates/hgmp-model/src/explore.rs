@@ -9,6 +9,7 @@ use crate::known_map::{Disc, KnownMap};
 use crate::messages::{AgentId, MapShare, Role};
 use crate::params::{Frontier, Params};
 use crate::search::Found;
+use crate::sightings::Sightings;
 use crate::team_map::{Group, MapHandle, Seen, TeamMaps};
 use std::sync::Arc;
 
@@ -71,12 +72,17 @@ pub struct Explorer {
     /// Of every update of the known map since it was empty, kept only where there is a
     /// [`Discs::shared_field`] to ask with it (none in one process: no work there).
     digest: Option<MapDigest>,
+    /// Where there is a shared field, the map is kept as its sightings while the field answers
+    /// every question (`sightings.rs`), and built from them the first time it does not; then
+    /// `known` holds it from there on.
+    sightings: Option<Sightings>,
 }
 
 impl Explorer {
     pub fn new(me: AgentId, grid: Arc<Grid>, discs: Arc<Discs>, params: &Params) -> Self {
         let forget = params.perpetual.then_some(params.forget_after);
         let digest = discs.shared_field.as_ref().map(|_| MapDigest::default());
+        let sightings = digest.map(|_| Sightings::new(grid.len()));
         Explorer {
             me,
             known: MapHandle::new(&discs.teams, &grid, forget),
@@ -88,12 +94,15 @@ impl Explorer {
             target: None,
             peer_targets: Vec::new(),
             digest,
+            sightings,
         }
     }
 
-    /// A copy of this agent's known map (for tests and observers).
+    /// A copy of this agent's known map (for tests and observers; an explorer that kept its
+    /// sightings keeps its map from then on).
     pub fn known(&mut self) -> KnownMap {
         self.place_own();
+        self.build_map();
         self.known.flush(&self.discs);
         self.known.group().map.clone()
     }
@@ -111,7 +120,22 @@ impl Explorer {
         if let Some(d) = &mut self.digest {
             d.add(seen.tick, seen.role, seen.centre);
         }
-        self.known.push(seen);
+        match &mut self.sightings {
+            Some(s) if s.in_order(seen.tick) => s.note(seen),
+            _ => {
+                self.build_map();
+                self.known.push(seen);
+            }
+        }
+    }
+
+    /// From sightings to a map (the updates that make it, applied at the next flush).
+    fn build_map(&mut self) {
+        if let Some(s) = self.sightings.take() {
+            for seen in s.into_batch() {
+                self.known.push(seen);
+            }
+        }
     }
 
     pub fn target(&self) -> Option<Tile> {
@@ -187,6 +211,14 @@ impl Explorer {
         let mut cur = tile;
         self.target = None;
         self.place_own();
+        if self.sightings.is_some() {
+            if self.steps_from_shared(tile, tick, speed, out) {
+                return;
+            }
+            out.clear();
+            self.target = None;
+            self.build_map();
+        }
         self.known.flush(&self.discs);
         let mut group = self.known.group();
         let shared = self.discs.shared_field.as_deref().zip(self.digest);
@@ -208,6 +240,42 @@ impl Explorer {
             out.push(found.first_step);
             cur = found.first_step;
         }
+    }
+}
+
+impl Explorer {
+    /// [`Explorer::steps_into`] read from the shared field alone, without a map: true if it
+    /// answered every step. The same steps as `nearest_frontier` takes, which asks the field
+    /// first too: before it, only a coordinated choice among peers' targets searches the map
+    /// (not taken here), and a map with no tile unknown has a field with no frontier.
+    fn steps_from_shared(
+        &mut self,
+        tile: Tile,
+        tick: u32,
+        speed: u32,
+        out: &mut Vec<Tile>,
+    ) -> bool {
+        let Some((field, digest)) = self.discs.shared_field.as_deref().zip(self.digest) else {
+            return false;
+        };
+        if self.frontier == Frontier::Coordinated && !self.peer_targets.is_empty() {
+            return false;
+        }
+        let mut cur = tile;
+        for _ in 0..speed {
+            match field.nearest(&self.grid, tick, digest, cur) {
+                None => return false,
+                Some(None) => break,
+                Some(Some(found)) => {
+                    if self.target.is_none() {
+                        self.target = Some(found.goal);
+                    }
+                    out.push(found.first_step);
+                    cur = found.first_step;
+                }
+            }
+        }
+        true
     }
 }
 

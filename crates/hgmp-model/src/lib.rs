@@ -28,6 +28,7 @@ pub mod params;
 pub mod reasoning;
 pub mod rng;
 pub mod search;
+mod sightings;
 pub mod team_map;
 pub mod wire;
 pub mod world;

@@ -13,6 +13,7 @@
 //! | | tasks (initial plus at most one spawned per gather), agent bodies, board | `size_of` each |
 //! | each hunter, generalist | known map 4 T; searcher: distances 8 T, marks and first steps 8 T, BFS queue 4 T (8-connected: Dijkstra marks and heap 20 T instead of the queue; the 4-connected frontier search touches only the marks and a queue of tiles with their first steps, 12 T, counted as 20 T) | 24 T (40 T) |
 //! | | in one process, the explorers share one known map and searcher (`team_map.rs`), with a frontier field: distances 8 T, labels 4 T, known and settled marks 2 T, queue 4 T (8-connected: heap 16 T) | once: 24 T + 18 T (40 T + 30 T) |
+//! | | where the world publishes a frontier field (multi-process): the sightings kept instead of a map while it answers (`sightings.rs`), 4 T per role in the team | 8 T (4 T single-type) |
 //! | each gatherer (a map or obstacles) | searcher 12 T (28 T); a distance field of 8 T per target: its plan and every task on the board, at most `gatherer.queue` + min(hunters, tasks) | |
 //! | each generalist (a map or obstacles) | as a gatherer, with at most 2 fields | |
 //! | the multi-process world, with a perfect network and at least `SHARED_FIELD_MIN` explorers | the team's known map 4 T, its frontier field 18 T (30 T), the field's file in /dev/shm: two slots of distances and labels, 24 T | 46 T (58 T) |
@@ -90,7 +91,8 @@ pub struct Estimate {
     /// The team: hunters, gatherers, generalists.
     pub team: [u64; 3],
     /// What of `hunter` and `generalist` is the explorer's known map and searcher, which the
-    /// explorers of one process share.
+    /// explorers of one process share (and its sightings, which it has only in a process of
+    /// its own).
     pub explorer: u64,
     /// The one known map, searcher and frontier field the explorers of one process share.
     pub team_map: u64,
@@ -208,7 +210,18 @@ impl Params {
                 8 * t + queue_or_heap + fields * field
             }
         };
-        let hunter = size_of::<Hunter>() as u64 + known + nearest;
+        // An explorer's sightings where the world publishes a field (never in one process).
+        let roles = [hunters, gatherers, generalists]
+            .iter()
+            .filter(|&&n| n > 0)
+            .count() as u64;
+        let sightings = if crate::frontier::publishes_field(self) {
+            4 * t * roles
+        } else {
+            0
+        };
+        let explorer = known + nearest + sightings;
+        let hunter = size_of::<Hunter>() as u64 + explorer;
         let frontier_field = if eight { 30 * t } else { 18 * t };
         let board = u64::from(self.tasks).min(hunters);
         let queue = u64::from(self.gatherer_queue);
@@ -217,7 +230,7 @@ impl Params {
             PlanOrdering::Greedy => 0,
         };
         let gatherer = size_of::<Gatherer>() as u64 + distances(queue + board) + held_karp;
-        let generalist = size_of::<Generalist>() as u64 + known + nearest + distances(2);
+        let generalist = size_of::<Generalist>() as u64 + explorer + distances(2);
         let report = u64::from(self.iterations) * REPORT_BYTES_PER_TICK
             + 2 * agents * size_of::<AgentReport>() as u64;
         Estimate {
@@ -230,7 +243,7 @@ impl Params {
             generalist,
             report,
             team: [hunters, gatherers, generalists],
-            explorer: known + nearest,
+            explorer,
             team_map: known + nearest + frontier_field,
             shared_field: if crate::frontier::publishes_field(self) {
                 known + frontier_field + 24 * t
