@@ -104,7 +104,7 @@ pub fn create(node: &Node<S>, env: &MissionEnv, n: Sizes) -> Result<Services, Ip
     let board = pubsub!("board", [BoardItem], 1, all, 2);
     let mut up = Vec::new();
     for k in 0..up_shards(n.agents) {
-        let senders = UP_SHARD.min(n.agents - (k * UP_SHARD).min(n.agents)) + SPARE;
+        let senders = n.agents.saturating_sub(k * UP_SHARD).min(UP_SHARD) + SPARE;
         up.push(pubsub!(&up_name(k), ToWorld, senders, 1 + SPARE, 8));
     }
     let ready = pubsub!(

@@ -215,11 +215,8 @@ impl Params {
             .iter()
             .filter(|&&n| n > 0)
             .count() as u64;
-        let sightings = if crate::frontier::publishes_field(self) {
-            4 * t * roles
-        } else {
-            0
-        };
+        let field_on = crate::frontier::publishes_field(self);
+        let sightings = if field_on { 4 * t * roles } else { 0 };
         let explorer = known + nearest + sightings;
         let hunter = size_of::<Hunter>() as u64 + explorer;
         let frontier_field = if eight { 30 * t } else { 18 * t };
@@ -245,7 +242,7 @@ impl Params {
             team: [hunters, gatherers, generalists],
             explorer,
             team_map: known + nearest + frontier_field,
-            shared_field: if crate::frontier::publishes_field(self) {
+            shared_field: if field_on {
                 known + frontier_field + 24 * t
             } else {
                 0
