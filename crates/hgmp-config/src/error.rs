@@ -127,10 +127,6 @@ pub enum ConfigError {
         path: PathBuf,
         error: MapError,
     },
-
-    /// Deserialization failed in a way the schema check did not foresee.
-    #[error("{origin}{message}")]
-    Deserialize { origin: Origin, message: String },
 }
 
 struct Suggestion<'a>(&'a Option<&'static str>);

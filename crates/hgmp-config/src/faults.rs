@@ -1,5 +1,5 @@
 //! `[[faults]]` (and `--fault` text) and `[restart]`: the fault schedule the launcher plays and
-//! how it restarts agents. Neither is part of `Params`: a mission without faults gives the same
+//! how it restarts agents (`[[expect]]`, taken out of the config with them, is `expect`'s). Neither is part of `Params`: a mission without faults gives the same
 //! results whatever they say.
 //!
 //! ```toml
@@ -27,6 +27,7 @@ use hgmp_model::params::Params;
 use toml::{Table, Value};
 
 use crate::error::{ConfigError, Origin};
+use crate::expect::Expectation;
 
 pub use crate::fault_fit::{check_fault, check_target, describe};
 
@@ -107,7 +108,7 @@ impl Restart {
     }
 }
 
-fn err(origin: &Origin, entry: &str, reason: impl Into<String>) -> ConfigError {
+pub(crate) fn err(origin: &Origin, entry: &str, reason: impl Into<String>) -> ConfigError {
     ConfigError::Fault {
         origin: origin.clone(),
         entry: entry.to_owned(),
@@ -129,7 +130,12 @@ pub fn parse_target(text: &str) -> Option<Target> {
 const TARGETS: &str =
     r#""ROLE:INDEX" (e.g. "gatherer:1"), "hunter", "gatherer", "generalist" or "random""#;
 
-fn tick(t: &Table, key: &str, o: &Origin, entry: &str) -> Result<Option<u32>, ConfigError> {
+pub(crate) fn tick(
+    t: &Table,
+    key: &str,
+    o: &Origin,
+    entry: &str,
+) -> Result<Option<u32>, ConfigError> {
     match t.get(key) {
         None => Ok(None),
         Some(Value::Integer(i)) if (0..=u32::MAX as i64).contains(i) => Ok(Some(*i as u32)),
@@ -349,65 +355,13 @@ fn restart_rule(
     })
 }
 
-/// One `[[expect]]` of a scenario file: a check on the report (`hgmp scenario` reads it;
-/// `hgmp run` ignores it).
-#[derive(Clone, Debug, PartialEq)]
-pub struct Expectation {
-    /// E.g. `tasks.lost == 0`, `invariant`, `agent gatherer:1 alive`, `detected within 2`.
-    pub check: crate::check::Check,
-    /// Check the report as it was after this many ticks (default: at the end).
-    pub at: Option<u32>,
-}
-
-fn expectations(v: Option<Value>, origin: &Origin) -> Result<Vec<Expectation>, ConfigError> {
-    let Some(v) = v else { return Ok(Vec::new()) };
-    let Value::Array(list) = v else {
-        return Err(err(
-            origin,
-            "expect",
-            "write each expectation as an [[expect]] table",
-        ));
-    };
-    let mut out = Vec::new();
-    for (i, e) in list.iter().enumerate() {
-        let entry = format!("expect[{i}]");
-        let Value::Table(t) = e else {
-            return Err(err(origin, &entry, "not a table: write [[expect]]"));
-        };
-        if let Some(k) = t.keys().find(|k| !["check", "at"].contains(&k.as_str())) {
-            return Err(err(
-                origin,
-                &entry,
-                format!("unknown key `{k}` (keys: check, at)"),
-            ));
-        }
-        let check = match t.get("check") {
-            Some(Value::String(s)) if !s.trim().is_empty() => {
-                crate::check::Check::parse(s.trim()).map_err(|why| err(origin, &entry, why))?
-            }
-            _ => {
-                return Err(err(
-                    origin,
-                    &entry,
-                    "`check` (a non-empty string) is missing",
-                ));
-            }
-        };
-        out.push(Expectation {
-            check,
-            at: tick(t, "at", origin, &entry)?,
-        });
-    }
-    Ok(out)
-}
-
 /// What `take` takes out of a config: the fault schedule, the restart rules, the expectations.
 pub(crate) type Taken = (Vec<FaultSpec>, Restart, Vec<Expectation>);
 
 /// Take `faults`, `restart` and `expect` out of the config tree (the rest is checked by the
 /// schema).
 pub(crate) fn take(table: &mut Table, origin: &Origin) -> Result<Taken, ConfigError> {
-    let expect = expectations(table.remove("expect"), origin)?;
+    let expect = crate::expect::read(table.remove("expect"), origin)?;
     let mut faults = Vec::new();
     match table.remove("faults") {
         None => {}

@@ -1,65 +1,43 @@
-//! The `[grid]` section: size, connectivity and obstacles, from the keys or from a map file.
-//! Also says how many tasks fit, since `tasks.count` must stay below the free tiles.
+//! The grid's rule: size and obstacles, from the keys or from a map file (whose size the keys may
+//! only repeat). Also says how many tasks fit, since `tasks.count` must stay below the free tiles.
 
 use std::path::Path;
 
 use hgmp_model::limits::{self, GRID_SIDE};
 use hgmp_model::map::parse_movingai;
-use hgmp_model::params::{Connectivity, Obstacles};
+use hgmp_model::params::{Obstacles, Params};
 
+use crate::codec::Test;
 use crate::error::ConfigError;
 use crate::fields::Fields;
-use crate::raw::RawGrid;
+use crate::raw::Raw;
 use crate::schema::{show_f64, show_str};
 
-/// The validated grid, and the bound it sets on the number of tasks.
+/// The bound the grid sets on the number of tasks.
 pub(crate) struct GridSpec {
-    pub width: u32,
-    pub height: u32,
-    pub connectivity: Connectivity,
-    pub obstacles: Obstacles,
     /// The largest task count that leaves a free tile.
     pub max_tasks: u64,
     /// Why, for messages: "fewer than the 4000 free tiles of map ...".
     pub max_tasks_reason: String,
 }
 
+/// `grid.width`, `grid.height`, `grid.map` and `grid.obstacles` into `p`.
 pub(crate) fn resolve(
-    raw: &RawGrid,
+    raw: &Raw,
     f: &Fields<'_>,
     base_dir: &Path,
+    p: &mut Params,
 ) -> Result<GridSpec, ConfigError> {
-    let connectivity = match raw.connectivity.unwrap_or(4) {
-        4 => Connectivity::Four,
-        8 => Connectivity::Eight,
-        other => {
-            return Err(ConfigError::NotAllowed {
-                origin: f.origins.of("grid.connectivity"),
-                key: "grid.connectivity".to_owned(),
-                value: other.to_string(),
-                allowed: "4, 8".to_owned(),
-            });
-        }
-    };
-    match &raw.map {
-        Some(name) => from_map(raw, name, connectivity, f, base_dir),
-        None => from_keys(raw, connectivity, f),
+    match raw.text("grid.map") {
+        Some(name) => from_map(raw, name, f, base_dir, p),
+        None => from_keys(raw, f, p),
     }
 }
 
-fn from_keys(
-    raw: &RawGrid,
-    connectivity: Connectivity,
-    f: &Fields<'_>,
-) -> Result<GridSpec, ConfigError> {
-    let width = f.uint("grid.width", raw.width, 100, GRID_SIDE.0..=GRID_SIDE.1, "")?;
-    let height = f.uint(
-        "grid.height",
-        raw.height,
-        100,
-        GRID_SIDE.0..=GRID_SIDE.1,
-        "",
-    )?;
+fn from_keys(raw: &Raw, f: &Fields<'_>, p: &mut Params) -> Result<GridSpec, ConfigError> {
+    let side = |key, default| f.uint(key, raw.int(key), default, GRID_SIDE.0..=GRID_SIDE.1, "");
+    let width = side("grid.width", p.grid_width)?;
+    let height = side("grid.height", p.grid_height)?;
     let tiles = u64::from(width) * u64::from(height);
     if tiles < 2 {
         return Err(f.conflict(
@@ -69,12 +47,11 @@ fn from_keys(
             ),
         ));
     }
-    let density = f.number(
+    let density = Test::Below(limits::OBSTACLE_DENSITY_BELOW).read(
         "grid.obstacles",
-        raw.obstacles,
+        raw.number("grid.obstacles"),
         0.0,
-        |p| (0.0..limits::OBSTACLE_DENSITY_BELOW).contains(&p),
-        "0 <= p < 0.9",
+        f,
     )?;
     let (obstacles, max_tasks, reason) = if density > 0.0 {
         // Random obstacles are drawn later, from the seed: bound the count by the expected free
@@ -96,22 +73,19 @@ fn from_keys(
             format!("fewer than the {tiles} tiles of the {width} x {height} grid"),
         )
     };
+    (p.grid_width, p.grid_height, p.obstacles) = (width, height, obstacles);
     Ok(GridSpec {
-        width,
-        height,
-        connectivity,
-        obstacles,
         max_tasks,
         max_tasks_reason: reason,
     })
 }
 
 fn from_map(
-    raw: &RawGrid,
+    raw: &Raw,
     name: &str,
-    connectivity: Connectivity,
     f: &Fields<'_>,
     base_dir: &Path,
+    p: &mut Params,
 ) -> Result<GridSpec, ConfigError> {
     let origin = f.origins.of("grid.map");
     if name.trim().is_empty() {
@@ -122,15 +96,15 @@ fn from_map(
             allowed: "a path to a MovingAI .map file".to_owned(),
         });
     }
-    if let Some(p) = raw.obstacles
-        && p != 0.0
+    if let Some(density) = raw.number("grid.obstacles")
+        && density != 0.0
     {
         return Err(f.conflict(
             &["grid.obstacles", "grid.map"],
             format!(
                 "`grid.obstacles` = {} cannot be combined with `grid.map` = {}: the map's blocked tiles are \
                  the obstacles (leave `grid.obstacles` out)",
-                show_f64(p),
+                show_f64(density),
                 show_str(name)
             ),
         ));
@@ -151,8 +125,8 @@ fn from_map(
         error,
     })?;
     for (key, given, actual, dimension) in [
-        ("grid.width", raw.width, map.width, "wide"),
-        ("grid.height", raw.height, map.height, "high"),
+        ("grid.width", raw.int("grid.width"), map.width, "wide"),
+        ("grid.height", raw.int("grid.height"), map.height, "high"),
     ] {
         if let Some(given) = given
             && given != i64::from(actual)
@@ -177,14 +151,12 @@ fn from_map(
             ),
         ));
     }
+    (p.grid_width, p.grid_height) = (map.width, map.height);
+    p.obstacles = Obstacles::Map {
+        name: name.to_owned(),
+        blocked: map.blocked,
+    };
     Ok(GridSpec {
-        width: map.width,
-        height: map.height,
-        connectivity,
-        obstacles: Obstacles::Map {
-            name: name.to_owned(),
-            blocked: map.blocked,
-        },
         max_tasks: free.saturating_sub(1),
         max_tasks_reason: format!("fewer than the {free} free tiles of map {}", show_str(name)),
     })

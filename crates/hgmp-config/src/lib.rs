@@ -1,14 +1,18 @@
 //! Mission configuration: a TOML file plus `KEY=VALUE` overrides, turned into the validated
 //! `hgmp_model::params::Params`, with an error that names the file, key, value and what is allowed.
-//! It does not run anything. Missing model keys take the paper's values (`Params::paper()`); the
-//! `[runtime]` section (timeouts of the multi-process runtime, `Runtime`) is not part of `Params`,
-//! cannot change a mission's results, and defaults to `Runtime::default()`. `keys()` documents
-//! every key for `config/README.md` and `--keys`.
+//! It does not run anything. Every key is declared once, in `table.rs`: the reader, `keys()` (the
+//! documentation, and `config/README.md`'s generated key table) and the recording's parameters
+//! (`recorded_keys`) follow from it. Missing model keys take the paper's values
+//! (`Params::paper()`); the `[runtime]` section (timeouts of the multi-process runtime,
+//! `Runtime`) is not part of `Params`, cannot change a mission's results, and defaults to
+//! `Runtime::default()`. `expect` reads and evaluates the checks of scenario files.
 #![forbid(unsafe_code)]
 
-pub mod check;
-mod comms;
+mod codec;
+pub mod docs;
+mod entry;
 mod error;
+pub mod expect;
 mod fault_fit;
 pub mod faults;
 mod fields;
@@ -17,8 +21,10 @@ mod grid;
 mod keys;
 mod overrides;
 mod raw;
+mod record;
 mod schema;
 mod suggest;
+mod table;
 mod validate;
 
 use std::path::Path;
@@ -26,11 +32,12 @@ use std::path::Path;
 use hgmp_model::params::Params;
 use toml::Table;
 
+pub use docs::key_table;
 pub use error::{ConfigError, Origin};
 pub use keys::{KeyDoc, Kind, keys};
+pub use record::{Encoding, FIRST_FORMAT, Recorded, RecordedKey, Slot, recorded_keys};
 
 use error::Origins;
-use raw::RawConfig;
 
 /// The settings of the multi-process runtime (`[runtime]`): how long processes wait for each
 /// other. They are not part of `Params` and do not change a mission's results, only whether and
@@ -79,7 +86,21 @@ pub struct Mission {
     /// `[restart]`: when the launcher restarts a lost agent.
     pub restart: faults::Restart,
     /// `[[expect]]`: what `hgmp scenario` checks.
-    pub expect: Vec<faults::Expectation>,
+    pub expect: Vec<expect::Expectation>,
+}
+
+impl Mission {
+    /// The paper's mission with the runtime's defaults, no faults and nothing to check: what
+    /// an empty config gives.
+    pub(crate) fn defaults() -> Mission {
+        Mission {
+            params: Params::paper(),
+            runtime: Runtime::default(),
+            faults: Vec::new(),
+            restart: Default::default(),
+            expect: Vec::new(),
+        }
+    }
 }
 
 /// Read the config file at `path`, apply `overrides`, validate; the model's part only.
@@ -129,15 +150,8 @@ fn run(
     let (faults, restart, expect) = faults::take(&mut table, &file)?;
     let mut origins = Origins::new(file);
     overrides::apply(&mut table, overrides, &mut origins)?;
-    schema::check(&table, &origins)?;
-    let raw: RawConfig =
-        table
-            .try_into()
-            .map_err(|e: toml::de::Error| ConfigError::Deserialize {
-                origin: origins.file(),
-                message: e.to_string().trim_end().replace('\n', " "),
-            })?;
-    let mut mission = validate::validate(raw, &origins, base_dir)?;
+    let raw = schema::check(&table, &origins)?;
+    let mut mission = validate::validate(&raw, &origins, base_dir)?;
     // The one statement of every limit (`hgmp_model::limits`) agrees with the checks above,
     // which say more (the origin of a value, the rule it broke).
     debug_assert_eq!(mission.params.check(), Ok(()));

@@ -1,19 +1,27 @@
-//! The check of a TOML tree against the documented keys, before deserialization: unknown keys
-//! (with a suggestion) and values of the wrong type are reported with their full dotted name,
-//! which serde's own errors cannot do well. Ranges are checked later, in `validate`.
+//! The check of a TOML tree against the documented keys: unknown keys (with a suggestion) and
+//! values of the wrong type are reported with their full dotted name, and what passes is the
+//! `Raw` values of the reader. Ranges are checked later, in `validate`.
 
 use toml::{Table, Value};
 
 use crate::error::{ConfigError, Origins};
 use crate::keys::{self, Kind};
+use crate::raw::{Given, Raw};
 use crate::suggest::suggest;
 
-/// Check every key of `table` (recursively) against `keys()`.
-pub(crate) fn check(table: &Table, origins: &Origins) -> Result<(), ConfigError> {
-    check_table(table, "", origins)
+/// Check every key of `table` (recursively) against `keys()`; the values given, by key.
+pub(crate) fn check(table: &Table, origins: &Origins) -> Result<Raw, ConfigError> {
+    let mut raw = Raw::default();
+    check_table(table, "", origins, &mut raw)?;
+    Ok(raw)
 }
 
-fn check_table(table: &Table, prefix: &str, origins: &Origins) -> Result<(), ConfigError> {
+fn check_table(
+    table: &Table,
+    prefix: &str,
+    origins: &Origins,
+    raw: &mut Raw,
+) -> Result<(), ConfigError> {
     for (name, value) in table {
         let key = if prefix.is_empty() {
             name.clone()
@@ -46,17 +54,18 @@ fn check_table(table: &Table, prefix: &str, origins: &Origins) -> Result<(), Con
                     allowed: doc.allowed.to_owned(),
                 });
             }
-            if !fits(doc.kind, value) {
+            let Some(given) = typed(doc.kind, value) else {
                 return Err(wrong_type(
                     origins,
                     &key,
                     value,
                     doc.kind.expected().to_owned(),
                 ));
-            }
+            };
+            raw.insert(doc.name, given);
         } else if keys::is_section(&key) {
             match value {
-                Value::Table(inner) => check_table(inner, &key, origins)?,
+                Value::Table(inner) => check_table(inner, &key, origins, raw)?,
                 other => {
                     return Err(wrong_type(
                         origins,
@@ -88,14 +97,16 @@ fn is_integer_beyond_toml(text: &str) -> bool {
         && t.replace('_', "").parse::<i64>().is_err()
 }
 
-fn fits(kind: Kind, value: &Value) -> bool {
-    matches!(
-        (kind, value),
-        (Kind::Integer, Value::Integer(_))
-            | (Kind::Number, Value::Integer(_) | Value::Float(_))
-            | (Kind::Bool, Value::Boolean(_))
-            | (Kind::String, Value::String(_))
-    )
+/// The value, if it is of the key's kind (an integer is a number too: `3` is `3.0`).
+fn typed(kind: Kind, value: &Value) -> Option<Given> {
+    Some(match (kind, value) {
+        (Kind::Integer, Value::Integer(i)) => Given::Integer(*i),
+        (Kind::Number, Value::Integer(i)) => Given::Number(*i as f64),
+        (Kind::Number, Value::Float(x)) => Given::Number(*x),
+        (Kind::Bool, Value::Boolean(b)) => Given::Bool(*b),
+        (Kind::String, Value::String(s)) => Given::String(s.clone()),
+        _ => return None,
+    })
 }
 
 pub(crate) fn wrong_type(

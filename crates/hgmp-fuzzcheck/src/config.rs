@@ -97,8 +97,7 @@ pub fn check_refused(e: &ConfigError, overrides: &[String]) {
         | ConfigError::NotAllowed { origin, .. }
         | ConfigError::Conflict { origin, .. }
         | ConfigError::MapRead { origin, .. }
-        | ConfigError::Map { origin, .. }
-        | ConfigError::Deserialize { origin, .. } => Some(origin),
+        | ConfigError::Map { origin, .. } => Some(origin),
         _ => None,
     };
     if let Some(Origin::Override(text)) = origin {
@@ -140,9 +139,6 @@ pub fn check_refused(e: &ConfigError, overrides: &[String]) {
             msg.contains("`grid.map`") && msg.contains(&format!("line {}: ", error.line)),
             "a bad map without `grid.map` and the map's line",
         ),
-        ConfigError::Deserialize { .. } => {
-            (false, "the schema check let through what serde refused")
-        }
         _ => (true, ""),
     };
     if !named {

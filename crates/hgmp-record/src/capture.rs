@@ -4,7 +4,7 @@
 use crate::error::RecordError;
 use crate::format::{
     AgentFrame, AgentRef, AgreementRec, BoardEntry, DropRec, End, FORMAT_VERSION, Frame, Header,
-    KindRec, ParamsRec, TaskFrame, TaskStateRec,
+    KindRec, TaskFrame, TaskStateRec,
 };
 use crate::writer::Writer;
 use hgmp_model::messages::{AgentId, DropReason, NegotiationKind, Role};
@@ -27,7 +27,7 @@ pub fn header(
         hgmp_version: env!("CARGO_PKG_VERSION").into(),
         seed: params.seed,
         transport: transport.into(),
-        params: ParamsRec::from(params),
+        params: params.clone(),
         agents: agents.into_iter().map(AgentRef::from).collect(),
     }
 }

@@ -8,7 +8,7 @@ use thiserror::Error;
 pub enum RecordError {
     #[error("not an HGMP recording (the first bytes are not the magic \"HGMPREC\")")]
     NotARecording,
-    #[error("recording format version {found}; this hgmp reads version {supported}")]
+    #[error("recording format version {found}; this hgmp reads {}", readable(*supported))]
     Version { found: u32, supported: u32 },
     #[error("the recording ends inside its header (byte {offset}): nothing to read")]
     NoHeader { offset: u64 },
@@ -30,6 +30,16 @@ pub enum RecordError {
     Simulation(String),
     #[error("drawing failed: {0}")]
     Draw(String),
+}
+
+/// `version 2`, or `versions 2 to 3` when older formats are read too.
+fn readable(newest: u32) -> String {
+    let oldest = crate::format::OLDEST_FORMAT;
+    if oldest < newest {
+        format!("versions {oldest} to {newest}")
+    } else {
+        format!("version {newest}")
+    }
 }
 
 impl RecordError {

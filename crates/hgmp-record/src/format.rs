@@ -1,17 +1,24 @@
 //! The recording's types, as they are written (postcard, field order is the format): the header
-//! and one frame per tick. docs/recording.md describes the bytes for other tools; change a type
-//! here only together with [`FORMAT_VERSION`] and that page.
+//! and one frame per tick. The header's parameters are written key by key in the order of
+//! `hgmp_config::recorded_keys` (`params.rs`). docs/recording.md describes the bytes for other
+//! tools; change a type here only together with [`FORMAT_VERSION`] and that page.
 
+use hgmp_model::params::Params;
 use serde::{Deserialize, Serialize};
 
 /// The first 8 bytes of every recording.
 pub const MAGIC: [u8; 8] = *b"HGMPREC\n";
 
-/// The layout of the records after the magic; bumped whenever a type of this module changes.
+/// The layout of the records after the magic; bumped whenever a type of this module changes,
+/// or a key is added to the recorded parameters.
 pub const FORMAT_VERSION: u32 = 2;
 
-/// The first record: everything needed to run the mission again.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+/// The oldest format this hgmp reads (a key added since takes its default).
+pub const OLDEST_FORMAT: u32 = hgmp_config::FIRST_FORMAT;
+
+/// The first record: everything needed to run the mission again. The reader decodes it by the
+/// file's format version (`reader.rs`).
+#[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct Header {
     /// Equal to [`FORMAT_VERSION`] of the writer (also written in clear after the magic).
     pub format_version: u32,
@@ -23,8 +30,9 @@ pub struct Header {
     pub seed: u64,
     /// Which runtime ran it: `inproc` or `ipc` (informative only: both give the same mission).
     pub transport: String,
-    /// The full validated configuration.
-    pub params: ParamsRec,
+    /// The full validated configuration, written key by key (`params.rs`).
+    #[serde(serialize_with = "crate::params::encode")]
+    pub params: Params,
     /// The agents in sender order; frames list agents in this order.
     pub agents: Vec<AgentRef>,
 }
@@ -159,74 +167,8 @@ pub struct DropRec {
     pub reason: u8,
 }
 
-/// The mission's parameters (`hgmp_model::params::Params`), field by field.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct ParamsRec {
-    /// 0: hunter-gatherer, 1: single-type.
-    pub scheme: u8,
-    pub grid_width: u32,
-    pub grid_height: u32,
-    /// 4 or 8.
-    pub connectivity: u8,
-    pub obstacles: ObstaclesRec,
-    pub hunters: u32,
-    pub gatherers: u32,
-    pub generalists: u32,
-    /// 0: border, 1: random.
-    pub start: u8,
-    pub speed_hunter: u32,
-    pub speed_gatherer: u32,
-    pub speed_generalist: u32,
-    pub tasks: u32,
-    pub iterations: u32,
-    pub seed: u64,
-    pub perpetual: bool,
-    pub reward_hunt: f64,
-    pub reward_gather: f64,
-    pub reward_extra: f64,
-    pub hunter_alpha: f64,
-    pub hunter_beta: f64,
-    pub hunter_sensing_radius: f64,
-    pub hunter_patience: u32,
-    /// 0: nearest, 1: coordinated.
-    pub hunter_frontier: u8,
-    pub gatherer_alpha: f64,
-    pub gatherer_beta: f64,
-    pub gatherer_queue: u32,
-    pub gatherer_sensing_radius: f64,
-    /// 0: optimal, 1: greedy.
-    pub gatherer_ordering: u8,
-    /// 0: leg, 1: cumulative.
-    pub gatherer_cost_model: u8,
-    /// 0: stay, 1: toward_board.
-    pub gatherer_idle: u8,
-    pub rho_hunter: f64,
-    pub rho_gatherer: f64,
-    pub forget_after: u32,
-    /// 0: second, 1: first.
-    pub auction_price: u8,
-    /// 0: random, 1: generous_first.
-    pub bargain_order: u8,
-    /// Ticks a lost gatherer's tasks wait for it.
-    pub recovery_window: u32,
-    /// The `[comms]` section (version 2 on).
-    pub comms: CommsRec,
-}
-
-/// The negotiation's network (`hgmp_model::comms::Comms`).
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct CommsRec {
-    pub latency_to_hunter: u32,
-    pub latency_to_gatherer: u32,
-    pub loss: f64,
-    /// None: unlimited.
-    pub range: Option<f64>,
-    /// 0: global, 1: in_range.
-    pub board: u8,
-    pub timeout: u32,
-}
-
-/// Blocked tiles before the world is built.
+/// Blocked tiles before the world is built: the recorded value of `grid.obstacles` (and
+/// `grid.map`).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub enum ObstaclesRec {
     None,

@@ -15,7 +15,7 @@ mod crc;
 pub mod draw;
 pub mod error;
 pub mod format;
-mod params;
+pub mod params;
 pub mod reader;
 pub mod replay;
 pub mod writer;

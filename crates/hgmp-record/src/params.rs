@@ -1,104 +1,104 @@
-//! The header's configuration to and from the model's `Params`. Reading checks every value
-//! against the ranges `hgmp-config` allows, so that a corrupted header is an error here and
-//! never a panic (or a huge allocation) in the model.
+//! The header's configuration to and from the model's `Params`, key by key in the order of
+//! `hgmp_config::recorded_keys`: the writer writes every key of [`FORMAT_VERSION`], the reader
+//! the keys of the file's version (a key added since takes its default, the paper's value).
+//! Reading checks every value against the limits the config reader applies, so that a corrupted
+//! header is an error here and never a panic (or a huge allocation) in the model.
 
 use crate::error::RecordError;
-use crate::format::{AgentRef, CommsRec, ObstaclesRec, ParamsRec, RoleRec};
-use hgmp_model::comms::{BoardScope, Comms};
+use crate::format::{AgentRef, FORMAT_VERSION, ObstaclesRec, RoleRec};
+use hgmp_config::{Encoding, Recorded, RecordedKey, recorded_keys};
 use hgmp_model::limits;
 use hgmp_model::messages::{AgentId, Role};
-use hgmp_model::params::{
-    AuctionPrice, Connectivity, CostModel, Frontier, IdleBehaviour, Margins, Obstacles, OfferOrder,
-    Params, PlanOrdering, Scheme, StartPlacement,
-};
+use hgmp_model::params::{Obstacles, Params};
+use serde::Serializer;
+use serde::de::DeserializeOwned;
+use serde::ser::SerializeTuple;
 
-impl From<&Params> for ParamsRec {
-    fn from(p: &Params) -> Self {
-        ParamsRec {
-            scheme: match p.scheme {
-                Scheme::HunterGatherer => 0,
-                Scheme::SingleType => 1,
-            },
-            grid_width: p.grid_width,
-            grid_height: p.grid_height,
-            connectivity: match p.connectivity {
-                Connectivity::Four => 4,
-                Connectivity::Eight => 8,
-            },
-            obstacles: match &p.obstacles {
-                Obstacles::None => ObstaclesRec::None,
-                Obstacles::Random { density } => ObstaclesRec::Random { density: *density },
-                Obstacles::Map { name, blocked } => ObstaclesRec::Map {
-                    name: name.clone(),
-                    blocked: pack_bits(blocked),
-                },
-            },
-            hunters: p.hunters,
-            gatherers: p.gatherers,
-            generalists: p.generalists,
-            start: match p.start {
-                StartPlacement::Border => 0,
-                StartPlacement::Random => 1,
-            },
-            speed_hunter: p.speed_hunter,
-            speed_gatherer: p.speed_gatherer,
-            speed_generalist: p.speed_generalist,
-            tasks: p.tasks,
-            iterations: p.iterations,
-            seed: p.seed,
-            perpetual: p.perpetual,
-            reward_hunt: p.reward_hunt,
-            reward_gather: p.reward_gather,
-            reward_extra: p.reward_extra,
-            hunter_alpha: p.hunter_margins.alpha,
-            hunter_beta: p.hunter_margins.beta,
-            hunter_sensing_radius: p.hunter_sensing_radius,
-            hunter_patience: p.hunter_patience,
-            hunter_frontier: match p.hunter_frontier {
-                Frontier::Nearest => 0,
-                Frontier::Coordinated => 1,
-            },
-            gatherer_alpha: p.gatherer_margins.alpha,
-            gatherer_beta: p.gatherer_margins.beta,
-            gatherer_queue: p.gatherer_queue,
-            gatherer_sensing_radius: p.gatherer_sensing_radius,
-            gatherer_ordering: match p.gatherer_ordering {
-                PlanOrdering::Optimal => 0,
-                PlanOrdering::Greedy => 1,
-            },
-            gatherer_cost_model: match p.gatherer_cost_model {
-                CostModel::Leg => 0,
-                CostModel::Cumulative => 1,
-            },
-            gatherer_idle: match p.gatherer_idle {
-                IdleBehaviour::Stay => 0,
-                IdleBehaviour::TowardBoard => 1,
-            },
-            rho_hunter: p.rho_hunter,
-            rho_gatherer: p.rho_gatherer,
-            forget_after: p.forget_after,
-            auction_price: match p.auction_price {
-                AuctionPrice::Second => 0,
-                AuctionPrice::First => 1,
-            },
-            bargain_order: match p.bargain_order {
-                OfferOrder::Random => 0,
-                OfferOrder::GenerousFirst => 1,
-            },
-            recovery_window: p.recovery_window,
-            comms: CommsRec {
-                latency_to_hunter: p.comms.latency_to_hunter,
-                latency_to_gatherer: p.comms.latency_to_gatherer,
-                loss: p.comms.loss,
-                range: p.comms.range,
-                board: match p.comms.board {
-                    BoardScope::Global => 0,
-                    BoardScope::InRange => 1,
-                },
-                timeout: p.comms.timeout,
-            },
+/// `Header::params` as written: each recorded key's value, one after the other.
+pub(crate) fn encode<S: Serializer>(p: &Params, s: S) -> Result<S::Ok, S::Error> {
+    let keys = recorded_keys(FORMAT_VERSION);
+    let mut t = s.serialize_tuple(keys.len())?;
+    for k in &keys {
+        match k.get(p) {
+            Recorded::Byte(v) => t.serialize_element(&v)?,
+            Recorded::Uint(v) => t.serialize_element(&v)?,
+            Recorded::Uint64(v) => t.serialize_element(&v)?,
+            Recorded::Real(v) => t.serialize_element(&v)?,
+            Recorded::Flag(v) => t.serialize_element(&v)?,
+            Recorded::MaybeReal(v) => t.serialize_element(&v)?,
+            Recorded::Obstacles(o) => t.serialize_element(&obstacles_rec(&o))?,
         }
     }
+    t.end()
+}
+
+/// The line before the generated list of recorded parameters in docs/recording.md.
+pub const LAYOUT_START: &str = "<!-- recorded parameters: generated from crates/hgmp-config/src/table.rs; do not edit by hand -->";
+/// The line after it.
+pub const LAYOUT_END: &str = "<!-- end of the recorded parameters -->";
+
+/// The header's parameters as written by this format, as a Markdown table for
+/// docs/recording.md: position, key, the format that added it, the encoding.
+pub fn params_layout() -> String {
+    let mut out = format!(
+        "In format {FORMAT_VERSION}:\n\n| # | key | since | written as |\n|---|---|---|---|\n"
+    );
+    for k in recorded_keys(FORMAT_VERSION) {
+        let s = k.slot();
+        out.push_str(&format!(
+            "| {} | `{}` | {} | {} |\n",
+            s.index,
+            k.name(),
+            s.since,
+            k.describe()
+        ));
+    }
+    out
+}
+
+fn obstacles_rec(o: &Obstacles) -> ObstaclesRec {
+    match o {
+        Obstacles::None => ObstaclesRec::None,
+        Obstacles::Random { density } => ObstaclesRec::Random { density: *density },
+        Obstacles::Map { name, blocked } => ObstaclesRec::Map {
+            name: name.clone(),
+            blocked: pack_bits(blocked),
+        },
+    }
+}
+
+/// The next postcard value of `bytes`.
+pub(crate) fn take<T: DeserializeOwned>(bytes: &mut &[u8]) -> Result<T, postcard::Error> {
+    let (v, rest) = postcard::take_from_bytes(bytes)?;
+    *bytes = rest;
+    Ok(v)
+}
+
+/// A recorded value as decoded: the obstacles still packed, until the grid's size is checked.
+enum Value {
+    Plain(Recorded),
+    Obstacles(ObstaclesRec),
+}
+
+/// The header's parameters as decoded, not yet checked.
+pub(crate) struct Decoded(Vec<(RecordedKey, Value)>);
+
+/// Decode the parameters of a recording of format `version` from the front of `bytes`.
+pub(crate) fn decode(bytes: &mut &[u8], version: u32) -> Result<Decoded, postcard::Error> {
+    let mut out = Vec::new();
+    for k in recorded_keys(version) {
+        let v = match k.encoding() {
+            Encoding::Byte => Value::Plain(Recorded::Byte(take(bytes)?)),
+            Encoding::Uint => Value::Plain(Recorded::Uint(take(bytes)?)),
+            Encoding::Uint64 => Value::Plain(Recorded::Uint64(take(bytes)?)),
+            Encoding::Real => Value::Plain(Recorded::Real(take(bytes)?)),
+            Encoding::Flag => Value::Plain(Recorded::Flag(take(bytes)?)),
+            Encoding::MaybeReal => Value::Plain(Recorded::MaybeReal(take(bytes)?)),
+            Encoding::Obstacles => Value::Obstacles(take(bytes)?),
+        };
+        out.push((k, v));
+    }
+    Ok(Decoded(out))
 }
 
 fn pack_bits(bits: &[bool]) -> Vec<u8> {
@@ -117,140 +117,58 @@ fn bad(key: &str, value: impl std::fmt::Display, allowed: &str) -> RecordError {
     RecordError::BadParams(format!("{key} = {value}, allowed {allowed}"))
 }
 
-fn choice<T: Copy>(key: &str, v: u8, options: &[T]) -> Result<T, RecordError> {
-    options
-        .get(v as usize)
-        .copied()
-        .ok_or_else(|| bad(key, v, &format!("0..={}", options.len() - 1)))
+/// The map's tiles of a grid of `p`'s size, checked before they are unpacked.
+fn obstacles(rec: ObstaclesRec, p: &Params) -> Result<Obstacles, RecordError> {
+    let side = |key, v: u32| {
+        let (lo, hi) = limits::GRID_SIDE;
+        if (lo..=hi).contains(&v) {
+            Ok(v)
+        } else {
+            Err(bad(key, v, &format!("{lo}..={hi}")))
+        }
+    };
+    let w = side("grid.width", p.grid_width)?;
+    let h = side("grid.height", p.grid_height)?;
+    let n = w as usize * h as usize;
+    Ok(match rec {
+        ObstaclesRec::None => Obstacles::None,
+        ObstaclesRec::Random { density } => Obstacles::Random { density },
+        ObstaclesRec::Map { name, blocked } => {
+            if blocked.len() != n.div_ceil(8) {
+                return Err(bad(
+                    "the map's blocked tiles",
+                    format!("{} bytes", blocked.len()),
+                    &format!("{} bytes for {w}x{h}", n.div_ceil(8)),
+                ));
+            }
+            Obstacles::Map {
+                name,
+                blocked: unpack_bits(&blocked, n),
+            }
+        }
+    })
 }
 
-impl ParamsRec {
-    /// The model's parameters: the choices decoded here, every range judged by
+impl Decoded {
+    /// The model's parameters: the choices decoded by the keys, every range judged by
     /// [`Params::check`] (the limits the config reader applies: a recording cannot hold what a
-    /// config could not say). Only the grid's size is checked first, before the map's tiles
-    /// are unpacked.
-    pub fn to_params(&self) -> Result<Params, RecordError> {
-        let limit = |e: limits::LimitError| RecordError::BadParams(e.to_string());
-        let side = |key, v: u32| {
-            let (lo, hi) = limits::GRID_SIDE;
-            if (lo..=hi).contains(&v) {
-                Ok(v)
-            } else {
-                Err(bad(key, v, &format!("{lo}..={hi}")))
+    /// config could not say). The grid's size is checked before the map's tiles are unpacked.
+    pub(crate) fn into_params(self) -> Result<Params, RecordError> {
+        let mut p = Params::paper();
+        let mut packed = Vec::new();
+        for (k, v) in self.0 {
+            match v {
+                Value::Plain(r) => k.set(&mut p, r).map_err(RecordError::BadParams)?,
+                Value::Obstacles(rec) => packed.push((k, rec)),
             }
-        };
-        let w = side("grid.width", self.grid_width)?;
-        let h = side("grid.height", self.grid_height)?;
-        let n = w as usize * h as usize;
-        let obstacles = match &self.obstacles {
-            ObstaclesRec::None => Obstacles::None,
-            ObstaclesRec::Random { density } => Obstacles::Random { density: *density },
-            ObstaclesRec::Map { name, blocked } => {
-                if blocked.len() != n.div_ceil(8) {
-                    return Err(bad(
-                        "the map's blocked tiles",
-                        format!("{} bytes", blocked.len()),
-                        &format!("{} bytes for {w}x{h}", n.div_ceil(8)),
-                    ));
-                }
-                Obstacles::Map {
-                    name: name.clone(),
-                    blocked: unpack_bits(blocked, n),
-                }
-            }
-        };
-        let p = Params {
-            scheme: choice(
-                "scheme",
-                self.scheme,
-                &[Scheme::HunterGatherer, Scheme::SingleType],
-            )?,
-            grid_width: w,
-            grid_height: h,
-            connectivity: match self.connectivity {
-                4 => Connectivity::Four,
-                8 => Connectivity::Eight,
-                v => return Err(bad("grid.connectivity", v, "4 or 8")),
-            },
-            obstacles,
-            hunters: self.hunters,
-            gatherers: self.gatherers,
-            generalists: self.generalists,
-            start: choice(
-                "agents.start",
-                self.start,
-                &[StartPlacement::Border, StartPlacement::Random],
-            )?,
-            speed_hunter: self.speed_hunter,
-            speed_gatherer: self.speed_gatherer,
-            speed_generalist: self.speed_generalist,
-            tasks: self.tasks,
-            iterations: self.iterations,
-            seed: self.seed,
-            perpetual: self.perpetual,
-            reward_hunt: self.reward_hunt,
-            reward_gather: self.reward_gather,
-            reward_extra: self.reward_extra,
-            hunter_margins: Margins {
-                alpha: self.hunter_alpha,
-                beta: self.hunter_beta,
-            },
-            hunter_sensing_radius: self.hunter_sensing_radius,
-            hunter_patience: self.hunter_patience,
-            hunter_frontier: choice(
-                "hunter.frontier",
-                self.hunter_frontier,
-                &[Frontier::Nearest, Frontier::Coordinated],
-            )?,
-            gatherer_margins: Margins {
-                alpha: self.gatherer_alpha,
-                beta: self.gatherer_beta,
-            },
-            gatherer_queue: self.gatherer_queue,
-            gatherer_sensing_radius: self.gatherer_sensing_radius,
-            gatherer_ordering: choice(
-                "gatherer.ordering",
-                self.gatherer_ordering,
-                &[PlanOrdering::Optimal, PlanOrdering::Greedy],
-            )?,
-            gatherer_cost_model: choice(
-                "gatherer.cost_model",
-                self.gatherer_cost_model,
-                &[CostModel::Leg, CostModel::Cumulative],
-            )?,
-            gatherer_idle: choice(
-                "gatherer.idle",
-                self.gatherer_idle,
-                &[IdleBehaviour::Stay, IdleBehaviour::TowardBoard],
-            )?,
-            rho_hunter: self.rho_hunter,
-            rho_gatherer: self.rho_gatherer,
-            forget_after: self.forget_after,
-            auction_price: choice(
-                "auction.price",
-                self.auction_price,
-                &[AuctionPrice::Second, AuctionPrice::First],
-            )?,
-            bargain_order: choice(
-                "bargain.order",
-                self.bargain_order,
-                &[OfferOrder::Random, OfferOrder::GenerousFirst],
-            )?,
-            recovery_window: self.recovery_window,
-            comms: Comms {
-                latency_to_hunter: self.comms.latency_to_hunter,
-                latency_to_gatherer: self.comms.latency_to_gatherer,
-                loss: self.comms.loss,
-                range: self.comms.range,
-                board: choice(
-                    "comms.board",
-                    self.comms.board,
-                    &[BoardScope::Global, BoardScope::InRange],
-                )?,
-                timeout: self.comms.timeout,
-            },
-        };
-        p.check().map_err(limit)?;
+        }
+        for (k, rec) in packed {
+            let o = obstacles(rec, &p)?;
+            k.set(&mut p, Recorded::Obstacles(o))
+                .map_err(RecordError::BadParams)?;
+        }
+        p.check()
+            .map_err(|e| RecordError::BadParams(e.to_string()))?;
         if p.agent_count() == 0 {
             return Err(RecordError::BadParams("the mission has no agent".into()));
         }
@@ -304,34 +222,94 @@ impl std::fmt::Display for AgentRef {
 mod tests {
     use super::*;
 
-    fn refused(edit: impl Fn(&mut ParamsRec)) -> String {
-        let mut rec = ParamsRec::from(&Params::paper());
-        edit(&mut rec);
-        rec.to_params().unwrap_err().to_string()
+    fn bytes(p: &Params) -> Vec<u8> {
+        #[derive(serde::Serialize)]
+        struct Only<'a>(#[serde(serialize_with = "encode")] &'a Params);
+        postcard::to_allocvec(&Only(p)).unwrap()
+    }
+
+    fn read(b: &[u8]) -> Result<Params, RecordError> {
+        let mut rest = b;
+        let d = decode(&mut rest, FORMAT_VERSION).expect("decodes");
+        assert!(rest.is_empty());
+        d.into_params()
+    }
+
+    fn refused(edit: impl Fn(&mut Params)) -> String {
+        let mut p = Params::paper();
+        edit(&mut p);
+        read(&bytes(&p)).unwrap_err().to_string()
     }
 
     #[test]
     fn a_header_is_held_to_the_config_readers_limits() {
-        assert_eq!(
-            ParamsRec::from(&Params::paper()).to_params().unwrap(),
-            Params::paper()
-        );
+        assert_eq!(read(&bytes(&Params::paper())).unwrap(), Params::paper());
         // Each refused by the model's one statement of the limits, naming its key.
-        type Edit = fn(&mut ParamsRec);
+        type Edit = fn(&mut Params);
         let cases: [(&str, Edit); 5] = [
-            ("gatherer.sensing_radius", |r| {
-                r.gatherer_sensing_radius = 0.0
+            ("gatherer.sensing_radius", |p| {
+                p.gatherer_sensing_radius = 0.0
             }),
-            ("grid.obstacles", |r| {
-                r.obstacles = ObstaclesRec::Random { density: 0.9 }
+            ("grid.obstacles", |p| {
+                p.obstacles = Obstacles::Random { density: 0.9 }
             }),
-            ("agents.hunters", |r| r.hunters = 5000),
-            ("gatherer.queue", |r| r.gatherer_queue = 11),
-            ("grid.width", |r| r.grid_width = 5000),
+            ("agents.hunters", |p| p.hunters = 5000),
+            ("gatherer.queue", |p| p.gatherer_queue = 11),
+            ("grid.width", |p| p.grid_width = 5000),
         ];
         for (key, edit) in cases {
             let e = refused(edit);
             assert!(e.contains(key), "{key}: {e}");
         }
+        // A choice beyond its words, and a map whose tiles do not fit the grid.
+        let mut b = bytes(&Params::paper());
+        b[0] = 7;
+        assert_eq!(
+            read(&b).unwrap_err().to_string(),
+            "the header's configuration is invalid: scheme = 7, allowed 0..=1"
+        );
+        let mut p = Params::paper();
+        p.obstacles = Obstacles::Map {
+            name: "m".into(),
+            blocked: vec![false; 10],
+        };
+        assert!(
+            read(&bytes(&p))
+                .unwrap_err()
+                .to_string()
+                .contains("the map's blocked tiles")
+        );
+    }
+
+    /// A key recorded since a version this hgmp does not write would be left out silently.
+    #[test]
+    fn every_recorded_key_is_written_by_this_format() {
+        for k in recorded_keys(u32::MAX) {
+            assert!(
+                k.slot().since <= FORMAT_VERSION,
+                "`{}` is recorded since format {}: raise FORMAT_VERSION to it (docs/recording.md, \
+                 \"Versions\")",
+                k.name(),
+                k.slot().since
+            );
+        }
+        let layout = params_layout();
+        assert!(
+            layout.contains("| 0 | `scheme` | 2 | u8: 0 \"hunter-gatherer\", 1 \"single-type\" |")
+        );
+    }
+
+    #[test]
+    fn a_map_and_an_imperfect_network_read_back() {
+        let mut p = Params::paper();
+        let (w, h) = (p.grid_width as usize, p.grid_height as usize);
+        p.obstacles = Obstacles::Map {
+            name: "maps/x.map".into(),
+            blocked: (0..w * h).map(|i| i % 7 == 0 && i > 0).collect(),
+        };
+        p.comms.range = Some(30.0);
+        p.comms.latency_to_hunter = 2;
+        p.comms.timeout = 9;
+        assert_eq!(read(&bytes(&p)).unwrap(), p);
     }
 }

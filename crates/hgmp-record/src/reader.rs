@@ -5,7 +5,11 @@
 
 use crate::crc::crc32;
 use crate::error::RecordError;
-use crate::format::{End, FORMAT_VERSION, Frame, Header, MAGIC, Record, RoleRec, TaskStateRec};
+use crate::format::{
+    AgentRef, End, FORMAT_VERSION, Frame, Header, MAGIC, OLDEST_FORMAT, Record, RoleRec,
+    TaskStateRec,
+};
+use crate::params::{self, take};
 use hgmp_model::params::Params;
 use std::path::Path;
 
@@ -48,7 +52,7 @@ impl Recording {
             });
         };
         let version = u32::from_le_bytes([v[0], v[1], v[2], v[3]]);
-        if version != FORMAT_VERSION {
+        if !(OLDEST_FORMAT..=FORMAT_VERSION).contains(&version) {
             return Err(RecordError::Version {
                 found: version,
                 supported: FORMAT_VERSION,
@@ -59,8 +63,8 @@ impl Recording {
             pos: 12,
             n: 0,
         };
-        let header: Header = match r.next() {
-            Next::Record(offset, payload) => decode(payload, 0, offset)?,
+        let header = match r.next() {
+            Next::Record(offset, payload) => header(payload, version, offset)?,
             Next::Eof | Next::Partial(_) => {
                 return Err(RecordError::NoHeader {
                     offset: bytes.len() as u64,
@@ -68,17 +72,7 @@ impl Recording {
             }
             Next::Corrupt(e) => return Err(e),
         };
-        if header.format_version != FORMAT_VERSION {
-            return Err(corrupt(
-                0,
-                12,
-                format!(
-                    "the header says format version {}, the file {FORMAT_VERSION}",
-                    header.format_version
-                ),
-            ));
-        }
-        let params = header.params.to_params()?;
+        let params = header.params.clone();
         let shape = Shape::new(&params, &header)?;
         let mut frames: Vec<Frame> = Vec::new();
         let mut end = None;
@@ -165,6 +159,42 @@ fn corrupt(record: u64, offset: u64, what: String) -> RecordError {
         offset,
         what,
     }
+}
+
+/// The header of a file of format `version`, its parameters checked.
+fn header(payload: &[u8], version: u32, offset: u64) -> Result<Header, RecordError> {
+    let bad = |e: postcard::Error| corrupt(0, offset, format!("cannot decode: {e}"));
+    let mut b = payload;
+    let format_version: u32 = take(&mut b).map_err(bad)?;
+    if format_version != version {
+        return Err(corrupt(
+            0,
+            offset,
+            format!("the header says format version {format_version}, the file {version}"),
+        ));
+    }
+    let protocol_version: u16 = take(&mut b).map_err(bad)?;
+    let hgmp_version: String = take(&mut b).map_err(bad)?;
+    let seed: u64 = take(&mut b).map_err(bad)?;
+    let transport: String = take(&mut b).map_err(bad)?;
+    let params = params::decode(&mut b, version).map_err(bad)?;
+    let agents: Vec<AgentRef> = take(&mut b).map_err(bad)?;
+    if !b.is_empty() {
+        return Err(corrupt(
+            0,
+            offset,
+            format!("{} bytes left over after decoding", b.len()),
+        ));
+    }
+    Ok(Header {
+        format_version,
+        protocol_version,
+        hgmp_version,
+        seed,
+        transport,
+        params: params.into_params()?,
+        agents,
+    })
 }
 
 fn decode<T: serde::de::DeserializeOwned>(

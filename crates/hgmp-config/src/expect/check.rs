@@ -1,10 +1,10 @@
-//! The check language of `[[expect]]` in scenario files, typed: parsed (and refused, with the
-//! reason) when the config is read, so that `hgmp scenario` only runs missions, evaluates and
-//! prints. A check is one of:
+//! The check language of `[[expect]]`, typed: read (and refused, with the reason) when the
+//! config is read. A check is one of:
 //!
-//! - `PATH OP VALUE`: a number of the JSON report by its dotted path (`tasks.lost`,
-//!   `mission.gathered`, `faults.detections.0.after_ticks`, `run.leftovers`), OP one of
-//!   `== != < <= > >=`, VALUE a number or another path (`faults.detected == faults.injected`);
+//! - `PATH OP VALUE`: a number of the report by its dotted path, as in the JSON report
+//!   (`tasks.lost`, `mission.gathered`, `faults.detections.0.after_ticks`, `config.gatherer_queue`,
+//!   `run.leftovers`), OP one of `== != < <= > >=`, VALUE a number or another path
+//!   (`faults.detected == faults.injected`);
 //! - `invariant`: no task lost or counted twice, and the invariant held at every tick;
 //! - `agent ROLE:INDEX alive` / `dead`: whether the world counted the agent in at the end;
 //! - `detected within K`: every injected fault was detected at most K ticks after it;
@@ -157,17 +157,6 @@ impl fmt::Display for Check {
     }
 }
 
-/// The candidate closest to `unknown` when it is close enough to be a likely typo.
-pub fn did_you_mean<'a>(unknown: &str, candidates: &[&'a str]) -> Option<&'a str> {
-    let tolerance = (unknown.chars().count() / 4).max(1);
-    candidates
-        .iter()
-        .map(|c| (crate::suggest::distance(unknown, c), *c))
-        .min()
-        .filter(|(d, _)| *d <= tolerance)
-        .map(|(_, c)| c)
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -212,10 +201,5 @@ mod tests {
         );
         assert!(Check::parse("detected within soon").is_err());
         assert!(Check::parse("agent robot:1 alive").is_err());
-        assert_eq!(
-            did_you_mean("gamma_tt", &["gamma_t", "ticks", "eta_t"]),
-            Some("gamma_t")
-        );
-        assert_eq!(did_you_mean("zzzzzz", &["gamma_t"]), None);
     }
 }
