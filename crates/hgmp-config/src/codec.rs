@@ -54,8 +54,8 @@ impl Codec for Int {
     fn describe_record(&self) -> String {
         "u32".into()
     }
-    fn record(&self, value: &u32) -> Recorded {
-        Recorded::Uint(*value)
+    fn record(&self, value: &u32) -> Result<Recorded, String> {
+        Ok(Recorded::Uint(*value))
     }
     fn unrecord(&self, value: Recorded) -> Result<u32, String> {
         match value {
@@ -97,8 +97,8 @@ impl Codec for Int64 {
     fn describe_record(&self) -> String {
         "u64".into()
     }
-    fn record(&self, value: &u64) -> Recorded {
-        Recorded::Uint64(*value)
+    fn record(&self, value: &u64) -> Result<Recorded, String> {
+        Ok(Recorded::Uint64(*value))
     }
     fn unrecord(&self, value: Recorded) -> Result<u64, String> {
         match value {
@@ -140,8 +140,8 @@ impl Codec for Seed {
     fn describe_record(&self) -> String {
         "u64".into()
     }
-    fn record(&self, value: &u64) -> Recorded {
-        Recorded::Uint64(*value)
+    fn record(&self, value: &u64) -> Result<Recorded, String> {
+        Ok(Recorded::Uint64(*value))
     }
     fn unrecord(&self, value: Recorded) -> Result<u64, String> {
         Int64(0, u64::MAX).unrecord(value)
@@ -238,8 +238,8 @@ impl Codec for Real {
     fn describe_record(&self) -> String {
         "f64".into()
     }
-    fn record(&self, value: &f64) -> Recorded {
-        Recorded::Real(*value)
+    fn record(&self, value: &f64) -> Result<Recorded, String> {
+        Ok(Recorded::Real(*value))
     }
     fn unrecord(&self, value: Recorded) -> Result<f64, String> {
         unrecord_real(value)
@@ -281,8 +281,8 @@ impl Codec for MaybeReal {
     fn describe_record(&self) -> String {
         format!("Option<f64> (none: {})", self.none)
     }
-    fn record(&self, value: &Option<f64>) -> Recorded {
-        Recorded::MaybeReal(*value)
+    fn record(&self, value: &Option<f64>) -> Result<Recorded, String> {
+        Ok(Recorded::MaybeReal(*value))
     }
     fn unrecord(&self, value: Recorded) -> Result<Option<f64>, String> {
         match value {
@@ -329,8 +329,8 @@ impl Codec for Flag {
     fn describe_record(&self) -> String {
         "bool".into()
     }
-    fn record(&self, value: &bool) -> Recorded {
-        Recorded::Flag(*value)
+    fn record(&self, value: &bool) -> Result<Recorded, String> {
+        Ok(Recorded::Flag(*value))
     }
     fn unrecord(&self, value: Recorded) -> Result<bool, String> {
         match value {
@@ -358,7 +358,7 @@ impl Read for Flag {
 /// One of the words, each naming a value of the model's enum; recorded by its position.
 pub(crate) struct Words<T: 'static>(pub &'static [(&'static str, T)]);
 
-impl<T: Copy + PartialEq + Sync + 'static> Codec for Words<T> {
+impl<T: Copy + PartialEq + std::fmt::Debug + Sync + 'static> Codec for Words<T> {
     type Field = T;
     fn kind(&self) -> Kind {
         Kind::String
@@ -382,9 +382,10 @@ impl<T: Copy + PartialEq + Sync + 'static> Codec for Words<T> {
             .collect();
         format!("u8: {}", each.join(", "))
     }
-    fn record(&self, value: &T) -> Recorded {
-        let i = self.0.iter().position(|(_, v)| v == value).unwrap_or(0);
-        Recorded::Byte(i as u8)
+    fn record(&self, value: &T) -> Result<Recorded, String> {
+        let i = self.0.iter().position(|(_, v)| v == value);
+        i.map(|i| Recorded::Byte(i as u8))
+            .ok_or_else(|| format!("{value:?}, which has no word"))
     }
     fn unrecord(&self, value: Recorded) -> Result<T, String> {
         match value {
@@ -398,7 +399,7 @@ impl<T: Copy + PartialEq + Sync + 'static> Codec for Words<T> {
     }
 }
 
-impl<T: Copy + PartialEq + Sync + 'static> Read for Words<T> {
+impl<T: Copy + PartialEq + std::fmt::Debug + Sync + 'static> Read for Words<T> {
     fn read(
         &self,
         key: &'static str,
@@ -417,14 +418,14 @@ impl<T: Copy + PartialEq + Sync + 'static> Read for Words<T> {
 /// One of the numbers, each naming a value of the model's enum; recorded as the number.
 pub(crate) struct Numbers<T: 'static>(pub &'static [(u8, T)]);
 
-impl<T: Copy + PartialEq + Sync + 'static> Numbers<T> {
+impl<T: Copy + PartialEq + std::fmt::Debug + Sync + 'static> Numbers<T> {
     fn list(&self) -> String {
         let each: Vec<String> = self.0.iter().map(|(n, _)| n.to_string()).collect();
         each.join(", ")
     }
 }
 
-impl<T: Copy + PartialEq + Sync + 'static> Codec for Numbers<T> {
+impl<T: Copy + PartialEq + std::fmt::Debug + Sync + 'static> Codec for Numbers<T> {
     type Field = T;
     fn kind(&self) -> Kind {
         Kind::Integer
@@ -442,9 +443,10 @@ impl<T: Copy + PartialEq + Sync + 'static> Codec for Numbers<T> {
     fn describe_record(&self) -> String {
         format!("u8: {}", self.list())
     }
-    fn record(&self, value: &T) -> Recorded {
-        let n = self.0.iter().find(|(_, v)| v == value).map_or(0, |n| n.0);
-        Recorded::Byte(n)
+    fn record(&self, value: &T) -> Result<Recorded, String> {
+        let n = self.0.iter().find(|(_, v)| v == value);
+        n.map(|n| Recorded::Byte(n.0))
+            .ok_or_else(|| format!("{value:?}, which has no number"))
     }
     fn unrecord(&self, value: Recorded) -> Result<T, String> {
         match value {
@@ -459,7 +461,7 @@ impl<T: Copy + PartialEq + Sync + 'static> Codec for Numbers<T> {
     }
 }
 
-impl<T: Copy + PartialEq + Sync + 'static> Read for Numbers<T> {
+impl<T: Copy + PartialEq + std::fmt::Debug + Sync + 'static> Read for Numbers<T> {
     fn read(
         &self,
         key: &'static str,
@@ -520,8 +522,8 @@ impl Codec for Blocked {
          (`name` is `grid.map`; one bit per tile, row-major, bit i%8 of byte i/8, set = blocked)"
             .into()
     }
-    fn record(&self, value: &Obstacles) -> Recorded {
-        Recorded::Obstacles(value.clone())
+    fn record(&self, value: &Obstacles) -> Result<Recorded, String> {
+        Ok(Recorded::Obstacles(value.clone()))
     }
     fn unrecord(&self, value: Recorded) -> Result<Obstacles, String> {
         match value {

@@ -23,7 +23,8 @@ pub(crate) trait Codec: Sync + 'static {
     fn encoding(&self) -> Encoding;
     /// What a recorded value means, for docs/recording.md.
     fn describe_record(&self) -> String;
-    fn record(&self, value: &Self::Field) -> Recorded;
+    /// The recorded value, or why there is none (a value the key has no word for).
+    fn record(&self, value: &Self::Field) -> Result<Recorded, String>;
     /// The value of a recorded one, or why not: `"7, allowed 0..=1"`.
     fn unrecord(&self, value: Recorded) -> Result<Self::Field, String>;
 }
@@ -209,7 +210,7 @@ pub(crate) trait Recorder: Sync {
     fn slot(&self) -> Option<Slot>;
     fn encoding(&self) -> Encoding;
     fn describe(&self) -> String;
-    fn get(&self, params: &Params) -> Recorded;
+    fn get(&self, params: &Params) -> Result<Recorded, String>;
     fn set(&self, params: &mut Params, value: Recorded) -> Result<(), String>;
 }
 
@@ -264,8 +265,10 @@ impl<C: Codec> Recorder for Key<C, Model<C::Field>> {
     fn describe(&self) -> String {
         self.codec.describe_record()
     }
-    fn get(&self, params: &Params) -> Recorded {
-        self.codec.record((self.place.get)(params))
+    fn get(&self, params: &Params) -> Result<Recorded, String> {
+        self.codec
+            .record((self.place.get)(params))
+            .map_err(|why| format!("{} = {why}", self.name))
     }
     fn set(&self, params: &mut Params, value: Recorded) -> Result<(), String> {
         let v = self

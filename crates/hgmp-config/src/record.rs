@@ -72,8 +72,9 @@ impl RecordedKey {
         self.key.describe()
     }
 
-    /// The key's value in `params`.
-    pub fn get(&self, params: &Params) -> Recorded {
+    /// The key's value in `params`; an error for a value the table has no word for (an enum
+    /// variant the key does not list), which no config can give.
+    pub fn get(&self, params: &Params) -> Result<Recorded, String> {
         self.key.get(params)
     }
 
@@ -135,7 +136,7 @@ mod tests {
         p.hunter_frontier = hgmp_model::params::Frontier::Coordinated;
         let mut back = Params::paper();
         for k in recorded_keys(FIRST_FORMAT) {
-            k.set(&mut back, k.get(&p)).unwrap();
+            k.set(&mut back, k.get(&p).unwrap()).unwrap();
         }
         assert_eq!(back, p);
         let scheme = &recorded_keys(FIRST_FORMAT)[0];

@@ -12,14 +12,14 @@ use hgmp_model::messages::{AgentId, Role};
 use hgmp_model::params::{Obstacles, Params};
 use serde::Serializer;
 use serde::de::DeserializeOwned;
-use serde::ser::SerializeTuple;
+use serde::ser::{Error as _, SerializeTuple};
 
 /// `Header::params` as written: each recorded key's value, one after the other.
 pub(crate) fn encode<S: Serializer>(p: &Params, s: S) -> Result<S::Ok, S::Error> {
     let keys = recorded_keys(FORMAT_VERSION);
     let mut t = s.serialize_tuple(keys.len())?;
     for k in &keys {
-        match k.get(p) {
+        match k.get(p).map_err(S::Error::custom)? {
             Recorded::Byte(v) => t.serialize_element(&v)?,
             Recorded::Uint(v) => t.serialize_element(&v)?,
             Recorded::Uint64(v) => t.serialize_element(&v)?,
