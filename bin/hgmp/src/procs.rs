@@ -7,6 +7,7 @@ use crate::run::{ConfigArgs, start_recording};
 use crate::{Failure, logging, summary};
 use clap::Args;
 use hgmp_ipc::agent::{AgentProcess, Behaviour, Exit};
+use hgmp_ipc::supervise::BlockKind;
 use hgmp_ipc::world::duties::{Reports, WorldDuties};
 use hgmp_ipc::world::{WorldArgs, serve};
 use hgmp_model::messages::{AgentId, Role};
@@ -165,10 +166,10 @@ fn world_inner(cmd: WorldCmd) -> Result<(), Failure> {
         // The launcher writes the files (after adding what it saw of the faults).
         let json = hgmp_engine::output::to_json(&out.params, &out.report);
         if let Some(book) = &out.timings {
-            hgmp_ipc::supervise::say_block("timings", &book.to_json());
+            hgmp_ipc::supervise::say_block(BlockKind::Timings, &book.to_json());
         }
-        hgmp_ipc::supervise::say_block("final", &json);
-        hgmp_ipc::supervise::say_block("digests", &out.digests);
+        hgmp_ipc::supervise::say_block(BlockKind::Final, &json);
+        hgmp_ipc::supervise::say_block(BlockKind::Digests, &out.digests);
     } else {
         // By hand, or the launcher is gone: the files the user asked for.
         cmd.files.write(&out.params, &out.report, &out.digests)?;

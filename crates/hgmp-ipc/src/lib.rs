@@ -19,7 +19,6 @@ pub mod error;
 pub mod fields;
 #[cfg(feature = "fixtures")]
 pub mod hostile;
-pub mod inject;
 pub mod launch;
 pub mod live;
 pub mod liveness;

@@ -17,12 +17,14 @@
 //! launcher -> world   stop REASON...          end the mission now (the report is marked incomplete)
 //! world -> launcher   lost AGENT T HOW        the world gave up on AGENT in tick T (HOW: dead-node|exited|deadline)
 //! world -> launcher   rejoined AGENT T N      AGENT is back from tick T with N tasks recovered
-//! world -> launcher   report KIND LEN         then LEN bytes of a JSON report (KIND: final, partial, tick-T)
+//! world -> launcher   report KIND LEN         then LEN bytes (KIND: final, partial, tick-T reports; timings)
 //! world -> launcher   digests LEN             then LEN bytes of per-tick digests
+//! world -> launcher   progress T I G ETA      tick T of I done, G tasks gathered, the model's eta_t
 //! ```
 //!
-//! AGENT is `role:index` (`gatherer:1`). `progress` lines (see `launch::Progress`) go the same
-//! way. Worlds started by hand neither print nor read any of this.
+//! AGENT is `role:index` (`gatherer:1`). Each direction is one enum ([`WorldLine`],
+//! [`LauncherLine`]) that writes and parses its lines, here and nowhere else. Worlds started by
+//! hand neither print nor read any of this.
 
 use crate::error::Stop;
 use hgmp_model::messages::AgentId;
@@ -40,6 +42,61 @@ pub const DEAD_NODE: &str = "dead-node";
 pub const EXITED: &str = "exited";
 pub const DEADLINE: &str = "deadline";
 
+/// One line of the world's progress (`--progress` output).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Progress {
+    pub tick: u32,
+    pub iterations: u32,
+    pub gathered: u32,
+    pub eta_t: f64,
+}
+
+impl Progress {
+    /// The line the world prints.
+    pub fn line(&self) -> String {
+        WorldLine::Progress(*self).line()
+    }
+}
+
+/// What the bytes after a `report` or `digests` line are.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum BlockKind {
+    /// The report at the end of the mission (`report final`).
+    Final,
+    /// The report so far, marked incomplete (`report partial`), every few ticks.
+    Partial,
+    /// The report after tick T (`report tick-T`, for `--snapshot-at T`).
+    Snapshot(u32),
+    /// The world's and its agents' measurements (`report timings`, with `--timings`).
+    Timings,
+    /// Every tick's digest (`digests`).
+    Digests,
+}
+
+impl BlockKind {
+    /// The word after `report` (none for the digests, which have a line of their own).
+    fn report_word(self) -> Option<String> {
+        match self {
+            BlockKind::Final => Some("final".into()),
+            BlockKind::Partial => Some("partial".into()),
+            BlockKind::Snapshot(t) => Some(format!("tick-{t}")),
+            BlockKind::Timings => Some("timings".into()),
+            BlockKind::Digests => None,
+        }
+    }
+
+    fn from_report_word(word: &str) -> Option<BlockKind> {
+        match word {
+            "final" => Some(BlockKind::Final),
+            "partial" => Some(BlockKind::Partial),
+            "timings" => Some(BlockKind::Timings),
+            _ => Some(BlockKind::Snapshot(
+                word.strip_prefix("tick-")?.parse().ok()?,
+            )),
+        }
+    }
+}
+
 /// A line the world prints for its launcher.
 #[derive(Clone, Debug, PartialEq)]
 pub enum WorldLine {
@@ -56,12 +113,12 @@ pub enum WorldLine {
         tick: u32,
         recovered: u32,
     },
-    /// A block of `len` bytes follows: a report (`kind` final, partial or tick-T) or, with
-    /// kind `digests`, the digests.
+    /// A block of `len` bytes follows.
     Block {
-        kind: String,
+        kind: BlockKind,
         len: usize,
     },
+    Progress(Progress),
 }
 
 impl WorldLine {
@@ -76,11 +133,19 @@ impl WorldLine {
                 tick,
                 recovered,
             } => format!("rejoined {agent} {tick} {recovered}"),
-            WorldLine::Block { kind, len } if kind == "digests" => format!("digests {len}"),
-            WorldLine::Block { kind, len } => format!("report {kind} {len}"),
+            WorldLine::Block { kind, len } => match kind.report_word() {
+                Some(word) => format!("report {word} {len}"),
+                None => format!("digests {len}"),
+            },
+            WorldLine::Progress(p) => format!(
+                "progress {} {} {} {}",
+                p.tick, p.iterations, p.gathered, p.eta_t
+            ),
         }
     }
 
+    /// The line `line` says, if it is one of the world's (anything else is not for the
+    /// launcher: a world's log line, say).
     pub fn parse(line: &str) -> Option<WorldLine> {
         let w: Vec<&str> = line.split(' ').collect();
         match w.as_slice() {
@@ -98,13 +163,19 @@ impl WorldLine {
                 recovered: n.parse().ok()?,
             }),
             ["report", kind, len] => Some(WorldLine::Block {
-                kind: (*kind).to_owned(),
+                kind: BlockKind::from_report_word(kind)?,
                 len: len.parse().ok()?,
             }),
             ["digests", len] => Some(WorldLine::Block {
-                kind: "digests".into(),
+                kind: BlockKind::Digests,
                 len: len.parse().ok()?,
             }),
+            ["progress", t, i, g, eta] => Some(WorldLine::Progress(Progress {
+                tick: t.parse().ok()?,
+                iterations: i.parse().ok()?,
+                gathered: g.parse().ok()?,
+                eta_t: eta.parse().ok()?,
+            })),
             _ => None,
         }
     }
@@ -121,69 +192,77 @@ pub fn say(line: &WorldLine, block: Option<&str>) {
     let _ = out.flush();
 }
 
-/// Send `text` as a block of `kind` (a report, or `digests`).
-pub fn say_block(kind: &str, text: &str) {
+/// Send `text` as a block of `kind`.
+pub fn say_block(kind: BlockKind, text: &str) {
     let line = WorldLine::Block {
-        kind: kind.to_owned(),
+        kind,
         len: text.len(),
     };
     say(&line, Some(text));
 }
 
-/// `go T AGENT...`: the launcher's answer to `tick T`.
-pub fn go_line(tick: u32, restarted: &[AgentId]) -> String {
-    let mut s = format!("go {tick}");
-    for a in restarted {
-        s.push(' ');
-        s.push_str(&a.to_string());
+/// A line the launcher writes to its world.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum LauncherLine {
+    /// `go T AGENT...`: the answer to `tick T`; first wait for these (restarted) agents.
+    Go(u32, Vec<AgentId>),
+    /// `died AGENT PID`: the process PID of AGENT exited.
+    Died(AgentId, u32),
+    /// `stop REASON`: end the mission now.
+    Stop(String),
+}
+
+impl LauncherLine {
+    pub fn line(&self) -> String {
+        match self {
+            LauncherLine::Go(tick, restarted) => {
+                let mut s = format!("go {tick}");
+                for a in restarted {
+                    s.push(' ');
+                    s.push_str(&a.to_string());
+                }
+                s
+            }
+            LauncherLine::Died(agent, pid) => format!("died {agent} {pid}"),
+            LauncherLine::Stop(reason) => format!("stop {}", reason.replace('\n', " ")),
+        }
     }
-    s
-}
 
-/// `died AGENT PID`.
-pub fn died_line(agent: AgentId, pid: u32) -> String {
-    format!("died {agent} {pid}")
-}
-
-/// `stop REASON`.
-pub fn stop_line(reason: &str) -> String {
-    format!("stop {}", reason.replace('\n', " "))
+    /// The line `line` says (a trailing newline allowed), if it is one.
+    pub fn parse(line: &str) -> Option<LauncherLine> {
+        let line = line.trim_end();
+        let mut words = line.split(' ');
+        match words.next()? {
+            "go" => {
+                let t = words.next()?.parse().ok()?;
+                let agents: Option<Vec<AgentId>> = words.map(parse_agent).collect();
+                Some(LauncherLine::Go(t, agents?))
+            }
+            "died" => Some(LauncherLine::Died(
+                words.next().and_then(parse_agent)?,
+                words.next()?.parse().ok()?,
+            )),
+            "stop" => Some(LauncherLine::Stop(
+                line.strip_prefix("stop ").unwrap_or("").to_owned(),
+            )),
+            _ => None,
+        }
+    }
 }
 
 /// What the launcher says, as the world reads it.
 #[derive(Clone, Debug, PartialEq)]
 enum FromLauncher {
-    Go(u32, Vec<AgentId>),
-    Died(AgentId, u32),
-    Stop(String),
+    Line(LauncherLine),
     /// Its input closed or failed: the launcher is gone.
     Gone(String),
     Bad(String),
 }
 
 fn parse_from_launcher(line: &str) -> FromLauncher {
-    let line = line.trim_end();
-    let mut words = line.split(' ');
-    match words.next() {
-        Some("go") => {
-            let Some(t) = words.next().and_then(|w| w.parse().ok()) else {
-                return FromLauncher::Bad(line.into());
-            };
-            let agents: Option<Vec<AgentId>> = words.map(parse_agent).collect();
-            match agents {
-                Some(a) => FromLauncher::Go(t, a),
-                None => FromLauncher::Bad(line.into()),
-            }
-        }
-        Some("died") => match (
-            words.next().and_then(parse_agent),
-            words.next().and_then(|w| w.parse().ok()),
-        ) {
-            (Some(a), Some(pid)) => FromLauncher::Died(a, pid),
-            _ => FromLauncher::Bad(line.into()),
-        },
-        Some("stop") => FromLauncher::Stop(line.strip_prefix("stop ").unwrap_or("").to_owned()),
-        _ => FromLauncher::Bad(line.into()),
+    match LauncherLine::parse(line) {
+        Some(l) => FromLauncher::Line(l),
+        None => FromLauncher::Bad(line.trim_end().into()),
     }
 }
 
@@ -239,9 +318,9 @@ impl Supervisor {
 
     fn take(&mut self, m: FromLauncher) {
         match m {
-            FromLauncher::Go(t, a) => self.gos.push((t, a)),
-            FromLauncher::Died(a, pid) => self.died.push((a, pid)),
-            FromLauncher::Stop(why) => {
+            FromLauncher::Line(LauncherLine::Go(t, a)) => self.gos.push((t, a)),
+            FromLauncher::Line(LauncherLine::Died(a, pid)) => self.died.push((a, pid)),
+            FromLauncher::Line(LauncherLine::Stop(why)) => {
                 self.ended.get_or_insert(Stop::ByLauncher(why));
             }
             FromLauncher::Gone(why) => {
@@ -319,84 +398,5 @@ impl Supervisor {
 }
 
 #[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn lines_round_trip() {
-        for l in [
-            WorldLine::Ready,
-            WorldLine::Started,
-            WorldLine::Tick(7),
-            WorldLine::Lost {
-                agent: AgentId::gatherer(1),
-                tick: 9,
-                how: DEAD_NODE.into(),
-            },
-            WorldLine::Rejoined {
-                agent: AgentId::hunter(3),
-                tick: 11,
-                recovered: 2,
-            },
-            WorldLine::Block {
-                kind: "final".into(),
-                len: 12,
-            },
-            WorldLine::Block {
-                kind: "digests".into(),
-                len: 0,
-            },
-        ] {
-            assert_eq!(WorldLine::parse(&l.line()), Some(l));
-        }
-        assert_eq!(WorldLine::parse("progress 1 2 3 4"), None);
-        assert_eq!(parse_agent("robot:1"), None);
-        assert_eq!(parse_agent("hunter:x"), None);
-    }
-
-    fn over(text: &str, per_tick: bool) -> Supervisor {
-        Supervisor::over(std::io::Cursor::new(text.as_bytes().to_vec()), per_tick)
-    }
-
-    #[test]
-    fn the_world_waits_for_its_go() {
-        let input = format!("{}\n", go_line(5, &[AgentId::gatherer(0)]));
-        let mut s = over(&input, true);
-        assert_eq!(s.begin(5, || false).unwrap(), vec![AgentId::gatherer(0)]);
-        // Input closed: an error, not a hang.
-        let e = s.begin(6, || false).unwrap_err().to_string();
-        assert!(e.contains("the launcher is gone"), "{e}");
-        let mut s = over("go 4\n", true);
-        let e = s.begin(5, || false).unwrap_err();
-        assert_eq!(e, Stop::WrongGo { go: 4, tick: 5 });
-        assert_eq!(e.to_string(), "the launcher answered go 4 to tick 5");
-    }
-
-    #[test]
-    fn deaths_and_stops_come_at_any_time() {
-        let input = format!(
-            "{}\n{}\n{}\n",
-            died_line(AgentId::hunter(1), 42),
-            go_line(0, &[]),
-            stop_line("every agent was lost")
-        );
-        let mut s = over(&input, true);
-        assert_eq!(s.begin(0, || false).unwrap(), vec![]);
-        assert_eq!(s.take_died(), vec![(AgentId::hunter(1), 42)]);
-        let end = std::time::Instant::now() + Duration::from_secs(5);
-        while s.ended().is_none() && std::time::Instant::now() < end {
-            std::thread::sleep(Duration::from_millis(1));
-        }
-        let why = s.ended().unwrap();
-        assert_eq!(why, Stop::ByLauncher("every agent was lost".into()));
-        assert_eq!(
-            why.to_string(),
-            "stopped by the launcher: every agent was lost"
-        );
-        assert!(s.begin(1, || false).is_err());
-        assert_eq!(
-            parse_from_launcher("died robot:1 4"),
-            FromLauncher::Bad("died robot:1 4".into())
-        );
-    }
-}
+#[path = "supervise_tests.rs"]
+mod tests;

@@ -1,6 +1,6 @@
 //! The launcher's child processes: the worlds it forwards interrupts to, the children killed
-//! and reaped whatever happens, the mission's files removed after them, and how an agent's
-//! process is started.
+//! and reaped whatever happens, the mission's files removed after them, and how the world's and
+//! an agent's processes are started.
 
 use super::LaunchArgs;
 use crate::env::MissionEnv;
@@ -92,6 +92,32 @@ pub(super) fn log_args(dir: &Option<PathBuf>) -> Vec<String> {
         Some(d) => vec!["--log-dir".into(), d.display().to_string()],
         None => Vec::new(),
     }
+}
+
+/// The world's process of mission `name` (`supervised`: it waits for `go` before every tick).
+pub(super) fn world_command(args: &LaunchArgs, name: &str, supervised: bool) -> Command {
+    let mut cmd = Command::new(&args.exe);
+    cmd.arg("world")
+        .arg(format!("--mission={name}"))
+        .arg("--launched")
+        .arg("--progress");
+    for t in &args.snapshots {
+        cmd.arg("--snapshot-at").arg(t.to_string());
+    }
+    if supervised {
+        cmd.arg("--supervised");
+    }
+    if let Some(c) = &args.config {
+        cmd.arg("--config").arg(c);
+    }
+    for o in &args.overrides {
+        cmd.arg("--set").arg(o);
+    }
+    cmd.args(&args.world_args)
+        .args(log_args(&args.log_dir))
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped());
+    cmd
 }
 
 /// What starts an agent's process: the launch, the mission's name, its fault schedule.

@@ -1,18 +1,17 @@
 //! The world's output to its launcher (progress lines, supervision lines, reports as blocks),
 //! read by a thread of its own, and the lines the launcher writes back.
 
-use super::Progress;
-use crate::supervise::WorldLine;
+use crate::supervise::{BlockKind, LauncherLine, WorldLine};
 use std::io::{BufRead, BufReader, Read, Write};
 use std::sync::mpsc::{Receiver, channel};
 use std::time::Duration;
 
 /// What the world's output carries to its launcher (read by a thread of its own).
 pub(super) enum FromWorld {
+    /// A line (never a block's: those come as `Block`).
     Line(WorldLine),
-    Progress(Progress),
-    /// A report (`final`, `partial`, `tick-T`) or the digests (`digests`).
-    Block(String, String),
+    /// A block and its bytes.
+    Block(BlockKind, String),
     /// Its output ended: the world exited (or closed it).
     End,
 }
@@ -29,20 +28,16 @@ pub(super) fn read_world(out: std::process::ChildStdout) -> Receiver<FromWorld> 
                 Ok(_) => {}
             }
             let line = line.trim_end_matches('\n');
-            let msg = if let Some(p) = Progress::parse(line) {
-                FromWorld::Progress(p)
-            } else {
-                match WorldLine::parse(line) {
-                    Some(WorldLine::Block { kind, len }) => {
-                        let mut bytes = vec![0; len];
-                        if r.read_exact(&mut bytes).is_err() {
-                            break;
-                        }
-                        FromWorld::Block(kind, String::from_utf8_lossy(&bytes).into_owned())
+            let msg = match WorldLine::parse(line) {
+                Some(WorldLine::Block { kind, len }) => {
+                    let mut bytes = vec![0; len];
+                    if r.read_exact(&mut bytes).is_err() {
+                        break;
                     }
-                    Some(l) => FromWorld::Line(l),
-                    None => continue,
+                    FromWorld::Block(kind, String::from_utf8_lossy(&bytes).into_owned())
                 }
+                Some(l) => FromWorld::Line(l),
+                None => continue,
             };
             if tx.send(msg).is_err() {
                 return;
@@ -57,9 +52,9 @@ pub(super) fn read_world(out: std::process::ChildStdout) -> Receiver<FromWorld> 
 pub(super) const WATCH: Duration = Duration::from_millis(10);
 
 /// Write a line to the world (a world that is gone shows as the end of its output).
-pub(super) fn tell(to_world: &mut Option<std::process::ChildStdin>, line: &str) {
+pub(super) fn tell(to_world: &mut Option<std::process::ChildStdin>, line: &LauncherLine) {
     if let Some(w) = to_world.as_mut() {
-        let _ = writeln!(w, "{line}");
+        let _ = writeln!(w, "{}", line.line());
         let _ = w.flush();
     }
 }

@@ -7,6 +7,7 @@
 use crate::env::MissionEnv;
 use crate::launch::{Progress, partial_path, snapshot_path};
 use crate::live::LiveWorld;
+use crate::supervise::BlockKind;
 use hgmp_model::world::World;
 use hgmp_record::capture::Recorder;
 use std::fs::File;
@@ -123,19 +124,19 @@ impl<P: Write> WorldDuties<P> {
         if w.tick().is_multiple_of(SNAPSHOT_EVERY) {
             let mut r = w.report();
             r.complete = false;
-            self.send("partial", partial_path, w, &r);
+            self.send(BlockKind::Partial, partial_path, w, &r);
         }
         if self.snapshot_at.contains(&w.tick()) {
             let mut r = w.report();
             r.complete = w.finished();
             let tick = w.tick();
-            self.send(&format!("tick-{tick}"), |p| snapshot_path(p, tick), w, &r);
+            self.send(BlockKind::Snapshot(tick), |p| snapshot_path(p, tick), w, &r);
         }
     }
 
     fn send(
         &self,
-        kind: &str,
+        kind: BlockKind,
         path: impl Fn(&Path) -> PathBuf,
         w: &World,
         r: &hgmp_model::metrics::Report,

@@ -9,12 +9,14 @@
 //! - `barrier.rs`: the waits (the joins before the start, a phase's barrier, the start of a
 //!   tick) and the reading of `up`.
 //! - `phases.rs`: the engine's `Transport`, one method a phase.
-//! - `serve.rs`: `hgmp world`, a whole mission from the mission file to the report.
+//! - `serve.rs`: `hgmp world`, a whole mission from the mission file to the report, a short
+//!   loop around `life.rs`, the world process's stages as a sans-IO state machine.
 
 mod barrier;
 pub mod duties;
 mod exits;
 mod field;
+mod life;
 mod phases;
 pub mod roster;
 mod serve;

@@ -1,13 +1,18 @@
 //! `hgmp world`: a whole mission as the world server, from its name and config to its report.
+//! `serve` opens the mission (its file, name lock and services), then is a short loop that
+//! carries out the steps of the world's life (`life.rs`) over the transport and the engine.
 
+use super::life::{Books, Event, Life, Step};
 use super::{IpcWorld, Loss, Miss};
 use crate::env::{MissionEnv, MissionFile};
 use crate::error::IpcError;
-use crate::supervise::{self, Supervisor, WorldLine};
+use crate::lock::MissionLock;
+use crate::supervise::{self, Supervisor};
+use hgmp_config::Runtime;
 use hgmp_model::metrics::Report;
 use hgmp_model::world::World;
 use std::time::Duration;
-use tracing::{info, warn};
+use tracing::info;
 
 /// What `hgmp world` needs.
 #[derive(Clone, Debug)]
@@ -49,6 +54,110 @@ pub fn serve(args: &WorldArgs, mut on_tick: impl FnMut(&World)) -> Result<WorldO
         crate::timings::enable();
         crate::timings::mark("world_start");
     }
+    let Opened {
+        mut world,
+        params,
+        runtime,
+        mut transport,
+        lock,
+    } = open(args, &env)?;
+    info!(mission = %args.mission, agents = world.agents().count(), "waiting for agents");
+    let mut life = Life::new(args.launched);
+    let mut digests = String::new();
+    let mut last_tick = None;
+    let unreported = loop {
+        let Some(step) = life.poll_step() else {
+            break false;
+        };
+        let event = match step {
+            Step::Say(line) => {
+                supervise::say(&line, None);
+                continue;
+            }
+            Step::Mark(what) => {
+                crate::timings::mark(what);
+                continue;
+            }
+            Step::AwaitJoins => Event::Joined(
+                transport.wait_for_joins(Duration::from_millis(runtime.join_timeout_ms)),
+            ),
+            Step::Start => Event::Started(transport.start()),
+            Step::Run => {
+                let result = run(&mut world, &mut transport, |w| {
+                    digests.push_str(&hgmp_engine::digest_line(w));
+                    on_tick(w);
+                    crate::timings::tick_done(&mut last_tick);
+                });
+                Event::Ran {
+                    result,
+                    tick: world.tick(),
+                }
+            }
+            Step::Abort { tick } => {
+                let _ = transport.abort(tick);
+                continue;
+            }
+            Step::Leave { unreported } => break unreported,
+        };
+        life.handle(event);
+    };
+    let (books, launcher_gone) = leave(transport, unreported);
+    let timings = timings_book(&env, last_tick);
+    env.cleanup();
+    drop(lock);
+    let ended = life.conclude(&mut world, &books)?;
+    Ok(WorldOutcome {
+        failure: ended.failure,
+        launcher_gone,
+        params,
+        report: ended.report,
+        digests,
+        misses: books.misses,
+        losses: books.losses,
+        timings,
+    })
+}
+
+/// The engine's tick loop over the transport; a stop from outside (a signal, the launcher)
+/// says so.
+fn run(
+    world: &mut World,
+    transport: &mut IpcWorld,
+    on_tick: impl FnMut(&World),
+) -> Result<Box<Report>, IpcError> {
+    hgmp_engine::run(world, transport, on_tick)
+        .map(Box::new)
+        .map_err(|e| match transport.stopped() {
+            Some(why) => IpcError::Stopped(why.to_string()),
+            None => IpcError::Engine(e),
+        })
+}
+
+/// With `--timings`: the world's book, its last tick marked, with every agent's.
+fn timings_book(env: &MissionEnv, last_tick: Option<u64>) -> Option<crate::timings::Book> {
+    crate::timings::on().then(|| {
+        if let Some(at) = last_tick {
+            crate::timings::mark_at("last_tick", at);
+        }
+        let mut book = crate::timings::take();
+        crate::timings::gather_books(&env.dir, &mut book);
+        book
+    })
+}
+
+/// A mission opened by its world: the model, the name taken, the services made.
+struct Opened {
+    world: World,
+    params: hgmp_model::params::Params,
+    runtime: Runtime,
+    transport: IpcWorld,
+    /// The mission's name is this world's until this is dropped.
+    lock: MissionLock,
+}
+
+/// Read the config, build the model, take the mission's name, clear what a crashed earlier run
+/// left, create the services and write the mission file (agents wait for it).
+fn open(args: &WorldArgs, env: &MissionEnv) -> Result<Opened, IpcError> {
     let config_text = match &args.config {
         Some(p) => hgmp_config::files::read_text(p, hgmp_config::files::CONFIG)
             .map_err(|e| IpcError::io(format!("reading {}", p.display()), e))?,
@@ -71,14 +180,14 @@ pub fn serve(args: &WorldArgs, mut on_tick: impl FnMut(&World)) -> Result<WorldO
     debug_assert_eq!(world.agents().collect::<Vec<_>>(), mission.params.agents());
     // The name is this world's before anything of the mission is touched: a second world of
     // a running mission's name is refused here and harms nothing.
-    let _lock = crate::lock::MissionLock::acquire(&crate::env::runtime_root(), &args.mission)?;
+    let lock = MissionLock::acquire(&crate::env::runtime_root(), &args.mission)?;
     // A crashed earlier run of the same name may have left files behind.
     env.cleanup();
     std::fs::create_dir_all(&env.dir)
         .map_err(|e| IpcError::io(format!("creating {}", env.dir.display()), e))?;
     let rt = mission.runtime;
     let mut transport = IpcWorld::create(
-        &env,
+        env,
         &world,
         Duration::from_millis(rt.phase_deadline_ms),
         Duration::from_micros(rt.spin_us),
@@ -92,105 +201,30 @@ pub fn serve(args: &WorldArgs, mut on_tick: impl FnMut(&World)) -> Result<WorldO
         );
     }
     env.write_mission(&file)?;
-    if args.launched {
-        supervise::say(&WorldLine::Ready, None);
-    }
-    info!(mission = %args.mission, agents = world.agents().count(), "waiting for agents");
-    let mut digests = String::new();
-    let mut last_tick = None;
-    let ran = (|| {
-        transport.wait_for_joins(Duration::from_millis(rt.join_timeout_ms))?;
-        crate::timings::mark("joined");
-        if args.launched {
-            supervise::say(&WorldLine::Started, None);
-        }
-        transport.start()?;
-        hgmp_engine::run(&mut world, &mut transport, |w| {
-            digests.push_str(&hgmp_engine::digest_line(w));
-            on_tick(w);
-            crate::timings::tick_done(&mut last_tick);
-        })
-        .map_err(|e| match transport.stopped() {
-            Some(why) => IpcError::Stopped(why.to_string()),
-            None => IpcError::Engine(e),
-        })
-    })();
-    if ran.is_err() {
-        // Tell the agents to leave rather than wait for a world that is gone.
-        let _ = transport.abort(world.tick());
-    }
-    // Losses seen after the engine last asked (the one that ended it, when every agent was
-    // lost at the start of a tick): the model hears of them before its report is taken.
-    let unreported = if ran.is_err() {
-        transport.roster.take_lost()
-    } else {
-        Vec::new()
-    };
-    let misses = std::mem::take(&mut transport.roster.misses);
-    let losses = std::mem::take(&mut transport.roster.losses);
-    let recoveries = std::mem::take(&mut transport.recoveries);
-    let unanswered = std::mem::take(&mut transport.roster.unanswered);
-    let launcher_gone = transport.launcher_gone();
-    // Let the agents go before removing the mission's files.
-    transport.wait_for_agents_to_leave(Duration::from_secs(2));
-    drop(transport);
-    let timings = crate::timings::on().then(|| {
-        if let Some(at) = last_tick {
-            crate::timings::mark_at("last_tick", at);
-        }
-        let mut book = crate::timings::take();
-        crate::timings::gather_books(&env.dir, &mut book);
-        book
-    });
-    env.cleanup();
-    let (mut report, failure) = match ran {
-        Ok(r) => (r, None),
-        // Nothing ran: no report to keep.
-        Err(e) if world.tick() == 0 => return Err(e),
-        Err(e) => {
-            // What was measured so far is still a report: marked incomplete.
-            warn!(tick = world.tick(), "mission interrupted: {e}");
-            for id in unreported {
-                world.handle_agent_lost(id);
-            }
-            let mut r = world.report();
-            r.complete = false;
-            (r, Some(e))
-        }
-    };
-    report.faults.detections = losses
-        .iter()
-        .map(|l| hgmp_model::metrics::Detection {
-            agent: l.agent.to_string(),
-            tick: l.tick,
-            how: l.how.to_owned(),
-            after_ticks: None,
-            after_ms: None,
-        })
-        .collect();
-    report.faults.detected = report.faults.detections.len() as u32;
-    report.faults.recoveries = recoveries;
-    report.degraded = crate::degraded::reasons(
-        failure.as_ref().map(|e| (world.tick(), e.to_string())),
-        &losses,
-        &misses,
-        &unanswered,
-        &report.faults.recoveries,
-    );
-    info!(
-        gathered = report.mission.gathered,
-        ticks = report.mission.ticks,
-        complete = report.complete,
-        "mission ended"
-    );
-    Ok(WorldOutcome {
-        failure,
-        launcher_gone,
+    Ok(Opened {
+        world,
         params: mission.params,
-        report,
-        digests,
-        misses,
-        losses,
-        timings,
+        runtime: rt,
+        transport,
+        lock,
     })
+}
+
+/// Take the transport's books (with the losses the model has not heard of, if `unreported`),
+/// and let the agents go before the mission's files are removed. Whether the launcher is gone.
+fn leave(mut transport: IpcWorld, unreported: bool) -> (Books, bool) {
+    let books = Books {
+        unreported: if unreported {
+            transport.roster.take_lost()
+        } else {
+            Vec::new()
+        },
+        misses: std::mem::take(&mut transport.roster.misses),
+        losses: std::mem::take(&mut transport.roster.losses),
+        recoveries: std::mem::take(&mut transport.recoveries),
+        unanswered: std::mem::take(&mut transport.roster.unanswered),
+    };
+    let launcher_gone = transport.launcher_gone();
+    transport.wait_for_agents_to_leave(Duration::from_secs(2));
+    (books, launcher_gone)
 }

@@ -1,0 +1,74 @@
+//! The blocks a launched world sends over its output (its reports, digests and timings), and
+//! the mission's result made from them: the final report, or the last partial one of a world
+//! that did not finish, with the launcher's journal of faults written in.
+
+use super::journal::Journal;
+use crate::error::IpcError;
+use crate::supervise::BlockKind;
+use hgmp_model::params::Params;
+
+/// What the world sent, by kind.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Reports {
+    pub final_report: Option<String>,
+    /// The last report so far (marked incomplete), sent every few ticks.
+    pub partial: Option<String>,
+    pub digests: String,
+    /// The reports after the ticks of `--snapshot-at`, in the order they came.
+    pub snapshots: Vec<(u32, String)>,
+    pub timings: Option<String>,
+}
+
+impl Reports {
+    pub fn take(&mut self, kind: BlockKind, text: String) {
+        match kind {
+            BlockKind::Final => self.final_report = Some(text),
+            BlockKind::Partial => self.partial = Some(text),
+            BlockKind::Snapshot(tick) => self.snapshots.push((tick, text)),
+            BlockKind::Timings => self.timings = Some(text),
+            BlockKind::Digests => self.digests = text,
+        }
+    }
+}
+
+/// A mission's result as the launcher hands it back.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Collected {
+    pub report_json: String,
+    pub snapshots: Vec<(u32, String)>,
+    pub digests: String,
+    /// The world's timings book, as it sent it.
+    pub timings: Option<String>,
+}
+
+/// The mission's report: the final one, or else the last partial one (a world that was killed
+/// or interrupted leaves that, marked incomplete); none if the world sent neither. With
+/// `journal` (a supervised mission) its faults are written into the report and the snapshots.
+pub fn collect(
+    reports: Reports,
+    journal: Option<&Journal>,
+    params: &Params,
+) -> Result<Option<Collected>, IpcError> {
+    let Some(report_json) = reports.final_report.or(reports.partial) else {
+        return Ok(None);
+    };
+    let mut out = Collected {
+        report_json,
+        snapshots: reports.snapshots,
+        digests: reports.digests,
+        timings: reports.timings,
+    };
+    if let Some(journal) = journal {
+        let merged = |text: &str| -> Result<String, IpcError> {
+            let mut report = hgmp_engine::output::from_json(text).map_err(IpcError::WorldReport)?;
+            let upto = report.mission.ticks;
+            journal.merge_into(&mut report, upto);
+            Ok(hgmp_engine::output::to_json(params, &report))
+        };
+        out.report_json = merged(&out.report_json)?;
+        for (_, s) in &mut out.snapshots {
+            *s = merged(s)?;
+        }
+    }
+    Ok(Some(out))
+}
