@@ -24,6 +24,7 @@ use hgmp_model::messages::{
     Observation, Readiness, Role, Step,
 };
 use hgmp_model::params::Params;
+use hgmp_model::sharing::Sharing;
 use std::sync::Arc;
 
 /// One agent's state machine, of any role. (Built once per mission and never moved in the tick
@@ -62,12 +63,28 @@ pub trait Peers {
 }
 
 impl Agent {
-    /// The agent with this id, as the mission's parameters make it.
+    /// The agent with this id, as the mission's parameters make it, sharing nothing with
+    /// others (hosts use [`Agent::hosted`]).
     pub fn new(id: AgentId, params: &Params, grid: Arc<Grid>, discs: Arc<Discs>) -> Self {
+        Agent::hosted(id, params, grid, discs, &Sharing::new())
+    }
+
+    /// The agent with this id, sharing what its host shares between its agents (`sharing`,
+    /// made by the host: the in-process transport one for all, an agent process one for its
+    /// agent).
+    pub fn hosted(
+        id: AgentId,
+        params: &Params,
+        grid: Arc<Grid>,
+        discs: Arc<Discs>,
+        sharing: &Sharing,
+    ) -> Self {
         match id.role {
-            Role::Hunter => Agent::Hunter(Hunter::new(id.index, params, grid, discs)),
+            Role::Hunter => Agent::Hunter(Hunter::hosted(id.index, params, grid, discs, sharing)),
             Role::Gatherer => Agent::Gatherer(Gatherer::new(id.index, params, grid)),
-            Role::Generalist => Agent::Generalist(Generalist::new(id.index, params, grid, discs)),
+            Role::Generalist => {
+                Agent::Generalist(Generalist::hosted(id.index, params, grid, discs, sharing))
+            }
         }
     }
 

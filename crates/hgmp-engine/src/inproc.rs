@@ -8,6 +8,7 @@ use hgmp_model::messages::{
     AgentId, Announcement, HunterRequest, MapShare, NegotiationReport, Observation, Readiness, Step,
 };
 use hgmp_model::metrics::Report;
+use hgmp_model::sharing::Sharing;
 use hgmp_model::world::World;
 
 /// All agents of a mission, in sender order (hunters, then gatherers; or generalists).
@@ -43,16 +44,19 @@ impl Peers for GathererPeers<'_> {
 }
 
 impl InProc {
-    /// The agents of the world's mission, built from its parameters.
+    /// The agents of the world's mission, built from its parameters; they share what one
+    /// process can share between its explorers (team maps: one copy of a map they all know).
     pub fn new(world: &World) -> Self {
+        let sharing = Sharing::new();
         let agents: Vec<Agent> = world
             .agents()
             .map(|id| {
-                Agent::new(
+                Agent::hosted(
                     id,
                     world.params(),
                     world.grid().clone(),
                     world.discs().clone(),
+                    &sharing,
                 )
             })
             .collect();

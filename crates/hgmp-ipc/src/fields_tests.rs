@@ -5,6 +5,7 @@ use crate::test_env::env;
 use hgmp_model::explore::{Discs, Explorer};
 use hgmp_model::messages::{AgentId, MapShare, Role};
 use hgmp_model::params::{Connectivity, Params};
+use hgmp_model::sharing::Sharing;
 use std::sync::Arc;
 use std::sync::atomic::AtomicUsize;
 
@@ -97,20 +98,21 @@ fn an_explorer_takes_the_field_of_its_own_map_and_steps_as_without_it() {
         FieldReader::open(&env).unwrap().unwrap(),
         0.into(),
     ));
-    let shared = Arc::new(Discs::new(&params).with_shared_field(counting.clone()));
+    let shared = sharing(&counting);
     let me = AgentId::hunter(0);
-    let mut with = Explorer::new(me, grid.clone(), shared, &params);
+    let mut with = Explorer::hosted(me, grid.clone(), plain.clone(), &params, &shared);
     let mut without = Explorer::new(me, grid.clone(), plain.clone(), &params);
     // A late joiner: its map holds only what it saw since; it must not take the field.
     let late_reader = Arc::new(Counting(
         FieldReader::open(&env).unwrap().unwrap(),
         0.into(),
     ));
-    let mut late = Explorer::new(
+    let mut late = Explorer::hosted(
         me,
         grid.clone(),
-        shared_discs(&late_reader, &params),
+        plain.clone(),
         &params,
+        &sharing(&late_reader),
     );
     let mut world_map = hgmp_model::known_map::KnownMap::new(grid.len(), None);
     let mut digest = MapDigest::default();
@@ -154,6 +156,6 @@ fn an_explorer_takes_the_field_of_its_own_map_and_steps_as_without_it() {
     assert_eq!(late_reader.1.load(Ordering::SeqCst), 0, "{late_reader:?}");
 }
 
-fn shared_discs(c: &Arc<Counting>, params: &Params) -> Arc<Discs> {
-    Arc::new(Discs::new(params).with_shared_field(c.clone()))
+fn sharing(c: &Arc<Counting>) -> Sharing {
+    Sharing::new().with_field(c.clone())
 }

@@ -4,31 +4,20 @@
 //! every agent and the world are state machines fed through `handle_*` calls with the tick passed
 //! in, and they return what they want to send or do. Transports (in-process or iceoryx2) carry
 //! those messages; the results depend only on the parameters and the seed.
+//!
+//! It is built in four layers, each importing only from those below it
+//! (`scripts/check-model-layers` checks it): [`ground`] (plain types), [`maps`] (known maps and
+//! searches), [`agents`] (the agents' rules) and [`mission`] (the world, its books and the
+//! report). The flat paths re-exported below (`hgmp_model::grid`, `hgmp_model::world`, ...) are
+//! for the other crates; inside the model every module is named by its layer's path.
 #![forbid(unsafe_code)]
 
-pub mod comms;
-pub mod distance;
-pub mod error;
-pub mod explore;
-pub mod faults;
-pub mod frontier;
-pub mod gatherer;
-pub mod generalist;
-pub mod grid;
-pub mod hunter;
-pub mod known_map;
-pub mod limits;
-pub mod link;
-pub mod map;
-pub mod memory;
-pub mod messages;
-pub mod metrics;
-pub mod ordering;
-pub mod params;
-pub mod reasoning;
-pub mod rng;
-pub mod search;
-mod sightings;
-pub mod team_map;
-pub mod wire;
-pub mod world;
+pub mod agents;
+pub mod ground;
+pub mod maps;
+pub mod mission;
+
+pub use agents::{explore, gatherer, generalist, hunter, link, ordering, reasoning};
+pub use ground::{comms, error, grid, ids, limits, map, messages, params, rng, wire};
+pub use maps::{distance, frontier, known_map, search, sharing, team_map};
+pub use mission::{faults, memory, metrics, world};

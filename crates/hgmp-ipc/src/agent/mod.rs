@@ -24,6 +24,7 @@ use crate::services::{self, S};
 use hgmp_engine::host::Agent;
 use hgmp_model::explore::Discs;
 use hgmp_model::messages::AgentId;
+use hgmp_model::sharing::Sharing;
 use hgmp_proto::agent_to_world::{self, ToWorld};
 use hgmp_proto::convert;
 use hgmp_proto::header::Header;
@@ -101,6 +102,8 @@ pub struct AgentProcess {
     board: phases::BoardRead,
     grid: Arc<hgmp_model::grid::Grid>,
     discs: Arc<Discs>,
+    /// What this process shares with its agent (the world's frontier field, if it has one).
+    sharing: Sharing,
     // Declared last: the ports (and their services) are dropped before the node.
     ports: Ports,
     node: Node<S>,
@@ -134,16 +137,16 @@ impl AgentProcess {
         let grid = Arc::new(hgmp_model::world::build_grid(&params)?);
         // The world's frontier field of the team's map, if it publishes one (`crate::fields`):
         // only a shortcut, so a file that is not one costs the shortcut, not the join.
-        let discs = match crate::fields::FieldReader::open(&env) {
-            Ok(Some(f)) => Discs::new(&params).with_shared_field(Arc::new(f)),
-            Ok(None) => Discs::new(&params),
+        let sharing = match crate::fields::FieldReader::open(&env) {
+            Ok(Some(f)) => Sharing::new().with_field(Arc::new(f)),
+            Ok(None) => Sharing::new(),
             Err(e) => {
                 warn!(agent = %me, "no shared frontier field: {e}");
-                Discs::new(&params)
+                Sharing::new()
             }
         };
-        let discs = Arc::new(discs);
-        let agent = Agent::new(me, &params, grid.clone(), discs.clone());
+        let discs = Arc::new(Discs::new(&params));
+        let agent = Agent::hosted(me, &params, grid.clone(), discs.clone(), &sharing);
         let deadline = Instant::now() + join_timeout;
         let node = services::node(&env, &format!("{}-{}", me.role.name(), me.index))?;
         let ports = Ports::open(&node, &env, &params, me, slot, deadline)?;
@@ -172,6 +175,7 @@ impl AgentProcess {
             board: phases::BoardRead::default(),
             grid,
             discs,
+            sharing,
             ports,
             node,
         };
@@ -199,11 +203,12 @@ impl AgentProcess {
     fn start_afresh(&mut self, tick: u32) -> Result<(), IpcError> {
         if self.member {
             warn!(agent = %self.me, tick, "the world gave up on this agent: joining again with a fresh state");
-            self.agent = Agent::new(
+            self.agent = Agent::hosted(
                 self.me,
                 &self.opener.params,
                 self.grid.clone(),
                 self.discs.clone(),
+                &self.sharing,
             );
             self.member = false;
         }

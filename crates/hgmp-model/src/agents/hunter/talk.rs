@@ -1,0 +1,530 @@
+//! The hunter's negotiation (SPEC sections 5 and 12): readiness, the bargain or the auction,
+//! and, on an imperfect network, the conversation that spans ticks (messages held until due,
+//! timeouts, regrets for late readiness, the world's word on an agreement).
+//!
+//! On a perfect network every exchange of phase 4 ends within the phase, exactly as sections
+//! 5-7 describe; the extra states and counts only come into play otherwise.
+
+use super::{Hold, Hunter, Negotiation};
+use crate::agents::link::{ToHunter, request_kind, response_kind};
+use crate::agents::reasoning::{self, AuctionOutcome};
+use crate::ground::comms::{Fate, Kind};
+use crate::ground::error::ProtocolError;
+use crate::ground::ids::AgentId;
+use crate::ground::messages::{
+    Agreement, GathererResponse, HunterRequest, NegotiationKind, NegotiationReport, Readiness,
+};
+use crate::ground::params::OfferOrder;
+use rand::RngExt;
+use rand::seq::SliceRandom;
+
+/// Whether `from` is a bidder asked (among the first `asked`) whose bid has not come.
+fn awaits_bid(bidders: &[u32], answered: &[bool], asked: usize, from: u32) -> bool {
+    bidders[..asked]
+        .iter()
+        .zip(answered)
+        .any(|(&g, &a)| g == from && !a)
+}
+
+impl Hunter {
+    /// Phase 3: a gatherer's readiness message (handed over in gatherer order).
+    pub fn handle_readiness(&mut self, r: &Readiness) -> Result<(), ProtocolError> {
+        match self.hold {
+            Some(h) if h.task == r.task && r.hunter == self.id && !h.agreed => {
+                if self.readiness.contains(&r.gatherer) {
+                    return Err(ProtocolError::Duplicate {
+                        from: AgentId::gatherer(r.gatherer),
+                    });
+                }
+                self.readiness.push(r.gatherer);
+                Ok(())
+            }
+            _ => Err(ProtocolError::NotHolding { task: r.task }),
+        }
+    }
+
+    /// Phase 4: a message from gatherer `from`, sent in tick `sent`, has reached this hunter's
+    /// process. On a perfect network it is delivered at once (the result of
+    /// [`Hunter::deliver`]); on an imperfect one it is held until its delivery tick, and an ack,
+    /// which is not a negotiation message and ends nothing there, is dropped.
+    pub fn receive(&mut self, from: u32, sent: u32, msg: ToHunter) -> Result<(), ProtocolError> {
+        if self.link.perfect() {
+            return self.deliver(from, msg);
+        }
+        if !matches!(msg, ToHunter::Response(GathererResponse::Ack)) {
+            self.link.hold(from, sent, msg);
+        }
+        Ok(())
+    }
+
+    /// Phase 4: the next message due now, taken out of the held ones.
+    pub fn take_due(&mut self) -> Option<(u32, ToHunter)> {
+        self.link.take_due(self.tick)
+    }
+
+    /// Phase 4: a due message is delivered. On a perfect network a message that does not fit
+    /// is a protocol error (and a response that does not fit ends that gatherer's part); on an
+    /// imperfect one it is late: counted, and readiness gets a regret.
+    pub fn deliver(&mut self, from: u32, msg: ToHunter) -> Result<(), ProtocolError> {
+        if self.link.perfect() {
+            return match msg {
+                ToHunter::Readiness(r) => self.handle_readiness(&r),
+                ToHunter::Response(resp) => {
+                    let r = self.handle_response(from, resp);
+                    if r.is_err() {
+                        self.handle_silence(from);
+                    }
+                    r
+                }
+            };
+        }
+        match msg {
+            ToHunter::Readiness(r) => {
+                let idle = matches!(self.negotiation, Negotiation::Idle);
+                if idle && self.handle_readiness(&r).is_ok() {
+                    self.link.tally.kind(Kind::Readiness).delivered += 1;
+                } else {
+                    self.link.tally.kind(Kind::Readiness).late += 1;
+                    if r.hunter == self.id {
+                        self.regrets.push((r.gatherer, r.task));
+                    }
+                }
+            }
+            ToHunter::Response(resp) => {
+                let kind = response_kind(&resp).unwrap_or(Kind::Reply);
+                if self.awaits(from, &resp) && self.handle_response(from, resp).is_ok() {
+                    self.link.tally.kind(kind).delivered += 1;
+                } else {
+                    self.link.tally.kind(kind).late += 1;
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// Whether `resp` from `from` is an answer this hunter still waits for.
+    fn awaits(&self, from: u32, resp: &GathererResponse) -> bool {
+        match (&self.negotiation, resp) {
+            (
+                Negotiation::AwaitingReply {
+                    gatherer,
+                    awaiting: true,
+                    ..
+                },
+                GathererResponse::Accept | GathererResponse::Reject,
+            ) => *gatherer == from,
+            (
+                Negotiation::AwaitingBids {
+                    bidders,
+                    answered,
+                    asked,
+                    ..
+                },
+                GathererResponse::Bid(_),
+            ) => awaits_bid(bidders, answered, *asked, from),
+            _ => false,
+        }
+    }
+
+    /// Phase 4, after each round of deliveries: start the bargain or the auction with the
+    /// readiness delivered now, and (imperfect networks) give up on replies that are overdue.
+    pub fn act(&mut self) {
+        if matches!(self.negotiation, Negotiation::Idle) && !self.readiness.is_empty() {
+            self.begin_negotiation();
+            self.readiness.clear();
+        }
+        if self.link.perfect() {
+            return;
+        }
+        let (tick, timeout) = (self.tick, self.link.comms().timeout);
+        let overdue = |since: u32| tick.saturating_sub(since) >= timeout;
+        match &self.negotiation {
+            Negotiation::AwaitingReply {
+                gatherer,
+                awaiting: true,
+                since,
+                next,
+                ..
+            } if overdue(*since) => {
+                // A missing reply is a rejection.
+                let (g, last) = (*gatherer, *next == 2);
+                let _ = self.handle_response(g, GathererResponse::Reject);
+                if last {
+                    self.link.tally.timeouts += 1;
+                }
+            }
+            Negotiation::AwaitingBids {
+                bidders,
+                answered,
+                asked,
+                since,
+                ..
+            } if *asked == bidders.len() && overdue(*since) => {
+                // A missing bid is no bid.
+                let missing: Vec<u32> = bidders
+                    .iter()
+                    .zip(answered)
+                    .filter(|(_, a)| !**a)
+                    .map(|(&g, _)| g)
+                    .collect();
+                for g in missing {
+                    self.handle_silence(g);
+                }
+                self.link.tally.timeouts += 1;
+            }
+            _ => {}
+        }
+    }
+
+    /// Phase 4: start the bargain (one gatherer) or the auction (several), if any gatherer is
+    /// ready. Returns whether there is a negotiation.
+    pub fn begin_negotiation(&mut self) -> bool {
+        let Some(h) = self.hold else { return false };
+        if self.readiness.is_empty() || h.agreed {
+            return false;
+        }
+        self.readiness.sort_unstable();
+        let Some(interval) = self.reasoner.interval(h.cost) else {
+            return false;
+        };
+        if self.readiness.len() == 1 {
+            let mut offers = reasoning::offers(interval);
+            if self.offer_order == OfferOrder::Random {
+                offers.shuffle(&mut self.rng);
+            }
+            self.negotiation = Negotiation::AwaitingReply {
+                gatherer: self.readiness[0],
+                offers,
+                next: 0,
+                awaiting: false,
+                since: self.tick,
+            };
+            self.report = Some(self.new_report(h, NegotiationKind::Bargain));
+        } else {
+            let bidders = self.readiness.clone();
+            let n = bidders.len();
+            self.negotiation = Negotiation::AwaitingBids {
+                bidders,
+                bids: vec![None; n],
+                answered: vec![false; n],
+                asked: 0,
+                since: self.tick,
+            };
+            self.report = Some(self.new_report(h, NegotiationKind::Auction));
+        }
+        true
+    }
+
+    fn new_report(&self, h: Hold, kind: NegotiationKind) -> NegotiationReport {
+        NegotiationReport {
+            hunter: self.id,
+            task: h.task,
+            kind,
+            participants: self.readiness.clone(),
+            offers_sent: 0,
+            offers_rejected: 0,
+            agreement: None,
+        }
+    }
+
+    /// Phase 4: the next request to send now, if any. On a perfect network each must be
+    /// answered with `handle_response` (or `handle_silence`) before the next poll. On an
+    /// imperfect one a request's fate is drawn as it is sent: lost ones are only counted,
+    /// delayed ones wait here until they are due at their gatherer.
+    pub fn poll_request(&mut self) -> Option<(u32, HunterRequest)> {
+        if self.link.perfect() {
+            return self.next_request();
+        }
+        let tick = self.tick;
+        loop {
+            if let Some(i) = (0..self.outbox.len())
+                .filter(|&i| self.outbox[i].0 <= tick)
+                .min_by_key(|&i| (self.outbox[i].0, self.outbox[i].1))
+            {
+                let (_, _, g, req) = self.outbox.swap_remove(i);
+                return Some((g, req));
+            }
+            let (g, req) = match self.regrets.pop() {
+                Some((g, task)) => (g, HunterRequest::Regret { task }),
+                None => self.next_request()?,
+            };
+            match self
+                .link
+                .send(AgentId::gatherer(g), request_kind(&req), self.tile)
+            {
+                Fate::Deliver { at } if at <= tick => return Some((g, req)),
+                Fate::Deliver { at } => {
+                    self.outbox.push((at, self.sent_order, g, req));
+                    self.sent_order = self.sent_order.wrapping_add(1);
+                }
+                Fate::Lost | Fate::OutOfRange => {}
+            }
+        }
+    }
+
+    /// The next request of the bargain or the auction.
+    fn next_request(&mut self) -> Option<(u32, HunterRequest)> {
+        let task = self.report.as_ref()?.task;
+        let (tick, perfect) = (self.tick, self.link.perfect());
+        match &mut self.negotiation {
+            Negotiation::AwaitingReply {
+                gatherer,
+                offers,
+                next,
+                awaiting,
+                since,
+            } if !*awaiting && *next < 3 => {
+                *awaiting = true;
+                *since = tick;
+                let index = *next as u8;
+                let request = (
+                    *gatherer,
+                    HunterRequest::Offer {
+                        task,
+                        share_gatherer: offers[*next],
+                        index,
+                    },
+                );
+                if let Some(r) = self.report.as_mut() {
+                    r.offers_sent += 1;
+                }
+                Some(request)
+            }
+            Negotiation::AwaitingBids {
+                bidders,
+                asked,
+                since,
+                ..
+            } if *asked < bidders.len() => {
+                *asked += 1;
+                *since = tick;
+                Some((bidders[*asked - 1], HunterRequest::BidRequest { task }))
+            }
+            Negotiation::AwaitingAcks { notices, sent } if *sent < notices.len() => {
+                *sent += 1;
+                let notice = notices[*sent - 1];
+                if !perfect && *sent == notices.len() {
+                    // Awards and regrets are not answered on an imperfect network.
+                    self.negotiation = Negotiation::Done;
+                }
+                Some(notice)
+            }
+            _ => None,
+        }
+    }
+
+    /// Phase 4: a gatherer's answer to a request.
+    pub fn handle_response(
+        &mut self,
+        from: u32,
+        resp: GathererResponse,
+    ) -> Result<(), ProtocolError> {
+        let Some(task) = self.report.as_ref().map(|r| r.task) else {
+            return Err(ProtocolError::Unexpected {
+                from: AgentId::gatherer(from),
+            });
+        };
+        let neg = std::mem::replace(&mut self.negotiation, Negotiation::Done);
+        self.negotiation = match (neg, resp) {
+            (
+                Negotiation::AwaitingReply {
+                    gatherer,
+                    offers,
+                    next,
+                    awaiting: true,
+                    since,
+                },
+                r,
+            ) if gatherer == from => match r {
+                GathererResponse::Accept => {
+                    let share_gatherer = offers[next];
+                    self.agree(task, gatherer, share_gatherer, NegotiationKind::Bargain);
+                    Negotiation::Done
+                }
+                GathererResponse::Reject => {
+                    if let Some(rep) = self.report.as_mut() {
+                        rep.offers_rejected += 1;
+                    }
+                    if next + 1 < 3 {
+                        Negotiation::AwaitingReply {
+                            gatherer,
+                            offers,
+                            next: next + 1,
+                            awaiting: false,
+                            since,
+                        }
+                    } else {
+                        Negotiation::Done
+                    }
+                }
+                other => {
+                    self.negotiation = Negotiation::AwaitingReply {
+                        gatherer,
+                        offers,
+                        next,
+                        awaiting: true,
+                        since,
+                    };
+                    return Err(ProtocolError::WrongResponse {
+                        from: AgentId::gatherer(from),
+                        got: other,
+                    });
+                }
+            },
+            (
+                Negotiation::AwaitingBids {
+                    bidders,
+                    mut bids,
+                    mut answered,
+                    asked,
+                    since,
+                },
+                GathererResponse::Bid(b),
+            ) if awaits_bid(&bidders, &answered, asked, from) => {
+                let i = bidders.iter().position(|&g| g == from).unwrap_or(0);
+                bids[i] = (b.is_finite() && (0.0..=1.0).contains(&b)).then_some(b);
+                answered[i] = true;
+                self.after_bid(bidders, bids, answered, asked, since)
+            }
+            (Negotiation::AwaitingAcks { notices, sent }, GathererResponse::Ack)
+                if sent > 0 && notices[sent - 1].0 == from =>
+            {
+                if sent == notices.len() {
+                    Negotiation::Done
+                } else {
+                    Negotiation::AwaitingAcks { notices, sent }
+                }
+            }
+            (neg, other) => {
+                self.negotiation = neg;
+                return Err(ProtocolError::WrongResponse {
+                    from: AgentId::gatherer(from),
+                    got: other,
+                });
+            }
+        };
+        Ok(())
+    }
+
+    /// The auction once a bid (or a silence) came: settled when every bidder answered.
+    fn after_bid(
+        &mut self,
+        bidders: Vec<u32>,
+        bids: Vec<Option<f64>>,
+        answered: Vec<bool>,
+        asked: usize,
+        since: u32,
+    ) -> Negotiation {
+        if asked == bidders.len() && answered.iter().all(|&a| a) {
+            self.settle_auction(&bidders, &bids)
+        } else {
+            Negotiation::AwaitingBids {
+                bidders,
+                bids,
+                answered,
+                asked,
+                since,
+            }
+        }
+    }
+
+    /// Phase 4: gatherer `from` will not answer (it could not be reached, or gave a wrong
+    /// answer, or, on an imperfect network, its bid is overdue); it takes no further part.
+    pub fn handle_silence(&mut self, from: u32) {
+        let neg = std::mem::replace(&mut self.negotiation, Negotiation::Done);
+        self.negotiation = match neg {
+            Negotiation::AwaitingBids {
+                bidders,
+                bids,
+                mut answered,
+                asked,
+                since,
+            } if awaits_bid(&bidders, &answered, asked, from) => {
+                if let Some(i) = bidders.iter().position(|&g| g == from) {
+                    answered[i] = true;
+                }
+                self.after_bid(bidders, bids, answered, asked, since)
+            }
+            Negotiation::AwaitingAcks { notices, sent } if sent < notices.len() => {
+                Negotiation::AwaitingAcks { notices, sent }
+            }
+            // A silent bargaining partner, or a silent winner's ack: the bargain ends, the
+            // award stands as the world was told.
+            _ => Negotiation::Done,
+        };
+    }
+
+    fn settle_auction(&mut self, bidders: &[u32], bids: &[Option<f64>]) -> Negotiation {
+        let Some(h) = self.hold else {
+            return Negotiation::Done;
+        };
+        let valid: Vec<(u32, f64)> = bidders
+            .iter()
+            .zip(bids)
+            .filter_map(|(&g, b)| b.map(|b| (g, b)))
+            .collect();
+        let mut winner = None;
+        if valid.len() >= 2 {
+            let values: Vec<f64> = valid.iter().map(|v| v.1).collect();
+            let reserve = self
+                .reasoner
+                .interval(h.cost)
+                .map_or(f64::INFINITY, |i| i.low);
+            let rng = &mut self.rng;
+            let outcome = reasoning::resolve_auction(&values, self.price_rule, reserve, |n| {
+                rng.random_range(0..n)
+            });
+            if let AuctionOutcome::Sold { winner: w, price } = outcome {
+                winner = Some((valid[w].0, 1.0 - price));
+            }
+        }
+        if let Some((g, share_gatherer)) = winner {
+            self.agree(h.task, g, share_gatherer, NegotiationKind::Auction);
+        }
+        let notices: Vec<(u32, HunterRequest)> = bidders
+            .iter()
+            .map(|&g| match winner {
+                Some((w, share_gatherer)) if w == g => (
+                    g,
+                    HunterRequest::Award {
+                        task: h.task,
+                        share_gatherer,
+                    },
+                ),
+                _ => (g, HunterRequest::Regret { task: h.task }),
+            })
+            .collect();
+        Negotiation::AwaitingAcks { notices, sent: 0 }
+    }
+
+    fn agree(&mut self, task: u32, gatherer: u32, share_gatherer: f64, kind: NegotiationKind) {
+        let agreement = Agreement {
+            hunter: self.id,
+            gatherer,
+            task,
+            share_hunter: 1.0 - share_gatherer,
+            share_gatherer,
+            kind,
+        };
+        if let Some(r) = self.report.as_mut() {
+            r.agreement = Some(agreement);
+        }
+        if self.link.perfect() {
+            // Agreement: the hunter resumes exploring; its cost counter restarted at the
+            // detection.
+            self.hold = None;
+        } else if let Some(h) = self.hold.as_mut() {
+            // The world is the notary: the hunter waits for its word (next observation).
+            h.agreed = true;
+        }
+    }
+
+    /// Phase 4: the report of this tick's negotiation, once it is finished.
+    pub fn take_report(&mut self) -> Option<NegotiationReport> {
+        if matches!(self.negotiation, Negotiation::Done) {
+            self.report.take()
+        } else {
+            None
+        }
+    }
+}
