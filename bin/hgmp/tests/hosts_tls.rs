@@ -89,7 +89,11 @@ fn only_hosts_with_a_certificate_of_the_missions_ca_join() {
         return;
     }
     if Command::new("openssl").arg("version").output().is_err() {
-        eprintln!("SKIPPED hosts-tls: no `openssl` on PATH to make the test certificates");
+        support::unmet(
+            "hosts-tls",
+            "no `openssl` on PATH to make the test certificates",
+            "install openssl (scripts/setup does)",
+        );
         return;
     }
     let hosts = Hosts::new().expect("two network namespaces");

@@ -60,9 +60,11 @@ fn python_reads_tick_gathered_and_eta_t_of_a_running_mission() {
     let python = match python() {
         Ok(p) => p,
         Err(why) => {
-            eprintln!(
-                "\n\n!!!!! SKIPPED python_reads_tick_gathered_and_eta_t_of_a_running_mission: \
-                 the iceoryx2 Python wheel cannot be installed: {why} !!!!!\n\n"
+            support::unmet(
+                "python_reads_tick_gathered_and_eta_t_of_a_running_mission",
+                &format!("the iceoryx2 Python wheel cannot be installed: {why}"),
+                "it needs python3 with venv and pip (scripts/setup installs python3-venv) and \
+                 access to PyPI",
             );
             return;
         }

@@ -4,6 +4,9 @@ use super::*;
 
 use crate::test_env::env;
 
+/// The timeout of waits that a ring must end: far beyond any scheduling delay.
+const LONG: Duration = Duration::from_secs(60);
+
 #[test]
 fn a_ring_before_the_wait_ends_it_at_once_and_a_quiet_wait_times_out() {
     let env = env();
@@ -12,8 +15,13 @@ fn a_ring_before_the_wait_ends_it_at_once_and_a_quiet_wait_times_out() {
     let mut w = made.waiter(Door::Slot(1));
     opened.ring(Door::Slot(1));
     let t = Instant::now();
-    w.wait(Duration::from_secs(5));
-    assert!(t.elapsed() < Duration::from_secs(1));
+    // A wait the ring did not end lasts its whole minute: half of it tells them apart on any
+    // machine, however loaded.
+    w.wait(LONG);
+    assert!(
+        t.elapsed() < LONG / 2,
+        "the ring before the wait did not end it"
+    );
     let t = Instant::now();
     w.wait(Duration::from_millis(30));
     assert!(t.elapsed() >= Duration::from_millis(25));
@@ -37,8 +45,8 @@ fn a_sleeper_is_woken_by_another_thread_and_doors_out_of_range_do_nothing() {
         std::thread::sleep(Duration::from_millis(20));
         ringer.ring(Door::World);
     });
-    w.wait(Duration::from_secs(10));
-    assert!(t.elapsed() < Duration::from_secs(5));
+    w.wait(LONG);
+    assert!(t.elapsed() < LONG / 2, "the ring did not wake the sleeper");
     h.join().unwrap();
     b.ring(Door::Slot(7));
     assert!(!b.evented(Door::Slot(7)));
@@ -51,7 +59,7 @@ fn everyones_door_wakes_every_agent_and_not_the_world() {
     let env = env();
     let b = Bells::create(&env, 3).unwrap();
     if !b.broadcast() {
-        eprintln!("no futex_waitv on this kernel: agents wait at their own doors only");
+        without_futex_waitv(&b);
         return;
     }
     let mut agents: Vec<Waiter> = (0..3).map(|s| b.waiter(Door::Slot(s))).collect();
@@ -61,7 +69,7 @@ fn everyones_door_wakes_every_agent_and_not_the_world() {
         .map(|mut w| {
             std::thread::spawn(move || {
                 let t = Instant::now();
-                w.wait(Duration::from_secs(10));
+                w.wait(LONG);
                 t.elapsed()
             })
         })
@@ -69,13 +77,36 @@ fn everyones_door_wakes_every_agent_and_not_the_world() {
     std::thread::sleep(Duration::from_millis(30));
     b.ring(Door::Everyone);
     for s in sleepers {
-        assert!(s.join().unwrap() < Duration::from_secs(5));
+        assert!(
+            s.join().unwrap() < LONG / 2,
+            "an agent slept through everyone's door"
+        );
     }
     let t = Instant::now();
     world.wait(Duration::from_millis(30));
     assert!(
         t.elapsed() >= Duration::from_millis(25),
         "the world woke too"
+    );
+}
+
+/// A kernel without `futex_waitv` (before Linux 5.16) is not something to install: the
+/// broadcast cannot be tested there, so the test fails under `HGMP_REQUIRE_ALL` (CI on such a
+/// kernel must unset it, knowingly); else it checks the fallback: agents wait at their own
+/// doors only (the world then rings each), so everyone's door wakes nobody.
+fn without_futex_waitv(b: &Bells) {
+    let why = "this kernel has no futex_waitv (Linux 5.16+), so the broadcast wake-up cannot be \
+               tested; that is not installable: run on a newer kernel";
+    let required = std::env::var("HGMP_REQUIRE_ALL").is_ok_and(|v| !v.is_empty() && v != "0");
+    assert!(!required, "{why} (or unset HGMP_REQUIRE_ALL)");
+    eprintln!("SKIPPED everyones_door_wakes_every_agent_and_not_the_world: {why}");
+    let mut w = b.waiter(Door::Slot(0));
+    b.ring(Door::Everyone);
+    let t = Instant::now();
+    w.wait(Duration::from_millis(30));
+    assert!(
+        t.elapsed() >= Duration::from_millis(25),
+        "a wake at everyone's door"
     );
 }
 

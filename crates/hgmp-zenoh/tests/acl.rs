@@ -3,13 +3,17 @@
 //! (`hgmp/<m>/up/<slot>`, one per slot). A host with a valid certificate that puts on another
 //! slot's key is dropped by the world's host's Zenoh before the bridge sees it; the bridge
 //! itself refuses a frame whose key is not its sender's slot. In one process, over TLS on the
-//! loopback; the certificates are made with the `openssl` command (skipped without it).
+//! loopback; the certificates are made with the `openssl` command (without it the tests are
+//! skipped, or fail under `HGMP_REQUIRE_ALL`).
 
 use std::path::Path;
 use std::process::Command;
 use std::sync::mpsc;
 use std::time::{Duration, Instant};
 use zenoh::Wait;
+
+/// How long a wait for the other session may last: far beyond what a loaded machine needs.
+const WATCHDOG: Duration = Duration::from_secs(60);
 
 fn openssl(dir: &Path, args: &str) -> bool {
     Command::new("openssl")
@@ -58,10 +62,18 @@ fn free_port() -> u16 {
         .port()
 }
 
-/// The certificates, or why not (the test is then skipped).
-fn certificates() -> Option<tempfile::TempDir> {
+/// The certificates, or None without `openssl`: the test then says it is skipped, or fails
+/// under `HGMP_REQUIRE_ALL=1` (as `.ci/run` sets), where every test must run.
+fn certificates(test: &str) -> Option<tempfile::TempDir> {
     if Command::new("openssl").arg("version").output().is_err() {
-        eprintln!("SKIPPED: no `openssl` on PATH to make the test certificates");
+        let why = "no `openssl` on PATH to make the test certificates; install openssl \
+                   (scripts/setup does)";
+        let required = std::env::var("HGMP_REQUIRE_ALL").is_ok_and(|v| !v.is_empty() && v != "0");
+        assert!(
+            !required,
+            "{test} cannot run: {why} (HGMP_REQUIRE_ALL is set)"
+        );
+        eprintln!("SKIPPED {test}: {why}");
         return None;
     }
     let dir = tempfile::tempdir().unwrap();
@@ -144,7 +156,9 @@ fn host_b(d: &Path, endpoint: &str) -> zenoh::Session {
 
 #[test]
 fn a_host_with_a_valid_certificate_cannot_put_on_another_slots_key() {
-    let Some(dir) = certificates() else { return };
+    let Some(dir) = certificates("acl-put") else {
+        return;
+    };
     let d = dir.path();
     let port = free_port();
     let endpoint = format!("tls/127.0.0.1:{port}");
@@ -168,7 +182,7 @@ fn a_host_with_a_valid_certificate_cannot_put_on_another_slots_key() {
         .unwrap();
     let b = host_b(d, &endpoint);
     // Until the subscription reached host-b: its own slot's key, again and again.
-    let end = Instant::now() + Duration::from_secs(20);
+    let end = Instant::now() + WATCHDOG;
     let mut got = Vec::new();
     while got.is_empty() {
         assert!(Instant::now() < end, "nothing came from host-b");
@@ -179,7 +193,7 @@ fn a_host_with_a_valid_certificate_cannot_put_on_another_slots_key() {
     // same link) comes.
     b.put("hgmp/m1/up/3", "forged").wait().unwrap();
     b.put("hgmp/m1/up/5", "last").wait().unwrap();
-    let end = Instant::now() + Duration::from_secs(10);
+    let end = Instant::now() + WATCHDOG;
     loop {
         let left = end.saturating_duration_since(Instant::now());
         let (key, bytes) = rx.recv_timeout(left).expect("host-b's last put comes");
@@ -197,7 +211,9 @@ fn a_host_with_a_valid_certificate_cannot_put_on_another_slots_key() {
 
 #[test]
 fn a_host_with_a_valid_certificate_cannot_query_for_another_hunter() {
-    let Some(dir) = certificates() else { return };
+    let Some(dir) = certificates("acl-query") else {
+        return;
+    };
     let d = dir.path();
     let endpoint = format!("tls/127.0.0.1:{}", free_port());
     // host-b runs hunter:3 (slot 3): its requests to gatherer 0 go on gatherer/0/3; those on
@@ -231,7 +247,7 @@ fn a_host_with_a_valid_certificate_cannot_query_for_another_hunter() {
             .count()
     };
     // Until the queryable reached host-b: its own slot's key.
-    let end = Instant::now() + Duration::from_secs(20);
+    let end = Instant::now() + WATCHDOG;
     while ask("hgmp/m1/gatherer/0/3") == 0 {
         assert!(Instant::now() < end, "host-b's own queries got no answer");
     }

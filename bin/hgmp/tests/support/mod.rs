@@ -9,6 +9,22 @@ use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Output, Stdio};
 use std::time::{Duration, Instant};
 
+/// Whether every test must run (`HGMP_REQUIRE_ALL=1`, as `.ci/run` sets): a missing
+/// prerequisite then fails the test instead of skipping it.
+pub fn require_all() -> bool {
+    std::env::var("HGMP_REQUIRE_ALL").is_ok_and(|v| !v.is_empty() && v != "0")
+}
+
+/// `test` cannot run here (`why`; `fix` says what to install): a failure under
+/// [`require_all`], else one `SKIPPED` line (which `scripts/test` counts) and the caller returns.
+pub fn unmet(test: &str, why: &str, fix: &str) {
+    assert!(
+        !require_all(),
+        "{test} cannot run: {why}; {fix} (HGMP_REQUIRE_ALL is set: every test must run)"
+    );
+    eprintln!("SKIPPED {test}: {why}; {fix}");
+}
+
 pub fn repo() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
 }

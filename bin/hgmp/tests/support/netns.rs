@@ -1,8 +1,8 @@
 //! Two "hosts" on one machine (issue 13): two network namespaces joined by a veth pair, each
 //! process side with its own /dev/shm (`unshare --mount` and a fresh tmpfs), so that nothing
 //! can pass through shared memory. Needs root and `ip`/`unshare`; [`skip`] says loudly when
-//! they are missing. The [`Hosts`] guard kills what runs in its namespaces and deletes them
-//! (which deletes the pair), on every path.
+//! they are missing (and fails under `HGMP_REQUIRE_ALL`). The [`Hosts`] guard kills what runs
+//! in its namespaces and deletes them (which deletes the pair), on every path.
 
 use super::{Mission, wait_with_watchdog};
 use std::path::Path;
@@ -31,12 +31,14 @@ pub fn cannot() -> Option<String> {
     None
 }
 
-/// True (and a loud line) if `test` cannot run here.
+/// True if `test` cannot run here: it then fails under `HGMP_REQUIRE_ALL`, else says why.
 pub fn skip(test: &str) -> bool {
     match cannot() {
         Some(why) => {
-            eprintln!(
-                "SKIPPED {test}: two network namespaces are needed ({why}); CI runs this as root"
+            super::unmet(
+                test,
+                &format!("two network namespaces are needed ({why})"),
+                "run as root with iproute2 and util-linux (scripts/setup installs them)",
             );
             true
         }
