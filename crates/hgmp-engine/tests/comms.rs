@@ -367,7 +367,10 @@ proptest! {
 
     #[test]
     fn missions_on_imperfect_networks_keep_every_rule(p in imperfect()) {
-        let Ok(mut world) = World::new(&p) else { return Ok(()) };
+        // Every one of the cases is a mission (proptest draws again for a refused config).
+        let world = World::new(&p);
+        prop_assume!(world.is_ok(), "a refused config");
+        let mut world = world.unwrap();
         world.check_every_tick(true);
         let mut t = InProc::new(&world);
         let mut unknown = None;

@@ -1,5 +1,6 @@
 //! Property: for random margins, incentives and costs, every agreement a bargain or an auction
 //! reaches gives both parties U >= 0 (eq. 5) at the negotiated costs, with shares in [0, 1].
+//! Every case negotiates, and enough of them agree, or the test fails (never vacuous).
 
 mod common;
 
@@ -9,6 +10,7 @@ use hgmp_model::messages::NegotiationKind;
 use hgmp_model::params::{AuctionPrice, Connectivity, Margins, OfferOrder, Params};
 use hgmp_model::reasoning::Reasoner;
 use proptest::prelude::*;
+use std::sync::atomic::{AtomicU32, Ordering::Relaxed};
 
 /// Rounding slack for utilities of order 100.
 const SLACK: f64 = 1e-9;
@@ -27,9 +29,29 @@ fn price() -> impl Strategy<Value = AuctionPrice> {
     prop_oneof![Just(AuctionPrice::Second), Just(AuctionPrice::First)]
 }
 
+/// Cases that reached an agreement, the property's subject (the others negotiated in vain).
+static AGREEMENTS: AtomicU32 = AtomicU32::new(0);
+/// The cases proptest runs (its default), each with a negotiation (`prop_assume!`).
+const CASES: u32 = 256;
+/// Fewer agreements than this and the property was hardly tested (about 94% agree).
+const AGREEMENTS_AT_LEAST: u32 = CASES / 2;
+
+#[test]
+fn agreements_are_profitable_for_both_parties() {
+    every_case();
+    let n = AGREEMENTS.load(Relaxed);
+    assert!(
+        n >= AGREEMENTS_AT_LEAST,
+        "only {n} of {CASES} negotiations reached an agreement: the strategies no longer test \
+         the property (at least {AGREEMENTS_AT_LEAST} wanted)"
+    );
+}
+
 proptest! {
-    #[test]
-    fn agreements_are_profitable_for_both_parties(
+    #![proptest_config(ProptestConfig::with_cases(CASES))]
+
+    /// One case (a plain function: the test above runs it and counts the agreements).
+    fn every_case(
         (ah, bh, ag, bg) in (margin(), margin(), margin(), margin()),
         (ih, ig, iex) in (1.0..200.0f64, 1.0..200.0f64, 0.0..200.0f64),
         hunter_frac in 0.0..1.2f64,
@@ -69,7 +91,8 @@ proptest! {
             .map(|(i, &o)| kit.gatherer_at(i as u32, 0, kit.tile(TASK_X.wrapping_add_signed(o), 0)))
             .collect();
         let r = round(&mut h, &mut gs, 0);
-        let Some(report) = r.report else { return Ok(()) };
+        prop_assume!(r.report.is_some(), "no negotiation");
+        let report = r.report.unwrap();
         let kind = if r.readiness.len() == 1 { NegotiationKind::Bargain } else { NegotiationKind::Auction };
         prop_assert_eq!(report.kind, kind);
         let Some(a) = report.agreement else {
@@ -92,5 +115,6 @@ proptest! {
                 prop_assert!(g.plan().is_empty());
             }
         }
+        AGREEMENTS.fetch_add(1, Relaxed);
     }
 }

@@ -350,8 +350,15 @@ proptest::proptest! {
         if let Some(l) = lost {
             rec.frames[l].lost = vec![1];
         }
-        let _ = draw::png(&rec, tick, &style(true), &mut Vec::new());
+        // The tick is in the recording and the picture is small: both drawings are made, the
+        // PNG of the canvas's size.
+        let (px, width) = pixels(&rec, tick, &style(true));
+        let (w, h) = style(true).size_of(&rec);
+        proptest::prop_assert_eq!(width, w);
+        proptest::prop_assert_eq!(px.len() % (w * h) as usize, 0, "{} bytes", px.len());
+        proptest::prop_assert!(!px.is_empty());
         let s = Style { every: 9, scale: 1, ..Style::default() };
-        let _ = draw::gif(&rec, &s, &mut Vec::new());
+        let frames = draw::gif(&rec, &s, &mut Vec::new());
+        proptest::prop_assert!(matches!(frames, Ok(14)), "{frames:?}");
     }
 }

@@ -298,7 +298,8 @@ proptest! {
     #![proptest_config(ProptestConfig { cases: 300, .. ProptestConfig::default() })]
 
     /// Mutated and truncated recordings: the reader answers Ok or Err, never panics; whatever it
-    /// accepts can be summarised and replayed without a panic.
+    /// accepts can be replayed without a panic, and a replay that finds no mismatch has checked
+    /// every frame and passed only the sample's own.
     #[test]
     fn the_reader_never_panics(
         edits in proptest::collection::vec((any::<prop::sample::Index>(), any::<u8>()), 0..6),
@@ -317,9 +318,22 @@ proptest! {
         if truncate {
             b.truncate(cut.index(b.len() + 1));
         }
-        if let Ok(rec) = Recording::read(&b) {
-            let _ = rec.frames.iter().map(|f| f.gathered_total).max();
-            let _ = hgmp_record::replay::verify(&rec);
+        let read = Recording::read(&b);
+        let original = Recording::read(sample()).expect("the sample reads");
+        if b == sample() {
+            let v = hgmp_record::replay::verify(read.as_ref().expect("the sample reads"));
+            prop_assert!(v.as_ref().is_ok_and(|v| v.ok() && v.report_matches == Some(true)), "{v:?}");
+        }
+        if let Ok(rec) = read
+            && let Ok(v) = hgmp_record::replay::verify(&rec)
+        {
+            // A clean verification has compared every frame, and random damage cannot make a
+            // different mission consistent: what it passes is the sample's frames, cut short.
+            prop_assert!(v.first_mismatch.is_some() || v.ticks as usize >= rec.frames.len(), "{v:?}");
+            if v.first_mismatch.is_none() {
+                prop_assert!(rec.frames.len() <= original.frames.len());
+                prop_assert!(rec.frames[..] == original.frames[..rec.frames.len()]);
+            }
         }
     }
 }
