@@ -89,21 +89,24 @@ fn a_failing_or_unreadable_expectation_is_reported() {
         String::from_utf8_lossy(&o.stderr)
     );
     // A report path that does not exist: refused before the mission runs, with a suggestion.
-    // (A mission of a million ticks: had it run first, this would take minutes.)
+    // (The largest benchmark's mission for ten million ticks, the memory budget raised to let
+    // it start: had it run first, this would take more than an hour even in a release build.)
     std::fs::write(
         &file,
-        "[mission]\niterations = 1000000\n[[expect]]\ncheck = \"mission.gamma_tt > 0\"\n",
+        "[grid]\nwidth = 1000\nheight = 1000\n[agents]\nhunters = 40\ngatherers = 20\n\
+         [tasks]\ncount = 500\n[mission]\niterations = 10000000\n\
+         [[expect]]\ncheck = \"mission.gamma_tt > 0\"\n",
     )
     .unwrap();
     let mut c = m.hgmp();
-    c.arg("scenario").arg(&file);
+    c.args(["scenario", "--max-memory", "1T"]).arg(&file);
     let started = Instant::now();
     let o = watchdog(c, T);
     let err = String::from_utf8_lossy(&o.stderr);
     assert_eq!(o.status.code(), Some(2), "{err}");
     assert!(err.contains("did you mean `mission.gamma_t`?"), "{err}");
     assert!(
-        started.elapsed() < Duration::from_secs(5),
+        started.elapsed() < Duration::from_secs(60),
         "it ran the mission first"
     );
     m.assert_clean();

@@ -106,7 +106,7 @@ fn wait_tick(m: &Mission, t: u32, timeout: Duration) {
 /// Wait (bounded) for a process started by `start_away` to write its pid.
 fn pid_of(m: &Mission, rt: &str) -> String {
     let path = m.path(&format!("{rt}.pid"));
-    let end = Instant::now() + Duration::from_secs(10);
+    let end = Instant::now() + MINUTE;
     loop {
         if let Ok(p) = std::fs::read_to_string(&path)
             && !p.trim().is_empty()
@@ -332,8 +332,8 @@ fn a_partition_longer_than_rejoin_for_makes_the_remote_agents_leave() {
          --rejoin-for 1.5 s)",
         gone.as_secs_f64()
     );
+    // They waited out --rejoin-for; that they left at all, the watchdogs above showed.
     assert!(gone >= Duration::from_millis(1500), "{gone:?}");
-    assert!(gone < Duration::from_secs(15), "{gone:?}");
     assert_lost_and_back(&r, &["gatherer:1", "hunter:3"]);
     assert_clean(hosts, &m, &["rt-a", "rt-b0", "rt-b1"]);
 }
@@ -346,9 +346,11 @@ fn remote_agents_leave_when_the_worlds_host_goes_away() {
     let hosts = Hosts::new().expect("two network namespaces");
     let m = Mission::new("hosts-world-gone");
     let home = start_home(&hosts, &m, "", "gatherer:1,hunter:3");
+    // A --rejoin-for of ten minutes: agents that waited it out would outlast the watchdog.
+    let rejoin = "--rejoin-for 600";
     let aways = [
-        start_away(&hosts, &m, "gatherer 1", "rt-b0", ""),
-        start_away(&hosts, &m, "hunter 3", "rt-b1", ""),
+        start_away(&hosts, &m, "gatherer 1", "rt-b0", rejoin),
+        start_away(&hosts, &m, "hunter 3", "rt-b1", rejoin),
     ];
     wait_tick(&m, 50, MINUTE);
     // Every process of the world's host killed at once, as a host that crashes.
@@ -375,10 +377,10 @@ fn remote_agents_leave_when_the_worlds_host_goes_away() {
             "a remote agent whose world is gone fails"
         );
     }
+    // The host refuses the connection: they left at once (the watchdog of a minute above),
+    // not after --rejoin-for.
     let secs = start.elapsed().as_secs_f64();
     eprintln!("the remote agents left {secs:.2} s after the world's host went away");
-    // The host refuses the connection: they leave at once, not after --rejoin-for (60 s).
-    assert!(secs < 15.0, "{secs} s");
     // Only the remote host's folders: the killed host's are left as a crash leaves them.
     assert!(hosts.wait_empty(Duration::from_secs(10)));
     assert_rt_clean(&m, &["rt-b0", "rt-b1"]);

@@ -15,8 +15,27 @@ fn repo() -> PathBuf {
 /// `hgmp ARGS`, killed (and the test failed) if it takes longer than `limit`: bad input must
 /// be refused at once, never read forever.
 fn hgmp_within(args: &[&str], limit: Duration) -> Output {
+    hgmp_capped(args, limit, None)
+}
+
+/// [`hgmp_within`], with the address space capped at `cap_kib` KiB (`ulimit -v`) if given.
+fn hgmp_capped(args: &[&str], limit: Duration, cap_kib: Option<u64>) -> Output {
     let rt = tempfile::tempdir().expect("a runtime dir");
-    let mut child = Command::new(env!("CARGO_BIN_EXE_hgmp"))
+    let bin = env!("CARGO_BIN_EXE_hgmp");
+    let mut command = match cap_kib {
+        None => Command::new(bin),
+        Some(kib) => {
+            let mut sh = Command::new("sh");
+            sh.args([
+                "-c",
+                "ulimit -v \"$0\" && exec \"$@\"",
+                &kib.to_string(),
+                bin,
+            ]);
+            sh
+        }
+    };
+    let mut child = command
         .args(args)
         .current_dir(repo())
         .env("HGMP_RUNTIME_DIR", rt.path())
@@ -43,7 +62,12 @@ fn hgmp(args: &[&str]) -> Output {
 
 /// The error of a refused command: exit code 2, one `error:` line that contains every needle.
 fn refused(args: &[&str], needles: &[&str]) -> String {
-    let out = hgmp_within(args, Duration::from_secs(20));
+    refused_capped(args, needles, None)
+}
+
+/// [`refused`], the address space capped at `cap_kib` KiB if given.
+fn refused_capped(args: &[&str], needles: &[&str], cap_kib: Option<u64>) -> String {
+    let out = hgmp_capped(args, Duration::from_secs(60), cap_kib);
     let err = String::from_utf8_lossy(&out.stderr).into_owned();
     assert_eq!(out.status.code(), Some(2), "hgmp {args:?}: {err}");
     assert_eq!(err.matches("error:").count(), 1, "hgmp {args:?}: {err}");
@@ -142,6 +166,9 @@ const HUGE: &[&str] = &[
     "grid.obstacles=0.1",
 ];
 
+/// The address space of a refusal of `HUGE` (estimated at more than 8 GiB): 1 GiB.
+const REFUSAL_CAP_KIB: u64 = 1 << 20;
+
 #[test]
 fn missions_beyond_the_memory_budget_are_refused_before_they_start() {
     let with = |first: &[&str], rest: &[&str]| -> Vec<String> {
@@ -152,7 +179,8 @@ fn missions_beyond_the_memory_budget_are_refused_before_they_start() {
             .map(|a| a.to_string())
             .collect()
     };
-    let start = Instant::now();
+    // Refused from the parameters alone: with its address space capped far below the
+    // mission's size, nothing of that size can have been built first.
     for args in [
         with(&["run", "--transport", "inproc"], &[]),
         with(&["run"], &[]),
@@ -163,7 +191,7 @@ fn missions_beyond_the_memory_budget_are_refused_before_they_start() {
         ),
     ] {
         let args: Vec<&str> = args.iter().map(String::as_str).collect();
-        refused(
+        refused_capped(
             &args,
             &[
                 "the mission needs about ",
@@ -172,14 +200,9 @@ fn missions_beyond_the_memory_budget_are_refused_before_they_start() {
                 "(the default: the smaller of 8 GiB and 3/4 of this machine's ",
                 "raise the budget with --max-memory (e.g. --max-memory ",
             ],
+            Some(REFUSAL_CAP_KIB),
         );
     }
-    // Refused from the parameters alone: nothing of the mission's size was built.
-    assert!(
-        start.elapsed() < Duration::from_secs(10),
-        "{:?}",
-        start.elapsed()
-    );
 
     let e = refused(
         &["run", "--transport", "inproc", "--max-memory", "1M"],

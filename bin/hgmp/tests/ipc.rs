@@ -247,11 +247,11 @@ fn agents_leave_within_a_second_when_the_world_is_killed() {
         if agents == 0 {
             break;
         }
-        // The promise is 1 s (measured: ~0.3-0.5 s); the test only catches agents that hang on,
-        // with room for a loaded CI machine.
+        // The promise is 1 s (measured: ~0.3-0.5 s; RELIABILITY.md); the test only catches
+        // agents that hang on (they would wait for ever), with room for any loaded machine.
         assert!(
-            killed.elapsed() < Duration::from_secs(5),
-            "agents still alive 5 s after the world died"
+            killed.elapsed() < MINUTE,
+            "agents still alive a minute after the world died"
         );
         std::thread::sleep(Duration::from_millis(10));
     }

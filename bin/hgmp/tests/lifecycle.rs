@@ -118,9 +118,9 @@ fn an_agent_killed_before_it_joins_is_restarted_and_the_mission_is_unchanged() {
     assert!(o.status.success(), "{stderr}");
     assert_eq!(read(&m.path("ipc.json")), want.0);
     assert_eq!(read(&m.path("ipc.digests")), want.1);
-    // Not the old 20 s join deadline.
+    // Restarted, not waited for until the join deadline (two minutes here).
     assert!(
-        start.elapsed() < Duration::from_secs(15),
+        start.elapsed() < Duration::from_secs(60),
         "{:?}",
         start.elapsed()
     );
@@ -142,8 +142,9 @@ fn an_agent_killed_before_it_joins_without_restarts_stops_the_mission_at_once() 
         stderr.contains("gatherer:0 died before the mission started"),
         "{stderr}"
     );
+    // At once, not at the join deadline (two minutes here).
     assert!(
-        start.elapsed() < Duration::from_secs(10),
+        start.elapsed() < Duration::from_secs(60),
         "{:?}",
         start.elapsed()
     );
@@ -262,10 +263,11 @@ fn a_killed_launcher_takes_its_mission_with_it() {
     let killed = Instant::now();
     signal(run.id(), "-KILL");
     let _ = wait_with_watchdog(run, T);
-    // The world and its agents end within a second or so, leaving only what the user asked for.
+    // The world and its agents end within a second or so (else they would run a million
+    // ticks), leaving only what the user asked for.
     while !support::processes_naming(&m.name).is_empty() {
         assert!(
-            killed.elapsed() < Duration::from_secs(3),
+            killed.elapsed() < Duration::from_secs(60),
             "still running: {:?}",
             support::processes_naming(&m.name)
         );
@@ -402,7 +404,18 @@ fn an_agent_killed_from_outside_is_named_in_the_report_and_the_exit_code() {
 #[test]
 fn sigterm_to_the_launcher_ends_the_mission_promptly() {
     let m = Mission::new("sigterm");
-    let run = start_run(&m, &["--set", "mission.iterations=1000000"]);
+    // Deadlines of ten minutes: a launcher or world that waited for one would not stop in time.
+    let run = start_run(
+        &m,
+        &[
+            "--set",
+            "mission.iterations=1000000",
+            "--set",
+            "runtime.phase_deadline_ms=600000",
+            "--set",
+            "runtime.world_timeout_ms=600000",
+        ],
+    );
     wait_for_ticks(&m, 30);
     let sent = Instant::now();
     signal(run.id(), "-TERM");
@@ -417,7 +430,7 @@ fn sigterm_to_the_launcher_ends_the_mission_promptly() {
     );
     // The figure (about 0.1 s on an idle machine) is in RELIABILITY.md; this catches a
     // launcher or world that waits for a deadline instead of stopping.
-    assert!(took < Duration::from_secs(10), "took {took:?}");
+    assert!(took < Duration::from_secs(60), "took {took:?}");
     eprintln!("SIGTERM to the launcher: all gone after {took:?}");
     let r = json(&m.path("ipc.json"));
     assert_eq!(r["complete"], false);
