@@ -91,14 +91,14 @@ fn everyones_door_wakes_every_agent_and_not_the_world() {
 }
 
 /// A kernel without `futex_waitv` (before Linux 5.16) is not something to install: the
-/// broadcast cannot be tested there, so the test fails under `HGMP_REQUIRE_ALL` (CI on such a
-/// kernel must unset it, knowingly); else it checks the fallback: agents wait at their own
+/// broadcast cannot be tested there, so the test fails under `HGMP_REQUIRE_ALL` (a CI on such
+/// a kernel sets it to 0, knowingly); else it checks the fallback: agents wait at their own
 /// doors only (the world then rings each), so everyone's door wakes nobody.
 fn without_futex_waitv(b: &Bells) {
     let why = "this kernel has no futex_waitv (Linux 5.16+), so the broadcast wake-up cannot be \
                tested; that is not installable: run on a newer kernel";
     let required = std::env::var("HGMP_REQUIRE_ALL").is_ok_and(|v| !v.is_empty() && v != "0");
-    assert!(!required, "{why} (or unset HGMP_REQUIRE_ALL)");
+    assert!(!required, "{why} (or set HGMP_REQUIRE_ALL=0, knowingly)");
     eprintln!("SKIPPED everyones_door_wakes_every_agent_and_not_the_world: {why}");
     let mut w = b.waiter(Door::Slot(0));
     b.ring(Door::Everyone);
