@@ -23,12 +23,12 @@ import time
 
 import iceoryx2 as iox2
 
-# The layout version this script reads (`LiveSummary::version`, crates/hgmp-ipc/src/live.rs).
+# The layout version this script reads (`LiveSummary::version`, crates/hgmp-shm/src/live.rs).
 SUMMARY_VERSION = 1
 
 
 class LiveSummary(ctypes.Structure):
-    """`hgmp_ipc::live::LiveSummary`: 48 bytes, alignment 8 (docs/live.md)."""
+    """`hgmp_shm::LiveSummary`: 48 bytes, alignment 8 (docs/live.md)."""
 
     _fields_ = [
         ("version", ctypes.c_uint32),

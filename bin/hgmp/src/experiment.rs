@@ -214,6 +214,7 @@ fn run_processes(exe: &std::path::Path, m: &Mission) -> Result<Report, LabError>
         world_args: Vec::new(),
         remote: Vec::new(),
         restart: None,
+        timings: Default::default(),
     };
     let launched = hgmp_ipc::launch::launch(&launch, |_| {}).map_err(|e| LabError::Runtime {
         what: what(),

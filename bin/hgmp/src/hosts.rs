@@ -166,8 +166,14 @@ fn input(e: hgmp_zenoh::BridgeError) -> Failure {
     Failure::Input(e.to_string())
 }
 
-/// Start the world's host's bridge, if `--listen` or `--remote` asks for one.
-pub fn world_bridge(mission: &str, h: &WorldHosts, join: Duration) -> Result<Bridge, Failure> {
+/// Start the world's host's bridge, if `--listen` or `--remote` asks for one; it tells the
+/// world through `away` (the world's own handle) which remote agents are gone.
+pub fn world_bridge(
+    mission: &str,
+    h: &WorldHosts,
+    join: Duration,
+    away: &hgmp_shm::Away,
+) -> Result<Bridge, Failure> {
     let remote = match &h.remote {
         Some(text) => parse_agents(text).map_err(|e| Failure::Input(format!("--remote {e}")))?,
         None => Vec::new(),
@@ -182,7 +188,10 @@ pub fn world_bridge(mission: &str, h: &WorldHosts, join: Duration) -> Result<Bri
     }
     let args = hgmp_zenoh::BridgeArgs {
         mission: mission.into(),
-        side: hgmp_zenoh::Side::Home { remote },
+        side: hgmp_zenoh::Side::Home {
+            remote,
+            away: away.clone(),
+        },
         zenoh: hgmp_zenoh::ZenohOpts {
             listen: h.listen.clone(),
             connect: Vec::new(),

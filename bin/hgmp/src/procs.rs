@@ -112,6 +112,7 @@ fn world_inner(cmd: WorldCmd) -> Result<(), Failure> {
         launched: cmd.launched,
         supervised: cmd.supervised,
         timings: cmd.files.timings.is_some(),
+        away: hgmp_shm::Away::default(),
     };
     let launched = cmd.launched;
     // Check the config first, so that bad input is reported as such (exit code 2).
@@ -132,7 +133,8 @@ fn world_inner(cmd: WorldCmd) -> Result<(), Failure> {
     };
     let env = hgmp_ipc::MissionEnv::new(&cmd.mission).map_err(|e| Failure::Input(e.to_string()))?;
     // Agents on other hosts: a Zenoh bridge on a thread (none without --listen/--remote).
-    let bridge = crate::hosts::world_bridge(&cmd.mission, &cmd.hosts, Duration::from_secs(30))?;
+    let join = Duration::from_secs(30);
+    let bridge = crate::hosts::world_bridge(&cmd.mission, &cmd.hosts, join, &args.away)?;
     let mut duties = WorldDuties::new(reports)
         .with_snapshots_at(cmd.snapshot_at.clone())
         .with_recorder(recorder)
@@ -149,7 +151,7 @@ fn world_inner(cmd: WorldCmd) -> Result<(), Failure> {
         Err(hgmp_ipc::IpcError::Stopped(why)) if launched && why.starts_with("stopped by") => {
             return Err(Failure::Quiet);
         }
-        Err(e @ hgmp_ipc::IpcError::MissionRunning { .. }) => {
+        Err(e @ hgmp_ipc::IpcError::Shm(hgmp_shm::ShmError::MissionRunning { .. })) => {
             return Err(Failure::Input(e.to_string()));
         }
         Err(e) => return Err(Failure::Run(e.into())),

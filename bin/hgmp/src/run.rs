@@ -6,6 +6,7 @@ use crate::report_files::ReportFiles;
 use crate::{Failure, summary};
 use anyhow::Context;
 use clap::{Args, ValueEnum};
+use hgmp_ipc::timings::Timings;
 use hgmp_model::metrics::Report;
 use hgmp_model::params::Params;
 use std::path::{Path, PathBuf};
@@ -145,10 +146,8 @@ pub struct ValidateArgs {
 }
 
 pub fn run(args: RunArgs) -> Result<(), Failure> {
-    if args.files.timings.is_some() {
-        hgmp_ipc::timings::enable();
-        hgmp_ipc::timings::mark("launch");
-    }
+    let timings = Timings::new(args.files.timings.is_some());
+    timings.mark("launch");
     let mission = args.config.parse()?;
     let params = mission.params.clone();
     if let Some(name) = &args.mission {
@@ -199,7 +198,7 @@ pub fn run(args: RunArgs) -> Result<(), Failure> {
             let mut last = None;
             let want_digests = args.files.digests.is_some();
             let report = hgmp_engine::run_inproc_observed(&params, |w| {
-                hgmp_ipc::timings::tick_done(&mut last);
+                timings.tick_done(&mut last);
                 // The digest hashes every task each tick (~10% of a paper mission): only
                 // when asked for.
                 if want_digests {
@@ -215,12 +214,12 @@ pub fn run(args: RunArgs) -> Result<(), Failure> {
                     .with_context(|| format!("writing the recording {}", path.display()))?;
             }
             if let Some(at) = last {
-                hgmp_ipc::timings::mark_at("last_tick", at);
+                timings.mark_at("last_tick", at);
             }
-            (report, digests, Some(hgmp_ipc::timings::take()))
+            (report, digests, Some(timings.take()))
         }
         TransportKind::Ipc => {
-            let (report, launched) = run_ipc(&args, &params, faults, remote)?;
+            let (report, launched) = run_ipc(&args, &params, faults, remote, timings)?;
             world_failed = launched.world_failed;
             (report, launched.digests, launched.timings)
         }
@@ -270,6 +269,7 @@ fn run_ipc(
     params: &Params,
     faults: Vec<hgmp_model::faults::FaultSpec>,
     remote: Vec<hgmp_model::messages::AgentId>,
+    timings: Timings,
 ) -> Result<(Report, hgmp_ipc::launch::Launched), Failure> {
     // The launcher's own log (faults played, restarts): with --log-dir, or when RUST_LOG asks.
     let _span = if args.log_dir.is_some() || std::env::var_os("RUST_LOG").is_some() {
@@ -293,6 +293,7 @@ fn run_ipc(
         snapshots: Vec::new(),
         world_args: [args.files.world_args(), args.hosts.world_args()].concat(),
         remote,
+        timings,
     };
     let bar = if args.quiet {
         indicatif::ProgressBar::hidden()
@@ -312,9 +313,8 @@ fn run_ipc(
         bar.set_message(format!("gathered {} eta_t {:.4}", p.gathered, p.eta_t));
     })
     .map_err(|e| match e {
-        e @ (hgmp_ipc::IpcError::MissionRunning { .. } | hgmp_ipc::IpcError::TooLarge { .. }) => {
-            Failure::Input(e.to_string())
-        }
+        e @ (hgmp_ipc::IpcError::Shm(hgmp_shm::ShmError::MissionRunning { .. })
+        | hgmp_ipc::IpcError::TooLarge { .. }) => Failure::Input(e.to_string()),
         e => Failure::Run(e.into()),
     })?;
     bar.finish_and_clear();

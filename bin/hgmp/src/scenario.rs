@@ -288,6 +288,7 @@ fn run_one(path: &Path, args: &ScenarioArgs) -> Result<ScenarioResult, Failure> 
         world_args: Vec::new(),
         remote: Vec::new(),
         restart: None,
+        timings: Default::default(),
     };
     let start = Instant::now();
     let launched = match hgmp_ipc::launch::launch(&launch, |_| {}) {

@@ -2,11 +2,11 @@
 //! runtime's messaging does in a tick, with no model at all. Each tick has two phases (the
 //! fewest a mission can have: phase 1 and the fused phases 2-3, `docs/architecture.md`); in
 //! each the world publishes a real `Phase` sample on the mission's `phase` service and rings
-//! everyone's door (`hgmp_ipc::bells`, one `FUTEX_WAKE`), every agent wakes, reads it, in the second
+//! everyone's door (`hgmp_shm::Bells`, one `FUTEX_WAKE`), every agent wakes, reads it, in the second
 //! phase writes over its working set (`touch` KB, one store a cache line: a hunter's known map on the
 //! swarm's 300 x 300 grid is 352 KB), publishes a `ToWorld` reply on `up` and rings the world;
 //! the world's barrier takes N replies. `up` is the mission's (`shards`: a service per 32 slots,
-//! `services::UpSub`), or one service for everyone (`one`, as before the shards), or one per
+//! `hgmp_shm::UpSub`), or one service for everyone (`one`, as before the shards), or one per
 //! agent (`slots`, of which the barrier reads those still due). What a mission costs beyond this is the model's work
 //! and the messages' contents.
 //!
@@ -14,12 +14,12 @@
 //! runs=3 up=shards,one,slots`). Prints ticks per second (median of the runs), the CPU of the whole machine per
 //! tick and per agent and tick, and the context switches per tick.
 
-use hgmp_ipc::bells::{Bells, Door};
-use hgmp_ipc::env::{self, MissionEnv};
-use hgmp_ipc::services::{self, Sizes};
 use hgmp_proto::Header;
 use hgmp_proto::agent_to_world::ToWorld;
 use hgmp_proto::world_to_agent::Phase;
+use hgmp_shm::MissionEnv;
+use hgmp_shm::Sizes;
+use hgmp_shm::{Bells, Door};
 use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
 
@@ -38,18 +38,18 @@ const STALL: Duration = Duration::from_secs(20);
 fn agent(name: &str, slot: u32, n: usize, touch_kb: usize, up: Up) -> R<()> {
     let env = MissionEnv::new(name).map_err(err("env"))?;
     let deadline = Instant::now() + Duration::from_secs(60);
-    let node = services::node(&env, &format!("agent-{slot}")).map_err(err("node"))?;
-    let phase = services::open_pubsub::<Phase>(&node, &env, "phase", deadline)
+    let node = hgmp_shm::node(&env, &format!("agent-{slot}")).map_err(err("node"))?;
+    let phase = hgmp_shm::open_pubsub::<Phase>(&node, &env, "phase", deadline)
         .map_err(err("phase"))?
         .subscriber_builder()
         .create()
         .map_err(err("phase subscriber"))?;
     let up = match up {
         Up::Slots => {
-            services::open_pubsub::<ToWorld>(&node, &env, &format!("lockstep/up/{slot}"), deadline)
+            hgmp_shm::open_pubsub::<ToWorld>(&node, &env, &format!("lockstep/up/{slot}"), deadline)
         }
-        Up::One => services::open_pubsub::<ToWorld>(&node, &env, "lockstep/up", deadline),
-        Up::Shards => services::open_up(&node, &env, slot, n, deadline),
+        Up::One => hgmp_shm::open_pubsub::<ToWorld>(&node, &env, "lockstep/up", deadline),
+        Up::Shards => hgmp_shm::open_up(&node, &env, slot, n, deadline),
     }
     .map_err(err("up"))?
     .publisher_builder()
@@ -144,15 +144,15 @@ impl Up {
 }
 
 fn world(n: usize, ticks: u32, touch_kb: usize, up: Up) -> R<Run> {
-    let env = MissionEnv::new(&env::unique_name()).map_err(err("env"))?;
+    let env = MissionEnv::new(&hgmp_shm::unique_name()).map_err(err("env"))?;
     let out = (|| {
-        let node = services::node(&env, "world").map_err(err("node"))?;
+        let node = hgmp_shm::node(&env, "world").map_err(err("node"))?;
         let sizes = Sizes {
             agents: n,
             hunters: n,
             gatherers: 0,
         };
-        let svcs = services::create(&node, &env, sizes).map_err(err("services"))?;
+        let svcs = hgmp_shm::create(&node, &env, sizes).map_err(err("services"))?;
         let phase = svcs
             .phase
             .publisher_builder()
@@ -190,7 +190,7 @@ fn world(n: usize, ticks: u32, touch_kb: usize, up: Up) -> R<Run> {
             );
             per_slot.push(f);
         }
-        let shards = services::UpSub::create(&svcs.up).map_err(err("up"))?;
+        let shards = hgmp_shm::UpSub::create(&svcs.up).map_err(err("up"))?;
         let mut waiter = svcs.bells.waiter(Door::World);
         let exe = std::env::current_exe().map_err(err("current_exe"))?;
         let mut kids: Vec<Child> = Vec::with_capacity(n);

@@ -9,7 +9,7 @@ use hgmp_model::metrics::Recovery;
 
 /// The lines, in this order: why the mission stopped early, each loss (and its return), each
 /// agent's missed deadlines, each agent's unanswered requests.
-pub fn reasons(
+pub(crate) fn reasons(
     stopped: Option<(u32, String)>,
     losses: &[Loss],
     misses: &[Miss],

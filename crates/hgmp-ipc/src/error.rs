@@ -13,20 +13,9 @@ pub enum IpcError {
     /// An iceoryx2 call failed; `what` says which, `why` is iceoryx2's error.
     #[error("iceoryx2: {what}: {why}")]
     Iox { what: String, why: String },
-    #[error(
-        "mission name {0:?} is not valid: use 1 to 64 characters of A-Z a-z 0-9 _ -, the first a \
-         letter or digit"
-    )]
-    MissionName(String),
-    #[error(
-        "the mission's runtime directory {dir:?} is {over} bytes too long for iceoryx2's sockets \
-         (at most 107 bytes with the file names inside): choose a shorter --mission name or \
-         HGMP_RUNTIME_DIR"
-    )]
-    PathTooLong {
-        dir: std::path::PathBuf,
-        over: usize,
-    },
+    /// The mission's name, files or shared resources (`hgmp_shm`).
+    #[error(transparent)]
+    Shm(#[from] hgmp_shm::ShmError),
     #[error("{0}")]
     Config(#[from] hgmp_config::ConfigError),
     #[error("{what}: {why}")]
@@ -37,12 +26,6 @@ pub enum IpcError {
     WorldGone(String),
     #[error("the world ended the mission: {0}")]
     Aborted(String),
-    #[error(
-        "mission {0} was not found: no world has created it (is `hgmp world --mission {0}` running?)"
-    )]
-    NoMission(String),
-    #[error("mission {name} is already running{}: choose another --mission name, or stop it first", pid.map(|p| format!(" (its world is pid {p})")).unwrap_or_default())]
-    MissionRunning { name: String, pid: Option<u32> },
     #[error("a mission of {agents} agent processes does not fit on this machine: {why}")]
     TooLarge { agents: u64, why: String },
     /// The mission was ended from outside: by a signal, by its launcher, or because its
@@ -53,20 +36,6 @@ pub enum IpcError {
     NotAnAgent { agent: AgentId, mission: String },
     #[error("no gatherer {0}")]
     NoGatherer(u32),
-    #[error("{path}: not the mission's bells file ({why})")]
-    Bells {
-        path: std::path::PathBuf,
-        why: String,
-    },
-    #[error(
-        "{path}: not the mission's frontier field file (no magic number, another version, or too short)"
-    )]
-    Field { path: std::path::PathBuf },
-    #[error("{path}: not a mission file: {why}")]
-    BadMissionFile {
-        path: std::path::PathBuf,
-        why: serde_json::Error,
-    },
     /// The mission's parameters build no world (map, team).
     #[error("{0}")]
     World(#[from] hgmp_model::world::WorldError),

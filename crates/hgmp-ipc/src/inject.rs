@@ -13,22 +13,22 @@ use std::time::{Duration, Instant};
 use tracing::{info, warn};
 
 /// One agent's process as the launcher keeps it.
-pub struct AgentChild {
-    pub id: AgentId,
-    pub child: Child,
+pub(crate) struct AgentChild {
+    pub(crate) id: AgentId,
+    pub(crate) child: Child,
     /// SIGSTOPped and not continued.
-    pub stopped: bool,
-    pub restarts: u32,
+    pub(crate) stopped: bool,
+    pub(crate) restarts: u32,
     /// The tick at which it is to be restarted, once lost.
-    pub restart_at: Option<u32>,
+    pub(crate) restart_at: Option<u32>,
     /// Its current process joined the mission (before the start, or as a rejoin).
-    pub joined: bool,
+    pub(crate) joined: bool,
     /// The launcher saw its current process exit (and told the world).
-    pub exit_seen: bool,
+    pub(crate) exit_seen: bool,
 }
 
 impl AgentChild {
-    pub fn new(id: AgentId, child: Child) -> Self {
+    pub(crate) fn new(id: AgentId, child: Child) -> Self {
         AgentChild {
             id,
             child,
@@ -41,7 +41,7 @@ impl AgentChild {
     }
 
     /// A new process for the agent (the old one is dead).
-    pub fn respawn(&mut self, child: Child) {
+    pub(crate) fn respawn(&mut self, child: Child) {
         self.child = child;
         self.stopped = false;
         self.joined = false;
@@ -49,7 +49,7 @@ impl AgentChild {
     }
 
     /// The exit status of its process, the first time it is seen exited.
-    pub fn exited_now(&mut self) -> Option<std::process::ExitStatus> {
+    pub(crate) fn exited_now(&mut self) -> Option<std::process::ExitStatus> {
         if self.exit_seen {
             return None;
         }
@@ -61,18 +61,18 @@ impl AgentChild {
 
 /// What the launcher did and saw, for the report.
 #[derive(Default)]
-pub struct Journal {
-    pub events: Vec<FaultRecord>,
+pub(crate) struct Journal {
+    pub(crate) events: Vec<FaultRecord>,
     /// When each executed event happened (same order as `events`).
-    pub at: Vec<Instant>,
+    pub(crate) at: Vec<Instant>,
     /// (agent, tick, how, when the world said it lost it).
-    pub losses: Vec<(AgentId, u32, String, Instant)>,
+    pub(crate) losses: Vec<(AgentId, u32, String, Instant)>,
     /// (agent, tick, tasks recovered): the world took it in again.
-    pub rejoins: Vec<(AgentId, u32, u32)>,
+    pub(crate) rejoins: Vec<(AgentId, u32, u32)>,
     /// (agent, tick): the launcher restarted it for that tick.
-    pub restarts: Vec<(AgentId, u32)>,
+    pub(crate) restarts: Vec<(AgentId, u32)>,
     /// Agents restarted because they died before the mission started (results unchanged).
-    pub early_restarts: Vec<AgentId>,
+    pub(crate) early_restarts: Vec<AgentId>,
 }
 
 fn signal(child: &Child, s: Signal) -> Result<(), String> {
@@ -98,7 +98,7 @@ fn wait_stopped(child: &Child) {
 
 /// Carry out the signal faults of one tick (`crash` and `silence` are played by the agents
 /// themselves, told at their start: they are recorded here).
-pub fn play(events: &[FaultEvent], children: &mut [AgentChild], journal: &mut Journal) {
+pub(crate) fn play(events: &[FaultEvent], children: &mut [AgentChild], journal: &mut Journal) {
     for e in events {
         let Some(c) = children.iter_mut().find(|c| c.id == e.agent) else {
             continue;
@@ -149,7 +149,7 @@ pub fn play(events: &[FaultEvent], children: &mut [AgentChild], journal: &mut Jo
 
 /// The world lost `id` in `tick`: decide whether (and when) to restart it; a process that is
 /// still there (stopped or silent) is killed first so that it cannot come back as a twin.
-pub fn lost(id: AgentId, tick: u32, restart: &Restart, children: &mut [AgentChild]) {
+pub(crate) fn lost(id: AgentId, tick: u32, restart: &Restart, children: &mut [AgentChild]) {
     let Some(c) = children.iter_mut().find(|c| c.id == id) else {
         return;
     };
@@ -180,7 +180,7 @@ pub fn lost(id: AgentId, tick: u32, restart: &Restart, children: &mut [AgentChil
 
 /// Fill `report.faults` from the launcher's journal (the faults before tick `upto`) and the
 /// world's detections and recoveries.
-pub fn merge(report: &mut Report, journal: &Journal, upto: u32) {
+pub(crate) fn merge(report: &mut Report, journal: &Journal, upto: u32) {
     // The world's own lists are complete only at the end; the launcher heard every loss and
     // rejoin as it happened, so snapshots get them too.
     report.faults.detections = journal

@@ -16,19 +16,19 @@ use nix::sys::resource::{Resource, getrlimit, setrlimit};
 
 /// What a mission of `n` agent processes needs (upper estimates).
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Needs {
-    pub world_files: u64,
-    pub agent_files: u64,
-    pub world_maps: u64,
-    pub shm_bytes: u64,
-    pub shm_files: u64,
-    pub memory: u64,
-    pub processes: u64,
+pub(crate) struct Needs {
+    pub(crate) world_files: u64,
+    pub(crate) agent_files: u64,
+    pub(crate) world_maps: u64,
+    pub(crate) shm_bytes: u64,
+    pub(crate) shm_files: u64,
+    pub(crate) memory: u64,
+    pub(crate) processes: u64,
 }
 
 /// The estimate for `n` agents whose processes need `memory` bytes together
 /// (`Params::memory_estimate().processes()`).
-pub fn needs(n: u64, memory: u64) -> Needs {
+pub(crate) fn needs(n: u64, memory: u64) -> Needs {
     Needs {
         world_files: 12 * n + 128,
         agent_files: 3 * n + 128,
@@ -42,15 +42,15 @@ pub fn needs(n: u64, memory: u64) -> Needs {
 
 /// What the machine allows now.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Limits {
+pub(crate) struct Limits {
     /// Soft and hard open-file limits of this process.
-    pub files: (u64, u64),
-    pub max_map_count: Option<u64>,
+    pub(crate) files: (u64, u64),
+    pub(crate) max_map_count: Option<u64>,
     /// Free bytes and files (inodes) in /dev/shm.
-    pub shm: Option<(u64, u64)>,
-    pub mem_available: Option<u64>,
+    pub(crate) shm: Option<(u64, u64)>,
+    pub(crate) mem_available: Option<u64>,
     /// Soft limit on processes of this user.
-    pub processes: u64,
+    pub(crate) processes: u64,
 }
 
 fn read_u64(path: &str) -> Option<u64> {
@@ -58,7 +58,7 @@ fn read_u64(path: &str) -> Option<u64> {
 }
 
 impl Limits {
-    pub fn of_this_machine() -> Limits {
+    pub(crate) fn of_this_machine() -> Limits {
         let files = getrlimit(Resource::RLIMIT_NOFILE).unwrap_or((1024, 1024));
         let processes = getrlimit(Resource::RLIMIT_NPROC).map_or(u64::MAX, |l| l.0);
         let shm = nix::sys::statvfs::statvfs("/dev/shm").ok().map(|s| {
@@ -87,7 +87,7 @@ fn mib(b: u64) -> u64 {
 }
 
 /// What does not fit, one line each (empty: the mission fits).
-pub fn shortfalls(n: u64, need: &Needs, have: &Limits) -> Vec<String> {
+pub(crate) fn shortfalls(n: u64, need: &Needs, have: &Limits) -> Vec<String> {
     let mut out = Vec::new();
     let files = need.world_files.max(need.agent_files);
     if files > have.files.1 {
@@ -144,7 +144,7 @@ pub fn shortfalls(n: u64, need: &Needs, have: &Limits) -> Vec<String> {
 /// Check that `n` agent processes needing `memory` bytes together fit on this machine,
 /// raising the soft open-file limit to what they need (up to the hard limit) on the way; the
 /// reasons if they do not fit.
-pub fn check(n: u64, memory: u64) -> Result<(), IpcError> {
+pub(crate) fn check(n: u64, memory: u64) -> Result<(), IpcError> {
     let need = needs(n, memory);
     let have = Limits::of_this_machine();
     let files = need.world_files.max(need.agent_files);

@@ -43,7 +43,7 @@ struct Outcome {
 }
 
 fn file(name: &str, overrides: &[&str]) -> MissionFile {
-    let me = hgmp_ipc::liveness::ProcId::me();
+    let me = hgmp_shm::ProcId::me();
     MissionFile {
         timings: false,
         name: name.into(),

@@ -113,8 +113,7 @@ pub fn run(opts: &Options) -> Result<Stats, BridgeError> {
     };
     let session = crate::session::open(&args)?;
     let keys = Keys::new(&opts.mission);
-    let file =
-        crate::remote::fetch_mission(&session, &keys.mission(), &opts.mission, args.join_timeout)?;
+    let file = crate::mission::fetch(&session, &keys.mission(), &opts.mission, args.join_timeout)?;
     let params = file.mission()?.params;
     let agents = params.agents();
     let mission = hgmp_proto::mission_id(&opts.mission);

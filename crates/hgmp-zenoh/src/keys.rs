@@ -1,8 +1,23 @@
 //! The Zenoh key expressions of a mission: everything under `hgmp/<mission>/` (mission names
-//! are `[A-Za-z0-9_-]`, which key expressions take as they are).
+//! are `[A-Za-z0-9_-]`, which key expressions take as they are), and what a key that comes in
+//! names (a slot, a gatherer, whose liveliness token it is).
 
+#[derive(Clone, Debug)]
 pub struct Keys {
     base: String,
+}
+
+/// Whose liveliness token a key is.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Token {
+    /// The world's host's bridge (`alive/world`).
+    World,
+    /// A bridge of another host (`alive/host/<zid>`).
+    Host,
+    /// The agent of a slot, held by its host's bridge (`alive/agent/<slot>/<zid>`).
+    Agent(usize),
+    /// None of the mission's tokens.
+    Stray,
 }
 
 impl Keys {
@@ -76,6 +91,18 @@ impl Keys {
         format!("{}/alive/agent/**", self.base)
     }
 
+    /// Whose liveliness token `key` is.
+    pub fn token(&self, key: &str) -> Token {
+        if let Some(slot) = self.agent_slot(key) {
+            return Token::Agent(slot);
+        }
+        match key.strip_prefix(&self.alive("")) {
+            Some("world") => Token::World,
+            Some(zid) if zid.strip_prefix("host/").is_some_and(|z| !z.is_empty()) => Token::Host,
+            _ => Token::Stray,
+        }
+    }
+
     /// The slot of an agent's liveliness token `key`, if it is one.
     pub fn agent_slot(&self, key: &str) -> Option<usize> {
         let rest = key.strip_prefix(&format!("{}/alive/agent/", self.base))?;
@@ -109,6 +136,18 @@ mod tests {
         assert_eq!(k.agent_slot("hgmp/m1/alive/agent/3"), None);
         assert_eq!(k.agent_slot("hgmp/m1/alive/agent/3/a/b"), None);
         assert_eq!(k.agent_slot("hgmp/m1/alive/agent/+3/abc"), None);
+    }
+
+    #[test]
+    fn tokens_are_told_apart_by_their_keys() {
+        let k = Keys::new("m1");
+        assert_eq!(k.token(&k.alive("world")), Token::World);
+        assert_eq!(k.token(&k.alive("host/7f3a")), Token::Host);
+        assert_eq!(k.token(&k.agent_alive(4, "7f3a")), Token::Agent(4));
+        assert_eq!(k.token(&k.alive("host/")), Token::Stray);
+        assert_eq!(k.token("hgmp/m2/alive/world"), Token::Stray);
+        assert_eq!(k.token("hgmp/m1/alive/agent/x/7f3a"), Token::Stray);
+        assert_eq!(k.token("hgmp/m1/alive/worlds"), Token::Stray);
     }
 
     #[test]

@@ -18,24 +18,37 @@
 //! tokens. The model, the agents and the world are the same code as on one host; the world's
 //! barrier orders every result by slot, so the results are the same bytes.
 //! `docs/architecture.md` ("Agents on several hosts") explains the choice.
+//!
+//! Each end is a short loop (`home/mod.rs`, `remote/mod.rs`) around a state machine
+//! (`home/machine.rs`, `remote/machine.rs`) that takes typed events and returns actions, with
+//! the checks of who may speak for a slot in `gate.rs`; all three are tested without a port or
+//! a network. The bridge uses only `hgmp_shm`'s face of a mission's shared memory, never the
+//! runtime (`hgmp-ipc`).
 
+#![forbid(unsafe_code)]
+
+mod both;
 pub mod codec;
+mod gate;
 mod home;
 #[cfg(feature = "fixtures")]
 pub mod hostile;
 mod keys;
+mod mission;
+mod net;
 mod proxy;
 mod reach;
 mod remote;
 mod requests;
 mod session;
+mod waits;
 mod wake;
 pub mod watch;
 
 pub use session::ZenohOpts;
 
-use hgmp_ipc::IpcError;
 use hgmp_model::messages::AgentId;
+use hgmp_shm::{Away, ShmError};
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Duration;
@@ -48,9 +61,11 @@ pub enum BridgeError {
     #[error("the zenoh config: {0}")]
     Config(String),
     #[error(transparent)]
-    Ipc(#[from] IpcError),
+    Shm(#[from] ShmError),
     #[error("{0} is not an agent of mission {1}")]
     NotAnAgent(AgentId, String),
+    #[error("no gatherer {0}")]
+    NoGatherer(u32),
     #[error(
         "no world of mission {0} answered over zenoh within {1} ms (is it started with --listen, and is --connect its address?)"
     )]
@@ -68,10 +83,12 @@ impl BridgeError {
 }
 
 /// Which end of the mission a bridge is.
-#[derive(Clone, Debug, PartialEq, Eq)]
+#[derive(Clone, Debug)]
 pub enum Side {
-    /// On the world's host: stand in for these agents, which join from other hosts.
-    Home { remote: Vec<AgentId> },
+    /// On the world's host: stand in for these agents, which join from other hosts, and tell
+    /// the world (a thread of whose process the bridge is) through `away` which of them are
+    /// gone and how many messages from the network were refused.
+    Home { remote: Vec<AgentId>, away: Away },
     /// On another host: these agents run here; the world and the others are elsewhere.
     Remote { local: Vec<AgentId> },
 }
@@ -150,7 +167,7 @@ pub fn spawn(args: BridgeArgs) -> Result<BridgeHandle, BridgeError> {
     let thread = std::thread::Builder::new()
         .name("zenoh-bridge".into())
         .spawn(move || match &args.side {
-            Side::Home { remote } => home::run(&args, remote, session, wake, flag),
+            Side::Home { remote, away } => home::run(&args, remote, away, session, wake, flag),
             Side::Remote { local } => remote::run(&args, local, session, wake, flag),
         })
         .map_err(|e| BridgeError::Wake(format!("starting the bridge thread: {e}")))?;

@@ -4,26 +4,28 @@
 //! request/response (through the hunter's proxy's client) and replies with its response.
 
 use crate::BridgeError;
-use crate::codec::Wire;
-use crate::proxy::{BUDGET, Core, Inbound};
-use hgmp_ipc::services::S;
-use hgmp_model::messages::AgentId;
-use hgmp_proto::gatherer_to_hunter::{self, ResponseWire};
-use hgmp_proto::hunter_to_gatherer::{self, RequestWire};
+use crate::codec::{CodecError, Wire};
+use crate::gate::Gate;
+use crate::net::{BUDGET, Inbound, Net};
+use crate::proxy::Proxy;
+use hgmp_proto::gatherer_to_hunter::ResponseWire;
+use hgmp_proto::hunter_to_gatherer::RequestWire;
+use hgmp_shm::{MissionEnv, S, ShmError};
 use iceoryx2::active_request::ActiveRequest;
 use iceoryx2::pending_response::PendingResponse;
-use iceoryx2::prelude::*;
-use std::time::Instant;
+use iceoryx2::prelude::PayloadHeader;
+use std::collections::BTreeMap;
+use std::time::{Duration, Instant};
 use tracing::{debug, warn};
 use zenoh::Wait;
 use zenoh::qos::CongestionControl;
 use zenoh::query::{ConsolidationMode, Query};
 
-pub(crate) type Active = ActiveRequest<S, RequestWire, (), ResponseWire, ()>;
-pub(crate) type Pending = PendingResponse<S, RequestWire, (), ResponseWire, ()>;
+type Active = ActiveRequest<S, RequestWire, (), ResponseWire, ()>;
+type Pending = PendingResponse<S, RequestWire, (), ResponseWire, ()>;
 
 /// A local hunter's request to a gatherer elsewhere, waiting for the Zenoh reply.
-pub(crate) struct Outgoing {
+struct Outgoing {
     active: Active,
     gatherer: usize,
     hunter: u32,
@@ -31,92 +33,107 @@ pub(crate) struct Outgoing {
 }
 
 /// A hunter's request from elsewhere, handed to a local gatherer, waiting for its response.
-pub(crate) struct Incoming {
+struct Incoming {
     query: Query,
     pending: Pending,
     since: Instant,
 }
 
-impl Core {
-    /// A request of this mission whose sender is the hunter it speaks for.
-    fn request_fits(&self, w: &RequestWire) -> bool {
-        hgmp_ipc::wire::fits(
-            &w.header,
-            self.mission(),
-            hunter_to_gatherer::kind::REQUEST,
-            None,
-        ) && self.slot(AgentId::hunter(w.hunter)) == Some(w.header.sender as usize)
+/// The requests a bridge carries, both ways.
+pub(crate) struct Requests {
+    /// How long a request may wait for its answer (the mission's phase deadline).
+    deadline: Duration,
+    outgoing: BTreeMap<u64, Outgoing>,
+    next: u64,
+    incoming: Vec<Incoming>,
+}
+
+impl Requests {
+    pub(crate) fn new(deadline: Duration) -> Requests {
+        Requests {
+            deadline,
+            outgoing: BTreeMap::new(),
+            next: 0,
+            incoming: Vec::new(),
+        }
     }
 
-    /// Requests of this host's hunters to gatherers elsewhere: sent as Zenoh queries.
-    pub fn serve_proxies(&mut self) -> Result<(), BridgeError> {
-        for g in 0..self.proxies.len() {
-            let mut taken = 0;
-            while taken < BUDGET {
-                let Some(server) = self.proxies[g].as_ref().and_then(|p| p.server.as_ref()) else {
-                    break;
-                };
+    /// Requests of this host's hunters to gatherers elsewhere (at their proxies' servers):
+    /// sent as Zenoh queries.
+    pub(crate) fn send_out(
+        &mut self,
+        proxies: &[Option<Proxy>],
+        gate: &mut Gate,
+        net: &Net,
+    ) -> Result<(), BridgeError> {
+        for (g, p) in proxies.iter().enumerate() {
+            let Some((server, j)) = p
+                .as_ref()
+                .and_then(|p| Some((p.server.as_ref()?, p.agent.index)))
+            else {
+                continue;
+            };
+            for _ in 0..BUDGET {
                 let Some(active) = server
                     .receive()
-                    .map_err(|e| hgmp_ipc::IpcError::iox("a proxy receiving a request", e))?
+                    .map_err(|e| ShmError::iox("a proxy receiving a request", e))?
                 else {
                     break;
                 };
-                taken += 1;
                 let w = *active.payload();
-                let node = active.header().node_id().value();
-                let sender = w.header.sender as usize;
-                let ok = self.request_fits(&w)
-                    && self.is_here(sender)
-                    && node != 0
-                    && self.nodes.get(sender) == Some(&node);
-                if !ok {
-                    self.refused += 1;
+                if !gate.request_from_here(&w, active.header().node_id().value()) {
                     continue;
                 }
-                let id = self.next_request;
-                self.next_request += 1;
-                let (tx, poke) = (self.tx.clone(), self.poke.clone());
-                let key = self.keys.request(self.agents[g].index, sender);
-                let sent = self
-                    .session
-                    .get(key)
-                    .payload(w.to_bytes())
-                    .consolidation(ConsolidationMode::None)
-                    .congestion_control(CongestionControl::Block)
-                    .express(true)
-                    .timeout(self.deadline)
-                    .callback(move |reply| {
-                        let bytes = reply.result().ok().map(|s| s.payload().to_bytes().to_vec());
-                        let _ = tx.send(Inbound::Reply(id, bytes));
-                        poke.poke();
-                    })
-                    .wait();
-                if let Err(e) = sent {
-                    // The hunter's own deadline ends the request.
-                    warn!("cannot send a request over zenoh: {e}");
-                    continue;
-                }
-                self.outgoing.insert(
-                    id,
-                    Outgoing {
+                let id = self.next;
+                self.next += 1;
+                if self.query(net, j, &w, id) {
+                    let o = Outgoing {
                         active,
                         gatherer: g,
                         hunter: w.hunter,
                         since: Instant::now(),
-                    },
-                );
+                    };
+                    self.outgoing.insert(id, o);
+                }
             }
         }
         Ok(())
     }
 
+    /// Send `w` as query `id` to gatherer `j`'s queryable; false if it could not go (the
+    /// hunter's own deadline then ends the request).
+    fn query(&self, net: &Net, j: u32, w: &RequestWire, id: u64) -> bool {
+        let hand = net.hand.clone();
+        let sent = net
+            .session
+            .get(net.keys.request(j, w.header.sender as usize))
+            .payload(w.to_bytes())
+            .consolidation(ConsolidationMode::None)
+            .congestion_control(CongestionControl::Block)
+            .express(true)
+            .timeout(self.deadline)
+            .callback(move |reply| {
+                let bytes = reply.result().ok().map(|s| s.payload().to_bytes().to_vec());
+                hand.give(Inbound::Reply(id, bytes));
+            })
+            .wait();
+        if let Err(e) = &sent {
+            warn!("cannot send a request over zenoh: {e}");
+        }
+        sent.is_ok()
+    }
+
     /// The answer to outgoing request `id` (a query's end without one is `None`).
-    pub fn on_reply(&mut self, id: u64, bytes: Option<Vec<u8>>) {
-        let Some(bytes) = bytes else {
-            // The query ended. A reply came first (and took the request) or none will.
-            return;
-        };
+    pub(crate) fn on_reply(
+        &mut self,
+        id: u64,
+        bytes: Option<Vec<u8>>,
+        gate: &mut Gate,
+        proxies: &mut [Option<Proxy>],
+        env: &MissionEnv,
+    ) {
+        // The query ended without a reply: one came first (and took the request), or none will.
+        let Some(bytes) = bytes else { return };
         let Some(o) = self.outgoing.remove(&id) else {
             return;
         };
@@ -124,63 +141,49 @@ impl Core {
             Ok(w) => w,
             Err(e) => {
                 warn!("refused a response from the network: {e}");
-                self.refused += 1;
+                gate.refuse();
                 return;
             }
         };
-        let kind = gatherer_to_hunter::kind::RESPONSE;
-        if !hgmp_ipc::wire::fits(&w.header, self.mission(), kind, None)
-            || w.header.sender as usize != o.gatherer
-            || w.hunter != o.hunter
-        {
-            self.refused += 1;
+        if !gate.response_fits(&w, o.gatherer, o.hunter) {
             return;
         }
         if let Err(e) = o.active.send_copy(w) {
             debug!("the hunter went away before its response: {e:?}");
         }
-        let env = &self.env;
-        if let Some(p) = self.proxies[o.gatherer].as_mut() {
+        if let Some(p) = proxies[o.gatherer].as_mut() {
             p.ring(env, o.hunter);
         }
     }
 
-    /// A request from a hunter elsewhere for a gatherer here: handed to the gatherer through
-    /// the hunter's proxy.
-    pub fn on_query(&mut self, query: Query) {
+    /// A request from a hunter elsewhere on the key of gatherer and hunter `to`, for a gatherer
+    /// here: handed to the gatherer through the hunter's proxy.
+    pub(crate) fn on_query(
+        &mut self,
+        to: Option<(u32, usize)>,
+        query: Query,
+        gate: &mut Gate,
+        proxies: &mut [Option<Proxy>],
+        env: &MissionEnv,
+    ) {
         // The key names the gatherer and the hunter's slot; the request must say the same.
-        let of = self.keys.request_of(query.key_expr().as_str());
         let w = query
             .payload()
             .map(|p| p.to_bytes())
-            .ok_or(crate::codec::CodecError::Empty)
+            .ok_or(CodecError::Empty)
             .and_then(|b| RequestWire::from_bytes(&b));
-        let (Some((j, from)), Ok(w)) = (of, w) else {
-            self.refused += 1;
+        let (Some(to), Ok(w)) = (to, w) else {
+            gate.refuse();
             return;
         };
-        if from != w.header.sender as usize {
-            warn!(
-                slot = from,
-                sender = w.header.sender,
-                "refused a request that speaks for another hunter"
-            );
-            self.refused += 1;
-            return;
-        }
-        let gs = self.slot(AgentId::gatherer(j));
-        let sender = w.header.sender as usize;
-        let ok =
-            self.request_fits(&w) && gs.is_some_and(|g| self.is_here(g)) && !self.is_here(sender);
-        let (Some(gs), true) = (gs, ok) else {
-            self.refused += 1;
+        let Some((gs, sender)) = gate.request_from_away(to, &w) else {
             return;
         };
-        let env = &self.env;
-        let Some(proxy) = self.proxies.get_mut(sender).and_then(|p| p.as_mut()) else {
-            self.refused += 1;
+        let Some(proxy) = proxies.get_mut(sender).and_then(|p| p.as_mut()) else {
+            gate.refuse();
             return;
         };
+        let j = to.0;
         let pending = match proxy.client(env, j, gs as u32) {
             Ok((client, bell)) => {
                 let p = client.send_copy(w);
@@ -203,7 +206,7 @@ impl Core {
     }
 
     /// Reply to the requests whose gatherers answered; forget those too old to matter.
-    pub fn poll_incoming(&mut self) {
+    pub(crate) fn poll(&mut self) {
         let deadline = self.deadline;
         self.incoming.retain(|inc| match inc.pending.receive() {
             Ok(Some(r)) => {

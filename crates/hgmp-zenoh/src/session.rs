@@ -90,6 +90,7 @@ pub fn open(args: &BridgeArgs) -> Result<zenoh::Session, BridgeError> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use hgmp_shm::Away;
 
     #[test]
     fn endpoints_and_scouting_go_into_the_config() {
@@ -98,7 +99,11 @@ mod tests {
             connect: vec![],
             config: None,
         };
-        let c = config(&opts, &Side::Home { remote: vec![] }).unwrap();
+        let home = Side::Home {
+            remote: vec![],
+            away: Away::default(),
+        };
+        let c = config(&opts, &home).unwrap();
         assert_eq!(c.get_json("scouting/multicast/enabled").unwrap(), "false");
         assert!(
             c.get_json("listen/endpoints")
@@ -116,7 +121,10 @@ mod tests {
         };
         let args = BridgeArgs {
             mission: "m".into(),
-            side: Side::Home { remote: vec![] },
+            side: Side::Home {
+                remote: vec![],
+                away: Away::default(),
+            },
             zenoh: opts,
             join_timeout: std::time::Duration::from_secs(1),
             rejoin_for: std::time::Duration::ZERO,

@@ -1,4 +1,4 @@
-//! `hgmp watch` from another host: the world's live feed (`hgmp_ipc::live`) carried over Zenoh,
+//! `hgmp watch` from another host: the world's live feed (`hgmp_shm::LiveFeed`) carried over Zenoh,
 //! read-only. The world's host's bridge subscribes to the feed only while a watcher elsewhere
 //! subscribes to `hgmp/<m>/live` (Zenoh's matching status), so that nobody watching costs the
 //! world nothing, as on one host; each frame goes out as it came (its send time, then the
@@ -7,8 +7,7 @@
 
 use crate::keys::Keys;
 use crate::{BridgeError, ZenohOpts};
-use hgmp_ipc::live::{LiveSample, LiveWatch, STAMP};
-use hgmp_ipc::{MissionEnv, MissionFile};
+use hgmp_shm::{LiveSample, LiveWatch, MissionEnv, MissionFile, STAMP};
 use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
 use zenoh::Wait;
 use zenoh::handlers::FifoChannelHandler;
@@ -117,7 +116,7 @@ impl RemoteWatch {
             .with(zenoh::handlers::FifoChannel::new(16))
             .wait()
             .map_err(|e| BridgeError::zenoh("watching the world", e))?;
-        let file = crate::remote::fetch_mission(&session, &keys.mission(), mission, timeout)?;
+        let file = crate::mission::fetch(&session, &keys.mission(), mission, timeout)?;
         Ok((
             file,
             RemoteWatch {

@@ -1,6 +1,6 @@
 //! `hgmp watch --mission NAME`: a live terminal view of a running multi-process mission. The
 //! viewer is a read-only observer process: it subscribes to the world's live feed
-//! (`hgmp_ipc::live`) and never sends anything, so attaching or detaching it cannot change the
+//! (`hgmp_shm::LiveFeed`) and never sends anything, so attaching or detaching it cannot change the
 //! mission. `q` quits the viewer, not the mission. With `--connect` it watches a mission whose
 //! world runs on another host, over Zenoh (`hgmp_zenoh::watch`), as read-only.
 
@@ -8,7 +8,7 @@ use crate::Failure;
 use anyhow::Context;
 use clap::Args;
 use hgmp_ipc::MissionEnv;
-use hgmp_ipc::live::LiveWatch;
+use hgmp_shm::LiveWatch;
 use ratatui::Terminal;
 use ratatui::backend::Backend;
 use ratatui::crossterm::event::{self, Event, KeyCode, KeyEventKind};
@@ -55,7 +55,7 @@ enum Feed {
 }
 
 impl Feed {
-    fn drain(&mut self) -> Result<Vec<hgmp_ipc::live::LiveSample>, Failure> {
+    fn drain(&mut self) -> Result<Vec<hgmp_shm::LiveSample>, Failure> {
         match self {
             Feed::Local(w) => w.drain().map_err(|e| Failure::Run(e.into())),
             Feed::Remote(w) => Ok(w.drain()),

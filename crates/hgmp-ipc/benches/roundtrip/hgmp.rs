@@ -1,7 +1,7 @@
 //! Case a, HGMP's own exchange, through the agent's code: the hunter asks with
 //! `agent::request_over` (what `IpcPeers::request` runs), the gatherer answers with
 //! `agent::serve_requests` (what a gatherer agent runs), over the mission's `gatherer/0`
-//! request/response service and the mission's bells (`hgmp_ipc::bells`: a futex word per
+//! request/response service and the mission's bells (`hgmp_shm::Bells`: a futex word per
 //! process). Only the decision is the benchmark's
 //! own (`common::decide`), and the gatherer's loop around `serve_requests` (spin, or wait as
 //! a gatherer agent does, then look again), which is the agent's loop without the world's
@@ -13,11 +13,10 @@ use crate::common::{
 };
 use crate::kids::{Kid, Pinger, Served, serve_loop};
 use hgmp_ipc::agent::{self, GathererLink};
-use hgmp_ipc::bells::{Bells, Door, Waiter};
-use hgmp_ipc::env::MissionEnv;
-use hgmp_ipc::services;
+use hgmp_ipc::timings::Timings;
 use hgmp_proto::Header;
 use hgmp_proto::hunter_to_gatherer::{self, RequestWire};
+use hgmp_shm::{Bells, Door, MissionEnv, Waiter};
 use std::time::{Duration, Instant};
 
 /// The gatherer agent's wait between requests (`AgentProcess::run`): polls while they pay,
@@ -37,14 +36,14 @@ impl crate::kids::Sleep for AsAgents<'_> {
 pub fn child(name: &str, mode: Mode, parent: u32) -> R<()> {
     let env = MissionEnv::new(name).map_err(err("mission"))?;
     let deadline = Instant::now() + Duration::from_secs(10);
-    let node = services::node(&env, "gatherer-0").map_err(err("node"))?;
-    let rr = services::open_gatherer(&node, &env, 0, deadline).map_err(err("gatherer/0"))?;
-    let server: services::RrServer = rr.server_builder().create().map_err(err("server"))?;
+    let node = hgmp_shm::node(&env, "gatherer-0").map_err(err("node"))?;
+    let rr = hgmp_shm::open_gatherer(&node, &env, 0, deadline).map_err(err("gatherer/0"))?;
+    let server: hgmp_shm::RrServer = rr.server_builder().create().map_err(err("server"))?;
     let mut waiter = Bells::open(&env, deadline)
         .map_err(err("bells"))?
         .waiter(Door::Slot(GATHERER_SLOT));
     let hunter =
-        services::bell(&node, &env, Door::Slot(HUNTER_SLOT), deadline).map_err(err("bell"))?;
+        hgmp_shm::bell(&node, &env, Door::Slot(HUNTER_SLOT), deadline).map_err(err("bell"))?;
     serve_loop(mode, parent, &mut AsAgents(&mut waiter), || {
         let mut stop = false;
         let served = agent::serve_requests(
@@ -57,6 +56,7 @@ pub fn child(name: &str, mode: Mode, parent: u32) -> R<()> {
             },
             |_, req| Ok(Some(decide(&req))),
             |_| hunter.ring(),
+            &Timings::default(),
         )
         .map_err(err("serving"))?;
         Ok(match (stop, served.requests) {
@@ -85,7 +85,7 @@ impl Pinger for Hgmp {
             HUNTER_SLOT,
             hunter_to_gatherer::kind::REQUEST,
         );
-        let got = agent::request_over(
+        let (got, _) = agent::request_over(
             &self.link,
             &mut self.waiter,
             h,
@@ -125,8 +125,7 @@ pub fn pinger(side: &Side, mode: Mode) -> R<Hgmp> {
         .notifier_builder()
         .create()
         .map_err(err("notifier"))?;
-    let gatherer =
-        hgmp_ipc::bells::Bell::new(svcs.bells.clone(), Door::Slot(GATHERER_SLOT), Some(event));
+    let gatherer = hgmp_shm::Bell::new(svcs.bells.clone(), Door::Slot(GATHERER_SLOT), Some(event));
     let waiter = svcs.bells.waiter(Door::Slot(HUNTER_SLOT));
     let kid = Kid::spawn(&["hgmp", mode.name(), &side.env.name])?;
     Ok(Hgmp {

@@ -164,7 +164,7 @@ pub fn child(args: &[String]) -> R<()> {
     let mode = Mode::parse(get(1));
     match get(0) {
         "hgmp" => crate::hgmp::child(get(2), mode, parent),
-        "raw" => crate::raw::child::<hgmp_ipc::services::S>("raw", get(2), mode, parent),
+        "raw" => crate::raw::child::<hgmp_shm::S>("raw", get(2), mode, parent),
         "sem" => crate::raw::child::<crate::sem::Sem>("sem", get(2), mode, parent),
         "socket" => crate::socket::child(Path::new(get(2)), mode),
         other => Err(format!("unknown child kind {other:?}")),

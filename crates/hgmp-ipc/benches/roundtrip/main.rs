@@ -7,7 +7,7 @@
 //!   gatherer (a child process) answers with `agent::serve_requests` (what a gatherer agent
 //!   runs: check, decode, decide, encode, wake the hunter), the decision being the benchmark's
 //!   (accept if its share is at least 0.5). Wake-ups through the mission's bells
-//!   (`hgmp_ipc::bells`, a futex word per process), as the runtime does.
+//!   (`hgmp_shm::Bells`, a futex word per process), as the runtime does.
 //! - `raw` (`raw.rs`): iceoryx2 request/response ping-pong of a `u64`, woken by iceoryx2's
 //!   default events (an event service per side, `Listener::timed_wait`: what HGMP used before
 //!   the bells); `sem`, the same with iceoryx2's semaphore events (`sem.rs`).
@@ -36,8 +36,7 @@ mod socket;
 
 use common::{Mode, R, SPIN, err};
 use hdrhistogram::Histogram;
-use hgmp_ipc::env::{self, MissionEnv};
-use hgmp_ipc::services::{self, S, Sizes};
+use hgmp_shm::{MissionEnv, S, Sizes};
 use iceoryx2::prelude::*;
 use kids::Pinger;
 use std::time::Instant;
@@ -46,7 +45,7 @@ use std::time::Instant;
 pub struct Side {
     pub env: MissionEnv,
     // Declared last: dropped after every port.
-    pub services: services::Services,
+    pub services: hgmp_shm::Services,
     _raw: Vec<Box<dyn std::any::Any>>,
     pub node: Node<S>,
     pub sem_node: Node<sem::Sem>,
@@ -78,13 +77,13 @@ fn raw_services<Svc: iceoryx2::service::Service + 'static>(
 }
 
 fn side(env: MissionEnv) -> R<Side> {
-    let node = services::node(&env, "hunter-0").map_err(err("node"))?;
+    let node = hgmp_shm::node(&env, "hunter-0").map_err(err("node"))?;
     let sizes = Sizes {
         agents: 2,
         hunters: 1,
         gatherers: 1,
     };
-    let svcs = services::create(&node, &env, sizes).map_err(err("services"))?;
+    let svcs = hgmp_shm::create(&node, &env, sizes).map_err(err("services"))?;
     let sem_node = NodeBuilder::new()
         .name(&NodeName::new("hunter-0-sem").map_err(err("node name"))?)
         .config(&env.config)
@@ -177,7 +176,7 @@ fn run(sides: &[Side], iters: u32, warm: u32, rounds: u32) -> R<Vec<Stats>> {
         // Ctrl-C: iceoryx2's handler keeps the signal; stop here and clean up.
         if sides
             .iter()
-            .any(|s| services::termination_requested(&s.node))
+            .any(|s| hgmp_shm::termination_requested(&s.node))
         {
             return Err("interrupted".into());
         }
@@ -293,7 +292,7 @@ fn main() {
     } else {
         (20_000, 1_000, 12)
     };
-    let base = env::unique_name();
+    let base = hgmp_shm::unique_name();
     let envs: Vec<MissionEnv> = ["blk", "spin"]
         .iter()
         .map(|m| MissionEnv::new(&format!("{base}-{m}")).expect("a mission name"))

@@ -6,7 +6,7 @@
 use crate::Side;
 use crate::common::{Mode, R, err, wait_for};
 use crate::kids::{Kid, Pinger, Served, serve_loop};
-use hgmp_ipc::env::MissionEnv;
+use hgmp_shm::MissionEnv;
 use iceoryx2::port::client::Client;
 use iceoryx2::port::listener::Listener;
 use iceoryx2::port::notifier::Notifier;

@@ -8,6 +8,7 @@ use crate::Side;
 use crate::common::{GATHERER_SLOT, HUNTER_SLOT, Mode, R, SPIN, decide, err, expect, offer};
 use crate::kids::{Kid, Pinger};
 use hgmp_ipc::agent;
+use hgmp_ipc::timings::Timings;
 use hgmp_proto::Header;
 use hgmp_proto::convert;
 use hgmp_proto::gatherer_to_hunter::ResponseWire;
@@ -22,9 +23,10 @@ const RESP_LEN: usize = 48;
 
 /// The gatherer's side: the agent's check and answer, the benchmark's decision.
 fn answer(mission: u64, w: &RequestWire) -> ResponseWire {
-    let ok = hgmp_ipc::wire::fits(&w.header, mission, hunter_to_gatherer::kind::REQUEST, None)
+    let ok = hgmp_shm::fits(&w.header, mission, hunter_to_gatherer::kind::REQUEST, None)
         && w.header.sender == w.hunter;
-    agent::answer_request(mission, GATHERER_SLOT, w, ok, |_, r| Ok(Some(decide(&r)))).0
+    let decided = |_, r| Ok(Some(decide(&r)));
+    agent::answer_request(mission, GATHERER_SLOT, w, ok, decided, &Timings::default()).0
 }
 
 fn header_bytes(h: &Header, b: &mut [u8]) {

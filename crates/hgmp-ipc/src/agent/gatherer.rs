@@ -4,12 +4,13 @@
 //! measures this code and not a copy of it.
 
 use crate::error::IpcError;
-use crate::services::RrServer;
+use crate::timings::Timings;
 use hgmp_model::messages::{GathererResponse, HunterRequest};
 use hgmp_proto::convert;
 use hgmp_proto::gatherer_to_hunter::{self, ResponseWire};
 use hgmp_proto::header::Header;
 use hgmp_proto::hunter_to_gatherer::{self, RequestWire};
+use hgmp_shm::RrServer;
 use iceoryx2::prelude::*;
 use tracing::debug;
 
@@ -31,20 +32,21 @@ pub struct Served {
 pub type Decision = Result<Option<GathererResponse>, ()>;
 
 /// Gatherer `slot`'s answer to `w`: if it is a request of `mission` from someone who
-/// `may_ask`, decoded and handed to `decide`. The response on the wire (empty if refused) and
-/// whether the request was refused.
+/// `may_ask`, decoded and handed to `decide` (and timed in `timings`). The response on the wire
+/// (empty if refused) and whether the request was refused.
 pub fn answer_request(
     mission: u64,
     slot: u32,
     w: &RequestWire,
     may_ask: bool,
     decide: impl FnOnce(u32, HunterRequest) -> Decision,
+    timings: &Timings,
 ) -> (ResponseWire, bool) {
     let decision: Decision = if may_ask {
         convert::request_from_wire(w)
             .map_err(|_| ())
             .and_then(|req| {
-                crate::timings::handled(request_name(&req), w.header.sent_ns);
+                timings.handled(request_name(&req), w.header.sent_ns);
                 decide(w.hunter, req)
             })
     } else {
@@ -56,7 +58,7 @@ pub fn answer_request(
         slot,
         gatherer_to_hunter::kind::RESPONSE,
     )
-    .sent_at(crate::timings::stamp());
+    .sent_at(timings.stamp());
     match decision {
         Ok(Some(resp)) => (convert::response_to_wire(h, w.hunter, Some(&resp)), false),
         Ok(None) => (convert::nothing_to_wire(h, w.hunter), false),
@@ -75,6 +77,7 @@ pub fn serve_requests(
     mut may_ask: impl FnMut(&RequestWire, u128) -> bool,
     mut decide: impl FnMut(u32, HunterRequest) -> Decision,
     mut wake: impl FnMut(u32),
+    timings: &Timings,
 ) -> Result<Served, IpcError> {
     let mut served = Served::default();
     while served.requests < REQUEST_BUDGET
@@ -85,9 +88,9 @@ pub fn serve_requests(
         served.requests += 1;
         let w = *active.payload();
         let node = active.header().node_id().value();
-        let ok = crate::wire::fits(&w.header, mission, hunter_to_gatherer::kind::REQUEST, None)
+        let ok = hgmp_shm::fits(&w.header, mission, hunter_to_gatherer::kind::REQUEST, None)
             && may_ask(&w, node);
-        let (wire, refused) = answer_request(mission, slot, &w, ok, &mut decide);
+        let (wire, refused) = answer_request(mission, slot, &w, ok, &mut decide, timings);
         served.refused += refused as u32;
         // A client that went away (or a flood of them) is no reason for a gatherer to stop.
         if let Err(e) = active.send_copy(wire) {

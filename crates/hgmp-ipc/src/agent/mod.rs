@@ -17,10 +17,8 @@ pub use gatherer::{REQUEST_BUDGET, Served, answer_request, serve_requests};
 pub use peers::{Answer, read_response, request_over};
 pub use ports::GathererLink;
 
-use crate::env::MissionEnv;
 use crate::error::IpcError;
-use crate::liveness::ProcId;
-use crate::services::{self, S};
+use crate::timings::Timings;
 use hgmp_engine::host::Agent;
 use hgmp_model::explore::Discs;
 use hgmp_model::messages::AgentId;
@@ -28,6 +26,7 @@ use hgmp_proto::agent_to_world::{self, ToWorld};
 use hgmp_proto::convert;
 use hgmp_proto::header::Header;
 use hgmp_proto::world_to_agent::{self, phase};
+use hgmp_shm::{MissionEnv, ProcId, S};
 use iceoryx2::prelude::*;
 use ports::{Opener, Ports};
 use std::sync::Arc;
@@ -96,6 +95,8 @@ pub struct AgentProcess {
     /// these act in phases 4 and 5 of that tick.
     involved_in: Option<u32>,
     behaviour: Behaviour,
+    /// `--timings` (the mission file says so): this process's book, left for the world.
+    timings: Timings,
     /// The last board read (phase 3), kept for its buffers: 500 agents' board is hundreds of
     /// announcements and shares, regrown item by item every tick otherwise.
     board: phases::BoardRead,
@@ -121,9 +122,6 @@ impl AgentProcess {
         join_timeout: Duration,
     ) -> Result<Self, IpcError> {
         let file = env.read_mission(join_timeout)?;
-        if file.timings {
-            crate::timings::enable();
-        }
         let m = file.mission()?;
         let params = m.params;
         let slot = params.slot_of(me).ok_or_else(|| IpcError::NotAnAgent {
@@ -132,9 +130,9 @@ impl AgentProcess {
         })?;
         let agents = params.agents();
         let grid = Arc::new(hgmp_model::world::build_grid(&params)?);
-        // The world's frontier field of the team's map, if it publishes one (`crate::fields`):
+        // The world's frontier field of the team's map, if it publishes one (`hgmp_shm::FieldWriter`):
         // only a shortcut, so a file that is not one costs the shortcut, not the join.
-        let discs = match crate::fields::FieldReader::open(&env) {
+        let discs = match hgmp_shm::FieldReader::open(&env) {
             Ok(Some(f)) => Discs::new(&params).with_shared_field(Arc::new(f)),
             Ok(None) => Discs::new(&params),
             Err(e) => {
@@ -145,7 +143,7 @@ impl AgentProcess {
         let discs = Arc::new(discs);
         let agent = Agent::new(me, &params, grid.clone(), discs.clone());
         let deadline = Instant::now() + join_timeout;
-        let node = services::node(&env, &format!("{}-{}", me.role.name(), me.index))?;
+        let node = hgmp_shm::node(&env, &hgmp_shm::agent_node_name(me))?;
         let ports = Ports::open(&node, &env, &params, me, slot, deadline)?;
         let rt = m.runtime;
         let mut proc = AgentProcess {
@@ -169,6 +167,7 @@ impl AgentProcess {
             member: true,
             involved_in: None,
             behaviour: Behaviour::default(),
+            timings: Timings::new(file.timings),
             board: phases::BoardRead::default(),
             grid,
             discs,
@@ -223,34 +222,19 @@ impl AgentProcess {
     /// alive, whatever the world waits for (the other agents' joins, a restarted agent, a
     /// SIGSTOP): it leaves when both say it is gone.
     fn world_alive(&self) -> bool {
-        if self.world.alive() {
-            return true;
-        }
-        let mut alive = false;
-        let _ = Node::<S>::list(self.node.config(), |state| {
-            if let iceoryx2::node::NodeState::Alive(v) = &state
-                && iceoryx2::node::NodeView::details(v)
-                    .as_ref()
-                    .is_some_and(|d| d.name().as_str() == "world")
-            {
-                alive = true;
-                return CallbackProgression::Stop;
-            }
-            CallbackProgression::Continue
-        });
-        alive
+        self.world.alive() || hgmp_shm::named_alive(self.node.config(), hgmp_shm::WORLD)
     }
 
     /// `--timings`: leave this process's book for the world.
     fn leave_timings(&self) {
-        if crate::timings::on() {
-            let book = crate::timings::take();
+        if self.timings.is_on() {
+            let book = self.timings.take();
             crate::timings::leave_book(&self.opener.env.dir, self.slot, &book);
         }
     }
 
     fn header(&self, tick: u32, kind: u16) -> Header {
-        Header::new(self.mission, tick, self.slot, kind).sent_at(crate::timings::stamp())
+        Header::new(self.mission, tick, self.slot, kind).sent_at(self.timings.stamp())
     }
 
     fn send(&mut self, m: ToWorld) -> Result<(), IpcError> {
@@ -294,7 +278,7 @@ impl AgentProcess {
                 self.last_heard = Instant::now();
                 let p = *s.payload();
                 drop(s);
-                if services::termination_requested(&self.node) && !self.behaviour.ignore_sigterm {
+                if hgmp_shm::termination_requested(&self.node) && !self.behaviour.ignore_sigterm {
                     return Ok(Exit::Terminated);
                 }
                 if let Err(e) = convert::check(
@@ -309,7 +293,7 @@ impl AgentProcess {
                     self.refused += 1;
                     continue;
                 }
-                crate::timings::handled("phase_signal", p.header.sent_ns);
+                self.timings.handled("phase_signal", p.header.sent_ns);
                 let tick = p.header.tick;
                 let gated = matches!(
                     p.phase,
@@ -373,7 +357,7 @@ impl AgentProcess {
                 }
             }
             self.ports.waiter.idle(Duration::from_millis(100));
-            if services::termination_requested(&self.node) && !self.behaviour.ignore_sigterm {
+            if hgmp_shm::termination_requested(&self.node) && !self.behaviour.ignore_sigterm {
                 return Ok(Exit::Terminated);
             }
         }

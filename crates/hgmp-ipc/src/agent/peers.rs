@@ -3,14 +3,14 @@
 //! exchange, public so that the round-trip benchmark (`benches/roundtrip`) measures it.
 
 use super::ports::{GathererLink, HunterPorts, Opener};
-use crate::bells::Waiter;
-use crate::services::S;
+use crate::timings::Timings;
 use hgmp_engine::host::{Peers, Reply};
 use hgmp_model::messages::{GathererResponse, HunterRequest};
 use hgmp_proto::convert;
 use hgmp_proto::gatherer_to_hunter::{self, ResponseWire};
 use hgmp_proto::header::Header;
 use hgmp_proto::hunter_to_gatherer;
+use hgmp_shm::{S, Waiter};
 use iceoryx2::prelude::*;
 use std::time::{Duration, Instant};
 use tracing::warn;
@@ -34,7 +34,7 @@ pub enum Answer {
 /// `from_hunter`: a response of that mission and tick to that hunter, decoded.
 pub fn read_response(w: &ResponseWire, request: &Header, from_hunter: u32) -> Answer {
     let kind = gatherer_to_hunter::kind::RESPONSE;
-    let ok = crate::wire::fits(&w.header, request.mission, kind, Some(request.tick))
+    let ok = hgmp_shm::fits(&w.header, request.mission, kind, Some(request.tick))
         && w.hunter == from_hunter;
     match convert::response_from_wire(w) {
         Ok(None) if ok && w.response == gatherer_to_hunter::response::NOTHING => Answer::Nothing,
@@ -45,7 +45,8 @@ pub fn read_response(w: &ResponseWire, request: &Header, from_hunter: u32) -> An
 
 /// Send `req` (with `header`) for hunter `from_hunter` over `link` and wait for the response of
 /// tick `header.tick`: poll for up to `spin`, then wait at the hunter's own door (the gatherer
-/// rings it) until `deadline` has passed.
+/// rings it) until `deadline` has passed. What came, and the send time in the reply's header
+/// (0: no reply, or not timed).
 pub fn request_over(
     link: &GathererLink,
     waiter: &mut Waiter,
@@ -54,12 +55,12 @@ pub fn request_over(
     req: &HunterRequest,
     deadline: Duration,
     spin: Duration,
-) -> Answer {
+) -> (Answer, u64) {
     let Ok(pending) = link
         .client
         .send_copy(convert::request_to_wire(header, from_hunter, req))
     else {
-        return Answer::Unanswered;
+        return (Answer::Unanswered, 0);
     };
     link.bell.ring();
     let start = Instant::now();
@@ -69,18 +70,11 @@ pub fn request_over(
     loop {
         match pending.receive() {
             Ok(Some(r)) => {
-                let answer = read_response(r.payload(), &header, from_hunter);
-                if let Answer::Response(Some(resp)) = &answer {
-                    crate::timings::handled(response_name(resp), r.payload().header.sent_ns);
-                    if header.sent_ns != 0 {
-                        let rtt = crate::timings::now_ns().saturating_sub(header.sent_ns);
-                        crate::timings::record("message/round_trip", rtt);
-                    }
-                }
-                return answer;
+                let w = r.payload();
+                return (read_response(w, &header, from_hunter), w.header.sent_ns);
             }
             Ok(None) => {}
-            Err(_) => return Answer::Unanswered,
+            Err(_) => return (Answer::Unanswered, 0),
         }
         let now = Instant::now();
         if now - start < spin {
@@ -88,7 +82,7 @@ pub fn request_over(
             continue;
         }
         if now >= end {
-            return Answer::Late;
+            return (Answer::Late, 0);
         }
         match *poll.get_or_insert_with(|| waiter.poll_window()) {
             Some(until) if now < until => {
@@ -107,17 +101,18 @@ pub fn request_over(
 
 /// A hunter's requests to gatherers over request/response, each with a deadline.
 pub(super) struct IpcPeers<'a> {
-    pub mission: u64,
-    pub slot: u32,
-    pub tick: u32,
-    pub ports: &'a mut HunterPorts,
-    pub node: &'a Node<S>,
-    pub opener: &'a Opener,
-    pub waiter: &'a mut Waiter,
-    pub deadline: Duration,
-    pub refused: u32,
+    pub(crate) mission: u64,
+    pub(crate) slot: u32,
+    pub(crate) tick: u32,
+    pub(crate) ports: &'a mut HunterPorts,
+    pub(crate) node: &'a Node<S>,
+    pub(crate) opener: &'a Opener,
+    pub(crate) waiter: &'a mut Waiter,
+    pub(crate) deadline: Duration,
+    pub(crate) timings: &'a Timings,
+    pub(crate) refused: u32,
     /// Requests that got no answer (the gatherer could not be reached, or was too slow).
-    pub unanswered: u32,
+    pub(crate) unanswered: u32,
 }
 
 impl Peers for IpcPeers<'_> {
@@ -136,8 +131,8 @@ impl Peers for IpcPeers<'_> {
             self.slot,
             hunter_to_gatherer::kind::REQUEST,
         )
-        .sent_at(crate::timings::stamp());
-        let answer = request_over(
+        .sent_at(self.timings.stamp());
+        let (answer, sent_ns) = request_over(
             link,
             self.waiter,
             h,
@@ -146,6 +141,13 @@ impl Peers for IpcPeers<'_> {
             self.deadline,
             Duration::ZERO,
         );
+        if let Answer::Response(Some(resp)) = &answer {
+            self.timings.handled(response_name(resp), sent_ns);
+            if h.sent_ns != 0 {
+                let rtt = crate::timings::now_ns().saturating_sub(h.sent_ns);
+                self.timings.record("message/round_trip", rtt);
+            }
+        }
         match answer {
             Answer::Response(Some(r)) => Reply::Said(r),
             Answer::Response(None) => Reply::NoAnswer,

@@ -6,14 +6,13 @@ use super::AgentProcess;
 use super::gatherer::serve_requests;
 use super::peers::IpcPeers;
 use crate::error::IpcError;
-use crate::services::{S, Sub};
-use crate::wire::fits;
 use hgmp_engine::host::{self, Agent};
 use hgmp_model::messages::{AgentId, Announcement, MapShare, Readiness};
 use hgmp_proto::agent_to_world::{self, ToWorld};
 use hgmp_proto::convert::{self, Board};
 use hgmp_proto::gatherer_to_hunter;
 use hgmp_proto::world_to_agent::{self, BoardItem, ObservationWire, Phase, phase};
+use hgmp_shm::{S, Sub, fits};
 use iceoryx2::prelude::*;
 use iceoryx2::sample::Sample;
 use tracing::{info, warn};
@@ -93,7 +92,7 @@ impl AgentProcess {
             if let Some(w) = items.get(self.slot as usize) {
                 let kind = world_to_agent::kind::OBSERVATION;
                 if fits(&w.header, self.mission, kind, Some(tick)) && w.agent == self.slot {
-                    crate::timings::handled("observation", w.header.sent_ns);
+                    self.timings.handled("observation", w.header.sent_ns);
                     mine = Some(*w);
                     hold_nodes = items.len() == self.agents.len();
                 }
@@ -196,7 +195,7 @@ impl AgentProcess {
             board.reserve(items.len());
             shares.reserve(items.len());
             if let Some(w) = items.first() {
-                crate::timings::handled("board", w.header.sent_ns);
+                self.timings.handled("board", w.header.sent_ns);
             }
             // The announcements come first: an agent that has no use for the shares after them
             // does not read them (a gatherer's board is 500 items, 32 KB, with 500 agents).
@@ -309,7 +308,7 @@ impl AgentProcess {
                 self.refused += 1;
                 continue;
             }
-            crate::timings::handled("readiness", w.header.sent_ns);
+            self.timings.handled("readiness", w.header.sent_ns);
             readiness.push(convert::readiness_from_wire(&w));
         }
         if who == phase::INVOLVED && readiness.is_empty() && !h.talking() {
@@ -325,6 +324,7 @@ impl AgentProcess {
             opener: &self.opener,
             waiter: &mut self.ports.waiter,
             deadline: self.reply_deadline,
+            timings: &self.timings,
             refused: 0,
             unanswered: 0,
         };
@@ -380,6 +380,7 @@ impl AgentProcess {
             may_ask,
             |hunter, req| g.answer(hunter, req).map_err(|_| ()),
             |hunter| hunters.ring(node, opener, hunter),
+            &self.timings,
         )?;
         self.refused += served.refused;
         Ok(served.requests > 0)

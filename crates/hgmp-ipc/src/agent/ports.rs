@@ -3,15 +3,13 @@
 //! the first time it negotiates with each), a gatherer's readiness publisher, request server
 //! and bells of hunters.
 
-use crate::bells::{Bell, Door, Waiter};
-use crate::env::MissionEnv;
 use crate::error::IpcError;
-use crate::services::{self, Pub, RrClient, RrServer, S, Sub};
 use hgmp_model::messages::{AgentId, Role};
 use hgmp_model::params::Params;
 use hgmp_proto::agent_to_world::ToWorld;
 use hgmp_proto::gatherer_to_hunter::ReadinessWire;
 use hgmp_proto::world_to_agent::{BoardItem, ObservationWire, Phase};
+use hgmp_shm::{Bell, Door, MissionEnv, Pub, RrClient, RrServer, S, Sub, Waiter};
 use iceoryx2::prelude::*;
 use std::time::{Duration, Instant};
 
@@ -20,15 +18,15 @@ const LATE_OPEN: Duration = Duration::from_secs(2);
 
 /// What a process needs to open ports later.
 pub(super) struct Opener {
-    pub env: MissionEnv,
-    pub params: Params,
+    pub(crate) env: MissionEnv,
+    pub(crate) params: Params,
 }
 
 /// A hunter's ports to one gatherer: its request/response client and its bell.
 pub struct GathererLink {
     pub(crate) client: RrClient,
     pub(crate) bell: Bell,
-    _service: Option<services::Rr>,
+    _service: Option<hgmp_shm::Rr>,
 }
 
 impl GathererLink {
@@ -55,26 +53,31 @@ impl GathererLink {
 /// the hunter negotiates with each: most hunters talk to few gatherers, and opening every pair
 /// at start-up grows with hunters x gatherers (a minute for 192 agents).
 pub(super) struct HunterPorts {
-    pub ready_sub: Sub<ReadinessWire>,
+    pub(crate) ready_sub: Sub<ReadinessWire>,
     links: Vec<Option<GathererLink>>,
 }
 
 impl HunterPorts {
-    pub fn link(&mut self, node: &Node<S>, o: &Opener, j: u32) -> Result<&GathererLink, IpcError> {
+    pub(crate) fn link(
+        &mut self,
+        node: &Node<S>,
+        o: &Opener,
+        j: u32,
+    ) -> Result<&GathererLink, IpcError> {
         let slot = self
             .links
             .get_mut(j as usize)
             .ok_or(IpcError::NoGatherer(j))?;
         if slot.is_none() {
             let deadline = Instant::now() + LATE_OPEN;
-            let rr = services::open_gatherer(node, &o.env, j, deadline)?;
-            let client = crate::stale::port(&rr, |f| f.client_builder().create())
+            let rr = hgmp_shm::open_gatherer(node, &o.env, j, deadline)?;
+            let client = hgmp_shm::port_or_clean(&rr, |f| f.client_builder().create())
                 .map_err(|e| IpcError::iox("client", e))?;
             let gs = o
                 .params
                 .slot_of(AgentId::gatherer(j))
                 .expect("a gatherer of the mission");
-            let bell = services::bell(node, &o.env, Door::Slot(gs), deadline)?;
+            let bell = hgmp_shm::bell(node, &o.env, Door::Slot(gs), deadline)?;
             *slot = Some(GathererLink {
                 client,
                 bell,
@@ -90,13 +93,13 @@ pub(super) struct HunterBells(Vec<Option<Bell>>);
 
 impl HunterBells {
     /// Wake hunter `i` (a hunter's slot is its index).
-    pub fn ring(&mut self, node: &Node<S>, o: &Opener, i: u32) {
+    pub(crate) fn ring(&mut self, node: &Node<S>, o: &Opener, i: u32) {
         let Some(slot) = self.0.get_mut(i as usize) else {
             return;
         };
         if slot.is_none() {
             let deadline = Instant::now() + LATE_OPEN;
-            *slot = services::bell(node, &o.env, Door::Slot(i), deadline).ok();
+            *slot = hgmp_shm::bell(node, &o.env, Door::Slot(i), deadline).ok();
         }
         if let Some(b) = slot {
             b.ring();
@@ -106,28 +109,28 @@ impl HunterBells {
 
 /// The ports of a gatherer.
 pub(super) struct GathererPorts {
-    pub ready_pub: Pub<ReadinessWire>,
-    pub server: RrServer,
-    pub hunters: HunterBells,
+    pub(crate) ready_pub: Pub<ReadinessWire>,
+    pub(crate) server: RrServer,
+    pub(crate) hunters: HunterBells,
 }
 
 /// Every port of one agent, and the services they came from (kept open while they live).
 pub(super) struct Ports {
-    pub phase_sub: Sub<Phase>,
-    pub obs_sub: Sub<[ObservationWire]>,
-    pub board_sub: Sub<[BoardItem]>,
-    pub up_pub: Pub<ToWorld>,
-    pub world_bell: Bell,
+    pub(crate) phase_sub: Sub<Phase>,
+    pub(crate) obs_sub: Sub<[ObservationWire]>,
+    pub(crate) board_sub: Sub<[BoardItem]>,
+    pub(crate) up_pub: Pub<ToWorld>,
+    pub(crate) world_bell: Bell,
     /// This agent's door: the world and its peers ring it.
-    pub waiter: Waiter,
-    pub hunter: Option<HunterPorts>,
-    pub gatherer: Option<GathererPorts>,
+    pub(crate) waiter: Waiter,
+    pub(crate) hunter: Option<HunterPorts>,
+    pub(crate) gatherer: Option<GathererPorts>,
     _factories: Vec<Box<dyn std::any::Any>>,
 }
 
 impl Ports {
     /// Open the world's services (waiting for them until `deadline`) and create `me`'s ports.
-    pub fn open(
+    pub(crate) fn open(
         node: &Node<S>,
         env: &MissionEnv,
         params: &Params,
@@ -137,20 +140,20 @@ impl Ports {
     ) -> Result<Self, IpcError> {
         let port =
             |what: &str, e: &dyn std::fmt::Debug| IpcError::iox(format!("{me} port {what}"), e);
-        let phase = services::open_pubsub::<Phase>(node, env, "phase", deadline)?;
-        let obs = services::open_slices::<ObservationWire>(node, env, "obs", deadline)?;
-        let board = services::open_slices::<BoardItem>(node, env, "board", deadline)?;
-        let up = services::open_up(node, env, slot, params.agents().len(), deadline)?;
-        let phase_sub = crate::stale::port(&phase, |f| f.subscriber_builder().create())
+        let phase = hgmp_shm::open_pubsub::<Phase>(node, env, "phase", deadline)?;
+        let obs = hgmp_shm::open_slices::<ObservationWire>(node, env, "obs", deadline)?;
+        let board = hgmp_shm::open_slices::<BoardItem>(node, env, "board", deadline)?;
+        let up = hgmp_shm::open_up(node, env, slot, params.agents().len(), deadline)?;
+        let phase_sub = hgmp_shm::port_or_clean(&phase, |f| f.subscriber_builder().create())
             .map_err(|e| port("phase", &e))?;
-        let obs_sub = crate::stale::port(&obs, |f| f.subscriber_builder().create())
+        let obs_sub = hgmp_shm::port_or_clean(&obs, |f| f.subscriber_builder().create())
             .map_err(|e| port("obs", &e))?;
-        let board_sub = crate::stale::port(&board, |f| f.subscriber_builder().create())
+        let board_sub = hgmp_shm::port_or_clean(&board, |f| f.subscriber_builder().create())
             .map_err(|e| port("board", &e))?;
-        let up_pub = crate::stale::port(&up, |f| f.publisher_builder().create())
+        let up_pub = hgmp_shm::port_or_clean(&up, |f| f.publisher_builder().create())
             .map_err(|e| port("up", &e))?;
-        let world_bell = services::bell(node, env, Door::World, deadline)?;
-        let waiter = crate::bells::Bells::open(env, deadline)?.waiter(Door::Slot(slot));
+        let world_bell = hgmp_shm::bell(node, env, Door::World, deadline)?;
+        let waiter = hgmp_shm::Bells::open(env, deadline)?.waiter(Door::Slot(slot));
         let mut factories: Vec<Box<dyn std::any::Any>> = vec![
             Box::new(phase),
             Box::new(obs),
@@ -163,9 +166,10 @@ impl Ports {
         let mut gatherer = None;
         match me.role {
             Role::Hunter => {
-                let ready = services::open_pubsub::<ReadinessWire>(node, env, "ready", deadline)?;
-                let ready_sub = crate::stale::port(&ready, |f| f.subscriber_builder().create())
-                    .map_err(|e| port("ready", &e))?;
+                let ready = hgmp_shm::open_pubsub::<ReadinessWire>(node, env, "ready", deadline)?;
+                let ready_sub =
+                    hgmp_shm::port_or_clean(&ready, |f| f.subscriber_builder().create())
+                        .map_err(|e| port("ready", &e))?;
                 factories.push(Box::new(ready));
                 hunter = Some(HunterPorts {
                     ready_sub,
@@ -173,12 +177,12 @@ impl Ports {
                 });
             }
             Role::Gatherer => {
-                let ready = services::open_pubsub::<ReadinessWire>(node, env, "ready", deadline)?;
-                let ready_pub = crate::stale::port(&ready, |f| f.publisher_builder().create())
+                let ready = hgmp_shm::open_pubsub::<ReadinessWire>(node, env, "ready", deadline)?;
+                let ready_pub = hgmp_shm::port_or_clean(&ready, |f| f.publisher_builder().create())
                     .map_err(|e| port("ready", &e))?;
                 factories.push(Box::new(ready));
-                let rr = services::open_gatherer(node, env, me.index, deadline)?;
-                let server = crate::stale::port(&rr, |f| f.server_builder().create())
+                let rr = hgmp_shm::open_gatherer(node, env, me.index, deadline)?;
+                let server = hgmp_shm::port_or_clean(&rr, |f| f.server_builder().create())
                     .map_err(|e| port("server", &e))?;
                 factories.push(Box::new(rr));
                 gatherer = Some(GathererPorts {

@@ -20,16 +20,14 @@
 
 mod attacks;
 
-use crate::bells::{Bell, Bells, Door};
-use crate::env::MissionEnv;
 use crate::error::IpcError;
-use crate::services::{self, Pub, RrClient, S, Sub};
 use hgmp_model::messages::{AgentId, Role};
 use hgmp_proto::agent_to_world::{ToWorld, kind};
 use hgmp_proto::gatherer_to_hunter::{ReadinessWire, ResponseWire};
 use hgmp_proto::header::Header;
 use hgmp_proto::hunter_to_gatherer::RequestWire;
 use hgmp_proto::world_to_agent::{BoardItem, ObservationWire, Phase, item, phase};
+use hgmp_shm::{Bell, Bells, Door, MissionEnv, Pub, RrClient, S, Sub};
 use iceoryx2::prelude::*;
 use std::collections::VecDeque;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -108,7 +106,7 @@ pub struct Hostile {
     opts: Options,
     stats: Stats,
     phase_sub: Sub<Phase>,
-    up_sub: services::UpSub,
+    up_sub: hgmp_shm::UpSub,
     /// A publisher on every shard of `up`: a message goes on the shard of the slot it names.
     up_pubs: Vec<Pub<ToWorld>>,
     board_sub: Sub<[BoardItem]>,
@@ -144,14 +142,14 @@ impl Hostile {
         let params = file.mission()?.params;
         let agents = params.agents();
         let deadline = Instant::now() + timeout;
-        let node = services::node(env, "hostile")?;
-        let phase = services::open_pubsub::<Phase>(&node, env, "phase", deadline)?;
-        let up = services::open_up_all(&node, env, agents.len(), deadline)?;
-        let board = services::open_slices::<BoardItem>(&node, env, "board", deadline)?;
-        let obs = services::open_slices::<ObservationWire>(&node, env, "obs", deadline)?;
-        let ready = services::open_pubsub::<ReadinessWire>(&node, env, "ready", deadline)?;
+        let node = hgmp_shm::node(env, "hostile")?;
+        let phase = hgmp_shm::open_pubsub::<Phase>(&node, env, "phase", deadline)?;
+        let up = hgmp_shm::open_up_all(&node, env, agents.len(), deadline)?;
+        let board = hgmp_shm::open_slices::<BoardItem>(&node, env, "board", deadline)?;
+        let obs = hgmp_shm::open_slices::<ObservationWire>(&node, env, "obs", deadline)?;
+        let ready = hgmp_shm::open_pubsub::<ReadinessWire>(&node, env, "ready", deadline)?;
         let phase_sub = open("phase", phase.subscriber_builder().create())?;
-        let up_sub = services::UpSub::create(&up)?;
+        let up_sub = hgmp_shm::UpSub::create(&up)?;
         let up_pubs = up
             .iter()
             .map(|f| open("up", f.publisher_builder().create()))
@@ -170,13 +168,13 @@ impl Hostile {
         let hunters = agents.iter().filter(|a| a.role == Role::Hunter).count() as u32;
         let mut clients = Vec::new();
         for j in 0..gatherers {
-            let rr = services::open_gatherer(&node, env, j, deadline)?;
+            let rr = hgmp_shm::open_gatherer(&node, env, j, deadline)?;
             clients.push(open("client", rr.client_builder().create())?);
             factories.push(Box::new(rr));
         }
-        let world_notifier = services::bell(&node, env, Door::World, deadline)?;
+        let world_notifier = hgmp_shm::bell(&node, env, Door::World, deadline)?;
         let agent_notifiers = (0..agents.len())
-            .map(|slot| services::bell(&node, env, Door::Slot(slot as u32), deadline))
+            .map(|slot| hgmp_shm::bell(&node, env, Door::Slot(slot as u32), deadline))
             .collect::<Result<_, _>>()?;
         let n = agents.len();
         let bells = Bells::open(env, deadline)?;
@@ -246,7 +244,7 @@ impl Hostile {
             if ended || last_phase.elapsed() > self.opts.silence {
                 break;
             }
-            if services::termination_requested(&self.node) {
+            if hgmp_shm::termination_requested(&self.node) {
                 break;
             }
             std::thread::sleep(Duration::from_micros(200));
@@ -299,7 +297,7 @@ impl Hostile {
     }
 
     fn up(&mut self, m: ToWorld, what: fn(&mut Stats) -> &mut u64) {
-        let shard = services::up_shard(m.header.sender, self.agents.len());
+        let shard = hgmp_shm::up_shard(m.header.sender, self.agents.len());
         if self.up_pubs[shard].send_copy(m).is_ok() {
             *what(&mut self.stats) += 1;
         }

@@ -3,10 +3,10 @@
 //! process is started.
 
 use super::LaunchArgs;
-use crate::env::MissionEnv;
 use crate::error::IpcError;
 use hgmp_model::faults::{FaultEvent, FaultKind};
 use hgmp_model::messages::AgentId;
+use hgmp_shm::MissionEnv;
 use std::path::PathBuf;
 use std::process::{Child, Command, Stdio};
 use std::sync::{Mutex, Once};

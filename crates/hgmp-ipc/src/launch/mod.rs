@@ -2,13 +2,13 @@
 //! same executable, follows the world's progress, collects its report, and makes sure nothing is
 //! left: no child process, no shared-memory file, no runtime directory of the mission.
 
-use crate::env::{MissionEnv, runtime_root};
 use crate::error::IpcError;
 use crate::inject::{self, AgentChild, Journal};
 use crate::supervise::{self, WorldLine};
 use hgmp_config::faults::RestartMode;
 use hgmp_model::faults::{self, FaultEvent, FaultSpec};
 use hgmp_model::messages::AgentId;
+use hgmp_shm::{MissionEnv, runtime_root};
 use std::path::PathBuf;
 use std::process::{Command, Stdio};
 use std::sync::mpsc::RecvTimeoutError;
@@ -42,6 +42,8 @@ pub struct LaunchArgs {
     pub world_args: Vec<String>,
     /// Agents that join from other hosts (`hgmp run --remote`): not started here.
     pub remote: Vec<AgentId>,
+    /// `--timings`: the launcher's own book (its `launch` and `spawned` marks), off by default.
+    pub timings: crate::timings::Timings,
 }
 
 /// One line of the world's progress (`--progress` output).
@@ -104,10 +106,10 @@ pub fn launch(
     args: &LaunchArgs,
     mut on_progress: impl FnMut(Progress),
 ) -> Result<Launched, IpcError> {
-    let name = args.mission.clone().unwrap_or_else(crate::env::unique_name);
+    let name = args.mission.clone().unwrap_or_else(hgmp_shm::unique_name);
     let env = MissionEnv::new(&name)?;
     // A running mission of this name is refused before anything starts.
-    crate::lock::MissionLock::check_free(&runtime_root(), &name)?;
+    hgmp_shm::MissionLock::check_free(&runtime_root(), &name)?;
     // However this ends, a panic included (a closed pipe while printing, say), the mission's
     // files go: its children are killed first (`Children`), then this cleans up.
     let _cleanup = Cleanup(&env);
@@ -218,7 +220,7 @@ pub fn launch(
                         let child = spawner.agent(id, 0)?;
                         agents.push(AgentChild::new(id, child));
                     }
-                    crate::timings::mark("spawned");
+                    args.timings.mark("spawned");
                 }
                 Some(FromWorld::Line(WorldLine::Started)) => {
                     started = true;
@@ -353,7 +355,7 @@ pub fn launch(
         snapshots,
         world_failed: (!status.success()).then(|| status.to_string()),
         timings: got.timings.map(|text| {
-            let mut book = crate::timings::take();
+            let mut book = args.timings.take();
             match crate::timings::Book::from_json(&text) {
                 Ok(world) => book.merge(world),
                 Err(e) => tracing::warn!("the world's timings do not read: {e}"),

@@ -1,7 +1,8 @@
 //! `hgmp run --timings`: where a multi-process mission's time goes, measured on the user's own
 //! mission, beside the byte-identical report and never inside it.
 //!
-//! Each process keeps a [`Book`] of HdrHistograms (nanoseconds) and start-up marks:
+//! Each process keeps a [`Book`] of HdrHistograms (nanoseconds) and start-up marks, behind the
+//! [`Timings`] handle its runner hands to the code that records:
 //! - the world: each phase's barrier (from the phase's signal to the last reply), each agent's
 //!   reply time within those barriers, the send-to-handled latency of what agents send it
 //!   (announcements, readiness, reports, steps, done), the time of each tick, and the marks of
@@ -15,95 +16,97 @@
 //! `CLOCK_MONOTONIC`, which every process of one host shares). Agents write their book into
 //! the mission's directory when they leave, the world merges them and hands the whole book to
 //! the launcher (or writes the report itself). With timings off (the default) nothing is read
-//! from the clock and `sent_ns` is 0: the only cost is one relaxed load per message.
+//! from the clock and `sent_ns` is 0: the only cost is one look at the handle per message.
 
 mod report;
 
-pub use report::{Row, Startup, TIMINGS_VERSION, TimingReport};
+pub use report::{Row, Startup, TimingReport};
 
 use hdrhistogram::Histogram;
 use serde::{Deserialize, Deserializer, Serialize, Serializer};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
-use std::sync::Mutex;
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{Arc, Mutex};
 
-static ON: AtomicBool = AtomicBool::new(false);
+/// A process's measurements while timing is on: a handle that whoever runs (the world, an
+/// agent, the launcher) makes and passes to the code that records; its clones share one book.
+/// Off (the default) every call does nothing and [`Timings::stamp`] is 0.
+#[derive(Clone, Debug, Default)]
+pub struct Timings(Option<Arc<Mutex<Book>>>);
 
-/// This process's book (only touched while timing is on).
-static BOOK: Mutex<Option<Book>> = Mutex::new(None);
-
-fn with_book(f: impl FnOnce(&mut Book)) {
-    if on() {
-        let mut g = BOOK.lock().unwrap_or_else(|e| e.into_inner());
-        f(g.get_or_insert_with(Book::default));
+impl Timings {
+    /// Measuring if `on` (the world with `--timings`, an agent whose mission file says so).
+    pub fn new(on: bool) -> Self {
+        Timings(on.then(Default::default))
     }
-}
 
-/// Record `ns` under `name` in this process's book (nothing when timing is off).
-pub fn record(name: &str, ns: u64) {
-    with_book(|b| b.record(name, ns));
-}
-
-/// A message of `kind` sent at `sent_ns` is handled now (see [`Book::handled`]).
-pub fn handled(kind: &str, sent_ns: u64) {
-    with_book(|b| b.handled(kind, sent_ns));
-}
-
-/// Mark `what` in this process's book (see [`Book::mark`]).
-pub fn mark(what: &str) {
-    with_book(|b| b.mark(what));
-}
-
-/// Mark `what` as happening at `at` ([`now_ns`]), replacing an earlier mark.
-pub fn mark_at(what: &str, at: u64) {
-    with_book(|b| {
-        b.marks.insert(what.to_owned(), at);
-    });
-}
-
-/// The end of a tick: the first marks `first_tick`, each later one records the time since the
-/// one before as `tick`; `last` keeps the end of the last one (for the `last_tick` mark).
-pub fn tick_done(last: &mut Option<u64>) {
-    if !on() {
-        return;
+    /// Whether this handle measures.
+    pub fn is_on(&self) -> bool {
+        self.0.is_some()
     }
-    let now = now_ns();
-    match *last {
-        Some(prev) => record("tick", now.saturating_sub(prev)),
-        None => mark("first_tick"),
+
+    fn with_book(&self, f: impl FnOnce(&mut Book)) {
+        if let Some(b) = &self.0 {
+            f(&mut b.lock().unwrap_or_else(|e| e.into_inner()));
+        }
     }
-    *last = Some(now);
-}
 
-/// This process's book so far, emptied.
-pub fn take() -> Book {
-    let mut g = BOOK.lock().unwrap_or_else(|e| e.into_inner());
-    g.take().unwrap_or_default()
-}
+    /// Record `ns` under `name`.
+    pub fn record(&self, name: &str, ns: u64) {
+        self.with_book(|b| b.record(name, ns));
+    }
 
-/// Turn timing on for this process (the world with `--timings`, an agent whose mission file
-/// says so).
-pub fn enable() {
-    ON.store(true, Ordering::Relaxed);
-}
+    /// A message of `kind` sent at `sent_ns` is handled now (see [`Book::handled`]).
+    pub fn handled(&self, kind: &str, sent_ns: u64) {
+        self.with_book(|b| b.handled(kind, sent_ns));
+    }
 
-/// Whether this process measures.
-pub fn on() -> bool {
-    ON.load(Ordering::Relaxed)
+    /// Mark `what` (see [`Book::mark`]).
+    pub fn mark(&self, what: &str) {
+        self.with_book(|b| b.mark(what));
+    }
+
+    /// Mark `what` as happening at `at` ([`now_ns`]), replacing an earlier mark.
+    pub fn mark_at(&self, what: &str, at: u64) {
+        self.with_book(|b| {
+            b.marks.insert(what.to_owned(), at);
+        });
+    }
+
+    /// The end of a tick: the first marks `first_tick`, each later one records the time since
+    /// the one before as `tick`; `last` keeps the end of the last one (for the `last_tick`
+    /// mark).
+    pub fn tick_done(&self, last: &mut Option<u64>) {
+        if !self.is_on() {
+            return;
+        }
+        let now = now_ns();
+        match *last {
+            Some(prev) => self.record("tick", now.saturating_sub(prev)),
+            None => self.mark("first_tick"),
+        }
+        *last = Some(now);
+    }
+
+    /// The book so far, emptied (empty when off).
+    pub fn take(&self) -> Book {
+        let mut out = Book::default();
+        self.with_book(|b| out = std::mem::take(b));
+        out
+    }
+
+    /// The send time for a message's header: [`now_ns`] when measuring, else 0.
+    pub fn stamp(&self) -> u64 {
+        if self.is_on() { now_ns() } else { 0 }
+    }
 }
 
 /// This host's monotonic clock in nanoseconds (the same in every process of the host).
-pub fn now_ns() -> u64 {
+pub(crate) fn now_ns() -> u64 {
     match nix::time::clock_gettime(nix::time::ClockId::CLOCK_MONOTONIC) {
         Ok(t) => t.tv_sec() as u64 * 1_000_000_000 + t.tv_nsec() as u64,
         Err(_) => 0,
     }
-}
-
-/// The send time for a message's header: [`now_ns`] when timing is on, else 0.
-pub fn stamp() -> u64 {
-    if on() { now_ns() } else { 0 }
 }
 
 /// The most a histogram records (longer times are recorded as this): 100 s.
@@ -208,12 +211,12 @@ impl Book {
 }
 
 /// Where an agent leaves its book for the world: `DIR/timings/SLOT.json`.
-pub fn agent_book_path(mission_dir: &Path, slot: u32) -> PathBuf {
+pub(crate) fn agent_book_path(mission_dir: &Path, slot: u32) -> PathBuf {
     mission_dir.join("timings").join(format!("{slot}.json"))
 }
 
 /// Write an agent's book for the world (a failure is a warning: timings never fail a mission).
-pub fn leave_book(mission_dir: &Path, slot: u32, book: &Book) {
+pub(crate) fn leave_book(mission_dir: &Path, slot: u32, book: &Book) {
     let path = agent_book_path(mission_dir, slot);
     let written = path
         .parent()
@@ -226,7 +229,7 @@ pub fn leave_book(mission_dir: &Path, slot: u32, book: &Book) {
 
 /// The books agents left in the mission's directory, merged into `book`. A book that does not
 /// read is skipped with a warning (another process's file is input like any other).
-pub fn gather_books(mission_dir: &Path, book: &mut Book) {
+pub(crate) fn gather_books(mission_dir: &Path, book: &mut Book) {
     let Ok(rd) = std::fs::read_dir(mission_dir.join("timings")) else {
         return;
     };
@@ -289,9 +292,30 @@ mod tests {
         let a = now_ns();
         let b = now_ns();
         assert!(a > 0 && b >= a);
-        if !on() {
-            assert_eq!(stamp(), 0);
-        }
+        let off = Timings::default();
+        assert_eq!(off.stamp(), 0);
+        off.record("tick", 5);
+        off.mark("joined");
+        assert!(off.take().hists.is_empty());
+        assert!(Timings::new(true).stamp() > 0);
+    }
+
+    #[test]
+    fn clones_share_one_book_and_take_empties_it() {
+        let t = Timings::new(true);
+        let there = t.clone();
+        there.record("phase/observe", 1_000);
+        there.mark("joined");
+        t.mark_at("joined", 7);
+        let mut last = None;
+        t.tick_done(&mut last);
+        t.tick_done(&mut last);
+        let b = t.take();
+        assert_eq!(b.hists["phase/observe"].0.len(), 1);
+        assert_eq!(b.hists["tick"].0.len(), 1);
+        assert_eq!(b.marks["joined"], 7);
+        assert!(b.marks.contains_key("first_tick"));
+        assert!(there.take().hists.is_empty());
     }
 
     #[test]

@@ -5,7 +5,7 @@ use super::{Book, Hist};
 use serde::{Deserialize, Serialize};
 
 /// The version of the timing report's layout.
-pub const TIMINGS_VERSION: u32 = 1;
+pub(crate) const TIMINGS_VERSION: u32 = 1;
 
 /// How many of the slowest agents the report names.
 const SLOWEST: usize = 5;

@@ -5,11 +5,11 @@
 
 use super::{DEAD_CHECK, DRAIN_BUDGET, IpcWorld, other};
 use crate::error::IpcError;
-use crate::liveness::ProcId;
 use hgmp_engine::transport::TransportError;
 use hgmp_model::messages::AgentId;
 use hgmp_proto::agent_to_world::{ToWorld, kind};
 use hgmp_proto::world_to_agent::phase;
+use hgmp_shm::ProcId;
 use iceoryx2::prelude::*;
 use std::time::{Duration, Instant};
 use tracing::{debug, info, warn};
@@ -202,7 +202,7 @@ impl IpcWorld {
         let mut want = self.roster.expected(expected);
         let mut missing = want.iter().filter(|&&w| w).count();
         let start = Instant::now();
-        let start_ns = crate::timings::stamp();
+        let start_ns = self.timings.stamp();
         if let Some(e) = &mut self.exits {
             e.sync(self.roster.watched_pids());
         }
@@ -231,7 +231,7 @@ impl IpcWorld {
                 let from_joined = slot < n && self.roster.from_joined(slot, node);
                 let header_ok = kinds
                     .iter()
-                    .any(|&k| crate::wire::fits(&m.header, self.mission, k, Some(tick)));
+                    .any(|&k| hgmp_shm::fits(&m.header, self.mission, k, Some(tick)));
                 let phase_ok = m.header.kind != kind::DONE || m.pid_or_phase == p;
                 if !(from_joined && header_ok && phase_ok && want[slot]) || got[slot].is_some() {
                     self.invalid += 1;
@@ -290,7 +290,8 @@ impl IpcWorld {
         }
         if start_ns != 0 {
             let name = format!("phase/{}", phase::name(p));
-            crate::timings::record(&name, crate::timings::now_ns().saturating_sub(start_ns));
+            let now = crate::timings::now_ns();
+            self.timings.record(&name, now.saturating_sub(start_ns));
         }
         Ok(got)
     }
@@ -299,7 +300,7 @@ impl IpcWorld {
     fn timed_reply(&self, slot: usize, m: &ToWorld, start_ns: u64) {
         let now = crate::timings::now_ns();
         let agent = format!("agent/{}", self.roster.agent(slot));
-        crate::timings::record(&agent, now.saturating_sub(start_ns));
+        self.timings.record(&agent, now.saturating_sub(start_ns));
         let kind = match m.header.kind {
             kind::DONE => "done",
             kind::ANNOUNCE => "announcement",
@@ -307,7 +308,7 @@ impl IpcWorld {
             kind::STEP => "step",
             _ => "other",
         };
-        crate::timings::handled(kind, m.header.sent_ns);
+        self.timings.handled(kind, m.header.sent_ns);
     }
 
     /// The deadline of phase `p` passed: every slot wanted that did not answer missed it.

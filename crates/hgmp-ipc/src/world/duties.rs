@@ -4,11 +4,11 @@
 //! progress lines. None of it changes the mission: each duty reads the world and writes
 //! elsewhere, and a duty that fails (a full disk, a closed pipe, no live feed) never ends it.
 
-use crate::env::MissionEnv;
+use super::live::LiveWorld;
 use crate::launch::{Progress, partial_path, snapshot_path};
-use crate::live::LiveWorld;
 use hgmp_model::world::World;
 use hgmp_record::capture::Recorder;
+use hgmp_shm::MissionEnv;
 use std::fs::File;
 use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
@@ -16,10 +16,10 @@ use std::time::{Duration, Instant};
 
 /// Ticks between two snapshots of the report, so that a world killed mid-mission leaves what
 /// it measured (`PATH.partial` beside `--json PATH`, or a `partial` block to the launcher).
-pub const SNAPSHOT_EVERY: u32 = 50;
+pub(crate) const SNAPSHOT_EVERY: u32 = 50;
 
 /// Progress lines a mission prints at most (the launcher wakes for each one).
-pub const PROGRESS_LINES: u32 = 100;
+pub(crate) const PROGRESS_LINES: u32 = 100;
 
 /// Where the world's reports go while the mission runs.
 #[derive(Clone, Debug)]
@@ -169,7 +169,7 @@ fn progress_line(out: &mut impl Write, w: &World) {
 
 /// Write `text` to `path` through a temporary file and a rename: a reader never sees half.
 /// A failure is ignored: a snapshot is never worth failing a mission for.
-pub fn write_atomically(path: &Path, text: &str) {
+pub(crate) fn write_atomically(path: &Path, text: &str) {
     let tmp = partial_path(&partial_path(path));
     if std::fs::write(&tmp, text).is_ok() {
         let _ = std::fs::rename(&tmp, path);

@@ -7,7 +7,7 @@
 //! where a pidfd cannot be had (an older kernel, a process of another host), those periodic
 //! looks still find it.
 
-use crate::env::MissionEnv;
+use hgmp_shm::MissionEnv;
 use rustix::event::{PollFd, PollFlags, poll};
 use rustix::fd::OwnedFd;
 use rustix::process::{Pid, PidfdFlags, pidfd_open};
@@ -96,7 +96,7 @@ fn open(pid: u32) -> Option<OwnedFd> {
 fn watch(env: &MissionEnv, wake: &OwnedFd, pids: &Receiver<Vec<u32>>, exited: &Sender<usize>) {
     // The world's bell (the world made the bells file before it started this thread).
     let deadline = Instant::now() + Duration::from_secs(5);
-    let bells = match crate::bells::Bells::open(env, deadline) {
+    let bells = match hgmp_shm::Bells::open(env, deadline) {
         Ok(b) => {
             debug!("exit watcher up");
             b
@@ -136,7 +136,7 @@ fn watch(env: &MissionEnv, wake: &OwnedFd, pids: &Receiver<Vec<u32>>, exited: &S
             if exited.send(watched[i].0).is_err() {
                 return;
             }
-            bells.ring(crate::bells::Door::World);
+            bells.ring(hgmp_shm::Door::World);
         }
         if woken {
             let mut buf = [0u8; 64];

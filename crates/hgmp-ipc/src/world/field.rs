@@ -1,19 +1,18 @@
 //! The world's copy of the team's known map, from the board's shares, and the frontier field it
-//! publishes of it every tick (`crate::fields`).
+//! publishes of it every tick (`hgmp_shm::FieldWriter`).
 
-use crate::env::MissionEnv;
 use crate::error::IpcError;
-use crate::fields::FieldWriter;
 use hgmp_model::explore::Discs;
 use hgmp_model::frontier::{FrontierField, MapDigest};
 use hgmp_model::grid::Grid;
 use hgmp_model::known_map::KnownMap;
 use hgmp_model::messages::MapShare;
 use hgmp_model::world::World;
+use hgmp_shm::{FieldWriter, MissionEnv};
 use std::sync::Arc;
 
 /// The map every explorer that got every share of every tick since the start knows.
-pub struct TeamField {
+pub(crate) struct TeamField {
     writer: FieldWriter,
     grid: Arc<Grid>,
     discs: Arc<Discs>,
@@ -25,7 +24,7 @@ pub struct TeamField {
 impl TeamField {
     /// A field for `world`'s mission, if it is one that gains from it
     /// (`hgmp_model::frontier::publishes_field`).
-    pub fn create(env: &MissionEnv, world: &World) -> Result<Option<Self>, IpcError> {
+    pub(crate) fn create(env: &MissionEnv, world: &World) -> Result<Option<Self>, IpcError> {
         let p = world.params();
         if !hgmp_model::frontier::publishes_field(p) {
             return Ok(None);
@@ -43,7 +42,7 @@ impl TeamField {
 
     /// Phase 3 of `tick`: the board's shares join the map (as an explorer takes them,
     /// `Explorer::handle_share`), and the field of the map is published.
-    pub fn publish(&mut self, tick: u32, shares: &[MapShare]) {
+    pub(crate) fn publish(&mut self, tick: u32, shares: &[MapShare]) {
         for s in shares.iter().filter(|s| self.grid.contains(s.tile)) {
             let role = s.from.role;
             self.map

@@ -15,19 +15,18 @@ mod barrier;
 pub mod duties;
 mod exits;
 mod field;
+mod live;
 mod phases;
 pub mod roster;
 mod serve;
 
-pub use roster::{LOST_AFTER, Loss, Miss, Roster};
+pub(crate) use roster::LOST_AFTER;
+pub use roster::{Loss, Miss, Roster};
 pub use serve::{WorldArgs, WorldOutcome, serve};
 
-use crate::bells::{Bell, Door, Waiter};
-use crate::env::MissionEnv;
 use crate::error::{IpcError, Stop};
-use crate::liveness::ProcId;
-use crate::services::{self, Pub, S, Services, Sizes};
 use crate::supervise::{self, Supervisor};
+use crate::timings::Timings;
 use hgmp_engine::transport::TransportError;
 use hgmp_model::messages::{AgentId, Role};
 use hgmp_model::world::World;
@@ -35,6 +34,7 @@ use hgmp_proto::agent_to_world::{ToWorld, kind};
 use hgmp_proto::convert;
 use hgmp_proto::header::{Header, WORLD};
 use hgmp_proto::world_to_agent::{self, BoardItem, ObservationWire, Phase, phase};
+use hgmp_shm::{Away, Bell, Door, MissionEnv, ProcId, Pub, S, Services, Sizes, Waiter};
 use iceoryx2::prelude::*;
 use std::time::{Duration, Instant};
 use tracing::info;
@@ -79,7 +79,7 @@ pub struct IpcWorld {
     phase_pub: Pub<Phase>,
     obs_pub: Pub<[ObservationWire]>,
     board_pub: Pub<[BoardItem]>,
-    up_sub: services::UpSub,
+    up_sub: hgmp_shm::UpSub,
     /// The world's door: agents ring it with their replies.
     waiter: Waiter,
     /// Every agent's bell, by slot.
@@ -102,6 +102,10 @@ pub struct IpcWorld {
     next_node_list: Instant,
     /// The team's frontier field, published every tick (`field.rs`), in missions that gain.
     team_field: Option<field::TeamField>,
+    /// What this process's bridge to other hosts says: their agents gone, its refusals.
+    away: Away,
+    /// `--timings`: the world's book (off by default).
+    timings: Timings,
     // Declared last: dropped after the ports.
     services: Services,
     node: Node<S>,
@@ -118,15 +122,11 @@ impl IpcWorld {
     ) -> Result<Self, IpcError> {
         let agents: Vec<AgentId> = world.agents().collect();
         let p = world.params();
-        let sizes = Sizes {
-            agents: agents.len(),
-            hunters: agents.iter().filter(|a| a.role == Role::Hunter).count(),
-            gatherers: agents.iter().filter(|a| a.role == Role::Gatherer).count(),
-        };
-        let node = services::node(env, "world")?;
+        let sizes = Sizes::of(&agents);
+        let node = hgmp_shm::node(env, "world")?;
         // Before the services, which agents wait for: an agent that found them finds this too.
         let team_field = field::TeamField::create(env, world)?;
-        let sv = services::create(&node, env, sizes)?;
+        let sv = hgmp_shm::create(&node, env, sizes)?;
         let port =
             |what: &str, e: &dyn std::fmt::Debug| IpcError::iox(format!("world port {what}"), e);
         let phase_pub = sv
@@ -149,7 +149,7 @@ impl IpcWorld {
             .initial_max_slice_len(agents.len() + p.hunters as usize + 1)
             .create()
             .map_err(|e| port("board", &e))?;
-        let up_sub = services::UpSub::create(&sv.up)?;
+        let up_sub = hgmp_shm::UpSub::create(&sv.up)?;
         let waiter = sv.bells.waiter(Door::World);
         // Their iceoryx2 notifiers are made when a door turns out evented (`signal_to`).
         let bells = (0..sizes.agents)
@@ -181,6 +181,8 @@ impl IpcWorld {
             exits: exits::Exits::start(env),
             next_node_list: Instant::now(),
             team_field,
+            away: Away::default(),
+            timings: Timings::default(),
             services: sv,
             node,
         })
@@ -192,17 +194,12 @@ impl IpcWorld {
     }
 
     /// Why the mission was ended from outside, if it was.
-    pub fn stopped(&self) -> Option<&Stop> {
+    pub(crate) fn stopped(&self) -> Option<&Stop> {
         self.stopped.as_ref()
     }
 
-    /// Every agent that came back, in order.
-    pub fn recoveries(&self) -> &[hgmp_model::metrics::Recovery] {
-        &self.recoveries
-    }
-
     /// Set the supervisor (the launcher) and how long to wait for restarted agents.
-    pub fn supervise(&mut self, supervisor: Supervisor, join_timeout: Duration) {
+    pub(crate) fn supervise(&mut self, supervisor: Supervisor, join_timeout: Duration) {
         self.supervisor = Some(supervisor);
         self.join_timeout = join_timeout;
     }
@@ -294,7 +291,7 @@ impl IpcWorld {
         let mut out = self.launcher_deaths();
         out.extend(self.roster.exited(ProcId::alive));
         // Agents of other hosts whose liveliness token went (this process's bridge says so).
-        let away = crate::away::gone(self.mission);
+        let away = self.away.gone();
         out.extend(away.into_iter().filter(|&s| self.roster.node(s).is_some()));
         out
     }
@@ -312,7 +309,7 @@ impl IpcWorld {
     /// Why the mission must end now: a signal, or the launcher (it said stop, or is gone).
     fn must_stop(&mut self) -> Option<Stop> {
         if self.stopped.is_none() {
-            if services::termination_requested(&self.node) {
+            if hgmp_shm::termination_requested(&self.node) {
                 self.stopped = Some(Stop::Signal);
             } else if let Some(why) = self.supervisor.as_mut().and_then(|s| s.ended()) {
                 self.stopped = Some(why);
@@ -336,7 +333,7 @@ impl IpcWorld {
     }
 
     /// Whether the launcher that started this world is gone (its input closed).
-    pub fn launcher_gone(&self) -> bool {
+    pub(crate) fn launcher_gone(&self) -> bool {
         matches!(self.stopped, Some(Stop::LauncherGone(_)))
     }
 
@@ -344,44 +341,16 @@ impl IpcWorld {
     /// the world's own nodes do not count).
     pub fn wait_for_agents_to_leave(&self, timeout: Duration) {
         let end = Instant::now() + timeout;
-        let names: Vec<String> = self
-            .roster
-            .agents()
-            .iter()
-            .map(|a| format!("{}-{}", a.role.name(), a.index))
-            .collect();
-        loop {
-            let mut others = 0;
-            let _ = Node::<S>::list(self.node.config(), |state| {
-                if let iceoryx2::node::NodeState::Alive(v) = &state
-                    && iceoryx2::node::NodeView::details(v)
-                        .as_ref()
-                        .is_some_and(|d| names.iter().any(|n| n == d.name().as_str()))
-                {
-                    others += 1;
-                }
-                CallbackProgression::Continue
-            });
-            if others == 0 || Instant::now() >= end {
-                return;
-            }
+        while hgmp_shm::agents_alive(self.node.config(), self.roster.agents()) > 0
+            && Instant::now() < end
+        {
             std::thread::sleep(Duration::from_millis(2));
         }
     }
 
-    /// The agents the world stopped waiting for.
-    pub fn lost(&self) -> Vec<AgentId> {
-        self.roster.lost_agents()
-    }
-
-    /// The process ids the agents joined with, in slot order (0: not joined).
-    pub fn pids(&self) -> Vec<u32> {
-        self.roster.pids()
-    }
-
     /// The slot a JOIN message is for, if it is a well-formed join of an agent of the mission.
     fn join_slot(&self, m: &ToWorld) -> Option<usize> {
-        if !crate::wire::fits(&m.header, self.mission, kind::JOIN, None) {
+        if !hgmp_shm::fits(&m.header, self.mission, kind::JOIN, None) {
             return None;
         }
         let role = convert::role_from_wire(m.role).ok();
@@ -398,7 +367,7 @@ impl IpcWorld {
     }
 
     fn header(&self, tick: u32, kind: u16) -> Header {
-        Header::new(self.mission, tick, WORLD, kind).sent_at(crate::timings::stamp())
+        Header::new(self.mission, tick, WORLD, kind).sent_at(self.timings.stamp())
     }
 
     /// Publish the start of a phase and wake every agent (phase 4: every hunter).
@@ -458,7 +427,7 @@ impl IpcWorld {
     }
 
     /// Tell the agents to leave rather than wait for a world that is gone.
-    pub fn abort(&mut self, tick: u32) -> Result<(), IpcError> {
+    pub(crate) fn abort(&mut self, tick: u32) -> Result<(), IpcError> {
         Ok(self.signal(tick, phase::ABORT, 0)?)
     }
 }

@@ -4,7 +4,6 @@
 //! ready.
 
 use super::{IpcWorld, other};
-use crate::services::Pub;
 use crate::supervise::WorldLine;
 use hgmp_engine::transport::{Announced, Transport, TransportError};
 use hgmp_model::messages::{
@@ -14,6 +13,7 @@ use hgmp_model::metrics::Report;
 use hgmp_proto::agent_to_world::{ToWorld, kind};
 use hgmp_proto::convert;
 use hgmp_proto::world_to_agent::{self, BoardItem, ObservationWire, phase};
+use hgmp_shm::Pub;
 use tracing::warn;
 
 impl IpcWorld {
@@ -117,7 +117,7 @@ impl Transport for IpcWorld {
         let begun = match &mut self.supervisor {
             Some(s) if s.per_tick() => {
                 let node = &self.node;
-                s.begin(tick, || crate::services::termination_requested(node))
+                s.begin(tick, || hgmp_shm::termination_requested(node))
             }
             _ => Ok(Vec::new()),
         };
@@ -326,7 +326,7 @@ impl Transport for IpcWorld {
     /// What the world refused (and its bridge to other hosts), and what the agents said they
     /// refused.
     fn refused_messages(&self) -> u32 {
-        let bridge = crate::away::refused(self.mission);
+        let bridge = self.away.refused();
         self.roster.refused(self.invalid.saturating_add(bridge))
     }
 }

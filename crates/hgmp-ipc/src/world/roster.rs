@@ -5,13 +5,13 @@
 //! the ports and the kernel and tells the roster what it saw; nodes are iceoryx2's node ids as
 //! numbers (`UniqueNodeId::value`), and whether a process lives is asked through a closure.
 
-use crate::liveness::ProcId;
 use crate::supervise;
 use hgmp_model::messages::{AgentId, Role};
+use hgmp_shm::ProcId;
 use tracing::{debug, info, warn};
 
 /// Deadlines missed in a row after which the world stops waiting for an agent.
-pub const LOST_AFTER: u32 = 3;
+pub(crate) const LOST_AFTER: u32 = 3;
 
 /// An agent the world gave up on, when and why.
 #[derive(Clone, Debug, PartialEq, Eq)]
@@ -71,12 +71,12 @@ pub struct Roster {
     pub losses: Vec<Loss>,
     /// Requests each agent said got no answer from a gatherer in time: (agent, count), in the
     /// order they were first reported.
-    pub unanswered: Vec<(AgentId, u32)>,
+    pub(crate) unanswered: Vec<(AgentId, u32)>,
 }
 
 impl Roster {
     /// The slots of `agents` (in sender order, which is `AgentId`'s order), none joined.
-    pub fn new(agents: Vec<AgentId>) -> Self {
+    pub(crate) fn new(agents: Vec<AgentId>) -> Self {
         Roster {
             slots: vec![Slot::default(); agents.len()],
             agents,
@@ -89,16 +89,12 @@ impl Roster {
         }
     }
 
-    pub fn agents(&self) -> &[AgentId] {
+    pub(crate) fn agents(&self) -> &[AgentId] {
         &self.agents
     }
 
-    pub fn len(&self) -> usize {
+    pub(crate) fn len(&self) -> usize {
         self.agents.len()
-    }
-
-    pub fn is_empty(&self) -> bool {
-        self.agents.is_empty()
     }
 
     pub fn agent(&self, slot: usize) -> AgentId {
@@ -106,12 +102,12 @@ impl Roster {
     }
 
     /// The slot of an agent of the mission.
-    pub fn slot_of(&self, id: AgentId) -> Option<usize> {
+    pub(crate) fn slot_of(&self, id: AgentId) -> Option<usize> {
         self.agents.binary_search(&id).ok()
     }
 
     /// The slot a JOIN names, if sender, role and index are those of one agent.
-    pub fn join_slot(&self, sender: u32, role: Option<Role>, index: u32) -> Option<usize> {
+    pub(crate) fn join_slot(&self, sender: u32, role: Option<Role>, index: u32) -> Option<usize> {
         let slot = sender as usize;
         let fits = slot < self.len()
             && role == Some(self.agents[slot].role)
@@ -122,27 +118,30 @@ impl Roster {
     // ---- binding slots to processes ----------------------------------------------------------
 
     /// The node `slot` joined from.
-    pub fn node(&self, slot: usize) -> Option<u128> {
+    pub(crate) fn node(&self, slot: usize) -> Option<u128> {
         self.slots.get(slot).and_then(|s| s.node)
     }
 
     /// Whether a message from `node` may speak for `slot`.
-    pub fn from_joined(&self, slot: usize, node: u128) -> bool {
+    // "From the node it joined from", not a conversion.
+    #[allow(clippy::wrong_self_convention)]
+    pub(crate) fn from_joined(&self, slot: usize, node: u128) -> bool {
         self.node(slot) == Some(node)
     }
 
     /// The slot bound to `node`.
-    pub fn slot_of_node(&self, node: u128) -> Option<usize> {
+    pub(crate) fn slot_of_node(&self, node: u128) -> Option<usize> {
         self.slots.iter().position(|s| s.node == Some(node))
     }
 
     /// The process ids the agents joined with, in slot order (0: not joined).
-    pub fn pids(&self) -> Vec<u32> {
+    #[cfg(test)]
+    pub(crate) fn pids(&self) -> Vec<u32> {
         self.slots.iter().map(|s| s.pid).collect()
     }
 
     /// The process ids to watch for an exit, in slot order: joined and not lost (0: none).
-    pub fn watched_pids(&self) -> Vec<u32> {
+    pub(crate) fn watched_pids(&self) -> Vec<u32> {
         let watched = |s: &Slot| {
             if s.node.is_some() && !s.lost {
                 s.pid
@@ -153,12 +152,12 @@ impl Roster {
         self.slots.iter().map(watched).collect()
     }
 
-    pub fn all_joined(&self) -> bool {
+    pub(crate) fn all_joined(&self) -> bool {
         self.slots.iter().all(|s| s.node.is_some())
     }
 
     /// The agents that have not joined.
-    pub fn missing(&self) -> Vec<AgentId> {
+    pub(crate) fn missing(&self) -> Vec<AgentId> {
         let unbound = |(a, s): (&AgentId, &Slot)| s.node.is_none().then_some(*a);
         self.agents
             .iter()
@@ -169,14 +168,19 @@ impl Roster {
 
     /// First join wins: a JOIN for `slot` from `node` is taken if the slot is free or bound to
     /// that node, or if the process bound to it is dead (`alive` says).
-    pub fn may_join(&self, slot: usize, node: u128, alive: impl Fn(&ProcId) -> bool) -> bool {
+    pub(crate) fn may_join(
+        &self,
+        slot: usize,
+        node: u128,
+        alive: impl Fn(&ProcId) -> bool,
+    ) -> bool {
         let s = &self.slots[slot];
         s.node.is_none_or(|j| j == node) || s.proc.is_some_and(|p| !alive(&p))
     }
 
     /// Bind `slot` to the process that sent its JOIN (`proc`: that pid as the kernel has it
     /// now); false if that process is gone already.
-    pub fn bind(&mut self, slot: usize, node: u128, pid: u32, proc: Option<ProcId>) -> bool {
+    pub(crate) fn bind(&mut self, slot: usize, node: u128, pid: u32, proc: Option<ProcId>) -> bool {
         if pid != 0 && proc.is_none() {
             return false;
         }
@@ -189,7 +193,7 @@ impl Roster {
 
     /// Forget the process `slot` joined from (it died before the mission started): the slot
     /// waits for a new process. True if it was bound.
-    pub fn unbind(&mut self, slot: usize) -> bool {
+    pub(crate) fn unbind(&mut self, slot: usize) -> bool {
         let s = &mut self.slots[slot];
         let was = s.node.is_some();
         s.node = None;
@@ -199,14 +203,14 @@ impl Roster {
     }
 
     /// Joined slots whose process `alive` says is dead.
-    pub fn exited(&self, alive: impl Fn(&ProcId) -> bool) -> Vec<usize> {
+    pub(crate) fn exited(&self, alive: impl Fn(&ProcId) -> bool) -> Vec<usize> {
         let dead = |s: &Slot| s.node.is_some() && s.proc.is_some_and(|p| !alive(&p));
         (0..self.len()).filter(|&i| dead(&self.slots[i])).collect()
     }
 
     /// The launcher saw process `pid` of `agent` exit: the slot, if that is the process it is
     /// bound to; a death of a process that had not joined is kept for [`Self::died_unjoined`].
-    pub fn launcher_saw_exit(&mut self, agent: AgentId, pid: u32) -> Option<usize> {
+    pub(crate) fn launcher_saw_exit(&mut self, agent: AgentId, pid: u32) -> Option<usize> {
         match self.slot_of(agent) {
             Some(slot) if self.slots[slot].node.is_some() && self.slots[slot].pid == pid => {
                 Some(slot)
@@ -220,35 +224,35 @@ impl Roster {
     }
 
     /// Agents whose process exited before they joined (again).
-    pub fn died_unjoined(&self) -> &[AgentId] {
+    pub(crate) fn died_unjoined(&self) -> &[AgentId] {
         &self.died_unjoined
     }
 
     /// Forget the deaths of processes that had not joined, of the agents `forget` selects.
-    pub fn forget_unjoined(&mut self, forget: impl Fn(&AgentId) -> bool) {
+    pub(crate) fn forget_unjoined(&mut self, forget: impl Fn(&AgentId) -> bool) {
         self.died_unjoined.retain(|a| !forget(a));
     }
 
     // ---- deadlines and losses ----------------------------------------------------------------
 
-    pub fn is_lost(&self, slot: usize) -> bool {
+    pub(crate) fn is_lost(&self, slot: usize) -> bool {
         self.slots[slot].lost
     }
 
     /// Who a barrier waits for: the slots `role_wanted` selects that are not lost.
-    pub fn expected(&self, role_wanted: impl Fn(AgentId) -> bool) -> Vec<bool> {
+    pub(crate) fn expected(&self, role_wanted: impl Fn(AgentId) -> bool) -> Vec<bool> {
         let want = |(a, s): (&AgentId, &Slot)| role_wanted(*a) && !s.lost;
         self.agents.iter().zip(&self.slots).map(want).collect()
     }
 
     /// `slot` answered in time.
-    pub fn answered(&mut self, slot: usize) {
+    pub(crate) fn answered(&mut self, slot: usize) {
         self.slots[slot].missed_in_a_row = 0;
     }
 
     /// `slot` missed the deadline of `phase`; true if that was its [`LOST_AFTER`]th in a row
     /// and it is lost now.
-    pub fn miss(&mut self, slot: usize, tick: u32, phase: &'static str) -> bool {
+    pub(crate) fn miss(&mut self, slot: usize, tick: u32, phase: &'static str) -> bool {
         let agent = self.agents[slot];
         self.misses.push(Miss { agent, tick, phase });
         let s = &mut self.slots[slot];
@@ -268,7 +272,7 @@ impl Roster {
 
     /// Give up on `slot` (its process is dead: `how` says how the world knows); false if it
     /// was lost already.
-    pub fn lose(&mut self, slot: usize, tick: u32, how: &'static str) -> bool {
+    pub(crate) fn lose(&mut self, slot: usize, tick: u32, how: &'static str) -> bool {
         if self.slots[slot].lost {
             return false;
         }
@@ -290,7 +294,7 @@ impl Roster {
     }
 
     /// The agents lost since the last call (for the model), in slot order.
-    pub fn take_lost(&mut self) -> Vec<AgentId> {
+    pub(crate) fn take_lost(&mut self) -> Vec<AgentId> {
         let mut out = Vec::new();
         for (slot, s) in self.slots.iter_mut().enumerate() {
             if s.lost && !s.reported_lost {
@@ -302,12 +306,13 @@ impl Roster {
     }
 
     /// The last loss of `agent`.
-    pub fn last_loss_of(&self, agent: AgentId) -> Option<&Loss> {
+    pub(crate) fn last_loss_of(&self, agent: AgentId) -> Option<&Loss> {
         self.losses.iter().rev().find(|l| l.agent == agent)
     }
 
     /// The agents the world stopped waiting for.
-    pub fn lost_agents(&self) -> Vec<AgentId> {
+    #[cfg(test)]
+    pub(crate) fn lost_agents(&self) -> Vec<AgentId> {
         let lost = |(a, s): (&AgentId, &Slot)| s.lost.then_some(*a);
         self.agents
             .iter()
@@ -317,7 +322,7 @@ impl Roster {
     }
 
     /// Every slot is lost and none asked to come back.
-    pub fn all_lost(&self) -> bool {
+    pub(crate) fn all_lost(&self) -> bool {
         self.slots.iter().all(|s| s.lost) && self.pending_joins.is_empty()
     }
 
@@ -325,7 +330,7 @@ impl Roster {
 
     /// A JOIN that came during a phase (`slot`: the one it names, if any): kept for the start
     /// of the next tick if that slot is lost and the model knows it; false if refused.
-    pub fn stash_join(&mut self, slot: Option<usize>, node: u128, pid: u32) -> bool {
+    pub(crate) fn stash_join(&mut self, slot: Option<usize>, node: u128, pid: u32) -> bool {
         if let Some(slot) = slot {
             let agent = self.agents[slot];
             self.died_unjoined.retain(|a| *a != agent);
@@ -341,7 +346,11 @@ impl Roster {
 
     /// Take the stashed JOINs of lost slots in (`proc_of`: a pid as the kernel has it now):
     /// those slots take part again from this tick. The agents taken in.
-    pub fn admit(&mut self, tick: u32, proc_of: impl Fn(u32) -> Option<ProcId>) -> Vec<AgentId> {
+    pub(crate) fn admit(
+        &mut self,
+        tick: u32,
+        proc_of: impl Fn(u32) -> Option<ProcId>,
+    ) -> Vec<AgentId> {
         let mut out = Vec::new();
         for (slot, node, pid) in std::mem::take(&mut self.pending_joins) {
             if !self.slots[slot].lost {
@@ -366,14 +375,14 @@ impl Roster {
     }
 
     /// Of the slots taken in this tick, those the launcher restarted (it named them in `go`).
-    pub fn mark_restarted(&mut self, restarted: &[AgentId]) {
+    pub(crate) fn mark_restarted(&mut self, restarted: &[AgentId]) {
         for (slot, r) in &mut self.rejoined_now {
             *r = restarted.contains(&self.agents[*slot]);
         }
     }
 
     /// The slots taken in this tick (and whether restarted), once.
-    pub fn take_rejoined(&mut self) -> Vec<(usize, bool)> {
+    pub(crate) fn take_rejoined(&mut self) -> Vec<(usize, bool)> {
         std::mem::take(&mut self.rejoined_now)
     }
 
@@ -381,7 +390,7 @@ impl Roster {
 
     /// What `slot`'s process said with its step: its running counts of refused messages and of
     /// requests that got no answer.
-    pub fn said(&mut self, slot: usize, refused: u32, unanswered: u32) {
+    pub(crate) fn said(&mut self, slot: usize, refused: u32, unanswered: u32) {
         let agent = self.agents[slot];
         let s = &mut self.slots[slot];
         s.refused = s.refused.max(refused);
@@ -396,7 +405,7 @@ impl Roster {
     }
 
     /// `world_refused` and what every slot's processes said they refused.
-    pub fn refused(&self, world_refused: u32) -> u32 {
+    pub(crate) fn refused(&self, world_refused: u32) -> u32 {
         let agents = self
             .slots
             .iter()

@@ -1,11 +1,12 @@
 //! `hgmp world`: a whole mission as the world server, from its name and config to its report.
 
 use super::{IpcWorld, Loss, Miss};
-use crate::env::{MissionEnv, MissionFile};
 use crate::error::IpcError;
 use crate::supervise::{self, Supervisor, WorldLine};
+use crate::timings::{self, Timings};
 use hgmp_model::metrics::Report;
 use hgmp_model::world::World;
+use hgmp_shm::{MissionEnv, MissionFile};
 use std::time::Duration;
 use tracing::{info, warn};
 
@@ -23,6 +24,9 @@ pub struct WorldArgs {
     pub supervised: bool,
     /// Measure where the time goes (`timings`): the outcome then has the mission's book.
     pub timings: bool,
+    /// What this process's bridge to other hosts tells the world (the same handle as the
+    /// bridge's; an unused one without a bridge).
+    pub away: hgmp_shm::Away,
 }
 
 /// What a world process produced.
@@ -37,7 +41,7 @@ pub struct WorldOutcome {
     pub digests: String,
     pub misses: Vec<Miss>,
     /// With `WorldArgs::timings`: the world's and every agent's measurements.
-    pub timings: Option<crate::timings::Book>,
+    pub timings: Option<timings::Book>,
 }
 
 /// Run a whole mission as the world server: take the mission's name, write the mission file,
@@ -45,17 +49,15 @@ pub struct WorldOutcome {
 /// `on_tick` sees every tick (progress).
 pub fn serve(args: &WorldArgs, mut on_tick: impl FnMut(&World)) -> Result<WorldOutcome, IpcError> {
     let env = MissionEnv::new(&args.mission)?;
-    if args.timings {
-        crate::timings::enable();
-        crate::timings::mark("world_start");
-    }
+    let book = Timings::new(args.timings);
+    book.mark("world_start");
     let config_text = match &args.config {
         Some(p) => hgmp_config::files::read_text(p, hgmp_config::files::CONFIG)
             .map_err(|e| IpcError::io(format!("reading {}", p.display()), e))?,
         None => String::new(),
     };
-    let base_dir = crate::env::base_dir_of(args.config.as_deref());
-    let me = crate::liveness::ProcId::me();
+    let base_dir = hgmp_shm::base_dir_of(args.config.as_deref());
+    let me = hgmp_shm::ProcId::me();
     let file = MissionFile {
         name: args.mission.clone(),
         config_text,
@@ -71,7 +73,7 @@ pub fn serve(args: &WorldArgs, mut on_tick: impl FnMut(&World)) -> Result<WorldO
     debug_assert_eq!(world.agents().collect::<Vec<_>>(), mission.params.agents());
     // The name is this world's before anything of the mission is touched: a second world of
     // a running mission's name is refused here and harms nothing.
-    let _lock = crate::lock::MissionLock::acquire(&crate::env::runtime_root(), &args.mission)?;
+    let _lock = hgmp_shm::MissionLock::acquire(&hgmp_shm::runtime_root(), &args.mission)?;
     // A crashed earlier run of the same name may have left files behind.
     env.cleanup();
     std::fs::create_dir_all(&env.dir)
@@ -85,6 +87,8 @@ pub fn serve(args: &WorldArgs, mut on_tick: impl FnMut(&World)) -> Result<WorldO
         rt.fuse_phases,
     )?;
     transport.join_timeout = Duration::from_millis(rt.join_timeout_ms);
+    transport.timings = book.clone();
+    transport.away = args.away.clone();
     if args.launched || args.supervised {
         transport.supervise(
             Supervisor::stdio(args.supervised),
@@ -100,7 +104,7 @@ pub fn serve(args: &WorldArgs, mut on_tick: impl FnMut(&World)) -> Result<WorldO
     let mut last_tick = None;
     let ran = (|| {
         transport.wait_for_joins(Duration::from_millis(rt.join_timeout_ms))?;
-        crate::timings::mark("joined");
+        book.mark("joined");
         if args.launched {
             supervise::say(&WorldLine::Started, None);
         }
@@ -108,7 +112,7 @@ pub fn serve(args: &WorldArgs, mut on_tick: impl FnMut(&World)) -> Result<WorldO
         hgmp_engine::run(&mut world, &mut transport, |w| {
             digests.push_str(&hgmp_engine::digest_line(w));
             on_tick(w);
-            crate::timings::tick_done(&mut last_tick);
+            book.tick_done(&mut last_tick);
         })
         .map_err(|e| match transport.stopped() {
             Some(why) => IpcError::Stopped(why.to_string()),
@@ -134,13 +138,13 @@ pub fn serve(args: &WorldArgs, mut on_tick: impl FnMut(&World)) -> Result<WorldO
     // Let the agents go before removing the mission's files.
     transport.wait_for_agents_to_leave(Duration::from_secs(2));
     drop(transport);
-    let timings = crate::timings::on().then(|| {
+    let timings = book.is_on().then(|| {
         if let Some(at) = last_tick {
-            crate::timings::mark_at("last_tick", at);
+            book.mark_at("last_tick", at);
         }
-        let mut book = crate::timings::take();
-        crate::timings::gather_books(&env.dir, &mut book);
-        book
+        let mut all = book.take();
+        timings::gather_books(&env.dir, &mut all);
+        all
     });
     env.cleanup();
     let (mut report, failure) = match ran {

@@ -10,18 +10,19 @@
 //! postcard decoder (docs/live.md; `examples/python/live_summary.py`).
 
 use crate::env::MissionEnv;
-use crate::error::IpcError;
-use crate::services::{self, Pub, S, Sub};
+use crate::error::ShmError;
+use crate::nodes;
+use crate::ports::{Pub, S, Sub};
 use iceoryx2::prelude::*;
 use iceoryx2::service::port_factory::PortFactory;
 use iceoryx2::service::port_factory::publish_subscribe;
 use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
 
 /// Watchers that may attach to one mission at the same time.
-pub const MAX_WATCHERS: usize = 8;
+pub(crate) const MAX_WATCHERS: usize = 8;
 
 /// The live service's name under the mission.
-pub const SERVICE: &str = "live";
+pub(crate) const SERVICE: &str = "live";
 
 /// Bytes before the frame: the send time, nanoseconds since the Unix epoch, little-endian.
 pub const STAMP: usize = 8;
@@ -33,11 +34,11 @@ fn now_ns() -> u64 {
 }
 
 /// The summary service's name under the mission.
-pub const SUMMARY_SERVICE: &str = "live/summary";
+pub(crate) const SUMMARY_SERVICE: &str = "live/summary";
 
 /// The version of [`LiveSummary`]'s layout (its `version` field); a change of the layout
 /// changes it.
-pub const SUMMARY_VERSION: u32 = 1;
+pub(crate) const SUMMARY_VERSION: u32 = 1;
 
 /// One tick of a running mission in a fixed layout, for readers in any language: 48 bytes,
 /// alignment 8, little-endian on the machines HGMP runs on, no padding (docs/live.md has the
@@ -78,8 +79,8 @@ pub struct LiveFeed {
 
 impl LiveFeed {
     /// Create the mission's live service (the world process does this once its services exist).
-    pub fn create(env: &MissionEnv) -> Result<Self, IpcError> {
-        let node = services::node(env, "world-live")?;
+    pub fn create(env: &MissionEnv) -> Result<Self, ShmError> {
+        let node = nodes::node(env, "world-live")?;
         let service = node
             .service_builder(&env.service(SERVICE)?)
             .publish_subscribe::<[u8]>()
@@ -91,13 +92,13 @@ impl LiveFeed {
             // A slow or dead watcher never blocks the world.
             .enable_safe_overflow(true)
             .create()
-            .map_err(|e| IpcError::iox("creating service live", e))?;
+            .map_err(|e| ShmError::iox("creating service live", e))?;
         let publisher = service
             .publisher_builder()
             .initial_max_slice_len(4096)
             .allocation_strategy(AllocationStrategy::PowerOfTwo)
             .create()
-            .map_err(|e| IpcError::iox("creating the live publisher", e))?;
+            .map_err(|e| ShmError::iox("creating the live publisher", e))?;
         let summary_service = node
             .service_builder(&env.service(SUMMARY_SERVICE)?)
             .publish_subscribe::<LiveSummary>()
@@ -108,11 +109,11 @@ impl LiveFeed {
             .history_size(1)
             .enable_safe_overflow(true)
             .create()
-            .map_err(|e| IpcError::iox("creating service live/summary", e))?;
+            .map_err(|e| ShmError::iox("creating service live/summary", e))?;
         let summary = summary_service
             .publisher_builder()
             .create()
-            .map_err(|e| IpcError::iox("creating the live summary publisher", e))?;
+            .map_err(|e| ShmError::iox("creating the live summary publisher", e))?;
         Ok(LiveFeed {
             publisher,
             service,
@@ -131,7 +132,7 @@ impl LiveFeed {
     }
 
     /// Publish one tick's summary (its `version` and `sent_ns` are filled in here).
-    pub fn publish_summary(&mut self, summary: LiveSummary) -> Result<(), IpcError> {
+    pub fn publish_summary(&mut self, summary: LiveSummary) -> Result<(), ShmError> {
         let summary = LiveSummary {
             version: SUMMARY_VERSION,
             sent_ns: now_ns(),
@@ -139,7 +140,7 @@ impl LiveFeed {
         };
         self.summary
             .send_copy(summary)
-            .map_err(|e| IpcError::iox("sending a live summary", e))?;
+            .map_err(|e| ShmError::iox("sending a live summary", e))?;
         Ok(())
     }
 
@@ -149,12 +150,12 @@ impl LiveFeed {
     }
 
     /// Publish one frame's bytes, stamped with the current time.
-    pub fn publish(&mut self, frame: &[u8]) -> Result<(), IpcError> {
+    pub fn publish(&mut self, frame: &[u8]) -> Result<(), ShmError> {
         let stamp = now_ns().to_le_bytes();
         let sample = self
             .publisher
             .loan_slice_uninit(STAMP + frame.len())
-            .map_err(|e| IpcError::iox("loaning a live sample", e))?;
+            .map_err(|e| ShmError::iox("loaning a live sample", e))?;
         sample
             .write_from_fn(|i| {
                 if i < STAMP {
@@ -164,47 +165,8 @@ impl LiveFeed {
                 }
             })
             .send()
-            .map_err(|e| IpcError::iox("sending a live sample", e))?;
+            .map_err(|e| ShmError::iox("sending a live sample", e))?;
         Ok(())
-    }
-}
-
-/// The world's side of the feed, made at the first tick (the mission's directory exists by
-/// then) and dropped after the last, before the world cleans the mission up. A feed that
-/// cannot be made is a warning: watching is never worth failing a mission for.
-#[derive(Default)]
-pub struct LiveWorld {
-    feed: Option<LiveFeed>,
-    failed: bool,
-}
-
-impl LiveWorld {
-    /// After a tick: publish the summary and the frame, if anybody watches them.
-    pub fn tick(&mut self, env: &MissionEnv, w: &hgmp_model::world::World) {
-        if self.feed.is_none() && !self.failed && !w.finished() {
-            match LiveFeed::create(env) {
-                Ok(f) => self.feed = Some(f),
-                Err(e) => {
-                    tracing::warn!("no live feed for watchers: {e}");
-                    self.failed = true;
-                }
-            }
-        }
-        let Some(feed) = &mut self.feed else { return };
-        if feed.summary_watched() {
-            let _ = feed.publish_summary(LiveSummary::of(w));
-        }
-        if feed.watched() {
-            let bytes = hgmp_record::encode_frame(&hgmp_record::capture::frame(w));
-            let _ = feed.publish(&bytes);
-            if w.finished() {
-                // An empty frame: the mission is over, watchers let go of it.
-                let _ = feed.publish(&[]);
-            }
-        }
-        if w.finished() {
-            self.feed = None;
-        }
     }
 }
 
@@ -247,8 +209,8 @@ pub struct LiveWatch {
 
 impl LiveWatch {
     /// Attach to the mission's live feed, waiting up to `timeout` for the world to create it.
-    pub fn open(env: &MissionEnv, timeout: Duration) -> Result<Self, IpcError> {
-        let node = services::node(env, &format!("watch-{}", std::process::id()))?;
+    pub fn open(env: &MissionEnv, timeout: Duration) -> Result<Self, ShmError> {
+        let node = nodes::node(env, &format!("watch-{}", std::process::id()))?;
         let name = env.service(SERVICE)?;
         let end = Instant::now() + timeout;
         let service = loop {
@@ -259,7 +221,7 @@ impl LiveWatch {
             {
                 Ok(s) => break s,
                 Err(e) if Instant::now() >= end => {
-                    return Err(IpcError::iox(
+                    return Err(ShmError::iox(
                         format!("opening the live feed of mission {}", env.name),
                         e,
                     ));
@@ -270,17 +232,17 @@ impl LiveWatch {
         let subscriber = service
             .subscriber_builder()
             .create()
-            .map_err(|e| IpcError::iox("creating the live subscriber", e))?;
+            .map_err(|e| ShmError::iox("creating the live subscriber", e))?;
         Ok(LiveWatch { subscriber, node })
     }
 
     /// Every frame received since the last call, oldest first.
-    pub fn drain(&mut self) -> Result<Vec<LiveSample>, IpcError> {
+    pub fn drain(&mut self) -> Result<Vec<LiveSample>, ShmError> {
         let mut out = Vec::new();
         while let Some(s) = self
             .subscriber
             .receive()
-            .map_err(|e| IpcError::iox("receiving a live frame", e))?
+            .map_err(|e| ShmError::iox("receiving a live frame", e))?
         {
             let bytes = s.payload();
             if bytes.len() < STAMP {
@@ -297,7 +259,7 @@ impl LiveWatch {
 
     /// Whether SIGINT or SIGTERM asked the watcher to stop.
     pub fn termination_requested(&self) -> bool {
-        services::termination_requested(&self.node)
+        nodes::termination_requested(&self.node)
     }
 }
 

@@ -12,7 +12,7 @@ const RETRIES: u32 = 8;
 
 /// Create a port with `create`; while that fails, remove the stale resources of the service's
 /// dead nodes and try again (bounded: about 150 ms in all).
-pub fn port<F: PortFactory, T, E>(
+pub fn port_or_clean<F: PortFactory, T, E>(
     factory: &F,
     mut create: impl FnMut(&F) -> Result<T, E>,
 ) -> Result<T, E> {

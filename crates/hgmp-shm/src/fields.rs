@@ -13,8 +13,8 @@
 //! rewrote the slot (a reader two ticks late) is thrown away, and it searches instead.
 
 use crate::env::MissionEnv;
-use crate::error::IpcError;
-use crate::shm::Shared;
+use crate::error::ShmError;
+use crate::mapping::Shared;
 use hgmp_model::frontier::{FrontierField, MapDigest, SharedField, nearest_in};
 use hgmp_model::grid::{Grid, Tile};
 use hgmp_model::search::Found;
@@ -48,12 +48,12 @@ fn path_of(env: &MissionEnv) -> PathBuf {
     env.iox_root.join("field")
 }
 
-fn io(what: String) -> impl FnOnce(std::io::Error) -> IpcError {
-    move |e| IpcError::io(what, e)
+fn io(what: String) -> impl FnOnce(std::io::Error) -> ShmError {
+    move |e| ShmError::io(what, e)
 }
 
 impl Mapping {
-    fn new(file: &std::fs::File, path: &Path, len: usize, tiles: usize) -> Result<Self, IpcError> {
+    fn new(file: &std::fs::File, path: &Path, len: usize, tiles: usize) -> Result<Self, ShmError> {
         Ok(Mapping {
             mem: Shared::map(file, path, len)?,
             tiles,
@@ -75,10 +75,10 @@ pub struct FieldWriter(Mapping);
 
 impl FieldWriter {
     /// Make the field file for a grid of `tiles` tiles (the world, before any agent starts).
-    pub fn create(env: &MissionEnv, tiles: usize) -> Result<Self, IpcError> {
+    pub fn create(env: &MissionEnv, tiles: usize) -> Result<Self, ShmError> {
         let path = path_of(env);
         let len = HEADER + 2 * slot_len(tiles);
-        let (file, tmp) = crate::shm::create_new(&env.iox_root, &path, len)?;
+        let (file, tmp) = crate::mapping::create_new(&env.iox_root, &path, len)?;
         let m = Mapping::new(&file, &path, len, tiles)?;
         // SAFETY: the header lies in the mapping; nobody else has the file yet.
         unsafe {
@@ -127,7 +127,7 @@ impl std::fmt::Debug for FieldReader {
 
 impl FieldReader {
     /// Open the mission's field file, if the world made one.
-    pub fn open(env: &MissionEnv) -> Result<Option<Self>, IpcError> {
+    pub fn open(env: &MissionEnv) -> Result<Option<Self>, ShmError> {
         let path = path_of(env);
         let file = match std::fs::OpenOptions::new()
             .read(true)
@@ -136,13 +136,13 @@ impl FieldReader {
         {
             Ok(f) => f,
             Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(None),
-            Err(e) => return Err(IpcError::io(format!("opening {}", path.display()), e)),
+            Err(e) => return Err(ShmError::io(format!("opening {}", path.display()), e)),
         };
         let len = file
             .metadata()
             .map_err(io(format!("reading {}", path.display())))?
             .len() as usize;
-        let bad = || IpcError::Field { path: path.clone() };
+        let bad = || ShmError::Field { path: path.clone() };
         if len < HEADER {
             return Err(bad());
         }

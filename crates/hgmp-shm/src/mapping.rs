@@ -1,12 +1,12 @@
 //! A shared mapping of a whole file: the bells (`bells.rs`) and the frontier field
 //! (`fields.rs`), small files of the mission's beside iceoryx2's.
 
-use crate::error::IpcError;
+use crate::error::ShmError;
 use std::path::{Path, PathBuf};
 use std::ptr::NonNull;
 
 /// `len` bytes of a file, mapped shared, read and write; unmapped when dropped.
-pub struct Shared {
+pub(crate) struct Shared {
     ptr: NonNull<u8>,
     len: usize,
 }
@@ -17,7 +17,7 @@ unsafe impl Send for Shared {}
 unsafe impl Sync for Shared {}
 
 impl Shared {
-    pub fn map(file: &std::fs::File, path: &Path, len: usize) -> Result<Self, IpcError> {
+    pub(crate) fn map(file: &std::fs::File, path: &Path, len: usize) -> Result<Self, ShmError> {
         use rustix::mm::{MapFlags, ProtFlags, mmap};
         // SAFETY: a fresh shared mapping of the whole file.
         let ptr = unsafe {
@@ -30,7 +30,7 @@ impl Shared {
                 0,
             )
         }
-        .map_err(|e| IpcError::io(format!("mapping {}", path.display()), e.into()))?;
+        .map_err(|e| ShmError::io(format!("mapping {}", path.display()), e.into()))?;
         Ok(Shared {
             ptr: NonNull::new(ptr.cast()).expect("mmap never returns null on success"),
             len,
@@ -38,7 +38,7 @@ impl Shared {
     }
 
     /// The first byte of the mapping.
-    pub fn base(&self) -> *mut u8 {
+    pub(crate) fn base(&self) -> *mut u8 {
         self.ptr.as_ptr()
     }
 }
@@ -55,12 +55,12 @@ impl Drop for Shared {
 /// A new file of `len` bytes in `dir` (made if missing), to be renamed to `path` once written,
 /// so that a process still holding an older file of that name never sees it change: the file
 /// and its temporary name.
-pub fn create_new(
+pub(crate) fn create_new(
     dir: &Path,
     path: &Path,
     len: usize,
-) -> Result<(std::fs::File, PathBuf), IpcError> {
-    let io = |what: String| move |e| IpcError::io(what, e);
+) -> Result<(std::fs::File, PathBuf), ShmError> {
+    let io = |what: String| move |e| ShmError::io(what, e);
     std::fs::create_dir_all(dir).map_err(io(format!("creating {}", dir.display())))?;
     let tmp = path.with_extension(format!("{}.new", std::process::id()));
     let file = std::fs::OpenOptions::new()

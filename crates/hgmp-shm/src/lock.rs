@@ -3,7 +3,7 @@
 //! refused before it touches a service or a file of the mission, naming the running one; the
 //! lock goes with the process, however it ends, so a crashed world never blocks its name.
 
-use crate::error::IpcError;
+use crate::error::ShmError;
 use nix::fcntl::{Flock, FlockArg};
 use std::fs::{File, OpenOptions};
 use std::io::{Read, Seek, Write};
@@ -18,14 +18,14 @@ pub struct MissionLock {
 }
 
 /// Where the lock of mission `name` lives.
-pub fn lock_path(root: &Path, name: &str) -> PathBuf {
+pub(crate) fn lock_path(root: &Path, name: &str) -> PathBuf {
     root.join(format!("{name}.lock"))
 }
 
-fn busy(name: &str, path: &Path) -> IpcError {
+fn busy(name: &str, path: &Path) -> ShmError {
     let mut text = String::new();
     let _ = File::open(path).and_then(|mut f| f.read_to_string(&mut text));
-    IpcError::MissionRunning {
+    ShmError::MissionRunning {
         name: name.to_owned(),
         pid: text.trim().parse().ok(),
     }
@@ -33,9 +33,9 @@ fn busy(name: &str, path: &Path) -> IpcError {
 
 impl MissionLock {
     /// Take the name `name` under `root`, or say who has it.
-    pub fn acquire(root: &Path, name: &str) -> Result<MissionLock, IpcError> {
+    pub fn acquire(root: &Path, name: &str) -> Result<MissionLock, ShmError> {
         std::fs::create_dir_all(root)
-            .map_err(|e| IpcError::io(format!("creating {}", root.display()), e))?;
+            .map_err(|e| ShmError::io(format!("creating {}", root.display()), e))?;
         let path = lock_path(root, name);
         // A lock file removed by its last owner between our open and our lock is not the lock
         // any more: try again with the file now at the path.
@@ -46,12 +46,12 @@ impl MissionLock {
                 .create(true)
                 .truncate(false)
                 .open(&path)
-                .map_err(|e| IpcError::io(format!("opening {}", path.display()), e))?;
+                .map_err(|e| ShmError::io(format!("opening {}", path.display()), e))?;
             let mut locked = match Flock::lock(file, FlockArg::LockExclusiveNonblock) {
                 Ok(l) => l,
                 Err((_, nix::errno::Errno::EWOULDBLOCK)) => return Err(busy(name, &path)),
                 Err((_, e)) => {
-                    return Err(IpcError::io(
+                    return Err(ShmError::io(
                         format!("locking {}", path.display()),
                         std::io::Error::from(e),
                     ));
@@ -69,7 +69,7 @@ impl MissionLock {
                 .and_then(|_| locked.rewind())
                 .and_then(|_| write!(locked, "{}", std::process::id()))
                 .and_then(|_| locked.flush());
-            written.map_err(|e| IpcError::io(format!("writing {}", path.display()), e))?;
+            written.map_err(|e| ShmError::io(format!("writing {}", path.display()), e))?;
             return Ok(MissionLock {
                 path,
                 file: Some(locked),
@@ -80,7 +80,7 @@ impl MissionLock {
 
     /// Remove the lock file of `name` if no process holds it (its world died without removing
     /// it). A lock held by a live world, in this process or another, is left alone.
-    pub fn remove_stale(root: &Path, name: &str) {
+    pub(crate) fn remove_stale(root: &Path, name: &str) {
         let path = lock_path(root, name);
         let Ok(file) = OpenOptions::new().read(true).write(true).open(&path) else {
             return;
@@ -100,7 +100,7 @@ impl MissionLock {
     }
 
     /// Whether the name is free now (nothing is taken: for a launcher's early check).
-    pub fn check_free(root: &Path, name: &str) -> Result<(), IpcError> {
+    pub fn check_free(root: &Path, name: &str) -> Result<(), ShmError> {
         let path = lock_path(root, name);
         let Ok(file) = OpenOptions::new().read(true).write(true).open(&path) else {
             return Ok(());

@@ -2,7 +2,7 @@
 //! file, iceoryx2's node and service files), its iceoryx2 prefix in /dev/shm, and the cleanup
 //! that removes all of it. Two missions never share a service, a file or a prefix.
 
-use crate::error::IpcError;
+use crate::error::ShmError;
 use iceoryx2::config::Config;
 use iceoryx2::node::NodeState;
 use iceoryx2::prelude::*;
@@ -41,7 +41,7 @@ impl MissionFile {
 
 impl MissionFile {
     /// The mission (parameters and runtime settings) this file describes.
-    pub fn mission(&self) -> Result<hgmp_config::Mission, IpcError> {
+    pub fn mission(&self) -> Result<hgmp_config::Mission, ShmError> {
         Ok(hgmp_config::parse_mission(
             &self.config_text,
             &self.base_dir,
@@ -77,13 +77,13 @@ fn iox_root(dir: &Path, prefix: &str) -> PathBuf {
 }
 
 impl MissionEnv {
-    pub fn new(name: &str) -> Result<Self, IpcError> {
+    pub fn new(name: &str) -> Result<Self, ShmError> {
         Self::in_root(name, &runtime_root())
     }
 
     /// The mission `name` whose runtime directories are under `root` (what `$HGMP_RUNTIME_DIR`
     /// says for [`MissionEnv::new`]): for a test or tool that joins another process's mission.
-    pub fn in_root(name: &str, root: &Path) -> Result<Self, IpcError> {
+    pub fn in_root(name: &str, root: &Path) -> Result<Self, ShmError> {
         // The first character must not be `-`: the name goes on the child processes' command
         // lines (`--mission NAME`), where `-x` would read as an option.
         let ok = name.len() <= 64
@@ -95,7 +95,7 @@ impl MissionEnv {
                 .bytes()
                 .all(|b| b.is_ascii_alphanumeric() || b == b'_' || b == b'-');
         if !ok {
-            return Err(IpcError::MissionName(name.into()));
+            return Err(ShmError::MissionName(name.into()));
         }
         let dir = root.join(name);
         let id = hgmp_proto::mission_id(name);
@@ -105,18 +105,18 @@ impl MissionEnv {
         // Unix socket path has at most 107 bytes: say so here rather than fail deep inside.
         let longest = iox_root.as_os_str().len() + 1 + 18 + 39 + ".event".len();
         if longest > MAX_SOCKET_PATH {
-            return Err(IpcError::PathTooLong {
+            return Err(ShmError::PathTooLong {
                 dir: dir.clone(),
                 over: longest - MAX_SOCKET_PATH,
             });
         }
         let mut config = Config::default();
         config.global.prefix =
-            FileName::new(prefix.as_bytes()).map_err(|e| IpcError::iox("prefix", e))?;
+            FileName::new(prefix.as_bytes()).map_err(|e| ShmError::iox("prefix", e))?;
         let root = format!("{}/", iox_root.display());
         config.global.set_root_path(
             &iceoryx2::prelude::Path::new(root.as_bytes())
-                .map_err(|e| IpcError::iox("root path", e))?,
+                .map_err(|e| ShmError::iox("root path", e))?,
         );
         // iceoryx2 scans for dead nodes whenever a node is made or dropped and a service opened,
         // reading every node's details file (a TOML copy of the whole config): with 500 agents
@@ -145,19 +145,19 @@ impl MissionEnv {
     }
 
     /// `hgmp/<mission>/<what>`.
-    pub fn service(&self, what: &str) -> Result<ServiceName, IpcError> {
+    pub fn service(&self, what: &str) -> Result<ServiceName, ShmError> {
         let name = format!("hgmp/{}/{}", self.name, what);
-        ServiceName::new(&name).map_err(|e| IpcError::iox(format!("service name {name}"), e))
+        ServiceName::new(&name).map_err(|e| ShmError::iox(format!("service name {name}"), e))
     }
 
-    pub fn mission_file(&self) -> PathBuf {
+    pub(crate) fn mission_file(&self) -> PathBuf {
         self.dir.join("mission.json")
     }
 
     /// Create the directory and write the mission file (the world does this first).
-    pub fn write_mission(&self, m: &MissionFile) -> Result<(), IpcError> {
+    pub fn write_mission(&self, m: &MissionFile) -> Result<(), ShmError> {
         std::fs::create_dir_all(&self.dir)
-            .map_err(|e| IpcError::io(format!("creating {}", self.dir.display()), e))?;
+            .map_err(|e| ShmError::io(format!("creating {}", self.dir.display()), e))?;
         // The mission's iceoryx2 config, for iceoryx2's own tools (`iox2`, see the README);
         let iox = format!(
             "[global]\nroot-path = \"{}/\"\nprefix = \"{}\"\n",
@@ -167,27 +167,27 @@ impl MissionEnv {
         // iceoryx2's tools read `config/iceoryx2.toml` of the directory they run in.
         let iox_dir = self.dir.join("config");
         std::fs::create_dir_all(&iox_dir)
-            .map_err(|e| IpcError::io(format!("creating {}", iox_dir.display()), e))?;
+            .map_err(|e| ShmError::io(format!("creating {}", iox_dir.display()), e))?;
         let iox_path = iox_dir.join("iceoryx2.toml");
         std::fs::write(&iox_path, iox)
-            .map_err(|e| IpcError::io(format!("writing {}", iox_path.display()), e))?;
+            .map_err(|e| ShmError::io(format!("writing {}", iox_path.display()), e))?;
         let tmp = self.dir.join("mission.json.tmp");
         let text = serde_json::to_string_pretty(m).expect("a mission file serialises");
         std::fs::write(&tmp, text)
-            .map_err(|e| IpcError::io(format!("writing {}", tmp.display()), e))?;
+            .map_err(|e| ShmError::io(format!("writing {}", tmp.display()), e))?;
         std::fs::rename(&tmp, self.mission_file())
-            .map_err(|e| IpcError::io(format!("writing {}", self.mission_file().display()), e))
+            .map_err(|e| ShmError::io(format!("writing {}", self.mission_file().display()), e))
     }
 
     /// Read the mission file, waiting up to `timeout` for the world to write it. The file of a
     /// world that is dead (a crashed earlier run of the name) is not the mission: wait for the
     /// next world to write its own.
-    pub fn read_mission(&self, timeout: Duration) -> Result<MissionFile, IpcError> {
+    pub fn read_mission(&self, timeout: Duration) -> Result<MissionFile, ShmError> {
         let start = Instant::now();
         loop {
             if let Ok(text) = std::fs::read_to_string(self.mission_file()) {
                 let file: MissionFile =
-                    serde_json::from_str(&text).map_err(|why| IpcError::BadMissionFile {
+                    serde_json::from_str(&text).map_err(|why| ShmError::BadMissionFile {
                         path: self.mission_file(),
                         why,
                     })?;
@@ -196,7 +196,7 @@ impl MissionEnv {
                 }
             }
             if start.elapsed() >= timeout {
-                return Err(IpcError::NoMission(self.name.clone()));
+                return Err(ShmError::NoMission(self.name.clone()));
             }
             std::thread::sleep(Duration::from_millis(10));
         }

@@ -18,31 +18,21 @@
 
 use crate::bells::{Bell, Bells, Door};
 use crate::env::MissionEnv;
-use crate::error::IpcError;
+use crate::error::ShmError;
+use crate::ports::{PubSub, Rr, S, Sub};
+use hgmp_model::messages::{AgentId, Role};
 use hgmp_proto::agent_to_world::ToWorld;
 use hgmp_proto::gatherer_to_hunter::{ReadinessWire, ResponseWire};
 use hgmp_proto::hunter_to_gatherer::RequestWire;
 use hgmp_proto::world_to_agent::{BoardItem, ObservationWire, Phase};
-use iceoryx2::port::client::Client;
 use iceoryx2::port::listener::Listener;
-use iceoryx2::port::publisher::Publisher;
-use iceoryx2::port::server::Server;
-use iceoryx2::port::subscriber::Subscriber;
 use iceoryx2::prelude::*;
 use iceoryx2::sample::Sample;
-use iceoryx2::service::port_factory::{event, publish_subscribe, request_response};
+use iceoryx2::service::port_factory::event;
 use std::time::{Duration, Instant};
 
-pub type S = ipc::Service;
-pub type Pub<T> = Publisher<S, T, ()>;
-pub type Sub<T> = Subscriber<S, T, ()>;
-pub type RrClient = Client<S, RequestWire, (), ResponseWire, ()>;
-pub type RrServer = Server<S, RequestWire, (), ResponseWire, ()>;
-type PubSub<T> = publish_subscribe::PortFactory<S, T, ()>;
-pub type Rr = request_response::PortFactory<S, RequestWire, (), ResponseWire, ()>;
-
 /// Extra nodes and subscribers allowed beyond the mission's own processes (observers, tools).
-pub const SPARE: usize = 4;
+pub(crate) const SPARE: usize = 4;
 
 /// The counts every size is derived from.
 #[derive(Clone, Copy, Debug)]
@@ -53,6 +43,16 @@ pub struct Sizes {
 }
 
 impl Sizes {
+    /// The sizes of a mission of these agents.
+    pub fn of(agents: &[AgentId]) -> Sizes {
+        let count = |r: Role| agents.iter().filter(|a| a.role == r).count();
+        Sizes {
+            agents: agents.len(),
+            hunters: count(Role::Hunter),
+            gatherers: count(Role::Gatherer),
+        }
+    }
+
     /// The agents, the world and its exit watcher (`world::exits`), and the spares.
     fn nodes(&self) -> usize {
         self.agents + 2 + SPARE
@@ -77,7 +77,7 @@ pub struct Services {
 }
 
 /// Create every service of the mission (the world does this, before any agent starts).
-pub fn create(node: &Node<S>, env: &MissionEnv, n: Sizes) -> Result<Services, IpcError> {
+pub fn create(node: &Node<S>, env: &MissionEnv, n: Sizes) -> Result<Services, ShmError> {
     let bells = Bells::create(env, n.agents)?;
     let nodes = n.nodes();
     let all = n.agents + SPARE;
@@ -96,7 +96,7 @@ pub fn create(node: &Node<S>, env: &MissionEnv, n: Sizes) -> Result<Services, Ip
                 .history_size(0)
                 .enable_safe_overflow(true)
                 .create()
-                .map_err(|e| IpcError::iox(what($name), e))?
+                .map_err(|e| ShmError::iox(what($name), e))?
         };
     }
     let phase = pubsub!("phase", Phase, 1, all, 8);
@@ -126,10 +126,10 @@ pub fn create(node: &Node<S>, env: &MissionEnv, n: Sizes) -> Result<Services, Ip
                 .max_response_buffer_size(2)
                 .max_nodes(nodes)
                 .create()
-                .map_err(|e| IpcError::iox(what(&s), e))?,
+                .map_err(|e| ShmError::iox(what(&s), e))?,
         );
     }
-    let event = |s: String, listeners: usize| -> Result<event::PortFactory<S>, IpcError> {
+    let event = |s: String, listeners: usize| -> Result<event::PortFactory<S>, ShmError> {
         node.service_builder(&env.service(&s)?)
             .event()
             // Every agent, the world and the world's exit watcher.
@@ -137,7 +137,7 @@ pub fn create(node: &Node<S>, env: &MissionEnv, n: Sizes) -> Result<Services, Ip
             .max_listeners(listeners)
             .max_nodes(nodes)
             .create()
-            .map_err(|e| IpcError::iox(what(&s), e))
+            .map_err(|e| ShmError::iox(what(&s), e))
     };
     let agent_events = (0..n.agents)
         .map(|slot| event(format!("ev/{slot}"), 1 + SPARE))
@@ -159,10 +159,10 @@ pub fn create(node: &Node<S>, env: &MissionEnv, n: Sizes) -> Result<Services, Ip
 /// Agent slots a shard of `up` carries. iceoryx2's subscriber looks at its publishers' queues
 /// from the first at every receive, so one `up` for 500 agents cost the world ~250 looks a
 /// message (a third of its CPU); a shard of 32 costs it at most 32 + [`SPARE`].
-pub const UP_SHARD: usize = 32;
+pub(crate) const UP_SHARD: usize = 32;
 
 /// How many shards `up` has in a mission of `agents` agents.
-pub fn up_shards(agents: usize) -> usize {
+pub(crate) fn up_shards(agents: usize) -> usize {
     agents.div_ceil(UP_SHARD).max(1)
 }
 
@@ -182,7 +182,7 @@ pub fn open_up(
     slot: u32,
     agents: usize,
     deadline: Instant,
-) -> Result<PubSub<ToWorld>, IpcError> {
+) -> Result<PubSub<ToWorld>, ShmError> {
     open_pubsub(node, env, &up_name(up_shard(slot, agents)), deadline)
 }
 
@@ -192,7 +192,7 @@ pub fn open_up_all(
     env: &MissionEnv,
     agents: usize,
     deadline: Instant,
-) -> Result<Vec<PubSub<ToWorld>>, IpcError> {
+) -> Result<Vec<PubSub<ToWorld>>, ShmError> {
     (0..up_shards(agents))
         .map(|k| open_pubsub(node, env, &up_name(k), deadline))
         .collect()
@@ -211,12 +211,12 @@ pub struct UpSub {
 }
 
 impl UpSub {
-    pub fn create(shards: &[PubSub<ToWorld>]) -> Result<Self, IpcError> {
+    pub fn create(shards: &[PubSub<ToWorld>]) -> Result<Self, ShmError> {
         let subs = shards
             .iter()
             .map(|f| f.subscriber_builder().create())
             .collect::<Result<Vec<_>, _>>()
-            .map_err(|e| IpcError::iox("a subscriber to up", e))?;
+            .map_err(|e| ShmError::iox("a subscriber to up", e))?;
         Ok(UpSub {
             subs,
             next: Default::default(),
@@ -247,12 +247,12 @@ fn retry<T, E: std::fmt::Debug>(
     what: &str,
     deadline: Instant,
     mut f: impl FnMut() -> Result<T, E>,
-) -> Result<T, IpcError> {
+) -> Result<T, ShmError> {
     loop {
         match f() {
             Ok(v) => return Ok(v),
             Err(e) if Instant::now() >= deadline => {
-                return Err(IpcError::iox(format!("opening {what}"), e));
+                return Err(ShmError::iox(format!("opening {what}"), e));
             }
             Err(_) => std::thread::sleep(Duration::from_millis(1)),
         }
@@ -265,7 +265,7 @@ pub fn open_pubsub<T: std::fmt::Debug + ZeroCopySend + 'static>(
     env: &MissionEnv,
     name: &str,
     deadline: Instant,
-) -> Result<PubSub<T>, IpcError> {
+) -> Result<PubSub<T>, ShmError> {
     let sn = env.service(name)?;
     retry(name, deadline, || {
         node.service_builder(&sn).publish_subscribe::<T>().open()
@@ -278,7 +278,7 @@ pub fn open_slices<T: std::fmt::Debug + ZeroCopySend + 'static>(
     env: &MissionEnv,
     name: &str,
     deadline: Instant,
-) -> Result<PubSub<[T]>, IpcError> {
+) -> Result<PubSub<[T]>, ShmError> {
     let sn = env.service(name)?;
     retry(name, deadline, || {
         node.service_builder(&sn).publish_subscribe::<[T]>().open()
@@ -291,7 +291,7 @@ fn open_event(
     env: &MissionEnv,
     name: &str,
     deadline: Instant,
-) -> Result<iceoryx2::service::port_factory::event::PortFactory<S>, IpcError> {
+) -> Result<iceoryx2::service::port_factory::event::PortFactory<S>, ShmError> {
     let sn = env.service(name)?;
     retry(name, deadline, || node.service_builder(&sn).event().open())
 }
@@ -303,7 +303,7 @@ pub fn bell(
     env: &MissionEnv,
     door: Door,
     deadline: Instant,
-) -> Result<Bell, IpcError> {
+) -> Result<Bell, ShmError> {
     let bells = Bells::open(env, deadline)?;
     // Doors are marked evented before any agent starts (the bridges make their stand-ins
     // first): a door that is not is never rung through its event, so most bells open no
@@ -314,7 +314,7 @@ pub fn bell(
     let event = open_event(node, env, &name, deadline)?
         .notifier_builder()
         .create()
-        .map_err(|e| IpcError::iox(format!("notifier on {name}"), e))?;
+        .map_err(|e| ShmError::iox(format!("notifier on {name}"), e))?;
     Ok(Bell::new(bells, door, Some(event)))
 }
 
@@ -325,15 +325,15 @@ pub fn listener(
     env: &MissionEnv,
     door: Door,
     deadline: Instant,
-) -> Result<Listener<S>, IpcError> {
+) -> Result<Listener<S>, ShmError> {
     let bells = Bells::open(env, deadline)?;
     let name = door
         .event_name()
-        .ok_or_else(|| IpcError::iox("a listener", "everyone's door has no iceoryx2 event"))?;
+        .ok_or_else(|| ShmError::iox("a listener", "everyone's door has no iceoryx2 event"))?;
     let l = open_event(node, env, &name, deadline)?
         .listener_builder()
         .create()
-        .map_err(|e| IpcError::iox(format!("listener on {name}"), e))?;
+        .map_err(|e| ShmError::iox(format!("listener on {name}"), e))?;
     bells.wait_by_event(door);
     Ok(l)
 }
@@ -344,7 +344,7 @@ pub fn open_gatherer(
     env: &MissionEnv,
     j: u32,
     deadline: Instant,
-) -> Result<Rr, IpcError> {
+) -> Result<Rr, ShmError> {
     let name = format!("gatherer/{j}");
     let sn = env.service(&name)?;
     retry(&name, deadline, || {
@@ -352,25 +352,4 @@ pub fn open_gatherer(
             .request_response::<RequestWire, ResponseWire>()
             .open()
     })
-}
-
-/// Create a node of this mission, named for its process.
-pub fn node(env: &MissionEnv, name: &str) -> Result<Node<S>, IpcError> {
-    let node = NodeBuilder::new()
-        .name(&NodeName::new(name).map_err(|e| IpcError::iox("node name", e))?)
-        .config(&env.config)
-        .create::<S>()
-        .map_err(|e| IpcError::iox(format!("creating node {name}"), e))?;
-    // iceoryx2 installs its SIGINT/SIGTERM handlers on the first termination check; do it now,
-    // so that a SIGTERM during start-up ends the process cleanly too.
-    let _ = node.wait(Duration::ZERO);
-    Ok(node)
-}
-
-/// Whether SIGINT or SIGTERM asked this process to stop.
-/// (iceoryx2's `Node::wait(ZERO)` would say the same after a `nanosleep` of zero, a system
-/// call and a chance for the scheduler to run someone else, at every phase of every agent.)
-pub fn termination_requested(node: &Node<S>) -> bool {
-    node.signal_handling_mode() == SignalHandlingMode::HandleTerminationRequests
-        && iceoryx2_bb_posix::signal::SignalHandler::termination_requested()
 }

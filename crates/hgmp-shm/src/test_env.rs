@@ -4,7 +4,7 @@ use crate::env::MissionEnv;
 
 /// A mission under a temporary root, removed (its files in /dev/shm too) when the test ends,
 /// even by a panic.
-pub struct Env {
+pub(crate) struct Env {
     env: MissionEnv,
     _root: tempfile::TempDir,
 }
@@ -22,7 +22,7 @@ impl Drop for Env {
     }
 }
 
-pub fn env() -> Env {
+pub(crate) fn env() -> Env {
     let root = tempfile::tempdir().unwrap();
     let env = MissionEnv::in_root(&crate::env::unique_name(), root.path()).unwrap();
     Env { env, _root: root }

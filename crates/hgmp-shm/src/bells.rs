@@ -17,9 +17,9 @@
 //! iceoryx2's own segments) can cost wake-ups, never a message.
 
 use crate::env::MissionEnv;
-use crate::error::IpcError;
-use crate::services::S;
-use crate::shm::Shared;
+use crate::error::ShmError;
+use crate::mapping::Shared;
+use crate::ports::S;
 use iceoryx2::port::notifier::Notifier;
 use rustix::thread::futex;
 use std::path::{Path, PathBuf};
@@ -53,7 +53,7 @@ impl Door {
 
     /// The iceoryx2 event service of the same process (everyone's door has none: nobody
     /// waits there on a `WaitSet`).
-    pub fn event_name(self) -> Option<String> {
+    pub(crate) fn event_name(self) -> Option<String> {
         match self {
             Door::World => Some("ev/world".into()),
             Door::Slot(s) => Some(format!("ev/{s}")),
@@ -113,8 +113,8 @@ fn path_of(env: &MissionEnv) -> PathBuf {
     env.iox_root.join("bells")
 }
 
-fn io(what: String) -> impl FnOnce(std::io::Error) -> IpcError {
-    move |e| IpcError::io(what, e)
+fn io(what: String) -> impl FnOnce(std::io::Error) -> ShmError {
+    move |e| ShmError::io(what, e)
 }
 
 /// The mappings this process holds, so that every bell of a process shares one.
@@ -124,11 +124,11 @@ impl Bells {
     /// Make the bells file of a mission of `agents` agents (the world, before any agent may
     /// ring). Written under another name and renamed, so that a process still holding an
     /// older file of the same name never sees it shrink.
-    pub fn create(env: &MissionEnv, agents: usize) -> Result<Bells, IpcError> {
+    pub fn create(env: &MissionEnv, agents: usize) -> Result<Bells, ShmError> {
         let path = path_of(env);
         let cells = agents + 2;
         let len = HEADER + cells * CELL;
-        let (file, tmp) = crate::shm::create_new(&env.iox_root, &path, len)?;
+        let (file, tmp) = crate::mapping::create_new(&env.iox_root, &path, len)?;
         let mut map = map(&file, &path, len, cells)?;
         map.broadcast = waitv_works();
         // SAFETY: the header lies in the mapping; nobody else has the file yet.
@@ -147,7 +147,7 @@ impl Bells {
     }
 
     /// Open the mission's bells file, waiting for the world to make it until `deadline`.
-    pub fn open(env: &MissionEnv, deadline: Instant) -> Result<Bells, IpcError> {
+    pub fn open(env: &MissionEnv, deadline: Instant) -> Result<Bells, ShmError> {
         let path = path_of(env);
         loop {
             match Self::try_open(&path) {
@@ -158,7 +158,7 @@ impl Bells {
         }
     }
 
-    fn try_open(path: &Path) -> Result<Bells, IpcError> {
+    fn try_open(path: &Path) -> Result<Bells, ShmError> {
         let ino = inode(path).map_err(io(format!("opening {}", path.display())))?;
         if let Some(m) = cached(path, ino) {
             return Ok(Bells(m));
@@ -172,7 +172,7 @@ impl Bells {
             .metadata()
             .map_err(io(format!("reading {}", path.display())))?
             .len() as usize;
-        let bad = |why: &str| IpcError::Bells {
+        let bad = |why: &str| ShmError::Bells {
             path: path.to_path_buf(),
             why: why.into(),
         };
@@ -499,7 +499,7 @@ fn waitv_works() -> bool {
     )
 }
 
-fn map(file: &std::fs::File, path: &Path, len: usize, cells: usize) -> Result<Map, IpcError> {
+fn map(file: &std::fs::File, path: &Path, len: usize, cells: usize) -> Result<Map, ShmError> {
     Ok(Map {
         mem: Shared::map(file, path, len)?,
         cells,

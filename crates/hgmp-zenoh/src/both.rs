@@ -1,0 +1,154 @@
+//! What both ends of a bridge hold: the book of who may speak for each slot (`Gate`), the
+//! proxies of the agents that are not on this host, the Zenoh side (`Net`), the requests in
+//! flight both ways, and readiness between hosts.
+
+use crate::BridgeError;
+use crate::codec::Frame;
+use crate::gate::{Gate, ReadyRoute};
+use crate::net::{BUDGET, Net};
+use crate::proxy::Proxy;
+use crate::requests::Requests;
+use hgmp_model::messages::Role;
+use hgmp_model::params::Params;
+use hgmp_proto::gatherer_to_hunter::ReadinessWire;
+use hgmp_shm::{MissionEnv, S, ShmError, Sub};
+use iceoryx2::port::listener::Listener;
+use iceoryx2::prelude::PayloadHeader;
+use std::time::{Duration, Instant};
+use tracing::warn;
+
+/// The state both ends of a bridge share.
+pub(crate) struct Core {
+    pub(crate) env: MissionEnv,
+    pub(crate) params: Params,
+    pub(crate) gate: Gate,
+    pub(crate) net: Net,
+    /// By slot: the proxies of agents that run elsewhere.
+    pub(crate) proxies: Vec<Option<Proxy>>,
+    ready_sub: Sub<ReadinessWire>,
+    requests: Requests,
+}
+
+impl Core {
+    /// `here` by slot: the agent runs on this host. `deadline`: how long a request may wait
+    /// for its answer (the mission's phase deadline).
+    pub(crate) fn new(
+        env: MissionEnv,
+        params: Params,
+        net: Net,
+        here: Vec<bool>,
+        ready_sub: Sub<ReadinessWire>,
+        deadline: Duration,
+    ) -> Core {
+        let n = params.agents().len();
+        Core {
+            gate: Gate::new(env.id, params.clone(), here),
+            env,
+            params,
+            net,
+            proxies: (0..n).map(|_| None).collect(),
+            ready_sub,
+            requests: Requests::new(deadline),
+        }
+    }
+
+    pub(crate) fn mission(&self) -> u64 {
+        self.gate.mission()
+    }
+
+    /// Open a proxy for every slot that is not here (`up`: it also publishes the agent's
+    /// messages to the world), each with its listener on `ev/<slot>`.
+    pub(crate) fn open_proxies(
+        &mut self,
+        up: bool,
+        deadline: Instant,
+    ) -> Result<Vec<Listener<S>>, BridgeError> {
+        let mut listeners = Vec::new();
+        for (slot, a) in self.params.agents().into_iter().enumerate() {
+            if self.gate.is_here(slot) {
+                continue;
+            }
+            let (p, l) = Proxy::open(&self.env, &self.params, a, slot as u32, up, deadline)?;
+            self.gate.stand_in(slot, p.id());
+            self.proxies[slot] = Some(p);
+            listeners.push(l);
+        }
+        Ok(listeners)
+    }
+
+    /// Declare a queryable for every gatherer on this host.
+    pub(crate) fn declare_gatherers(
+        &self,
+    ) -> Result<Vec<zenoh::query::Queryable<()>>, BridgeError> {
+        let agents = self.params.agents();
+        let here = |(slot, a): &(usize, &hgmp_model::messages::AgentId)| {
+            a.role == Role::Gatherer && self.gate.is_here(*slot)
+        };
+        agents
+            .iter()
+            .enumerate()
+            .filter(here)
+            .map(|(_, a)| self.net.gatherer_queryable(a.index))
+            .collect()
+    }
+
+    /// This host's gatherers' readiness for hunters elsewhere, as frames to send.
+    pub(crate) fn ready_out(&mut self) -> Result<Vec<Frame>, BridgeError> {
+        let mut out = Vec::new();
+        while out.len() < BUDGET
+            && let Some(s) = self
+                .ready_sub
+                .receive()
+                .map_err(|e| ShmError::iox("receiving readiness", e))?
+        {
+            let w = *s.payload();
+            if self.gate.ready_from_here(&w, s.header().node_id().value()) {
+                out.push(Frame::Ready(w));
+            }
+        }
+        Ok(out)
+    }
+
+    /// Readiness from another host: published here by the gatherer's proxy, and its hunter
+    /// woken if it is here. True if the hunter is on neither host (the world's host relays it).
+    pub(crate) fn ready_in(&mut self, w: ReadinessWire) -> bool {
+        let g = match self.gate.ready_route(&w) {
+            ReadyRoute::Drop => return false,
+            ReadyRoute::Relay => return true,
+            ReadyRoute::Here(g) => g,
+        };
+        let Some(p) = self.proxies[g].as_mut() else {
+            return false;
+        };
+        if let Some(publisher) = &p.ready_pub
+            && publisher.send_copy(w).is_err()
+        {
+            warn!("a proxy could not publish readiness");
+        }
+        p.ring(&self.env, w.hunter);
+        false
+    }
+
+    /// Requests of this host's hunters to gatherers elsewhere: sent as Zenoh queries.
+    pub(crate) fn send_requests(&mut self) -> Result<(), BridgeError> {
+        self.requests
+            .send_out(&self.proxies, &mut self.gate, &self.net)
+    }
+
+    /// The answer to outgoing request `id`.
+    pub(crate) fn on_reply(&mut self, id: u64, bytes: Option<Vec<u8>>) {
+        let (gate, proxies) = (&mut self.gate, &mut self.proxies);
+        self.requests.on_reply(id, bytes, gate, proxies, &self.env);
+    }
+
+    /// A request from a hunter elsewhere for a gatherer here.
+    pub(crate) fn on_query(&mut self, to: Option<(u32, usize)>, q: zenoh::query::Query) {
+        let (gate, proxies) = (&mut self.gate, &mut self.proxies);
+        self.requests.on_query(to, q, gate, proxies, &self.env);
+    }
+
+    /// Reply to the requests whose gatherers answered.
+    pub(crate) fn poll_requests(&mut self) {
+        self.requests.poll();
+    }
+}

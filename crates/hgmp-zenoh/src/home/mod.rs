@@ -1,0 +1,279 @@
+//! The bridge on the world's host: a proxy for every agent that joins from elsewhere, and the
+//! world's phases, observations, board and this host's readiness sent down to the other hosts.
+//! This file holds the ports and the loop; what the bridge decides is `machine.rs`.
+
+mod machine;
+
+use crate::both::Core;
+use crate::codec::Frame;
+use crate::net::{BUDGET, Inbound, Net, send_frames};
+use crate::waits::{Waits, with_waits};
+use crate::wake::Wake;
+use crate::{BridgeArgs, BridgeError};
+use hgmp_model::messages::AgentId;
+use hgmp_proto::world_to_agent::{BoardItem, ObservationWire, Phase};
+use hgmp_shm::{Away, Bell, Door, MissionEnv, PubSub, S, ShmError, Sub};
+use iceoryx2::prelude::*;
+use machine::{Action, Event, Home};
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::{Duration, Instant};
+use tracing::{info, warn};
+use zenoh::Wait;
+
+/// The world's ports the bridge reads, and the world's bell.
+struct World {
+    phase: Sub<Phase>,
+    obs: Sub<[ObservationWire]>,
+    board: Sub<[BoardItem]>,
+    bell: Bell,
+    _services: (
+        PubSub<Phase>,
+        PubSub<[ObservationWire]>,
+        PubSub<[BoardItem]>,
+    ),
+    node: Node<S>,
+}
+
+impl World {
+    fn open(env: &MissionEnv, deadline: Instant) -> Result<World, BridgeError> {
+        let node = hgmp_shm::node(env, "zenoh-bridge")?;
+        let port = |what: &str, e: &dyn std::fmt::Debug| ShmError::iox(format!("bridge {what}"), e);
+        let phase = hgmp_shm::open_pubsub::<Phase>(&node, env, "phase", deadline)?;
+        let obs = hgmp_shm::open_slices::<ObservationWire>(&node, env, "obs", deadline)?;
+        let board = hgmp_shm::open_slices::<BoardItem>(&node, env, "board", deadline)?;
+        Ok(World {
+            phase: phase
+                .subscriber_builder()
+                .create()
+                .map_err(|e| port("phase", &e))?,
+            obs: obs
+                .subscriber_builder()
+                .create()
+                .map_err(|e| port("obs", &e))?,
+            board: board
+                .subscriber_builder()
+                .create()
+                .map_err(|e| port("board", &e))?,
+            bell: hgmp_shm::bell(&node, env, Door::World, deadline)?,
+            _services: (phase, obs, board),
+            node,
+        })
+    }
+
+    /// What the world published since the last look, down to the other hosts in the order
+    /// that keeps causality: the phases are taken first and sent last, after the readiness,
+    /// observations and board they are the signal for. The phases sent.
+    fn forward(
+        &self,
+        core: &mut Core,
+        down: &zenoh::pubsub::Publisher<'static>,
+    ) -> Result<Vec<Phase>, BridgeError> {
+        let bad = |what: &str, e: &dyn std::fmt::Debug| ShmError::iox(what, e);
+        let mut phases = Vec::new();
+        while phases.len() < BUDGET
+            && let Some(s) = self
+                .phase
+                .receive()
+                .map_err(|e| bad("receiving a phase", &e))?
+        {
+            phases.push(*s.payload());
+        }
+        let ready = core.ready_out()?;
+        send_frames(down, ready)?;
+        while let Some(s) = self.obs.receive().map_err(|e| bad("receiving obs", &e))? {
+            core.gate.note_nodes(s.payload());
+            send_frames(down, [Frame::Obs(s.payload().to_vec())])?;
+        }
+        while let Some(s) = self
+            .board
+            .receive()
+            .map_err(|e| bad("receiving the board", &e))?
+        {
+            send_frames(down, [Frame::Board(s.payload().to_vec())])?;
+        }
+        send_frames(down, phases.iter().copied().map(Frame::Phase))?;
+        Ok(phases)
+    }
+}
+
+/// What the loop carries out the machine's actions with.
+struct Hands<'a> {
+    core: Core,
+    world: World,
+    away: &'a Away,
+    down: zenoh::pubsub::Publisher<'static>,
+}
+
+impl Hands<'_> {
+    /// Carry out `action`; true if the bridge's work is done.
+    fn act(&mut self, action: Action) -> Result<bool, BridgeError> {
+        match action {
+            Action::ToWorld(m) => {
+                let p = self.core.proxies[m.header.sender as usize].as_ref();
+                if let Some(publisher) = p.and_then(|p| p.up_pub.as_ref())
+                    && publisher.send_copy(*m).is_err()
+                {
+                    warn!(
+                        slot = m.header.sender,
+                        "a proxy could not publish to the world"
+                    );
+                }
+                self.world.bell.ring();
+            }
+            Action::Ready(w) => {
+                if self.core.ready_in(w) {
+                    send_frames(&self.down, [Frame::Ready(w)])?;
+                }
+            }
+            Action::Away { slot, gone } => {
+                self.away.set(slot, gone);
+                if gone {
+                    // The world looks at once rather than at its next periodic look.
+                    self.world.bell.ring();
+                }
+            }
+            Action::Finish => return Ok(true),
+        }
+        Ok(false)
+    }
+}
+
+pub(crate) fn run(
+    args: &BridgeArgs,
+    remote: &[AgentId],
+    away: &Away,
+    session: zenoh::Session,
+    wake: Wake,
+    stop: Arc<AtomicBool>,
+) -> Result<(), BridgeError> {
+    let env = MissionEnv::new(&args.mission)?;
+    // The world writes the mission file once it has made the services.
+    let file = env.read_mission(args.join_timeout)?;
+    let file_text = crate::mission::text(&file)?;
+    let m = file.mission()?;
+    let params = m.params;
+    if let Some(a) = remote.iter().find(|a| params.slot_of(**a).is_none()) {
+        return Err(BridgeError::NotAnAgent(*a, args.mission.clone()));
+    }
+    let here: Vec<bool> = params
+        .agents()
+        .iter()
+        .map(|a| !remote.contains(a))
+        .collect();
+    let deadline = Instant::now() + args.join_timeout;
+    let world = World::open(&env, deadline)?;
+    let ready = hgmp_shm::open_pubsub(&world.node, &env, "ready", deadline)?;
+    let ready_sub = ready
+        .subscriber_builder()
+        .create()
+        .map_err(|e| ShmError::iox("bridge ready", e))?;
+    let net = Net::new(
+        session.clone(),
+        crate::keys::Keys::new(&env.name),
+        wake.poke(),
+    );
+    let deadline_ms = Duration::from_millis(m.runtime.phase_deadline_ms);
+    let mut core = Core::new(
+        env.clone(),
+        params.clone(),
+        net,
+        here,
+        ready_sub,
+        deadline_ms,
+    );
+    let listeners = core.open_proxies(true, deadline)?;
+    let keys = core.net.keys.clone();
+    let down = core.net.publisher(keys.down())?;
+    let _declared = (
+        core.net.subscribe_ups()?,
+        core.declare_gatherers()?,
+        core.net
+            .queryable(keys.mission(), "the mission's queryable", Inbound::Mission)?,
+        core.net.watch_alive(keys.alive("host/**"))?,
+        core.net.watch_alive(keys.agents_alive())?,
+    );
+    let _token = session
+        .liveliness()
+        .declare_token(keys.alive("world"))
+        .wait()
+        .map_err(|e| BridgeError::zenoh("declaring the world's liveliness", e))?;
+    let mut live = crate::watch::Relay::new(&session, &env.name)?;
+    let mut home = Home::new(&params, remote);
+    info!(mission = %env.name, remote = remote.len(), "bridge up: waiting for remote agents");
+    let mut hands = Hands {
+        core,
+        world,
+        away,
+        down,
+    };
+    let served = with_waits(&wake, &listeners, |waits| {
+        serve(&mut hands, &mut home, &mut live, &file_text, waits, &stop)
+    });
+    if hands.core.gate.refused > 0 {
+        warn!(
+            refused = hands.core.gate.refused,
+            "the bridge refused messages"
+        );
+    }
+    drop(listeners);
+    away.clear();
+    drop(hands);
+    let _ = session.close().wait();
+    served
+}
+
+/// The loop: what came from the network, then what the world published, then the requests
+/// both ways, until the machine says the work is done.
+fn serve(
+    hands: &mut Hands<'_>,
+    home: &mut Home,
+    live: &mut crate::watch::Relay,
+    file_text: &str,
+    waits: &Waits<'_>,
+    stop: &AtomicBool,
+) -> Result<(), BridgeError> {
+    let mission_key = hands.core.net.keys.mission();
+    loop {
+        for msg in hands.core.net.inbound() {
+            let event = match msg {
+                Inbound::Up(slot, bytes) => Event::Up(slot, Frame::from_bytes(&bytes)),
+                Inbound::Token(t, came) => Event::Token(t, came),
+                Inbound::Request(to, q) => {
+                    hands.core.on_query(to, q);
+                    continue;
+                }
+                Inbound::Reply(id, b) => {
+                    hands.core.on_reply(id, b);
+                    continue;
+                }
+                Inbound::Mission(q) => {
+                    let _ = q.reply(&mission_key, file_text.to_owned()).wait();
+                    continue;
+                }
+                // Nobody here subscribes to `down`.
+                Inbound::Down(_) => continue,
+            };
+            if let Some(a) = home.on(&mut hands.core.gate, event) {
+                hands.act(a)?;
+            }
+        }
+        let phases = hands.world.forward(&mut hands.core, &hands.down)?;
+        for p in phases {
+            home.on(&mut hands.core.gate, Event::Phase(p.phase));
+        }
+        hands.core.send_requests()?;
+        hands.core.poll_requests();
+        live.pump(&hands.core.env);
+        let refused = u32::try_from(hands.core.gate.refused).unwrap_or(u32::MAX);
+        hands.away.set_refused(refused);
+        let now = Instant::now();
+        let stop = stop.load(Ordering::Relaxed);
+        if let Some(a) = home.on(&mut hands.core.gate, Event::Idle { now, stop })
+            && hands.act(a)?
+        {
+            return Ok(());
+        }
+        waits.wait(Duration::from_millis(100));
+    }
+}
