@@ -17,7 +17,7 @@ mod exits;
 mod field;
 mod live;
 mod phases;
-pub mod roster;
+mod roster;
 mod serve;
 
 pub(crate) use roster::LOST_AFTER;
@@ -123,7 +123,7 @@ impl IpcWorld {
         let agents: Vec<AgentId> = world.agents().collect();
         let p = world.params();
         let sizes = Sizes::of(&agents);
-        let node = hgmp_shm::node(env, "world")?;
+        let node = hgmp_shm::node(env, hgmp_shm::WORLD)?;
         // Before the services, which agents wait for: an agent that found them finds this too.
         let team_field = field::TeamField::create(env, world)?;
         let sv = hgmp_shm::create(&node, env, sizes)?;

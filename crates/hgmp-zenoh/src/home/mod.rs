@@ -6,13 +6,15 @@ mod machine;
 
 use crate::both::Core;
 use crate::codec::Frame;
+use crate::keys::Keys;
 use crate::net::{BUDGET, Inbound, Net, send_frames};
 use crate::waits::{Waits, with_waits};
 use crate::wake::Wake;
 use crate::{BridgeArgs, BridgeError};
 use hgmp_model::messages::AgentId;
+use hgmp_proto::gatherer_to_hunter::ReadinessWire;
 use hgmp_proto::world_to_agent::{BoardItem, ObservationWire, Phase};
-use hgmp_shm::{Away, Bell, Door, MissionEnv, PubSub, S, ShmError, Sub};
+use hgmp_shm::{Away, Bell, Door, MissionEnv, S, ShmError, Sub};
 use iceoryx2::prelude::*;
 use machine::{Action, Event, Home};
 use std::sync::Arc;
@@ -27,22 +29,28 @@ struct World {
     obs: Sub<[ObservationWire]>,
     board: Sub<[BoardItem]>,
     bell: Bell,
-    _services: (
-        PubSub<Phase>,
-        PubSub<[ObservationWire]>,
-        PubSub<[BoardItem]>,
-    ),
-    node: Node<S>,
+    /// The services the ports came from (kept open while they live).
+    _services: Vec<Box<dyn std::any::Any>>,
+    _node: Node<S>,
 }
 
 impl World {
-    fn open(env: &MissionEnv, deadline: Instant) -> Result<World, BridgeError> {
+    /// The world's ports, and a subscriber to this host's readiness (for `Core`).
+    fn open(
+        env: &MissionEnv,
+        deadline: Instant,
+    ) -> Result<(World, Sub<ReadinessWire>), BridgeError> {
         let node = hgmp_shm::node(env, "zenoh-bridge")?;
         let port = |what: &str, e: &dyn std::fmt::Debug| ShmError::iox(format!("bridge {what}"), e);
         let phase = hgmp_shm::open_pubsub::<Phase>(&node, env, "phase", deadline)?;
         let obs = hgmp_shm::open_slices::<ObservationWire>(&node, env, "obs", deadline)?;
         let board = hgmp_shm::open_slices::<BoardItem>(&node, env, "board", deadline)?;
-        Ok(World {
+        let ready = hgmp_shm::open_pubsub::<ReadinessWire>(&node, env, "ready", deadline)?;
+        let ready_sub = ready
+            .subscriber_builder()
+            .create()
+            .map_err(|e| port("ready", &e))?;
+        let world = World {
             phase: phase
                 .subscriber_builder()
                 .create()
@@ -56,9 +64,15 @@ impl World {
                 .create()
                 .map_err(|e| port("board", &e))?,
             bell: hgmp_shm::bell(&node, env, Door::World, deadline)?,
-            _services: (phase, obs, board),
-            node,
-        })
+            _services: vec![
+                Box::new(phase),
+                Box::new(obs),
+                Box::new(board),
+                Box::new(ready),
+            ],
+            _node: node,
+        };
+        Ok((world, ready_sub))
     }
 
     /// What the world published since the last look, down to the other hosts in the order
@@ -156,48 +170,26 @@ pub(crate) fn run(
     if let Some(a) = remote.iter().find(|a| params.slot_of(**a).is_none()) {
         return Err(BridgeError::NotAnAgent(*a, args.mission.clone()));
     }
-    let here: Vec<bool> = params
+    let here = params
         .agents()
         .iter()
         .map(|a| !remote.contains(a))
         .collect();
     let deadline = Instant::now() + args.join_timeout;
-    let world = World::open(&env, deadline)?;
-    let ready = hgmp_shm::open_pubsub(&world.node, &env, "ready", deadline)?;
-    let ready_sub = ready
-        .subscriber_builder()
-        .create()
-        .map_err(|e| ShmError::iox("bridge ready", e))?;
-    let net = Net::new(
-        session.clone(),
-        crate::keys::Keys::new(&env.name),
-        wake.poke(),
-    );
-    let deadline_ms = Duration::from_millis(m.runtime.phase_deadline_ms);
+    let (world, ready_sub) = World::open(&env, deadline)?;
+    let net = Net::new(session.clone(), Keys::new(&env.name), wake.poke());
+    let answer_within = Duration::from_millis(m.runtime.phase_deadline_ms);
     let mut core = Core::new(
         env.clone(),
         params.clone(),
         net,
         here,
         ready_sub,
-        deadline_ms,
+        answer_within,
     );
     let listeners = core.open_proxies(true, deadline)?;
-    let keys = core.net.keys.clone();
-    let down = core.net.publisher(keys.down())?;
-    let _declared = (
-        core.net.subscribe_ups()?,
-        core.declare_gatherers()?,
-        core.net
-            .queryable(keys.mission(), "the mission's queryable", Inbound::Mission)?,
-        core.net.watch_alive(keys.alive("host/**"))?,
-        core.net.watch_alive(keys.agents_alive())?,
-    );
-    let _token = session
-        .liveliness()
-        .declare_token(keys.alive("world"))
-        .wait()
-        .map_err(|e| BridgeError::zenoh("declaring the world's liveliness", e))?;
+    let down = core.net.publisher(core.net.keys.down())?;
+    let _declared = declare(&core)?;
     let mut live = crate::watch::Relay::new(&session, &env.name)?;
     let mut home = Home::new(&params, remote);
     info!(mission = %env.name, remote = remote.len(), "bridge up: waiting for remote agents");
@@ -210,17 +202,36 @@ pub(crate) fn run(
     let served = with_waits(&wake, &listeners, |waits| {
         serve(&mut hands, &mut home, &mut live, &file_text, waits, &stop)
     });
-    if hands.core.gate.refused > 0 {
-        warn!(
-            refused = hands.core.gate.refused,
-            "the bridge refused messages"
-        );
+    let refused = hands.core.gate.refused;
+    if refused > 0 {
+        warn!(refused, "the bridge refused messages");
     }
     drop(listeners);
     away.clear();
     drop(hands);
     let _ = session.close().wait();
     served
+}
+
+/// What the world's host declares on Zenoh, held while the bridge runs: the other hosts'
+/// streams, this host's gatherers' queryables and the mission file's, the watch on the other
+/// hosts' tokens and their agents', and the world's own token.
+fn declare(core: &Core) -> Result<impl Sized + use<>, BridgeError> {
+    let (net, keys) = (&core.net, &core.net.keys);
+    let token = net
+        .session
+        .liveliness()
+        .declare_token(keys.alive("world"))
+        .wait()
+        .map_err(|e| BridgeError::zenoh("declaring the world's liveliness", e))?;
+    Ok((
+        net.subscribe_ups()?,
+        core.declare_gatherers()?,
+        net.queryable(keys.mission(), "the mission's queryable", Inbound::Mission)?,
+        net.watch_alive(keys.alive("host/**"))?,
+        net.watch_alive(keys.agents_alive())?,
+        token,
+    ))
 }
 
 /// The loop: what came from the network, then what the world published, then the requests
