@@ -3,13 +3,13 @@
 //! names (a slot, a gatherer, whose liveliness token it is).
 
 #[derive(Clone, Debug)]
-pub struct Keys {
+pub(crate) struct Keys {
     base: String,
 }
 
 /// Whose liveliness token a key is.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Token {
+pub(crate) enum Token {
     /// The world's host's bridge (`alive/world`).
     World,
     /// A bridge of another host (`alive/host/<zid>`).
@@ -21,78 +21,78 @@ pub enum Token {
 }
 
 impl Keys {
-    pub fn new(mission: &str) -> Self {
+    pub(crate) fn new(mission: &str) -> Self {
         Keys {
             base: format!("hgmp/{mission}"),
         }
     }
 
     /// The world's host -> the other hosts: phases, observations, board, readiness.
-    pub fn down(&self) -> String {
+    pub(crate) fn down(&self) -> String {
         format!("{}/down", self.base)
     }
 
     /// Another host -> the world's host: what the agent of `slot` says (its messages to the
     /// world, a gatherer's readiness). One key per slot, so that Zenoh's access control can
     /// let a host's certificate put only on its own agents' keys (docs/multi-host.md).
-    pub fn up(&self, slot: usize) -> String {
+    pub(crate) fn up(&self, slot: usize) -> String {
         format!("{}/up/{slot}", self.base)
     }
 
     /// Every slot's `up` key.
-    pub fn ups(&self) -> String {
+    pub(crate) fn ups(&self) -> String {
         format!("{}/up/*", self.base)
     }
 
     /// The slot of an `up` key.
-    pub fn up_slot(&self, key: &str) -> Option<usize> {
+    pub(crate) fn up_slot(&self, key: &str) -> Option<usize> {
         number(key.strip_prefix(&format!("{}/up/", self.base))?)
     }
 
     /// Gatherer `j`'s queryable (every hunter's requests): `gatherer/<j>/<hunter's slot>`.
-    pub fn gatherer(&self, j: u32) -> String {
+    pub(crate) fn gatherer(&self, j: u32) -> String {
         format!("{}/gatherer/{j}/*", self.base)
     }
 
     /// Where the hunter of `slot` sends its requests to gatherer `j`.
-    pub fn request(&self, j: u32, slot: usize) -> String {
+    pub(crate) fn request(&self, j: u32, slot: usize) -> String {
         format!("{}/gatherer/{j}/{slot}", self.base)
     }
 
     /// The gatherer and the hunter's slot of a request's key.
-    pub fn request_of(&self, key: &str) -> Option<(u32, usize)> {
+    pub(crate) fn request_of(&self, key: &str) -> Option<(u32, usize)> {
         let rest = key.strip_prefix(&format!("{}/gatherer/", self.base))?;
         let (j, slot) = rest.split_once('/')?;
         Some((j.parse().ok()?, number(slot)?))
     }
 
     /// The world's live feed, for watchers on other hosts.
-    pub fn live(&self) -> String {
+    pub(crate) fn live(&self) -> String {
         format!("{}/live", self.base)
     }
 
     /// The world's host's queryable: the mission file.
-    pub fn mission(&self) -> String {
+    pub(crate) fn mission(&self) -> String {
         format!("{}/mission", self.base)
     }
 
     /// Liveliness token of a bridge (`world`, `host/<zid>`).
-    pub fn alive(&self, who: &str) -> String {
+    pub(crate) fn alive(&self, who: &str) -> String {
         format!("{}/alive/{who}", self.base)
     }
 
     /// Liveliness token of the agent of `slot`, held by its host's bridge `zid`.
-    pub fn agent_alive(&self, slot: usize, zid: &str) -> String {
+    pub(crate) fn agent_alive(&self, slot: usize, zid: &str) -> String {
         format!("{}/alive/agent/{slot}/{zid}", self.base)
     }
 
     /// Every agent's liveliness token.
-    pub fn agents_alive(&self) -> String {
+    pub(crate) fn agents_alive(&self) -> String {
         format!("{}/alive/agent/**", self.base)
     }
 
     /// Whose liveliness token `key` is.
-    pub fn token(&self, key: &str) -> Token {
+    pub(crate) fn token(&self, key: &str) -> Token {
         if let Some(slot) = self.agent_slot(key) {
             return Token::Agent(slot);
         }
@@ -104,7 +104,7 @@ impl Keys {
     }
 
     /// The slot of an agent's liveliness token `key`, if it is one.
-    pub fn agent_slot(&self, key: &str) -> Option<usize> {
+    pub(crate) fn agent_slot(&self, key: &str) -> Option<usize> {
         let rest = key.strip_prefix(&format!("{}/alive/agent/", self.base))?;
         let (slot, zid) = rest.split_once('/')?;
         if zid.is_empty() || zid.contains('/') {

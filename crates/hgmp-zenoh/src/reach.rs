@@ -11,7 +11,7 @@ use std::time::{Duration, Instant};
 
 /// What knocking on the world's endpoints found.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Reach {
+pub(crate) enum Reach {
     /// Something listens on one of them (the world, or its host coming back).
     Open,
     /// Every one of them refused: the hosts are up, no world listens.
@@ -28,7 +28,7 @@ const EVERY: Duration = Duration::from_millis(250);
 
 /// Why this host's agents must leave a world they lost.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Leave {
+pub(crate) enum Leave {
     /// `--rejoin-for` is zero.
     AtOnce,
     /// The world's host refuses the connection: no world listens there any more.
@@ -38,7 +38,7 @@ pub enum Leave {
 }
 
 /// A bridge's wait for the world's host after its token went (a level: cut off or not).
-pub struct Rejoin {
+pub(crate) struct Rejoin {
     within: Duration,
     endpoints: Vec<String>,
     /// Since when the world's host is out of reach, and the next knock.
@@ -46,7 +46,7 @@ pub struct Rejoin {
 }
 
 impl Rejoin {
-    pub fn new(within: Duration, endpoints: Vec<String>) -> Rejoin {
+    pub(crate) fn new(within: Duration, endpoints: Vec<String>) -> Rejoin {
         Rejoin {
             within,
             endpoints,
@@ -54,12 +54,12 @@ impl Rejoin {
         }
     }
 
-    pub fn within(&self) -> Duration {
+    pub(crate) fn within(&self) -> Duration {
         self.within
     }
 
     /// The world's token went. `Some`: leave now.
-    pub fn cut(&mut self, now: Instant) -> Option<Leave> {
+    pub(crate) fn cut(&mut self, now: Instant) -> Option<Leave> {
         if self.within.is_zero() {
             return Some(Leave::AtOnce);
         }
@@ -68,12 +68,12 @@ impl Rejoin {
     }
 
     /// The world's token came (again): how long it was out of reach, if it was.
-    pub fn back(&mut self, now: Instant) -> Option<Duration> {
+    pub(crate) fn back(&mut self, now: Instant) -> Option<Duration> {
         self.cut.take().map(|(since, _)| now - since)
     }
 
     /// While cut off: whether to leave now (knocks at most every [`EVERY`]).
-    pub fn poll(&mut self, now: Instant) -> Option<Leave> {
+    pub(crate) fn poll(&mut self, now: Instant) -> Option<Leave> {
         let (since, next) = self.cut.as_mut()?;
         if now - *since > self.within {
             return Some(Leave::TooLong);
@@ -98,7 +98,7 @@ fn address(endpoint: &str) -> Option<&str> {
 }
 
 /// The endpoints a client of `config` connects to (a list, or a list per mode).
-pub fn endpoints(config: &zenoh::Config) -> Vec<String> {
+pub(crate) fn endpoints(config: &zenoh::Config) -> Vec<String> {
     let Ok(json) = config.get_json("connect/endpoints") else {
         return Vec::new();
     };
@@ -119,7 +119,7 @@ pub fn endpoints(config: &zenoh::Config) -> Vec<String> {
 }
 
 /// Knock on every endpoint (each at most [`KNOCK`] per address).
-pub fn knock(endpoints: &[String]) -> Reach {
+pub(crate) fn knock(endpoints: &[String]) -> Reach {
     let mut refused = 0;
     let mut tried = 0;
     for e in endpoints {

@@ -33,7 +33,7 @@ fn json_list(items: &[String]) -> String {
 }
 
 /// The Zenoh config of a bridge on `side`.
-pub fn config(opts: &ZenohOpts, side: &Side) -> Result<zenoh::Config, BridgeError> {
+pub(crate) fn config(opts: &ZenohOpts, side: &Side) -> Result<zenoh::Config, BridgeError> {
     let bad = |e: zenoh::Error| BridgeError::Config(e.to_string());
     let (mut c, file_text) = match &opts.config {
         Some(path) => {
@@ -70,7 +70,7 @@ pub fn config(opts: &ZenohOpts, side: &Side) -> Result<zenoh::Config, BridgeErro
 }
 
 /// Open the bridge's session.
-pub fn open(args: &BridgeArgs) -> Result<zenoh::Session, BridgeError> {
+pub(crate) fn open(args: &BridgeArgs) -> Result<zenoh::Session, BridgeError> {
     let c = config(&args.zenoh, &args.side)?;
     // A client whose world's host is not up yet: try again until the join timeout.
     let end = std::time::Instant::now() + args.join_timeout;

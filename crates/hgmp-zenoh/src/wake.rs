@@ -7,17 +7,17 @@ use iceoryx2_bb_posix::socket_pair::StreamingSocket;
 use std::sync::{Arc, Mutex};
 
 /// The bridge's end.
-pub struct Wake {
-    pub rx: StreamingSocket,
+pub(crate) struct Wake {
+    pub(crate) rx: StreamingSocket,
     tx: Arc<Mutex<StreamingSocket>>,
 }
 
 /// What a callback holds to wake the bridge.
 #[derive(Clone)]
-pub struct Poke(Arc<Mutex<StreamingSocket>>);
+pub(crate) struct Poke(Arc<Mutex<StreamingSocket>>);
 
 impl Poke {
-    pub fn poke(&self) {
+    pub(crate) fn poke(&self) {
         // A full socket means a wake-up is pending already.
         if let Ok(s) = self.0.lock() {
             let _ = s.try_send(&[1]);
@@ -26,7 +26,7 @@ impl Poke {
 }
 
 impl Wake {
-    pub fn new() -> Result<Self, BridgeError> {
+    pub(crate) fn new() -> Result<Self, BridgeError> {
         let (rx, tx) =
             StreamingSocket::create_pair().map_err(|e| BridgeError::Wake(format!("{e:?}")))?;
         Ok(Wake {
@@ -35,12 +35,12 @@ impl Wake {
         })
     }
 
-    pub fn poke(&self) -> Poke {
+    pub(crate) fn poke(&self) -> Poke {
         Poke(self.tx.clone())
     }
 
     /// Read every pending wake-up byte.
-    pub fn drain(&self) {
+    pub(crate) fn drain(&self) {
         let mut buf = [0u8; 256];
         // Bounded: at most 64 reads of what callbacks wrote meanwhile.
         for _ in 0..64 {
