@@ -33,7 +33,7 @@ fn json_list(items: &[String]) -> String {
 }
 
 /// The Zenoh config of a bridge on `side`.
-pub fn config(opts: &ZenohOpts, side: &Side) -> Result<zenoh::Config, BridgeError> {
+pub(crate) fn config(opts: &ZenohOpts, side: &Side) -> Result<zenoh::Config, BridgeError> {
     let bad = |e: zenoh::Error| BridgeError::Config(e.to_string());
     let (mut c, file_text) = match &opts.config {
         Some(path) => {
@@ -70,7 +70,7 @@ pub fn config(opts: &ZenohOpts, side: &Side) -> Result<zenoh::Config, BridgeErro
 }
 
 /// Open the bridge's session.
-pub fn open(args: &BridgeArgs) -> Result<zenoh::Session, BridgeError> {
+pub(crate) fn open(args: &BridgeArgs) -> Result<zenoh::Session, BridgeError> {
     let c = config(&args.zenoh, &args.side)?;
     // A client whose world's host is not up yet: try again until the join timeout.
     let end = std::time::Instant::now() + args.join_timeout;
@@ -90,6 +90,7 @@ pub fn open(args: &BridgeArgs) -> Result<zenoh::Session, BridgeError> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use hgmp_shm::Away;
 
     #[test]
     fn endpoints_and_scouting_go_into_the_config() {
@@ -98,7 +99,11 @@ mod tests {
             connect: vec![],
             config: None,
         };
-        let c = config(&opts, &Side::Home { remote: vec![] }).unwrap();
+        let home = Side::Home {
+            remote: vec![],
+            away: Away::default(),
+        };
+        let c = config(&opts, &home).unwrap();
         assert_eq!(c.get_json("scouting/multicast/enabled").unwrap(), "false");
         assert!(
             c.get_json("listen/endpoints")
@@ -116,7 +121,10 @@ mod tests {
         };
         let args = BridgeArgs {
             mission: "m".into(),
-            side: Side::Home { remote: vec![] },
+            side: Side::Home {
+                remote: vec![],
+                away: Away::default(),
+            },
             zenoh: opts,
             join_timeout: std::time::Duration::from_secs(1),
             rejoin_for: std::time::Duration::ZERO,
