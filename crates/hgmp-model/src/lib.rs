@@ -17,7 +17,9 @@ pub mod ground;
 pub mod maps;
 pub mod mission;
 
-pub use agents::{explore, gatherer, generalist, hunter, link, ordering, reasoning};
+pub use agents::{
+    allocator, cbba, explore, gatherer, generalist, greedy, hunter, link, ordering, reasoning,
+};
 pub use ground::{comms, error, grid, ids, limits, map, messages, params, rng, wire};
 pub use maps::{distance, frontier, known_map, search, sharing, team_map};
 pub use mission::{faults, memory, metrics, world};

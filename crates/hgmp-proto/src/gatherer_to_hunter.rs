@@ -34,6 +34,8 @@ pub mod response {
     /// The request was taken, but nothing reaches the hunter (an imperfect network lost the
     /// answer, or the request came too late to be answered; SPEC section 12).
     pub const NOTHING: u32 = 6;
+    /// A sequential single-item auction's bid: a marginal path cost (finite, >= 0) in `bid`.
+    pub const COST: u32 = 7;
 }
 
 /// A gatherer's answer to a hunter's request.

@@ -8,6 +8,7 @@
 
 pub mod agent_to_world;
 pub mod convert;
+pub mod gatherer_to_gatherer;
 pub mod gatherer_to_hunter;
 pub mod header;
 pub mod hunter_to_gatherer;

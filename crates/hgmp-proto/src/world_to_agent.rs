@@ -15,6 +15,9 @@ pub mod kind {
     /// An extra entry of the observation slice: the world's word on an agreement the agent
     /// reported (imperfect networks, SPEC section 12).
     pub const SETTLED: u16 = 5;
+    /// An extra entry of the observation slice: a task the central planner assigned to a
+    /// gatherer in this tick (`allocator = "central"`), laid out as `RECOVERED`.
+    pub const ASSIGNED: u16 = 6;
 }
 
 /// Values of [`ObservationWire::status`].

@@ -157,6 +157,7 @@ pub fn frame(world: &World) -> Frame {
                 kind: match a.kind {
                     NegotiationKind::Bargain => KindRec::Bargain,
                     NegotiationKind::Auction => KindRec::Auction,
+                    NegotiationKind::Claim => KindRec::Claim,
                 },
             })
             .collect(),

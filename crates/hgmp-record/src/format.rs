@@ -156,6 +156,8 @@ pub struct AgreementRec {
 pub enum KindRec {
     Bargain,
     Auction,
+    /// A gatherer-side allocator's claim (`allocator` greedy, cbba or a user's).
+    Claim,
 }
 
 /// A hunter gave its task up.

@@ -63,6 +63,7 @@ impl WatchState {
             let kind = match a.kind {
                 KindRec::Bargain => "bargain",
                 KindRec::Auction => "auction",
+                KindRec::Claim => "claim",
             };
             push(
                 &mut self.agreements,

@@ -206,7 +206,7 @@ pub fn request_kind(r: &HunterRequest) -> Kind {
 pub fn response_kind(r: &GathererResponse) -> Option<Kind> {
     match r {
         GathererResponse::Accept | GathererResponse::Reject => Some(Kind::Reply),
-        GathererResponse::Bid(_) => Some(Kind::Bid),
+        GathererResponse::Bid(_) | GathererResponse::Cost(_) => Some(Kind::Bid),
         GathererResponse::Ack => None,
     }
 }

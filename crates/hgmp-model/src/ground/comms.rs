@@ -173,10 +173,12 @@ pub enum Kind {
     Bid,
     Award,
     Regret,
+    /// A gatherer-to-gatherer message of a gatherer-side allocator (CBBA's consensus).
+    Peer,
 }
 
 impl Kind {
-    pub const ALL: [Kind; 7] = [
+    pub const ALL: [Kind; 8] = [
         Kind::Readiness,
         Kind::Offer,
         Kind::Reply,
@@ -184,6 +186,7 @@ impl Kind {
         Kind::Bid,
         Kind::Award,
         Kind::Regret,
+        Kind::Peer,
     ];
 
     pub fn name(self) -> &'static str {
@@ -195,6 +198,7 @@ impl Kind {
             Kind::Bid => "bid",
             Kind::Award => "award",
             Kind::Regret => "regret",
+            Kind::Peer => "peer",
         }
     }
 }
@@ -234,7 +238,7 @@ impl KindTally {
 /// conversations that ended because a reply never came.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct Tally {
-    pub kinds: [KindTally; 7],
+    pub kinds: [KindTally; 8],
     pub timeouts: u32,
 }
 
@@ -261,7 +265,7 @@ impl Tally {
         self.timeouts = self.timeouts.saturating_add(o.timeouts);
     }
 
-    /// The counts as 36 numbers (kind by kind: sent, delivered, late, lost, out of range; then
+    /// The counts as 41 numbers (kind by kind: sent, delivered, late, lost, out of range; then
     /// the timeouts), for the wire.
     pub fn to_words(&self) -> [u32; TALLY_WORDS] {
         let mut w = [0; TALLY_WORDS];
@@ -311,7 +315,11 @@ impl Tally {
         for k in Kind::ALL {
             let t = &self.kinds[k as usize];
             all.add(t);
-            by_kind.insert(k.name().to_owned(), counts(t));
+            // Only gatherer-side allocators send peer messages: the other reports keep their
+            // bytes.
+            if k != Kind::Peer || t.sent > 0 {
+                by_kind.insert(k.name().to_owned(), counts(t));
+            }
         }
         CommsReport {
             total: counts(&all),
@@ -350,7 +358,7 @@ pub struct CommsReport {
 }
 
 /// Numbers in [`Tally::to_words`].
-pub const TALLY_WORDS: usize = 7 * 5 + 1;
+pub const TALLY_WORDS: usize = 8 * 5 + 1;
 
 #[cfg(test)]
 mod tests {

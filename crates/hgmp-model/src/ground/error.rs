@@ -6,6 +6,21 @@ use crate::ground::ids::{AgentId, TaskId};
 use crate::ground::messages::{GathererResponse, HunterRequest};
 use thiserror::Error;
 
+/// Why the world refused a gatherer-side allocator's claim.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[non_exhaustive]
+pub enum ClaimRefusal {
+    /// The task is not on this tick's board as that hunter's (never announced, dropped, or
+    /// another hunter's).
+    NotAnnounced,
+    /// The gatherer's plan is full (`gatherer.queue` tasks assigned to it).
+    NoRoom,
+    /// Another gatherer's claim of the task was booked first.
+    Taken,
+    /// The share is not a finite number in [0, 1].
+    BadShare,
+}
+
 /// A message an agent or the world did not expect in its current state.
 #[derive(Clone, Debug, PartialEq, Error)]
 #[non_exhaustive]
@@ -37,6 +52,12 @@ pub enum ProtocolError {
     BadAgreement { task: TaskId },
     #[error("{what}: share or bid {value} is not a finite number in [0, 1]")]
     BadShare { what: &'static str, value: f64 },
+    #[error("claim of task {task} by gatherer {gatherer} refused: {why:?}")]
+    ClaimRefused {
+        gatherer: u32,
+        task: TaskId,
+        why: ClaimRefusal,
+    },
     /// A step that is not one legal move, goes beyond the agent's speed, or is taken by a
     /// hunter that holds a task.
     #[error("{agent} may not step from tile {from} to tile {to}")]

@@ -3,7 +3,7 @@
 //! are sized from these) all use them, and [`Params::check`] is the one test of a whole
 //! `Params` against them.
 
-use crate::ground::params::{Obstacles, Params, PlanOrdering, Scheme};
+use crate::ground::params::{Allocator, Obstacles, Params, PlanOrdering, Scheme};
 
 /// Tiles along each side of the grid.
 pub const GRID_SIDE: (u32, u32) = (1, 4096);
@@ -40,6 +40,22 @@ pub const COMMS_TIMEOUT: (u32, u32) = (1, 100_000);
 pub const LOSS_BELOW: f64 = 1.0;
 /// `comms.range` (tiles; above 0).
 pub const RANGE_MAX: f64 = 1.0e6;
+
+/// The most entries of one gatherer-to-gatherer message (`PeerMessage::entries`), and the
+/// most such messages a gatherer sends in a tick: the wire's slice is sized from them.
+pub const MAX_PEER_ENTRIES: usize = 256;
+pub const MAX_PEER_MESSAGES: usize = 8;
+/// The longest name of a user's allocator.
+pub const ALLOCATOR_NAME_MAX: usize = 32;
+
+/// Whether `name` can name a user's allocator: 1 to 32 of `a-z`, `0-9`, `-`, `_`, starting
+/// with a letter (it is a config word, a recording's field and a registry key).
+pub fn allocator_name_ok(name: &str) -> bool {
+    let mut chars = name.chars();
+    chars.next().is_some_and(|c| c.is_ascii_lowercase())
+        && name.len() <= ALLOCATOR_NAME_MAX
+        && chars.all(|c| c.is_ascii_lowercase() || c.is_ascii_digit() || c == '-' || c == '_')
+}
 
 /// A parameter outside its limits: the key (as in config files), its value, what is allowed.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
@@ -90,6 +106,16 @@ impl Params {
                 ok,
                 format!("0 <= p < {OBSTACLE_DENSITY_BELOW}"),
             )?;
+        }
+        if let Allocator::Own(name) = &self.allocator
+            && !allocator_name_ok(name)
+        {
+            return Err(LimitError {
+                key: "allocator",
+                value: format!("{name:?}"),
+                allowed: "a built-in allocator or 1 to 32 of a-z, 0-9, - and _, from a letter"
+                    .into(),
+            });
         }
         match self.scheme {
             Scheme::HunterGatherer => {

@@ -27,6 +27,10 @@ pub struct Observation {
     /// The world as notary (SPEC section 12, imperfect networks only): the agreements this agent
     /// reported that the world booked or voided in the last tick.
     pub settled: Vec<Settlement>,
+    /// The central planner (`allocator = "central"`): tasks the world assigned to this
+    /// gatherer in this tick, to take into its plan (empty otherwise).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub assigned: Vec<AssignedTask>,
 }
 
 impl Observation {
@@ -42,6 +46,7 @@ impl Observation {
             gathered: Vec::new(),
             recovered: Vec::new(),
             settled: Vec::new(),
+            assigned: Vec::new(),
         }
     }
 }
@@ -153,6 +158,9 @@ pub enum GathererResponse {
     Reject,
     Bid(f64),
     Ack,
+    /// A sequential single-item auction's bid (`allocator = "ssi"`): the marginal path cost of
+    /// inserting the task into the bidder's plan, in tiles (finite, >= 0; the lowest wins).
+    Cost(f64),
 }
 
 /// How a negotiation was run.
@@ -161,6 +169,8 @@ pub enum GathererResponse {
 pub enum NegotiationKind {
     Bargain,
     Auction,
+    /// A gatherer-side allocator's claim, booked by the world (no negotiation).
+    Claim,
 }
 
 /// An agreement: the task goes to the gatherer with these shares of I_ex.
@@ -207,4 +217,28 @@ impl Step {
             ..Step::default()
         }
     }
+}
+
+/// A gatherer-to-gatherer message of a gatherer-side allocator (CBBA's consensus, a user's own):
+/// entries whose meaning the allocator gives them. It travels under SPEC section 12 like every
+/// negotiation message: sent in phase 3 of tick t, it is read in phase 3 of tick
+/// t + 1 + `comms.latency_to_gatherer`, unless it was lost or out of range.
+#[derive(Clone, Debug, Default, PartialEq, Serialize)]
+pub struct PeerMessage {
+    /// The gatherer that sent it.
+    pub from: u32,
+    /// The gatherer it is for (`None`: every other gatherer, one message each).
+    pub to: Option<u32>,
+    /// At most [`crate::ground::limits::MAX_PEER_ENTRIES`].
+    pub entries: Vec<PeerEntry>,
+}
+
+/// One entry of a [`PeerMessage`]: three numbers and a value, plain data that crosses
+/// processes (and languages) as it is.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
+pub struct PeerEntry {
+    pub task: TaskId,
+    pub agent: u32,
+    pub tick: u32,
+    pub value: f64,
 }

@@ -27,6 +27,97 @@ impl Scheme {
     }
 }
 
+/// What a detected task goes through between a hunter's detection and a gatherer's plan: the
+/// seam of the model where missions differ (`docs/allocators.md`). The world, sensing,
+/// exploration, the gatherers' motion and planning, the metrics and the books are the same for
+/// every one.
+#[derive(Clone, Debug, PartialEq, Eq, Serialize)]
+#[serde(into = "String")]
+pub enum Allocator {
+    /// The paper's scheme: a bargain or a second-price auction with margins (SPEC sections 4-6).
+    HunterGatherer,
+    /// Every gatherer with room claims the announced task nearest to the end of its plan.
+    Greedy,
+    /// Sequential single-item auctions: the oldest announced task to every gatherer with room,
+    /// the lowest marginal path cost wins.
+    Ssi,
+    /// The consensus-based bundle algorithm (Choi, Brunet and How 2009) among the gatherers.
+    Cbba,
+    /// An omniscient planner: idle gatherers assigned every tick by optimal assignment.
+    Central,
+    /// A user's allocator, registered by this name by the executable that runs the mission: a
+    /// gatherer-side `GathererAllocator` that claims tasks, as `Greedy` and `Cbba` do.
+    Own(String),
+}
+
+impl Allocator {
+    /// The built-in allocators, in the order the documentation lists them.
+    pub const BUILT_IN: [Allocator; 5] = [
+        Allocator::HunterGatherer,
+        Allocator::Greedy,
+        Allocator::Ssi,
+        Allocator::Cbba,
+        Allocator::Central,
+    ];
+
+    /// The config spelling.
+    pub fn name(&self) -> &str {
+        match self {
+            Allocator::HunterGatherer => "hunter-gatherer",
+            Allocator::Greedy => "greedy",
+            Allocator::Ssi => "ssi",
+            Allocator::Cbba => "cbba",
+            Allocator::Central => "central",
+            Allocator::Own(name) => name,
+        }
+    }
+
+    /// The allocator of this config spelling: a built-in one, or a user's.
+    pub fn from_name(name: &str) -> Allocator {
+        Allocator::BUILT_IN
+            .into_iter()
+            .find(|a| a.name() == name)
+            .unwrap_or_else(|| Allocator::Own(name.to_owned()))
+    }
+
+    /// How a task gets from a hunter to a gatherer under this allocator.
+    pub fn route(&self) -> TaskRoute {
+        match self {
+            Allocator::HunterGatherer => TaskRoute::Negotiation,
+            Allocator::Ssi => TaskRoute::Auction,
+            Allocator::Central => TaskRoute::Planner,
+            Allocator::Greedy | Allocator::Cbba | Allocator::Own(_) => TaskRoute::Claims,
+        }
+    }
+
+    /// Whether this is the paper's scheme (the default: hunters' margins and drops apply).
+    pub fn is_scheme(&self) -> bool {
+        *self == Allocator::HunterGatherer
+    }
+}
+
+impl From<Allocator> for String {
+    fn from(a: Allocator) -> String {
+        a.name().to_owned()
+    }
+}
+
+/// The path a task takes from its hunter to a gatherer: what the world books and what the
+/// transports carry for an allocator.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum TaskRoute {
+    /// Readiness, then the hunter's bargain or auction; the world books the hunter's report.
+    Negotiation,
+    /// Readiness, then the hunter's sealed auction of marginal costs (lowest wins); the world
+    /// books the hunter's report.
+    Auction,
+    /// A gatherer-side allocator claims announced tasks in its step; the world books the first
+    /// valid claim of each task and tells both parties in their next observation.
+    Claims,
+    /// The world itself assigns hidden tasks to idle gatherers; hunters do nothing.
+    Planner,
+}
+
 /// How a hunter picks its frontier.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
 #[serde(rename_all = "snake_case")]
@@ -123,6 +214,9 @@ pub struct Margins {
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct Params {
     pub scheme: Scheme,
+    /// What a detected task goes through on its way to a gatherer (hunter-gatherer scheme only).
+    #[serde(skip_serializing_if = "Allocator::is_scheme")]
+    pub allocator: Allocator,
     pub grid_width: u32,
     pub grid_height: u32,
     pub connectivity: Connectivity,
@@ -171,6 +265,7 @@ impl Params {
     pub fn paper() -> Self {
         Params {
             scheme: Scheme::HunterGatherer,
+            allocator: Allocator::HunterGatherer,
             grid_width: 100,
             grid_height: 100,
             connectivity: Connectivity::Four,
@@ -237,6 +332,12 @@ impl Params {
             (Scheme::SingleType, Role::Generalist) if id.index < self.generalists => Some(id.index),
             _ => None,
         }
+    }
+
+    /// How a task reaches a gatherer: the allocator's route (single-type missions have none,
+    /// and answer `Negotiation`, which they never use).
+    pub fn route(&self) -> TaskRoute {
+        self.allocator.route()
     }
 
     /// Number of agent processes / state machines in the mission.

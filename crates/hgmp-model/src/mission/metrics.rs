@@ -121,6 +121,26 @@ pub struct MissionReport {
     /// with the defaults, so that those reports are the same bytes as before).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub comms: Option<CommsReport>,
+    /// The allocator and what its claims came to, when it is not the paper's scheme (absent
+    /// with the default, so that those reports are the same bytes as before).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub allocation: Option<AllocationReport>,
+}
+
+/// What an allocator other than the paper's scheme did (the report's `mission.allocation`):
+/// the same fields for every allocator, so that missions can be compared by them.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct AllocationReport {
+    /// `allocator` as configured.
+    pub allocator: String,
+    /// Tasks booked to a gatherer (claims, auctions, the planner's assignments).
+    pub booked: u32,
+    /// Claims the world received, and those it refused, by why.
+    pub claims: u32,
+    pub refused_not_announced: u32,
+    pub refused_no_room: u32,
+    pub refused_taken: u32,
+    pub refused_bad_share: u32,
 }
 
 /// Where every task is at the end, and whether any is lost or counted twice (SPEC section 8:

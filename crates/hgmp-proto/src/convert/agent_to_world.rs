@@ -106,6 +106,7 @@ fn kind_to_wire(k: NegotiationKind) -> u32 {
     match k {
         NegotiationKind::Bargain => 1,
         NegotiationKind::Auction => 2,
+        NegotiationKind::Claim => 3,
     }
 }
 
@@ -113,6 +114,7 @@ fn kind_from_wire(field: &'static str, k: u32) -> Result<NegotiationKind, ProtoE
     match k {
         1 => Ok(NegotiationKind::Bargain),
         2 => Ok(NegotiationKind::Auction),
+        3 => Ok(NegotiationKind::Claim),
         v => Err(ProtoError::Field {
             field,
             value: v as u64,

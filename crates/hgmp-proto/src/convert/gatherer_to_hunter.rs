@@ -30,6 +30,7 @@ pub fn response_to_wire(h: Header, hunter: u32, r: Option<&GathererResponse>) ->
         Some(GathererResponse::Reject) => (response::REJECT, 0.0),
         Some(GathererResponse::Bid(b)) => (response::BID, *b),
         Some(GathererResponse::Ack) => (response::ACK, 0.0),
+        Some(GathererResponse::Cost(c)) => (response::COST, *c),
         None => (response::REFUSED, 0.0),
     };
     ResponseWire {
@@ -59,6 +60,7 @@ pub fn response_from_wire(w: &ResponseWire) -> Result<Option<GathererResponse>, 
         response::REJECT => Some(GathererResponse::Reject),
         response::BID => Some(GathererResponse::Bid(share("bid", w.bid)?)),
         response::ACK => Some(GathererResponse::Ack),
+        response::COST => Some(GathererResponse::Cost(cost("cost", w.bid)?)),
         response::REFUSED | response::NOTHING => None,
         v => {
             return Err(ProtoError::Field {

@@ -13,11 +13,13 @@ use hgmp_model::messages::{AgentId, Announcement, Drop, MapShare, Role};
 use thiserror::Error;
 
 mod agent_to_world;
+mod gatherer_to_gatherer;
 mod gatherer_to_hunter;
 mod hunter_to_gatherer;
 mod world_to_agent;
 
 pub use agent_to_world::*;
+pub use gatherer_to_gatherer::*;
 pub use gatherer_to_hunter::*;
 pub use hunter_to_gatherer::*;
 pub use world_to_agent::*;

@@ -52,6 +52,14 @@ pub fn recovered_to_wire(h: Header, agent: u32, r: &AssignedTask) -> Observation
     }
 }
 
+/// A task the central planner assigned to the gatherer of `agent` (slot): as
+/// [`recovered_to_wire`], of kind `ASSIGNED` (decoded by [`recovered_from_wire`]).
+pub fn assigned_to_wire(h: Header, agent: u32, r: &AssignedTask) -> ObservationWire {
+    let mut w = recovered_to_wire(h, agent, r);
+    w.header.kind = world_to_agent::kind::ASSIGNED;
+    w
+}
+
 /// The world's word on an agreement of the agent of `agent` (slot): an extra entry of the
 /// observation slice; `_reserved` is 1 for agreed, 2 for voided.
 pub fn settled_to_wire(h: Header, agent: u32, s: &Settlement) -> ObservationWire {
@@ -150,6 +158,7 @@ pub fn observation_from_wire(w: &ObservationWire) -> Result<Observation, ProtoEr
         gathered: w.gathered[..w.gathered_len as usize].to_vec(),
         recovered: Vec::new(),
         settled: Vec::new(),
+        assigned: Vec::new(),
     })
 }
 

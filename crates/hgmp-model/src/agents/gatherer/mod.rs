@@ -13,7 +13,9 @@ use crate::ground::comms::BoardScope;
 use crate::ground::grid::{Grid, Tile};
 use crate::ground::ids::AgentId;
 use crate::ground::messages::{Announcement, Claim, MapShare, Observation, Readiness, Step};
-use crate::ground::params::{CostModel, IdleBehaviour, Params, PlanOrdering};
+use crate::ground::messages::{PeerMessage, Settlement};
+use crate::ground::params::{CostModel, IdleBehaviour, Params, PlanOrdering, TaskRoute};
+use allocate::{HeldPeer, Plugged};
 use crate::maps::distance::Distances;
 use refusals::Refusals;
 use serde::Serialize;
@@ -40,6 +42,8 @@ struct Candidate {
     interval: ProfitInterval,
     /// Upsilon plus the candidate, in the order of Gamma'.
     plan: Vec<PlanEntry>,
+    /// The sequential single-item auction's bid: the path length the candidate adds.
+    marginal: f64,
 }
 
 /// Where the gatherer is in this tick's negotiation, named for what it awaits.
@@ -56,9 +60,20 @@ enum Negotiation {
 }
 
 /// One gatherer's state machine.
-#[derive(Clone, Debug)]
+#[derive(Debug)]
 pub struct Gatherer {
     id: u32,
+    gatherers: u32,
+    /// How tasks reach it (the allocator's route).
+    route: TaskRoute,
+    /// Its gatherer-side allocator (`TaskRoute::Claims`).
+    allocator: Plugged,
+    /// The world's word on its claims, for the allocator's next turn.
+    claims_settled: Vec<Settlement>,
+    /// Peer messages on their way to it, and those it sent this tick.
+    peer_in: Vec<HeldPeer>,
+    peer_order: u32,
+    peer_out: Vec<PeerMessage>,
     reasoner: Reasoner,
     queue: usize,
     ordering: PlanOrdering,
@@ -121,6 +136,13 @@ impl Gatherer {
     pub fn new(id: u32, params: &Params, grid: Arc<Grid>) -> Self {
         Gatherer {
             id,
+            gatherers: params.gatherers,
+            route: params.route(),
+            allocator: Plugged(None),
+            claims_settled: Vec::new(),
+            peer_in: Vec::new(),
+            peer_order: 0,
+            peer_out: Vec::new(),
             reasoner: Reasoner::new(
                 params.gatherer_margins,
                 params.reward_gather,
@@ -189,6 +211,14 @@ impl Gatherer {
             .collect();
         let replan = !voided.is_empty() && self.plan.iter().any(|e| voided.contains(&e.task));
         self.plan.retain(|e| !voided.contains(&e.task));
+        if self.route == TaskRoute::Claims {
+            self.claims_settled.clear();
+            self.claims_settled.extend_from_slice(&obs.settled);
+            self.peer_out.clear();
+        }
+        if !obs.assigned.is_empty() {
+            self.take_assigned(&obs.assigned);
+        }
         if replan || !obs.recovered.is_empty() {
             // Back after a fault, within the recovery window: the tasks the world still has
             // assigned to this gatherer rejoin its plan, in the order of a new path.
@@ -253,7 +283,12 @@ impl Gatherer {
         keep.extend(self.plan.iter().map(|e| e.tile));
         keep.extend(waiting.iter().map(|&i| board[i].tile));
         self.distances.retain(|t| keep.contains(&t));
-        self.choose(board, &waiting);
+        match self.route {
+            TaskRoute::Negotiation => self.choose(board, &waiting),
+            TaskRoute::Auction => self.choose_ssi(board, &waiting),
+            TaskRoute::Claims => self.decide_claims(board, &waiting),
+            TaskRoute::Planner => {}
+        }
         self.scratch.waiting = waiting;
     }
 
@@ -331,6 +366,7 @@ impl Gatherer {
             tick: self.tick,
             interval,
             plan,
+            marginal: 0.0,
         })
     }
 
@@ -420,5 +456,6 @@ impl Gatherer {
     }
 }
 
+mod allocate;
 mod refusals;
 mod talk;

@@ -10,6 +10,7 @@ use crate::ground::comms::{Fate, Kind};
 use crate::ground::error::ProtocolError;
 use crate::ground::ids::AgentId;
 use crate::ground::messages::{Announcement, Claim, GathererResponse, HunterRequest, Readiness};
+use crate::ground::params::TaskRoute;
 
 impl Gatherer {
     /// Whether a conversation is still open (imperfect networks); ends it if the hunter has
@@ -88,13 +89,17 @@ impl Gatherer {
             {
                 // Judged with this tick's plan where it still passes, else as chosen.
                 let c = self.current(c.clone()).unwrap_or(c);
-                let b = reasoning::bid(c.interval);
+                let b = if self.route == TaskRoute::Auction {
+                    GathererResponse::Cost(c.marginal)
+                } else {
+                    GathererResponse::Bid(reasoning::bid(c.interval))
+                };
                 (
                     Negotiation::AwaitingAward {
                         c,
                         since: self.tick,
                     },
-                    GathererResponse::Bid(b),
+                    b,
                 )
             }
             (
@@ -148,6 +153,9 @@ impl Gatherer {
             cost: 0.0,
             first_posted: 0,
         };
+        if self.route == TaskRoute::Auction {
+            return self.consider_ssi(&a);
+        }
         self.consider(&a)
     }
 

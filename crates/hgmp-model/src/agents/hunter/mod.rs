@@ -16,7 +16,7 @@ use crate::ground::ids::{AgentId, TaskId};
 use crate::ground::messages::{
     Announcement, Drop, DropReason, HunterRequest, MapShare, NegotiationReport, Observation, Step,
 };
-use crate::ground::params::{AuctionPrice, OfferOrder, Params};
+use crate::ground::params::{AuctionPrice, OfferOrder, Params, TaskRoute};
 use crate::ground::rng::{self, Stream};
 use crate::maps::known_map::Discs;
 use crate::maps::sharing::Sharing;
@@ -79,6 +79,8 @@ pub struct AnnounceOut {
 #[derive(Debug)]
 pub struct Hunter {
     id: u32,
+    /// How its tasks reach a gatherer (the allocator's route).
+    route: TaskRoute,
     reasoner: Reasoner,
     patience: u32,
     offer_order: OfferOrder,
@@ -121,6 +123,7 @@ impl Hunter {
     ) -> Self {
         Hunter {
             id,
+            route: params.route(),
             reasoner: Reasoner::new(
                 params.hunter_margins,
                 params.reward_hunt,
@@ -205,6 +208,10 @@ impl Hunter {
         }
         for st in &obs.settled {
             match self.hold {
+                // A gatherer's claim of the task was booked (`TaskRoute::Claims`).
+                Some(h) if h.task == st.task && st.agreed && self.route == TaskRoute::Claims => {
+                    self.hold = None;
+                }
                 Some(h) if h.task == st.task && h.agreed => {
                     if st.agreed {
                         self.hold = None;
@@ -249,7 +256,9 @@ impl Hunter {
             drop: None,
         };
         if let Some(h) = self.hold.filter(|h| !h.agreed) {
-            let reason = if self.reasoner.interval(h.cost).is_none() {
+            // Margins are the paper's scheme's: the other allocators drop only by patience.
+            let margins = self.route == TaskRoute::Negotiation;
+            let reason = if margins && self.reasoner.interval(h.cost).is_none() {
                 Some(DropReason::Unprofitable)
             } else if tick.saturating_sub(h.taken_tick) >= self.patience {
                 Some(DropReason::Patience)
@@ -308,7 +317,8 @@ impl Hunter {
 
     /// [`Hunter::poll_step`] into `step` (overwritten; its buffer reused).
     pub fn poll_step_into(&mut self, tick: u32, step: &mut Step) {
-        if self.hold.is_some() {
+        if self.hold.is_some() || self.route == TaskRoute::Planner {
+            // The central planner needs no exploring: its hunters stay where they are.
             step.tiles.clear();
         } else {
             self.explorer

@@ -7,16 +7,31 @@
 
 use super::{Hold, Hunter, Negotiation};
 use crate::agents::link::{ToHunter, request_kind, response_kind};
-use crate::agents::reasoning::{self, AuctionOutcome};
+use crate::agents::greedy::EVEN_SHARE;
+use crate::agents::reasoning::{self, AuctionOutcome, ProfitInterval};
 use crate::ground::comms::{Fate, Kind};
 use crate::ground::error::ProtocolError;
 use crate::ground::ids::AgentId;
 use crate::ground::messages::{
     Agreement, GathererResponse, HunterRequest, NegotiationKind, NegotiationReport, Readiness,
 };
-use crate::ground::params::OfferOrder;
+use crate::ground::params::{OfferOrder, TaskRoute};
 use rand::RngExt;
 use rand::seq::SliceRandom;
+
+/// The winner of a sequential single-item auction: the lowest valid marginal cost, ties to
+/// the lower gatherer (bidders are ascending); one bid is enough.
+pub fn ssi_winner(bidders: &[u32], costs: &[Option<f64>]) -> Option<u32> {
+    let mut best: Option<(f64, u32)> = None;
+    for (&g, c) in bidders.iter().zip(costs) {
+        if let Some(c) = *c
+            && best.is_none_or(|(b, _)| c < b)
+        {
+            best = Some((c, g));
+        }
+    }
+    best.map(|(_, g)| g)
+}
 
 /// Whether `from` is a bidder asked (among the first `asked`) whose bid has not come.
 fn awaits_bid(bidders: &[u32], answered: &[bool], asked: usize, from: u32) -> bool {
@@ -120,7 +135,7 @@ impl Hunter {
                     asked,
                     ..
                 },
-                GathererResponse::Bid(_),
+                GathererResponse::Bid(_) | GathererResponse::Cost(_),
             ) => awaits_bid(bidders, answered, *asked, from),
             _ => false,
         }
@@ -184,10 +199,14 @@ impl Hunter {
             return false;
         }
         self.readiness.sort_unstable();
-        let Some(interval) = self.reasoner.interval(h.cost) else {
-            return false;
+        let ssi = self.route == TaskRoute::Auction;
+        let interval = match self.reasoner.interval(h.cost) {
+            Some(i) => i,
+            // The sequential single-item auction has no margins.
+            None if ssi => ProfitInterval { low: 0.0, up: 1.0 },
+            None => return false,
         };
-        if self.readiness.len() == 1 {
+        if self.readiness.len() == 1 && !ssi {
             let mut offers = reasoning::offers(interval);
             if self.offer_order == OfferOrder::Random {
                 offers.shuffle(&mut self.rng);
@@ -380,9 +399,24 @@ impl Hunter {
                     since,
                 },
                 GathererResponse::Bid(b),
-            ) if awaits_bid(&bidders, &answered, asked, from) => {
+            ) if awaits_bid(&bidders, &answered, asked, from) && self.route != TaskRoute::Auction => {
                 let i = bidders.iter().position(|&g| g == from).unwrap_or(0);
                 bids[i] = (b.is_finite() && (0.0..=1.0).contains(&b)).then_some(b);
+                answered[i] = true;
+                self.after_bid(bidders, bids, answered, asked, since)
+            }
+            (
+                Negotiation::AwaitingBids {
+                    bidders,
+                    mut bids,
+                    mut answered,
+                    asked,
+                    since,
+                },
+                GathererResponse::Cost(c),
+            ) if awaits_bid(&bidders, &answered, asked, from) && self.route == TaskRoute::Auction => {
+                let i = bidders.iter().position(|&g| g == from).unwrap_or(0);
+                bids[i] = (c.is_finite() && c >= 0.0).then_some(c);
                 answered[i] = true;
                 self.after_bid(bidders, bids, answered, asked, since)
             }
@@ -458,6 +492,10 @@ impl Hunter {
         let Some(h) = self.hold else {
             return Negotiation::Done;
         };
+        if self.route == TaskRoute::Auction {
+            let winner = ssi_winner(bidders, bids).map(|g| (g, EVEN_SHARE));
+            return self.notify(h, bidders, winner);
+        }
         let valid: Vec<(u32, f64)> = bidders
             .iter()
             .zip(bids)
@@ -478,6 +516,12 @@ impl Hunter {
                 winner = Some((valid[w].0, 1.0 - price));
             }
         }
+        self.notify(h, bidders, winner)
+    }
+
+    /// The auction's end: the agreement with the winner (if any), then an award or a regret
+    /// to each bidder.
+    fn notify(&mut self, h: Hold, bidders: &[u32], winner: Option<(u32, f64)>) -> Negotiation {
         if let Some((g, share_gatherer)) = winner {
             self.agree(h.task, g, share_gatherer, NegotiationKind::Auction);
         }

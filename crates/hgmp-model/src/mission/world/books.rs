@@ -122,6 +122,7 @@ impl World {
         if !p.comms.is_perfect() {
             m.comms = Some(self.comms.report(self.voided));
         }
+        m.allocation = self.allocation_report();
         m.gamma_t = gamma;
         m.cost_total = cost_total;
         m.eta_t = effectiveness(gamma, cost_total);

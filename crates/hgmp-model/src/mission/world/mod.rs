@@ -15,13 +15,13 @@ use crate::ground::messages::{
     Agreement, Announcement, AssignedTask, Drop, DropReason, NegotiationKind, NegotiationReport,
     Observation, Settlement, Sighting, Step,
 };
-use crate::ground::params::{CostModel, Params, Scheme, StartPlacement};
+use crate::ground::params::{CostModel, Params, TaskRoute, Scheme, StartPlacement};
 use crate::ground::rng::{self, Stream};
 use crate::maps::known_map::Discs;
 use crate::maps::known_map::KnownMap;
 use crate::maps::mission_grid::mission_grid;
 use crate::mission::metrics::{
-    AgentBook, AgentReport, MissionReport, Report, TaskTally, effectiveness,
+    AgentBook, AgentReport, AllocationReport, MissionReport, Report, TaskTally, effectiveness,
 };
 use rand::RngExt;
 use rand::rngs::ChaCha8Rng;
@@ -31,10 +31,14 @@ use std::sync::Arc;
 use thiserror::Error;
 
 mod books;
+mod claims;
 mod faults;
 mod notary;
+mod planner;
 mod rules;
 mod sensing;
+
+pub use planner::assign;
 
 use crate::ground::wire::Fnv;
 
@@ -148,6 +152,8 @@ struct Body {
     rejoined_at: Option<u32>,
     /// The world's word on agreements it reported, for its next observation (SPEC section 12).
     settled: Vec<Settlement>,
+    /// Tasks the central planner assigned to it this tick, for this tick's observation.
+    assigned: Vec<AssignedTask>,
 }
 
 /// The bytes of one agent's body, for `Params::memory_estimate` (its vectors are short).
@@ -183,6 +189,10 @@ pub struct World {
     comms: crate::ground::comms::Tally,
     /// Agreements the notary voided.
     voided: u32,
+    /// The counts of the report's `allocation` section.
+    allocation: AllocationReport,
+    /// The central planner's state (`allocator = "central"`).
+    planner: Option<planner::Planner>,
 }
 
 impl World {
@@ -229,6 +239,7 @@ impl World {
                     lost_at: None,
                     rejoined_at: None,
                     settled: Vec::new(),
+                    assigned: Vec::new(),
                 }
             })
             .collect();
@@ -268,7 +279,12 @@ impl World {
             notary: notary::Notary::default(),
             comms: crate::ground::comms::Tally::default(),
             voided: 0,
+            allocation: AllocationReport::default(),
+            planner: None,
         };
+        if params.scheme == Scheme::HunterGatherer && params.route() == TaskRoute::Planner {
+            world.planner = Some(planner::Planner::new(&world.grid));
+        }
         for _ in 0..params.tasks {
             world.spawn();
         }

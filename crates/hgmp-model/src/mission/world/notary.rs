@@ -101,7 +101,7 @@ impl World {
                 .is_some_and(|i| self.bodies[i].holding == Some(task))
     }
 
-    fn tell(&mut self, id: AgentId, task: TaskId, agreed: bool) {
+    pub(super) fn tell(&mut self, id: AgentId, task: TaskId, agreed: bool) {
         if let Some(i) = self.slot(id) {
             self.bodies[i].settled.push(Settlement { task, agreed });
         }

@@ -89,6 +89,10 @@ impl World {
         match r.kind {
             NegotiationKind::Bargain => self.mission.bargains += 1,
             NegotiationKind::Auction => self.mission.auctions += 1,
+            // A claim is not negotiated: the world books it from the gatherer's step.
+            NegotiationKind::Claim => {
+                return self.refuse(ProtocolError::BadAgreement { task: r.task });
+            }
         }
         self.mission.offers_sent += r.offers_sent as u32;
         self.mission.rejected_offers += r.offers_rejected as u32;
@@ -184,7 +188,11 @@ impl World {
             self.comms.add(t);
         }
         if let Some(c) = step.claim {
-            if id.role == Role::Gatherer && !self.params.comms.is_perfect() {
+            let claims = self.params.route() == TaskRoute::Claims;
+            if id.role == Role::Gatherer && claims {
+                // Refused claims are counted in the report's `allocation`, not as invalid.
+                let _ = self.handle_claim(id.index, c);
+            } else if id.role == Role::Gatherer && !self.params.comms.is_perfect() {
                 self.notary.gatherer_says(id.index, c, self.tick);
             } else {
                 self.mission.invalid_messages += 1;

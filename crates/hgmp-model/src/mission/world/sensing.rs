@@ -66,13 +66,20 @@ impl World {
         self.board.clear();
         self.log.clear();
         let mut offered_now: BTreeSet<TaskId> = BTreeSet::new();
+        if self.planner.is_some() {
+            self.plan_central();
+        }
+        // The central planner's hunters take nothing (it knows every task already).
+        let hunters_sense = self.planner.is_none();
         for i in 0..self.bodies.len() {
             let id = self.bodies[i].id;
             // Each body's disc is stamped on the known map as it comes (nothing here reads the
             // map), in the same pass as the sensor's look at it.
             let offered = match id.role {
                 Role::Hunter | Role::Generalist
-                    if self.bodies[i].alive && self.bodies[i].holding.is_none() =>
+                    if self.bodies[i].alive
+                        && self.bodies[i].holding.is_none()
+                        && (hunters_sense || id.role == Role::Generalist) =>
                 {
                     self.sense(i, &offered_now, tick)
                 }
@@ -116,6 +123,7 @@ impl World {
                     gathered: std::mem::take(&mut b.gathered_last_tick),
                     recovered: std::mem::take(&mut b.recovered),
                     settled: std::mem::take(&mut b.settled),
+                    assigned: std::mem::take(&mut b.assigned),
                 },
             ));
         }
