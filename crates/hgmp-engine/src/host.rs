@@ -19,9 +19,10 @@ use hgmp_model::generalist::Generalist;
 use hgmp_model::grid::Grid;
 use hgmp_model::hunter::Hunter;
 use hgmp_model::link::ToHunter;
+use crate::alloc::Registry;
 use hgmp_model::messages::{
     AgentId, Announcement, Drop, GathererResponse, HunterRequest, MapShare, NegotiationReport,
-    Observation, Readiness, Role, Step,
+    Observation, PeerMessage, Readiness, Role, Step,
 };
 use hgmp_model::params::Params;
 use hgmp_model::sharing::Sharing;
@@ -71,7 +72,7 @@ impl Agent {
 
     /// The agent with this id, sharing what its host shares between its agents (`sharing`,
     /// made by the host: the in-process transport one for all, an agent process one for its
-    /// agent).
+    /// agent), with the built-in allocators only.
     pub fn hosted(
         id: AgentId,
         params: &Params,
@@ -79,9 +80,28 @@ impl Agent {
         discs: Arc<Discs>,
         sharing: &Sharing,
     ) -> Self {
+        Agent::hosted_in(id, params, grid, discs, sharing, &Registry::built_in())
+    }
+
+    /// As [`Agent::hosted`], a gatherer with its gatherer-side allocator from `registry`
+    /// (which the host checked can run the mission's: [`Registry::check`]).
+    pub fn hosted_in(
+        id: AgentId,
+        params: &Params,
+        grid: Arc<Grid>,
+        discs: Arc<Discs>,
+        sharing: &Sharing,
+        registry: &Registry,
+    ) -> Self {
         match id.role {
             Role::Hunter => Agent::Hunter(Hunter::hosted(id.index, params, grid, discs, sharing)),
-            Role::Gatherer => Agent::Gatherer(Gatherer::new(id.index, params, grid)),
+            Role::Gatherer => {
+                let mut g = Gatherer::new(id.index, params, grid);
+                if let Some(a) = registry.make(params, id.index) {
+                    g.plug(a);
+                }
+                Agent::Gatherer(g)
+            }
             Role::Generalist => {
                 Agent::Generalist(Generalist::hosted(id.index, params, grid, discs, sharing))
             }
@@ -181,6 +201,28 @@ impl Agent {
                 g.handle_board(board);
                 g.poll_readiness()
             }
+        }
+    }
+
+    /// Phase 3, after [`Agent::ready`]: the peer messages a gatherer sent (one a receiver).
+    pub fn take_peer_out(&mut self) -> Vec<PeerMessage> {
+        match self {
+            Agent::Gatherer(g) => g.take_peer_out(),
+            _ => Vec::new(),
+        }
+    }
+
+    /// A peer message sent in tick `sent` reached this agent (a gatherer holds it until due;
+    /// anyone else refuses it).
+    pub fn receive_peer(&mut self, sent: u32, msg: PeerMessage) -> Result<(), ProtocolError> {
+        match self {
+            Agent::Gatherer(g) => {
+                g.receive_peer(sent, msg);
+                Ok(())
+            }
+            _ => Err(ProtocolError::Unexpected {
+                from: AgentId::gatherer(msg.from),
+            }),
         }
     }
 

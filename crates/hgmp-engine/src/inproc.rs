@@ -2,6 +2,7 @@
 //! by function call in sender order. This is the deterministic reference the iceoryx2 runtime
 //! must match, and the fast path for experiments.
 
+use crate::alloc::{AllocError, Registry};
 use crate::host::{self, Agent, Peers, Reply};
 use crate::transport::{Announced, Transport, TransportError};
 use hgmp_model::messages::{
@@ -46,17 +47,29 @@ impl Peers for GathererPeers<'_> {
 impl InProc {
     /// The agents of the world's mission, built from its parameters; they share what one
     /// process can share between its explorers (team maps: one copy of a map they all know).
+    /// Built-in allocators only (a user's allocator: [`InProc::with_registry`]).
     pub fn new(world: &World) -> Self {
+        Self::build(world, &Registry::built_in())
+    }
+
+    /// As [`InProc::new`], the gatherers' allocators from `registry`.
+    pub fn with_registry(world: &World, registry: &Registry) -> Result<Self, AllocError> {
+        registry.check(world.params())?;
+        Ok(Self::build(world, registry))
+    }
+
+    fn build(world: &World, registry: &Registry) -> Self {
         let sharing = Sharing::new();
         let agents: Vec<Agent> = world
             .agents()
             .map(|id| {
-                Agent::hosted(
+                Agent::hosted_in(
                     id,
                     world.params(),
                     world.grid().clone(),
                     world.discs().clone(),
                     &sharing,
+                    registry,
                 )
             })
             .collect();
@@ -178,12 +191,26 @@ impl Transport for InProc {
         board: &[Announcement],
         shares: &[MapShare],
     ) -> Result<(), TransportError> {
+        let mut peers = Vec::new();
         for a in &mut self.agents {
             if let Some(r) = a.ready(tick, board, shares) {
                 match self.readiness.get_mut(r.hunter as usize) {
                     Some(inbox) => inbox.push(r),
                     None => self.refused += 1,
                 }
+            }
+            peers.extend(a.take_peer_out());
+        }
+        // Gatherers' messages to gatherers, after every gatherer chose: read next tick.
+        for m in peers {
+            let to = m.to.map(|g| self.hunters + g as usize);
+            match to.and_then(|k| self.agents.get_mut(k)) {
+                Some(a) => {
+                    if a.receive_peer(tick, m).is_err() {
+                        self.refused += 1;
+                    }
+                }
+                None => self.refused += 1,
             }
         }
         Ok(())

@@ -3,10 +3,14 @@
 //! itself (callers write the files), starts no process and reads no clock.
 #![forbid(unsafe_code)]
 
+pub mod alloc;
 pub mod host;
 pub mod inproc;
 pub mod mission;
 pub mod output;
 pub mod transport;
 
-pub use mission::{EngineError, digest_line, run, run_inproc, run_inproc_observed, run_inspected};
+pub use mission::{
+    EngineError, digest_line, run, run_inproc, run_inproc_in, run_inproc_observed,
+    run_inproc_observed_in, run_inspected,
+};

@@ -1,6 +1,7 @@
 //! The world's tick loop: the five phases of SPEC section 7 over any [`Transport`], the same
 //! loop for the in-process engine and the world-server process.
 
+use crate::alloc::{AllocError, Registry};
 use crate::inproc::InProc;
 use crate::transport::{Announced, Transport, TransportError};
 use hgmp_model::metrics::Report;
@@ -16,6 +17,8 @@ pub enum EngineError {
     World(#[from] WorldError),
     #[error(transparent)]
     Transport(#[from] TransportError),
+    #[error(transparent)]
+    Alloc(#[from] AllocError),
 }
 
 /// Run the world's mission over `transport` to its end. `on_tick` sees the world after every
@@ -113,8 +116,13 @@ fn run_local(
 /// A whole mission in this process: a pure function of the parameters (seed included).
 /// The fast path of experiments: the invariant is not checked at every tick.
 pub fn run_inproc(params: &Params) -> Result<Report, EngineError> {
+    run_inproc_in(params, &Registry::built_in())
+}
+
+/// As [`run_inproc`], with the allocators of `registry`.
+pub fn run_inproc_in(params: &Params, registry: &Registry) -> Result<Report, EngineError> {
     let mut world = World::new(params)?;
-    let mut transport = InProc::new(&world);
+    let mut transport = InProc::with_registry(&world, registry)?;
     run_local(&mut world, &mut transport, |_| {})
 }
 
@@ -124,9 +132,18 @@ pub fn run_inproc_observed(
     params: &Params,
     on_tick: impl FnMut(&World),
 ) -> Result<Report, EngineError> {
+    run_inproc_observed_in(params, &Registry::built_in(), on_tick)
+}
+
+/// As [`run_inproc_observed`], with the allocators of `registry`.
+pub fn run_inproc_observed_in(
+    params: &Params,
+    registry: &Registry,
+    on_tick: impl FnMut(&World),
+) -> Result<Report, EngineError> {
     let mut world = World::new(params)?;
     world.check_every_tick(true);
-    let mut transport = InProc::new(&world);
+    let mut transport = InProc::with_registry(&world, registry)?;
     run_local(&mut world, &mut transport, on_tick)
 }
 

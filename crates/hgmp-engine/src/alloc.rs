@@ -1,0 +1,110 @@
+//! The allocators a host can build, by name: the built-in ones, and those an executable
+//! registers before it hands over to HGMP (`docs/allocators.md`). A host (the in-process
+//! transport, an agent process) builds each gatherer's gatherer-side allocator from here.
+
+use hgmp_model::allocator::{GathererAllocator, Setup};
+use hgmp_model::cbba::Cbba;
+use hgmp_model::greedy::Greedy;
+use hgmp_model::limits::allocator_name_ok;
+use hgmp_model::params::{Allocator, Params, Scheme};
+use std::sync::Arc;
+use thiserror::Error;
+
+/// Builds one gatherer's allocator.
+pub type Make = Arc<dyn Fn(&Setup) -> Box<dyn GathererAllocator> + Send + Sync>;
+
+/// A registry's refusal.
+#[derive(Clone, Debug, PartialEq, Eq, Error)]
+#[non_exhaustive]
+pub enum AllocError {
+    #[error("no allocator is named {name:?} here (known: {known})")]
+    Unknown { name: String, known: String },
+    #[error(
+        "cannot register an allocator named {name:?}: it is built in, registered already, or not \
+         1 to 32 of a-z, 0-9, - and _ from a letter"
+    )]
+    BadName { name: String },
+}
+
+/// See the module doc.
+#[derive(Clone, Default)]
+pub struct Registry {
+    own: Vec<(String, Make)>,
+}
+
+impl std::fmt::Debug for Registry {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_list().entries(self.names()).finish()
+    }
+}
+
+impl Registry {
+    /// The built-in allocators only.
+    pub fn built_in() -> Self {
+        Registry::default()
+    }
+
+    /// Register a user's gatherer-side allocator under `name` (what `allocator = "NAME"`
+    /// selects).
+    pub fn register(
+        &mut self,
+        name: &str,
+        make: impl Fn(&Setup) -> Box<dyn GathererAllocator> + Send + Sync + 'static,
+    ) -> Result<&mut Self, AllocError> {
+        let taken = !matches!(Allocator::from_name(name), Allocator::Own(_))
+            || self.own.iter().any(|(n, _)| n == name);
+        if taken || !allocator_name_ok(name) {
+            return Err(AllocError::BadName { name: name.into() });
+        }
+        self.own.push((name.to_owned(), Arc::new(make)));
+        Ok(self)
+    }
+
+    /// Every name it knows: the built-in ones, then the registered ones.
+    pub fn names(&self) -> Vec<String> {
+        Allocator::BUILT_IN
+            .iter()
+            .map(|a| a.name().to_owned())
+            .chain(self.own.iter().map(|(n, _)| n.clone()))
+            .collect()
+    }
+
+    /// Whether it can run the mission's allocator.
+    pub fn check(&self, params: &Params) -> Result<(), AllocError> {
+        match &params.allocator {
+            Allocator::Own(name) if params.scheme == Scheme::HunterGatherer => {
+                if self.own.iter().any(|(n, _)| n == name) {
+                    Ok(())
+                } else {
+                    Err(AllocError::Unknown {
+                        name: name.clone(),
+                        known: self.names().join(", "),
+                    })
+                }
+            }
+            _ => Ok(()),
+        }
+    }
+
+    /// The gatherer-side allocator of gatherer `gatherer` of the mission, for the allocators
+    /// that have one (greedy, CBBA, a registered one).
+    pub fn make(&self, params: &Params, gatherer: u32) -> Option<Box<dyn GathererAllocator>> {
+        let setup = Setup {
+            gatherer,
+            gatherers: params.gatherers,
+            hunters: params.hunters,
+            queue: params.gatherer_queue,
+            seed: params.seed,
+        };
+        match &params.allocator {
+            Allocator::Greedy => Some(Box::new(Greedy)),
+            Allocator::Cbba => Some(Box::new(Cbba::new(&setup))),
+            Allocator::Own(name) => self
+                .own
+                .iter()
+                .find(|(n, _)| n == name)
+                .map(|(_, make)| make(&setup)),
+            _ => None,
+        }
+    }
+}
