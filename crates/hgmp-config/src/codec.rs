@@ -5,7 +5,8 @@
 
 use std::fmt::Display;
 
-use hgmp_model::params::Obstacles;
+use hgmp_model::limits::allocator_name_ok;
+use hgmp_model::params::{Allocator, Obstacles};
 
 use crate::entry::{Codec, Read};
 use crate::error::ConfigError;
@@ -529,6 +530,61 @@ impl Codec for Blocked {
         match value {
             Recorded::Obstacles(o) => Ok(o),
             other => Err(wrong(&other, Encoding::Obstacles)),
+        }
+    }
+}
+
+/// An allocator's name: a built-in one, or one an executable registers (checked to be a
+/// name here; that it is registered is the host's to say when the mission starts).
+pub(crate) struct AllocatorName;
+
+impl Codec for AllocatorName {
+    type Field = Allocator;
+    fn kind(&self) -> Kind {
+        Kind::String
+    }
+    fn show(&self, value: &Allocator) -> String {
+        format!("\"{}\"", value.name())
+    }
+    fn allowed(&self) -> String {
+        let each: Vec<String> = Allocator::BUILT_IN
+            .iter()
+            .map(|a| format!("\"{}\"", a.name()))
+            .collect();
+        format!("{}, or the name of a registered allocator", each.join(", "))
+    }
+    fn encoding(&self) -> Encoding {
+        Encoding::Text
+    }
+    fn describe_record(&self) -> String {
+        "string: the allocator's name".into()
+    }
+    fn record(&self, value: &Allocator) -> Result<Recorded, String> {
+        Ok(Recorded::Text(value.name().to_owned()))
+    }
+    fn unrecord(&self, value: Recorded) -> Result<Allocator, String> {
+        match value {
+            Recorded::Text(name) if allocator_name_ok(&name) => Ok(Allocator::from_name(&name)),
+            Recorded::Text(name) => Err(refused(format!("{name:?}"), "an allocator's name")),
+            other => Err(wrong(&other, Encoding::Text)),
+        }
+    }
+}
+
+impl Read for AllocatorName {
+    fn read(
+        &self,
+        key: &'static str,
+        given: Option<&Given>,
+        default: &Allocator,
+        f: &Fields<'_>,
+    ) -> Result<Allocator, ConfigError> {
+        match given {
+            None => Ok(default.clone()),
+            Some(Given::String(s)) if allocator_name_ok(s) => Ok(Allocator::from_name(s)),
+            Some(Given::String(s)) => Err(f.out_of_range(key, format!("{s:?}"), self.allowed())),
+            // The schema checked the kind: only strings reach here.
+            Some(other) => Err(f.out_of_range(key, format!("{other:?}"), self.allowed())),
         }
     }
 }

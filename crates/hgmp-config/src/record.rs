@@ -31,6 +31,8 @@ pub enum Encoding {
     MaybeReal,
     /// The grid's blocked tiles (random density or a map's tiles).
     Obstacles,
+    /// A name (an allocator's).
+    Text,
 }
 
 /// A recorded value.
@@ -43,6 +45,7 @@ pub enum Recorded {
     Flag(bool),
     MaybeReal(Option<f64>),
     Obstacles(Obstacles),
+    Text(String),
 }
 
 /// A key a recording holds.

@@ -11,7 +11,9 @@ use hgmp_model::params::{
     Scheme, StartPlacement,
 };
 
-use crate::codec::{Blocked, Flag, Int, Int64, MaybeReal, Numbers, Real, Seed, Test, Words};
+use crate::codec::{
+    AllocatorName, Blocked, Flag, Int, Int64, MaybeReal, Numbers, Real, Seed, Test, Words,
+};
 use crate::entry::{Entry, Key, alone, doc, model, runtime};
 
 /// The most tasks a mission may have (also fewer than its free tiles).
@@ -32,6 +34,16 @@ pub(crate) static KEYS: &[&dyn Entry] = &[
         read: alone(),
         doc: doc(
             "hunters and gatherers trading tasks, or the baseline of generalists that do both",
+        ),
+    },
+    &Key {
+        name: "allocator",
+        codec: AllocatorName,
+        place: model!(allocator, at 43 since 3),
+        read: alone(),
+        doc: doc(
+            "what a detected task goes through to a gatherer (scheme = \"hunter-gatherer\"): \
+             the paper's bargain and auction, or a baseline (docs/allocators.md)",
         ),
     },
     &Key {

@@ -297,6 +297,7 @@ fn every_key_has_an_effect() {
         ("grid.obstacles", "0.2"),
         ("agents.hunters", "5"),
         ("agents.gatherers", "3"),
+        ("allocator", "\"cbba\""),
         ("agents.generalists", "9"),
         ("agents.start", "\"random\""),
         ("agents.speed.hunter", "2"),

@@ -27,6 +27,7 @@ pub(crate) fn encode<S: Serializer>(p: &Params, s: S) -> Result<S::Ok, S::Error>
             Recorded::Flag(v) => t.serialize_element(&v)?,
             Recorded::MaybeReal(v) => t.serialize_element(&v)?,
             Recorded::Obstacles(o) => t.serialize_element(&obstacles_rec(&o))?,
+            Recorded::Text(v) => t.serialize_element(&v)?,
         }
     }
     t.end()
@@ -95,6 +96,7 @@ pub(crate) fn decode(bytes: &mut &[u8], version: u32) -> Result<Decoded, postcar
             Encoding::Flag => Value::Plain(Recorded::Flag(take(bytes)?)),
             Encoding::MaybeReal => Value::Plain(Recorded::MaybeReal(take(bytes)?)),
             Encoding::Obstacles => Value::Obstacles(take(bytes)?),
+            Encoding::Text => Value::Plain(Recorded::Text(take(bytes)?)),
         };
         out.push((k, v));
     }
