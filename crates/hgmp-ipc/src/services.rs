@@ -10,6 +10,7 @@
 //! | `up/<k>` | pub/sub | agents of shard k -> world | `ToWorld`: join, announcements, reports, steps, done ([`UP_SHARD`] slots a shard) |
 //! | `ready` | pub/sub | gatherers -> hunters | `ReadinessWire` of phase 3 |
 //! | `gatherer/<j>` | request/response | hunters -> gatherer j | `RequestWire` -> `ResponseWire` |
+//! | `peer` | pub/sub, slice | gatherers -> gatherers | `PeerWire`s of a gatherer-side allocator's messages, phase 3 (only with such an allocator) |
 //! | `ev/<slot>`, `ev/world` | event | anyone -> a process that waits on a `WaitSet` | "look at your ports" |
 //!
 //! Beside them, the mission's bells file (`bells.rs`): a futex word per process, how local
@@ -38,8 +39,10 @@ pub type Pub<T> = Publisher<S, T, ()>;
 pub type Sub<T> = Subscriber<S, T, ()>;
 pub type RrClient = Client<S, RequestWire, (), ResponseWire, ()>;
 pub type RrServer = Server<S, RequestWire, (), ResponseWire, ()>;
-type PubSub<T> = publish_subscribe::PortFactory<S, T, ()>;
+pub type PubSub<T> = publish_subscribe::PortFactory<S, T, ()>;
 pub type Rr = request_response::PortFactory<S, RequestWire, (), ResponseWire, ()>;
+/// The `peer` service ([`create_peers`]).
+pub type PeerFactory = PubSub<[hgmp_proto::gatherer_to_gatherer::PeerWire]>;
 
 /// Extra nodes and subscribers allowed beyond the mission's own processes (observers, tools).
 pub const SPARE: usize = 4;
@@ -154,6 +157,26 @@ pub fn create(node: &Node<S>, env: &MissionEnv, n: Sizes) -> Result<Services, Ip
         world_event,
         bells,
     })
+}
+
+/// The `peer` service of a mission whose allocator has gatherer-side messages (the claims
+/// route): every gatherer publishes one slice a tick, every gatherer subscribes. A buffer of 4
+/// a connection: a receiver reads its queues every tick, and a quick sender may be a tick ahead.
+pub fn create_peers(
+    node: &Node<S>,
+    env: &MissionEnv,
+    n: Sizes,
+) -> Result<PeerFactory, IpcError> {
+    node.service_builder(&env.service("peer")?)
+        .publish_subscribe::<[hgmp_proto::gatherer_to_gatherer::PeerWire]>()
+        .max_publishers(n.gatherers.max(1) + SPARE)
+        .max_subscribers(n.gatherers.max(1) + SPARE)
+        .max_nodes(n.nodes())
+        .subscriber_max_buffer_size(4)
+        .history_size(0)
+        .enable_safe_overflow(true)
+        .create()
+        .map_err(|e| IpcError::iox("creating service peer", e))
 }
 
 /// Agent slots a shard of `up` carries. iceoryx2's subscriber looks at its publishers' queues

@@ -177,3 +177,29 @@ fn another_seed_differs() {
     let b = inproc(&["mission.iterations=40", "mission.seed=2"]);
     assert_ne!(a, b);
 }
+
+/// Every allocator other than the paper's over iceoryx2: the same bytes as in-process, fused
+/// phases and not, on a perfect network and an imperfect one (CBBA's messages between the
+/// gatherers' processes; SSI's costs; the central planner's assignments in the observations).
+#[test]
+fn every_allocator_matches_inproc() {
+    for a in ["greedy", "ssi", "cbba", "central"] {
+        let alloc = format!("allocator=\"{a}\"");
+        assert_same(
+            &format!("alloc-{a}"),
+            &[&alloc, "mission.iterations=250", "mission.seed=2"],
+        );
+        assert_same(
+            &format!("alloc-{a}-lossy"),
+            &[
+                &alloc,
+                "mission.iterations=150",
+                "mission.seed=4",
+                "comms.latency_to_hunter=1",
+                "comms.latency_to_gatherer=1",
+                "comms.loss=0.2",
+                "runtime.fuse_phases=false",
+            ],
+        );
+    }
+}

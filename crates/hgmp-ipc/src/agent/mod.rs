@@ -21,6 +21,7 @@ use crate::env::MissionEnv;
 use crate::error::IpcError;
 use crate::liveness::ProcId;
 use crate::services::{self, S};
+use hgmp_engine::alloc::Registry;
 use hgmp_engine::host::Agent;
 use hgmp_model::explore::Discs;
 use hgmp_model::messages::AgentId;
@@ -104,6 +105,8 @@ pub struct AgentProcess {
     discs: Arc<Discs>,
     /// What this process shares with its agent (the world's frontier field, if it has one).
     sharing: Sharing,
+    /// The allocators this executable knows (a restarted agent is built from it again).
+    registry: Registry,
     // Declared last: the ports (and their services) are dropped before the node.
     ports: Ports,
     node: Node<S>,
@@ -116,12 +119,33 @@ impl AgentProcess {
         Self::join_env(MissionEnv::new(mission)?, me, join_timeout)
     }
 
+    /// As [`Self::join`], with the allocators of `registry` (an executable that registered a
+    /// user's allocator).
+    pub fn join_with(
+        mission: &str,
+        me: AgentId,
+        join_timeout: Duration,
+        registry: &Registry,
+    ) -> Result<Self, IpcError> {
+        Self::join_env_with(MissionEnv::new(mission)?, me, join_timeout, registry)
+    }
+
     /// As [`Self::join`], for the mission `env` (a test's own runtime root: several agents,
     /// each with its own node, may join from threads of one process).
     pub fn join_env(
         env: MissionEnv,
         me: AgentId,
         join_timeout: Duration,
+    ) -> Result<Self, IpcError> {
+        Self::join_env_with(env, me, join_timeout, &Registry::built_in())
+    }
+
+    /// As [`Self::join_env`], with the allocators of `registry`.
+    pub fn join_env_with(
+        env: MissionEnv,
+        me: AgentId,
+        join_timeout: Duration,
+        registry: &Registry,
     ) -> Result<Self, IpcError> {
         let file = env.read_mission(join_timeout)?;
         if file.timings {
@@ -146,7 +170,17 @@ impl AgentProcess {
             }
         };
         let discs = Arc::new(Discs::new(&params));
-        let agent = Agent::hosted(me, &params, grid.clone(), discs.clone(), &sharing);
+        registry
+            .check(&params)
+            .map_err(|e| IpcError::Engine(e.into()))?;
+        let agent = Agent::hosted_in(
+            me,
+            &params,
+            grid.clone(),
+            discs.clone(),
+            &sharing,
+            registry,
+        );
         let deadline = Instant::now() + join_timeout;
         let node = services::node(&env, &format!("{}-{}", me.role.name(), me.index))?;
         let ports = Ports::open(&node, &env, &params, me, slot, deadline)?;
@@ -176,6 +210,7 @@ impl AgentProcess {
             grid,
             discs,
             sharing,
+            registry: registry.clone(),
             ports,
             node,
         };
@@ -203,12 +238,13 @@ impl AgentProcess {
     fn start_afresh(&mut self, tick: u32) -> Result<(), IpcError> {
         if self.member {
             warn!(agent = %self.me, tick, "the world gave up on this agent: joining again with a fresh state");
-            self.agent = Agent::hosted(
+            self.agent = Agent::hosted_in(
                 self.me,
                 &self.opener.params,
                 self.grid.clone(),
                 self.discs.clone(),
                 &self.sharing,
+                &self.registry,
             );
             self.member = false;
         }

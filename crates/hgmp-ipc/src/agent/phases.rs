@@ -12,6 +12,7 @@ use hgmp_engine::host::{self, Agent};
 use hgmp_model::messages::{AgentId, Announcement, MapShare, Readiness};
 use hgmp_proto::agent_to_world::{self, ToWorld};
 use hgmp_proto::convert::{self, Board};
+use hgmp_proto::gatherer_to_gatherer;
 use hgmp_proto::gatherer_to_hunter;
 use hgmp_proto::world_to_agent::{self, BoardItem, ObservationWire, Phase, phase};
 use iceoryx2::prelude::*;
@@ -79,6 +80,7 @@ impl AgentProcess {
         let mut mine = None;
         let mut recovered = Vec::new();
         let mut settled = Vec::new();
+        let mut assigned = Vec::new();
         while let Some(s) = self
             .ports
             .obs_sub
@@ -101,17 +103,21 @@ impl AgentProcess {
             // After the agents' own: tasks handed back to a gatherer that rejoined.
             recovered.clear();
             settled.clear();
+            assigned.clear();
             for w in items.iter().skip(self.agents.len()) {
                 let kind = w.header.kind;
                 let known = [
                     world_to_agent::kind::RECOVERED,
                     world_to_agent::kind::SETTLED,
+                    world_to_agent::kind::ASSIGNED,
                 ];
                 if !known.contains(&kind) || !fits(&w.header, self.mission, kind, Some(tick)) {
                     self.refused += 1;
                 } else if w.agent == self.slot {
                     let took = if kind == world_to_agent::kind::RECOVERED {
                         convert::recovered_from_wire(w).map(|r| recovered.push(r))
+                    } else if kind == world_to_agent::kind::ASSIGNED {
+                        convert::recovered_from_wire(w).map(|r| assigned.push(r))
                     } else {
                         convert::settled_from_wire(w).map(|s| settled.push(s))
                     };
@@ -139,6 +145,7 @@ impl AgentProcess {
             Some(Ok(mut obs)) => {
                 obs.recovered = recovered;
                 obs.settled = settled;
+                obs.assigned = assigned;
                 if self.agent.observe(&obs).is_err() {
                     self.refused += 1;
                 }
@@ -227,8 +234,10 @@ impl AgentProcess {
             }
         }
         let mut ready_for = hgmp_proto::NONE;
+        self.receive_peers(tick)?;
         let readiness = self.agent.ready(tick, &board, &shares);
         self.board = BoardRead { board, shares };
+        self.send_peers(tick)?;
         let mut sent = match readiness {
             Some(r) => {
                 ready_for = r.hunter;
@@ -255,6 +264,73 @@ impl AgentProcess {
         } else {
             self.done(tick, phase::READY)
         }
+    }
+
+    /// Phase 3, a gatherer with a gatherer-side allocator: take in the other gatherers'
+    /// messages that reached its queue (sent in an earlier tick, or this one by a quicker
+    /// gatherer: each is held until it is due), from the node each sender joined from.
+    fn receive_peers(&mut self, tick: u32) -> Result<(), IpcError> {
+        let Some(sub) = self.ports.gatherer.as_mut().and_then(|g| g.peer_sub.as_mut()) else {
+            return Ok(());
+        };
+        let gatherer_slot = |g: u32| self.opener.params.slot_of(AgentId::gatherer(g));
+        while let Some(s) = sub
+            .receive()
+            .map_err(|e| IpcError::iox("receiving peer messages", e))?
+        {
+            let items = s.payload();
+            let node = s.header().node_id().value();
+            let Some(first) = items.first() else { continue };
+            let kind = gatherer_to_gatherer::kind::PEER;
+            let sent = first.header.tick;
+            let fits_all = items
+                .iter()
+                .all(|w| fits(&w.header, self.mission, kind, None) && w.header.tick == sent);
+            // Only this tick's or earlier ones can be real.
+            let from = gatherer_slot(first.from);
+            if !fits_all
+                || sent > tick
+                || from != Some(first.header.sender)
+                || !joined_from(&self.nodes, first.header.sender, node)
+            {
+                self.refused += 1;
+                continue;
+            }
+            match convert::peers_from_wire(items) {
+                Ok(msgs) => {
+                    for m in msgs {
+                        if m.to == Some(self.me.index) && self.agent.receive_peer(sent, m).is_err()
+                        {
+                            self.refused += 1;
+                        }
+                    }
+                }
+                Err(e) => {
+                    warn!(tick, "refused peer messages: {e}");
+                    self.refused += 1;
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// Phase 3: publish what this gatherer's allocator sent to other gatherers (one slice).
+    fn send_peers(&mut self, tick: u32) -> Result<(), IpcError> {
+        let out = self.agent.take_peer_out();
+        let h = self.header(tick, gatherer_to_gatherer::kind::PEER);
+        let Some(p) = self.ports.gatherer.as_mut().and_then(|g| g.peer_pub.as_mut()) else {
+            return Ok(());
+        };
+        if out.is_empty() {
+            return Ok(());
+        }
+        let items = convert::peers_to_wire(h, &out);
+        p.loan_slice_uninit(items.len())
+            .map_err(|e| IpcError::iox("loaning peer messages", e))?
+            .write_from_fn(|i| items[i])
+            .send()
+            .map_err(|e| IpcError::iox("sending peer messages", e))?;
+        Ok(())
     }
 
     fn send_readiness(&mut self, tick: u32, r: Readiness) -> Result<(), IpcError> {

@@ -10,6 +10,7 @@ use crate::services::{self, Pub, RrClient, RrServer, S, Sub};
 use hgmp_model::messages::{AgentId, Role};
 use hgmp_model::params::Params;
 use hgmp_proto::agent_to_world::ToWorld;
+use hgmp_proto::gatherer_to_gatherer::PeerWire;
 use hgmp_proto::gatherer_to_hunter::ReadinessWire;
 use hgmp_proto::world_to_agent::{BoardItem, ObservationWire, Phase};
 use iceoryx2::prelude::*;
@@ -107,6 +108,9 @@ impl HunterBells {
 /// The ports of a gatherer.
 pub(super) struct GathererPorts {
     pub ready_pub: Pub<ReadinessWire>,
+    /// The `peer` service's ports (a gatherer-side allocator's messages), if it has one.
+    pub peer_pub: Option<Pub<[PeerWire]>>,
+    pub peer_sub: Option<Sub<[PeerWire]>>,
     pub server: RrServer,
     pub hunters: HunterBells,
 }
@@ -181,8 +185,28 @@ impl Ports {
                 let server = crate::stale::port(&rr, |f| f.server_builder().create())
                     .map_err(|e| port("server", &e))?;
                 factories.push(Box::new(rr));
+                let (mut peer_pub, mut peer_sub) = (None, None);
+                if params.route() == hgmp_model::params::TaskRoute::Claims {
+                    let peer = services::open_slices::<PeerWire>(node, env, "peer", deadline)?;
+                    peer_pub = Some(
+                        crate::stale::port(&peer, |f| {
+                            f.publisher_builder()
+                                .initial_max_slice_len(hgmp_model::limits::MAX_PEER_ENTRIES)
+                                .allocation_strategy(AllocationStrategy::PowerOfTwo)
+                                .create()
+                        })
+                        .map_err(|e| port("peer", &e))?,
+                    );
+                    peer_sub = Some(
+                        crate::stale::port(&peer, |f| f.subscriber_builder().create())
+                            .map_err(|e| port("peer", &e))?,
+                    );
+                    factories.push(Box::new(peer));
+                }
                 gatherer = Some(GathererPorts {
                     ready_pub,
+                    peer_pub,
+                    peer_sub,
                     server,
                     hunters: HunterBells((0..count(Role::Hunter)).map(|_| None).collect()),
                 });

@@ -104,6 +104,9 @@ pub struct IpcWorld {
     next_node_list: Instant,
     /// The team's frontier field, published every tick (`field.rs`), in missions that gain.
     team_field: Option<field::TeamField>,
+    /// The gatherers' `peer` service (a gatherer-side allocator's messages; the world only
+    /// holds it, so that it lives as long as the mission).
+    _peers: Option<crate::services::PeerFactory>,
     // Declared last: dropped after the ports.
     services: Services,
     node: Node<S>,
@@ -129,6 +132,11 @@ impl IpcWorld {
         // Before the services, which agents wait for: an agent that found them finds this too.
         let team_field = field::TeamField::create(env, world)?;
         let sv = services::create(&node, env, sizes)?;
+        let peers = if p.route() == hgmp_model::params::TaskRoute::Claims {
+            Some(services::create_peers(&node, env, sizes)?)
+        } else {
+            None
+        };
         let port =
             |what: &str, e: &dyn std::fmt::Debug| IpcError::iox(format!("world port {what}"), e);
         let phase_pub = sv
@@ -140,8 +148,10 @@ impl IpcWorld {
         let obs_pub = sv
             .obs
             .publisher_builder()
+            // Each claim or central assignment adds up to two entries (the world's word to
+            // both parties, or the task handed to the gatherer).
             .initial_max_slice_len(
-                agents.len().max(1) + sizes.gatherers * p.gatherer_queue as usize,
+                agents.len().max(1) + sizes.gatherers * (p.gatherer_queue as usize + 2),
             )
             .create()
             .map_err(|e| port("obs", &e))?;
@@ -183,6 +193,7 @@ impl IpcWorld {
             exits: exits::Exits::start(env),
             next_node_list: Instant::now(),
             team_field,
+            _peers: peers,
             services: sv,
             node,
         })

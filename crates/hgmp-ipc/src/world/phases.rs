@@ -152,6 +152,11 @@ impl Transport for IpcWorld {
                     .iter()
                     .map(|s| convert::settled_to_wire(h, slot as u32, s)),
             );
+            wires.extend(
+                o.assigned
+                    .iter()
+                    .map(|a| convert::assigned_to_wire(h, slot as u32, a)),
+            );
         }
         for (slot, restarted) in self.roster.take_rejoined() {
             let recovered = &observations[slot].1.recovered;
