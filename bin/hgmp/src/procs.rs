@@ -196,7 +196,11 @@ fn world_inner(cmd: WorldCmd) -> Result<(), Failure> {
     }
 }
 
-pub fn agent(role: Role, cmd: AgentCmd) -> Result<(), Failure> {
+pub fn agent(
+    role: Role,
+    cmd: AgentCmd,
+    registry: &hgmp_engine::alloc::Registry,
+) -> Result<(), Failure> {
     let me = AgentId {
         role,
         index: cmd.id,
@@ -207,14 +211,18 @@ pub fn agent(role: Role, cmd: AgentCmd) -> Result<(), Failure> {
         cmd.launched,
     )?;
     // What an agent process says names it: several share a terminal.
-    agent_inner(me, cmd).map_err(|e| match e {
+    agent_inner(me, cmd, registry).map_err(|e| match e {
         Failure::Run(e) => Failure::Run(e.context(me.to_string())),
         Failure::Input(m) => Failure::Input(format!("{me}: {m}")),
         e => e,
     })
 }
 
-fn agent_inner(me: AgentId, cmd: AgentCmd) -> Result<(), Failure> {
+fn agent_inner(
+    me: AgentId,
+    cmd: AgentCmd,
+    registry: &hgmp_engine::alloc::Registry,
+) -> Result<(), Failure> {
     let behaviour = Behaviour {
         crash_at: cmd.crash_at.clone(),
         silence: cmd.silence.clone(),
@@ -232,7 +240,7 @@ fn agent_inner(me: AgentId, cmd: AgentCmd) -> Result<(), Failure> {
     let join_timeout = Duration::from_millis(cmd.join_timeout_ms);
     // The world on another host: this process also runs this host's Zenoh bridge.
     let bridge = crate::hosts::agent_bridge(&cmd.mission, me, &cmd.hosts, join_timeout)?;
-    let proc = match AgentProcess::join(&cmd.mission, me, join_timeout) {
+    let proc = match AgentProcess::join_with(&cmd.mission, me, join_timeout, registry) {
         Ok(p) => p.with_behaviour(behaviour),
         Err(e) => return Err(bridge.failed().unwrap_or_else(|| quiet(e))),
     };

@@ -144,7 +144,7 @@ pub struct ValidateArgs {
     pub memory: MemoryArgs,
 }
 
-pub fn run(args: RunArgs) -> Result<(), Failure> {
+pub fn run(args: RunArgs, registry: &hgmp_engine::alloc::Registry) -> Result<(), Failure> {
     if args.files.timings.is_some() {
         hgmp_ipc::timings::enable();
         hgmp_ipc::timings::mark("launch");
@@ -188,6 +188,10 @@ pub fn run(args: RunArgs) -> Result<(), Failure> {
         .budget()
         .check_mission(&params, args.transport == TransportKind::Ipc)?;
     check_world(&params)?;
+    // A user's allocator must be one this executable registered (its agents are this too).
+    registry
+        .check(&params)
+        .map_err(|e| Failure::Input(format!("allocator: {e}")))?;
     let mut world_failed = None;
     let (report, digests, book) = match args.transport {
         TransportKind::Inproc => {
@@ -198,7 +202,7 @@ pub fn run(args: RunArgs) -> Result<(), Failure> {
             };
             let mut last = None;
             let want_digests = args.files.digests.is_some();
-            let report = hgmp_engine::run_inproc_observed(&params, |w| {
+            let report = hgmp_engine::run_inproc_observed_in(&params, registry, |w| {
                 hgmp_ipc::timings::tick_done(&mut last);
                 // The digest hashes every task each tick (~10% of a paper mission): only
                 // when asked for.
