@@ -4,7 +4,7 @@
 //! `-- quick paper large`).
 
 use hgmp_model::comms::Comms;
-use hgmp_model::params::{Params, PlanOrdering};
+use hgmp_model::params::{Allocator, Params, PlanOrdering};
 use std::time::{Duration, Instant};
 
 fn median(mut v: Vec<Duration>) -> Duration {
@@ -60,8 +60,19 @@ fn main() {
                 Comms::default_timeout(p.comms.latency_to_hunter, p.comms.latency_to_gatherer);
             p
         };
+        // The paper's mission under each allocator (docs/allocators.md): the baselines' speed
+        // goal is at most twice the scheme's time.
+        let allocator = |a: Allocator| {
+            let mut p = Params::paper();
+            p.allocator = a;
+            p
+        };
         vec![
             ("paper (q_max 4)", paper),
+            ("allocator greedy", allocator(Allocator::Greedy)),
+            ("allocator ssi", allocator(Allocator::Ssi)),
+            ("allocator cbba", allocator(Allocator::Cbba)),
+            ("allocator central", allocator(Allocator::Central)),
             ("q_max 1", q1),
             ("q_max 10", q10),
             ("q_max 10 greedy", greedy10),

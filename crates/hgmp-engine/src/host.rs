@@ -12,6 +12,7 @@
 //! with the reply to phase 3, and again in phase 5 when someone negotiated
 //! (`tests/call_order.rs` checks it).
 
+use crate::alloc::Registry;
 use hgmp_model::error::ProtocolError;
 use hgmp_model::explore::Discs;
 use hgmp_model::gatherer::Gatherer;
@@ -19,7 +20,6 @@ use hgmp_model::generalist::Generalist;
 use hgmp_model::grid::Grid;
 use hgmp_model::hunter::Hunter;
 use hgmp_model::link::ToHunter;
-use crate::alloc::Registry;
 use hgmp_model::messages::{
     AgentId, Announcement, Drop, GathererResponse, HunterRequest, MapShare, NegotiationReport,
     Observation, PeerMessage, Readiness, Role, Step,

@@ -22,7 +22,8 @@ fn checked(p: &Params) -> (Vec<u64>, hgmp_model::metrics::Report) {
     let mut t = InProc::with_registry(&world, &Registry::built_in()).unwrap();
     let mut digests = Vec::new();
     let report = run(&mut world, &mut t, |w| {
-        w.check_invariant().unwrap_or_else(|e| panic!("{}: {e}", p.allocator.name()));
+        w.check_invariant()
+            .unwrap_or_else(|e| panic!("{}: {e}", p.allocator.name()));
         digests.push(w.digest());
     })
     .unwrap();
@@ -39,7 +40,10 @@ fn every_allocator_keeps_the_task_invariant_and_gathers() {
             assert_eq!(r.tasks.lost, 0, "{name}");
             assert_eq!(r.tasks.duplicated, 0, "{name}");
             assert_eq!(r.tasks.invariant_breaks, 0, "{name}");
-            assert!(r.mission.gathered > 0, "{name} seed {seed} gathered nothing");
+            assert!(
+                r.mission.gathered > 0,
+                "{name} seed {seed} gathered nothing"
+            );
             assert_eq!(r.mission.invalid_messages, 0, "{name}");
             match a {
                 Allocator::HunterGatherer => assert!(r.mission.allocation.is_none()),
@@ -88,6 +92,12 @@ fn a_user_allocator_needs_its_registry() {
         .unwrap();
     let r = hgmp_engine::run_inproc_in(&p, &reg).unwrap();
     assert_eq!(r.mission.allocation.unwrap().allocator, "mine");
-    assert!(reg.register("greedy", |_| Box::new(hgmp_model::greedy::Greedy)).is_err());
-    assert!(reg.register("mine", |_| Box::new(hgmp_model::greedy::Greedy)).is_err());
+    assert!(
+        reg.register("greedy", |_| Box::new(hgmp_model::greedy::Greedy))
+            .is_err()
+    );
+    assert!(
+        reg.register("mine", |_| Box::new(hgmp_model::greedy::Greedy))
+            .is_err()
+    );
 }

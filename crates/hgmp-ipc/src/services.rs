@@ -162,11 +162,7 @@ pub fn create(node: &Node<S>, env: &MissionEnv, n: Sizes) -> Result<Services, Ip
 /// The `peer` service of a mission whose allocator has gatherer-side messages (the claims
 /// route): every gatherer publishes one slice a tick, every gatherer subscribes. A buffer of 4
 /// a connection: a receiver reads its queues every tick, and a quick sender may be a tick ahead.
-pub fn create_peers(
-    node: &Node<S>,
-    env: &MissionEnv,
-    n: Sizes,
-) -> Result<PeerFactory, IpcError> {
+pub fn create_peers(node: &Node<S>, env: &MissionEnv, n: Sizes) -> Result<PeerFactory, IpcError> {
     node.service_builder(&env.service("peer")?)
         .publish_subscribe::<[hgmp_proto::gatherer_to_gatherer::PeerWire]>()
         .max_publishers(n.gatherers.max(1) + SPARE)

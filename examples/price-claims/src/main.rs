@@ -51,7 +51,11 @@ impl GathererAllocator for PriceClaims {
                 let (detour, _) = turn.insertion(&path, turn.board_point(k));
                 // Gatherers of odd index prefer tasks found by hunters of odd index: any rule
                 // of the user's own goes here.
-                let affinity = if a.hunter % 2 == self.me % 2 { 0.9 } else { 1.0 };
+                let affinity = if a.hunter % 2 == self.me % 2 {
+                    0.9
+                } else {
+                    1.0
+                };
                 let score = detour * affinity;
                 if detour <= MAX_DETOUR && best.is_none_or(|(s, _, _)| score < s) {
                     best = Some((score, k, detour));

@@ -14,7 +14,12 @@ fn run(dir: &Path, transport: &str, out: &str) -> Vec<u8> {
         .env("HGMP_RUNTIME_DIR", dir.join("rt"))
         .stdin(Stdio::null())
         .args(["run", "-q", "--transport", transport, "--seed", "4"])
-        .args(["--set", "allocator=\"price-claims\"", "--set", "mission.iterations=300"])
+        .args([
+            "--set",
+            "allocator=\"price-claims\"",
+            "--set",
+            "mission.iterations=300",
+        ])
         .arg("--json")
         .arg(&json)
         .status()
@@ -42,7 +47,9 @@ mod serde_like {
     }
 
     fn field<'a>(text: &'a str, key: &str) -> &'a str {
-        let at = text.find(&format!("\"{key}\":")).unwrap_or_else(|| panic!("no {key}"));
+        let at = text
+            .find(&format!("\"{key}\":"))
+            .unwrap_or_else(|| panic!("no {key}"));
         let rest = &text[at + key.len() + 3..];
         let end = rest.find([',', '}', '\n']).unwrap_or(rest.len());
         rest[..end].trim().trim_matches('"')

@@ -173,14 +173,7 @@ impl AgentProcess {
         registry
             .check(&params)
             .map_err(|e| IpcError::Engine(e.into()))?;
-        let agent = Agent::hosted_in(
-            me,
-            &params,
-            grid.clone(),
-            discs.clone(),
-            &sharing,
-            registry,
-        );
+        let agent = Agent::hosted_in(me, &params, grid.clone(), discs.clone(), &sharing, registry);
         let deadline = Instant::now() + join_timeout;
         let node = services::node(&env, &format!("{}-{}", me.role.name(), me.index))?;
         let ports = Ports::open(&node, &env, &params, me, slot, deadline)?;

@@ -270,7 +270,12 @@ impl AgentProcess {
     /// messages that reached its queue (sent in an earlier tick, or this one by a quicker
     /// gatherer: each is held until it is due), from the node each sender joined from.
     fn receive_peers(&mut self, tick: u32) -> Result<(), IpcError> {
-        let Some(sub) = self.ports.gatherer.as_mut().and_then(|g| g.peer_sub.as_mut()) else {
+        let Some(sub) = self
+            .ports
+            .gatherer
+            .as_mut()
+            .and_then(|g| g.peer_sub.as_mut())
+        else {
             return Ok(());
         };
         let gatherer_slot = |g: u32| self.opener.params.slot_of(AgentId::gatherer(g));
@@ -318,7 +323,12 @@ impl AgentProcess {
     fn send_peers(&mut self, tick: u32) -> Result<(), IpcError> {
         let out = self.agent.take_peer_out();
         let h = self.header(tick, gatherer_to_gatherer::kind::PEER);
-        let Some(p) = self.ports.gatherer.as_mut().and_then(|g| g.peer_pub.as_mut()) else {
+        let Some(p) = self
+            .ports
+            .gatherer
+            .as_mut()
+            .and_then(|g| g.peer_pub.as_mut())
+        else {
             return Ok(());
         };
         if out.is_empty() {

@@ -92,12 +92,19 @@ impl Cbba {
             (Some(z), Some(m)) if z == me => newer(m).then_some(NONE),
             (Some(z), None) if z == me => None,
             (Some(m), Some(i)) if i == me => (newer(m) && outbids).then_some(theirs),
-            (Some(m), Some(i)) if i == k => if newer(m) { update } else { reset },
+            (Some(m), Some(i)) if i == k => {
+                if newer(m) {
+                    update
+                } else {
+                    reset
+                }
+            }
             (Some(m), Some(n)) if n == m => newer(m).then_some(theirs),
             (Some(m), Some(n)) => {
                 if newer(m) && (newer(n) || outbids) {
                     update
-                } else if newer(n) && self.stamp(m) > their_stamps.get(m as usize).copied().flatten()
+                } else if newer(n)
+                    && self.stamp(m) > their_stamps.get(m as usize).copied().flatten()
                 {
                     reset
                 } else {
@@ -122,9 +129,15 @@ impl Cbba {
                     *s = Some(e.tick);
                 }
             } else if e.value.is_finite() {
-                let winner = (e.agent != NOBODY && e.agent < self.stamps.len() as u32)
-                    .then_some(e.agent);
-                theirs.insert(e.task, Win { score: e.value, winner });
+                let winner =
+                    (e.agent != NOBODY && e.agent < self.stamps.len() as u32).then_some(e.agent);
+                theirs.insert(
+                    e.task,
+                    Win {
+                        score: e.value,
+                        winner,
+                    },
+                );
             }
         }
         for (&task, &w) in &theirs {

@@ -22,7 +22,8 @@ impl GathererAllocator for Greedy {
                     continue;
                 }
                 let d = turn.distance(turn.plan_end(), turn.board_point(k));
-                if d.is_finite() && best.is_none_or(|(bd, bt, _)| d < bd || (d == bd && a.task < bt))
+                if d.is_finite()
+                    && best.is_none_or(|(bd, bt, _)| d < bd || (d == bd && a.task < bt))
                 {
                     best = Some((d, a.task, k));
                 }

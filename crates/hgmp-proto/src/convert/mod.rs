@@ -211,6 +211,42 @@ mod tests {
     }
 
     #[test]
+    fn peer_messages_and_costs_round_trip_and_bad_ones_are_refused() {
+        let msgs = vec![
+            PeerMessage {
+                from: 1,
+                to: Some(0),
+                entries: vec![PeerEntry {
+                    task: 3,
+                    agent: 1,
+                    tick: 9,
+                    value: -2.5,
+                }],
+            },
+            PeerMessage {
+                from: 1,
+                to: Some(2),
+                entries: Vec::new(),
+            },
+        ];
+        let mut w = peers_to_wire(h(crate::gatherer_to_gatherer::kind::PEER), &msgs);
+        assert_eq!(peers_from_wire(&w).unwrap(), msgs);
+        w[0].value = f64::NAN;
+        assert!(peers_from_wire(&w).is_err());
+        w[0].value = 1.0;
+        w[0].entries = 5;
+        assert!(peers_from_wire(&w).is_err());
+        let r = response_to_wire(h(1), 0, Some(&GathererResponse::Cost(4.5)));
+        assert_eq!(
+            response_from_wire(&r).unwrap(),
+            Some(GathererResponse::Cost(4.5))
+        );
+        let mut bad = r;
+        bad.bid = -1.0;
+        assert!(response_from_wire(&bad).is_err());
+    }
+
+    #[test]
     fn observation_round_trip() {
         let o = Observation {
             tick: 7,
@@ -221,6 +257,7 @@ mod tests {
             gathered: vec![1, 2],
             recovered: Vec::new(),
             settled: Vec::new(),
+            assigned: Vec::new(),
         };
         let w = observation_to_wire(h(world_to_agent::kind::OBSERVATION), 3, &o);
         assert_eq!(observation_from_wire(&w).unwrap(), o);

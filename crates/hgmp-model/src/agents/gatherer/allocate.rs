@@ -25,7 +25,11 @@ pub(super) struct Plugged(pub(super) Option<Box<dyn GathererAllocator>>);
 
 impl std::fmt::Debug for Plugged {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(if self.0.is_some() { "Plugged(..)" } else { "Plugged(none)" })
+        f.write_str(if self.0.is_some() {
+            "Plugged(..)"
+        } else {
+            "Plugged(none)"
+        })
     }
 }
 
@@ -104,7 +108,13 @@ impl Gatherer {
                     agreed_odometer: self.odometer,
                 });
                 self.route(&entries);
-                self.plan = self.scratch.route.order.iter().map(|&i| entries[i]).collect();
+                self.plan = self
+                    .scratch
+                    .route
+                    .order
+                    .iter()
+                    .map(|&i| entries[i])
+                    .collect();
             }
         }
         for mut m in decision.messages.into_iter().take(MAX_PEER_MESSAGES) {
@@ -257,6 +267,12 @@ impl Gatherer {
         }
         let entries = std::mem::take(&mut self.plan);
         self.route(&entries);
-        self.plan = self.scratch.route.order.iter().map(|&i| entries[i]).collect();
+        self.plan = self
+            .scratch
+            .route
+            .order
+            .iter()
+            .map(|&i| entries[i])
+            .collect();
     }
 }

@@ -330,3 +330,5 @@ impl Hunter {
 }
 
 mod talk;
+
+pub use talk::ssi_winner;

@@ -6,8 +6,8 @@
 //! 5-7 describe; the extra states and counts only come into play otherwise.
 
 use super::{Hold, Hunter, Negotiation};
-use crate::agents::link::{ToHunter, request_kind, response_kind};
 use crate::agents::greedy::EVEN_SHARE;
+use crate::agents::link::{ToHunter, request_kind, response_kind};
 use crate::agents::reasoning::{self, AuctionOutcome, ProfitInterval};
 use crate::ground::comms::{Fate, Kind};
 use crate::ground::error::ProtocolError;
@@ -399,7 +399,9 @@ impl Hunter {
                     since,
                 },
                 GathererResponse::Bid(b),
-            ) if awaits_bid(&bidders, &answered, asked, from) && self.route != TaskRoute::Auction => {
+            ) if awaits_bid(&bidders, &answered, asked, from)
+                && self.route != TaskRoute::Auction =>
+            {
                 let i = bidders.iter().position(|&g| g == from).unwrap_or(0);
                 bids[i] = (b.is_finite() && (0.0..=1.0).contains(&b)).then_some(b);
                 answered[i] = true;
@@ -414,7 +416,9 @@ impl Hunter {
                     since,
                 },
                 GathererResponse::Cost(c),
-            ) if awaits_bid(&bidders, &answered, asked, from) && self.route == TaskRoute::Auction => {
+            ) if awaits_bid(&bidders, &answered, asked, from)
+                && self.route == TaskRoute::Auction =>
+            {
                 let i = bidders.iter().position(|&g| g == from).unwrap_or(0);
                 bids[i] = (c.is_finite() && c >= 0.0).then_some(c);
                 answered[i] = true;

@@ -77,16 +77,14 @@ impl World {
     /// The report's `allocation` section (none for the paper's scheme).
     pub(super) fn allocation_report(&self) -> Option<AllocationReport> {
         let p = &self.params;
-        (p.scheme == Scheme::HunterGatherer && !p.allocator.is_scheme()).then(|| {
-            AllocationReport {
-                allocator: p.allocator.name().to_owned(),
-                booked: match p.route() {
-                    TaskRoute::Claims => self.allocation.booked,
-                    TaskRoute::Planner => self.allocation.booked,
-                    _ => self.mission.agreements,
-                },
-                ..self.allocation.clone()
-            }
+        (p.scheme == Scheme::HunterGatherer && !p.allocator.is_scheme()).then(|| AllocationReport {
+            allocator: p.allocator.name().to_owned(),
+            booked: match p.route() {
+                TaskRoute::Claims => self.allocation.booked,
+                TaskRoute::Planner => self.allocation.booked,
+                _ => self.mission.agreements,
+            },
+            ..self.allocation.clone()
         })
     }
 }

@@ -15,7 +15,7 @@ use crate::ground::messages::{
     Agreement, Announcement, AssignedTask, Drop, DropReason, NegotiationKind, NegotiationReport,
     Observation, Settlement, Sighting, Step,
 };
-use crate::ground::params::{CostModel, Params, TaskRoute, Scheme, StartPlacement};
+use crate::ground::params::{CostModel, Params, Scheme, StartPlacement, TaskRoute};
 use crate::ground::rng::{self, Stream};
 use crate::maps::known_map::Discs;
 use crate::maps::known_map::KnownMap;
