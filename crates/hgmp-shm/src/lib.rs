@@ -41,10 +41,10 @@ pub use lock::MissionLock;
 pub use nodes::{
     WORLD, agent_node_name, agents_alive, named_alive, node, node_alive, termination_requested,
 };
-pub use ports::{Pub, PubSub, Rr, RrClient, RrServer, S, Sub};
+pub use ports::{PeerFactory, Pub, PubSub, Rr, RrClient, RrServer, S, Sub};
 pub use services::{
-    Services, Sizes, UpSub, bell, create, listener, open_gatherer, open_pubsub, open_slices,
-    open_up, open_up_all, up_shard,
+    Services, Sizes, UpSub, bell, create, create_peers, listener, open_gatherer, open_pubsub,
+    open_slices, open_up, open_up_all, up_shard,
 };
 pub use stale::port_or_clean;
 pub use wire::fits;

@@ -20,3 +20,5 @@ pub type RrServer = Server<S, RequestWire, (), ResponseWire, ()>;
 pub type PubSub<T> = publish_subscribe::PortFactory<S, T, ()>;
 /// A gatherer's request/response service.
 pub type Rr = request_response::PortFactory<S, RequestWire, (), ResponseWire, ()>;
+/// The `peer` service (`create_peers`).
+pub type PeerFactory = PubSub<[hgmp_proto::gatherer_to_gatherer::PeerWire]>;
