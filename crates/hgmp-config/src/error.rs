@@ -56,6 +56,17 @@ pub enum ConfigError {
         suggestion: Option<&'static str>,
     },
 
+    /// A name that is not a key but stands for one (`scheme.allocator` for `allocator`).
+    #[error("{origin}`{name}` is not a key: use the key `{key}` ({key} = {example}); {why}")]
+    Moved {
+        origin: Origin,
+        name: String,
+        key: &'static str,
+        /// The value given, as TOML text, for the example.
+        example: String,
+        why: &'static str,
+    },
+
     /// A value of the wrong TOML type.
     #[error("{origin}`{key}` = {value} has the wrong type (expected {expected}, found {found})")]
     WrongType {

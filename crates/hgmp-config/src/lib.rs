@@ -19,6 +19,7 @@ mod fields;
 pub mod files;
 mod grid;
 mod keys;
+mod moved;
 mod overrides;
 mod raw;
 mod record;

@@ -8,6 +8,7 @@ use toml::{Table, Value};
 
 use crate::error::{ConfigError, Origin, Origins};
 use crate::keys;
+use crate::moved::moved;
 use crate::schema::wrong_type;
 use crate::suggest::suggest;
 
@@ -20,6 +21,10 @@ pub(crate) fn apply(
     for text in overrides {
         let (key, value) = split(text)?;
         if keys::find(key).is_none() {
+            let origin = Origin::Override(text.clone());
+            if let Some(err) = moved(key, Some(&parse_value(value)), origin) {
+                return Err(err);
+            }
             // A section (`grid=5`) is not settable as a whole: point at its first key.
             let suggestion = if keys::is_section(key) {
                 keys::first_in(key)

@@ -6,6 +6,7 @@ use toml::{Table, Value};
 
 use crate::error::{ConfigError, Origins};
 use crate::keys::{self, Kind};
+use crate::moved::{moved, moved_in};
 use crate::raw::{Given, Raw};
 use crate::suggest::suggest;
 
@@ -31,6 +32,9 @@ fn check_table(
         if name.contains('.') || name.is_empty() {
             // A quoted key such as `"grid.width" = 5` is one key named `grid.width`, not the
             // width in [grid]; serde would refuse it, so say so here with the key as written.
+            if let Some(err) = moved(&key, Some(value), origins.of(&key)) {
+                return Err(err);
+            }
             let written = if prefix.is_empty() {
                 format!("{name:?}")
             } else {
@@ -55,6 +59,9 @@ fn check_table(
                 });
             }
             let Some(given) = typed(doc.kind, value) else {
+                if let Some(err) = moved_in(&key, value, origins.of(&key)) {
+                    return Err(err);
+                }
                 return Err(wrong_type(
                     origins,
                     &key,

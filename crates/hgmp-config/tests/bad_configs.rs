@@ -120,6 +120,24 @@ const CONFIGS: &[Case] = &[
         &[r#"`auction.price` = "third" is not allowed (allowed: "second", "first")"#],
     ),
     (
+        "the allocator as a table of the scheme",
+        "[scheme]\nallocator = \"cbba\"\n",
+        &[],
+        &[r#"`scheme.allocator` is not a key: use the key `allocator` (allocator = "cbba")"#],
+    ),
+    (
+        "the allocator as a dotted key of the scheme",
+        "scheme.allocator = \"greedy\"\n",
+        &[],
+        &[r#"`scheme.allocator` is not a key: use the key `allocator` (allocator = "greedy")"#],
+    ),
+    (
+        "the allocator as a quoted dotted key",
+        "\"scheme.allocator\" = \"ssi\"\n",
+        &[],
+        &[r#"`scheme.allocator` is not a key: use the key `allocator` (allocator = "ssi")"#],
+    ),
+    (
         "unknown scheme",
         "scheme = \"two-type\"\n",
         &[],

@@ -25,6 +25,14 @@ const OVERRIDES: &[Case] = &[
         &["override `grid.widht=5`: unknown key `grid.widht` (did you mean `grid.width`?)"],
     ),
     (
+        "override of the allocator under the scheme",
+        "",
+        &["scheme.allocator=cbba"],
+        &[
+            r#"override `scheme.allocator=cbba`: `scheme.allocator` is not a key: use the key `allocator` (allocator = "cbba")"#,
+        ],
+    ),
+    (
         "override of a section",
         "",
         &["grid=5"],
