@@ -30,6 +30,7 @@ pub(crate) fn validate(
     let p = &mut m.params;
     let grid = grid::resolve(raw, &f, base_dir, p)?;
     team(raw, &f, p)?;
+    allocator_fits_scheme(&f, p)?;
     p.tasks = tasks(raw.int("tasks.count"), &grid, &f, p.tasks)?;
     p.gatherer_queue = queue(raw, &f, p)?;
     if p.rho_hunter == 0.0 && p.rho_gatherer == 0.0 {
@@ -64,6 +65,22 @@ fn team(raw: &Raw, f: &Fields<'_>, p: &mut Params) -> Result<(), ConfigError> {
         limits::GENERALISTS.0..=limits::GENERALISTS.1,
         "",
     )?;
+    Ok(())
+}
+
+/// A non-default allocator needs hunters and gatherers: the single-type scheme has neither.
+fn allocator_fits_scheme(f: &Fields<'_>, p: &Params) -> Result<(), ConfigError> {
+    if p.scheme == Scheme::SingleType && !p.allocator.is_scheme() {
+        return Err(f.conflict(
+            &["allocator", "scheme"],
+            format!(
+                "`allocator` = {:?} needs scheme = \"hunter-gatherer\": with scheme = \"single-type\" \
+                 the generalists gather what they find themselves and nothing is allocated; \
+                 leave `allocator` out or set scheme = \"hunter-gatherer\"",
+                p.allocator.name()
+            ),
+        ));
+    }
     Ok(())
 }
 

@@ -138,6 +138,12 @@ const CONFIGS: &[Case] = &[
         &[r#"`scheme.allocator` is not a key: use the key `allocator` (allocator = "ssi")"#],
     ),
     (
+        "an allocator with the single-type scheme",
+        "scheme = \"single-type\"\nallocator = \"cbba\"\n",
+        &[],
+        &[r#"`allocator` = "cbba" needs scheme = "hunter-gatherer": with scheme = "single-type""#],
+    ),
+    (
         "unknown scheme",
         "scheme = \"two-type\"\n",
         &[],

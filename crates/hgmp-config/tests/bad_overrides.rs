@@ -33,6 +33,14 @@ const OVERRIDES: &[Case] = &[
         ],
     ),
     (
+        "override of the allocator with the single-type scheme",
+        "scheme = \"single-type\"\n",
+        &["allocator=greedy"],
+        &[
+            r#"override `allocator=greedy`: `allocator` = "greedy" needs scheme = "hunter-gatherer""#,
+        ],
+    ),
+    (
         "override of a section",
         "",
         &["grid=5"],

@@ -2,7 +2,7 @@
 //! registers before it hands over to HGMP (`docs/allocators.md`). A host (the in-process
 //! transport, an agent process) builds each gatherer's gatherer-side allocator from here.
 
-use hgmp_model::allocator::{GathererAllocator, Setup};
+use hgmp_model::allocator::{Decision, GathererAllocator, Setup, Turn};
 use hgmp_model::cbba::Cbba;
 use hgmp_model::greedy::Greedy;
 use hgmp_model::limits::allocator_name_ok;
@@ -12,6 +12,15 @@ use thiserror::Error;
 
 /// Builds one gatherer's allocator.
 pub type Make = Arc<dyn Fn(&Setup) -> Box<dyn GathererAllocator> + Send + Sync>;
+
+/// A registered allocator: its name, how to build it, and whether it may message other
+/// gatherers (such messages are not bridged between hosts).
+#[derive(Clone)]
+struct Entry {
+    name: String,
+    make: Make,
+    talks: bool,
+}
 
 /// A registry's refusal.
 #[derive(Clone, Debug, PartialEq, Eq, Error)]
@@ -29,7 +38,7 @@ pub enum AllocError {
 /// See the module doc.
 #[derive(Clone, Default)]
 pub struct Registry {
-    own: Vec<(String, Make)>,
+    own: Vec<Entry>,
 }
 
 impl std::fmt::Debug for Registry {
@@ -45,19 +54,51 @@ impl Registry {
     }
 
     /// Register a user's gatherer-side allocator under `name` (what `allocator = "NAME"`
-    /// selects).
+    /// selects). It may send messages to other gatherers, so a mission with gatherers on
+    /// other hosts refuses it: see [`Registry::register_silent`].
     pub fn register(
         &mut self,
         name: &str,
         make: impl Fn(&Setup) -> Box<dyn GathererAllocator> + Send + Sync + 'static,
     ) -> Result<&mut Self, AllocError> {
+        self.add(name, Arc::new(make), true)
+    }
+
+    /// Register an allocator that sends no messages to other gatherers (its `Decision`s'
+    /// messages are dropped, in every transport alike), which may therefore run with
+    /// gatherers on other hosts.
+    pub fn register_silent(
+        &mut self,
+        name: &str,
+        make: impl Fn(&Setup) -> Box<dyn GathererAllocator> + Send + Sync + 'static,
+    ) -> Result<&mut Self, AllocError> {
+        let make: Make =
+            Arc::new(move |s: &Setup| -> Box<dyn GathererAllocator> { Box::new(Silent(make(s))) });
+        self.add(name, make, false)
+    }
+
+    fn add(&mut self, name: &str, make: Make, talks: bool) -> Result<&mut Self, AllocError> {
         let taken = !matches!(Allocator::from_name(name), Allocator::Own(_))
-            || self.own.iter().any(|(n, _)| n == name);
+            || self.own.iter().any(|e| e.name == name);
         if taken || !allocator_name_ok(name) {
             return Err(AllocError::BadName { name: name.into() });
         }
-        self.own.push((name.to_owned(), Arc::new(make)));
+        self.own.push(Entry {
+            name: name.to_owned(),
+            make,
+            talks,
+        });
         Ok(self)
+    }
+
+    /// Whether the mission's allocator may send gatherer-to-gatherer messages (CBBA, a user's
+    /// registered with [`Registry::register`]).
+    pub fn talks(&self, params: &Params) -> bool {
+        match &params.allocator {
+            Allocator::Cbba => true,
+            Allocator::Own(name) => self.own.iter().any(|e| e.name == *name && e.talks),
+            _ => false,
+        }
     }
 
     /// Every name it knows: the built-in ones, then the registered ones.
@@ -65,7 +106,7 @@ impl Registry {
         Allocator::BUILT_IN
             .iter()
             .map(|a| a.name().to_owned())
-            .chain(self.own.iter().map(|(n, _)| n.clone()))
+            .chain(self.own.iter().map(|e| e.name.clone()))
             .collect()
     }
 
@@ -73,7 +114,7 @@ impl Registry {
     pub fn check(&self, params: &Params) -> Result<(), AllocError> {
         match &params.allocator {
             Allocator::Own(name) if params.scheme == Scheme::HunterGatherer => {
-                if self.own.iter().any(|(n, _)| n == name) {
+                if self.own.iter().any(|e| e.name == *name) {
                     Ok(())
                 } else {
                     Err(AllocError::Unknown {
@@ -102,9 +143,20 @@ impl Registry {
             Allocator::Own(name) => self
                 .own
                 .iter()
-                .find(|(n, _)| n == name)
-                .map(|(_, make)| make(&setup)),
+                .find(|e| e.name == *name)
+                .map(|e| (e.make)(&setup)),
             _ => None,
         }
+    }
+}
+
+/// An allocator registered as silent: what it decides, without messages.
+struct Silent(Box<dyn GathererAllocator>);
+
+impl GathererAllocator for Silent {
+    fn decide(&mut self, turn: &Turn) -> Decision {
+        let mut d = self.0.decide(turn);
+        d.messages.clear();
+        d
     }
 }

@@ -101,3 +101,29 @@ fn a_user_allocator_needs_its_registry() {
             .is_err()
     );
 }
+
+#[test]
+fn a_silent_allocator_sends_nothing_and_may_go_remote() {
+    let mut reg = Registry::built_in();
+    reg.register("talking", |s| Box::new(hgmp_model::cbba::Cbba::new(s)))
+        .unwrap();
+    reg.register_silent("silent", |s| Box::new(hgmp_model::cbba::Cbba::new(s)))
+        .unwrap();
+    let run = |name: &str| {
+        let p = mission(Allocator::Own(name.into()), 0);
+        assert_eq!(reg.talks(&p), name == "talking", "{name}");
+        hgmp_engine::run_inproc_in(&p, &reg).unwrap()
+    };
+    let built_in = run_inproc(&mission(Allocator::Cbba, 0)).unwrap();
+    let (talking, silent) = (run("talking"), run("silent"));
+    let [b, t, s] = [&built_in, &talking, &silent].map(|r| r.mission.allocation.clone().unwrap());
+    // A registered CBBA is the built-in one; without its messages, every gatherer believes it
+    // wins and the world refuses the second claim of each task.
+    assert_eq!(
+        (t.booked, t.claims, t.refused_taken),
+        (b.booked, b.claims, b.refused_taken)
+    );
+    assert!(s.refused_taken > t.refused_taken, "{s:?} vs {t:?}");
+    assert!(reg.talks(&mission(Allocator::Cbba, 0)));
+    assert!(!reg.talks(&mission(Allocator::Greedy, 0)));
+}

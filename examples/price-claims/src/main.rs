@@ -79,7 +79,8 @@ impl GathererAllocator for PriceClaims {
 
 fn main() -> ExitCode {
     let mut registry = hgmp::Registry::built_in();
-    if let Err(e) = registry.register("price-claims", |s| Box::new(PriceClaims::new(s))) {
+    // Silent: it sends no messages to other gatherers, so its gatherers may run on other hosts.
+    if let Err(e) = registry.register_silent("price-claims", |s| Box::new(PriceClaims::new(s))) {
         eprintln!("error: {e}");
         return ExitCode::from(2);
     }
