@@ -104,7 +104,7 @@ pub fn main_with(registry: Registry) -> ExitCode {
         Command::Bridge(args) => hosts::bridge(args),
         Command::Experiment(args) => experiment::experiment(args),
         Command::Scenario(args) => scenario::scenario(args),
-        Command::Replay(args) => replay::replay(args),
+        Command::Replay(args) => replay::replay(args, &registry),
         Command::Watch(args) => watch::watch(args),
     };
     match result {

@@ -5,9 +5,10 @@ use crate::{Failure, summary};
 use anyhow::Context;
 use clap::Args;
 use comfy_table::{Table, presets::UTF8_FULL_CONDENSED};
+use hgmp_engine::alloc::Registry;
 use hgmp_record::Recording;
 use hgmp_record::draw::{self, Style};
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 #[derive(Args, Debug)]
@@ -46,7 +47,7 @@ pub struct ReplayArgs {
     pub png_tick: Vec<String>,
 }
 
-pub fn replay(args: ReplayArgs) -> Result<(), Failure> {
+pub fn replay(args: ReplayArgs, registry: &Registry) -> Result<(), Failure> {
     let png = args.png_tick.get(1).map(std::path::Path::new);
     crate::outputs::check_outputs(
         &crate::outputs::Outputs::default()
@@ -68,6 +69,9 @@ pub fn replay(args: ReplayArgs) -> Result<(), Failure> {
     };
     let nothing_else =
         !args.verify && args.gif.is_none() && args.png_tick.is_empty() && args.json.is_none();
+    if args.verify || args.gif.is_some() || !args.png_tick.is_empty() {
+        resimulable(&rec, &args.file, registry)?;
+    }
     println!("{}", describe(&rec));
     if let Some(why) = &rec.cut_short {
         eprintln!("note: {why}");
@@ -86,7 +90,7 @@ pub fn replay(args: ReplayArgs) -> Result<(), Failure> {
             .with_context(|| format!("writing {}", path.display()))?;
     }
     if args.verify {
-        verify(&rec)?;
+        verify(&rec, registry)?;
     }
     if (args.gif.is_some() || !args.png_tick.is_empty())
         && style.shows_messages(&rec)
@@ -101,7 +105,7 @@ pub fn replay(args: ReplayArgs) -> Result<(), Failure> {
         let start = Instant::now();
         let file =
             std::fs::File::create(path).with_context(|| format!("creating {}", path.display()))?;
-        let frames = draw::gif(&rec, &style, std::io::BufWriter::new(file))
+        let frames = draw::gif_in(&rec, &style, registry, std::io::BufWriter::new(file))
             .map_err(|e| Failure::Run(anyhow::anyhow!("{}: {e}", path.display())))?;
         let (w, h) = style.size_of(&rec);
         let bytes = std::fs::metadata(path).map_or(0, |m| m.len());
@@ -119,11 +123,13 @@ pub fn replay(args: ReplayArgs) -> Result<(), Failure> {
         let path = PathBuf::from(out);
         let file =
             std::fs::File::create(&path).with_context(|| format!("creating {}", path.display()))?;
-        draw::png(&rec, tick, &style, std::io::BufWriter::new(file)).map_err(|e| match e {
-            hgmp_record::RecordError::Draw(m) if m.contains("not in the recording") => {
-                Failure::Input(m)
+        draw::png_in(&rec, tick, &style, registry, std::io::BufWriter::new(file)).map_err(|e| {
+            match e {
+                hgmp_record::RecordError::Draw(m) if m.contains("not in the recording") => {
+                    Failure::Input(m)
+                }
+                e => Failure::Run(anyhow::anyhow!("{}: {e}", path.display())),
             }
-            e => Failure::Run(anyhow::anyhow!("{}: {e}", path.display())),
         })?;
         println!("wrote {}: tick {tick}", path.display());
     }
@@ -187,9 +193,24 @@ fn summarise(rec: &Recording) -> Result<String, Failure> {
     ))
 }
 
-fn verify(rec: &Recording) -> Result<(), Failure> {
+/// A re-simulation needs the recorded allocator: a user's is in the registry of the executable
+/// that ran the mission (its own binary, built on `hgmp::main_with`), not in plain `hgmp`'s.
+fn resimulable(rec: &Recording, file: &Path, registry: &Registry) -> Result<(), Failure> {
+    registry.check(&rec.params).map_err(|e| {
+        let name = rec.params.allocator.name();
+        Failure::Input(format!(
+            "{}: recorded with allocator = {name:?}, which this executable cannot re-simulate \
+             ({e}); a user's allocator replays with the executable that registered it (the \
+             user's binary built on hgmp::main_with): `THAT-BINARY replay --verify {}`",
+            file.display(),
+            file.display()
+        ))
+    })
+}
+
+fn verify(rec: &Recording, registry: &Registry) -> Result<(), Failure> {
     let start = Instant::now();
-    let v = hgmp_record::replay::verify(rec).map_err(|e| Failure::Run(e.into()))?;
+    let v = hgmp_record::replay::verify_in(rec, registry).map_err(|e| Failure::Run(e.into()))?;
     let secs = start.elapsed().as_secs_f64();
     if let Some(fault) = v.first_fault {
         eprintln!(

@@ -26,6 +26,13 @@ pub enum RecordError {
         #[source]
         error: std::io::Error,
     },
+    /// The recorded allocator is a user's that the re-simulating executable has not registered.
+    #[error("the recording's allocator {name:?} is not one this executable has: {error}")]
+    Allocator {
+        name: String,
+        #[source]
+        error: hgmp_engine::alloc::AllocError,
+    },
     #[error("re-simulating the mission failed: {0}")]
     Simulation(String),
     #[error("drawing failed: {0}")]

@@ -5,6 +5,7 @@ use crate::error::RecordError;
 use crate::format::Frame;
 use crate::reader::Recording;
 use crate::{capture, compare};
+use hgmp_engine::alloc::Registry;
 use hgmp_engine::inproc::InProc;
 use hgmp_model::world::World;
 
@@ -43,9 +44,20 @@ impl Verified {
 }
 
 /// Run the recording's mission again, calling `on_tick(world, agents, recorded frame)` after
-/// every tick that the recording has. Stops after the last recorded frame.
+/// every tick that the recording has. Stops after the last recorded frame. Built-in allocators
+/// only: a user's allocator's recording needs [`resimulate_in`] with its registry.
 pub fn resimulate(
     rec: &Recording,
+    on_tick: impl FnMut(&World, &InProc, &Frame),
+) -> Result<hgmp_model::metrics::Report, RecordError> {
+    resimulate_in(rec, &Registry::built_in(), on_tick)
+}
+
+/// As [`resimulate`], the gatherers' allocators from `registry`; a recording of an allocator
+/// it does not have is [`RecordError::Allocator`].
+pub fn resimulate_in(
+    rec: &Recording,
+    registry: &Registry,
     mut on_tick: impl FnMut(&World, &InProc, &Frame),
 ) -> Result<hgmp_model::metrics::Report, RecordError> {
     let mut params = rec.params.clone();
@@ -55,7 +67,11 @@ pub fn resimulate(
         params.iterations = (rec.frames.len() as u32).max(1);
     }
     let mut world = World::new(&params).map_err(|e| RecordError::Simulation(e.to_string()))?;
-    let mut transport = InProc::new(&world);
+    let mut transport =
+        InProc::with_registry(&world, registry).map_err(|error| RecordError::Allocator {
+            name: rec.params.allocator.name().to_owned(),
+            error,
+        })?;
     hgmp_engine::run_inspected(&mut world, &mut transport, |w, t| {
         if let Some(f) = rec.frames.get(w.tick() as usize - 1) {
             on_tick(w, t, f);
@@ -66,10 +82,16 @@ pub fn resimulate(
 
 /// Re-simulate and check every recorded frame, field by field (the digest is one of them),
 /// against the frame of the re-simulated world, and the final report against the recording.
+/// Built-in allocators only (a user's: [`verify_in`]).
 pub fn verify(rec: &Recording) -> Result<Verified, RecordError> {
+    verify_in(rec, &Registry::built_in())
+}
+
+/// As [`verify`], re-simulating with the allocators of `registry`.
+pub fn verify_in(rec: &Recording, registry: &Registry) -> Result<Verified, RecordError> {
     let mut first_mismatch = None;
     let mut ticks = 0;
-    let report = resimulate(rec, |w, _, f| {
+    let report = resimulate_in(rec, registry, |w, _, f| {
         ticks += 1;
         if first_mismatch.is_some() {
             return;

@@ -7,12 +7,18 @@ fn repo() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
 }
 
+fn example(dir: &Path) -> Command {
+    let mut c = Command::new(env!("CARGO_BIN_EXE_price-claims"));
+    c.current_dir(repo())
+        .env("HGMP_RUNTIME_DIR", dir.join("rt"))
+        .stdin(Stdio::null());
+    c
+}
+
+/// Run the example's mission with `transport`, recording it to `out.hgr`: its JSON report.
 fn run(dir: &Path, transport: &str, out: &str) -> Vec<u8> {
     let json = dir.join(out);
-    let status = Command::new(env!("CARGO_BIN_EXE_price-claims"))
-        .current_dir(repo())
-        .env("HGMP_RUNTIME_DIR", dir.join("rt"))
-        .stdin(Stdio::null())
+    let status = example(dir)
         .args(["run", "-q", "--transport", transport, "--seed", "4"])
         .args([
             "--set",
@@ -22,6 +28,8 @@ fn run(dir: &Path, transport: &str, out: &str) -> Vec<u8> {
         ])
         .arg("--json")
         .arg(&json)
+        .arg("--record")
+        .arg(dir.join(format!("{out}.hgr")))
         .status()
         .expect("the example runs");
     assert!(status.success(), "{transport}: {status}");
@@ -37,6 +45,20 @@ fn the_example_allocator_runs_in_process_and_as_processes_alike() {
     let report: serde_like::Report = serde_like::parse(&inproc);
     assert_eq!(report.allocator, "price-claims");
     assert!(report.gathered > 0, "it gathered nothing");
+    // Its recordings replay with its own executable (its registry has the allocator).
+    for rec in ["in.json.hgr", "ipc.json.hgr"] {
+        let out = example(dir.path())
+            .args(["replay", "--verify"])
+            .arg(dir.path().join(rec))
+            .output()
+            .expect("replay runs");
+        let text = String::from_utf8_lossy(&out.stdout);
+        assert!(
+            out.status.success() && text.contains("verified: 300 ticks match"),
+            "{rec}: {text}\n{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+    }
 }
 
 /// What the test reads of a report, without a JSON library of its own.

@@ -21,8 +21,9 @@ pub mod messages;
 use crate::error::RecordError;
 use crate::format::{Frame, RoleRec, TaskStateRec};
 use crate::reader::Recording;
-use crate::replay::resimulate;
+use crate::replay::resimulate_in;
 use canvas::{Canvas, Ink};
+use hgmp_engine::alloc::Registry;
 use hgmp_engine::host::Agent;
 use hgmp_engine::inproc::InProc;
 use hgmp_model::distance::Distances;
@@ -319,6 +320,7 @@ fn legend(c: &mut Canvas, y0: u32) {
 fn drawn_ticks(
     rec: &Recording,
     s: &Style,
+    registry: &Registry,
     want: impl Fn(u32) -> bool,
     mut draw: impl FnMut(Canvas) -> Result<(), RecordError>,
 ) -> Result<u32, RecordError> {
@@ -330,7 +332,7 @@ fn drawn_ticks(
     let mut drawn = 0;
     let mut failed: Option<RecordError> = None;
     let mut msgs = s.shows_messages(rec).then(|| Messages::new(rec));
-    resimulate(rec, |w, agents, f| {
+    resimulate_in(rec, registry, |w, agents, f| {
         if failed.is_some() {
             return;
         }
@@ -361,7 +363,18 @@ fn drawn_ticks(
 }
 
 /// Draw the recording as an animated GIF (ticks 0, K, 2K, ...): returns the number of frames.
+/// Built-in allocators only (a user's: [`gif_in`]).
 pub fn gif(rec: &Recording, s: &Style, out: impl Write) -> Result<u32, RecordError> {
+    gif_in(rec, s, &Registry::built_in(), out)
+}
+
+/// As [`gif`], re-simulating with the allocators of `registry`.
+pub fn gif_in(
+    rec: &Recording,
+    s: &Style,
+    registry: &Registry,
+    out: impl Write,
+) -> Result<u32, RecordError> {
     let (w, h) = s.size_of(rec);
     let (w16, h16) = (u16::try_from(w), u16::try_from(h));
     let (Ok(w16), Ok(h16)) = (w16, h16) else {
@@ -377,6 +390,7 @@ pub fn gif(rec: &Recording, s: &Style, out: impl Write) -> Result<u32, RecordErr
     drawn_ticks(
         rec,
         s,
+        registry,
         |t| t % every == 0,
         |c| {
             let frame = gif::Frame {
@@ -391,8 +405,19 @@ pub fn gif(rec: &Recording, s: &Style, out: impl Write) -> Result<u32, RecordErr
     )
 }
 
-/// Draw one tick as a PNG.
+/// Draw one tick as a PNG. Built-in allocators only (a user's: [`png_in`]).
 pub fn png(rec: &Recording, tick: u32, s: &Style, out: impl Write) -> Result<(), RecordError> {
+    png_in(rec, tick, s, &Registry::built_in(), out)
+}
+
+/// As [`png`], re-simulating with the allocators of `registry`.
+pub fn png_in(
+    rec: &Recording,
+    tick: u32,
+    s: &Style,
+    registry: &Registry,
+    out: impl Write,
+) -> Result<(), RecordError> {
     if tick as usize >= rec.frames.len() {
         return Err(RecordError::Draw(format!(
             "tick {tick} is not in the recording (ticks 0..={})",
@@ -408,6 +433,7 @@ pub fn png(rec: &Recording, tick: u32, s: &Style, out: impl Write) -> Result<(),
     drawn_ticks(
         &cut,
         s,
+        registry,
         |t| t == tick,
         |c| {
             picture = Some(c);

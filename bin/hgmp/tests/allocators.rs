@@ -1,0 +1,129 @@
+//! Every allocator through the command line: what `hgmp` refuses (exit 2, naming what is wrong)
+//! and what a user's allocator's recording needs to replay.
+
+mod support;
+
+use std::process::Output;
+use std::time::Duration;
+use support::{Mission, watchdog};
+
+const T: Duration = Duration::from_secs(120);
+
+fn hgmp(m: &Mission, args: &[&str]) -> Output {
+    let mut c = m.hgmp();
+    c.args(args);
+    watchdog(c, T)
+}
+
+/// Exit 2 and every needle in standard error.
+fn refused(o: &Output, needles: &[&str]) {
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    for n in needles {
+        assert!(err.contains(n), "{err}\ndoes not contain\n{n}");
+    }
+}
+
+#[test]
+fn allocators_the_mission_cannot_use_are_refused() {
+    let m = Mission::new("alloc-refused");
+    // The single-type scheme has nothing to allocate.
+    let o = hgmp(
+        &m,
+        &[
+            "run",
+            "--set",
+            "scheme=\"single-type\"",
+            "--set",
+            "allocator=\"ssi\"",
+        ],
+    );
+    refused(
+        &o,
+        &["`allocator` = \"ssi\" needs scheme = \"hunter-gatherer\""],
+    );
+    // The name for the key.
+    let o = hgmp(
+        &m,
+        &[
+            "validate",
+            "config/paper.toml",
+            "--set",
+            "scheme.allocator=\"cbba\"",
+        ],
+    );
+    refused(
+        &o,
+        &["`scheme.allocator` is not a key: use the key `allocator`"],
+    );
+    // Messages between gatherers are not bridged: no gatherer of CBBA on another host (the
+    // refusal comes before anything starts, so no other host is needed).
+    let remote = [
+        "run",
+        "--transport",
+        "ipc",
+        "--mission",
+        &m.name,
+        "--listen",
+        "tcp/127.0.0.1:0",
+        "--remote",
+        "gatherer:1",
+        "--set",
+        "allocator=\"cbba\"",
+    ];
+    let o = hgmp(&m, &remote);
+    refused(
+        &o,
+        &[
+            "allocator = \"cbba\" sends messages between gatherers",
+            "--remote puts gatherer:1 on another host",
+        ],
+    );
+    m.assert_clean();
+}
+
+#[test]
+fn plain_hgmp_says_which_allocator_a_recording_needs() {
+    use hgmp_engine::alloc::Registry;
+    use hgmp_model::params::{Allocator, Params};
+    use hgmp_record::capture::{Recorder, header};
+
+    let m = Mission::new("alloc-replay");
+    let mut p = Params::paper();
+    p.allocator = Allocator::Own("mine".into());
+    p.iterations = 30;
+    let mut reg = Registry::built_in();
+    reg.register("mine", |_| Box::new(hgmp_model::greedy::Greedy))
+        .unwrap();
+    let path = m.path("mine.hgr");
+    let world = hgmp_model::world::World::new(&p).unwrap();
+    let writer = hgmp_record::Writer::create(&path, &header(&p, world.agents(), "inproc")).unwrap();
+    let mut rec = Recorder::new(writer);
+    let report = hgmp_engine::run_inproc_observed_in(&p, &reg, |w| rec.tick(w)).unwrap();
+    rec.finish(&p, &report).unwrap();
+    let file = path.to_str().unwrap();
+    for args in [
+        &["replay", "--verify", file][..],
+        &[
+            "replay",
+            file,
+            "--png-tick",
+            "3",
+            m.path("t.png").to_str().unwrap(),
+        ][..],
+    ] {
+        refused(
+            &hgmp(&m, args),
+            &[
+                "recorded with allocator = \"mine\"",
+                "no allocator is named \"mine\" here",
+                "hgmp::main_with",
+                "replay --verify",
+            ],
+        );
+    }
+    assert!(!m.path("t.png").exists(), "nothing drawn");
+    // The summary needs no re-simulation.
+    let o = hgmp(&m, &["replay", "--summary", file]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+}
