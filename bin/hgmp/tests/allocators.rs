@@ -127,3 +127,84 @@ fn plain_hgmp_says_which_allocator_a_recording_needs() {
     let o = hgmp(&m, &["replay", "--summary", file]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
 }
+
+/// Run `args` with `transport`, writing its report, digests and recording: their bytes.
+fn run_all(m: &Mission, transport: &str, args: &[&str], tag: &str) -> [Vec<u8>; 3] {
+    let files = ["json", "digests", "hgr"].map(|ext| m.path(&format!("{tag}-{transport}.{ext}")));
+    let mut c = m.hgmp();
+    c.args(["run", "-q", "--transport", transport, "--mission", &m.name])
+        .args(args)
+        .arg("--json")
+        .arg(&files[0])
+        .arg("--digests")
+        .arg(&files[1])
+        .arg("--record")
+        .arg(&files[2]);
+    let o = watchdog(c, T);
+    assert!(
+        o.status.success(),
+        "{transport} {args:?}: {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    files.map(|f| std::fs::read(f).expect("an output"))
+}
+
+#[test]
+fn every_allocator_is_the_same_mission_as_processes_and_verifies() {
+    let m = Mission::new("alloc-cli-equiv");
+    let imperfect = [
+        "--set",
+        "comms.latency_to_hunter=1",
+        "--set",
+        "comms.latency_to_gatherer=1",
+        "--set",
+        "comms.loss=0.1",
+        "--set",
+        "comms.range=40",
+    ];
+    for allocator in ["hunter-gatherer", "greedy", "ssi", "cbba", "central"] {
+        for (net, extra) in [("perfect", &[][..]), ("imperfect", &imperfect[..])] {
+            let set = format!("allocator=\"{allocator}\"");
+            let mut args = vec![
+                "--seed",
+                "6",
+                "--set",
+                &set,
+                "--set",
+                "mission.iterations=300",
+            ];
+            args.extend_from_slice(extra);
+            let tag = format!("{allocator}-{net}");
+            let [json_a, dig_a, rec_a] = run_all(&m, "inproc", &args, &tag);
+            let [json_b, dig_b, rec_b] = run_all(&m, "ipc", &args, &tag);
+            assert!(json_a == json_b, "{tag}: the reports differ");
+            assert!(dig_a == dig_b, "{tag}: the digests differ");
+            assert_eq!(dig_a.iter().filter(|&&b| b == b'\n').count(), 300, "{tag}");
+            let (ra, rb) = (
+                hgmp_record::Recording::read(&rec_a).expect("inproc recording"),
+                hgmp_record::Recording::read(&rec_b).expect("ipc recording"),
+            );
+            assert_eq!(ra.params, rb.params, "{tag}");
+            assert_eq!(ra.params.allocator.name(), allocator, "{tag}");
+            // Frame for frame, and the end: the same mission whichever transport ran it.
+            assert!(
+                ra.frames == rb.frames,
+                "{tag}: the recordings' frames differ"
+            );
+            assert_eq!(ra.end, rb.end, "{tag}");
+            for t in ["inproc", "ipc"] {
+                let f = m.path(&format!("{tag}-{t}.hgr"));
+                let o = hgmp(&m, &["replay", "--verify", f.to_str().unwrap()]);
+                let out = String::from_utf8_lossy(&o.stdout);
+                assert!(
+                    o.status.success()
+                        && out.contains("verified: 300 ticks match")
+                        && out.contains("and so does the report"),
+                    "{tag} {t}: {out}\n{}",
+                    String::from_utf8_lossy(&o.stderr)
+                );
+            }
+            m.assert_clean();
+        }
+    }
+}
