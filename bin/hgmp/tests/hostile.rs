@@ -36,12 +36,21 @@ fn masked(json: &str) -> (serde_json::Value, u64) {
     (v, invalid)
 }
 
+/// The mission's arguments with `allocator` (the default when None).
+fn args(allocator: Option<&str>) -> Vec<String> {
+    let mut out: Vec<String> = ARGS.iter().map(|s| s.to_string()).collect();
+    if let Some(a) = allocator {
+        out.extend(["--set".into(), format!("allocator=\"{a}\"")]);
+    }
+    out
+}
+
 /// The mission in-process: its report and digests; every tick's state keeps the invariant.
-fn inproc(m: &Mission) -> (String, String) {
+fn inproc(m: &Mission, allocator: Option<&str>) -> (String, String) {
     let (json, dig) = (m.path("in.json"), m.path("in.digests"));
     let mut c = m.hgmp();
     c.args(["run", "-q", "--transport", "inproc"])
-        .args(ARGS)
+        .args(args(allocator))
         .arg("--json")
         .arg(&json)
         .arg("--digests")
@@ -57,7 +66,10 @@ fn inproc(m: &Mission) -> (String, String) {
         &[
             "mission.iterations=150".into(),
             format!("mission.seed={SEED}"),
-        ],
+        ]
+        .into_iter()
+        .chain(allocator.map(|a| format!("allocator=\"{a}\"")))
+        .collect::<Vec<_>>(),
     )
     .expect("the paper's config");
     let mut digests = String::new();
@@ -73,29 +85,29 @@ fn inproc(m: &Mission) -> (String, String) {
 
 /// The mission as processes started by hand, with the hostile node attached before the agents
 /// start when `attack` is set. Returns report, digests, stats and the world's run time.
-fn processes(m: &Mission, attack: bool) -> (String, String, Option<Stats>, Duration) {
+fn processes(
+    m: &Mission,
+    attack: Option<Options>,
+    allocator: Option<&str>,
+) -> (String, String, Option<Stats>, Duration) {
     let (json, dig) = (m.path("w.json"), m.path("w.digests"));
-    let world = spawn_world(
-        m,
-        &[
-            &ARGS[..],
-            &[
-                "--json",
-                json.to_str().unwrap(),
-                "--digests",
-                dig.to_str().unwrap(),
-            ],
-        ]
-        .concat(),
-    );
+    let mut world_args = args(allocator);
+    world_args.extend([
+        "--json".into(),
+        json.to_str().unwrap().into(),
+        "--digests".into(),
+        dig.to_str().unwrap().into(),
+    ]);
+    let world_args: Vec<&str> = world_args.iter().map(String::as_str).collect();
+    let world = spawn_world(m, &world_args);
     let stop = Arc::new(AtomicBool::new(false));
-    let hostile = attack.then(|| {
+    let hostile = attack.map(|opts| {
         let env = MissionEnv::in_root(&m.name, &m.dir.path().join("rt")).unwrap();
         let (tx, rx) = std::sync::mpsc::channel();
         let stop = stop.clone();
         let t = std::thread::spawn(move || {
-            let h = Hostile::attach(&env, Options::default(), Duration::from_secs(30))
-                .map_err(|e| e.to_string())?;
+            let h =
+                Hostile::attach(&env, opts, Duration::from_secs(30)).map_err(|e| e.to_string())?;
             tx.send(()).unwrap();
             h.run(&stop).map_err(|e| e.to_string())
         });
@@ -109,7 +121,11 @@ fn processes(m: &Mission, attack: bool) -> (String, String, Option<Stats>, Durat
     let mut agents = Vec::new();
     for a in PAPER_TEAM {
         agents.extend(spawn_agents(m, &[a]));
-        std::thread::sleep(Duration::from_millis(if attack { 250 } else { 0 }));
+        std::thread::sleep(Duration::from_millis(if attack.is_some() {
+            250
+        } else {
+            0
+        }));
     }
     // From the last agent's start: the world starts the mission when it has joined.
     let start = Instant::now();
@@ -141,11 +157,11 @@ fn processes(m: &Mission, attack: bool) -> (String, String, Option<Stats>, Durat
 #[test]
 fn hostile_traffic_changes_nothing_for_honest_agents() {
     let reference = Mission::new("hostile-in");
-    let (jin, din) = inproc(&reference);
+    let (jin, din) = inproc(&reference, None);
     reference.assert_clean();
 
     let honest = Mission::new("hostile-honest");
-    let (jh, dh, _, t_honest) = processes(&honest, false);
+    let (jh, dh, _, t_honest) = processes(&honest, None, None);
     honest.assert_clean();
     assert_eq!(
         dh, din,
@@ -154,7 +170,7 @@ fn hostile_traffic_changes_nothing_for_honest_agents() {
     assert_eq!(jh, jin);
 
     let attacked = Mission::new("hostile-attacked");
-    let (ja, da, stats, t_attacked) = processes(&attacked, true);
+    let (ja, da, stats, t_attacked) = processes(&attacked, Some(Options::default()), None);
     let stats = stats.expect("stats of the attack");
     attacked.assert_clean();
     for (t, (a, b)) in din.lines().zip(da.lines()).enumerate() {
@@ -194,4 +210,33 @@ fn hostile_traffic_changes_nothing_for_honest_agents() {
         t_honest.as_secs_f64(),
         t_attacked.as_secs_f64()
     );
+}
+
+/// Under CBBA (gatherers message each other and claim): peer messages and claims in every
+/// gatherer's name, and only those, change nothing but the count of what was refused.
+#[test]
+fn hostile_peer_messages_and_claims_change_nothing_under_cbba() {
+    let reference = Mission::new("hostile-cbba-in");
+    let (jin, din) = inproc(&reference, Some("cbba"));
+    reference.assert_clean();
+    let attacked = Mission::new("hostile-cbba");
+    let opts = Options {
+        allocator_only: true,
+        ..Options::default()
+    };
+    let (ja, da, stats, _) = processes(&attacked, Some(opts), Some("cbba"));
+    let stats = stats.expect("stats of the attack");
+    attacked.assert_clean();
+    assert!(din == da, "the digests differ ({stats:?})");
+    let ((vin, invalid_in), (va, invalid_a)) = (masked(&jin), masked(&ja));
+    assert_eq!(invalid_in, 0);
+    assert!(vin == va, "the reports differ beyond invalid_messages");
+    assert!(stats.peers > 100 && stats.claims > 100, "{stats:?}");
+    assert_eq!(stats.total(), stats.peers + stats.claims, "{stats:?}");
+    // Every claim reaches the world; peer slices beyond a queue's 4 overwrite each other.
+    assert!(
+        invalid_a >= stats.claims,
+        "{invalid_a} counted of {stats:?}"
+    );
+    eprintln!("hostile under cbba: {stats:?}; the world counted {invalid_a} invalid");
 }

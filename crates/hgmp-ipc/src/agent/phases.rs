@@ -284,7 +284,11 @@ impl AgentProcess {
         {
             let items = s.payload();
             let node = s.header().node_id().value();
-            let Some(first) = items.first() else { continue };
+            let Some(first) = items.first() else {
+                // An honest gatherer never publishes an empty slice.
+                self.refused += 1;
+                continue;
+            };
             let kind = gatherer_to_gatherer::kind::PEER;
             let sent = first.header.tick;
             let fits_all = items

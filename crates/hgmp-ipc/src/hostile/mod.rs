@@ -11,6 +11,9 @@
 //!   request/response services as fast as their limits allow;
 //! - **forged joins**: a JOIN for every slot that already joined (a copy of the honest one, pid
 //!   included), while the world is still waiting for joins;
+//! - under an allocator that claims (greedy, CBBA, a user's): **peer messages** in every
+//!   gatherer's name on the `peer` service (a bidder that wins everything, stale, from another
+//!   mission, malformed) and **claims** of the announced tasks in every gatherer's name;
 //! - **scribbled bells**: every third tick it attacks, every cell of the mission's bells file overwritten
 //!   (sleepers forgotten, sequences moved, every door marked evented).
 //!
@@ -19,10 +22,14 @@
 //! (first join wins, so that would take the slot: a limit documented in docs/architecture.md).
 
 mod attacks;
+mod peers;
 
 use crate::error::IpcError;
+use hgmp_model::limits::MAX_PEER_ENTRIES;
 use hgmp_model::messages::{AgentId, Role};
+use hgmp_model::params::TaskRoute;
 use hgmp_proto::agent_to_world::{ToWorld, kind};
+use hgmp_proto::gatherer_to_gatherer::PeerWire;
 use hgmp_proto::gatherer_to_hunter::{ReadinessWire, ResponseWire};
 use hgmp_proto::header::Header;
 use hgmp_proto::hunter_to_gatherer::RequestWire;
@@ -42,6 +49,9 @@ pub struct Options {
     pub requests: usize,
     /// Give up when no phase signal came for this long (the world is gone).
     pub silence: Duration,
+    /// Only the attacks on an allocator's traffic (peer messages, claims): what the world
+    /// refuses then is theirs alone.
+    pub allocator_only: bool,
 }
 
 impl Default for Options {
@@ -50,6 +60,7 @@ impl Default for Options {
             flood: 2000,
             requests: 100,
             silence: Duration::from_secs(20),
+            allocator_only: false,
         }
     }
 }
@@ -71,6 +82,10 @@ pub struct Stats {
     pub readiness: u64,
     /// Requests sent to gatherers.
     pub requests: u64,
+    /// Slices on the gatherers' `peer` service (allocators that claim only).
+    pub peers: u64,
+    /// Claims in gatherers' names on `up` (allocators that claim only).
+    pub claims: u64,
     /// Times the bells file was scribbled on.
     pub bells: u64,
     /// Of those, answered with anything but REFUSED (must stay 0).
@@ -91,6 +106,8 @@ impl Stats {
             + self.joins
             + self.readiness
             + self.requests
+            + self.peers
+            + self.claims
     }
 }
 
@@ -112,6 +129,8 @@ pub struct Hostile {
     board_sub: Sub<[BoardItem]>,
     obs_sub: Sub<[ObservationWire]>,
     ready_pub: Pub<ReadinessWire>,
+    /// The gatherers' `peer` service, if the mission's allocator has one.
+    peer_pub: Option<Pub<[PeerWire]>>,
     clients: Vec<RrClient>,
     pending: VecDeque<Pending>,
     world_notifier: Bell,
@@ -157,6 +176,23 @@ impl Hostile {
         let board_sub = open("board", board.subscriber_builder().create())?;
         let obs_sub = open("obs", obs.subscriber_builder().create())?;
         let ready_pub = open("ready", ready.publisher_builder().create())?;
+        let peer = if params.route() == TaskRoute::Claims {
+            Some(hgmp_shm::open_slices::<PeerWire>(
+                &node, env, "peer", deadline,
+            )?)
+        } else {
+            None
+        };
+        let peer_pub = match &peer {
+            Some(f) => Some(open(
+                "peer",
+                f.publisher_builder()
+                    .initial_max_slice_len(2 * MAX_PEER_ENTRIES)
+                    .allocation_strategy(AllocationStrategy::PowerOfTwo)
+                    .create(),
+            )?),
+            None => None,
+        };
         let mut factories: Vec<Box<dyn std::any::Any>> = vec![
             Box::new(phase),
             Box::new(up),
@@ -164,6 +200,9 @@ impl Hostile {
             Box::new(obs),
             Box::new(ready),
         ];
+        if let Some(f) = peer {
+            factories.push(Box::new(f));
+        }
         let gatherers = agents.iter().filter(|a| a.role == Role::Gatherer).count() as u32;
         let hunters = agents.iter().filter(|a| a.role == Role::Hunter).count() as u32;
         let mut clients = Vec::new();
@@ -193,6 +232,7 @@ impl Hostile {
             board_sub,
             obs_sub,
             ready_pub,
+            peer_pub,
             clients,
             pending: VecDeque::new(),
             world_notifier,
@@ -215,7 +255,7 @@ impl Hostile {
         let mut started = false;
         while !stop.load(Ordering::Relaxed) {
             self.overhear()?;
-            if !started {
+            if !started && !self.opts.allocator_only {
                 self.forge_joins();
             }
             let mut ended = false;
@@ -319,18 +359,6 @@ impl Hostile {
     /// Everything at once, for the phase `p` that just began.
     fn attack(&mut self, p: Phase) -> Result<(), IpcError> {
         let tick = p.header.tick;
-        if self.stats.first_tick.is_none() || tick > self.stats.last_tick {
-            self.stats.ticks += 1;
-            self.stats.first_tick.get_or_insert(tick);
-            self.stats.last_tick = tick;
-            // A flood once a tick, whatever phase the fixture caught.
-            self.flood(tick);
-            if self.stats.ticks % 3 == 1 {
-                let salt = self.next() as u32 | 1;
-                self.bells.scribble(salt);
-                self.stats.bells += 1;
-            }
-        }
         if p.phase == phase::OBSERVE {
             // Drain observations (nothing to learn: only keep the buffer short).
             while self
@@ -339,6 +367,26 @@ impl Hostile {
                 .map_err(|e| IpcError::iox("hostile: obs", e))?
                 .is_some()
             {}
+        }
+        if self.opts.allocator_only {
+            self.count_tick(tick);
+            if p.phase == phase::READY {
+                self.read_board()?;
+                self.peers(tick);
+            }
+            if matches!(p.phase, phase::READY | phase::MOVE) {
+                self.claims(tick);
+            }
+            return Ok(());
+        }
+        if self.count_tick(tick) {
+            // A flood once a tick, whatever phase the fixture caught.
+            self.flood(tick);
+            if self.stats.ticks % 3 == 1 {
+                let salt = self.next() as u32 | 1;
+                self.bells.scribble(salt);
+                self.stats.bells += 1;
+            }
         }
         if p.phase == phase::READY {
             self.read_board()?;
@@ -358,7 +406,24 @@ impl Hostile {
         if matches!(p.phase, phase::READY | phase::NEGOTIATE) {
             self.requests(tick);
         }
+        if p.phase == phase::READY {
+            self.peers(tick);
+        }
+        if matches!(p.phase, phase::READY | phase::MOVE) {
+            self.claims(tick);
+        }
         Ok(())
+    }
+
+    /// Count `tick` if it is a new one; whether it was.
+    fn count_tick(&mut self, tick: u32) -> bool {
+        let new = self.stats.first_tick.is_none() || tick > self.stats.last_tick;
+        if new {
+            self.stats.ticks += 1;
+            self.stats.first_tick.get_or_insert(tick);
+            self.stats.last_tick = tick;
+        }
+        new
     }
 
     fn read_board(&mut self) -> Result<(), IpcError> {

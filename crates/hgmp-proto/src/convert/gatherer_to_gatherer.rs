@@ -29,8 +29,9 @@ pub fn peers_to_wire(h: Header, messages: &[PeerMessage]) -> Vec<PeerWire> {
     out
 }
 
-/// Decode one slice of [`peers_to_wire`]: every message must be whole, its entries finite
-/// and within the limits, and all of one sender.
+/// Decode one slice of [`peers_to_wire`]: every message must be whole and numbered in order,
+/// its sender and receiver gatherer indices (or no receiver: all), its entries finite and
+/// within the limits, and all of one sender.
 pub fn peers_from_wire(items: &[PeerWire]) -> Result<Vec<PeerMessage>, ProtoError> {
     let bad = |field: &'static str, value: u64| ProtoError::Field { field, value };
     let mut out: Vec<PeerMessage> = Vec::new();
@@ -55,8 +56,18 @@ pub fn peers_from_wire(items: &[PeerWire]) -> Result<Vec<PeerMessage>, ProtoErro
                 && w.message == first.message
                 && w.entries == first.entries
         };
-        if !msg.iter().all(same) || items[0].from != first.from {
+        if !msg.iter().all(same)
+            || items[0].from != first.from
+            || first.message as usize != out.len()
+        {
             return Err(bad("message", first.message as u64));
+        }
+        let gatherer = |g: u32| (g as usize) < hgmp_model::limits::MAX_GATHERERS;
+        if !gatherer(first.from) {
+            return Err(bad("from", first.from as u64));
+        }
+        if first.to != NONE && !gatherer(first.to) {
+            return Err(bad("to", first.to as u64));
         }
         let mut entries = Vec::with_capacity(n);
         for w in &msg[..n] {

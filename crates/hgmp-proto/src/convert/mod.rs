@@ -236,6 +236,24 @@ mod tests {
         w[0].value = 1.0;
         w[0].entries = 5;
         assert!(peers_from_wire(&w).is_err());
+        w[0].entries = 1;
+        w[0].value = -2.5;
+        assert_eq!(peers_from_wire(&w).unwrap(), msgs);
+        // Out of range: a sender or receiver that is no gatherer; messages out of order.
+        let fields = |e: ProtoError| match e {
+            ProtoError::Field { field, .. } => field,
+            other => panic!("{other:?}"),
+        };
+        let mut x = w.clone();
+        x.iter_mut().for_each(|i| i.from = u32::MAX - 1);
+        assert_eq!(fields(peers_from_wire(&x).unwrap_err()), "from");
+        let mut x = w.clone();
+        x[1].to = hgmp_model::limits::MAX_GATHERERS as u32;
+        assert_eq!(fields(peers_from_wire(&x).unwrap_err()), "to");
+        let mut x = w.clone();
+        x[1].message = 0;
+        assert_eq!(fields(peers_from_wire(&x).unwrap_err()), "message");
+        assert_eq!(peers_from_wire(&[]).unwrap(), Vec::new());
         let r = response_to_wire(h(1), 0, Some(&GathererResponse::Cost(4.5)));
         assert_eq!(
             response_from_wire(&r).unwrap(),
