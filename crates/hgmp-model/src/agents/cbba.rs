@@ -49,6 +49,8 @@ pub struct Cbba {
     stamps: Vec<Option<u32>>,
     /// Its bundle, in the order the tasks were added, with the tick each was added in.
     bundle: Vec<(TaskId, u32)>,
+    /// Scratch: the timestamps of the message being heard.
+    their_stamps: Vec<Option<u32>>,
 }
 
 impl Cbba {
@@ -58,6 +60,7 @@ impl Cbba {
             wins: BTreeMap::new(),
             stamps: vec![None; setup.gatherers as usize],
             bundle: Vec::new(),
+            their_stamps: Vec::new(),
         }
     }
 
@@ -121,35 +124,54 @@ impl Cbba {
 
     /// Consensus: take in one message from gatherer `k`.
     fn hear(&mut self, k: u32, entries: &[PeerEntry]) {
-        let mut stamps = vec![None; self.stamps.len()];
-        let mut theirs = BTreeMap::new();
-        for e in entries {
-            if e.task == STAMP {
-                if let Some(s) = stamps.get_mut(e.agent as usize) {
-                    *s = Some(e.tick);
-                }
-            } else if e.value.is_finite() {
-                let winner =
-                    (e.agent != NOBODY && e.agent < self.stamps.len() as u32).then_some(e.agent);
-                theirs.insert(
-                    e.task,
-                    Win {
-                        score: e.value,
-                        winner,
-                    },
-                );
+        let mut stamps = std::mem::take(&mut self.their_stamps);
+        stamps.clear();
+        stamps.resize(self.stamps.len(), None);
+        for e in entries.iter().filter(|e| e.task == STAMP) {
+            if let Some(s) = stamps.get_mut(e.agent as usize) {
+                *s = Some(e.tick);
             }
         }
-        for (&task, &w) in &theirs {
-            let mine = self.wins.get(&task).copied().unwrap_or(NONE);
-            if let Some(new) = self.resolve(k, w, mine, &stamps) {
-                self.wins.insert(task, new);
+        let gatherers = self.stamps.len() as u32;
+        let belief = move |e: &PeerEntry| {
+            let winner = (e.agent != NOBODY && e.agent < gatherers).then_some(e.agent);
+            Win {
+                score: e.value,
+                winner,
+            }
+        };
+        let beliefs = entries
+            .iter()
+            .filter(|e| e.task != STAMP && e.value.is_finite());
+        // A CBBA sender lists each task once, in order: take them as they come. Anything else
+        // (a buggy or hostile sender) is read as a map, the last word on a task winning.
+        let sorted = beliefs
+            .clone()
+            .zip(beliefs.clone().skip(1))
+            .all(|(a, b)| a.task < b.task);
+        if sorted {
+            for e in beliefs {
+                self.settle(k, e.task, belief(e), &stamps);
+            }
+        } else {
+            let theirs: BTreeMap<TaskId, Win> = beliefs.map(|e| (e.task, belief(e))).collect();
+            for (&task, &w) in &theirs {
+                self.settle(k, task, w, &stamps);
             }
         }
         for (m, s) in stamps.iter().enumerate() {
             if m as u32 != self.me && *s > self.stamps[m] {
                 self.stamps[m] = *s;
             }
+        }
+        self.their_stamps = stamps;
+    }
+
+    /// Table 1 for one task of sender `k`'s message.
+    fn settle(&mut self, k: u32, task: TaskId, theirs: Win, stamps: &[Option<u32>]) {
+        let mine = self.wins.get(&task).copied().unwrap_or(NONE);
+        if let Some(new) = self.resolve(k, theirs, mine, stamps) {
+            self.wins.insert(task, new);
         }
     }
 

@@ -132,15 +132,22 @@ impl Gatherer {
             Some(_) => Vec::new(),
             None => (0..self.gatherers).filter(|&g| g != self.id).collect(),
         };
-        for g in to {
+        let mut m = Some(m);
+        let last = to.len().saturating_sub(1);
+        for (n, g) in to.into_iter().enumerate() {
             let delivered = if self.link.perfect() {
                 true
             } else {
                 let fate = self.link.send(AgentId::gatherer(g), Kind::Peer, self.tile);
                 matches!(fate, Fate::Deliver { .. })
             };
-            if delivered {
-                let mut copy = m.clone();
+            // The last receiver takes the message itself: one copy fewer of its entries.
+            let copy = match (n == last, &m) {
+                (true, _) => m.take(),
+                (false, Some(msg)) if delivered => Some(msg.clone()),
+                _ => None,
+            };
+            if let (true, Some(mut copy)) = (delivered, copy) {
                 copy.to = Some(g);
                 self.peer_out.push(copy);
             }
