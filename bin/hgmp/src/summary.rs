@@ -82,7 +82,14 @@ pub fn render(params: &Params, report: &Report) -> String {
             "board wait, mean / max ticks",
             format!("{:.2} / {}", m.board_wait_mean, m.board_wait_max),
         ),
-        ("authors' score", format!("{:.3}", m.authors_score)),
+        (
+            match m.authors_count.as_deref() {
+                // The authors' "gathered" is the agreements: say so beside the tasks gathered.
+                Some("agreements") => "authors' score (of the agreements, their \"gathered\")",
+                _ => "authors' score",
+            },
+            format!("{:.3}", m.authors_score),
+        ),
     ];
     let f = &report.faults;
     if m.agents_lost > 0 || f.injected > 0 {

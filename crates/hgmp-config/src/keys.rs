@@ -160,6 +160,8 @@ mod tests {
                 "map",
                 "auction",
                 "bargain",
+                "board",
+                "metrics",
                 "comms",
                 "runtime"
             ]

@@ -7,8 +7,8 @@
 use hgmp_model::comms::BoardScope;
 use hgmp_model::limits;
 use hgmp_model::params::{
-    AuctionPrice, Connectivity, CostModel, Frontier, IdleBehaviour, OfferOrder, PlanOrdering,
-    Scheme, StartPlacement,
+    AfterFailure, AuctionPrice, AuthorsCount, Connectivity, CostModel, Frontier, FrontierKind,
+    FrontierSearch, IdleBehaviour, OfferOrder, PatienceScope, PlanOrdering, Scheme, StartPlacement,
 };
 
 use crate::codec::{Blocked, Flag, Int, Int64, MaybeReal, Numbers, Real, Seed, Test, Words};
@@ -215,6 +215,19 @@ pub(crate) static KEYS: &[&dyn Entry] = &[
         doc: doc("ticks a holding hunter waits for an agreement before it drops the task"),
     },
     &Key {
+        name: "hunter.patience_scope",
+        codec: Words(&[
+            ("task", PatienceScope::Task),
+            ("hunter", PatienceScope::Hunter),
+        ]),
+        place: model!(hunter_patience_scope, at 45 since 3),
+        read: alone(),
+        doc: doc(
+            "what patience counts: the ticks the task held has waited, or every tick the hunter \
+             has held tasks since it last dropped one (the authors' code)",
+        ),
+    },
+    &Key {
         name: "hunter.frontier",
         codec: Words(&[
             ("nearest", Frontier::Nearest),
@@ -223,6 +236,29 @@ pub(crate) static KEYS: &[&dyn Entry] = &[
         place: model!(hunter_frontier, at 23),
         read: alone(),
         doc: doc("nearest frontier, or skip frontiers a lower-id hunter already targets"),
+    },
+    &Key {
+        name: "hunter.frontier_search",
+        codec: Words(&[
+            ("path", FrontierSearch::Path),
+            ("rings", FrontierSearch::Rings),
+        ]),
+        place: model!(hunter_frontier_search, at 43 since 3),
+        read: alone(),
+        doc: doc(
+            "frontiers weighed: all, nearest by path (ties lowest tile index), or only the first \
+             square ring around the hunter that holds one (the authors' code)",
+        ),
+    },
+    &Key {
+        name: "hunter.frontier_kind",
+        codec: Words(&[("edge", FrontierKind::Edge), ("rim", FrontierKind::Rim)]),
+        place: model!(hunter_frontier_kind, at 44 since 3),
+        read: alone(),
+        doc: doc(
+            "a frontier: a known free tile next to an unknown one, or an unknown free tile marked \
+             just beyond an agent's sensing disc (the authors' code)",
+        ),
     },
     &Key {
         name: "gatherer.alpha",
@@ -325,6 +361,32 @@ pub(crate) static KEYS: &[&dyn Entry] = &[
         place: model!(bargain_order, at 35),
         read: alone(),
         doc: doc("order of a hunter's three offers: shuffled (the paper), or most generous first"),
+    },
+    &Key {
+        name: "board.after_failure",
+        codec: Words(&[
+            ("announce", AfterFailure::Announce),
+            ("hide", AfterFailure::Hide),
+        ]),
+        place: model!(board_after_failure, at 46 since 3),
+        read: alone(),
+        doc: doc(
+            "after a negotiation with no agreement the hunter announces its task again, or holds \
+             it off the board until it drops it (the authors' code)",
+        ),
+    },
+    &Key {
+        name: "metrics.authors_count",
+        codec: Words(&[
+            ("gathered", AuthorsCount::Gathered),
+            ("agreements", AuthorsCount::Agreements),
+        ]),
+        place: model!(authors_count, at 47 since 3),
+        read: alone(),
+        doc: doc(
+            "what the authors' score counts: tasks gathered, or agreements (their code's \
+             \"gathered\")",
+        ),
     },
     &Key {
         name: "comms.latency_to_hunter",

@@ -7,7 +7,10 @@ use std::path::{Path, PathBuf};
 
 use hgmp_config::{Mission, Runtime, keys, load, load_mission, parse, parse_mission};
 use hgmp_model::map::parse_movingai;
-use hgmp_model::params::{AuctionPrice, Obstacles, OfferOrder, Params, PlanOrdering, Scheme};
+use hgmp_model::params::{
+    AfterFailure, AuctionPrice, AuthorsCount, FrontierKind, FrontierSearch, Obstacles, OfferOrder,
+    Params, PatienceScope, PlanOrdering, Scheme,
+};
 
 fn config_dir() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../../config")
@@ -143,6 +146,12 @@ fn reference_toml_runs_as_the_authors_code() {
     expected.forget_after = 500;
     expected.comms.latency_to_hunter = 1;
     expected.comms.timeout = 2;
+    // How their hunters explore, hold and count (SPEC section 3).
+    expected.hunter_frontier_search = FrontierSearch::Rings;
+    expected.hunter_frontier_kind = FrontierKind::Rim;
+    expected.hunter_patience_scope = PatienceScope::Hunter;
+    expected.board_after_failure = AfterFailure::Hide;
+    expected.authors_count = AuthorsCount::Agreements;
     assert_eq!(load_config("reference.toml"), expected);
 }
 
@@ -314,6 +323,11 @@ fn every_key_has_an_effect() {
         ("hunter.sensing_radius", "1.5"),
         ("hunter.patience", "7"),
         ("hunter.frontier", "\"coordinated\""),
+        ("hunter.frontier_search", "\"rings\""),
+        ("hunter.frontier_kind", "\"rim\""),
+        ("hunter.patience_scope", "\"hunter\""),
+        ("board.after_failure", "\"hide\""),
+        ("metrics.authors_count", "\"agreements\""),
         ("gatherer.alpha", "0"),
         ("gatherer.beta", "10"),
         ("gatherer.queue", "10"),

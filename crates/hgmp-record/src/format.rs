@@ -11,7 +11,7 @@ pub const MAGIC: [u8; 8] = *b"HGMPREC\n";
 
 /// The layout of the records after the magic; bumped whenever a type of this module changes,
 /// or a key is added to the recorded parameters.
-pub const FORMAT_VERSION: u32 = 2;
+pub const FORMAT_VERSION: u32 = 3;
 
 /// The oldest format this hgmp reads (a key added since takes its default).
 pub const OLDEST_FORMAT: u32 = hgmp_config::FIRST_FORMAT;

@@ -80,8 +80,16 @@ pub fn params() -> impl Strategy<Value = Params> {
             any::<u64>(),
         ),
         (prop::bool::ANY, prop::bool::ANY, 5u32..200, prop::bool::ANY),
+        // The authors' exploration, holding and count (SPEC section 3).
+        (
+            prop::bool::ANY,
+            prop::bool::ANY,
+            prop::bool::ANY,
+            prop::bool::ANY,
+            prop::bool::ANY,
+        ),
     )
-        .prop_map(|(a, b, c, d)| {
+        .prop_map(|(a, b, c, d, e)| {
             let (w, h, eight, density, hunters, gatherers, tasks, iterations) = a;
             let (queue, greedy, cumulative, toward, first, generous, coordinated) = b;
             let (ha, hb, ga, gb, patience, perpetual, speed, seed) = c;
@@ -160,6 +168,22 @@ pub fn params() -> impl Strategy<Value = Params> {
                 StartPlacement::Random
             };
             p.forget_after = forget;
+            let (rings, rim, per_hunter, hide, agreements) = e;
+            if rings {
+                p.hunter_frontier_search = FrontierSearch::Rings;
+            }
+            if rim {
+                p.hunter_frontier_kind = FrontierKind::Rim;
+            }
+            if per_hunter {
+                p.hunter_patience_scope = PatienceScope::Hunter;
+            }
+            if hide {
+                p.board_after_failure = AfterFailure::Hide;
+            }
+            if agreements {
+                p.authors_count = AuthorsCount::Agreements;
+            }
             p
         })
 }

@@ -11,7 +11,7 @@ use crate::ground::messages::MapShare;
 use crate::ground::params::{Frontier, Params};
 use crate::maps::frontier::{MapDigest, SharedField};
 use crate::maps::known_map::KnownMap;
-use crate::maps::search::Found;
+use crate::maps::search::{Found, Rules};
 use crate::maps::sharing::{ExplorerMap, Sharing};
 use crate::maps::sightings::Sightings;
 use crate::maps::team_map::{Group, MapHandle, Seen};
@@ -28,6 +28,8 @@ pub struct Explorer {
     /// updates of explorers that know the same are then the same sequence (`team_map.rs`).
     own: Option<Seen>,
     frontier: Frontier,
+    /// Which frontiers it weighs, and what a frontier is.
+    rules: Rules,
     radius: f64,
     /// The frontier this agent headed for in its last move.
     target: Option<Tile>,
@@ -59,13 +61,12 @@ impl Explorer {
         params: &Params,
         sharing: &Sharing,
     ) -> Self {
-        let forget = params.perpetual.then_some(params.forget_after);
         let ExplorerMap {
             known,
             field,
             digest,
             sightings,
-        } = sharing.explorer_map(&grid, forget);
+        } = sharing.explorer_map(&grid, params);
         Explorer {
             me,
             known,
@@ -73,6 +74,10 @@ impl Explorer {
             grid,
             discs,
             frontier: params.hunter_frontier,
+            rules: Rules {
+                search: params.hunter_frontier_search,
+                kind: params.hunter_frontier_kind,
+            },
             radius: params.hunter_sensing_radius,
             target: None,
             peer_targets: Vec::new(),
@@ -207,15 +212,13 @@ impl Explorer {
         let mut group = self.known.group();
         let shared = self.field.as_deref().zip(self.digest);
         for _ in 0..speed {
-            let Some(found) = nearest_frontier(
-                &mut group,
-                &self.grid,
-                (self.frontier, shared),
-                &self.peer_targets,
-                self.radius,
-                cur,
-                tick,
-            ) else {
+            let peers = (self.frontier, self.peer_targets.as_slice(), self.radius);
+            let found = if self.rules.is_paper() {
+                nearest_frontier(&mut group, &self.grid, shared, peers, cur, tick)
+            } else {
+                ruled_frontier(&mut group, &self.grid, self.rules, peers, cur, tick)
+            };
+            let Some(found) = found else {
                 break;
             };
             if self.target.is_none() {
@@ -263,15 +266,18 @@ impl Explorer {
     }
 }
 
+/// A coordinated choice's peers: the rule, the targets lower-id peers shared, the radius
+/// around them that is left to them.
+type Peers<'a> = (Frontier, &'a [Tile], f64);
+
 /// The nearest frontier from `from` on the group's map (the explorer's own): the breadth-first
 /// or Dijkstra search of `search/`, or the same answer read from the group's frontier field
 /// when searches on this map have been costly enough to pay for one.
 fn nearest_frontier(
     group: &mut Group,
     grid: &Grid,
-    (frontier, shared): (Frontier, Option<(&dyn SharedField, MapDigest)>),
-    peers: &[Tile],
-    radius: f64,
+    shared: Option<(&dyn SharedField, MapDigest)>,
+    (frontier, peers, radius): Peers<'_>,
     from: Tile,
     tick: u32,
 ) -> Option<Found> {
@@ -311,6 +317,39 @@ fn nearest_frontier(
     if found.is_none() {
         // No frontier can be reached: perhaps none is left at all, which the next calls
         // then see at once (`KnownMap::none_unknown_at`).
+        known.note_all_seen();
+    }
+    found
+}
+
+/// The frontier of the authors' rules from `from` on the group's map ([`Rules`]; no frontier
+/// field answers for them): with a coordinated choice, first among the frontiers clear of the
+/// peers' targets, then, if none, among all, as `nearest_frontier`.
+fn ruled_frontier(
+    group: &mut Group,
+    grid: &Grid,
+    rules: Rules,
+    (frontier, peers, radius): Peers<'_>,
+    from: Tile,
+    tick: u32,
+) -> Option<Found> {
+    if group.map.none_unknown_at(tick) {
+        return None;
+    }
+    let Group {
+        map: known,
+        searcher,
+        ..
+    } = group;
+    if frontier == Frontier::Coordinated && !peers.is_empty() {
+        let free_of_peers = |t: Tile| peers.iter().all(|&p| grid.euclid(p, t) >= radius);
+        let found = searcher.ruled_frontier(grid, known, tick, from, rules, free_of_peers);
+        if found.is_some() {
+            return found;
+        }
+    }
+    let found = searcher.ruled_frontier(grid, known, tick, from, rules, |_| true);
+    if found.is_none() {
         known.note_all_seen();
     }
     found

@@ -31,11 +31,83 @@ impl Scheme {
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Frontier {
-    /// The nearest frontier by path distance (ties: lowest tile index).
+    /// The nearest frontier as [`FrontierSearch`] weighs them (by path: ties lowest tile index).
     Nearest,
     /// As nearest, but skipping frontiers within the sensing radius of a lower-id hunter's target.
     Coordinated,
 }
+
+/// Which frontiers a hunter weighs when it picks one (SPEC section 3).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum FrontierSearch {
+    /// Every frontier of the known map, by path distance.
+    Path,
+    /// Only the frontiers of the first square ring around the hunter that holds one, by path
+    /// distance, ties in the ring's scan order (the authors' code).
+    Rings,
+}
+
+/// What a frontier tile is (SPEC section 3).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum FrontierKind {
+    /// A known free tile next to an unknown one (Yamauchi 1997).
+    Edge,
+    /// An unknown free tile marked in the ring just beyond an agent's sensing disc and not seen
+    /// since, or forgotten in this tick (the authors' code).
+    Rim,
+}
+
+/// What a hunter's patience counts (SPEC section 3).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum PatienceScope {
+    /// The ticks it has held the task it holds.
+    Task,
+    /// The ticks it has held tasks since it last dropped one (sold ones included: the authors'
+    /// code).
+    Hunter,
+}
+
+/// What a hunter does after a negotiation that ended with no agreement (SPEC section 3).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum AfterFailure {
+    /// It keeps announcing its task.
+    Announce,
+    /// It holds the task off the board until it drops it (the authors' code).
+    Hide,
+}
+
+/// What the authors' score counts (SPEC sections 3 and 9).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum AuthorsCount {
+    /// Tasks gathered.
+    Gathered,
+    /// Agreements, which the authors' code counts as "gathered".
+    Agreements,
+}
+
+macro_rules! default_is {
+    ($($t:ident = $v:ident),* $(,)?) => {$(
+        impl $t {
+            /// The value of `Params::paper()`, which the report's `config` leaves out.
+            pub fn is_default(&self) -> bool {
+                *self == $t::$v
+            }
+        }
+    )*};
+}
+
+default_is!(
+    FrontierSearch = Path,
+    FrontierKind = Edge,
+    PatienceScope = Task,
+    AfterFailure = Announce,
+    AuthorsCount = Gathered,
+);
 
 /// Order in which a hunter sends its three bargaining offers.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
@@ -145,7 +217,13 @@ pub struct Params {
     pub hunter_margins: Margins,
     pub hunter_sensing_radius: f64,
     pub hunter_patience: u32,
+    #[serde(skip_serializing_if = "PatienceScope::is_default")]
+    pub hunter_patience_scope: PatienceScope,
     pub hunter_frontier: Frontier,
+    #[serde(skip_serializing_if = "FrontierSearch::is_default")]
+    pub hunter_frontier_search: FrontierSearch,
+    #[serde(skip_serializing_if = "FrontierKind::is_default")]
+    pub hunter_frontier_kind: FrontierKind,
     pub gatherer_margins: Margins,
     pub gatherer_queue: u32,
     pub gatherer_sensing_radius: f64,
@@ -158,6 +236,10 @@ pub struct Params {
     pub forget_after: u32,
     pub auction_price: AuctionPrice,
     pub bargain_order: OfferOrder,
+    #[serde(skip_serializing_if = "AfterFailure::is_default")]
+    pub board_after_failure: AfterFailure,
+    #[serde(skip_serializing_if = "AuthorsCount::is_default")]
+    pub authors_count: AuthorsCount,
     /// Ticks a lost gatherer's assigned tasks wait for it to rejoin before they go back to
     /// `hidden` (SPEC section 8; 0: at once).
     pub recovery_window: u32,
@@ -195,7 +277,10 @@ impl Params {
             },
             hunter_sensing_radius: 3.0,
             hunter_patience: 50,
+            hunter_patience_scope: PatienceScope::Task,
             hunter_frontier: Frontier::Nearest,
+            hunter_frontier_search: FrontierSearch::Path,
+            hunter_frontier_kind: FrontierKind::Edge,
             gatherer_margins: Margins {
                 alpha: 0.15,
                 beta: 0.15,
@@ -210,6 +295,8 @@ impl Params {
             forget_after: 500,
             auction_price: AuctionPrice::Second,
             bargain_order: OfferOrder::Random,
+            board_after_failure: AfterFailure::Announce,
+            authors_count: AuthorsCount::Gathered,
             recovery_window: 20,
             comms: Comms::perfect(),
         }

@@ -20,6 +20,7 @@ use crate::ground::grid::{Grid, Tile};
 use crate::ground::ids::Role;
 use crate::maps::known_map::KnownMap;
 use crate::maps::search::{EPSILON, Found, Open};
+use crate::maps::shortcuts::Shortcuts;
 
 /// Distances to the nearest frontier and its index, for one known map at one tick.
 #[derive(Clone, Debug, Default)]
@@ -166,14 +167,15 @@ impl FrontierField {
 /// on its critical path (the paper's 4 hunters on 100 x 100).
 pub const SHARED_FIELD_MIN: u32 = 32;
 
-/// Whether the multi-process world publishes a field for this mission: a perfect network
-/// (with an imperfect one each explorer hears its own set of shares) and enough explorers.
+/// Whether the multi-process world publishes a field for this mission: frontier rules the field
+/// answers for ([`Shortcuts`]), a perfect network (with an imperfect one each explorer hears its
+/// own set of shares) and enough explorers.
 pub fn publishes_field(p: &crate::ground::params::Params) -> bool {
     let explorers = match p.scheme {
         crate::ground::params::Scheme::HunterGatherer => p.hunters,
         crate::ground::params::Scheme::SingleType => p.generalists,
     };
-    p.comms.is_perfect() && explorers >= SHARED_FIELD_MIN
+    Shortcuts::of(p).field && p.comms.is_perfect() && explorers >= SHARED_FIELD_MIN
 }
 
 /// A frontier field kept outside this process (the multi-process runtime's world computes one

@@ -2,11 +2,13 @@
 //! mode a tile seen more than `forget_after` ticks ago is unknown again. Every hunter keeps its
 //! own copy, updated from the shares of phase 2; the world keeps one too (for respawns). Since
 //! all copies get the same updates, they agree, and explorers in one process that provably
-//! agree hold one copy between them (`team_map.rs`).
+//! agree hold one copy between them (`team_map.rs`). With rim frontiers (`rim.rs`) an
+//! explorer's copy also keeps, for each tile, the tick it was last marked on an agent's rim.
 
 use crate::ground::grid::{Grid, Tile};
 use crate::ground::ids::Role;
-use crate::ground::params::Params;
+use crate::ground::params::{FrontierKind, Params};
+use crate::maps::rim::Rim;
 
 const NEVER: u32 = u32::MAX;
 
@@ -113,15 +115,25 @@ pub struct Discs {
     pub hunter: Disc,
     pub gatherer: Disc,
     pub generalist: Disc,
+    /// The rings beyond the discs, by role, where frontiers are rim tiles.
+    rims: Option<[Rim; 3]>,
 }
 
 impl Discs {
     pub fn new(params: &Params) -> Self {
+        let rims = (params.hunter_frontier_kind == FrontierKind::Rim).then(|| {
+            [
+                Rim::new(params.hunter_sensing_radius),
+                Rim::new(params.gatherer_sensing_radius),
+                Rim::new(params.hunter_sensing_radius),
+            ]
+        });
         Discs {
             hunter: Disc::new(params.hunter_sensing_radius),
             gatherer: Disc::new(params.gatherer_sensing_radius),
             // Generalists explore like hunters and see as far.
             generalist: Disc::new(params.hunter_sensing_radius),
+            rims,
         }
     }
 
@@ -131,6 +143,16 @@ impl Discs {
             Role::Gatherer => &self.gatherer,
             Role::Generalist => &self.generalist,
         }
+    }
+
+    /// The ring beyond `role`'s disc, where frontiers are rim tiles (none otherwise).
+    pub fn rim(&self, role: Role) -> Option<&Rim> {
+        let i = match role {
+            Role::Hunter => 0,
+            Role::Gatherer => 1,
+            Role::Generalist => 2,
+        };
+        self.rims.as_ref().map(|r| &r[i])
     }
 }
 
@@ -154,6 +176,9 @@ impl Undo {
 #[derive(Clone, Debug)]
 pub struct KnownMap {
     last_seen: Vec<u32>,
+    /// The last tick each tile was marked on an agent's rim while unknown (empty: the map keeps
+    /// no rim marks).
+    rim: Vec<u32>,
     /// `None`: nothing is ever forgotten.
     forget_after: Option<u32>,
     /// `Some(m)`: every tile has been seen, none before tick `m` (a bound that sightings keep
@@ -164,7 +189,9 @@ pub struct KnownMap {
 /// Maps are equal when they know the same: the bound they carry is a cache.
 impl PartialEq for KnownMap {
     fn eq(&self, other: &Self) -> bool {
-        self.last_seen == other.last_seen && self.forget_after == other.forget_after
+        self.last_seen == other.last_seen
+            && self.forget_after == other.forget_after
+            && self.rim == other.rim
     }
 }
 
@@ -172,9 +199,60 @@ impl KnownMap {
     pub fn new(tiles: usize, forget_after: Option<u32>) -> Self {
         KnownMap {
             last_seen: vec![NEVER; tiles],
+            rim: Vec::new(),
             forget_after,
             all_seen_since: None,
         }
+    }
+
+    /// An empty map that keeps rim marks ([`KnownMap::mark_rim`]).
+    pub fn with_rim(tiles: usize, forget_after: Option<u32>) -> Self {
+        KnownMap {
+            rim: vec![NEVER; tiles],
+            ..KnownMap::new(tiles, forget_after)
+        }
+    }
+
+    /// Whether the map keeps rim marks.
+    pub fn has_rim(&self) -> bool {
+        !self.rim.is_empty()
+    }
+
+    /// Mark the free tiles of `rim` around `centre` that are unknown at `tick` (nothing on a map
+    /// that keeps no rim marks). A tile seen in the same tick is known whichever comes first,
+    /// and a mark counts only if it is later than the last sighting, so the marks of one tick
+    /// may come in any order.
+    pub fn mark_rim(&mut self, grid: &Grid, rim: &Rim, centre: Tile, tick: u32) {
+        if self.rim.is_empty() {
+            return;
+        }
+        for t in rim.tiles(grid, centre) {
+            self.mark_rim_tile(grid, t, tick);
+        }
+    }
+
+    /// [`KnownMap::mark_rim`] for one tile: marked if it is free and unknown at `tick`.
+    #[inline]
+    pub fn mark_rim_tile(&mut self, grid: &Grid, tile: Tile, tick: u32) {
+        if !self.rim.is_empty() && grid.is_free(tile) && !self.is_known(tile, tick) {
+            self.rim[tile as usize] = tick;
+        }
+    }
+
+    /// A rim frontier at `tick`: a free unknown tile marked on a rim since it was last seen, or
+    /// one forgotten in this very tick (SPEC section 3). Never on a map without rim marks.
+    #[inline]
+    pub fn is_rim_frontier(&self, grid: &Grid, tile: Tile, tick: u32) -> bool {
+        if self.rim.is_empty() || !grid.is_free(tile) || self.is_known(tile, tick) {
+            return false;
+        }
+        let (seen, mark) = (self.last_seen[tile as usize], self.rim[tile as usize]);
+        let marked = mark != NEVER && (seen == NEVER || mark > seen);
+        let forgotten_now = seen != NEVER
+            && self
+                .forget_after
+                .is_some_and(|f| tick.wrapping_sub(seen) == f.saturating_add(1));
+        marked || forgotten_now
     }
 
     /// Ticks after which a seen tile is unknown again; `None`: never.
@@ -438,6 +516,65 @@ mod tests {
         let mut other = m.clone();
         other.note_all_seen();
         assert_eq!(m, other);
+    }
+
+    #[test]
+    fn rim_marks_make_unknown_tiles_frontiers_until_they_are_seen() {
+        let g = Grid::new(
+            6,
+            1,
+            [false, false, false, false, false, true].to_vec(),
+            Connectivity::Four,
+        );
+        let mut m = KnownMap::with_rim(6, Some(10));
+        m.see(0, 3);
+        // Tile 0 is known at 5: not marked; 1 and 2 are; 5 is blocked.
+        for t in [0, 1, 2, 5] {
+            m.mark_rim_tile(&g, t, 5);
+        }
+        let frontiers = |m: &KnownMap, tick| {
+            (0..6)
+                .filter(|&t| m.is_rim_frontier(&g, t, tick))
+                .collect::<Vec<Tile>>()
+        };
+        assert_eq!(frontiers(&m, 5), [1, 2]);
+        assert_eq!(frontiers(&m, 9), [1, 2]);
+        // Seen: no longer a frontier, not even once forgotten, until it is marked again.
+        m.see(1, 7);
+        assert_eq!(frontiers(&m, 7), [2]);
+        assert_eq!(frontiers(&m, 30), [2]);
+        m.mark_rim_tile(&g, 1, 30);
+        assert_eq!(frontiers(&m, 30), [1, 2]);
+        // Tile 0 (seen at 3, forget after 10) is a frontier in the tick it is forgotten only,
+        // though it was on a rim while it was known.
+        assert_eq!(frontiers(&m, 13), [2]);
+        assert_eq!(frontiers(&m, 14), [0, 2]);
+        assert_eq!(frontiers(&m, 15), [2]);
+        // A map without rim marks has no rim frontier; the edge frontiers are another thing.
+        let mut plain = KnownMap::new(6, Some(10));
+        plain.mark_rim_tile(&g, 2, 5);
+        assert!(!plain.has_rim() && (0..6).all(|t| !plain.is_rim_frontier(&g, t, 14)));
+    }
+
+    #[test]
+    fn a_tile_seen_and_marked_in_one_tick_is_no_frontier_in_either_order() {
+        let g = Grid::open(1, 1, Connectivity::Four);
+        let (mut a, mut b) = (
+            KnownMap::with_rim(1, Some(4)),
+            KnownMap::with_rim(1, Some(4)),
+        );
+        a.mark_rim_tile(&g, 0, 2);
+        a.see(0, 2);
+        b.see(0, 2);
+        b.mark_rim_tile(&g, 0, 2);
+        for tick in 2..12 {
+            let both = (
+                a.is_rim_frontier(&g, 0, tick),
+                b.is_rim_frontier(&g, 0, tick),
+            );
+            // Forgotten at 7: a frontier for that tick only.
+            assert_eq!(both, (tick == 7, tick == 7), "tick {tick}");
+        }
     }
 
     #[test]

@@ -9,7 +9,10 @@
 use std::sync::Arc;
 
 use crate::ground::grid::Grid;
+use crate::ground::params::{FrontierKind, Params};
 use crate::maps::frontier::{MapDigest, SharedField};
+use crate::maps::known_map::KnownMap;
+use crate::maps::shortcuts::Shortcuts;
 use crate::maps::sightings::Sightings;
 use crate::maps::team_map::{MapHandle, TeamMaps};
 
@@ -33,15 +36,28 @@ impl Sharing {
         self
     }
 
-    /// One explorer's known map on `grid` (forgetting after `forget` ticks): a place in the team
+    /// One explorer's known map on `grid` under the rules of `params`: a place in the team
     /// maps, and where there is a field, the field, a digest to ask it with and sightings to keep
-    /// instead of a map while it answers (`sightings.rs`).
-    pub(crate) fn explorer_map(&self, grid: &Arc<Grid>, forget: Option<u32>) -> ExplorerMap {
+    /// instead of a map while it answers (`sightings.rs`); each only where it gives the
+    /// explorer's own answer under those rules ([`Shortcuts`]).
+    pub(crate) fn explorer_map(&self, grid: &Arc<Grid>, params: &Params) -> ExplorerMap {
+        let forget = params.perpetual.then_some(params.forget_after);
+        let shortcuts = Shortcuts::of(params);
+        let known = if shortcuts.team_maps {
+            MapHandle::new(&self.teams, grid, forget)
+        } else {
+            let map = match params.hunter_frontier_kind {
+                FrontierKind::Rim => KnownMap::with_rim(grid.len(), forget),
+                FrontierKind::Edge => KnownMap::new(grid.len(), forget),
+            };
+            MapHandle::private(grid, map)
+        };
+        let field = self.field.clone().filter(|_| shortcuts.field);
         ExplorerMap {
-            known: MapHandle::new(&self.teams, grid, forget),
-            field: self.field.clone(),
-            digest: self.field.as_ref().map(|_| MapDigest::default()),
-            sightings: self.field.as_ref().map(|_| Sightings::new(grid.len())),
+            known,
+            digest: field.as_ref().map(|_| MapDigest::default()),
+            sightings: field.as_ref().map(|_| Sightings::new(grid.len())),
+            field,
         }
     }
 }

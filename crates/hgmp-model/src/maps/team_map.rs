@@ -160,10 +160,12 @@ impl Group {
     }
 }
 
-/// Apply `batch` to `map`, recording what it overwrites in `undo` if given.
+/// Apply `batch` to `map`, recording what it overwrites in `undo` if given. A map that keeps
+/// rim marks has a group of its own ([`MapHandle::private`]), so nothing ever undoes them.
 fn apply(map: &mut KnownMap, grid: &Grid, discs: &Discs, batch: &[Seen], undo: Option<&mut Undo>) {
     match undo {
         Some(undo) => {
+            debug_assert!(!map.has_rim(), "rim marks in a shared group");
             for s in batch {
                 map.see_disc_undoable(grid, discs.of(s.role), s.centre, s.tick, undo);
             }
@@ -171,6 +173,9 @@ fn apply(map: &mut KnownMap, grid: &Grid, discs: &Discs, batch: &[Seen], undo: O
         None => {
             for s in batch {
                 map.see_disc(grid, discs.of(s.role), s.centre, s.tick);
+                if let Some(rim) = discs.rim(s.role) {
+                    map.mark_rim(grid, rim, s.centre, s.tick);
+                }
             }
         }
     }
@@ -195,6 +200,8 @@ pub(crate) struct MapHandle {
     group: Arc<Mutex<Group>>,
     version: u64,
     pending: Vec<Seen>,
+    /// A group of its own, never shared (not even by a clone).
+    private: bool,
 }
 
 impl MapHandle {
@@ -213,6 +220,7 @@ impl MapHandle {
                     group,
                     version: 0,
                     pending: Vec::new(),
+                    private: false,
                 };
             }
         }
@@ -225,6 +233,17 @@ impl MapHandle {
             group,
             version: 0,
             pending: Vec::new(),
+            private: false,
+        }
+    }
+
+    /// `map` on `grid` in a group of its own, shared with no other explorer.
+    pub fn private(grid: &Arc<Grid>, map: KnownMap) -> Self {
+        MapHandle {
+            group: Arc::new(Mutex::new(Group::new(grid.clone(), map))),
+            version: 0,
+            pending: Vec::new(),
+            private: true,
         }
     }
 
@@ -306,11 +325,22 @@ impl MapHandle {
 
 impl Clone for MapHandle {
     fn clone(&self) -> Self {
-        lock(&self.group).join(self.version);
+        let mut g = lock(&self.group);
+        if self.private {
+            // Alone in its group, the handle is at the group's version: a copy of the map.
+            let map = g.map.clone();
+            let grid = g.grid.clone();
+            drop(g);
+            let mut copy = MapHandle::private(&grid, map);
+            copy.pending = self.pending.clone();
+            return copy;
+        }
+        g.join(self.version);
         MapHandle {
             group: self.group.clone(),
             version: self.version,
             pending: self.pending.clone(),
+            private: false,
         }
     }
 }

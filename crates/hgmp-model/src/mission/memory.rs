@@ -12,7 +12,8 @@
 //! | | while it is built: the free tiles, start tiles and pool; a respawn's candidates | 16 T, freed |
 //! | | tasks (initial plus at most one spawned per gather), agent bodies, board | `size_of` each |
 //! | each hunter, generalist | known map 4 T; searcher: distances 8 T, marks and first steps 8 T, BFS queue 4 T (8-connected: Dijkstra marks and heap 20 T instead of the queue; the 4-connected frontier search touches only the marks and a queue of tiles with their first steps, 12 T, counted as 20 T) | 24 T (40 T) |
-//! | | in one process, the explorers share one known map and searcher (`team_map.rs`), with a frontier field: distances 8 T, labels 4 T, known and settled marks 2 T, queue 4 T (8-connected: heap 16 T) | once: 24 T + 18 T (40 T + 30 T) |
+//! | | with rim frontiers, rim marks beside the known map | + 4 T |
+//! | | in one process, the explorers share one known map and searcher (`team_map.rs`), with a frontier field: distances 8 T, labels 4 T, known and settled marks 2 T, queue 4 T (8-connected: heap 16 T); not with rim frontiers (`shortcuts.rs`): each its own | once: 24 T + 18 T (40 T + 30 T) |
 //! | | where the world publishes a frontier field (multi-process): the sightings kept instead of a map while it answers (`sightings.rs`), 4 T per role in the team | 8 T (4 T single-type) |
 //! | each gatherer (a map or obstacles) | searcher 12 T (28 T); a distance field of 8 T per target: its plan and every task on the board, at most `gatherer.queue` + min(hunters, tasks) | |
 //! | each generalist (a map or obstacles) | as a gatherer, with at most 2 fields | |
@@ -46,7 +47,7 @@ use crate::agents::generalist::Generalist;
 use crate::agents::hunter::Hunter;
 use crate::ground::grid::Connectivity;
 use crate::ground::messages::Announcement;
-use crate::ground::params::{Obstacles, Params, PlanOrdering, Scheme};
+use crate::ground::params::{FrontierKind, Obstacles, Params, PlanOrdering, Scheme};
 use crate::maps::known_map::Discs;
 use crate::mission::metrics::AgentReport;
 use crate::mission::world::{BODY_BYTES, TaskRecord};
@@ -199,7 +200,13 @@ impl Params {
             8 * t + tasks + agents * BODY_BYTES as u64 + hunters * size_of::<Announcement>() as u64;
         let world_build = 16 * t;
 
-        let known = 4 * t;
+        let shortcuts = crate::maps::shortcuts::Shortcuts::of(self);
+        // Rim marks: a second stamp a tile.
+        let known = if self.hunter_frontier_kind == FrontierKind::Rim {
+            8 * t
+        } else {
+            4 * t
+        };
         // Distances are touched at once (filled with infinity), the rest as searches reach.
         let queue_or_heap = if eight { 20 * t } else { 4 * t };
         let nearest = 8 * t + 8 * t + queue_or_heap;
@@ -242,7 +249,12 @@ impl Params {
             report,
             team: [hunters, gatherers, generalists],
             explorer,
-            team_map: known + nearest + frontier_field,
+            // Without team maps every explorer keeps its own, in one process too.
+            team_map: if shortcuts.team_maps {
+                known + nearest + frontier_field
+            } else {
+                (hunters + generalists) * explorer
+            },
             shared_field: if field_on {
                 known + frontier_field + 24 * t
             } else {

@@ -111,8 +111,13 @@ pub struct MissionReport {
     pub board_wait_mean: f64,
     pub board_wait_max: u32,
     /// The authors' mission score: (1 - (C_g + r C_h) / ((r n_h + n_g) tau_max)) gamma_t, with
-    /// r = rho_h / rho_g and C_h, C_g the distances moved by each team.
+    /// r = rho_h / rho_g and C_h, C_g the distances moved by each team; with
+    /// `authors_count` the agreements in place of gamma_t.
     pub authors_score: f64,
+    /// `agreements` when the authors' scores count agreements (their code's "gathered",
+    /// `metrics.authors_count`), the mission's and the gatherers'; absent: tasks gathered.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub authors_count: Option<String>,
     pub incentive_hunters: f64,
     pub incentive_gatherers: f64,
     /// Messages the world refused (wrong state, unknown ids, bad values).

@@ -16,7 +16,7 @@ use crate::ground::ids::{AgentId, TaskId};
 use crate::ground::messages::{
     Announcement, Drop, DropReason, HunterRequest, MapShare, NegotiationReport, Observation, Step,
 };
-use crate::ground::params::{AuctionPrice, OfferOrder, Params};
+use crate::ground::params::{AfterFailure, AuctionPrice, OfferOrder, Params, PatienceScope};
 use crate::ground::rng::{self, Stream};
 use crate::maps::known_map::Discs;
 use crate::maps::sharing::Sharing;
@@ -33,6 +33,9 @@ struct Hold {
     /// An agreement was reported and the world's word on it is awaited (imperfect networks):
     /// the hunter neither announces nor moves meanwhile.
     agreed: bool,
+    /// A negotiation for it ended with no agreement and `board.after_failure = "hide"`: the
+    /// hunter keeps it off the board until it drops it.
+    hidden: bool,
 }
 
 /// Where the hunter is in this tick's negotiation, named for what it awaits.
@@ -81,6 +84,10 @@ pub struct Hunter {
     id: u32,
     reasoner: Reasoner,
     patience: u32,
+    patience_scope: PatienceScope,
+    /// Ticks held of the tasks sold since the last drop (`patience_scope = "hunter"`; 0 else).
+    waited: u32,
+    after_failure: AfterFailure,
     offer_order: OfferOrder,
     price_rule: AuctionPrice,
     speed: u32,
@@ -127,6 +134,9 @@ impl Hunter {
                 params.reward_extra,
             ),
             patience: params.hunter_patience,
+            patience_scope: params.hunter_patience_scope,
+            waited: 0,
+            after_failure: params.board_after_failure,
             offer_order: params.bargain_order,
             price_rule: params.auction_price,
             speed: params.speed_hunter,
@@ -207,7 +217,7 @@ impl Hunter {
             match self.hold {
                 Some(h) if h.task == st.task && h.agreed => {
                     if st.agreed {
-                        self.hold = None;
+                        self.release(obs.tick);
                     } else if let Some(h) = self.hold.as_mut() {
                         // Voided: the task stays with this hunter, which announces it again.
                         h.agreed = false;
@@ -229,6 +239,7 @@ impl Hunter {
                 cost,
                 taken_tick: obs.tick,
                 agreed: false,
+                hidden: false,
             });
             self.explorer.clear_target();
         }
@@ -249,9 +260,12 @@ impl Hunter {
             drop: None,
         };
         if let Some(h) = self.hold.filter(|h| !h.agreed) {
+            let waited = self
+                .waited
+                .saturating_add(tick.saturating_sub(h.taken_tick));
             let reason = if self.reasoner.interval(h.cost).is_none() {
                 Some(DropReason::Unprofitable)
-            } else if tick.saturating_sub(h.taken_tick) >= self.patience {
+            } else if waited >= self.patience {
                 Some(DropReason::Patience)
             } else {
                 None
@@ -264,12 +278,14 @@ impl Hunter {
                         reason,
                     });
                     self.hold = None;
+                    self.waited = 0;
                     if !matches!(self.negotiation, Negotiation::Idle) {
                         // A conversation still open (imperfect networks) is abandoned.
                         self.negotiation = Negotiation::Idle;
                         self.report = None;
                     }
                 }
+                None if h.hidden => {}
                 None => {
                     out.announcement = Some(Announcement {
                         hunter: self.id,
@@ -282,6 +298,18 @@ impl Hunter {
             }
         }
         out
+    }
+
+    /// The held task is sold and the hunter free in `tick`: with `patience_scope = "hunter"`
+    /// the ticks it stood holding it stay on its patience.
+    fn release(&mut self, tick: u32) {
+        if let Some(h) = self.hold.take()
+            && self.patience_scope == PatienceScope::Hunter
+        {
+            self.waited = self
+                .waited
+                .saturating_add(tick.saturating_sub(h.taken_tick));
+        }
     }
 
     /// Phase 3: another agent's map share.

@@ -14,7 +14,7 @@ use crate::ground::ids::AgentId;
 use crate::ground::messages::{
     Agreement, GathererResponse, HunterRequest, NegotiationKind, NegotiationReport, Readiness,
 };
-use crate::ground::params::OfferOrder;
+use crate::ground::params::{AfterFailure, OfferOrder};
 use rand::RngExt;
 use rand::seq::SliceRandom;
 
@@ -30,7 +30,7 @@ impl Hunter {
     /// Phase 3: a gatherer's readiness message (handed over in gatherer order).
     pub fn handle_readiness(&mut self, r: &Readiness) -> Result<(), ProtocolError> {
         match self.hold {
-            Some(h) if h.task == r.task && r.hunter == self.id && !h.agreed => {
+            Some(h) if h.task == r.task && r.hunter == self.id && !h.agreed && !h.hidden => {
                 if self.readiness.contains(&r.gatherer) {
                     return Err(ProtocolError::Duplicate {
                         from: AgentId::gatherer(r.gatherer),
@@ -512,19 +512,26 @@ impl Hunter {
         if self.link.perfect() {
             // Agreement: the hunter resumes exploring; its cost counter restarted at the
             // detection.
-            self.hold = None;
+            self.release(self.tick);
         } else if let Some(h) = self.hold.as_mut() {
             // The world is the notary: the hunter waits for its word (next observation).
             h.agreed = true;
         }
     }
 
-    /// Phase 4: the report of this tick's negotiation, once it is finished.
+    /// Phase 4: the report of this tick's negotiation, once it is finished. One that ended with
+    /// no agreement takes the task off the board with `board.after_failure = "hide"`.
     pub fn take_report(&mut self) -> Option<NegotiationReport> {
-        if matches!(self.negotiation, Negotiation::Done) {
-            self.report.take()
-        } else {
-            None
+        if !matches!(self.negotiation, Negotiation::Done) {
+            return None;
         }
+        let report = self.report.take()?;
+        if report.agreement.is_none()
+            && self.after_failure == AfterFailure::Hide
+            && let Some(h) = self.hold.as_mut().filter(|h| h.task == report.task)
+        {
+            h.hidden = true;
+        }
+        Some(report)
     }
 }

@@ -10,6 +10,9 @@ use crate::ground::grid::Connectivity;
 use crate::ground::grid::{Grid, Tile};
 
 mod frontier;
+mod rings;
+
+pub use rings::Rules;
 
 /// Path lengths closer than this are equal. Under 8-connectivity the same length summed in a
 /// different order can differ in its last bits; every tie in the model must ignore that.

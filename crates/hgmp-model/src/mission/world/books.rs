@@ -2,6 +2,7 @@
 //! the task tally.
 
 use super::*;
+use crate::ground::params::AuthorsCount;
 
 impl World {
     /// gamma_t and C_t so far.
@@ -131,6 +132,12 @@ impl World {
             self.board_wait_total as f64 / m.agreements as f64
         };
         let tau_max = p.iterations as f64;
+        // What the authors' score counts: their code's "gathered" is the agreements.
+        let agreements =
+            p.authors_count == AuthorsCount::Agreements && p.scheme == Scheme::HunterGatherer;
+        if agreements {
+            m.authors_count = Some("agreements".into());
+        }
         let mut agents = Vec::with_capacity(self.bodies.len());
         for b in &self.bodies {
             let (cost, unattributed) = match b.id.role {
@@ -161,7 +168,11 @@ impl World {
                 incentive: b.book.incentive,
                 utility: b.book.utility,
                 authors_score: if b.book.distance > 0.0 {
-                    tau_max / b.book.distance * b.book.tasks as f64
+                    let count = match b.id.role {
+                        Role::Gatherer if agreements => b.agreed,
+                        _ => b.book.tasks,
+                    };
+                    tau_max / b.book.distance * count as f64
                 } else {
                     0.0
                 },
@@ -185,8 +196,9 @@ impl World {
             Scheme::SingleType => (0, p.generalists, 0.0, m.distance_generalists),
         };
         let denom = (ratio * nh as f64 + ng as f64) * tau_max;
+        let counted = if agreements { m.agreements } else { gamma };
         m.authors_score = if denom > 0.0 {
-            (1.0 - (cg + ratio * ch) / denom) * gamma as f64
+            (1.0 - (cg + ratio * ch) / denom) * counted as f64
         } else {
             0.0
         };

@@ -148,6 +148,8 @@ struct Body {
     rejoined_at: Option<u32>,
     /// The world's word on agreements it reported, for its next observation (SPEC section 12).
     settled: Vec<Settlement>,
+    /// Gatherers: agreements booked with it (what the authors' code counts as gathered).
+    agreed: u32,
 }
 
 /// The bytes of one agent's body, for `Params::memory_estimate` (its vectors are short).
@@ -229,6 +231,7 @@ impl World {
                     lost_at: None,
                     rejoined_at: None,
                     settled: Vec::new(),
+                    agreed: 0,
                 }
             })
             .collect();

@@ -124,6 +124,7 @@ impl World {
             return;
         }
         let odometer = self.bodies[gi].odometer;
+        self.bodies[gi].agreed += 1;
         let task = &mut self.tasks[a.task as usize];
         task.state = TaskState::Assigned {
             agent: AgentId::gatherer(a.gatherer),
