@@ -7,6 +7,23 @@ use hgmp_model::comms::Comms;
 use hgmp_model::params::{Params, PlanOrdering};
 use std::time::{Duration, Instant};
 
+/// config/reference.toml's hunter knobs at their defaults: the reference mission as it was
+/// before them.
+const AUTHORS_OFF: [&str; 5] = [
+    "hunter.frontier_search=path",
+    "hunter.frontier_kind=edge",
+    "hunter.patience_scope=task",
+    "board.after_failure=announce",
+    "metrics.authors_count=gathered",
+];
+
+/// config/reference.toml with `overrides`.
+fn reference(overrides: &[&str]) -> Params {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../config/reference.toml");
+    let overrides: Vec<String> = overrides.iter().map(|o| o.to_string()).collect();
+    hgmp_config::load(&path, &overrides).expect("config/reference.toml loads")
+}
+
 fn median(mut v: Vec<Duration>) -> Duration {
     v.sort();
     v[v.len() / 2]
@@ -83,6 +100,10 @@ fn main() {
             ("comms loss 0.2", with(&|c| c.loss = 0.2)),
             ("comms range 20", with(&|c| c.range = Some(20.0))),
             ("comms authors", with(&|c| c.latency_to_hunter = 1)),
+            // config/reference.toml, and the same without the authors' hunters (SPEC
+            // section 3): rings and rims search on each hunter's own map, with no shortcut.
+            ("reference, knobs off", reference(&AUTHORS_OFF)),
+            ("reference", reference(&[])),
             (
                 "comms all",
                 with(&|c| {
@@ -95,13 +116,13 @@ fn main() {
         ]
     };
     println!(
-        "{:<18} {:>12} {:>14} {:>10}",
+        "{:<20} {:>12} {:>14} {:>10}",
         "case", "ms/mission", "missions/s", "gathered"
     );
     for (name, p) in cases.iter().filter(|(name, _)| wanted(name)) {
         let (d, g) = per_mission(p, seeds, reps);
         println!(
-            "{:<18} {:>12.3} {:>14.1} {:>10}",
+            "{:<20} {:>12.3} {:>14.1} {:>10}",
             name,
             d.as_secs_f64() * 1e3,
             1.0 / d.as_secs_f64(),
@@ -125,7 +146,7 @@ fn large(quick: bool) {
     large.tasks = 500;
     let (d, g) = per_mission(&large, 1, if quick { 1 } else { 3 });
     println!(
-        "{:<18} {:>12.1} {:>14.3} {:>10}",
+        "{:<20} {:>12.1} {:>14.3} {:>10}",
         "large 1000x1000",
         d.as_secs_f64() * 1e3,
         1.0 / d.as_secs_f64(),
@@ -144,7 +165,7 @@ fn swarm(quick: bool) {
     swarm.tasks = 450;
     let (d, g) = per_mission(&swarm, 1, if quick { 1 } else { 3 });
     println!(
-        "{:<18} {:>12.1} {:>14.3} {:>10}",
+        "{:<20} {:>12.1} {:>14.3} {:>10}",
         "swarm 300x300",
         d.as_secs_f64() * 1e3,
         1.0 / d.as_secs_f64(),

@@ -2,7 +2,8 @@
 //! holds a frontier wins over a nearer frontier by path in a farther ring; ties go by the ring's
 //! scan order (offset along a side, then side x+k, x-k, y+k, y-k; a corner with its first side),
 //! not by tile index; walls lengthen paths and a ring none of whose frontiers can be reached
-//! gives way to the next; a path ends on a rim tile but never crosses an unknown one.
+//! gives way to the next; by path a path ends on a rim tile but never crosses an unknown one,
+//! by rings it plans on the grid.
 
 use hgmp_model::grid::{Connectivity, Grid, Tile};
 use hgmp_model::known_map::KnownMap;
@@ -188,11 +189,13 @@ fn walls_lengthen_paths_and_an_unreachable_ring_gives_way() {
 }
 
 #[test]
-fn a_path_ends_on_a_rim_tile_but_does_not_cross_an_unknown_one() {
+fn by_path_a_path_ends_on_a_rim_tile_and_by_rings_it_crosses_unknown_ones() {
     // (2, 0) is two tiles up, but through the unknown (2, 1): four steps round it. (4, 1) is
     // three steps.
     let map = draw(&[". . R . .", ". . ? . R", ". . H . ."]);
     assert_eq!(choose(&map, Path, Rim), Some(((4, 1), (3, 2))));
+    // The search of rings plans on the grid, across unknown tiles: (2, 0) is two steps.
+    assert_eq!(choose(&map, Rings, Rim), Some(((2, 0), (2, 1))));
     // No frontier at all: nothing to head for.
     let map = draw(&[". . . . .", ". . ? . .", ". . H . ."]);
     assert_eq!(choose(&map, Path, Rim), None);

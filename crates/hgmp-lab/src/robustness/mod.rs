@@ -154,8 +154,24 @@ const NETWORKS: [(&str, &str, &[&str]); 3] = [
     ),
 ];
 
+/// Readings of several knobs at once: (name, reading, overrides).
+const BUNDLES: [(&str, &str, &[&str]); 1] = [
+    // config/reference.toml's hunter keys (a test checks that they agree).
+    (
+        "authors-exploration",
+        "the authors' code's hunters (SPEC section 3): frontiers by rings and rims, one \
+         patience budget per hunter, off the board after a failed negotiation",
+        &[
+            "hunter.frontier_search=rings",
+            "hunter.frontier_kind=rim",
+            "hunter.patience_scope=hunter",
+            "board.after_failure=hide",
+        ],
+    ),
+];
+
 /// The variants for a config: the config as given, then each knob at each of its other
-/// values, then the imperfect networks.
+/// values, then the imperfect networks and the bundles of knobs.
 pub fn variants(base: &Params) -> Vec<Variant> {
     let mut out = vec![Variant {
         name: "as-given".into(),
@@ -172,7 +188,7 @@ pub fn variants(base: &Params) -> Vec<Variant> {
             });
         }
     }
-    for (name, reading, overrides) in NETWORKS {
+    for (name, reading, overrides) in NETWORKS.into_iter().chain(BUNDLES) {
         out.push(Variant {
             name: name.into(),
             reading: reading.into(),
@@ -185,7 +201,7 @@ pub fn variants(base: &Params) -> Vec<Variant> {
 /// The keys some variant sets, which `--set` may not.
 fn varied_keys() -> Vec<&'static str> {
     let mut keys: Vec<&str> = KNOBS.iter().map(|k| k.key).collect();
-    for (_, _, o) in NETWORKS {
+    for (_, _, o) in NETWORKS.into_iter().chain(BUNDLES) {
         keys.extend(o.iter().map(|o| plan::override_key(o)));
     }
     keys
@@ -460,7 +476,8 @@ mod tests {
                 "grid.connectivity=8",
                 "latency-1",
                 "loss-0.1",
-                "authors-timing"
+                "authors-timing",
+                "authors-exploration"
             ]
         );
         // From a config that already reads a knob the other way, the variant goes back.
@@ -472,13 +489,29 @@ mod tests {
     }
 
     #[test]
-    fn the_authors_timing_is_that_of_the_reference_config() {
+    fn the_authors_timing_and_hunters_are_those_of_the_reference_config() {
         let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../config");
         let reference = hgmp_config::load(&dir.join("reference.toml"), &[]).unwrap();
         let v = variants(&Params::paper());
         let timing = v.iter().find(|v| v.name == "authors-timing").unwrap();
         let ours = hgmp_config::load(&dir.join("paper.toml"), &timing.overrides).unwrap();
         assert_eq!(ours.comms, reference.comms);
+        let hunters = v.iter().find(|v| v.name == "authors-exploration").unwrap();
+        let ours = hgmp_config::load(&dir.join("paper.toml"), &hunters.overrides).unwrap();
+        assert_eq!(
+            (
+                ours.hunter_frontier_search,
+                ours.hunter_frontier_kind,
+                ours.hunter_patience_scope,
+                ours.board_after_failure
+            ),
+            (
+                reference.hunter_frontier_search,
+                reference.hunter_frontier_kind,
+                reference.hunter_patience_scope,
+                reference.board_after_failure
+            )
+        );
     }
 
     #[test]

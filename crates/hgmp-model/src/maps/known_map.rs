@@ -164,11 +164,14 @@ pub(crate) struct Undo {
     /// disc's room is there without writing it first).
     stamps: Vec<u32>,
     len: usize,
+    /// The rim marks the updates' rings overwrote, every tile of each ring on the grid.
+    rims: Vec<u32>,
 }
 
 impl Undo {
     pub fn clear(&mut self) {
         self.len = 0;
+        self.rims.clear();
     }
 }
 
@@ -226,9 +229,16 @@ impl KnownMap {
         if self.rim.is_empty() {
             return;
         }
-        for t in rim.tiles(grid, centre) {
-            self.mark_rim_tile(grid, t, tick);
-        }
+        let at = KnownAt {
+            last_seen: &self.last_seen,
+            oldest: self.forget_after.map_or(0, |f| tick.saturating_sub(f)),
+        };
+        let marks = &mut self.rim;
+        rim.for_each(grid, centre, |t| {
+            if !at.is_known(t) && grid.is_free(t) {
+                marks[t as usize] = tick;
+            }
+        });
     }
 
     /// [`KnownMap::mark_rim`] for one tile: marked if it is free and unknown at `tick`.
@@ -243,16 +253,22 @@ impl KnownMap {
     /// one forgotten in this very tick (SPEC section 3). Never on a map without rim marks.
     #[inline]
     pub fn is_rim_frontier(&self, grid: &Grid, tile: Tile, tick: u32) -> bool {
-        if self.rim.is_empty() || !grid.is_free(tile) || self.is_known(tile, tick) {
-            return false;
-        }
-        let (seen, mark) = (self.last_seen[tile as usize], self.rim[tile as usize]);
-        let marked = mark != NEVER && (seen == NEVER || mark > seen);
-        let forgotten_now = seen != NEVER
-            && self
+        self.rims_at(tick)
+            .is_some_and(|r| r.is_frontier(grid, tile))
+    }
+
+    /// The rim frontiers at `tick`, for loops that ask about many tiles (none on a map without
+    /// rim marks).
+    #[inline]
+    pub(crate) fn rims_at(&self, tick: u32) -> Option<RimsAt<'_>> {
+        (!self.rim.is_empty()).then(|| RimsAt {
+            known: self.at(tick),
+            rim: &self.rim,
+            // The stamp of a tile forgotten in this very tick: `tick - seen = forget + 1`.
+            forgotten: self
                 .forget_after
-                .is_some_and(|f| tick.wrapping_sub(seen) == f.saturating_add(1));
-        marked || forgotten_now
+                .and_then(|f| tick.checked_sub(f.saturating_add(1))),
+        })
     }
 
     /// Ticks after which a seen tile is unknown again; `None`: never.
@@ -345,19 +361,48 @@ impl KnownMap {
         undo.len = end;
     }
 
-    /// Put back the stamps `undo` saved while `updates` (discs and centres, in the order they
-    /// were seen) were applied: latest first.
+    /// As [`KnownMap::mark_rim`], saving in `undo` the marks of the ring's tiles.
+    pub(crate) fn mark_rim_undoable(
+        &mut self,
+        grid: &Grid,
+        rim: &Rim,
+        centre: Tile,
+        tick: u32,
+        undo: &mut Undo,
+    ) {
+        if self.rim.is_empty() {
+            return;
+        }
+        let marks = &self.rim;
+        rim.for_each(grid, centre, |t| undo.rims.push(marks[t as usize]));
+        self.mark_rim(grid, rim, centre, tick);
+    }
+
+    /// Put back the stamps (and rim marks) `undo` saved while `updates` (discs, rings where
+    /// marked, and centres, in the order they were seen) were applied: latest first.
     pub(crate) fn undo<'d>(
         &mut self,
         grid: &Grid,
-        updates: impl DoubleEndedIterator<Item = (&'d Disc, Tile)>,
+        updates: impl DoubleEndedIterator<Item = (&'d Disc, Option<&'d Rim>, Tile)>,
         undo: &Undo,
     ) {
         // Older stamps come back.
         self.all_seen_since = None;
         let mut end = undo.len;
+        let mut rims_end = undo.rims.len();
         let mut spans = Vec::new();
-        for (disc, centre) in updates.rev() {
+        let mut ring = Vec::new();
+        for (disc, rim, centre) in updates.rev() {
+            if let Some(rim) = rim.filter(|_| self.has_rim()) {
+                // Marked after the disc was seen: put back first.
+                ring.clear();
+                rim.for_each(grid, centre, |t| ring.push(t));
+                let from = rims_end - ring.len();
+                for (&t, &mark) in ring.iter().zip(&undo.rims[from..rims_end]) {
+                    self.rim[t as usize] = mark;
+                }
+                rims_end = from;
+            }
             spans.clear();
             disc.for_each_span(grid, centre, |a, b| spans.push(a..b));
             let len: usize = spans.iter().map(|s| s.len()).sum();
@@ -369,7 +414,7 @@ impl KnownMap {
             }
             end -= len;
         }
-        debug_assert_eq!(end, 0, "the undo record of other updates");
+        debug_assert_eq!((end, rims_end), (0, 0), "the undo record of other updates");
     }
 
     #[inline]
@@ -432,6 +477,26 @@ fn copy_row(to: &mut [u32], from: &[u32]) {
         to[n - 4..].copy_from_slice(&from[n - 4..]);
     } else {
         to.copy_from_slice(from);
+    }
+}
+
+/// The rim frontiers of a map at one tick ([`KnownMap::is_rim_frontier`]).
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct RimsAt<'a> {
+    known: KnownAt<'a>,
+    rim: &'a [u32],
+    forgotten: Option<u32>,
+}
+
+impl RimsAt<'_> {
+    #[inline]
+    pub fn is_frontier(&self, grid: &Grid, tile: Tile) -> bool {
+        if self.known.is_known(tile) || !grid.is_free(tile) {
+            return false;
+        }
+        let (seen, mark) = (self.known.last_seen[tile as usize], self.rim[tile as usize]);
+        let marked = mark != NEVER && (seen == NEVER || mark > seen);
+        marked || (seen != NEVER && Some(seen) == self.forgotten)
     }
 }
 
@@ -510,7 +575,7 @@ mod tests {
         let disc = Disc::new(1.0);
         let mut undo = Undo::default();
         m.see_disc_undoable(&g, &disc, 0, 20, &mut undo);
-        m.undo(&g, [(&disc, 0)].into_iter(), &undo);
+        m.undo(&g, [(&disc, None, 0)].into_iter(), &undo);
         assert!(!m.none_unknown_at(12));
         // Maps that know the same are equal, whatever bound they carry.
         let mut other = m.clone();

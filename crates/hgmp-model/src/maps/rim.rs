@@ -10,6 +10,8 @@ use crate::ground::grid::{Grid, Tile};
 pub struct Rim {
     /// Ascending tile order: by `dy`, then `dx`.
     offsets: Vec<(i32, i32)>,
+    /// The largest `|dx|` or `|dy|`: a centre this far from every edge needs no clipping.
+    reach: i32,
 }
 
 impl Rim {
@@ -26,7 +28,30 @@ impl Rim {
                 }
             }
         }
-        Rim { offsets }
+        let reach = offsets
+            .iter()
+            .map(|&(dx, dy)| dx.abs().max(dy.abs()))
+            .max()
+            .unwrap_or(0);
+        Rim { offsets, reach }
+    }
+
+    /// [`Rim::tiles`] as calls `f(tile)`, without clipping a ring that lies inside the grid
+    /// (the usual case).
+    #[inline]
+    pub(crate) fn for_each(&self, grid: &Grid, centre: Tile, mut f: impl FnMut(Tile)) {
+        let (cx, cy) = grid.xy(centre);
+        let (cx, cy) = (cx as i32, cy as i32);
+        let (w, h) = (grid.width() as i32, grid.height() as i32);
+        let r = self.reach;
+        if cx >= r && cx + r < w && cy >= r && cy + r < h {
+            let c = centre as i32;
+            for &(dx, dy) in &self.offsets {
+                f((c + dy * w + dx) as Tile);
+            }
+        } else {
+            self.tiles(grid, centre).for_each(f);
+        }
     }
 
     /// The tiles of the ring around `centre` that lie on the grid, ascending.
@@ -82,5 +107,13 @@ mod tests {
         assert!(ring.iter().all(|&t| cheb(t) == 3));
         // Clipped at a corner of the grid.
         assert_eq!(Rim::new(1.0).tiles(&g, 0).count(), 3);
+        for r in [1.0, 3.0] {
+            let rim = Rim::new(r);
+            for c in 0..g.len() as Tile {
+                let mut each = Vec::new();
+                rim.for_each(&g, c, |t| each.push(t));
+                assert_eq!(each, rim.tiles(&g, c).collect::<Vec<_>>(), "centre {c}");
+            }
+        }
     }
 }

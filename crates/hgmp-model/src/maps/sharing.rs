@@ -11,7 +11,6 @@ use std::sync::Arc;
 use crate::ground::grid::Grid;
 use crate::ground::params::{FrontierKind, Params};
 use crate::maps::frontier::{MapDigest, SharedField};
-use crate::maps::known_map::KnownMap;
 use crate::maps::shortcuts::Shortcuts;
 use crate::maps::sightings::Sightings;
 use crate::maps::team_map::{MapHandle, TeamMaps};
@@ -42,17 +41,9 @@ impl Sharing {
     /// explorer's own answer under those rules ([`Shortcuts`]).
     pub(crate) fn explorer_map(&self, grid: &Arc<Grid>, params: &Params) -> ExplorerMap {
         let forget = params.perpetual.then_some(params.forget_after);
-        let shortcuts = Shortcuts::of(params);
-        let known = if shortcuts.team_maps {
-            MapHandle::new(&self.teams, grid, forget)
-        } else {
-            let map = match params.hunter_frontier_kind {
-                FrontierKind::Rim => KnownMap::with_rim(grid.len(), forget),
-                FrontierKind::Edge => KnownMap::new(grid.len(), forget),
-            };
-            MapHandle::private(grid, map)
-        };
-        let field = self.field.clone().filter(|_| shortcuts.field);
+        let rim = params.hunter_frontier_kind == FrontierKind::Rim;
+        let known = MapHandle::new(&self.teams, grid, forget, rim);
+        let field = self.field.clone().filter(|_| Shortcuts::of(params).field);
         ExplorerMap {
             known,
             digest: field.as_ref().map(|_| MapDigest::default()),

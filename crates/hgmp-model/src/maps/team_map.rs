@@ -160,14 +160,16 @@ impl Group {
     }
 }
 
-/// Apply `batch` to `map`, recording what it overwrites in `undo` if given. A map that keeps
-/// rim marks has a group of its own ([`MapHandle::private`]), so nothing ever undoes them.
+/// Apply `batch` to `map` (discs, and rings where frontiers are rim tiles), recording what it
+/// overwrites in `undo` if given.
 fn apply(map: &mut KnownMap, grid: &Grid, discs: &Discs, batch: &[Seen], undo: Option<&mut Undo>) {
     match undo {
         Some(undo) => {
-            debug_assert!(!map.has_rim(), "rim marks in a shared group");
             for s in batch {
                 map.see_disc_undoable(grid, discs.of(s.role), s.centre, s.tick, undo);
+                if let Some(rim) = discs.rim(s.role) {
+                    map.mark_rim_undoable(grid, rim, s.centre, s.tick, undo);
+                }
             }
         }
         None => {
@@ -200,50 +202,42 @@ pub(crate) struct MapHandle {
     group: Arc<Mutex<Group>>,
     version: u64,
     pending: Vec<Seen>,
-    /// A group of its own, never shared (not even by a clone).
-    private: bool,
 }
 
 impl MapHandle {
-    /// An empty map on `grid` (forgetting after `forget` ticks), shared with the other
-    /// explorers of `teams` whose map is still empty.
-    pub fn new(teams: &TeamMaps, grid: &Arc<Grid>, forget: Option<u32>) -> Self {
+    /// An empty map on `grid` (forgetting after `forget` ticks, keeping rim marks if `rim`),
+    /// shared with the other explorers of `teams` whose map is still the same empty one.
+    pub fn new(teams: &TeamMaps, grid: &Arc<Grid>, forget: Option<u32>, rim: bool) -> Self {
         let mut fresh = teams.fresh.lock().unwrap_or_else(|e| e.into_inner());
         fresh.retain(|w| w.strong_count() > 0);
         for w in fresh.iter() {
             let Some(group) = w.upgrade() else { continue };
             let mut g = lock(&group);
-            if g.version == 0 && Arc::ptr_eq(&g.grid, grid) && g.map.forget_after() == forget {
+            if g.version == 0
+                && Arc::ptr_eq(&g.grid, grid)
+                && g.map.forget_after() == forget
+                && g.map.has_rim() == rim
+            {
                 g.join(0);
                 drop(g);
                 return MapHandle {
                     group,
                     version: 0,
                     pending: Vec::new(),
-                    private: false,
                 };
             }
         }
-        let group = Arc::new(Mutex::new(Group::new(
-            grid.clone(),
-            KnownMap::new(grid.len(), forget),
-        )));
+        let map = if rim {
+            KnownMap::with_rim(grid.len(), forget)
+        } else {
+            KnownMap::new(grid.len(), forget)
+        };
+        let group = Arc::new(Mutex::new(Group::new(grid.clone(), map)));
         fresh.push(Arc::downgrade(&group));
         MapHandle {
             group,
             version: 0,
             pending: Vec::new(),
-            private: false,
-        }
-    }
-
-    /// `map` on `grid` in a group of its own, shared with no other explorer.
-    pub fn private(grid: &Arc<Grid>, map: KnownMap) -> Self {
-        MapHandle {
-            group: Arc::new(Mutex::new(Group::new(grid.clone(), map))),
-            version: 0,
-            pending: Vec::new(),
-            private: true,
         }
     }
 
@@ -304,7 +298,10 @@ impl MapHandle {
         let mut map = g.map.clone();
         let skip = (v - g.oldest_logged()) as usize;
         for t in g.log.iter().skip(skip).rev() {
-            let updates = t.batch.iter().map(|s| (discs.of(s.role), s.centre));
+            let updates = t
+                .batch
+                .iter()
+                .map(|s| (discs.of(s.role), discs.rim(s.role), s.centre));
             map.undo(&grid, updates, &t.undo);
         }
         g.leave(v);
@@ -325,22 +322,11 @@ impl MapHandle {
 
 impl Clone for MapHandle {
     fn clone(&self) -> Self {
-        let mut g = lock(&self.group);
-        if self.private {
-            // Alone in its group, the handle is at the group's version: a copy of the map.
-            let map = g.map.clone();
-            let grid = g.grid.clone();
-            drop(g);
-            let mut copy = MapHandle::private(&grid, map);
-            copy.pending = self.pending.clone();
-            return copy;
-        }
-        g.join(self.version);
+        lock(&self.group).join(self.version);
         MapHandle {
             group: self.group.clone(),
             version: self.version,
             pending: self.pending.clone(),
-            private: false,
         }
     }
 }
@@ -370,15 +356,20 @@ mod tests {
                 ),
                 1..30,
             ),
+            rim in any::<bool>(),
         ) {
             let grid = Arc::new(Grid::open(8, 8, Connectivity::Four));
             let mut params = Params::paper();
             params.gatherer_sensing_radius = 2.0;
+            if rim {
+                params.hunter_frontier_kind = crate::ground::params::FrontierKind::Rim;
+            }
             let discs = Discs::new(&params);
             let teams = TeamMaps::default();
             let roles = [Role::Hunter, Role::Gatherer, Role::Generalist];
+            let fresh = || if rim { KnownMap::with_rim(64, Some(4)) } else { KnownMap::new(64, Some(4)) };
             let mut handles: Vec<(MapHandle, KnownMap)> = (0..5)
-                .map(|_| (MapHandle::new(&teams, &grid, Some(4)), KnownMap::new(64, Some(4))))
+                .map(|_| (MapHandle::new(&teams, &grid, Some(4), rim), fresh()))
                 .collect();
             for (tick, (updates, fate)) in ticks.iter().enumerate() {
                 let tick = tick as u32;
@@ -394,6 +385,9 @@ mod tests {
                         let seen = Seen { tick, role: roles[role as usize], centre };
                         h.push(seen);
                         reference.see_disc(&grid, discs.of(seen.role), centre, tick);
+                        if let Some(r) = discs.rim(seen.role) {
+                            reference.mark_rim(&grid, r, centre, tick);
+                        }
                     }
                     if what != 2 {
                         h.flush(&discs);

@@ -13,7 +13,7 @@
 //! | | tasks (initial plus at most one spawned per gather), agent bodies, board | `size_of` each |
 //! | each hunter, generalist | known map 4 T; searcher: distances 8 T, marks and first steps 8 T, BFS queue 4 T (8-connected: Dijkstra marks and heap 20 T instead of the queue; the 4-connected frontier search touches only the marks and a queue of tiles with their first steps, 12 T, counted as 20 T) | 24 T (40 T) |
 //! | | with rim frontiers, rim marks beside the known map | + 4 T |
-//! | | in one process, the explorers share one known map and searcher (`team_map.rs`), with a frontier field: distances 8 T, labels 4 T, known and settled marks 2 T, queue 4 T (8-connected: heap 16 T); not with rim frontiers (`shortcuts.rs`): each its own | once: 24 T + 18 T (40 T + 30 T) |
+//! | | in one process, the explorers share one known map and searcher (`team_map.rs`), with a frontier field: distances 8 T, labels 4 T, known and settled marks 2 T, queue 4 T (8-connected: heap 16 T) | once: 24 T + 18 T (40 T + 30 T) |
 //! | | where the world publishes a frontier field (multi-process): the sightings kept instead of a map while it answers (`sightings.rs`), 4 T per role in the team | 8 T (4 T single-type) |
 //! | each gatherer (a map or obstacles) | searcher 12 T (28 T); a distance field of 8 T per target: its plan and every task on the board, at most `gatherer.queue` + min(hunters, tasks) | |
 //! | each generalist (a map or obstacles) | as a gatherer, with at most 2 fields | |
@@ -200,7 +200,6 @@ impl Params {
             8 * t + tasks + agents * BODY_BYTES as u64 + hunters * size_of::<Announcement>() as u64;
         let world_build = 16 * t;
 
-        let shortcuts = crate::maps::shortcuts::Shortcuts::of(self);
         // Rim marks: a second stamp a tile.
         let known = if self.hunter_frontier_kind == FrontierKind::Rim {
             8 * t
@@ -249,12 +248,7 @@ impl Params {
             report,
             team: [hunters, gatherers, generalists],
             explorer,
-            // Without team maps every explorer keeps its own, in one process too.
-            team_map: if shortcuts.team_maps {
-                known + nearest + frontier_field
-            } else {
-                (hunters + generalists) * explorer
-            },
+            team_map: known + nearest + frontier_field,
             shared_field: if field_on {
                 known + frontier_field + 24 * t
             } else {

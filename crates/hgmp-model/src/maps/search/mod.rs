@@ -77,6 +77,8 @@ pub struct Searcher {
     queue: Vec<Tile>,
     /// The frontier search's queue: every tile reached, with its first step (`frontier.rs`).
     trail: Vec<(Tile, Tile)>,
+    /// A ring's frontiers, in scan order (`rings.rs`).
+    ring: Vec<Tile>,
     heap: BinaryHeap<Open>,
     /// Tiles reached by the last search (the work it did).
     reached_count: usize,
@@ -94,6 +96,7 @@ impl Searcher {
             first: Vec::new(),
             queue: Vec::new(),
             trail: Vec::new(),
+            ring: Vec::new(),
             heap: BinaryHeap::new(),
             reached_count: 0,
         }

@@ -1,14 +1,17 @@
 //! The authors' frontier rules (SPEC section 3): a hunter that weighs only the frontiers of the
 //! first square ring around it that holds one (`hunter.frontier_search = "rings"`), and
-//! frontiers that are rim tiles, unknown, which a path may end on but not cross
-//! (`hunter.frontier_kind = "rim"`). One search serves every rule: the goal of lowest rank
-//! among the goals nearest by path, the rank being the ring's scan order or the tile index.
+//! frontiers that are rim tiles, unknown (`hunter.frontier_kind = "rim"`). One search serves
+//! every rule: the goal of lowest rank among the goals nearest by path, the rank being the
+//! ring's scan order or the tile index.
 //!
 //! The ring of Chebyshev radius k around (x, y) is scanned by offset along a side, from -k to
 //! +k, and at equal offset by side: x + k, x - k, y + k, y - k; a corner is found with the first
-//! side it is on. When none of the first ring's frontiers can be reached (through known tiles),
-//! the next ring with a reachable one is taken: the search that found none has reached every
-//! tile it can, so the later rings are read from it.
+//! side it is on. The search of rings plans on the mission's grid, unknown tiles included (as
+//! the authors' planner, and HGMP's gatherers): on an open grid its distances are closed-form.
+//! The nearest frontier by path (HGMP's rule) crosses known tiles only, and ends on a rim tile.
+//! When none of a ring's frontiers can be reached (a grid in pieces), the next ring with a
+//! reachable one is taken: the search that found none has reached every tile it can, so the
+//! later rings are read from it.
 
 use super::{EPSILON, Found, Open, Searcher};
 use crate::ground::grid::{Connectivity, Grid, Tile};
@@ -47,30 +50,67 @@ fn ring_rank(dx: i64, dy: i64, k: i64) -> Option<u32> {
     .min()
 }
 
-/// The tiles of the ring of radius `k` around `start` that lie on the grid, in scan order.
-fn ring(grid: &Grid, start: Tile, k: i64) -> impl Iterator<Item = Tile> + '_ {
+/// The tiles of the ring of radius `k` around `start` that lie on the grid and `keep` holds
+/// for, in scan order, into `out` (cleared first): each offset's sides in turn, a corner only
+/// on its first side (x - k, y + k is found on side y + k at offset -k, so side x - k stops
+/// before +k; sides y + k and y - k skip the corners their offset +k, and for y - k -k,
+/// reaches).
+fn ring_into(grid: &Grid, start: Tile, k: i64, out: &mut Vec<Tile>, keep: impl Fn(Tile) -> bool) {
+    out.clear();
     let (sx, sy) = grid.xy(start);
     let (sx, sy) = (i64::from(sx), i64::from(sy));
     let (w, h) = (i64::from(grid.width()), i64::from(grid.height()));
-    (0..(2 * k + 1) * 4).filter_map(move |pos| {
-        let (offset, side) = (pos / 4 - k, pos % 4);
-        let (dx, dy) = match side {
-            0 => (k, offset),
-            1 => (-k, offset),
-            2 => (offset, k),
-            _ => (offset, -k),
-        };
-        let (x, y) = (sx + dx, sy + dy);
-        let on_grid = x >= 0 && y >= 0 && x < w && y < h;
-        // A corner is on two sides; it is found at the first.
-        (on_grid && ring_rank(dx, dy, k) == Some(pos as u32)).then(|| (y * w + x) as Tile)
+    let mut visit = |x: i64, y: i64| {
+        if x >= 0 && y >= 0 && x < w && y < h {
+            let t = (y * w + x) as Tile;
+            if keep(t) {
+                out.push(t);
+            }
+        }
+    };
+    for o in -k..=k {
+        visit(sx + k, sy + o);
+        if o < k {
+            visit(sx - k, sy + o);
+            visit(sx + o, sy + k);
+            if o > -k {
+                visit(sx + o, sy - k);
+            }
+        }
+    }
+}
+
+/// The nearest of `candidates` (in scan order) from `start` on an open grid, the first among
+/// equals, and the lowest-index neighbour that begins a shortest path to it: every distance
+/// is closed-form there.
+fn nearest_on_open(grid: &Grid, start: Tile, candidates: &[Tile]) -> Option<Found> {
+    let mut best: Option<(Tile, f64)> = None;
+    for &c in candidates {
+        let d = grid.open_distance(start, c);
+        if best.is_none_or(|(_, b)| d < b - EPSILON) {
+            best = Some((c, d));
+        }
+    }
+    let (goal, distance) = best?;
+    let on_path =
+        |&(n, cost): &(Tile, f64)| (cost + grid.open_distance(n, goal) - distance).abs() <= EPSILON;
+    let (first_step, _) = *grid
+        .neighbors(start)
+        .as_slice()
+        .iter()
+        .find(|s| on_path(s))?;
+    Some(Found {
+        goal,
+        first_step,
+        distance,
     })
 }
 
 impl Searcher {
     /// The frontier `rules` choose from `start` on `known` at `tick`, among the frontiers for
     /// which `also` holds, and the first step toward it (the lowest-index neighbour that begins
-    /// a shortest path to it). Paths cross known tiles; a rim frontier is entered, not crossed.
+    /// a shortest path to it). By path, paths cross known tiles and end on a rim frontier; by
+    /// rings, they cross any free tile.
     pub fn ruled_frontier(
         &mut self,
         grid: &Grid,
@@ -80,74 +120,94 @@ impl Searcher {
         rules: Rules,
         also: impl Fn(Tile) -> bool,
     ) -> Option<Found> {
+        let rims = known.rims_at(tick);
         let is_frontier = |t: Tile| {
             (match rules.kind {
                 FrontierKind::Edge => known.is_frontier(grid, t, tick),
-                FrontierKind::Rim => known.is_rim_frontier(grid, t, tick),
+                FrontierKind::Rim => rims.is_some_and(|r| r.is_frontier(grid, t)),
             }) && also(t)
         };
-        let expand = |t: Tile| known.is_known(t, tick);
-        let enter = |t: Tile| expand(t) || is_frontier(t);
         match rules.search {
             FrontierSearch::Path => {
+                let expand = |t: Tile| known.is_known(t, tick);
+                let enter = |t: Tile| expand(t) || is_frontier(t);
                 self.nearest_ranked(grid, start, enter, expand, |t| is_frontier(t).then_some(t))
             }
-            FrontierSearch::Rings => self.ring_frontier(grid, start, is_frontier, enter, expand),
+            FrontierSearch::Rings => self.ring_frontier(grid, start, is_frontier),
         }
     }
 
-    /// The rule of rings: the first ring holding a frontier, its reachable frontiers by path,
-    /// ties by scan order (module doc).
+    /// The rule of rings: the first ring holding a frontier, its reachable frontiers by path on
+    /// the grid, ties by scan order (module doc).
     fn ring_frontier(
         &mut self,
         grid: &Grid,
         start: Tile,
         is_frontier: impl Fn(Tile) -> bool,
-        enter: impl Fn(Tile) -> bool,
-        expand: impl Fn(Tile) -> bool,
     ) -> Option<Found> {
         let (sx, sy) = grid.xy(start);
         let (sx, sy) = (i64::from(sx), i64::from(sy));
         let (w, h) = (i64::from(grid.width()), i64::from(grid.height()));
         let widest = sx.max(w - 1 - sx).max(sy).max(h - 1 - sy);
         let mut searched = false;
+        let mut candidates = std::mem::take(&mut self.ring);
+        let mut found = None;
         for k in 1..=widest {
-            if !ring(grid, start, k).any(&is_frontier) {
+            ring_into(grid, start, k, &mut candidates, &is_frontier);
+            if candidates.is_empty() {
                 continue;
             }
-            if !searched {
-                searched = true;
-                let rank = |t: Tile| {
-                    let (x, y) = grid.xy(t);
-                    let (dx, dy) = (i64::from(x) - sx, i64::from(y) - sy);
-                    ring_rank(dx, dy, k).filter(|_| is_frontier(t))
-                };
-                if let Some(found) = self.nearest_ranked(grid, start, &enter, &expand, rank) {
-                    return Some(found);
-                }
-                continue;
-            }
-            // Every tile the search could reach has its distance: the nearest of this ring's,
-            // the first in scan order among equals.
-            let mut best: Option<Tile> = None;
-            for t in ring(grid, start, k) {
-                if !self.is_reached(t) || !is_frontier(t) {
-                    continue;
-                }
-                let d = self.dist[t as usize];
-                if best.is_none_or(|b| d < self.dist[b as usize] - EPSILON) {
-                    best = Some(t);
-                }
-            }
-            if let Some(goal) = best {
-                return Some(Found {
-                    goal,
-                    first_step: self.first[goal as usize],
-                    distance: self.dist[goal as usize],
-                });
+            found = self.ring_goal(grid, start, k, &candidates, &is_frontier, &mut searched);
+            if found.is_some() {
+                break;
             }
         }
-        None
+        self.ring = candidates;
+        found
+    }
+
+    /// The goal among `candidates`, the frontiers of ring `k` in scan order, if one can be
+    /// reached. The first ring to ask searches (`searched`); the later ones read that search.
+    fn ring_goal(
+        &mut self,
+        grid: &Grid,
+        start: Tile,
+        k: i64,
+        candidates: &[Tile],
+        is_frontier: impl Fn(Tile) -> bool,
+        searched: &mut bool,
+    ) -> Option<Found> {
+        if grid.all_free() {
+            return nearest_on_open(grid, start, candidates);
+        }
+        if !*searched {
+            *searched = true;
+            let (sx, sy) = grid.xy(start);
+            let (sx, sy) = (i64::from(sx), i64::from(sy));
+            let rank = |t: Tile| {
+                let (x, y) = grid.xy(t);
+                let (dx, dy) = (i64::from(x) - sx, i64::from(y) - sy);
+                ring_rank(dx, dy, k).filter(|_| is_frontier(t))
+            };
+            return self.nearest_ranked(grid, start, |_| true, |_| true, rank);
+        }
+        // Every tile the search could reach has its distance: the nearest of this ring's, the
+        // first in scan order among equals.
+        let mut best: Option<Tile> = None;
+        for &t in candidates {
+            if !self.is_reached(t) {
+                continue;
+            }
+            let d = self.dist[t as usize];
+            if best.is_none_or(|b| d < self.dist[b as usize] - EPSILON) {
+                best = Some(t);
+            }
+        }
+        best.map(|goal| Found {
+            goal,
+            first_step: self.first[goal as usize],
+            distance: self.dist[goal as usize],
+        })
     }
 
     /// Among the tiles other than `start` with a `rank`, those nearest by path, the lowest
@@ -312,9 +372,10 @@ mod tests {
         }
     }
 
-    /// What the rules choose, found the slow way: every reachable frontier with its distance,
-    /// the first ring holding one (rings) or all (path), the nearest, ties by scan order
-    /// (rings) or tile index (path), and the lowest neighbour of the start on a shortest path.
+    /// What the rules choose, found the slow way: every reachable frontier with its distance
+    /// (through known tiles by path, any free tile by rings), the first ring holding one
+    /// (rings) or all (path), the nearest, ties by scan order (rings) or tile index (path), and
+    /// the lowest neighbour of the start on a shortest path.
     fn reference(
         grid: &Grid,
         known: &KnownMap,
@@ -323,13 +384,15 @@ mod tests {
         rules: Rules,
         also: impl Fn(Tile) -> bool,
     ) -> Option<(Tile, Tile, f64)> {
+        let rims = known.rims_at(tick);
         let is_frontier = |t: Tile| {
             (match rules.kind {
                 FrontierKind::Edge => known.is_frontier(grid, t, tick),
-                FrontierKind::Rim => known.is_rim_frontier(grid, t, tick),
+                FrontierKind::Rim => rims.is_some_and(|r| r.is_frontier(grid, t)),
             }) && also(t)
         };
-        let expand = |t: Tile| known.is_known(t, tick);
+        let rings = rules.search == FrontierSearch::Rings;
+        let expand = |t: Tile| rings || known.is_known(t, tick);
         let enter = |t: Tile| expand(t) || is_frontier(t);
         let d = reference_dist(grid, start, enter, expand);
         let (sx, sy) = grid.xy(start);
@@ -374,6 +437,11 @@ mod tests {
     fn the_scan_order_is_by_offset_then_side_corners_once() {
         let g = Grid::open(9, 9, Connectivity::Four);
         let c = g.tile(4, 4);
+        let ring = |g: &Grid, c: Tile, k: i64| {
+            let mut out = Vec::new();
+            ring_into(g, c, k, &mut out, |_| true);
+            out.into_iter()
+        };
         let xy: Vec<(u32, u32)> = ring(&g, c, 1).map(|t| g.xy(t)).collect();
         // Offset -1: (x+1, y-1), (x-1, y-1), then (x-1, y+1) found on side y+1; (x, y-1) on
         // side y-1 at offset 0 comes after (x+1, y), (x-1, y), (x, y+1); offset +1: (x+1, y+1).
@@ -390,8 +458,18 @@ mod tests {
                 (5, 5)
             ]
         );
-        for k in 1..4 {
-            assert_eq!(ring(&g, c, k).count(), 8 * k as usize);
+        for k in 1..5 {
+            let tiles: Vec<Tile> = ring(&g, c, k).collect();
+            assert_eq!(tiles.len(), 8 * k as usize);
+            // In the order of their scan positions, each once.
+            let ranks: Vec<u32> = tiles
+                .iter()
+                .map(|&t| {
+                    let (x, y) = g.xy(t);
+                    ring_rank(i64::from(x) - 4, i64::from(y) - 4, k).unwrap()
+                })
+                .collect();
+            assert!(ranks.windows(2).all(|r| r[0] < r[1]), "k {k}: {ranks:?}");
         }
         // Clipped at the grid's corner.
         assert_eq!(ring(&g, 0, 2).count(), 5);
