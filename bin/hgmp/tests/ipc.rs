@@ -21,6 +21,45 @@ fn reference_matches_inproc() {
     assert_equivalent("reference", "config/reference.toml", &[0, 1, 2, 3, 4], &[]);
 }
 
+/// The authors' hunter knobs (SPEC section 3), each on its own on the paper's mission: the rim
+/// marks and the rings are team knowledge each agent process keeps from the map shares.
+#[test]
+fn each_authors_hunter_knob_alone_matches_inproc() {
+    for (name, knob) in [
+        ("rings", "hunter.frontier_search=rings"),
+        ("rim", "hunter.frontier_kind=rim"),
+        ("budget", "hunter.patience_scope=hunter"),
+        ("hide", "board.after_failure=hide"),
+        ("agreements", "metrics.authors_count=agreements"),
+    ] {
+        let args = ["--set", knob, "--set", "mission.iterations=400"];
+        assert_equivalent(
+            &format!("authors-{name}"),
+            "config/paper.toml",
+            &[0, 1],
+            &args,
+        );
+    }
+}
+
+/// All of them on a map with walls, where the rings' paths are searched, not closed-form.
+#[test]
+fn the_authors_hunters_on_a_map_match_inproc() {
+    let args = [
+        "--set",
+        "hunter.frontier_search=rings",
+        "--set",
+        "hunter.frontier_kind=rim",
+        "--set",
+        "hunter.patience_scope=hunter",
+        "--set",
+        "board.after_failure=hide",
+        "--set",
+        "mission.iterations=500",
+    ];
+    assert_equivalent("authors-map", "config/obstacles.toml", &[0, 1, 2], &args);
+}
+
 #[test]
 fn single_type_matches_inproc() {
     assert_equivalent("single", "config/single-type.toml", &[0, 1, 2, 3, 4], &[]);

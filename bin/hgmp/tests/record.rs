@@ -58,6 +58,11 @@ fn recordings_of_both_transports_verify_against_each_other() {
             "config/single-type.toml",
             &["--seed", "5", "--set", "mission.iterations=300"],
         ),
+        // The authors' hunters (SPEC section 3): rings, rim frontiers, hiding, agreements.
+        (
+            "config/reference.toml",
+            &["--seed", "3", "--set", "mission.iterations=400"],
+        ),
         // An imperfect network (SPEC section 12): conversations over ticks, the notary.
         (
             "config/paper.toml",
