@@ -7,6 +7,7 @@ pub mod host;
 pub mod inproc;
 pub mod mission;
 pub mod output;
+pub mod stepping;
 pub mod transport;
 
 pub use mission::{EngineError, digest_line, run, run_inproc, run_inproc_observed, run_inspected};

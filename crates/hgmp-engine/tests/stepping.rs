@@ -1,0 +1,128 @@
+//! A mission stepped tick by tick: with no move chosen it is `run_inproc`'s, digest for digest and
+//! byte for byte; chosen moves are taken when legal and refused (the agent stays) otherwise, and
+//! whatever is chosen, no task is lost or counted twice and no message is refused.
+
+use hgmp_engine::output::to_json;
+use hgmp_engine::stepping::{Refused, Stepper, holding};
+use hgmp_model::messages::Role;
+use hgmp_model::params::{Obstacles, Params, Scheme};
+
+fn configs() -> Vec<Params> {
+    let mut out = Vec::new();
+    for seed in 0..2 {
+        let mut p = Params::paper();
+        p.seed = seed;
+        p.iterations = 400;
+        out.push(p.clone());
+        let mut single = p.clone();
+        single.scheme = Scheme::SingleType;
+        out.push(single);
+        let mut lossy = p.clone();
+        lossy.comms.latency_to_hunter = 2;
+        lossy.comms.loss = 0.2;
+        lossy.comms.timeout = 4;
+        out.push(lossy);
+        let mut blocked = p.clone();
+        blocked.obstacles = Obstacles::Random { density: 0.2 };
+        blocked.speed_gatherer = 2;
+        out.push(blocked);
+        let mut once = p;
+        once.perpetual = false;
+        once.tasks = 5;
+        out.push(once);
+    }
+    out
+}
+
+#[test]
+fn with_no_move_chosen_it_is_run_inproc() {
+    for p in configs() {
+        let mut expected = Vec::new();
+        let report = hgmp_engine::run_inproc_observed(&p, |w| expected.push(w.digest())).unwrap();
+        let mut s = Stepper::new(&p).unwrap();
+        s.check_every_tick(true);
+        let mut got = Vec::new();
+        while !s.finished() {
+            s.advance(|w| got.push(w.digest()));
+        }
+        assert_eq!(got, expected, "{p:?}");
+        assert_eq!(to_json(&p, &s.report()), to_json(&p, &report));
+    }
+}
+
+/// A small deterministic generator for the chosen moves (the test's own, not the model's).
+fn next(state: &mut u64) -> u64 {
+    *state ^= *state << 13;
+    *state ^= *state >> 7;
+    *state ^= *state << 17;
+    *state
+}
+
+#[test]
+fn chosen_moves_are_taken_when_legal_and_lose_no_task() {
+    for p in configs() {
+        let mut s = Stepper::new(&p).unwrap();
+        s.check_every_tick(true);
+        let mut rng = 0x9e37_79b9_7f4a_7c15_u64 ^ p.seed;
+        let (mut taken, mut refused) = (0, 0);
+        while !s.finished() {
+            let n = s.steps().len();
+            let mut chosen = Vec::new();
+            for slot in (0..n).filter(|k| k % 2 == 0) {
+                let id = s.steps()[slot].0;
+                let from = s.world().position(id).unwrap();
+                let grid = s.world().grid();
+                let options = grid.neighbors(from);
+                let options = options.as_slice();
+                let r = next(&mut rng) as usize % (options.len() + 1);
+                let to = options.get(r).map(|&(t, _)| t);
+                let held = id.role == Role::Hunter && holding(&s.agents()[slot]).is_some();
+                match s.choose_move(slot, to) {
+                    Ok(()) => {
+                        taken += 1;
+                        assert!(!held || to.is_none());
+                        chosen.push((id, to.unwrap_or(from)));
+                    }
+                    Err(Refused::Holding) => {
+                        refused += 1;
+                        assert!(held);
+                        chosen.push((id, from));
+                    }
+                    Err(e) => panic!("{e:?} for a neighbour of {from}"),
+                }
+            }
+            assert_eq!(
+                s.choose_move(n, None),
+                Err(Refused::NoAgent),
+                "no agent past the last slot"
+            );
+            s.advance(|w| {
+                for (id, tile) in &chosen {
+                    assert_eq!(w.position(*id), Some(*tile), "{id}");
+                }
+                w.check_invariant().unwrap();
+            });
+        }
+        let r = s.report();
+        assert!(taken > 100, "{taken} moves taken");
+        assert_eq!((r.tasks.lost, r.tasks.duplicated), (0, 0));
+        assert_eq!(r.tasks.invariant_breaks, 0);
+        assert_eq!(r.mission.invalid_messages, 0, "{refused} refused moves");
+    }
+}
+
+#[test]
+fn a_move_off_the_neighbours_is_refused_and_the_agent_stays() {
+    let p = Params::paper();
+    let mut s = Stepper::new(&p).unwrap();
+    let id = s.steps()[0].0;
+    let from = s.world().position(id).unwrap();
+    assert_eq!(s.choose_move(0, Some(from)), Err(Refused::NotANeighbour));
+    let far = (from + 2 * p.grid_width) % (p.grid_width * p.grid_height);
+    assert_eq!(s.choose_move(0, Some(far)), Err(Refused::NotANeighbour));
+    assert_eq!(
+        s.choose_move(0, Some(u32::MAX)),
+        Err(Refused::NotANeighbour)
+    );
+    s.advance(|w| assert_eq!(w.position(id), Some(from)));
+}
