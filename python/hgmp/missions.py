@@ -1,0 +1,166 @@
+"""One mission (``run``) or many (``sweep``), in this process or on an executor's workers."""
+
+from __future__ import annotations
+
+import itertools
+import json
+import os
+from typing import Any, Iterable, Mapping, Sequence, Union
+
+from hgmp import _hgmp
+
+Overrides = Union[Mapping[str, Any], Sequence[str], None]
+SEED_RANGE = "seeds are non-negative integers, from 0 to 9223372036854775807"
+
+
+def _value(v: Any) -> str:
+    """A Python value as the text of ``--set KEY=VALUE`` (read there as a TOML value)."""
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, (list, tuple)):
+        return "[" + ", ".join(_value(x) if not isinstance(x, str) else json.dumps(x) for x in v) + "]"
+    return str(v)
+
+
+def overrides(set: Overrides = None, seed: int | None = None) -> list[str]:
+    """``set`` (a dict ``{"gatherer.queue": 10}`` or a list of ``"KEY=VALUE"`` texts) and the
+    seed as the ``--set`` texts of the CLI, the seed last as ``--seed`` puts it."""
+    if set is None:
+        out = []
+    elif isinstance(set, Mapping):
+        out = [f"{k}={_value(v)}" for k, v in set.items()]
+    elif isinstance(set, str):
+        out = [set]
+    else:
+        out = [str(s) for s in set]
+    if seed is not None:
+        out.append(f"mission.seed={_seed(seed)}")
+    return out
+
+
+def _seed(seed: Any) -> int:
+    """The seed as ``hgmp run --seed`` takes it, or ValueError with its words."""
+    if isinstance(seed, bool) or not isinstance(seed, int):
+        try:
+            seed = int(str(seed).strip())
+        except ValueError:
+            raise ValueError(f"not an integer: {SEED_RANGE}") from None
+    if seed < 0:
+        raise ValueError(f"negative: {SEED_RANGE}")
+    if seed > 2**63 - 1:
+        raise ValueError(f"too large: {SEED_RANGE}")
+    return seed
+
+
+def _faults(faults: Union[str, Iterable[str], None]) -> list[str]:
+    if faults is None:
+        return []
+    if isinstance(faults, str):
+        return [faults]
+    return [str(f) for f in faults]
+
+
+def _path(config: Any) -> str | None:
+    return None if config is None else os.fspath(config)
+
+
+def run(
+    config: Any = None,
+    seed: int | None = None,
+    set: Overrides = None,
+    faults: Union[str, Iterable[str], None] = None,
+) -> dict:
+    """One mission in this process, as ``hgmp run --transport inproc`` runs it: ``config`` a
+    TOML file (None: the paper's defaults), ``seed`` as ``--seed``, ``set`` the ``--set``
+    overrides, ``faults`` the ``--fault`` lines. Returns the report as ``--json`` writes it.
+    Bad input raises ValueError with the CLI's message."""
+    text = _hgmp.run(_path(config), overrides(set, seed), _faults(faults))
+    return json.loads(text)
+
+
+def _scalars(prefix: str, d: Mapping[str, Any], row: dict) -> None:
+    for k, v in d.items():
+        if v is None or isinstance(v, (bool, int, float, str)):
+            row[prefix + k] = v
+
+
+def row(report: Mapping[str, Any], seed: int, point: Mapping[str, Any]) -> dict:
+    """A sweep's row for one mission: the swept values, the seed, the mission's numbers (the
+    report's ``mission`` scalars) and where its tasks are (``tasks.*``)."""
+    r: dict = dict(point)
+    r["seed"] = seed
+    r["complete"] = report["complete"]
+    _scalars("", report["mission"], r)
+    _scalars("tasks.", report["tasks"], r)
+    return r
+
+
+def _runs(seeds: Iterable[int], grid: Mapping[str, Iterable[Any]] | None):
+    """Every (point, seed) of the sweep, points in the order of the grid's product."""
+    keys = list(grid or {})
+    values = [list(grid[k]) for k in keys]
+    seeds = [_seed(s) for s in seeds]
+    for combo in itertools.product(*values):
+        point = dict(zip(keys, combo))
+        for s in seeds:
+            yield point, s
+
+
+def run_chunk(config: str | None, common: list[str], chunk: list[tuple[dict, int]], threads: int) -> list[dict]:
+    """The rows of some of a sweep's missions (what an executor's worker runs)."""
+    runs = [common + overrides(point, seed) for point, seed in chunk]
+    texts = _hgmp.run_many(config, runs, threads)
+    return [row(json.loads(t), seed, point) for t, (point, seed) in zip(texts, chunk)]
+
+
+def sweep(
+    config: Any = None,
+    seeds: Iterable[int] = range(10),
+    set: Overrides = None,
+    grid: Mapping[str, Iterable[Any]] | None = None,
+    executor: Any = None,
+    chunk: int | None = None,
+    threads: int | None = None,
+    frame: bool | None = None,
+):
+    """Missions of ``config`` with the ``set`` overrides, one for each point of ``grid`` (a dict
+    of key -> values, their product) and each seed; one row per mission (see ``row``), in that
+    order. Without ``executor`` they run here on ``threads`` threads (default: every core);
+    with one (any ``concurrent.futures.Executor``: a process pool, ``dask.distributed``, Ray),
+    chunks of ``chunk`` missions are submitted to it, and the rows are the same. A pandas
+    DataFrame when pandas is installed (``frame=False``: a list of dicts)."""
+    path = _path(config)
+    common = overrides(set)
+    runs = list(_runs(seeds, grid))
+    # Every mission is checked before any runs: bad input fails here, with the CLI's message.
+    _check(path, common, runs)
+    if executor is None:
+        rows = run_chunk(path, common, runs, threads or _hgmp.cores())
+    else:
+        size = chunk or max(1, len(runs) // (4 * _hgmp.cores()) or 1)
+        parts = [runs[i : i + size] for i in range(0, len(runs), size)]
+        futures = [executor.submit(run_chunk, path, common, p, threads or 1) for p in parts]
+        rows = [r for f in futures for r in f.result()]
+    return _frame(rows, frame)
+
+
+def _check(path: str | None, common: list[str], runs: list[tuple[dict, int]]) -> None:
+    seen = set()
+    for point, seed in runs:
+        key = tuple(sorted((k, repr(v)) for k, v in point.items()))
+        if key in seen:
+            continue
+        seen.add(key)
+        _hgmp.check(path, common + overrides(point, seed))
+
+
+def _frame(rows: list[dict], frame: bool | None):
+    if frame is False:
+        return rows
+    try:
+        import pandas
+    except ImportError:
+        if frame:
+            raise
+        return rows
+    return pandas.DataFrame(rows)

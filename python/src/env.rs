@@ -1,0 +1,191 @@
+//! The core of `hgmp.env`'s PettingZoo environment: a mission stepped tick by tick
+//! (`hgmp_engine::stepping`), the controlled agents' moves taken from an action per agent, and
+//! after each tick every controlled agent's observation, reward and status written into one
+//! byte buffer whose layout `hgmp/env.py` reads as NumPy views (`observe.rs`).
+
+use crate::bad_input;
+use crate::missions;
+use crate::observe::{Frame, Layout};
+use hgmp_engine::stepping::Stepper;
+use hgmp_model::messages::{AgentId, Role};
+use hgmp_model::params::Params;
+use pyo3::prelude::*;
+use pyo3::types::PyBytes;
+use std::path::PathBuf;
+
+/// An action: the scheme's own step.
+pub const DEFAULT: u8 = 0;
+/// An action: stay on the tile.
+pub const STAY: u8 = 1;
+
+/// A mission whose controlled agents move as they are told (`step`).
+#[pyclass(module = "hgmp._hgmp", unsendable)]
+pub struct EnvCore {
+    params: Params,
+    layout: Layout,
+    stepper: Option<Stepper>,
+    frame: Frame,
+}
+
+/// `hunter_0`, `gatherer_1`, `generalist_5`: an agent's name in the environment.
+pub fn name(id: AgentId) -> String {
+    let role = match id.role {
+        Role::Hunter => "hunter",
+        Role::Gatherer => "gatherer",
+        Role::Generalist => "generalist",
+    };
+    format!("{role}_{}", id.index)
+}
+
+/// The slots (sender order) of the agents `controlled` names: roles (`hunter`) or agents
+/// (`hunter_0`), in sender order whatever the order of the names.
+fn controlled_slots(params: &Params, controlled: &[String]) -> Result<Vec<usize>, String> {
+    let agents = params.agents();
+    let names: Vec<String> = agents.iter().map(|&id| name(id)).collect();
+    let mut slots = Vec::new();
+    for c in controlled {
+        let matched: Vec<usize> = (0..agents.len())
+            .filter(|&k| names[k] == *c || names[k].rsplit_once('_').is_some_and(|(r, _)| r == c))
+            .collect();
+        if matched.is_empty() {
+            return Err(format!(
+                "controlled: {c:?} names no agent of this mission (its agents: {}; or a role)",
+                names.join(", ")
+            ));
+        }
+        slots.extend(matched);
+    }
+    slots.sort_unstable();
+    slots.dedup();
+    if slots.is_empty() {
+        return Err("controlled: no agent named: give roles (hunter) or agents (hunter_0)".into());
+    }
+    Ok(slots)
+}
+
+#[pymethods]
+impl EnvCore {
+    /// The mission of `config` and `overrides` (checked as `hgmp run --transport inproc` checks
+    /// them), the agents `controlled` names acting, with a `window` x `window` view of the map.
+    #[new]
+    #[pyo3(signature = (config, overrides, controlled, window))]
+    fn new(
+        config: Option<PathBuf>,
+        overrides: Vec<String>,
+        controlled: Vec<String>,
+        window: u32,
+    ) -> PyResult<Self> {
+        let params = missions::checked(config.as_deref(), &overrides, &[]).map_err(bad_input)?;
+        if window.is_multiple_of(2) || window > 255 {
+            return Err(bad_input(format!(
+                "window: {window} is not an odd number of tiles from 1 to 255"
+            )));
+        }
+        let slots = controlled_slots(&params, &controlled).map_err(bad_input)?;
+        let layout = Layout::new(&params, slots, window);
+        let frame = Frame::new(&layout);
+        Ok(EnvCore {
+            params,
+            layout,
+            stepper: None,
+            frame,
+        })
+    }
+
+    /// Every agent's name, in sender order.
+    fn agent_names(&self) -> Vec<String> {
+        self.params.agents().into_iter().map(name).collect()
+    }
+
+    /// The controlled agents' slots among [`EnvCore::agent_names`].
+    fn controlled(&self) -> Vec<usize> {
+        self.layout.slots.clone()
+    }
+
+    /// (width, height, window, moves, iterations, plan_max, board_max, frame_bytes).
+    fn layout(&self) -> (u32, u32, u32, u32, u32, u32, u32, usize) {
+        let l = &self.layout;
+        (
+            self.params.grid_width,
+            self.params.grid_height,
+            l.window,
+            l.moves() as u32,
+            self.params.iterations,
+            l.plan_max,
+            l.board_max,
+            l.frame_bytes(),
+        )
+    }
+
+    /// The seed of the mission that `reset` starts (the config's, until a reset sets one).
+    fn seed(&self) -> u64 {
+        self.params.seed
+    }
+
+    /// A new mission (with `seed`, if given), at the moves of its first tick: its frame.
+    #[pyo3(signature = (seed=None))]
+    fn reset<'py>(&mut self, py: Python<'py>, seed: Option<u64>) -> PyResult<Bound<'py, PyBytes>> {
+        if let Some(seed) = seed {
+            self.params.seed = seed;
+        }
+        let mut stepper = Stepper::new(&self.params).map_err(|e| bad_input(e.to_string()))?;
+        // As `hgmp run` checks it, so that the report is the same.
+        stepper.check_every_tick(true);
+        self.frame.reset(&self.layout, &stepper);
+        self.frame.write(&self.layout, &stepper);
+        self.stepper = Some(stepper);
+        Ok(PyBytes::new(py, self.frame.bytes()))
+    }
+
+    /// One tick with `actions`, one byte per controlled agent (`DEFAULT`, `STAY`, or 2 + a
+    /// direction of `hgmp.env.MOVES`): the frame after it.
+    fn step<'py>(&mut self, py: Python<'py>, actions: &[u8]) -> PyResult<Bound<'py, PyBytes>> {
+        let Some(stepper) = self.stepper.as_mut() else {
+            return Err(pyo3::exceptions::PyRuntimeError::new_err(
+                "step before reset: call reset() first",
+            ));
+        };
+        if actions.len() != self.layout.slots.len() {
+            return Err(bad_input(format!(
+                "{} actions for {} controlled agents",
+                actions.len(),
+                self.layout.slots.len()
+            )));
+        }
+        for (&slot, &a) in self.layout.slots.iter().zip(actions) {
+            if a == DEFAULT {
+                continue;
+            }
+            let to = if a == STAY {
+                None
+            } else {
+                match self.layout.target(stepper, slot, a - 2) {
+                    Some(to) => Some(to),
+                    None if usize::from(a - 2) < self.layout.moves() => None,
+                    None => {
+                        return Err(bad_input(format!(
+                            "action {a}: not DEFAULT (0), STAY (1) or a move (2 to {})",
+                            self.layout.moves() + 1
+                        )));
+                    }
+                }
+            };
+            // A move off the grid, into a wall or by a holding hunter: the agent stays.
+            let _ = stepper.choose_move(slot, to);
+        }
+        stepper.advance(|_| {});
+        self.frame.write(&self.layout, stepper);
+        Ok(PyBytes::new(py, self.frame.bytes()))
+    }
+
+    /// The report of the mission so far as `hgmp run --json` writes it (after the last tick:
+    /// the mission's).
+    fn report_json(&self) -> PyResult<String> {
+        let Some(stepper) = &self.stepper else {
+            return Err(pyo3::exceptions::PyRuntimeError::new_err(
+                "report before reset: call reset() first",
+            ));
+        };
+        Ok(hgmp_engine::output::to_json(&self.params, &stepper.report()))
+    }
+}

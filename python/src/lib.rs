@@ -1,0 +1,37 @@
+//! `hgmp._hgmp`, the extension module under the `hgmp` Python package (python/hgmp/): missions
+//! and sweeps run in-process with the GIL released, recordings read into arrays, and the core
+//! of the PettingZoo environment. Bad input raises `ValueError` with the message `hgmp` prints
+//! (the same hgmp-config functions read it).
+
+mod env;
+mod missions;
+mod observe;
+mod recording;
+
+use pyo3::exceptions::PyValueError;
+use pyo3::prelude::*;
+
+/// Bad input: a `ValueError` with the CLI's message.
+fn bad_input(msg: impl Into<String>) -> PyErr {
+    PyValueError::new_err(msg.into())
+}
+
+#[pymodule]
+fn _hgmp(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_function(wrap_pyfunction!(missions::run, m)?)?;
+    m.add_function(wrap_pyfunction!(missions::run_many, m)?)?;
+    m.add_function(wrap_pyfunction!(missions::check, m)?)?;
+    m.add_function(wrap_pyfunction!(missions::cores, m)?)?;
+    m.add_function(wrap_pyfunction!(recording::read_recording, m)?)?;
+    m.add_class::<env::EnvCore>()?;
+    m.add("VERSION", env!("CARGO_PKG_VERSION"))?;
+    m.add("FAULTS_NEED_PROCESSES", missions::FAULTS_NEED_PROCESSES)?;
+    m.add("DEFAULT", env::DEFAULT)?;
+    m.add("STAY", env::STAY)?;
+    m.add("UNKNOWN", observe::UNKNOWN)?;
+    m.add("FREE", observe::FREE)?;
+    m.add("BLOCKED", observe::BLOCKED)?;
+    m.add("TASK", observe::TASK)?;
+    m.add("DIRECTIONS", observe::DIRECTIONS.to_vec())?;
+    Ok(())
+}

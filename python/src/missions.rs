@@ -1,0 +1,123 @@
+//! Missions from Python: a config file and overrides read by the same hgmp-config functions as
+//! `hgmp run`, checked as it checks them (so a bad input raises the message the CLI prints), and
+//! run in-process with the GIL released, one or many on all cores.
+
+use crate::bad_input;
+use hgmp_config::Mission;
+use hgmp_model::params::Params;
+use pyo3::prelude::*;
+use std::path::{Path, PathBuf};
+use std::sync::Mutex;
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+/// What `hgmp run --transport inproc` says of a faulted mission until the engine plays faults
+/// in-process: the same check, the same words.
+pub const FAULTS_NEED_PROCESSES: &str =
+    "faults are signals to agent processes: they need --transport ipc";
+
+/// The whole config of `path` (none: the paper's defaults) with `overrides` applied in order,
+/// as `hgmp run --config PATH --set ...` reads it.
+pub fn parse(path: Option<&Path>, overrides: &[String]) -> Result<Mission, String> {
+    let parsed = match path {
+        Some(path) => hgmp_config::load_mission(path, overrides),
+        None => hgmp_config::parse_mission("", Path::new("."), overrides),
+    };
+    parsed.map_err(|e| e.to_string())
+}
+
+/// The parameters of an in-process mission, checked as `hgmp run --transport inproc` checks
+/// them: the config, the `--fault` lines (each against this mission), no fault at all (they
+/// need agent processes), and a world that can be built.
+pub fn checked(
+    path: Option<&Path>,
+    overrides: &[String],
+    faults: &[String],
+) -> Result<Params, String> {
+    let mission = parse(path, overrides)?;
+    for f in faults {
+        hgmp_config::faults::parse_fault_for(f, &mission.params).map_err(|e| e.to_string())?;
+    }
+    if !faults.is_empty() || !mission.faults.is_empty() {
+        return Err(FAULTS_NEED_PROCESSES.to_string());
+    }
+    hgmp_model::world::World::new(&mission.params).map_err(|e| e.to_string())?;
+    Ok(mission.params)
+}
+
+/// One mission to its end, as `hgmp run --transport inproc` runs it (the task-state invariant
+/// checked at every tick): the report as `--json` writes it.
+fn run_one(params: &Params) -> Result<String, String> {
+    let report = hgmp_engine::run_inproc_observed(params, |_| {}).map_err(|e| e.to_string())?;
+    Ok(hgmp_engine::output::to_json(params, &report))
+}
+
+/// `hgmp.run`: the mission's report as the JSON text of `hgmp run --json`.
+#[pyfunction]
+#[pyo3(signature = (config, overrides, faults))]
+pub fn run(
+    py: Python<'_>,
+    config: Option<PathBuf>,
+    overrides: Vec<String>,
+    faults: Vec<String>,
+) -> PyResult<String> {
+    let params = checked(config.as_deref(), &overrides, &faults).map_err(bad_input)?;
+    py.detach(|| run_one(&params)).map_err(bad_input)
+}
+
+/// Check a mission as `hgmp.run` would, without running it.
+#[pyfunction]
+#[pyo3(signature = (config, overrides))]
+pub fn check(config: Option<PathBuf>, overrides: Vec<String>) -> PyResult<()> {
+    checked(config.as_deref(), &overrides, &[])
+        .map(|_| ())
+        .map_err(bad_input)
+}
+
+/// `hgmp.sweep`'s missions: one per entry of `runs` (its overrides, after the common ones),
+/// all checked before any runs, then run on `threads` threads with the GIL released. The
+/// reports' JSON texts, in the order of `runs`.
+#[pyfunction]
+#[pyo3(signature = (config, runs, threads))]
+pub fn run_many(
+    py: Python<'_>,
+    config: Option<PathBuf>,
+    runs: Vec<Vec<String>>,
+    threads: usize,
+) -> PyResult<Vec<String>> {
+    let params = runs
+        .iter()
+        .map(|overrides| checked(config.as_deref(), overrides, &[]))
+        .collect::<Result<Vec<_>, _>>()
+        .map_err(bad_input)?;
+    py.detach(|| in_parallel(&params, threads.max(1)))
+        .map_err(bad_input)
+}
+
+/// Every mission of `all` on up to `threads` threads, each taking the next one not yet taken.
+fn in_parallel(all: &[Params], threads: usize) -> Result<Vec<String>, String> {
+    let next = AtomicUsize::new(0);
+    let out: Mutex<Vec<Option<Result<String, String>>>> = Mutex::new(vec![None; all.len()]);
+    std::thread::scope(|s| {
+        for _ in 0..threads.min(all.len()) {
+            s.spawn(|| {
+                loop {
+                    let k = next.fetch_add(1, Ordering::Relaxed);
+                    let Some(p) = all.get(k) else { break };
+                    let r = run_one(p);
+                    out.lock().unwrap_or_else(|e| e.into_inner())[k] = Some(r);
+                }
+            });
+        }
+    });
+    out.into_inner()
+        .unwrap_or_else(|e| e.into_inner())
+        .into_iter()
+        .map(|r| r.unwrap_or_else(|| Err("a mission of the sweep did not run".into())))
+        .collect()
+}
+
+/// The number of threads the machine can run at once.
+#[pyfunction]
+pub fn cores() -> usize {
+    std::thread::available_parallelism().map_or(1, |n| n.get())
+}
