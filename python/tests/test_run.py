@@ -1,0 +1,98 @@
+"""`hgmp.run`: the report of `hgmp run --transport inproc --json`, bad input as the CLI says it,
+and the GIL released while a mission runs."""
+
+from __future__ import annotations
+
+import threading
+
+import pytest
+
+import hgmp
+
+
+@pytest.mark.parametrize(
+    "config, seed, sets",
+    [
+        ("config/paper.toml", 7, {"gatherer.queue": 10}),
+        ("config/single-type.toml", 3, {"mission.iterations": 300}),
+        ("config/obstacles.toml", 1, {"mission.iterations": 300, "hunter.patience": 20}),
+        (None, 0, {"comms.loss": 0.1, "comms.latency_to_hunter": 2, "mission.iterations": 300}),
+    ],
+)
+def test_run_is_the_cli_report(cli, repo, config, seed, sets):
+    path = None if config is None else repo / config
+    args = [] if path is None else ["--config", str(path)]
+    args += ["--seed", str(seed)]
+    for k, v in sets.items():
+        args += ["--set", f"{k}={v}"]
+    expected = cli.report(*args)
+    got = hgmp.run(config=path, seed=seed, set=sets)
+    assert got == expected
+    assert got["complete"] and got["tasks"]["lost"] == 0
+
+
+def test_overrides_as_texts_are_the_same_as_a_dict():
+    a = hgmp.run(set={"mission.iterations": 200, "gatherer.ordering": "greedy"}, seed=2)
+    b = hgmp.run(set=["mission.iterations=200", "gatherer.ordering=greedy", "mission.seed=2"])
+    assert a == b
+
+
+BAD = [
+    # (CLI arguments after `run --transport inproc`, hgmp.run keywords)
+    (["--set", "gatherer.queu=10"], {"set": {"gatherer.queu": 10}}),
+    (["--set", "gatherer.queue=-3"], {"set": {"gatherer.queue": -3}}),
+    (["--set", "grid.width=1"], {"set": {"grid.width": 1}}),
+    (["--set", "nonsense"], {"set": ["nonsense"]}),
+    (["--config", "no/such/file.toml"], {"config": "no/such/file.toml"}),
+    (["--set", "tasks.count=20000"], {"set": {"tasks.count": 20000}}),
+    (["--fault", "kill hunter:9 at=10"], {"faults": ["kill hunter:9 at=10"]}),
+    (["--fault", "explode hunter:0"], {"faults": "explode hunter:0"}),
+    (["--fault", "kill gatherer:1 at=200"], {"faults": ["kill gatherer:1 at=200"]}),
+]
+
+
+@pytest.mark.parametrize("args, kwargs", BAD)
+def test_bad_input_raises_value_error_with_the_cli_message(cli, args, kwargs):
+    expected = cli.error("run", "--transport", "inproc", "--quiet", *args)
+    with pytest.raises(ValueError) as e:
+        hgmp.run(**kwargs)
+    assert str(e.value) == expected
+
+
+def test_a_faulted_mission_is_refused_as_the_cli_refuses_it(cli):
+    expected = cli.error("run", "--transport", "inproc", "--fault", "kill gatherer:1 at=200")
+    assert expected == hgmp._hgmp.FAULTS_NEED_PROCESSES
+    with pytest.raises(ValueError, match="need --transport ipc"):
+        hgmp.run(faults="kill gatherer:1 at=200")
+
+
+@pytest.mark.parametrize("seed, words", [(-1, "negative"), (2**63, "too large"), ("x", "not an integer")])
+def test_bad_seeds_say_what_the_cli_says(cli, seed, words):
+    p = cli.run("run", "--transport", "inproc", "--seed", str(seed))
+    assert p.returncode == 2
+    with pytest.raises(ValueError) as e:
+        hgmp.run(seed=seed)
+    assert str(e.value).startswith(words)
+    assert str(e.value) in p.stderr
+
+
+def test_the_gil_is_released_while_a_mission_runs():
+    """While one thread is inside hgmp.run, another runs Python code: with the GIL held, the
+    main thread could not take a step until the mission returned."""
+    entered, done = threading.Event(), threading.Event()
+
+    def work():
+        entered.set()
+        hgmp.run(set={"mission.iterations": 4000})
+        done.set()
+
+    t = threading.Thread(target=work)
+    t.start()
+    entered.wait()
+    steps = 0
+    while not done.is_set():
+        steps += 1
+    t.join()
+    # Millions with the GIL released; with it held, only what runs between the mission's end
+    # and `done.set()`.
+    assert steps > 100_000, steps

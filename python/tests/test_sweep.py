@@ -1,0 +1,62 @@
+"""`hgmp.sweep`: one row per mission, each the numbers of `hgmp.run`'s report; the same rows on a
+local process pool as in this process; bad input refused before anything runs."""
+
+from __future__ import annotations
+
+import multiprocessing
+from concurrent.futures import ProcessPoolExecutor
+
+import pytest
+
+import hgmp
+from hgmp.missions import row
+
+SETS = {"mission.iterations": 200}
+GRID = {"gatherer.queue": [1, 4], "hunter.alpha": [0.2, 0.35]}
+
+
+def test_rows_are_the_reports_of_each_mission():
+    rows = hgmp.sweep(seeds=range(3), set=SETS, grid=GRID, frame=False)
+    assert len(rows) == 2 * 2 * 3
+    k = 0
+    for q in GRID["gatherer.queue"]:
+        for a in GRID["hunter.alpha"]:
+            for seed in range(3):
+                r = rows[k]
+                k += 1
+                assert (r["gatherer.queue"], r["hunter.alpha"], r["seed"]) == (q, a, seed)
+                report = hgmp.run(seed=seed, set={**SETS, "gatherer.queue": q, "hunter.alpha": a})
+                assert r == row(report, seed, {"gatherer.queue": q, "hunter.alpha": a})
+                assert r["ticks"] == 200 and r["tasks.lost"] == 0
+    # Different missions: not every row the same.
+    assert len({r["eta_t"] for r in rows}) > 1
+
+
+def test_an_executor_gives_the_same_rows():
+    local = hgmp.sweep(seeds=range(4), set=SETS, grid=GRID, frame=False)
+    ctx = multiprocessing.get_context("spawn")
+    with ProcessPoolExecutor(max_workers=2, mp_context=ctx) as pool:
+        spread = hgmp.sweep(seeds=range(4), set=SETS, grid=GRID, executor=pool, chunk=3, frame=False)
+    assert spread == local
+
+
+def test_a_data_frame_when_pandas_is_there():
+    pandas = pytest.importorskip("pandas")
+    df = hgmp.sweep(seeds=[5, 6], set=SETS)
+    assert isinstance(df, pandas.DataFrame)
+    assert list(df["seed"]) == [5, 6]
+    assert df.loc[0, "gathered"] == hgmp.run(seed=5, set=SETS)["mission"]["gathered"]
+
+
+def test_bad_input_is_refused_before_any_mission_runs(cli):
+    expected = cli.error("run", "--transport", "inproc", "--set", "gatherer.queue=0")
+    with pytest.raises(ValueError) as e:
+        hgmp.sweep(seeds=range(2), grid={"gatherer.queue": [4, 0]}, set=SETS)
+    assert str(e.value) == expected
+
+    class Refuses:
+        def submit(self, *args, **kwargs):
+            raise AssertionError("a mission was submitted")
+
+    with pytest.raises(ValueError):
+        hgmp.sweep(seeds=range(2), grid={"gatherer.queue": [0]}, executor=Refuses())
