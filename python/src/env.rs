@@ -76,6 +76,7 @@ impl EnvCore {
         window: u32,
     ) -> PyResult<Self> {
         let params = missions::checked(config.as_deref(), &overrides, &[]).map_err(bad_input)?;
+        missions::check_world(&params).map_err(bad_input)?;
         if window.is_multiple_of(2) || window > 255 {
             return Err(bad_input(format!(
                 "window: {window} is not an odd number of tiles from 1 to 255"
@@ -186,6 +187,9 @@ impl EnvCore {
                 "report before reset: call reset() first",
             ));
         };
-        Ok(hgmp_engine::output::to_json(&self.params, &stepper.report()))
+        Ok(hgmp_engine::output::to_json(
+            &self.params,
+            &stepper.report(),
+        ))
     }
 }

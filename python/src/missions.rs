@@ -26,8 +26,9 @@ pub fn parse(path: Option<&Path>, overrides: &[String]) -> Result<Mission, Strin
 }
 
 /// The parameters of an in-process mission, checked as `hgmp run --transport inproc` checks
-/// them: the config, the `--fault` lines (each against this mission), no fault at all (they
-/// need agent processes), and a world that can be built.
+/// them: the config, the `--fault` lines (each against this mission), and no fault at all
+/// (they need agent processes). What only a built world can tell (enough free tiles) is
+/// checked when the mission's world is built, with the same message ([`check_world`]).
 pub fn checked(
     path: Option<&Path>,
     overrides: &[String],
@@ -40,12 +41,19 @@ pub fn checked(
     if !faults.is_empty() || !mission.faults.is_empty() {
         return Err(FAULTS_NEED_PROCESSES.to_string());
     }
-    hgmp_model::world::World::new(&mission.params).map_err(|e| e.to_string())?;
     Ok(mission.params)
 }
 
+/// Build the world of `params` once, as `hgmp run` does before it starts anything.
+pub fn check_world(params: &Params) -> Result<(), String> {
+    hgmp_model::world::World::new(params)
+        .map(|_| ())
+        .map_err(|e| e.to_string())
+}
+
 /// One mission to its end, as `hgmp run --transport inproc` runs it (the task-state invariant
-/// checked at every tick): the report as `--json` writes it.
+/// checked at every tick): the report as `--json` writes it. A world that cannot be built
+/// says so in the words of [`check_world`].
 fn run_one(params: &Params) -> Result<String, String> {
     let report = hgmp_engine::run_inproc_observed(params, |_| {}).map_err(|e| e.to_string())?;
     Ok(hgmp_engine::output::to_json(params, &report))
@@ -68,13 +76,12 @@ pub fn run(
 #[pyfunction]
 #[pyo3(signature = (config, overrides))]
 pub fn check(config: Option<PathBuf>, overrides: Vec<String>) -> PyResult<()> {
-    checked(config.as_deref(), &overrides, &[])
-        .map(|_| ())
-        .map_err(bad_input)
+    let params = checked(config.as_deref(), &overrides, &[]).map_err(bad_input)?;
+    check_world(&params).map_err(bad_input)
 }
 
 /// `hgmp.sweep`'s missions: one per entry of `runs` (its overrides, after the common ones),
-/// all checked before any runs, then run on `threads` threads with the GIL released. The
+/// all read before any runs (`hgmp.sweep` has built each point's world once), then run on `threads` threads with the GIL released. The
 /// reports' JSON texts, in the order of `runs`.
 #[pyfunction]
 #[pyo3(signature = (config, runs, threads))]

@@ -93,7 +93,8 @@ impl Layout {
         let id = stepper.steps().get(slot)?.0;
         let (x, y) = stepper.world().grid().xy(stepper.world().position(id)?);
         let (nx, ny) = (x as i64 + i64::from(dx), y as i64 + i64::from(dy));
-        let inside = (0..i64::from(self.width)).contains(&nx) && (0..i64::from(self.height)).contains(&ny);
+        let inside =
+            (0..i64::from(self.width)).contains(&nx) && (0..i64::from(self.height)).contains(&ny);
         inside.then(|| stepper.world().grid().tile(nx as u32, ny as u32))
     }
 }
@@ -180,7 +181,8 @@ impl Frame {
         self.tasks.extend(world.board().iter().map(|a| a.tile));
         for agent in stepper.agents() {
             if let Some(task) = holding(agent) {
-                self.tasks.extend(world.tasks().get(task as usize).map(|t| t.tile));
+                self.tasks
+                    .extend(world.tasks().get(task as usize).map(|t| t.tile));
             }
             self.tasks.extend(plan(agent).map(|(_, tile)| tile));
         }
@@ -188,7 +190,8 @@ impl Frame {
         let r = k / 2;
         let (w, h) = (i64::from(layout.width), i64::from(layout.height));
         self.windows.clear();
-        self.windows.resize(layout.ids.len() * (k * k) as usize, BLOCKED);
+        self.windows
+            .resize(layout.ids.len() * (k * k) as usize, BLOCKED);
         for (a, id) in layout.ids.iter().enumerate() {
             let Some(at) = world.position(*id) else {
                 continue;

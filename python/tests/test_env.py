@@ -42,10 +42,12 @@ def test_unknown_agents_are_bad_input(controlled):
         parallel_env(controlled=controlled)
 
 
-def test_bad_config_is_the_cli_message(cli):
-    expected = cli.error("run", "--transport", "inproc", "--set", "agents.hunters=-1")
+@pytest.mark.parametrize("sets", [{"agents.hunters": -1}, {"grid.obstacles": 0.5, "tasks.count": 4990}])
+def test_bad_config_is_the_cli_message(cli, sets):
+    args = [a for k, v in sets.items() for a in ("--set", f"{k}={v}")]
+    expected = cli.error("run", "--transport", "inproc", *args)
     with pytest.raises(ValueError) as e:
-        parallel_env(set={"agents.hunters": -1})
+        parallel_env(set=sets)
     assert str(e.value) == expected
 
 

@@ -41,10 +41,13 @@ BAD = [
     # (CLI arguments after `run --transport inproc`, hgmp.run keywords)
     (["--set", "gatherer.queu=10"], {"set": {"gatherer.queu": 10}}),
     (["--set", "gatherer.queue=-3"], {"set": {"gatherer.queue": -3}}),
-    (["--set", "grid.width=1"], {"set": {"grid.width": 1}}),
+    (["--set", "grid.connectivity=6"], {"set": {"grid.connectivity": 6}}),
+    (["--set", "gatherer.ordering=best"], {"set": {"gatherer.ordering": "best"}}),
     (["--set", "nonsense"], {"set": ["nonsense"]}),
     (["--config", "no/such/file.toml"], {"config": "no/such/file.toml"}),
     (["--set", "tasks.count=20000"], {"set": {"tasks.count": 20000}}),
+    # Only a built world can tell.
+    (["--set", "grid.obstacles=0.5", "--set", "tasks.count=4990"], {"set": {"grid.obstacles": 0.5, "tasks.count": 4990}}),
     (["--fault", "kill hunter:9 at=10"], {"faults": ["kill hunter:9 at=10"]}),
     (["--fault", "explode hunter:0"], {"faults": "explode hunter:0"}),
     (["--fault", "kill gatherer:1 at=200"], {"faults": ["kill gatherer:1 at=200"]}),
