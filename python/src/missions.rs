@@ -56,7 +56,25 @@ pub fn check_world(params: &Params) -> Result<(), String> {
 /// says so in the words of [`check_world`].
 fn run_one(params: &Params) -> Result<String, String> {
     let report = hgmp_engine::run_inproc_observed(params, |_| {}).map_err(|e| e.to_string())?;
-    Ok(hgmp_engine::output::to_json(params, &report))
+    Ok(compact_json(params, &report))
+}
+
+/// The JSON of `hgmp run --json` (the same fields, names and order), without its indentation:
+/// a third of the text for Python's `json.loads` to read.
+pub fn compact_json(params: &Params, report: &hgmp_model::metrics::Report) -> String {
+    use hgmp_engine::output::{JsonReport, REPORT_VERSION};
+    let j = JsonReport {
+        report_version: REPORT_VERSION,
+        hgmp_version: env!("CARGO_PKG_VERSION"),
+        complete: report.complete,
+        degraded: &report.degraded,
+        config: params,
+        mission: &report.mission,
+        tasks: &report.tasks,
+        faults: &report.faults,
+        agents: &report.agents,
+    };
+    serde_json::to_string(&j).expect("a report always serialises")
 }
 
 /// `hgmp.run`: the mission's report as the JSON text of `hgmp run --json`.
