@@ -23,7 +23,6 @@ model's rules, so a learned exploration policy still trades its tasks by the pap
 
 from __future__ import annotations
 
-import json
 import os
 from typing import Any, Iterable
 
@@ -147,7 +146,7 @@ class HgmpParallelEnv(ParallelEnv):
 
     def report(self) -> dict:
         """The mission's report so far, as ``hgmp run --json`` writes it."""
-        return json.loads(self._core.report_json())
+        return self._core.report()
 
     @property
     def seed_used(self) -> int:

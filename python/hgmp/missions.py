@@ -74,8 +74,7 @@ def run(
     TOML file (None: the paper's defaults), ``seed`` as ``--seed``, ``set`` the ``--set``
     overrides, ``faults`` the ``--fault`` lines. Returns the report as ``--json`` writes it.
     Bad input raises ValueError with the CLI's message."""
-    text = _hgmp.run(_path(config), overrides(set, seed), _faults(faults))
-    return json.loads(text)
+    return _hgmp.run(_path(config), overrides(set, seed), _faults(faults))
 
 
 def _scalars(prefix: str, d: Mapping[str, Any], row: dict) -> None:
@@ -109,8 +108,8 @@ def _runs(seeds: Iterable[int], grid: Mapping[str, Iterable[Any]] | None):
 def run_chunk(config: str | None, common: list[str], chunk: list[tuple[dict, int]], threads: int) -> list[dict]:
     """The rows of some of a sweep's missions (what an executor's worker runs)."""
     runs = [common + overrides(point, seed) for point, seed in chunk]
-    texts = _hgmp.run_many(config, runs, threads)
-    return [row(json.loads(t), seed, point) for t, (point, seed) in zip(texts, chunk)]
+    reports = _hgmp.run_many(config, runs, threads)
+    return [row(r, seed, point) for r, (point, seed) in zip(reports, chunk)]
 
 
 def sweep(

@@ -153,25 +153,20 @@ impl EnvCore {
                 self.layout.slots.len()
             )));
         }
+        let last = self.layout.moves() as u8 + 1;
+        if let Some(a) = actions.iter().find(|&&a| a > last) {
+            return Err(bad_input(format!(
+                "action {a}: not DEFAULT (0), STAY (1) or a move (2 to {last})"
+            )));
+        }
         for (&slot, &a) in self.layout.slots.iter().zip(actions) {
-            if a == DEFAULT {
-                continue;
-            }
-            let to = if a == STAY {
-                None
-            } else {
-                match self.layout.target(stepper, slot, a - 2) {
-                    Some(to) => Some(to),
-                    None if usize::from(a - 2) < self.layout.moves() => None,
-                    None => {
-                        return Err(bad_input(format!(
-                            "action {a}: not DEFAULT (0), STAY (1) or a move (2 to {})",
-                            self.layout.moves() + 1
-                        )));
-                    }
-                }
+            let to = match a {
+                DEFAULT => continue,
+                STAY => None,
+                // Off the grid: the agent stays.
+                _ => self.layout.target(stepper, slot, a - 2),
             };
-            // A move off the grid, into a wall or by a holding hunter: the agent stays.
+            // A move into a wall or by a holding hunter: the agent stays too.
             let _ = stepper.choose_move(slot, to);
         }
         stepper.advance(|_| {});
@@ -181,15 +176,12 @@ impl EnvCore {
 
     /// The report of the mission so far as `hgmp run --json` writes it (after the last tick:
     /// the mission's).
-    fn report_json(&self) -> PyResult<String> {
+    fn report<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
         let Some(stepper) = &self.stepper else {
             return Err(pyo3::exceptions::PyRuntimeError::new_err(
                 "report before reset: call reset() first",
             ));
         };
-        Ok(hgmp_engine::output::to_json(
-            &self.params,
-            &stepper.report(),
-        ))
+        crate::pyjson::loads(py, &missions::compact_json(&self.params, &stepper.report()))
     }
 }

@@ -6,6 +6,7 @@
 mod env;
 mod missions;
 mod observe;
+mod pyjson;
 mod recording;
 
 use pyo3::exceptions::PyValueError;

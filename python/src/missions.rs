@@ -2,7 +2,7 @@
 //! `hgmp run`, checked as it checks them (so a bad input raises the message the CLI prints), and
 //! run in-process with the GIL released, one or many on all cores.
 
-use crate::bad_input;
+use crate::{bad_input, pyjson};
 use hgmp_config::Mission;
 use hgmp_model::params::Params;
 use pyo3::prelude::*;
@@ -77,17 +77,18 @@ pub fn compact_json(params: &Params, report: &hgmp_model::metrics::Report) -> St
     serde_json::to_string(&j).expect("a report always serialises")
 }
 
-/// `hgmp.run`: the mission's report as the JSON text of `hgmp run --json`.
+/// `hgmp.run`: the mission's report, the objects `json.loads` makes of `hgmp run --json`.
 #[pyfunction]
 #[pyo3(signature = (config, overrides, faults))]
-pub fn run(
-    py: Python<'_>,
+pub fn run<'py>(
+    py: Python<'py>,
     config: Option<PathBuf>,
     overrides: Vec<String>,
     faults: Vec<String>,
-) -> PyResult<String> {
+) -> PyResult<Bound<'py, PyAny>> {
     let params = checked(config.as_deref(), &overrides, &faults).map_err(bad_input)?;
-    py.detach(|| run_one(&params)).map_err(bad_input)
+    let text = py.detach(|| run_one(&params)).map_err(bad_input)?;
+    pyjson::loads(py, &text)
 }
 
 /// Check a mission as `hgmp.run` would, without running it.
@@ -99,23 +100,26 @@ pub fn check(config: Option<PathBuf>, overrides: Vec<String>) -> PyResult<()> {
 }
 
 /// `hgmp.sweep`'s missions: one per entry of `runs` (its overrides, after the common ones),
-/// all read before any runs (`hgmp.sweep` has built each point's world once), then run on `threads` threads with the GIL released. The
-/// reports' JSON texts, in the order of `runs`.
+/// all read before any runs (`hgmp.sweep` has built each point's world once), then run on
+/// `threads` threads with the GIL released. The reports as `hgmp.run` gives them, in the order
+/// of `runs`.
 #[pyfunction]
 #[pyo3(signature = (config, runs, threads))]
-pub fn run_many(
-    py: Python<'_>,
+pub fn run_many<'py>(
+    py: Python<'py>,
     config: Option<PathBuf>,
     runs: Vec<Vec<String>>,
     threads: usize,
-) -> PyResult<Vec<String>> {
+) -> PyResult<Vec<Bound<'py, PyAny>>> {
     let params = runs
         .iter()
         .map(|overrides| checked(config.as_deref(), overrides, &[]))
         .collect::<Result<Vec<_>, _>>()
         .map_err(bad_input)?;
-    py.detach(|| in_parallel(&params, threads.max(1)))
-        .map_err(bad_input)
+    let texts = py
+        .detach(|| in_parallel(&params, threads.max(1)))
+        .map_err(bad_input)?;
+    texts.iter().map(|t| pyjson::loads(py, t)).collect()
 }
 
 /// Every mission of `all` on up to `threads` threads, each taking the next one not yet taken.

@@ -132,3 +132,16 @@ def test_windows_show_known_tasks_and_the_tile_is_the_centre():
             seen_task |= bool((w == TASK).any())
             assert w.shape == (11, 11)
     assert seen_task
+
+
+def test_an_action_out_of_range_is_bad_input_and_changes_nothing():
+    a, b = parallel_env(seed=0, set=SHORT), parallel_env(seed=0, set=SHORT)
+    a.reset()
+    b.reset()
+    with pytest.raises(ValueError, match="action 6: not DEFAULT"):
+        a.step({"hunter_0": STAY + 1, "hunter_1": 6})
+    for _ in range(50):
+        oa, *_ = a.step({x: DEFAULT for x in a.agents})
+        ob, *_ = b.step({x: DEFAULT for x in b.agents})
+    assert all((oa[x]["tile"] == ob[x]["tile"]).all() for x in a.agents)
+    assert a.report() == b.report()

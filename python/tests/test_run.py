@@ -28,6 +28,9 @@ def test_run_is_the_cli_report(cli, repo, config, seed, sets):
     expected = cli.report(*args)
     got = hgmp.run(config=path, seed=seed, set=sets)
     assert got == expected
+    # In the order of the JSON's fields, too.
+    assert list(got) == list(expected) and list(got["mission"]) == list(expected["mission"])
+    assert [type(v) for v in got["mission"].values()] == [type(v) for v in expected["mission"].values()]
     assert got["complete"] and got["tasks"]["lost"] == 0
 
 
