@@ -13,8 +13,6 @@ import subprocess
 import tempfile
 import time
 
-import numpy as np
-
 import hgmp
 from hgmp.env import parallel_env
 
@@ -22,24 +20,19 @@ from hgmp.env import parallel_env
 def steps_per_second(make, steps: int, seed: int) -> tuple[float, float]:
     """Steps of episodes of `make()` under the random policy until `steps` are done, per
     second of wall time and per second of this process's CPU time (resets included, as a
-    training loop has them). The policy: every live agent's action uniform over its Discrete
-    action space, drawn for all agents with one NumPy call per step (the same code for both
-    environments; gymnasium's per-space `sample()` costs more than HGMP's step)."""
+    training loop has them). The policy, the same for both environments: every live agent
+    samples its action space (`action_space(agent).sample()`, seeded), as PettingZoo's
+    examples do."""
     env = make()
     env.reset(seed=seed)
-    rng = np.random.default_rng(seed)
-    n = {a: env.action_space(a).n for a in env.possible_agents}
-    agents, sizes = None, None
+    for k, a in enumerate(env.possible_agents):
+        env.action_space(a).seed(seed * 1000 + k)
     done = 0
     wall, cpu = time.perf_counter(), time.process_time()
     while done < steps:
         if not env.agents:
             env.reset()
-        if env.agents is not agents:
-            agents = env.agents
-            sizes = np.array([n[a] for a in agents])
-        draws = rng.integers(0, sizes).tolist()
-        env.step(dict(zip(agents, draws)))
+        env.step({a: env.action_space(a).sample() for a in env.agents})
         done += 1
     return done / (time.perf_counter() - wall), done / (time.process_time() - cpu)
 

@@ -124,17 +124,22 @@ def sweep(
 ):
     """Missions of ``config`` with the ``set`` overrides, one for each point of ``grid`` (a dict
     of key -> values, their product) and each seed; one row per mission (see ``row``), in that
-    order. Without ``executor`` they run here on ``threads`` threads (default: every core);
-    with one (any ``concurrent.futures.Executor``: a process pool, ``dask.distributed``, Ray),
-    chunks of ``chunk`` missions are submitted to it, and the rows are the same. A pandas
-    DataFrame when pandas is installed (``frame=False``: a list of dicts)."""
+    order. Without ``executor`` they run here on ``threads`` threads (default: every core),
+    ``chunk`` missions at a time; with one (any ``concurrent.futures.Executor``: a process
+    pool, ``dask.distributed``, Ray), chunks of ``chunk`` missions are submitted to it, and the
+    rows are the same. A pandas DataFrame when pandas is installed (``frame=False``: a list of
+    dicts)."""
     path = _path(config)
     common = overrides(set)
     runs = list(_runs(seeds, grid))
     # Every mission is checked before any runs: bad input fails here, with the CLI's message.
     _check(path, common, runs)
     if executor is None:
-        rows = run_chunk(path, common, runs, threads or _hgmp.cores())
+        # In chunks, so that only one chunk's full reports are in memory at a time.
+        n = threads or _hgmp.cores()
+        size = chunk or 16 * n
+        parts = [runs[i : i + size] for i in range(0, len(runs), size)]
+        rows = [r for p in parts for r in run_chunk(path, common, p, n)]
     else:
         size = chunk or max(1, len(runs) // (4 * _hgmp.cores()) or 1)
         parts = [runs[i : i + size] for i in range(0, len(runs), size)]
