@@ -113,6 +113,7 @@ fn world_inner(cmd: WorldCmd) -> Result<(), Failure> {
         launched: cmd.launched,
         supervised: cmd.supervised,
         timings: cmd.files.timings.is_some(),
+        away: hgmp_shm::Away::default(),
     };
     let launched = cmd.launched;
     // Check the config first, so that bad input is reported as such (exit code 2).
@@ -133,7 +134,8 @@ fn world_inner(cmd: WorldCmd) -> Result<(), Failure> {
     };
     let env = hgmp_ipc::MissionEnv::new(&cmd.mission).map_err(|e| Failure::Input(e.to_string()))?;
     // Agents on other hosts: a Zenoh bridge on a thread (none without --listen/--remote).
-    let bridge = crate::hosts::world_bridge(&cmd.mission, &cmd.hosts, Duration::from_secs(30))?;
+    let join = Duration::from_secs(30);
+    let bridge = crate::hosts::world_bridge(&cmd.mission, &cmd.hosts, join, &args.away)?;
     let mut duties = WorldDuties::new(reports)
         .with_snapshots_at(cmd.snapshot_at.clone())
         .with_recorder(recorder)
@@ -150,7 +152,7 @@ fn world_inner(cmd: WorldCmd) -> Result<(), Failure> {
         Err(hgmp_ipc::IpcError::Stopped(why)) if launched && why.starts_with("stopped by") => {
             return Err(Failure::Quiet);
         }
-        Err(e @ hgmp_ipc::IpcError::MissionRunning { .. }) => {
+        Err(e @ hgmp_ipc::IpcError::Shm(hgmp_shm::ShmError::MissionRunning { .. })) => {
             return Err(Failure::Input(e.to_string()));
         }
         Err(e) => return Err(Failure::Run(e.into())),
@@ -196,7 +198,11 @@ fn world_inner(cmd: WorldCmd) -> Result<(), Failure> {
     }
 }
 
-pub fn agent(role: Role, cmd: AgentCmd) -> Result<(), Failure> {
+pub fn agent(
+    role: Role,
+    cmd: AgentCmd,
+    registry: &hgmp_engine::alloc::Registry,
+) -> Result<(), Failure> {
     let me = AgentId {
         role,
         index: cmd.id,
@@ -207,14 +213,18 @@ pub fn agent(role: Role, cmd: AgentCmd) -> Result<(), Failure> {
         cmd.launched,
     )?;
     // What an agent process says names it: several share a terminal.
-    agent_inner(me, cmd).map_err(|e| match e {
+    agent_inner(me, cmd, registry).map_err(|e| match e {
         Failure::Run(e) => Failure::Run(e.context(me.to_string())),
         Failure::Input(m) => Failure::Input(format!("{me}: {m}")),
         e => e,
     })
 }
 
-fn agent_inner(me: AgentId, cmd: AgentCmd) -> Result<(), Failure> {
+fn agent_inner(
+    me: AgentId,
+    cmd: AgentCmd,
+    registry: &hgmp_engine::alloc::Registry,
+) -> Result<(), Failure> {
     let behaviour = Behaviour {
         crash_at: cmd.crash_at.clone(),
         silence: cmd.silence.clone(),
@@ -232,7 +242,7 @@ fn agent_inner(me: AgentId, cmd: AgentCmd) -> Result<(), Failure> {
     let join_timeout = Duration::from_millis(cmd.join_timeout_ms);
     // The world on another host: this process also runs this host's Zenoh bridge.
     let bridge = crate::hosts::agent_bridge(&cmd.mission, me, &cmd.hosts, join_timeout)?;
-    let proc = match AgentProcess::join(&cmd.mission, me, join_timeout) {
+    let proc = match AgentProcess::join_with(&cmd.mission, me, join_timeout, registry) {
         Ok(p) => p.with_behaviour(behaviour),
         Err(e) => return Err(bridge.failed().unwrap_or_else(|| quiet(e))),
     };
