@@ -77,6 +77,7 @@ impl EnvCore {
     ) -> PyResult<Self> {
         let params = missions::checked(config.as_deref(), &overrides, &[]).map_err(bad_input)?;
         missions::check_world(&params).map_err(bad_input)?;
+        missions::check_allocator(&params).map_err(bad_input)?;
         if window.is_multiple_of(2) || window > 255 {
             return Err(bad_input(format!(
                 "window: {window} is not an odd number of tiles from 1 to 255"

@@ -4,6 +4,8 @@
 
 use crate::{bad_input, pyjson};
 use hgmp_config::Mission;
+use hgmp_engine::EngineError;
+use hgmp_engine::alloc::{AllocError, Registry};
 use hgmp_model::params::Params;
 use pyo3::prelude::*;
 use std::path::{Path, PathBuf};
@@ -51,11 +53,24 @@ pub fn check_world(params: &Params) -> Result<(), String> {
         .map_err(|e| e.to_string())
 }
 
+/// Whether the mission's allocator is one this package can run (the built-in ones), in the
+/// words of `hgmp run` (which checks it after the world is built).
+pub fn check_allocator(params: &Params) -> Result<(), String> {
+    Registry::built_in().check(params).map_err(allocator_error)
+}
+
+fn allocator_error(e: AllocError) -> String {
+    format!("allocator: {e}")
+}
+
 /// One mission to its end, as `hgmp run --transport inproc` runs it (the task-state invariant
-/// checked at every tick): the report as `--json` writes it. A world that cannot be built
-/// says so in the words of [`check_world`].
+/// checked at every tick): the report as `--json` writes it. A world that cannot be built or
+/// an allocator not known here says so in the words of [`check_world`] and [`check_allocator`].
 fn run_one(params: &Params) -> Result<String, String> {
-    let report = hgmp_engine::run_inproc_observed(params, |_| {}).map_err(|e| e.to_string())?;
+    let report = hgmp_engine::run_inproc_observed(params, |_| {}).map_err(|e| match e {
+        EngineError::Alloc(e) => allocator_error(e),
+        e => e.to_string(),
+    })?;
     Ok(compact_json(params, &report))
 }
 
@@ -96,7 +111,8 @@ pub fn run<'py>(
 #[pyo3(signature = (config, overrides))]
 pub fn check(config: Option<PathBuf>, overrides: Vec<String>) -> PyResult<()> {
     let params = checked(config.as_deref(), &overrides, &[]).map_err(bad_input)?;
-    check_world(&params).map_err(bad_input)
+    check_world(&params).map_err(bad_input)?;
+    check_allocator(&params).map_err(bad_input)
 }
 
 /// `hgmp.sweep`'s missions: one per entry of `runs` (its overrides, after the common ones),

@@ -42,7 +42,14 @@ def test_unknown_agents_are_bad_input(controlled):
         parallel_env(controlled=controlled)
 
 
-@pytest.mark.parametrize("sets", [{"agents.hunters": -1}, {"grid.obstacles": 0.5, "tasks.count": 4990}])
+@pytest.mark.parametrize(
+    "sets",
+    [
+        {"agents.hunters": -1},
+        {"grid.obstacles": 0.5, "tasks.count": 4990},
+        {"allocator": "price-claims"},
+    ],
+)
 def test_bad_config_is_the_cli_message(cli, sets):
     args = [a for k, v in sets.items() for a in ("--set", f"{k}={v}")]
     expected = cli.error("run", "--transport", "inproc", *args)
@@ -58,6 +65,9 @@ def test_bad_config_is_the_cli_message(cli, sets):
         ("config/paper.toml", ("hunter", "gatherer"), 2, {"gatherer.queue": 10}),
         ("config/single-type.toml", ("generalist",), 5, {"mission.iterations": 400}),
         ("config/obstacles.toml", ("gatherer_1",), 1, {"mission.iterations": 400}),
+        ("config/paper.toml", ("hunter",), 3, {"allocator": "cbba", "mission.iterations": 400}),
+        ("config/paper.toml", ("hunter", "gatherer_0"), 3, {"allocator": "greedy", "mission.iterations": 400}),
+        ("config/paper.toml", ("hunter",), 3, {"allocator": "central", "mission.iterations": 400}),
     ],
 )
 def test_default_actions_give_the_cli_report(cli, repo, config, controlled, seed, sets):

@@ -34,6 +34,16 @@ def test_run_is_the_cli_report(cli, repo, config, seed, sets):
     assert got["complete"] and got["tasks"]["lost"] == 0
 
 
+@pytest.mark.parametrize("allocator", ["hunter-gatherer", "greedy", "ssi", "cbba", "central"])
+def test_every_built_in_allocator_is_the_cli_report(cli, allocator):
+    sets = {"allocator": allocator, "mission.iterations": 300}
+    expected = cli.report("--seed", "4", *[a for k, v in sets.items() for a in ("--set", f"{k}={v}")])
+    got = hgmp.run(seed=4, set=sets)
+    assert got == expected
+    # The default is left out of the config, as the CLI leaves it out.
+    assert got["config"].get("allocator", "hunter-gatherer") == allocator
+
+
 def test_overrides_as_texts_are_the_same_as_a_dict():
     a = hgmp.run(set={"mission.iterations": 200, "gatherer.ordering": "greedy"}, seed=2)
     b = hgmp.run(set=["mission.iterations=200", "gatherer.ordering=greedy", "mission.seed=2"])
@@ -51,6 +61,9 @@ BAD = [
     (["--set", "tasks.count=20000"], {"set": {"tasks.count": 20000}}),
     # Only a built world can tell.
     (["--set", "grid.obstacles=0.5", "--set", "tasks.count=4990"], {"set": {"grid.obstacles": 0.5, "tasks.count": 4990}}),
+    # A user's allocator that this executable did not register; a name no allocator can have.
+    (["--set", "allocator=price-claims"], {"set": {"allocator": "price-claims"}}),
+    (["--set", "allocator=no way"], {"set": {"allocator": "no way"}}),
     (["--fault", "kill hunter:9 at=10"], {"faults": ["kill hunter:9 at=10"]}),
     (["--fault", "explode hunter:0"], {"faults": "explode hunter:0"}),
     (["--fault", "kill gatherer:1 at=200"], {"faults": ["kill gatherer:1 at=200"]}),

@@ -40,6 +40,16 @@ def test_an_executor_gives_the_same_rows():
     assert spread == local
 
 
+def test_a_grid_over_allocators():
+    names = ["hunter-gatherer", "greedy", "ssi", "cbba", "central"]
+    rows = hgmp.sweep(seeds=[1], set=SETS, grid={"allocator": names}, frame=False)
+    assert [r["allocator"] for r in rows] == names
+    for r in rows:
+        report = hgmp.run(seed=1, set={**SETS, "allocator": r["allocator"]})
+        assert r == row(report, 1, {"allocator": r["allocator"]})
+    assert len({r["eta_t"] for r in rows}) > 1
+
+
 def test_a_data_frame_when_pandas_is_there():
     pandas = pytest.importorskip("pandas")
     df = hgmp.sweep(seeds=[5, 6], set=SETS)

@@ -3,6 +3,7 @@
 //! sensing, announcing and negotiating, stays the model's; with no move chosen, a mission here
 //! is the mission of [`crate::run_inproc`], tick for tick (`tests/stepping.rs`).
 
+use crate::alloc::Registry;
 use crate::host::Agent;
 use crate::inproc::InProc;
 use crate::mission::EngineError;
@@ -41,10 +42,16 @@ pub enum Refused {
 
 impl Stepper {
     /// The mission of `params`, stopped at the moves of its first tick (or finished, for a
-    /// mission of no ticks).
+    /// mission of no ticks). Built-in allocators only (a user's: [`Stepper::new_in`]).
     pub fn new(params: &Params) -> Result<Self, EngineError> {
+        Self::new_in(params, &Registry::built_in())
+    }
+
+    /// As [`Stepper::new`], the gatherers' allocators from `registry` (as
+    /// [`crate::run_inproc_in`]).
+    pub fn new_in(params: &Params, registry: &Registry) -> Result<Self, EngineError> {
         let world = World::new(params)?;
-        let agents = InProc::new(&world);
+        let agents = InProc::with_registry(&world, registry)?;
         let mut s = Stepper {
             world,
             agents,

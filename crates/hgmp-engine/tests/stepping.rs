@@ -1,11 +1,12 @@
 //! A mission stepped tick by tick: with no move chosen it is `run_inproc`'s, digest for digest and
 //! byte for byte; chosen moves are taken when legal and refused (the agent stays) otherwise, and
-//! whatever is chosen, no task is lost or counted twice and no message is refused.
+//! whatever is chosen, no task is lost or counted twice and no message is refused; under every
+//! built-in allocator.
 
 use hgmp_engine::output::to_json;
 use hgmp_engine::stepping::{Refused, Stepper, holding};
 use hgmp_model::messages::Role;
-use hgmp_model::params::{Obstacles, Params, Scheme};
+use hgmp_model::params::{Allocator, Obstacles, Params, Scheme};
 
 fn configs() -> Vec<Params> {
     let mut out = Vec::new();
@@ -26,12 +27,26 @@ fn configs() -> Vec<Params> {
         blocked.obstacles = Obstacles::Random { density: 0.2 };
         blocked.speed_gatherer = 2;
         out.push(blocked);
-        let mut once = p;
+        let mut once = p.clone();
         once.perpetual = false;
         once.tasks = 5;
         out.push(once);
+        // The other built-in allocators: gatherer-side ones (greedy, CBBA) and hunter-side.
+        for a in &Allocator::BUILT_IN[1..] {
+            let mut other = p.clone();
+            other.allocator = a.clone();
+            out.push(other);
+        }
     }
     out
+}
+
+#[test]
+fn an_allocator_not_registered_is_refused() {
+    let mut p = Params::paper();
+    p.allocator = Allocator::Own("nobody-registered-this".into());
+    let err = Stepper::new(&p).unwrap_err().to_string();
+    assert!(err.contains("nobody-registered-this"), "{err}");
 }
 
 #[test]
