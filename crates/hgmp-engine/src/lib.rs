@@ -8,6 +8,7 @@ pub mod host;
 pub mod inproc;
 pub mod mission;
 pub mod output;
+pub mod stepping;
 pub mod transport;
 
 pub use mission::{
