@@ -11,7 +11,9 @@ use hgmp_model::params::{
     FrontierSearch, IdleBehaviour, OfferOrder, PatienceScope, PlanOrdering, Scheme, StartPlacement,
 };
 
-use crate::codec::{Blocked, Flag, Int, Int64, MaybeReal, Numbers, Real, Seed, Test, Words};
+use crate::codec::{
+    AllocatorName, Blocked, Flag, Int, Int64, MaybeReal, Numbers, Real, Seed, Test, Words,
+};
 use crate::entry::{Entry, Key, alone, doc, model, runtime};
 
 /// The most tasks a mission may have (also fewer than its free tiles).
@@ -32,6 +34,16 @@ pub(crate) static KEYS: &[&dyn Entry] = &[
         read: alone(),
         doc: doc(
             "hunters and gatherers trading tasks, or the baseline of generalists that do both",
+        ),
+    },
+    &Key {
+        name: "allocator",
+        codec: AllocatorName,
+        place: model!(allocator, at 43 since 3),
+        read: alone(),
+        doc: doc(
+            "what a detected task goes through to a gatherer (scheme = \"hunter-gatherer\"): \
+             the paper's bargain and auction, or a baseline (docs/allocators.md)",
         ),
     },
     &Key {
@@ -220,7 +232,7 @@ pub(crate) static KEYS: &[&dyn Entry] = &[
             ("task", PatienceScope::Task),
             ("hunter", PatienceScope::Hunter),
         ]),
-        place: model!(hunter_patience_scope, at 45 since 3),
+        place: model!(hunter_patience_scope, at 46 since 4),
         read: alone(),
         doc: doc(
             "what patience counts: the ticks the task held has waited, or every tick the hunter \
@@ -243,7 +255,7 @@ pub(crate) static KEYS: &[&dyn Entry] = &[
             ("path", FrontierSearch::Path),
             ("rings", FrontierSearch::Rings),
         ]),
-        place: model!(hunter_frontier_search, at 43 since 3),
+        place: model!(hunter_frontier_search, at 44 since 4),
         read: alone(),
         doc: doc(
             "frontiers weighed: all, nearest by path (ties lowest tile index), or only the first \
@@ -253,7 +265,7 @@ pub(crate) static KEYS: &[&dyn Entry] = &[
     &Key {
         name: "hunter.frontier_kind",
         codec: Words(&[("edge", FrontierKind::Edge), ("rim", FrontierKind::Rim)]),
-        place: model!(hunter_frontier_kind, at 44 since 3),
+        place: model!(hunter_frontier_kind, at 45 since 4),
         read: alone(),
         doc: doc(
             "a frontier: a known free tile next to an unknown one, or an unknown free tile marked \
@@ -368,7 +380,7 @@ pub(crate) static KEYS: &[&dyn Entry] = &[
             ("announce", AfterFailure::Announce),
             ("hide", AfterFailure::Hide),
         ]),
-        place: model!(board_after_failure, at 46 since 3),
+        place: model!(board_after_failure, at 47 since 4),
         read: alone(),
         doc: doc(
             "after a negotiation with no agreement the hunter announces its task again, or holds \
@@ -381,7 +393,7 @@ pub(crate) static KEYS: &[&dyn Entry] = &[
             ("gathered", AuthorsCount::Gathered),
             ("agreements", AuthorsCount::Agreements),
         ]),
-        place: model!(authors_count, at 47 since 3),
+        place: model!(authors_count, at 48 since 4),
         read: alone(),
         doc: doc(
             "what the authors' score counts: tasks gathered, or agreements (their code's \

@@ -10,10 +10,10 @@
 //!   the interrupts and the commands; `pipe.rs`: the world's output; `reports.rs`: its blocks
 //!   and the mission's result.
 
-use crate::env::{MissionEnv, runtime_root};
 use crate::error::IpcError;
 use hgmp_model::faults::{self, FaultEvent, FaultSpec};
 use hgmp_model::messages::AgentId;
+use hgmp_shm::{MissionEnv, runtime_root};
 use std::path::PathBuf;
 use std::process::ExitStatus;
 use std::sync::mpsc::RecvTimeoutError;
@@ -54,6 +54,8 @@ pub struct LaunchArgs {
     pub world_args: Vec<String>,
     /// Agents that join from other hosts (`hgmp run --remote`): not started here.
     pub remote: Vec<AgentId>,
+    /// `--timings`: the launcher's own book (its `launch` and `spawned` marks), off by default.
+    pub timings: crate::timings::Timings,
 }
 
 /// What a launched mission produced.
@@ -87,10 +89,10 @@ pub fn launch(
     args: &LaunchArgs,
     mut on_progress: impl FnMut(Progress),
 ) -> Result<Launched, IpcError> {
-    let name = args.mission.clone().unwrap_or_else(crate::env::unique_name);
+    let name = args.mission.clone().unwrap_or_else(hgmp_shm::unique_name);
     let env = MissionEnv::new(&name)?;
     // A running mission of this name is refused before anything starts.
-    crate::lock::MissionLock::check_free(&runtime_root(), &name)?;
+    hgmp_shm::MissionLock::check_free(&runtime_root(), &name)?;
     // However this ends, a panic included (a closed pipe while printing, say), the mission's
     // files go: its children are killed first (`Children`, `Agents`), then this cleans up.
     let _cleanup = Cleanup(&env);
@@ -119,7 +121,7 @@ pub fn launch(
         snapshots: got.snapshots,
         world_failed: (!status.success()).then(|| status.to_string()),
         timings: got.timings.map(|text| {
-            let mut book = crate::timings::take();
+            let mut book = args.timings.take();
             match crate::timings::Book::from_json(&text) {
                 Ok(world) => book.merge(world),
                 Err(e) => tracing::warn!("the world's timings do not read: {e}"),
@@ -202,7 +204,13 @@ fn run_world(
         let Some(event) = event else { continue };
         book.handle(event, Instant::now());
         while let Some(action) = book.poll_action() {
-            let answer = carry_out(action, &mut agents, &mut to_world, on_progress)?;
+            let answer = carry_out(
+                action,
+                &mut agents,
+                &mut to_world,
+                on_progress,
+                &args.timings,
+            )?;
             if let Some(answer) = answer {
                 book.handle(answer, Instant::now());
             }
@@ -233,6 +241,7 @@ fn carry_out(
     agents: &mut Agents<'_>,
     to_world: &mut Option<std::process::ChildStdin>,
     on_progress: &mut impl FnMut(Progress),
+    timings: &crate::timings::Timings,
 ) -> Result<Option<Event>, IpcError> {
     match action {
         Action::Spawn { agent, from } => agents.spawn(agent, from)?,
@@ -243,7 +252,7 @@ fn carry_out(
         Action::Look => return Ok(Some(Event::Looked(agents.look()))),
         Action::Tell(line) => tell(to_world, &line),
         Action::Progress(p) => on_progress(p),
-        Action::Mark(what) => crate::timings::mark(what),
+        Action::Mark(what) => timings.mark(what),
     }
     Ok(None)
 }

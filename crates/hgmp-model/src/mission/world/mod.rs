@@ -15,13 +15,13 @@ use crate::ground::messages::{
     Agreement, Announcement, AssignedTask, Drop, DropReason, NegotiationKind, NegotiationReport,
     Observation, Settlement, Sighting, Step,
 };
-use crate::ground::params::{CostModel, Params, Scheme, StartPlacement};
+use crate::ground::params::{CostModel, Params, Scheme, StartPlacement, TaskRoute};
 use crate::ground::rng::{self, Stream};
 use crate::maps::known_map::Discs;
 use crate::maps::known_map::KnownMap;
 use crate::maps::mission_grid::mission_grid;
 use crate::mission::metrics::{
-    AgentBook, AgentReport, MissionReport, Report, TaskTally, effectiveness,
+    AgentBook, AgentReport, AllocationReport, MissionReport, Report, TaskTally, effectiveness,
 };
 use rand::RngExt;
 use rand::rngs::ChaCha8Rng;
@@ -31,10 +31,14 @@ use std::sync::Arc;
 use thiserror::Error;
 
 mod books;
+mod claims;
 mod faults;
 mod notary;
+mod planner;
 mod rules;
 mod sensing;
+
+pub use planner::assign;
 
 use crate::ground::wire::Fnv;
 
@@ -150,6 +154,8 @@ struct Body {
     settled: Vec<Settlement>,
     /// Gatherers: agreements booked with it (what the authors' code counts as gathered).
     agreed: u32,
+    /// Tasks the central planner assigned to it this tick, for this tick's observation.
+    assigned: Vec<AssignedTask>,
 }
 
 /// The bytes of one agent's body, for `Params::memory_estimate` (its vectors are short).
@@ -185,6 +191,10 @@ pub struct World {
     comms: crate::ground::comms::Tally,
     /// Agreements the notary voided.
     voided: u32,
+    /// The counts of the report's `allocation` section.
+    allocation: AllocationReport,
+    /// The central planner's state (`allocator = "central"`).
+    planner: Option<planner::Planner>,
 }
 
 impl World {
@@ -232,6 +242,7 @@ impl World {
                     rejoined_at: None,
                     settled: Vec::new(),
                     agreed: 0,
+                    assigned: Vec::new(),
                 }
             })
             .collect();
@@ -271,7 +282,12 @@ impl World {
             notary: notary::Notary::default(),
             comms: crate::ground::comms::Tally::default(),
             voided: 0,
+            allocation: AllocationReport::default(),
+            planner: None,
         };
+        if params.scheme == Scheme::HunterGatherer && params.route() == TaskRoute::Planner {
+            world.planner = Some(planner::Planner::new(&world.grid));
+        }
         for _ in 0..params.tasks {
             world.spawn();
         }
