@@ -164,9 +164,18 @@ fn corrupted_recordings_give_errors_that_say_where() {
         e.to_string(),
         "recording format version 9; this hgmp reads versions 2 to 4"
     );
-    // A flipped bit in the middle of the file: the checksum of that record.
+    // A flipped bit in the payload of the record in the middle of the file (not in its length,
+    // which would cut the file short instead): the checksum of that record.
     let mut b = bytes.clone();
-    let at = b.len() / 2;
+    let mut at = 12;
+    loop {
+        let len = u32::from_le_bytes(bytes[at..at + 4].try_into().unwrap()) as usize;
+        if at + 8 + len > bytes.len() / 2 {
+            at += 8 + len / 2;
+            break;
+        }
+        at += 8 + len;
+    }
     b[at] ^= 0x10;
     let e = Recording::read(&b).unwrap_err().to_string();
     assert!(e.contains("corrupt") && e.contains("byte"), "{e}");
