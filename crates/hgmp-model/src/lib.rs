@@ -20,4 +20,4 @@ pub mod mission;
 pub use agents::{explore, gatherer, generalist, hunter, link, ordering, reasoning};
 pub use ground::{comms, error, grid, ids, limits, map, messages, params, rng, wire};
 pub use maps::{distance, frontier, known_map, search, sharing, team_map};
-pub use mission::{faults, memory, metrics, world};
+pub use mission::{fault_plan, faults, memory, metrics, world};

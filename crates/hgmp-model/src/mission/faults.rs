@@ -1,35 +1,38 @@
-//! Fault schedules (SPEC section 8, issue "agents die, stall and lie"): what the launcher does
-//! to which agent at which tick. A schedule is a pure function of the specs, the team and the
-//! mission's seed (its own random stream), so the same config gives the same faults.
+//! Fault schedules (SPEC section 8): what is done to which agent at which tick. A schedule is a
+//! pure function of the specs, the team and the mission's seed (its own random stream), so the
+//! same config gives the same faults; `fault_plan.rs` plays it as events of the model.
 
 use crate::ground::ids::{AgentId, Role};
 use crate::ground::rng::{self, Stream};
 use rand::RngExt;
 use serde::Serialize;
 
-/// What is done to an agent.
+/// What is done to an agent (the order is the order of one agent's faults within a tick).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Serialize)]
 #[serde(rename_all = "snake_case")]
 pub enum FaultKind {
-    /// SIGKILL.
+    /// SIGKILL: the agent is lost.
     Kill,
-    /// SIGSTOP (and SIGCONT `duration` ticks later, if given).
+    /// SIGSTOP: the agent is absent until its `continue` (`duration` ticks later, if given).
     Stop,
-    /// SIGCONT.
+    /// SIGCONT: a stopped agent is back.
     Continue,
-    /// The agent aborts itself.
+    /// The agent aborts itself: it is lost.
     Crash,
-    /// The agent stays alive but answers nothing for `duration` ticks.
+    /// The agent answers nothing for `duration` ticks: it is absent.
     Silence,
+    /// A fresh process of a lost agent joins (as a restart would).
+    Rejoin,
 }
 
 impl FaultKind {
-    pub const ALL: [FaultKind; 5] = [
+    pub const ALL: [FaultKind; 6] = [
         FaultKind::Kill,
         FaultKind::Stop,
         FaultKind::Continue,
         FaultKind::Crash,
         FaultKind::Silence,
+        FaultKind::Rejoin,
     ];
 
     pub fn name(self) -> &'static str {
@@ -39,11 +42,82 @@ impl FaultKind {
             FaultKind::Continue => "continue",
             FaultKind::Crash => "crash",
             FaultKind::Silence => "silence",
+            FaultKind::Rejoin => "rejoin",
         }
     }
 
     pub fn from_name(name: &str) -> Option<FaultKind> {
         Self::ALL.into_iter().find(|k| k.name() == name)
+    }
+}
+
+/// Where in its tick an agent stops taking part when it is lost: before the tick (the world
+/// hears of the loss at its start), before one of its phases (its messages from that phase on
+/// are not used, and the world hears of the loss at the tick's end), or after them all.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Cut {
+    /// Before phase 1: it takes no part in the tick.
+    #[default]
+    Observe,
+    /// After its observation, before its phase-2 message (share, announcement, drop).
+    Announce,
+    /// Before phase 3: no readiness.
+    Ready,
+    /// Before phase 4: it neither negotiates nor answers requests.
+    Negotiate,
+    /// Before its step.
+    Move,
+    /// After every message of the tick.
+    End,
+}
+
+impl Cut {
+    pub const ALL: [Cut; 6] = [
+        Cut::Observe,
+        Cut::Announce,
+        Cut::Ready,
+        Cut::Negotiate,
+        Cut::Move,
+        Cut::End,
+    ];
+
+    /// The name of the phase it comes before (`end`: after the tick's last).
+    pub fn name(self) -> &'static str {
+        match self {
+            Cut::Observe => "observe",
+            Cut::Announce => "announce",
+            Cut::Ready => "ready",
+            Cut::Negotiate => "negotiate",
+            Cut::Move => "move",
+            Cut::End => "end",
+        }
+    }
+
+    pub fn from_name(name: &str) -> Option<Cut> {
+        Self::ALL.into_iter().find(|c| c.name() == name)
+    }
+
+    /// The number of the phase it comes before (SPEC section 7: 1 to 5; 6 after them).
+    pub fn phase(self) -> u8 {
+        match self {
+            Cut::Observe => 1,
+            Cut::Announce => 2,
+            Cut::Ready => 3,
+            Cut::Negotiate => 4,
+            Cut::Move => 5,
+            Cut::End => 6,
+        }
+    }
+
+    /// The cut before phase `phase` (1 to 6).
+    pub fn from_phase(phase: u8) -> Option<Cut> {
+        Self::ALL.into_iter().find(|c| c.phase() == phase)
+    }
+
+    /// Whether an agent cut here still takes part in phase `phase` (1 to 5) of its tick.
+    pub fn takes_part_in(self, phase: u8) -> bool {
+        phase < self.phase()
     }
 }
 
@@ -83,6 +157,8 @@ pub struct FaultSpec {
     pub when: When,
     /// `stop`: ticks until the SIGCONT; `silence`: ticks without an answer.
     pub duration: Option<u32>,
+    /// `kill`: where in its tick the agent is lost (before the tick by default).
+    pub phase: Cut,
 }
 
 /// One fault of a schedule.
@@ -92,6 +168,7 @@ pub struct FaultEvent {
     pub agent: AgentId,
     pub kind: FaultKind,
     pub duration: Option<u32>,
+    pub phase: Cut,
 }
 
 /// Every fault of `specs` in a mission of `team` over `iterations` ticks with `seed`, by tick
@@ -130,6 +207,7 @@ pub fn schedule(
                 agent,
                 kind: spec.kind,
                 duration: spec.duration,
+                phase: spec.phase,
             });
             if let (FaultKind::Stop, Some(d)) = (spec.kind, spec.duration)
                 && t.saturating_add(d) < iterations
@@ -139,6 +217,7 @@ pub fn schedule(
                     agent,
                     kind: FaultKind::Continue,
                     duration: None,
+                    phase: Cut::Observe,
                 });
             }
         }
@@ -170,6 +249,7 @@ mod tests {
                     until: 1000,
                 },
                 duration: None,
+                phase: Cut::Observe,
             },
             FaultSpec {
                 kind: FaultKind::Crash,
@@ -180,6 +260,7 @@ mod tests {
                     until: 1000,
                 },
                 duration: None,
+                phase: Cut::Observe,
             },
         ];
         let a = schedule(&specs, &team(), 1000, 7);
@@ -211,6 +292,7 @@ mod tests {
             target: Target::Agent(g),
             when: When::At(100),
             duration: Some(100),
+            phase: Cut::Observe,
         }];
         let s = schedule(&specs, &team(), 1000, 0);
         assert_eq!(
@@ -220,13 +302,15 @@ mod tests {
                     tick: 100,
                     agent: g,
                     kind: FaultKind::Stop,
-                    duration: Some(100)
+                    duration: Some(100),
+                    phase: Cut::Observe,
                 },
                 FaultEvent {
                     tick: 200,
                     agent: g,
                     kind: FaultKind::Continue,
-                    duration: None
+                    duration: None,
+                    phase: Cut::Observe,
                 },
             ]
         );

@@ -143,32 +143,31 @@ pub struct TaskTally {
     pub invariant_breaks: u32,
 }
 
-/// A fault the launcher injected (SIGKILL, SIGSTOP, SIGCONT, an agent made to abort or to
-/// stop answering).
+/// A fault of the schedule as the model played it at its tick (`kill`, `stop`, ...): the same
+/// in-process and as processes.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct FaultRecord {
     pub tick: u32,
-    /// `kill`, `stop`, `continue`, `crash` or `silence`.
+    /// `kill`, `stop`, `continue`, `crash`, `silence` or `rejoin`.
     pub kind: String,
     pub agent: String,
-    /// False when it could not be carried out (the agent was not running); `note` says why.
+    /// False when it changed nothing (a kill of an agent lost already, say); `note` says why.
     pub executed: bool,
     #[serde(default, skip_serializing_if = "String::is_empty")]
     pub note: String,
 }
 
-/// The world gave up on an agent.
+/// The world lost an agent. No wall-clock figure: how long the runtime took to see a death is
+/// in `hgmp run --timings`.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Detection {
     pub agent: String,
     pub tick: u32,
-    /// `dead node` (iceoryx2's dead-node detection) or `deadline` (phases missed in a row).
+    /// `plan` (a fault of the schedule, marked at its tick), or how the runtime saw an
+    /// unplanned loss: `dead-node`, `exited`, `deadline` (phases missed in a row).
     pub how: String,
-    /// Ticks since the fault that caused it (none if no injected fault did).
+    /// Ticks since the fault that caused it: 0 for a planned loss, none for an unplanned one.
     pub after_ticks: Option<u32>,
-    /// Milliseconds from the fault's execution to the detection: a measurement of this run,
-    /// the one field of the report that is not a function of the config and seed.
-    pub after_ms: Option<f64>,
 }
 
 /// A lost agent came back.
@@ -176,7 +175,8 @@ pub struct Detection {
 pub struct Recovery {
     pub agent: String,
     pub tick: u32,
-    /// `restart` (the launcher's policy) or `rejoin` (resumed or restarted by hand).
+    /// `restart` (its restart rule or a `rejoin` fault) or `rejoin` (by itself: resumed, or
+    /// restarted by hand).
     pub how: String,
     /// Tasks it got back (gatherers within the recovery window).
     pub tasks_recovered: u32,
@@ -185,11 +185,11 @@ pub struct Recovery {
 /// The faults of a mission and what became of them.
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct FaultLog {
-    /// Faults carried out (`continue` is not counted: it ends a `stop`).
+    /// Faults carried out (`continue` and `rejoin` are not counted: they end one).
     pub injected: u32,
-    /// Injected faults after which the world gave up on the agent.
+    /// Losses: planned ones and those the runtime found.
     pub detected: u32,
-    /// Injected faults after which the agent came back.
+    /// Losses after which the agent came back.
     pub recovered: u32,
     pub events: Vec<FaultRecord>,
     pub detections: Vec<Detection>,

@@ -195,7 +195,7 @@ impl World {
             mission: m,
             agents,
             tasks,
-            faults: Default::default(),
+            faults: self.fault_log(),
             complete: self.finished(),
             degraded: Vec::new(),
         }

@@ -21,7 +21,7 @@ use crate::maps::known_map::Discs;
 use crate::maps::known_map::KnownMap;
 use crate::maps::mission_grid::mission_grid;
 use crate::mission::metrics::{
-    AgentBook, AgentReport, MissionReport, Report, TaskTally, effectiveness,
+    AgentBook, AgentReport, FaultLog, MissionReport, Report, TaskTally, effectiveness,
 };
 use rand::RngExt;
 use rand::rngs::ChaCha8Rng;
@@ -35,6 +35,8 @@ mod faults;
 mod notary;
 mod rules;
 mod sensing;
+
+pub use faults::{Noticed, TickEvent};
 
 use crate::ground::wire::Fnv;
 
@@ -103,6 +105,8 @@ pub struct TickLog {
     pub spawned: Vec<TaskId>,
     /// Agents the runtime reported lost in this tick.
     pub lost: Vec<AgentId>,
+    /// What faults, restarts and the runtime did to agents in this tick, in order.
+    pub events: Vec<TickEvent>,
 }
 
 impl TickLog {
@@ -114,12 +118,14 @@ impl TickLog {
             gathered,
             spawned,
             lost,
+            events,
         } = self;
         agreements.clear();
         drops.clear();
         gathered.clear();
         spawned.clear();
         lost.clear();
+        events.clear();
     }
 }
 
@@ -137,6 +143,9 @@ struct Body {
     holding: Option<TaskId>,
     /// False once the runtime reported the agent lost: it is offered nothing and moves no more.
     alive: bool,
+    /// Absent (stopped or silent by a fault): it takes no part, keeps its tasks, and is offered
+    /// nothing, until it is back.
+    absent: bool,
     /// The last tick whose step was applied (one step message per tick).
     stepped: Option<u32>,
     /// Gatherers: the tick it was lost, while its assigned tasks wait for it (recovery window).
@@ -177,6 +186,10 @@ pub struct World {
     /// Check the invariant at the end of every tick (`check_every_tick`).
     checking: bool,
     log: TickLog,
+    /// The tick `log` is about (it is emptied when the next tick's first event comes).
+    log_tick: Option<u32>,
+    /// The faults played, the losses and the rejoins so far (the report's `faults`).
+    fault_log: FaultLog,
     /// Agreements reported by one party, waiting for the other (imperfect networks).
     notary: notary::Notary,
     /// The agents' counts of negotiation messages, summed.
@@ -223,6 +236,7 @@ impl World {
                     gathered_last_tick: Vec::new(),
                     holding: None,
                     alive: true,
+                    absent: false,
                     stepped: None,
                     suspended_since: None,
                     recovered: Vec::new(),
@@ -265,6 +279,8 @@ impl World {
             invariant_breaks: 0,
             checking: false,
             log: TickLog::default(),
+            log_tick: None,
+            fault_log: FaultLog::default(),
             notary: notary::Notary::default(),
             comms: crate::ground::comms::Tally::default(),
             voided: 0,
@@ -330,6 +346,11 @@ impl World {
         self.slot(id).map(|i| self.bodies[i].alive)
     }
 
+    /// Whether the agent is absent (stopped or silent by a fault; None: no such agent).
+    pub fn absent(&self, id: AgentId) -> Option<bool> {
+        self.slot(id).map(|i| self.bodies[i].absent)
+    }
+
     /// The mission's running counters (gathered, agreements, ...). The fields that `report`
     /// derives (ticks, gamma_t, cost_total, eta_t, distances, ...) are not filled in here.
     pub fn counters(&self) -> &MissionReport {
@@ -344,5 +365,15 @@ impl World {
 
     fn slot(&self, id: AgentId) -> Option<usize> {
         self.params.slot_of(id).map(|s| s as usize)
+    }
+
+    /// The log, emptied first if it still holds an earlier tick's events: the first event of
+    /// a tick may come before its phase 1 (a fault at its start).
+    fn start_log(&mut self) -> &mut TickLog {
+        if self.log_tick != Some(self.tick) {
+            self.log.clear();
+            self.log_tick = Some(self.tick);
+        }
+        &mut self.log
     }
 }

@@ -170,9 +170,9 @@ impl World {
             Role::Gatherer => self.params.speed_gatherer,
             Role::Generalist => self.params.speed_generalist,
         } as usize;
-        if !self.bodies[i].alive {
+        if !self.bodies[i].alive || self.bodies[i].absent {
             return self.refuse(ProtocolError::UnknownAgent {
-                what: "step of a lost agent",
+                what: "step of a lost or absent agent",
                 agent: id,
             });
         }

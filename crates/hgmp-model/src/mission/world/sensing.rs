@@ -64,7 +64,7 @@ impl World {
         out.clear();
         let tick = self.tick;
         self.board.clear();
-        self.log.clear();
+        self.start_log();
         let mut offered_now: BTreeSet<TaskId> = BTreeSet::new();
         for i in 0..self.bodies.len() {
             let id = self.bodies[i].id;
@@ -72,7 +72,9 @@ impl World {
             // map), in the same pass as the sensor's look at it.
             let offered = match id.role {
                 Role::Hunter | Role::Generalist
-                    if self.bodies[i].alive && self.bodies[i].holding.is_none() =>
+                    if self.bodies[i].alive
+                        && !self.bodies[i].absent
+                        && self.bodies[i].holding.is_none() =>
                 {
                     self.sense(i, &offered_now, tick)
                 }
@@ -101,6 +103,8 @@ impl World {
                 };
             }
             let b = &mut self.bodies[i];
+            // An absent agent reads nothing: what it is told waits for its return.
+            let keep = b.absent;
             out.push((
                 id,
                 Observation {
@@ -113,9 +117,21 @@ impl World {
                         b.odometer - b.mark
                     },
                     offered,
-                    gathered: std::mem::take(&mut b.gathered_last_tick),
-                    recovered: std::mem::take(&mut b.recovered),
-                    settled: std::mem::take(&mut b.settled),
+                    gathered: if keep {
+                        Vec::new()
+                    } else {
+                        std::mem::take(&mut b.gathered_last_tick)
+                    },
+                    recovered: if keep {
+                        Vec::new()
+                    } else {
+                        std::mem::take(&mut b.recovered)
+                    },
+                    settled: if keep {
+                        Vec::new()
+                    } else {
+                        std::mem::take(&mut b.settled)
+                    },
                 },
             ));
         }
