@@ -1,37 +1,79 @@
 //! The in-process transport: every agent's state machine in one process, messages handed over
 //! by function call in sender order. This is the deterministic reference the iceoryx2 runtime
-//! must match, and the fast path for experiments.
+//! must match, and the fast path for experiments. With a [`Playbook`] it plays faults at tick
+//! boundaries: a lost agent's state is dropped (a fresh one takes its place when it rejoins),
+//! an absent one is left alone with its state, and a request to either gets no answer.
 
 use crate::host::{self, Agent, Peers, Reply};
+use crate::playbook::{Playbook, Presence};
 use crate::transport::{Announced, Transport, TransportError};
+use hgmp_model::explore::Discs;
+use hgmp_model::grid::Grid;
 use hgmp_model::messages::{
     AgentId, Announcement, HunterRequest, MapShare, NegotiationReport, Observation, Readiness, Step,
 };
 use hgmp_model::metrics::Report;
+use hgmp_model::params::Params;
 use hgmp_model::sharing::Sharing;
-use hgmp_model::world::World;
+use hgmp_model::world::{TickEvent, World};
+use std::sync::Arc;
 
 /// All agents of a mission, in sender order (hunters, then gatherers; or generalists).
 #[derive(Debug)]
 pub struct InProc {
     agents: Vec<Agent>,
+    /// Where each agent stands (all `Here` without faults).
+    presence: Vec<Presence>,
     hunters: usize,
     readiness: Vec<Vec<Readiness>>,
     refused: u32,
     /// Every hunter negotiates every tick (an imperfect network).
     every_tick: bool,
+    /// The faults played, if any; and what a fresh agent is made of.
+    playbook: Option<Playbook>,
+    tick: u32,
+    fresh: Fresh,
+}
+
+/// What a fresh agent (one that rejoins after a loss) is made of.
+#[derive(Debug)]
+struct Fresh {
+    params: Params,
+    grid: Arc<Grid>,
+    discs: Arc<Discs>,
+    sharing: Sharing,
+}
+
+impl Fresh {
+    fn agent(&self, id: AgentId) -> Agent {
+        Agent::hosted(
+            id,
+            &self.params,
+            self.grid.clone(),
+            self.discs.clone(),
+            &self.sharing,
+        )
+    }
 }
 
 struct GathererPeers<'a> {
     gatherers: &'a mut [Agent],
+    presence: &'a [Presence],
     refused: &'a mut u32,
 }
 
 impl Peers for GathererPeers<'_> {
     fn request(&mut self, gatherer: u32, from_hunter: u32, req: HunterRequest) -> Reply {
+        let here = self
+            .presence
+            .get(gatherer as usize)
+            .is_some_and(|p| p.takes_part_in(4));
         let Some(Agent::Gatherer(g)) = self.gatherers.get_mut(gatherer as usize) else {
             return Reply::NoAnswer;
         };
+        if !here {
+            return Reply::NoAnswer;
+        }
         match g.answer(from_hunter, req) {
             Ok(Some(resp)) => Reply::Said(resp),
             Ok(None) => Reply::Nothing,
@@ -65,11 +107,41 @@ impl InProc {
             .take_while(|a| matches!(a, Agent::Hunter(_)))
             .count();
         InProc {
+            presence: vec![Presence::Here(None); agents.len()],
             agents,
             hunters,
             readiness: vec![Vec::new(); hunters],
             refused: 0,
             every_tick: host::talks_every_tick(world.params()),
+            playbook: None,
+            tick: 0,
+            fresh: Fresh {
+                params: world.params().clone(),
+                grid: world.grid().clone(),
+                discs: world.discs().clone(),
+                sharing,
+            },
+        }
+    }
+
+    /// Play `playbook`'s faults at tick boundaries (through [`crate::run`]).
+    pub fn playing(mut self, playbook: Playbook) -> Self {
+        self.playbook = Some(playbook);
+        self
+    }
+
+    /// Apply what happened to agents (`events`, in order) to their presence.
+    fn apply(&mut self, events: &[TickEvent]) {
+        for e in events {
+            for k in 0..self.agents.len() {
+                let id = self.agents[k].id();
+                if let Some((presence, fresh)) = self.presence[k].after(id, e) {
+                    self.presence[k] = presence;
+                    if fresh {
+                        self.agents[k] = self.fresh.agent(id);
+                    }
+                }
+            }
         }
     }
 
@@ -80,9 +152,9 @@ impl InProc {
 
     /// Phase 1, from the observations of [`World::observe_into`] (sender order).
     pub fn observe_all(&mut self, observations: &[(AgentId, Observation)]) {
-        for (a, (id, obs)) in self.agents.iter_mut().zip(observations) {
+        for ((a, p), (id, obs)) in self.agents.iter_mut().zip(&self.presence).zip(observations) {
             debug_assert_eq!(*id, a.id());
-            if a.observe(obs).is_err() {
+            if p.takes_part_in(1) && a.observe(obs).is_err() {
                 self.refused += 1;
             }
         }
@@ -98,9 +170,11 @@ impl InProc {
         shares.clear();
         announcements.clear();
         drops.clear();
-        for a in &mut self.agents {
-            let two = a.announce(tick);
-            out.push(two.share, two.announcement, two.drop);
+        for (a, p) in self.agents.iter_mut().zip(&self.presence) {
+            if p.takes_part_in(2) {
+                let two = a.announce(tick);
+                out.push(two.share, two.announcement, two.drop);
+            }
         }
     }
 
@@ -108,12 +182,19 @@ impl InProc {
     pub fn negotiate_into(&mut self, reports: &mut Vec<NegotiationReport>) {
         reports.clear();
         let (hunters, rest) = self.agents.split_at_mut(self.hunters);
+        let (hunting, gathering) = self.presence.split_at(self.hunters);
         let mut peers = GathererPeers {
             gatherers: rest,
+            presence: gathering,
             refused: &mut self.refused,
         };
-        for (a, inbox) in hunters.iter_mut().zip(self.readiness.iter_mut()) {
-            if inbox.is_empty() && !self.every_tick {
+        for ((a, inbox), p) in hunters
+            .iter_mut()
+            .zip(self.readiness.iter_mut())
+            .zip(hunting)
+        {
+            if (inbox.is_empty() && !self.every_tick) || !p.takes_part_in(4) {
+                inbox.clear();
                 continue;
             }
             if let Agent::Hunter(h) = a {
@@ -123,15 +204,20 @@ impl InProc {
             }
             inbox.clear();
         }
-        for a in rest.iter_mut() {
-            a.end_negotiation();
+        for (a, p) in rest.iter_mut().zip(gathering) {
+            if p.takes_part_in(4) {
+                a.end_negotiation();
+            }
         }
     }
 
     /// Phase 5 into `steps`, one per agent in sender order (the steps' buffers reused).
     pub fn moves_into(&mut self, tick: u32, steps: &mut Vec<(AgentId, Step)>) {
-        steps.truncate(self.agents.len());
-        for (k, a) in self.agents.iter_mut().enumerate() {
+        let mut k = 0;
+        for (a, p) in self.agents.iter_mut().zip(&self.presence) {
+            if !p.takes_part_in(5) {
+                continue;
+            }
             let id = a.id();
             match steps.get_mut(k) {
                 Some(slot) => {
@@ -140,7 +226,9 @@ impl InProc {
                 }
                 None => steps.push((id, a.step(tick))),
             }
+            k += 1;
         }
+        steps.truncate(k);
     }
 
     /// Put `agent` in the place of the agent with its id (a restarted agent, with a fresh
@@ -157,6 +245,32 @@ impl InProc {
 }
 
 impl Transport for InProc {
+    fn begin_tick(&mut self, tick: u32) -> Result<Vec<TickEvent>, TransportError> {
+        self.tick = tick;
+        let Some(book) = &mut self.playbook else {
+            return Ok(Vec::new());
+        };
+        let events = book.begin_tick(tick);
+        let during = book.during(tick).to_vec();
+        self.apply(&events);
+        // A loss the runtime found during the tick: the agent takes part up to its cut.
+        self.apply(&during);
+        Ok(events)
+    }
+
+    fn take_lost(&mut self) -> Vec<TickEvent> {
+        for k in 0..self.agents.len() {
+            if let Presence::Here(Some(_)) = self.presence[k] {
+                self.presence[k] = Presence::Gone;
+                self.agents[k] = self.fresh.agent(self.agents[k].id());
+            }
+        }
+        match &self.playbook {
+            Some(book) => book.during(self.tick).to_vec(),
+            None => Vec::new(),
+        }
+    }
+
     fn observe(
         &mut self,
         _tick: u32,
@@ -178,7 +292,10 @@ impl Transport for InProc {
         board: &[Announcement],
         shares: &[MapShare],
     ) -> Result<(), TransportError> {
-        for a in &mut self.agents {
+        for (a, p) in self.agents.iter_mut().zip(&self.presence) {
+            if !p.takes_part_in(3) {
+                continue;
+            }
             if let Some(r) = a.ready(tick, board, shares) {
                 match self.readiness.get_mut(r.hunter as usize) {
                     Some(inbox) => inbox.push(r),

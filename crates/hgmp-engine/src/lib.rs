@@ -7,6 +7,10 @@ pub mod host;
 pub mod inproc;
 pub mod mission;
 pub mod output;
+pub mod playbook;
 pub mod transport;
 
-pub use mission::{EngineError, digest_line, run, run_inproc, run_inproc_observed, run_inspected};
+pub use mission::{
+    EngineError, digest_line, run, run_inproc, run_inproc_faulted, run_inproc_observed,
+    run_inspected,
+};

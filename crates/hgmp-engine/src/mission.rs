@@ -2,10 +2,14 @@
 //! loop for the in-process engine and the world-server process.
 
 use crate::inproc::InProc;
+use crate::playbook::Playbook;
 use crate::transport::{Announced, Transport, TransportError};
+use hgmp_model::fault_plan::FaultPlan;
+use hgmp_model::faults::Cut;
+use hgmp_model::messages::AgentId;
 use hgmp_model::metrics::Report;
 use hgmp_model::params::Params;
-use hgmp_model::world::{World, WorldError};
+use hgmp_model::world::{Noticed, TickEvent, World, WorldError};
 use thiserror::Error;
 
 /// Why a mission could not run to its end.
@@ -35,11 +39,11 @@ pub fn run_inspected<T: Transport>(
     transport: &mut T,
     mut on_tick: impl FnMut(&World, &T),
 ) -> Result<Report, EngineError> {
+    let mut late = Vec::new();
     while !world.finished() {
         let tick = world.tick();
-        for id in transport.begin_tick(tick)? {
-            // Refused (and counted) if the world did not know it lost.
-            let _ = world.handle_agent_rejoined(id);
+        for e in transport.begin_tick(tick)? {
+            play(world, &e, &mut late);
         }
         transport.observe(tick, world.observe())?;
         let said = transport.announce(tick)?;
@@ -57,8 +61,11 @@ pub fn run_inspected<T: Transport>(
         for (id, step) in transport.moves(tick)? {
             let _ = world.handle_step(id, &step);
         }
-        for id in transport.take_lost() {
-            world.handle_agent_lost(id);
+        for e in transport.take_lost() {
+            play(world, &e, &mut late);
+        }
+        for (id, cut) in late.drain(..) {
+            world.handle_agent_lost_as(id, cut, Noticed::Plan);
         }
         world.end_tick();
         on_tick(world, transport);
@@ -67,6 +74,30 @@ pub fn run_inspected<T: Transport>(
     report.mission.invalid_messages += transport.refused_messages();
     transport.finish(&report)?;
     Ok(report)
+}
+
+/// What happened to an agent, played on the world; a planned loss during the tick goes into
+/// `late`, for the end of the tick.
+fn play(world: &mut World, e: &TickEvent, late: &mut Vec<(AgentId, Cut)>) {
+    match *e {
+        TickEvent::Played(p) => {
+            if let Some(cut) = world.play(&p) {
+                late.push((p.agent, cut));
+            }
+        }
+        TickEvent::Lost {
+            agent,
+            cut,
+            noticed,
+        } => {
+            world.handle_agent_lost_as(agent, cut, noticed);
+        }
+        TickEvent::Rejoined { agent, restarted } => {
+            // Refused (and counted) if the world did not know it lost.
+            let _ = world.handle_agent_rejoined_as(agent, restarted);
+        }
+        TickEvent::Missed { agent, phase } => world.note_missed(agent, phase),
+    }
 }
 
 /// [`run_inspected`] over the in-process transport, with what the phases hand over kept in
@@ -128,6 +159,19 @@ pub fn run_inproc_observed(
     world.check_every_tick(true);
     let mut transport = InProc::new(&world);
     run_local(&mut world, &mut transport, on_tick)
+}
+
+/// As [`run_inproc_observed`], playing `plan`'s faults and restarts at their ticks (the
+/// multi-process runtime plays the same plan on its processes).
+pub fn run_inproc_faulted(
+    params: &Params,
+    plan: FaultPlan,
+    on_tick: impl FnMut(&World),
+) -> Result<Report, EngineError> {
+    let mut world = World::new(params)?;
+    world.check_every_tick(true);
+    let mut transport = InProc::new(&world).playing(Playbook::Plan(plan));
+    run(&mut world, &mut transport, on_tick)
 }
 
 /// One line per tick, `tick digest` (hex), as `--digests` writes it.

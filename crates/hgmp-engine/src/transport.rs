@@ -8,6 +8,7 @@ use hgmp_model::messages::{
     AgentId, Announcement, Drop, MapShare, NegotiationReport, Observation, Step,
 };
 use hgmp_model::metrics::Report;
+use hgmp_model::world::TickEvent;
 use thiserror::Error;
 
 /// What the agents said in phase 2, each list in sender order.
@@ -50,9 +51,11 @@ pub enum TransportError {
 
 /// One call per phase; see the module doc.
 pub trait Transport {
-    /// Before phase 1: the lost agents that are back (restarted or resumed) and take part from
-    /// this tick on, in sender order. The in-process transport loses none, so has none.
-    fn begin_tick(&mut self, _tick: u32) -> Result<Vec<AgentId>, TransportError> {
+    /// Before phase 1: what happened to agents at the start of this tick, in order: the
+    /// faults and restarts of the plan (`TickEvent::Played`), losses the runtime found before
+    /// the tick (`Lost` before `Observe`), agents back by themselves (`Rejoined`). The world
+    /// plays them before its observations. Without faults: none.
+    fn begin_tick(&mut self, _tick: u32) -> Result<Vec<TickEvent>, TransportError> {
         Ok(Vec::new())
     }
 
@@ -84,9 +87,11 @@ pub trait Transport {
     /// The mission is over; agents may stop.
     fn finish(&mut self, report: &Report) -> Result<(), TransportError>;
 
-    /// Agents the transport gave up on (dead or silent) since the last call; the world returns
-    /// their tasks to `hidden`. The in-process transport never loses one.
-    fn take_lost(&mut self) -> Vec<AgentId> {
+    /// After phase 5: what happened to agents during the tick, in order: losses the runtime
+    /// found (`TickEvent::Lost`, with the phase from which the agent's messages were not used)
+    /// and missed deadlines (`Missed`). The world returns a lost agent's tasks to `hidden`.
+    /// A planned loss during the tick is not among them: the world has it from its plan.
+    fn take_lost(&mut self) -> Vec<TickEvent> {
         Vec::new()
     }
 

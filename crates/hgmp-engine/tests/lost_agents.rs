@@ -8,7 +8,8 @@ use hgmp_engine::transport::{Announced, Transport, TransportError};
 use hgmp_model::messages::{AgentId, Announcement, MapShare, NegotiationReport, Observation, Step};
 use hgmp_model::metrics::Report;
 use hgmp_model::params::Params;
-use hgmp_model::world::{TaskState, World};
+use hgmp_model::faults::Cut;
+use hgmp_model::world::{Noticed, TaskState, TickEvent, World};
 
 /// In-process agents, except that `lose` go silent from the given tick on, and `back` come
 /// back with a fresh state at the given tick.
@@ -50,7 +51,7 @@ impl Losing {
 }
 
 impl Transport for Losing {
-    fn begin_tick(&mut self, tick: u32) -> Result<Vec<AgentId>, TransportError> {
+    fn begin_tick(&mut self, tick: u32) -> Result<Vec<TickEvent>, TransportError> {
         let mut back = Vec::new();
         for (t, agent) in std::mem::take(&mut self.back) {
             if t == tick {
@@ -58,7 +59,10 @@ impl Transport for Losing {
                 self.lost.retain(|l| *l != id);
                 self.lose.retain(|l| l.1 != id || l.0 > tick);
                 assert!(self.inner.replace(agent));
-                back.push(id);
+                back.push(TickEvent::Rejoined {
+                    agent: id,
+                    restarted: true,
+                });
             } else {
                 self.back.push((t, agent));
             }
@@ -105,8 +109,15 @@ impl Transport for Losing {
     fn finish(&mut self, report: &Report) -> Result<(), TransportError> {
         self.inner.finish(report)
     }
-    fn take_lost(&mut self) -> Vec<AgentId> {
-        std::mem::take(&mut self.pending)
+    fn take_lost(&mut self) -> Vec<TickEvent> {
+        let lost = std::mem::take(&mut self.pending);
+        lost.into_iter()
+            .map(|agent| TickEvent::Lost {
+                agent,
+                cut: Cut::End,
+                noticed: Noticed::Runtime,
+            })
+            .collect()
     }
 }
 
