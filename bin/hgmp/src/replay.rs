@@ -14,11 +14,17 @@ use std::time::Instant;
 pub struct ReplayArgs {
     /// The recording (written by `hgmp run --record FILE.hgr`).
     pub file: PathBuf,
-    /// Re-simulate the mission from the header and check every recorded frame, field by field
-    /// (and the final report), against the re-simulation; exit code 1 at the first tick that
-    /// differs, naming the field.
+    /// Re-simulate the mission from the header, playing what the recording says happened to
+    /// its agents (faults, losses, rejoins, planned or not), and check every recorded frame,
+    /// field by field (and the final report), against the re-simulation; exit code 1 at the
+    /// first tick that differs, naming the field.
     #[arg(long)]
     pub verify: bool,
+    /// Write what happened to the agents as a config file: the mission's parameters and a
+    /// `[[faults]]` entry for every fault, loss and rejoin, at its tick (a map beside it, with
+    /// the extension .map). `hgmp run --transport inproc --config FAULTS.toml` runs it again.
+    #[arg(long, value_name = "FAULTS.toml")]
+    pub faults_out: Option<PathBuf>,
     /// Print the recorded report without re-simulating (the default when nothing else is asked).
     #[arg(long)]
     pub summary: bool,
@@ -48,11 +54,13 @@ pub struct ReplayArgs {
 
 pub fn replay(args: ReplayArgs) -> Result<(), Failure> {
     let png = args.png_tick.get(1).map(std::path::Path::new);
+    let map_out = args.faults_out.as_ref().map(|p| p.with_extension("map"));
     crate::outputs::check_outputs(
         &crate::outputs::Outputs::default()
             .file("--json", args.json.as_deref())
             .file("--gif", args.gif.as_deref())
             .file("--png-tick", png)
+            .file("--faults-out", args.faults_out.as_deref())
             .input("the recording", Some(&args.file)),
     )?;
     let rec = Recording::read_file(&args.file).map_err(|e| match e {
@@ -66,8 +74,11 @@ pub fn replay(args: ReplayArgs) -> Result<(), Failure> {
         delay_cs: args.delay,
         messages: !args.no_messages,
     };
-    let nothing_else =
-        !args.verify && args.gif.is_none() && args.png_tick.is_empty() && args.json.is_none();
+    let nothing_else = !args.verify
+        && args.gif.is_none()
+        && args.png_tick.is_empty()
+        && args.json.is_none()
+        && args.faults_out.is_none();
     println!("{}", describe(&rec));
     if let Some(why) = &rec.cut_short {
         eprintln!("note: {why}");
@@ -85,16 +96,19 @@ pub fn replay(args: ReplayArgs) -> Result<(), Failure> {
         std::fs::write(path, &end.report_json)
             .with_context(|| format!("writing {}", path.display()))?;
     }
+    if let (Some(path), Some(map)) = (&args.faults_out, &map_out) {
+        write_faults(&rec, path, map)?;
+    }
     if args.verify {
         verify(&rec)?;
     }
     if (args.gif.is_some() || !args.png_tick.is_empty())
         && style.shows_messages(&rec)
-        && let Some(fault) = draw::messages::Messages::new(&rec).stop()
+        && let Some(tick) = draw::messages::Messages::new(&rec).stop()
     {
         eprintln!(
-            "note: the mission lost an agent in tick {fault}; a re-simulation has no faults, so \
-             messages are drawn only before that tick"
+            "note: {}; messages are drawn only before that tick",
+            untrusted(&rec, tick)
         );
     }
     if let Some(path) = &args.gif {
@@ -187,15 +201,42 @@ fn summarise(rec: &Recording) -> Result<String, Failure> {
     ))
 }
 
+/// Why a re-simulation cannot follow the recorded mission for sure from `tick` on.
+fn untrusted(rec: &Recording, tick: u32) -> String {
+    if rec.header.format_version < 3 {
+        format!(
+            "the mission lost an agent in tick {tick}, and a recording of format {} does not \
+             say where in the tick, so a re-simulation may differ from there",
+            rec.header.format_version
+        )
+    } else {
+        format!(
+            "an agent missed a phase deadline in tick {tick} (what it did late is not in the \
+             recording), so a re-simulation may differ from there"
+        )
+    }
+}
+
+/// `--faults-out`: what happened to the agents as a config file (and its map beside it).
+fn write_faults(rec: &Recording, path: &std::path::Path, map: &std::path::Path) -> Result<(), Failure> {
+    let map_name = map
+        .file_name()
+        .map_or_else(String::new, |n| n.to_string_lossy().into_owned());
+    let (text, n) = hgmp_record::faults_out::config(rec, &map_name);
+    std::fs::write(path, text).with_context(|| format!("writing {}", path.display()))?;
+    if let Some(m) = hgmp_config::write::map_text(&rec.params) {
+        std::fs::write(map, m).with_context(|| format!("writing {}", map.display()))?;
+    }
+    println!("wrote {}: the mission and {n} faults", path.display());
+    Ok(())
+}
+
 fn verify(rec: &Recording) -> Result<(), Failure> {
     let start = Instant::now();
     let v = hgmp_record::replay::verify(rec).map_err(|e| Failure::Run(e.into()))?;
     let secs = start.elapsed().as_secs_f64();
-    if let Some(fault) = v.first_fault {
-        eprintln!(
-            "note: the mission lost an agent in tick {fault}; a re-simulation has no faults, so \
-             it can only match the ticks before"
-        );
+    if let Some(tick) = v.untrusted_from {
+        eprintln!("note: {}", untrusted(rec, tick));
     }
     if let Some(m) = v.first_mismatch {
         return Err(Failure::Run(anyhow::anyhow!(

@@ -110,13 +110,14 @@ pub struct RunArgs {
     /// Write one log file per process to this directory (ipc).
     #[arg(long, value_name = "DIR")]
     pub log_dir: Option<PathBuf>,
-    /// Inject a fault (ipc, repeatable), as a `[[faults]]` entry in one line: KIND TARGET and
+    /// Inject a fault (repeatable), as a `[[faults]]` entry in one line: KIND TARGET and
     /// key=value words, e.g. "kill gatherer:1 at=200", "stop gatherer:0 at=100 duration=100",
     /// "kill random every=50", "crash hunter rate=0.01". KIND: kill, stop, continue, crash,
-    /// silence; TARGET: ROLE:INDEX, a role, or random.
+    /// silence, rejoin; TARGET: ROLE:INDEX, a role, or random. Played at the same ticks, with
+    /// the same effects, in-process and as processes.
     #[arg(long = "fault", value_name = "FAULT")]
     pub faults: Vec<String>,
-    /// Restart lost agents (ipc): never, on-failure or always; overrides `[restart] policy`.
+    /// Restart lost agents: never, on-failure or always; overrides `[restart] policy`.
     #[arg(long, value_name = "POLICY", value_parser = ["never", "on-failure", "always"])]
     pub restart: Option<String>,
     /// Print nothing but errors.
@@ -162,12 +163,6 @@ pub fn run(args: RunArgs) -> Result<(), Failure> {
                 .map_err(|e| Failure::Input(e.to_string()))
         })
         .collect::<Result<Vec<_>, _>>()?;
-    if args.transport == TransportKind::Inproc && (!faults.is_empty() || !mission.faults.is_empty())
-    {
-        return Err(Failure::Input(
-            "faults are signals to agent processes: they need --transport ipc".into(),
-        ));
-    }
     let remote = args
         .hosts
         .remote_agents(&params, &faults, &mission.faults)?;
@@ -198,7 +193,7 @@ pub fn run(args: RunArgs) -> Result<(), Failure> {
             };
             let mut last = None;
             let want_digests = args.files.digests.is_some();
-            let report = hgmp_engine::run_inproc_observed(&params, |w| {
+            let on_tick = |w: &hgmp_model::world::World| {
                 hgmp_ipc::timings::tick_done(&mut last);
                 // The digest hashes every task each tick (~10% of a paper mission): only
                 // when asked for.
@@ -208,7 +203,12 @@ pub fn run(args: RunArgs) -> Result<(), Failure> {
                 if let Some(r) = &mut recorder {
                     r.tick(w);
                 }
-            })
+            };
+            let plan = inproc_plan(mission, &faults, args.restart.as_deref())?;
+            let report = match plan {
+                Some(plan) => hgmp_engine::run_inproc_faulted(&params, plan, on_tick),
+                None => hgmp_engine::run_inproc_observed(&params, on_tick),
+            }
             .map_err(|e| Failure::Input(e.to_string()))?;
             if let (Some(r), Some(path)) = (recorder, &args.files.record) {
                 r.finish(&params, &report)
@@ -242,6 +242,23 @@ pub fn run(args: RunArgs) -> Result<(), Failure> {
         return Err(Failure::Degraded(summary::degraded_message(&report)));
     }
     Ok(())
+}
+
+/// The fault plan an in-process mission plays (the config's `[[faults]]` and `[restart]`,
+/// `--fault`, `--restart`), the same as the launcher's of a mission as processes; none when
+/// nothing is planned.
+fn inproc_plan(
+    mut mission: hgmp_config::Mission,
+    faults: &[hgmp_model::faults::FaultSpec],
+    restart: Option<&str>,
+) -> Result<Option<hgmp_model::fault_plan::FaultPlan>, Failure> {
+    if let Some(policy) = restart {
+        mission.restart.default.mode = hgmp_config::faults::RestartMode::from_name(policy)
+            .ok_or_else(|| Failure::Input(format!("--restart {policy}: not a policy")))?;
+    }
+    let team = mission.params.agents();
+    let plan = hgmp_config::faults::plan(&mission, faults, &team);
+    Ok((!plan.is_empty()).then_some(plan))
 }
 
 /// One line for a mission that stopped before its end: why, after how many ticks. `world_failed`

@@ -199,6 +199,8 @@ pub(crate) trait Entry: Sync {
     fn read(&self, raw: &Raw, f: &Fields<'_>, m: &mut Mission) -> Result<(), ConfigError>;
     /// The default as documented, from `defaults` (the paper's mission, `Runtime::default()`).
     fn default_text(&self, defaults: &Mission) -> String;
+    /// The key's value in `m`, as TOML text where it is one.
+    fn value_text(&self, m: &Mission) -> String;
     fn allowed_text(&self) -> String;
     fn meaning(&self) -> &'static str;
     /// The key as a recording holds it; `None` for the runtime's keys.
@@ -239,6 +241,9 @@ impl<C: Codec, P: Place<C::Field>> Entry for Key<C, P> {
             Some(text) => text.to_owned(),
             None => self.codec.show(self.place.get(defaults)),
         }
+    }
+    fn value_text(&self, m: &Mission) -> String {
+        self.codec.show(self.place.get(m))
     }
     fn allowed_text(&self) -> String {
         let allowed = match self.doc.allowed {

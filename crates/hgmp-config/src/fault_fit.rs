@@ -36,6 +36,9 @@ pub fn describe(spec: &FaultSpec) -> String {
     if let Some(d) = spec.duration {
         out.push_str(&format!(" duration={d}"));
     }
+    if spec.phase != hgmp_model::faults::Cut::Observe {
+        out.push_str(&format!(" phase={}", spec.phase.name()));
+    }
     out
 }
 

@@ -21,11 +21,13 @@
 //! `--fault "kill gatherer:1 at=200"`: the kind, the target, then `key=value` words with the
 //! keys of a `[[faults]]` entry.
 
-use hgmp_model::faults::{FaultKind, FaultSpec, Target, When};
+use hgmp_model::fault_plan::{FaultPlan, RejoinRule};
+use hgmp_model::faults::{Cut, FaultKind, FaultSpec, Target, When};
 use hgmp_model::messages::{AgentId, Role};
 use hgmp_model::params::Params;
 use toml::{Table, Value};
 
+use crate::Mission;
 use crate::error::{ConfigError, Origin};
 use crate::expect::Expectation;
 
@@ -98,6 +100,17 @@ impl Restart {
             .map_or(self.default, |(_, r)| *r)
     }
 
+    /// The rule of `id` as the model plays it: a planned loss is a failure, so `on-failure`
+    /// and `always` both restart.
+    pub fn rejoin_rule(&self, id: AgentId) -> RejoinRule {
+        let r = self.rule(id);
+        RejoinRule {
+            restart: r.mode != RestartMode::Never,
+            max: r.max,
+            backoff_ticks: r.backoff_ticks,
+        }
+    }
+
     /// Whether any agent may be restarted.
     pub fn any(&self) -> bool {
         self.default.mode != RestartMode::Never
@@ -106,6 +119,19 @@ impl Restart {
                 .iter()
                 .any(|(_, r)| r.mode != RestartMode::Never)
     }
+}
+
+/// The fault plan of `mission` with `extra` faults (`--fault`) for the agents of `team` (in
+/// sender order; the local ones of a mission that has agents on other hosts): the schedule
+/// drawn from the mission's seed, and the `[restart]` rules. The in-process engine and the
+/// launcher make the same.
+pub fn plan(mission: &Mission, extra: &[FaultSpec], team: &[AgentId]) -> FaultPlan {
+    let specs: Vec<FaultSpec> = mission.faults.iter().chain(extra).copied().collect();
+    let p = &mission.params;
+    let schedule = hgmp_model::faults::schedule(&specs, team, p.iterations, p.seed);
+    FaultPlan::new(team, schedule, p.iterations, |id| {
+        mission.restart.rejoin_rule(id)
+    })
 }
 
 pub(crate) fn err(origin: &Origin, entry: &str, reason: impl Into<String>) -> ConfigError {
@@ -149,8 +175,8 @@ pub(crate) fn tick(
 
 /// One fault from its table (the entry's keys).
 fn fault(t: &Table, o: &Origin, entry: &str) -> Result<FaultSpec, ConfigError> {
-    const KEYS: [&str; 8] = [
-        "kind", "target", "at", "every", "rate", "from", "until", "duration",
+    const KEYS: [&str; 9] = [
+        "kind", "target", "at", "every", "rate", "from", "until", "duration", "phase",
     ];
     if let Some(k) = t.keys().find(|k| !KEYS.contains(&k.as_str())) {
         return Err(err(
@@ -172,7 +198,8 @@ fn fault(t: &Table, o: &Origin, entry: &str) -> Result<FaultSpec, ConfigError> {
             o,
             entry,
             format!(
-                "kind {kind_text:?} is not allowed (allowed: kill, stop, continue, crash, silence)"
+                "kind {kind_text:?} is not allowed (allowed: kill, stop, continue, crash, \
+                 silence, rejoin)"
             ),
         )
     })?;
@@ -230,11 +257,31 @@ fn fault(t: &Table, o: &Origin, entry: &str) -> Result<FaultSpec, ConfigError> {
         }
     };
     let duration = tick(t, "duration", o, entry)?;
+    let phase = match t.get("phase") {
+        None => Cut::Observe,
+        Some(_) if kind != FaultKind::Kill => {
+            return Err(err(o, entry, "only a `kill` takes a `phase`"));
+        }
+        Some(Value::String(p)) => Cut::from_name(p).ok_or_else(|| {
+            err(
+                o,
+                entry,
+                format!(
+                    "phase {p:?} is not allowed (allowed: observe, announce, ready, negotiate, \
+                     move, end: the agent is lost before that phase of its tick, or after them)"
+                ),
+            )
+        })?,
+        Some(v) => return Err(err(o, entry, format!("`phase` = {v} is not a string"))),
+    };
     match (kind, duration) {
         (FaultKind::Silence, None) => {
             return Err(err(o, entry, "a `silence` needs a `duration` (ticks)"));
         }
-        (FaultKind::Kill | FaultKind::Crash | FaultKind::Continue, Some(_)) => {
+        (
+            FaultKind::Kill | FaultKind::Crash | FaultKind::Continue | FaultKind::Rejoin,
+            Some(_),
+        ) => {
             return Err(err(
                 o,
                 entry,
@@ -249,6 +296,7 @@ fn fault(t: &Table, o: &Origin, entry: &str) -> Result<FaultSpec, ConfigError> {
         target,
         when,
         duration,
+        phase,
     })
 }
 
@@ -261,8 +309,8 @@ pub fn parse_fault(text: &str) -> Result<FaultSpec, ConfigError> {
         return Err(err(
             &o,
             &entry,
-            "expected KIND TARGET [at=T | every=N | rate=P] [from=T] [until=T] [duration=N], \
-             e.g. \"kill gatherer:1 at=200\"",
+            "expected KIND TARGET [at=T | every=N | rate=P] [from=T] [until=T] [duration=N] \
+             [phase=PHASE], e.g. \"kill gatherer:1 at=200\"",
         ));
     };
     let mut t = Table::new();
@@ -481,7 +529,12 @@ mod tests {
                 target: Target::Agent(AgentId::hunter(0)),
                 when: When::At(10),
                 duration: Some(5),
+                phase: Cut::Observe,
             }
+        );
+        assert_eq!(
+            parse_fault("kill gatherer:1 at=10 phase=move").unwrap().phase,
+            Cut::Move
         );
     }
 
@@ -501,6 +554,9 @@ mod tests {
             ("stop gatherer:1 at=3 wobble=1", "unknown key `wobble`"),
             ("stop gatherer:1 at=3 at=4", "given twice"),
             ("stop gatherer:1 at=3 from=1", "go with `every`"),
+            ("stop gatherer:1 at=3 phase=move", "only a `kill` takes a `phase`"),
+            ("kill gatherer:1 at=3 phase=later", "phase \"later\""),
+            ("rejoin gatherer:1 at=3 duration=2", "takes no `duration`"),
             ("kill gatherer:1 at", "not key=value"),
         ] {
             let e = parse_fault(text).unwrap_err().to_string();

@@ -26,6 +26,7 @@ mod schema;
 mod suggest;
 mod table;
 mod validate;
+pub mod write;
 
 use std::path::Path;
 

@@ -7,8 +7,8 @@ use crate::world::{Loss, Miss};
 use hgmp_model::messages::AgentId;
 use hgmp_model::metrics::Recovery;
 
-/// The lines, in this order: why the mission stopped early, each loss (and its return), each
-/// agent's missed deadlines, each agent's unanswered requests.
+/// The lines, in this order: why the mission stopped early, each loss the fault plan did not
+/// make (and its return), each agent's missed deadlines, each agent's unanswered requests.
 pub fn reasons(
     stopped: Option<(u32, String)>,
     losses: &[Loss],
@@ -20,7 +20,7 @@ pub fn reasons(
     if let Some((tick, why)) = stopped {
         out.push(format!("stopped after {tick} ticks: {why}"));
     }
-    for l in losses {
+    for l in losses.iter().filter(|l| !l.planned()) {
         let back = recoveries
             .iter()
             .find(|r| r.agent == l.agent.to_string() && r.tick > l.tick)
@@ -53,6 +53,19 @@ pub fn reasons(
         ));
     }
     out
+}
+
+/// A line for each replacement the fault plan had rejoin whose process did not join in time:
+/// from then on the mission is not the planned one.
+pub fn late_lines(late: &[(AgentId, u32)]) -> Vec<String> {
+    late.iter()
+        .map(|(a, t)| {
+            format!(
+                "{a} was to rejoin in tick {t}, but its process did not join in time: from then \
+                 on the mission is not the planned one"
+            )
+        })
+        .collect()
 }
 
 #[cfg(test)]

@@ -12,10 +12,14 @@
 //! world -> launcher   ready                   services made, mission file written: start agents
 //! world -> launcher   started                 every agent joined; the mission runs
 //! world -> launcher   tick T                  (supervised) tick T is about to begin; the world waits
+//! launcher -> world   played T AGENT CAUSE OUTCOME   (supervised, before its go) what the fault plan did
+//!                                             at the start of tick T (CAUSE: fault:KIND:DURATION:PHASE,
+//!                                             restart or over; OUTCOME: lost:PHASE, absent, back, rejoined
+//!                                             or skip:WHY)
 //! launcher -> world   go T [AGENT ...]        (supervised) begin it; first wait for these (restarted) agents
 //! launcher -> world   died AGENT PID          the process PID of AGENT exited
 //! launcher -> world   stop REASON...          end the mission now (the report is marked incomplete)
-//! world -> launcher   lost AGENT T HOW        the world gave up on AGENT in tick T (HOW: dead-node|exited|deadline)
+//! world -> launcher   lost AGENT T HOW        the world gave up on AGENT in tick T, unplanned (HOW: dead-node|exited|deadline)
 //! world -> launcher   rejoined AGENT T N      AGENT is back from tick T with N tasks recovered
 //! world -> launcher   report KIND LEN         then LEN bytes (KIND: final, partial, tick-T reports; timings)
 //! world -> launcher   digests LEN             then LEN bytes of per-tick digests
@@ -27,6 +31,8 @@
 //! hand neither print nor read any of this.
 
 use crate::error::Stop;
+use hgmp_model::fault_plan::{Cause, Change, Played, Skip};
+use hgmp_model::faults::{Cut, FaultEvent, FaultKind};
 use hgmp_model::messages::AgentId;
 use std::io::{BufRead, Write};
 use std::sync::mpsc::{Receiver, RecvTimeoutError, TryRecvError, channel};
@@ -204,6 +210,9 @@ pub fn say_block(kind: BlockKind, text: &str) {
 /// A line the launcher writes to its world.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub enum LauncherLine {
+    /// `played T AGENT CAUSE OUTCOME`: what the fault plan did at the start of tick T (before
+    /// that tick's `go`).
+    Played(Played),
     /// `go T AGENT...`: the answer to `tick T`; first wait for these (restarted) agents.
     Go(u32, Vec<AgentId>),
     /// `died AGENT PID`: the process PID of AGENT exited.
@@ -215,6 +224,13 @@ pub enum LauncherLine {
 impl LauncherLine {
     pub fn line(&self) -> String {
         match self {
+            LauncherLine::Played(p) => format!(
+                "played {} {} {} {}",
+                p.tick,
+                p.agent,
+                cause_word(&p.cause),
+                outcome_word(p.outcome)
+            ),
             LauncherLine::Go(tick, restarted) => {
                 let mut s = format!("go {tick}");
                 for a in restarted {
@@ -233,6 +249,18 @@ impl LauncherLine {
         let line = line.trim_end();
         let mut words = line.split(' ');
         match words.next()? {
+            "played" => {
+                let tick = words.next()?.parse().ok()?;
+                let agent = parse_agent(words.next()?)?;
+                let cause = parse_cause(words.next()?, tick, agent)?;
+                let outcome = parse_outcome(words.next()?)?;
+                words.next().is_none().then_some(LauncherLine::Played(Played {
+                    tick,
+                    agent,
+                    cause,
+                    outcome,
+                }))
+            }
             "go" => {
                 let t = words.next()?.parse().ok()?;
                 let agents: Option<Vec<AgentId>> = words.map(parse_agent).collect();
@@ -248,6 +276,69 @@ impl LauncherLine {
             _ => None,
         }
     }
+}
+
+fn cause_word(c: &Cause) -> String {
+    match c {
+        Cause::Fault(f) => format!(
+            "fault:{}:{}:{}",
+            f.kind.name(),
+            f.duration.map_or("-".into(), |d| d.to_string()),
+            f.phase.name()
+        ),
+        Cause::Restart => "restart".into(),
+        Cause::AbsenceOver => "over".into(),
+    }
+}
+
+fn parse_cause(word: &str, tick: u32, agent: AgentId) -> Option<Cause> {
+    match word.split(':').collect::<Vec<_>>().as_slice() {
+        ["restart"] => Some(Cause::Restart),
+        ["over"] => Some(Cause::AbsenceOver),
+        ["fault", kind, duration, phase] => Some(Cause::Fault(FaultEvent {
+            tick,
+            agent,
+            kind: FaultKind::from_name(kind)?,
+            duration: match *duration {
+                "-" => None,
+                d => Some(d.parse().ok()?),
+            },
+            phase: Cut::from_name(phase)?,
+        })),
+        _ => None,
+    }
+}
+
+fn outcome_word(o: Result<Change, Skip>) -> String {
+    match o {
+        Ok(Change::Lost(cut)) => format!("lost:{}", cut.name()),
+        Ok(Change::Absent) => "absent".into(),
+        Ok(Change::Back) => "back".into(),
+        Ok(Change::Rejoined) => "rejoined".into(),
+        Err(skip) => format!("skip:{}", skip.word()),
+    }
+}
+
+fn parse_outcome(word: &str) -> Option<Result<Change, Skip>> {
+    Some(match word.split_once(':') {
+        Some(("lost", cut)) => Ok(Change::Lost(Cut::from_name(cut)?)),
+        Some(("skip", why)) => Err(Skip::from_word(why)?),
+        Some(_) => return None,
+        None => match word {
+            "absent" => Ok(Change::Absent),
+            "back" => Ok(Change::Back),
+            "rejoined" => Ok(Change::Rejoined),
+            _ => return None,
+        },
+    })
+}
+
+/// What the launcher said at the start of a tick: what the fault plan did, and the agents it
+/// restarted (whose JOIN the world waits for).
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+pub struct Begun {
+    pub played: Vec<Played>,
+    pub restarted: Vec<AgentId>,
 }
 
 /// What the launcher says, as the world reads it.
@@ -273,6 +364,8 @@ pub struct Supervisor {
     /// Wait for `go` before every tick (faults or restarts are played).
     per_tick: bool,
     gos: Vec<(u32, Vec<AgentId>)>,
+    /// What the plan did, for the ticks whose `go` has not been taken yet.
+    played: Vec<Played>,
     died: Vec<(AgentId, u32)>,
     ended: Option<Stop>,
 }
@@ -306,6 +399,7 @@ impl Supervisor {
             rx,
             per_tick,
             gos: Vec::new(),
+            played: Vec::new(),
             died: Vec::new(),
             ended: None,
         }
@@ -319,6 +413,7 @@ impl Supervisor {
     fn take(&mut self, m: FromLauncher) {
         match m {
             FromLauncher::Line(LauncherLine::Go(t, a)) => self.gos.push((t, a)),
+            FromLauncher::Line(LauncherLine::Played(p)) => self.played.push(p),
             FromLauncher::Line(LauncherLine::Died(a, pid)) => self.died.push((a, pid)),
             FromLauncher::Line(LauncherLine::Stop(why)) => {
                 self.ended.get_or_insert(Stop::ByLauncher(why));
@@ -363,13 +458,9 @@ impl Supervisor {
     }
 
     /// Announce tick `tick` and wait for the launcher's `go` (checking `interrupted` while
-    /// waiting); the agents it restarted. An error if the launcher is gone, stops the
-    /// mission, or answers something else.
-    pub fn begin(
-        &mut self,
-        tick: u32,
-        interrupted: impl Fn() -> bool,
-    ) -> Result<Vec<AgentId>, Stop> {
+    /// waiting): what its fault plan did, and the agents it restarted. An error if the
+    /// launcher is gone, stops the mission, or answers something else.
+    pub fn begin(&mut self, tick: u32, interrupted: impl Fn() -> bool) -> Result<Begun, Stop> {
         self.say(&WorldLine::Tick(tick));
         loop {
             self.poll();
@@ -378,7 +469,17 @@ impl Supervisor {
                 if *t != tick {
                     return Err(Stop::WrongGo { go: *t, tick });
                 }
-                return Ok(self.gos.remove(0).1);
+                let (now, later): (Vec<Played>, Vec<Played>) = std::mem::take(&mut self.played)
+                    .into_iter()
+                    .partition(|p| p.tick <= tick);
+                self.played = later;
+                if let Some(p) = now.iter().find(|p| p.tick != tick) {
+                    return Err(Stop::WrongGo { go: p.tick, tick });
+                }
+                return Ok(Begun {
+                    played: now,
+                    restarted: self.gos.remove(0).1,
+                });
             }
             if let Some(why) = &self.ended {
                 return Err(why.clone());

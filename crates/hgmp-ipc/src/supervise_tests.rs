@@ -91,6 +91,73 @@ fn launcher_lines_round_trip() {
     }
 }
 
+#[test]
+fn what_the_plan_played_comes_with_the_go() {
+    let g = AgentId::gatherer(1);
+    let kill = FaultEvent {
+        tick: 7,
+        agent: g,
+        kind: FaultKind::Kill,
+        duration: None,
+        phase: Cut::Move,
+    };
+    let stop = FaultEvent {
+        kind: FaultKind::Stop,
+        duration: Some(30),
+        phase: Cut::Observe,
+        ..kill
+    };
+    let played = [
+        Played {
+            tick: 7,
+            agent: g,
+            cause: Cause::Fault(kill),
+            outcome: Ok(Change::Lost(Cut::Move)),
+        },
+        Played {
+            tick: 7,
+            agent: g,
+            cause: Cause::Fault(stop),
+            outcome: Err(Skip::Lost),
+        },
+        Played {
+            tick: 7,
+            agent: AgentId::hunter(0),
+            cause: Cause::Restart,
+            outcome: Ok(Change::Rejoined),
+        },
+        Played {
+            tick: 7,
+            agent: AgentId::hunter(2),
+            cause: Cause::AbsenceOver,
+            outcome: Ok(Change::Back),
+        },
+    ];
+    let mut input = String::new();
+    for p in played {
+        let line = LauncherLine::Played(p);
+        assert_eq!(LauncherLine::parse(&line.line()), Some(line.clone()));
+        input.push_str(&format!("{}\n", line.line()));
+    }
+    assert_eq!(
+        LauncherLine::Played(played[0]).line(),
+        "played 7 gatherer:1 fault:kill:-:move lost:move"
+    );
+    for bad in [
+        "played 7 gatherer:1 fault:kill:-:later lost:move",
+        "played 7 gatherer:1 fault:kill lost:move",
+        "played 7 gatherer:1 restart skip:maybe",
+        "played 7 gatherer:1 restart rejoined more",
+    ] {
+        assert_eq!(LauncherLine::parse(bad), None, "{bad}");
+    }
+    input.push_str("go 7 hunter:0\n");
+    let mut s = over(&input, true);
+    let begun = s.begin(7, || false).unwrap();
+    assert_eq!(begun.played, played.to_vec());
+    assert_eq!(begun.restarted, vec![AgentId::hunter(0)]);
+}
+
 fn over(text: &str, per_tick: bool) -> Supervisor {
     Supervisor::over(std::io::Cursor::new(text.as_bytes().to_vec()), per_tick)
 }
@@ -102,7 +169,10 @@ fn the_world_waits_for_its_go() {
         LauncherLine::Go(5, vec![AgentId::gatherer(0)]).line()
     );
     let mut s = over(&input, true);
-    assert_eq!(s.begin(5, || false).unwrap(), vec![AgentId::gatherer(0)]);
+    assert_eq!(
+        s.begin(5, || false).unwrap().restarted,
+        vec![AgentId::gatherer(0)]
+    );
     // Input closed: an error, not a hang.
     let e = s.begin(6, || false).unwrap_err().to_string();
     assert!(e.contains("the launcher is gone"), "{e}");
@@ -121,7 +191,7 @@ fn deaths_and_stops_come_at_any_time() {
         LauncherLine::Stop("every agent was lost".into()).line()
     );
     let mut s = over(&input, true);
-    assert_eq!(s.begin(0, || false).unwrap(), vec![]);
+    assert_eq!(s.begin(0, || false).unwrap(), Begun::default());
     assert_eq!(s.take_died(), vec![(AgentId::hunter(1), 42)]);
     let end = std::time::Instant::now() + Duration::from_secs(5);
     while s.ended().is_none() && std::time::Instant::now() < end {

@@ -24,6 +24,9 @@ pub mod status {
     /// The world gave up on this agent (dead or silent): a process that still reads this has
     /// lost its place and must join again, with a fresh state.
     pub const LOST: u32 = 1;
+    /// Absent by a planned fault (stopped or silent): the world does not wait for it, and
+    /// nobody asks it anything, until it is back.
+    pub const ABSENT: u32 = 2;
 }
 
 /// Phase numbers of [`Phase::phase`]: the five of SPEC section 7, then the end of the mission.

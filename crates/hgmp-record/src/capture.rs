@@ -179,6 +179,11 @@ pub fn frame(world: &World) -> Frame {
             .filter_map(|&t| world.tasks().get(t as usize).map(|r| (t, r.tile)))
             .collect(),
         lost: log.lost.iter().map(|&a| slot(a)).collect(),
+        events: log
+            .events
+            .iter()
+            .map(|e| crate::events::record(e, slot))
+            .collect(),
         gathered_total: c.gathered,
         agreements_total: c.agreements,
         eta_t: c

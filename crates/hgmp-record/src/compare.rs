@@ -4,7 +4,8 @@
 //! field is added and left out.
 
 use crate::format::{
-    AgentFrame, AgreementRec, BoardEntry, DropRec, Frame, KindRec, TaskFrame, TaskStateRec,
+    AgentFrame, AgreementRec, BoardEntry, DropRec, EventRec, Frame, KindRec, TaskFrame,
+    TaskStateRec,
 };
 
 /// Values that can say where they differ from another.
@@ -33,7 +34,8 @@ leaf!(
     Option<u32>,
     (u32, u32),
     TaskStateRec,
-    KindRec
+    KindRec,
+    EventRec
 );
 
 impl<T: Compare + PartialEq> Compare for Vec<T> {
@@ -91,6 +93,7 @@ fields!(Frame {
     gathered,
     spawned,
     lost,
+    events,
     gathered_total,
     agreements_total,
     eta_t,
@@ -160,6 +163,7 @@ mod tests {
             gathered: vec![(4, 0)],
             spawned: Vec::new(),
             lost: Vec::new(),
+            events: Vec::new(),
             gathered_total: 1,
             agreements_total: 0,
             eta_t: 0.5,

@@ -10,8 +10,8 @@ use serde::{Deserialize, Serialize};
 pub const MAGIC: [u8; 8] = *b"HGMPREC\n";
 
 /// The layout of the records after the magic; bumped whenever a type of this module changes,
-/// or a key is added to the recorded parameters.
-pub const FORMAT_VERSION: u32 = 2;
+/// or a key is added to the recorded parameters. 3: `Frame::events`.
+pub const FORMAT_VERSION: u32 = 3;
 
 /// The oldest format this hgmp reads (a key added since takes its default).
 pub const OLDEST_FORMAT: u32 = hgmp_config::FIRST_FORMAT;
@@ -91,12 +91,106 @@ pub struct Frame {
     pub spawned: Vec<(u32, u32)>,
     /// Faults: agent slots the runtime reported lost in this tick.
     pub lost: Vec<u32>,
+    /// What the fault plan and the runtime did to agents in this tick, in order (format 3).
+    pub events: Vec<EventRec>,
     /// Tasks gathered so far (gamma_t).
     pub gathered_total: u32,
     /// Agreements so far.
     pub agreements_total: u32,
     /// eta_t after this tick.
     pub eta_t: f64,
+}
+
+/// A frame of format 2: no `events`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct FrameV2 {
+    pub tick: u32,
+    pub digest: u64,
+    pub agents: Vec<AgentFrame>,
+    pub tasks: Vec<TaskFrame>,
+    pub board: Vec<BoardEntry>,
+    pub agreements: Vec<AgreementRec>,
+    pub drops: Vec<DropRec>,
+    pub gathered: Vec<(u32, u32)>,
+    pub spawned: Vec<(u32, u32)>,
+    pub lost: Vec<u32>,
+    pub gathered_total: u32,
+    pub agreements_total: u32,
+    pub eta_t: f64,
+}
+
+impl From<FrameV2> for Frame {
+    fn from(f: FrameV2) -> Frame {
+        Frame {
+            tick: f.tick,
+            digest: f.digest,
+            agents: f.agents,
+            tasks: f.tasks,
+            board: f.board,
+            agreements: f.agreements,
+            drops: f.drops,
+            gathered: f.gathered,
+            spawned: f.spawned,
+            lost: f.lost,
+            events: Vec::new(),
+            gathered_total: f.gathered_total,
+            agreements_total: f.agreements_total,
+            eta_t: f.eta_t,
+        }
+    }
+}
+
+/// A record of format 2.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub enum RecordV2 {
+    Frame(FrameV2),
+    End(End),
+}
+
+/// What happened to an agent in a tick (`hgmp_model::world::TickEvent`): what a re-simulation
+/// plays again. Phases are numbered as in SPEC section 7 (1 observe ... 5 move; a loss "before
+/// phase 1" took no part in the tick, "before 6" after all its messages).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub enum EventRec {
+    /// A fault of the schedule, a restart by rule, or the end of an absence (the tick's start).
+    Played {
+        slot: u32,
+        cause: CauseRec,
+        outcome: OutcomeRec,
+    },
+    /// Lost without the plan, before phase `phase`; `noticed`: 0 plan, 1 dead node, 2 exited,
+    /// 3 deadline, 4 runtime.
+    Lost { slot: u32, phase: u8, noticed: u8 },
+    /// Back with a fresh state at the tick's start without the plan: by its restart rule after
+    /// an unplanned loss, or by itself.
+    Rejoined { slot: u32, restarted: bool },
+    /// Its message of phase `phase` did not come in time.
+    Missed { slot: u32, phase: u8 },
+}
+
+/// What caused a played change.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub enum CauseRec {
+    /// `kind`: 0 kill, 1 stop, 2 continue, 3 crash, 4 silence, 5 rejoin; `phase` as above.
+    Fault {
+        kind: u8,
+        duration: Option<u32>,
+        phase: u8,
+    },
+    Restart,
+    AbsenceOver,
+}
+
+/// What a played fault did.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub enum OutcomeRec {
+    /// Lost before phase `0`.
+    Lost(u8),
+    Absent,
+    Back,
+    Rejoined,
+    /// Nothing: 0 lost, 1 absent already, 2 not stopped, 3 not lost, 4 late.
+    Skipped(u8),
 }
 
 /// One agent after a tick.

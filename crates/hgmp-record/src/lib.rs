@@ -14,6 +14,8 @@ mod compare;
 mod crc;
 pub mod draw;
 pub mod error;
+pub mod events;
+pub mod faults_out;
 pub mod format;
 pub mod params;
 pub mod reader;

@@ -6,7 +6,7 @@
 use crate::crc::crc32;
 use crate::error::RecordError;
 use crate::format::{
-    AgentRef, End, FORMAT_VERSION, Frame, Header, MAGIC, OLDEST_FORMAT, Record, RoleRec,
+    AgentRef, End, FORMAT_VERSION, Frame, Header, MAGIC, OLDEST_FORMAT, Record, RecordV2, RoleRec,
     TaskStateRec,
 };
 use crate::params::{self, take};
@@ -84,7 +84,7 @@ impl Recording {
                     if end.is_some() {
                         return Err(corrupt(record, offset, "data after the end record".into()));
                     }
-                    match decode::<Record>(payload, record, offset)? {
+                    match decode_record(payload, version, record, offset)? {
                         Record::Frame(f) => {
                             let want = frames.len() as u32;
                             if want >= params.iterations {
@@ -197,6 +197,22 @@ fn header(payload: &[u8], version: u32, offset: u64) -> Result<Header, RecordErr
     })
 }
 
+/// A record after the header, of format `version` (a frame of format 2 has no events).
+fn decode_record(
+    payload: &[u8],
+    version: u32,
+    record: u64,
+    offset: u64,
+) -> Result<Record, RecordError> {
+    if version >= 3 {
+        return decode::<Record>(payload, record, offset);
+    }
+    Ok(match decode::<RecordV2>(payload, record, offset)? {
+        RecordV2::Frame(f) => Record::Frame(f.into()),
+        RecordV2::End(e) => Record::End(e),
+    })
+}
+
 fn decode<T: serde::de::DeserializeOwned>(
     payload: &[u8],
     record: u64,
@@ -276,6 +292,7 @@ impl<'a> Records<'a> {
 
 /// What every frame must fit: the header's agents and grid.
 struct Shape {
+    agents: Vec<hgmp_model::messages::AgentId>,
     roles: Vec<RoleRec>,
     hunters: u32,
     tiles: u32,
@@ -283,11 +300,11 @@ struct Shape {
 
 impl Shape {
     fn new(p: &Params, header: &Header) -> Result<Shape, RecordError> {
-        let expected = hgmp_model::world::World::new(p)
+        let agents: Vec<hgmp_model::messages::AgentId> = hgmp_model::world::World::new(p)
             .map_err(|e| RecordError::BadParams(e.to_string()))?
             .agents()
-            .map(crate::format::AgentRef::from)
-            .collect::<Vec<_>>();
+            .collect();
+        let expected: Vec<AgentRef> = agents.iter().copied().map(AgentRef::from).collect();
         if expected != header.agents {
             return Err(RecordError::BadParams(format!(
                 "the header lists {} agents, the configuration makes {}",
@@ -296,6 +313,7 @@ impl Shape {
             )));
         }
         Ok(Shape {
+            agents,
             roles: header.agents.iter().map(|a| a.role).collect(),
             hunters: p.hunters,
             tiles: p.grid_width * p.grid_height,
@@ -391,6 +409,10 @@ impl Shape {
         }
         for &s in &f.lost {
             slot("a lost agent", s)?;
+        }
+        let agent = |s: u32| self.agents.get(s as usize).copied();
+        for e in &f.events {
+            crate::events::event(e, t, agent).map_err(|what| format!("tick {t}: an event: {what}"))?;
         }
         Ok(())
     }

@@ -1,11 +1,14 @@
 //! Replay: run the recorded mission again in this process from the header (same config, same
-//! seed, hence the same mission) and compare it with the recording tick by tick.
+//! seed, hence the same mission), playing what the recording says happened to its agents at
+//! each tick (faults planned or not, losses, rejoins), and compare it with the recording tick by
+//! tick.
 
 use crate::error::RecordError;
-use crate::format::Frame;
+use crate::format::{EventRec, Frame};
 use crate::reader::Recording;
 use crate::{capture, compare};
 use hgmp_engine::inproc::InProc;
+use hgmp_engine::playbook::Playbook;
 use hgmp_model::world::World;
 
 /// The first tick whose recorded frame is not the re-simulated one.
@@ -27,13 +30,14 @@ pub struct Verified {
     /// Ticks compared (every frame of the recording).
     pub ticks: u32,
     pub first_mismatch: Option<Mismatch>,
-    /// Whether the re-simulated report is byte for byte the recorded one (None: the recording
-    /// has no end record).
+    /// Whether the re-simulated report is byte for byte the recorded one, but for its
+    /// `degraded` lines (a re-simulation plays what happened as planned), if the recording
+    /// has any (None: the recording has no end record).
     pub report_matches: Option<bool>,
-    /// The first tick in which the recorded mission lost an agent: a re-simulation has no
-    /// faults, so it cannot follow the mission from there (or from the deadlines the agent
-    /// missed before).
-    pub first_fault: Option<u32>,
+    /// The first tick from which a re-simulation cannot follow the mission for sure: an agent
+    /// missed a phase deadline there (what it did late is not in the recording), or a
+    /// recording of format 2 lost an agent (it does not say where in the tick).
+    pub untrusted_from: Option<u32>,
 }
 
 impl Verified {
@@ -55,7 +59,14 @@ pub fn resimulate(
         params.iterations = (rec.frames.len() as u32).max(1);
     }
     let mut world = World::new(&params).map_err(|e| RecordError::Simulation(e.to_string()))?;
+    let agents: Vec<_> = world.agents().collect();
+    let script = crate::events::script(&rec.frames, &agents);
     let mut transport = InProc::new(&world);
+    if !script.is_empty() {
+        // The world process checks the invariant every tick: its report counts the breaks.
+        world.check_every_tick(true);
+        transport = transport.playing(Playbook::Script(script));
+    }
     hgmp_engine::run_inspected(&mut world, &mut transport, |w, t| {
         if let Some(f) = rec.frames.get(w.tick() as usize - 1) {
             on_tick(w, t, f);
@@ -93,19 +104,39 @@ pub fn verify(rec: &Recording) -> Result<Verified, RecordError> {
             what: format!("the re-simulated mission ended after {ticks} ticks"),
         });
     }
-    let report_matches = rec
-        .end
-        .as_ref()
-        .map(|e| hgmp_engine::output::to_json(&rec.params, &report) == e.report_json);
-    let first_fault = rec
-        .frames
-        .iter()
-        .find(|f| !f.lost.is_empty())
-        .map(|f| f.tick);
+    let report_matches = rec.end.as_ref().map(|e| {
+        let replayed = hgmp_engine::output::to_json(&rec.params, &report);
+        replayed == e.report_json || replayed == without_degraded(rec, &e.report_json)
+    });
     Ok(Verified {
         ticks,
         first_mismatch,
         report_matches,
-        first_fault,
+        untrusted_from: untrusted_from(rec),
     })
+}
+
+/// The recorded report without its `degraded` lines (written again as `--json` writes it).
+fn without_degraded(rec: &Recording, json: &str) -> String {
+    match hgmp_engine::output::from_json(json) {
+        Ok(mut r) => {
+            r.degraded.clear();
+            hgmp_engine::output::to_json(&rec.params, &r)
+        }
+        Err(_) => String::new(),
+    }
+}
+
+/// See [`Verified::untrusted_from`].
+pub fn untrusted_from(rec: &Recording) -> Option<u32> {
+    let old = rec.header.format_version < 3;
+    rec.frames
+        .iter()
+        .find(|f| {
+            (old && !f.lost.is_empty())
+                || f.events
+                    .iter()
+                    .any(|e| matches!(e, EventRec::Missed { .. }))
+        })
+        .map(|f| f.tick)
 }

@@ -135,7 +135,6 @@ mod tests {
             tick,
             how: String::new(),
             after_ticks: Some(after),
-            after_ms: None,
         }
     }
 

@@ -86,7 +86,6 @@ pub(crate) fn sample(params: &Params) -> Report {
             tick: 0,
             how: String::new(),
             after_ticks: Some(0),
-            after_ms: Some(0.0),
         }],
         recoveries: vec![Recovery {
             agent: String::new(),

@@ -46,13 +46,15 @@ pub enum Exit {
     Aborted,
 }
 
-/// Faults an agent plays on itself (the launcher's `crash` and `silence`), and the misbehaving
-/// fixtures of the tests. The default behaves.
+/// Faults an agent plays on itself (the fault plan's crashes and absences), and the
+/// misbehaving fixtures of the tests. The default behaves.
 #[derive(Clone, Debug, Default, PartialEq, Eq)]
 pub struct Behaviour {
     /// Abort (SIGABRT) on receiving the observation of this tick.
     pub crash_at: Vec<u32>,
-    /// Answer nothing from the first tick to the second (excluded), then carry on.
+    /// Absent from the first tick to the second (excluded): take no part in the phases of
+    /// those ticks (a `silence`, or a `stop`: after its SIGCONT the phases it missed are
+    /// passed over), then carry on with its state.
     pub silence: Vec<(u32, u32)>,
     /// Join, then never read or answer anything again (until killed).
     pub hang_after_join: bool,
@@ -86,6 +88,9 @@ pub struct AgentProcess {
     said_waiting: bool,
     /// The node each slot joined from, as the world last published it in `obs` (0: none).
     nodes: phases::Nodes,
+    /// A hunter's: by gatherer index, whether this tick's observation counts it out (absent
+    /// or lost): such a gatherer is asked nothing.
+    gatherers_away: Vec<bool>,
     last_heard: Instant,
     last_world_check: Instant,
     mission_name: String,
@@ -167,6 +172,7 @@ impl AgentProcess {
             world: file.world(),
             said_waiting: false,
             nodes: phases::Nodes::default(),
+            gatherers_away: Vec::new(),
             last_heard: Instant::now(),
             last_world_check: Instant::now(),
             member: true,

@@ -118,10 +118,16 @@ pub(super) struct IpcPeers<'a> {
     pub refused: u32,
     /// Requests that got no answer (the gatherer could not be reached, or was too slow).
     pub unanswered: u32,
+    /// By gatherer index: absent or lost in this tick's observation (asked nothing: the
+    /// in-process engine's peers give no answer for them either).
+    pub away: Vec<bool>,
 }
 
 impl Peers for IpcPeers<'_> {
     fn request(&mut self, gatherer: u32, from_hunter: u32, req: HunterRequest) -> Reply {
+        if self.away.get(gatherer as usize).copied().unwrap_or(false) {
+            return Reply::NoAnswer;
+        }
         let link = match self.ports.link(self.node, self.opener, gatherer) {
             Ok(l) => l,
             Err(e) => {

@@ -39,6 +39,7 @@ impl Nodes {
             .and_then(|s| s.payload().get(slot as usize))
             .map_or(0, |w| convert::node_from_wire(w.node))
     }
+
 }
 
 /// Whether `node` is the node the agent of `slot` joined from (as the world said in `obs`).
@@ -88,6 +89,27 @@ impl AgentProcess {
             let items = s.payload();
             if items.len() != p.items as usize {
                 continue;
+            }
+            // A sample of another tick (an agent back from a stop reads what it missed): not
+            // this tick's, and not refused either.
+            let kind = world_to_agent::kind::OBSERVATION;
+            if !items
+                .get(self.slot as usize)
+                .is_some_and(|w| fits(&w.header, self.mission, kind, Some(tick)))
+            {
+                continue;
+            }
+            if matches!(self.agent, Agent::Hunter(_)) {
+                // Whom not to ask in phase 4: gatherers the world counts out this tick.
+                let gatherers = &self.agents;
+                self.gatherers_away.clear();
+                self.gatherers_away.extend(
+                    items
+                        .iter()
+                        .zip(gatherers)
+                        .filter(|(_, a)| a.role == hgmp_model::messages::Role::Gatherer)
+                        .map(|(w, _)| w.status != world_to_agent::status::MEMBER),
+                );
             }
             let mut hold_nodes = false;
             if let Some(w) = items.get(self.slot as usize) {
@@ -187,8 +209,13 @@ impl AgentProcess {
             .map_err(|e| IpcError::iox("receiving the board", e))?
         {
             let items = s.payload();
-            // Phase 4's list of the hunters involved (`involved`) is not a board.
-            if items.len() != p.items as usize || convert::is_involved_list(items) {
+            // Phase 4's list of the hunters involved (`involved`) is not a board, nor is a
+            // board of another tick (read after a stop).
+            let kind = world_to_agent::kind::BOARD;
+            let stale = items
+                .first()
+                .is_some_and(|w| w.header.tick != tick && fits(&w.header, self.mission, kind, None));
+            if items.len() != p.items as usize || convert::is_involved_list(items) || stale {
                 continue;
             }
             board.clear();
@@ -316,6 +343,7 @@ impl AgentProcess {
             return Ok(());
         }
         self.involved_in = Some(tick);
+        let away = self.gatherers_away.clone();
         let mut peers = IpcPeers {
             mission: self.mission,
             slot: self.slot,
@@ -327,6 +355,7 @@ impl AgentProcess {
             deadline: self.reply_deadline,
             refused: 0,
             unanswered: 0,
+            away,
         };
         let (report, refused) = host::negotiate(h, &mut readiness, &mut peers);
         self.refused += refused + peers.refused;

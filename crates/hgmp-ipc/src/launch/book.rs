@@ -1,23 +1,25 @@
 //! The launcher's book, sans-IO: the state machine behind `hgmp run`. The launcher's loop
 //! (`launch/mod.rs`) tells it what the world said and what it saw of the agent processes
-//! ([`Event`]); the book decides, by the fault schedule and the `[restart]` rules, and answers
-//! with what to do ([`Action`]: start, signal or kill a process, look at them all, write a line
-//! to the world). No process, pipe or clock in here: times come with the events.
+//! ([`Event`]); the book decides, by the fault plan (`hgmp_model::fault_plan`: the schedule and
+//! the `[restart]` rules, the same the in-process engine plays) and answers with what to do
+//! ([`Action`]: start, signal or kill a process, look at them all, write a line to the world).
+//! No process, pipe or clock in here: times come with the events.
 //!
 //! Call order: [`Launcher::handle`] an event, then [`Launcher::poll_action`] until it gives
 //! none, handing each action's answer (`Look`, `Play`) back to `handle` before the next poll.
-//! A tick's faults are played one at a time, in the schedule's order; then the processes are
-//! looked at, so that the world hears of the deaths they caused before its `go`.
+//! A tick's signals are sent one at a time, in the plan's order; then the processes are looked
+//! at, so that the world hears of the deaths they caused before what the plan did (`played`
+//! lines) and its `go`.
 
-use super::journal::{Heard, Journal, Played};
+use super::journal::{Delivered, Heard, Journal};
 use super::reports::{Collected, Reports, collect};
-use super::slot::{AfterLoss, AgentSlot, EarlyDeath};
+use super::slot::{AgentSlot, EarlyDeath, wants_restart};
 use crate::error::IpcError;
 use crate::supervise::{BlockKind, LauncherLine, Progress, WorldLine};
 use hgmp_config::faults::Restart;
-use hgmp_model::faults::{FaultEvent, FaultKind};
+use hgmp_model::fault_plan::{Change, FaultPlan, Played, SelfPlayed};
+use hgmp_model::faults::{Cut, FaultKind};
 use hgmp_model::messages::AgentId;
-use hgmp_model::params::Params;
 use std::collections::VecDeque;
 use std::process::ExitStatus;
 use std::time::Instant;
@@ -123,14 +125,14 @@ pub enum Signal {
 /// What the book asks the loop to do.
 #[derive(Clone, Debug, PartialEq)]
 pub enum Action {
-    /// Start `agent`'s process; it plays the schedule's `crash` and `silence` faults from tick
-    /// `from` on.
+    /// Start `agent`'s process for tick `from`; it plays `plays` itself (the plan's crashes
+    /// and absences).
     Spawn {
         agent: AgentId,
         from: u32,
+        plays: SelfPlayed,
     },
-    /// Play a fault on `agent`'s process: if it runs, send `signal` (none: a fault the agent
-    /// plays itself, or a `continue` of a process that is not stopped). Answer `Played`.
+    /// Send a fault's signal to `agent`'s process, if it runs. Answer `Played`.
     Play {
         agent: AgentId,
         signal: Option<Signal>,
@@ -155,21 +157,25 @@ enum Stage {
     AwaitingStart,
     /// The mission runs, between ticks.
     Running,
-    /// A tick's faults are being played: `playing` waits for its outcome, `rest` come next.
+    /// A tick's signals are being sent: `playing` waits for its outcome (since `at`), `rest`
+    /// come next, `done` were played.
     Playing {
         tick: u32,
-        playing: Option<FaultEvent>,
-        rest: VecDeque<FaultEvent>,
+        playing: Option<(Played, Instant)>,
+        rest: VecDeque<Played>,
+        done: Vec<Played>,
     },
-    /// A tick's faults were played; the look that follows comes before `go`.
-    AwaitingLook { tick: u32 },
+    /// A tick's signals were sent; the look that follows comes before what the plan did is
+    /// told, and `go`.
+    AwaitingLook { tick: u32, played: Vec<Played> },
 }
 
-/// The launcher's book: every local agent's slot, the fault schedule, the restart rules, what
-/// was played and heard, and the world's blocks.
+/// The launcher's book: every local agent's slot, the fault plan, the restart rules, what was
+/// played and heard, and the world's blocks.
 pub struct Launcher {
     slots: Vec<AgentSlot>,
-    schedule: Vec<FaultEvent>,
+    plan: FaultPlan,
+    /// For the restarts before the start, and how a process's end counts for its rule.
     restart: Restart,
     /// Agents of other hosts take part: they may still be there, or come back (the world
     /// decides when every agent is lost).
@@ -184,16 +190,12 @@ pub struct Launcher {
 }
 
 impl Launcher {
-    /// The book of a launch that starts `local` (in slot order) and plays `schedule` on them.
-    pub fn new(
-        local: Vec<AgentId>,
-        schedule: Vec<FaultEvent>,
-        restart: Restart,
-        remote: bool,
-    ) -> Self {
+    /// The book of a launch that starts `local` (in slot order) and plays `plan` on them
+    /// (`restart`: the rules the plan was made with).
+    pub fn new(local: Vec<AgentId>, plan: FaultPlan, restart: Restart, remote: bool) -> Self {
         Launcher {
             slots: local.into_iter().map(AgentSlot::new).collect(),
-            schedule,
+            plan,
             restart,
             remote,
             stage: Stage::AwaitingReady,
@@ -208,7 +210,16 @@ impl Launcher {
     /// Whether the world must wait for `go` before every tick: faults are played, or agents
     /// may be restarted.
     pub fn supervised(&self) -> bool {
-        !self.schedule.is_empty() || self.restart.any()
+        !self.plan.is_empty() || self.restart.any()
+    }
+
+    /// A start of `agent` for tick `from`, with what its process plays itself.
+    fn spawn(&self, agent: AgentId, from: u32) -> Action {
+        Action::Spawn {
+            agent,
+            from,
+            plays: self.plan.self_played(agent, from),
+        }
     }
 
     /// Take in what the loop saw; the book's answer is in [`Self::poll_action`].
@@ -216,7 +227,7 @@ impl Launcher {
         match event {
             Event::Ready => self.ready(),
             Event::Started => self.started(),
-            Event::Tick(tick) => self.tick(tick),
+            Event::Tick(tick) => self.tick(tick, now),
             Event::Lost {
                 agent,
                 tick,
@@ -280,11 +291,9 @@ impl Launcher {
         if self.stage != Stage::AwaitingReady {
             return;
         }
-        for s in &self.slots {
-            self.actions.push_back(Action::Spawn {
-                agent: s.id,
-                from: 0,
-            });
+        for i in 0..self.slots.len() {
+            let spawn = self.spawn(self.slots[i].id, 0);
+            self.actions.push_back(spawn);
         }
         self.actions.push_back(Action::Mark("spawned"));
         self.stage = Stage::AwaitingStart;
@@ -304,6 +313,7 @@ impl Launcher {
             self.slots[i].lost = false;
             self.slots[i].joined = true;
         }
+        self.plan.rejoined(agent);
         self.journal.rejoins.push((agent, tick, recovered));
     }
 
@@ -317,19 +327,16 @@ impl Launcher {
         }
     }
 
-    /// Apply slot `i`'s restart rule to its loss in `tick`.
+    /// Slot `i` was lost in `tick` without the plan: its rule decides, by how its process
+    /// ended (`exit`; none: still there), whether the plan restarts it. A process still there
+    /// (stopped, hung) is killed at once, so that it can never come back as a twin.
     fn after_loss(&mut self, i: usize, tick: u32, exit: Option<ExitStatus>) {
-        let rule = self.restart.rule(self.slots[i].id);
-        match self.slots[i].lost(&rule, tick, exit) {
-            AfterLoss::Stays => {}
-            AfterLoss::NoRestartLeft => {
-                warn!(agent = %self.slots[i].id, max = rule.max, "lost again: no restart left");
-            }
-            AfterLoss::RestartAt { kill_first, .. } => {
-                if kill_first {
-                    self.actions.push_back(Action::Kill(self.slots[i].id));
-                }
-            }
+        let id = self.slots[i].id;
+        let restart = wants_restart(self.restart.rule(id).mode, exit);
+        self.plan.lost(id, tick, restart);
+        if restart && exit.is_none() {
+            self.slots[i].stopped = false;
+            self.actions.push_back(Action::Kill(id));
         }
     }
 }
@@ -337,55 +344,63 @@ impl Launcher {
 // ---- a tick: its faults, the look after them, and `go` -------------------------------------
 
 impl Launcher {
-    fn tick(&mut self, tick: u32) {
+    fn tick(&mut self, tick: u32, now: Instant) {
         self.last_tick = tick;
-        let rest = self
-            .schedule
-            .iter()
-            .filter(|e| e.tick == tick)
-            .copied()
-            .collect();
+        let rest = self.plan.begin_tick(tick).into();
         self.stage = Stage::Playing {
             tick,
             playing: None,
             rest,
+            done: Vec::new(),
         };
-        self.play_next();
+        self.play_next(now);
     }
 
-    /// Ask for the next fault of the tick to be played, or, when none is left, for the look
-    /// before `go`.
-    fn play_next(&mut self) {
-        let Stage::Playing {
-            tick,
-            playing,
-            rest,
-        } = &mut self.stage
-        else {
-            return;
-        };
-        let tick = *tick;
-        while let Some(fault) = rest.pop_front() {
-            let Some(i) = self.slots.iter().position(|s| s.id == fault.agent) else {
-                continue;
-            };
-            let signal = match fault.kind {
-                FaultKind::Kill => Some(Signal::Kill),
-                FaultKind::Stop => Some(Signal::Stop),
-                FaultKind::Continue if self.slots[i].stopped => Some(Signal::Continue),
-                // Played by the agent itself (told at its start), or nothing to continue:
-                // the outcome says whether its process runs.
-                FaultKind::Continue | FaultKind::Crash | FaultKind::Silence => None,
-            };
-            *playing = Some(fault);
-            self.actions.push_back(Action::Play {
-                agent: fault.agent,
-                signal,
-            });
-            return;
+    /// The signal that makes what `p` did happen to its agent's process, if one does: a
+    /// crash, a silence and the absences are played by the process itself (told at its start),
+    /// a kill during a tick by the world.
+    fn signal_of(&self, p: &Played) -> Option<Signal> {
+        let fault = p.fault()?;
+        let stopped = self.slot_of(p.agent).is_some_and(|i| self.slots[i].stopped);
+        match (fault.kind, p.change()?) {
+            (FaultKind::Kill, Change::Lost(Cut::Observe)) => Some(Signal::Kill),
+            // A stopped process cannot abort itself.
+            (FaultKind::Crash, Change::Lost(_)) if stopped => Some(Signal::Kill),
+            (FaultKind::Stop, Change::Absent) => Some(Signal::Stop),
+            (FaultKind::Continue, Change::Back) => Some(Signal::Continue),
+            _ => None,
         }
-        self.stage = Stage::AwaitingLook { tick };
-        self.actions.push_back(Action::Look);
+    }
+
+    /// Ask for the next signal of the tick, or, when none is left, for the look before `go`.
+    fn play_next(&mut self, now: Instant) {
+        loop {
+            let Stage::Playing { rest, .. } = &mut self.stage else {
+                return;
+            };
+            let Some(p) = rest.pop_front() else {
+                break;
+            };
+            let signal = self.signal_of(&p);
+            let local = self.slot_of(p.agent).is_some();
+            let Stage::Playing { playing, done, .. } = &mut self.stage else {
+                return;
+            };
+            if signal.is_some() && local {
+                *playing = Some((p, now));
+                self.actions.push_back(Action::Play {
+                    agent: p.agent,
+                    signal,
+                });
+                return;
+            }
+            done.push(p);
+        }
+        if let Stage::Playing { tick, done, .. } = &mut self.stage {
+            let (tick, played) = (*tick, std::mem::take(done));
+            self.stage = Stage::AwaitingLook { tick, played };
+            self.actions.push_back(Action::Look);
+        }
     }
 
     fn played(&mut self, outcome: Outcome, now: Instant) {
@@ -393,41 +408,38 @@ impl Launcher {
             warn!("an outcome of a fault while none is played: ignored");
             return;
         };
-        let Some(fault) = playing.take() else {
+        let Some((p, asked)) = playing.take() else {
             warn!("an outcome of a fault while none is played: ignored");
             return;
         };
-        let Some(i) = self.slot_of(fault.agent) else {
-            return self.play_next();
-        };
-        let slot = &mut self.slots[i];
-        let (executed, note) = match outcome {
+        let signal = self.signal_of(&p);
+        let (sent, note) = match outcome {
             Outcome::NotRunning => (false, "the agent's process was not running".to_owned()),
             Outcome::Failed(why) => (false, why),
-            Outcome::Done => match fault.kind {
-                FaultKind::Continue if !slot.stopped => (
-                    false,
-                    "the agent was not stopped (restarted since?)".to_owned(),
-                ),
-                FaultKind::Kill | FaultKind::Continue => {
-                    slot.stopped = false;
-                    (true, String::new())
-                }
-                FaultKind::Stop => {
-                    slot.stopped = true;
-                    (true, String::new())
-                }
-                FaultKind::Crash | FaultKind::Silence => (true, String::new()),
-            },
+            Outcome::Done => (true, String::new()),
         };
-        info!(agent = %fault.agent, tick = fault.tick, kind = fault.kind.name(), executed, "fault");
-        self.journal.faults.push(Played {
-            fault,
-            executed,
+        if let Some(i) = self.slot_of(p.agent) {
+            match signal {
+                Some(Signal::Stop) => self.slots[i].stopped = sent,
+                Some(Signal::Kill | Signal::Continue) => self.slots[i].stopped = false,
+                None => {}
+            }
+        }
+        if !sent {
+            // The model has the fault anyway (the world marks it at its tick).
+            warn!(agent = %p.agent, tick = p.tick, "the fault's signal was not sent: {note}");
+        }
+        info!(agent = %p.agent, tick = p.tick, ?signal, sent, "fault");
+        self.journal.delivered.push(Delivered {
+            played: p,
+            sent,
             note,
-            at: now,
+            took: now.saturating_duration_since(asked),
         });
-        self.play_next();
+        if let Stage::Playing { done, .. } = &mut self.stage {
+            done.push(p);
+        }
+        self.play_next(now);
     }
 
     /// What the loop saw exit: the world hears of each at once (`died`). Before the start, a
@@ -446,14 +458,16 @@ impl Launcher {
                     self.tell(LauncherLine::Stop(why.clone()));
                     stopped = Some(why);
                 }
-            } else if !self.slots[i].joined && self.slots[i].restart_at.is_none() {
+            } else if !self.slots[i].joined && !self.slots[i].lost {
                 warn!(agent = %e.agent, status = %e.status, "a restarted agent died before it joined");
+                self.slots[i].lost = true;
                 self.after_loss(i, self.last_tick, Some(e.status));
             }
         }
         self.stop_reason = self.stop_reason.take().or(stopped);
-        if let Stage::AwaitingLook { tick } = self.stage {
-            self.go(tick);
+        if let Stage::AwaitingLook { tick, played } = &mut self.stage {
+            let (tick, played) = (*tick, std::mem::take(played));
+            self.go(tick, played);
         }
     }
 
@@ -464,7 +478,8 @@ impl Launcher {
         let why = match self.slots[i].died_early(&self.restart.rule(id), status) {
             EarlyDeath::Restart => {
                 warn!(agent = %id, %status, "died before the mission started: restarting it");
-                self.actions.push_back(Action::Spawn { agent: id, from: 0 });
+                let spawn = self.spawn(id, 0);
+                self.actions.push_back(spawn);
                 return None;
             }
             EarlyDeath::NoRestartLeft => " and has no restart left",
@@ -475,22 +490,40 @@ impl Launcher {
         ))
     }
 
-    /// The tick's faults were played and the world knows of the deaths: restart the agents due
-    /// now, and let the tick begin, or stop the mission if no agent is left or coming back.
-    fn go(&mut self, tick: u32) {
+    /// The tick's signals were sent and the world knows of the deaths: start the agents the
+    /// plan has rejoin now (whatever is left of an old process killed first), tell the world
+    /// what the plan did, and let the tick begin; or stop the mission if no agent is left or
+    /// coming back.
+    fn go(&mut self, tick: u32, played: Vec<Played>) {
         let mut restarted = Vec::new();
-        for s in &mut self.slots {
-            if s.restart_due(tick) {
-                info!(agent = %s.id, tick, restarts = s.restarts, "restarting");
-                self.actions.push_back(Action::Spawn {
-                    agent: s.id,
-                    from: tick,
-                });
-                self.journal.restarts.push((s.id, tick));
-                restarted.push(s.id);
+        for p in &played {
+            let Some(i) = self.slot_of(p.agent) else {
+                continue;
+            };
+            match p.change() {
+                Some(Change::Lost(_)) => self.slots[i].lost = true,
+                Some(Change::Rejoined) => {
+                    info!(agent = %p.agent, tick, "restarting");
+                    self.actions.push_back(Action::Kill(p.agent));
+                    let spawn = self.spawn(p.agent, tick);
+                    self.actions.push_back(spawn);
+                    let s = &mut self.slots[i];
+                    s.stopped = false;
+                    s.joined = false;
+                    s.lost = false;
+                    self.journal.restarts.push((p.agent, tick));
+                    restarted.push(p.agent);
+                }
+                _ => {}
             }
         }
-        let none_back = self.slots.iter().all(AgentSlot::gone);
+        for p in played {
+            self.tell(LauncherLine::Played(p));
+        }
+        let none_back = self
+            .slots
+            .iter()
+            .all(|s| s.lost && !self.plan.coming_back(s.id));
         // Agents of other hosts may still be there, or come back: the world decides.
         if none_back
             && restarted.is_empty()
@@ -521,17 +554,15 @@ impl Launcher {
             .collect()
     }
 
-    /// The mission's result from what the world sent, with the journal of faults written into
-    /// its reports when the mission was supervised. Without a report, the error says why: the
-    /// launcher's reason if it stopped the mission, else the world's `status`.
-    pub fn finish(
-        self,
-        params: &Params,
-        mission: &str,
-        status: ExitStatus,
-    ) -> Result<Collected, IpcError> {
-        let journal = self.supervised().then_some(&self.journal);
-        match collect(self.reports, journal, params)? {
+    /// What the launcher did and heard of faults.
+    pub fn journal(&self) -> &Journal {
+        &self.journal
+    }
+
+    /// The mission's result from what the world sent. Without a report, the error says why:
+    /// the launcher's reason if it stopped the mission, else the world's `status`.
+    pub fn finish(self, mission: &str, status: ExitStatus) -> Result<Collected, IpcError> {
+        match collect(self.reports) {
             Some(got) => Ok(got),
             None => Err(match self.stop_reason {
                 Some(why) => IpcError::Stopped(format!("mission {mission} stopped: {why}")),

@@ -3,6 +3,9 @@
 
 use super::*;
 use hgmp_config::faults::{RestartMode, RestartRule};
+use hgmp_model::fault_plan::{Cause, Skip};
+use hgmp_model::faults::FaultEvent;
+use hgmp_model::params::Params;
 use std::os::unix::process::ExitStatusExt;
 
 use hgmp_model::messages::Role;
@@ -37,6 +40,7 @@ fn fault(tick: u32, agent: AgentId, kind: FaultKind) -> FaultEvent {
         agent,
         kind,
         duration: None,
+        phase: Cut::Observe,
     }
 }
 
@@ -56,9 +60,30 @@ fn exit(agent: AgentId, status: ExitStatus) -> Exit {
     }
 }
 
-/// A team of two hunters and a gatherer, all started here.
+/// A team of two hunters and a gatherer, all started here, playing `schedule`.
 fn book(schedule: Vec<FaultEvent>, restart: Restart) -> Launcher {
-    Launcher::new(vec![H0, H1, G0], schedule, restart, false)
+    let team = vec![H0, H1, G0];
+    let plan = FaultPlan::new(&team, schedule, 100, |id| restart.rejoin_rule(id));
+    Launcher::new(team, plan, restart, false)
+}
+
+/// The start of `agent` for tick `from` with nothing to play itself.
+fn spawn(agent: AgentId, from: u32) -> Action {
+    Action::Spawn {
+        agent,
+        from,
+        plays: SelfPlayed::default(),
+    }
+}
+
+/// What the book tells the world the plan did.
+fn said(tick: u32, agent: AgentId, cause: Cause, outcome: Result<Change, Skip>) -> Action {
+    tell(LauncherLine::Played(Played {
+        tick,
+        agent,
+        cause,
+        outcome,
+    }))
 }
 
 fn step(b: &mut Launcher, event: Event) -> Vec<Action> {
@@ -99,13 +124,12 @@ fn quiet_tick(b: &mut Launcher, tick: u32, exits: Vec<Exit>) -> Vec<Action> {
 fn the_agents_start_when_the_world_is_ready() {
     let mut b = book(vec![], Restart::default());
     assert!(!b.supervised());
-    let spawn = |agent| Action::Spawn { agent, from: 0 };
     assert_eq!(
         step(&mut b, Event::Ready),
         vec![
-            spawn(H0),
-            spawn(H1),
-            spawn(G0),
+            spawn(H0, 0),
+            spawn(H1, 0),
+            spawn(G0, 0),
             Action::Mark("spawned"),
             Action::Look
         ]
@@ -134,7 +158,7 @@ fn a_child_that_dies_before_the_start_is_restarted_by_its_rule() {
         step(&mut b, Event::Looked(vec![exit(H1, exit_code(1))])),
         vec![
             tell(LauncherLine::Died(H1, 101)),
-            Action::Spawn { agent: H1, from: 0 }
+            spawn(H1, 0)
         ]
     );
     assert_eq!(b.stop_reason.as_deref(), None);
@@ -187,28 +211,28 @@ fn a_child_that_dies_before_the_start_without_a_rule_stops_the_mission() {
 }
 
 #[test]
-fn a_fault_is_played_at_its_tick_and_the_world_hears_of_it_before_go() {
+fn a_fault_is_signalled_at_its_tick_and_the_world_hears_of_it_before_go() {
     let schedule = vec![
         fault(3, H0, FaultKind::Kill),
         fault(3, H1, FaultKind::Stop),
         fault(5, H1, FaultKind::Continue),
         fault(5, G0, FaultKind::Crash),
     ];
-    let mut b = running(schedule, Restart::default());
+    let mut b = running(schedule.clone(), Restart::default());
     assert!(b.supervised());
     assert_eq!(
         quiet_tick(&mut b, 2, vec![]),
         vec![tell(LauncherLine::Go(2, vec![])), Action::Look]
     );
-    let play = |agent, signal| Action::Play { agent, signal };
-    assert_eq!(
-        step(&mut b, Event::Tick(3)),
-        vec![play(H0, Some(Signal::Kill))]
-    );
-    // One fault at a time, in the schedule's order.
+    let play = |agent, signal| Action::Play {
+        agent,
+        signal: Some(signal),
+    };
+    assert_eq!(step(&mut b, Event::Tick(3)), vec![play(H0, Signal::Kill)]);
+    // One signal at a time, in the plan's order.
     assert_eq!(
         step(&mut b, Event::Played(Outcome::Done)),
-        vec![play(H1, Some(Signal::Stop))]
+        vec![play(H1, Signal::Stop)]
     );
     assert_eq!(
         step(&mut b, Event::Played(Outcome::Done)),
@@ -219,82 +243,98 @@ fn a_fault_is_played_at_its_tick_and_the_world_hears_of_it_before_go() {
         step(&mut b, Event::Looked(vec![exit(H0, killed())])),
         vec![
             tell(LauncherLine::Died(H0, 100)),
+            said(3, H0, Cause::Fault(schedule[0]), Ok(Change::Lost(Cut::Observe))),
+            said(3, H1, Cause::Fault(schedule[1]), Ok(Change::Absent)),
             tell(LauncherLine::Go(3, vec![])),
             Action::Look
         ]
     );
     assert_eq!(
         step(&mut b, Event::Tick(5)),
-        vec![play(H1, Some(Signal::Continue))]
+        vec![play(H1, Signal::Continue)]
     );
-    // A crash is the agent's own: the launcher only asks whether its process runs.
+    // A crash is the agent's own (told at its start): no signal.
     assert_eq!(
         step(&mut b, Event::Played(Outcome::Done)),
-        vec![play(G0, None)]
+        vec![Action::Look]
     );
     assert_eq!(b.stopped_agents(), vec![]);
-    step(&mut b, Event::Played(Outcome::Done));
-    let played: Vec<(FaultKind, bool)> = b
+    let after = step(&mut b, Event::Looked(vec![]));
+    assert_eq!(
+        after[1],
+        said(5, G0, Cause::Fault(schedule[3]), Ok(Change::Lost(Cut::Observe)))
+    );
+    let sent: Vec<(FaultKind, bool)> = b
         .journal
-        .faults
+        .delivered
         .iter()
-        .map(|p| (p.fault.kind, p.executed))
+        .map(|d| (d.played.fault().unwrap().kind, d.sent))
         .collect();
     assert_eq!(
-        played,
+        sent,
         vec![
             (FaultKind::Kill, true),
             (FaultKind::Stop, true),
-            (FaultKind::Continue, true),
-            (FaultKind::Crash, true)
+            (FaultKind::Continue, true)
         ]
     );
+    assert_eq!(b.journal().timings().len(), 3);
+    assert!(b.journal().timings()[0].0 == "fault/kill");
 }
 
 #[test]
-fn a_fault_that_cannot_be_played_is_recorded_with_why() {
+fn what_the_plan_skips_is_told_and_signals_nothing() {
     let schedule = vec![
         fault(1, H0, FaultKind::Kill),
-        fault(1, H1, FaultKind::Continue),
+        fault(2, H0, FaultKind::Kill),
+        fault(2, H1, FaultKind::Continue),
+        FaultEvent {
+            phase: Cut::Move,
+            ..fault(2, G0, FaultKind::Kill)
+        },
+    ];
+    let mut b = running(schedule.clone(), Restart::default());
+    step(&mut b, Event::Tick(1));
+    step(&mut b, Event::Played(Outcome::NotRunning));
+    step(&mut b, Event::Looked(vec![]));
+    // The kill of a lost agent, the continue of one not stopped, a kill within the tick (the
+    // world's to make): no signal.
+    assert_eq!(step(&mut b, Event::Tick(2)), vec![Action::Look]);
+    assert_eq!(
+        step(&mut b, Event::Looked(vec![])),
+        vec![
+            said(2, H0, Cause::Fault(schedule[1]), Err(Skip::Lost)),
+            said(2, H1, Cause::Fault(schedule[2]), Err(Skip::NotStopped)),
+            said(2, G0, Cause::Fault(schedule[3]), Ok(Change::Lost(Cut::Move))),
+            tell(LauncherLine::Go(2, vec![])),
+            Action::Look
+        ]
+    );
+    // A signal not sent is noted; the model has the fault anyway.
+    assert_eq!(b.journal.delivered.len(), 1);
+    assert!(!b.journal.delivered[0].sent);
+    assert!(b.journal().timings().is_empty());
+    // An answer to no fault changes nothing.
+    assert_eq!(step(&mut b, Event::Played(Outcome::Done)), vec![]);
+}
+
+#[test]
+fn a_stopped_agent_that_crashes_is_killed() {
+    let schedule = vec![
         fault(1, G0, FaultKind::Stop),
+        fault(4, G0, FaultKind::Crash),
     ];
     let mut b = running(schedule, Restart::default());
+    step(&mut b, Event::Tick(1));
+    step(&mut b, Event::Played(Outcome::Done));
+    step(&mut b, Event::Looked(vec![]));
     assert_eq!(
-        step(&mut b, Event::Tick(1)),
+        step(&mut b, Event::Tick(4)),
         vec![Action::Play {
-            agent: H0,
+            agent: G0,
             signal: Some(Signal::Kill)
         }]
     );
-    // H1 is not stopped: nothing to send, only whether it runs.
-    assert_eq!(
-        step(&mut b, Event::Played(Outcome::NotRunning)),
-        vec![Action::Play {
-            agent: H1,
-            signal: None
-        }]
-    );
-    step(&mut b, Event::Played(Outcome::Done));
-    step(&mut b, Event::Played(Outcome::Failed("EPERM".into())));
-    let notes: Vec<(bool, &str)> = b
-        .journal
-        .faults
-        .iter()
-        .map(|p| (p.executed, p.note.as_str()))
-        .collect();
-    assert_eq!(
-        notes,
-        vec![
-            (false, "the agent's process was not running"),
-            (false, "the agent was not stopped (restarted since?)"),
-            (false, "EPERM")
-        ]
-    );
-    assert_eq!(b.stopped_agents(), vec![], "a failed stop stops nothing");
-    // An answer to no fault changes nothing.
-    step(&mut b, Event::Looked(vec![]));
-    assert_eq!(step(&mut b, Event::Played(Outcome::Done)), vec![]);
-    assert_eq!(b.journal.faults.len(), 3);
 }
 
 #[test]
@@ -314,7 +354,9 @@ fn a_lost_agent_is_restarted_at_the_tick_its_rule_decides() {
     assert_eq!(
         quiet_tick(&mut b, 7, vec![]),
         vec![
-            Action::Spawn { agent: H0, from: 7 },
+            Action::Kill(H0),
+            spawn(H0, 7),
+            said(7, H0, Cause::Restart, Ok(Change::Rejoined)),
             tell(LauncherLine::Go(7, vec![H0])),
             Action::Look
         ]
@@ -332,13 +374,7 @@ fn a_lost_agent_is_restarted_at_the_tick_its_rule_decides() {
         step(&mut b, lost(H0, 9, None)),
         vec![Action::Kill(H0), Action::Look]
     );
-    assert_eq!(
-        quiet_tick(&mut b, 14, vec![])[0],
-        Action::Spawn {
-            agent: H0,
-            from: 14
-        }
-    );
+    assert_eq!(quiet_tick(&mut b, 14, vec![])[1], spawn(H0, 14));
     // Its two restarts are used.
     step(&mut b, lost(H0, 20, Some(killed())));
     assert_eq!(
@@ -364,8 +400,7 @@ fn restart_policies_decide_by_how_the_process_ended() {
     for (mode, status, restarted) in cases {
         let mut b = running(vec![], rule(mode, 5, 0));
         step(&mut b, lost(G0, 2, status));
-        let first = quiet_tick(&mut b, 3, vec![]).remove(0);
-        let spawned = first == Action::Spawn { agent: G0, from: 3 };
+        let spawned = quiet_tick(&mut b, 3, vec![]).contains(&spawn(G0, 3));
         assert_eq!(spawned, restarted, "{mode:?} {status:?}");
     }
 }
@@ -374,19 +409,13 @@ fn restart_policies_decide_by_how_the_process_ended() {
 fn a_restarted_agent_that_dies_before_it_joins_is_lost_again() {
     let mut b = running(vec![], rule(RestartMode::Always, 3, 0));
     step(&mut b, lost(H1, 2, Some(killed())));
-    assert_eq!(
-        quiet_tick(&mut b, 3, vec![])[0],
-        Action::Spawn { agent: H1, from: 3 }
-    );
+    assert_eq!(quiet_tick(&mut b, 3, vec![])[1], spawn(H1, 3));
     // The world never had this process: the launcher applies the rule itself.
     assert_eq!(
         step(&mut b, Event::Looked(vec![exit(H1, exit_code(1))])),
         vec![tell(LauncherLine::Died(H1, 101))]
     );
-    assert_eq!(
-        quiet_tick(&mut b, 4, vec![])[0],
-        Action::Spawn { agent: H1, from: 4 }
-    );
+    assert_eq!(quiet_tick(&mut b, 4, vec![])[1], spawn(H1, 4));
     // A joined process that dies is the world's to report lost.
     step(
         &mut b,
@@ -416,7 +445,8 @@ fn a_mission_that_lost_every_agent_and_restarts_none_is_stopped() {
     );
     assert_eq!(b.stop_reason.as_deref(), Some(why));
     // With agents on other hosts, the world decides.
-    let mut b = Launcher::new(vec![H0], vec![], Restart::default(), true);
+    let plan = FaultPlan::new(&[H0], vec![], 100, |_| Default::default());
+    let mut b = Launcher::new(vec![H0], plan, Restart::default(), true);
     step(&mut b, Event::Ready);
     step(&mut b, Event::Started);
     step(&mut b, lost(H0, 1, Some(killed())));
@@ -500,89 +530,28 @@ fn the_final_report_is_taken_else_the_last_partial_one() {
     let mut b = book(vec![], Restart::default());
     step(&mut b, Event::Block(BlockKind::Partial, partial.clone()));
     step(&mut b, Event::Block(BlockKind::Final, fin.clone()));
-    let got = b.finish(&p, "m", exit_code(0)).unwrap();
-    assert_eq!(got.report_json, fin, "unsupervised: the world's bytes");
+    let got = b.finish("m", exit_code(0)).unwrap();
+    assert_eq!(got.report_json, fin, "the world's bytes");
     let mut b = book(vec![], Restart::default());
     step(&mut b, Event::Block(BlockKind::Partial, partial.clone()));
-    let got = b.finish(&p, "m", exit_code(1)).unwrap();
+    let got = b.finish("m", exit_code(1)).unwrap();
     assert_eq!(got.report_json, partial);
+    let _ = p;
 }
 
 #[test]
 fn without_a_report_the_launcher_says_why() {
-    let p = Params::paper();
     let mut b = running(vec![], Restart::default());
     for a in [H0, H1, G0] {
         step(&mut b, lost(a, 1, Some(killed())));
     }
     quiet_tick(&mut b, 2, vec![]);
-    let e = b.finish(&p, "m", exit_code(1)).unwrap_err();
+    let e = b.finish("m", exit_code(1)).unwrap_err();
     assert_eq!(
         e.to_string(),
         "mission m stopped: every agent was lost and none will be restarted"
     );
     let b = book(vec![], Restart::default());
-    let e = b.finish(&p, "m", exit_code(1)).unwrap_err();
+    let e = b.finish("m", exit_code(1)).unwrap_err();
     assert!(matches!(e, IpcError::WorldFailed { .. }), "{e}");
-}
-
-#[test]
-fn a_supervised_report_gets_the_faults_the_launcher_played_and_heard() {
-    let schedule = vec![
-        fault(3, H0, FaultKind::Stop),
-        fault(4, H0, FaultKind::Continue),
-    ];
-    let mut b = running(schedule, rule(RestartMode::Always, 1, 0));
-    let t0 = Instant::now();
-    let at = |ms| t0 + std::time::Duration::from_millis(ms);
-    b.handle(Event::Tick(3), at(0));
-    b.handle(Event::Played(Outcome::Done), at(1));
-    b.handle(Event::Looked(vec![]), at(1));
-    // The world gave up on the stopped agent 24 ms after the fault was played.
-    b.handle(lost_how(H0, 3, crate::supervise::DEADLINE), at(25));
-    b.handle(Event::Tick(4), at(30));
-    b.handle(Event::Played(Outcome::Done), at(30));
-    b.handle(Event::Looked(vec![]), at(30));
-    let rejoined = Event::Rejoined {
-        agent: H0,
-        tick: 4,
-        recovered: 2,
-    };
-    b.handle(rejoined, at(40));
-    while b.poll_action().is_some() {}
-    let (p, fin) = report_json(6);
-    let (_, early) = report_json(4);
-    b.handle(Event::Block(BlockKind::Final, fin), at(50));
-    b.handle(Event::Block(BlockKind::Snapshot(4), early), at(50));
-    let got = b.finish(&p, "m", exit_code(0)).unwrap();
-    let report = hgmp_engine::output::from_json(&got.report_json).unwrap();
-    let f = &report.faults;
-    assert_eq!((f.injected, f.detected, f.recovered), (1, 1, 1));
-    let kinds: Vec<(&str, bool, &str)> = f
-        .events
-        .iter()
-        .map(|e| (e.kind.as_str(), e.executed, e.note.as_str()))
-        .collect();
-    // The stop's process was killed at its loss: the continue found nothing stopped.
-    assert_eq!(
-        kinds,
-        vec![
-            ("stop", true, ""),
-            (
-                "continue",
-                false,
-                "the agent was not stopped (restarted since?)"
-            )
-        ]
-    );
-    assert_eq!(f.detections[0].after_ticks, Some(0));
-    assert_eq!(f.detections[0].after_ms, Some(24.0));
-    assert_eq!(f.detections[0].how, crate::supervise::DEADLINE);
-    assert_eq!(f.recoveries[0].how, "restart");
-    assert_eq!(f.recoveries[0].tasks_recovered, 2);
-    // A snapshot after 4 ticks has what came before tick 4 only.
-    let snap = hgmp_engine::output::from_json(&got.snapshots[0].1).unwrap();
-    assert_eq!(snap.faults.events.len(), 1);
-    assert_eq!(snap.faults.detections.len(), 1);
-    assert!(snap.faults.recoveries.is_empty());
 }

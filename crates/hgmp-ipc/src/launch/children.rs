@@ -5,7 +5,7 @@
 use super::LaunchArgs;
 use crate::env::MissionEnv;
 use crate::error::IpcError;
-use hgmp_model::faults::{FaultEvent, FaultKind};
+use hgmp_model::fault_plan::SelfPlayed;
 use hgmp_model::messages::AgentId;
 use std::path::PathBuf;
 use std::process::{Child, Command, Stdio};
@@ -120,38 +120,28 @@ pub(super) fn world_command(args: &LaunchArgs, name: &str, supervised: bool) -> 
     cmd
 }
 
-/// What starts an agent's process: the launch, the mission's name, its fault schedule.
+/// What starts an agent's process: the launch and the mission's name.
 pub(super) struct Spawner<'a> {
     pub(super) args: &'a LaunchArgs,
     pub(super) mission: &'a str,
-    pub(super) schedule: &'a [FaultEvent],
 }
 
 impl Spawner<'_> {
-    /// Start agent `id`; it plays the `crash` and `silence` faults of the schedule from tick
-    /// `from` on.
-    pub(super) fn agent(&self, id: AgentId, from: u32) -> Result<Child, IpcError> {
+    /// Start agent `id`; it plays `plays` itself (the fault plan's crashes, and its absences as
+    /// silences: a stopped process passes over what it missed).
+    pub(super) fn agent(&self, id: AgentId, plays: &SelfPlayed) -> Result<Child, IpcError> {
         let mut cmd = Command::new(&self.args.exe);
         cmd.arg(id.role.name())
             .arg(format!("--mission={}", self.mission))
             .arg("--id")
             .arg(id.index.to_string())
             .arg("--launched");
-        for e in self
-            .schedule
-            .iter()
-            .filter(|e| e.agent == id && e.tick >= from)
-        {
-            match e.kind {
-                FaultKind::Crash => {
-                    cmd.arg("--crash-at").arg(e.tick.to_string());
-                }
-                FaultKind::Silence => {
-                    cmd.arg("--silence")
-                        .arg(format!("{}:{}", e.tick, e.duration.unwrap_or(1)));
-                }
-                _ => {}
-            }
+        for t in &plays.crashes {
+            cmd.arg("--crash-at").arg(t.to_string());
+        }
+        for (from, until) in &plays.absences {
+            let ticks = until.map_or(u32::MAX - from, |u| u - from);
+            cmd.arg("--silence").arg(format!("{from}:{ticks}"));
         }
         cmd.args(log_args(&self.args.log_dir))
             .stdin(Stdio::null())

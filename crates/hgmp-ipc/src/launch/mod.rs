@@ -12,7 +12,8 @@
 
 use crate::env::{MissionEnv, runtime_root};
 use crate::error::IpcError;
-use hgmp_model::faults::{self, FaultEvent, FaultSpec};
+use hgmp_model::fault_plan::FaultPlan;
+use hgmp_model::faults::FaultSpec;
 use hgmp_model::messages::AgentId;
 use std::path::PathBuf;
 use std::process::ExitStatus;
@@ -98,11 +99,10 @@ pub fn launch(
     let spawner = Spawner {
         args,
         mission: &name,
-        schedule: &plan.schedule,
     };
     let mut book = Launcher::new(
         plan.local.clone(),
-        plan.schedule.clone(),
+        plan.faults,
         plan.mission.restart.clone(),
         !args.remote.is_empty(),
     );
@@ -110,7 +110,12 @@ pub fn launch(
     env.cleanup_after_world();
     let leftovers = env.leftovers();
     let status = ran?;
-    let got = book.finish(&plan.mission.params, &name, status)?;
+    if crate::timings::on() {
+        for (name, ns) in book.journal().timings() {
+            crate::timings::record(&name, ns);
+        }
+    }
+    let got = book.finish(&name, status)?;
     Ok(Launched {
         mission: name,
         report_json: got.report_json,
@@ -134,7 +139,8 @@ struct Plan {
     mission: hgmp_config::Mission,
     /// The agents this launcher starts (and plays faults on): not those of other hosts.
     local: Vec<AgentId>,
-    schedule: Vec<FaultEvent>,
+    /// The fault plan, the same the in-process engine plays.
+    faults: FaultPlan,
 }
 
 impl Plan {
@@ -157,17 +163,11 @@ impl Plan {
             team.len() as u64,
             mission.params.memory_estimate().processes(),
         )?;
-        let specs: Vec<FaultSpec> = mission.faults.iter().chain(&args.faults).copied().collect();
-        let schedule = faults::schedule(
-            &specs,
-            &local,
-            mission.params.iterations,
-            mission.params.seed,
-        );
+        let faults = hgmp_config::faults::plan(&mission, &args.faults, &local);
         Ok(Plan {
             mission,
             local,
-            schedule,
+            faults,
         })
     }
 }
@@ -235,7 +235,7 @@ fn carry_out(
     on_progress: &mut impl FnMut(Progress),
 ) -> Result<Option<Event>, IpcError> {
     match action {
-        Action::Spawn { agent, from } => agents.spawn(agent, from)?,
+        Action::Spawn { agent, plays, .. } => agents.spawn(agent, &plays)?,
         Action::Play { agent, signal } => {
             return Ok(Some(Event::Played(agents.play(agent, signal))));
         }

@@ -5,6 +5,7 @@
 use super::book::{Exit, Outcome, Signal};
 use super::children::Spawner;
 use crate::error::IpcError;
+use hgmp_model::fault_plan::SelfPlayed;
 use hgmp_model::messages::AgentId;
 use nix::sys::signal::{Signal as Sig, kill};
 use nix::unistd::Pid;
@@ -37,9 +38,9 @@ impl<'a> Agents<'a> {
         self.procs.iter_mut().find(|p| p.id == id)
     }
 
-    /// Start `id`'s process (its earlier one is dead), playing the schedule from tick `from`.
-    pub(super) fn spawn(&mut self, id: AgentId, from: u32) -> Result<(), IpcError> {
-        let child = self.spawner.agent(id, from)?;
+    /// Start `id`'s process (its earlier one is dead), playing `plays` itself.
+    pub(super) fn spawn(&mut self, id: AgentId, plays: &SelfPlayed) -> Result<(), IpcError> {
+        let child = self.spawner.agent(id, plays)?;
         match self.find(id) {
             Some(p) => {
                 p.child = child;
@@ -103,9 +104,12 @@ impl<'a> Agents<'a> {
         Outcome::Done
     }
 
-    /// SIGKILL `id`'s process if it is still there, and reap it.
+    /// SIGKILL `id`'s process if it is still there, and reap it (a process reaped already is
+    /// left alone: its pid may be another's now).
     pub(super) fn kill(&mut self, id: AgentId) {
-        if let Some(p) = self.find(id) {
+        if let Some(p) = self.find(id)
+            && matches!(p.child.try_wait(), Ok(None))
+        {
             let _ = send(&p.child, Sig::SIGKILL);
             let _ = p.child.wait();
         }

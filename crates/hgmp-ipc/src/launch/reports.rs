@@ -1,11 +1,8 @@
 //! The blocks a launched world sends over its output (its reports, digests and timings), and
 //! the mission's result made from them: the final report, or the last partial one of a world
-//! that did not finish, with the launcher's journal of faults written in.
+//! that did not finish.
 
-use super::journal::Journal;
-use crate::error::IpcError;
 use crate::supervise::BlockKind;
-use hgmp_model::params::Params;
 
 /// What the world sent, by kind.
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -42,33 +39,14 @@ pub struct Collected {
 }
 
 /// The mission's report: the final one, or else the last partial one (a world that was killed
-/// or interrupted leaves that, marked incomplete); none if the world sent neither. With
-/// `journal` (a supervised mission) its faults are written into the report and the snapshots.
-pub fn collect(
-    reports: Reports,
-    journal: Option<&Journal>,
-    params: &Params,
-) -> Result<Option<Collected>, IpcError> {
-    let Some(report_json) = reports.final_report.or(reports.partial) else {
-        return Ok(None);
-    };
-    let mut out = Collected {
+/// or interrupted leaves that, marked incomplete), as the world wrote it (its `faults` are the
+/// model's); none if the world sent neither.
+pub fn collect(reports: Reports) -> Option<Collected> {
+    let report_json = reports.final_report.or(reports.partial)?;
+    Some(Collected {
         report_json,
         snapshots: reports.snapshots,
         digests: reports.digests,
         timings: reports.timings,
-    };
-    if let Some(journal) = journal {
-        let merged = |text: &str| -> Result<String, IpcError> {
-            let mut report = hgmp_engine::output::from_json(text).map_err(IpcError::WorldReport)?;
-            let upto = report.mission.ticks;
-            journal.merge_into(&mut report, upto);
-            Ok(hgmp_engine::output::to_json(params, &report))
-        };
-        out.report_json = merged(&out.report_json)?;
-        for (_, s) in &mut out.snapshots {
-            *s = merged(s)?;
-        }
-    }
-    Ok(Some(out))
+    })
 }

@@ -200,7 +200,11 @@ impl IpcWorld {
         let n = self.roster.len();
         let mut got: Vec<Option<ToWorld>> = vec![None; n];
         let mut want = self.roster.expected(expected);
+        let wanted = want.clone();
         let mut missing = want.iter().filter(|&&w| w).count();
+        // Slots found dead: given up on after one more read of `up` (what they sent before
+        // they died is used).
+        let mut dying: Vec<usize> = Vec::new();
         let start = Instant::now();
         let start_ns = crate::timings::stamp();
         if let Some(e) = &mut self.exits {
@@ -248,6 +252,12 @@ impl IpcWorld {
                     break;
                 }
             }
+            for slot in std::mem::take(&mut dying) {
+                if want[slot] && got[slot].is_none() {
+                    want[slot] = false;
+                    missing -= 1;
+                }
+            }
             if missing == 0 {
                 break;
             }
@@ -261,14 +271,9 @@ impl IpcWorld {
                 // launcher, the kernel): stop waiting for it rather than for the deadline.
                 next_dead_check = now + DEAD_CHECK;
                 self.check_stop()?;
-                for slot in self.find_dead(std::mem::take(&mut exit_seen)) {
-                    if want[slot] && got[slot].is_none() {
-                        want[slot] = false;
-                        missing -= 1;
-                    }
-                }
-                if missing == 0 {
-                    break;
+                dying = self.find_dead(std::mem::take(&mut exit_seen));
+                if dying.iter().any(|&slot| want[slot] && got[slot].is_none()) {
+                    continue;
                 }
             }
             if now >= end {
@@ -291,6 +296,11 @@ impl IpcWorld {
         if start_ns != 0 {
             let name = format!("phase/{}", phase::name(p));
             crate::timings::record(&name, crate::timings::now_ns().saturating_sub(start_ns));
+        }
+        // The observe barrier takes the announcements (fused) or comes right before them.
+        let model_phase = (p as u8).max(2);
+        for slot in (0..n).filter(|&s| wanted[s] && got[s].is_none()) {
+            self.note_missing(slot, model_phase);
         }
         Ok(got)
     }

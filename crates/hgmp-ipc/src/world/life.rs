@@ -10,8 +10,9 @@ use super::{Loss, Miss};
 use crate::error::IpcError;
 use crate::supervise::WorldLine;
 use hgmp_model::messages::AgentId;
-use hgmp_model::metrics::{Detection, Recovery, Report};
-use hgmp_model::world::World;
+use hgmp_model::faults::Cut;
+use hgmp_model::metrics::Report;
+use hgmp_model::world::{Noticed, World};
 use std::collections::VecDeque;
 use tracing::{info, warn};
 
@@ -58,12 +59,14 @@ enum Stage {
 /// What the world's transport recorded of its agents, taken when they are let go.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Books {
-    /// Losses the model has not heard of (the one that ended the run, say).
-    pub unreported: Vec<AgentId>,
+    /// Losses the model has not heard of (the one that ended the run, say), and how the world
+    /// noticed each.
+    pub unreported: Vec<(AgentId, Noticed)>,
     pub misses: Vec<Miss>,
     pub losses: Vec<Loss>,
-    pub recoveries: Vec<Recovery>,
     pub unanswered: Vec<(AgentId, u32)>,
+    /// The fault plan's replacements that did not join in time: (agent, tick).
+    pub late: Vec<(AgentId, u32)>,
 }
 
 /// The mission's report, and why it stopped before its end (then marked incomplete).
@@ -170,8 +173,8 @@ impl Life {
             Err(e) if world.tick() == 0 => return Err(e),
             Err(e) => {
                 warn!(tick = world.tick(), "mission interrupted: {e}");
-                for &id in &books.unreported {
-                    world.handle_agent_lost(id);
+                for &(id, noticed) in &books.unreported {
+                    world.handle_agent_lost_as(id, Cut::End, noticed);
                 }
                 let mut r = world.report();
                 r.complete = false;
@@ -193,22 +196,10 @@ impl Life {
     }
 }
 
-/// What the world saw goes into the report: its detections and recoveries, and the `degraded`
-/// lines (`failure`: why it stopped, after how many ticks).
+/// What the world saw and the plan did not say goes into the report's `degraded` lines
+/// (`failure`: why it stopped, after how many ticks); the model's own books have every loss and
+/// rejoin, planned or not, in `faults`.
 fn add_books(report: &mut Report, books: &Books, failure: Option<(u32, &IpcError)>) {
-    report.faults.detections = books
-        .losses
-        .iter()
-        .map(|l| Detection {
-            agent: l.agent.to_string(),
-            tick: l.tick,
-            how: l.how.to_owned(),
-            after_ticks: None,
-            after_ms: None,
-        })
-        .collect();
-    report.faults.detected = report.faults.detections.len() as u32;
-    report.faults.recoveries = books.recoveries.clone();
     report.degraded = crate::degraded::reasons(
         failure.map(|(tick, e)| (tick, e.to_string())),
         &books.losses,
@@ -216,6 +207,9 @@ fn add_books(report: &mut Report, books: &Books, failure: Option<(u32, &IpcError
         &books.unanswered,
         &report.faults.recoveries,
     );
+    report
+        .degraded
+        .extend(crate::degraded::late_lines(&books.late));
 }
 
 #[cfg(test)]

@@ -114,7 +114,7 @@ fn an_interrupted_run_gives_the_report_so_far_marked_incomplete() {
     };
     let books = Books {
         // The loss the model did not hear of before the run ended.
-        unreported: vec![AgentId::gatherer(0)],
+        unreported: vec![(AgentId::gatherer(0), hgmp_model::world::Noticed::Exited)],
         losses: vec![loss],
         ..Books::default()
     };

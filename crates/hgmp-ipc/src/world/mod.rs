@@ -8,7 +8,8 @@
 //! - this file: the world's ports and what it sees of dead processes and stop requests.
 //! - `barrier.rs`: the waits (the joins before the start, a phase's barrier, the start of a
 //!   tick) and the reading of `up`.
-//! - `phases.rs`: the engine's `Transport`, one method a phase.
+//! - `phases.rs`: the engine's `Transport`, one method a phase; `planned.rs`: the fault plan's
+//!   changes at the start of a tick, planned kills within it, and the cut of an unplanned loss.
 //! - `serve.rs`: `hgmp world`, a whole mission from the mission file to the report, a short
 //!   loop around `life.rs`, the world process's stages as a sans-IO state machine.
 
@@ -18,10 +19,11 @@ mod exits;
 mod field;
 mod life;
 mod phases;
+mod planned;
 pub mod roster;
 mod serve;
 
-pub use roster::{LOST_AFTER, Loss, Miss, Roster};
+pub use roster::{LOST_AFTER, Loss, Miss, PLANNED, Roster};
 pub use serve::{WorldArgs, WorldOutcome, serve};
 
 use crate::bells::{Bell, Door, Waiter};
@@ -88,8 +90,15 @@ pub struct IpcWorld {
     bells: Vec<Bell>,
     /// The tick of the phase being waited for (for the record of losses).
     tick: u32,
-    /// Every agent that came back, in order.
-    recoveries: Vec<hgmp_model::metrics::Recovery>,
+    /// This tick's planned losses during the tick: the slot, and the phase before which the
+    /// world ends its process (`kill phase=...`).
+    plan_cuts: Vec<(usize, hgmp_model::faults::Cut)>,
+    /// By slot, the first phase of this tick whose message the world waited for in vain.
+    missing_from: Vec<Option<u8>>,
+    /// Requests that went unanswered this tick, as the hunters said.
+    unanswered_now: u32,
+    /// Replacements the plan had rejoin that did not join in time: (agent, tick).
+    late: Vec<(AgentId, u32)>,
     /// How long the world waits for a restarted agent to join.
     join_timeout: Duration,
     /// The launcher, when it started the world (`hgmp world --launched`).
@@ -175,7 +184,10 @@ impl IpcWorld {
             waiter,
             bells,
             tick: 0,
-            recoveries: Vec::new(),
+            plan_cuts: Vec::new(),
+            missing_from: vec![None; sizes.agents],
+            unanswered_now: 0,
+            late: Vec::new(),
             join_timeout: Duration::from_secs(20),
             supervisor: None,
             stopped: None,
@@ -198,9 +210,9 @@ impl IpcWorld {
         self.stopped.as_ref()
     }
 
-    /// Every agent that came back, in order.
-    pub fn recoveries(&self) -> &[hgmp_model::metrics::Recovery] {
-        &self.recoveries
+    /// Replacements the fault plan had rejoin that did not join in time: (agent, tick).
+    pub fn late(&self) -> &[(AgentId, u32)] {
+        &self.late
     }
 
     /// Set the supervisor (the launcher) and how long to wait for restarted agents.

@@ -5,11 +5,13 @@
 
 use super::{IpcWorld, other};
 use crate::services::Pub;
-use crate::supervise::WorldLine;
+use crate::supervise::{Begun, WorldLine};
 use hgmp_engine::transport::{Announced, Transport, TransportError};
+use hgmp_model::faults::Cut;
 use hgmp_model::messages::{
     AgentId, Announcement, MapShare, NegotiationReport, Observation, Role, Step,
 };
+use hgmp_model::world::TickEvent;
 use hgmp_model::metrics::Report;
 use hgmp_proto::agent_to_world::{ToWorld, kind};
 use hgmp_proto::convert;
@@ -23,8 +25,8 @@ impl IpcWorld {
         self.invalid += 1;
     }
 
-    /// Tell the launcher of the slots taken in this tick and record how they came back.
-    fn rejoined(&mut self, tick: u32, slot: usize, restarted: bool, recovered: u32) {
+    /// Tell the launcher of a slot taken in this tick (the model keeps the record of it).
+    fn rejoined(&mut self, tick: u32, slot: usize, recovered: u32) {
         let agent = self.roster.agent(slot);
         let line = WorldLine::Rejoined {
             agent,
@@ -34,12 +36,6 @@ impl IpcWorld {
         if let Some(s) = &self.supervisor {
             s.say(&line);
         }
-        self.recoveries.push(hgmp_model::metrics::Recovery {
-            agent: agent.to_string(),
-            tick,
-            how: if restarted { "restart" } else { "rejoin" }.into(),
-            tasks_recovered: recovered,
-        });
     }
 
     /// The replies of a barrier, decoded by `decode`; what does not decode is refused.
@@ -110,7 +106,7 @@ where
 }
 
 impl Transport for IpcWorld {
-    fn begin_tick(&mut self, tick: u32) -> Result<Vec<AgentId>, TransportError> {
+    fn begin_tick(&mut self, tick: u32) -> Result<Vec<TickEvent>, TransportError> {
         self.tick = tick;
         // Every tick, not only when the world waits: with quick agents it may never block.
         self.check_stop()?;
@@ -119,12 +115,12 @@ impl Transport for IpcWorld {
                 let node = &self.node;
                 s.begin(tick, || crate::services::termination_requested(node))
             }
-            _ => Ok(Vec::new()),
+            _ => Ok(Begun::default()),
         };
-        let expected = begun.map_err(|why| self.stop(why))?;
+        let begun = begun.map_err(|why| self.stop(why))?;
         // The launcher's word on processes that exited comes before its `go`, and `take_in`
-        // reads it first: a fault played for this tick is seen in this tick.
-        self.take_in(tick, &expected)
+        // reads it first: a death before the tick is seen in this tick.
+        self.start_events(tick, begun)
     }
 
     fn observe(
@@ -132,6 +128,7 @@ impl Transport for IpcWorld {
         tick: u32,
         observations: Vec<(AgentId, Observation)>,
     ) -> Result<(), TransportError> {
+        self.kill_planned(Cut::Announce);
         let h = self.header(tick, world_to_agent::kind::OBSERVATION);
         let mut wires: Vec<ObservationWire> = observations
             .iter()
@@ -140,6 +137,8 @@ impl Transport for IpcWorld {
                 let mut w = convert::observation_to_wire(h, slot as u32, o);
                 if self.roster.is_lost(slot) {
                     w.status = world_to_agent::status::LOST;
+                } else if self.roster.is_absent(slot) {
+                    w.status = world_to_agent::status::ABSENT;
                 }
                 // Who may speak for each slot: agents check readiness and requests against it.
                 w.node = convert::node_to_wire(self.roster.node(slot).unwrap_or(0));
@@ -153,14 +152,14 @@ impl Transport for IpcWorld {
                     .map(|s| convert::settled_to_wire(h, slot as u32, s)),
             );
         }
-        for (slot, restarted) in self.roster.take_rejoined() {
+        for (slot, _) in self.roster.take_rejoined() {
             let recovered = &observations[slot].1.recovered;
             wires.extend(
                 recovered
                     .iter()
                     .map(|r| convert::recovered_to_wire(h, slot as u32, r)),
             );
-            self.rejoined(tick, slot, restarted, recovered.len() as u32);
+            self.rejoined(tick, slot, recovered.len() as u32);
         }
         publish_slice(&self.obs_pub, &wires, "obs")?;
         self.signal(tick, phase::OBSERVE, wires.len() as u32)?;
@@ -193,6 +192,7 @@ impl Transport for IpcWorld {
         board: &[Announcement],
         shares: &[MapShare],
     ) -> Result<(), TransportError> {
+        self.kill_planned(Cut::Ready);
         let h = self.header(tick, world_to_agent::kind::BOARD);
         // Slots are in sender order, which is `AgentId`'s order: a binary search finds one.
         let slot_of = |id: AgentId| self.roster.slot_of(id).map_or(u32::MAX, |i| i as u32);
@@ -229,6 +229,7 @@ impl Transport for IpcWorld {
     }
 
     fn negotiate(&mut self, tick: u32) -> Result<Vec<NegotiationReport>, TransportError> {
+        self.kill_planned(Cut::Negotiate);
         if self.fuse && !self.readiness_sent {
             // Nobody is ready and no hunter has a conversation due (imperfect networks):
             // nobody negotiates, and the steps sent with phase 3 stand.
@@ -272,7 +273,8 @@ impl Transport for IpcWorld {
     }
 
     fn moves(&mut self, tick: u32) -> Result<Vec<(AgentId, Step)>, TransportError> {
-        let got = if self.fuse && !self.readiness_sent {
+        self.kill_planned(Cut::Move);
+        let mut got = if self.fuse && !self.readiness_sent {
             std::mem::take(&mut self.pending_steps)
         } else if let Some(inv) = self.involved.take() {
             // Only the agents a negotiation involved step again; the others' steps of phase 3
@@ -293,9 +295,17 @@ impl Transport for IpcWorld {
             self.signal(tick, phase::MOVE, phase::EVERYONE)?;
             self.barrier(tick, phase::MOVE, &[kind::STEP], |_| true)?
         };
+        self.drop_cut_steps(&mut got);
+        let excused = self.plan_cuts.iter().any(|&(s, c)| {
+            c <= Cut::Negotiate && self.roster.agent(s).role == Role::Gatherer
+        });
         for (slot, m) in got.iter().enumerate() {
             if let Some(m) = m {
-                self.roster.said(slot, m.refused, m.unanswered);
+                let more = self.roster.said(slot, m.refused, m.unanswered);
+                self.unanswered_now += more;
+                if excused && more > 0 {
+                    self.roster.excuse_unanswered(self.roster.agent(slot), more);
+                }
             }
         }
         Ok(self.decode(&got, "a step", |m, a| {
@@ -307,20 +317,8 @@ impl Transport for IpcWorld {
         self.signal(report.mission.ticks, phase::FINISH, 0)
     }
 
-    fn take_lost(&mut self) -> Vec<AgentId> {
-        let out = self.roster.take_lost();
-        if let Some(s) = &self.supervisor {
-            for agent in &out {
-                if let Some(l) = self.roster.last_loss_of(*agent) {
-                    s.say(&WorldLine::Lost {
-                        agent: *agent,
-                        tick: l.tick,
-                        how: l.how.to_owned(),
-                    });
-                }
-            }
-        }
-        out
+    fn take_lost(&mut self) -> Vec<TickEvent> {
+        self.end_events()
     }
 
     /// What the world refused (and its bridge to other hosts), and what the agents said they

@@ -19,8 +19,17 @@ pub struct Loss {
     pub agent: AgentId,
     pub tick: u32,
     pub why: &'static str,
-    /// `supervise::DEAD_NODE`, `supervise::EXITED` or `supervise::DEADLINE`.
+    /// `supervise::DEAD_NODE`, `supervise::EXITED`, `supervise::DEADLINE`, or `PLANNED`.
     pub how: &'static str,
+}
+
+/// The `how` of a loss the fault plan made (no degradation: the plan said so).
+pub const PLANNED: &str = "plan";
+
+impl Loss {
+    pub fn planned(&self) -> bool {
+        self.how == PLANNED
+    }
 }
 
 /// A phase an agent did not finish in time.
@@ -44,6 +53,8 @@ struct Slot {
     missed_in_a_row: u32,
     /// Given up on: no longer waited for (until it joins again).
     lost: bool,
+    /// Absent by a planned fault: not waited for, and no loss, until it is back.
+    absent: bool,
     /// Its loss was handed to the model already.
     reported_lost: bool,
     /// What the slot's current process last said of its unanswered requests.
@@ -134,6 +145,22 @@ impl Roster {
     /// The slot bound to `node`.
     pub fn slot_of_node(&self, node: u128) -> Option<usize> {
         self.slots.iter().position(|s| s.node == Some(node))
+    }
+
+    /// `n` of `agent`'s unanswered requests were to a gatherer the fault plan ended during
+    /// the tick: no degradation, the plan said so.
+    pub fn excuse_unanswered(&mut self, agent: AgentId, n: u32) {
+        if let Some(i) = self.unanswered.iter().position(|(a, _)| *a == agent) {
+            self.unanswered[i].1 = self.unanswered[i].1.saturating_sub(n);
+            if self.unanswered[i].1 == 0 {
+                self.unanswered.remove(i);
+            }
+        }
+    }
+
+    /// The process `slot` joined from, where it runs on this host.
+    pub fn proc_of(&self, slot: usize) -> Option<ProcId> {
+        self.slots.get(slot).and_then(|s| s.proc)
     }
 
     /// The process ids the agents joined with, in slot order (0: not joined).
@@ -235,10 +262,41 @@ impl Roster {
         self.slots[slot].lost
     }
 
-    /// Who a barrier waits for: the slots `role_wanted` selects that are not lost.
+    /// Who a barrier waits for: the slots `role_wanted` selects that are neither lost nor
+    /// absent.
     pub fn expected(&self, role_wanted: impl Fn(AgentId) -> bool) -> Vec<bool> {
-        let want = |(a, s): (&AgentId, &Slot)| role_wanted(*a) && !s.lost;
+        let want = |(a, s): (&AgentId, &Slot)| role_wanted(*a) && !s.lost && !s.absent;
         self.agents.iter().zip(&self.slots).map(want).collect()
+    }
+
+    pub fn is_absent(&self, slot: usize) -> bool {
+        self.slots[slot].absent
+    }
+
+    /// The fault plan makes `slot` absent (or back): it is not waited for meanwhile.
+    pub fn set_absent(&mut self, slot: usize, absent: bool) {
+        let s = &mut self.slots[slot];
+        s.absent = absent && !s.lost;
+        s.missed_in_a_row = 0;
+    }
+
+    /// The fault plan loses `slot` in `tick`: the model has it from the plan, so it is not
+    /// among [`Self::take_lost`]; false if it was lost already.
+    pub fn lose_planned(&mut self, slot: usize, tick: u32) -> bool {
+        let s = &mut self.slots[slot];
+        if s.lost {
+            return false;
+        }
+        s.lost = true;
+        s.absent = false;
+        s.reported_lost = true;
+        self.losses.push(Loss {
+            agent: self.agents[slot],
+            tick,
+            why: "a fault of the plan",
+            how: PLANNED,
+        });
+        true
     }
 
     /// `slot` answered in time.
@@ -257,6 +315,7 @@ impl Roster {
             return false;
         }
         s.lost = true;
+        s.absent = false;
         self.losses.push(Loss {
             agent,
             tick,
@@ -280,6 +339,7 @@ impl Roster {
         };
         warn!(%agent, "{why}: the mission goes on without it");
         self.slots[slot].lost = true;
+        self.slots[slot].absent = false;
         self.losses.push(Loss {
             agent,
             tick,
@@ -355,6 +415,7 @@ impl Roster {
             info!(%agent, pid, tick, "rejoined");
             let s = &mut self.slots[slot];
             s.lost = false;
+            s.absent = false;
             s.reported_lost = false;
             s.missed_in_a_row = 0;
             s.refused_before += std::mem::take(&mut s.refused);
@@ -380,8 +441,8 @@ impl Roster {
     // ---- what agents say of themselves ---------------------------------------------------------
 
     /// What `slot`'s process said with its step: its running counts of refused messages and of
-    /// requests that got no answer.
-    pub fn said(&mut self, slot: usize, refused: u32, unanswered: u32) {
+    /// requests that got no answer. How many more went unanswered since it last said.
+    pub fn said(&mut self, slot: usize, refused: u32, unanswered: u32) -> u32 {
         let agent = self.agents[slot];
         let s = &mut self.slots[slot];
         s.refused = s.refused.max(refused);
@@ -393,6 +454,7 @@ impl Roster {
                 None => self.unanswered.push((agent, more)),
             }
         }
+        more
     }
 
     /// `world_refused` and what every slot's processes said they refused.

@@ -9,6 +9,7 @@ use crate::error::IpcError;
 use crate::lock::MissionLock;
 use crate::supervise::{self, Supervisor};
 use hgmp_config::Runtime;
+use hgmp_model::messages::AgentId;
 use hgmp_model::metrics::Report;
 use hgmp_model::world::World;
 use std::time::Duration;
@@ -215,14 +216,19 @@ fn open(args: &WorldArgs, env: &MissionEnv) -> Result<Opened, IpcError> {
 fn leave(mut transport: IpcWorld, unreported: bool) -> (Books, bool) {
     let books = Books {
         unreported: if unreported {
-            transport.roster.take_lost()
+            let lost = transport.roster.take_lost();
+            let how = |a: AgentId| {
+                let how = transport.roster.last_loss_of(a).map_or("", |l| l.how);
+                super::planned::noticed(how)
+            };
+            lost.into_iter().map(|a| (a, how(a))).collect()
         } else {
             Vec::new()
         },
         misses: std::mem::take(&mut transport.roster.misses),
         losses: std::mem::take(&mut transport.roster.losses),
-        recoveries: std::mem::take(&mut transport.recoveries),
         unanswered: std::mem::take(&mut transport.roster.unanswered),
+        late: std::mem::take(&mut transport.late),
     };
     let launcher_gone = transport.launcher_gone();
     transport.wait_for_agents_to_leave(Duration::from_secs(2));

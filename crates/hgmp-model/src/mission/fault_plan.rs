@@ -336,6 +336,20 @@ impl FaultPlan {
         }
     }
 
+    /// Whether `agent` takes part, or will again: it is not lost, or a restart or a `rejoin`
+    /// of the schedule is to come.
+    pub fn coming_back(&self, agent: AgentId) -> bool {
+        let Some(s) = self.slots.iter().find(|s| s.agent == agent) else {
+            return false;
+        };
+        match s.state {
+            State::Lost { rejoin_at: None } => self.schedule[self.next..]
+                .iter()
+                .any(|e| e.agent == agent && e.kind == FaultKind::Rejoin),
+            _ => true,
+        }
+    }
+
     /// A lost `agent` is back without the plan (it joined again by itself).
     pub fn rejoined(&mut self, agent: AgentId) {
         if let Some(s) = self.slot_mut(agent)

@@ -12,7 +12,7 @@
 //!
 //! In a GIF of every K-th tick a message shows only in the drawn frames among those (`--every 1`
 //! shows every one). Messages to hunters are violet and dashed, messages to gatherers crimson and
-//! solid; the marks are black. A recording whose mission lost an agent cannot be re-simulated past the loss: no
+//! solid; the marks are black. A recording whose mission missed a deadline cannot be re-simulated for sure past it: no
 //! message is drawn from that tick on ([`Messages::stop`]).
 
 use super::canvas::{self, Canvas, Ink};
@@ -32,7 +32,7 @@ pub struct Messages {
     /// Sent in this tick or before and delivered after it, or lost in this tick.
     live: Vec<Sent>,
     tick: u32,
-    /// The first tick in which the recorded mission lost an agent.
+    /// The first tick from which the re-simulation cannot follow the mission for sure.
     stop: Option<u32>,
 }
 
@@ -50,16 +50,13 @@ impl Messages {
         Messages {
             live: Vec::new(),
             tick: 0,
-            stop: rec
-                .frames
-                .iter()
-                .find(|f| !f.lost.is_empty())
-                .map(|f| f.tick),
+            stop: crate::replay::untrusted_from(rec),
         }
     }
 
-    /// The tick from which no message is drawn: the re-simulation has no faults, so it cannot
-    /// follow a mission past the first agent it lost.
+    /// The tick from which no message is drawn: the re-simulation cannot follow the mission
+    /// for sure from there (`replay::untrusted_from`: a missed deadline, or a loss in a
+    /// recording of format 2).
     pub fn stop(&self) -> Option<u32> {
         self.stop
     }

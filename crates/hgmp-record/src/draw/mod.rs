@@ -336,8 +336,8 @@ fn drawn_ticks(
         }
         if w.digest() != f.digest {
             failed = Some(RecordError::Draw(format!(
-                "the recording differs from its re-simulation at tick {} (a mission with \
-                 faults cannot be re-simulated past them): nothing drawn from there",
+                "the recording differs from its re-simulation at tick {} (see `hgmp replay \
+                 --verify`): nothing drawn from there",
                 f.tick
             )));
             return;
