@@ -52,7 +52,13 @@ pub fn init(
         Some(dir) => {
             check_outputs(&Outputs::default().dir("--log-dir", Some(dir)))?;
             let path = dir.join(format!("{who}.log"));
-            let file = std::fs::File::create(&path).map_err(|e| {
+            // Appended to: a restarted agent's process writes after its predecessor's lines,
+            // which say how that one ended.
+            let file = std::fs::OpenOptions::new()
+                .create(true)
+                .append(true)
+                .open(&path)
+                .map_err(|e| {
                 Failure::Input(format!(
                     "--log-dir {}: cannot create {}: {e}",
                     dir.display(),

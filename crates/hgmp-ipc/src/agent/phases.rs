@@ -26,8 +26,8 @@ pub(super) struct BoardRead {
 }
 
 /// The node each slot joined from, as the world last published it in `obs`: the last sample
-/// of the observations that holds exactly one per slot, held until the next one (read in
-/// place, not copied: 500 agents each copying 500 entries a tick read 30 MB a tick).
+/// of the observations (one per slot, then what is handed back), held until the next one (read
+/// in place, not copied: 500 agents each copying 500 entries a tick read 30 MB a tick).
 #[derive(Debug, Default)]
 pub(super) struct Nodes(Option<Sample<S, [ObservationWire], ()>>);
 
@@ -117,7 +117,9 @@ impl AgentProcess {
                 if fits(&w.header, self.mission, kind, Some(tick)) && w.agent == self.slot {
                     crate::timings::handled("observation", w.header.sent_ns);
                     mine = Some(*w);
-                    hold_nodes = items.len() == self.agents.len();
+                    // Entries after the agents' own (tasks handed back, the notary's word) do
+                    // not change whose node is whose.
+                    hold_nodes = items.len() >= self.agents.len();
                 }
             }
             // After the agents' own: tasks handed back to a gatherer that rejoined.
