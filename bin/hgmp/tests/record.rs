@@ -138,7 +138,8 @@ fn summary_prints_the_recorded_report_without_re_simulating() {
         "replay --summary",
     );
     let head = format!(
-        "recording: format 2, protocol {}",
+        "recording: format {}, protocol {}",
+        hgmp_record::FORMAT_VERSION,
         hgmp_model::wire::PROTOCOL_VERSION
     );
     assert!(out.starts_with(&head), "{out}");
