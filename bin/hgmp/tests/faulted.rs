@@ -180,7 +180,8 @@ fn an_outside_kill_is_named_and_its_recording_replays_to_its_end() {
     let m = Mission::new("faulted-outside");
     let (j, d, r) = (m.path("o.json"), m.path("o.digests"), m.path("o.hgr"));
     let mut c = m.hgmp();
-    c.args(["run", "-q", "--mission", &m.name, "--seed", "4"])
+    // Paced (3 ms a tick at least), so that the kill lands mid-mission.
+    c.args(["run", "-q", "--mission", &m.name, "--seed", "4", "--pace-ms", "3"])
         .args(["--set", "mission.iterations=600", "--restart", "on-failure"])
         .arg("--json")
         .arg(&j)
@@ -191,15 +192,15 @@ fn an_outside_kill_is_named_and_its_recording_replays_to_its_end() {
         .stdout(Stdio::null())
         .stderr(Stdio::piped());
     let child = c.spawn().unwrap();
-    // Mid-mission: the join takes some 100-300 ms, the mission 2-5 s (debug build).
+    // Mid-mission: the join takes some 100-300 ms, the mission at least 1.8 s.
     let t0 = Instant::now();
     let mut killed = false;
     while t0.elapsed() < Duration::from_secs(10) && !killed {
-        if t0.elapsed() > Duration::from_millis(900)
+        if t0.elapsed() > Duration::from_millis(800)
             && let Some(pid) = find(&m, &["gatherer", "--id 1"])
         {
-            let kill = Command::new("kill").args(["-KILL", &pid.to_string()]);
-            killed = kill.status().unwrap().success();
+            let mut kill = Command::new("kill");
+            killed = kill.args(["-KILL", &pid.to_string()]).status().unwrap().success();
         }
         std::thread::sleep(Duration::from_millis(5));
     }
@@ -209,11 +210,6 @@ fn an_outside_kill_is_named_and_its_recording_replays_to_its_end() {
     let report: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(&j).unwrap()).unwrap();
     let degraded = report["degraded"].as_array().unwrap();
-    if degraded.is_empty() {
-        // The mission was over before the kill landed: nothing to see.
-        assert_eq!(o.status.code(), Some(0), "{stderr}");
-        return;
-    }
     assert_eq!(o.status.code(), Some(3), "an unplanned loss: {stderr}");
     assert!(
         degraded
