@@ -59,12 +59,12 @@ pub fn init(
                 .append(true)
                 .open(&path)
                 .map_err(|e| {
-                Failure::Input(format!(
-                    "--log-dir {}: cannot create {}: {e}",
-                    dir.display(),
-                    path.display()
-                ))
-            })?;
+                    Failure::Input(format!(
+                        "--log-dir {}: cannot create {}: {e}",
+                        dir.display(),
+                        path.display()
+                    ))
+                })?;
             let (filter, _) = filter("info");
             tracing_subscriber::fmt()
                 .with_target(false)

@@ -203,7 +203,7 @@ fn summarise(rec: &Recording) -> Result<String, Failure> {
 
 /// Why a re-simulation cannot follow the recorded mission for sure from `tick` on.
 fn untrusted(rec: &Recording, tick: u32) -> String {
-    if rec.header.format_version < 3 {
+    if rec.header.format_version < 4 {
         format!(
             "the mission lost an agent in tick {tick}, and a recording of format {} does not \
              say where in the tick, so a re-simulation may differ from there",
@@ -218,7 +218,11 @@ fn untrusted(rec: &Recording, tick: u32) -> String {
 }
 
 /// `--faults-out`: what happened to the agents as a config file (and its map beside it).
-fn write_faults(rec: &Recording, path: &std::path::Path, map: &std::path::Path) -> Result<(), Failure> {
+fn write_faults(
+    rec: &Recording,
+    path: &std::path::Path,
+    map: &std::path::Path,
+) -> Result<(), Failure> {
     let map_name = map
         .file_name()
         .map_or_else(String::new, |n| n.to_string_lossy().into_owned());

@@ -58,7 +58,12 @@ fn assert_same(m: &Mission, what: &str, args: &[&str]) {
     let inproc = run(m, "inproc", args);
     let ipc = run(m, "ipc", args);
     for r in [&inproc, &ipc] {
-        assert_eq!(r.code, Some(0), "{what}: planned faults are no degradation: {}", r.stderr);
+        assert_eq!(
+            r.code,
+            Some(0),
+            "{what}: planned faults are no degradation: {}",
+            r.stderr
+        );
     }
     assert!(!inproc.json.is_empty() && !inproc.digests.is_empty());
     let first = inproc
@@ -181,16 +186,25 @@ fn an_outside_kill_is_named_and_its_recording_replays_to_its_end() {
     let (j, d, r) = (m.path("o.json"), m.path("o.digests"), m.path("o.hgr"));
     let mut c = m.hgmp();
     // Paced (3 ms a tick at least), so that the kill lands mid-mission.
-    c.args(["run", "-q", "--mission", &m.name, "--seed", "4", "--pace-ms", "3"])
-        .args(["--set", "mission.iterations=600", "--restart", "on-failure"])
-        .arg("--json")
-        .arg(&j)
-        .arg("--digests")
-        .arg(&d)
-        .arg("--record")
-        .arg(&r)
-        .stdout(Stdio::null())
-        .stderr(Stdio::piped());
+    c.args([
+        "run",
+        "-q",
+        "--mission",
+        &m.name,
+        "--seed",
+        "4",
+        "--pace-ms",
+        "3",
+    ])
+    .args(["--set", "mission.iterations=600", "--restart", "on-failure"])
+    .arg("--json")
+    .arg(&j)
+    .arg("--digests")
+    .arg(&d)
+    .arg("--record")
+    .arg(&r)
+    .stdout(Stdio::null())
+    .stderr(Stdio::piped());
     let child = c.spawn().unwrap();
     // Mid-mission: the join takes some 100-300 ms, the mission at least 1.8 s.
     let t0 = Instant::now();
@@ -200,7 +214,11 @@ fn an_outside_kill_is_named_and_its_recording_replays_to_its_end() {
             && let Some(pid) = find(&m, &["gatherer", "--id 1"])
         {
             let mut kill = Command::new("kill");
-            killed = kill.args(["-KILL", &pid.to_string()]).status().unwrap().success();
+            killed = kill
+                .args(["-KILL", &pid.to_string()])
+                .status()
+                .unwrap()
+                .success();
         }
         std::thread::sleep(Duration::from_millis(5));
     }
@@ -239,7 +257,11 @@ fn an_outside_kill_is_named_and_its_recording_replays_to_its_end() {
         .arg("--digests")
         .arg(&d2);
     let again = watchdog(c, T);
-    assert!(again.status.success(), "{}", String::from_utf8_lossy(&again.stderr));
+    assert!(
+        again.status.success(),
+        "{}",
+        String::from_utf8_lossy(&again.stderr)
+    );
     assert_eq!(
         std::fs::read_to_string(&d).unwrap(),
         std::fs::read_to_string(&d2).unwrap(),

@@ -139,7 +139,7 @@ fn summary_prints_the_recorded_report_without_re_simulating() {
     );
     let head = format!(
         "recording: format {}, protocol {}",
-        hgmp_record::FORMAT_VERSION,
+        hgmp_record::format::FORMAT_VERSION,
         hgmp_model::wire::PROTOCOL_VERSION
     );
     assert!(out.starts_with(&head), "{out}");

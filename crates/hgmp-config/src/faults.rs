@@ -278,10 +278,7 @@ fn fault(t: &Table, o: &Origin, entry: &str) -> Result<FaultSpec, ConfigError> {
         (FaultKind::Silence, None) => {
             return Err(err(o, entry, "a `silence` needs a `duration` (ticks)"));
         }
-        (
-            FaultKind::Kill | FaultKind::Crash | FaultKind::Continue | FaultKind::Rejoin,
-            Some(_),
-        ) => {
+        (FaultKind::Kill | FaultKind::Crash | FaultKind::Continue | FaultKind::Rejoin, Some(_)) => {
             return Err(err(
                 o,
                 entry,
@@ -533,7 +530,9 @@ mod tests {
             }
         );
         assert_eq!(
-            parse_fault("kill gatherer:1 at=10 phase=move").unwrap().phase,
+            parse_fault("kill gatherer:1 at=10 phase=move")
+                .unwrap()
+                .phase,
             Cut::Move
         );
     }
@@ -554,7 +553,10 @@ mod tests {
             ("stop gatherer:1 at=3 wobble=1", "unknown key `wobble`"),
             ("stop gatherer:1 at=3 at=4", "given twice"),
             ("stop gatherer:1 at=3 from=1", "go with `every`"),
-            ("stop gatherer:1 at=3 phase=move", "only a `kill` takes a `phase`"),
+            (
+                "stop gatherer:1 at=3 phase=move",
+                "only a `kill` takes a `phase`",
+            ),
             ("kill gatherer:1 at=3 phase=later", "phase \"later\""),
             ("rejoin gatherer:1 at=3 duration=2", "takes no `duration`"),
             ("kill gatherer:1 at", "not key=value"),

@@ -20,7 +20,10 @@ pub fn mission_text(params: &Params, map_file: &str) -> String {
         ..Mission::defaults()
     };
     let mut out = String::new();
-    for k in KEYS.iter().filter(|k| k.model().is_some() || k.name() == "grid.map") {
+    for k in KEYS
+        .iter()
+        .filter(|k| k.model().is_some() || k.name() == "grid.map")
+    {
         let name = k.name();
         let text = if GRID.contains(&name) {
             match (&params.obstacles, name) {
@@ -74,7 +77,11 @@ mod tests {
     fn a_mission_written_reads_back_the_same() {
         let repo = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
         let mut cases = vec![Params::paper()];
-        for file in ["config/reference.toml", "config/single-type.toml", "config/obstacles.toml"] {
+        for file in [
+            "config/reference.toml",
+            "config/single-type.toml",
+            "config/obstacles.toml",
+        ] {
             cases.push(crate::load(&repo.join(file), &[]).unwrap());
         }
         let mut lossy = Params::paper();

@@ -4,6 +4,7 @@
 //! boundaries: a lost agent's state is dropped (a fresh one takes its place when it rejoins),
 //! an absent one is left alone with its state, and a request to either gets no answer.
 
+use crate::alloc::{AllocError, Registry};
 use crate::host::{self, Agent, Peers, Reply};
 use crate::playbook::{Playbook, Presence};
 use crate::transport::{Announced, Transport, TransportError};
@@ -42,16 +43,18 @@ struct Fresh {
     grid: Arc<Grid>,
     discs: Arc<Discs>,
     sharing: Sharing,
+    registry: Registry,
 }
 
 impl Fresh {
     fn agent(&self, id: AgentId) -> Agent {
-        Agent::hosted(
+        Agent::hosted_in(
             id,
             &self.params,
             self.grid.clone(),
             self.discs.clone(),
             &self.sharing,
+            &self.registry,
         )
     }
 }
@@ -88,17 +91,29 @@ impl Peers for GathererPeers<'_> {
 impl InProc {
     /// The agents of the world's mission, built from its parameters; they share what one
     /// process can share between its explorers (team maps: one copy of a map they all know).
+    /// Built-in allocators only (a user's allocator: [`InProc::with_registry`]).
     pub fn new(world: &World) -> Self {
+        Self::build(world, &Registry::built_in())
+    }
+
+    /// As [`InProc::new`], the gatherers' allocators from `registry`.
+    pub fn with_registry(world: &World, registry: &Registry) -> Result<Self, AllocError> {
+        registry.check(world.params())?;
+        Ok(Self::build(world, registry))
+    }
+
+    fn build(world: &World, registry: &Registry) -> Self {
         let sharing = Sharing::new();
         let agents: Vec<Agent> = world
             .agents()
             .map(|id| {
-                Agent::hosted(
+                Agent::hosted_in(
                     id,
                     world.params(),
                     world.grid().clone(),
                     world.discs().clone(),
                     &sharing,
+                    registry,
                 )
             })
             .collect();
@@ -120,6 +135,7 @@ impl InProc {
                 grid: world.grid().clone(),
                 discs: world.discs().clone(),
                 sharing,
+                registry: registry.clone(),
             },
         }
     }
@@ -292,6 +308,7 @@ impl Transport for InProc {
         board: &[Announcement],
         shares: &[MapShare],
     ) -> Result<(), TransportError> {
+        let mut peers = Vec::new();
         for (a, p) in self.agents.iter_mut().zip(&self.presence) {
             if !p.takes_part_in(3) {
                 continue;
@@ -301,6 +318,23 @@ impl Transport for InProc {
                     Some(inbox) => inbox.push(r),
                     None => self.refused += 1,
                 }
+            }
+            peers.extend(a.take_peer_out());
+        }
+        // Gatherers' messages to gatherers, after every gatherer chose: read next tick.
+        for m in peers {
+            let to = m.to.map(|g| self.hunters + g as usize);
+            // A lost or absent gatherer reads nothing (its process would not either).
+            if to.is_some_and(|k| self.presence.get(k).is_some_and(|p| !p.takes_part_in(3))) {
+                continue;
+            }
+            match to.and_then(|k| self.agents.get_mut(k)) {
+                Some(a) => {
+                    if a.receive_peer(tick, m).is_err() {
+                        self.refused += 1;
+                    }
+                }
+                None => self.refused += 1,
             }
         }
         Ok(())

@@ -45,8 +45,7 @@ fn schedule(p: &Params, team: &[AgentId], drawn: &[Drawn]) -> Vec<FaultEvent> {
                 tick: ((when * p.iterations as f64) as u32).min(p.iterations - 1),
                 agent: team[who % team.len()],
                 kind,
-                duration: matches!(kind, FaultKind::Stop | FaultKind::Silence)
-                    .then_some(duration),
+                duration: matches!(kind, FaultKind::Stop | FaultKind::Silence).then_some(duration),
                 phase: if kind == FaultKind::Kill {
                     Cut::ALL[phase]
                 } else {

@@ -5,10 +5,10 @@
 use hgmp_engine::host::Agent;
 use hgmp_engine::inproc::InProc;
 use hgmp_engine::transport::{Announced, Transport, TransportError};
+use hgmp_model::faults::Cut;
 use hgmp_model::messages::{AgentId, Announcement, MapShare, NegotiationReport, Observation, Step};
 use hgmp_model::metrics::Report;
 use hgmp_model::params::Params;
-use hgmp_model::faults::Cut;
 use hgmp_model::world::{Noticed, TaskState, TickEvent, World};
 
 /// In-process agents, except that `lose` go silent from the given tick on, and `back` come

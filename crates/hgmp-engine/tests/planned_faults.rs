@@ -77,7 +77,11 @@ fn an_absent_gatherer_keeps_its_tasks_and_its_place_and_comes_back_with_them() {
             }
             152..=200 => {
                 assert_eq!(w.position(g), tile, "seed {seed}: an absent gatherer moved");
-                assert_eq!(assigned_to(w, g), tasks, "seed {seed}: its tasks stay its own");
+                assert_eq!(
+                    assigned_to(w, g),
+                    tasks,
+                    "seed {seed}: its tasks stay its own"
+                );
                 assert_eq!(w.alive(g), Some(true));
             }
             201 => assert_eq!(w.absent(g), Some(false)),
@@ -85,11 +89,17 @@ fn an_absent_gatherer_keeps_its_tasks_and_its_place_and_comes_back_with_them() {
         });
         kept += tasks;
         assert_eq!(report.mission.agents_lost, 0);
-        assert_eq!(report.faults.injected, 1, "the stop; its continue is not counted");
+        assert_eq!(
+            report.faults.injected, 1,
+            "the stop; its continue is not counted"
+        );
         assert_eq!((report.tasks.lost, report.tasks.duplicated), (0, 0));
         assert!(report.degraded.is_empty());
     }
-    assert!(kept > 0, "the gatherer never had a task when it stopped: nothing tested");
+    assert!(
+        kept > 0,
+        "the gatherer never had a task when it stopped: nothing tested"
+    );
 }
 
 #[test]
@@ -122,7 +132,10 @@ fn an_absent_hunter_is_offered_nothing_and_keeps_what_it_holds() {
         });
         held += holding.iter().flatten().count();
     }
-    assert!(held > 0, "no hunter held a task when it went silent: nothing tested");
+    assert!(
+        held > 0,
+        "no hunter held a task when it went silent: nothing tested"
+    );
 }
 
 #[test]
@@ -157,7 +170,10 @@ fn a_killed_agent_takes_no_part_from_its_tick_and_rejoins_by_its_rule() {
         assert_eq!(report.faults.recoveries[0].how, "restart");
         recovered += at_loss;
     }
-    assert!(recovered > 0, "nothing to recover in any seed: nothing tested");
+    assert!(
+        recovered > 0,
+        "nothing to recover in any seed: nothing tested"
+    );
 }
 
 #[test]

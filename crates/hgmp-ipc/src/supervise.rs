@@ -254,12 +254,15 @@ impl LauncherLine {
                 let agent = parse_agent(words.next()?)?;
                 let cause = parse_cause(words.next()?, tick, agent)?;
                 let outcome = parse_outcome(words.next()?)?;
-                words.next().is_none().then_some(LauncherLine::Played(Played {
-                    tick,
-                    agent,
-                    cause,
-                    outcome,
-                }))
+                words
+                    .next()
+                    .is_none()
+                    .then_some(LauncherLine::Played(Played {
+                        tick,
+                        agent,
+                        cause,
+                        outcome,
+                    }))
             }
             "go" => {
                 let t = words.next()?.parse().ok()?;

@@ -73,7 +73,8 @@ pub fn event(
     tick: u32,
     agent: impl Fn(u32) -> Option<AgentId>,
 ) -> Result<TickEvent, String> {
-    let who = |slot: u32| agent(slot).ok_or_else(|| format!("agent slot {slot}, which does not exist"));
+    let who =
+        |slot: u32| agent(slot).ok_or_else(|| format!("agent slot {slot}, which does not exist"));
     Ok(match *r {
         EventRec::Played {
             slot,
@@ -190,10 +191,7 @@ mod tests {
                 agent: g,
                 restarted: false,
             },
-            TickEvent::Missed {
-                agent: g,
-                phase: 3,
-            },
+            TickEvent::Missed { agent: g, phase: 3 },
         ];
         for e in events {
             assert_eq!(event(&record(&e, slot), 4, agent), Ok(e));

@@ -26,14 +26,17 @@ pub fn config(rec: &Recording, map_file: &str) -> (String, usize) {
     for f in &rec.frames {
         for e in &f.events {
             let agent = |slot: u32| {
-                rec.header.agents.get(slot as usize).map_or_else(String::new, |a| {
-                    let role = match a.role {
-                        RoleRec::Hunter => "hunter",
-                        RoleRec::Gatherer => "gatherer",
-                        RoleRec::Generalist => "generalist",
-                    };
-                    format!("{role}:{}", a.index)
-                })
+                rec.header
+                    .agents
+                    .get(slot as usize)
+                    .map_or_else(String::new, |a| {
+                        let role = match a.role {
+                            RoleRec::Hunter => "hunter",
+                            RoleRec::Gatherer => "gatherer",
+                            RoleRec::Generalist => "generalist",
+                        };
+                        format!("{role}:{}", a.index)
+                    })
             };
             let entry = match *e {
                 EventRec::Played {
@@ -54,9 +57,13 @@ pub fn config(rec: &Recording, map_file: &str) -> (String, usize) {
                     Some(rejoin_entry(&agent(slot), f.tick))
                 }
                 EventRec::Played { .. } => None,
-                EventRec::Lost { slot, phase, .. } => {
-                    fault_entry(kind_index(FaultKind::Kill), &agent(slot), f.tick, None, phase)
-                }
+                EventRec::Lost { slot, phase, .. } => fault_entry(
+                    kind_index(FaultKind::Kill),
+                    &agent(slot),
+                    f.tick,
+                    None,
+                    phase,
+                ),
                 EventRec::Rejoined { slot, .. } => Some(rejoin_entry(&agent(slot), f.tick)),
                 EventRec::Missed { slot, phase } => {
                     out.push_str(&format!(

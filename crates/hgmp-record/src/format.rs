@@ -10,8 +10,8 @@ use serde::{Deserialize, Serialize};
 pub const MAGIC: [u8; 8] = *b"HGMPREC\n";
 
 /// The layout of the records after the magic; bumped whenever a type of this module changes,
-/// or a key is added to the recorded parameters. 3: `Frame::events`.
-pub const FORMAT_VERSION: u32 = 3;
+/// or a key is added to the recorded parameters. 3: the `allocator` key; 4: `Frame::events`.
+pub const FORMAT_VERSION: u32 = 4;
 
 /// The oldest format this hgmp reads (a key added since takes its default).
 pub const OLDEST_FORMAT: u32 = hgmp_config::FIRST_FORMAT;
@@ -91,7 +91,7 @@ pub struct Frame {
     pub spawned: Vec<(u32, u32)>,
     /// Faults: agent slots the runtime reported lost in this tick.
     pub lost: Vec<u32>,
-    /// What the fault plan and the runtime did to agents in this tick, in order (format 3).
+    /// What the fault plan and the runtime did to agents in this tick, in order (format 4).
     pub events: Vec<EventRec>,
     /// Tasks gathered so far (gamma_t).
     pub gathered_total: u32,
@@ -101,7 +101,7 @@ pub struct Frame {
     pub eta_t: f64,
 }
 
-/// A frame of format 2: no `events`.
+/// A frame of formats 2 and 3: no `events`.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct FrameV2 {
     pub tick: u32,
@@ -140,7 +140,7 @@ impl From<FrameV2> for Frame {
     }
 }
 
-/// A record of format 2.
+/// A record of formats 2 and 3.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub enum RecordV2 {
     Frame(FrameV2),
@@ -250,6 +250,8 @@ pub struct AgreementRec {
 pub enum KindRec {
     Bargain,
     Auction,
+    /// A gatherer-side allocator's claim (`allocator` greedy, cbba or a user's).
+    Claim,
 }
 
 /// A hunter gave its task up.

@@ -197,14 +197,14 @@ fn header(payload: &[u8], version: u32, offset: u64) -> Result<Header, RecordErr
     })
 }
 
-/// A record after the header, of format `version` (a frame of format 2 has no events).
+/// A record after the header, of format `version` (a frame of format 2 or 3 has no events).
 fn decode_record(
     payload: &[u8],
     version: u32,
     record: u64,
     offset: u64,
 ) -> Result<Record, RecordError> {
-    if version >= 3 {
+    if version >= 4 {
         return decode::<Record>(payload, record, offset);
     }
     Ok(match decode::<RecordV2>(payload, record, offset)? {
@@ -412,7 +412,8 @@ impl Shape {
         }
         let agent = |s: u32| self.agents.get(s as usize).copied();
         for e in &f.events {
-            crate::events::event(e, t, agent).map_err(|what| format!("tick {t}: an event: {what}"))?;
+            crate::events::event(e, t, agent)
+                .map_err(|what| format!("tick {t}: an event: {what}"))?;
         }
         Ok(())
     }

@@ -36,7 +36,7 @@ pub struct Verified {
     pub report_matches: Option<bool>,
     /// The first tick from which a re-simulation cannot follow the mission for sure: an agent
     /// missed a phase deadline there (what it did late is not in the recording), or a
-    /// recording of format 2 lost an agent (it does not say where in the tick).
+    /// recording of format 2 or 3 lost an agent (it does not say where in the tick).
     pub untrusted_from: Option<u32>,
 }
 
@@ -129,7 +129,7 @@ fn without_degraded(rec: &Recording, json: &str) -> String {
 
 /// See [`Verified::untrusted_from`].
 pub fn untrusted_from(rec: &Recording) -> Option<u32> {
-    let old = rec.header.format_version < 3;
+    let old = rec.header.format_version < 4;
     rec.frames
         .iter()
         .find(|f| {

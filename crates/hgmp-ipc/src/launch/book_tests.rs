@@ -156,10 +156,7 @@ fn a_child_that_dies_before_the_start_is_restarted_by_its_rule() {
     step(&mut b, Event::Ready);
     assert_eq!(
         step(&mut b, Event::Looked(vec![exit(H1, exit_code(1))])),
-        vec![
-            tell(LauncherLine::Died(H1, 101)),
-            spawn(H1, 0)
-        ]
+        vec![tell(LauncherLine::Died(H1, 101)), spawn(H1, 0)]
     );
     assert_eq!(b.stop_reason.as_deref(), None);
     // Its one restart is used: the second death stops the mission.
@@ -243,7 +240,12 @@ fn a_fault_is_signalled_at_its_tick_and_the_world_hears_of_it_before_go() {
         step(&mut b, Event::Looked(vec![exit(H0, killed())])),
         vec![
             tell(LauncherLine::Died(H0, 100)),
-            said(3, H0, Cause::Fault(schedule[0]), Ok(Change::Lost(Cut::Observe))),
+            said(
+                3,
+                H0,
+                Cause::Fault(schedule[0]),
+                Ok(Change::Lost(Cut::Observe))
+            ),
             said(3, H1, Cause::Fault(schedule[1]), Ok(Change::Absent)),
             tell(LauncherLine::Go(3, vec![])),
             Action::Look
@@ -262,7 +264,12 @@ fn a_fault_is_signalled_at_its_tick_and_the_world_hears_of_it_before_go() {
     let after = step(&mut b, Event::Looked(vec![]));
     assert_eq!(
         after[1],
-        said(5, G0, Cause::Fault(schedule[3]), Ok(Change::Lost(Cut::Observe)))
+        said(
+            5,
+            G0,
+            Cause::Fault(schedule[3]),
+            Ok(Change::Lost(Cut::Observe))
+        )
     );
     let sent: Vec<(FaultKind, bool)> = b
         .journal
@@ -305,7 +312,12 @@ fn what_the_plan_skips_is_told_and_signals_nothing() {
         vec![
             said(2, H0, Cause::Fault(schedule[1]), Err(Skip::Lost)),
             said(2, H1, Cause::Fault(schedule[2]), Err(Skip::NotStopped)),
-            said(2, G0, Cause::Fault(schedule[3]), Ok(Change::Lost(Cut::Move))),
+            said(
+                2,
+                G0,
+                Cause::Fault(schedule[3]),
+                Ok(Change::Lost(Cut::Move))
+            ),
             tell(LauncherLine::Go(2, vec![])),
             Action::Look
         ]

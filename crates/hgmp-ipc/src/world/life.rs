@@ -9,8 +9,8 @@
 use super::{Loss, Miss};
 use crate::error::IpcError;
 use crate::supervise::WorldLine;
-use hgmp_model::messages::AgentId;
 use hgmp_model::faults::Cut;
+use hgmp_model::messages::AgentId;
 use hgmp_model::metrics::Report;
 use hgmp_model::world::{Noticed, World};
 use std::collections::VecDeque;

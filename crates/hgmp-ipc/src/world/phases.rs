@@ -4,18 +4,18 @@
 //! ready.
 
 use super::{IpcWorld, other};
-use crate::services::Pub;
 use crate::supervise::{Begun, WorldLine};
 use hgmp_engine::transport::{Announced, Transport, TransportError};
 use hgmp_model::faults::Cut;
 use hgmp_model::messages::{
     AgentId, Announcement, MapShare, NegotiationReport, Observation, Role, Step,
 };
-use hgmp_model::world::TickEvent;
 use hgmp_model::metrics::Report;
+use hgmp_model::world::TickEvent;
 use hgmp_proto::agent_to_world::{ToWorld, kind};
 use hgmp_proto::convert;
 use hgmp_proto::world_to_agent::{self, BoardItem, ObservationWire, phase};
+use hgmp_shm::Pub;
 use tracing::warn;
 
 impl IpcWorld {
@@ -113,7 +113,7 @@ impl Transport for IpcWorld {
         let begun = match &mut self.supervisor {
             Some(s) if s.per_tick() => {
                 let node = &self.node;
-                s.begin(tick, || crate::services::termination_requested(node))
+                s.begin(tick, || hgmp_shm::termination_requested(node))
             }
             _ => Ok(Begun::default()),
         };
@@ -150,6 +150,11 @@ impl Transport for IpcWorld {
                 o.settled
                     .iter()
                     .map(|s| convert::settled_to_wire(h, slot as u32, s)),
+            );
+            wires.extend(
+                o.assigned
+                    .iter()
+                    .map(|a| convert::assigned_to_wire(h, slot as u32, a)),
             );
         }
         for (slot, _) in self.roster.take_rejoined() {
@@ -296,9 +301,10 @@ impl Transport for IpcWorld {
             self.barrier(tick, phase::MOVE, &[kind::STEP], |_| true)?
         };
         self.drop_cut_steps(&mut got);
-        let excused = self.plan_cuts.iter().any(|&(s, c)| {
-            c <= Cut::Negotiate && self.roster.agent(s).role == Role::Gatherer
-        });
+        let excused = self
+            .plan_cuts
+            .iter()
+            .any(|&(s, c)| c <= Cut::Negotiate && self.roster.agent(s).role == Role::Gatherer);
         for (slot, m) in got.iter().enumerate() {
             if let Some(m) = m {
                 let more = self.roster.said(slot, m.refused, m.unanswered);
@@ -324,7 +330,7 @@ impl Transport for IpcWorld {
     /// What the world refused (and its bridge to other hosts), and what the agents said they
     /// refused.
     fn refused_messages(&self) -> u32 {
-        let bridge = crate::away::refused(self.mission);
+        let bridge = self.away.refused();
         self.roster.refused(self.invalid.saturating_add(bridge))
     }
 }

@@ -5,13 +5,13 @@
 //! the ports and the kernel and tells the roster what it saw; nodes are iceoryx2's node ids as
 //! numbers (`UniqueNodeId::value`), and whether a process lives is asked through a closure.
 
-use crate::liveness::ProcId;
 use crate::supervise;
 use hgmp_model::messages::{AgentId, Role};
+use hgmp_shm::ProcId;
 use tracing::{debug, info, warn};
 
 /// Deadlines missed in a row after which the world stops waiting for an agent.
-pub const LOST_AFTER: u32 = 3;
+pub(crate) const LOST_AFTER: u32 = 3;
 
 /// An agent the world gave up on, when and why.
 #[derive(Clone, Debug, PartialEq, Eq)]
@@ -82,12 +82,12 @@ pub struct Roster {
     pub losses: Vec<Loss>,
     /// Requests each agent said got no answer from a gatherer in time: (agent, count), in the
     /// order they were first reported.
-    pub unanswered: Vec<(AgentId, u32)>,
+    pub(crate) unanswered: Vec<(AgentId, u32)>,
 }
 
 impl Roster {
     /// The slots of `agents` (in sender order, which is `AgentId`'s order), none joined.
-    pub fn new(agents: Vec<AgentId>) -> Self {
+    pub(crate) fn new(agents: Vec<AgentId>) -> Self {
         Roster {
             slots: vec![Slot::default(); agents.len()],
             agents,
@@ -100,16 +100,12 @@ impl Roster {
         }
     }
 
-    pub fn agents(&self) -> &[AgentId] {
+    pub(crate) fn agents(&self) -> &[AgentId] {
         &self.agents
     }
 
-    pub fn len(&self) -> usize {
+    pub(crate) fn len(&self) -> usize {
         self.agents.len()
-    }
-
-    pub fn is_empty(&self) -> bool {
-        self.agents.is_empty()
     }
 
     pub fn agent(&self, slot: usize) -> AgentId {
@@ -117,12 +113,12 @@ impl Roster {
     }
 
     /// The slot of an agent of the mission.
-    pub fn slot_of(&self, id: AgentId) -> Option<usize> {
+    pub(crate) fn slot_of(&self, id: AgentId) -> Option<usize> {
         self.agents.binary_search(&id).ok()
     }
 
     /// The slot a JOIN names, if sender, role and index are those of one agent.
-    pub fn join_slot(&self, sender: u32, role: Option<Role>, index: u32) -> Option<usize> {
+    pub(crate) fn join_slot(&self, sender: u32, role: Option<Role>, index: u32) -> Option<usize> {
         let slot = sender as usize;
         let fits = slot < self.len()
             && role == Some(self.agents[slot].role)
@@ -133,23 +129,25 @@ impl Roster {
     // ---- binding slots to processes ----------------------------------------------------------
 
     /// The node `slot` joined from.
-    pub fn node(&self, slot: usize) -> Option<u128> {
+    pub(crate) fn node(&self, slot: usize) -> Option<u128> {
         self.slots.get(slot).and_then(|s| s.node)
     }
 
     /// Whether a message from `node` may speak for `slot`.
-    pub fn from_joined(&self, slot: usize, node: u128) -> bool {
+    // "From the node it joined from", not a conversion.
+    #[allow(clippy::wrong_self_convention)]
+    pub(crate) fn from_joined(&self, slot: usize, node: u128) -> bool {
         self.node(slot) == Some(node)
     }
 
     /// The slot bound to `node`.
-    pub fn slot_of_node(&self, node: u128) -> Option<usize> {
+    pub(crate) fn slot_of_node(&self, node: u128) -> Option<usize> {
         self.slots.iter().position(|s| s.node == Some(node))
     }
 
     /// `n` of `agent`'s unanswered requests were to a gatherer the fault plan ended during
     /// the tick: no degradation, the plan said so.
-    pub fn excuse_unanswered(&mut self, agent: AgentId, n: u32) {
+    pub(crate) fn excuse_unanswered(&mut self, agent: AgentId, n: u32) {
         if let Some(i) = self.unanswered.iter().position(|(a, _)| *a == agent) {
             self.unanswered[i].1 = self.unanswered[i].1.saturating_sub(n);
             if self.unanswered[i].1 == 0 {
@@ -159,17 +157,18 @@ impl Roster {
     }
 
     /// The process `slot` joined from, where it runs on this host.
-    pub fn proc_of(&self, slot: usize) -> Option<ProcId> {
+    pub(crate) fn proc_of(&self, slot: usize) -> Option<ProcId> {
         self.slots.get(slot).and_then(|s| s.proc)
     }
 
     /// The process ids the agents joined with, in slot order (0: not joined).
-    pub fn pids(&self) -> Vec<u32> {
+    #[cfg(test)]
+    pub(crate) fn pids(&self) -> Vec<u32> {
         self.slots.iter().map(|s| s.pid).collect()
     }
 
     /// The process ids to watch for an exit, in slot order: joined and not lost (0: none).
-    pub fn watched_pids(&self) -> Vec<u32> {
+    pub(crate) fn watched_pids(&self) -> Vec<u32> {
         let watched = |s: &Slot| {
             if s.node.is_some() && !s.lost {
                 s.pid
@@ -180,12 +179,12 @@ impl Roster {
         self.slots.iter().map(watched).collect()
     }
 
-    pub fn all_joined(&self) -> bool {
+    pub(crate) fn all_joined(&self) -> bool {
         self.slots.iter().all(|s| s.node.is_some())
     }
 
     /// The agents that have not joined.
-    pub fn missing(&self) -> Vec<AgentId> {
+    pub(crate) fn missing(&self) -> Vec<AgentId> {
         let unbound = |(a, s): (&AgentId, &Slot)| s.node.is_none().then_some(*a);
         self.agents
             .iter()
@@ -196,14 +195,19 @@ impl Roster {
 
     /// First join wins: a JOIN for `slot` from `node` is taken if the slot is free or bound to
     /// that node, or if the process bound to it is dead (`alive` says).
-    pub fn may_join(&self, slot: usize, node: u128, alive: impl Fn(&ProcId) -> bool) -> bool {
+    pub(crate) fn may_join(
+        &self,
+        slot: usize,
+        node: u128,
+        alive: impl Fn(&ProcId) -> bool,
+    ) -> bool {
         let s = &self.slots[slot];
         s.node.is_none_or(|j| j == node) || s.proc.is_some_and(|p| !alive(&p))
     }
 
     /// Bind `slot` to the process that sent its JOIN (`proc`: that pid as the kernel has it
     /// now); false if that process is gone already.
-    pub fn bind(&mut self, slot: usize, node: u128, pid: u32, proc: Option<ProcId>) -> bool {
+    pub(crate) fn bind(&mut self, slot: usize, node: u128, pid: u32, proc: Option<ProcId>) -> bool {
         if pid != 0 && proc.is_none() {
             return false;
         }
@@ -216,7 +220,7 @@ impl Roster {
 
     /// Forget the process `slot` joined from (it died before the mission started): the slot
     /// waits for a new process. True if it was bound.
-    pub fn unbind(&mut self, slot: usize) -> bool {
+    pub(crate) fn unbind(&mut self, slot: usize) -> bool {
         let s = &mut self.slots[slot];
         let was = s.node.is_some();
         s.node = None;
@@ -226,14 +230,14 @@ impl Roster {
     }
 
     /// Joined slots whose process `alive` says is dead.
-    pub fn exited(&self, alive: impl Fn(&ProcId) -> bool) -> Vec<usize> {
+    pub(crate) fn exited(&self, alive: impl Fn(&ProcId) -> bool) -> Vec<usize> {
         let dead = |s: &Slot| s.node.is_some() && s.proc.is_some_and(|p| !alive(&p));
         (0..self.len()).filter(|&i| dead(&self.slots[i])).collect()
     }
 
     /// The launcher saw process `pid` of `agent` exit: the slot, if that is the process it is
     /// bound to; a death of a process that had not joined is kept for [`Self::died_unjoined`].
-    pub fn launcher_saw_exit(&mut self, agent: AgentId, pid: u32) -> Option<usize> {
+    pub(crate) fn launcher_saw_exit(&mut self, agent: AgentId, pid: u32) -> Option<usize> {
         match self.slot_of(agent) {
             Some(slot) if self.slots[slot].node.is_some() && self.slots[slot].pid == pid => {
                 Some(slot)
@@ -247,34 +251,34 @@ impl Roster {
     }
 
     /// Agents whose process exited before they joined (again).
-    pub fn died_unjoined(&self) -> &[AgentId] {
+    pub(crate) fn died_unjoined(&self) -> &[AgentId] {
         &self.died_unjoined
     }
 
     /// Forget the deaths of processes that had not joined, of the agents `forget` selects.
-    pub fn forget_unjoined(&mut self, forget: impl Fn(&AgentId) -> bool) {
+    pub(crate) fn forget_unjoined(&mut self, forget: impl Fn(&AgentId) -> bool) {
         self.died_unjoined.retain(|a| !forget(a));
     }
 
     // ---- deadlines and losses ----------------------------------------------------------------
 
-    pub fn is_lost(&self, slot: usize) -> bool {
+    pub(crate) fn is_lost(&self, slot: usize) -> bool {
         self.slots[slot].lost
     }
 
     /// Who a barrier waits for: the slots `role_wanted` selects that are neither lost nor
     /// absent.
-    pub fn expected(&self, role_wanted: impl Fn(AgentId) -> bool) -> Vec<bool> {
+    pub(crate) fn expected(&self, role_wanted: impl Fn(AgentId) -> bool) -> Vec<bool> {
         let want = |(a, s): (&AgentId, &Slot)| role_wanted(*a) && !s.lost && !s.absent;
         self.agents.iter().zip(&self.slots).map(want).collect()
     }
 
-    pub fn is_absent(&self, slot: usize) -> bool {
+    pub(crate) fn is_absent(&self, slot: usize) -> bool {
         self.slots[slot].absent
     }
 
     /// The fault plan makes `slot` absent (or back): it is not waited for meanwhile.
-    pub fn set_absent(&mut self, slot: usize, absent: bool) {
+    pub(crate) fn set_absent(&mut self, slot: usize, absent: bool) {
         let s = &mut self.slots[slot];
         s.absent = absent && !s.lost;
         s.missed_in_a_row = 0;
@@ -282,7 +286,7 @@ impl Roster {
 
     /// The fault plan loses `slot` in `tick`: the model has it from the plan, so it is not
     /// among [`Self::take_lost`]; false if it was lost already.
-    pub fn lose_planned(&mut self, slot: usize, tick: u32) -> bool {
+    pub(crate) fn lose_planned(&mut self, slot: usize, tick: u32) -> bool {
         let s = &mut self.slots[slot];
         if s.lost {
             return false;
@@ -300,13 +304,13 @@ impl Roster {
     }
 
     /// `slot` answered in time.
-    pub fn answered(&mut self, slot: usize) {
+    pub(crate) fn answered(&mut self, slot: usize) {
         self.slots[slot].missed_in_a_row = 0;
     }
 
     /// `slot` missed the deadline of `phase`; true if that was its [`LOST_AFTER`]th in a row
     /// and it is lost now.
-    pub fn miss(&mut self, slot: usize, tick: u32, phase: &'static str) -> bool {
+    pub(crate) fn miss(&mut self, slot: usize, tick: u32, phase: &'static str) -> bool {
         let agent = self.agents[slot];
         self.misses.push(Miss { agent, tick, phase });
         let s = &mut self.slots[slot];
@@ -327,7 +331,7 @@ impl Roster {
 
     /// Give up on `slot` (its process is dead: `how` says how the world knows); false if it
     /// was lost already.
-    pub fn lose(&mut self, slot: usize, tick: u32, how: &'static str) -> bool {
+    pub(crate) fn lose(&mut self, slot: usize, tick: u32, how: &'static str) -> bool {
         if self.slots[slot].lost {
             return false;
         }
@@ -350,7 +354,7 @@ impl Roster {
     }
 
     /// The agents lost since the last call (for the model), in slot order.
-    pub fn take_lost(&mut self) -> Vec<AgentId> {
+    pub(crate) fn take_lost(&mut self) -> Vec<AgentId> {
         let mut out = Vec::new();
         for (slot, s) in self.slots.iter_mut().enumerate() {
             if s.lost && !s.reported_lost {
@@ -362,12 +366,13 @@ impl Roster {
     }
 
     /// The last loss of `agent`.
-    pub fn last_loss_of(&self, agent: AgentId) -> Option<&Loss> {
+    pub(crate) fn last_loss_of(&self, agent: AgentId) -> Option<&Loss> {
         self.losses.iter().rev().find(|l| l.agent == agent)
     }
 
     /// The agents the world stopped waiting for.
-    pub fn lost_agents(&self) -> Vec<AgentId> {
+    #[cfg(test)]
+    pub(crate) fn lost_agents(&self) -> Vec<AgentId> {
         let lost = |(a, s): (&AgentId, &Slot)| s.lost.then_some(*a);
         self.agents
             .iter()
@@ -377,7 +382,7 @@ impl Roster {
     }
 
     /// Every slot is lost and none asked to come back.
-    pub fn all_lost(&self) -> bool {
+    pub(crate) fn all_lost(&self) -> bool {
         self.slots.iter().all(|s| s.lost) && self.pending_joins.is_empty()
     }
 
@@ -385,7 +390,7 @@ impl Roster {
 
     /// A JOIN that came during a phase (`slot`: the one it names, if any): kept for the start
     /// of the next tick if that slot is lost and the model knows it; false if refused.
-    pub fn stash_join(&mut self, slot: Option<usize>, node: u128, pid: u32) -> bool {
+    pub(crate) fn stash_join(&mut self, slot: Option<usize>, node: u128, pid: u32) -> bool {
         if let Some(slot) = slot {
             let agent = self.agents[slot];
             self.died_unjoined.retain(|a| *a != agent);
@@ -401,7 +406,11 @@ impl Roster {
 
     /// Take the stashed JOINs of lost slots in (`proc_of`: a pid as the kernel has it now):
     /// those slots take part again from this tick. The agents taken in.
-    pub fn admit(&mut self, tick: u32, proc_of: impl Fn(u32) -> Option<ProcId>) -> Vec<AgentId> {
+    pub(crate) fn admit(
+        &mut self,
+        tick: u32,
+        proc_of: impl Fn(u32) -> Option<ProcId>,
+    ) -> Vec<AgentId> {
         let mut out = Vec::new();
         for (slot, node, pid) in std::mem::take(&mut self.pending_joins) {
             if !self.slots[slot].lost {
@@ -427,14 +436,14 @@ impl Roster {
     }
 
     /// Of the slots taken in this tick, those the launcher restarted (it named them in `go`).
-    pub fn mark_restarted(&mut self, restarted: &[AgentId]) {
+    pub(crate) fn mark_restarted(&mut self, restarted: &[AgentId]) {
         for (slot, r) in &mut self.rejoined_now {
             *r = restarted.contains(&self.agents[*slot]);
         }
     }
 
     /// The slots taken in this tick (and whether restarted), once.
-    pub fn take_rejoined(&mut self) -> Vec<(usize, bool)> {
+    pub(crate) fn take_rejoined(&mut self) -> Vec<(usize, bool)> {
         std::mem::take(&mut self.rejoined_now)
     }
 
@@ -442,7 +451,7 @@ impl Roster {
 
     /// What `slot`'s process said with its step: its running counts of refused messages and of
     /// requests that got no answer. How many more went unanswered since it last said.
-    pub fn said(&mut self, slot: usize, refused: u32, unanswered: u32) -> u32 {
+    pub(crate) fn said(&mut self, slot: usize, refused: u32, unanswered: u32) -> u32 {
         let agent = self.agents[slot];
         let s = &mut self.slots[slot];
         s.refused = s.refused.max(refused);
@@ -458,7 +467,7 @@ impl Roster {
     }
 
     /// `world_refused` and what every slot's processes said they refused.
-    pub fn refused(&self, world_refused: u32) -> u32 {
+    pub(crate) fn refused(&self, world_refused: u32) -> u32 {
         let agents = self
             .slots
             .iter()

@@ -4,14 +4,15 @@
 
 use super::life::{Books, Event, Life, Step};
 use super::{IpcWorld, Loss, Miss};
-use crate::env::{MissionEnv, MissionFile};
 use crate::error::IpcError;
-use crate::lock::MissionLock;
 use crate::supervise::{self, Supervisor};
+use crate::timings::{self, Timings};
 use hgmp_config::Runtime;
 use hgmp_model::messages::AgentId;
 use hgmp_model::metrics::Report;
 use hgmp_model::world::World;
+use hgmp_shm::MissionLock;
+use hgmp_shm::{MissionEnv, MissionFile};
 use std::time::Duration;
 use tracing::info;
 
@@ -29,6 +30,9 @@ pub struct WorldArgs {
     pub supervised: bool,
     /// Measure where the time goes (`timings`): the outcome then has the mission's book.
     pub timings: bool,
+    /// What this process's bridge to other hosts tells the world (the same handle as the
+    /// bridge's; an unused one without a bridge).
+    pub away: hgmp_shm::Away,
 }
 
 /// What a world process produced.
@@ -43,7 +47,7 @@ pub struct WorldOutcome {
     pub digests: String,
     pub misses: Vec<Miss>,
     /// With `WorldArgs::timings`: the world's and every agent's measurements.
-    pub timings: Option<crate::timings::Book>,
+    pub timings: Option<timings::Book>,
 }
 
 /// Run a whole mission as the world server: take the mission's name, write the mission file,
@@ -51,17 +55,15 @@ pub struct WorldOutcome {
 /// `on_tick` sees every tick (progress).
 pub fn serve(args: &WorldArgs, mut on_tick: impl FnMut(&World)) -> Result<WorldOutcome, IpcError> {
     let env = MissionEnv::new(&args.mission)?;
-    if args.timings {
-        crate::timings::enable();
-        crate::timings::mark("world_start");
-    }
+    let book = Timings::new(args.timings);
+    book.mark("world_start");
     let Opened {
         mut world,
         params,
         runtime,
         mut transport,
         lock,
-    } = open(args, &env)?;
+    } = open(args, &env, &book)?;
     info!(mission = %args.mission, agents = world.agents().count(), "waiting for agents");
     let mut life = Life::new(args.launched);
     let mut digests = String::new();
@@ -76,7 +78,7 @@ pub fn serve(args: &WorldArgs, mut on_tick: impl FnMut(&World)) -> Result<WorldO
                 continue;
             }
             Step::Mark(what) => {
-                crate::timings::mark(what);
+                book.mark(what);
                 continue;
             }
             Step::AwaitJoins => Event::Joined(
@@ -87,7 +89,7 @@ pub fn serve(args: &WorldArgs, mut on_tick: impl FnMut(&World)) -> Result<WorldO
                 let result = run(&mut world, &mut transport, |w| {
                     digests.push_str(&hgmp_engine::digest_line(w));
                     on_tick(w);
-                    crate::timings::tick_done(&mut last_tick);
+                    book.tick_done(&mut last_tick);
                 });
                 Event::Ran {
                     result,
@@ -103,7 +105,7 @@ pub fn serve(args: &WorldArgs, mut on_tick: impl FnMut(&World)) -> Result<WorldO
         life.handle(event);
     };
     let (books, launcher_gone) = leave(transport, unreported);
-    let timings = timings_book(&env, last_tick);
+    let timings = timings_book(&book, &env, last_tick);
     env.cleanup();
     drop(lock);
     let ended = life.conclude(&mut world, &books)?;
@@ -135,14 +137,14 @@ fn run(
 }
 
 /// With `--timings`: the world's book, its last tick marked, with every agent's.
-fn timings_book(env: &MissionEnv, last_tick: Option<u64>) -> Option<crate::timings::Book> {
-    crate::timings::on().then(|| {
+fn timings_book(book: &Timings, env: &MissionEnv, last_tick: Option<u64>) -> Option<timings::Book> {
+    book.is_on().then(|| {
         if let Some(at) = last_tick {
-            crate::timings::mark_at("last_tick", at);
+            book.mark_at("last_tick", at);
         }
-        let mut book = crate::timings::take();
-        crate::timings::gather_books(&env.dir, &mut book);
-        book
+        let mut all = book.take();
+        timings::gather_books(&env.dir, &mut all);
+        all
     })
 }
 
@@ -158,14 +160,14 @@ struct Opened {
 
 /// Read the config, build the model, take the mission's name, clear what a crashed earlier run
 /// left, create the services and write the mission file (agents wait for it).
-fn open(args: &WorldArgs, env: &MissionEnv) -> Result<Opened, IpcError> {
+fn open(args: &WorldArgs, env: &MissionEnv, book: &Timings) -> Result<Opened, IpcError> {
     let config_text = match &args.config {
         Some(p) => hgmp_config::files::read_text(p, hgmp_config::files::CONFIG)
             .map_err(|e| IpcError::io(format!("reading {}", p.display()), e))?,
         None => String::new(),
     };
-    let base_dir = crate::env::base_dir_of(args.config.as_deref());
-    let me = crate::liveness::ProcId::me();
+    let base_dir = hgmp_shm::base_dir_of(args.config.as_deref());
+    let me = hgmp_shm::ProcId::me();
     let file = MissionFile {
         name: args.mission.clone(),
         config_text,
@@ -181,7 +183,7 @@ fn open(args: &WorldArgs, env: &MissionEnv) -> Result<Opened, IpcError> {
     debug_assert_eq!(world.agents().collect::<Vec<_>>(), mission.params.agents());
     // The name is this world's before anything of the mission is touched: a second world of
     // a running mission's name is refused here and harms nothing.
-    let lock = MissionLock::acquire(&crate::env::runtime_root(), &args.mission)?;
+    let lock = MissionLock::acquire(&hgmp_shm::runtime_root(), &args.mission)?;
     // A crashed earlier run of the same name may have left files behind.
     env.cleanup();
     std::fs::create_dir_all(&env.dir)
@@ -195,6 +197,8 @@ fn open(args: &WorldArgs, env: &MissionEnv) -> Result<Opened, IpcError> {
         rt.fuse_phases,
     )?;
     transport.join_timeout = Duration::from_millis(rt.join_timeout_ms);
+    transport.timings = book.clone();
+    transport.away = args.away.clone();
     if args.launched || args.supervised {
         transport.supervise(
             Supervisor::stdio(args.supervised),

@@ -142,7 +142,9 @@ enum State {
         stopped: bool,
     },
     /// Lost; started again at that tick, if its rule says so.
-    Lost { rejoin_at: Option<u32> },
+    Lost {
+        rejoin_at: Option<u32>,
+    },
 }
 
 #[derive(Clone, Debug, PartialEq, Eq)]
@@ -207,9 +209,9 @@ impl FaultPlan {
 
     /// Whether `agent` is stopped by a `stop` (its process, if it has one, is SIGSTOPped).
     pub fn stopped(&self, agent: AgentId) -> bool {
-        self.slots.iter().any(|s| {
-            s.agent == agent && matches!(s.state, State::Absent { stopped: true, .. })
-        })
+        self.slots
+            .iter()
+            .any(|s| s.agent == agent && matches!(s.state, State::Absent { stopped: true, .. }))
     }
 
     /// Play the start of tick `tick` (ticks in order, each once): the faults of the tick in
@@ -410,11 +412,7 @@ impl FaultPlan {
             State::Lost { rejoin_at } => rejoin_at,
             State::Present => None,
         });
-        fault
-            .into_iter()
-            .chain(states)
-            .filter(|&t| t > tick)
-            .min()
+        fault.into_iter().chain(states).filter(|&t| t > tick).min()
     }
 }
 

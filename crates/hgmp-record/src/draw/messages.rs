@@ -56,7 +56,7 @@ impl Messages {
 
     /// The tick from which no message is drawn: the re-simulation cannot follow the mission
     /// for sure from there (`replay::untrusted_from`: a missed deadline, or a loss in a
-    /// recording of format 2).
+    /// recording of format 2 or 3).
     pub fn stop(&self) -> Option<u32> {
         self.stop
     }

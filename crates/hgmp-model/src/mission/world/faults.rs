@@ -80,7 +80,10 @@ impl World {
                 kind: f.kind.name().to_owned(),
                 agent: p.agent.to_string(),
                 executed: p.outcome.is_ok(),
-                note: p.outcome.err().map_or(String::new(), |s| s.note().to_owned()),
+                note: p
+                    .outcome
+                    .err()
+                    .map_or(String::new(), |s| s.note().to_owned()),
             });
             if p.outcome.is_ok() && !matches!(f.kind, FaultKind::Continue | FaultKind::Rejoin) {
                 self.fault_log.injected += 1;

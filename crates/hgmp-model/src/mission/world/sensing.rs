@@ -66,6 +66,11 @@ impl World {
         self.board.clear();
         self.start_log();
         let mut offered_now: BTreeSet<TaskId> = BTreeSet::new();
+        if self.planner.is_some() {
+            self.plan_central();
+        }
+        // The central planner's hunters take nothing (it knows every task already).
+        let hunters_sense = self.planner.is_none();
         for i in 0..self.bodies.len() {
             let id = self.bodies[i].id;
             // Each body's disc is stamped on the known map as it comes (nothing here reads the
@@ -74,7 +79,8 @@ impl World {
                 Role::Hunter | Role::Generalist
                     if self.bodies[i].alive
                         && !self.bodies[i].absent
-                        && self.bodies[i].holding.is_none() =>
+                        && self.bodies[i].holding.is_none()
+                        && (hunters_sense || id.role == Role::Generalist) =>
                 {
                     self.sense(i, &offered_now, tick)
                 }
@@ -131,6 +137,11 @@ impl World {
                         Vec::new()
                     } else {
                         std::mem::take(&mut b.settled)
+                    },
+                    assigned: if keep {
+                        Vec::new()
+                    } else {
+                        std::mem::take(&mut b.assigned)
                     },
                 },
             ));
