@@ -324,8 +324,9 @@ impl Transport for InProc {
         // Gatherers' messages to gatherers, after every gatherer chose: read next tick.
         for m in peers {
             let to = m.to.map(|g| self.hunters + g as usize);
-            // A lost or absent gatherer reads nothing (its process would not either).
-            if to.is_some_and(|k| self.presence.get(k).is_some_and(|p| !p.takes_part_in(3))) {
+            // A lost gatherer's are gone with its state (a replacement process opens a new
+            // queue); an absent one's wait in its queue, read when it is back, as a process's.
+            if to.is_some_and(|k| matches!(self.presence.get(k), Some(Presence::Gone))) {
                 continue;
             }
             match to.and_then(|k| self.agents.get_mut(k)) {

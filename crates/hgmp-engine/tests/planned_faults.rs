@@ -110,7 +110,7 @@ fn an_absent_hunter_is_offered_nothing_and_keeps_what_it_holds() {
         let schedule: Vec<FaultEvent> = (0..4)
             .map(|i| ev(100, AgentId::hunter(i), FaultKind::Silence, Some(40)))
             .collect();
-        let mut holding = vec![None; 4];
+        let mut holding = [None; 4];
         run(&p, schedule, RejoinRule::default(), |w| {
             let held_by = |i: u32| {
                 w.tasks()

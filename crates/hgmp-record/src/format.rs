@@ -38,6 +38,8 @@ pub struct Header {
 }
 
 /// A record after the header.
+// One record at a time is decoded and dropped (frames are the records): no box needed.
+#[allow(clippy::large_enum_variant)]
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub enum Record {
     /// The world after one tick.
