@@ -8,7 +8,7 @@ use hgmp_model::params::Params;
 use hgmp_model::world::World;
 use hgmp_record::capture::{Recorder, header};
 use hgmp_record::draw::{self, Style, canvas as c};
-use hgmp_record::format::{AgentRef, RoleRec};
+use hgmp_record::format::{AgentRef, EventRec, RoleRec};
 use hgmp_record::{Recording, Writer, crc32};
 use std::path::Path;
 
@@ -298,11 +298,12 @@ fn the_gif_of_an_imperfect_network_has_the_messages_row_and_every_frame() {
 }
 
 #[test]
-fn no_message_is_drawn_from_the_first_lost_agent_on() {
-    let mut rec = lossy();
+fn no_message_is_drawn_from_where_the_resimulation_cannot_follow() {
+    let rec = lossy();
     let sent = all_sent(&rec);
     // A tick with a message on its way; say (in the frame only: the digest is untouched, so the
-    // drawing goes on) that an agent was lost in it.
+    // drawing goes on) what a re-simulation cannot play again from there: a loss in a
+    // recording of format 3 (which does not say where in the tick), or a missed deadline.
     let t = sent
         .iter()
         .find_map(|s| match s.fate {
@@ -313,19 +314,23 @@ fn no_message_is_drawn_from_the_first_lost_agent_on() {
     let (before, width) = pixels(&rec, t, &style(true));
     let legend = ((draw::LEGEND + draw::LEGEND_MESSAGES) * width) as usize;
     let grid = |px: &[u8]| px[..px.len() - legend].to_vec();
-    assert!(
-        grid(&before)
+    let drawn = |px: &[u8]| {
+        grid(px)
             .iter()
             .any(|&p| p == c::TO_HUNTER || p == c::TO_GATHERER)
-    );
-    rec.frames[t as usize].lost = vec![0];
-    assert_eq!(draw::messages::Messages::new(&rec).stop(), Some(t));
-    let (after, _) = pixels(&rec, t, &style(true));
-    assert!(
-        !grid(&after)
-            .iter()
-            .any(|&p| p == c::TO_HUNTER || p == c::TO_GATHERER)
-    );
+    };
+    assert!(drawn(&before));
+    let mut old = rec.clone();
+    old.header.format_version = 3;
+    old.frames[t as usize].lost = vec![0];
+    let mut missed = rec.clone();
+    missed.frames[t as usize]
+        .events
+        .push(EventRec::Missed { slot: 0, phase: 2 });
+    for edited in [&old, &missed] {
+        assert_eq!(draw::messages::Messages::new(edited).stop(), Some(t));
+        assert!(!drawn(&pixels(edited, t, &style(true)).0));
+    }
 }
 
 const GIF_BEFORE: (usize, u32) = (207324, 0xa30d6be9);

@@ -162,7 +162,10 @@ fn corrupted_recordings_give_errors_that_say_where() {
     let e = Recording::read(&b).unwrap_err();
     assert_eq!(
         e.to_string(),
-        "recording format version 9; this hgmp reads versions 2 to 3"
+        format!(
+            "recording format version 9; this hgmp reads versions 2 to {}",
+            hgmp_record::FORMAT_VERSION
+        )
     );
     // A flipped bit in the middle of the file: the checksum of that record.
     let mut b = bytes.clone();
