@@ -7,7 +7,8 @@
 //!   (`faults.detected == faults.injected`);
 //! - `invariant`: no task lost or counted twice, and the invariant held at every tick;
 //! - `agent ROLE:INDEX alive` / `dead`: whether the world counted the agent in at the end;
-//! - `detected within K`: every injected fault was detected at most K ticks after it;
+//! - `detected within K`: every fault that lost its agent (a kill or crash carried out) was
+//!   detected at most K ticks after it;
 //! - `recovered within K`: every detected fault's agent was back at most K ticks later.
 
 use hgmp_model::messages::AgentId;

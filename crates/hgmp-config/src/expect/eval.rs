@@ -93,7 +93,13 @@ impl Check {
                 Ok((a == *want, if a { "alive" } else { "dead" }.into()))
             }
             Check::DetectedWithin(k) => {
-                let injected = u64::from(r.faults.injected);
+                // The faults that lose their agent: a planned absence is not a loss to detect.
+                let injected = r
+                    .faults
+                    .events
+                    .iter()
+                    .filter(|e| e.executed && matches!(e.kind.as_str(), "kill" | "crash"))
+                    .count() as u64;
                 let after: Vec<u64> = r
                     .faults
                     .detections
@@ -105,7 +111,7 @@ impl Check {
                 Ok((
                     detected == injected && max.is_none_or(|m| m <= *k),
                     format!(
-                        "{detected} of {injected} detected, at most {} ticks after",
+                        "{detected} of {injected} losses detected, at most {} ticks after",
                         max.map_or("-".into(), |m| m.to_string())
                     ),
                 ))
@@ -127,7 +133,7 @@ impl Check {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use hgmp_model::metrics::{Detection, Recovery};
+    use hgmp_model::metrics::{Detection, FaultRecord, Recovery};
 
     fn detection(agent: &str, tick: u32, after: u32) -> Detection {
         Detection {
@@ -143,8 +149,21 @@ mod tests {
         let mut r = super::super::layout::sample(&Params::paper());
         r.mission.gathered = 25;
         r.mission.ticks = 300;
-        r.faults.injected = 2;
+        r.faults.injected = 3;
         r.faults.detected = 2;
+        let fault = |tick, kind: &str, agent: &str| FaultRecord {
+            tick,
+            kind: kind.into(),
+            agent: agent.into(),
+            executed: true,
+            note: String::new(),
+        };
+        // A planned absence is not a loss: only the kill and the crash are to be detected.
+        r.faults.events = vec![
+            fault(100, "kill", "gatherer:1"),
+            fault(120, "stop", "hunter:1"),
+            fault(150, "crash", "hunter:0"),
+        ];
         r.faults.detections = vec![
             detection("gatherer:1", 100, 0),
             detection("hunter:0", 151, 1),
@@ -174,7 +193,7 @@ mod tests {
             ("tasks.lost == 0", true),
             ("mission.gathered >= 20", true),
             ("mission.gathered > 25", false),
-            ("faults.detected == faults.injected", true),
+            ("faults.detected < faults.injected", true),
             ("faults.detections.1.after_ticks <= 1", true),
             ("config.gatherer_queue == 4", true),
             ("run.leftovers == 0", true),
