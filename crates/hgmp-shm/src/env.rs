@@ -4,7 +4,6 @@
 
 use crate::error::ShmError;
 use iceoryx2::config::Config;
-use iceoryx2::node::NodeState;
 use iceoryx2::prelude::*;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
@@ -76,6 +75,42 @@ fn iox_root(dir: &Path, prefix: &str) -> PathBuf {
     }
 }
 
+/// The prefix of mission `name`'s shared memory: `hgmp_` and 12 hex digits of its id, `_`.
+pub(crate) fn prefix_of(name: &str) -> String {
+    let id = hgmp_proto::mission_id(name);
+    format!("hgmp_{:012x}_", id & 0xffff_ffff_ffff)
+}
+
+/// The iceoryx2 config of the mission whose shared memory has `prefix` and whose node and
+/// service files are under `iox_root`.
+pub(crate) fn iox_config(prefix: &str, iox_root: &Path) -> Result<Config, ShmError> {
+    let mut config = Config::default();
+    config.global.prefix =
+        FileName::new(prefix.as_bytes()).map_err(|e| ShmError::iox("prefix", e))?;
+    let root = format!("{}/", iox_root.display());
+    config.global.set_root_path(
+        &iceoryx2::prelude::Path::new(root.as_bytes())
+            .map_err(|e| ShmError::iox("root path", e))?,
+    );
+    // iceoryx2 scans for dead nodes whenever a node is made or dropped and a service opened,
+    // reading every node's details file (a TOML copy of the whole config): with 500 agents
+    // each opening a dozen services, half a million parses, most of a minute of start-up.
+    // The world does it instead: when it sees a death (`IpcWorld::dead_nodes`) and at the
+    // end; a port that finds its service full of a dead node's ports cleans that service and
+    // tries again (`stale::port`).
+    config.global.node.cleanup_dead_nodes_on_creation = false;
+    config.global.node.cleanup_dead_nodes_on_destruction = false;
+    config.global.service.cleanup_dead_nodes_on_open = false;
+    // A client talks to one server (a gatherer's): room for 4 connections of servers gone,
+    // not iceoryx2's 128, which a hunter's first link to each gatherer zeroed (~0.5 MB of
+    // page faults a link, 9% of the CPU of the first ticks with 500 agents).
+    config
+        .defaults
+        .request_response
+        .client_expired_connection_buffer = 4;
+    Ok(config)
+}
+
 impl MissionEnv {
     pub fn new(name: &str) -> Result<Self, ShmError> {
         Self::in_root(name, &runtime_root())
@@ -99,7 +134,7 @@ impl MissionEnv {
         }
         let dir = root.join(name);
         let id = hgmp_proto::mission_id(name);
-        let prefix = format!("hgmp_{:012x}_", id & 0xffff_ffff_ffff);
+        let prefix = prefix_of(name);
         let iox_root = iox_root(&dir, &prefix);
         // iceoryx2's event sockets live in its root as `PREFIX<up to 39 digits>.event`, and a
         // Unix socket path has at most 107 bytes: say so here rather than fail deep inside.
@@ -110,30 +145,7 @@ impl MissionEnv {
                 over: longest - MAX_SOCKET_PATH,
             });
         }
-        let mut config = Config::default();
-        config.global.prefix =
-            FileName::new(prefix.as_bytes()).map_err(|e| ShmError::iox("prefix", e))?;
-        let root = format!("{}/", iox_root.display());
-        config.global.set_root_path(
-            &iceoryx2::prelude::Path::new(root.as_bytes())
-                .map_err(|e| ShmError::iox("root path", e))?,
-        );
-        // iceoryx2 scans for dead nodes whenever a node is made or dropped and a service opened,
-        // reading every node's details file (a TOML copy of the whole config): with 500 agents
-        // each opening a dozen services, half a million parses, most of a minute of start-up.
-        // The world does it instead: when it sees a death (`IpcWorld::dead_nodes`) and at the
-        // end; a port that finds its service full of a dead node's ports cleans that service and
-        // tries again (`stale::port`).
-        config.global.node.cleanup_dead_nodes_on_creation = false;
-        config.global.node.cleanup_dead_nodes_on_destruction = false;
-        config.global.service.cleanup_dead_nodes_on_open = false;
-        // A client talks to one server (a gatherer's): room for 4 connections of servers gone,
-        // not iceoryx2's 128, which a hunter's first link to each gatherer zeroed (~0.5 MB of
-        // page faults a link, 9% of the CPU of the first ticks with 500 agents).
-        config
-            .defaults
-            .request_response
-            .client_expired_connection_buffer = 4;
+        let config = iox_config(&prefix, &iox_root)?;
         Ok(MissionEnv {
             name: name.into(),
             id,
@@ -202,65 +214,98 @@ impl MissionEnv {
         }
     }
 
-    /// Files of this mission still on the machine: shared memory with its prefix, and its
-    /// runtime directory.
+    /// Files of this mission still on the machine: shared memory with its prefix (a lock of
+    /// it left behind too), its runtime directory, and its name's lock file.
     pub fn leftovers(&self) -> Vec<PathBuf> {
-        let mut out: Vec<PathBuf> = match std::fs::read_dir("/dev/shm") {
-            Ok(rd) => rd
-                .filter_map(|e| e.ok())
-                .filter(|e| e.file_name().to_string_lossy().starts_with(&self.prefix))
-                .map(|e| e.path())
-                .collect(),
-            Err(_) => Vec::new(),
-        };
-        out.sort();
+        let mut out = shm_entries(&self.prefix);
         if self.dir.exists() {
             out.push(self.dir.clone());
         }
         if let Some(root) = self.dir.parent() {
             let lock = crate::lock::lock_path(root, &self.name);
-            if lock.exists() {
+            // A folder there is in the way of the lock, but it is not the mission's.
+            if lock.is_file() {
                 out.push(lock);
             }
         }
         out
     }
 
-    /// [`Self::cleanup`], and the name's lock file of a world that is gone (a SIGKILLed world
-    /// leaves it): for the launcher and tools, after the world's process has ended. Never
-    /// call it from the world that holds the name.
-    pub fn cleanup_after_world(&self) {
-        self.cleanup();
-        if let Some(root) = self.dir.parent()
-            && crate::lock::lock_path(root, &self.name).exists()
-        {
-            crate::lock::MissionLock::remove_stale(root, &self.name);
+    /// For a launcher, after its world's process ended: remove what is left of the mission
+    /// under its name's locks, unless a world holds the name now (what is there is that
+    /// world's). `ours`: the launcher's world had the name (it said it was ready) and every
+    /// process the launcher started is gone; otherwise nothing is removed while a process of
+    /// the mission is alive. What of the mission is left after (nothing, normally; nothing
+    /// either when it was not this launcher's to remove).
+    pub fn clean_after_world(&self, ours: bool) -> Vec<PathBuf> {
+        let Some(root) = self.dir.parent() else {
+            return Vec::new();
+        };
+        let Ok(Some(lock)) = crate::lock::MissionLock::for_cleaning(root, &self.name) else {
+            return Vec::new();
+        };
+        if !ours && crate::nodes::census(&self.config).alive > 0 {
+            return Vec::new();
         }
+        self.remove_all();
+        drop(lock);
+        self.leftovers()
     }
 
     /// Remove everything of this mission: stale resources of dead nodes, shared memory with the
     /// prefix (iceoryx2 leaves a counter file, and a process killed while starting can leave
-    /// files no iceoryx2 call removes), and the runtime directory. Call it when no process of
-    /// the mission is alive any more.
+    /// files no iceoryx2 call removes), and the runtime directory; never a lock of its name.
+    /// Call it when no process of the mission is alive any more, holding the name.
     pub fn cleanup(&self) {
+        self.remove_all();
+    }
+
+    /// [`Self::cleanup`], and what it removed.
+    pub(crate) fn remove_all(&self) -> Vec<PathBuf> {
         if self.dir.exists() || self.iox_root.exists() {
-            let _ = Node::<ipc::Service>::list(&self.config, |state| {
-                if let NodeState::Dead(view) = state {
-                    let _ = view.try_remove_stale_resources();
-                }
-                CallbackProgression::Continue
-            });
+            crate::nodes::remove_dead(&self.config);
         }
-        for p in self.leftovers() {
-            if p == self.dir || p.is_dir() {
-                let _ = std::fs::remove_dir_all(&p);
-            } else if p.extension().is_some_and(|e| e == "lock") {
-                // The name's lock is its world's to remove (see `cleanup_after_world`).
-            } else {
-                let _ = std::fs::remove_file(&p);
-            }
+        let mut removed = remove_shm(&self.prefix);
+        if self.dir.exists() && std::fs::remove_dir_all(&self.dir).is_ok() {
+            removed.push(self.dir.clone());
+        }
+        removed
+    }
+}
+
+/// The entries of `/dev/shm` with `prefix`, sorted.
+pub(crate) fn shm_entries(prefix: &str) -> Vec<PathBuf> {
+    let mut out: Vec<PathBuf> = match std::fs::read_dir("/dev/shm") {
+        Ok(rd) => rd
+            .filter_map(|e| e.ok())
+            .filter(|e| e.file_name().to_string_lossy().starts_with(prefix))
+            .map(|e| e.path())
+            .collect(),
+        Err(_) => Vec::new(),
+    };
+    out.sort();
+    out
+}
+
+/// Remove the entries of `/dev/shm` with `prefix` but its lock; those removed.
+pub(crate) fn remove_shm(prefix: &str) -> Vec<PathBuf> {
+    let lock = crate::lock::shm_lock_path(prefix);
+    let mut removed = Vec::new();
+    for p in shm_entries(prefix) {
+        if Some(&p) == lock.as_ref() {
+            continue;
+        }
+        let is_dir = std::fs::symlink_metadata(&p).is_ok_and(|m| m.is_dir());
+        let gone = if is_dir {
+            std::fs::remove_dir_all(&p)
+        } else {
+            std::fs::remove_file(&p)
+        };
+        if gone.is_ok() {
+            removed.push(p);
         }
     }
+    removed
 }
 
 /// Where missions keep their files: `$HGMP_RUNTIME_DIR`, or `hgmp` in the temp directory.

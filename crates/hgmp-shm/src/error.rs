@@ -36,6 +36,25 @@ pub enum ShmError {
     NoMission(String),
     #[error("mission {name} is already running{}: choose another --mission name, or stop it first", pid.map(|p| format!(" (its world is pid {p})")).unwrap_or_default())]
     MissionRunning { name: String, pid: Option<u32> },
+    #[error(
+        "the runtime folder {path:?} (HGMP_RUNTIME_DIR, or hgmp in the temp folder) cannot be \
+         used: {why}"
+    )]
+    RuntimeDir {
+        path: std::path::PathBuf,
+        why: String,
+    },
+    #[error(
+        "{path:?} is not a lock file, and it is in the way of mission {name}'s lock: move it away \
+         or choose another --mission name"
+    )]
+    NotALock {
+        name: String,
+        path: std::path::PathBuf,
+    },
+    /// SIGINT or SIGTERM came while the process waited for the mission's services.
+    #[error("interrupted by a signal while opening the mission's services")]
+    Interrupted,
     #[error("{path}: not the mission's bells file ({why})")]
     Bells {
         path: std::path::PathBuf,

@@ -1,10 +1,10 @@
 //! What the processes of a mission share on one host, and nothing of what they do with it: the
-//! mission's name and files (`env`, `lock`), its iceoryx2 nodes and services (`nodes`,
-//! `services`), the doorbells through which the processes wake each other (`bells`), the
-//! frontier field the world publishes for its hunters (`fields`), the live feed for watchers
-//! (`live`), and the one header check every port makes (`wire`). The runtime (`hgmp-ipc`) and
-//! the bridges between hosts (`hgmp-zenoh`) are built on this face; everything else here is
-//! the crate's own.
+//! mission's name and files (`env`, `lock`; `sweep` removes what dead missions left), its
+//! iceoryx2 nodes and services (`nodes`, `services`), the doorbells through which the processes
+//! wake each other (`bells`), the frontier field the world publishes for its hunters (`fields`),
+//! the live feed for watchers (`live`), and the one header check every port makes (`wire`). The
+//! runtime (`hgmp-ipc`) and the bridges between hosts (`hgmp-zenoh`) are built on this face;
+//! everything else here is the crate's own.
 
 // Mapping files shared with other processes (`mapping`) and reading them through raw pointers
 // (`bells`: a futex word per process; `fields`: the frontier field) is the workspace's only
@@ -25,6 +25,7 @@ mod nodes;
 mod ports;
 mod services;
 mod stale;
+mod sweep;
 mod wire;
 
 #[cfg(test)]
@@ -39,7 +40,8 @@ pub use live::{LiveFeed, LiveSample, LiveSummary, LiveWatch, STAMP};
 pub use liveness::ProcId;
 pub use lock::MissionLock;
 pub use nodes::{
-    WORLD, agent_node_name, agents_alive, named_alive, node, node_alive, termination_requested,
+    Census, WORLD, agent_node_name, agents_alive, census, named_alive, node, node_alive,
+    pid_of_named, pid_of_node, termination_requested,
 };
 pub use ports::{Pub, PubSub, Rr, RrClient, RrServer, S, Sub};
 pub use services::{
@@ -47,4 +49,5 @@ pub use services::{
     open_up, open_up_all, up_shard,
 };
 pub use stale::port_or_clean;
+pub use sweep::{Kept, Sweep, Swept, sweep};
 pub use wire::fits;

@@ -93,6 +93,81 @@ pub fn node_alive(config: &Config, id: u128) -> bool {
     alive
 }
 
+/// The pid of the process of node `id` of the mission of `config`, if its node is listed.
+pub fn pid_of_node(config: &Config, id: u128) -> Option<u32> {
+    let mut pid = None;
+    let _ = Node::<S>::list(config, |state| {
+        let (node, its_pid) = match &state {
+            NodeState::Alive(v) => (NodeView::id(v).value(), details_pid(v)),
+            NodeState::Dead(v) => (NodeView::id(v).value(), details_pid(v)),
+            _ => return CallbackProgression::Continue,
+        };
+        if node == id {
+            pid = its_pid;
+            return CallbackProgression::Stop;
+        }
+        CallbackProgression::Continue
+    });
+    pid
+}
+
+/// The pid of the live process whose node is named `name` in the mission of `config`.
+pub fn pid_of_named(config: &Config, name: &str) -> Option<u32> {
+    let mut pid = None;
+    let _ = Node::<S>::list(config, |state| {
+        if let NodeState::Alive(v) = &state
+            && NodeView::details(v)
+                .as_ref()
+                .is_some_and(|d| d.name().as_str() == name)
+        {
+            pid = details_pid(v);
+            return CallbackProgression::Stop;
+        }
+        CallbackProgression::Continue
+    });
+    pid
+}
+
+fn details_pid(v: &impl NodeView) -> Option<u32> {
+    let d = NodeView::details(v).as_ref()?;
+    u32::try_from(d.process_id().value()).ok()
+}
+
+/// How many of a mission's nodes are alive, dead, or neither (iceoryx2 cannot tell: a node
+/// half made by a process killed while making it, or one being made now).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Census {
+    pub alive: usize,
+    pub dead: usize,
+    pub undefined: usize,
+}
+
+/// The nodes of the mission of `config`, counted by state.
+pub fn census(config: &Config) -> Census {
+    let mut c = Census::default();
+    let _ = Node::<S>::list(config, |state| {
+        match state {
+            // A node this process may not look at is someone's, alive as far as we know.
+            NodeState::Alive(_) | NodeState::Inaccessible(_) => c.alive += 1,
+            NodeState::Dead(_) => c.dead += 1,
+            NodeState::Undefined(_) => c.undefined += 1,
+        }
+        CallbackProgression::Continue
+    });
+    c
+}
+
+/// Remove the stale resources of the dead nodes of the mission of `config` (iceoryx2's
+/// dead-node cleanup).
+pub(crate) fn remove_dead(config: &Config) {
+    let _ = Node::<S>::list(config, |state| {
+        if let NodeState::Dead(view) = state {
+            let _ = view.try_remove_stale_resources();
+        }
+        CallbackProgression::Continue
+    });
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

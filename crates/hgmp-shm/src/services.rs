@@ -242,8 +242,11 @@ impl UpSub {
     }
 }
 
-/// Open a service, retrying while the world has not created it yet.
+/// Open a service, retrying while the world has not created it yet; a SIGINT or SIGTERM to
+/// `node`'s process meanwhile ends the wait (a process waiting for a world that will never
+/// come is told so by its launcher's death, see `hgmp_ipc::launch`).
 fn retry<T, E: std::fmt::Debug>(
+    node: &Node<S>,
     what: &str,
     deadline: Instant,
     mut f: impl FnMut() -> Result<T, E>,
@@ -253,6 +256,9 @@ fn retry<T, E: std::fmt::Debug>(
             Ok(v) => return Ok(v),
             Err(e) if Instant::now() >= deadline => {
                 return Err(ShmError::iox(format!("opening {what}"), e));
+            }
+            Err(_) if crate::nodes::termination_requested(node) => {
+                return Err(ShmError::Interrupted);
             }
             Err(_) => std::thread::sleep(Duration::from_millis(1)),
         }
@@ -267,7 +273,7 @@ pub fn open_pubsub<T: std::fmt::Debug + ZeroCopySend + 'static>(
     deadline: Instant,
 ) -> Result<PubSub<T>, ShmError> {
     let sn = env.service(name)?;
-    retry(name, deadline, || {
+    retry(node, name, deadline, || {
         node.service_builder(&sn).publish_subscribe::<T>().open()
     })
 }
@@ -280,7 +286,7 @@ pub fn open_slices<T: std::fmt::Debug + ZeroCopySend + 'static>(
     deadline: Instant,
 ) -> Result<PubSub<[T]>, ShmError> {
     let sn = env.service(name)?;
-    retry(name, deadline, || {
+    retry(node, name, deadline, || {
         node.service_builder(&sn).publish_subscribe::<[T]>().open()
     })
 }
@@ -293,7 +299,9 @@ fn open_event(
     deadline: Instant,
 ) -> Result<iceoryx2::service::port_factory::event::PortFactory<S>, ShmError> {
     let sn = env.service(name)?;
-    retry(name, deadline, || node.service_builder(&sn).event().open())
+    retry(node, name, deadline, || {
+        node.service_builder(&sn).event().open()
+    })
 }
 
 /// A bell that wakes the process at `door`: its futex cell, and a notifier of its iceoryx2
@@ -347,7 +355,7 @@ pub fn open_gatherer(
 ) -> Result<Rr, ShmError> {
     let name = format!("gatherer/{j}");
     let sn = env.service(&name)?;
-    retry(&name, deadline, || {
+    retry(node, &name, deadline, || {
         node.service_builder(&sn)
             .request_response::<RequestWire, ResponseWire>()
             .open()

@@ -6,6 +6,8 @@ use crate::env::MissionEnv;
 /// even by a panic.
 pub(crate) struct Env {
     env: MissionEnv,
+    /// Held as a world holds its name: another process's sweep leaves this mission alone.
+    _lock: crate::lock::MissionLock,
     _root: tempfile::TempDir,
 }
 
@@ -25,5 +27,10 @@ impl Drop for Env {
 pub(crate) fn env() -> Env {
     let root = tempfile::tempdir().unwrap();
     let env = MissionEnv::in_root(&crate::env::unique_name(), root.path()).unwrap();
-    Env { env, _root: root }
+    let lock = crate::lock::MissionLock::acquire(root.path(), &env.name).unwrap();
+    Env {
+        env,
+        _lock: lock,
+        _root: root,
+    }
 }
