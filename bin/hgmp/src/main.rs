@@ -1,6 +1,7 @@
 //! The `hgmp` command line: a thin layer over the libraries. Bad input (config, override, map)
 //! exits with code 2 and a message naming what is wrong; other failures exit with 1.
 
+mod clean;
 mod experiment;
 mod hosts;
 mod logging;
@@ -50,6 +51,10 @@ enum Command {
     Watch(watch::WatchArgs),
     /// Reproduce the paper's experiments (section 5): sweeps of in-process missions, statistics.
     Experiment(experiment::ExperimentArgs),
+    /// Remove what dead missions left on this machine (a world killed with its launcher leaves
+    /// its runtime folder, its name's lock and its shared memory), and say what was removed;
+    /// never a live mission's files. Every mission's world does this as it starts.
+    Clean(clean::CleanArgs),
     /// Run scenario files (a mission, its faults and [[expect]] checks) as real processes and
     /// report each expectation (exit code 1 if one fails; --junit for CI).
     Scenario(scenario::ScenarioArgs),
@@ -60,12 +65,16 @@ const EXIT_CODES: &str = "\
 Exit codes (every subcommand):
   0  done: the mission ran to its end and nothing degraded it (scenario: every check passed;
      replay --verify: identical)
-  1  failed or interrupted: Ctrl-C (SIGINT) or SIGTERM to `hgmp run` or its world, the world
-     killed, every agent lost (the report, if any, has complete: false); a scenario check that
-     failed; a replay that differs
+  1  failed or interrupted: Ctrl-C (SIGINT) or SIGTERM to `hgmp run`, its world or an agent,
+     the world killed, every agent lost (the report, if any, has complete: false); a scenario
+     check that failed; a replay that differs or a recording cut short
   2  bad input: a config, override, map, flag, output path, fault that cannot fire, a mission
-     name in use, a mission too large for the machine (nothing was started)
-  3  complete but degraded: an agent lost, a phase deadline missed (the report's `degraded`)
+     name in use (or an agent's slot: a second process for it), a runtime folder that is not a
+     folder, a mission too large for the machine (nothing was started)
+  3  complete but degraded: an agent lost, a phase deadline missed, messages refused (the
+     report's `degraded`)
+Report flags (--json, --csv, --digests, --timings, --junit) take `-` for standard output (the
+summary then goes to standard error).
 Agent processes that the world or a signal told to leave print nothing: the launcher says why.";
 
 /// An error of the user's input (exit code 2), of the run (exit code 1), or a mission that ran
@@ -77,6 +86,8 @@ pub enum Failure {
     Degraded(String),
     /// Exit code 1; what went wrong was said already (by another process).
     Quiet,
+    /// Exit code 2; what was wrong with the input was said already (by another process).
+    QuietInput,
 }
 
 impl From<anyhow::Error> for Failure {
@@ -99,6 +110,7 @@ fn main() -> ExitCode {
         Command::Scenario(args) => scenario::scenario(args),
         Command::Replay(args) => replay::replay(args),
         Command::Watch(args) => watch::watch(args),
+        Command::Clean(args) => clean::clean(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
@@ -115,6 +127,7 @@ fn main() -> ExitCode {
             ExitCode::from(3)
         }
         Err(Failure::Quiet) => ExitCode::from(1),
+        Err(Failure::QuietInput) => ExitCode::from(2),
     }
 }
 

@@ -2,8 +2,10 @@
 //! `--csv`, `--digests`, `--record`, `--junit`) must be a file name in a folder that exists,
 //! not a folder itself, writable, and no two outputs (nor an output and an input, such as the
 //! config file) may be the same file; every log or output folder (`--log-dir`, `--out`) must
-//! be a folder or creatable as one. Paths are compared absolute and normalised (symbolic links
-//! and `..` resolved), so `x.json` and `./sub/../x.json` are one file.
+//! be a folder or creatable as one. Paths are compared absolute and normalised (symbolic links and
+//! `..` resolved), so `x.json` and `./sub/../x.json` are one file. A report flag (`--json`,
+//! `--csv`, `--digests`, `--timings`, `--junit`) takes `-` for standard output, one at a time;
+//! what the command says besides then goes to standard error.
 
 use crate::Failure;
 use std::fs::{self, OpenOptions};
@@ -36,6 +38,40 @@ impl<'a> Outputs<'a> {
     pub fn input(mut self, what: &'static str, path: Option<&'a Path>) -> Self {
         self.inputs.extend(path.map(|p| (what, p)));
         self
+    }
+}
+
+/// The flags whose `-` is standard output: the reports.
+const STDOUT_FLAGS: [&str; 5] = ["--json", "--csv", "--digests", "--timings", "--junit"];
+
+/// `-`: standard output, not a file.
+pub fn is_stdout(path: &Path) -> bool {
+    path == Path::new("-")
+}
+
+/// Whether one of `paths` is standard output (then the command's other words go to standard
+/// error: [`say`]).
+pub fn any_stdout(paths: &[Option<&Path>]) -> bool {
+    paths.iter().flatten().any(|p| is_stdout(p))
+}
+
+/// Write the report `text` to `path`, or to standard output for `-`.
+pub fn write_report(path: &Path, text: &str) -> Result<(), Failure> {
+    if is_stdout(path) {
+        crate::say_out(text);
+        return Ok(());
+    }
+    fs::write(path, text)
+        .map_err(|e| Failure::Run(anyhow::anyhow!("writing {}: {e}", path.display())))
+}
+
+/// What a command says for the user: on standard output, or on standard error when standard
+/// output carries a report.
+pub fn say(text: &str, report_on_stdout: bool) {
+    if report_on_stdout {
+        crate::say_err(format_args!("{}", text.trim_end_matches('\n')));
+    } else {
+        crate::say_out(text);
     }
 }
 
@@ -163,7 +199,29 @@ pub fn check_outputs(outputs: &Outputs<'_>) -> Result<(), Failure> {
         }
     }
     let inputs = seen.len();
+    let mut on_stdout: Option<&str> = None;
     for &(flag, path) in &outputs.files {
+        if is_stdout(path) {
+            if !STDOUT_FLAGS.contains(&flag) {
+                return Err(refuse(
+                    flag,
+                    path,
+                    format!(
+                        "standard output takes only a report ({}): give a file",
+                        STDOUT_FLAGS.join(", ")
+                    ),
+                ));
+            }
+            if let Some(other) = on_stdout {
+                return Err(refuse(
+                    flag,
+                    path,
+                    format!("{other} - goes to standard output already: give one of them a file"),
+                ));
+            }
+            on_stdout = Some(flag);
+            continue;
+        }
         let full = check_file(flag, path)?;
         if let Some((i, (other, other_path, _))) =
             seen.iter().enumerate().find(|(_, s)| s.2 == full)
@@ -280,5 +338,26 @@ mod tests {
             );
         }
         let _ = fs::remove_dir_all(&dir);
+    }
+
+    #[test]
+    fn a_dash_is_standard_output_for_one_report() {
+        let dash = Path::new("-");
+        let one = Outputs::default()
+            .file("--json", Some(dash))
+            .file("--timings", None);
+        assert!(check_outputs(&one).is_ok());
+        assert!(!Path::new("-").exists(), "no file named -");
+        let two = Outputs::default()
+            .file("--json", Some(dash))
+            .file("--timings", Some(dash));
+        assert_eq!(
+            message(check_outputs(&two)),
+            "--timings -: --json - goes to standard output already: give one of them a file"
+        );
+        let record = Outputs::default().file("--record", Some(dash));
+        assert!(message(check_outputs(&record)).starts_with("--record -: standard output takes"));
+        assert!(any_stdout(&[None, Some(dash)]));
+        assert!(!any_stdout(&[None, Some(Path::new("x.json"))]));
     }
 }

@@ -152,7 +152,13 @@ fn world_inner(cmd: WorldCmd) -> Result<(), Failure> {
         Err(hgmp_ipc::IpcError::Stopped(why)) if launched && why.starts_with("stopped by") => {
             return Err(Failure::Quiet);
         }
-        Err(e @ hgmp_ipc::IpcError::Shm(hgmp_shm::ShmError::MissionRunning { .. })) => {
+        Err(
+            e @ hgmp_ipc::IpcError::Shm(
+                hgmp_shm::ShmError::MissionRunning { .. }
+                | hgmp_shm::ShmError::RuntimeDir { .. }
+                | hgmp_shm::ShmError::NotALock { .. },
+            ),
+        ) => {
             return Err(Failure::Input(e.to_string()));
         }
         Err(e) => return Err(Failure::Run(e.into())),
@@ -177,7 +183,10 @@ fn world_inner(cmd: WorldCmd) -> Result<(), Failure> {
         cmd.files.write(&out.params, &out.report, &out.digests)?;
     }
     if !cmd.progress {
-        crate::say_out(&summary::render(&out.params, &out.report));
+        crate::outputs::say(
+            &summary::render(&out.params, &out.report),
+            cmd.files.to_stdout(),
+        );
     }
     if let (Some(path), Some(book)) = (&cmd.files.timings, &out.timings)
         && (!launched || out.launcher_gone)
@@ -224,11 +233,18 @@ fn agent_inner(me: AgentId, cmd: AgentCmd) -> Result<(), Failure> {
         exit_after_join: cmd.exit_after_join,
         ignore_sigterm: cmd.ignore_sigterm,
     };
+    // A launcher that is gone cannot say what went wrong, nor collect this process: leave.
+    if cmd.launched && !hgmp_ipc::launch::tie_to_launcher() {
+        tracing::info!("the launcher is gone already: leaving");
+        return Err(Failure::Quiet);
+    }
     let quiet = |e: hgmp_ipc::IpcError| match e {
         hgmp_ipc::IpcError::WorldGone(_) if cmd.launched => {
             tracing::info!("{e}");
             Failure::Quiet
         }
+        e @ hgmp_ipc::IpcError::SlotTaken { .. } => Failure::Input(e.to_string()),
+        hgmp_ipc::IpcError::Shm(hgmp_shm::ShmError::Interrupted) => stopped(cmd.launched),
         e => Failure::Run(e.into()),
     };
     let join_timeout = Duration::from_millis(cmd.join_timeout_ms);
@@ -247,12 +263,18 @@ fn agent_inner(me: AgentId, cmd: AgentCmd) -> Result<(), Failure> {
         Exit::Aborted => Err(Failure::Run(anyhow::anyhow!(
             "the world ended the mission early: leaving"
         ))),
-        // Ctrl-C reaches every process of the terminal's group: the launcher says it once.
-        Exit::Terminated if cmd.launched => Ok(()),
-        Exit::Terminated => {
-            eprintln!("{me}: stopped by a signal");
-            Ok(())
-        }
+        Exit::Terminated => Err(stopped(cmd.launched)),
+    }
+}
+
+/// An agent ended by SIGINT or SIGTERM: a failure (exit code 1), which a launcher's restart
+/// policy `on-failure` restarts. Ctrl-C reaches every process of the terminal's group: the
+/// launcher says it once.
+fn stopped(launched: bool) -> Failure {
+    if launched {
+        Failure::Quiet
+    } else {
+        Failure::Run(anyhow::anyhow!("stopped by a signal"))
     }
 }
 

@@ -16,14 +16,15 @@ pub struct ReplayArgs {
     pub file: PathBuf,
     /// Re-simulate the mission from the header and check every recorded frame, field by field
     /// (and the final report), against the re-simulation; exit code 1 at the first tick that
-    /// differs, naming the field.
+    /// differs, naming the field, and for a recording cut short (saying how many ticks matched).
     #[arg(long)]
     pub verify: bool,
     /// Print the recorded report without re-simulating (the default when nothing else is asked).
     #[arg(long)]
     pub summary: bool,
-    /// Write the recorded JSON report to this file.
-    #[arg(long, value_name = "PATH")]
+    /// Write the recorded JSON report to this file (`-`: standard output, and what else is said
+    /// to standard error).
+    #[arg(long, value_name = "PATH|-")]
     pub json: Option<PathBuf>,
     /// Draw the mission as an animated GIF.
     #[arg(long, value_name = "OUT.gif")]
@@ -68,12 +69,14 @@ pub fn replay(args: ReplayArgs) -> Result<(), Failure> {
     };
     let nothing_else =
         !args.verify && args.gif.is_none() && args.png_tick.is_empty() && args.json.is_none();
-    println!("{}", describe(&rec));
+    let stdout = crate::outputs::any_stdout(&[args.json.as_deref()]);
+    let say = |text: &str| crate::outputs::say(text, stdout);
+    say(&format!("{}\n", describe(&rec)));
     if let Some(why) = &rec.cut_short {
         eprintln!("note: {why}");
     }
     if args.summary || nothing_else {
-        print!("{}", summarise(&rec)?);
+        say(&summarise(&rec)?);
     }
     if let Some(path) = &args.json {
         let Some(end) = &rec.end else {
@@ -82,11 +85,10 @@ pub fn replay(args: ReplayArgs) -> Result<(), Failure> {
                 args.file.display()
             )));
         };
-        std::fs::write(path, &end.report_json)
-            .with_context(|| format!("writing {}", path.display()))?;
+        crate::outputs::write_report(path, &end.report_json)?;
     }
     if args.verify {
-        verify(&rec)?;
+        verify(&rec, &say)?;
     }
     if (args.gif.is_some() || !args.png_tick.is_empty())
         && style.shows_messages(&rec)
@@ -105,12 +107,12 @@ pub fn replay(args: ReplayArgs) -> Result<(), Failure> {
             .map_err(|e| Failure::Run(anyhow::anyhow!("{}: {e}", path.display())))?;
         let (w, h) = style.size_of(&rec);
         let bytes = std::fs::metadata(path).map_or(0, |m| m.len());
-        println!(
-            "wrote {}: {frames} frames, {w}x{h} pixels, {} KiB, in {:.2} s",
+        say(&format!(
+            "wrote {}: {frames} frames, {w}x{h} pixels, {} KiB, in {:.2} s\n",
             path.display(),
             bytes / 1024,
             start.elapsed().as_secs_f64()
-        );
+        ));
     }
     if let [tick, out] = &args.png_tick[..] {
         let tick: u32 = tick
@@ -125,7 +127,7 @@ pub fn replay(args: ReplayArgs) -> Result<(), Failure> {
             }
             e => Failure::Run(anyhow::anyhow!("{}: {e}", path.display())),
         })?;
-        println!("wrote {}: tick {tick}", path.display());
+        say(&format!("wrote {}: tick {tick}\n", path.display()));
     }
     Ok(())
 }
@@ -187,7 +189,7 @@ fn summarise(rec: &Recording) -> Result<String, Failure> {
     ))
 }
 
-fn verify(rec: &Recording) -> Result<(), Failure> {
+fn verify(rec: &Recording, say: &impl Fn(&str)) -> Result<(), Failure> {
     let start = Instant::now();
     let v = hgmp_record::replay::verify(rec).map_err(|e| Failure::Run(e.into()))?;
     let secs = start.elapsed().as_secs_f64();
@@ -213,8 +215,18 @@ fn verify(rec: &Recording) -> Result<(), Failure> {
             "every tick matches, but the re-simulated report differs from the recorded one"
         )));
     }
-    println!(
-        "verified: {} ticks match the re-simulation{} ({:.2} s, {:.0} ticks/s)",
+    // A recording cut short (its writer killed, its file truncated) verifies only what it has:
+    // not the mission.
+    if rec.end.is_none() {
+        return Err(Failure::Run(anyhow::anyhow!(
+            "the recording is cut short: {} of {} ticks verified (they match the \
+             re-simulation), the rest and the report are not in it",
+            v.ticks,
+            rec.params.iterations
+        )));
+    }
+    say(&format!(
+        "verified: {} ticks match the re-simulation{} ({:.2} s, {:.0} ticks/s)\n",
         v.ticks,
         if v.report_matches == Some(true) {
             ", and so does the report"
@@ -223,6 +235,6 @@ fn verify(rec: &Recording) -> Result<(), Failure> {
         },
         secs,
         v.ticks as f64 / secs.max(1e-9)
-    );
+    ));
     Ok(())
 }

@@ -12,15 +12,16 @@ use std::path::{Path, PathBuf};
 
 #[derive(Args, Debug, Clone, Default)]
 pub struct ReportFiles {
-    /// Write the full report as JSON to this file.
-    #[arg(long, value_name = "PATH")]
+    /// Write the full report as JSON to this file (`-`: standard output, and the summary to
+    /// standard error).
+    #[arg(long, value_name = "PATH|-")]
     pub json: Option<PathBuf>,
-    /// Write one CSV row per agent to this file.
-    #[arg(long, value_name = "PATH")]
+    /// Write one CSV row per agent to this file (`-`: standard output).
+    #[arg(long, value_name = "PATH|-")]
     pub csv: Option<PathBuf>,
     /// Write the world's digest after every tick to this file (`tick digest`, one per line), to
-    /// compare two runs or two transports tick by tick.
-    #[arg(long, value_name = "PATH")]
+    /// compare two runs or two transports tick by tick (`-`: standard output).
+    #[arg(long, value_name = "PATH|-")]
     pub digests: Option<PathBuf>,
     /// Write a recording of the mission to this file (`.hgr`): a header and one frame per tick,
     /// flushed as the mission runs (`hgmp replay` reads it; docs/recording.md describes it).
@@ -47,12 +48,17 @@ impl ReportFiles {
             .file("--csv", self.csv.as_deref())
             .file("--digests", self.digests.as_deref())
             .file("--record", self.record.as_deref())
-            .file(
-                "--timings",
-                self.timings
-                    .as_deref()
-                    .filter(|p| !crate::timings::is_table(p)),
-            )
+            .file("--timings", self.timings.as_deref())
+    }
+
+    /// Whether a report goes to standard output (`-`): then the summary goes to standard error.
+    pub fn to_stdout(&self) -> bool {
+        crate::outputs::any_stdout(&[
+            self.json.as_deref(),
+            self.csv.as_deref(),
+            self.digests.as_deref(),
+            self.timings.as_deref(),
+        ])
     }
 
     /// The same flags for a world process. The world runs in this directory too, but an
@@ -66,7 +72,8 @@ impl ReportFiles {
             ("--digests", &self.digests),
         ];
         for (flag, path) in files {
-            if let Some(path) = path {
+            // Standard output is the launcher's, which writes those reports itself.
+            if let Some(path) = path.as_ref().filter(|p| !crate::outputs::is_stdout(p)) {
                 let path = std::path::absolute(path).unwrap_or_else(|_| path.to_path_buf());
                 out.extend([flag.to_string(), path.display().to_string()]);
             }
@@ -98,8 +105,7 @@ impl ReportFiles {
 }
 
 fn write(path: &Path, text: &str) -> Result<(), Failure> {
-    std::fs::write(path, text).with_context(|| format!("writing {}", path.display()))?;
-    Ok(())
+    crate::outputs::write_report(path, text)
 }
 
 #[cfg(test)]
@@ -119,5 +125,14 @@ mod tests {
         assert_eq!(args[2], "--json");
         assert!(Path::new(&args[3]).is_absolute() && args[3].ends_with("r.json"));
         assert_eq!(args[4..], ["--pace-ms", "40"]);
+        let dash = ReportFiles {
+            json: Some("-".into()),
+            csv: Some("r.csv".into()),
+            ..Default::default()
+        };
+        let args = dash.world_args();
+        assert_eq!(args[0], "--csv", "standard output is the launcher's: {args:?}");
+        assert_eq!(args.len(), 2);
+        assert!(dash.to_stdout() && !files.to_stdout());
     }
 }

@@ -226,7 +226,7 @@ pub fn run(args: RunArgs) -> Result<(), Failure> {
     };
     args.files.write(&params, &report, &digests)?;
     if !args.quiet {
-        crate::say_out(&summary::render(&params, &report));
+        crate::outputs::say(&summary::render(&params, &report), args.files.to_stdout());
     }
     if let (Some(path), Some(book)) = (&args.files.timings, &book) {
         crate::timings::write(path, book)?;
@@ -313,8 +313,14 @@ fn run_ipc(
         bar.set_message(format!("gathered {} eta_t {:.4}", p.gathered, p.eta_t));
     })
     .map_err(|e| match e {
-        e @ (hgmp_ipc::IpcError::Shm(hgmp_shm::ShmError::MissionRunning { .. })
+        e @ (hgmp_ipc::IpcError::Shm(
+            hgmp_shm::ShmError::MissionRunning { .. }
+            | hgmp_shm::ShmError::RuntimeDir { .. }
+            | hgmp_shm::ShmError::NotALock { .. },
+        )
         | hgmp_ipc::IpcError::TooLarge { .. }) => Failure::Input(e.to_string()),
+        // Its world said why (a name taken a moment ago, say): exit code 2 with that.
+        hgmp_ipc::IpcError::WorldRefused { .. } => Failure::QuietInput,
         e => Failure::Run(e.into()),
     })?;
     bar.finish_and_clear();

@@ -25,8 +25,9 @@ pub struct ScenarioArgs {
     /// Scenario files (TOML: a mission config with [[faults]], [restart] and [[expect]]).
     #[arg(required = true)]
     pub files: Vec<PathBuf>,
-    /// Also write the results as JUnit XML (one test suite per scenario).
-    #[arg(long, value_name = "PATH")]
+    /// Also write the results as JUnit XML (one test suite per scenario; `-`: standard output,
+    /// and the rest to standard error).
+    #[arg(long, value_name = "PATH|-")]
     pub junit: Option<PathBuf>,
     /// Override a config key of every scenario (repeatable).
     #[arg(long = "set", value_name = "KEY=VALUE")]
@@ -210,21 +211,24 @@ pub fn scenario(args: ScenarioArgs) -> Result<(), Failure> {
         outputs = outputs.input("the scenario file", Some(f));
     }
     crate::outputs::check_outputs(&outputs)?;
+    // `--junit -`: the XML on standard output, the rest on standard error.
+    let stdout = crate::outputs::any_stdout(&[args.junit.as_deref()]);
+    let say = |text: String| crate::outputs::say(&format!("{text}\n"), stdout);
     let mut results = Vec::new();
     for f in &args.files {
         let r = run_one(f, &args)?;
-        println!("scenario {} ({:.1} s)", r.name, r.seconds);
+        say(format!("scenario {} ({:.1} s)", r.name, r.seconds));
         if let Some(e) = &r.error {
-            println!("  ERROR {e}");
+            say(format!("  ERROR {e}"));
         }
         for o in &r.outcomes {
             let at = o.at.map_or(String::new(), |t| format!(" at tick {t}"));
-            println!(
+            say(format!(
                 "  {} {}{at}: observed {}",
                 if o.pass { "PASS" } else { "FAIL" },
                 o.check,
                 o.observed
-            );
+            ));
         }
         results.push(r);
     }
@@ -232,18 +236,18 @@ pub fn scenario(args: ScenarioArgs) -> Result<(), Failure> {
         let xml = junit(&results)
             .to_string()
             .map_err(|e| anyhow!("writing JUnit XML: {e}"))?;
-        std::fs::write(path, xml).with_context(|| format!("writing {}", path.display()))?;
+        crate::outputs::write_report(path, &xml)?;
     }
     let failed: usize = results
         .iter()
         .map(|r| r.outcomes.iter().filter(|o| !o.pass).count() + r.error.is_some() as usize)
         .sum();
     let total: usize = results.iter().map(|r| r.outcomes.len()).sum();
-    println!(
+    say(format!(
         "{} of {total} expectations passed in {} scenarios",
         total - failed.min(total),
         results.len()
-    );
+    ));
     if failed > 0 {
         return Err(Failure::Run(anyhow!("{failed} expectations failed")));
     }

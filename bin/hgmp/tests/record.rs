@@ -194,13 +194,17 @@ fn a_killed_mission_leaves_a_recording_readable_to_its_last_tick() {
             .unwrap()
             .contains("without its end record")
     );
+    // What it has matches; but it is not the mission: not exit code 0.
     let o = replay(&m, &["--verify", rec.to_str().unwrap()]);
-    let text = ok(&o, "verify of a cut recording");
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "verify of a cut recording: {err}");
     assert!(
-        text.contains(&format!("verified: {} ticks match", r.frames.len())),
-        "{text}"
+        err.contains(&format!(
+            "the recording is cut short: {} of 100000 ticks verified",
+            r.frames.len()
+        )),
+        "{err}"
     );
-    assert!(String::from_utf8_lossy(&o.stderr).contains("cut short") || r.cut_short.is_some());
     let o = ok(
         &replay(&m, &["--summary", rec.to_str().unwrap()]),
         "summary",

@@ -1,20 +1,23 @@
 //! Why a multi-process mission's results may differ from the in-process run of the same config
 //! and seed: the report's `degraded` lines. A mission whose list is empty delivered every
-//! message of every phase, so it is the in-process mission; anything else is named here, so
+//! message of every phase and refused none, so it is the in-process mission; anything else is
+//! named here, so
 //! that no mission ends with exit code 0 and results that differ without saying so.
 
-use crate::world::{Loss, Miss};
+use crate::world::{Loss, Miss, Refused};
 use hgmp_model::messages::AgentId;
 use hgmp_model::metrics::Recovery;
 
 /// The lines, in this order: why the mission stopped early, each loss (and its return), each
-/// agent's missed deadlines, each agent's unanswered requests.
+/// agent's missed deadlines, each agent's unanswered requests, the messages refused and from
+/// whom.
 pub(crate) fn reasons(
     stopped: Option<(u32, String)>,
     losses: &[Loss],
     misses: &[Miss],
     unanswered: &[(AgentId, u32)],
     recoveries: &[Recovery],
+    refused: &Refused,
 ) -> Vec<String> {
     let mut out = Vec::new();
     if let Some((tick, why)) = stopped {
@@ -52,6 +55,7 @@ pub(crate) fn reasons(
             if *n == 1 { "" } else { "s" }
         ));
     }
+    out.extend(refused.line());
     out
 }
 
@@ -61,7 +65,7 @@ mod tests {
 
     #[test]
     fn a_clean_mission_has_no_reason_and_each_fault_has_one() {
-        assert!(reasons(None, &[], &[], &[], &[]).is_empty());
+        assert!(reasons(None, &[], &[], &[], &[], &Refused::default()).is_empty());
         let losses = [Loss {
             agent: AgentId::gatherer(1),
             tick: 17,
@@ -92,6 +96,10 @@ mod tests {
             &misses,
             &[(AgentId::hunter(2), 1)],
             &back,
+            &Refused {
+                bridge: 4,
+                ..Refused::default()
+            },
         );
         assert_eq!(
             r,
@@ -101,6 +109,7 @@ mod tests {
                 "hunter:0 missed 2 phase deadlines (the first: phase ready in tick 5); its \
                  messages of those phases were not used",
                 "hunter:2 had no answer in time to 1 request to gatherers (taken as rejections)",
+                "4 invalid messages were refused: 4 refused by the bridge to other hosts",
             ]
         );
     }

@@ -51,6 +51,24 @@ pub enum IpcError {
         name: String,
         status: std::process::ExitStatus,
     },
+    /// The world process exited with code 2 before it had the mission: bad input, or the name
+    /// in use (it said which on its standard error).
+    #[error("the world process of mission {name} refused to start ({status})")]
+    WorldRefused {
+        name: String,
+        status: std::process::ExitStatus,
+    },
+    /// A second process for an agent whose slot another process has.
+    #[error(
+        "mission {mission} has {agent} running in another process already{}: a second one is \
+         refused",
+        pid.map(|p| format!(" (pid {p})")).unwrap_or_default()
+    )]
+    SlotTaken {
+        agent: AgentId,
+        mission: String,
+        pid: Option<u32>,
+    },
     #[error("reading the world's report: {0}")]
     WorldReport(serde_json::Error),
 }

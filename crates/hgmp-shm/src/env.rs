@@ -262,10 +262,12 @@ impl MissionEnv {
 
     /// [`Self::cleanup`], and what it removed.
     pub(crate) fn remove_all(&self) -> Vec<PathBuf> {
+        let before = shm_entries(&self.prefix);
         if self.dir.exists() || self.iox_root.exists() {
             crate::nodes::remove_dead(&self.config);
         }
-        let mut removed = remove_shm(&self.prefix);
+        remove_shm(&self.prefix);
+        let mut removed = gone(before);
         if self.dir.exists() && std::fs::remove_dir_all(&self.dir).is_ok() {
             removed.push(self.dir.clone());
         }
@@ -287,25 +289,28 @@ pub(crate) fn shm_entries(prefix: &str) -> Vec<PathBuf> {
     out
 }
 
-/// Remove the entries of `/dev/shm` with `prefix` but its lock; those removed.
-pub(crate) fn remove_shm(prefix: &str) -> Vec<PathBuf> {
+/// Remove the entries of `/dev/shm` with `prefix`, but its lock.
+pub(crate) fn remove_shm(prefix: &str) {
     let lock = crate::lock::shm_lock_path(prefix);
-    let mut removed = Vec::new();
     for p in shm_entries(prefix) {
         if Some(&p) == lock.as_ref() {
             continue;
         }
         let is_dir = std::fs::symlink_metadata(&p).is_ok_and(|m| m.is_dir());
-        let gone = if is_dir {
+        let _ = if is_dir {
             std::fs::remove_dir_all(&p)
         } else {
             std::fs::remove_file(&p)
         };
-        if gone.is_ok() {
-            removed.push(p);
-        }
     }
-    removed
+}
+
+/// Of `paths`, those that are gone now.
+pub(crate) fn gone(paths: Vec<PathBuf>) -> Vec<PathBuf> {
+    paths
+        .into_iter()
+        .filter(|p| std::fs::symlink_metadata(p).is_err())
+        .collect()
 }
 
 /// Where missions keep their files: `$HGMP_RUNTIME_DIR`, or `hgmp` in the temp directory.

@@ -111,11 +111,13 @@ pub fn pid_of_node(config: &Config, id: u128) -> Option<u32> {
     pid
 }
 
-/// The pid of the live process whose node is named `name` in the mission of `config`.
-pub fn pid_of_named(config: &Config, name: &str) -> Option<u32> {
+/// The pid of a live process whose node is named `name` in the mission of `config`, other than
+/// the node `other_than` (a process asking about its twin).
+pub fn pid_of_named(config: &Config, name: &str, other_than: u128) -> Option<u32> {
     let mut pid = None;
     let _ = Node::<S>::list(config, |state| {
         if let NodeState::Alive(v) = &state
+            && NodeView::id(v).value() != other_than
             && NodeView::details(v)
                 .as_ref()
                 .is_some_and(|d| d.name().as_str() == name)
@@ -185,6 +187,11 @@ mod tests {
         assert_eq!(agents_alive(&env.config, &[b]), 0);
         assert!(named_alive(&env.config, WORLD));
         assert!(node_alive(&env.config, n.id().value()));
+        let me = Some(std::process::id());
+        assert_eq!(pid_of_node(&env.config, n.id().value()), me);
+        assert_eq!(pid_of_named(&env.config, "hunter-3", 0), me);
+        assert_eq!(pid_of_named(&env.config, "hunter-3", n.id().value()), None);
+        assert_eq!(census(&env.config).alive, 2);
         let id = w.id().value();
         drop(w);
         assert!(!named_alive(&env.config, WORLD));

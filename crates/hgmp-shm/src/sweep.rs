@@ -5,7 +5,7 @@
 //! under the name's locks. Every world sweeps as it starts (`hgmp_ipc::world::serve`), and
 //! `hgmp clean` does it by hand; a live mission's files are never touched.
 
-use crate::env::{MissionEnv, iox_config, remove_shm, shm_entries};
+use crate::env::{MissionEnv, gone, iox_config, remove_shm, shm_entries};
 use crate::lock::{MissionLock, lock_path, shm_lock_path};
 use crate::nodes::{Census, census, remove_dead};
 use std::path::{Path, PathBuf};
@@ -213,10 +213,14 @@ fn sweep_prefix(prefix: &str) -> Result<Option<Vec<PathBuf>>, String> {
         quiet_for: quiet_for(prefix),
     };
     verdict(&seen)?;
+    let before: Vec<PathBuf> = shm_entries(prefix)
+        .into_iter()
+        .filter(|p| Some(p) != shm_lock.as_ref() || locked_before)
+        .collect();
     remove_dead(&config);
-    let mut removed = remove_shm(prefix);
+    remove_shm(prefix);
     drop(lock);
-    removed.extend(shm_lock.filter(|p| locked_before && !p.exists()));
+    let removed = gone(before);
     Ok((!removed.is_empty()).then_some(removed))
 }
 

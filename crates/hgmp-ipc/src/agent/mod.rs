@@ -88,9 +88,12 @@ pub struct AgentProcess {
     last_heard: Instant,
     last_world_check: Instant,
     mission_name: String,
-    /// False once the world's observation says it gave up on this agent, until it is taken in
-    /// again: meanwhile the agent answers nothing.
+    /// True once the world's observation names this process for the agent's slot; false again
+    /// once it says it gave up on the agent, until it is taken in again: meanwhile the agent
+    /// answers nothing (a process whose JOIN was refused never speaks for the slot).
     member: bool,
+    /// It was a member before (a later admission is a return).
+    was_member: bool,
     /// The tick in which this agent last took part in a negotiation: a hunter that held
     /// readiness in phase 4, a gatherer that sent it in phase 3. With `phase::INVOLVED` only
     /// these act in phases 4 and 5 of that tick.
@@ -167,7 +170,8 @@ impl AgentProcess {
             nodes: phases::Nodes::default(),
             last_heard: Instant::now(),
             last_world_check: Instant::now(),
-            member: true,
+            member: false,
+            was_member: false,
             involved_in: None,
             behaviour: Behaviour::default(),
             timings: Timings::new(file.timings),

@@ -124,13 +124,25 @@ impl AgentProcess {
                 self.nodes = Nodes(Some(s));
             }
         }
+        let bound_to = mine.map_or(0, |w| convert::node_from_wire(w.node));
         match mine {
             Some(w) if w.status == world_to_agent::status::LOST => {
                 return self.start_afresh(tick);
             }
+            // The slot speaks through another process: this one's JOIN was refused.
+            Some(_) if bound_to != 0 && bound_to != self.node.id().value() => {
+                return Err(IpcError::SlotTaken {
+                    agent: self.me,
+                    mission: self.mission_name.clone(),
+                    pid: hgmp_shm::pid_of_node(self.node.config(), bound_to),
+                });
+            }
             Some(_) if !self.member => {
-                info!(agent = %self.me, tick, recovered = recovered.len(), "taken in again");
+                if self.was_member {
+                    info!(agent = %self.me, tick, recovered = recovered.len(), "taken in again");
+                }
                 self.member = true;
+                self.was_member = true;
             }
             _ => {}
         }

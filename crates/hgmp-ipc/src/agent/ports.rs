@@ -183,7 +183,21 @@ impl Ports {
                 factories.push(Box::new(ready));
                 let rr = hgmp_shm::open_gatherer(node, env, me.index, deadline)?;
                 let server = hgmp_shm::port_or_clean(&rr, |f| f.server_builder().create())
-                    .map_err(|e| port("server", &e))?;
+                    .map_err(|e| match e {
+                        // The gatherer's one server is another process's.
+                        iceoryx2::service::port_factory::server::ServerCreateError::ExceedsMaxSupportedServers => {
+                            IpcError::SlotTaken {
+                                agent: me,
+                                mission: env.name.clone(),
+                                pid: hgmp_shm::pid_of_named(
+                                    &env.config,
+                                    &hgmp_shm::agent_node_name(me),
+                                    node.id().value(),
+                                ),
+                            }
+                        }
+                        e => port("server", &e),
+                    })?;
                 factories.push(Box::new(rr));
                 gatherer = Some(GathererPorts {
                     ready_pub,

@@ -211,6 +211,12 @@ impl Launcher {
         !self.schedule.is_empty() || self.restart.any()
     }
 
+    /// Whether the world said it was ready: it had the mission's name, so what the mission
+    /// leaves is this launch's to remove.
+    pub fn world_was_ready(&self) -> bool {
+        self.stage != Stage::AwaitingReady
+    }
+
     /// Take in what the loop saw; the book's answer is in [`Self::poll_action`].
     pub fn handle(&mut self, event: Event, now: Instant) {
         match event {
@@ -522,8 +528,11 @@ impl Launcher {
     }
 
     /// The mission's result from what the world sent, with the journal of faults written into
-    /// its reports when the mission was supervised. Without a report, the error says why: the
-    /// launcher's reason if it stopped the mission, else the world's `status`.
+    /// its reports when the mission was supervised. A world that failed without its final
+    /// report (killed) leaves its last partial one, which then says so in `degraded`. Without a
+    /// report, the error says why: the launcher's reason if it stopped the mission, a world
+    /// that refused to start (exit code 2: bad input, a name in use; it said why), else the
+    /// world's `status`.
     pub fn finish(
         self,
         params: &Params,
@@ -531,16 +540,37 @@ impl Launcher {
         status: ExitStatus,
     ) -> Result<Collected, IpcError> {
         let journal = self.supervised().then_some(&self.journal);
-        match collect(self.reports, journal, params)? {
+        let died = (self.reports.final_report.is_none() && !status.success())
+            .then(|| world_died(status));
+        match collect(self.reports, journal, params, died.as_deref())? {
             Some(got) => Ok(got),
             None => Err(match self.stop_reason {
                 Some(why) => IpcError::Stopped(format!("mission {mission} stopped: {why}")),
+                None if status.code() == Some(2) => IpcError::WorldRefused {
+                    name: mission.to_owned(),
+                    status,
+                },
                 None => IpcError::WorldFailed {
                     name: mission.to_owned(),
                     status,
                 },
             }),
         }
+    }
+}
+
+/// How the world's process ended, for a report it could not finish: `the world process died,
+/// signal 9 (SIGKILL)`.
+fn world_died(status: ExitStatus) -> String {
+    use std::os::unix::process::ExitStatusExt;
+    match status.signal() {
+        Some(sig) => {
+            let name = nix::sys::signal::Signal::try_from(sig)
+                .map(|s| format!(" ({s})"))
+                .unwrap_or_default();
+            format!("the world process died, signal {sig}{name}")
+        }
+        None => format!("the world process failed ({status})"),
     }
 }
 

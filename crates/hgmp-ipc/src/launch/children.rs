@@ -37,12 +37,53 @@ pub(super) fn forward_interrupts() {
     });
 }
 
-/// Removes a launched mission's files when dropped (after its processes are gone).
-pub(super) struct Cleanup<'a>(pub(super) &'a MissionEnv);
+/// Removes a launched mission's files, once its processes are gone: by [`Cleanup::now`], or
+/// when dropped (a panic). Only what is the launcher's: never while a world of another launch
+/// holds the name (`MissionEnv::clean_after_world`).
+pub(super) struct Cleanup<'a> {
+    env: &'a MissionEnv,
+    done: bool,
+}
+
+impl<'a> Cleanup<'a> {
+    pub(super) fn new(env: &'a MissionEnv) -> Self {
+        Cleanup { env, done: false }
+    }
+
+    /// Clean up now (`ours`: this launch's world had the name); what is left after.
+    pub(super) fn now(&mut self, ours: bool) -> Vec<PathBuf> {
+        self.done = true;
+        self.env.clean_after_world(ours)
+    }
+}
 
 impl Drop for Cleanup<'_> {
     fn drop(&mut self) {
-        self.0.cleanup_after_world();
+        if !self.done {
+            self.env.clean_after_world(false);
+        }
+    }
+}
+
+/// The environment variable that tells an agent process the pid of the launcher that started
+/// it.
+const LAUNCHER_PID: &str = "HGMP_LAUNCHER_PID";
+
+/// For a process a launcher started: the kernel sends it SIGTERM when its launcher dies (a
+/// launcher killed with SIGKILL cannot take its agents with it otherwise, and an agent waiting
+/// to join would wait out its join timeout). False if the launcher is gone already (it died
+/// before this call), so the process should end now.
+pub fn tie_to_launcher() -> bool {
+    use rustix::process::{Signal, getppid, set_parent_process_death_signal};
+    if let Err(e) = set_parent_process_death_signal(Some(Signal::TERM)) {
+        tracing::warn!("no death signal from the launcher: {e}");
+    }
+    let launcher = std::env::var(LAUNCHER_PID)
+        .ok()
+        .and_then(|p| p.parse::<i32>().ok());
+    match launcher {
+        Some(pid) => getppid().is_some_and(|p| p.as_raw_nonzero().get() == pid),
+        None => true,
     }
 }
 
@@ -154,6 +195,7 @@ impl Spawner<'_> {
             }
         }
         cmd.args(log_args(&self.args.log_dir))
+            .env(LAUNCHER_PID, std::process::id().to_string())
             .stdin(Stdio::null())
             .stdout(Stdio::null())
             .spawn()

@@ -28,6 +28,7 @@ mod reports;
 mod slot;
 
 pub use crate::supervise::Progress;
+pub use children::tie_to_launcher;
 use book::{Action, Event, Launcher};
 use children::{Children, Cleanup, Spawner, WORLDS, forward_interrupts, world_command};
 use pipe::{FromWorld, WATCH, read_world, tell};
@@ -95,7 +96,7 @@ pub fn launch(
     hgmp_shm::MissionLock::check_free(&runtime_root(), &name)?;
     // However this ends, a panic included (a closed pipe while printing, say), the mission's
     // files go: its children are killed first (`Children`, `Agents`), then this cleans up.
-    let _cleanup = Cleanup(&env);
+    let mut cleanup = Cleanup::new(&env);
     let plan = Plan::new(args)?;
     let spawner = Spawner {
         args,
@@ -109,8 +110,9 @@ pub fn launch(
         !args.remote.is_empty(),
     );
     let ran = run_world(args, &spawner, &mut book, &mut on_progress);
-    env.cleanup_after_world();
-    let leftovers = env.leftovers();
+    // The mission's files are this launch's if its world had the name (it said ready);
+    // otherwise (refused: another world has it) they may be another launch's.
+    let leftovers = cleanup.now(book.world_was_ready());
     let status = ran?;
     let got = book.finish(&plan.mission.params, &name, status)?;
     Ok(Launched {

@@ -42,13 +42,17 @@ pub struct Collected {
 }
 
 /// The mission's report: the final one, or else the last partial one (a world that was killed
-/// or interrupted leaves that, marked incomplete); none if the world sent neither. With
-/// `journal` (a supervised mission) its faults are written into the report and the snapshots.
+/// or interrupted leaves that, marked incomplete); none if the world sent neither. `died`: how
+/// the world's process ended if it failed, which a partial report then gives as the first
+/// `degraded` line (the world could not say it). With `journal` (a supervised mission) its
+/// faults are written into the report and the snapshots.
 pub fn collect(
     reports: Reports,
     journal: Option<&Journal>,
     params: &Params,
+    died: Option<&str>,
 ) -> Result<Option<Collected>, IpcError> {
+    let died = died.filter(|_| reports.final_report.is_none());
     let Some(report_json) = reports.final_report.or(reports.partial) else {
         return Ok(None);
     };
@@ -58,16 +62,27 @@ pub fn collect(
         digests: reports.digests,
         timings: reports.timings,
     };
-    if let Some(journal) = journal {
-        let merged = |text: &str| -> Result<String, IpcError> {
-            let mut report = hgmp_engine::output::from_json(text).map_err(IpcError::WorldReport)?;
-            let upto = report.mission.ticks;
+    let merged = |text: &str, died: Option<&str>| -> Result<String, IpcError> {
+        let mut report = hgmp_engine::output::from_json(text).map_err(IpcError::WorldReport)?;
+        let upto = report.mission.ticks;
+        if let Some(why) = died {
+            let line = format!("stopped after {upto} ticks: {why}");
+            if !report.degraded.first().is_some_and(|d| d.starts_with("stopped after")) {
+                report.degraded.insert(0, line);
+            }
+            report.complete = false;
+        }
+        if let Some(journal) = journal {
             journal.merge_into(&mut report, upto);
-            Ok(hgmp_engine::output::to_json(params, &report))
-        };
-        out.report_json = merged(&out.report_json)?;
+        }
+        Ok(hgmp_engine::output::to_json(params, &report))
+    };
+    if journal.is_some() || died.is_some() {
+        out.report_json = merged(&out.report_json, died)?;
+    }
+    if journal.is_some() {
         for (_, s) in &mut out.snapshots {
-            *s = merged(s)?;
+            *s = merged(s, None)?;
         }
     }
     Ok(Some(out))

@@ -56,7 +56,7 @@ impl IpcWorld {
                     .join_slot(&m)
                     .filter(|&slot| self.roster.may_join(slot, node, ProcId::alive))
                 else {
-                    self.refuse_join(&m);
+                    self.refuse_join(&m, node);
                     continue;
                 };
                 let first = !self.roster.from_joined(slot, node);
@@ -101,8 +101,9 @@ impl IpcWorld {
 
     /// Counted, not logged at warn: a flood of forged joins must not fill a log pipe and block
     /// the world.
-    fn refuse_join(&mut self, m: &ToWorld) {
-        self.invalid += 1;
+    fn refuse_join(&mut self, m: &ToWorld, node: u128) {
+        let pid = (m.pid_or_phase != 0).then_some(m.pid_or_phase);
+        self.refused_from(node, m.header.sender, pid);
         debug!(sender = m.header.sender, "refused a join message");
     }
 
@@ -111,7 +112,7 @@ impl IpcWorld {
     fn stash_join(&mut self, m: &ToWorld, node: u128) {
         let slot = self.join_slot(m);
         if !self.roster.stash_join(slot, node, m.pid_or_phase) {
-            self.refuse_join(m);
+            self.refuse_join(m, node);
         }
     }
 
@@ -124,10 +125,11 @@ impl IpcWorld {
             .map_err(|e| other("receiving on up", e))?
         {
             let m = *s.payload();
+            let node = s.header().node_id().value();
             if m.header.kind == kind::JOIN {
-                self.stash_join(&m, s.header().node_id().value());
+                self.stash_join(&m, node);
             } else {
-                self.invalid += 1;
+                self.refused_from(node, m.header.sender, None);
             }
         }
         Ok(())
@@ -234,7 +236,7 @@ impl IpcWorld {
                     .any(|&k| hgmp_shm::fits(&m.header, self.mission, k, Some(tick)));
                 let phase_ok = m.header.kind != kind::DONE || m.pid_or_phase == p;
                 if !(from_joined && header_ok && phase_ok && want[slot]) || got[slot].is_some() {
-                    self.invalid += 1;
+                    self.refused_from(node, m.header.sender, None);
                     continue;
                 }
                 if start_ns != 0 {

@@ -64,6 +64,8 @@ pub struct Books {
     pub losses: Vec<Loss>,
     pub recoveries: Vec<Recovery>,
     pub unanswered: Vec<(AgentId, u32)>,
+    /// The messages refused outside the model, and from whom.
+    pub refused: super::Refused,
 }
 
 /// The mission's report, and why it stopped before its end (then marked incomplete).
@@ -174,6 +176,8 @@ impl Life {
                     world.handle_agent_lost(id);
                 }
                 let mut r = world.report();
+                // What the engine adds at a mission's end.
+                r.mission.invalid_messages += books.refused.total();
                 r.complete = false;
                 (r, Some(e))
             }
@@ -215,6 +219,7 @@ fn add_books(report: &mut Report, books: &Books, failure: Option<(u32, &IpcError
         &books.misses,
         &books.unanswered,
         &report.faults.recoveries,
+        &books.refused,
     );
 }
 

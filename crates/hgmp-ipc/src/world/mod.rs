@@ -19,10 +19,12 @@ mod field;
 mod life;
 mod live;
 mod phases;
+mod refusals;
 mod roster;
 mod serve;
 
 pub(crate) use roster::LOST_AFTER;
+pub use refusals::{Refusals, Refused};
 pub use roster::{Loss, Miss, Roster};
 pub use serve::{WorldArgs, WorldOutcome, serve};
 
@@ -96,8 +98,8 @@ pub struct IpcWorld {
     supervisor: Option<Supervisor>,
     /// Why the mission was ended from outside (a signal, the launcher), once it was.
     stopped: Option<Stop>,
-    /// Messages the world refused.
-    invalid: u32,
+    /// Messages the world refused, by where they came from.
+    refusals: refusals::Refusals,
     /// A pidfd per joined process: a barrier wakes when one exits (none: no pidfds here).
     exits: Option<exits::Exits>,
     /// When [`Self::dead_nodes`] is next due without a death seen otherwise (`NODE_LIST`).
@@ -179,7 +181,7 @@ impl IpcWorld {
             join_timeout: Duration::from_secs(20),
             supervisor: None,
             stopped: None,
-            invalid: 0,
+            refusals: refusals::Refusals::default(),
             exits: exits::Exits::start(env),
             next_node_list: Instant::now(),
             team_field,
@@ -357,6 +359,19 @@ impl IpcWorld {
         }
         let role = convert::role_from_wire(m.role).ok();
         self.roster.join_slot(m.header.sender, role, m.index)
+    }
+
+    /// A message from `node` that names slot `sender` was refused (`join_pid`: the pid it
+    /// said, if it was a JOIN): counted for the process a slot joined from, or for a stranger.
+    fn refused_from(&mut self, node: u128, sender: u32, join_pid: Option<u32>) {
+        match self.roster.slot_of_node(node) {
+            Some(slot) => self.refusals.joined(self.roster.agent(slot)),
+            None => {
+                let named = ((sender as usize) < self.roster.len())
+                    .then(|| self.roster.agent(sender as usize));
+                self.refusals.stranger(node, named, join_pid);
+            }
+        }
     }
 
     /// Forget the process a slot joined from (it died before the mission started): the slot

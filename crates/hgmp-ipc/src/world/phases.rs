@@ -19,8 +19,9 @@ use tracing::warn;
 impl IpcWorld {
     /// A message of `slot` that does not decode: refused, counted, named in the log.
     fn refuse(&mut self, slot: usize, what: &str, e: impl std::fmt::Display) {
-        warn!(agent = %self.roster.agent(slot), "refused {what}: {e}");
-        self.invalid += 1;
+        let agent = self.roster.agent(slot);
+        warn!(%agent, "refused {what}: {e}");
+        self.refusals.joined(agent);
     }
 
     /// Tell the launcher of the slots taken in this tick and record how they came back.
@@ -327,6 +328,6 @@ impl Transport for IpcWorld {
     /// refused.
     fn refused_messages(&self) -> u32 {
         let bridge = self.away.refused();
-        self.roster.refused(self.invalid.saturating_add(bridge))
+        self.roster.refused(self.refusals.total().saturating_add(bridge))
     }
 }

@@ -404,6 +404,12 @@ impl Roster {
         }
     }
 
+    /// What each slot's processes said they refused, in slot order.
+    pub(crate) fn refused_by(&self) -> Vec<(AgentId, u32)> {
+        let of = |(a, s): (&AgentId, &Slot)| (*a, s.refused.saturating_add(s.refused_before));
+        self.agents.iter().zip(&self.slots).map(of).collect()
+    }
+
     /// `world_refused` and what every slot's processes said they refused.
     pub(crate) fn refused(&self, world_refused: u32) -> u32 {
         let agents = self

@@ -3,7 +3,7 @@
 //! carries out the steps of the world's life (`life.rs`) over the transport and the engine.
 
 use super::life::{Books, Event, Life, Step};
-use super::{IpcWorld, Loss, Miss};
+use super::{IpcWorld, Loss, Miss, Refused};
 use crate::error::IpcError;
 use crate::supervise::{self, Supervisor};
 use crate::timings::{self, Timings};
@@ -183,8 +183,12 @@ fn open(args: &WorldArgs, env: &MissionEnv, book: &Timings) -> Result<Opened, Ip
     // The name is this world's before anything of the mission is touched: a second world of
     // a running mission's name is refused here and harms nothing.
     let lock = MissionLock::acquire(&hgmp_shm::runtime_root(), &args.mission)?;
-    // A crashed earlier run of the same name may have left files behind.
+    // A crashed earlier run of the same name may have left files behind, and dead missions of
+    // other names theirs (a world killed with its launcher).
     env.cleanup();
+    for swept in hgmp_shm::sweep(&hgmp_shm::runtime_root()).removed {
+        info!(mission = %swept.mission, paths = swept.paths.len(), "removed what a dead mission left");
+    }
     std::fs::create_dir_all(&env.dir)
         .map_err(|e| IpcError::io(format!("creating {}", env.dir.display()), e))?;
     let rt = mission.runtime;
@@ -227,8 +231,24 @@ fn leave(mut transport: IpcWorld, unreported: bool) -> (Books, bool) {
         losses: std::mem::take(&mut transport.roster.losses),
         recoveries: std::mem::take(&mut transport.recoveries),
         unanswered: std::mem::take(&mut transport.roster.unanswered),
+        refused: refused(&mut transport),
     };
     let launcher_gone = transport.launcher_gone();
     transport.wait_for_agents_to_leave(Duration::from_secs(2));
     (books, launcher_gone)
+}
+
+/// What was refused and from whom; a stranger's pid as iceoryx2 knows it, if its JOIN said none.
+fn refused(transport: &mut IpcWorld) -> Refused {
+    let mut world = std::mem::take(&mut transport.refusals);
+    for node in world.strangers_without_pid() {
+        if let Some(pid) = hgmp_shm::pid_of_node(transport.node.config(), node) {
+            world.set_pid(node, pid);
+        }
+    }
+    Refused {
+        world,
+        agents: transport.roster.refused_by(),
+        bridge: transport.away.refused(),
+    }
 }
