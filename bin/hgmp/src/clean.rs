@@ -18,7 +18,11 @@ pub fn clean(args: CleanArgs) -> Result<(), Failure> {
     let swept = hgmp_shm::sweep(&root);
     let mut out = String::new();
     for s in &swept.removed {
-        out.push_str(&format!("removed {}: {}\n", what(&s.mission), paths(&s.paths)));
+        out.push_str(&format!(
+            "removed {}: {}\n",
+            what(&s.mission),
+            paths(&s.paths)
+        ));
     }
     if swept.removed.is_empty() {
         out.push_str(&format!(
@@ -58,7 +62,10 @@ fn paths(paths: &[PathBuf]) -> String {
     if shm > 0 {
         parts.insert(
             0,
-            format!("{shm} entr{} in /dev/shm", if shm == 1 { "y" } else { "ies" }),
+            format!(
+                "{shm} entr{} in /dev/shm",
+                if shm == 1 { "y" } else { "ies" }
+            ),
         );
     }
     parts.join(", ")

@@ -256,7 +256,7 @@ mod tests {
             Err(Failure::Input(m)) => m,
             Err(Failure::Run(e)) => panic!("not an input error: {e}"),
             Err(Failure::Degraded(m)) => panic!("not an input error: {m}"),
-            Err(Failure::Quiet) => panic!("not an input error"),
+            Err(Failure::Quiet | Failure::QuietInput) => panic!("not an input error"),
             Ok(()) => panic!("accepted"),
         }
     }

@@ -131,7 +131,10 @@ mod tests {
             ..Default::default()
         };
         let args = dash.world_args();
-        assert_eq!(args[0], "--csv", "standard output is the launcher's: {args:?}");
+        assert_eq!(
+            args[0], "--csv",
+            "standard output is the launcher's: {args:?}"
+        );
         assert_eq!(args.len(), 2);
         assert!(dash.to_stdout() && !files.to_stdout());
     }

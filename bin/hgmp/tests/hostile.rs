@@ -24,16 +24,21 @@ const ARGS: [&str; 6] = [
     "mission.iterations=150",
 ];
 
-/// A report without its count of refused messages (the attack adds to it, nothing else may
-/// change), and that count.
-fn masked(json: &str) -> (serde_json::Value, u64) {
+/// A report without its count of refused messages and its `degraded` lines (the attack adds
+/// to them, nothing else may change), that count and those lines.
+fn masked(json: &str) -> (serde_json::Value, u64, Vec<String>) {
     let mut v: serde_json::Value = serde_json::from_str(json).expect("a JSON report");
     let invalid = v["mission"]
         .as_object_mut()
         .and_then(|m| m.remove("invalid_messages"))
         .and_then(|x| x.as_u64())
         .expect("mission.invalid_messages");
-    (v, invalid)
+    let degraded = v
+        .as_object_mut()
+        .and_then(|r| r.remove("degraded"))
+        .and_then(|d| serde_json::from_value(d).ok())
+        .expect("degraded");
+    (v, invalid, degraded)
 }
 
 /// The mission in-process: its report and digests; every tick's state keeps the invariant.
@@ -117,8 +122,10 @@ fn processes(m: &Mission, attack: bool) -> (String, String, Option<Stats>, Durat
     let took = start.elapsed();
     stop.store(true, Ordering::Relaxed);
     let stats = hostile.map(|t| t.join().expect("no panic").expect("the attack ran"));
-    assert!(
-        o.status.success(),
+    // Attacked, the mission is complete but says it refused messages (exit code 3).
+    assert_eq!(
+        o.status.code(),
+        Some(if attack { 3 } else { 0 }),
         "world: {}",
         String::from_utf8_lossy(&o.stderr)
     );
@@ -161,10 +168,24 @@ fn hostile_traffic_changes_nothing_for_honest_agents() {
         assert_eq!(a, b, "digests differ first at line {t} ({stats:?})");
     }
     assert_eq!(din.lines().count(), da.lines().count(), "tick counts");
-    let ((vin, invalid_in), (va, invalid_a)) = (masked(&jin), masked(&ja));
-    assert_eq!(invalid_in, 0);
-    assert!(vin == va, "the reports differ beyond invalid_messages");
+    let ((vin, invalid_in, din_lines), (va, invalid_a, da_lines)) = (masked(&jin), masked(&ja));
+    assert_eq!((invalid_in, din_lines.len()), (0, 0));
+    assert!(
+        vin == va,
+        "the reports differ beyond invalid_messages and degraded"
+    );
     assert!(invalid_a > 0, "the world counted nothing it refused");
+    // One line says how many were refused and from whom: the hostile node, by its pid.
+    assert_eq!(da_lines.len(), 1, "{da_lines:?}");
+    let line = &da_lines[0];
+    assert!(
+        line.starts_with(&format!("{invalid_a} invalid messages were refused: ")),
+        "{line}"
+    );
+    assert!(
+        line.contains(&format!("(pid {})", std::process::id())),
+        "the hostile node (this process) is named: {line}"
+    );
     // Throughout the mission: from its first ticks to its last.
     assert!(
         stats.first_tick.is_some_and(|t| t <= 5) && stats.last_tick >= 140 && stats.ticks >= 10,

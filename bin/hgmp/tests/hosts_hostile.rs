@@ -19,15 +19,21 @@ const MINUTE: Duration = Duration::from_secs(60);
 const CONFIG: &str = "config/paper.toml";
 const SEED: u64 = 9;
 
-/// A report without its count of refused messages, and that count.
-fn masked(json: &str) -> (serde_json::Value, u64) {
+/// A report without its count of refused messages and its `degraded` lines, that count and
+/// those lines.
+fn masked(json: &str) -> (serde_json::Value, u64, Vec<String>) {
     let mut v: serde_json::Value = serde_json::from_str(json).expect("a JSON report");
     let invalid = v["mission"]
         .as_object_mut()
         .and_then(|m| m.remove("invalid_messages"))
         .and_then(|x| x.as_u64())
         .expect("mission.invalid_messages");
-    (v, invalid)
+    let degraded = v
+        .as_object_mut()
+        .and_then(|r| r.remove("degraded"))
+        .and_then(|d| serde_json::from_value(d).ok())
+        .expect("degraded");
+    (v, invalid, degraded)
 }
 
 /// Not a test of its own: the hostile client, when the attack below runs this binary again in
@@ -111,7 +117,15 @@ fn forged_zenoh_traffic_is_refused_counted_and_harmless() {
             hosts.spawn_shm_checked(1, &m, &format!("rt-b{k}"), &b)
         })
         .collect();
-    assert_ok(world, 2 * MINUTE, "world's host", &log);
+    // Complete, but it refused messages: exit code 3, which the report's `degraded` explains.
+    let o = support::wait_with_watchdog(world, 2 * MINUTE);
+    assert_eq!(
+        o.status.code(),
+        Some(3),
+        "world's host: {}\nlogs: {}",
+        output(&o),
+        std::fs::read_to_string(&log).unwrap_or_default()
+    );
     for o in aways {
         assert_ok(o, MINUTE, "remote host", &log);
     }
@@ -135,8 +149,18 @@ fn forged_zenoh_traffic_is_refused_counted_and_harmless() {
         assert_eq!(x, y, "digests differ first at line {t}");
     }
     assert_eq!(din.lines().count(), dz.lines().count(), "tick counts");
-    let ((rin, iin), (rz, iz)) = (masked(&jin), masked(&jz));
-    assert!(rin == rz, "the reports differ beyond invalid_messages");
+    let ((rin, iin, din_lines), (rz, iz, dz_lines)) = (masked(&jin), masked(&jz));
+    assert!(
+        rin == rz,
+        "the reports differ beyond invalid_messages and degraded"
+    );
+    assert!(din_lines.is_empty(), "{din_lines:?}");
+    assert_eq!(dz_lines.len(), 1, "{dz_lines:?}");
+    assert!(
+        dz_lines[0].starts_with(&format!("{} invalid messages were refused: ", iz - iin)),
+        "{}",
+        dz_lines[0]
+    );
     eprintln!(
         "hostile zenoh client: {} rounds, {puts} puts, {queries} queries; invalid_messages \
          {iin} in-process, {iz} across hosts under attack",

@@ -339,3 +339,48 @@ pub fn base_dir_of(config: Option<&Path>) -> PathBuf {
         .unwrap_or(Path::new("."));
     std::fs::canonicalize(dir).unwrap_or_else(|_| dir.to_path_buf())
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::lock::{MissionLock, lock_path};
+
+    #[test]
+    fn a_launcher_removes_a_mission_only_when_no_one_else_has_it() {
+        let root = tempfile::tempdir().unwrap();
+        let env = MissionEnv::in_root(&unique_name(), root.path()).unwrap();
+        let fill = || {
+            std::fs::create_dir_all(&env.dir).unwrap();
+            std::fs::write(env.mission_file(), "{}").unwrap();
+        };
+        fill();
+        // Another launch's world has the name: its files.
+        let held = MissionLock::acquire(root.path(), &env.name).unwrap();
+        assert!(env.clean_after_world(true).is_empty());
+        assert!(env.mission_file().exists());
+        drop(held);
+        // Not this launch's world, and a process of the mission lives: not yet.
+        let n = crate::nodes::node(&env, "hunter-0").unwrap();
+        assert!(env.clean_after_world(false).is_empty());
+        assert!(env.mission_file().exists());
+        drop(n);
+        assert!(env.clean_after_world(false).is_empty());
+        assert!(!env.dir.exists());
+        // Its own world's: removed, whatever lives.
+        fill();
+        let n = crate::nodes::node(&env, "hunter-0").unwrap();
+        assert!(env.clean_after_world(true).is_empty());
+        assert!(!env.dir.exists());
+        drop(n);
+        env.cleanup();
+        // A folder where the name's lock goes is not the mission's: never removed, nor listed.
+        fill();
+        let odd = lock_path(root.path(), &env.name);
+        std::fs::create_dir(&odd).unwrap();
+        assert!(env.clean_after_world(true).is_empty());
+        assert!(odd.is_dir() && env.mission_file().exists());
+        assert_eq!(env.leftovers(), std::slice::from_ref(&env.dir));
+        env.cleanup();
+        assert!(odd.is_dir(), "cleanup never removes a lock's path");
+    }
+}

@@ -540,8 +540,8 @@ impl Launcher {
         status: ExitStatus,
     ) -> Result<Collected, IpcError> {
         let journal = self.supervised().then_some(&self.journal);
-        let died = (self.reports.final_report.is_none() && !status.success())
-            .then(|| world_died(status));
+        let died =
+            (self.reports.final_report.is_none() && !status.success()).then(|| world_died(status));
         match collect(self.reports, journal, params, died.as_deref())? {
             Some(got) => Ok(got),
             None => Err(match self.stop_reason {

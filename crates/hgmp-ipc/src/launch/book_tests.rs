@@ -502,10 +502,28 @@ fn the_final_report_is_taken_else_the_last_partial_one() {
     step(&mut b, Event::Block(BlockKind::Final, fin.clone()));
     let got = b.finish(&p, "m", exit_code(0)).unwrap();
     assert_eq!(got.report_json, fin, "unsupervised: the world's bytes");
+    // A world killed before its final report: the last partial one, which says so.
     let mut b = book(vec![], Restart::default());
-    step(&mut b, Event::Block(BlockKind::Partial, partial.clone()));
-    let got = b.finish(&p, "m", exit_code(1)).unwrap();
-    assert_eq!(got.report_json, partial);
+    step(&mut b, Event::Block(BlockKind::Partial, partial));
+    let got = b.finish(&p, "m", killed()).unwrap();
+    let r = hgmp_engine::output::from_json(&got.report_json).unwrap();
+    let why = "stopped after 3 ticks: the world process died, signal 9 (SIGKILL)";
+    assert_eq!(
+        (r.complete, &r.degraded[..]),
+        (false, &[why.to_owned()][..])
+    );
+}
+
+#[test]
+fn a_world_that_refused_to_start_is_bad_input_and_its_files_are_not_the_launchers() {
+    let b = book(vec![], Restart::default());
+    assert!(!b.world_was_ready());
+    // Exit code 2 before ready: the name in use, say; the world said why.
+    let e = b.finish(&Params::paper(), "m", exit_code(2)).unwrap_err();
+    assert!(matches!(e, IpcError::WorldRefused { .. }), "{e}");
+    let mut b = book(vec![], Restart::default());
+    step(&mut b, Event::Ready);
+    assert!(b.world_was_ready(), "a world that said ready had the name");
 }
 
 #[test]

@@ -28,8 +28,8 @@ mod reports;
 mod slot;
 
 pub use crate::supervise::Progress;
-pub use children::tie_to_launcher;
 use book::{Action, Event, Launcher};
+pub use children::tie_to_launcher;
 use children::{Children, Cleanup, Spawner, WORLDS, forward_interrupts, world_command};
 use pipe::{FromWorld, WATCH, read_world, tell};
 use procs::Agents;

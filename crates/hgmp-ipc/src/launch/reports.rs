@@ -67,7 +67,11 @@ pub fn collect(
         let upto = report.mission.ticks;
         if let Some(why) = died {
             let line = format!("stopped after {upto} ticks: {why}");
-            if !report.degraded.first().is_some_and(|d| d.starts_with("stopped after")) {
+            if !report
+                .degraded
+                .first()
+                .is_some_and(|d| d.starts_with("stopped after"))
+            {
                 report.degraded.insert(0, line);
             }
             report.complete = false;
@@ -86,4 +90,45 @@ pub fn collect(
         }
     }
     Ok(Some(out))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn report(ticks: u32) -> (Params, String) {
+        let mut p = Params::paper();
+        p.iterations = ticks;
+        let r = hgmp_engine::run_inproc(&p).unwrap();
+        (p.clone(), hgmp_engine::output::to_json(&p, &r))
+    }
+
+    #[test]
+    fn a_partial_report_of_a_dead_world_says_how_it_died_and_a_final_one_is_kept() {
+        let (p, partial) = report(4);
+        let reports = Reports {
+            partial: Some(partial.clone()),
+            ..Reports::default()
+        };
+        let why = "the world process died, signal 9 (SIGKILL)";
+        let got = collect(reports.clone(), None, &p, Some(why))
+            .unwrap()
+            .unwrap();
+        let mut want = hgmp_engine::output::from_json(&partial).unwrap();
+        want.degraded
+            .insert(0, format!("stopped after 4 ticks: {why}"));
+        want.complete = false;
+        assert_eq!(got.report_json, hgmp_engine::output::to_json(&p, &want));
+        // Nothing to say: the world's bytes.
+        let got = collect(reports, None, &p, None).unwrap().unwrap();
+        assert_eq!(got.report_json, partial);
+        // A final report says itself how the mission ended.
+        let (_, fin) = report(6);
+        let reports = Reports {
+            final_report: Some(fin.clone()),
+            ..Reports::default()
+        };
+        let got = collect(reports, None, &p, Some(why)).unwrap().unwrap();
+        assert_eq!(got.report_json, fin);
+    }
 }

@@ -23,8 +23,8 @@ mod refusals;
 mod roster;
 mod serve;
 
-pub(crate) use roster::LOST_AFTER;
 pub use refusals::{Refusals, Refused};
+pub(crate) use roster::LOST_AFTER;
 pub use roster::{Loss, Miss, Roster};
 pub use serve::{WorldArgs, WorldOutcome, serve};
 

@@ -328,6 +328,7 @@ impl Transport for IpcWorld {
     /// refused.
     fn refused_messages(&self) -> u32 {
         let bridge = self.away.refused();
-        self.roster.refused(self.refusals.total().saturating_add(bridge))
+        self.roster
+            .refused(self.refusals.total().saturating_add(bridge))
     }
 }

@@ -107,18 +107,16 @@ impl Refusals {
             .fold(0, |n, s| n.saturating_add(s.count))
     }
 
-    /// The strangers whose pid is not known, by node: for the world to ask iceoryx2.
-    pub fn strangers_without_pid(&self) -> Vec<u128> {
-        let unknown = |s: &Source| match s.from {
-            From::Stranger {
-                node, pid: None, ..
-            } => Some(node),
+    /// The strangers, by node: for the world to ask iceoryx2 their pids (a JOIN may lie).
+    pub fn strangers(&self) -> Vec<u128> {
+        let node = |s: &Source| match s.from {
+            From::Stranger { node, .. } => Some(node),
             _ => None,
         };
-        self.sources.iter().filter_map(unknown).collect()
+        self.sources.iter().filter_map(node).collect()
     }
 
-    /// `node`'s pid is `pid`, as iceoryx2 says.
+    /// `node`'s pid is `pid`, as iceoryx2 says (whatever its JOIN said).
     pub fn set_pid(&mut self, node: u128, pid: u32) {
         for s in &mut self.sources {
             if let From::Stranger {
@@ -147,7 +145,10 @@ pub struct Refused {
 impl Refused {
     /// Every message refused (what the transport adds to the report's `invalid_messages`).
     pub fn total(&self) -> u32 {
-        let agents = self.agents.iter().fold(0u32, |n, (_, c)| n.saturating_add(*c));
+        let agents = self
+            .agents
+            .iter()
+            .fold(0u32, |n, (_, c)| n.saturating_add(*c));
         self.world
             .total()
             .saturating_add(agents)
@@ -177,7 +178,7 @@ impl Refused {
             parts.push((n, format!("{n} refused by the bridge to other hosts")));
         }
         // The largest first; ties in the order above.
-        parts.sort_by(|a, b| b.0.cmp(&a.0));
+        parts.sort_by_key(|p| std::cmp::Reverse(p.0));
         let shown: Vec<String> = parts
             .iter()
             .take(SOURCES_SHOWN)
@@ -253,7 +254,7 @@ mod tests {
         }
         world.set_pid(11, 77);
         assert_eq!(world.total(), 49);
-        assert_eq!(world.strangers_without_pid(), vec![9]);
+        assert_eq!(world.strangers(), vec![7, 9, 11]);
         let r = Refused {
             world,
             agents: vec![(AgentId::hunter(0), 0), (AgentId::hunter(2), 3)],

@@ -238,10 +238,11 @@ fn leave(mut transport: IpcWorld, unreported: bool) -> (Books, bool) {
     (books, launcher_gone)
 }
 
-/// What was refused and from whom; a stranger's pid as iceoryx2 knows it, if its JOIN said none.
+/// What was refused and from whom; a stranger's pid as iceoryx2 knows it (its node may be gone:
+/// then as its JOIN said).
 fn refused(transport: &mut IpcWorld) -> Refused {
     let mut world = std::mem::take(&mut transport.refusals);
-    for node in world.strangers_without_pid() {
+    for node in world.strangers() {
         if let Some(pid) = hgmp_shm::pid_of_node(transport.node.config(), node) {
             world.set_pid(node, pid);
         }
