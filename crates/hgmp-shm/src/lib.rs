@@ -43,10 +43,10 @@ pub use nodes::{
     Census, WORLD, agent_node_name, agents_alive, census, named_alive, node, node_alive,
     pid_of_named, pid_of_node, termination_requested,
 };
-pub use ports::{Pub, PubSub, Rr, RrClient, RrServer, S, Sub};
+pub use ports::{PeerFactory, Pub, PubSub, Rr, RrClient, RrServer, S, Sub};
 pub use services::{
-    Services, Sizes, UpSub, bell, create, listener, open_gatherer, open_pubsub, open_slices,
-    open_up, open_up_all, up_shard,
+    Services, Sizes, UpSub, bell, create, create_peers, listener, open_gatherer, open_pubsub,
+    open_slices, open_up, open_up_all, up_shard,
 };
 pub use stale::port_or_clean;
 pub use sweep::{Kept, Sweep, Swept, sweep};

@@ -7,6 +7,7 @@ use crate::error::IpcError;
 use hgmp_model::messages::{AgentId, Role};
 use hgmp_model::params::Params;
 use hgmp_proto::agent_to_world::ToWorld;
+use hgmp_proto::gatherer_to_gatherer::PeerWire;
 use hgmp_proto::gatherer_to_hunter::ReadinessWire;
 use hgmp_proto::world_to_agent::{BoardItem, ObservationWire, Phase};
 use hgmp_shm::{Bell, Door, MissionEnv, Pub, RrClient, RrServer, S, Sub, Waiter};
@@ -110,6 +111,9 @@ impl HunterBells {
 /// The ports of a gatherer.
 pub(super) struct GathererPorts {
     pub(crate) ready_pub: Pub<ReadinessWire>,
+    /// The `peer` service's ports (a gatherer-side allocator's messages), if it has one.
+    pub(crate) peer_pub: Option<Pub<[PeerWire]>>,
+    pub(crate) peer_sub: Option<Sub<[PeerWire]>>,
     pub(crate) server: RrServer,
     pub(crate) hunters: HunterBells,
 }
@@ -199,8 +203,28 @@ impl Ports {
                         e => port("server", &e),
                     })?;
                 factories.push(Box::new(rr));
+                let (mut peer_pub, mut peer_sub) = (None, None);
+                if params.route() == hgmp_model::params::TaskRoute::Claims {
+                    let peer = hgmp_shm::open_slices::<PeerWire>(node, env, "peer", deadline)?;
+                    peer_pub = Some(
+                        hgmp_shm::port_or_clean(&peer, |f| {
+                            f.publisher_builder()
+                                .initial_max_slice_len(hgmp_model::limits::MAX_PEER_ENTRIES)
+                                .allocation_strategy(AllocationStrategy::PowerOfTwo)
+                                .create()
+                        })
+                        .map_err(|e| port("peer", &e))?,
+                    );
+                    peer_sub = Some(
+                        hgmp_shm::port_or_clean(&peer, |f| f.subscriber_builder().create())
+                            .map_err(|e| port("peer", &e))?,
+                    );
+                    factories.push(Box::new(peer));
+                }
                 gatherer = Some(GathererPorts {
                     ready_pub,
+                    peer_pub,
+                    peer_sub,
                     server,
                     hunters: HunterBells((0..count(Role::Hunter)).map(|_| None).collect()),
                 });
