@@ -165,6 +165,9 @@ impl AgentProcess {
                 warn!(tick, "refused an observation: {e}");
                 self.refused += 1;
             }
+            // Not taken in (a JOIN of this process not answered yet, a phase of an older
+            // tick): the world expects nothing of it, and would refuse what it sent.
+            None if !self.member => return Ok(()),
             None => {
                 warn!(tick, "no observation for this tick");
                 self.refused += 1;

@@ -374,13 +374,20 @@ impl IpcWorld {
 
     /// A message from `node` that names slot `sender` was refused (`join_pid`: the pid it
     /// said, if it was a JOIN): counted for the process a slot joined from, or for a stranger.
+    /// A stranger's pid is asked of iceoryx2 when it is first seen, while its node surely
+    /// lives (a JOIN may lie, and the node may be gone by the report).
     fn refused_from(&mut self, node: u128, sender: u32, join_pid: Option<u32>) {
         match self.roster.slot_of_node(node) {
             Some(slot) => self.refusals.joined(self.roster.agent(slot)),
             None => {
                 let named = ((sender as usize) < self.roster.len())
                     .then(|| self.roster.agent(sender as usize));
-                self.refusals.stranger(node, named, join_pid);
+                let pid = if self.refusals.knows(node) {
+                    join_pid
+                } else {
+                    hgmp_shm::pid_of_node(self.node.config(), node).or(join_pid)
+                };
+                self.refusals.stranger(node, named, pid);
             }
         }
     }

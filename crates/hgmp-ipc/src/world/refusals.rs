@@ -107,6 +107,13 @@ impl Refusals {
             .fold(0, |n, s| n.saturating_add(s.count))
     }
 
+    /// Whether a message from `node`, which speaks for no slot, was refused already.
+    pub fn knows(&self, node: u128) -> bool {
+        self.sources
+            .iter()
+            .any(|s| matches!(s.from, From::Stranger { node: n, .. } if n == node))
+    }
+
     /// The strangers, by node: for the world to ask iceoryx2 their pids (a JOIN may lie).
     pub fn strangers(&self) -> Vec<u128> {
         let node = |s: &Source| match s.from {
@@ -252,6 +259,7 @@ mod tests {
         for i in 0..6 {
             world.stranger(11, Some(AgentId::hunter(i)), None);
         }
+        assert!(world.knows(7) && world.knows(11) && !world.knows(8));
         world.set_pid(11, 77);
         assert_eq!(world.total(), 49);
         assert_eq!(world.strangers(), vec![7, 9, 11]);
