@@ -17,7 +17,8 @@ pub struct ReplayArgs {
     /// Re-simulate the mission from the header, playing what the recording says happened to
     /// its agents (faults, losses, rejoins, planned or not), and check every recorded frame,
     /// field by field (and the final report), against the re-simulation; exit code 1 at the
-    /// first tick that differs, naming the field.
+    /// first tick that differs, naming the field, and for a recording cut short (saying how
+    /// many ticks matched).
     #[arg(long)]
     pub verify: bool,
     /// Write what happened to the agents as a config file: the mission's parameters and a
@@ -28,8 +29,9 @@ pub struct ReplayArgs {
     /// Print the recorded report without re-simulating (the default when nothing else is asked).
     #[arg(long)]
     pub summary: bool,
-    /// Write the recorded JSON report to this file.
-    #[arg(long, value_name = "PATH")]
+    /// Write the recorded JSON report to this file (`-`: standard output, and what else is said
+    /// to standard error).
+    #[arg(long, value_name = "PATH|-")]
     pub json: Option<PathBuf>,
     /// Draw the mission as an animated GIF.
     #[arg(long, value_name = "OUT.gif")]
@@ -79,12 +81,14 @@ pub fn replay(args: ReplayArgs) -> Result<(), Failure> {
         && args.png_tick.is_empty()
         && args.json.is_none()
         && args.faults_out.is_none();
-    println!("{}", describe(&rec));
+    let stdout = crate::outputs::any_stdout(&[args.json.as_deref()]);
+    let say = |text: &str| crate::outputs::say(text, stdout);
+    say(&format!("{}\n", describe(&rec)));
     if let Some(why) = &rec.cut_short {
         eprintln!("note: {why}");
     }
     if args.summary || nothing_else {
-        print!("{}", summarise(&rec)?);
+        say(&summarise(&rec)?);
     }
     if let Some(path) = &args.json {
         let Some(end) = &rec.end else {
@@ -93,14 +97,13 @@ pub fn replay(args: ReplayArgs) -> Result<(), Failure> {
                 args.file.display()
             )));
         };
-        std::fs::write(path, &end.report_json)
-            .with_context(|| format!("writing {}", path.display()))?;
+        crate::outputs::write_report(path, &end.report_json)?;
     }
     if let (Some(path), Some(map)) = (&args.faults_out, &map_out) {
-        write_faults(&rec, path, map)?;
+        say(&write_faults(&rec, path, map)?);
     }
     if args.verify {
-        verify(&rec)?;
+        verify(&rec, &say)?;
     }
     if (args.gif.is_some() || !args.png_tick.is_empty())
         && style.shows_messages(&rec)
@@ -119,12 +122,12 @@ pub fn replay(args: ReplayArgs) -> Result<(), Failure> {
             .map_err(|e| Failure::Run(anyhow::anyhow!("{}: {e}", path.display())))?;
         let (w, h) = style.size_of(&rec);
         let bytes = std::fs::metadata(path).map_or(0, |m| m.len());
-        println!(
-            "wrote {}: {frames} frames, {w}x{h} pixels, {} KiB, in {:.2} s",
+        say(&format!(
+            "wrote {}: {frames} frames, {w}x{h} pixels, {} KiB, in {:.2} s\n",
             path.display(),
             bytes / 1024,
             start.elapsed().as_secs_f64()
-        );
+        ));
     }
     if let [tick, out] = &args.png_tick[..] {
         let tick: u32 = tick
@@ -139,7 +142,7 @@ pub fn replay(args: ReplayArgs) -> Result<(), Failure> {
             }
             e => Failure::Run(anyhow::anyhow!("{}: {e}", path.display())),
         })?;
-        println!("wrote {}: tick {tick}", path.display());
+        say(&format!("wrote {}: tick {tick}\n", path.display()));
     }
     Ok(())
 }
@@ -222,7 +225,7 @@ fn write_faults(
     rec: &Recording,
     path: &std::path::Path,
     map: &std::path::Path,
-) -> Result<(), Failure> {
+) -> Result<String, Failure> {
     let map_name = map
         .file_name()
         .map_or_else(String::new, |n| n.to_string_lossy().into_owned());
@@ -231,11 +234,13 @@ fn write_faults(
     if let Some(m) = hgmp_config::write::map_text(&rec.params) {
         std::fs::write(map, m).with_context(|| format!("writing {}", map.display()))?;
     }
-    println!("wrote {}: the mission and {n} faults", path.display());
-    Ok(())
+    Ok(format!(
+        "wrote {}: the mission and {n} faults\n",
+        path.display()
+    ))
 }
 
-fn verify(rec: &Recording) -> Result<(), Failure> {
+fn verify(rec: &Recording, say: &impl Fn(&str)) -> Result<(), Failure> {
     let start = Instant::now();
     let v = hgmp_record::replay::verify(rec).map_err(|e| Failure::Run(e.into()))?;
     let secs = start.elapsed().as_secs_f64();
@@ -258,8 +263,18 @@ fn verify(rec: &Recording) -> Result<(), Failure> {
             "every tick matches, but the re-simulated report differs from the recorded one"
         )));
     }
-    println!(
-        "verified: {} ticks match the re-simulation{} ({:.2} s, {:.0} ticks/s)",
+    // A recording cut short (its writer killed, its file truncated) verifies only what it has:
+    // not the mission.
+    if rec.end.is_none() {
+        return Err(Failure::Run(anyhow::anyhow!(
+            "the recording is cut short: {} of {} ticks verified (they match the \
+             re-simulation), the rest and the report are not in it",
+            v.ticks,
+            rec.params.iterations
+        )));
+    }
+    say(&format!(
+        "verified: {} ticks match the re-simulation{} ({:.2} s, {:.0} ticks/s)\n",
         v.ticks,
         if v.report_matches == Some(true) {
             ", and so does the report"
@@ -268,6 +283,6 @@ fn verify(rec: &Recording) -> Result<(), Failure> {
         },
         secs,
         v.ticks as f64 / secs.max(1e-9)
-    );
+    ));
     Ok(())
 }

@@ -9,6 +9,7 @@ pub mod inproc;
 pub mod mission;
 pub mod output;
 pub mod playbook;
+pub mod stepping;
 pub mod transport;
 
 pub use mission::{

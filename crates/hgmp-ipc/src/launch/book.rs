@@ -222,6 +222,12 @@ impl Launcher {
         }
     }
 
+    /// Whether the world said it was ready: it had the mission's name, so what the mission
+    /// leaves is this launch's to remove.
+    pub fn world_was_ready(&self) -> bool {
+        self.stage != Stage::AwaitingReady
+    }
+
     /// Take in what the loop saw; the book's answer is in [`Self::poll_action`].
     pub fn handle(&mut self, event: Event, now: Instant) {
         match event {
@@ -559,19 +565,48 @@ impl Launcher {
         &self.journal
     }
 
-    /// The mission's result from what the world sent. Without a report, the error says why:
-    /// the launcher's reason if it stopped the mission, else the world's `status`.
-    pub fn finish(self, mission: &str, status: ExitStatus) -> Result<Collected, IpcError> {
-        match collect(self.reports) {
+    /// The mission's result from what the world sent. A world that failed without its final
+    /// report (killed) leaves its last partial one, which then says so in `degraded`. Without a
+    /// report, the error says why: the launcher's reason if it stopped the mission, a world
+    /// that refused to start (exit code 2: bad input, a name in use; it said why), else the
+    /// world's `status`.
+    pub fn finish(
+        self,
+        params: &Params,
+        mission: &str,
+        status: ExitStatus,
+    ) -> Result<Collected, IpcError> {
+        let died =
+            (self.reports.final_report.is_none() && !status.success()).then(|| world_died(status));
+        match collect(self.reports, params, died.as_deref())? {
             Some(got) => Ok(got),
             None => Err(match self.stop_reason {
                 Some(why) => IpcError::Stopped(format!("mission {mission} stopped: {why}")),
+                None if status.code() == Some(2) => IpcError::WorldRefused {
+                    name: mission.to_owned(),
+                    status,
+                },
                 None => IpcError::WorldFailed {
                     name: mission.to_owned(),
                     status,
                 },
             }),
         }
+    }
+}
+
+/// How the world's process ended, for a report it could not finish: `the world process died,
+/// signal 9 (SIGKILL)`.
+fn world_died(status: ExitStatus) -> String {
+    use std::os::unix::process::ExitStatusExt;
+    match status.signal() {
+        Some(sig) => {
+            let name = nix::sys::signal::Signal::try_from(sig)
+                .map(|s| format!(" ({s})"))
+                .unwrap_or_default();
+            format!("the world process died, signal {sig}{name}")
+        }
+        None => format!("the world process failed ({status})"),
     }
 }
 

@@ -542,13 +542,30 @@ fn the_final_report_is_taken_else_the_last_partial_one() {
     let mut b = book(vec![], Restart::default());
     step(&mut b, Event::Block(BlockKind::Partial, partial.clone()));
     step(&mut b, Event::Block(BlockKind::Final, fin.clone()));
-    let got = b.finish("m", exit_code(0)).unwrap();
+    let got = b.finish(&p, "m", exit_code(0)).unwrap();
     assert_eq!(got.report_json, fin, "the world's bytes");
+    // A world killed before its final report: the last partial one, which says so.
     let mut b = book(vec![], Restart::default());
-    step(&mut b, Event::Block(BlockKind::Partial, partial.clone()));
-    let got = b.finish("m", exit_code(1)).unwrap();
-    assert_eq!(got.report_json, partial);
-    let _ = p;
+    step(&mut b, Event::Block(BlockKind::Partial, partial));
+    let got = b.finish(&p, "m", killed()).unwrap();
+    let r = hgmp_engine::output::from_json(&got.report_json).unwrap();
+    let why = "stopped after 3 ticks: the world process died, signal 9 (SIGKILL)";
+    assert_eq!(
+        (r.complete, &r.degraded[..]),
+        (false, &[why.to_owned()][..])
+    );
+}
+
+#[test]
+fn a_world_that_refused_to_start_is_bad_input_and_its_files_are_not_the_launchers() {
+    let b = book(vec![], Restart::default());
+    assert!(!b.world_was_ready());
+    // Exit code 2 before ready: the name in use, say; the world said why.
+    let e = b.finish(&Params::paper(), "m", exit_code(2)).unwrap_err();
+    assert!(matches!(e, IpcError::WorldRefused { .. }), "{e}");
+    let mut b = book(vec![], Restart::default());
+    step(&mut b, Event::Ready);
+    assert!(b.world_was_ready(), "a world that said ready had the name");
 }
 
 #[test]
@@ -558,12 +575,12 @@ fn without_a_report_the_launcher_says_why() {
         step(&mut b, lost(a, 1, Some(killed())));
     }
     quiet_tick(&mut b, 2, vec![]);
-    let e = b.finish("m", exit_code(1)).unwrap_err();
+    let e = b.finish(&Params::paper(), "m", exit_code(1)).unwrap_err();
     assert_eq!(
         e.to_string(),
         "mission m stopped: every agent was lost and none will be restarted"
     );
     let b = book(vec![], Restart::default());
-    let e = b.finish("m", exit_code(1)).unwrap_err();
+    let e = b.finish(&Params::paper(), "m", exit_code(1)).unwrap_err();
     assert!(matches!(e, IpcError::WorldFailed { .. }), "{e}");
 }

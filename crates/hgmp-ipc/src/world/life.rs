@@ -67,6 +67,8 @@ pub struct Books {
     pub unanswered: Vec<(AgentId, u32)>,
     /// The fault plan's replacements that did not join in time: (agent, tick).
     pub late: Vec<(AgentId, u32)>,
+    /// The messages refused outside the model, and from whom.
+    pub refused: super::Refused,
 }
 
 /// The mission's report, and why it stopped before its end (then marked incomplete).
@@ -177,6 +179,8 @@ impl Life {
                     world.handle_agent_lost_as(id, Cut::End, noticed);
                 }
                 let mut r = world.report();
+                // What the engine adds at a mission's end.
+                r.mission.invalid_messages += books.refused.total();
                 r.complete = false;
                 (r, Some(e))
             }
@@ -206,6 +210,7 @@ fn add_books(report: &mut Report, books: &Books, failure: Option<(u32, &IpcError
         &books.misses,
         &books.unanswered,
         &report.faults.recoveries,
+        &books.refused,
     );
     report
         .degraded

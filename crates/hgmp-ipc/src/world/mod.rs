@@ -21,9 +21,11 @@ mod life;
 mod live;
 mod phases;
 mod planned;
+mod refusals;
 mod roster;
 mod serve;
 
+pub use refusals::{Refusals, Refused};
 pub(crate) use roster::{LOST_AFTER, PLANNED};
 pub use roster::{Loss, Miss, Roster};
 pub use serve::{WorldArgs, WorldOutcome, serve};
@@ -105,8 +107,8 @@ pub struct IpcWorld {
     supervisor: Option<Supervisor>,
     /// Why the mission was ended from outside (a signal, the launcher), once it was.
     stopped: Option<Stop>,
-    /// Messages the world refused.
-    invalid: u32,
+    /// Messages the world refused, by where they came from.
+    refusals: refusals::Refusals,
     /// A pidfd per joined process: a barrier wakes when one exits (none: no pidfds here).
     exits: Option<exits::Exits>,
     /// When [`Self::dead_nodes`] is next due without a death seen otherwise (`NODE_LIST`).
@@ -201,7 +203,7 @@ impl IpcWorld {
             join_timeout: Duration::from_secs(20),
             supervisor: None,
             stopped: None,
-            invalid: 0,
+            refusals: refusals::Refusals::default(),
             exits: exits::Exits::start(env),
             next_node_list: Instant::now(),
             team_field,
@@ -380,6 +382,26 @@ impl IpcWorld {
         }
         let role = convert::role_from_wire(m.role).ok();
         self.roster.join_slot(m.header.sender, role, m.index)
+    }
+
+    /// A message from `node` that names slot `sender` was refused (`join_pid`: the pid it
+    /// said, if it was a JOIN): counted for the process a slot joined from, or for a stranger.
+    /// A stranger's pid is asked of iceoryx2 when it is first seen, while its node surely
+    /// lives (a JOIN may lie, and the node may be gone by the report).
+    fn refused_from(&mut self, node: u128, sender: u32, join_pid: Option<u32>) {
+        match self.roster.slot_of_node(node) {
+            Some(slot) => self.refusals.joined(self.roster.agent(slot)),
+            None => {
+                let named = ((sender as usize) < self.roster.len())
+                    .then(|| self.roster.agent(sender as usize));
+                let pid = if self.refusals.knows(node) {
+                    join_pid
+                } else {
+                    hgmp_shm::pid_of_node(self.node.config(), node).or(join_pid)
+                };
+                self.refusals.stranger(node, named, pid);
+            }
+        }
     }
 
     /// Forget the process a slot joined from (it died before the mission started): the slot
