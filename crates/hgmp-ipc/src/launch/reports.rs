@@ -1,8 +1,7 @@
 //! The blocks a launched world sends over its output (its reports, digests and timings), and
 //! the mission's result made from them: the final report, or the last partial one of a world
-//! that did not finish, with the launcher's journal of faults written in.
+//! that did not finish.
 
-use super::journal::Journal;
 use crate::error::IpcError;
 use crate::supervise::BlockKind;
 use hgmp_model::params::Params;
@@ -42,13 +41,12 @@ pub struct Collected {
 }
 
 /// The mission's report: the final one, or else the last partial one (a world that was killed
-/// or interrupted leaves that, marked incomplete); none if the world sent neither. `died`: how
-/// the world's process ended if it failed, which a partial report then gives as the first
-/// `degraded` line (the world could not say it). With `journal` (a supervised mission) its
-/// faults are written into the report and the snapshots.
+/// or interrupted leaves that, marked incomplete), as the world wrote it (its `faults` are the
+/// model's); none if the world sent neither. `died`: how the world's process ended if it
+/// failed, which a partial report then gives as the first `degraded` line (the world could not
+/// say it).
 pub fn collect(
     reports: Reports,
-    journal: Option<&Journal>,
     params: &Params,
     died: Option<&str>,
 ) -> Result<Option<Collected>, IpcError> {
@@ -62,32 +60,21 @@ pub fn collect(
         digests: reports.digests,
         timings: reports.timings,
     };
-    let merged = |text: &str, died: Option<&str>| -> Result<String, IpcError> {
-        let mut report = hgmp_engine::output::from_json(text).map_err(IpcError::WorldReport)?;
+    if let Some(why) = died {
+        let mut report =
+            hgmp_engine::output::from_json(&out.report_json).map_err(IpcError::WorldReport)?;
         let upto = report.mission.ticks;
-        if let Some(why) = died {
-            let line = format!("stopped after {upto} ticks: {why}");
-            if !report
+        if !report
+            .degraded
+            .first()
+            .is_some_and(|d| d.starts_with("stopped after"))
+        {
+            report
                 .degraded
-                .first()
-                .is_some_and(|d| d.starts_with("stopped after"))
-            {
-                report.degraded.insert(0, line);
-            }
-            report.complete = false;
+                .insert(0, format!("stopped after {upto} ticks: {why}"));
         }
-        if let Some(journal) = journal {
-            journal.merge_into(&mut report, upto);
-        }
-        Ok(hgmp_engine::output::to_json(params, &report))
-    };
-    if journal.is_some() || died.is_some() {
-        out.report_json = merged(&out.report_json, died)?;
-    }
-    if journal.is_some() {
-        for (_, s) in &mut out.snapshots {
-            *s = merged(s, None)?;
-        }
+        report.complete = false;
+        out.report_json = hgmp_engine::output::to_json(params, &report);
     }
     Ok(Some(out))
 }
@@ -111,7 +98,7 @@ mod tests {
             ..Reports::default()
         };
         let why = "the world process died, signal 9 (SIGKILL)";
-        let got = collect(reports.clone(), None, &p, Some(why))
+        let got = collect(reports.clone(), &p, Some(why))
             .unwrap()
             .unwrap();
         let mut want = hgmp_engine::output::from_json(&partial).unwrap();
@@ -120,7 +107,7 @@ mod tests {
         want.complete = false;
         assert_eq!(got.report_json, hgmp_engine::output::to_json(&p, &want));
         // Nothing to say: the world's bytes.
-        let got = collect(reports, None, &p, None).unwrap().unwrap();
+        let got = collect(reports, &p, None).unwrap().unwrap();
         assert_eq!(got.report_json, partial);
         // A final report says itself how the mission ended.
         let (_, fin) = report(6);
@@ -128,7 +115,7 @@ mod tests {
             final_report: Some(fin.clone()),
             ..Reports::default()
         };
-        let got = collect(reports, None, &p, Some(why)).unwrap().unwrap();
+        let got = collect(reports, &p, Some(why)).unwrap().unwrap();
         assert_eq!(got.report_json, fin);
     }
 }

@@ -8,6 +8,7 @@ use crate::error::IpcError;
 use crate::supervise::{self, Supervisor};
 use crate::timings::{self, Timings};
 use hgmp_config::Runtime;
+use hgmp_model::messages::AgentId;
 use hgmp_model::metrics::Report;
 use hgmp_model::world::World;
 use hgmp_shm::MissionLock;
@@ -223,14 +224,19 @@ fn open(args: &WorldArgs, env: &MissionEnv, book: &Timings) -> Result<Opened, Ip
 fn leave(mut transport: IpcWorld, unreported: bool) -> (Books, bool) {
     let books = Books {
         unreported: if unreported {
-            transport.roster.take_lost()
+            let lost = transport.roster.take_lost();
+            let how = |a: AgentId| {
+                let how = transport.roster.last_loss_of(a).map_or("", |l| l.how);
+                super::planned::noticed(how)
+            };
+            lost.into_iter().map(|a| (a, how(a))).collect()
         } else {
             Vec::new()
         },
         misses: std::mem::take(&mut transport.roster.misses),
         losses: std::mem::take(&mut transport.roster.losses),
-        recoveries: std::mem::take(&mut transport.recoveries),
         unanswered: std::mem::take(&mut transport.roster.unanswered),
+        late: std::mem::take(&mut transport.late),
         refused: refused(&mut transport),
     };
     let launcher_gone = transport.launcher_gone();
