@@ -20,6 +20,7 @@ use hgmp_config::faults::Restart;
 use hgmp_model::fault_plan::{Change, FaultPlan, Played, SelfPlayed};
 use hgmp_model::faults::{Cut, FaultKind};
 use hgmp_model::messages::AgentId;
+use hgmp_model::params::Params;
 use std::collections::VecDeque;
 use std::process::ExitStatus;
 use std::time::Instant;

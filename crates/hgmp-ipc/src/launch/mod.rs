@@ -119,7 +119,7 @@ pub fn launch(
             args.timings.record(&name, ns);
         }
     }
-    let got = book.finish(&name, status)?;
+    let got = book.finish(&plan.mission.params, &name, status)?;
     Ok(Launched {
         mission: name,
         report_json: got.report_json,

@@ -98,9 +98,7 @@ mod tests {
             ..Reports::default()
         };
         let why = "the world process died, signal 9 (SIGKILL)";
-        let got = collect(reports.clone(), &p, Some(why))
-            .unwrap()
-            .unwrap();
+        let got = collect(reports.clone(), &p, Some(why)).unwrap().unwrap();
         let mut want = hgmp_engine::output::from_json(&partial).unwrap();
         want.degraded
             .insert(0, format!("stopped after 4 ticks: {why}"));
