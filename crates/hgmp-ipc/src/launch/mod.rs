@@ -11,7 +11,8 @@
 //!   and the mission's result.
 
 use crate::error::IpcError;
-use hgmp_model::faults::{self, FaultEvent, FaultSpec};
+use hgmp_model::fault_plan::FaultPlan;
+use hgmp_model::faults::FaultSpec;
 use hgmp_model::messages::AgentId;
 use hgmp_shm::{MissionEnv, runtime_root};
 use std::path::PathBuf;
@@ -29,6 +30,7 @@ mod slot;
 
 pub use crate::supervise::Progress;
 use book::{Action, Event, Launcher};
+pub use children::tie_to_launcher;
 use children::{Children, Cleanup, Spawner, WORLDS, forward_interrupts, world_command};
 use pipe::{FromWorld, WATCH, read_world, tell};
 use procs::Agents;
@@ -95,23 +97,28 @@ pub fn launch(
     hgmp_shm::MissionLock::check_free(&runtime_root(), &name)?;
     // However this ends, a panic included (a closed pipe while printing, say), the mission's
     // files go: its children are killed first (`Children`, `Agents`), then this cleans up.
-    let _cleanup = Cleanup(&env);
+    let mut cleanup = Cleanup::new(&env);
     let plan = Plan::new(args)?;
     let spawner = Spawner {
         args,
         mission: &name,
-        schedule: &plan.schedule,
     };
     let mut book = Launcher::new(
         plan.local.clone(),
-        plan.schedule.clone(),
+        plan.faults,
         plan.mission.restart.clone(),
         !args.remote.is_empty(),
     );
     let ran = run_world(args, &spawner, &mut book, &mut on_progress);
-    env.cleanup_after_world();
-    let leftovers = env.leftovers();
+    // The mission's files are this launch's if its world had the name (it said ready);
+    // otherwise (refused: another world has it) they may be another launch's.
+    let leftovers = cleanup.now(book.world_was_ready());
     let status = ran?;
+    if args.timings.is_on() {
+        for (name, ns) in book.journal().timings() {
+            args.timings.record(&name, ns);
+        }
+    }
     let got = book.finish(&plan.mission.params, &name, status)?;
     Ok(Launched {
         mission: name,
@@ -136,7 +143,8 @@ struct Plan {
     mission: hgmp_config::Mission,
     /// The agents this launcher starts (and plays faults on): not those of other hosts.
     local: Vec<AgentId>,
-    schedule: Vec<FaultEvent>,
+    /// The fault plan, the same the in-process engine plays.
+    faults: FaultPlan,
 }
 
 impl Plan {
@@ -159,17 +167,11 @@ impl Plan {
             team.len() as u64,
             mission.params.memory_estimate().processes(),
         )?;
-        let specs: Vec<FaultSpec> = mission.faults.iter().chain(&args.faults).copied().collect();
-        let schedule = faults::schedule(
-            &specs,
-            &local,
-            mission.params.iterations,
-            mission.params.seed,
-        );
+        let faults = hgmp_config::faults::plan(&mission, &args.faults, &local);
         Ok(Plan {
             mission,
             local,
-            schedule,
+            faults,
         })
     }
 }
@@ -244,7 +246,7 @@ fn carry_out(
     timings: &crate::timings::Timings,
 ) -> Result<Option<Event>, IpcError> {
     match action {
-        Action::Spawn { agent, from } => agents.spawn(agent, from)?,
+        Action::Spawn { agent, plays, .. } => agents.spawn(agent, &plays)?,
         Action::Play { agent, signal } => {
             return Ok(Some(Event::Played(agents.play(agent, signal))));
         }

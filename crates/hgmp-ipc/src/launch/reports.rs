@@ -1,8 +1,7 @@
 //! The blocks a launched world sends over its output (its reports, digests and timings), and
 //! the mission's result made from them: the final report, or the last partial one of a world
-//! that did not finish, with the launcher's journal of faults written in.
+//! that did not finish.
 
-use super::journal::Journal;
 use crate::error::IpcError;
 use crate::supervise::BlockKind;
 use hgmp_model::params::Params;
@@ -42,13 +41,16 @@ pub struct Collected {
 }
 
 /// The mission's report: the final one, or else the last partial one (a world that was killed
-/// or interrupted leaves that, marked incomplete); none if the world sent neither. With
-/// `journal` (a supervised mission) its faults are written into the report and the snapshots.
+/// or interrupted leaves that, marked incomplete), as the world wrote it (its `faults` are the
+/// model's); none if the world sent neither. `died`: how the world's process ended if it
+/// failed, which a partial report then gives as the first `degraded` line (the world could not
+/// say it).
 pub fn collect(
     reports: Reports,
-    journal: Option<&Journal>,
     params: &Params,
+    died: Option<&str>,
 ) -> Result<Option<Collected>, IpcError> {
+    let died = died.filter(|_| reports.final_report.is_none());
     let Some(report_json) = reports.final_report.or(reports.partial) else {
         return Ok(None);
     };
@@ -58,17 +60,60 @@ pub fn collect(
         digests: reports.digests,
         timings: reports.timings,
     };
-    if let Some(journal) = journal {
-        let merged = |text: &str| -> Result<String, IpcError> {
-            let mut report = hgmp_engine::output::from_json(text).map_err(IpcError::WorldReport)?;
-            let upto = report.mission.ticks;
-            journal.merge_into(&mut report, upto);
-            Ok(hgmp_engine::output::to_json(params, &report))
-        };
-        out.report_json = merged(&out.report_json)?;
-        for (_, s) in &mut out.snapshots {
-            *s = merged(s)?;
+    if let Some(why) = died {
+        let mut report =
+            hgmp_engine::output::from_json(&out.report_json).map_err(IpcError::WorldReport)?;
+        let upto = report.mission.ticks;
+        if !report
+            .degraded
+            .first()
+            .is_some_and(|d| d.starts_with("stopped after"))
+        {
+            report
+                .degraded
+                .insert(0, format!("stopped after {upto} ticks: {why}"));
         }
+        report.complete = false;
+        out.report_json = hgmp_engine::output::to_json(params, &report);
     }
     Ok(Some(out))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn report(ticks: u32) -> (Params, String) {
+        let mut p = Params::paper();
+        p.iterations = ticks;
+        let r = hgmp_engine::run_inproc(&p).unwrap();
+        (p.clone(), hgmp_engine::output::to_json(&p, &r))
+    }
+
+    #[test]
+    fn a_partial_report_of_a_dead_world_says_how_it_died_and_a_final_one_is_kept() {
+        let (p, partial) = report(4);
+        let reports = Reports {
+            partial: Some(partial.clone()),
+            ..Reports::default()
+        };
+        let why = "the world process died, signal 9 (SIGKILL)";
+        let got = collect(reports.clone(), &p, Some(why)).unwrap().unwrap();
+        let mut want = hgmp_engine::output::from_json(&partial).unwrap();
+        want.degraded
+            .insert(0, format!("stopped after 4 ticks: {why}"));
+        want.complete = false;
+        assert_eq!(got.report_json, hgmp_engine::output::to_json(&p, &want));
+        // Nothing to say: the world's bytes.
+        let got = collect(reports, &p, None).unwrap().unwrap();
+        assert_eq!(got.report_json, partial);
+        // A final report says itself how the mission ended.
+        let (_, fin) = report(6);
+        let reports = Reports {
+            final_report: Some(fin.clone()),
+            ..Reports::default()
+        };
+        let got = collect(reports, &p, Some(why)).unwrap().unwrap();
+        assert_eq!(got.report_json, fin);
+    }
 }

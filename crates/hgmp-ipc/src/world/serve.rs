@@ -3,11 +3,12 @@
 //! carries out the steps of the world's life (`life.rs`) over the transport and the engine.
 
 use super::life::{Books, Event, Life, Step};
-use super::{IpcWorld, Loss, Miss};
+use super::{IpcWorld, Loss, Miss, Refused};
 use crate::error::IpcError;
 use crate::supervise::{self, Supervisor};
 use crate::timings::{self, Timings};
 use hgmp_config::Runtime;
+use hgmp_model::messages::AgentId;
 use hgmp_model::metrics::Report;
 use hgmp_model::world::World;
 use hgmp_shm::MissionLock;
@@ -183,8 +184,12 @@ fn open(args: &WorldArgs, env: &MissionEnv, book: &Timings) -> Result<Opened, Ip
     // The name is this world's before anything of the mission is touched: a second world of
     // a running mission's name is refused here and harms nothing.
     let lock = MissionLock::acquire(&hgmp_shm::runtime_root(), &args.mission)?;
-    // A crashed earlier run of the same name may have left files behind.
+    // A crashed earlier run of the same name may have left files behind, and dead missions of
+    // other names theirs (a world killed with its launcher).
     env.cleanup();
+    for swept in hgmp_shm::sweep(&hgmp_shm::runtime_root()).removed {
+        info!(mission = %swept.mission, paths = swept.paths.len(), "removed what a dead mission left");
+    }
     std::fs::create_dir_all(&env.dir)
         .map_err(|e| IpcError::io(format!("creating {}", env.dir.display()), e))?;
     let rt = mission.runtime;
@@ -219,16 +224,38 @@ fn open(args: &WorldArgs, env: &MissionEnv, book: &Timings) -> Result<Opened, Ip
 fn leave(mut transport: IpcWorld, unreported: bool) -> (Books, bool) {
     let books = Books {
         unreported: if unreported {
-            transport.roster.take_lost()
+            let lost = transport.roster.take_lost();
+            let how = |a: AgentId| {
+                let how = transport.roster.last_loss_of(a).map_or("", |l| l.how);
+                super::planned::noticed(how)
+            };
+            lost.into_iter().map(|a| (a, how(a))).collect()
         } else {
             Vec::new()
         },
         misses: std::mem::take(&mut transport.roster.misses),
         losses: std::mem::take(&mut transport.roster.losses),
-        recoveries: std::mem::take(&mut transport.recoveries),
         unanswered: std::mem::take(&mut transport.roster.unanswered),
+        late: std::mem::take(&mut transport.late),
+        refused: refused(&mut transport),
     };
     let launcher_gone = transport.launcher_gone();
     transport.wait_for_agents_to_leave(Duration::from_secs(2));
     (books, launcher_gone)
+}
+
+/// What was refused and from whom; a stranger's pid as iceoryx2 knows it (its node may be gone:
+/// then as its JOIN said).
+fn refused(transport: &mut IpcWorld) -> Refused {
+    let mut world = std::mem::take(&mut transport.refusals);
+    for node in world.strangers() {
+        if let Some(pid) = hgmp_shm::pid_of_node(transport.node.config(), node) {
+            world.set_pid(node, pid);
+        }
+    }
+    Refused {
+        world,
+        agents: transport.roster.refused_by(),
+        bridge: transport.away.refused(),
+    }
 }

@@ -64,7 +64,7 @@ impl World {
         out.clear();
         let tick = self.tick;
         self.board.clear();
-        self.log.clear();
+        self.start_log();
         let mut offered_now: BTreeSet<TaskId> = BTreeSet::new();
         if self.planner.is_some() {
             self.plan_central();
@@ -78,6 +78,7 @@ impl World {
             let offered = match id.role {
                 Role::Hunter | Role::Generalist
                     if self.bodies[i].alive
+                        && !self.bodies[i].absent
                         && self.bodies[i].holding.is_none()
                         && (hunters_sense || id.role == Role::Generalist) =>
                 {
@@ -108,6 +109,8 @@ impl World {
                 };
             }
             let b = &mut self.bodies[i];
+            // An absent agent reads nothing: what it is told waits for its return.
+            let keep = b.absent;
             out.push((
                 id,
                 Observation {
@@ -120,10 +123,26 @@ impl World {
                         b.odometer - b.mark
                     },
                     offered,
-                    gathered: std::mem::take(&mut b.gathered_last_tick),
-                    recovered: std::mem::take(&mut b.recovered),
-                    settled: std::mem::take(&mut b.settled),
-                    assigned: std::mem::take(&mut b.assigned),
+                    gathered: if keep {
+                        Vec::new()
+                    } else {
+                        std::mem::take(&mut b.gathered_last_tick)
+                    },
+                    recovered: if keep {
+                        Vec::new()
+                    } else {
+                        std::mem::take(&mut b.recovered)
+                    },
+                    settled: if keep {
+                        Vec::new()
+                    } else {
+                        std::mem::take(&mut b.settled)
+                    },
+                    assigned: if keep {
+                        Vec::new()
+                    } else {
+                        std::mem::take(&mut b.assigned)
+                    },
                 },
             ));
         }
