@@ -10,7 +10,8 @@ use serde::{Deserialize, Serialize};
 pub const MAGIC: [u8; 8] = *b"HGMPREC\n";
 
 /// The layout of the records after the magic; bumped whenever a type of this module changes,
-/// or a key is added to the recorded parameters. 3: the `allocator` key; 4: `Frame::events`.
+/// or a key is added to the recorded parameters. 3: the `allocator` key; 4: `Frame::events` and
+/// the exploration keys of reference mode (`hunter.frontier_search` and the four after it).
 pub const FORMAT_VERSION: u32 = 4;
 
 /// The oldest format this hgmp reads (a key added since takes its default).

@@ -161,6 +161,8 @@ struct Body {
     rejoined_at: Option<u32>,
     /// The world's word on agreements it reported, for its next observation (SPEC section 12).
     settled: Vec<Settlement>,
+    /// Gatherers: agreements booked with it (what the authors' code counts as gathered).
+    agreed: u32,
     /// Tasks the central planner assigned to it this tick, for this tick's observation.
     assigned: Vec<AssignedTask>,
 }
@@ -253,6 +255,7 @@ impl World {
                     lost_at: None,
                     rejoined_at: None,
                     settled: Vec::new(),
+                    agreed: 0,
                     assigned: Vec::new(),
                 }
             })
