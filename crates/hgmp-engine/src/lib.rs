@@ -8,9 +8,11 @@ pub mod host;
 pub mod inproc;
 pub mod mission;
 pub mod output;
+pub mod playbook;
+pub mod stepping;
 pub mod transport;
 
 pub use mission::{
-    EngineError, digest_line, run, run_inproc, run_inproc_in, run_inproc_observed,
-    run_inproc_observed_in, run_inspected,
+    EngineError, digest_line, run, run_inproc, run_inproc_faulted, run_inproc_faulted_in,
+    run_inproc_in, run_inproc_observed, run_inproc_observed_in, run_inspected,
 };

@@ -56,7 +56,7 @@ impl IpcWorld {
                     .join_slot(&m)
                     .filter(|&slot| self.roster.may_join(slot, node, ProcId::alive))
                 else {
-                    self.refuse_join(&m);
+                    self.refuse_join(&m, node);
                     continue;
                 };
                 let first = !self.roster.from_joined(slot, node);
@@ -101,8 +101,9 @@ impl IpcWorld {
 
     /// Counted, not logged at warn: a flood of forged joins must not fill a log pipe and block
     /// the world.
-    fn refuse_join(&mut self, m: &ToWorld) {
-        self.invalid += 1;
+    fn refuse_join(&mut self, m: &ToWorld, node: u128) {
+        let pid = (m.pid_or_phase != 0).then_some(m.pid_or_phase);
+        self.refused_from(node, m.header.sender, pid);
         debug!(sender = m.header.sender, "refused a join message");
     }
 
@@ -111,7 +112,7 @@ impl IpcWorld {
     fn stash_join(&mut self, m: &ToWorld, node: u128) {
         let slot = self.join_slot(m);
         if !self.roster.stash_join(slot, node, m.pid_or_phase) {
-            self.refuse_join(m);
+            self.refuse_join(m, node);
         }
     }
 
@@ -124,10 +125,11 @@ impl IpcWorld {
             .map_err(|e| other("receiving on up", e))?
         {
             let m = *s.payload();
+            let node = s.header().node_id().value();
             if m.header.kind == kind::JOIN {
-                self.stash_join(&m, s.header().node_id().value());
+                self.stash_join(&m, node);
             } else {
-                self.invalid += 1;
+                self.refused_from(node, m.header.sender, None);
             }
         }
         Ok(())
@@ -200,7 +202,11 @@ impl IpcWorld {
         let n = self.roster.len();
         let mut got: Vec<Option<ToWorld>> = vec![None; n];
         let mut want = self.roster.expected(expected);
+        let wanted = want.clone();
         let mut missing = want.iter().filter(|&&w| w).count();
+        // Slots found dead: given up on after one more read of `up` (what they sent before
+        // they died is used).
+        let mut dying: Vec<usize> = Vec::new();
         let start = Instant::now();
         let start_ns = self.timings.stamp();
         if let Some(e) = &mut self.exits {
@@ -234,7 +240,7 @@ impl IpcWorld {
                     .any(|&k| hgmp_shm::fits(&m.header, self.mission, k, Some(tick)));
                 let phase_ok = m.header.kind != kind::DONE || m.pid_or_phase == p;
                 if !(from_joined && header_ok && phase_ok && want[slot]) || got[slot].is_some() {
-                    self.invalid += 1;
+                    self.refused_from(node, m.header.sender, None);
                     continue;
                 }
                 if start_ns != 0 {
@@ -246,6 +252,12 @@ impl IpcWorld {
                 missing -= 1;
                 if missing == 0 {
                     break;
+                }
+            }
+            for slot in std::mem::take(&mut dying) {
+                if want[slot] && got[slot].is_none() {
+                    want[slot] = false;
+                    missing -= 1;
                 }
             }
             if missing == 0 {
@@ -261,14 +273,9 @@ impl IpcWorld {
                 // launcher, the kernel): stop waiting for it rather than for the deadline.
                 next_dead_check = now + DEAD_CHECK;
                 self.check_stop()?;
-                for slot in self.find_dead(std::mem::take(&mut exit_seen)) {
-                    if want[slot] && got[slot].is_none() {
-                        want[slot] = false;
-                        missing -= 1;
-                    }
-                }
-                if missing == 0 {
-                    break;
+                dying = self.find_dead(std::mem::take(&mut exit_seen));
+                if dying.iter().any(|&slot| want[slot] && got[slot].is_none()) {
+                    continue;
                 }
             }
             if now >= end {
@@ -292,6 +299,11 @@ impl IpcWorld {
             let name = format!("phase/{}", phase::name(p));
             let now = crate::timings::now_ns();
             self.timings.record(&name, now.saturating_sub(start_ns));
+        }
+        // The observe barrier takes the announcements (fused) or comes right before them.
+        let model_phase = (p as u8).max(2);
+        for slot in (0..n).filter(|&s| wanted[s] && got[s].is_none()) {
+            self.note_missing(slot, model_phase);
         }
         Ok(got)
     }

@@ -8,7 +8,8 @@
 //! - this file: the world's ports and what it sees of dead processes and stop requests.
 //! - `barrier.rs`: the waits (the joins before the start, a phase's barrier, the start of a
 //!   tick) and the reading of `up`.
-//! - `phases.rs`: the engine's `Transport`, one method a phase.
+//! - `phases.rs`: the engine's `Transport`, one method a phase; `planned.rs`: the fault plan's
+//!   changes at the start of a tick, planned kills within it, and the cut of an unplanned loss.
 //! - `serve.rs`: `hgmp world`, a whole mission from the mission file to the report, a short
 //!   loop around `life.rs`, the world process's stages as a sans-IO state machine.
 
@@ -19,10 +20,13 @@ mod field;
 mod life;
 mod live;
 mod phases;
+mod planned;
+mod refusals;
 mod roster;
 mod serve;
 
-pub(crate) use roster::LOST_AFTER;
+pub use refusals::{Refusals, Refused};
+pub(crate) use roster::{LOST_AFTER, PLANNED};
 pub use roster::{Loss, Miss, Roster};
 pub use serve::{WorldArgs, WorldOutcome, serve};
 
@@ -88,16 +92,23 @@ pub struct IpcWorld {
     bells: Vec<Bell>,
     /// The tick of the phase being waited for (for the record of losses).
     tick: u32,
-    /// Every agent that came back, in order.
-    recoveries: Vec<hgmp_model::metrics::Recovery>,
+    /// This tick's planned losses during the tick: the slot, and the phase before which the
+    /// world ends its process (`kill phase=...`).
+    plan_cuts: Vec<(usize, hgmp_model::faults::Cut)>,
+    /// By slot, the first phase of this tick whose message the world waited for in vain.
+    missing_from: Vec<Option<u8>>,
+    /// Requests that went unanswered this tick, as the hunters said.
+    unanswered_now: u32,
+    /// Replacements the plan had rejoin that did not join in time: (agent, tick).
+    late: Vec<(AgentId, u32)>,
     /// How long the world waits for a restarted agent to join.
     join_timeout: Duration,
     /// The launcher, when it started the world (`hgmp world --launched`).
     supervisor: Option<Supervisor>,
     /// Why the mission was ended from outside (a signal, the launcher), once it was.
     stopped: Option<Stop>,
-    /// Messages the world refused.
-    invalid: u32,
+    /// Messages the world refused, by where they came from.
+    refusals: refusals::Refusals,
     /// A pidfd per joined process: a barrier wakes when one exits (none: no pidfds here).
     exits: Option<exits::Exits>,
     /// When [`Self::dead_nodes`] is next due without a death seen otherwise (`NODE_LIST`).
@@ -185,11 +196,14 @@ impl IpcWorld {
             waiter,
             bells,
             tick: 0,
-            recoveries: Vec::new(),
+            plan_cuts: Vec::new(),
+            missing_from: vec![None; sizes.agents],
+            unanswered_now: 0,
+            late: Vec::new(),
             join_timeout: Duration::from_secs(20),
             supervisor: None,
             stopped: None,
-            invalid: 0,
+            refusals: refusals::Refusals::default(),
             exits: exits::Exits::start(env),
             next_node_list: Instant::now(),
             team_field,
@@ -368,6 +382,26 @@ impl IpcWorld {
         }
         let role = convert::role_from_wire(m.role).ok();
         self.roster.join_slot(m.header.sender, role, m.index)
+    }
+
+    /// A message from `node` that names slot `sender` was refused (`join_pid`: the pid it
+    /// said, if it was a JOIN): counted for the process a slot joined from, or for a stranger.
+    /// A stranger's pid is asked of iceoryx2 when it is first seen, while its node surely
+    /// lives (a JOIN may lie, and the node may be gone by the report).
+    fn refused_from(&mut self, node: u128, sender: u32, join_pid: Option<u32>) {
+        match self.roster.slot_of_node(node) {
+            Some(slot) => self.refusals.joined(self.roster.agent(slot)),
+            None => {
+                let named = ((sender as usize) < self.roster.len())
+                    .then(|| self.roster.agent(sender as usize));
+                let pid = if self.refusals.knows(node) {
+                    join_pid
+                } else {
+                    hgmp_shm::pid_of_node(self.node.config(), node).or(join_pid)
+                };
+                self.refusals.stranger(node, named, pid);
+            }
+        }
     }
 
     /// Forget the process a slot joined from (it died before the mission started): the slot

@@ -73,7 +73,7 @@ impl World {
         let idle: Vec<usize> = (0..self.bodies.len())
             .filter(|&i| {
                 let b = &self.bodies[i];
-                b.id.role == Role::Gatherer && b.alive && !busy[i]
+                b.id.role == Role::Gatherer && b.alive && !b.absent && !busy[i]
             })
             .collect();
         if idle.is_empty() || hidden.is_empty() {

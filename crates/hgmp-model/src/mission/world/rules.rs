@@ -128,6 +128,7 @@ impl World {
             return;
         }
         let odometer = self.bodies[gi].odometer;
+        self.bodies[gi].agreed += 1;
         let task = &mut self.tasks[a.task as usize];
         task.state = TaskState::Assigned {
             agent: AgentId::gatherer(a.gatherer),
@@ -174,9 +175,9 @@ impl World {
             Role::Gatherer => self.params.speed_gatherer,
             Role::Generalist => self.params.speed_generalist,
         } as usize;
-        if !self.bodies[i].alive {
+        if !self.bodies[i].alive || self.bodies[i].absent {
             return self.refuse(ProtocolError::UnknownAgent {
-                what: "step of a lost agent",
+                what: "step of a lost or absent agent",
                 agent: id,
             });
         }
