@@ -5,9 +5,10 @@ use crate::{Failure, summary};
 use anyhow::Context;
 use clap::Args;
 use comfy_table::{Table, presets::UTF8_FULL_CONDENSED};
+use hgmp_engine::alloc::Registry;
 use hgmp_record::Recording;
 use hgmp_record::draw::{self, Style};
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 #[derive(Args, Debug)]
@@ -54,7 +55,7 @@ pub struct ReplayArgs {
     pub png_tick: Vec<String>,
 }
 
-pub fn replay(args: ReplayArgs) -> Result<(), Failure> {
+pub fn replay(args: ReplayArgs, registry: &Registry) -> Result<(), Failure> {
     let png = args.png_tick.get(1).map(std::path::Path::new);
     let map_out = args.faults_out.as_ref().map(|p| p.with_extension("map"));
     crate::outputs::check_outputs(
@@ -81,6 +82,9 @@ pub fn replay(args: ReplayArgs) -> Result<(), Failure> {
         && args.png_tick.is_empty()
         && args.json.is_none()
         && args.faults_out.is_none();
+    if args.verify || args.gif.is_some() || !args.png_tick.is_empty() {
+        resimulable(&rec, &args.file, registry)?;
+    }
     let stdout = crate::outputs::any_stdout(&[args.json.as_deref()]);
     let say = |text: &str| crate::outputs::say(text, stdout);
     say(&format!("{}\n", describe(&rec)));
@@ -103,7 +107,7 @@ pub fn replay(args: ReplayArgs) -> Result<(), Failure> {
         say(&write_faults(&rec, path, map)?);
     }
     if args.verify {
-        verify(&rec, &say)?;
+        verify(&rec, registry, &say)?;
     }
     if (args.gif.is_some() || !args.png_tick.is_empty())
         && style.shows_messages(&rec)
@@ -118,7 +122,7 @@ pub fn replay(args: ReplayArgs) -> Result<(), Failure> {
         let start = Instant::now();
         let file =
             std::fs::File::create(path).with_context(|| format!("creating {}", path.display()))?;
-        let frames = draw::gif(&rec, &style, std::io::BufWriter::new(file))
+        let frames = draw::gif_in(&rec, &style, registry, std::io::BufWriter::new(file))
             .map_err(|e| Failure::Run(anyhow::anyhow!("{}: {e}", path.display())))?;
         let (w, h) = style.size_of(&rec);
         let bytes = std::fs::metadata(path).map_or(0, |m| m.len());
@@ -136,11 +140,13 @@ pub fn replay(args: ReplayArgs) -> Result<(), Failure> {
         let path = PathBuf::from(out);
         let file =
             std::fs::File::create(&path).with_context(|| format!("creating {}", path.display()))?;
-        draw::png(&rec, tick, &style, std::io::BufWriter::new(file)).map_err(|e| match e {
-            hgmp_record::RecordError::Draw(m) if m.contains("not in the recording") => {
-                Failure::Input(m)
+        draw::png_in(&rec, tick, &style, registry, std::io::BufWriter::new(file)).map_err(|e| {
+            match e {
+                hgmp_record::RecordError::Draw(m) if m.contains("not in the recording") => {
+                    Failure::Input(m)
+                }
+                e => Failure::Run(anyhow::anyhow!("{}: {e}", path.display())),
             }
-            e => Failure::Run(anyhow::anyhow!("{}: {e}", path.display())),
         })?;
         say(&format!("wrote {}: tick {tick}\n", path.display()));
     }
@@ -204,6 +210,21 @@ fn summarise(rec: &Recording) -> Result<String, Failure> {
     ))
 }
 
+/// A re-simulation needs the recorded allocator: a user's is in the registry of the executable
+/// that ran the mission (its own binary, built on `hgmp::main_with`), not in plain `hgmp`'s.
+fn resimulable(rec: &Recording, file: &Path, registry: &Registry) -> Result<(), Failure> {
+    registry.check(&rec.params).map_err(|e| {
+        let name = rec.params.allocator.name();
+        Failure::Input(format!(
+            "{}: recorded with allocator = {name:?}, which this executable cannot re-simulate \
+             ({e}); a user's allocator replays with the executable that registered it (the \
+             user's binary built on hgmp::main_with): `THAT-BINARY replay --verify {}`",
+            file.display(),
+            file.display()
+        ))
+    })
+}
+
 /// Why a re-simulation cannot follow the recorded mission for sure from `tick` on.
 fn untrusted(rec: &Recording, tick: u32) -> String {
     if rec.header.format_version < 4 {
@@ -240,9 +261,9 @@ fn write_faults(
     ))
 }
 
-fn verify(rec: &Recording, say: &impl Fn(&str)) -> Result<(), Failure> {
+fn verify(rec: &Recording, registry: &Registry, say: &impl Fn(&str)) -> Result<(), Failure> {
     let start = Instant::now();
-    let v = hgmp_record::replay::verify(rec).map_err(|e| Failure::Run(e.into()))?;
+    let v = hgmp_record::replay::verify_in(rec, registry).map_err(|e| Failure::Run(e.into()))?;
     let secs = start.elapsed().as_secs_f64();
     if let Some(tick) = v.untrusted_from {
         eprintln!("note: {}", untrusted(rec, tick));
