@@ -1,11 +1,13 @@
 //! Agents on several hosts (`--listen`, `--remote`, `--connect`, `--zenoh-config`): the
-//! options of `hgmp world` and of the agent commands that start a Zenoh bridge
-//! (`hgmp_zenoh`) beside the process. Without them no Zenoh code runs.
+//! options of `hgmp world` and of the agent commands that start this host's Zenoh bridge, a
+//! process of its own (`hgmp-bridge`, `bridge_proc.rs`) beside this one. Without them no
+//! bridge starts.
 
 use crate::Failure;
+use crate::bridge_proc::BridgeProc;
 use clap::Args;
 use hgmp_model::messages::AgentId;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::time::Duration;
 
 /// The world's side: where remote agents connect, and which agents run elsewhere.
@@ -96,25 +98,63 @@ pub struct AgentHosts {
     /// When the world's host goes out of reach (a partition), wait this many seconds for it
     /// to come back, then this host's agents rejoin on their own (the world lost them
     /// meanwhile); past it they leave. 0: leave at once. A world's host that refuses the
-    /// connection (up, no world listening) is left at once.
-    #[arg(long, value_name = "SECONDS", default_value_t = hgmp_zenoh::DEFAULT_REJOIN_FOR.as_secs_f64())]
-    pub rejoin_for: f64,
+    /// connection (up, no world listening) is left at once. [default: 60, the bridge's]
+    #[arg(long, value_name = "SECONDS")]
+    pub rejoin_for: Option<f64>,
 }
 
 impl AgentHosts {
-    /// `--rejoin-for`, checked.
-    fn rejoin_for(&self) -> Result<Duration, Failure> {
-        Duration::try_from_secs_f64(self.rejoin_for).map_err(|_| {
-            Failure::Input(format!(
-                "--rejoin-for {}: expected a number of seconds, 0 or more",
-                self.rejoin_for
-            ))
-        })
+    /// Whether any of these options is given.
+    fn wanted(&self) -> bool {
+        !self.connect.is_empty() || self.zenoh_config.is_some()
+    }
+
+    /// The bridge's options for these (`--connect`, `--zenoh-config`, `--rejoin-for`).
+    fn bridge_args(&self) -> Vec<String> {
+        let mut out = Vec::new();
+        for e in &self.connect {
+            out.extend(["--connect".to_string(), e.clone()]);
+        }
+        if let Some(f) = &self.zenoh_config {
+            out.extend(["--zenoh-config".to_string(), path_arg(f)]);
+        }
+        if let Some(r) = self.rejoin_for {
+            out.extend(["--rejoin-for".to_string(), r.to_string()]);
+        }
+        out
+    }
+}
+
+fn path_arg(f: &Path) -> String {
+    std::path::absolute(f)
+        .unwrap_or_else(|_| f.to_path_buf())
+        .to_string_lossy()
+        .into_owned()
+}
+
+/// Where this host's bridge logs, as the process that starts it does.
+pub struct Logs<'a> {
+    pub dir: Option<&'a Path>,
+    pub name: String,
+    /// Under `hgmp run`: standard error shows only errors.
+    pub launched: bool,
+}
+
+impl Logs<'_> {
+    fn args(&self) -> Vec<String> {
+        let mut out = vec!["--log-name".to_string(), self.name.clone()];
+        if let Some(d) = self.dir {
+            out.extend(["--log-dir".to_string(), path_arg(d)]);
+        }
+        if self.launched {
+            out.push("--launched".into());
+        }
+        out
     }
 }
 
 fn parse_agents(text: &str) -> Result<Vec<AgentId>, String> {
-    let v = hgmp_zenoh::parse_agents(text)?;
+    let v = AgentId::parse_list(text)?;
     if v.is_empty() {
         return Err("no agent named".into());
     }
@@ -122,85 +162,55 @@ fn parse_agents(text: &str) -> Result<Vec<AgentId>, String> {
 }
 
 /// A running bridge, if one was asked for.
-pub struct Bridge(Option<hgmp_zenoh::BridgeHandle>);
+pub struct Bridge(Option<BridgeProc>);
 
 impl Bridge {
     /// Wait for the bridge to hand the mission's end to the other hosts (the world's side).
     pub fn join(self) -> Result<(), Failure> {
-        match self.0 {
-            Some(b) => b
-                .join()
-                .map_err(|e| Failure::Run(anyhow::anyhow!("the zenoh bridge: {e}"))),
-            None => Ok(()),
-        }
+        self.0.map_or(Ok(()), BridgeProc::join)
     }
 
     /// The bridge's error, if it ended with one (it could not reach the world, ...).
     pub fn failed(self) -> Option<Failure> {
-        let b = self.0?;
-        // It waits for the world as long as the agent did: give it a moment to say why.
-        let end = std::time::Instant::now() + Duration::from_secs(2);
-        while !b.is_finished() && std::time::Instant::now() < end {
-            std::thread::sleep(Duration::from_millis(20));
-        }
-        if !b.is_finished() {
-            return None;
-        }
-        b.join()
-            .err()
-            .map(|e| Failure::Run(anyhow::anyhow!("the zenoh bridge: {e}")))
+        self.0?.failed()
     }
 
     /// End the bridge (this host's agents are done) and wait for its cleanup.
     pub fn finish(self) -> Result<(), Failure> {
-        match self.0 {
-            Some(b) => b
-                .finish()
-                .map_err(|e| Failure::Run(anyhow::anyhow!("the zenoh bridge: {e}"))),
-            None => Ok(()),
-        }
+        self.0.map_or(Ok(()), BridgeProc::finish)
     }
 }
 
-fn input(e: hgmp_zenoh::BridgeError) -> Failure {
-    Failure::Input(e.to_string())
-}
+/// How long a bridge may take to say it is up beyond its wait for the world's host.
+const UP_MARGIN: Duration = Duration::from_secs(10);
 
 /// Start the world's host's bridge, if `--listen` or `--remote` asks for one; it tells the
-/// world through `away` (the world's own handle) which remote agents are gone.
+/// world through the mission's bells file which remote agents are gone. The agents it stands
+/// in for, for the world's `WorldArgs::remote`.
 pub fn world_bridge(
     mission: &str,
     h: &WorldHosts,
     join: Duration,
-    away: &hgmp_shm::Away,
-) -> Result<Bridge, Failure> {
+    logs: &Logs<'_>,
+) -> Result<(Bridge, Vec<AgentId>), Failure> {
     let remote = match &h.remote {
         Some(text) => parse_agents(text).map_err(|e| Failure::Input(format!("--remote {e}")))?,
         None => Vec::new(),
     };
     if h.listen.is_empty() && h.zenoh_config.is_none() && remote.is_empty() {
-        return Ok(Bridge(None));
+        return Ok((Bridge(None), remote));
     }
     if remote.is_empty() {
         return Err(Failure::Input(
             "--listen needs --remote: the agents that join from other hosts".into(),
         ));
     }
-    let args = hgmp_zenoh::BridgeArgs {
-        mission: mission.into(),
-        side: hgmp_zenoh::Side::Home {
-            remote,
-            away: away.clone(),
-        },
-        zenoh: hgmp_zenoh::ZenohOpts {
-            listen: h.listen.clone(),
-            connect: Vec::new(),
-            config: h.zenoh_config.clone(),
-        },
-        join_timeout: join,
-        rejoin_for: Duration::ZERO,
-    };
-    Ok(Bridge(Some(hgmp_zenoh::spawn(args).map_err(input)?)))
+    let mut args = vec!["--mission".to_string(), mission.into()];
+    args.extend(h.world_args());
+    args.extend(["--join-timeout-ms".into(), join.as_millis().to_string()]);
+    args.extend(logs.args());
+    let p = BridgeProc::start("world", &args, UP_MARGIN)?;
+    Ok((Bridge(Some(p)), remote))
 }
 
 /// Start this host's bridge for agent `me`, if `--connect` asks for one.
@@ -209,22 +219,19 @@ pub fn agent_bridge(
     me: AgentId,
     h: &AgentHosts,
     join: Duration,
+    logs: &Logs<'_>,
 ) -> Result<Bridge, Failure> {
-    if h.connect.is_empty() && h.zenoh_config.is_none() {
+    if !h.wanted() {
         return Ok(Bridge(None));
     }
-    let args = hgmp_zenoh::BridgeArgs {
-        mission: mission.into(),
-        side: hgmp_zenoh::Side::Remote { local: vec![me] },
-        zenoh: hgmp_zenoh::ZenohOpts {
-            listen: Vec::new(),
-            connect: h.connect.clone(),
-            config: h.zenoh_config.clone(),
-        },
-        join_timeout: join,
-        rejoin_for: h.rejoin_for()?,
-    };
-    Ok(Bridge(Some(hgmp_zenoh::spawn(args).map_err(input)?)))
+    let mut args = vec!["--mission".to_string(), mission.into()];
+    args.extend(["--local".to_string(), me.to_string()]);
+    args.extend(h.bridge_args());
+    args.extend(["--join-timeout-ms".into(), join.as_millis().to_string()]);
+    args.extend(logs.args());
+    // The bridge opens its session before it says it is up, trying until the join timeout.
+    let p = BridgeProc::start("agents", &args, join + UP_MARGIN)?;
+    Ok(Bridge(Some(p)))
 }
 
 /// `hgmp bridge`: this host's bridge for several of its agents.
@@ -247,25 +254,27 @@ pub struct BridgeCmd {
     pub log_dir: Option<PathBuf>,
 }
 
+/// `hgmp bridge` is `hgmp-bridge agents` with the same options: this process becomes it.
 pub fn bridge(cmd: BridgeCmd) -> Result<(), Failure> {
-    let _span = crate::logging::init("bridge", cmd.log_dir.as_deref(), false)?;
-    let local = parse_agents(&cmd.local).map_err(|e| Failure::Input(format!("--local {e}")))?;
-    if cmd.hosts.connect.is_empty() && cmd.hosts.zenoh_config.is_none() {
-        return Err(Failure::Input(
-            "hgmp bridge needs --connect (or a --zenoh-config that connects)".into(),
-        ));
+    use std::os::unix::process::CommandExt;
+    let exe = crate::bridge_proc::exe()?;
+    let mut args = vec![
+        "--mission".to_string(),
+        cmd.mission,
+        "--local".into(),
+        cmd.local,
+    ];
+    args.extend(cmd.hosts.bridge_args());
+    args.extend(["--join-timeout-ms".into(), cmd.join_timeout_ms.to_string()]);
+    if let Some(d) = &cmd.log_dir {
+        args.extend(["--log-dir".to_string(), path_arg(d)]);
     }
-    hgmp_ipc::MissionEnv::new(&cmd.mission).map_err(|e| Failure::Input(e.to_string()))?;
-    let args = hgmp_zenoh::BridgeArgs {
-        mission: cmd.mission.clone(),
-        side: hgmp_zenoh::Side::Remote { local },
-        zenoh: hgmp_zenoh::ZenohOpts {
-            listen: Vec::new(),
-            connect: cmd.hosts.connect.clone(),
-            config: cmd.hosts.zenoh_config.clone(),
-        },
-        join_timeout: Duration::from_millis(cmd.join_timeout_ms),
-        rejoin_for: cmd.hosts.rejoin_for()?,
-    };
-    Bridge(Some(hgmp_zenoh::spawn(args).map_err(input)?)).join()
+    let e = std::process::Command::new(&exe)
+        .arg("agents")
+        .args(&args)
+        .exec();
+    Err(Failure::Run(anyhow::anyhow!(
+        "starting {}: {e}",
+        exe.display()
+    )))
 }

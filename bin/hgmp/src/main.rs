@@ -1,6 +1,7 @@
 //! The `hgmp` command line: a thin layer over the libraries. Bad input (config, override, map)
 //! exits with code 2 and a message naming what is wrong; other failures exit with 1.
 
+mod bridge_proc;
 mod experiment;
 mod hosts;
 mod logging;
@@ -42,7 +43,7 @@ enum Command {
     /// A generalist process (single-type baseline) joining a mission.
     Generalist(procs::AgentCmd),
     /// This host's bridge to a mission whose world runs on another host, for several agents
-    /// of this host (started as usual, without --connect).
+    /// of this host (started as usual, without --connect): runs `hgmp-bridge agents`.
     Bridge(hosts::BridgeCmd),
     /// Read a recording (`hgmp run --record FILE.hgr`): its report, a verified replay, a GIF or PNG.
     Replay(replay::ReplayArgs),

@@ -106,15 +106,6 @@ pub fn world(cmd: WorldCmd) -> Result<(), Failure> {
 }
 
 fn world_inner(cmd: WorldCmd) -> Result<(), Failure> {
-    let args = WorldArgs {
-        mission: cmd.mission.clone(),
-        config: cmd.config.path().map(std::path::Path::to_path_buf),
-        overrides: cmd.config.all_overrides(),
-        launched: cmd.launched,
-        supervised: cmd.supervised,
-        timings: cmd.files.timings.is_some(),
-        away: hgmp_shm::Away::default(),
-    };
     let launched = cmd.launched;
     // Check the config first, so that bad input is reported as such (exit code 2).
     let params = cmd.config.load()?;
@@ -133,9 +124,24 @@ fn world_inner(cmd: WorldCmd) -> Result<(), Failure> {
         None => None,
     };
     let env = hgmp_ipc::MissionEnv::new(&cmd.mission).map_err(|e| Failure::Input(e.to_string()))?;
-    // Agents on other hosts: a Zenoh bridge on a thread (none without --listen/--remote).
+    // Agents on other hosts: a Zenoh bridge, a process of its own (none without
+    // --listen/--remote); it waits for this world's services.
+    let logs = crate::hosts::Logs {
+        dir: cmd.log_dir.as_deref(),
+        name: "bridge-world".into(),
+        launched,
+    };
     let join = Duration::from_secs(30);
-    let bridge = crate::hosts::world_bridge(&cmd.mission, &cmd.hosts, join, &args.away)?;
+    let (bridge, remote) = crate::hosts::world_bridge(&cmd.mission, &cmd.hosts, join, &logs)?;
+    let args = WorldArgs {
+        mission: cmd.mission.clone(),
+        config: cmd.config.path().map(std::path::Path::to_path_buf),
+        overrides: cmd.config.all_overrides(),
+        launched: cmd.launched,
+        supervised: cmd.supervised,
+        timings: cmd.files.timings.is_some(),
+        remote,
+    };
     let mut duties = WorldDuties::new(reports)
         .with_snapshots_at(cmd.snapshot_at.clone())
         .with_recorder(recorder)
@@ -232,8 +238,13 @@ fn agent_inner(me: AgentId, cmd: AgentCmd) -> Result<(), Failure> {
         e => Failure::Run(e.into()),
     };
     let join_timeout = Duration::from_millis(cmd.join_timeout_ms);
-    // The world on another host: this process also runs this host's Zenoh bridge.
-    let bridge = crate::hosts::agent_bridge(&cmd.mission, me, &cmd.hosts, join_timeout)?;
+    // The world on another host: this process also starts this host's Zenoh bridge.
+    let logs = crate::hosts::Logs {
+        dir: cmd.log_dir.as_deref(),
+        name: format!("bridge-{}-{}", me.role.name(), me.index),
+        launched: cmd.launched,
+    };
+    let bridge = crate::hosts::agent_bridge(&cmd.mission, me, &cmd.hosts, join_timeout, &logs)?;
     let proc = match AgentProcess::join(&cmd.mission, me, join_timeout) {
         Ok(p) => p.with_behaviour(behaviour),
         Err(e) => return Err(bridge.failed().unwrap_or_else(|| quiet(e))),

@@ -15,6 +15,9 @@
 //! then also notifies the cell's iceoryx2 event. Every wait has a timeout and callers look at
 //! their ports after it, so a process that scribbles on the file (it is the mission's, like
 //! iceoryx2's own segments) can cost wake-ups, never a message.
+//!
+//! Each cell also holds the word through which the world's host's bridge, a process of its
+//! own, tells the world what it knows of the agents on other hosts (`away.rs`).
 
 use crate::env::MissionEnv;
 use crate::error::ShmError;
@@ -28,7 +31,7 @@ use std::sync::{Arc, Mutex, Weak};
 use std::time::{Duration, Instant};
 
 const MAGIC: u64 = u64::from_le_bytes(*b"hgmpbell");
-const VERSION: u32 = 2;
+const VERSION: u32 = 3;
 /// A cell a cache line, so that rings of different processes do not share one.
 const CELL: usize = 64;
 const HEADER: usize = 64;
@@ -72,6 +75,9 @@ struct Cell {
     evented: AtomicU32,
     /// 1 + the CPU the last ring came from (0: none yet), for [`Waiter::idle`].
     rung_from: AtomicU32,
+    /// The bridge's word (`away.rs`): in an agent's cell non-zero while the agent is gone, in
+    /// the world's cell the count of messages the bridge refused.
+    bridge: AtomicU32,
 }
 
 /// Whether rings at `door` note the ringer's CPU: an agent's only (the world polls in its
@@ -206,6 +212,16 @@ impl Bells {
 
     fn cell(&self, door: Door) -> Option<&Cell> {
         self.cell_at(door.cell())
+    }
+
+    /// The bridge's word of `door`'s cell (`away.rs`), if the door is in the file.
+    pub(crate) fn bridge_word(&self, door: Door) -> Option<&AtomicU32> {
+        self.cell(door).map(|c| &c.bridge)
+    }
+
+    /// How many agents' doors the file holds.
+    pub(crate) fn agents(&self) -> usize {
+        self.0.cells.saturating_sub(2)
     }
 
     fn cell_at(&self, i: usize) -> Option<&Cell> {

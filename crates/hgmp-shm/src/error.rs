@@ -45,6 +45,9 @@ pub enum ShmError {
         "{path}: not the mission's frontier field file (no magic number, another version, or too short)"
     )]
     Field { path: std::path::PathBuf },
+    /// What a bridge process wrote to the process that started it is not a record (`link.rs`).
+    #[error("the bridge process's output: {0}")]
+    BridgeLink(String),
     #[error("{path}: not a mission file: {why}")]
     BadMissionFile {
         path: std::path::PathBuf,

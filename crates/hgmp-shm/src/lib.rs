@@ -2,9 +2,10 @@
 //! mission's name and files (`env`, `lock`), its iceoryx2 nodes and services (`nodes`,
 //! `services`), the doorbells through which the processes wake each other (`bells`), the
 //! frontier field the world publishes for its hunters (`fields`), the live feed for watchers
-//! (`live`), and the one header check every port makes (`wire`). The runtime (`hgmp-ipc`) and
-//! the bridges between hosts (`hgmp-zenoh`) are built on this face; everything else here is
-//! the crate's own.
+//! (`live`), the one header check every port makes (`wire`), what the world's host's bridge
+//! tells the world (`away`, in the bells file) and what a bridge process tells the process that
+//! started it (`link`). The runtime (`hgmp-ipc`) and the bridges between hosts (`hgmp-zenoh`,
+//! the `hgmp-bridge` binary) are built on this face; everything else here is the crate's own.
 
 // Mapping files shared with other processes (`mapping`) and reading them through raw pointers
 // (`bells`: a futex word per process; `fields`: the frontier field) is the workspace's only
@@ -16,6 +17,7 @@ mod env;
 mod error;
 #[allow(unsafe_code)]
 mod fields;
+mod link;
 mod live;
 mod liveness;
 mod lock;
@@ -35,6 +37,7 @@ pub use bells::{Bell, Bells, Door, Waiter};
 pub use env::{MissionEnv, MissionFile, base_dir_of, runtime_root, unique_name};
 pub use error::ShmError;
 pub use fields::{FieldReader, FieldWriter};
+pub use link::BridgeSays;
 pub use live::{LiveFeed, LiveSample, LiveSummary, LiveWatch, STAMP};
 pub use liveness::ProcId;
 pub use lock::MissionLock;

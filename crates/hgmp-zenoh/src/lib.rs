@@ -1,9 +1,10 @@
 //! Agents on several hosts: a mission's iceoryx2 services carried between hosts over Zenoh.
 //!
 //! On one host nothing changes: agents and the world talk over iceoryx2 shared memory and no
-//! Zenoh code runs. When agents live on other hosts, each host runs one **bridge** (a thread
-//! of the world process on the world's host, of the agent process or of `hgmp bridge` on the
-//! others) that stands in, on its own host's shared memory, for every agent that is not there:
+//! Zenoh code runs. When agents live on other hosts, each host runs one **bridge** (a process
+//! of its own, `hgmp-bridge`, which `hgmp world --listen`, `hgmp <agent> --connect` and `hgmp
+//! bridge` start; [`spawn`] runs it on a thread of that process) that stands in, on its own
+//! host's shared memory, for every agent that is not there:
 //!
 //! - on the world's host ([`Side::Home`]), a *proxy* per remote agent: an iceoryx2 node of the
 //!   agent's own name that publishes the agent's messages on `up`, its readiness on `ready`,
@@ -48,7 +49,7 @@ pub mod watch;
 pub use session::ZenohOpts;
 
 use hgmp_model::messages::AgentId;
-use hgmp_shm::{Away, ShmError};
+use hgmp_shm::ShmError;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Duration;
@@ -86,9 +87,9 @@ impl BridgeError {
 #[derive(Clone, Debug)]
 pub enum Side {
     /// On the world's host: stand in for these agents, which join from other hosts, and tell
-    /// the world (a thread of whose process the bridge is) through `away` which of them are
-    /// gone and how many messages from the network were refused.
-    Home { remote: Vec<AgentId>, away: Away },
+    /// the world through the mission's bells file (`hgmp_shm::Away`) which of them are gone and
+    /// how many messages from the network were refused.
+    Home { remote: Vec<AgentId> },
     /// On another host: these agents run here; the world and the others are elsewhere.
     Remote { local: Vec<AgentId> },
 }
@@ -119,7 +120,31 @@ pub struct BridgeHandle {
     thread: Option<std::thread::JoinHandle<Result<(), BridgeError>>>,
 }
 
+/// What asks a running bridge to end, from any thread (as [`BridgeHandle::finish`] does,
+/// without waiting).
+#[derive(Clone)]
+pub struct Stopper {
+    stop: Arc<AtomicBool>,
+    poke: wake::Poke,
+}
+
+impl Stopper {
+    /// Ask the bridge to end (it finishes what it forwards and cleans up).
+    pub fn stop(&self) {
+        self.stop.store(true, Ordering::Relaxed);
+        self.poke.poke();
+    }
+}
+
 impl BridgeHandle {
+    /// What asks this bridge to end from another thread.
+    pub fn stopper(&self) -> Stopper {
+        Stopper {
+            stop: self.stop.clone(),
+            poke: self.poke.clone(),
+        }
+    }
+
     /// Whether the bridge has ended (the mission finished, or it failed).
     pub fn is_finished(&self) -> bool {
         self.thread.as_ref().is_none_or(|t| t.is_finished())
@@ -167,7 +192,7 @@ pub fn spawn(args: BridgeArgs) -> Result<BridgeHandle, BridgeError> {
     let thread = std::thread::Builder::new()
         .name("zenoh-bridge".into())
         .spawn(move || match &args.side {
-            Side::Home { remote, away } => home::run(&args, remote, away, session, wake, flag),
+            Side::Home { remote } => home::run(&args, remote, session, wake, flag),
             Side::Remote { local } => remote::run(&args, local, session, wake, flag),
         })
         .map_err(|e| BridgeError::Wake(format!("starting the bridge thread: {e}")))?;
@@ -176,17 +201,4 @@ pub fn spawn(args: BridgeArgs) -> Result<BridgeHandle, BridgeError> {
         poke,
         thread: Some(thread),
     })
-}
-
-/// Parse `gatherer:1,hunter:3` (agents as `role:index`, comma-separated).
-pub fn parse_agents(text: &str) -> Result<Vec<AgentId>, String> {
-    let mut out = Vec::new();
-    for part in text.split(',').map(str::trim).filter(|p| !p.is_empty()) {
-        let id = AgentId::parse(part)
-            .ok_or_else(|| format!("`{part}`: expected role:index, as gatherer:1"))?;
-        if !out.contains(&id) {
-            out.push(id);
-        }
-    }
-    Ok(out)
 }

@@ -90,7 +90,6 @@ pub(crate) fn open(args: &BridgeArgs) -> Result<zenoh::Session, BridgeError> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use hgmp_shm::Away;
 
     #[test]
     fn endpoints_and_scouting_go_into_the_config() {
@@ -99,10 +98,7 @@ mod tests {
             connect: vec![],
             config: None,
         };
-        let home = Side::Home {
-            remote: vec![],
-            away: Away::default(),
-        };
+        let home = Side::Home { remote: vec![] };
         let c = config(&opts, &home).unwrap();
         assert_eq!(c.get_json("scouting/multicast/enabled").unwrap(), "false");
         assert!(
@@ -121,10 +117,7 @@ mod tests {
         };
         let args = BridgeArgs {
             mission: "m".into(),
-            side: Side::Home {
-                remote: vec![],
-                away: Away::default(),
-            },
+            side: Side::Home { remote: vec![] },
             zenoh: opts,
             join_timeout: std::time::Duration::from_secs(1),
             rejoin_for: std::time::Duration::ZERO,

@@ -1,5 +1,6 @@
 //! `hgmp watch` from another host: the world's live feed (`hgmp_shm::LiveFeed`) carried over Zenoh,
-//! read-only. The world's host's bridge subscribes to the feed only while a watcher elsewhere
+//! read-only (the watcher's end runs in `hgmp-bridge watch`, which hands the frames to `hgmp
+//! watch` on a pipe). The world's host's bridge subscribes to the feed only while a watcher elsewhere
 //! subscribes to `hgmp/<m>/live` (Zenoh's matching status), so that nobody watching costs the
 //! world nothing, as on one host; each frame goes out as it came (its send time, then the
 //! frame's bytes; an empty frame when the mission is over). A watcher declares one subscriber
@@ -7,7 +8,7 @@
 
 use crate::keys::Keys;
 use crate::{BridgeError, ZenohOpts};
-use hgmp_shm::{LiveSample, LiveWatch, MissionEnv, MissionFile, STAMP};
+use hgmp_shm::{LiveWatch, MissionEnv, MissionFile, STAMP};
 use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
 use zenoh::Wait;
 use zenoh::handlers::FifoChannelHandler;
@@ -129,9 +130,10 @@ impl RemoteWatch {
         ))
     }
 
-    /// Every frame received since the last call, oldest first (bytes too short to be one are
+    /// Every frame received since the last call, oldest first: when the world's host sent it
+    /// (nanoseconds since the Unix epoch) and its bytes (bytes too short to be one are
     /// dropped, as on one host).
-    pub fn drain(&mut self) -> Vec<LiveSample> {
+    pub fn drain(&mut self) -> Vec<(u64, Vec<u8>)> {
         let mut out = Vec::new();
         // Bounded: at most what the channel holds.
         while let Ok(Some(s)) = self.frames.try_recv() {
@@ -139,11 +141,7 @@ impl RemoteWatch {
             let Some((stamp, frame)) = bytes.split_first_chunk::<STAMP>() else {
                 continue;
             };
-            let sent = u64::from_le_bytes(*stamp);
-            out.push(LiveSample {
-                frame: frame.to_vec(),
-                latency: Duration::from_nanos(now_ns().saturating_sub(sent)),
-            });
+            out.push((u64::from_le_bytes(*stamp), frame.to_vec()));
         }
         out
     }

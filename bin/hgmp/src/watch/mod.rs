@@ -2,7 +2,8 @@
 //! viewer is a read-only observer process: it subscribes to the world's live feed
 //! (`hgmp_shm::LiveFeed`) and never sends anything, so attaching or detaching it cannot change the
 //! mission. `q` quits the viewer, not the mission. With `--connect` it watches a mission whose
-//! world runs on another host, over Zenoh (`hgmp_zenoh::watch`), as read-only.
+//! world runs on another host, over Zenoh, as read-only: `hgmp-bridge watch` (`remote.rs`)
+//! receives the frames and hands them over on a pipe.
 
 use crate::Failure;
 use anyhow::Context;
@@ -15,6 +16,7 @@ use ratatui::crossterm::event::{self, Event, KeyCode, KeyEventKind};
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
 
+mod remote;
 mod state;
 mod view;
 
@@ -51,14 +53,14 @@ pub struct WatchArgs {
 /// Where the frames come from: this host's shared memory, or the world's host over Zenoh.
 enum Feed {
     Local(LiveWatch),
-    Remote(hgmp_zenoh::watch::RemoteWatch),
+    Remote(remote::RemoteFeed),
 }
 
 impl Feed {
     fn drain(&mut self) -> Result<Vec<hgmp_shm::LiveSample>, Failure> {
         match self {
             Feed::Local(w) => w.drain().map_err(|e| Failure::Run(e.into())),
-            Feed::Remote(w) => Ok(w.drain()),
+            Feed::Remote(w) => w.drain(),
         }
     }
 
@@ -107,16 +109,7 @@ fn pump(watch: &mut Option<Feed>, state: &mut WatchState) -> Result<(), Failure>
 fn open(args: &WatchArgs, timeout: Duration) -> Result<(hgmp_ipc::MissionFile, Feed), Failure> {
     let env = MissionEnv::new(&args.mission).map_err(|e| Failure::Input(e.to_string()))?;
     if !args.connect.is_empty() || args.zenoh_config.is_some() {
-        let opts = hgmp_zenoh::ZenohOpts {
-            listen: Vec::new(),
-            connect: args.connect.clone(),
-            config: args.zenoh_config.clone(),
-        };
-        let (file, w) = hgmp_zenoh::watch::RemoteWatch::open(&args.mission, &opts, timeout)
-            .map_err(|e| match e {
-                hgmp_zenoh::BridgeError::Config(_) => Failure::Input(e.to_string()),
-                e => Failure::Run(anyhow::anyhow!("watching over zenoh: {e}")),
-            })?;
+        let (file, w) = remote::RemoteFeed::open(args, timeout)?;
         return Ok((file, Feed::Remote(w)));
     }
     let file = env

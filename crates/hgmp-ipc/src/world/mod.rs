@@ -104,7 +104,8 @@ pub struct IpcWorld {
     next_node_list: Instant,
     /// The team's frontier field, published every tick (`field.rs`), in missions that gain.
     team_field: Option<field::TeamField>,
-    /// What this process's bridge to other hosts says: their agents gone, its refusals.
+    /// What the bridge to other hosts says (a process of its own, through the bells file):
+    /// their agents gone, its refusals. For no slot without a bridge.
     away: Away,
     /// `--timings`: the world's book (off by default).
     timings: Timings,
@@ -183,11 +184,16 @@ impl IpcWorld {
             exits: exits::Exits::start(env),
             next_node_list: Instant::now(),
             team_field,
-            away: Away::default(),
+            away: Away::new(&sv.bells, &[]),
             timings: Timings::default(),
             services: sv,
             node,
         })
+    }
+
+    /// The agents of these slots join from other hosts: what the bridge says of them counts.
+    pub(crate) fn bridged(&mut self, remote: &[usize]) {
+        self.away = Away::new(&self.services.bells, remote);
     }
 
     /// The slots and the world's records of them (misses, losses, unanswered requests).
@@ -292,7 +298,7 @@ impl IpcWorld {
     fn exited(&mut self) -> Vec<usize> {
         let mut out = self.launcher_deaths();
         out.extend(self.roster.exited(ProcId::alive));
-        // Agents of other hosts whose liveliness token went (this process's bridge says so).
+        // Agents of other hosts whose liveliness token went (their bridge says so).
         let away = self.away.gone();
         out.extend(away.into_iter().filter(|&s| self.roster.node(s).is_some()));
         out

@@ -29,9 +29,9 @@ pub struct WorldArgs {
     pub supervised: bool,
     /// Measure where the time goes (`timings`): the outcome then has the mission's book.
     pub timings: bool,
-    /// What this process's bridge to other hosts tells the world (the same handle as the
-    /// bridge's; an unused one without a bridge).
-    pub away: hgmp_shm::Away,
+    /// The agents that join from other hosts, through the bridge (`hgmp-bridge`) the caller
+    /// starts: what it says of them in the bells file (`hgmp_shm::Away`) counts.
+    pub remote: Vec<hgmp_model::messages::AgentId>,
 }
 
 /// What a world process produced.
@@ -197,7 +197,12 @@ fn open(args: &WorldArgs, env: &MissionEnv, book: &Timings) -> Result<Opened, Ip
     )?;
     transport.join_timeout = Duration::from_millis(rt.join_timeout_ms);
     transport.timings = book.clone();
-    transport.away = args.away.clone();
+    let remote: Vec<usize> = args
+        .remote
+        .iter()
+        .filter_map(|a| mission.params.slot_of(*a).map(|s| s as usize))
+        .collect();
+    transport.bridged(&remote);
     if args.launched || args.supervised {
         transport.supervise(
             Supervisor::stdio(args.supervised),

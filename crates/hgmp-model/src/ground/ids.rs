@@ -71,10 +71,39 @@ impl AgentId {
             index: index.parse().ok()?,
         })
     }
+
+    /// `gatherer:1,hunter:3`: agents as `role:index`, comma-separated, each once (in the
+    /// order first named); the error names the part that is not an agent.
+    pub fn parse_list(text: &str) -> Result<Vec<AgentId>, String> {
+        let mut out = Vec::new();
+        for part in text.split(',').map(str::trim).filter(|p| !p.is_empty()) {
+            let id = AgentId::parse(part)
+                .ok_or_else(|| format!("`{part}`: expected role:index, as gatherer:1"))?;
+            if !out.contains(&id) {
+                out.push(id);
+            }
+        }
+        Ok(out)
+    }
 }
 
 impl std::fmt::Display for AgentId {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         write!(f, "{}:{}", self.role.name(), self.index)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_list_of_agents_parses_once_each_or_names_the_bad_part() {
+        let v = AgentId::parse_list(" gatherer:1, hunter:3,,gatherer:1").unwrap();
+        assert_eq!(v, vec![AgentId::gatherer(1), AgentId::hunter(3)]);
+        assert!(AgentId::parse_list("").unwrap().is_empty());
+        let e = AgentId::parse_list("hunter:0,hunter").unwrap_err();
+        assert!(e.contains("`hunter`"), "{e}");
+        assert!(AgentId::parse_list("pilot:1").is_err());
     }
 }

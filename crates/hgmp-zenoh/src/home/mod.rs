@@ -14,7 +14,7 @@ use crate::{BridgeArgs, BridgeError};
 use hgmp_model::messages::AgentId;
 use hgmp_proto::gatherer_to_hunter::ReadinessWire;
 use hgmp_proto::world_to_agent::{BoardItem, ObservationWire, Phase};
-use hgmp_shm::{Away, Bell, Door, MissionEnv, S, ShmError, Sub};
+use hgmp_shm::{Away, Bell, Bells, Door, MissionEnv, S, ShmError, Sub};
 use iceoryx2::prelude::*;
 use machine::{Action, Event, Home};
 use std::sync::Arc;
@@ -112,14 +112,14 @@ impl World {
 }
 
 /// What the loop carries out the machine's actions with.
-struct Hands<'a> {
+struct Hands {
     core: Core,
     world: World,
-    away: &'a Away,
+    away: Away,
     down: zenoh::pubsub::Publisher<'static>,
 }
 
-impl Hands<'_> {
+impl Hands {
     /// Carry out `action`; true if the bridge's work is done.
     fn act(&mut self, action: Action) -> Result<bool, BridgeError> {
         match action {
@@ -156,7 +156,6 @@ impl Hands<'_> {
 pub(crate) fn run(
     args: &BridgeArgs,
     remote: &[AgentId],
-    away: &Away,
     session: zenoh::Session,
     wake: Wake,
     stop: Arc<AtomicBool>,
@@ -177,6 +176,12 @@ pub(crate) fn run(
         .collect();
     let deadline = Instant::now() + args.join_timeout;
     let (world, ready_sub) = World::open(&env, deadline)?;
+    // What the bridge says of the remote agents, in the bells file (the world made it first).
+    let slots: Vec<usize> = remote
+        .iter()
+        .filter_map(|a| params.slot_of(*a).map(|s| s as usize))
+        .collect();
+    let away = Away::new(&Bells::open(&env, deadline)?, &slots);
     let net = Net::new(session.clone(), Keys::new(&env.name), wake.poke());
     let answer_within = Duration::from_millis(m.runtime.phase_deadline_ms);
     let mut core = Core::new(
@@ -207,7 +212,7 @@ pub(crate) fn run(
         warn!(refused, "the bridge refused messages");
     }
     drop(listeners);
-    away.clear();
+    hands.away.clear();
     drop(hands);
     let _ = session.close().wait();
     served
@@ -237,7 +242,7 @@ fn declare(core: &Core) -> Result<impl Sized + use<>, BridgeError> {
 /// The loop: what came from the network, then what the world published, then the requests
 /// both ways, until the machine says the work is done.
 fn serve(
-    hands: &mut Hands<'_>,
+    hands: &mut Hands,
     home: &mut Home,
     live: &mut crate::watch::Relay,
     file_text: &str,
