@@ -210,3 +210,65 @@ fn the_config_as_a_positional_argument_and_the_exit_codes_in_help() {
         assert!(help.contains(line), "{line}: {help}");
     }
 }
+
+#[test]
+fn a_mission_across_hosts_without_hgmp_bridge_beside_hgmp_says_how_to_get_it() {
+    let dir = tempfile::tempdir().unwrap();
+    let bin = dir.path().join("bin");
+    std::fs::create_dir(&bin).unwrap();
+    let lone = bin.join("hgmp");
+    std::fs::copy(env!("CARGO_BIN_EXE_hgmp"), &lone).unwrap();
+    let rt = dir.path().join("rt");
+    let runs = [
+        vec![
+            "world",
+            "--mission",
+            "nobridge",
+            "--config",
+            "config/paper.toml",
+            "--listen",
+            "tcp/127.0.0.1:0",
+            "--remote",
+            "gatherer:1",
+        ],
+        vec![
+            "gatherer",
+            "--mission",
+            "nobridge",
+            "--id",
+            "1",
+            "--connect",
+            "tcp/127.0.0.1:1",
+        ],
+        vec!["bridge", "--mission", "nobridge", "--local", "gatherer:1"],
+        vec![
+            "watch",
+            "--mission",
+            "nobridge",
+            "--connect",
+            "tcp/127.0.0.1:1",
+        ],
+    ];
+    for args in runs {
+        let o = Command::new(&lone)
+            .args(&args)
+            .current_dir(repo())
+            .env("HGMP_RUNTIME_DIR", &rt)
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
+        let install = format!(
+            "`cargo install --path bin/hgmp-bridge --locked --root {}`",
+            dir.path().display()
+        );
+        assert!(
+            err.contains("needs hgmp-bridge") && err.contains(&install),
+            "{args:?}: {err}"
+        );
+        let left: Vec<_> = std::fs::read_dir(&rt)
+            .map(|d| d.filter_map(|e| e.ok()).map(|e| e.path()).collect())
+            .unwrap_or_default();
+        assert!(left.is_empty(), "{args:?}: nothing started, yet {left:?}");
+    }
+}

@@ -32,6 +32,7 @@ pub fn cannot() -> Option<String> {
 }
 
 /// True if `test` cannot run here: it then fails under `HGMP_REQUIRE_ALL`, else says why.
+/// Where it can, the bridge it starts must be there and built from the sources as they are.
 pub fn skip(test: &str) -> bool {
     match cannot() {
         Some(why) => {
@@ -42,8 +43,55 @@ pub fn skip(test: &str) -> bool {
             );
             true
         }
-        None => false,
+        None => {
+            if let Some(why) = bridge_unusable() {
+                panic!(
+                    "{test}: {why}: `cargo build -p hgmp-bridge` (the two-host tests run the \
+                     bridge beside the hgmp under test; `cargo test --workspace` builds both)"
+                );
+            }
+            false
+        }
     }
+}
+
+/// The crates `hgmp-bridge` is built from (their `src`: a change there rebuilds the binary;
+/// one elsewhere, a test or a manifest, may not).
+const BRIDGE_SOURCES: [&str; 6] = [
+    "bin/hgmp-bridge",
+    "crates/hgmp-zenoh",
+    "crates/hgmp-shm",
+    "crates/hgmp-proto",
+    "crates/hgmp-config",
+    "crates/hgmp-model",
+];
+
+/// Why the `hgmp-bridge` beside the `hgmp` under test would not test these sources: missing,
+/// or older than one of its files (a stale bridge would pass or fail for other code).
+fn bridge_unusable() -> Option<String> {
+    let exe = Path::new(env!("CARGO_BIN_EXE_hgmp")).with_file_name("hgmp-bridge");
+    let Ok(built) = std::fs::metadata(&exe).and_then(|m| m.modified()) else {
+        return Some(format!("there is no {}", exe.display()));
+    };
+    let repo = super::repo();
+    let mut todo: Vec<std::path::PathBuf> = BRIDGE_SOURCES
+        .iter()
+        .map(|d| repo.join(d).join("src"))
+        .collect();
+    // Bounded: the few hundred source files of six crates.
+    while let Some(p) = todo.pop() {
+        let Ok(meta) = std::fs::metadata(&p) else {
+            continue;
+        };
+        if meta.is_dir() {
+            if let Ok(rd) = std::fs::read_dir(&p) {
+                todo.extend(rd.filter_map(|e| e.ok()).map(|e| e.path()));
+            }
+        } else if meta.modified().is_ok_and(|t| t > built) {
+            return Some(format!("{} is older than {}", exe.display(), p.display()));
+        }
+    }
+    None
 }
 
 pub fn ip(args: &[&str]) -> Result<(), String> {
