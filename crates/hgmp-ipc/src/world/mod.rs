@@ -109,6 +109,9 @@ pub struct IpcWorld {
     away: Away,
     /// `--timings`: the world's book (off by default).
     timings: Timings,
+    /// The gatherers' `peer` service (a gatherer-side allocator's messages; the world only
+    /// holds it, so that it lives as long as the mission).
+    _peers: Option<hgmp_shm::PeerFactory>,
     // Declared last: dropped after the ports.
     services: Services,
     node: Node<S>,
@@ -130,6 +133,11 @@ impl IpcWorld {
         // Before the services, which agents wait for: an agent that found them finds this too.
         let team_field = field::TeamField::create(env, world)?;
         let sv = hgmp_shm::create(&node, env, sizes)?;
+        let peers = if p.route() == hgmp_model::params::TaskRoute::Claims {
+            Some(hgmp_shm::create_peers(&node, env, sizes)?)
+        } else {
+            None
+        };
         let port =
             |what: &str, e: &dyn std::fmt::Debug| IpcError::iox(format!("world port {what}"), e);
         let phase_pub = sv
@@ -141,8 +149,10 @@ impl IpcWorld {
         let obs_pub = sv
             .obs
             .publisher_builder()
+            // Each claim or central assignment adds up to two entries (the world's word to
+            // both parties, or the task handed to the gatherer).
             .initial_max_slice_len(
-                agents.len().max(1) + sizes.gatherers * p.gatherer_queue as usize,
+                agents.len().max(1) + sizes.gatherers * (p.gatherer_queue as usize + 2),
             )
             .create()
             .map_err(|e| port("obs", &e))?;
@@ -186,6 +196,7 @@ impl IpcWorld {
             team_field,
             away: Away::new(&sv.bells, &[]),
             timings: Timings::default(),
+            _peers: peers,
             services: sv,
             node,
         })
