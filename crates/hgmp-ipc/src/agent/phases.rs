@@ -26,8 +26,8 @@ pub(super) struct BoardRead {
 }
 
 /// The node each slot joined from, as the world last published it in `obs`: the last sample
-/// of the observations that holds exactly one per slot, held until the next one (read in
-/// place, not copied: 500 agents each copying 500 entries a tick read 30 MB a tick).
+/// of the observations (one per slot, then what is handed back), held until the next one (read
+/// in place, not copied: 500 agents each copying 500 entries a tick read 30 MB a tick).
 #[derive(Debug, Default)]
 pub(super) struct Nodes(Option<Sample<S, [ObservationWire], ()>>);
 
@@ -90,13 +90,36 @@ impl AgentProcess {
             if items.len() != p.items as usize {
                 continue;
             }
+            // A sample of another tick (an agent back from a stop reads what it missed): not
+            // this tick's, and not refused either.
+            let kind = world_to_agent::kind::OBSERVATION;
+            if !items
+                .get(self.slot as usize)
+                .is_some_and(|w| fits(&w.header, self.mission, kind, Some(tick)))
+            {
+                continue;
+            }
+            if matches!(self.agent, Agent::Hunter(_)) {
+                // Whom not to ask in phase 4: gatherers the world counts out this tick.
+                let gatherers = &self.agents;
+                self.gatherers_away.clear();
+                self.gatherers_away.extend(
+                    items
+                        .iter()
+                        .zip(gatherers)
+                        .filter(|(_, a)| a.role == hgmp_model::messages::Role::Gatherer)
+                        .map(|(w, _)| w.status != world_to_agent::status::MEMBER),
+                );
+            }
             let mut hold_nodes = false;
             if let Some(w) = items.get(self.slot as usize) {
                 let kind = world_to_agent::kind::OBSERVATION;
                 if fits(&w.header, self.mission, kind, Some(tick)) && w.agent == self.slot {
                     self.timings.handled("observation", w.header.sent_ns);
                     mine = Some(*w);
-                    hold_nodes = items.len() == self.agents.len();
+                    // Entries after the agents' own (tasks handed back, the notary's word) do
+                    // not change whose node is whose.
+                    hold_nodes = items.len() >= self.agents.len();
                 }
             }
             // After the agents' own: tasks handed back to a gatherer that rejoined.
@@ -130,13 +153,25 @@ impl AgentProcess {
                 self.nodes = Nodes(Some(s));
             }
         }
+        let bound_to = mine.map_or(0, |w| convert::node_from_wire(w.node));
         match mine {
             Some(w) if w.status == world_to_agent::status::LOST => {
                 return self.start_afresh(tick);
             }
+            // The slot speaks through another process: this one's JOIN was refused.
+            Some(_) if bound_to != 0 && bound_to != self.node.id().value() => {
+                return Err(IpcError::SlotTaken {
+                    agent: self.me,
+                    mission: self.mission_name.clone(),
+                    pid: hgmp_shm::pid_of_node(self.node.config(), bound_to),
+                });
+            }
             Some(_) if !self.member => {
-                info!(agent = %self.me, tick, recovered = recovered.len(), "taken in again");
+                if self.was_member {
+                    info!(agent = %self.me, tick, recovered = recovered.len(), "taken in again");
+                }
                 self.member = true;
+                self.was_member = true;
             }
             _ => {}
         }
@@ -153,6 +188,9 @@ impl AgentProcess {
                 warn!(tick, "refused an observation: {e}");
                 self.refused += 1;
             }
+            // Not taken in (a JOIN of this process not answered yet, a phase of an older
+            // tick): the world expects nothing of it, and would refuse what it sent.
+            None if !self.member => return Ok(()),
             None => {
                 warn!(tick, "no observation for this tick");
                 self.refused += 1;
@@ -193,8 +231,13 @@ impl AgentProcess {
             .map_err(|e| IpcError::iox("receiving the board", e))?
         {
             let items = s.payload();
-            // Phase 4's list of the hunters involved (`involved`) is not a board.
-            if items.len() != p.items as usize || convert::is_involved_list(items) {
+            // Phase 4's list of the hunters involved (`involved`) is not a board, nor is a
+            // board of another tick (read after a stop).
+            let kind = world_to_agent::kind::BOARD;
+            let stale = items.first().is_some_and(|w| {
+                w.header.tick != tick && fits(&w.header, self.mission, kind, None)
+            });
+            if items.len() != p.items as usize || convert::is_involved_list(items) || stale {
                 continue;
             }
             board.clear();
@@ -401,6 +444,7 @@ impl AgentProcess {
             return Ok(());
         }
         self.involved_in = Some(tick);
+        let away = self.gatherers_away.clone();
         let mut peers = IpcPeers {
             mission: self.mission,
             slot: self.slot,
@@ -413,6 +457,7 @@ impl AgentProcess {
             timings: &self.timings,
             refused: 0,
             unanswered: 0,
+            away,
         };
         let (report, refused) = host::negotiate(h, &mut readiness, &mut peers);
         self.refused += refused + peers.refused;

@@ -4,7 +4,7 @@
 
 use super::LaunchArgs;
 use crate::error::IpcError;
-use hgmp_model::faults::{FaultEvent, FaultKind};
+use hgmp_model::fault_plan::SelfPlayed;
 use hgmp_model::messages::AgentId;
 use hgmp_shm::MissionEnv;
 use std::path::PathBuf;
@@ -37,12 +37,53 @@ pub(super) fn forward_interrupts() {
     });
 }
 
-/// Removes a launched mission's files when dropped (after its processes are gone).
-pub(super) struct Cleanup<'a>(pub(super) &'a MissionEnv);
+/// Removes a launched mission's files, once its processes are gone: by [`Cleanup::now`], or
+/// when dropped (a panic). Only what is the launcher's: never while a world of another launch
+/// holds the name (`MissionEnv::clean_after_world`).
+pub(super) struct Cleanup<'a> {
+    env: &'a MissionEnv,
+    done: bool,
+}
+
+impl<'a> Cleanup<'a> {
+    pub(super) fn new(env: &'a MissionEnv) -> Self {
+        Cleanup { env, done: false }
+    }
+
+    /// Clean up now (`ours`: this launch's world had the name); what is left after.
+    pub(super) fn now(&mut self, ours: bool) -> Vec<PathBuf> {
+        self.done = true;
+        self.env.clean_after_world(ours)
+    }
+}
 
 impl Drop for Cleanup<'_> {
     fn drop(&mut self) {
-        self.0.cleanup_after_world();
+        if !self.done {
+            self.env.clean_after_world(false);
+        }
+    }
+}
+
+/// The environment variable that tells an agent process the pid of the launcher that started
+/// it.
+const LAUNCHER_PID: &str = "HGMP_LAUNCHER_PID";
+
+/// For a process a launcher started: the kernel sends it SIGTERM when its launcher dies (a
+/// launcher killed with SIGKILL cannot take its agents with it otherwise, and an agent waiting
+/// to join would wait out its join timeout). False if the launcher is gone already (it died
+/// before this call), so the process should end now.
+pub fn tie_to_launcher() -> bool {
+    use rustix::process::{Signal, getppid, set_parent_process_death_signal};
+    if let Err(e) = set_parent_process_death_signal(Some(Signal::TERM)) {
+        tracing::warn!("no death signal from the launcher: {e}");
+    }
+    let launcher = std::env::var(LAUNCHER_PID)
+        .ok()
+        .and_then(|p| p.parse::<i32>().ok());
+    match launcher {
+        Some(pid) => getppid().is_some_and(|p| p.as_raw_nonzero().get() == pid),
+        None => true,
     }
 }
 
@@ -120,40 +161,31 @@ pub(super) fn world_command(args: &LaunchArgs, name: &str, supervised: bool) -> 
     cmd
 }
 
-/// What starts an agent's process: the launch, the mission's name, its fault schedule.
+/// What starts an agent's process: the launch and the mission's name.
 pub(super) struct Spawner<'a> {
     pub(super) args: &'a LaunchArgs,
     pub(super) mission: &'a str,
-    pub(super) schedule: &'a [FaultEvent],
 }
 
 impl Spawner<'_> {
-    /// Start agent `id`; it plays the `crash` and `silence` faults of the schedule from tick
-    /// `from` on.
-    pub(super) fn agent(&self, id: AgentId, from: u32) -> Result<Child, IpcError> {
+    /// Start agent `id`; it plays `plays` itself (the fault plan's crashes, and its absences as
+    /// silences: a stopped process passes over what it missed).
+    pub(super) fn agent(&self, id: AgentId, plays: &SelfPlayed) -> Result<Child, IpcError> {
         let mut cmd = Command::new(&self.args.exe);
         cmd.arg(id.role.name())
             .arg(format!("--mission={}", self.mission))
             .arg("--id")
             .arg(id.index.to_string())
             .arg("--launched");
-        for e in self
-            .schedule
-            .iter()
-            .filter(|e| e.agent == id && e.tick >= from)
-        {
-            match e.kind {
-                FaultKind::Crash => {
-                    cmd.arg("--crash-at").arg(e.tick.to_string());
-                }
-                FaultKind::Silence => {
-                    cmd.arg("--silence")
-                        .arg(format!("{}:{}", e.tick, e.duration.unwrap_or(1)));
-                }
-                _ => {}
-            }
+        for t in &plays.crashes {
+            cmd.arg("--crash-at").arg(t.to_string());
+        }
+        for (from, until) in &plays.absences {
+            let ticks = until.map_or(u32::MAX - from, |u| u - from);
+            cmd.arg("--silence").arg(format!("{from}:{ticks}"));
         }
         cmd.args(log_args(&self.args.log_dir))
+            .env(LAUNCHER_PID, std::process::id().to_string())
             .stdin(Stdio::null())
             .stdout(Stdio::null())
             .spawn()
