@@ -5,6 +5,7 @@
 //! over to the same command line ([`main_with`], `docs/allocators.md`): that executable is then
 //! the one spawned for the world and every agent.
 
+mod bridge_proc;
 mod clean;
 mod experiment;
 mod hosts;
@@ -48,7 +49,7 @@ enum Command {
     /// A generalist process (single-type baseline) joining a mission.
     Generalist(procs::AgentCmd),
     /// This host's bridge to a mission whose world runs on another host, for several agents
-    /// of this host (started as usual, without --connect).
+    /// of this host (started as usual, without --connect): runs `hgmp-bridge agents`.
     Bridge(hosts::BridgeCmd),
     /// Read a recording (`hgmp run --record FILE.hgr`): its report, a verified replay, a GIF or PNG.
     Replay(replay::ReplayArgs),
