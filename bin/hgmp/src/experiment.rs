@@ -18,7 +18,8 @@ use crate::Failure;
 ///
 /// NAME is fairness (E1), margins-gatherer (E2), margins-hunter (E3), queue (E4),
 /// single-type (E5), all (E1-E5), comms (E6: latency, loss and range of the negotiation),
-/// robustness (the claims of E1-E5 under each alternative reading of SPEC.md), or merge (then:
+/// robustness (the claims of E1-E5 under each alternative reading of SPEC.md), faults (E7: agents
+/// killed, restarted, a recovery window), or merge (then:
 /// hgmp experiment merge DIR... --out DIR).
 #[derive(Args, Debug)]
 pub struct ExperimentArgs {
@@ -78,7 +79,7 @@ pub struct ExperimentArgs {
     pub memory: crate::memory::MemoryArgs,
 }
 
-fn failure(e: LabError) -> Failure {
+pub(crate) fn failure(e: LabError) -> Failure {
     if e.is_input() {
         Failure::Input(e.to_string())
     } else {
@@ -92,17 +93,18 @@ pub fn experiment(args: ExperimentArgs) -> Result<(), Failure> {
         hgmp_lab::merge(&args.dirs).map_err(failure)?
     } else {
         let robustness = args.name == hgmp_lab::robustness::NAME;
-        let experiments = if robustness {
+        let faults = args.name == hgmp_lab::faults::NAME;
+        let experiments = if robustness || faults {
             Vec::new()
         } else {
             Experiment::select(&args.name).map_err(failure)?
         };
-        if args.full_grid && experiments != [Experiment::Comms] {
+        if args.full_grid && experiments != [Experiment::Comms] && !faults {
             return Err(Failure::Input(
                 "--full-grid is for `comms` (E6) only".into(),
             ));
         }
-        if !args.variants.is_empty() && !robustness {
+        if !args.variants.is_empty() && !robustness && !faults {
             return Err(Failure::Input("--variants is for `robustness` only".into()));
         }
         if !args.dirs.is_empty() {
@@ -140,7 +142,13 @@ pub fn experiment(args: ExperimentArgs) -> Result<(), Failure> {
                 &processes
             }
         };
-        let results = if robustness {
+        let results = if faults {
+            let o = crate::experiment_faults::options(&args)?;
+            hgmp_lab::faults::run(&o, jobs, &on_progress).map(|files| hgmp_lab::Results {
+                robustness: files,
+                ..Default::default()
+            })
+        } else if robustness {
             hgmp_lab::robustness::run(&options, &args.variants, jobs, &on_progress, exec).map(
                 |files| hgmp_lab::Results {
                     robustness: files,

@@ -7,6 +7,7 @@
 
 mod clean;
 mod experiment;
+mod experiment_faults;
 mod hosts;
 mod logging;
 mod memory;

@@ -8,6 +8,7 @@
 pub mod bootstrap;
 pub mod error;
 pub mod experiments;
+pub mod faults;
 pub mod figures;
 pub mod fit;
 pub mod output;

@@ -127,7 +127,7 @@ impl Experiment {
                 known: Self::EVERY
                     .iter()
                     .map(|e| e.name())
-                    .chain(["all", "robustness", "merge"])
+                    .chain(["all", "robustness", "faults", "merge"])
                     .collect::<Vec<_>>()
                     .join(", "),
             })
