@@ -8,6 +8,7 @@
 mod bridge_proc;
 mod clean;
 mod experiment;
+mod experiment_faults;
 mod hosts;
 mod logging;
 mod memory;
