@@ -7,6 +7,8 @@ Complexity 2020) on its Rust engine.
   one row per mission (a pandas DataFrame when pandas is installed).
 - ``hgmp.Recording(path)``: the ticks of a recording (``hgmp run --record FILE.hgr``) as NumPy
   arrays.
+- ``hgmp.run(..., allocator=MyAllocator())``: the gatherers decide by a Python allocator
+  (docs/allocators.md, "From Python").
 - ``hgmp.env.parallel_env(...)``: a PettingZoo ParallelEnv in which some agents' moves are a
   policy's (needs gymnasium and pettingzoo).
 
@@ -14,7 +16,8 @@ Bad input raises ``ValueError`` with the message ``hgmp`` prints for it.
 """
 
 from hgmp._hgmp import VERSION as __version__
+from hgmp._hgmp import AllocatorError
 from hgmp.missions import overrides, run, sweep
 from hgmp.recording import Recording
 
-__all__ = ["Recording", "__version__", "overrides", "run", "sweep"]
+__all__ = ["AllocatorError", "Recording", "__version__", "overrides", "run", "sweep"]

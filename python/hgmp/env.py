@@ -31,7 +31,7 @@ from gymnasium import spaces
 from pettingzoo import ParallelEnv
 
 from hgmp import _hgmp
-from hgmp.missions import overrides
+from hgmp.missions import allocator_of, overrides
 
 DEFAULT = _hgmp.DEFAULT
 STAY = _hgmp.STAY
@@ -48,20 +48,27 @@ def parallel_env(
     set: Any = None,
     window: int = 11,
     render_mode: str | None = None,
+    allocator: Any = None,
 ) -> "HgmpParallelEnv":
     """The environment of the mission in ``config`` (None: the paper's defaults) with the
-    ``set`` overrides and ``seed``; ``controlled`` names the acting agents by role or name."""
-    return HgmpParallelEnv(config, controlled, seed, set, window, render_mode)
+    ``set`` overrides and ``seed``; ``controlled`` names the acting agents by role or name.
+    ``allocator``: the gatherers' Python allocator, as ``hgmp.run`` takes it."""
+    return HgmpParallelEnv(config, controlled, seed, set, window, render_mode, allocator)
 
 
 class HgmpParallelEnv(ParallelEnv):
     metadata = {"name": "hgmp_v0", "render_modes": [], "is_parallelizable": True}
 
-    def __init__(self, config=None, controlled=("hunter",), seed=None, set=None, window=11, render_mode=None):
+    def __init__(self, config=None, controlled=("hunter",), seed=None, set=None, window=11, render_mode=None, allocator=None):
         if isinstance(controlled, str):
             controlled = (controlled,)
         path = None if config is None else os.fspath(config)
-        self._core = _hgmp.EnvCore(path, overrides(set, seed), list(controlled), int(window))
+        sets = overrides(set, seed)
+        if allocator is None:
+            self._core = _hgmp.EnvCore(path, sets, list(controlled), int(window))
+        else:
+            name, obj = allocator_of(allocator)
+            self._core = _hgmp.EnvCore(path, sets + [f"allocator={name}"], list(controlled), int(window), (name, obj))
         self.render_mode = render_mode
         names = self._core.agent_names()
         slots = self._core.controlled()

@@ -64,17 +64,38 @@ def _path(config: Any) -> str | None:
     return None if config is None else os.fspath(config)
 
 
+def allocator_of(allocator: Any) -> tuple[str, Any]:
+    """A Python allocator as the extension takes it: its name (its ``name`` attribute, default
+    ``"python"``) and the object (an instance with a ``decide`` method, or such a class)."""
+    if not callable(getattr(allocator, "decide", None)):
+        raise TypeError(f"allocator: a {type(allocator).__name__} has no decide method (docs/allocators.md, 'From Python')")
+    name = getattr(allocator, "name", "python")
+    if not isinstance(name, str):
+        raise TypeError(f"allocator: its name is a {type(name).__name__}, not a str")
+    return name, allocator
+
+
 def run(
     config: Any = None,
     seed: int | None = None,
     set: Overrides = None,
     faults: Union[str, Iterable[str], None] = None,
+    allocator: Any = None,
 ) -> dict:
     """One mission in this process, as ``hgmp run --transport inproc`` runs it: ``config`` a
     TOML file (None: the paper's defaults), ``seed`` as ``--seed``, ``set`` the ``--set``
     overrides, ``faults`` the ``--fault`` lines. Returns the report as ``--json`` writes it.
-    Bad input raises ValueError with the CLI's message."""
-    return _hgmp.run(_path(config), overrides(set, seed), _faults(faults))
+    Bad input raises ValueError with the CLI's message.
+
+    ``allocator``: a Python allocator (docs/allocators.md, "From Python"), an object with a
+    ``decide(turn)`` method or such a class; the mission's ``allocator`` key becomes its name,
+    and each gatherer decides by its own copy. What it raises stops the mission with
+    ``hgmp.AllocatorError`` (its cause: what was raised)."""
+    sets = overrides(set, seed)
+    if allocator is None:
+        return _hgmp.run(_path(config), sets, _faults(faults))
+    name, obj = allocator_of(allocator)
+    return _hgmp.run(_path(config), sets + [f"allocator={name}"], _faults(faults), (name, obj))
 
 
 def _scalars(prefix: str, d: Mapping[str, Any], row: dict) -> None:

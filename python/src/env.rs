@@ -3,9 +3,11 @@
 //! after each tick every controlled agent's observation, reward and status written into one
 //! byte buffer whose layout `hgmp/env.py` reads as NumPy views (`observe.rs`).
 
+use crate::allocator::{Failure, PyAllocator};
 use crate::bad_input;
 use crate::missions;
 use crate::observe::{Frame, Layout};
+use hgmp_engine::alloc::Registry;
 use hgmp_engine::stepping::Stepper;
 use hgmp_model::messages::{AgentId, Role};
 use hgmp_model::params::Params;
@@ -25,6 +27,9 @@ pub struct EnvCore {
     layout: Layout,
     stepper: Option<Stepper>,
     frame: Frame,
+    /// The built-in allocators, and the Python one the mission may decide by.
+    registry: Registry,
+    failure: Failure,
 }
 
 /// `hunter_0`, `gatherer_1`, `generalist_5`: an agent's name in the environment.
@@ -67,17 +72,28 @@ fn controlled_slots(params: &Params, controlled: &[String]) -> Result<Vec<usize>
 impl EnvCore {
     /// The mission of `config` and `overrides` (checked as `hgmp run --transport inproc` checks
     /// them), the agents `controlled` names acting, with a `window` x `window` view of the map.
+    /// With `allocator` (its name and the Python object), the gatherers decide by it.
     #[new]
-    #[pyo3(signature = (config, overrides, controlled, window))]
+    #[pyo3(signature = (config, overrides, controlled, window, allocator=None))]
     fn new(
+        py: Python<'_>,
         config: Option<PathBuf>,
         overrides: Vec<String>,
         controlled: Vec<String>,
         window: u32,
+        allocator: Option<(String, Py<PyAny>)>,
     ) -> PyResult<Self> {
         let params = missions::checked(config.as_deref(), &overrides, &[]).map_err(bad_input)?;
         missions::check_world(&params).map_err(bad_input)?;
-        missions::check_allocator(&params).map_err(bad_input)?;
+        let (registry, failure) = match allocator {
+            Some((name, object)) => PyAllocator { name, object }
+                .registry(py)
+                .map_err(bad_input)?,
+            None => (Registry::built_in(), Failure::default()),
+        };
+        registry
+            .check(&params)
+            .map_err(|e| bad_input(missions::allocator_error(e)))?;
         if window.is_multiple_of(2) || window > 255 {
             return Err(bad_input(format!(
                 "window: {window} is not an odd number of tiles from 1 to 255"
@@ -91,6 +107,8 @@ impl EnvCore {
             layout,
             stepper: None,
             frame,
+            registry,
+            failure,
         })
     }
 
@@ -130,7 +148,11 @@ impl EnvCore {
         if let Some(seed) = seed {
             self.params.seed = seed;
         }
-        let mut stepper = Stepper::new(&self.params).map_err(|e| bad_input(e.to_string()))?;
+        let mut stepper =
+            Stepper::new_in(&self.params, &self.registry).map_err(|e| bad_input(e.to_string()))?;
+        if let Some(e) = self.failure.take(py) {
+            return Err(e);
+        }
         // As `hgmp run` checks it, so that the report is the same.
         stepper.check_every_tick(true);
         self.frame.reset(&self.layout, &stepper);
@@ -171,6 +193,10 @@ impl EnvCore {
             let _ = stepper.choose_move(slot, to);
         }
         stepper.advance(|_| {});
+        if let Some(e) = self.failure.take(py) {
+            self.stepper = None;
+            return Err(e);
+        }
         self.frame.write(&self.layout, stepper);
         Ok(PyBytes::new(py, self.frame.bytes()))
     }

@@ -3,6 +3,7 @@
 //! of the PettingZoo environment. Bad input raises `ValueError` with the message `hgmp` prints
 //! (the same hgmp-config functions read it).
 
+mod allocator;
 mod env;
 mod missions;
 mod observe;
@@ -25,6 +26,10 @@ fn _hgmp(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(missions::cores, m)?)?;
     m.add_function(wrap_pyfunction!(recording::read_recording, m)?)?;
     m.add_class::<env::EnvCore>()?;
+    m.add(
+        "AllocatorError",
+        m.py().get_type::<allocator::AllocatorError>(),
+    )?;
     m.add("VERSION", env!("CARGO_PKG_VERSION"))?;
     m.add("FAULTS_NEED_PROCESSES", missions::FAULTS_NEED_PROCESSES)?;
     m.add("DEFAULT", env::DEFAULT)?;

@@ -2,10 +2,12 @@
 //! `hgmp run`, checked as it checks them (so a bad input raises the message the CLI prints), and
 //! run in-process with the GIL released, one or many on all cores.
 
+use crate::allocator::{Failure, PyAllocator};
 use crate::{bad_input, pyjson};
 use hgmp_config::Mission;
 use hgmp_engine::EngineError;
 use hgmp_engine::alloc::{AllocError, Registry};
+use hgmp_engine::stepping::Stepper;
 use hgmp_model::params::Params;
 use pyo3::prelude::*;
 use std::path::{Path, PathBuf};
@@ -59,7 +61,7 @@ pub fn check_allocator(params: &Params) -> Result<(), String> {
     Registry::built_in().check(params).map_err(allocator_error)
 }
 
-fn allocator_error(e: AllocError) -> String {
+pub fn allocator_error(e: AllocError) -> String {
     format!("allocator: {e}")
 }
 
@@ -92,18 +94,45 @@ pub fn compact_json(params: &Params, report: &hgmp_model::metrics::Report) -> St
     serde_json::to_string(&j).expect("a report always serialises")
 }
 
-/// `hgmp.run`: the mission's report, the objects `json.loads` makes of `hgmp run --json`.
+/// `hgmp.run`: the mission's report, the objects `json.loads` makes of `hgmp run --json`. With
+/// `allocator` (its name and the Python object), the mission's gatherers decide by it.
 #[pyfunction]
-#[pyo3(signature = (config, overrides, faults))]
+#[pyo3(signature = (config, overrides, faults, allocator=None))]
 pub fn run<'py>(
     py: Python<'py>,
     config: Option<PathBuf>,
     overrides: Vec<String>,
     faults: Vec<String>,
+    allocator: Option<(String, Py<PyAny>)>,
 ) -> PyResult<Bound<'py, PyAny>> {
     let params = checked(config.as_deref(), &overrides, &faults).map_err(bad_input)?;
-    let text = py.detach(|| run_one(&params)).map_err(bad_input)?;
-    pyjson::loads(py, &text)
+    let Some((name, object)) = allocator else {
+        let text = py.detach(|| run_one(&params)).map_err(bad_input)?;
+        return pyjson::loads(py, &text);
+    };
+    let (registry, failure) = PyAllocator { name, object }
+        .registry(py)
+        .map_err(bad_input)?;
+    check_world(&params).map_err(bad_input)?;
+    registry
+        .check(&params)
+        .map_err(|e| bad_input(allocator_error(e)))?;
+    let text = py.detach(|| run_python(&params, &registry, &failure));
+    if let Some(e) = failure.take(py) {
+        return Err(e);
+    }
+    pyjson::loads(py, &text.map_err(bad_input)?)
+}
+
+/// [`run_one`] with a Python allocator: the same mission tick for tick (a stepped one, so that
+/// it stops at the end of the tick in which the allocator failed).
+fn run_python(params: &Params, registry: &Registry, failure: &Failure) -> Result<String, String> {
+    let mut stepper = Stepper::new_in(params, registry).map_err(|e| e.to_string())?;
+    stepper.check_every_tick(true);
+    while !stepper.finished() && !failure.failed() {
+        stepper.advance(|_| {});
+    }
+    Ok(compact_json(params, &stepper.report()))
 }
 
 /// Check a mission as `hgmp.run` would, without running it.
