@@ -43,24 +43,8 @@ impl WorldHosts {
         let Some(text) = &self.remote else {
             return Ok(Vec::new());
         };
-        let remote = parse_agents(text).map_err(|e| Failure::Input(format!("--remote {e}")))?;
-        for a in &remote {
-            if params.slot_of(*a).is_none() {
-                return Err(Failure::Input(format!(
-                    "--remote {a}: the mission has no such agent"
-                )));
-            }
-        }
-        for f in faults.iter().chain(config_faults) {
-            if let hgmp_model::faults::Target::Agent(a) = f.target
-                && remote.contains(&a)
-            {
-                return Err(Failure::Input(format!(
-                    "a fault targets {a}, which runs on another host: faults are signals to this host's processes"
-                )));
-            }
-        }
-        Ok(remote)
+        let why = "runs on another host: faults are signals to this host's processes";
+        named_agents("--remote", text, params, faults, config_faults, why)
     }
 
     /// The same options for the world process a launcher starts (paths made absolute).
@@ -111,6 +95,35 @@ impl AgentHosts {
             ))
         })
     }
+}
+
+/// The agents `text` names for `flag` (`gatherer:1,hunter:3`), checked against the mission:
+/// each must be one of its agents, and no fault may target one (`why`: the launcher cannot
+/// signal it).
+pub fn named_agents(
+    flag: &str,
+    text: &str,
+    params: &hgmp_model::params::Params,
+    faults: &[hgmp_model::faults::FaultSpec],
+    config_faults: &[hgmp_model::faults::FaultSpec],
+    why: &str,
+) -> Result<Vec<AgentId>, Failure> {
+    let named = parse_agents(text).map_err(|e| Failure::Input(format!("{flag} {e}")))?;
+    for a in &named {
+        if params.slot_of(*a).is_none() {
+            return Err(Failure::Input(format!(
+                "{flag} {a}: the mission has no such agent"
+            )));
+        }
+    }
+    for f in faults.iter().chain(config_faults) {
+        if let hgmp_model::faults::Target::Agent(a) = f.target
+            && named.contains(&a)
+        {
+            return Err(Failure::Input(format!("a fault targets {a}, which {why}")));
+        }
+    }
+    Ok(named)
 }
 
 fn parse_agents(text: &str) -> Result<Vec<AgentId>, String> {

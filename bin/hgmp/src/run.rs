@@ -129,6 +129,12 @@ pub struct RunArgs {
     /// the world with them and only the local agents, and waits for the named ones to join.
     #[command(flatten)]
     pub hosts: crate::hosts::WorldHosts,
+    /// Agents this launcher does not start (ipc; `gatherer:1,hunter:3`): started by hand on
+    /// this host (`hgmp gatherer --mission NAME --id 1`, or `python -m hgmp.agent ...`), they
+    /// join as agents the launcher starts do, within `runtime.join_timeout_ms` of the last
+    /// join. Needs --mission.
+    #[arg(long, value_name = "AGENTS")]
+    pub external: Option<String>,
 }
 
 #[derive(Args, Debug)]
@@ -167,7 +173,7 @@ pub fn run(args: RunArgs, registry: &hgmp_engine::alloc::Registry) -> Result<(),
             "faults are signals to agent processes: they need --transport ipc".into(),
         ));
     }
-    let remote = args
+    let mut remote = args
         .hosts
         .remote_agents(&params, &faults, &mission.faults)?;
     if args.transport == TransportKind::Inproc && args.hosts.wanted() {
@@ -176,6 +182,13 @@ pub fn run(args: RunArgs, registry: &hgmp_engine::alloc::Registry) -> Result<(),
                 .into(),
         ));
     }
+    remote.extend(external_agents(
+        &args,
+        &params,
+        &faults,
+        &mission.faults,
+        &remote,
+    )?);
     check_outputs(
         &args
             .files
@@ -245,6 +258,41 @@ pub fn run(args: RunArgs, registry: &hgmp_engine::alloc::Registry) -> Result<(),
         return Err(Failure::Degraded(summary::degraded_message(&report)));
     }
     Ok(())
+}
+
+/// The agents of `--external`, checked: processes of the mission's agents (a fault cannot
+/// target one: the launcher has no process of it to signal), not also `--remote`, under a
+/// mission name the user knows.
+fn external_agents(
+    args: &RunArgs,
+    params: &Params,
+    faults: &[hgmp_model::faults::FaultSpec],
+    config_faults: &[hgmp_model::faults::FaultSpec],
+    remote: &[hgmp_model::messages::AgentId],
+) -> Result<Vec<hgmp_model::messages::AgentId>, Failure> {
+    let Some(text) = &args.external else {
+        return Ok(Vec::new());
+    };
+    if args.transport == TransportKind::Inproc {
+        return Err(Failure::Input(
+            "--external names agent processes started by hand: it needs --transport ipc".into(),
+        ));
+    }
+    if args.mission.is_none() {
+        return Err(Failure::Input(
+            "--external needs --mission NAME: the agents started by hand join the mission by its name"
+                .into(),
+        ));
+    }
+    let why = "is started by hand (--external): the launcher has no process of it to signal";
+    let external =
+        crate::hosts::named_agents("--external", text, params, faults, config_faults, why)?;
+    if let Some(a) = external.iter().find(|a| remote.contains(a)) {
+        return Err(Failure::Input(format!(
+            "--external {a}: it is --remote too (an agent joins from one place)"
+        )));
+    }
+    Ok(external)
 }
 
 /// One line for a mission that stopped before its end: why, after how many ticks. `world_failed`

@@ -52,7 +52,8 @@ pub struct LaunchArgs {
     /// More arguments for the world process (`--record FILE`, `--pace-ms MS`, and
     /// `--listen`/`--remote` for agents on other hosts).
     pub world_args: Vec<String>,
-    /// Agents that join from other hosts (`hgmp run --remote`): not started here.
+    /// Agents that this launcher does not start: they join from other hosts (`hgmp run
+    /// --remote`) or are started by hand (`--external`).
     pub remote: Vec<AgentId>,
     /// `--timings`: the launcher's own book (its `launch` and `spawned` marks), off by default.
     pub timings: crate::timings::Timings,
