@@ -20,26 +20,59 @@ pyo3::create_exception!(
 );
 
 /// The first failure of a mission's Python allocators: the message naming the method, and what
-/// Python raised (the `AllocatorError`'s cause).
+/// Python raised (the `AllocatorError`'s cause). In an agent process (`leave`), the failure
+/// also makes the process leave the mission, as SIGTERM does.
 #[derive(Clone, Default)]
-pub struct Failure(Arc<Mutex<Option<(String, PyErr)>>>);
+pub struct Failure {
+    first: Arc<Mutex<Option<(String, PyErr)>>>,
+    leave: bool,
+}
 
 impl Failure {
-    fn set(&self, what: String, err: PyErr) {
-        let mut slot = self.0.lock().unwrap_or_else(|e| e.into_inner());
-        if slot.is_none() {
-            *slot = Some((what, err));
+    /// The failures of an agent process's allocator, which then leaves the mission.
+    pub fn leaving() -> Self {
+        Failure {
+            leave: true,
+            ..Failure::default()
+        }
+    }
+
+    fn set(&self, py: Python<'_>, what: String, err: PyErr) {
+        let mut slot = self.first.lock().unwrap_or_else(|e| e.into_inner());
+        if slot.is_some() {
+            return;
+        }
+        *slot = Some((what, err));
+        drop(slot);
+        if self.leave {
+            // The agent runtime leaves on SIGTERM (iceoryx2's handler); if even this fails,
+            // the gatherer claims nothing more until the mission ends, then says why.
+            let term = py
+                .import("os")
+                .and_then(|os| os.call_method1("kill", (std::process::id(), 15)));
+            if let Err(e) = term {
+                eprintln!(
+                    "warning: the Python allocator failed, and this process could not leave: {e}"
+                );
+            }
         }
     }
 
     /// Whether an allocator failed.
     pub fn failed(&self) -> bool {
-        self.0.lock().unwrap_or_else(|e| e.into_inner()).is_some()
+        self.first
+            .lock()
+            .unwrap_or_else(|e| e.into_inner())
+            .is_some()
     }
 
     /// The failure as the `AllocatorError` to raise (its cause: what Python raised), if any.
     pub fn take(&self, py: Python<'_>) -> Option<PyErr> {
-        let (what, cause) = self.0.lock().unwrap_or_else(|e| e.into_inner()).take()?;
+        let (what, cause) = self
+            .first
+            .lock()
+            .unwrap_or_else(|e| e.into_inner())
+            .take()?;
         let err = AllocatorError::new_err(what);
         err.set_cause(py, Some(cause));
         Some(err)
@@ -53,17 +86,26 @@ pub struct PyAllocator {
     pub object: Py<PyAny>,
 }
 
+/// What builds each gatherer's allocator.
+pub type Maker = Box<dyn Fn(&Setup) -> Box<dyn GathererAllocator> + Send + Sync>;
+
 impl PyAllocator {
+    /// What builds each gatherer's own object, its failures going to `failure`.
+    pub fn maker(&self, py: Python<'_>, failure: &Failure) -> Maker {
+        let object = self.object.clone_ref(py);
+        let (name, slot) = (self.name.clone(), failure.clone());
+        Box::new(move |setup| {
+            Box::new(Python::attach(|py| build(py, &name, &object, setup, &slot)))
+        })
+    }
+
     /// A registry of the built-in allocators and this one, and the slot its failures go to.
     pub fn registry(&self, py: Python<'_>) -> Result<(Registry, Failure), String> {
         let failure = Failure::default();
-        let object = self.object.clone_ref(py);
-        let (name, slot) = (self.name.clone(), failure.clone());
+        let make = self.maker(py, &failure);
         let mut registry = Registry::built_in();
         registry
-            .register(&self.name, move |setup| {
-                Box::new(Python::attach(|py| build(py, &name, &object, setup, &slot)))
-            })
+            .register(&self.name, make)
             .map_err(|e| format!("allocator: {e}"))?;
         Ok((registry, failure))
     }
@@ -131,11 +173,12 @@ fn build(
     let object = match own {
         Ok(own) => Some(own.unbind()),
         Err((method, e)) if method == "start" => {
-            failure.set(what(name, object, "start", setup.gatherer, None), e);
+            failure.set(py, what(name, object, "start", setup.gatherer, None), e);
             None
         }
         Err((how, e)) => {
             failure.set(
+                py,
                 format!("allocator {how} for gatherer {} failed", setup.gatherer),
                 e,
             );
@@ -158,20 +201,14 @@ impl GathererAllocator for Gatherer {
             let object = object.bind(py);
             let answer = turn_to_py(py, turn).and_then(|t| object.call_method1("decide", (t,)));
             answer.and_then(|a| decision_from_py(&a)).map_err(|e| {
-                (
-                    what(&self.name, object, "decide", turn.gatherer, Some(turn.tick)),
-                    e,
-                )
+                let what = what(&self.name, object, "decide", turn.gatherer, Some(turn.tick));
+                self.failure.set(py, what, e);
             })
         });
-        match decided {
-            Ok(d) => d,
-            Err((what, e)) => {
-                self.failure.set(what, e);
-                self.object = None;
-                Decision::default()
-            }
-        }
+        decided.unwrap_or_else(|()| {
+            self.object = None;
+            Decision::default()
+        })
     }
 }
 

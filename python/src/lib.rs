@@ -3,6 +3,7 @@
 //! of the PettingZoo environment. Bad input raises `ValueError` with the message `hgmp` prints
 //! (the same hgmp-config functions read it).
 
+mod agent;
 mod allocator;
 mod env;
 mod missions;
@@ -25,6 +26,7 @@ fn _hgmp(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(missions::check, m)?)?;
     m.add_function(wrap_pyfunction!(missions::cores, m)?)?;
     m.add_function(wrap_pyfunction!(recording::read_recording, m)?)?;
+    m.add_function(wrap_pyfunction!(agent::agent, m)?)?;
     m.add_class::<env::EnvCore>()?;
     m.add(
         "AllocatorError",

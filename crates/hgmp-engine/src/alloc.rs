@@ -6,7 +6,7 @@ use hgmp_model::allocator::{GathererAllocator, Setup};
 use hgmp_model::cbba::Cbba;
 use hgmp_model::greedy::Greedy;
 use hgmp_model::limits::allocator_name_ok;
-use hgmp_model::params::{Allocator, Params, Scheme};
+use hgmp_model::params::{Allocator, Params, Scheme, TaskRoute};
 use std::sync::Arc;
 use thiserror::Error;
 
@@ -24,12 +24,19 @@ pub enum AllocError {
          1 to 32 of a-z, 0-9, - and _ from a letter"
     )]
     BadName { name: String },
+    #[error(
+        "this gatherer brings its own allocator, but the mission's allocator {name:?} has no \
+         gatherer-side one for it to take the place of (greedy, cbba or a registered one has)"
+    )]
+    NoSeat { name: String },
 }
 
 /// See the module doc.
 #[derive(Clone, Default)]
 pub struct Registry {
     own: Vec<(String, Make)>,
+    /// What every gatherer-side allocator is, whatever the mission names ([`Registry::instead`]).
+    instead: Option<Make>,
 }
 
 impl std::fmt::Debug for Registry {
@@ -60,6 +67,19 @@ impl Registry {
         Ok(self)
     }
 
+    /// Every gatherer-side allocator it makes is `make`'s, whatever allocator with one the
+    /// mission names (greedy, CBBA, a registered one, known here or not): an agent process
+    /// that brings its own allocator to a mission (`python -m hgmp.agent --allocator`). A
+    /// mission whose gatherers have none (the paper's scheme, SSI, central) is refused by
+    /// [`Registry::check`].
+    pub fn instead(
+        mut self,
+        make: impl Fn(&Setup) -> Box<dyn GathererAllocator> + Send + Sync + 'static,
+    ) -> Self {
+        self.instead = Some(Arc::new(make));
+        self
+    }
+
     /// Every name it knows: the built-in ones, then the registered ones.
     pub fn names(&self) -> Vec<String> {
         Allocator::BUILT_IN
@@ -71,6 +91,15 @@ impl Registry {
 
     /// Whether it can run the mission's allocator.
     pub fn check(&self, params: &Params) -> Result<(), AllocError> {
+        if self.instead.is_some() {
+            return if params.allocator.route() == TaskRoute::Claims {
+                Ok(())
+            } else {
+                Err(AllocError::NoSeat {
+                    name: params.allocator.name().to_owned(),
+                })
+            };
+        }
         match &params.allocator {
             Allocator::Own(name) if params.scheme == Scheme::HunterGatherer => {
                 if self.own.iter().any(|(n, _)| n == name) {
@@ -96,6 +125,11 @@ impl Registry {
             queue: params.gatherer_queue,
             seed: params.seed,
         };
+        if let Some(make) = &self.instead
+            && params.allocator.route() == TaskRoute::Claims
+        {
+            return Some(make(&setup));
+        }
         match &params.allocator {
             Allocator::Greedy => Some(Box::new(Greedy)),
             Allocator::Cbba => Some(Box::new(Cbba::new(&setup))),
