@@ -140,56 +140,54 @@ fn build(
     setup: &Setup,
     failure: &Failure,
 ) -> Gatherer {
+    let mut gatherer = Gatherer {
+        name: name.to_owned(),
+        object: None,
+        failure: failure.clone(),
+    };
     let object = object.bind(py);
+    let g = setup.gatherer;
     let made = if object.is_instance_of::<PyType>() {
-        object
-            .call0()
-            .map_err(|e| (format!("{name:?}: calling the class"), e))
+        let class = object
+            .getattr("__name__")
+            .map_or_else(|_| "?".into(), |n| n.to_string());
+        object.call0().map_err(|e| {
+            let what = format!("allocator {name:?}: {class}() failed for gatherer {g}");
+            failure.set(py, what, e);
+        })
     } else {
         py.import("copy")
             .and_then(|copy| copy.getattr("deepcopy")?.call1((object,)))
-            .map_err(|e| (format!("{name:?}: copying the object"), e))
+            .map_err(|e| {
+                let class = type_name(object);
+                let what =
+                    format!("allocator {name:?}: copying the {class} failed for gatherer {g}");
+                failure.set(py, what, e);
+            })
     };
-    let own = made.and_then(|own| {
-        let start = own
-            .getattr_opt("start")
-            .map_err(|e| ("start".to_owned(), e))?;
-        if let Some(start) = start {
-            let s = PyDict::new(py);
-            let fields = [
-                ("gatherer", u64::from(setup.gatherer)),
-                ("gatherers", u64::from(setup.gatherers)),
-                ("hunters", u64::from(setup.hunters)),
-                ("queue", u64::from(setup.queue)),
-                ("seed", setup.seed),
-            ];
-            for (k, v) in fields {
-                s.set_item(k, v).map_err(|e| ("start".to_owned(), e))?;
-            }
-            start.call1((s,)).map_err(|e| ("start".to_owned(), e))?;
-        }
-        Ok(own)
-    });
-    let object = match own {
-        Ok(own) => Some(own.unbind()),
-        Err((method, e)) if method == "start" => {
-            failure.set(py, what(name, object, "start", setup.gatherer, None), e);
-            None
-        }
-        Err((how, e)) => {
-            failure.set(
-                py,
-                format!("allocator {how} for gatherer {} failed", setup.gatherer),
-                e,
-            );
-            None
-        }
+    let Ok(own) = made else {
+        return gatherer;
     };
-    Gatherer {
-        name: name.to_owned(),
-        object,
-        failure: failure.clone(),
+    match start(py, &own, setup) {
+        Ok(()) => gatherer.object = Some(own.unbind()),
+        Err(e) => failure.set(py, what(name, &own, "start", g, None), e),
     }
+    gatherer
+}
+
+/// `start(setup)` of a gatherer's object, if it has one.
+fn start(py: Python<'_>, own: &Bound<'_, PyAny>, setup: &Setup) -> PyResult<()> {
+    let Some(start) = own.getattr_opt("start")? else {
+        return Ok(());
+    };
+    let s = PyDict::new(py);
+    s.set_item("gatherer", setup.gatherer)?;
+    s.set_item("gatherers", setup.gatherers)?;
+    s.set_item("hunters", setup.hunters)?;
+    s.set_item("queue", setup.queue)?;
+    s.set_item("seed", setup.seed)?;
+    start.call1((s,))?;
+    Ok(())
 }
 
 impl GathererAllocator for Gatherer {

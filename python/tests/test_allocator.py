@@ -116,6 +116,17 @@ def test_a_raising_start_and_a_bad_object_or_name():
     with pytest.raises(hgmp.AllocatorError, match="^allocator \"py-greedy\": Failing.start failed for gatherer 0$") as e:
         hgmp.run(seed=1, allocator=Failing())
     assert isinstance(e.value.__cause__, KeyError)
+    # A class: its name, also when calling it fails.
+    with pytest.raises(hgmp.AllocatorError, match="^allocator \"py-greedy\": Failing.start failed for gatherer 0$"):
+        hgmp.run(seed=1, allocator=Failing)
+
+    class Unbuildable(Greedy):
+        def __init__(self, needed):
+            pass
+
+    with pytest.raises(hgmp.AllocatorError, match=r"^allocator \"py-greedy\": Unbuildable\(\) failed for gatherer 0$") as e:
+        hgmp.run(seed=1, allocator=Unbuildable)
+    assert isinstance(e.value.__cause__, TypeError)
     with pytest.raises(TypeError, match="has no decide method"):
         hgmp.run(allocator=object())
     for name, says in [
