@@ -8,7 +8,8 @@ Complexity 2020) on its Rust engine.
 - ``hgmp.Recording(path)``: the ticks of a recording (``hgmp run --record FILE.hgr``) as NumPy
   arrays.
 - ``hgmp.run(..., allocator=MyAllocator())``: the gatherers decide by a Python allocator
-  (docs/allocators.md, "From Python").
+  (docs/allocators.md, "From Python"); ``python -m hgmp.agent gatherer --mission M --id 1
+  --allocator mymod:Mine``: such a gatherer as an agent process of a multi-process mission.
 - ``hgmp.env.parallel_env(...)``: a PettingZoo ParallelEnv in which some agents' moves are a
   policy's (needs gymnasium and pettingzoo).
 

@@ -38,8 +38,15 @@ class External:
         return subprocess.Popen(cmd, cwd=REPO, env=self.env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
 
     def leftovers(self) -> list:
+        """What of the mission is still on the machine: files in its runtime directory, shared
+        memory with its prefix (`hgmp_shm::MissionEnv`: FNV-1a of the name)."""
         rt = self.dir / "rt"
-        return sorted(os.listdir(rt)) if rt.exists() else []
+        left = sorted(os.listdir(rt)) if rt.exists() else []
+        h = 0xCBF29CE484222325
+        for b in self.name.encode():
+            h = ((h ^ b) * 0x100000001B3) & (2**64 - 1)
+        prefix = f"hgmp_{h & 0xFFFFFFFFFFFF:012x}_"
+        return left + sorted(n for n in os.listdir("/dev/shm") if n.startswith(prefix))
 
     def close(self) -> None:
         shutil.rmtree(self.dir, ignore_errors=True)
@@ -125,3 +132,4 @@ def test_a_mission_whose_gatherers_have_no_allocator_to_replace(external):
     assert 'the mission\'s allocator "hunter-gatherer" has no gatherer-side one' in aerr, aerr
     code, err = finish(run)
     assert code == 1 and "missing: gatherer:1" in err, err
+    assert external.leftovers() == []
