@@ -1,5 +1,6 @@
-//! `hgmp experiment NAME` runs E1-E5 of SPEC section 11 (or `all`), E6 (`comms`, section 12) or
-//! the robustness of the paper's claims in parallel and writes each one's CSV and JSON summary;
+//! `hgmp experiment NAME` runs E1-E5 of SPEC section 11 (or `all`), E6 (`comms`, section 12),
+//! E7 (`baselines`: every allocator against the paper's scheme) or the robustness of the paper's
+//! claims in parallel and writes each one's CSV and JSON summary;
 //! `hgmp experiment merge DIR...` joins the outputs of `--shard` runs.
 
 use std::path::PathBuf;
@@ -18,12 +19,12 @@ use crate::Failure;
 ///
 /// NAME is fairness (E1), margins-gatherer (E2), margins-hunter (E3), queue (E4),
 /// single-type (E5), all (E1-E5), comms (E6: latency, loss and range of the negotiation),
-/// robustness (the claims of E1-E5 under each alternative reading of SPEC.md), or merge (then:
+/// baselines (E7: every allocator against the paper's scheme), robustness (the claims of E1-E5 under each alternative reading of SPEC.md), or merge (then:
 /// hgmp experiment merge DIR... --out DIR).
 #[derive(Args, Debug)]
 pub struct ExperimentArgs {
-    /// fairness, margins-gatherer, margins-hunter, queue, single-type, all, comms, robustness,
-    /// or merge.
+    /// fairness, margins-gatherer, margins-hunter, queue, single-type, all, comms, baselines,
+    /// robustness, or merge.
     pub name: String,
     /// merge: the output directories of the shards.
     pub dirs: Vec<PathBuf>,
@@ -36,7 +37,7 @@ pub struct ExperimentArgs {
     /// Missions per setup of E1, E4 and E5: seeds 0..N-1 [default: 200].
     #[arg(long, value_name = "N", conflicts_with = "seeds")]
     pub missions: Option<u64>,
-    /// Missions per cell of the E2, E3 and E6 sweeps: seeds 0..N-1 [default: 20].
+    /// Missions per cell of the E2, E3, E6 and E7 sweeps: seeds 0..N-1 [default: 20].
     #[arg(long, value_name = "N", conflicts_with = "seeds")]
     pub cells: Option<u64>,
     /// The seeds of every setup and sweep cell: A..B (A to B-1) or A..=B.
@@ -65,6 +66,19 @@ pub struct ExperimentArgs {
     /// `as-given,loss-0.1`) [default: all].
     #[arg(long, value_name = "NAMES", value_delimiter = ',')]
     pub variants: Vec<String>,
+    /// baselines: only these allocators (comma-separated; hunter-gatherer is the reference of
+    /// the paired tests) [default: hunter-gatherer,greedy,ssi,cbba,central].
+    #[arg(long, value_name = "NAMES", value_delimiter = ',')]
+    pub allocators: Vec<String>,
+    /// baselines: only these maps (paper, obstacles) [default: both].
+    #[arg(long, value_name = "NAMES", value_delimiter = ',')]
+    pub maps: Vec<String>,
+    /// baselines: only these networks (perfect, latency-2, loss-0.2, range-30) [default: all].
+    #[arg(long, value_name = "NAMES", value_delimiter = ',')]
+    pub networks: Vec<String>,
+    /// baselines: only these fault schedules (none) [default: all].
+    #[arg(long, value_name = "NAMES", value_delimiter = ',')]
+    pub faults: Vec<String>,
     /// How each mission runs: `inproc` (this process, fastest) or `ipc` (a world process and one
     /// process per agent, as `hgmp run`; same results, for checking a sample, e.g.
     /// `--transport ipc --missions 5`).
@@ -105,6 +119,17 @@ pub fn experiment(args: ExperimentArgs) -> Result<(), Failure> {
         if !args.variants.is_empty() && !robustness {
             return Err(Failure::Input("--variants is for `robustness` only".into()));
         }
+        let levels = [
+            ("--allocators", &args.allocators),
+            ("--maps", &args.maps),
+            ("--networks", &args.networks),
+            ("--faults", &args.faults),
+        ];
+        if let Some((flag, _)) = levels.iter().find(|l| !l.1.is_empty())
+            && experiments != [Experiment::Baselines]
+        {
+            return Err(Failure::Input(format!("{flag} is for `baselines` only")));
+        }
         if !args.dirs.is_empty() {
             return Err(Failure::Input(format!(
                 "unexpected argument `{}`: only `merge` takes directories",
@@ -136,7 +161,7 @@ pub fn experiment(args: ExperimentArgs) -> Result<(), Failure> {
             TransportKind::Ipc => {
                 let exe = std::env::current_exe()
                     .map_err(|e| Failure::Run(anyhow!("finding the hgmp executable: {e}")))?;
-                processes = move |m: &Mission| run_processes(&exe, m);
+                processes = move |m: &Mission| run_processes(&exe, m).map(hgmp_lab::Ran::from);
                 &processes
             }
         };
@@ -178,6 +203,10 @@ fn merge_only(args: &ExperimentArgs) -> Result<(), Failure> {
         ("--d0", args.d0.is_some()),
         ("--full-grid", args.full_grid),
         ("--variants", !args.variants.is_empty()),
+        ("--allocators", !args.allocators.is_empty()),
+        ("--maps", !args.maps.is_empty()),
+        ("--networks", !args.networks.is_empty()),
+        ("--faults", !args.faults.is_empty()),
         ("--max-memory", args.memory.max_memory.is_some()),
     ];
     if let Some((flag, _)) = given.iter().find(|g| g.1) {
@@ -258,6 +287,13 @@ fn options(args: &ExperimentArgs) -> Result<Options, Failure> {
     if args.full_grid {
         o.grid = hgmp_lab::experiments::comms::Grid::Full;
     }
+    o.baselines = hgmp_lab::experiments::baselines::Choice::new(
+        &args.allocators,
+        &args.maps,
+        &args.networks,
+        &args.faults,
+    )
+    .map_err(failure)?;
     Ok(o)
 }
 

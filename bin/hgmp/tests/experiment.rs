@@ -334,3 +334,101 @@ fn robustness_shards_merge_into_the_files_of_one_run() {
     ]);
     assert_eq!(again.status.code(), Some(2));
 }
+
+/// `baselines` tiny from the command line: one map, two networks, three seeds. The files, the
+/// figure, and paired numbers that agree with the cells they pair.
+#[test]
+fn baselines_writes_its_tables_figure_and_paired_tests() {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("b");
+    let args = [
+        "baselines",
+        "--maps",
+        "paper",
+        "--networks",
+        "perfect,loss-0.2",
+        "--seeds",
+        "0..3",
+    ];
+    ok(&experiment(&args, &out));
+    let csv = read(&out, "baselines.csv");
+    assert_eq!(csv.lines().count(), 1 + 5 * 2 * 3, "{csv}");
+    let header = csv.lines().next().unwrap();
+    assert!(header.contains("detect_to_gather_mean"), "{header}");
+    assert!(!out.join("baselines-obstacles.png").exists());
+    let png = std::fs::read(out.join("baselines-paper.png")).unwrap();
+    assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n");
+    assert!(read(&out, "baselines-paper.svg").contains("network: loss-0.2"));
+    assert!(read(&out, "baselines.md").contains("| loss-0.2 | central |"));
+    let j: serde_json::Value = serde_json::from_str(&read(&out, "baselines.json")).unwrap();
+    let s = &j["statistics"];
+    let cells = s["cells"].as_array().unwrap();
+    assert_eq!(cells.len(), 10);
+    let cell = |allocator: &str, network: &str| {
+        cells
+            .iter()
+            .find(|c| c["allocator"] == allocator && c["network"] == network)
+            .unwrap()
+    };
+    // Messages are counted on an imperfect network only; the central planner sends none.
+    let hg = cell("hunter-gatherer", "loss-0.2");
+    assert!(
+        hg["messages_per_gathered"]["mean"].as_f64().unwrap() > 0.0,
+        "{hg}"
+    );
+    let central = cell("central", "loss-0.2");
+    assert_eq!(central["messages_per_gathered"]["mean"], 0.0);
+    let perfect = cell("hunter-gatherer", "perfect");
+    assert!(
+        perfect["messages_per_gathered"]["mean"].is_null(),
+        "{perfect}"
+    );
+    assert!(
+        perfect["detect_to_gather"]["mean"].as_f64().unwrap() > 0.0,
+        "{perfect}"
+    );
+    let paired = s["paired"].as_array().unwrap();
+    assert_eq!(paired.len(), 4 * 2 * 5);
+    for p in paired {
+        let (a, net, metric) = (
+            p["allocator"].as_str().unwrap(),
+            p["network"].as_str().unwrap(),
+            p["metric"].as_str().unwrap(),
+        );
+        let f = |v: &serde_json::Value| v.as_f64().unwrap();
+        if metric == "eta_t" {
+            assert_eq!(p["n"], 3);
+            let close = |x: f64, y: f64| (x - y).abs() < 1e-9;
+            assert!(close(
+                f(&p["mean_reference"]),
+                f(&cell("hunter-gatherer", net)["eta_t"]["mean"])
+            ));
+            assert!(close(
+                f(&p["mean_allocator"]),
+                f(&cell(a, net)["eta_t"]["mean"])
+            ));
+            let d = f(&p["mean_allocator"]) - f(&p["mean_reference"]);
+            assert!(close(f(&p["mean_difference"]), d), "{p}");
+        }
+        if let Some(ci) = p["difference_ci"].get("low") {
+            let (lo, hi) = (f(ci), f(&p["difference_ci"]["high"]));
+            let d = f(&p["mean_difference"]);
+            assert!(lo <= d && d <= hi, "{p}");
+        }
+        if let Some(pv) = p["t_test"].get("p") {
+            let pv = f(pv);
+            assert!((0.0..=1.0).contains(&pv), "{p}");
+            let significant = p["verdict"] != "no significant difference";
+            assert_eq!(significant, pv < 0.05, "{p}");
+        }
+    }
+    // The levels are checked, and are for `baselines` only.
+    let bad = experiment(
+        &["baselines", "--networks", "latency-9"],
+        &tmp.path().join("x"),
+    );
+    assert_eq!(bad.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&bad.stderr).contains("latency-2"));
+    let bad = experiment(&["queue", "--maps", "paper"], &tmp.path().join("y"));
+    assert_eq!(bad.status.code(), Some(2));
+}

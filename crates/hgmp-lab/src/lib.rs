@@ -10,6 +10,7 @@ pub mod error;
 pub mod experiments;
 pub mod figures;
 pub mod fit;
+pub mod gathers;
 pub mod output;
 pub mod plan;
 pub mod report;
@@ -25,7 +26,7 @@ pub use error::LabError;
 pub use experiments::Experiment;
 pub use output::Files;
 pub use plan::{MemoryBudget, Options};
-pub use runner::{Mission, Progress};
+pub use runner::{Mission, Progress, Ran};
 pub use seeds::{SeedRange, Shard};
 
 /// What a run or a merge gives: each experiment's files, `report.md` (the paper's claims

@@ -11,6 +11,7 @@ use serde::{Deserialize, Serialize};
 use crate::error::LabError;
 use crate::experiments::{Context, Experiment, Statistics};
 use crate::plan::{Plan, RunSettings, ShardInfo};
+use crate::runner::Ran;
 use crate::table::{self, MissionRow, Table};
 
 /// What the notes of every summary say.
@@ -36,19 +37,21 @@ pub struct Outcome {
 }
 
 /// The outcome of `plan` from `reports`, which are in the order of `plan.missions`.
-pub fn outcome(plan: &Plan, reports: &[Report]) -> Outcome {
+pub fn outcome(plan: &Plan, reports: &[Ran]) -> Outcome {
     let rows: Vec<MissionRow<'_>> = plan
         .missions
         .iter()
         .zip(reports)
-        .map(|(m, report)| MissionRow {
+        .map(|(m, ran)| MissionRow {
             cell: m.cell,
             settings: &plan.cells[m.cell].settings,
             seed: m.seed,
-            report,
+            report: &ran.report,
+            gathers: ran.gathers.as_ref(),
         })
         .collect();
-    let mut tables = vec![table::mission_table(plan.experiment.name(), &rows)];
+    let watched = plan.experiment.watches();
+    let mut tables = vec![table::mission_table(plan.experiment.name(), &rows, watched)];
     let refs: Vec<(usize, u64, &Report)> =
         rows.iter().map(|r| (r.cell, r.seed, r.report)).collect();
     tables.extend(plan.experiment.extra_tables(&plan.cells, &refs));
@@ -100,6 +103,7 @@ pub fn render_with(outcome: &Outcome, figures: bool) -> Result<(Files, Statistic
         degree: outcome.settings.degree.unwrap_or(3),
         d0: outcome.settings.d0.unwrap_or(0.7),
         base: &outcome.base_config,
+        baselines: outcome.settings.baselines.as_ref(),
     };
     let statistics = outcome.experiment.summarize(&outcome.tables, &ctx)?;
     let mut files: Files = outcome
@@ -107,10 +111,15 @@ pub fn render_with(outcome: &Outcome, figures: bool) -> Result<(Files, Statistic
         .iter()
         .map(|t| (format!("{}.csv", t.name), t.to_csv().into_bytes()))
         .collect();
-    let figures = match outcome.shard {
+    let mut figures = match outcome.shard {
         None if figures => crate::figures::draw(outcome.experiment, &outcome.tables, &statistics)?,
         _ => Vec::new(),
     };
+    if let (None, Statistics::Baselines(s)) = (outcome.shard, &statistics) {
+        let seeds = outcome.settings.seeds.to_string();
+        let md = crate::experiments::baselines::markdown(s, &seeds);
+        figures.insert(0, ("baselines.md".to_owned(), md.into_bytes()));
+    }
     let summary = SummaryOut {
         experiment: outcome.experiment.name(),
         id: outcome.experiment.id(),

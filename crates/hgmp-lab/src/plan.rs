@@ -9,7 +9,7 @@ use hgmp_model::params::Params;
 use serde::{Deserialize, Serialize};
 
 use crate::error::LabError;
-use crate::experiments::{Cell, Experiment, comms};
+use crate::experiments::{Cell, Experiment, baselines, comms};
 use crate::runner::{Mission, Source};
 use crate::seeds::{SeedRange, Shard};
 
@@ -32,6 +32,8 @@ pub struct Options {
     pub d0: f64,
     /// E6's cells (`--full-grid`: the full factorial).
     pub grid: comms::Grid,
+    /// E7's levels (`--allocators`, `--maps`, `--networks`, `--faults`).
+    pub baselines: baselines::Choice,
     /// The memory the missions run at once may take (`--max-memory`); `None`: unchecked.
     pub memory: Option<MemoryBudget>,
 }
@@ -60,6 +62,7 @@ impl Options {
             degree: 3,
             d0: 0.7,
             grid: comms::Grid::Cross,
+            baselines: baselines::Choice::default(),
             memory: None,
         }
     }
@@ -79,6 +82,8 @@ pub struct RunSettings {
     pub d0: Option<f64>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub grid: Option<comms::Grid>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub baselines: Option<baselines::Choice>,
 }
 
 /// Which slice a shard ran.
@@ -156,7 +161,7 @@ pub fn plan(experiment: Experiment, options: &Options) -> Result<Plan, LabError>
     };
     let config = options.config.as_deref();
     let base = load(config, &options.overrides)?;
-    let cells = experiment.cells(&base, options.grid);
+    let cells = experiment.cells(&base, options);
     let mut missions = Vec::new();
     for (i, cell) in cells.iter().enumerate() {
         let mut overrides = options.overrides.clone();
@@ -197,6 +202,7 @@ pub fn plan(experiment: Experiment, options: &Options) -> Result<Plan, LabError>
                 seed,
                 params: Arc::clone(&params),
                 source: Arc::clone(&source),
+                watch: experiment.watches(),
             });
         }
     }
@@ -207,6 +213,7 @@ pub fn plan(experiment: Experiment, options: &Options) -> Result<Plan, LabError>
         degree: experiment.has_fit().then_some(options.degree),
         d0: (experiment == Experiment::Queue).then_some(options.d0),
         grid: (experiment == Experiment::Comms).then_some(options.grid),
+        baselines: (experiment == Experiment::Baselines).then(|| options.baselines.clone()),
     };
     Ok(Plan {
         experiment,

@@ -441,7 +441,7 @@ pub fn claims(results: &[(Experiment, &Statistics)]) -> Vec<Claim> {
             (_, Statistics::Queue(q)) => queue_claims(q, &mut out),
             (_, Statistics::SingleType(t)) => single_type_claims(t, &mut out),
             // E6 is beyond the paper: it has no claim to test.
-            (_, Statistics::Comms(_)) => {}
+            (_, Statistics::Comms(_) | Statistics::Baselines(_)) => {}
         }
     }
     out

@@ -1,6 +1,7 @@
 //! Runs a list of missions in parallel on a rayon pool of `jobs` threads. Results come back in
 //! the order of the list (the plans list them by cell, then seed) whatever `jobs` is; identical
-//! missions (same parameters and seed, e.g. E1 and E4's q_max = 4) are run once.
+//! missions (same parameters and seed, e.g. E1 and E4's q_max = 4) are run once. A mission that
+//! asks for it is watched tick by tick for its tasks' times (`gathers`).
 
 use std::collections::BTreeMap;
 use std::path::PathBuf;
@@ -12,6 +13,7 @@ use hgmp_model::params::Params;
 use rayon::prelude::*;
 
 use crate::error::LabError;
+use crate::gathers::{GatherTimes, Watcher};
 
 /// One mission of an experiment: its cell (index into the experiment's cells), its seed, the
 /// cell's parameters (shared by the cell's missions; their own seed is ignored) and where they
@@ -22,6 +24,24 @@ pub struct Mission {
     pub seed: u64,
     pub params: Arc<Params>,
     pub source: Arc<Source>,
+    /// Watch the world for the gathered tasks' times (in-process only).
+    pub watch: bool,
+}
+
+/// What a mission gives: its report, and its tasks' times if it was watched.
+#[derive(Clone, Debug)]
+pub struct Ran {
+    pub report: Report,
+    pub gathers: Option<GatherTimes>,
+}
+
+impl From<Report> for Ran {
+    fn from(report: Report) -> Self {
+        Ran {
+            report,
+            gathers: None,
+        }
+    }
 }
 
 /// The config file and overrides that give a cell's parameters.
@@ -51,13 +71,26 @@ impl Mission {
 
 /// How one mission is run: in this process by default, or by a caller's runtime (the
 /// multi-process one, for `--transport ipc`). Called from the worker threads.
-pub type Exec<'a> = &'a (dyn Fn(&Mission) -> Result<Report, LabError> + Sync);
+/// A runtime that cannot watch the world gives `Ran::from(report)`.
+pub type Exec<'a> = &'a (dyn Fn(&Mission) -> Result<Ran, LabError> + Sync);
 
-/// Run a mission with the in-process engine.
-pub fn inproc(m: &Mission) -> Result<Report, LabError> {
-    hgmp_engine::run_inproc(&m.params()).map_err(|source| LabError::Mission {
+/// Run a mission with the in-process engine, watched if it asks for it.
+pub fn inproc(m: &Mission) -> Result<Ran, LabError> {
+    let error = |source| LabError::Mission {
         what: format!("mission of cell {} with seed {}", m.cell, m.seed),
         source,
+    };
+    if !m.watch {
+        return hgmp_engine::run_inproc(&m.params())
+            .map(Ran::from)
+            .map_err(error);
+    }
+    let mut watcher = Watcher::default();
+    let report =
+        hgmp_engine::run_inproc_observed(&m.params(), |w| watcher.after_tick(w)).map_err(error)?;
+    Ok(Ran {
+        report,
+        gathers: Some(watcher.times()),
     })
 }
 
@@ -68,12 +101,12 @@ pub struct Progress {
     pub total: usize,
 }
 
-/// The distinct missions of `missions` (by the cell's parameters and the seed), in order of
-/// first appearance, and the index into them of each mission.
+/// The distinct missions of `missions` (by the cell's parameters, the seed and whether it is
+/// watched), in order of first appearance, and the index into them of each mission.
 pub fn distinct(missions: &[Mission]) -> (Vec<usize>, Vec<&Mission>) {
     // The BTreeMaps keep this stable.
     let mut texts: BTreeMap<*const Params, String> = BTreeMap::new();
-    let mut seen: BTreeMap<(String, u64), usize> = BTreeMap::new();
+    let mut seen: BTreeMap<(String, u64, bool), usize> = BTreeMap::new();
     let mut unique: Vec<&Mission> = Vec::new();
     let slots: Vec<usize> = missions
         .iter()
@@ -83,10 +116,12 @@ pub fn distinct(missions: &[Mission]) -> (Vec<usize>, Vec<&Mission>) {
                 p.seed = 0;
                 serde_json::to_string(&p).expect("parameters always serialise")
             });
-            *seen.entry((text.clone(), m.seed)).or_insert_with(|| {
-                unique.push(m);
-                unique.len() - 1
-            })
+            *seen
+                .entry((text.clone(), m.seed, m.watch))
+                .or_insert_with(|| {
+                    unique.push(m);
+                    unique.len() - 1
+                })
         })
         .collect();
     (slots, unique)
@@ -99,7 +134,7 @@ pub fn run(
     jobs: usize,
     on_progress: &(dyn Fn(Progress) + Sync),
     exec: Exec<'_>,
-) -> Result<Vec<Report>, LabError> {
+) -> Result<Vec<Ran>, LabError> {
     let (slots, unique) = distinct(missions);
     let total = unique.len();
     let done = AtomicUsize::new(0);
@@ -111,7 +146,7 @@ pub fn run(
             jobs,
             reason: e.to_string(),
         })?;
-    let reports: Vec<Report> = pool.install(|| {
+    let reports: Vec<Ran> = pool.install(|| {
         unique
             .par_iter()
             .map(|m| {

@@ -6,6 +6,7 @@ use hgmp_model::messages::Role;
 use hgmp_model::metrics::{AgentReport, CommsReport, MissionReport, Report};
 
 use crate::error::LabError;
+use crate::gathers::GatherTimes;
 
 /// A table: named columns, rows of text (empty text: no value), sorted by its key columns.
 #[derive(Clone, Debug, PartialEq)]
@@ -216,17 +217,35 @@ pub fn agent_columns(a: &AgentReport) -> Vec<(&'static str, String)> {
     ]
 }
 
-/// One mission of a table: its cell, the cell's config values (key, text), seed and report.
+/// One mission of a table: its cell, the cell's config values (key, text), seed and report, and
+/// its tasks' times if it was watched.
 pub struct MissionRow<'a> {
     pub cell: usize,
     pub settings: &'a [(String, String)],
     pub seed: u64,
     pub report: &'a Report,
+    pub gathers: Option<&'a GatherTimes>,
+}
+
+/// The columns of the gathered tasks' times, after the mission's metrics when the experiment
+/// watches its missions (empty cells where a runtime could not watch one).
+pub const GATHER_COLUMNS: [&str; 3] = [
+    "detect_to_gather_mean",
+    "detect_to_gather_median",
+    "spawn_to_gather_mean",
+];
+
+fn gather_cells(g: Option<&GatherTimes>) -> [String; 3] {
+    match g {
+        Some(g) => [g.detect_mean, g.detect_median, g.spawn_mean].map(num),
+        None => Default::default(),
+    }
 }
 
 /// The per-mission table: `cell`, `seed`, the config keys that vary (in order of first
-/// appearance), the mission's metrics, then every agent's columns by role, id and field.
-pub fn mission_table(name: &str, rows: &[MissionRow<'_>]) -> Table {
+/// appearance), the mission's metrics (with the tasks' times if `watched`), then every agent's
+/// columns by role, id and field.
+pub fn mission_table(name: &str, rows: &[MissionRow<'_>], watched: bool) -> Table {
     let metrics: Vec<&str> = mission_columns(&MissionReport::default())
         .iter()
         .map(|c| c.0)
@@ -251,6 +270,9 @@ pub fn mission_table(name: &str, rows: &[MissionRow<'_>]) -> Table {
     let mut header: Vec<String> = vec!["cell".into(), "seed".into()];
     header.extend(keys.iter().map(|k| k.to_string()));
     header.extend(metrics.iter().map(|c| c.to_string()));
+    if watched {
+        header.extend(GATHER_COLUMNS.iter().map(|c| c.to_string()));
+    }
     for (role, id) in &agents {
         header.extend(fields.iter().map(|f| format!("{}{id}_{f}", role.name())));
     }
@@ -263,6 +285,9 @@ pub fn mission_table(name: &str, rows: &[MissionRow<'_>]) -> Table {
                 row.push(v.map(|(_, v)| v.clone()).unwrap_or_default());
             }
             row.extend(mission_columns(&r.report.mission).into_iter().map(|c| c.1));
+            if watched {
+                row.extend(gather_cells(r.gathers));
+            }
             for (role, id) in &agents {
                 match r
                     .report

@@ -1,7 +1,8 @@
-//! The experiments of SPEC section 11 (E1-E5) and of section 12 (E6, the imperfect network):
-//! their names, the cells (config values) they run, the tables they write and the statistics
-//! they compute from those tables.
+//! The experiments of SPEC section 11 (E1-E5), of section 12 (E6, the imperfect network) and
+//! the allocators' baselines (E7): their names, the cells (config values) they run, the tables
+//! they write and the statistics they compute from those tables.
 
+pub mod baselines;
 pub mod comms;
 pub mod fairness;
 pub mod margins;
@@ -13,6 +14,7 @@ use hgmp_model::params::Params;
 use serde::Serialize;
 
 use crate::error::LabError;
+use crate::plan::Options;
 use crate::table::Table;
 
 /// Significance level of every test.
@@ -33,6 +35,8 @@ pub enum Experiment {
     SingleType,
     /// E6: eta_t over the negotiation's latency, loss and range (SPEC section 12).
     Comms,
+    /// E7: every allocator against the paper's scheme (docs/allocators.md).
+    Baselines,
 }
 
 /// One setting of an experiment: config keys and values (as `--set` text) for its missions.
@@ -57,6 +61,7 @@ pub enum Statistics {
     Queue(Box<queue::Stats>),
     SingleType(Box<single_type::Stats>),
     Comms(Box<comms::Stats>),
+    Baselines(Box<baselines::Stats>),
 }
 
 /// What the statistics need beside the tables.
@@ -67,6 +72,8 @@ pub struct Context<'a> {
     pub d0: f64,
     /// The experiment's config before its cells' values (JSON of `Params`).
     pub base: &'a serde_json::Value,
+    /// E7's levels (`None`: every level).
+    pub baselines: Option<&'a baselines::Choice>,
 }
 
 impl Experiment {
@@ -80,13 +87,14 @@ impl Experiment {
     ];
 
     /// Every experiment, the paper's five first.
-    pub const EVERY: [Experiment; 6] = [
+    pub const EVERY: [Experiment; 7] = [
         Experiment::Fairness,
         Experiment::MarginsGatherer,
         Experiment::MarginsHunter,
         Experiment::Queue,
         Experiment::SingleType,
         Experiment::Comms,
+        Experiment::Baselines,
     ];
 
     /// The command-line name, also the stem of its files.
@@ -98,6 +106,7 @@ impl Experiment {
             Experiment::Queue => "queue",
             Experiment::SingleType => "single-type",
             Experiment::Comms => "comms",
+            Experiment::Baselines => "baselines",
         }
     }
 
@@ -110,6 +119,7 @@ impl Experiment {
             Experiment::Queue => "E4",
             Experiment::SingleType => "E5",
             Experiment::Comms => "E6",
+            Experiment::Baselines => "E7",
         }
     }
 
@@ -137,8 +147,16 @@ impl Experiment {
     pub fn is_sweep(self) -> bool {
         matches!(
             self,
-            Experiment::MarginsGatherer | Experiment::MarginsHunter | Experiment::Comms
+            Experiment::MarginsGatherer
+                | Experiment::MarginsHunter
+                | Experiment::Comms
+                | Experiment::Baselines
         )
+    }
+
+    /// Whether its missions are watched for the gathered tasks' times (`gathers`).
+    pub fn watches(self) -> bool {
+        self == Experiment::Baselines
     }
 
     /// Whether it fits a polynomial surface (`--degree`).
@@ -158,11 +176,14 @@ impl Experiment {
             Experiment::Queue => &["gatherer.queue"],
             Experiment::SingleType => &["scheme", "gatherer.queue", "agents.generalists"],
             Experiment::Comms => &comms::KEYS,
+            Experiment::Baselines => &baselines::KEYS,
         }
     }
 
-    /// The cells it runs, given the config with the user's overrides and E6's grid.
-    pub fn cells(self, base: &Params, grid: comms::Grid) -> Vec<Cell> {
+    /// The cells it runs, given the config with the user's overrides and the options (E6's
+    /// grid, E7's levels).
+    pub fn cells(self, base: &Params, options: &Options) -> Vec<Cell> {
+        let grid = options.grid;
         match self {
             Experiment::Fairness => vec![Cell::default()],
             Experiment::MarginsGatherer => margins::GATHERER.cells(),
@@ -170,6 +191,7 @@ impl Experiment {
             Experiment::Queue => queue::cells(),
             Experiment::SingleType => single_type::cells(base),
             Experiment::Comms => comms::cells(grid),
+            Experiment::Baselines => options.baselines.cells().into_iter().map(|c| c.1).collect(),
         }
     }
 
@@ -215,6 +237,11 @@ impl Experiment {
                 Statistics::SingleType(Box::new(single_type::summarize(main, rho_g)?))
             }
             Experiment::Comms => Statistics::Comms(Box::new(comms::summarize(main)?)),
+            Experiment::Baselines => {
+                let all = baselines::Choice::default();
+                let choice = ctx.baselines.unwrap_or(&all);
+                Statistics::Baselines(Box::new(baselines::summarize(main, choice)?))
+            }
         })
     }
 }

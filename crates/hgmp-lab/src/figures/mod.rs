@@ -1,7 +1,8 @@
-//! The paper's figures (Figs. 6-12) and E6's of an experiment, drawn from its tables and statistics as
+//! The paper's figures (Figs. 6-12) and E6's and E7's of an experiment, drawn from its tables and statistics as
 //! PNG and SVG with plotters. Text uses the DejaVu Sans font compiled into the crate, so no
 //! system font is needed, and the same data gives the same bytes.
 
+mod baselines;
 mod boxes;
 mod comms;
 mod margins;
@@ -171,6 +172,7 @@ pub fn names(experiment: Experiment) -> &'static [&'static str] {
             "comms-heatmap",
             "comms-range",
         ],
+        Experiment::Baselines => &["baselines-paper", "baselines-obstacles"],
     }
 }
 
@@ -208,6 +210,15 @@ pub fn draw(
             out.extend(render(names[1], &latency(Metric::Gathered))?);
             out.extend(render(names[2], &comms::Heatmap { stats: s })?);
             out.extend(render(names[3], &comms::Range { stats: s })?);
+        }
+        Statistics::Baselines(s) => {
+            // One figure per map the run has.
+            let maps = crate::experiments::baselines::MAPS.map(|m| m.0);
+            for (name, map) in names.iter().zip(maps) {
+                if s.cells.iter().any(|c| c.labels.map == map) {
+                    out.extend(render(name, &baselines::Bars { stats: s, map })?);
+                }
+            }
         }
     }
     Ok(out)

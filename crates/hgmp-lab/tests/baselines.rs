@@ -1,0 +1,131 @@
+//! E7 (`baselines`) on tiny missions: watching a mission changes nothing and its times agree
+//! with the report, shards merge into the bytes of one run, and the cells' keys cannot be
+//! `--set`.
+
+use std::path::PathBuf;
+
+use hgmp_lab::experiments::baselines::{ALLOCATORS, Choice};
+use hgmp_lab::runner::{self, Mission, Source};
+use hgmp_lab::{Experiment, LabError, Options, SeedRange, Shard};
+use std::sync::Arc;
+
+fn paper() -> PathBuf {
+    PathBuf::from(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../config/paper.toml"
+    ))
+}
+
+const TINY: [&str; 4] = [
+    "grid.width=20",
+    "grid.height=20",
+    "tasks.count=8",
+    "mission.iterations=150",
+];
+
+fn params(extra: &[&str], seed: u64) -> hgmp_model::params::Params {
+    let mut o: Vec<String> = TINY.iter().chain(extra).map(|s| s.to_string()).collect();
+    o.push(format!("mission.seed={seed}"));
+    hgmp_config::load(&paper(), &o).unwrap()
+}
+
+#[test]
+fn watching_changes_nothing_and_agrees_with_the_report() {
+    for allocator in ALLOCATORS {
+        let p = params(&[&format!("allocator={allocator}")], 1);
+        let m = Mission {
+            cell: 0,
+            seed: 1,
+            params: Arc::new(p.clone()),
+            source: Arc::new(Source {
+                config: None,
+                overrides: Vec::new(),
+            }),
+            watch: true,
+        };
+        let ran = runner::inproc(&m).unwrap();
+        assert_eq!(ran.report, hgmp_engine::run_inproc(&p).unwrap());
+        let g = ran.gathers.expect("watched");
+        assert_eq!(g.tasks, ran.report.mission.gathered, "{allocator}");
+        assert!(g.tasks > 0, "{allocator}");
+        assert!(
+            0.0 < g.detect_mean && g.detect_mean <= g.spawn_mean,
+            "{allocator}: {g:?}"
+        );
+        assert!(g.detect_median >= 0.0);
+        let unwatched = runner::inproc(&Mission { watch: false, ..m }).unwrap();
+        assert!(unwatched.gathers.is_none());
+    }
+}
+
+fn tiny(seeds: u64) -> Options {
+    let mut o = Options::new(Some(paper()));
+    o.overrides = TINY.map(String::from).to_vec();
+    o.cell_seeds = SeedRange::first(seeds).unwrap();
+    let s = |v: &[&str]| v.iter().map(|x| x.to_string()).collect::<Vec<_>>();
+    o.baselines = Choice::new(
+        &s(&["hunter-gatherer", "greedy", "central"]),
+        &s(&["paper"]),
+        &s(&["perfect", "latency-2"]),
+        &[],
+    )
+    .unwrap();
+    o
+}
+
+#[test]
+fn shards_merge_into_the_bytes_of_one_run() {
+    let o = tiny(4);
+    let whole = hgmp_lab::run(&[Experiment::Baselines], &o, 2, &|_| {}).unwrap();
+    let files = whole.files(Experiment::Baselines).unwrap();
+    let names: Vec<&str> = files.iter().map(|f| f.0.as_str()).collect();
+    assert_eq!(
+        names,
+        [
+            "baselines.csv",
+            "baselines.json",
+            "baselines.md",
+            "baselines-paper.png",
+            "baselines-paper.svg"
+        ]
+    );
+    let dir = tempfile::tempdir().unwrap();
+    let mut dirs = Vec::new();
+    for i in 1..=2 {
+        let mut s = o.clone();
+        s.shard = Some(Shard { index: i, count: 2 });
+        let d = dir.path().join(format!("shard{i}"));
+        let part = hgmp_lab::run(&[Experiment::Baselines], &s, 1, &|_| {}).unwrap();
+        hgmp_lab::write(&d, &part).unwrap();
+        dirs.push(d);
+    }
+    let merged = hgmp_lab::merge(&dirs).unwrap();
+    let m = merged.files(Experiment::Baselines).unwrap();
+    assert_eq!(m.len(), files.len());
+    for (a, b) in files.iter().zip(m) {
+        assert_eq!(a.0, b.0);
+        assert!(a.1 == b.1, "{} differs after the merge", a.0);
+    }
+    // Another choice of levels is another run: not merged with these shards.
+    let mut other = o.clone();
+    other.baselines.networks = vec!["perfect".into()];
+    other.shard = Some(Shard { index: 2, count: 2 });
+    let d = dir.path().join("other");
+    let part = hgmp_lab::run(&[Experiment::Baselines], &other, 1, &|_| {}).unwrap();
+    hgmp_lab::write(&d, &part).unwrap();
+    assert!(hgmp_lab::merge(&[dirs[0].clone(), d]).is_err());
+}
+
+#[test]
+fn the_cells_keys_cannot_be_set() {
+    for key in [
+        "allocator=greedy",
+        "comms.loss=0.1",
+        "grid.map=maps/rooms.map",
+    ] {
+        let mut o = tiny(2);
+        o.overrides.push(key.into());
+        let e = hgmp_lab::run(&[Experiment::Baselines], &o, 1, &|_| {}).unwrap_err();
+        assert!(matches!(e, LabError::Conflict { .. }), "{key}: {e}");
+    }
+}
