@@ -14,16 +14,24 @@ use std::time::Instant;
 pub struct ReplayArgs {
     /// The recording (written by `hgmp run --record FILE.hgr`).
     pub file: PathBuf,
-    /// Re-simulate the mission from the header and check every recorded frame, field by field
-    /// (and the final report), against the re-simulation; exit code 1 at the first tick that
-    /// differs, naming the field.
+    /// Re-simulate the mission from the header, playing what the recording says happened to
+    /// its agents (faults, losses, rejoins, planned or not), and check every recorded frame,
+    /// field by field (and the final report), against the re-simulation; exit code 1 at the
+    /// first tick that differs, naming the field, and for a recording cut short (saying how
+    /// many ticks matched).
     #[arg(long)]
     pub verify: bool,
+    /// Write what happened to the agents as a config file: the mission's parameters and a
+    /// `[[faults]]` entry for every fault, loss and rejoin, at its tick (a map beside it, with
+    /// the extension .map). `hgmp run --transport inproc --config FAULTS.toml` runs it again.
+    #[arg(long, value_name = "FAULTS.toml")]
+    pub faults_out: Option<PathBuf>,
     /// Print the recorded report without re-simulating (the default when nothing else is asked).
     #[arg(long)]
     pub summary: bool,
-    /// Write the recorded JSON report to this file.
-    #[arg(long, value_name = "PATH")]
+    /// Write the recorded JSON report to this file (`-`: standard output, and what else is said
+    /// to standard error).
+    #[arg(long, value_name = "PATH|-")]
     pub json: Option<PathBuf>,
     /// Draw the mission as an animated GIF.
     #[arg(long, value_name = "OUT.gif")]
@@ -48,11 +56,13 @@ pub struct ReplayArgs {
 
 pub fn replay(args: ReplayArgs) -> Result<(), Failure> {
     let png = args.png_tick.get(1).map(std::path::Path::new);
+    let map_out = args.faults_out.as_ref().map(|p| p.with_extension("map"));
     crate::outputs::check_outputs(
         &crate::outputs::Outputs::default()
             .file("--json", args.json.as_deref())
             .file("--gif", args.gif.as_deref())
             .file("--png-tick", png)
+            .file("--faults-out", args.faults_out.as_deref())
             .input("the recording", Some(&args.file)),
     )?;
     let rec = Recording::read_file(&args.file).map_err(|e| match e {
@@ -66,14 +76,19 @@ pub fn replay(args: ReplayArgs) -> Result<(), Failure> {
         delay_cs: args.delay,
         messages: !args.no_messages,
     };
-    let nothing_else =
-        !args.verify && args.gif.is_none() && args.png_tick.is_empty() && args.json.is_none();
-    println!("{}", describe(&rec));
+    let nothing_else = !args.verify
+        && args.gif.is_none()
+        && args.png_tick.is_empty()
+        && args.json.is_none()
+        && args.faults_out.is_none();
+    let stdout = crate::outputs::any_stdout(&[args.json.as_deref()]);
+    let say = |text: &str| crate::outputs::say(text, stdout);
+    say(&format!("{}\n", describe(&rec)));
     if let Some(why) = &rec.cut_short {
         eprintln!("note: {why}");
     }
     if args.summary || nothing_else {
-        print!("{}", summarise(&rec)?);
+        say(&summarise(&rec)?);
     }
     if let Some(path) = &args.json {
         let Some(end) = &rec.end else {
@@ -82,19 +97,21 @@ pub fn replay(args: ReplayArgs) -> Result<(), Failure> {
                 args.file.display()
             )));
         };
-        std::fs::write(path, &end.report_json)
-            .with_context(|| format!("writing {}", path.display()))?;
+        crate::outputs::write_report(path, &end.report_json)?;
+    }
+    if let (Some(path), Some(map)) = (&args.faults_out, &map_out) {
+        say(&write_faults(&rec, path, map)?);
     }
     if args.verify {
-        verify(&rec)?;
+        verify(&rec, &say)?;
     }
     if (args.gif.is_some() || !args.png_tick.is_empty())
         && style.shows_messages(&rec)
-        && let Some(fault) = draw::messages::Messages::new(&rec).stop()
+        && let Some(tick) = draw::messages::Messages::new(&rec).stop()
     {
         eprintln!(
-            "note: the mission lost an agent in tick {fault}; a re-simulation has no faults, so \
-             messages are drawn only before that tick"
+            "note: {}; messages are drawn only before that tick",
+            untrusted(&rec, tick)
         );
     }
     if let Some(path) = &args.gif {
@@ -105,12 +122,12 @@ pub fn replay(args: ReplayArgs) -> Result<(), Failure> {
             .map_err(|e| Failure::Run(anyhow::anyhow!("{}: {e}", path.display())))?;
         let (w, h) = style.size_of(&rec);
         let bytes = std::fs::metadata(path).map_or(0, |m| m.len());
-        println!(
-            "wrote {}: {frames} frames, {w}x{h} pixels, {} KiB, in {:.2} s",
+        say(&format!(
+            "wrote {}: {frames} frames, {w}x{h} pixels, {} KiB, in {:.2} s\n",
             path.display(),
             bytes / 1024,
             start.elapsed().as_secs_f64()
-        );
+        ));
     }
     if let [tick, out] = &args.png_tick[..] {
         let tick: u32 = tick
@@ -125,7 +142,7 @@ pub fn replay(args: ReplayArgs) -> Result<(), Failure> {
             }
             e => Failure::Run(anyhow::anyhow!("{}: {e}", path.display())),
         })?;
-        println!("wrote {}: tick {tick}", path.display());
+        say(&format!("wrote {}: tick {tick}\n", path.display()));
     }
     Ok(())
 }
@@ -187,15 +204,48 @@ fn summarise(rec: &Recording) -> Result<String, Failure> {
     ))
 }
 
-fn verify(rec: &Recording) -> Result<(), Failure> {
+/// Why a re-simulation cannot follow the recorded mission for sure from `tick` on.
+fn untrusted(rec: &Recording, tick: u32) -> String {
+    if rec.header.format_version < 4 {
+        format!(
+            "the mission lost an agent in tick {tick}, and a recording of format {} does not \
+             say where in the tick, so a re-simulation may differ from there",
+            rec.header.format_version
+        )
+    } else {
+        format!(
+            "an agent missed a phase deadline in tick {tick} (what it did late is not in the \
+             recording), so a re-simulation may differ from there"
+        )
+    }
+}
+
+/// `--faults-out`: what happened to the agents as a config file (and its map beside it).
+fn write_faults(
+    rec: &Recording,
+    path: &std::path::Path,
+    map: &std::path::Path,
+) -> Result<String, Failure> {
+    let map_name = map
+        .file_name()
+        .map_or_else(String::new, |n| n.to_string_lossy().into_owned());
+    let (text, n) = hgmp_record::faults_out::config(rec, &map_name);
+    std::fs::write(path, text).with_context(|| format!("writing {}", path.display()))?;
+    if let Some(m) = hgmp_config::write::map_text(&rec.params) {
+        std::fs::write(map, m).with_context(|| format!("writing {}", map.display()))?;
+    }
+    Ok(format!(
+        "wrote {}: the mission and {n} faults\n",
+        path.display()
+    ))
+}
+
+fn verify(rec: &Recording, say: &impl Fn(&str)) -> Result<(), Failure> {
     let start = Instant::now();
     let v = hgmp_record::replay::verify(rec).map_err(|e| Failure::Run(e.into()))?;
     let secs = start.elapsed().as_secs_f64();
-    if let Some(fault) = v.first_fault {
-        eprintln!(
-            "note: the mission lost an agent in tick {fault}; a re-simulation has no faults, so \
-             it can only match the ticks before"
-        );
+    if let Some(tick) = v.untrusted_from {
+        eprintln!("note: {}", untrusted(rec, tick));
     }
     if let Some(m) = v.first_mismatch {
         return Err(Failure::Run(anyhow::anyhow!(
@@ -213,8 +263,18 @@ fn verify(rec: &Recording) -> Result<(), Failure> {
             "every tick matches, but the re-simulated report differs from the recorded one"
         )));
     }
-    println!(
-        "verified: {} ticks match the re-simulation{} ({:.2} s, {:.0} ticks/s)",
+    // A recording cut short (its writer killed, its file truncated) verifies only what it has:
+    // not the mission.
+    if rec.end.is_none() {
+        return Err(Failure::Run(anyhow::anyhow!(
+            "the recording is cut short: {} of {} ticks verified (they match the \
+             re-simulation), the rest and the report are not in it",
+            v.ticks,
+            rec.params.iterations
+        )));
+    }
+    say(&format!(
+        "verified: {} ticks match the re-simulation{} ({:.2} s, {:.0} ticks/s)\n",
         v.ticks,
         if v.report_matches == Some(true) {
             ", and so does the report"
@@ -223,6 +283,6 @@ fn verify(rec: &Recording) -> Result<(), Failure> {
         },
         secs,
         v.ticks as f64 / secs.max(1e-9)
-    );
+    ));
     Ok(())
 }

@@ -111,13 +111,14 @@ pub struct RunArgs {
     /// Write one log file per process to this directory (ipc).
     #[arg(long, value_name = "DIR")]
     pub log_dir: Option<PathBuf>,
-    /// Inject a fault (ipc, repeatable), as a `[[faults]]` entry in one line: KIND TARGET and
+    /// Inject a fault (repeatable), as a `[[faults]]` entry in one line: KIND TARGET and
     /// key=value words, e.g. "kill gatherer:1 at=200", "stop gatherer:0 at=100 duration=100",
     /// "kill random every=50", "crash hunter rate=0.01". KIND: kill, stop, continue, crash,
-    /// silence; TARGET: ROLE:INDEX, a role, or random.
+    /// silence, rejoin; TARGET: ROLE:INDEX, a role, or random. Played at the same ticks, with
+    /// the same effects, in-process and as processes.
     #[arg(long = "fault", value_name = "FAULT")]
     pub faults: Vec<String>,
-    /// Restart lost agents (ipc): never, on-failure or always; overrides `[restart] policy`.
+    /// Restart lost agents: never, on-failure or always; overrides `[restart] policy`.
     #[arg(long, value_name = "POLICY", value_parser = ["never", "on-failure", "always"])]
     pub restart: Option<String>,
     /// Print nothing but errors.
@@ -161,12 +162,6 @@ pub fn run(args: RunArgs, registry: &hgmp_engine::alloc::Registry) -> Result<(),
                 .map_err(|e| Failure::Input(e.to_string()))
         })
         .collect::<Result<Vec<_>, _>>()?;
-    if args.transport == TransportKind::Inproc && (!faults.is_empty() || !mission.faults.is_empty())
-    {
-        return Err(Failure::Input(
-            "faults are signals to agent processes: they need --transport ipc".into(),
-        ));
-    }
     let remote = args
         .hosts
         .remote_agents(&params, &faults, &mission.faults)?;
@@ -201,7 +196,7 @@ pub fn run(args: RunArgs, registry: &hgmp_engine::alloc::Registry) -> Result<(),
             };
             let mut last = None;
             let want_digests = args.files.digests.is_some();
-            let report = hgmp_engine::run_inproc_observed_in(&params, registry, |w| {
+            let on_tick = |w: &hgmp_model::world::World| {
                 timings.tick_done(&mut last);
                 // The digest hashes every task each tick (~10% of a paper mission): only
                 // when asked for.
@@ -211,7 +206,12 @@ pub fn run(args: RunArgs, registry: &hgmp_engine::alloc::Registry) -> Result<(),
                 if let Some(r) = &mut recorder {
                     r.tick(w);
                 }
-            })
+            };
+            let plan = inproc_plan(mission, &faults, args.restart.as_deref())?;
+            let report = match plan {
+                Some(plan) => hgmp_engine::run_inproc_faulted_in(&params, registry, plan, on_tick),
+                None => hgmp_engine::run_inproc_observed_in(&params, registry, on_tick),
+            }
             .map_err(|e| Failure::Input(e.to_string()))?;
             if let (Some(r), Some(path)) = (recorder, &args.files.record) {
                 r.finish(&params, &report)
@@ -230,7 +230,7 @@ pub fn run(args: RunArgs, registry: &hgmp_engine::alloc::Registry) -> Result<(),
     };
     args.files.write(&params, &report, &digests)?;
     if !args.quiet {
-        crate::say_out(&summary::render(&params, &report));
+        crate::outputs::say(&summary::render(&params, &report), args.files.to_stdout());
     }
     if let (Some(path), Some(book)) = (&args.files.timings, &book) {
         crate::timings::write(path, book)?;
@@ -245,6 +245,23 @@ pub fn run(args: RunArgs, registry: &hgmp_engine::alloc::Registry) -> Result<(),
         return Err(Failure::Degraded(summary::degraded_message(&report)));
     }
     Ok(())
+}
+
+/// The fault plan an in-process mission plays (the config's `[[faults]]` and `[restart]`,
+/// `--fault`, `--restart`), the same as the launcher's of a mission as processes; none when
+/// nothing is planned.
+fn inproc_plan(
+    mut mission: hgmp_config::Mission,
+    faults: &[hgmp_model::faults::FaultSpec],
+    restart: Option<&str>,
+) -> Result<Option<hgmp_model::fault_plan::FaultPlan>, Failure> {
+    if let Some(policy) = restart {
+        mission.restart.default.mode = hgmp_config::faults::RestartMode::from_name(policy)
+            .ok_or_else(|| Failure::Input(format!("--restart {policy}: not a policy")))?;
+    }
+    let team = mission.params.agents();
+    let plan = hgmp_config::faults::plan(&mission, faults, &team);
+    Ok((!plan.is_empty()).then_some(plan))
 }
 
 /// One line for a mission that stopped before its end: why, after how many ticks. `world_failed`
@@ -317,8 +334,14 @@ fn run_ipc(
         bar.set_message(format!("gathered {} eta_t {:.4}", p.gathered, p.eta_t));
     })
     .map_err(|e| match e {
-        e @ (hgmp_ipc::IpcError::Shm(hgmp_shm::ShmError::MissionRunning { .. })
+        e @ (hgmp_ipc::IpcError::Shm(
+            hgmp_shm::ShmError::MissionRunning { .. }
+            | hgmp_shm::ShmError::RuntimeDir { .. }
+            | hgmp_shm::ShmError::NotALock { .. },
+        )
         | hgmp_ipc::IpcError::TooLarge { .. }) => Failure::Input(e.to_string()),
+        // Its world said why (a name taken a moment ago, say): exit code 2 with that.
+        hgmp_ipc::IpcError::WorldRefused { .. } => Failure::QuietInput,
         e => Failure::Run(e.into()),
     })?;
     bar.finish_and_clear();

@@ -1,26 +1,29 @@
 //! Why a multi-process mission's results may differ from the in-process run of the same config
 //! and seed: the report's `degraded` lines. A mission whose list is empty delivered every
-//! message of every phase, so it is the in-process mission; anything else is named here, so
+//! message of every phase and refused none, so it is the in-process mission; anything else is
+//! named here, so
 //! that no mission ends with exit code 0 and results that differ without saying so.
 
-use crate::world::{Loss, Miss};
+use crate::world::{Loss, Miss, Refused};
 use hgmp_model::messages::AgentId;
 use hgmp_model::metrics::Recovery;
 
-/// The lines, in this order: why the mission stopped early, each loss (and its return), each
-/// agent's missed deadlines, each agent's unanswered requests.
+/// The lines, in this order: why the mission stopped early, each loss the fault plan did not
+/// make (and its return), each agent's missed deadlines, each agent's unanswered requests, the
+/// messages refused and from whom.
 pub(crate) fn reasons(
     stopped: Option<(u32, String)>,
     losses: &[Loss],
     misses: &[Miss],
     unanswered: &[(AgentId, u32)],
     recoveries: &[Recovery],
+    refused: &Refused,
 ) -> Vec<String> {
     let mut out = Vec::new();
     if let Some((tick, why)) = stopped {
         out.push(format!("stopped after {tick} ticks: {why}"));
     }
-    for l in losses {
+    for l in losses.iter().filter(|l| !l.planned()) {
         let back = recoveries
             .iter()
             .find(|r| r.agent == l.agent.to_string() && r.tick > l.tick)
@@ -52,7 +55,21 @@ pub(crate) fn reasons(
             if *n == 1 { "" } else { "s" }
         ));
     }
+    out.extend(refused.line());
     out
+}
+
+/// A line for each replacement the fault plan had rejoin whose process did not join in time:
+/// from then on the mission is not the planned one.
+pub fn late_lines(late: &[(AgentId, u32)]) -> Vec<String> {
+    late.iter()
+        .map(|(a, t)| {
+            format!(
+                "{a} was to rejoin in tick {t}, but its process did not join in time: from then \
+                 on the mission is not the planned one"
+            )
+        })
+        .collect()
 }
 
 #[cfg(test)]
@@ -61,7 +78,7 @@ mod tests {
 
     #[test]
     fn a_clean_mission_has_no_reason_and_each_fault_has_one() {
-        assert!(reasons(None, &[], &[], &[], &[]).is_empty());
+        assert!(reasons(None, &[], &[], &[], &[], &Refused::default()).is_empty());
         let losses = [Loss {
             agent: AgentId::gatherer(1),
             tick: 17,
@@ -92,6 +109,10 @@ mod tests {
             &misses,
             &[(AgentId::hunter(2), 1)],
             &back,
+            &Refused {
+                bridge: 4,
+                ..Refused::default()
+            },
         );
         assert_eq!(
             r,
@@ -101,6 +122,7 @@ mod tests {
                 "hunter:0 missed 2 phase deadlines (the first: phase ready in tick 5); its \
                  messages of those phases were not used",
                 "hunter:2 had no answer in time to 1 request to gatherers (taken as rejections)",
+                "4 invalid messages were refused: 4 refused by the bridge to other hosts",
             ]
         );
     }
