@@ -1,5 +1,5 @@
 //! `hgmp experiment NAME` runs E1-E5 of SPEC section 11 (or `all`), E6 (`comms`, section 12),
-//! E7 (`baselines`: every allocator against the paper's scheme) or the robustness of the paper's
+//! E8 (`baselines`: every allocator against the paper's scheme) or the robustness of the paper's
 //! claims in parallel and writes each one's CSV and JSON summary;
 //! `hgmp experiment merge DIR...` joins the outputs of `--shard` runs.
 
@@ -19,7 +19,7 @@ use crate::Failure;
 ///
 /// NAME is fairness (E1), margins-gatherer (E2), margins-hunter (E3), queue (E4),
 /// single-type (E5), all (E1-E5), comms (E6: latency, loss and range of the negotiation),
-/// baselines (E7: every allocator against the paper's scheme), robustness (the claims of E1-E5 under each alternative reading of SPEC.md), or merge (then:
+/// baselines (E8: every allocator against the paper's scheme), robustness (the claims of E1-E5 under each alternative reading of SPEC.md), or merge (then:
 /// hgmp experiment merge DIR... --out DIR).
 #[derive(Args, Debug)]
 pub struct ExperimentArgs {
@@ -37,7 +37,7 @@ pub struct ExperimentArgs {
     /// Missions per setup of E1, E4 and E5: seeds 0..N-1 [default: 200].
     #[arg(long, value_name = "N", conflicts_with = "seeds")]
     pub missions: Option<u64>,
-    /// Missions per cell of the E2, E3, E6 and E7 sweeps: seeds 0..N-1 [default: 20].
+    /// Missions per cell of the E2, E3, E6 and E8 sweeps: seeds 0..N-1 [default: 20].
     #[arg(long, value_name = "N", conflicts_with = "seeds")]
     pub cells: Option<u64>,
     /// The seeds of every setup and sweep cell: A..B (A to B-1) or A..=B.

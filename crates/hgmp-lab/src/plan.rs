@@ -32,7 +32,7 @@ pub struct Options {
     pub d0: f64,
     /// E6's cells (`--full-grid`: the full factorial).
     pub grid: comms::Grid,
-    /// E7's levels (`--allocators`, `--maps`, `--networks`, `--faults`).
+    /// E8's levels (`--allocators`, `--maps`, `--networks`, `--faults`).
     pub baselines: baselines::Choice,
     /// The memory the missions run at once may take (`--max-memory`); `None`: unchecked.
     pub memory: Option<MemoryBudget>,

@@ -1,4 +1,4 @@
-//! E7 (`baselines`) on tiny missions: watching a mission changes nothing and its times agree
+//! E8 (`baselines`) on tiny missions: watching a mission changes nothing and its times agree
 //! with the report, shards merge into the bytes of one run, and the cells' keys cannot be
 //! `--set`.
 

@@ -1,5 +1,5 @@
 //! The experiments of SPEC section 11 (E1-E5), of section 12 (E6, the imperfect network) and
-//! the allocators' baselines (E7): their names, the cells (config values) they run, the tables
+//! the allocators' baselines (E8): their names, the cells (config values) they run, the tables
 //! they write and the statistics they compute from those tables.
 
 pub mod baselines;
@@ -35,7 +35,7 @@ pub enum Experiment {
     SingleType,
     /// E6: eta_t over the negotiation's latency, loss and range (SPEC section 12).
     Comms,
-    /// E7: every allocator against the paper's scheme (docs/allocators.md).
+    /// E8: every allocator against the paper's scheme (docs/allocators.md).
     Baselines,
 }
 
@@ -72,7 +72,7 @@ pub struct Context<'a> {
     pub d0: f64,
     /// The experiment's config before its cells' values (JSON of `Params`).
     pub base: &'a serde_json::Value,
-    /// E7's levels (`None`: every level).
+    /// E8's levels (`None`: every level).
     pub baselines: Option<&'a baselines::Choice>,
 }
 
@@ -119,7 +119,7 @@ impl Experiment {
             Experiment::Queue => "E4",
             Experiment::SingleType => "E5",
             Experiment::Comms => "E6",
-            Experiment::Baselines => "E7",
+            Experiment::Baselines => "E8",
         }
     }
 
@@ -181,7 +181,7 @@ impl Experiment {
     }
 
     /// The cells it runs, given the config with the user's overrides and the options (E6's
-    /// grid, E7's levels).
+    /// grid, E8's levels).
     pub fn cells(self, base: &Params, options: &Options) -> Vec<Cell> {
         let grid = options.grid;
         match self {

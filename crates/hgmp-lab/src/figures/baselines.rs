@@ -1,4 +1,4 @@
-//! E7's figure, one per map: grouped bars of the mean eta_t with 95% t intervals, a panel per
+//! E8's figure, one per map: grouped bars of the mean eta_t with 95% t intervals, a panel per
 //! network, a group per allocator and a bar per fault schedule (solid: the first, lighter: the
 //! next). Every panel has the same y axis, from 0, so that panels compare.
 
@@ -51,7 +51,7 @@ impl Figure for Bars<'_> {
             .fold(0.0, f64::max);
         let y = 0.0..if top > 0.0 { top * 1.15 } else { 1.0 };
         let title = format!(
-            "E7: mean eta_t per allocator, map {} (95% t intervals)",
+            "E8: mean eta_t per allocator, map {} (95% t intervals)",
             self.map
         );
         let (head, body) = root.split_vertically(50);

@@ -1,4 +1,4 @@
-//! The paper's figures (Figs. 6-12) and E6's and E7's of an experiment, drawn from its tables and statistics as
+//! The paper's figures (Figs. 6-12) and E6's and E8's of an experiment, drawn from its tables and statistics as
 //! PNG and SVG with plotters. Text uses the DejaVu Sans font compiled into the crate, so no
 //! system font is needed, and the same data gives the same bytes.
 
