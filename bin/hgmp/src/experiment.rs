@@ -238,11 +238,11 @@ fn run_processes(exe: &std::path::Path, m: &Mission) -> Result<Report, LabError>
         config: m.source.config.clone(),
         overrides: m.overrides(),
         log_dir: None,
-        faults: Vec::new(),
+        faults: m.faults.as_ref().map_or(Vec::new(), |f| f.specs.clone()),
         snapshots: Vec::new(),
         world_args: Vec::new(),
         remote: Vec::new(),
-        restart: None,
+        restart: m.faults.as_ref().map(|f| f.policy.clone()),
         timings: Default::default(),
     };
     let launched = hgmp_ipc::launch::launch(&launch, |_| {}).map_err(|e| LabError::Runtime {

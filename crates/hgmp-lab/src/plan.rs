@@ -10,7 +10,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::error::LabError;
 use crate::experiments::{Cell, Experiment, baselines, comms};
-use crate::runner::{Mission, Source};
+use crate::runner::{Faults, Mission, Source};
 use crate::seeds::{SeedRange, Shard};
 
 /// What the user asked for, for every selected experiment.
@@ -191,6 +191,7 @@ pub fn plan(experiment: Experiment, options: &Options) -> Result<Plan, LabError>
             what: what(),
             source,
         })?;
+        let faults = faults(cell, &params)?.map(Arc::new);
         let params = Arc::new(params);
         let source = Arc::new(Source {
             config: options.config.clone(),
@@ -203,6 +204,7 @@ pub fn plan(experiment: Experiment, options: &Options) -> Result<Plan, LabError>
                 params: Arc::clone(&params),
                 source: Arc::clone(&source),
                 watch: experiment.watches(),
+                faults: faults.clone(),
             });
         }
     }
@@ -223,6 +225,27 @@ pub fn plan(experiment: Experiment, options: &Options) -> Result<Plan, LabError>
         cells,
         missions,
     })
+}
+
+/// A cell's faults, parsed and checked against its mission (`None`: it has none).
+fn faults(cell: &Cell, params: &Params) -> Result<Option<Faults>, LabError> {
+    let Some(policy) = &cell.restart else {
+        return Ok(None);
+    };
+    let mut restart = hgmp_config::faults::Restart::default();
+    restart.default.mode = hgmp_config::faults::RestartMode::from_name(policy)
+        .ok_or_else(|| LabError::BadOption(format!("restart policy `{policy}`: not a policy")))?;
+    let specs = cell
+        .faults
+        .iter()
+        .map(|t| hgmp_config::faults::parse_fault_for(t, params))
+        .collect::<Result<_, _>>()?;
+    Ok(Some(Faults {
+        texts: cell.faults.clone(),
+        specs,
+        policy: policy.clone(),
+        restart,
+    }))
 }
 
 fn describe(cell: &Cell) -> String {

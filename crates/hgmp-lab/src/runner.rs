@@ -1,13 +1,17 @@
 //! Runs a list of missions in parallel on a rayon pool of `jobs` threads. Results come back in
 //! the order of the list (the plans list them by cell, then seed) whatever `jobs` is; identical
 //! missions (same parameters and seed, e.g. E1 and E4's q_max = 4) are run once. A mission that
-//! asks for it is watched tick by tick for its tasks' times (`gathers`).
+//! asks for it is watched tick by tick for its tasks' times (`gathers`), and one with faults
+//! plays them as events of the model (the schedule drawn from its seed).
 
 use std::collections::BTreeMap;
 use std::path::PathBuf;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
+use hgmp_config::faults::Restart;
+use hgmp_model::fault_plan::FaultPlan;
+use hgmp_model::faults::FaultSpec;
 use hgmp_model::metrics::Report;
 use hgmp_model::params::Params;
 use rayon::prelude::*;
@@ -26,6 +30,32 @@ pub struct Mission {
     pub source: Arc<Source>,
     /// Watch the world for the gathered tasks' times (in-process only).
     pub watch: bool,
+    /// The faults its cell plays (`None`: none).
+    pub faults: Option<Arc<Faults>>,
+}
+
+/// A cell's faults: as `--fault` text (what `distinct` and `hgmp run` read), parsed and checked
+/// against the cell's mission, and the restart policy of every agent.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Faults {
+    pub texts: Vec<String>,
+    pub specs: Vec<FaultSpec>,
+    /// `never`, `on-failure` or `always`.
+    pub policy: String,
+    pub restart: Restart,
+}
+
+impl Faults {
+    /// The plan of a mission with `params` (seed included): the schedule drawn from its seed, as
+    /// `hgmp run` and the launcher draw it.
+    pub fn plan(&self, params: &Params) -> FaultPlan {
+        let team = params.agents();
+        let schedule =
+            hgmp_model::faults::schedule(&self.specs, &team, params.iterations, params.seed);
+        FaultPlan::new(&team, schedule, params.iterations, |id| {
+            self.restart.rejoin_rule(id)
+        })
+    }
 }
 
 /// What a mission gives: its report, and its tasks' times if it was watched.
@@ -80,17 +110,22 @@ pub fn inproc(m: &Mission) -> Result<Ran, LabError> {
         what: format!("mission of cell {} with seed {}", m.cell, m.seed),
         source,
     };
-    if !m.watch {
-        return hgmp_engine::run_inproc(&m.params())
-            .map(Ran::from)
-            .map_err(error);
+    let params = m.params();
+    let mut watcher = m.watch.then(Watcher::default);
+    let on_tick = |w: &hgmp_model::world::World| {
+        if let Some(watcher) = watcher.as_mut() {
+            watcher.after_tick(w);
+        }
+    };
+    let report = match (&m.faults, m.watch) {
+        (Some(f), _) => hgmp_engine::run_inproc_faulted(&params, f.plan(&params), on_tick),
+        (None, true) => hgmp_engine::run_inproc_observed(&params, on_tick),
+        (None, false) => hgmp_engine::run_inproc(&params),
     }
-    let mut watcher = Watcher::default();
-    let report =
-        hgmp_engine::run_inproc_observed(&m.params(), |w| watcher.after_tick(w)).map_err(error)?;
+    .map_err(error)?;
     Ok(Ran {
         report,
-        gathers: Some(watcher.times()),
+        gathers: watcher.map(|w| w.times()),
     })
 }
 
@@ -101,12 +136,13 @@ pub struct Progress {
     pub total: usize,
 }
 
-/// The distinct missions of `missions` (by the cell's parameters, the seed and whether it is
-/// watched), in order of first appearance, and the index into them of each mission.
+/// The distinct missions of `missions` (by the cell's parameters, the seed, whether it is
+/// watched and its faults), in order of first appearance, and the index into them of each
+/// mission.
 pub fn distinct(missions: &[Mission]) -> (Vec<usize>, Vec<&Mission>) {
     // The BTreeMaps keep this stable.
     let mut texts: BTreeMap<*const Params, String> = BTreeMap::new();
-    let mut seen: BTreeMap<(String, u64, bool), usize> = BTreeMap::new();
+    let mut seen: BTreeMap<(String, u64, bool, String), usize> = BTreeMap::new();
     let mut unique: Vec<&Mission> = Vec::new();
     let slots: Vec<usize> = missions
         .iter()
@@ -116,8 +152,12 @@ pub fn distinct(missions: &[Mission]) -> (Vec<usize>, Vec<&Mission>) {
                 p.seed = 0;
                 serde_json::to_string(&p).expect("parameters always serialise")
             });
+            let faults = m
+                .faults
+                .as_ref()
+                .map_or(String::new(), |f| format!("{:?} {}", f.texts, f.policy));
             *seen
-                .entry((text.clone(), m.seed, m.watch))
+                .entry((text.clone(), m.seed, m.watch, faults))
                 .or_insert_with(|| {
                     unique.push(m);
                     unique.len() - 1

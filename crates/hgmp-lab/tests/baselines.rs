@@ -1,11 +1,11 @@
 //! E8 (`baselines`) on tiny missions: watching a mission changes nothing and its times agree
-//! with the report, shards merge into the bytes of one run, and the cells' keys cannot be
+//! with the report, a faulted mission is `hgmp run`'s with the same `--fault`, shards merge into the bytes of one run, and the cells' keys cannot be
 //! `--set`.
 
 use std::path::PathBuf;
 
 use hgmp_lab::experiments::baselines::{ALLOCATORS, Choice};
-use hgmp_lab::runner::{self, Mission, Source};
+use hgmp_lab::runner::{self, Faults, Mission, Source};
 use hgmp_lab::{Experiment, LabError, Options, SeedRange, Shard};
 use std::sync::Arc;
 
@@ -29,6 +29,55 @@ fn params(extra: &[&str], seed: u64) -> hgmp_model::params::Params {
     hgmp_config::load(&paper(), &o).unwrap()
 }
 
+/// The lab's faulted mission plays the plan `hgmp run --transport inproc` makes of the same
+/// `--fault` and `--restart` (the config's `plan`), watched or not; its kills are carried out
+/// and its agents restarted.
+#[test]
+fn a_faulted_mission_is_hgmp_runs() {
+    let text = "kill random every=50";
+    for allocator in ALLOCATORS {
+        let o = [format!("allocator={allocator}")];
+        let p = params(&[&o[0]], 2);
+        let spec = hgmp_config::faults::parse_fault_for(text, &p).unwrap();
+        let mut restart = hgmp_config::faults::Restart::default();
+        restart.default.mode = hgmp_config::faults::RestartMode::OnFailure;
+        let mut overrides: Vec<String> = TINY.iter().map(|s| s.to_string()).collect();
+        overrides.extend(o.iter().cloned());
+        overrides.push("mission.seed=2".into());
+        let mut mission = hgmp_config::load_mission(&paper(), &overrides).unwrap();
+        mission.restart = restart.clone();
+        let plan = hgmp_config::faults::plan(&mission, &[spec], &p.agents());
+        let cli = hgmp_engine::run_inproc_faulted(&p, plan, |_| {}).unwrap();
+        let m = Mission {
+            cell: 0,
+            seed: 2,
+            params: Arc::new(p.clone()),
+            source: Arc::new(Source {
+                config: None,
+                overrides: Vec::new(),
+            }),
+            watch: true,
+            faults: Some(Arc::new(Faults {
+                texts: vec![text.into()],
+                specs: vec![spec],
+                policy: "on-failure".into(),
+                restart,
+            })),
+        };
+        let ran = runner::inproc(&m).unwrap();
+        assert_eq!(ran.report, cli, "{allocator}");
+        let unwatched = runner::inproc(&Mission { watch: false, ..m }).unwrap();
+        assert_eq!(unwatched.report, cli, "{allocator}");
+        let f = &cli.faults;
+        assert_eq!(
+            (f.injected, f.recovered),
+            (2, 2),
+            "{allocator}: kills at 50 and 100 of 150 ticks, each restarted"
+        );
+        assert_ne!(cli, hgmp_engine::run_inproc(&p).unwrap(), "{allocator}");
+    }
+}
+
 #[test]
 fn watching_changes_nothing_and_agrees_with_the_report() {
     for allocator in ALLOCATORS {
@@ -42,6 +91,7 @@ fn watching_changes_nothing_and_agrees_with_the_report() {
                 overrides: Vec::new(),
             }),
             watch: true,
+            faults: None,
         };
         let ran = runner::inproc(&m).unwrap();
         assert_eq!(ran.report, hgmp_engine::run_inproc(&p).unwrap());

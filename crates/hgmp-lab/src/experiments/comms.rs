@@ -48,7 +48,10 @@ fn cell(latency: u32, loss: f64, range: Option<f64>) -> Cell {
     if let Some(r) = range {
         settings.push((RANGE.to_owned(), format!("{r:?}")));
     }
-    Cell { settings }
+    Cell {
+        settings,
+        ..Cell::default()
+    }
 }
 
 /// The cells of `grid`, unlimited range first, latency major within a range.

@@ -73,6 +73,7 @@ impl Sweep {
                         (self.x.to_owned(), format!("{:?}", self.value(i))),
                         (self.y.to_owned(), format!("{:?}", self.value(j))),
                     ],
+                    ..Cell::default()
                 });
             }
         }

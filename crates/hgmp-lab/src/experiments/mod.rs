@@ -39,10 +39,14 @@ pub enum Experiment {
     Baselines,
 }
 
-/// One setting of an experiment: config keys and values (as `--set` text) for its missions.
+/// One setting of an experiment: config keys and values (as `--set` text) for its missions, and
+/// the faults they play (as `--fault` text) with the restart policy of every agent.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Cell {
     pub settings: Vec<(String, String)>,
+    pub faults: Vec<String>,
+    /// `never`, `on-failure` or `always`; `None`: no faults, nobody restarted.
+    pub restart: Option<String>,
 }
 
 impl Cell {

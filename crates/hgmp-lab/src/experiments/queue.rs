@@ -25,6 +25,7 @@ pub fn cells() -> Vec<Cell> {
     QUEUES
         .map(|q| Cell {
             settings: vec![(KEY.to_owned(), q.to_string())],
+            ..Cell::default()
         })
         .collect()
 }

@@ -32,6 +32,7 @@ pub fn cells(base: &Params) -> Vec<Cell> {
                 ("scheme".into(), "hunter-gatherer".into()),
                 ("gatherer.queue".into(), q.to_string()),
             ],
+            ..Cell::default()
         })
         .collect();
     let mut teams = vec![base.hunters + base.gatherers, base.gatherers];
@@ -42,6 +43,7 @@ pub fn cells(base: &Params) -> Vec<Cell> {
                 ("scheme".into(), "single-type".into()),
                 ("agents.generalists".into(), n.to_string()),
             ],
+            ..Cell::default()
         });
     }
     cells

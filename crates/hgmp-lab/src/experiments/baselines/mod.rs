@@ -46,8 +46,16 @@ pub const NETWORKS: [Level; 4] = [
     ("range-30", &["comms.range=30"]),
 ];
 
-/// The fault schedules.
-pub const FAULTS: [Level; 1] = [("none", &[])];
+/// A fault schedule: its name, the faults its missions play in-process (`--fault` text, drawn
+/// from each mission's seed) and the restart policy of every agent (`[restart] policy`).
+pub type Schedule = (&'static str, &'static [&'static str], &'static str);
+
+/// The fault schedules: none, and a random agent killed every 100 ticks (from tick 100),
+/// restarted at the next tick with a fresh state (at most 5 restarts per agent).
+pub const FAULTS: [Schedule; 2] = [
+    ("none", &[], "never"),
+    ("kill-100", &["kill random every=100"], "on-failure"),
+];
 
 /// The keys the cells set, which `--set` may not.
 pub const KEYS: [&str; 6] = [
@@ -76,7 +84,7 @@ impl Default for Choice {
             allocators: ALLOCATORS.iter().map(|a| a.to_string()).collect(),
             maps: names(&MAPS),
             networks: names(&NETWORKS),
-            faults: names(&FAULTS),
+            faults: FAULTS.iter().map(|f| f.0.to_owned()).collect(),
         }
     }
 }
@@ -138,7 +146,8 @@ impl Choice {
         check("--allocators", &c.allocators, &ALLOCATORS)?;
         check("--maps", &c.maps, &names(&MAPS))?;
         check("--networks", &c.networks, &names(&NETWORKS))?;
-        check("--faults", &c.faults, &names(&FAULTS))?;
+        let schedules = FAULTS.iter().map(|f| f.0).collect::<Vec<_>>();
+        check("--faults", &c.faults, &schedules)?;
         Ok(c)
     }
 
@@ -151,11 +160,7 @@ impl Choice {
                 for network in &self.networks {
                     for allocator in &self.allocators {
                         let mut settings = vec![("allocator".to_owned(), allocator.clone())];
-                        let levels = [
-                            level(&MAPS, map),
-                            level(&FAULTS, faults),
-                            level(&NETWORKS, network),
-                        ];
+                        let levels = [level(&MAPS, map), level(&NETWORKS, network)];
                         for o in levels.iter().flat_map(|l| l.iter()) {
                             let (k, v) = o.split_once('=').expect("KEY=VALUE");
                             settings.push((k.to_owned(), v.to_owned()));
@@ -166,7 +171,15 @@ impl Choice {
                             faults: faults.clone(),
                             network: network.clone(),
                         };
-                        out.push((labels, Cell { settings }));
+                        let schedule = FAULTS.iter().find(|f| &f.0 == faults);
+                        let cell = Cell {
+                            settings,
+                            faults: schedule.map_or(Vec::new(), |f| {
+                                f.1.iter().map(|t| t.to_string()).collect()
+                            }),
+                            restart: schedule.filter(|f| !f.1.is_empty()).map(|f| f.2.to_owned()),
+                        };
+                        out.push((labels, cell));
                     }
                 }
             }
@@ -186,6 +199,10 @@ mod tests {
         assert_eq!(c[0].0.allocator, REFERENCE);
         assert_eq!(c[1].0.allocator, "greedy");
         assert_eq!(c[5].0.network, "latency-2");
+        assert!(c[0].1.faults.is_empty() && c[0].1.restart.is_none());
+        let killed = c.iter().find(|c| c.0.faults == "kill-100").unwrap();
+        assert_eq!(killed.1.faults, ["kill random every=100"]);
+        assert_eq!(killed.1.restart.as_deref(), Some("on-failure"));
         assert_eq!(
             c[0].1.overrides().collect::<Vec<_>>(),
             ["allocator=hunter-gatherer"]
