@@ -152,7 +152,9 @@ fn panel<DB: DrawingBackend>(
                     )
                 });
         }
-        super::legend(&mut c, SeriesLabelPosition::UpperRight)?;
+        // Above the decentralised allocators' bars, the lowest of a panel; `central`'s, the
+        // highest, are last.
+        super::legend(&mut c, SeriesLabelPosition::UpperMiddle)?;
     }
     Ok(())
 }
