@@ -335,8 +335,8 @@ fn robustness_shards_merge_into_the_files_of_one_run() {
     assert_eq!(again.status.code(), Some(2));
 }
 
-/// `baselines` tiny from the command line: one map, two networks, three seeds. The files, the
-/// figure, and paired numbers that agree with the cells they pair.
+/// `baselines` tiny from the command line: one map, two networks, the faults `kill-100`, three
+/// seeds. The files, the figure, and paired numbers that agree with the cells they pair.
 #[test]
 fn baselines_writes_its_tables_figure_and_paired_tests() {
     let tmp = tempfile::tempdir().unwrap();
@@ -347,19 +347,39 @@ fn baselines_writes_its_tables_figure_and_paired_tests() {
         "paper",
         "--networks",
         "perfect,loss-0.2",
+        "--faults",
+        "kill-100",
         "--seeds",
         "0..3",
     ];
-    ok(&experiment(&args, &out));
+    // Kills every 100 ticks cannot fire in a mission of 100: refused, and said how to go on.
+    let short = experiment(&args, &out);
+    assert_eq!(short.status.code(), Some(2));
+    let e = String::from_utf8_lossy(&short.stderr);
+    assert!(e.contains("`--faults none` leaves"), "{e}");
+    let mut long = vec!["experiment"];
+    long.extend(args);
+    long.extend(SHORT);
+    long.extend(["--set", "mission.iterations=250", "-q", "--out"]);
+    long.push(out.to_str().unwrap());
+    ok(&hgmp(&long));
     let csv = read(&out, "baselines.csv");
     assert_eq!(csv.lines().count(), 1 + 5 * 2 * 3, "{csv}");
     let header = csv.lines().next().unwrap();
     assert!(header.contains("detect_to_gather_mean"), "{header}");
+    assert!(header.contains(",faults,restart,"), "{header}");
+    let faulted = ",kill random every=100,on-failure,";
+    assert!(csv.lines().skip(1).all(|l| l.contains(faulted)), "{csv}");
     assert!(!out.join("baselines-obstacles.png").exists());
     let png = std::fs::read(out.join("baselines-paper.png")).unwrap();
     assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n");
     assert!(read(&out, "baselines-paper.svg").contains("network: loss-0.2"));
-    assert!(read(&out, "baselines.md").contains("| loss-0.2 | central |"));
+    let md = read(&out, "baselines.md");
+    assert!(md.contains("| loss-0.2 | central |"), "{md}");
+    assert!(
+        md.contains("faults `kill-100`") && !md.contains("faults `none`"),
+        "{md}"
+    );
     let j: serde_json::Value = serde_json::from_str(&read(&out, "baselines.json")).unwrap();
     let s = &j["statistics"];
     let cells = s["cells"].as_array().unwrap();

@@ -45,6 +45,8 @@ pub fn outcome(plan: &Plan, reports: &[Ran]) -> Outcome {
         .map(|(m, ran)| MissionRow {
             cell: m.cell,
             settings: &plan.cells[m.cell].settings,
+            faults: &plan.cells[m.cell].faults,
+            restart: plan.cells[m.cell].restart.as_deref(),
             seed: m.seed,
             report: &ran.report,
             gathers: ran.gathers.as_ref(),

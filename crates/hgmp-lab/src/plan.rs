@@ -238,7 +238,11 @@ fn faults(cell: &Cell, params: &Params) -> Result<Option<Faults>, LabError> {
     let specs = cell
         .faults
         .iter()
-        .map(|t| hgmp_config::faults::parse_fault_for(t, params))
+        .map(|t| {
+            hgmp_config::faults::parse_fault_for(t, params).map_err(|e| {
+                LabError::BadOption(format!("{e} (`--faults none` leaves the faults out)"))
+            })
+        })
         .collect::<Result<_, _>>()?;
     Ok(Some(Faults {
         texts: cell.faults.clone(),

@@ -217,11 +217,14 @@ pub fn agent_columns(a: &AgentReport) -> Vec<(&'static str, String)> {
     ]
 }
 
-/// One mission of a table: its cell, the cell's config values (key, text), seed and report, and
-/// its tasks' times if it was watched.
+/// One mission of a table: its cell, the cell's config values (key, text) and faults, seed and
+/// report, and its tasks' times if it was watched.
 pub struct MissionRow<'a> {
     pub cell: usize,
     pub settings: &'a [(String, String)],
+    /// The cell's faults (`--fault` text) and restart policy (`None`: no faults).
+    pub faults: &'a [String],
+    pub restart: Option<&'a str>,
     pub seed: u64,
     pub report: &'a Report,
     pub gathers: Option<&'a GatherTimes>,
@@ -243,7 +246,7 @@ fn gather_cells(g: Option<&GatherTimes>) -> [String; 3] {
 }
 
 /// The per-mission table: `cell`, `seed`, the config keys that vary (in order of first
-/// appearance), the mission's metrics (with the tasks' times if `watched`), then every agent's
+/// appearance), `faults` and `restart` if any cell has faults, the mission's metrics (with the tasks' times if `watched`), then every agent's
 /// columns by role, id and field.
 pub fn mission_table(name: &str, rows: &[MissionRow<'_>], watched: bool) -> Table {
     let metrics: Vec<&str> = mission_columns(&MissionReport::default())
@@ -269,6 +272,10 @@ pub fn mission_table(name: &str, rows: &[MissionRow<'_>], watched: bool) -> Tabl
     let fields: Vec<&str> = agent_columns(&blank_agent()).iter().map(|c| c.0).collect();
     let mut header: Vec<String> = vec!["cell".into(), "seed".into()];
     header.extend(keys.iter().map(|k| k.to_string()));
+    let faulted = rows.iter().any(|r| r.restart.is_some());
+    if faulted {
+        header.extend(["faults".to_string(), "restart".to_string()]);
+    }
     header.extend(metrics.iter().map(|c| c.to_string()));
     if watched {
         header.extend(GATHER_COLUMNS.iter().map(|c| c.to_string()));
@@ -283,6 +290,10 @@ pub fn mission_table(name: &str, rows: &[MissionRow<'_>], watched: bool) -> Tabl
             for k in &keys {
                 let v = r.settings.iter().find(|(key, _)| key == k);
                 row.push(v.map(|(_, v)| v.clone()).unwrap_or_default());
+            }
+            if faulted {
+                row.push(r.faults.join("; "));
+                row.push(r.restart.unwrap_or_default().to_string());
             }
             row.extend(mission_columns(&r.report.mission).into_iter().map(|c| c.1));
             if watched {

@@ -139,6 +139,15 @@ fn shards_merge_into_the_bytes_of_one_run() {
             "baselines-paper.svg"
         ]
     );
+    // Both fault schedules ran, each named in its rows.
+    let csv = String::from_utf8_lossy(&files[0].1);
+    let rows: Vec<&str> = csv.lines().skip(1).collect();
+    assert!(csv.lines().next().unwrap().contains(",faults,restart,"));
+    let killed = rows
+        .iter()
+        .filter(|l| l.contains(",kill random every=100,on-failure,"))
+        .count();
+    assert_eq!((rows.len(), killed), (3 * 2 * 2 * 4, 3 * 2 * 4), "{csv}");
     let dir = tempfile::tempdir().unwrap();
     let mut dirs = Vec::new();
     for i in 1..=2 {

@@ -171,7 +171,7 @@ impl Choice {
                             faults: faults.clone(),
                             network: network.clone(),
                         };
-                        let schedule = FAULTS.iter().find(|f| &f.0 == faults);
+                        let schedule = FAULTS.iter().find(|f| f.0 == faults);
                         let cell = Cell {
                             settings,
                             faults: schedule.map_or(Vec::new(), |f| {
