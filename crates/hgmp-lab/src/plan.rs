@@ -9,8 +9,8 @@ use hgmp_model::params::Params;
 use serde::{Deserialize, Serialize};
 
 use crate::error::LabError;
-use crate::experiments::{Cell, Experiment, comms};
-use crate::runner::{Mission, Source};
+use crate::experiments::{Cell, Experiment, baselines, comms};
+use crate::runner::{Faults, Mission, Source};
 use crate::seeds::{SeedRange, Shard};
 
 /// What the user asked for, for every selected experiment.
@@ -32,6 +32,8 @@ pub struct Options {
     pub d0: f64,
     /// E6's cells (`--full-grid`: the full factorial).
     pub grid: comms::Grid,
+    /// E8's levels (`--allocators`, `--maps`, `--networks`, `--faults`).
+    pub baselines: baselines::Choice,
     /// The memory the missions run at once may take (`--max-memory`); `None`: unchecked.
     pub memory: Option<MemoryBudget>,
 }
@@ -60,6 +62,7 @@ impl Options {
             degree: 3,
             d0: 0.7,
             grid: comms::Grid::Cross,
+            baselines: baselines::Choice::default(),
             memory: None,
         }
     }
@@ -79,6 +82,8 @@ pub struct RunSettings {
     pub d0: Option<f64>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub grid: Option<comms::Grid>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub baselines: Option<baselines::Choice>,
 }
 
 /// Which slice a shard ran.
@@ -156,7 +161,7 @@ pub fn plan(experiment: Experiment, options: &Options) -> Result<Plan, LabError>
     };
     let config = options.config.as_deref();
     let base = load(config, &options.overrides)?;
-    let cells = experiment.cells(&base, options.grid);
+    let cells = experiment.cells(&base, options);
     let mut missions = Vec::new();
     for (i, cell) in cells.iter().enumerate() {
         let mut overrides = options.overrides.clone();
@@ -186,6 +191,7 @@ pub fn plan(experiment: Experiment, options: &Options) -> Result<Plan, LabError>
             what: what(),
             source,
         })?;
+        let faults = faults(cell, &params)?.map(Arc::new);
         let params = Arc::new(params);
         let source = Arc::new(Source {
             config: options.config.clone(),
@@ -197,6 +203,8 @@ pub fn plan(experiment: Experiment, options: &Options) -> Result<Plan, LabError>
                 seed,
                 params: Arc::clone(&params),
                 source: Arc::clone(&source),
+                watch: experiment.watches(),
+                faults: faults.clone(),
             });
         }
     }
@@ -207,6 +215,7 @@ pub fn plan(experiment: Experiment, options: &Options) -> Result<Plan, LabError>
         degree: experiment.has_fit().then_some(options.degree),
         d0: (experiment == Experiment::Queue).then_some(options.d0),
         grid: (experiment == Experiment::Comms).then_some(options.grid),
+        baselines: (experiment == Experiment::Baselines).then(|| options.baselines.clone()),
     };
     Ok(Plan {
         experiment,
@@ -216,6 +225,31 @@ pub fn plan(experiment: Experiment, options: &Options) -> Result<Plan, LabError>
         cells,
         missions,
     })
+}
+
+/// A cell's faults, parsed and checked against its mission (`None`: it has none).
+fn faults(cell: &Cell, params: &Params) -> Result<Option<Faults>, LabError> {
+    let Some(policy) = &cell.restart else {
+        return Ok(None);
+    };
+    let mut restart = hgmp_config::faults::Restart::default();
+    restart.default.mode = hgmp_config::faults::RestartMode::from_name(policy)
+        .ok_or_else(|| LabError::BadOption(format!("restart policy `{policy}`: not a policy")))?;
+    let specs = cell
+        .faults
+        .iter()
+        .map(|t| {
+            hgmp_config::faults::parse_fault_for(t, params).map_err(|e| {
+                LabError::BadOption(format!("{e} (`--faults none` leaves the faults out)"))
+            })
+        })
+        .collect::<Result<_, _>>()?;
+    Ok(Some(Faults {
+        texts: cell.faults.clone(),
+        specs,
+        policy: policy.clone(),
+        restart,
+    }))
 }
 
 fn describe(cell: &Cell) -> String {
