@@ -78,23 +78,12 @@ impl Rim {
 mod tests {
     use super::*;
     use crate::ground::grid::Connectivity;
-    use crate::maps::known_map::Disc;
 
+    // The ring against the sensing disc is in tests/rim.rs (the disc is a layer above).
     #[test]
-    fn the_ring_lies_just_beyond_the_disc() {
+    fn the_ring_is_the_tiles_at_its_distance_and_for_each_walks_them() {
         let g = Grid::open(21, 21, Connectivity::Four);
         let c = g.tile(10, 10);
-        for r in [1.0, 1.5, 3.0, 4.2] {
-            let disc: Vec<Tile> = Disc::new(r).tiles(&g, c).collect();
-            let ring: Vec<Tile> = Rim::new(r).tiles(&g, c).collect();
-            assert!(ring.iter().all(|t| !disc.contains(t)), "radius {r}");
-            assert!(ring.windows(2).all(|w| w[0] < w[1]));
-            // Every tile at distance < r + 1 is in the disc or the ring.
-            let within = (0..g.len() as Tile)
-                .filter(|&t| g.euclid(c, t) < r + 1.0)
-                .count();
-            assert_eq!(within, disc.len() + ring.len(), "radius {r}");
-        }
         // A gatherer's disc of radius 1 is its own tile: its ring is the 8 neighbours.
         assert_eq!(Rim::new(1.0).len(), 8);
         // Radius 3: 9 <= dx^2 + dy^2 < 16, the tiles at Chebyshev distance 3 but the corners.
