@@ -83,7 +83,7 @@ impl EnvCore {
         window: u32,
         allocator: Option<(String, Py<PyAny>)>,
     ) -> PyResult<Self> {
-        let params = missions::checked(config.as_deref(), &overrides, &[]).map_err(bad_input)?;
+        let params = missions::checked(config.as_deref(), &overrides).map_err(bad_input)?;
         missions::check_world(&params).map_err(bad_input)?;
         let (registry, failure) = match allocator {
             Some((name, object)) => PyAllocator { name, object }

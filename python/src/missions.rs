@@ -8,16 +8,17 @@ use hgmp_config::Mission;
 use hgmp_engine::EngineError;
 use hgmp_engine::alloc::{AllocError, Registry};
 use hgmp_engine::stepping::Stepper;
+use hgmp_model::fault_plan::FaultPlan;
 use hgmp_model::params::Params;
 use pyo3::prelude::*;
 use std::path::{Path, PathBuf};
 use std::sync::Mutex;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
-/// What `hgmp run --transport inproc` says of a faulted mission until the engine plays faults
-/// in-process: the same check, the same words.
-pub const FAULTS_NEED_PROCESSES: &str =
-    "faults are signals to agent processes: they need --transport ipc";
+/// What `hgmp.sweep`, `hgmp.check` and the env say of a config with faults: only `hgmp.run`
+/// plays a fault plan (as `hgmp run --transport inproc` does).
+pub const FAULTS_ONLY_IN_RUN: &str =
+    "faults ([[faults]], [restart]) are played by hgmp.run only, not by hgmp.sweep or the env";
 
 /// The whole config of `path` (none: the paper's defaults) with `overrides` applied in order,
 /// as `hgmp run --config PATH --set ...` reads it.
@@ -29,23 +30,35 @@ pub fn parse(path: Option<&Path>, overrides: &[String]) -> Result<Mission, Strin
     parsed.map_err(|e| e.to_string())
 }
 
-/// The parameters of an in-process mission, checked as `hgmp run --transport inproc` checks
-/// them: the config, the `--fault` lines (each against this mission), and no fault at all
-/// (they need agent processes). What only a built world can tell (enough free tiles) is
-/// checked when the mission's world is built, with the same message ([`check_world`]).
-pub fn checked(
+/// The parameters of an in-process mission without faults, checked as `hgmp run --transport
+/// inproc` checks them. What only a built world can tell (enough free tiles) is checked when
+/// the mission's world is built, with the same message ([`check_world`]).
+pub fn checked(path: Option<&Path>, overrides: &[String]) -> Result<Params, String> {
+    let (params, plan) = checked_plan(path, overrides, &[])?;
+    match plan {
+        Some(_) => Err(FAULTS_ONLY_IN_RUN.to_string()),
+        None => Ok(params),
+    }
+}
+
+/// [`checked`] with the `--fault` lines (each checked against this mission): the parameters
+/// and the fault plan the mission plays (the config's `[[faults]]` and `[restart]` and these),
+/// the same plan as `hgmp run --transport inproc`'s; none when nothing is planned.
+pub fn checked_plan(
     path: Option<&Path>,
     overrides: &[String],
     faults: &[String],
-) -> Result<Params, String> {
+) -> Result<(Params, Option<FaultPlan>), String> {
     let mission = parse(path, overrides)?;
-    for f in faults {
-        hgmp_config::faults::parse_fault_for(f, &mission.params).map_err(|e| e.to_string())?;
-    }
-    if !faults.is_empty() || !mission.faults.is_empty() {
-        return Err(FAULTS_NEED_PROCESSES.to_string());
-    }
-    Ok(mission.params)
+    let specs = faults
+        .iter()
+        .map(|f| {
+            hgmp_config::faults::parse_fault_for(f, &mission.params).map_err(|e| e.to_string())
+        })
+        .collect::<Result<Vec<_>, _>>()?;
+    let team = mission.params.agents();
+    let plan = hgmp_config::faults::plan(&mission, &specs, &team);
+    Ok((mission.params.clone(), (!plan.is_empty()).then_some(plan)))
 }
 
 /// Build the world of `params` once, as `hgmp run` does before it starts anything.
@@ -68,8 +81,12 @@ pub fn allocator_error(e: AllocError) -> String {
 /// One mission to its end, as `hgmp run --transport inproc` runs it (the task-state invariant
 /// checked at every tick): the report as `--json` writes it. A world that cannot be built or
 /// an allocator not known here says so in the words of [`check_world`] and [`check_allocator`].
-fn run_one(params: &Params) -> Result<String, String> {
-    let report = hgmp_engine::run_inproc_observed(params, |_| {}).map_err(|e| match e {
+fn run_one(params: &Params, plan: Option<FaultPlan>) -> Result<String, String> {
+    let ran = match plan {
+        Some(plan) => hgmp_engine::run_inproc_faulted(params, plan, |_| {}),
+        None => hgmp_engine::run_inproc_observed(params, |_| {}),
+    };
+    let report = ran.map_err(|e| match e {
         EngineError::Alloc(e) => allocator_error(e),
         e => e.to_string(),
     })?;
@@ -105,11 +122,18 @@ pub fn run<'py>(
     faults: Vec<String>,
     allocator: Option<(String, Py<PyAny>)>,
 ) -> PyResult<Bound<'py, PyAny>> {
-    let params = checked(config.as_deref(), &overrides, &faults).map_err(bad_input)?;
+    let (params, plan) = checked_plan(config.as_deref(), &overrides, &faults).map_err(bad_input)?;
     let Some((name, object)) = allocator else {
-        let text = py.detach(|| run_one(&params)).map_err(bad_input)?;
+        let text = py.detach(|| run_one(&params, plan)).map_err(bad_input)?;
         return pyjson::loads(py, &text);
     };
+    if plan.is_some() {
+        return Err(bad_input(
+            "faults with a Python allocator are not played yet: run the faulted mission with a \
+             built-in allocator, or the allocator without faults"
+                .to_string(),
+        ));
+    }
     let (registry, failure) = PyAllocator { name, object }
         .registry(py)
         .map_err(bad_input)?;
@@ -139,7 +163,7 @@ fn run_python(params: &Params, registry: &Registry, failure: &Failure) -> Result
 #[pyfunction]
 #[pyo3(signature = (config, overrides))]
 pub fn check(config: Option<PathBuf>, overrides: Vec<String>) -> PyResult<()> {
-    let params = checked(config.as_deref(), &overrides, &[]).map_err(bad_input)?;
+    let params = checked(config.as_deref(), &overrides).map_err(bad_input)?;
     check_world(&params).map_err(bad_input)?;
     check_allocator(&params).map_err(bad_input)
 }
@@ -158,7 +182,7 @@ pub fn run_many<'py>(
 ) -> PyResult<Vec<Bound<'py, PyAny>>> {
     let params = runs
         .iter()
-        .map(|overrides| checked(config.as_deref(), overrides, &[]))
+        .map(|overrides| checked(config.as_deref(), overrides))
         .collect::<Result<Vec<_>, _>>()
         .map_err(bad_input)?;
     let texts = py
@@ -177,7 +201,7 @@ fn in_parallel(all: &[Params], threads: usize) -> Result<Vec<String>, String> {
                 loop {
                     let k = next.fetch_add(1, Ordering::Relaxed);
                     let Some(p) = all.get(k) else { break };
-                    let r = run_one(p);
+                    let r = run_one(p, None);
                     out.lock().unwrap_or_else(|e| e.into_inner())[k] = Some(r);
                 }
             });

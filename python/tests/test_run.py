@@ -66,7 +66,7 @@ BAD = [
     (["--set", "allocator=no way"], {"set": {"allocator": "no way"}}),
     (["--fault", "kill hunter:9 at=10"], {"faults": ["kill hunter:9 at=10"]}),
     (["--fault", "explode hunter:0"], {"faults": "explode hunter:0"}),
-    (["--fault", "kill gatherer:1 at=200"], {"faults": ["kill gatherer:1 at=200"]}),
+    (["--fault", "kill gatherer:1 at=2000"], {"faults": ["kill gatherer:1 at=2000"]}),
 ]
 
 
@@ -78,11 +78,17 @@ def test_bad_input_raises_value_error_with_the_cli_message(cli, args, kwargs):
     assert str(e.value) == expected
 
 
-def test_a_faulted_mission_is_refused_as_the_cli_refuses_it(cli):
-    expected = cli.error("run", "--transport", "inproc", "--fault", "kill gatherer:1 at=200")
-    assert expected == hgmp._hgmp.FAULTS_NEED_PROCESSES
-    with pytest.raises(ValueError, match="need --transport ipc"):
-        hgmp.run(faults="kill gatherer:1 at=200")
+def test_a_faulted_mission_is_the_cli_report(cli):
+    faults = ["kill gatherer:1 at=200", "kill random every=150"]
+    args = [a for f in faults for a in ("--fault", f)]
+    expected = cli.report("--seed", "3", *args)
+    assert hgmp.run(seed=3, faults=faults) == expected
+    assert expected["faults"] != hgmp.run(seed=3)["faults"]
+
+
+def test_sweep_refuses_faults_it_does_not_play(repo):
+    with pytest.raises(ValueError, match="hgmp.run only"):
+        hgmp.sweep(config=str(repo / "config/scenarios/chaos.toml"), seeds=[0])
 
 
 @pytest.mark.parametrize("seed, words", [(-1, "negative"), (2**63, "too large"), ("x", "not an integer")])
