@@ -2,8 +2,9 @@
 //! what the processes did, and reads what it asks for.
 
 use super::*;
+use crate::supervise::{BlockKind, Progress, WorldLine};
 use hgmp_config::faults::{RestartMode, RestartRule};
-use hgmp_model::fault_plan::{Cause, Skip};
+use hgmp_model::fault_plan::{Cause, SelfPlayed, Skip};
 use hgmp_model::faults::FaultEvent;
 use hgmp_model::params::Params;
 use std::os::unix::process::ExitStatusExt;

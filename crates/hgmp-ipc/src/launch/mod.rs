@@ -22,6 +22,7 @@ use std::time::{Duration, Instant};
 
 mod book;
 mod children;
+mod events;
 mod journal;
 mod pipe;
 mod procs;
