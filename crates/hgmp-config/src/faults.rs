@@ -211,6 +211,35 @@ fn fault(t: &Table, o: &Origin, entry: &str) -> Result<FaultSpec, ConfigError> {
             format!("target {target_text:?} is not allowed (allowed: {TARGETS})"),
         )
     })?;
+    let when = when(t, o, entry)?;
+    let duration = tick(t, "duration", o, entry)?;
+    let phase = phase(t, o, entry, kind)?;
+    match (kind, duration) {
+        (FaultKind::Silence, None) => {
+            return Err(err(o, entry, "a `silence` needs a `duration` (ticks)"));
+        }
+        (FaultKind::Kill | FaultKind::Crash | FaultKind::Continue | FaultKind::Rejoin, Some(_)) => {
+            return Err(err(
+                o,
+                entry,
+                format!("a `{}` takes no `duration`", kind.name()),
+            ));
+        }
+        (_, Some(0)) => return Err(err(o, entry, "`duration` = 0: at least 1 tick")),
+        _ => {}
+    }
+    Ok(FaultSpec {
+        kind,
+        target,
+        when,
+        duration,
+        phase,
+    })
+}
+
+/// When a `[[faults]]` entry fires: exactly one of `at`, `every` and `rate`, with `from` and
+/// `until` for the last two.
+fn when(t: &Table, o: &Origin, entry: &str) -> Result<When, ConfigError> {
     let (at, every) = (tick(t, "at", o, entry)?, tick(t, "every", o, entry)?);
     let rate = match t.get("rate") {
         None => None,
@@ -256,7 +285,11 @@ fn fault(t: &Table, o: &Origin, entry: &str) -> Result<FaultSpec, ConfigError> {
             ));
         }
     };
-    let duration = tick(t, "duration", o, entry)?;
+    Ok(when)
+}
+
+/// The phase before which a `kill` loses its agent (`observe` when not given).
+fn phase(t: &Table, o: &Origin, entry: &str, kind: FaultKind) -> Result<Cut, ConfigError> {
     let phase = match t.get("phase") {
         None => Cut::Observe,
         Some(_) if kind != FaultKind::Kill => {
@@ -274,27 +307,7 @@ fn fault(t: &Table, o: &Origin, entry: &str) -> Result<FaultSpec, ConfigError> {
         })?,
         Some(v) => return Err(err(o, entry, format!("`phase` = {v} is not a string"))),
     };
-    match (kind, duration) {
-        (FaultKind::Silence, None) => {
-            return Err(err(o, entry, "a `silence` needs a `duration` (ticks)"));
-        }
-        (FaultKind::Kill | FaultKind::Crash | FaultKind::Continue | FaultKind::Rejoin, Some(_)) => {
-            return Err(err(
-                o,
-                entry,
-                format!("a `{}` takes no `duration`", kind.name()),
-            ));
-        }
-        (_, Some(0)) => return Err(err(o, entry, "`duration` = 0: at least 1 tick")),
-        _ => {}
-    }
-    Ok(FaultSpec {
-        kind,
-        target,
-        when,
-        duration,
-        phase,
-    })
+    Ok(phase)
 }
 
 /// `--fault "KIND TARGET key=value..."`.
