@@ -203,38 +203,9 @@ pub fn run(args: RunArgs, registry: &hgmp_engine::alloc::Registry) -> Result<(),
     let mut world_failed = None;
     let (report, digests, book) = match args.transport {
         TransportKind::Inproc => {
-            let mut digests = String::new();
-            let mut recorder = match &args.files.record {
-                Some(path) => Some(start_recording(path, &params, "inproc")?),
-                None => None,
-            };
-            let mut last = None;
-            let want_digests = args.files.digests.is_some();
-            let on_tick = |w: &hgmp_model::world::World| {
-                timings.tick_done(&mut last);
-                // The digest hashes every task each tick (~10% of a paper mission): only
-                // when asked for.
-                if want_digests {
-                    digests.push_str(&hgmp_engine::digest_line(w));
-                }
-                if let Some(r) = &mut recorder {
-                    r.tick(w);
-                }
-            };
-            let plan = inproc_plan(mission, &faults, args.restart.as_deref())?;
-            let report = match plan {
-                Some(plan) => hgmp_engine::run_inproc_faulted_in(&params, registry, plan, on_tick),
-                None => hgmp_engine::run_inproc_observed_in(&params, registry, on_tick),
-            }
-            .map_err(|e| Failure::Input(e.to_string()))?;
-            if let (Some(r), Some(path)) = (recorder, &args.files.record) {
-                r.finish(&params, &report)
-                    .with_context(|| format!("writing the recording {}", path.display()))?;
-            }
-            if let Some(at) = last {
-                timings.mark_at("last_tick", at);
-            }
-            (report, digests, Some(timings.take()))
+            let (report, digests, book) =
+                run_inproc(&args, mission, &params, &faults, registry, &timings)?;
+            (report, digests, Some(book))
         }
         TransportKind::Ipc => {
             let (report, launched) = run_ipc(&args, &params, faults, remote, timings)?;
@@ -259,6 +230,50 @@ pub fn run(args: RunArgs, registry: &hgmp_engine::alloc::Registry) -> Result<(),
         return Err(Failure::Degraded(summary::degraded_message(&report)));
     }
     Ok(())
+}
+
+/// The mission in-process: its report, its digests (when asked for) and the timings book; the
+/// recording written as it goes.
+fn run_inproc(
+    args: &RunArgs,
+    mission: hgmp_config::Mission,
+    params: &Params,
+    faults: &[hgmp_model::faults::FaultSpec],
+    registry: &hgmp_engine::alloc::Registry,
+    timings: &Timings,
+) -> Result<(Report, String, hgmp_ipc::timings::Book), Failure> {
+    let mut digests = String::new();
+    let mut recorder = match &args.files.record {
+        Some(path) => Some(start_recording(path, params, "inproc")?),
+        None => None,
+    };
+    let mut last = None;
+    let want_digests = args.files.digests.is_some();
+    let on_tick = |w: &hgmp_model::world::World| {
+        timings.tick_done(&mut last);
+        // The digest hashes every task each tick (~10% of a paper mission): only
+        // when asked for.
+        if want_digests {
+            digests.push_str(&hgmp_engine::digest_line(w));
+        }
+        if let Some(r) = &mut recorder {
+            r.tick(w);
+        }
+    };
+    let plan = inproc_plan(mission, faults, args.restart.as_deref())?;
+    let report = match plan {
+        Some(plan) => hgmp_engine::run_inproc_faulted_in(params, registry, plan, on_tick),
+        None => hgmp_engine::run_inproc_observed_in(params, registry, on_tick),
+    }
+    .map_err(|e| Failure::Input(e.to_string()))?;
+    if let (Some(r), Some(path)) = (recorder, &args.files.record) {
+        r.finish(params, &report)
+            .with_context(|| format!("writing the recording {}", path.display()))?;
+    }
+    if let Some(at) = last {
+        timings.mark_at("last_tick", at);
+    }
+    Ok((report, digests, timings.take()))
 }
 
 /// The fault plan an in-process mission plays (the config's `[[faults]]` and `[restart]`,
