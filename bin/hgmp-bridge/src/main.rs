@@ -4,7 +4,6 @@
 //! so that `hgmp` itself never links Zenoh (docs/architecture.md, "The bridge, a process of its
 //! own"). Bad input exits with code 2 and a message naming what is wrong; other failures with 1.
 
-mod logging;
 mod parent;
 mod watch;
 
@@ -191,7 +190,8 @@ fn main() -> ExitCode {
         Command::Watch(w) => &w.common,
     };
     let parent = Parent::new(common.parent);
-    let span = logging::init(&common.log_name, common.log_dir.as_deref(), common.launched);
+    let span = hgmp_log::init(&common.log_name, common.log_dir.as_deref(), common.launched)
+        .map_err(|e| Failure::Input(e.to_string()));
     let result = span.and_then(|_span| match cli.command {
         Command::World(w) => world(w, &parent),
         Command::Agents(a) => host(a, &parent),

@@ -172,6 +172,17 @@ fn world_inner(cmd: WorldCmd) -> Result<(), Failure> {
     // Losses and missed deadlines were logged as they happened (a warning each), and are in the
     // report's `degraded` lines, which the exit message gives: nothing more to say here.
     let recorder = duties.finish();
+    world_ending(&cmd, out, recorder)
+}
+
+/// After the last tick: the recording closed, the report handed to the launcher or written to
+/// the user's files, the summary, and the exit that says how the mission went.
+fn world_ending(
+    cmd: &WorldCmd,
+    out: hgmp_ipc::world::WorldOutcome,
+    recorder: Option<hgmp_ipc::world::duties::FileRecorder>,
+) -> Result<(), Failure> {
+    let launched = cmd.launched;
     if let (Some(r), Some(path)) = (recorder, &cmd.files.record) {
         r.finish(&out.params, &out.report)
             .map_err(|e| Failure::Run(anyhow::anyhow!("writing {}: {e}", path.display())))?;

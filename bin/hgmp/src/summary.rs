@@ -15,6 +15,37 @@ fn num(x: f64) -> String {
 
 /// Per-agent and mission tables, as text.
 pub fn render(params: &Params, report: &Report) -> String {
+    let agents = agents_table(report);
+    let mission = mission_table(report);
+    let mut out = String::new();
+    let _ = writeln!(
+        out,
+        "HGMP mission: {}x{} grid, {} agents, {} tasks, q_max {}, rho_h/rho_g {}",
+        params.grid_width,
+        params.grid_height,
+        params.agent_count(),
+        params.tasks,
+        params.gatherer_queue,
+        if params.rho_gatherer > 0.0 {
+            num(params.rho_hunter / params.rho_gatherer)
+        } else {
+            "inf".into()
+        }
+    );
+    let _ = writeln!(out, "{agents}");
+    let _ = writeln!(out, "{mission}");
+    let _ = writeln!(
+        out,
+        "eta = tasks / cost; an agent with no task and no cost has eta 0."
+    );
+    if let Some(why) = why_nothing_gathered(params, report) {
+        let _ = writeln!(out, "{why}");
+    }
+    out
+}
+
+/// One row per agent; a status column only when an agent was lost.
+fn agents_table(report: &Report) -> Table {
     let mut agents = Table::new();
     agents.load_style(UTF8_FULL_CONDENSED);
     // Which agents were lost, and when, only when one was.
@@ -52,6 +83,11 @@ pub fn render(params: &Params, report: &Report) -> String {
         }
         agents.add_row(row);
     }
+    agents
+}
+
+/// The mission's figures, with the faults' and the network's rows when there were any.
+fn mission_table(report: &Report) -> Table {
     let m = &report.mission;
     let mut mission = Table::new();
     mission.load_style(UTF8_FULL_CONDENSED);
@@ -91,7 +127,24 @@ pub fn render(params: &Params, report: &Report) -> String {
             format!("{:.3}", m.authors_score),
         ),
     ];
-    let f = &report.faults;
+    rows.extend(fault_rows(report));
+    rows.extend(comms_rows(report));
+    if !report.complete {
+        rows.push(("complete", "no: interrupted".into()));
+    }
+    if !report.degraded.is_empty() {
+        rows.push(("degraded", report.degraded.join("\n")));
+    }
+    for (k, v) in rows {
+        mission.add_row([k.to_string(), v]);
+    }
+    mission
+}
+
+/// The faults' rows, none for a mission without faults.
+fn fault_rows(report: &Report) -> Vec<(&'static str, String)> {
+    let (m, f) = (&report.mission, &report.faults);
+    let mut rows = Vec::new();
     if m.agents_lost > 0 || f.injected > 0 {
         let t = &report.tasks;
         rows.extend([
@@ -113,7 +166,13 @@ pub fn render(params: &Params, report: &Report) -> String {
             ),
         ]);
     }
-    if let Some(c) = &m.comms {
+    rows
+}
+
+/// The imperfect network's rows, none on the perfect network.
+fn comms_rows(report: &Report) -> Vec<(&'static str, String)> {
+    let mut rows = Vec::new();
+    if let Some(c) = &report.mission.comms {
         let k = &c.total;
         rows.extend([
             (
@@ -130,40 +189,7 @@ pub fn render(params: &Params, report: &Report) -> String {
             ),
         ]);
     }
-    if !report.complete {
-        rows.push(("complete", "no: interrupted".into()));
-    }
-    if !report.degraded.is_empty() {
-        rows.push(("degraded", report.degraded.join("\n")));
-    }
-    for (k, v) in rows {
-        mission.add_row([k.to_string(), v]);
-    }
-    let mut out = String::new();
-    let _ = writeln!(
-        out,
-        "HGMP mission: {}x{} grid, {} agents, {} tasks, q_max {}, rho_h/rho_g {}",
-        params.grid_width,
-        params.grid_height,
-        params.agent_count(),
-        params.tasks,
-        params.gatherer_queue,
-        if params.rho_gatherer > 0.0 {
-            num(params.rho_hunter / params.rho_gatherer)
-        } else {
-            "inf".into()
-        }
-    );
-    let _ = writeln!(out, "{agents}");
-    let _ = writeln!(out, "{mission}");
-    let _ = writeln!(
-        out,
-        "eta = tasks / cost; an agent with no task and no cost has eta 0."
-    );
-    if let Some(why) = why_nothing_gathered(params, report) {
-        let _ = writeln!(out, "{why}");
-    }
-    out
+    rows
 }
 
 /// For a mission that gathered nothing, one line saying why, from what the report counted, so

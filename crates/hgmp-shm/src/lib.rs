@@ -28,6 +28,7 @@ mod nodes;
 mod ports;
 mod services;
 mod stale;
+mod stillborn;
 mod sweep;
 mod wire;
 
@@ -53,5 +54,6 @@ pub use services::{
     open_slices, open_up, open_up_all, up_shard,
 };
 pub use stale::port_or_clean;
+pub use stillborn::watch as watch_stillborn;
 pub use sweep::{Kept, Sweep, Swept, sweep};
 pub use wire::fits;

@@ -162,11 +162,13 @@ pub fn census(config: &Config) -> Census {
 /// Remove the stale resources of the dead nodes of the mission of `config` (iceoryx2's
 /// dead-node cleanup).
 pub(crate) fn remove_dead(config: &Config) {
-    let _ = Node::<S>::list(config, |state| {
-        if let NodeState::Dead(view) = state {
-            let _ = view.try_remove_stale_resources();
-        }
-        CallbackProgression::Continue
+    crate::stillborn::watch(config, || {
+        let _ = Node::<S>::list(config, |state| {
+            if let NodeState::Dead(view) = state {
+                let _ = view.try_remove_stale_resources();
+            }
+            CallbackProgression::Continue
+        });
     });
 }
 

@@ -11,8 +11,11 @@ use std::time::Duration;
 const RETRIES: u32 = 8;
 
 /// Create a port with `create`; while that fails, remove the stale resources of the service's
-/// dead nodes and try again (bounded: about 150 ms in all).
+/// dead nodes and try again (bounded: about 150 ms in all, and a file a dead process left half
+/// made does not hold the cleanup: `stillborn.rs`). `node`: this process's, for the mission's
+/// config.
 pub fn port_or_clean<F: PortFactory, T, E>(
+    node: &iceoryx2::node::Node<crate::S>,
     factory: &F,
     mut create: impl FnMut(&F) -> Result<T, E>,
 ) -> Result<T, E> {
@@ -21,7 +24,9 @@ pub fn port_or_clean<F: PortFactory, T, E>(
         if last.is_ok() {
             break;
         }
-        let _ = factory.try_cleanup_dead_nodes();
+        crate::stillborn::watch(node.config(), || {
+            let _ = factory.try_cleanup_dead_nodes();
+        });
         if attempt > 0 {
             std::thread::sleep(Duration::from_millis(u64::from(attempt) * 5));
         }

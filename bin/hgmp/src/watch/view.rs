@@ -3,7 +3,7 @@
 
 use super::state::{RECENT, WatchState};
 use hgmp_model::messages::Role;
-use hgmp_record::format::TaskStateRec;
+use hgmp_record::format::{AgentFrame, Frame, TaskStateRec};
 use ratatui::Terminal;
 use ratatui::backend::TestBackend;
 use ratatui::layout::{Constraint, Layout, Rect};
@@ -208,29 +208,7 @@ impl WatchState {
                 .zip(&self.agents)
                 .enumerate()
                 .map(|(slot, (a, id))| {
-                    let queue = f
-                        .tasks
-                        .iter()
-                        .filter(|t| t.state == TaskStateRec::Assigned(slot as u32))
-                        .count();
-                    let state = match (a.alive, id.role, a.holding) {
-                        (false, _, _) => "lost".to_string(),
-                        (_, Role::Hunter, Some(t)) => {
-                            let since = f
-                                .board
-                                .iter()
-                                .find(|b| b.task == t)
-                                .map_or(String::new(), |b| {
-                                    format!(", waiting {}", f.tick.saturating_sub(b.first_posted))
-                                });
-                            format!("holds task {t}{since}")
-                        }
-                        (_, Role::Hunter, None) => "exploring".into(),
-                        (_, Role::Gatherer, _) if queue > 0 => format!("gathering, plan {queue}"),
-                        (_, Role::Gatherer, _) => "idle".into(),
-                        (_, Role::Generalist, Some(t)) => format!("to task {t}"),
-                        (_, Role::Generalist, None) => "exploring".into(),
-                    };
+                    let state = agent_state(f, slot, a, id.role);
                     let eta = hgmp_model::metrics::effectiveness(a.tasks, a.cost);
                     let colour = match (a.alive, id.role) {
                         (false, _) => GREY,
@@ -306,6 +284,34 @@ pub fn screen_text(state: &WatchState, cols: u16, rows: u16) -> String {
         out.push('\n');
     }
     out
+}
+
+/// What an agent is doing, in words: lost, exploring, holding a task (and how long it has
+/// waited on the board), gathering with a plan of n tasks, or idle.
+fn agent_state(f: &Frame, slot: usize, a: &AgentFrame, role: Role) -> String {
+    let queue = f
+        .tasks
+        .iter()
+        .filter(|t| t.state == TaskStateRec::Assigned(slot as u32))
+        .count();
+    match (a.alive, role, a.holding) {
+        (false, _, _) => "lost".to_string(),
+        (_, Role::Hunter, Some(t)) => {
+            let since = f
+                .board
+                .iter()
+                .find(|b| b.task == t)
+                .map_or(String::new(), |b| {
+                    format!(", waiting {}", f.tick.saturating_sub(b.first_posted))
+                });
+            format!("holds task {t}{since}")
+        }
+        (_, Role::Hunter, None) => "exploring".into(),
+        (_, Role::Gatherer, _) if queue > 0 => format!("gathering, plan {queue}"),
+        (_, Role::Gatherer, _) => "idle".into(),
+        (_, Role::Generalist, Some(t)) => format!("to task {t}"),
+        (_, Role::Generalist, None) => "exploring".into(),
+    }
 }
 
 #[cfg(test)]

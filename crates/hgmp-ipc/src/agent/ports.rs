@@ -72,7 +72,7 @@ impl HunterPorts {
         if slot.is_none() {
             let deadline = Instant::now() + LATE_OPEN;
             let rr = hgmp_shm::open_gatherer(node, &o.env, j, deadline)?;
-            let client = hgmp_shm::port_or_clean(&rr, |f| f.client_builder().create())
+            let client = hgmp_shm::port_or_clean(node, &rr, |f| f.client_builder().create())
                 .map_err(|e| IpcError::iox("client", e))?;
             let gs = o
                 .params
@@ -148,13 +148,13 @@ impl Ports {
         let obs = hgmp_shm::open_slices::<ObservationWire>(node, env, "obs", deadline)?;
         let board = hgmp_shm::open_slices::<BoardItem>(node, env, "board", deadline)?;
         let up = hgmp_shm::open_up(node, env, slot, params.agents().len(), deadline)?;
-        let phase_sub = hgmp_shm::port_or_clean(&phase, |f| f.subscriber_builder().create())
+        let phase_sub = hgmp_shm::port_or_clean(node, &phase, |f| f.subscriber_builder().create())
             .map_err(|e| port("phase", &e))?;
-        let obs_sub = hgmp_shm::port_or_clean(&obs, |f| f.subscriber_builder().create())
+        let obs_sub = hgmp_shm::port_or_clean(node, &obs, |f| f.subscriber_builder().create())
             .map_err(|e| port("obs", &e))?;
-        let board_sub = hgmp_shm::port_or_clean(&board, |f| f.subscriber_builder().create())
+        let board_sub = hgmp_shm::port_or_clean(node, &board, |f| f.subscriber_builder().create())
             .map_err(|e| port("board", &e))?;
-        let up_pub = hgmp_shm::port_or_clean(&up, |f| f.publisher_builder().create())
+        let up_pub = hgmp_shm::port_or_clean(node, &up, |f| f.publisher_builder().create())
             .map_err(|e| port("up", &e))?;
         let world_bell = hgmp_shm::bell(node, env, Door::World, deadline)?;
         let waiter = hgmp_shm::Bells::open(env, deadline)?.waiter(Door::Slot(slot));
@@ -172,7 +172,7 @@ impl Ports {
             Role::Hunter => {
                 let ready = hgmp_shm::open_pubsub::<ReadinessWire>(node, env, "ready", deadline)?;
                 let ready_sub =
-                    hgmp_shm::port_or_clean(&ready, |f| f.subscriber_builder().create())
+                    hgmp_shm::port_or_clean(node, &ready, |f| f.subscriber_builder().create())
                         .map_err(|e| port("ready", &e))?;
                 factories.push(Box::new(ready));
                 hunter = Some(HunterPorts {
@@ -182,11 +182,12 @@ impl Ports {
             }
             Role::Gatherer => {
                 let ready = hgmp_shm::open_pubsub::<ReadinessWire>(node, env, "ready", deadline)?;
-                let ready_pub = hgmp_shm::port_or_clean(&ready, |f| f.publisher_builder().create())
-                    .map_err(|e| port("ready", &e))?;
+                let ready_pub =
+                    hgmp_shm::port_or_clean(node, &ready, |f| f.publisher_builder().create())
+                        .map_err(|e| port("ready", &e))?;
                 factories.push(Box::new(ready));
                 let rr = hgmp_shm::open_gatherer(node, env, me.index, deadline)?;
-                let server = hgmp_shm::port_or_clean(&rr, |f| f.server_builder().create())
+                let server = hgmp_shm::port_or_clean(node, &rr, |f| f.server_builder().create())
                     .map_err(|e| match e {
                         // The gatherer's one server is another process's.
                         iceoryx2::service::port_factory::server::ServerCreateError::ExceedsMaxSupportedServers => {
@@ -207,7 +208,7 @@ impl Ports {
                 if params.route() == hgmp_model::params::TaskRoute::Claims {
                     let peer = hgmp_shm::open_slices::<PeerWire>(node, env, "peer", deadline)?;
                     peer_pub = Some(
-                        hgmp_shm::port_or_clean(&peer, |f| {
+                        hgmp_shm::port_or_clean(node, &peer, |f| {
                             f.publisher_builder()
                                 .initial_max_slice_len(hgmp_model::limits::MAX_PEER_ENTRIES)
                                 .allocation_strategy(AllocationStrategy::PowerOfTwo)
@@ -216,7 +217,7 @@ impl Ports {
                         .map_err(|e| port("peer", &e))?,
                     );
                     peer_sub = Some(
-                        hgmp_shm::port_or_clean(&peer, |f| f.subscriber_builder().create())
+                        hgmp_shm::port_or_clean(node, &peer, |f| f.subscriber_builder().create())
                             .map_err(|e| port("peer", &e))?,
                     );
                     factories.push(Box::new(peer));

@@ -304,15 +304,18 @@ impl IpcWorld {
     /// Joined slots whose iceoryx2 node is dead (their stale resources removed).
     fn dead_nodes(&self) -> Vec<usize> {
         let mut dead = Vec::new();
-        let _ = Node::<S>::list(self.node.config(), |state| {
-            if let iceoryx2::node::NodeState::Dead(v) = &state {
-                let id = iceoryx2::node::NodeView::id(v).value();
-                if let Some(slot) = self.roster.slot_of_node(id) {
-                    dead.push(slot);
+        // A dead process may have left a file half made, on which iceoryx2 would wait forever.
+        hgmp_shm::watch_stillborn(self.node.config(), || {
+            let _ = Node::<S>::list(self.node.config(), |state| {
+                if let iceoryx2::node::NodeState::Dead(v) = &state {
+                    let id = iceoryx2::node::NodeView::id(v).value();
+                    if let Some(slot) = self.roster.slot_of_node(id) {
+                        dead.push(slot);
+                    }
+                    let _ = v.clone().try_remove_stale_resources();
                 }
-                let _ = v.clone().try_remove_stale_resources();
-            }
-            CallbackProgression::Continue
+                CallbackProgression::Continue
+            });
         });
         dead
     }

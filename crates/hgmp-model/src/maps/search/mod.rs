@@ -189,6 +189,27 @@ impl Searcher {
         self.reached[t as usize] == self.generation
     }
 
+    /// Dijkstra's step from the settled tile `u` to the neighbours that `enter` lets in: a
+    /// shorter distance replaces the tile's distance and first step, an equal one (within
+    /// EPSILON) keeps the lower first step, so ties go to the lowest first step.
+    fn relax(&mut self, grid: &Grid, start: Tile, u: Tile, enter: &impl Fn(Tile) -> bool) {
+        let (du, fu) = (self.dist[u as usize], self.first[u as usize]);
+        for (n, cost) in grid.neighbors(u) {
+            let ni = n as usize;
+            if self.settled[ni] == self.generation || !enter(n) {
+                continue;
+            }
+            let dn = du + cost;
+            let fn_ = if u == start { n } else { fu };
+            if !self.is_reached(n) || dn < self.dist[ni] - EPSILON {
+                self.reach(n, dn, fn_);
+                self.heap.push(Open { dist: dn, tile: n });
+            } else if dn <= self.dist[ni] + EPSILON && fn_ < self.first[ni] {
+                self.first[ni] = fn_;
+            }
+        }
+    }
+
     /// Breadth-first, layer by layer. Neighbours are expanded in ascending order and a tile
     /// keeps the first step of the first parent that reaches it, so (by induction over the
     /// layers, whose queue order is sorted by first step) it holds the lowest first step of any
@@ -269,21 +290,7 @@ impl Searcher {
                 best = Some((u, du));
                 continue;
             }
-            let fu = self.first[ui];
-            for (n, cost) in grid.neighbors(u) {
-                let ni = n as usize;
-                if self.settled[ni] == self.generation || !passable(n) {
-                    continue;
-                }
-                let dn = du + cost;
-                let fn_ = if u == start { n } else { fu };
-                if !self.is_reached(n) || dn < self.dist[ni] - EPSILON {
-                    self.reach(n, dn, fn_);
-                    self.heap.push(Open { dist: dn, tile: n });
-                } else if dn <= self.dist[ni] + EPSILON && fn_ < self.first[ni] {
-                    self.first[ni] = fn_;
-                }
-            }
+            self.relax(grid, start, u, &passable);
         }
         best.map(|(goal, _)| Found {
             goal,

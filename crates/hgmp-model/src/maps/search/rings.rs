@@ -316,21 +316,7 @@ impl Searcher {
                     continue;
                 }
             }
-            let fu = self.first[ui];
-            for (n, cost) in grid.neighbors(u) {
-                let ni = n as usize;
-                if self.settled[ni] == self.generation || !enter(n) {
-                    continue;
-                }
-                let dn = du + cost;
-                let fn_ = if u == start { n } else { fu };
-                if !self.is_reached(n) || dn < self.dist[ni] - EPSILON {
-                    self.reach(n, dn, fn_);
-                    self.heap.push(Open { dist: dn, tile: n });
-                } else if dn <= self.dist[ni] + EPSILON && fn_ < self.first[ni] {
-                    self.first[ni] = fn_;
-                }
-            }
+            self.relax(grid, start, u, &enter);
         }
         best.map(|(_, goal, _)| goal)
     }
