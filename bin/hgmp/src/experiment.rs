@@ -1,6 +1,6 @@
 //! `hgmp experiment NAME` runs E1-E5 of SPEC section 11 (or `all`), E6 (`comms`, section 12),
-//! E8 (`baselines`: every allocator against the paper's scheme) or the robustness of the paper's
-//! claims in parallel and writes each one's CSV and JSON summary;
+//! E7 (`faults`: agents lost), E8 (`baselines`: every allocator against the paper's scheme) or
+//! the robustness of the paper's claims in parallel and writes each one's CSV and JSON summary;
 //! `hgmp experiment merge DIR...` joins the outputs of `--shard` runs.
 
 use std::path::PathBuf;
@@ -14,8 +14,8 @@ use crate::run::TransportKind;
 
 use crate::Failure;
 
-/// Run the experiments of SPEC section 11 (E1-E5) and section 12 (E6) and write their CSV and
-/// JSON files, or merge the outputs of shards.
+/// Run the experiments of SPEC section 11 (E1-E5), section 12 (E6), E7 (agent loss) or E8 (the
+/// allocators) and write their CSV and JSON files, or merge the outputs of shards.
 ///
 /// NAME is fairness (E1), margins-gatherer (E2), margins-hunter (E3), queue (E4),
 /// single-type (E5), all (E1-E5), comms (E6: latency, loss and range of the negotiation),
@@ -39,7 +39,7 @@ pub struct ExperimentArgs {
     /// Missions per setup of E1, E4 and E5: seeds 0..N-1 [default: 200].
     #[arg(long, value_name = "N", conflicts_with = "seeds")]
     pub missions: Option<u64>,
-    /// Missions per cell of the E2, E3, E6 and E8 sweeps: seeds 0..N-1 [default: 20].
+    /// Missions per cell of the E2, E3, E6, E7 and E8 sweeps: seeds 0..N-1 [default: 20].
     #[arg(long, value_name = "N", conflicts_with = "seeds")]
     pub cells: Option<u64>,
     /// The seeds of every setup and sweep cell: A..B (A to B-1) or A..=B.
@@ -171,7 +171,7 @@ pub fn experiment(args: ExperimentArgs) -> Result<(), Failure> {
         let results = if faults {
             let o = crate::experiment_faults::options(&args)?;
             hgmp_lab::faults::run(&o, jobs, &on_progress).map(|files| hgmp_lab::Results {
-                robustness: files,
+                faults: files,
                 ..Default::default()
             })
         } else if robustness {

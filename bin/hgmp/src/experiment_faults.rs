@@ -1,5 +1,6 @@
 //! `hgmp experiment faults` (E7): agents killed at a rate, restarted by a policy, a recovery
-//! window for a lost gatherer's tasks; in-process, with the faults played at their ticks.
+//! window for a lost gatherer's tasks; in-process, with the faults played at their ticks. Its
+//! `--shard` outputs join with `hgmp experiment merge` as the other sweeps'.
 
 use crate::Failure;
 use crate::experiment::ExperimentArgs;
@@ -9,7 +10,6 @@ use crate::run::TransportKind;
 fn refuse_others(args: &ExperimentArgs) -> Result<(), Failure> {
     let given = [
         ("--missions", args.missions.is_some()),
-        ("--shard", args.shard.is_some()),
         ("--transport ipc", args.transport != TransportKind::Inproc),
         ("--degree", args.degree.is_some()),
         ("--d0", args.d0.is_some()),
@@ -19,7 +19,7 @@ fn refuse_others(args: &ExperimentArgs) -> Result<(), Failure> {
     if let Some((flag, _)) = given.iter().find(|g| g.1) {
         return Err(Failure::Input(format!(
             "`faults` (E7) does not take {flag}: it takes --config, --set, --cells or --seeds \
-             (seeds per cell, default 20), --jobs and --out"
+             (seeds per cell, default 20), --shard, --jobs and --out"
         )));
     }
     if !args.dirs.is_empty() {
@@ -41,9 +41,14 @@ pub fn options(args: &ExperimentArgs) -> Result<hgmp_lab::faults::Options, Failu
     if let Some(n) = args.cells {
         seeds = hgmp_lab::SeedRange::first(n).map_err(crate::experiment::failure)?;
     }
+    let shard = match &args.shard {
+        Some(text) => Some(text.parse().map_err(crate::experiment::failure)?),
+        None => None,
+    };
     Ok(hgmp_lab::faults::Options {
         config: args.config.clone(),
         overrides: args.overrides.clone(),
         seeds,
+        shard,
     })
 }

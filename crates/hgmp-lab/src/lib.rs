@@ -1,8 +1,8 @@
-//! The experiments of SPEC section 11 (E1-E5) and E6 (section 12's network), and the robustness
-//! of the paper's claims to the SPEC's alternative readings: plan the missions of each, run them
-//! in parallel, write one CSV row per mission and a JSON summary of the statistics; merge shards'
-//! outputs into the files of one run. Missions are pure functions of their parameters, so outputs
-//! are too.
+//! The experiments of SPEC section 11 (E1-E5), E6 (section 12's network), E7 (agent loss), E8
+//! (the allocators) and the robustness of the paper's claims to the SPEC's alternative readings:
+//! plan the missions of each, run them in parallel, write one CSV row per mission and a JSON
+//! summary of the statistics; merge shards' outputs into the files of one run. Missions are pure
+//! functions of their parameters, so outputs are too.
 #![forbid(unsafe_code)]
 
 pub mod bootstrap;
@@ -14,6 +14,7 @@ pub mod figures;
 pub mod fit;
 pub mod gathers;
 pub mod output;
+pub mod paired;
 pub mod plan;
 pub mod report;
 pub mod robustness;
@@ -32,13 +33,14 @@ pub use runner::{Mission, Progress, Ran};
 pub use seeds::{SeedRange, Shard};
 
 /// What a run or a merge gives: each experiment's files, `report.md` (the paper's claims
-/// beside this run's values) when the five experiments are all there and the run is whole, and
-/// the robustness run's files (names with their folder, `robustness/...`).
+/// beside this run's values) when the five experiments are all there and the run is whole, the
+/// robustness run's files (names with their folder, `robustness/...`) and E7's (`faults.*`).
 #[derive(Debug, Default, PartialEq)]
 pub struct Results {
     pub experiments: Vec<(Experiment, Files)>,
     pub report: Option<String>,
     pub robustness: Files,
+    pub faults: Files,
 }
 
 impl Results {
@@ -69,6 +71,7 @@ fn results(outcomes: &[output::Outcome]) -> Result<Results, LabError> {
         experiments,
         report,
         robustness: Files::new(),
+        faults: Files::new(),
     })
 }
 
@@ -108,20 +111,23 @@ pub fn run_with(
     results(&outcomes)
 }
 
-/// Merge the shards' outputs in `dirs` into the files of whole runs (experiments' and a
-/// robustness run's).
+/// Merge the shards' outputs in `dirs` into the files of whole runs (experiments', a
+/// robustness run's and E7's).
 pub fn merge(dirs: &[PathBuf]) -> Result<Results, LabError> {
     let outcomes = output::merge(dirs)?;
     let robust = robustness::merge(dirs)?;
-    if outcomes.is_empty() && robust.is_none() {
+    let faults = faults::merge(dirs)?;
+    if outcomes.is_empty() && robust.is_none() && faults.is_none() {
         let names: Vec<String> = dirs.iter().map(|d| d.display().to_string()).collect();
         return Err(LabError::Merge(format!(
-            "no experiment summary (fairness.json, queue.json, robustness.json, ...) in {}",
+            "no experiment summary (fairness.json, queue.json, robustness.json, faults.json, \
+             ...) in {}",
             names.join(", ")
         )));
     }
     let mut r = results(&outcomes)?;
     r.robustness = robust.unwrap_or_default();
+    r.faults = faults.unwrap_or_default();
     Ok(r)
 }
 
@@ -139,5 +145,6 @@ pub fn write(dir: &Path, results: &Results) -> Result<Vec<PathBuf>, LabError> {
         )?);
     }
     paths.extend(output::write(dir, &results.robustness)?);
+    paths.extend(output::write(dir, &results.faults)?);
     Ok(paths)
 }

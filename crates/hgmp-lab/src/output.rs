@@ -197,9 +197,35 @@ pub fn merge(dirs: &[PathBuf]) -> Result<Vec<Outcome>, LabError> {
 }
 
 fn merge_one(experiment: Experiment, dirs: &[&PathBuf]) -> Result<Outcome, LabError> {
-    let mut shards: Vec<(ShardInfo, &PathBuf, SummaryIn)> = Vec::new();
+    let mut shards = read_shards(experiment.name(), dirs)?;
+    let mut tables = Vec::new();
+    for (name, keys) in experiment.tables() {
+        tables.push(join_tables(&name, keys, &shards)?);
+    }
+    let s = shards.swap_remove(0);
+    Ok(Outcome {
+        experiment,
+        settings: s.settings,
+        shard: None,
+        base_config: s.base_config,
+        tables,
+    })
+}
+
+/// What a shard's summary `NAME.json` says of the run it is part of.
+pub(crate) struct ShardSummary {
+    pub dir: PathBuf,
+    pub shard: ShardInfo,
+    pub settings: RunSettings,
+    pub base_config: serde_json::Value,
+}
+
+/// The summaries `NAME.json` in `dirs`, in shard order, checked to be shards 1..N of one run
+/// (the same settings, config and version; each once, with its slice of the seeds).
+pub(crate) fn read_shards(name: &str, dirs: &[&PathBuf]) -> Result<Vec<ShardSummary>, LabError> {
+    let mut shards: Vec<(ShardSummary, String)> = Vec::new();
     for dir in dirs {
-        let path = dir.join(format!("{}.json", experiment.name()));
+        let path = dir.join(format!("{name}.json"));
         let s: SummaryIn = serde_json::from_str(&read(&path)?).map_err(|e| LabError::BadFile {
             path: path.clone(),
             reason: format!("not an experiment summary: {e}"),
@@ -208,57 +234,59 @@ fn merge_one(experiment: Experiment, dirs: &[&PathBuf]) -> Result<Outcome, LabEr
             path: path.clone(),
             reason,
         };
-        if s.experiment != experiment.name() {
+        if s.experiment != name {
             return Err(bad(format!("holds experiment `{}`", s.experiment)));
         }
         let Some(shard) = s.shard else {
             return Err(bad("the output of a whole run, not of a shard".into()));
         };
-        shards.push((shard, dir, s));
+        let summary = ShardSummary {
+            dir: dir.to_path_buf(),
+            shard,
+            settings: s.settings,
+            base_config: s.base_config,
+        };
+        shards.push((summary, s.hgmp_version));
     }
-    shards.sort_by_key(|s| s.0.index);
-    let first = &shards[0];
-    let count = first.0.count;
-    for (shard, dir, s) in &shards {
+    shards.sort_by_key(|s| s.0.shard.index);
+    let (first, version) = &shards[0];
+    let count = first.shard.count;
+    for (s, v) in &shards {
         let differs = |what: &str| {
             LabError::Merge(format!(
-                "{}: {} of {} differs from that of {}",
-                experiment.name(),
-                what,
-                dir.display(),
-                first.1.display()
+                "{name}: {what} of {} differs from that of {}",
+                s.dir.display(),
+                first.dir.display()
             ))
         };
-        if s.settings != first.2.settings {
+        if s.settings != first.settings {
             return Err(differs("the settings"));
         }
-        if s.base_config != first.2.base_config {
+        if s.base_config != first.base_config {
             return Err(differs("the config"));
         }
-        if s.hgmp_version != first.2.hgmp_version {
+        if v != version {
             return Err(differs("the hgmp version"));
         }
-        if shard.count != count {
+        if s.shard.count != count {
             return Err(differs("the shard count"));
         }
         let expected = s.settings.seeds.shard(crate::seeds::Shard {
-            index: shard.index,
-            count: shard.count,
+            index: s.shard.index,
+            count,
         });
-        if expected.ok() != Some(shard.seeds) {
+        if expected.ok() != Some(s.shard.seeds) {
             return Err(LabError::Merge(format!(
-                "{}: shard {}/{} of {} says it ran seeds {}, not its slice of {}",
-                experiment.name(),
-                shard.index,
-                shard.count,
-                dir.display(),
-                shard.seeds,
+                "{name}: shard {}/{count} of {} says it ran seeds {}, not its slice of {}",
+                s.shard.index,
+                s.dir.display(),
+                s.shard.seeds,
                 s.settings.seeds
             )));
         }
     }
     for i in 1..=count {
-        let n = shards.iter().filter(|s| s.0.index == i).count();
+        let n = shards.iter().filter(|s| s.0.shard.index == i).count();
         if n != 1 {
             let what = if n == 0 {
                 "is missing"
@@ -266,45 +294,42 @@ fn merge_one(experiment: Experiment, dirs: &[&PathBuf]) -> Result<Outcome, LabEr
                 "is given more than once"
             };
             return Err(LabError::Merge(format!(
-                "{}: shard {i}/{count} {what}",
-                experiment.name()
+                "{name}: shard {i}/{count} {what}"
             )));
         }
     }
-    let mut tables = Vec::new();
-    for (name, keys) in experiment.tables() {
-        let mut merged: Option<Table> = None;
-        for (_, dir, _) in &shards {
-            let path = dir.join(format!("{name}.csv"));
-            let t = Table::from_csv(&name, &read(&path)?, keys).map_err(|reason| {
-                LabError::BadFile {
-                    path: path.clone(),
-                    reason,
-                }
-            })?;
-            match &mut merged {
-                None => merged = Some(t),
-                Some(m) if m.header == t.header => m.rows.extend(t.rows),
-                Some(_) => {
-                    return Err(LabError::BadFile {
-                        path,
-                        reason: format!(
-                            "its columns differ from those of the first shard's {name}.csv"
-                        ),
-                    });
-                }
+    Ok(shards.into_iter().map(|s| s.0).collect())
+}
+
+/// The table `NAME.csv` of every shard (with `keys` key columns), joined and sorted.
+pub(crate) fn join_tables(
+    name: &str,
+    keys: usize,
+    shards: &[ShardSummary],
+) -> Result<Table, LabError> {
+    let mut merged: Option<Table> = None;
+    for s in shards {
+        let path = s.dir.join(format!("{name}.csv"));
+        let t = Table::from_csv(name, &read(&path)?, keys).map_err(|reason| {
+            LabError::BadFile {
+                path: path.clone(),
+                reason,
+            }
+        })?;
+        match &mut merged {
+            None => merged = Some(t),
+            Some(m) if m.header == t.header => m.rows.extend(t.rows),
+            Some(_) => {
+                return Err(LabError::BadFile {
+                    path,
+                    reason: format!(
+                        "its columns differ from those of the first shard's {name}.csv"
+                    ),
+                });
             }
         }
-        let mut t = merged.expect("at least one shard");
-        t.sort()?;
-        tables.push(t);
     }
-    let (_, _, s) = shards.swap_remove(0);
-    Ok(Outcome {
-        experiment,
-        settings: s.settings,
-        shard: None,
-        base_config: s.base_config,
-        tables,
-    })
+    let mut t = merged.expect("at least one shard");
+    t.sort()?;
+    Ok(t)
 }

@@ -2,10 +2,14 @@
 //! Hunters or gatherers are killed at random ticks at a per-tick rate; lost agents are never
 //! restarted, restarted at once, or restarted after a backoff; a lost gatherer's tasks wait a
 //! short or a long recovery window. Each cell's eta_t and tasks gathered get means with 95%
-//! Student-t intervals, beside the faults played and what became of the tasks (none lost).
+//! Student-t intervals and a paired comparison with the cell without faults, beside the faults
+//! played and what became of the tasks (none lost). Runs shard and merge as the other sweeps.
 
 mod figure;
+pub mod summary;
 pub mod sweep;
+
+use std::path::PathBuf;
 
 use hgmp_model::fault_plan::RejoinRule;
 use hgmp_model::faults::{Cut, FaultKind, FaultSpec, Target, When};
@@ -13,11 +17,12 @@ use hgmp_model::messages::Role;
 use serde::Serialize;
 
 use crate::error::LabError;
-use crate::output::Files;
+use crate::output::{self, Files};
+use crate::plan::{RunSettings, ShardInfo};
 use crate::runner::Progress;
-use crate::seeds::SeedRange;
-use crate::stats::{self, Computed, Interval};
-use crate::table::{Table, num};
+use crate::seeds::{SeedRange, Shard};
+use crate::table::Table;
+pub use summary::{CellStats, HEADER, Paired, Stats, summarize, table};
 pub use sweep::{FaultCell, Run, Sweep};
 
 /// The name of the experiment, the stem of its files.
@@ -118,195 +123,142 @@ impl Setting {
     }
 }
 
-/// One cell's statistics.
-#[derive(Debug, Serialize)]
-pub struct CellStats {
-    #[serde(flatten)]
-    pub setting: Setting,
-    pub missions: usize,
-    pub eta_t: f64,
-    pub eta_t_ci: Computed<Interval>,
-    /// Mean eta_t over the no-fault cell's.
-    pub eta_t_relative: f64,
-    pub gathered: f64,
-    pub gathered_ci: Computed<Interval>,
-    pub gathered_relative: f64,
-    /// Means per mission: kills carried out, agents back, tasks a rejoined gatherer got back.
-    pub kills: f64,
-    pub recovered: f64,
-    pub tasks_recovered: f64,
-    /// Totals over the cell's missions: must all be 0.
-    pub tasks_lost: u64,
-    pub tasks_duplicated: u64,
-    pub invariant_breaks: u64,
-}
-
-/// E7's summary.
-#[derive(Debug, Serialize)]
-pub struct Stats {
-    pub experiment: &'static str,
-    pub id: &'static str,
-    pub seeds: SeedRange,
-    pub overrides: Vec<String>,
-    pub backoff_ticks: u32,
-    pub cells: Vec<CellStats>,
-    /// Over every mission: the tasks lost or counted twice and the ticks the invariant broke.
-    pub tasks_lost: u64,
-    pub tasks_duplicated: u64,
-    pub invariant_breaks: u64,
-}
-
-const HEADER: [&str; 16] = [
-    "cell",
-    "seed",
-    "role",
-    "rate",
-    "policy",
-    "recovery_window",
-    "eta_t",
-    "gathered",
-    "kills",
-    "detected",
-    "recovered",
-    "tasks_recovered",
-    "tasks_total",
-    "tasks_lost",
-    "tasks_duplicated",
-    "invariant_breaks",
-];
-
-/// The per-mission table.
-pub fn table(settings: &[Setting], runs: &[Run]) -> Table {
-    let rows = runs
-        .iter()
-        .map(|r| {
-            let s = &settings[r.cell];
-            let f = &r.report.faults;
-            let t = &r.report.tasks;
-            let back: u32 = f.recoveries.iter().map(|x| x.tasks_recovered).sum();
-            vec![
-                r.cell.to_string(),
-                r.seed.to_string(),
-                s.role.map_or("none".into(), |r| r.name().to_owned()),
-                num(s.rate),
-                s.policy.name().to_owned(),
-                s.window.to_string(),
-                num(r.report.mission.eta_t),
-                r.report.mission.gathered.to_string(),
-                f.injected.to_string(),
-                f.detected.to_string(),
-                f.recovered.to_string(),
-                back.to_string(),
-                t.total.to_string(),
-                t.lost.to_string(),
-                t.duplicated.to_string(),
-                t.invariant_breaks.to_string(),
-            ]
-        })
-        .collect();
-    Table {
-        name: NAME.to_owned(),
-        header: HEADER.iter().map(|h| h.to_string()).collect(),
-        rows,
-        keys: 2,
-    }
-}
-
-fn mean(v: &[f64]) -> f64 {
-    stats::describe(v).mean
-}
-
-/// E7's statistics from its per-mission table.
-pub fn summarize(
-    settings: &[Setting],
-    table: &Table,
-    seeds: SeedRange,
-    overrides: &[String],
-) -> Result<Stats, LabError> {
-    let mut cells = Vec::new();
-    let mut base = (f64::NAN, f64::NAN);
-    for (cell, rows) in crate::experiments::cells_of(table)? {
-        let col = |name: &str| table.f64s(name, &rows);
-        let total =
-            |name: &str| -> Result<u64, LabError> { Ok(col(name)?.iter().sum::<f64>() as u64) };
-        let (eta, gathered) = (col("eta_t")?, col("gathered")?);
-        if cell == 0 {
-            base = (mean(&eta), mean(&gathered));
-        }
-        cells.push(CellStats {
-            setting: settings[cell as usize],
-            missions: rows.len(),
-            eta_t: mean(&eta),
-            eta_t_ci: stats::mean_ci(&eta, 0.95).into(),
-            eta_t_relative: mean(&eta) / base.0,
-            gathered: mean(&gathered),
-            gathered_ci: stats::mean_ci(&gathered, 0.95).into(),
-            gathered_relative: mean(&gathered) / base.1,
-            kills: mean(&col("kills")?),
-            recovered: mean(&col("recovered")?),
-            tasks_recovered: mean(&col("tasks_recovered")?),
-            tasks_lost: total("tasks_lost")?,
-            tasks_duplicated: total("tasks_duplicated")?,
-            invariant_breaks: total("invariant_breaks")?,
-        });
-    }
-    Ok(Stats {
-        experiment: NAME,
-        id: "E7",
-        seeds,
-        overrides: overrides.to_vec(),
-        backoff_ticks: BACKOFF,
-        tasks_lost: cells.iter().map(|c| c.tasks_lost).sum(),
-        tasks_duplicated: cells.iter().map(|c| c.tasks_duplicated).sum(),
-        invariant_breaks: cells.iter().map(|c| c.invariant_breaks).sum(),
-        cells,
-    })
-}
-
 /// What `hgmp experiment faults` takes.
 #[derive(Clone, Debug)]
 pub struct Options {
     pub config: Option<std::path::PathBuf>,
     pub overrides: Vec<String>,
+    /// The seeds of every cell (of the whole run, also for a shard).
     pub seeds: SeedRange,
+    /// Run only this slice of the seeds (`--shard I/N`); join with [`merge`].
+    pub shard: Option<Shard>,
 }
 
-/// Run E7 on `jobs` threads: `faults.csv`, `faults.json` and the figure's PNG and SVG.
+/// E7's summary `faults.json`, with the fields of every experiment's.
+#[derive(Serialize)]
+struct SummaryOut<'a> {
+    experiment: &'static str,
+    id: &'static str,
+    hgmp_version: &'static str,
+    settings: &'a RunSettings,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    shard: Option<ShardInfo>,
+    missions: usize,
+    files: Vec<String>,
+    notes: &'static [&'static str],
+    statistics: &'a Stats,
+    base_config: &'a serde_json::Value,
+}
+
+const NOTES: &[&str] = &[
+    "each cell runs the same seeds; a faulted cell's `paired` entries compare it with cell 0 \
+     (no faults) seed by seed: two-sided paired t-test at 0.05, the mean difference with its 95% \
+     t interval",
+    "the faults of a mission are drawn from its seed, as `hgmp run` and the launcher draw them",
+    "a statistic that cannot be computed is {\"unavailable\": reason}",
+];
+
+/// Run E7 (or the shard of it that `options` asks for) on `jobs` threads: `faults.csv`,
+/// `faults.json` and, for a whole run, the figure's PNG and SVG.
 pub fn run(
     options: &Options,
     jobs: usize,
     on_progress: &(dyn Fn(Progress) + Sync),
 ) -> Result<Files, LabError> {
-    if let Some(o) = options
-        .overrides
-        .iter()
-        .find(|o| crate::plan::override_key(o) == WINDOW_KEY)
-    {
-        return Err(LabError::Conflict {
-            key: crate::plan::override_key(o).to_owned(),
-            experiment: "faults (E7)".into(),
-        });
+    for o in &options.overrides {
+        let key = crate::plan::override_key(o);
+        if key == WINDOW_KEY || key == "mission.seed" {
+            return Err(LabError::Conflict {
+                key: key.to_owned(),
+                experiment: "faults (E7)".into(),
+            });
+        }
     }
+    let shard = match options.shard {
+        Some(s) => Some(ShardInfo {
+            index: s.index,
+            count: s.count,
+            seeds: options.seeds.shard(s)?,
+        }),
+        None => None,
+    };
+    let base = crate::plan::load(options.config.as_deref(), &options.overrides)?;
     let settings = settings();
     let sweep = Sweep {
         config: options.config.clone(),
         overrides: options.overrides.clone(),
         cells: settings.iter().map(Setting::cell).collect(),
-        seeds: options.seeds,
+        seeds: shard.map_or(options.seeds, |s| s.seeds),
     };
     let runs = sweep.run(jobs, on_progress)?;
-    let table = table(&settings, &runs);
-    let stats = summarize(&settings, &table, options.seeds, &options.overrides)?;
-    let json = serde_json::to_string_pretty(&stats).expect("statistics always serialise");
-    let mut files: Files = vec![
-        (format!("{NAME}.csv"), table.to_csv().into_bytes()),
-        (format!("{NAME}.json"), (json + "\n").into_bytes()),
-    ];
-    files.extend(crate::figures::render(
-        NAME,
-        &figure::Loss { stats: &stats },
-    )?);
+    let run = RunSettings {
+        config: options.config.as_ref().map(|p| p.display().to_string()),
+        overrides: options.overrides.clone(),
+        seeds: options.seeds,
+        degree: None,
+        d0: None,
+        grid: None,
+        baselines: None,
+    };
+    let base = serde_json::to_value(&base).expect("parameters always serialise");
+    render(&run, shard, &base, &summary::table(&settings, &runs))
+}
+
+/// The files of a run or shard from its table: the CSV, the summary, and for a whole run the
+/// figure. A merge renders the joined table the same way, so it writes the bytes of one run.
+fn render(
+    run: &RunSettings,
+    shard: Option<ShardInfo>,
+    base_config: &serde_json::Value,
+    table: &Table,
+) -> Result<Files, LabError> {
+    let stats = summary::summarize(&settings(), table)?;
+    let mut files: Files = vec![(format!("{NAME}.csv"), table.to_csv().into_bytes())];
+    let figures = match shard {
+        None => crate::figures::render(NAME, &figure::Loss { stats: &stats })?,
+        Some(_) => Files::new(),
+    };
+    let summary = SummaryOut {
+        experiment: NAME,
+        id: "E7",
+        hgmp_version: env!("CARGO_PKG_VERSION"),
+        settings: run,
+        shard,
+        missions: table.rows.len(),
+        files: std::iter::once(format!("{NAME}.csv"))
+            .chain(std::iter::once(format!("{NAME}.json")))
+            .chain(figures.iter().map(|f| f.0.clone()))
+            .collect(),
+        notes: NOTES,
+        statistics: &stats,
+        base_config,
+    };
+    let json = serde_json::to_string_pretty(&summary).expect("statistics always serialise");
+    files.push((format!("{NAME}.json"), (json + "\n").into_bytes()));
+    files.extend(figures);
     Ok(files)
+}
+
+/// The files of the whole E7 run whose shards' outputs are in `dirs` (`None`: no directory
+/// holds a `faults.json`): the shards must be 1..N of one run, each once.
+pub fn merge(dirs: &[PathBuf]) -> Result<Option<Files>, LabError> {
+    let found: Vec<&PathBuf> = dirs
+        .iter()
+        .filter(|d| d.join(format!("{NAME}.json")).is_file())
+        .collect();
+    if found.is_empty() {
+        return Ok(None);
+    }
+    let shards = output::read_shards(NAME, &found)?;
+    let table = output::join_tables(NAME, 2, &shards)?;
+    if table.header != HEADER {
+        return Err(LabError::Merge(format!(
+            "{NAME}: the columns of {}'s {NAME}.csv are not E7's",
+            shards[0].dir.display()
+        )));
+    }
+    let s = &shards[0];
+    render(&s.settings, None, &s.base_config, &table).map(Some)
 }
 
 #[cfg(test)]

@@ -1,13 +1,14 @@
 //! The statistics of `baselines`: each cell's means with their 95% Student-t intervals, and each
-//! allocator's paired comparison with the paper's scheme on the same seeds: the mean of the
-//! differences with its t interval and a two-sided paired t-test.
+//! allocator's paired comparison with the paper's scheme on the same seeds (`paired.rs`): the
+//! mean of the differences with its t interval and a two-sided paired t-test.
 
 use serde::Serialize;
 
 use super::{Choice, Labels, PERFECT, REFERENCE};
 use crate::error::LabError;
-use crate::experiments::{ALPHA, cells_of};
-use crate::stats::{self, Alternative, Computed, Describe, Interval, TTest};
+use crate::experiments::cells_of;
+use crate::paired::{self, Sample};
+use crate::stats::{self, Computed, Describe, Interval, TTest};
 use crate::table::Table;
 
 /// The metrics compared: (name in the summary, whether higher is better).
@@ -189,37 +190,25 @@ fn pair(
     other: &Column,
     m: usize,
 ) -> Paired {
-    let (x, y, non_finite) = if reference.seeds == other.seeds {
-        stats::finite_pairs(&other.values[m], &reference.values[m])
-    } else {
-        (Vec::new(), Vec::new(), 0)
+    let sample = |c: &'_ Column| Sample {
+        seeds: &c.seeds,
+        values: &c.values[m],
     };
-    let d: Vec<f64> = x.iter().zip(&y).map(|(a, b)| a - b).collect();
-    let t_test: Computed<TTest> = if reference.seeds != other.seeds {
-        Computed::unavailable("the two cells ran different seeds, so they cannot be paired")
-    } else {
-        stats::paired_t_test(&x, &y, 0.0, Alternative::TwoSided, ALPHA).into()
-    };
-    let verdict = match t_test.value() {
-        Some(t) if t.reject_h0 && (t.mean_difference > 0.0) == higher_is_better => "better",
-        Some(t) if t.reject_h0 => "worse",
-        _ => "no significant difference",
-    };
-    let mean = |v: &[f64]| stats::describe(v).mean;
+    let c = paired::compare(sample(reference), sample(other), higher_is_better);
     Paired {
         map: l.map.clone(),
         faults: l.faults.clone(),
         network: l.network.clone(),
         allocator: l.allocator.clone(),
         metric,
-        n: d.len(),
-        non_finite,
-        mean_reference: mean(&y),
-        mean_allocator: mean(&x),
-        mean_difference: mean(&d),
-        difference_ci: stats::mean_ci(&d, 0.95).into(),
-        t_test,
-        verdict,
+        n: c.n,
+        non_finite: c.non_finite,
+        mean_reference: c.mean_reference,
+        mean_allocator: c.mean_other,
+        mean_difference: c.mean_difference,
+        difference_ci: c.difference_ci,
+        t_test: c.t_test,
+        verdict: c.verdict,
     }
 }
 
