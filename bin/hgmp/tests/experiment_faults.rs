@@ -69,7 +69,10 @@ fn e7_shards_merge_into_the_files_of_one_run() {
     };
     let whole = run("whole", None);
     let parts = [run("one", Some("1/2")), run("two", Some("2/2"))];
-    assert!(!parts[0].join("faults.png").exists(), "a shard draws no figure");
+    assert!(
+        !parts[0].join("faults.png").exists(),
+        "a shard draws no figure"
+    );
     let merged = dir.path().join("merged");
     let o = hgmp(&[
         "experiment",
@@ -83,7 +86,10 @@ fn e7_shards_merge_into_the_files_of_one_run() {
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     for f in ["faults.csv", "faults.json", "faults.png", "faults.svg"] {
         let (a, b) = (whole.join(f), merged.join(f));
-        assert!(std::fs::read(a).unwrap() == std::fs::read(b).unwrap(), "{f} differs");
+        assert!(
+            std::fs::read(a).unwrap() == std::fs::read(b).unwrap(),
+            "{f} differs"
+        );
     }
 }
 

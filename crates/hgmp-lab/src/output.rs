@@ -293,9 +293,7 @@ pub(crate) fn read_shards(name: &str, dirs: &[&PathBuf]) -> Result<Vec<ShardSumm
             } else {
                 "is given more than once"
             };
-            return Err(LabError::Merge(format!(
-                "{name}: shard {i}/{count} {what}"
-            )));
+            return Err(LabError::Merge(format!("{name}: shard {i}/{count} {what}")));
         }
     }
     Ok(shards.into_iter().map(|s| s.0).collect())
@@ -310,11 +308,9 @@ pub(crate) fn join_tables(
     let mut merged: Option<Table> = None;
     for s in shards {
         let path = s.dir.join(format!("{name}.csv"));
-        let t = Table::from_csv(name, &read(&path)?, keys).map_err(|reason| {
-            LabError::BadFile {
-                path: path.clone(),
-                reason,
-            }
+        let t = Table::from_csv(name, &read(&path)?, keys).map_err(|reason| LabError::BadFile {
+            path: path.clone(),
+            reason,
         })?;
         match &mut merged {
             None => merged = Some(t),

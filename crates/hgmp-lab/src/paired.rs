@@ -92,6 +92,9 @@ mod tests {
         };
         let c = compare(s, s, true);
         assert!(c.t_test.value().is_none());
-        assert_eq!((c.mean_difference, c.verdict), (0.0, "no significant difference"));
+        assert_eq!(
+            (c.mean_difference, c.verdict),
+            (0.0, "no significant difference")
+        );
     }
 }

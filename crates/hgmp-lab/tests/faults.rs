@@ -39,7 +39,11 @@ fn shards(o: &Options, count: u32, root: &std::path::Path) -> Vec<PathBuf> {
             s.shard = Some(Shard { index: i, count });
             let part = faults::run(&s, 1, &|_| {}).unwrap();
             let names: Vec<&str> = part.iter().map(|f| f.0.as_str()).collect();
-            assert_eq!(names, ["faults.csv", "faults.json"], "a shard draws no figure");
+            assert_eq!(
+                names,
+                ["faults.csv", "faults.json"],
+                "a shard draws no figure"
+            );
             assert_eq!(json(&part)["shard"]["index"], i);
             let d = root.join(format!("shard{i}"));
             let r = hgmp_lab::Results {
@@ -70,7 +74,10 @@ fn shards_merge_into_the_bytes_of_one_run() {
     // Every faulted cell against cell 0, on eta_t and on the tasks gathered, seed by seed.
     let paired = st["paired"].as_array().unwrap();
     assert_eq!(paired.len(), 36 * 2);
-    assert!(paired.iter().all(|p| p["n"] == 4 && p["cell"] != 0), "{paired:?}");
+    assert!(
+        paired.iter().all(|p| p["n"] == 4 && p["cell"] != 0),
+        "{paired:?}"
+    );
     let dir = tempfile::tempdir().unwrap();
     let dirs = shards(&o, 3, dir.path());
     let merged = hgmp_lab::merge(&dirs).unwrap();
@@ -99,7 +106,10 @@ fn e7_refuses_the_keys_it_sets_and_too_many_shards() {
         let mut o = tiny(2);
         o.overrides.push(key.into());
         let e = faults::run(&o, 1, &|_| {}).unwrap_err();
-        assert!(e.is_input() && e.to_string().contains(&key[..key.len() - 2]), "{e}");
+        assert!(
+            e.is_input() && e.to_string().contains(&key[..key.len() - 2]),
+            "{e}"
+        );
     }
     let mut o = tiny(2);
     o.shard = Some(Shard { index: 1, count: 3 });

@@ -140,6 +140,15 @@ struct Column {
     values: Vec<Vec<f64>>,
 }
 
+impl Column {
+    fn sample(&self, m: usize) -> Sample<'_> {
+        Sample {
+            seeds: &self.seeds,
+            values: &self.values[m],
+        }
+    }
+}
+
 /// E7's statistics from its per-mission table (of a whole run or of a shard).
 pub fn summarize(settings: &[Setting], table: &Table) -> Result<Stats, LabError> {
     let mut cells = Vec::new();
@@ -147,12 +156,10 @@ pub fn summarize(settings: &[Setting], table: &Table) -> Result<Stats, LabError>
     let mut base = (f64::NAN, f64::NAN);
     let seed = table.column("seed")?;
     for (cell, rows) in crate::experiments::cells_of(table)? {
-        let setting = *settings
-            .get(cell as usize)
-            .ok_or_else(|| LabError::Table {
-                table: table.name.clone(),
-                reason: format!("cell {cell}: E7 has cells 0..{}", settings.len()),
-            })?;
+        let setting = *settings.get(cell as usize).ok_or_else(|| LabError::Table {
+            table: table.name.clone(),
+            reason: format!("cell {cell}: E7 has cells 0..{}", settings.len()),
+        })?;
         let col = |name: &str| table.f64s(name, &rows);
         let total =
             |name: &str| -> Result<u64, LabError> { Ok(col(name)?.iter().sum::<f64>() as u64) };
@@ -203,11 +210,7 @@ fn pairs(settings: &[Setting], columns: &[Column]) -> Vec<Paired> {
     let mut out = Vec::new();
     for c in columns.iter().filter(|c| c.cell != 0) {
         for (m, metric) in METRICS.iter().enumerate() {
-            let sample = |c: &'_ Column| Sample {
-                seeds: &c.seeds,
-                values: &c.values[m],
-            };
-            let p = paired::compare(sample(reference), sample(c), true);
+            let p = paired::compare(reference.sample(m), c.sample(m), true);
             out.push(Paired {
                 cell: c.cell,
                 setting: settings[c.cell],
@@ -253,10 +256,20 @@ mod tests {
         // Cell 1 gathers 5 fewer tasks on every seed, and an eta_t that moves both ways.
         let mut rows = Vec::new();
         for seed in 0..4 {
-            rows.push(row(0, seed, 0.04 + seed as f64 * 0.01, 30 + seed as u32 * 7));
+            rows.push(row(
+                0,
+                seed,
+                0.04 + seed as f64 * 0.01,
+                30 + seed as u32 * 7,
+            ));
         }
         for (seed, eta) in [0.05, 0.04, 0.07, 0.06].into_iter().enumerate() {
-            rows.push(row(1, seed as u64, eta, 25 + seed as u32 * 7 + (seed % 2) as u32));
+            rows.push(row(
+                1,
+                seed as u64,
+                eta,
+                25 + seed as u32 * 7 + (seed % 2) as u32,
+            ));
         }
         let t = Table {
             name: "faults".into(),

@@ -96,6 +96,15 @@ struct Column {
     values: Vec<Vec<f64>>,
 }
 
+impl Column {
+    fn sample(&self, m: usize) -> Sample<'_> {
+        Sample {
+            seeds: &self.seeds,
+            values: &self.values[m],
+        }
+    }
+}
+
 fn columns(table: &Table, rows: &[usize], counted: bool) -> Result<Column, LabError> {
     let seed = table.column("seed")?;
     let eta = table.f64s("eta_t", rows)?;
@@ -190,11 +199,7 @@ fn pair(
     other: &Column,
     m: usize,
 ) -> Paired {
-    let sample = |c: &'_ Column| Sample {
-        seeds: &c.seeds,
-        values: &c.values[m],
-    };
-    let c = paired::compare(sample(reference), sample(other), higher_is_better);
+    let c = paired::compare(reference.sample(m), other.sample(m), higher_is_better);
     Paired {
         map: l.map.clone(),
         faults: l.faults.clone(),
