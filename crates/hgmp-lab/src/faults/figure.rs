@@ -1,12 +1,13 @@
 //! E7's figure: eta_t (top) and tasks gathered (bottom) against the kill rate, hunters killed
 //! (left) and gatherers killed (right), one line per restart policy and recovery window, each
-//! point its cell's mean with the 95% interval; rate 0 is the mission without faults.
+//! point its cell's mean with its own 95% interval (the sharper paired comparison is in the
+//! summary); rate 0 is the mission without faults.
 
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
 use super::{CellStats, Policy, RATES, Stats, WINDOWS};
-use crate::figures::{Drawn, Figure, PALETTE, headroom, label_font, legend, padded, tick_font};
+use crate::figures::{Drawn, Figure, PALETTE, label_font, legend, padded, tick_font};
 use hgmp_model::messages::Role;
 
 pub struct Loss<'a> {
@@ -64,11 +65,13 @@ fn panel<DB: DrawingBackend>(
             lines.push((format!("{}, window {window}", policy.name()), p));
         }
     }
-    let y = headroom(padded(
+    let y = padded(
         lines
             .iter()
             .flat_map(|l| l.1.iter().flat_map(|q| [q.2, q.3])),
-    ));
+    );
+    // Room above the intervals for the six-line legend, so it hides no point.
+    let y = y.start..y.end + 0.75 * (y.end - y.start);
     let title = format!(
         "E7: {} against the kill rate of {}s",
         if gathered { "tasks gathered" } else { "eta_t" },
@@ -93,9 +96,9 @@ fn panel<DB: DrawingBackend>(
         })
         .x_desc("kills per tick (a random agent of the role)")
         .y_desc(if gathered {
-            "mean gathered (95%)"
+            "mean gathered (unpaired 95%)"
         } else {
-            "mean eta_t (95%)"
+            "mean eta_t (unpaired 95%)"
         })
         .label_style(tick_font())
         .axis_desc_style(label_font())
