@@ -57,6 +57,12 @@ enum Command {
     /// A live terminal view of a running multi-process mission (read-only; `q` quits the view).
     Watch(watch::WatchArgs),
     /// Reproduce the paper's experiments (section 5): sweeps of in-process missions, statistics.
+    ///
+    /// NAME: fairness (E1), margins-gatherer (E2), margins-hunter (E3), queue (E4), single-type
+    /// (E5), all (the paper's five, E1-E5), comms (E6: the negotiation's latency, loss and range),
+    /// faults (E7: agents killed, restarted, a recovery window), baselines (E8: every allocator
+    /// against the paper's scheme), robustness (E1-E5 under each alternative reading of SPEC.md),
+    /// or merge (hgmp experiment merge DIR... --out DIR: joins the outputs of `--shard` runs).
     Experiment(experiment::ExperimentArgs),
     /// Remove what dead missions left on this machine (a world killed with its launcher leaves
     /// its runtime folder, its name's lock and its shared memory), and say what was removed;
