@@ -49,8 +49,9 @@ pub struct Cbba {
     stamps: Vec<Option<u32>>,
     /// Its bundle, in the order the tasks were added, with the tick each was added in.
     bundle: Vec<(TaskId, u32)>,
-    /// Scratch: the timestamps of the message being heard.
+    /// Scratch: the timestamps of the message being heard, and the path of bundle building.
     their_stamps: Vec<Option<u32>>,
+    path: Vec<usize>,
 }
 
 impl Cbba {
@@ -61,6 +62,7 @@ impl Cbba {
             stamps: vec![None; setup.gatherers as usize],
             bundle: Vec::new(),
             their_stamps: Vec::new(),
+            path: Vec::new(),
         }
     }
 
@@ -194,9 +196,11 @@ impl Cbba {
         }
     }
 
-    /// The path through the plan, the claimed task and the bundle (cheapest insertions).
-    fn path(&self, turn: &Turn, claimed: Option<usize>) -> Vec<usize> {
-        let mut path: Vec<usize> = (0..=turn.plan.len()).collect();
+    /// The path through the plan, the claimed task and the bundle (cheapest insertions), into
+    /// `path`.
+    fn path_into(&self, turn: &Turn, claimed: Option<usize>, path: &mut Vec<usize>) {
+        path.clear();
+        path.extend(0..=turn.plan.len());
         let points = claimed.into_iter().chain(
             self.bundle
                 .iter()
@@ -204,16 +208,16 @@ impl Cbba {
                 .map(|k| turn.board_point(k)),
         );
         for p in points {
-            let (_, at) = turn.insertion(&path, p);
+            let (_, at) = turn.insertion(path, p);
             path.insert(at, p);
         }
-        path
     }
 
     /// Bundle building: add the best task it can outbid for until the bundle fills its room.
     fn build(&mut self, turn: &Turn, room: usize, claimed: Option<usize>) {
+        let mut path = std::mem::take(&mut self.path);
         while self.bundle.len() < room {
-            let path = self.path(turn, claimed);
+            self.path_into(turn, claimed, &mut path);
             let mut best: Option<(f64, TaskId)> = None;
             for (k, a) in turn.board.iter().enumerate() {
                 let point = turn.board_point(k);
@@ -239,6 +243,7 @@ impl Cbba {
                 },
             );
         }
+        self.path = path;
     }
 
     /// The message of this tick: every task's believed winner, then the timestamps.
@@ -263,7 +268,12 @@ impl Cbba {
         PeerMessage {
             from: self.me,
             to: None,
-            entries: tasks.chain(stamps).take(MAX_PEER_ENTRIES).collect(),
+            entries: {
+                let n = self.wins.len() + self.stamps.iter().flatten().count();
+                let mut entries = Vec::with_capacity(n.min(MAX_PEER_ENTRIES));
+                entries.extend(tasks.chain(stamps).take(MAX_PEER_ENTRIES));
+                entries
+            },
         }
     }
 }

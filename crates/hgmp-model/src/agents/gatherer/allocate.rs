@@ -7,6 +7,7 @@ use super::{Candidate, Gatherer, Negotiation, PlanEntry};
 use crate::agents::allocator::{GathererAllocator, PlannedTask, Turn};
 use crate::agents::reasoning::ProfitInterval;
 use crate::ground::comms::{Fate, Kind};
+use crate::ground::grid::Tile;
 use crate::ground::ids::AgentId;
 use crate::ground::limits::{MAX_PEER_ENTRIES, MAX_PEER_MESSAGES};
 use crate::ground::messages::{Announcement, AssignedTask, PeerMessage, Readiness};
@@ -20,12 +21,20 @@ pub(super) struct HeldPeer {
     msg: PeerMessage,
 }
 
-/// A gatherer-side allocator, plugged into a gatherer (not cloned, not compared).
-pub(super) struct Plugged(pub(super) Option<Box<dyn GathererAllocator>>);
+/// A gatherer-side allocator, plugged into a gatherer (not cloned, not compared), the turn it
+/// is handed (refilled every tick, so that its buffers are allocated once) and the points of
+/// that turn's distances, and the peer messages due (a buffer).
+#[derive(Default)]
+pub(super) struct Plugged {
+    allocator: Option<Box<dyn GathererAllocator>>,
+    turn: Turn,
+    points: Vec<Tile>,
+    due: Vec<HeldPeer>,
+}
 
 impl std::fmt::Debug for Plugged {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(if self.0.is_some() {
+        f.write_str(if self.allocator.is_some() {
             "Plugged(..)"
         } else {
             "Plugged(none)"
@@ -36,44 +45,75 @@ impl std::fmt::Debug for Plugged {
 impl Gatherer {
     /// Plug in the gatherer-side allocator this gatherer decides by (`TaskRoute::Claims`).
     pub fn plug(&mut self, allocator: Box<dyn GathererAllocator>) {
-        self.allocator.0 = Some(allocator);
+        self.allocator.allocator = Some(allocator);
     }
 
-    /// The turn of this tick for the board's `waiting` announcements (in trying order).
-    fn turn(&mut self, board: &[Announcement], waiting: &[usize]) -> Turn {
+    /// Fill this tick's turn for the board's `waiting` announcements (in trying order).
+    fn fill_turn(&mut self, board: &[Announcement], waiting: &[usize]) {
+        let mut turn = std::mem::take(&mut self.allocator.turn);
+        let mut points = std::mem::take(&mut self.allocator.points);
+        let last = points.len();
+        let same = last > 0
+            && last == 1 + self.plan.len() + waiting.len()
+            && self
+                .plan
+                .iter()
+                .map(|e| e.tile)
+                .eq(points[1..=self.plan.len()].iter().copied())
+            && waiting
+                .iter()
+                .map(|&i| board[i].tile)
+                .eq(points[1 + self.plan.len()..].iter().copied());
+        if !same {
+            points.clear();
+            points.push(self.tile);
+            points.extend(self.plan.iter().map(|e| e.tile));
+            points.extend(waiting.iter().map(|&i| board[i].tile));
+        }
+        points[0] = self.tile;
+        self.fill_distances(&mut turn.distances, &points, same);
+        self.allocator.points = points;
+        turn.tick = self.tick;
+        turn.gatherer = self.id;
+        turn.gatherers = self.gatherers;
+        turn.width = self.grid.width();
+        turn.tile = self.tile;
+        turn.room = (self.queue.saturating_sub(self.plan.len())) as u32;
+        turn.plan.clear();
+        turn.plan.extend(self.plan.iter().map(|e| PlannedTask {
+            task: e.task,
+            tile: e.tile,
+        }));
+        turn.board.clear();
+        turn.board.extend(waiting.iter().map(|&i| board[i]));
+        self.take_due_peers(&mut turn.messages);
+        // The settlements change places with last tick's (cleared when the next come in).
+        std::mem::swap(&mut turn.settled, &mut self.claims_settled);
+        self.claims_settled.clear();
+        self.allocator.turn = turn;
+    }
+
+    /// The path distances between `points`, row-major. With `same`, `distances` holds those of
+    /// last tick's points, which differed only in the first (the gatherer's tile): only its row
+    /// and column are computed again (a distance depends on its two tiles alone, see
+    /// `Distances`).
+    fn fill_distances(&mut self, distances: &mut Vec<f64>, points: &[Tile], same: bool) {
         let grid = &*self.grid;
-        let mut points = vec![self.tile];
-        points.extend(self.plan.iter().map(|e| e.tile));
-        points.extend(waiting.iter().map(|&i| board[i].tile));
         let n = points.len();
-        let mut distances = vec![0.0; n * n];
+        let first = if same && distances.len() == n * n {
+            0..1
+        } else {
+            distances.clear();
+            distances.resize(n * n, 0.0);
+            0..n
+        };
         // Each distance reads the field of a plan or board tile (kept cached), never of the
         // gatherer's own tile.
         for j in 1..n {
-            for i in 0..n {
+            for i in first.clone() {
                 distances[i * n + j] = self.distances.between(grid, points[i], points[j]);
             }
             distances[j * n] = distances[j];
-        }
-        Turn {
-            tick: self.tick,
-            gatherer: self.id,
-            gatherers: self.gatherers,
-            width: grid.width(),
-            tile: self.tile,
-            room: (self.queue.saturating_sub(self.plan.len())) as u32,
-            plan: self
-                .plan
-                .iter()
-                .map(|e| PlannedTask {
-                    task: e.task,
-                    tile: e.tile,
-                })
-                .collect(),
-            board: waiting.iter().map(|&i| board[i]).collect(),
-            messages: self.take_due_peers(),
-            settled: std::mem::take(&mut self.claims_settled),
-            distances,
         }
     }
 
@@ -81,20 +121,24 @@ impl Gatherer {
     /// the step; a claim of a task on this board joins the plan at once (the world's refusal,
     /// in the next observation, takes it out again). Its messages get their fates now.
     pub(super) fn decide_claims(&mut self, board: &[Announcement], waiting: &[usize]) {
-        if self.allocator.0.is_none() {
+        if self.allocator.allocator.is_none() {
             return;
         }
-        let turn = self.turn(board, waiting);
-        let Some(a) = self.allocator.0.as_mut() else {
+        self.fill_turn(board, waiting);
+        let Plugged {
+            allocator, turn, ..
+        } = &mut self.allocator;
+        let Some(a) = allocator.as_mut() else {
             return;
         };
-        let decision = a.decide(&turn);
+        let decision = a.decide(turn);
         if let Some(c) = decision.claim {
             self.claim = Some(c);
             let on_board = turn
                 .board
                 .iter()
-                .find(|a| a.task == c.task && a.hunter == c.hunter);
+                .find(|a| a.task == c.task && a.hunter == c.hunter)
+                .copied();
             let share_ok = c.share_gatherer.is_finite() && (0.0..=1.0).contains(&c.share_gatherer);
             if let Some(a) = on_board
                 && share_ok
@@ -127,14 +171,14 @@ impl Gatherer {
     /// Send one peer message: one copy to each receiver (every other gatherer, or the one it
     /// names), each with its fate drawn as on any negotiation message.
     fn send_peer(&mut self, m: PeerMessage) {
-        let to: Vec<u32> = match m.to {
-            Some(g) if g < self.gatherers && g != self.id => vec![g],
-            Some(_) => Vec::new(),
-            None => (0..self.gatherers).filter(|&g| g != self.id).collect(),
-        };
+        let (me, only) = (self.id, m.to);
+        let receives = move |g: &u32| *g != me && only.is_none_or(|t| t == *g);
+        let last = (0..self.gatherers)
+            .filter(receives)
+            .count()
+            .saturating_sub(1);
         let mut m = Some(m);
-        let last = to.len().saturating_sub(1);
-        for (n, g) in to.into_iter().enumerate() {
+        for (n, g) in (0..self.gatherers).filter(receives).enumerate() {
             let delivered = if self.link.perfect() {
                 true
             } else {
@@ -183,23 +227,18 @@ impl Gatherer {
         self.peer_in.len()
     }
 
-    /// The peer messages due now, by sending tick, sender and arrival.
-    fn take_due_peers(&mut self) -> Vec<PeerMessage> {
+    /// The peer messages due now into `out`, by sending tick, sender and arrival.
+    fn take_due_peers(&mut self, out: &mut Vec<PeerMessage>) {
+        out.clear();
         let tick = self.tick;
-        let mut due: Vec<HeldPeer> = Vec::new();
-        self.peer_in.retain(|h| {
-            if h.at <= tick {
-                due.push(h.clone());
-                false
-            } else {
-                true
-            }
-        });
+        let due = &mut self.allocator.due;
+        due.clear();
+        due.extend(self.peer_in.extract_if(.., |h| h.at <= tick));
         due.sort_by_key(|h| (h.sent, h.msg.from, h.order));
         if !self.link.perfect() {
             self.link.tally.kind(Kind::Peer).delivered += due.len() as u32;
         }
-        due.into_iter().map(|h| h.msg).collect()
+        out.extend(due.drain(..).map(|h| h.msg));
     }
 
     /// Phase 3 under `TaskRoute::Auction`: readiness for the oldest waiting announcement not in

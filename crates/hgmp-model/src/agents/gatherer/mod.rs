@@ -138,7 +138,7 @@ impl Gatherer {
             id,
             gatherers: params.gatherers,
             route: params.route(),
-            allocator: Plugged(None),
+            allocator: Plugged::default(),
             claims_settled: Vec::new(),
             peer_in: Vec::new(),
             peer_order: 0,
