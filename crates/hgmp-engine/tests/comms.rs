@@ -335,7 +335,7 @@ fn messages_beyond_range_are_not_delivered_and_the_board_can_be_in_range() {
 
 fn imperfect() -> impl Strategy<Value = Params> {
     (
-        support::params(),
+        support::missions::params(),
         0u32..4,
         0u32..4,
         prop_oneof![Just(0.0), 0.0f64..0.6],

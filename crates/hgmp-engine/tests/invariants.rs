@@ -44,7 +44,7 @@ proptest! {
     #![proptest_config(ProptestConfig { cases: 48, ..ProptestConfig::default() })]
 
     #[test]
-    fn invariant_holds_and_shares_are_sound(p in support::params()) {
+    fn invariant_holds_and_shares_are_sound(p in support::missions::params()) {
         let (report, negotiations) = run_checked(&p);
         prop_assert_eq!(report.mission.invalid_messages, 0, "honest agents sent refused messages");
         let mut agreements = 0;
