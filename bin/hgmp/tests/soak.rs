@@ -5,9 +5,9 @@
 //! must end byte-identical to the in-process run with exit code 0, or say how it differs (exit
 //! 3 naming every lost agent, or exit 1 with the reason): never a lie, never a leftover.
 //!
-//! Bounded by default (`HGMP_SOAK_MISSIONS`, 30); `scripts/soak` runs it for minutes on the
-//! release build (`HGMP_SOAK_MINUTES`, `_SEED`, `_JOBS`, and `_OUT`, where the config of a
-//! failing pair is written). RELIABILITY.md has the figures of a long run.
+//! Bounded by default (`HGMP_SOAK_MISSIONS`, 30); `scripts/soak` runs it for minutes with the
+//! release binary (`HGMP_SOAK_MINUTES`, `_SEED`, `_JOBS`, `_BIN`, and `_OUT`, where the config
+//! of a failing pair is written). RELIABILITY.md has the figures of a long run.
 
 mod support;
 // The engine tests' generator and check, shared (the soak uses only part of them).
@@ -32,8 +32,8 @@ use hgmp_model::messages::AgentId;
 use hgmp_model::world::World;
 use proptest::strategy::{Strategy, ValueTree};
 use proptest::test_runner::{Config, RngAlgorithm, TestRng, TestRunner};
-use serde_json::Value;
 use support::Mission;
+use support::verdict::{Out, Verdict, judge};
 
 /// Every process of a mission is given this long before it is killed and counted a failure.
 const DEADLINE: Duration = Duration::from_secs(180);
@@ -71,6 +71,8 @@ struct Settings {
     minutes: Option<f64>,
     jobs: u64,
     out: PathBuf,
+    /// The `hgmp` the missions run (`HGMP_SOAK_BIN`; this build's by default).
+    exe: PathBuf,
 }
 
 impl Settings {
@@ -94,6 +96,8 @@ impl Settings {
             jobs: var::<u64>("HGMP_SOAK_JOBS").unwrap_or(1).max(1),
             out: std::env::var_os("HGMP_SOAK_OUT")
                 .map_or_else(|| support::repo().join("target/soak"), PathBuf::from),
+            exe: std::env::var_os("HGMP_SOAK_BIN")
+                .map_or_else(|| PathBuf::from(env!("CARGO_BIN_EXE_hgmp")), PathBuf::from),
         }
     }
 }
@@ -127,7 +131,7 @@ fn soak(s: &Settings) -> Tally {
                         break;
                     }
                     let (pair, refused) = draw(s.seed, i);
-                    let ran = run(&pair);
+                    let ran = run(&s.exe, &pair);
                     println!("{}", ran.line(&pair));
                     let file = (ran.verdict.bad() || !ran.leftovers.is_empty())
                         .then(|| keep(s, &pair, &ran));
@@ -238,25 +242,6 @@ fn config(case: &FaultCase) -> Result<(String, hgmp_config::Mission), String> {
     Ok((text, mission))
 }
 
-/// How a pair ended.
-enum Verdict {
-    /// Exit code 0 and the in-process bytes.
-    Identical,
-    /// Exit code 3 or 1, naming what it lost (or why it stopped).
-    Degraded(String),
-    /// A result that differs without saying so, or a task lost or counted twice.
-    Lie(String),
-    /// A break of the every-tick check, a hung or crashed process, an in-process run that
-    /// failed.
-    Failed(String),
-}
-
-impl Verdict {
-    fn bad(&self) -> bool {
-        matches!(self, Verdict::Lie(_) | Verdict::Failed(_))
-    }
-}
-
 /// What running a pair gave.
 struct Ran {
     verdict: Verdict,
@@ -304,7 +289,7 @@ impl Ran {
 
 /// Check `pair` in-process at every tick, run it in both transports, judge, look for
 /// leftovers.
-fn run(pair: &Pair) -> Ran {
+fn run(exe: &Path, pair: &Pair) -> Ran {
     let t0 = Instant::now();
     let m = Mission::new(&format!("soak-{:x}-{}", pair.seed, pair.index));
     let cfg = m.path("pair.toml");
@@ -312,12 +297,12 @@ fn run(pair: &Pair) -> Ran {
     let mut killed = false;
     let verdict = match every_tick(pair) {
         Err(why) => Verdict::Failed(format!("the every-tick check: {why}")),
-        Ok(()) => match hgmp(&m, &cfg, "inproc", None) {
+        Ok(()) => match hgmp(&m, exe, &cfg, "inproc", None) {
             (inproc, _) if inproc.code != Some(0) => {
                 Verdict::Failed(format!("in-process: {}", inproc.said()))
             }
             (inproc, _) => {
-                let (ipc, landed) = hgmp(&m, &cfg, "ipc", pair.kill);
+                let (ipc, landed) = hgmp(&m, exe, &cfg, "ipc", pair.kill);
                 killed = landed;
                 judge(&ipc, &inproc)
             }
@@ -347,34 +332,14 @@ fn every_tick(pair: &Pair) -> Result<(), String> {
     })
 }
 
-/// What one `hgmp run` left.
-struct Out {
-    code: Option<i32>,
-    json: Option<String>,
-    digests: Option<String>,
-    stderr: String,
-}
-
-impl Out {
-    /// Its exit and the last line of its standard error.
-    fn said(&self) -> String {
-        let last = self.stderr.lines().rev().find(|l| !l.trim().is_empty());
-        format!(
-            "exit {:?}: {}",
-            self.code,
-            last.unwrap_or("(nothing on stderr)")
-        )
-    }
-}
-
-/// `hgmp run` of the config `cfg` in `transport`, killed from outside by `kill`; whether the
+/// `hgmp run` (`exe`) of the config `cfg` in `transport`, killed from outside by `kill`; whether the
 /// kill landed.
-fn hgmp(m: &Mission, cfg: &Path, transport: &str, kill: Option<Kill>) -> (Out, bool) {
+fn hgmp(m: &Mission, exe: &Path, cfg: &Path, transport: &str, kill: Option<Kill>) -> (Out, bool) {
     let file = |ext: &str| m.path(&format!("{transport}.{ext}"));
     for ext in ["json", "digests"] {
         let _ = std::fs::remove_file(file(ext));
     }
-    let mut c = m.hgmp();
+    let mut c = m.hgmp_at(exe);
     c.args(["run", "-q", "--transport", transport, "--mission", &m.name])
         .arg("--config")
         .arg(cfg)
@@ -447,81 +412,6 @@ fn find(m: &Mission, words: &[&str]) -> Option<u32> {
         .into_iter()
         .find(|p| words.iter().all(|w| p.contains(w)))
         .and_then(|p| p.trim_start_matches("pid ").split(':').next()?.parse().ok())
-}
-
-/// Judge the multi-process run against the in-process one.
-fn judge(ipc: &Out, inproc: &Out) -> Verdict {
-    let report: Option<Value> = match ipc.json.as_deref().map(serde_json::from_str) {
-        None => None,
-        Some(Ok(r)) => Some(r),
-        Some(Err(e)) => return Verdict::Lie(format!("an unreadable report: {e}")),
-    };
-    if let Some(r) = &report {
-        for key in ["lost", "duplicated", "invariant_breaks"] {
-            if r["tasks"][key] != 0 {
-                return Verdict::Lie(format!("tasks.{key} = {}", r["tasks"][key]));
-            }
-        }
-        if let Some(name) = unnamed_loss(r) {
-            return Verdict::Lie(format!("{name}, not in `degraded` {}", r["degraded"]));
-        }
-    }
-    let first_named = |r: &Value| {
-        let d = r["degraded"].as_array().and_then(|d| d.first()?.as_str());
-        d.map(str::to_owned)
-    };
-    match (ipc.code, &report) {
-        (Some(0), _) if ipc.json == inproc.json && ipc.digests == inproc.digests => {
-            Verdict::Identical
-        }
-        (Some(0), _) => Verdict::Lie(format!(
-            "exit 0 with a result other than in-process ({})",
-            first_difference(ipc, inproc)
-        )),
-        (Some(3), Some(r)) if r["complete"] == true => match first_named(r) {
-            Some(named) => Verdict::Degraded(format!("exit 3: {named}")),
-            None => Verdict::Lie("exit 3 with nothing in `degraded`".into()),
-        },
-        (Some(1), Some(r)) if r["complete"] == false => match first_named(r) {
-            Some(named) => Verdict::Degraded(format!("exit 1, incomplete: {named}")),
-            None => Verdict::Lie("exit 1, incomplete, with nothing in `degraded`".into()),
-        },
-        (Some(1), None) if !ipc.stderr.trim().is_empty() => {
-            Verdict::Degraded(format!("exit 1, no report: {}", ipc.said()))
-        }
-        (Some(3 | 1), _) => {
-            Verdict::Lie(format!("{} and a report that does not say it", ipc.said()))
-        }
-        _ => Verdict::Failed(ipc.said()),
-    }
-}
-
-/// The first loss of report `r` that the plan did not make and its `degraded` does not name.
-fn unnamed_loss(r: &Value) -> Option<String> {
-    let degraded = r["degraded"].as_array()?;
-    r["faults"]["detections"].as_array()?.iter().find_map(|d| {
-        if d["how"] == "plan" {
-            return None;
-        }
-        let name = format!("{} lost in tick {}", d["agent"].as_str()?, d["tick"]);
-        let named = degraded
-            .iter()
-            .any(|l| l.as_str().is_some_and(|l| l.starts_with(&name)));
-        (!named).then_some(name)
-    })
-}
-
-/// Where two runs differ first: the digest line, or the report.
-fn first_difference(a: &Out, b: &Out) -> String {
-    let (da, db) = (
-        a.digests.as_deref().unwrap_or(""),
-        b.digests.as_deref().unwrap_or(""),
-    );
-    match da.lines().zip(db.lines()).position(|(x, y)| x != y) {
-        Some(line) => format!("the digests differ first at line {line}"),
-        None if da != db => "the digests differ in length".into(),
-        None => "the reports differ".into(),
-    }
 }
 
 /// Write a bad pair's config (with what happened) where it can be run again; the file.

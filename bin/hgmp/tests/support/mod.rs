@@ -1,9 +1,11 @@
 //! Helpers of the multi-process tests: missions isolated by name and runtime directory, a
-//! watchdog on every process, and the check that nothing of a mission is left behind.
+//! watchdog on every process, and the check that nothing of a mission is left behind; network
+//! namespaces (`netns`), and how the soak judges a run (`verdict`).
 
 #![allow(dead_code)]
 
 pub mod netns;
+pub mod verdict;
 
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Output, Stdio};
@@ -54,7 +56,12 @@ impl Mission {
 
     /// `hgmp` with this mission's runtime directory.
     pub fn hgmp(&self) -> Command {
-        let mut c = Command::new(env!("CARGO_BIN_EXE_hgmp"));
+        self.hgmp_at(Path::new(env!("CARGO_BIN_EXE_hgmp")))
+    }
+
+    /// As [`Mission::hgmp`], with the executable at `exe` (another build of it).
+    pub fn hgmp_at(&self, exe: &Path) -> Command {
+        let mut c = Command::new(exe);
         c.current_dir(repo())
             .env("HGMP_RUNTIME_DIR", self.dir.path().join("rt"))
             .stdin(Stdio::null());
