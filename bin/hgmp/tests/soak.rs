@@ -7,7 +7,7 @@
 //!
 //! Bounded by default (`HGMP_SOAK_MISSIONS`, 30); `scripts/soak` runs it for minutes with the
 //! release binary (`HGMP_SOAK_MINUTES`, `_SEED`, `_JOBS`, `_BIN`, and `_OUT`, where the config
-//! of a failing pair is written). RELIABILITY.md has the figures of a long run.
+//! of a failing pair is written, with what both runs left). RELIABILITY.md has the figures of a long run.
 
 mod support;
 // The engine tests' generator and check, shared (the soak uses only part of them).
@@ -131,7 +131,7 @@ fn soak(s: &Settings) -> Tally {
                         break;
                     }
                     let (pair, refused) = draw(s.seed, i);
-                    let ran = run(&s.exe, &pair);
+                    let ran = run(s, &pair);
                     println!("{}", ran.line(&pair));
                     let file = (ran.verdict.bad() || !ran.leftovers.is_empty())
                         .then(|| keep(s, &pair, &ran));
@@ -288,8 +288,9 @@ impl Ran {
 }
 
 /// Check `pair` in-process at every tick, run it in both transports, judge, look for
-/// leftovers.
-fn run(exe: &Path, pair: &Pair) -> Ran {
+/// leftovers; what both runs left, for a bad pair, in the out folder.
+fn run(s: &Settings, pair: &Pair) -> Ran {
+    let exe = &s.exe;
     let t0 = Instant::now();
     let m = Mission::new(&format!("soak-{:x}-{}", pair.seed, pair.index));
     let cfg = m.path("pair.toml");
@@ -308,10 +309,21 @@ fn run(exe: &Path, pair: &Pair) -> Ran {
             }
         },
     };
+    let leftovers = m.leftovers();
+    if verdict.bad() || !leftovers.is_empty() {
+        let dir = s.out.join(format!("pair-{:x}-{}", pair.seed, pair.index));
+        std::fs::create_dir_all(&dir).expect("the pair's folder");
+        for t in ["inproc", "ipc"] {
+            for ext in ["json", "digests", "err"] {
+                let f = format!("{t}.{ext}");
+                let _ = std::fs::copy(m.path(&f), dir.join(f));
+            }
+        }
+    }
     Ran {
         verdict,
         killed,
-        leftovers: m.leftovers(),
+        leftovers,
         secs: t0.elapsed().as_secs_f64(),
     }
 }
@@ -366,6 +378,8 @@ fn hgmp(m: &Mission, exe: &Path, cfg: &Path, transport: &str, kill: Option<Kill>
                 .args(["-KILL", "--", &format!("-{}", child.id())])
                 .status();
             let _ = child.wait();
+            // What the killed mission left (a failure already) goes, not into other tests.
+            let _ = m.hgmp_at(exe).arg("clean").output();
             break Some(-1);
         }
         std::thread::sleep(Duration::from_millis(5));

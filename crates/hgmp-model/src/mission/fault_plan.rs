@@ -277,7 +277,9 @@ impl FaultPlan {
                 s.state = State::Lost {
                     rejoin_at: s.rule.rejoin_tick(tick, s.restarts),
                 };
-                let cut = if fault.kind == FaultKind::Kill {
+                // An absent agent (stopped or silent) takes part in no phase of its tick, as
+                // its process cannot: killed, it is lost before the first, whatever the phase.
+                let cut = if fault.kind == FaultKind::Kill && matches!(state, State::Present) {
                     fault.phase
                 } else {
                     Cut::Observe

@@ -210,3 +210,23 @@ fn the_rule_gives_the_rejoin_tick() {
     }
     assert!(Cut::Move.takes_part_in(4) && !Cut::Move.takes_part_in(5));
 }
+
+#[test]
+fn a_kill_of_an_absent_agent_loses_it_before_its_tick() {
+    let (h, g) = (AgentId::hunter(0), AgentId::gatherer(0));
+    let at_end = |tick, agent| FaultEvent {
+        phase: Cut::End,
+        ..ev(tick, agent, FaultKind::Kill, None)
+    };
+    let schedule = vec![ev(2, g, FaultKind::Stop, None), at_end(4, g), at_end(4, h)];
+    let mut plan = FaultPlan::new(&team(), schedule, 10, |_| RejoinRule::default());
+    let played = play(&mut plan, 10);
+    let kill = |agent| {
+        played
+            .iter()
+            .find(|e| e.0 == 4 && e.1 == agent)
+            .map(|e| e.2)
+    };
+    assert_eq!(kill(g), Some(Ok(Change::Lost(Cut::Observe))), "stopped");
+    assert_eq!(kill(h), Some(Ok(Change::Lost(Cut::End))), "present");
+}
