@@ -175,15 +175,11 @@ fn comms_rows(params: &Params, report: &Report) -> Vec<(&'static str, String)> {
     let mut rows = Vec::new();
     if let Some(c) = &m.comms {
         let k = &c.total;
-        rows.push((
-            "messages sent / delivered / late",
-            format!("{} / {} / {}", k.sent, k.delivered, k.late),
-        ));
-    }
-    // On a perfect network nothing is lost, out of range or timed out.
-    if let Some(c) = m.comms.as_ref().filter(|_| !params.comms.is_perfect()) {
-        let k = &c.total;
         rows.extend([
+            (
+                "messages sent / delivered / late",
+                format!("{} / {} / {}", k.sent, k.delivered, k.late),
+            ),
             (
                 "messages lost / out of range / in flight",
                 format!("{} / {} / {}", k.lost, k.out_of_range, k.in_flight),

@@ -96,20 +96,10 @@ impl Link {
         &self.sent
     }
 
-    /// This tick's counts for the step message (none when nothing was counted).
+    /// This tick's counts for the step message (none on a perfect network, which counts
+    /// nothing).
     pub fn step_tally(&self) -> Option<Box<Tally>> {
-        (self.tally != Tally::default()).then(|| Box::new(self.tally))
-    }
-
-    /// A message of `kind` sent on a perfect network: counted, no fate drawn (it arrives in
-    /// the phase it is sent in, and the replay draws nothing).
-    pub fn count_sent(&mut self, kind: Kind) {
-        self.tally.kind(kind).sent += 1;
-    }
-
-    /// A message of `kind` reached this agent while it waited for it.
-    pub fn count_delivered(&mut self, kind: Kind) {
-        self.tally.kind(kind).delivered += 1;
+        (!self.perfect()).then(|| Box::new(self.tally))
     }
 
     /// Where another agent stood this tick (its map share).

@@ -120,7 +120,9 @@ impl World {
         let (gamma, cost_total) = self.totals();
         let mut m = self.mission.clone();
         m.ticks = self.tick;
-        m.comms = Some(self.comms.report(self.voided));
+        if !p.comms.is_perfect() {
+            m.comms = Some(self.comms.report(self.voided));
+        }
         m.allocation = self.allocation_report();
         m.gamma_t = gamma;
         m.cost_total = cost_total;
