@@ -16,7 +16,7 @@ fn num(x: f64) -> String {
 /// Per-agent and mission tables, as text.
 pub fn render(params: &Params, report: &Report) -> String {
     let agents = agents_table(report);
-    let mission = mission_table(params, report);
+    let mission = mission_table(report);
     let mut out = String::new();
     let _ = writeln!(
         out,
@@ -87,7 +87,7 @@ fn agents_table(report: &Report) -> Table {
 }
 
 /// The mission's figures, with the faults' and the network's rows when there were any.
-fn mission_table(params: &Params, report: &Report) -> Table {
+fn mission_table(report: &Report) -> Table {
     let m = &report.mission;
     let mut mission = Table::new();
     mission.load_style(UTF8_FULL_CONDENSED);
@@ -128,7 +128,7 @@ fn mission_table(params: &Params, report: &Report) -> Table {
         ),
     ];
     rows.extend(fault_rows(report));
-    rows.extend(comms_rows(params, report));
+    rows.extend(comms_rows(report));
     if !report.complete {
         rows.push(("complete", "no: interrupted".into()));
     }
@@ -169,8 +169,8 @@ fn fault_rows(report: &Report) -> Vec<(&'static str, String)> {
     rows
 }
 
-/// The network's rows: what was sent and delivered; on an imperfect network also what was lost.
-fn comms_rows(params: &Params, report: &Report) -> Vec<(&'static str, String)> {
+/// The imperfect network's rows, none on the perfect network.
+fn comms_rows(report: &Report) -> Vec<(&'static str, String)> {
     let m = &report.mission;
     let mut rows = Vec::new();
     if let Some(c) = &m.comms {

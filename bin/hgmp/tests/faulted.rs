@@ -172,6 +172,29 @@ fn random_schedules_are_the_same_mission_in_both_transports() {
     }
 }
 
+#[test]
+fn a_team_lost_by_plan_alone_plays_to_the_end_in_both_transports() {
+    let m = Mission::new("faulted-all");
+    let mut args = vec![
+        "--config",
+        "config/paper.toml",
+        "--set",
+        "mission.iterations=200",
+    ];
+    // The paper's team: four hunters and two gatherers, none restarted (the default policy).
+    for fault in [
+        "kill hunter:0 at=60",
+        "kill hunter:1 at=60",
+        "kill hunter:2 at=70",
+        "kill hunter:3 at=70",
+        "kill gatherer:0 at=80",
+        "kill gatherer:1 at=80 phase=move",
+    ] {
+        args.extend(["--fault", fault]);
+    }
+    assert_same(&m, "every agent killed by plan, no restart", &args);
+}
+
 /// The pid of the live process of `m` whose command line has all of `words`.
 fn find(m: &Mission, words: &[&str]) -> Option<u32> {
     support::processes_naming(&m.name)

@@ -63,6 +63,9 @@ pub struct Launcher {
     last_tick: u32,
     /// Why the launcher stopped the mission, the first time it did.
     stop_reason: Option<String>,
+    /// An agent was lost without the plan: a team lost by plan alone plays on to the mission's
+    /// end, as the in-process engine plays it.
+    unplanned_loss: bool,
     journal: Journal,
     reports: Reports,
     actions: VecDeque<Action>,
@@ -80,6 +83,7 @@ impl Launcher {
             stage: Stage::AwaitingReady,
             last_tick: 0,
             stop_reason: None,
+            unplanned_loss: false,
             journal: Journal::default(),
             reports: Reports::default(),
             actions: VecDeque::new(),
@@ -216,6 +220,7 @@ impl Launcher {
     /// ended (`exit`; none: still there), whether the plan restarts it. A process still there
     /// (stopped, hung) is killed at once, so that it can never come back as a twin.
     fn after_loss(&mut self, i: usize, tick: u32, exit: Option<ExitStatus>) {
+        self.unplanned_loss = true;
         let id = self.slots[i].id;
         let restart = wants_restart(self.restart.rule(id).mode, exit);
         self.plan.lost(id, tick, restart);
@@ -378,7 +383,7 @@ impl Launcher {
     /// The tick's signals were sent and the world knows of the deaths: start the agents the
     /// plan has rejoin now (whatever is left of an old process killed first), tell the world
     /// what the plan did, and let the tick begin; or stop the mission if no agent is left or
-    /// coming back.
+    /// coming back after a loss the plan did not make.
     fn go(&mut self, tick: u32, played: Vec<Played>) {
         let mut restarted = Vec::new();
         for p in &played {
@@ -411,6 +416,7 @@ impl Launcher {
             .all(|s| s.lost && !self.plan.coming_back(s.id));
         // Agents of other hosts may still be there, or come back: the world decides.
         if none_back
+            && self.unplanned_loss
             && restarted.is_empty()
             && !self.slots.is_empty()
             && !self.remote

@@ -457,6 +457,27 @@ fn a_mission_that_lost_every_agent_and_restarts_none_is_stopped() {
         vec![tell(LauncherLine::Stop(why.into())), Action::Look]
     );
     assert_eq!(b.stop_reason.as_deref(), Some(why));
+    // Lost by plan alone, the team plays on to the end, as in-process.
+    let schedule: Vec<_> = [H0, H1, G0]
+        .into_iter()
+        .map(|a| fault(3, a, FaultKind::Kill))
+        .collect();
+    let mut b = running(schedule, Restart::default());
+    assert_eq!(step(&mut b, Event::Tick(3)).len(), 1);
+    step(&mut b, Event::Played(Outcome::Done));
+    step(&mut b, Event::Played(Outcome::Done));
+    step(&mut b, Event::Played(Outcome::Done));
+    let exits = vec![exit(H0, killed()), exit(H1, killed()), exit(G0, killed())];
+    let after = step(&mut b, Event::Looked(exits));
+    assert!(
+        after.contains(&tell(LauncherLine::Go(3, vec![]))),
+        "{after:?}"
+    );
+    assert_eq!(b.stop_reason, None);
+    assert_eq!(
+        quiet_tick(&mut b, 4, vec![])[0],
+        tell(LauncherLine::Go(4, vec![]))
+    );
     // With agents on other hosts, the world decides.
     let plan = FaultPlan::new(&[H0], vec![], 100, |_| Default::default());
     let mut b = Launcher::new(vec![H0], plan, Restart::default(), true);
