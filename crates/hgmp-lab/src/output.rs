@@ -66,19 +66,21 @@ pub fn outcome(plan: &Plan, reports: &[Ran]) -> Outcome {
     }
 }
 
+/// An experiment's summary JSON (`NAME.json`): the fields every experiment's summary has, with
+/// its own statistics (E7's are its own type).
 #[derive(Serialize)]
-struct SummaryOut<'a> {
-    experiment: &'static str,
-    id: &'static str,
-    hgmp_version: &'static str,
-    settings: &'a RunSettings,
+pub(crate) struct SummaryOut<'a, S: Serialize> {
+    pub experiment: &'static str,
+    pub id: &'static str,
+    pub hgmp_version: &'static str,
+    pub settings: &'a RunSettings,
     #[serde(skip_serializing_if = "Option::is_none")]
-    shard: Option<ShardInfo>,
-    missions: usize,
-    files: Vec<String>,
-    notes: &'static [&'static str],
-    statistics: &'a Statistics,
-    base_config: &'a serde_json::Value,
+    pub shard: Option<ShardInfo>,
+    pub missions: usize,
+    pub files: Vec<String>,
+    pub notes: &'static [&'static str],
+    pub statistics: &'a S,
+    pub base_config: &'a serde_json::Value,
 }
 
 #[derive(Deserialize)]

@@ -121,27 +121,7 @@ pub(crate) fn override_key(text: &str) -> &str {
 
 /// Plan `experiment` with `options`: every mission of its cells and (shard's) seeds.
 pub fn plan(experiment: Experiment, options: &Options) -> Result<Plan, LabError> {
-    for o in &options.overrides {
-        let key = override_key(o);
-        if key == "mission.seed" || experiment.swept_keys().contains(&key) {
-            return Err(LabError::Conflict {
-                key: key.to_owned(),
-                experiment: format!("{} ({})", experiment.name(), experiment.id()),
-            });
-        }
-    }
-    if experiment.has_fit() && options.degree > 10 {
-        return Err(LabError::BadOption(format!(
-            "--degree {}: at most 10",
-            options.degree
-        )));
-    }
-    if !options.d0.is_finite() {
-        return Err(LabError::BadOption(format!(
-            "--d0 {}: not a finite number",
-            options.d0
-        )));
-    }
+    check_options(experiment, options)?;
     let seeds = if experiment.is_sweep() {
         options.cell_seeds
     } else {
@@ -162,6 +142,7 @@ pub fn plan(experiment: Experiment, options: &Options) -> Result<Plan, LabError>
     let config = options.config.as_deref();
     let base = load(config, &options.overrides)?;
     let cells = experiment.cells(&base, options);
+    let count = run_seeds.len().saturating_mul(cells.len() as u64);
     let mut missions = Vec::new();
     for (i, cell) in cells.iter().enumerate() {
         let mut overrides = options.overrides.clone();
@@ -169,24 +150,7 @@ pub fn plan(experiment: Experiment, options: &Options) -> Result<Plan, LabError>
         let mut params = load(config, &overrides)?;
         params.seed = run_seeds.start;
         let what = || format!("{} cell {i} ({})", experiment.name(), describe(cell));
-        if let Some(b) = options.memory {
-            let e = params.memory_estimate();
-            let each = if b.processes {
-                e.processes()
-            } else {
-                e.in_process()
-            };
-            let missions = run_seeds.len().saturating_mul(cells.len() as u64);
-            let at_once = (b.jobs as u64).clamp(1, missions.max(1)) as usize;
-            if each.saturating_mul(at_once as u64) > b.bytes {
-                return Err(LabError::Memory {
-                    what: what(),
-                    each,
-                    at_once,
-                    budget: b.bytes,
-                });
-            }
-        }
+        check_memory(&params, options.memory, count, what)?;
         hgmp_model::world::World::new(&params).map_err(|source| LabError::World {
             what: what(),
             source,
@@ -225,6 +189,62 @@ pub fn plan(experiment: Experiment, options: &Options) -> Result<Plan, LabError>
         cells,
         missions,
     })
+}
+
+/// The options an experiment refuses: an override of a key it sweeps (or of the seed), a fit's
+/// degree above 10, a d0 that is not a number.
+fn check_options(experiment: Experiment, options: &Options) -> Result<(), LabError> {
+    for o in &options.overrides {
+        let key = override_key(o);
+        if key == "mission.seed" || experiment.swept_keys().contains(&key) {
+            return Err(LabError::Conflict {
+                key: key.to_owned(),
+                experiment: format!("{} ({})", experiment.name(), experiment.id()),
+            });
+        }
+    }
+    if experiment.has_fit() && options.degree > 10 {
+        return Err(LabError::BadOption(format!(
+            "--degree {}: at most 10",
+            options.degree
+        )));
+    }
+    if !options.d0.is_finite() {
+        return Err(LabError::BadOption(format!(
+            "--d0 {}: not a finite number",
+            options.d0
+        )));
+    }
+    Ok(())
+}
+
+/// Whether `missions` missions like `params`, as many at once as the budget's jobs, fit in its
+/// memory budget (none: no check).
+fn check_memory(
+    params: &Params,
+    budget: Option<MemoryBudget>,
+    missions: u64,
+    what: impl Fn() -> String,
+) -> Result<(), LabError> {
+    let Some(b) = budget else {
+        return Ok(());
+    };
+    let e = params.memory_estimate();
+    let each = if b.processes {
+        e.processes()
+    } else {
+        e.in_process()
+    };
+    let at_once = (b.jobs as u64).clamp(1, missions.max(1)) as usize;
+    if each.saturating_mul(at_once as u64) > b.bytes {
+        return Err(LabError::Memory {
+            what: what(),
+            each,
+            at_once,
+            budget: b.bytes,
+        });
+    }
+    Ok(())
 }
 
 /// A cell's faults, parsed and checked against its mission (`None`: it has none).

@@ -167,6 +167,17 @@ pub fn distinct(missions: &[Mission]) -> (Vec<usize>, Vec<&Mission>) {
     (slots, unique)
 }
 
+/// A pool of `jobs` threads (at least one) for an experiment's missions.
+pub(crate) fn pool(jobs: usize) -> Result<rayon::ThreadPool, LabError> {
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(jobs.max(1))
+        .build()
+        .map_err(|e| LabError::Threads {
+            jobs,
+            reason: e.to_string(),
+        })
+}
+
 /// Run `missions` on `jobs` threads; the reports in the order of `missions`. `on_progress` is
 /// called (from the worker threads) once before the first mission and after each one.
 pub fn run(
@@ -179,14 +190,7 @@ pub fn run(
     let total = unique.len();
     let done = AtomicUsize::new(0);
     on_progress(Progress { done: 0, total });
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(jobs.max(1))
-        .build()
-        .map_err(|e| LabError::Threads {
-            jobs,
-            reason: e.to_string(),
-        })?;
-    let reports: Vec<Ran> = pool.install(|| {
+    let reports: Vec<Ran> = pool(jobs)?.install(|| {
         unique
             .par_iter()
             .map(|m| {

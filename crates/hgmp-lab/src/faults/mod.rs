@@ -134,22 +134,6 @@ pub struct Options {
     pub shard: Option<Shard>,
 }
 
-/// E7's summary `faults.json`, with the fields of every experiment's.
-#[derive(Serialize)]
-struct SummaryOut<'a> {
-    experiment: &'static str,
-    id: &'static str,
-    hgmp_version: &'static str,
-    settings: &'a RunSettings,
-    #[serde(skip_serializing_if = "Option::is_none")]
-    shard: Option<ShardInfo>,
-    missions: usize,
-    files: Vec<String>,
-    notes: &'static [&'static str],
-    statistics: &'a Stats,
-    base_config: &'a serde_json::Value,
-}
-
 const NOTES: &[&str] = &[
     "each cell runs the same seeds; a faulted cell's `paired` entries compare it with cell 0 \
      (no faults) seed by seed: two-sided paired t-test at 0.05, the mean difference with its 95% \
@@ -218,7 +202,7 @@ fn render(
         None => crate::figures::render(NAME, &figure::Loss { stats: &stats })?,
         Some(_) => Files::new(),
     };
-    let summary = SummaryOut {
+    let summary = output::SummaryOut {
         experiment: NAME,
         id: "E7",
         hgmp_version: env!("CARGO_PKG_VERSION"),

@@ -71,14 +71,7 @@ impl Sweep {
         let total = work.len();
         let done = AtomicUsize::new(0);
         on_progress(Progress { done: 0, total });
-        let pool = rayon::ThreadPoolBuilder::new()
-            .num_threads(jobs.max(1))
-            .build()
-            .map_err(|e| LabError::Threads {
-                jobs,
-                reason: e.to_string(),
-            })?;
-        pool.install(|| {
+        crate::runner::pool(jobs)?.install(|| {
             work.par_iter()
                 .map(|&(cell, seed)| {
                     let mut p = params[cell].clone();

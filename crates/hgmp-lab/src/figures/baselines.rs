@@ -5,7 +5,7 @@
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
-use super::{Drawn, Figure, PALETTE, label_font, tick_font, title_font};
+use super::{Drawn, Figure, PALETTE, label_font, label_of, tick_font, title_font};
 use crate::experiments::baselines::{CellStats, Stats};
 
 pub struct Bars<'a> {
@@ -87,14 +87,7 @@ fn panel<DB: DrawingBackend>(
         .y_label_area_size(70);
     let mut c = b.build_cartesian_2d(-0.5..n as f64 - 0.5, y)?;
     let names: Vec<String> = allocators.iter().map(|a| a.to_string()).collect();
-    let fmt = |x: &f64| {
-        let i = x.round();
-        if (x - i).abs() < 1e-6 && i >= 0.0 {
-            names.get(i as usize).cloned().unwrap_or_default()
-        } else {
-            String::new()
-        }
-    };
+    let fmt = |x: &f64| label_of(&names, *x);
     c.configure_mesh()
         .disable_x_mesh()
         .x_labels(n)

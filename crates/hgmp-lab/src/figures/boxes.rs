@@ -5,7 +5,7 @@ use hgmp_model::messages::Role;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
-use super::{Drawn, Figure, PALETTE, chart, headroom, label_font, padded, tick_font};
+use super::{Drawn, Figure, PALETTE, chart, headroom, label_font, label_of, padded, tick_font};
 use crate::error::LabError;
 use crate::experiments::{cells_of, fairness, queue};
 use crate::stats::{self, Describe};
@@ -35,14 +35,7 @@ impl Figure for BoxChart {
         let y = headroom(padded(self.boxes.iter().flat_map(|b| [b.d.min, b.d.max])));
         let mut c = chart(root, &self.title).build_cartesian_2d(-0.5..n as f64 - 0.5, y)?;
         let cats = &self.categories;
-        let fmt = |x: &f64| {
-            let i = x.round();
-            if (x - i).abs() < 1e-6 && i >= 0.0 {
-                cats.get(i as usize).cloned().unwrap_or_default()
-            } else {
-                String::new()
-            }
-        };
+        let fmt = |x: &f64| label_of(cats, *x);
         c.configure_mesh()
             .disable_x_mesh()
             .x_labels(n)

@@ -6,7 +6,7 @@ use plotters::coord::Shift;
 use plotters::prelude::*;
 
 use super::margins::{colour_bar, viridis};
-use super::{Drawn, Figure, PALETTE, chart, headroom, label_font, padded, tick_font};
+use super::{Drawn, Figure, PALETTE, chart, headroom, label_font, label_of, padded, tick_font};
 use crate::experiments::comms::{self, CellStats, Half};
 use crate::stats::Interval;
 
@@ -37,15 +37,6 @@ fn position(grid: &[f64], x: f64) -> f64 {
         }
     }
     (grid.len().saturating_sub(1)) as f64
-}
-
-fn label_of(grid: &[String], x: f64) -> String {
-    let i = x.round();
-    if (x - i).abs() < 1e-9 && i >= 0.0 && (i as usize) < grid.len() {
-        grid[i as usize].clone()
-    } else {
-        String::new()
-    }
 }
 
 /// A cell on a chart: (x, mean, low, high of its 95% interval).
