@@ -27,7 +27,7 @@ use hgmp_model::sharing::Sharing;
 use hgmp_proto::agent_to_world::{self, ToWorld};
 use hgmp_proto::convert;
 use hgmp_proto::header::Header;
-use hgmp_proto::world_to_agent::{self, phase};
+use hgmp_proto::world_to_agent::{self, Phase, phase};
 use hgmp_shm::{MissionEnv, ProcId, S};
 use iceoryx2::prelude::*;
 use ports::{Opener, Ports};
@@ -298,18 +298,7 @@ impl AgentProcess {
 
     /// React to the world until it finishes the mission.
     pub fn run(mut self) -> Result<Exit, IpcError> {
-        if self.behaviour.exit_after_join {
-            // Long enough for the world to take the JOIN in, short of any deadline.
-            std::thread::sleep(Duration::from_millis(200));
-            warn!(agent = %self.me, "fixture: exiting right after the join");
-            std::process::exit(9);
-        }
-        if self.behaviour.hang_after_join {
-            warn!(agent = %self.me, "fixture: hanging after the join");
-            loop {
-                std::thread::sleep(Duration::from_secs(3600));
-            }
-        }
+        self.fixtures_after_join();
         loop {
             let mut busy = self.serve_requests()?;
             while let Some(s) = self
@@ -325,85 +314,109 @@ impl AgentProcess {
                 if hgmp_shm::termination_requested(&self.node) && !self.behaviour.ignore_sigterm {
                     return Ok(Exit::Terminated);
                 }
-                if let Err(e) = convert::check(
-                    &p.header,
-                    convert::Expect {
-                        mission: self.mission,
-                        kind: world_to_agent::kind::PHASE,
-                        tick: None,
-                    },
-                ) {
-                    warn!("refused a phase message: {e}");
-                    self.refused += 1;
-                    continue;
-                }
-                self.timings.handled("phase_signal", p.header.sent_ns);
-                let tick = p.header.tick;
-                let gated = matches!(
-                    p.phase,
-                    phase::OBSERVE
-                        | phase::ANNOUNCE
-                        | phase::READY
-                        | phase::NEGOTIATE
-                        | phase::MOVE
-                );
-                if gated && p.phase == phase::OBSERVE && self.behaviour.crash_at.contains(&tick) {
-                    warn!(agent = %self.me, tick, "fault: crash (abort)");
-                    std::process::abort();
-                }
-                if gated && (self.silent(tick) || (!self.member && p.phase != phase::OBSERVE)) {
-                    continue;
-                }
-                match p.phase {
-                    phase::START => debug!("mission starts"),
-                    phase::OBSERVE => self.observe(p)?,
-                    phase::ANNOUNCE => self.announce(p.header.tick)?,
-                    phase::READY => self.ready(p)?,
-                    phase::NEGOTIATE => self.negotiate(p.header.tick, p.items)?,
-                    phase::MOVE => self.step(p.header.tick, p.items)?,
-                    phase::FINISH => {
-                        info!(agent = %self.me, refused = self.refused, "mission finished");
-                        self.leave_timings();
-                        return Ok(Exit::Finished);
-                    }
-                    phase::ABORT => {
-                        info!(agent = %self.me, "the world ended the mission: leaving");
-                        self.leave_timings();
-                        return Ok(Exit::Aborted);
-                    }
-                    other => {
-                        warn!(phase = other, "unknown phase");
-                        self.refused += 1;
-                    }
+                if let Some(exit) = self.on_phase(p)? {
+                    return Ok(exit);
                 }
             }
             if busy {
                 self.ports.waiter.busy();
                 continue;
             }
-            // Quiet for a while: is the world still there? (A few microseconds, only when idle;
-            // a dead world is seen within about WORLD_CHECK.)
-            if self.last_heard.elapsed() > WORLD_CHECK
-                && self.last_world_check.elapsed() > WORLD_CHECK
-            {
-                self.last_world_check = Instant::now();
-                if !self.world_alive() {
-                    return Err(IpcError::WorldGone(self.mission_name.clone()));
-                }
-                if self.last_heard.elapsed() > self.world_timeout && !self.said_waiting {
-                    self.said_waiting = true;
-                    info!(
-                        agent = %self.me,
-                        pid = self.world.pid,
-                        "no word from the world for {} ms; its process is alive: waiting",
-                        self.last_heard.elapsed().as_millis()
-                    );
-                }
-            }
+            self.check_world()?;
             self.ports.waiter.idle(Duration::from_millis(100));
             if hgmp_shm::termination_requested(&self.node) && !self.behaviour.ignore_sigterm {
                 return Ok(Exit::Terminated);
             }
         }
+    }
+
+    /// The test fixtures that leave right after the join: by exiting, or by hanging.
+    fn fixtures_after_join(&self) {
+        if self.behaviour.exit_after_join {
+            // Long enough for the world to take the JOIN in, short of any deadline.
+            std::thread::sleep(Duration::from_millis(200));
+            warn!(agent = %self.me, "fixture: exiting right after the join");
+            std::process::exit(9);
+        }
+        if self.behaviour.hang_after_join {
+            warn!(agent = %self.me, "fixture: hanging after the join");
+            loop {
+                std::thread::sleep(Duration::from_secs(3600));
+            }
+        }
+    }
+
+    /// One phase signal of the world: this agent's part of the phase, or its end (`Some`).
+    fn on_phase(&mut self, p: Phase) -> Result<Option<Exit>, IpcError> {
+        if let Err(e) = convert::check(
+            &p.header,
+            convert::Expect {
+                mission: self.mission,
+                kind: world_to_agent::kind::PHASE,
+                tick: None,
+            },
+        ) {
+            warn!("refused a phase message: {e}");
+            self.refused += 1;
+            return Ok(None);
+        }
+        self.timings.handled("phase_signal", p.header.sent_ns);
+        let tick = p.header.tick;
+        let gated = matches!(
+            p.phase,
+            phase::OBSERVE | phase::ANNOUNCE | phase::READY | phase::NEGOTIATE | phase::MOVE
+        );
+        if gated && p.phase == phase::OBSERVE && self.behaviour.crash_at.contains(&tick) {
+            warn!(agent = %self.me, tick, "fault: crash (abort)");
+            std::process::abort();
+        }
+        if gated && (self.silent(tick) || (!self.member && p.phase != phase::OBSERVE)) {
+            return Ok(None);
+        }
+        match p.phase {
+            phase::START => debug!("mission starts"),
+            phase::OBSERVE => self.observe(p)?,
+            phase::ANNOUNCE => self.announce(p.header.tick)?,
+            phase::READY => self.ready(p)?,
+            phase::NEGOTIATE => self.negotiate(p.header.tick, p.items)?,
+            phase::MOVE => self.step(p.header.tick, p.items)?,
+            phase::FINISH => {
+                info!(agent = %self.me, refused = self.refused, "mission finished");
+                self.leave_timings();
+                return Ok(Some(Exit::Finished));
+            }
+            phase::ABORT => {
+                info!(agent = %self.me, "the world ended the mission: leaving");
+                self.leave_timings();
+                return Ok(Some(Exit::Aborted));
+            }
+            other => {
+                warn!(phase = other, "unknown phase");
+                self.refused += 1;
+            }
+        }
+        Ok(None)
+    }
+
+    /// Quiet for a while: is the world still there? (A few microseconds, only when idle; a
+    /// dead world is seen within about WORLD_CHECK.)
+    fn check_world(&mut self) -> Result<(), IpcError> {
+        if self.last_heard.elapsed() > WORLD_CHECK && self.last_world_check.elapsed() > WORLD_CHECK
+        {
+            self.last_world_check = Instant::now();
+            if !self.world_alive() {
+                return Err(IpcError::WorldGone(self.mission_name.clone()));
+            }
+            if self.last_heard.elapsed() > self.world_timeout && !self.said_waiting {
+                self.said_waiting = true;
+                info!(
+                    agent = %self.me,
+                    pid = self.world.pid,
+                    "no word from the world for {} ms; its process is alive: waiting",
+                    self.last_heard.elapsed().as_millis()
+                );
+            }
+        }
+        Ok(())
     }
 }

@@ -7,7 +7,7 @@ use super::gatherer::serve_requests;
 use super::peers::IpcPeers;
 use crate::error::IpcError;
 use hgmp_engine::host::{self, Agent};
-use hgmp_model::messages::{AgentId, Announcement, MapShare, Readiness};
+use hgmp_model::messages::{AgentId, Announcement, AssignedTask, MapShare, Readiness, Settlement};
 use hgmp_proto::agent_to_world::{self, ToWorld};
 use hgmp_proto::convert::{self, Board};
 use hgmp_proto::gatherer_to_gatherer;
@@ -39,6 +39,14 @@ impl Nodes {
             .and_then(|s| s.payload().get(slot as usize))
             .map_or(0, |w| convert::node_from_wire(w.node))
     }
+}
+
+/// Entries of an observation for this agent after its own.
+#[derive(Default)]
+struct Extras {
+    recovered: Vec<AssignedTask>,
+    settled: Vec<Settlement>,
+    assigned: Vec<AssignedTask>,
 }
 
 /// Whether `node` is the node the agent of `slot` joined from (as the world said in `obs`).
@@ -77,9 +85,7 @@ impl AgentProcess {
     pub(super) fn observe(&mut self, p: Phase) -> Result<(), IpcError> {
         let tick = p.header.tick;
         let mut mine = None;
-        let mut recovered = Vec::new();
-        let mut settled = Vec::new();
-        let mut assigned = Vec::new();
+        let mut extras = Extras::default();
         while let Some(s) = self
             .ports
             .obs_sub
@@ -122,64 +128,22 @@ impl AgentProcess {
                     hold_nodes = items.len() >= self.agents.len();
                 }
             }
-            // After the agents' own: tasks handed back to a gatherer that rejoined.
-            recovered.clear();
-            settled.clear();
-            assigned.clear();
-            for w in items.iter().skip(self.agents.len()) {
-                let kind = w.header.kind;
-                let known = [
-                    world_to_agent::kind::RECOVERED,
-                    world_to_agent::kind::SETTLED,
-                    world_to_agent::kind::ASSIGNED,
-                ];
-                if !known.contains(&kind) || !fits(&w.header, self.mission, kind, Some(tick)) {
-                    self.refused += 1;
-                } else if w.agent == self.slot {
-                    let took = if kind == world_to_agent::kind::RECOVERED {
-                        convert::recovered_from_wire(w).map(|r| recovered.push(r))
-                    } else if kind == world_to_agent::kind::ASSIGNED {
-                        convert::recovered_from_wire(w).map(|r| assigned.push(r))
-                    } else {
-                        convert::settled_from_wire(w).map(|s| settled.push(s))
-                    };
-                    if let Err(e) = took {
-                        warn!(tick, "refused an entry of the observation: {e}");
-                        self.refused += 1;
-                    }
-                }
-            }
+            extras = self.extras(&items[self.agents.len().min(items.len())..], tick);
             if hold_nodes {
                 self.nodes = Nodes(Some(s));
             }
         }
-        let bound_to = mine.map_or(0, |w| convert::node_from_wire(w.node));
-        match mine {
-            Some(w) if w.status == world_to_agent::status::LOST => {
+        if let Some(w) = mine {
+            if w.status == world_to_agent::status::LOST {
                 return self.start_afresh(tick);
             }
-            // The slot speaks through another process: this one's JOIN was refused.
-            Some(_) if bound_to != 0 && bound_to != self.node.id().value() => {
-                return Err(IpcError::SlotTaken {
-                    agent: self.me,
-                    mission: self.mission_name.clone(),
-                    pid: hgmp_shm::pid_of_node(self.node.config(), bound_to),
-                });
-            }
-            Some(_) if !self.member => {
-                if self.was_member {
-                    info!(agent = %self.me, tick, recovered = recovered.len(), "taken in again");
-                }
-                self.member = true;
-                self.was_member = true;
-            }
-            _ => {}
+            self.taken_in(&w, tick, extras.recovered.len())?;
         }
         match mine.map(|w| convert::observation_from_wire(&w)) {
             Some(Ok(mut obs)) => {
-                obs.recovered = recovered;
-                obs.settled = settled;
-                obs.assigned = assigned;
+                obs.recovered = extras.recovered;
+                obs.settled = extras.settled;
+                obs.assigned = extras.assigned;
                 if self.agent.observe(&obs).is_err() {
                     self.refused += 1;
                 }
@@ -202,6 +166,63 @@ impl AgentProcess {
         } else {
             self.done(tick, phase::OBSERVE)
         }
+    }
+
+    /// The entries of an observation after the agents' own that are this agent's: tasks handed
+    /// back to a gatherer that rejoined, the notary's word, tasks the world assigned. An entry
+    /// of no known kind, or of another mission or tick, is refused.
+    fn extras(&mut self, entries: &[ObservationWire], tick: u32) -> Extras {
+        let mut out = Extras::default();
+        let known = [
+            world_to_agent::kind::RECOVERED,
+            world_to_agent::kind::SETTLED,
+            world_to_agent::kind::ASSIGNED,
+        ];
+        for w in entries {
+            let kind = w.header.kind;
+            if !known.contains(&kind) || !fits(&w.header, self.mission, kind, Some(tick)) {
+                self.refused += 1;
+            } else if w.agent == self.slot {
+                let took = if kind == world_to_agent::kind::RECOVERED {
+                    convert::recovered_from_wire(w).map(|r| out.recovered.push(r))
+                } else if kind == world_to_agent::kind::ASSIGNED {
+                    convert::recovered_from_wire(w).map(|r| out.assigned.push(r))
+                } else {
+                    convert::settled_from_wire(w).map(|s| out.settled.push(s))
+                };
+                if let Err(e) = took {
+                    warn!(tick, "refused an entry of the observation: {e}");
+                    self.refused += 1;
+                }
+            }
+        }
+        out
+    }
+
+    /// This agent's own entry of the observation says it is a member: taken in (again), unless
+    /// the slot speaks through another process (this one's JOIN was refused).
+    fn taken_in(
+        &mut self,
+        w: &ObservationWire,
+        tick: u32,
+        recovered: usize,
+    ) -> Result<(), IpcError> {
+        let bound_to = convert::node_from_wire(w.node);
+        if bound_to != 0 && bound_to != self.node.id().value() {
+            return Err(IpcError::SlotTaken {
+                agent: self.me,
+                mission: self.mission_name.clone(),
+                pid: hgmp_shm::pid_of_node(self.node.config(), bound_to),
+            });
+        }
+        if !self.member {
+            if self.was_member {
+                info!(agent = %self.me, tick, recovered, "taken in again");
+            }
+            self.member = true;
+            self.was_member = true;
+        }
+        Ok(())
     }
 
     pub(super) fn announce(&mut self, tick: u32) -> Result<(), IpcError> {

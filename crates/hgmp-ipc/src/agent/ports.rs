@@ -181,54 +181,16 @@ impl Ports {
                 });
             }
             Role::Gatherer => {
-                let ready = hgmp_shm::open_pubsub::<ReadinessWire>(node, env, "ready", deadline)?;
-                let ready_pub =
-                    hgmp_shm::port_or_clean(node, &ready, |f| f.publisher_builder().create())
-                        .map_err(|e| port("ready", &e))?;
-                factories.push(Box::new(ready));
-                let rr = hgmp_shm::open_gatherer(node, env, me.index, deadline)?;
-                let server = hgmp_shm::port_or_clean(node, &rr, |f| f.server_builder().create())
-                    .map_err(|e| match e {
-                        // The gatherer's one server is another process's.
-                        iceoryx2::service::port_factory::server::ServerCreateError::ExceedsMaxSupportedServers => {
-                            IpcError::SlotTaken {
-                                agent: me,
-                                mission: env.name.clone(),
-                                pid: hgmp_shm::pid_of_named(
-                                    &env.config,
-                                    &hgmp_shm::agent_node_name(me),
-                                    node.id().value(),
-                                ),
-                            }
-                        }
-                        e => port("server", &e),
-                    })?;
-                factories.push(Box::new(rr));
-                let (mut peer_pub, mut peer_sub) = (None, None);
-                if params.route() == hgmp_model::params::TaskRoute::Claims {
-                    let peer = hgmp_shm::open_slices::<PeerWire>(node, env, "peer", deadline)?;
-                    peer_pub = Some(
-                        hgmp_shm::port_or_clean(node, &peer, |f| {
-                            f.publisher_builder()
-                                .initial_max_slice_len(hgmp_model::limits::MAX_PEER_ENTRIES)
-                                .allocation_strategy(AllocationStrategy::PowerOfTwo)
-                                .create()
-                        })
-                        .map_err(|e| port("peer", &e))?,
-                    );
-                    peer_sub = Some(
-                        hgmp_shm::port_or_clean(node, &peer, |f| f.subscriber_builder().create())
-                            .map_err(|e| port("peer", &e))?,
-                    );
-                    factories.push(Box::new(peer));
-                }
-                gatherer = Some(GathererPorts {
-                    ready_pub,
-                    peer_pub,
-                    peer_sub,
-                    server,
-                    hunters: HunterBells((0..count(Role::Hunter)).map(|_| None).collect()),
-                });
+                let hunters = count(Role::Hunter);
+                gatherer = Some(gatherer_ports(
+                    node,
+                    env,
+                    params,
+                    me,
+                    hunters,
+                    deadline,
+                    &mut factories,
+                )?);
             }
             Role::Generalist => {}
         }
@@ -244,4 +206,66 @@ impl Ports {
             _factories: factories,
         })
     }
+}
+
+/// A gatherer's own ports: readiness out, its request server (one per slot: a second process
+/// of the slot is refused by name), and the peer service for the allocators whose gatherers
+/// talk among themselves. Their services go to `factories`, kept as long as the ports.
+fn gatherer_ports(
+    node: &Node<S>,
+    env: &MissionEnv,
+    params: &Params,
+    me: AgentId,
+    hunters: usize,
+    deadline: Instant,
+    factories: &mut Vec<Box<dyn std::any::Any>>,
+) -> Result<GathererPorts, IpcError> {
+    let port = |what: &str, e: &dyn std::fmt::Debug| IpcError::iox(format!("{me} port {what}"), e);
+    let ready = hgmp_shm::open_pubsub::<ReadinessWire>(node, env, "ready", deadline)?;
+    let ready_pub = hgmp_shm::port_or_clean(node, &ready, |f| f.publisher_builder().create())
+        .map_err(|e| port("ready", &e))?;
+    factories.push(Box::new(ready));
+    let rr = hgmp_shm::open_gatherer(node, env, me.index, deadline)?;
+    let server = hgmp_shm::port_or_clean(node, &rr, |f| f.server_builder().create())
+            .map_err(|e| match e {
+                // The gatherer's one server is another process's.
+                iceoryx2::service::port_factory::server::ServerCreateError::ExceedsMaxSupportedServers => {
+                    IpcError::SlotTaken {
+                        agent: me,
+                        mission: env.name.clone(),
+                        pid: hgmp_shm::pid_of_named(
+                            &env.config,
+                            &hgmp_shm::agent_node_name(me),
+                            node.id().value(),
+                        ),
+                    }
+                }
+                e => port("server", &e),
+            })?;
+    factories.push(Box::new(rr));
+    let (mut peer_pub, mut peer_sub) = (None, None);
+    if params.route() == hgmp_model::params::TaskRoute::Claims {
+        let peer = hgmp_shm::open_slices::<PeerWire>(node, env, "peer", deadline)?;
+        peer_pub = Some(
+            hgmp_shm::port_or_clean(node, &peer, |f| {
+                f.publisher_builder()
+                    .initial_max_slice_len(hgmp_model::limits::MAX_PEER_ENTRIES)
+                    .allocation_strategy(AllocationStrategy::PowerOfTwo)
+                    .create()
+            })
+            .map_err(|e| port("peer", &e))?,
+        );
+        peer_sub = Some(
+            hgmp_shm::port_or_clean(node, &peer, |f| f.subscriber_builder().create())
+                .map_err(|e| port("peer", &e))?,
+        );
+        factories.push(Box::new(peer));
+    }
+    Ok(GathererPorts {
+        ready_pub,
+        peer_pub,
+        peer_sub,
+        server,
+        hunters: HunterBells((0..hunters).map(|_| None).collect()),
+    })
 }

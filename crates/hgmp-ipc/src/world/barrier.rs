@@ -14,6 +14,17 @@ use iceoryx2::prelude::*;
 use std::time::{Duration, Instant};
 use tracing::{debug, info, warn};
 
+/// One barrier's state: the phase it waits in, whom it waits for, what came.
+struct Round<'k> {
+    tick: u32,
+    p: u32,
+    kinds: &'k [u16],
+    want: Vec<bool>,
+    got: Vec<Option<ToWorld>>,
+    missing: usize,
+    start_ns: u64,
+}
+
 impl IpcWorld {
     /// Wait until every agent has joined, or name the missing ones when `timeout` passed with
     /// no new join (a large team on few cores takes longer to start than `timeout`, but it
@@ -200,10 +211,10 @@ impl IpcWorld {
         expected: impl Fn(AgentId) -> bool,
     ) -> Result<Vec<Option<ToWorld>>, TransportError> {
         let n = self.roster.len();
-        let mut got: Vec<Option<ToWorld>> = vec![None; n];
-        let mut want = self.roster.expected(expected);
+        let got: Vec<Option<ToWorld>> = vec![None; n];
+        let want = self.roster.expected(expected);
         let wanted = want.clone();
-        let mut missing = want.iter().filter(|&&w| w).count();
+        let missing = want.iter().filter(|&&w| w).count();
         // Slots found dead: given up on after one more read of `up` (what they sent before
         // they died is used).
         let mut dying: Vec<usize> = Vec::new();
@@ -216,51 +227,24 @@ impl IpcWorld {
         let mut next_dead_check = start + DEAD_CHECK;
         let mut exit_seen = false;
         self.tick = tick;
-        while missing > 0 {
-            // A flood on `up` must not keep the world from its deadline: look at the clock
-            // after at most this many samples.
-            let mut budget = DRAIN_BUDGET;
-            while budget > 0
-                && let Some(s) = self
-                    .up_sub
-                    .receive()
-                    .map_err(|e| other("receiving on up", e))?
-            {
-                budget -= 1;
-                let m = *s.payload();
-                let node = s.header().node_id().value();
-                if m.header.kind == kind::JOIN {
-                    self.stash_join(&m, node);
-                    continue;
-                }
-                let slot = m.header.sender as usize;
-                let from_joined = slot < n && self.roster.from_joined(slot, node);
-                let header_ok = kinds
-                    .iter()
-                    .any(|&k| hgmp_shm::fits(&m.header, self.mission, k, Some(tick)));
-                let phase_ok = m.header.kind != kind::DONE || m.pid_or_phase == p;
-                if !(from_joined && header_ok && phase_ok && want[slot]) || got[slot].is_some() {
-                    self.refused_from(node, m.header.sender, None);
-                    continue;
-                }
-                if start_ns != 0 {
-                    self.timed_reply(slot, &m, start_ns);
-                }
-                got[slot] = Some(m);
-                self.waiter.busy();
-                self.roster.answered(slot);
-                missing -= 1;
-                if missing == 0 {
-                    break;
-                }
-            }
+        let mut r = Round {
+            tick,
+            p,
+            kinds,
+            want,
+            got,
+            missing,
+            start_ns,
+        };
+        while r.missing > 0 {
+            let flooded = self.drain(&mut r)?;
             for slot in std::mem::take(&mut dying) {
-                if want[slot] && got[slot].is_none() {
-                    want[slot] = false;
-                    missing -= 1;
+                if r.want[slot] && r.got[slot].is_none() {
+                    r.want[slot] = false;
+                    r.missing -= 1;
                 }
             }
-            if missing == 0 {
+            if r.missing == 0 {
                 break;
             }
             let now = Instant::now();
@@ -274,15 +258,18 @@ impl IpcWorld {
                 next_dead_check = now + DEAD_CHECK;
                 self.check_stop()?;
                 dying = self.find_dead(std::mem::take(&mut exit_seen));
-                if dying.iter().any(|&slot| want[slot] && got[slot].is_none()) {
+                if dying
+                    .iter()
+                    .any(|&slot| r.want[slot] && r.got[slot].is_none())
+                {
                     continue;
                 }
             }
             if now >= end {
-                self.missed(tick, p, &want, &got);
+                self.missed(tick, p, &r.want, &r.got);
                 break;
             }
-            if budget == 0 {
+            if flooded {
                 // More may be waiting (a flood): read on rather than wait for a notification.
                 continue;
             }
@@ -302,10 +289,54 @@ impl IpcWorld {
         }
         // The observe barrier takes the announcements (fused) or comes right before them.
         let model_phase = (p as u8).max(2);
-        for slot in (0..n).filter(|&s| wanted[s] && got[s].is_none()) {
+        for slot in (0..n).filter(|&s| wanted[s] && r.got[s].is_none()) {
             self.note_missing(slot, model_phase);
         }
-        Ok(got)
+        Ok(r.got)
+    }
+
+    /// Read what `up` holds for round `r`, at most DRAIN_BUDGET samples (a flood on `up` must
+    /// not keep the world from its deadline): whether the budget ran out with more maybe
+    /// waiting. A JOIN is stashed; a message not wanted in this phase is refused.
+    fn drain(&mut self, r: &mut Round<'_>) -> Result<bool, TransportError> {
+        let n = self.roster.len();
+        let mut budget = DRAIN_BUDGET;
+        while budget > 0
+            && let Some(s) = self
+                .up_sub
+                .receive()
+                .map_err(|e| other("receiving on up", e))?
+        {
+            budget -= 1;
+            let m = *s.payload();
+            let node = s.header().node_id().value();
+            if m.header.kind == kind::JOIN {
+                self.stash_join(&m, node);
+                continue;
+            }
+            let slot = m.header.sender as usize;
+            let from_joined = slot < n && self.roster.from_joined(slot, node);
+            let header_ok = r
+                .kinds
+                .iter()
+                .any(|&k| hgmp_shm::fits(&m.header, self.mission, k, Some(r.tick)));
+            let phase_ok = m.header.kind != kind::DONE || m.pid_or_phase == r.p;
+            if !(from_joined && header_ok && phase_ok && r.want[slot]) || r.got[slot].is_some() {
+                self.refused_from(node, m.header.sender, None);
+                continue;
+            }
+            if r.start_ns != 0 {
+                self.timed_reply(slot, &m, r.start_ns);
+            }
+            r.got[slot] = Some(m);
+            self.waiter.busy();
+            self.roster.answered(slot);
+            r.missing -= 1;
+            if r.missing == 0 {
+                break;
+            }
+        }
+        Ok(budget == 0)
     }
 
     /// `--timings`: slot `slot`'s reply `m` came in a barrier that began at `start_ns`.
