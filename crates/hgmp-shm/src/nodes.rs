@@ -160,8 +160,11 @@ pub fn census(config: &Config) -> Census {
 }
 
 /// Remove the stale resources of the dead nodes of the mission of `config` (iceoryx2's
-/// dead-node cleanup).
+/// dead-node cleanup; the watch for stillborn files only when there is a dead node).
 pub(crate) fn remove_dead(config: &Config) {
+    if census(config).dead == 0 {
+        return;
+    }
     crate::stillborn::watch(config, || {
         let _ = Node::<S>::list(config, |state| {
             if let NodeState::Dead(view) = state {
