@@ -199,7 +199,6 @@ pub fn run(args: RunArgs, registry: &hgmp_engine::alloc::Registry) -> Result<(),
     registry
         .check(&params)
         .map_err(|e| Failure::Input(format!("allocator: {e}")))?;
-    peers_stay_local(&params, &remote, registry)?;
     let mut world_failed = None;
     let (report, digests, book) = match args.transport {
         TransportKind::Inproc => {
@@ -461,26 +460,4 @@ pub fn validate(args: ValidateArgs) -> Result<(), Failure> {
         hgmp_model::memory::show_bytes(needs)
     );
     Ok(())
-}
-
-/// Gatherer-to-gatherer messages (the `peer` service) are not bridged between hosts: an
-/// allocator that sends them cannot have a gatherer on another host.
-fn peers_stay_local(
-    params: &Params,
-    remote: &[hgmp_model::ids::AgentId],
-    registry: &hgmp_engine::alloc::Registry,
-) -> Result<(), Failure> {
-    let gatherer = remote
-        .iter()
-        .find(|a| a.role == hgmp_model::ids::Role::Gatherer);
-    match gatherer {
-        Some(g) if registry.talks(params) => Err(Failure::Input(format!(
-            "allocator = {:?} sends messages between gatherers, which are not bridged between \
-             hosts, and --remote puts {g} on another host: run the gatherers on this host, or \
-             use an allocator that sends none (hunter-gatherer, greedy, ssi, central, or one \
-             registered with Registry::register_silent)",
-            params.allocator.name()
-        ))),
-        _ => Ok(()),
-    }
 }

@@ -56,29 +56,6 @@ fn allocators_the_mission_cannot_use_are_refused() {
         &o,
         &["`scheme.allocator` is not a key: use the key `allocator`"],
     );
-    // Messages between gatherers are not bridged: no gatherer of CBBA on another host (the
-    // refusal comes before anything starts, so no other host is needed).
-    let remote = [
-        "run",
-        "--transport",
-        "ipc",
-        "--mission",
-        &m.name,
-        "--listen",
-        "tcp/127.0.0.1:0",
-        "--remote",
-        "gatherer:1",
-        "--set",
-        "allocator=\"cbba\"",
-    ];
-    let o = hgmp(&m, &remote);
-    refused(
-        &o,
-        &[
-            "allocator = \"cbba\" sends messages between gatherers",
-            "--remote puts gatherer:1 on another host",
-        ],
-    );
     m.assert_clean();
 }
 

@@ -5,7 +5,10 @@
 //! each is started by `hgmp run --listen --remote` (the launcher starts only the local agents),
 //! the others by `hgmp world` and the agents by hand; one seed's remote agents share one
 //! `hgmp bridge` (and one /dev/shm) on their host. One seed is also watched from the remote
-//! host (`hgmp watch --connect`, headless), read-only over Zenoh.
+//! host (`hgmp watch --connect`, headless), read-only over Zenoh. CBBA's gatherers, which talk
+//! among themselves, on both hosts: their messages cross between the bridges (each remote
+//! gatherer on a host of its own, so the world's host relays between them; or both behind one
+//! bridge), on a perfect network and on one with latency and loss.
 //!
 //! Needs root and `ip`/`unshare` (CI runs as root); otherwise each test says loudly that it is
 //! skipped. Every namespace and link it makes is removed by a guard, on every path.
@@ -136,9 +139,15 @@ fn across(
     )
 }
 
+/// The config of the mission `m`: a path, or config text written to a file of the mission's.
+enum Config {
+    Path(&'static str),
+    Text(&'static str),
+}
+
 fn assert_same_across_hosts(
     test: &str,
-    config: &str,
+    config: Config,
     seeds: &[(u64, Start, bool)],
     home: &[(&str, u32)],
     away: &[(&str, u32)],
@@ -148,6 +157,15 @@ fn assert_same_across_hosts(
     }
     let hosts = Hosts::new().expect("two network namespaces");
     let m = Mission::new(test);
+    let config = match config {
+        Config::Path(p) => p.to_owned(),
+        Config::Text(t) => {
+            let p = m.path("config.toml");
+            std::fs::write(&p, t).expect("writing the config");
+            p.display().to_string()
+        }
+    };
+    let config = config.as_str();
     for &(seed, start, watch) in seeds {
         let (jin, din, _) = inproc(&m, config, seed);
         let (jz, dz, secs) = across(&hosts, &m, (config, seed, start, watch), home, away);
@@ -173,14 +191,16 @@ fn assert_same_across_hosts(
     drop(hosts);
     // Nothing of the mission on this host's /dev/shm, in the runtime folders, or running.
     m.assert_clean();
-    assert_rt_clean(&m, &["rt-a", "rt-b0", "rt-b1", "rt-w"]);
+    let mut rts: Vec<String> = (0..away.len()).map(|k| format!("rt-b{k}")).collect();
+    rts.extend(["rt-a".into(), "rt-w".into()]);
+    assert_rt_clean(&m, &rts.iter().map(String::as_str).collect::<Vec<_>>());
 }
 
 #[test]
 fn paper_across_two_hosts_matches_inproc() {
     assert_same_across_hosts(
         "hosts-paper",
-        "config/paper.toml",
+        Config::Path("config/paper.toml"),
         &[
             (1, Start::ByHand, true),
             (2, Start::Run, false),
@@ -195,7 +215,7 @@ fn paper_across_two_hosts_matches_inproc() {
 fn reference_across_two_hosts_matches_inproc() {
     assert_same_across_hosts(
         "hosts-reference",
-        "config/reference.toml",
+        Config::Path("config/reference.toml"),
         &[
             (5, Start::Run, false),
             (6, Start::ByHand, false),
@@ -203,5 +223,38 @@ fn reference_across_two_hosts_matches_inproc() {
         ],
         &[("hunter", 1), ("hunter", 2), ("hunter", 3), ("gatherer", 1)],
         &[("hunter", 0), ("gatherer", 0)],
+    );
+}
+
+/// CBBA with three gatherers (the paper's setup otherwise, shorter).
+const CBBA: &str = "allocator = \"cbba\"\n[agents]\ngatherers = 3\n[mission]\niterations = 300\n";
+
+/// As [`CBBA`], on a network with latency and loss (SPEC section 12).
+const CBBA_LOSSY: &str = "allocator = \"cbba\"\n[agents]\ngatherers = 3\n[mission]\niterations = 300\n\
+    [comms]\nlatency_to_hunter = 1\nlatency_to_gatherer = 2\nloss = 0.1\n";
+
+#[test]
+fn cbba_with_gatherers_on_both_hosts_matches_inproc() {
+    assert_same_across_hosts(
+        "hosts-cbba",
+        Config::Text(CBBA),
+        &[
+            (1, Start::ByHand, false),
+            (2, Start::Bridge, false),
+            (3, Start::Run, false),
+        ],
+        &[("hunter", 0), ("hunter", 1), ("hunter", 2), ("gatherer", 0)],
+        &[("gatherer", 1), ("gatherer", 2), ("hunter", 3)],
+    );
+}
+
+#[test]
+fn cbba_across_two_hosts_on_an_imperfect_network_matches_inproc() {
+    assert_same_across_hosts(
+        "hosts-cbba-lossy",
+        Config::Text(CBBA_LOSSY),
+        &[(4, Start::ByHand, false), (5, Start::Bridge, false)],
+        &[("hunter", 0), ("hunter", 1), ("gatherer", 1)],
+        &[("gatherer", 0), ("gatherer", 2), ("hunter", 2), ("hunter", 3)],
     );
 }

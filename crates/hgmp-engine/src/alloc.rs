@@ -14,7 +14,8 @@ use thiserror::Error;
 pub type Make = Arc<dyn Fn(&Setup) -> Box<dyn GathererAllocator> + Send + Sync>;
 
 /// A registered allocator: its name, how to build it, and whether it may message other
-/// gatherers (such messages are not bridged between hosts).
+/// gatherers (the in-process engine and the `peer` service carry such messages; the Zenoh
+/// bridge carries them between hosts).
 #[derive(Clone)]
 struct Entry {
     name: String,

@@ -1,19 +1,20 @@
 //! What both ends of a bridge hold: the book of who may speak for each slot (`Gate`), the
 //! proxies of the agents that are not on this host, the Zenoh side (`Net`), the requests in
-//! flight both ways, and readiness between hosts.
+//! flight both ways, and readiness and gatherers' peer messages between hosts.
 
 use crate::BridgeError;
 use crate::codec::Frame;
-use crate::gate::{Gate, ReadyRoute};
+use crate::gate::{Gate, PeerRoute, ReadyRoute};
 use crate::net::{BUDGET, Net};
 use crate::proxy::Proxy;
 use crate::requests::Requests;
 use hgmp_model::messages::Role;
-use hgmp_model::params::Params;
+use hgmp_model::params::{Params, TaskRoute};
+use hgmp_proto::gatherer_to_gatherer::PeerWire;
 use hgmp_proto::gatherer_to_hunter::ReadinessWire;
-use hgmp_shm::{MissionEnv, S, ShmError, Sub};
+use hgmp_shm::{MissionEnv, Pub, S, ShmError, Sub};
 use iceoryx2::port::listener::Listener;
-use iceoryx2::prelude::PayloadHeader;
+use iceoryx2::prelude::{PayloadHeader, ZeroCopySend};
 use std::time::{Duration, Instant};
 use tracing::warn;
 
@@ -26,7 +27,27 @@ pub(crate) struct Core {
     /// By slot: the proxies of agents that run elsewhere.
     pub(crate) proxies: Vec<Option<Proxy>>,
     ready_sub: Sub<ReadinessWire>,
+    /// This host's `peer` service (a mission whose allocator has gatherer-side messages).
+    peer_sub: Option<Sub<[PeerWire]>>,
     requests: Requests,
+}
+
+/// Whether the mission of `params` has the `peer` service (as the world makes it).
+pub(crate) fn has_peers(params: &Params) -> bool {
+    params.route() == TaskRoute::Claims
+}
+
+/// Publish `items` as one slice on `p` (a failure is a warning: the receivers count what they
+/// miss, as with any lost sample).
+pub(crate) fn publish_slice<T: Copy + std::fmt::Debug + ZeroCopySend>(p: &Pub<[T]>, items: &[T]) {
+    match p.loan_slice_uninit(items.len()) {
+        Ok(s) => {
+            if s.write_from_fn(|i| items[i]).send().is_err() {
+                warn!("cannot publish a slice");
+            }
+        }
+        Err(e) => warn!("cannot loan a slice of {}: {e:?}", items.len()),
+    }
 }
 
 impl Core {
@@ -37,7 +58,7 @@ impl Core {
         params: Params,
         net: Net,
         here: Vec<bool>,
-        ready_sub: Sub<ReadinessWire>,
+        (ready_sub, peer_sub): (Sub<ReadinessWire>, Option<Sub<[PeerWire]>>),
         deadline: Duration,
     ) -> Core {
         let n = params.agents().len();
@@ -48,6 +69,7 @@ impl Core {
             net,
             proxies: (0..n).map(|_| None).collect(),
             ready_sub,
+            peer_sub,
             requests: Requests::new(deadline),
         }
     }
@@ -127,6 +149,41 @@ impl Core {
         }
         p.ring(&self.env, w.hunter);
         false
+    }
+
+    /// This host's gatherers' messages for gatherers elsewhere, as frames to send (each
+    /// gatherer publishes them before it tells the world it is done with phase 3: taken after
+    /// that word is read, they go out before it).
+    pub(crate) fn peers_out(&mut self) -> Result<Vec<Frame>, BridgeError> {
+        let mut out = Vec::new();
+        let Some(sub) = self.peer_sub.as_ref() else {
+            return Ok(out);
+        };
+        // No budget: every slice published so far must go, or one could fall behind the word
+        // it came before (at most a few a gatherer: the service keeps four a connection).
+        while let Some(s) = sub
+                .receive()
+                .map_err(|e| ShmError::iox("receiving peer messages", e))?
+        {
+            let items = s.payload();
+            if self.gate.peer_from_here(items, s.header().node_id().value()) {
+                out.push(Frame::Peer(items.to_vec()));
+            }
+        }
+        Ok(out)
+    }
+
+    /// Peer messages from another host: published here by the sending gatherer's proxy. True
+    /// if a receiver is on neither host (the world's host relays them).
+    pub(crate) fn peer_in(&mut self, items: &[PeerWire]) -> bool {
+        let PeerRoute { here, relay } = self.gate.peer_route(items);
+        if let Some(g) = here {
+            match self.proxies[g].as_ref().and_then(|p| p.peer_pub.as_ref()) {
+                Some(p) => publish_slice(p, items),
+                None => warn!(slot = g, "no proxy publishes this gatherer's peer messages"),
+            }
+        }
+        relay
     }
 
     /// Requests of this host's hunters to gatherers elsewhere: sent as Zenoh queries.

@@ -5,9 +5,11 @@
 //! exactly one message long. Decoding never panics: a wrong length or tag is a [`CodecError`].
 //!
 //! A [`Frame`] is what the bridges' ordered streams carry: a tag byte, then one message (or a
-//! count and that many items, for the slices of phase 1 and 3).
+//! count and that many items, for the slices of phase 1 and 3, and a gatherer's messages to the
+//! other gatherers).
 
 use hgmp_proto::agent_to_world::ToWorld;
+use hgmp_proto::gatherer_to_gatherer::PeerWire;
 use hgmp_proto::gatherer_to_hunter::{ReadinessWire, ResponseWire};
 use hgmp_proto::header::Header;
 use hgmp_proto::hunter_to_gatherer::RequestWire;
@@ -173,6 +175,10 @@ wire!(RequestWire, RequestWire::default, {
 wire!(ResponseWire, ResponseWire::default, {
     header: header, response: u32, hunter: u32, bid: f64,
 });
+wire!(PeerWire, PeerWire::default, {
+    header: header, from: u32, to: u32, message: u32, entries: u32, task: u32, agent: u32,
+    tick: u32, _reserved: u32, value: f64,
+});
 
 /// One message of a bridge's ordered stream.
 #[derive(Clone, Debug, PartialEq)]
@@ -187,6 +193,9 @@ pub enum Frame {
     Ready(ReadinessWire),
     /// Remote host -> world host: what an agent tells the world.
     Up(Box<ToWorld>),
+    /// Either way: a gatherer's slice of messages to the other gatherers (phase 3), for the
+    /// gatherers on other hosts.
+    Peer(Vec<PeerWire>),
 }
 
 impl Frame {
@@ -195,6 +204,8 @@ impl Frame {
         match self {
             Frame::Up(m) => Some(m.header.sender as usize),
             Frame::Ready(w) => Some(w.header.sender as usize),
+            // An empty slice speaks for nobody (an honest gatherer never sends one).
+            Frame::Peer(v) => v.first().map(|w| w.header.sender as usize),
             Frame::Phase(_) | Frame::Obs(_) | Frame::Board(_) => None,
         }
     }
@@ -206,6 +217,7 @@ mod tag {
     pub const BOARD: u8 = 3;
     pub const READY: u8 = 4;
     pub const UP: u8 = 5;
+    pub const PEER: u8 = 6;
 }
 
 fn slice_to_bytes<T: Wire>(t: u8, items: &[T]) -> Vec<u8> {
@@ -256,6 +268,7 @@ impl Frame {
             Frame::Board(v) => slice_to_bytes(tag::BOARD, v),
             Frame::Ready(m) => one_to_bytes(tag::READY, m),
             Frame::Up(m) => one_to_bytes(tag::UP, m.as_ref()),
+            Frame::Peer(v) => slice_to_bytes(tag::PEER, v),
         }
     }
 
@@ -267,6 +280,7 @@ impl Frame {
             tag::BOARD => Frame::Board(slice_from_bytes(rest)?),
             tag::READY => Frame::Ready(ReadinessWire::from_bytes(rest)?),
             tag::UP => Frame::Up(Box::new(ToWorld::from_bytes(rest)?)),
+            tag::PEER => Frame::Peer(slice_from_bytes(rest)?),
             other => return Err(CodecError::Tag(other)),
         })
     }
@@ -315,6 +329,21 @@ mod tests {
                 _reserved: 0,
             }),
             Frame::Up(Box::new(up)),
+            Frame::Peer(vec![
+                PeerWire {
+                    header: header(),
+                    from: 1,
+                    to: 2,
+                    message: 0,
+                    entries: 2,
+                    task: 7,
+                    agent: 3,
+                    tick: 76,
+                    _reserved: 0,
+                    value: f64::from_bits(0xfff0_0000_0000_0002),
+                },
+                PeerWire::default(),
+            ]),
         ];
         for f in frames {
             let b = f.to_bytes();
@@ -368,11 +397,25 @@ mod tests {
             Frame::from_bytes(&b),
             Err(CodecError::TooMany(u32::MAX as usize))
         );
+        // A gatherer's peer messages: cut, padded, or a count beyond any slice.
+        let peers = Frame::Peer(vec![PeerWire::default(); 2]).to_bytes();
+        for cut in 1..peers.len() {
+            assert!(Frame::from_bytes(&peers[..cut]).is_err(), "peer cut at {cut}");
+        }
+        let mut padded = peers.clone();
+        padded.extend_from_slice(&[0; 64]);
+        assert!(matches!(
+            Frame::from_bytes(&padded),
+            Err(CodecError::Length { .. })
+        ));
+        let mut b = vec![6u8];
+        b.extend_from_slice(&(MAX_ITEMS as u32 + 1).to_le_bytes());
+        assert_eq!(Frame::from_bytes(&b), Err(CodecError::TooMany(MAX_ITEMS + 1)));
         // Every prefix of every length of random-ish bytes: no panic.
         let noise: Vec<u8> = (0..600u32)
             .map(|i| (i.wrapping_mul(2_654_435_761) >> 13) as u8)
             .collect();
-        for t in 0..7u8 {
+        for t in 0..8u8 {
             for n in 0..noise.len() {
                 let mut b = vec![t];
                 b.extend_from_slice(&noise[..n]);
@@ -386,5 +429,6 @@ mod tests {
         assert_eq!(<Header as Wire>::SIZE, 24);
         assert_eq!(<Phase as Wire>::SIZE, 32);
         assert_eq!(<ReadinessWire as Wire>::SIZE, 40);
+        assert_eq!(<PeerWire as Wire>::SIZE, 64);
     }
 }

@@ -7,6 +7,7 @@ use hgmp_model::messages::AgentId;
 use hgmp_model::params::Params;
 use hgmp_proto::agent_to_world::{ToWorld, kind};
 use hgmp_proto::convert;
+use hgmp_proto::gatherer_to_gatherer::{self, PeerWire};
 use hgmp_proto::gatherer_to_hunter::{self, ReadinessWire, ResponseWire};
 use hgmp_proto::header::{Header, WORLD};
 use hgmp_proto::hunter_to_gatherer::{self, RequestWire};
@@ -22,6 +23,21 @@ pub(crate) enum ReadyRoute {
     /// On to the other hosts: the hunter is on neither (the world's host relays it).
     Relay,
 }
+
+/// Where a gatherer's slice of peer messages from another host goes.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) struct PeerRoute {
+    /// Published here by the proxy of the sending gatherer (its slot), if a gatherer here is
+    /// among the receivers.
+    pub(crate) here: Option<usize>,
+    /// On to the other hosts: a receiver is on neither (the world's host relays it).
+    pub(crate) relay: bool,
+}
+
+/// Most items of one slice of peer messages: the most messages a gatherer sends in a tick, each
+/// of the most entries.
+pub(crate) const MAX_PEER_ITEMS: usize =
+    hgmp_model::limits::MAX_PEER_MESSAGES * hgmp_model::limits::MAX_PEER_ENTRIES;
 
 /// A bridge's book of slots: who is here, who speaks for each, and what it refused.
 #[derive(Debug)]
@@ -116,6 +132,73 @@ impl Gate {
             return ReadyRoute::Relay;
         }
         ReadyRoute::Here(g)
+    }
+
+    /// A slice of peer messages of this mission, all from the gatherer its senders name: the
+    /// sender's slot.
+    fn peer_sender(&self, items: &[PeerWire]) -> Option<usize> {
+        let first = items.first()?;
+        let kind = gatherer_to_gatherer::kind::PEER;
+        let sender = first.header.sender;
+        let ok = items.len() <= MAX_PEER_ITEMS
+            && self.slot(AgentId::gatherer(first.from)) == Some(sender as usize)
+            && items.iter().all(|w| {
+                hgmp_shm::fits(&w.header, self.mission, kind, None)
+                    && w.header.sender == sender
+                    && w.header.tick == first.header.tick
+                    && w.from == first.from
+            });
+        ok.then_some(sender as usize)
+    }
+
+    /// A gatherer's peer messages published here from `node`: true if they are for gatherers
+    /// elsewhere and come from the node of the gatherer they name. Slices our own proxies
+    /// published came from elsewhere (not sent back); a slice no gatherer elsewhere reads stays.
+    pub(crate) fn peer_from_here(&mut self, items: &[PeerWire], node: u128) -> bool {
+        let sender = items.first().map(|w| w.header.sender as usize);
+        if sender.is_none_or(|s| !self.is_here(s)) {
+            // Empty or a proxy's: a gatherer here refuses (and counts) it itself.
+            return false;
+        }
+        match self.peer_sender(items) {
+            Some(s) if node != 0 && self.nodes.get(s) == Some(&node) => {
+                items.iter().any(|w| self.gatherer_elsewhere(w.to))
+            }
+            _ => {
+                self.refuse();
+                false
+            }
+        }
+    }
+
+    /// Whether gatherer `j` is an agent of the mission on another host.
+    fn gatherer_elsewhere(&self, j: u32) -> bool {
+        self.slot(AgentId::gatherer(j))
+            .is_some_and(|g| !self.is_here(g))
+    }
+
+    /// Peer messages from another host: where they go (nowhere: refused, or this host's own
+    /// gatherer's coming back).
+    pub(crate) fn peer_route(&mut self, items: &[PeerWire]) -> PeerRoute {
+        let nowhere = PeerRoute {
+            here: None,
+            relay: false,
+        };
+        let Some(g) = self.peer_sender(items) else {
+            self.refuse();
+            return nowhere;
+        };
+        if self.is_here(g) {
+            return nowhere;
+        }
+        let to_here = |w: &PeerWire| {
+            self.slot(AgentId::gatherer(w.to))
+                .is_some_and(|s| self.is_here(s))
+        };
+        PeerRoute {
+            here: items.iter().any(to_here).then_some(g),
+            relay: items.iter().any(|w| self.gatherer_elsewhere(w.to)),
+        }
     }
 
     /// A request of this mission whose sender is the hunter it speaks for.

@@ -152,3 +152,70 @@ fn world_frames_and_the_nodes_of_observations() {
         .collect();
     assert_eq!(nodes, [100, 101, 0, 43, 104, 45]);
 }
+
+/// One entry of gatherer `from`'s message to `to`, sent by slot `sender`.
+fn peer(mission: u64, sender: u32, from: u32, to: u32) -> PeerWire {
+    PeerWire {
+        header: Header::new(mission, 1, sender, gatherer_to_gatherer::kind::PEER),
+        from,
+        to,
+        entries: 1,
+        ..Default::default()
+    }
+}
+
+/// Four hunters and three gatherers (slots 4-6), gatherer 0 here (node 14), gatherers 1 and 2
+/// elsewhere (stand-ins 45 and 46).
+fn three_gatherers() -> Gate {
+    let text = "[agents]\ngatherers = 3\n";
+    let params = hgmp_config::parse_mission(text, std::path::Path::new("."), &[])
+        .unwrap()
+        .params;
+    let away = [AgentId::gatherer(1), AgentId::gatherer(2)];
+    let here = params.agents().iter().map(|a| !away.contains(a)).collect();
+    let mut g = Gate::new(MISSION, params, here);
+    g.stand_in(5, 45);
+    g.stand_in(6, 46);
+    g.nodes[4] = 14;
+    g
+}
+
+#[test]
+fn peer_messages_leave_this_host_only_for_gatherers_elsewhere_from_their_senders_node() {
+    let mut g = three_gatherers();
+    assert!(g.peer_from_here(&[peer(MISSION, 4, 0, 1)], 14));
+    assert!(g.peer_from_here(&[peer(MISSION, 4, 0, 2), peer(MISSION, 4, 0, 1)], 14));
+    // Published by a stand-in (it came from elsewhere), or empty: not ours, not refused here.
+    assert!(!g.peer_from_here(&[peer(MISSION, 5, 1, 0)], 45));
+    assert!(!g.peer_from_here(&[], 14));
+    assert_eq!(g.refused, 0);
+    // From another node, of another mission, naming another gatherer than its sender, a slice
+    // whose items speak for two senders, and one longer than any gatherer sends.
+    assert!(!g.peer_from_here(&[peer(MISSION, 4, 0, 1)], 99));
+    assert!(!g.peer_from_here(&[peer(MISSION ^ 1, 4, 0, 1)], 14));
+    assert!(!g.peer_from_here(&[peer(MISSION, 4, 1, 2)], 14));
+    assert!(!g.peer_from_here(&[peer(MISSION, 4, 0, 1), peer(MISSION, 5, 0, 1)], 14));
+    let long = vec![peer(MISSION, 4, 0, 1); MAX_PEER_ITEMS + 1];
+    assert!(!g.peer_from_here(&long, 14));
+    assert_eq!(g.refused, 5);
+}
+
+#[test]
+fn peer_messages_from_elsewhere_go_to_the_gatherers_here_or_on_or_nowhere() {
+    let mut g = three_gatherers();
+    let route = |here, relay| PeerRoute { here, relay };
+    assert_eq!(g.peer_route(&[peer(MISSION, 5, 1, 0)]), route(Some(5), false));
+    assert_eq!(g.peer_route(&[peer(MISSION, 5, 1, 2)]), route(None, true));
+    let both = [peer(MISSION, 6, 2, 0), peer(MISSION, 6, 2, 1)];
+    assert_eq!(g.peer_route(&both), route(Some(6), true));
+    // This host's own gatherer's, back again: dropped, not refused.
+    assert_eq!(g.peer_route(&[peer(MISSION, 4, 0, 1)]), route(None, false));
+    assert_eq!(g.refused, 0);
+    assert_eq!(g.peer_route(&[]), route(None, false));
+    assert_eq!(
+        g.peer_route(&[peer(MISSION ^ 1, 5, 1, 0)]),
+        route(None, false)
+    );
+    assert_eq!(g.peer_route(&[peer(MISSION, 5, 2, 0)]), route(None, false));
+    assert_eq!(g.refused, 3);
+}

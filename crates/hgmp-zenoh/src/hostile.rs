@@ -5,9 +5,11 @@
 //!
 //! - **wrong sender**: a frame on `up/<slot>` that speaks for another slot, a frame for a slot
 //!   whose agent is on the world's host, a request on `gatherer/<j>/<slot>` that names another
-//!   hunter, keys with no slot (`up/x`, a liveliness token `alive/agent/x/...`);
+//!   hunter, gatherers' peer messages that speak for another slot or another gatherer, keys
+//!   with no slot (`up/x`, a liveliness token `alive/agent/x/...`);
 //! - **wrong mission**: well-formed frames and requests of another mission's id;
-//! - **malformed**: empty payloads, unknown tags, cut and padded frames, world frames sent up.
+//! - **malformed**: empty payloads, unknown tags, cut and padded frames, world frames sent up,
+//!   an empty slice of peer messages and one whose count promises more than there is.
 //!
 //! What it does not send: well-formed frames of this mission for a remote slot under that
 //! slot's key (that is speaking for an agent, which only access control stops: see
@@ -19,6 +21,7 @@ use crate::keys::Keys;
 use crate::{BridgeError, ZenohOpts};
 use hgmp_model::messages::Role;
 use hgmp_proto::agent_to_world::{ToWorld, kind};
+use hgmp_proto::gatherer_to_gatherer::{self, PeerWire};
 use hgmp_proto::gatherer_to_hunter::ReadinessWire;
 use hgmp_proto::header::Header;
 use hgmp_proto::hunter_to_gatherer::{self, RequestWire};
@@ -70,7 +73,7 @@ fn forged_up(mission: u64, slot: usize, slots: usize, tick: u32) -> Vec<Vec<u8>>
     cut.truncate(cut.len() / 2);
     let mut long = Frame::Up(Box::new(wrong)).to_bytes();
     long.push(0);
-    vec![
+    let mut forged = vec![
         Frame::Up(Box::new(step)).to_bytes(),
         Frame::Up(Box::new(wrong)).to_bytes(),
         Frame::Ready(ready).to_bytes(),
@@ -79,6 +82,34 @@ fn forged_up(mission: u64, slot: usize, slots: usize, tick: u32) -> Vec<Vec<u8>>
         long,
         Vec::new(),
         vec![99, 1, 2, 3],
+    ];
+    forged.extend(forged_peers(mission, slot as u32, other, tick));
+    forged
+}
+
+/// Forged slices of peer messages on the key of `slot` (all refused): for another slot, of
+/// another mission, naming a gatherer that is not the sender's, empty, cut, and a count of
+/// more items than there are bytes.
+fn forged_peers(mission: u64, slot: u32, other: u32, tick: u32) -> Vec<Vec<u8>> {
+    let peer = |m: u64, sender: u32, from: u32| PeerWire {
+        header: Header::new(m, tick, sender, gatherer_to_gatherer::kind::PEER),
+        from,
+        to: 0,
+        entries: 1,
+        ..Default::default()
+    };
+    let mut cut = Frame::Peer(vec![peer(mission, slot, 0)]).to_bytes();
+    cut.truncate(cut.len() - 3);
+    let mut promise = Frame::Peer(vec![]).to_bytes();
+    promise[1..5].copy_from_slice(&7u32.to_le_bytes());
+    vec![
+        Frame::Peer(vec![peer(mission, other, 0)]).to_bytes(),
+        Frame::Peer(vec![peer(mission ^ 0x77, slot, 0)]).to_bytes(),
+        // No gatherer of the mission has this index.
+        Frame::Peer(vec![peer(mission, slot, 1_000_000)]).to_bytes(),
+        Frame::Peer(vec![]).to_bytes(),
+        cut,
+        promise,
     ]
 }
 

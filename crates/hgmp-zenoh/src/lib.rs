@@ -8,7 +8,8 @@
 //!
 //! - on the world's host ([`Side::Home`]), a *proxy* per remote agent: an iceoryx2 node of the
 //!   agent's own name that publishes the agent's messages on `up`, its readiness on `ready`,
-//!   serves its `gatherer/<j>` requests, and listens on its `ev/<slot>`; the world sees an
+//!   a gatherer's messages to the other gatherers on `peer`, serves its `gatherer/<j>`
+//!   requests, and listens on its `ev/<slot>`; the world sees an
 //!   ordinary local agent (its JOIN carries pid 0: no local process to watch);
 //! - on another host ([`Side::Remote`]), a proxy world (node `world`: the mission file, every
 //!   service, the `phase`, `obs` and `board` publishers) and a proxy per agent elsewhere.

@@ -5,6 +5,7 @@ use crate::BridgeError;
 use hgmp_model::messages::{AgentId, Role};
 use hgmp_model::params::Params;
 use hgmp_proto::agent_to_world::ToWorld;
+use hgmp_proto::gatherer_to_gatherer::PeerWire;
 use hgmp_proto::gatherer_to_hunter::ReadinessWire;
 use hgmp_shm::{Bell, Door, MissionEnv, Pub, RrClient, RrServer, S, ShmError};
 use iceoryx2::port::listener::Listener;
@@ -21,6 +22,8 @@ pub(crate) struct Proxy {
     pub(crate) up_pub: Option<Pub<ToWorld>>,
     pub(crate) ready_pub: Option<Pub<ReadinessWire>>,
     pub(crate) server: Option<RrServer>,
+    /// A gatherer's messages to the other gatherers (a mission with the `peer` service).
+    pub(crate) peer_pub: Option<Pub<[PeerWire]>>,
     /// By gatherer index: a client of that (local) gatherer, and its bell.
     clients: Vec<Option<(RrClient, Bell)>>,
     /// By hunter index: hunters' bells.
@@ -70,6 +73,19 @@ impl Proxy {
         } else {
             (None, None)
         };
+        let peer_pub = if agent.role == Role::Gatherer && crate::both::has_peers(params) {
+            let f = hgmp_shm::open_slices::<PeerWire>(&node, env, "peer", deadline)?;
+            let p = f
+                .publisher_builder()
+                .initial_max_slice_len(hgmp_model::limits::MAX_PEER_ENTRIES)
+                .allocation_strategy(AllocationStrategy::PowerOfTwo)
+                .create()
+                .map_err(|e| port("peer", &e))?;
+            factories.push(Box::new(f));
+            Some(p)
+        } else {
+            None
+        };
         let listener = hgmp_shm::listener(&node, env, Door::Slot(slot), deadline)?;
         Ok((
             Proxy {
@@ -77,6 +93,7 @@ impl Proxy {
                 up_pub,
                 ready_pub,
                 server,
+                peer_pub,
                 clients: (0..params.gatherers).map(|_| None).collect(),
                 bells: (0..params.hunters).map(|_| None).collect(),
                 factories,

@@ -9,6 +9,7 @@ use crate::keys::Token;
 use hgmp_model::messages::AgentId;
 use hgmp_model::params::Params;
 use hgmp_proto::agent_to_world::{ToWorld, kind};
+use hgmp_proto::gatherer_to_gatherer::PeerWire;
 use hgmp_proto::gatherer_to_hunter::ReadinessWire;
 use hgmp_proto::world_to_agent::phase;
 use std::time::{Duration, Instant};
@@ -38,6 +39,8 @@ pub(super) enum Action {
     ToWorld(Box<ToWorld>),
     /// Readiness from another host: to its hunter here, or on down to the other hosts.
     Ready(ReadinessWire),
+    /// A gatherer's peer messages from another host: to the gatherers here, or on down.
+    Peer(Vec<PeerWire>),
     /// Tell the world the agent of `slot` is gone (and ring it), or back.
     Away { slot: usize, gone: bool },
     /// The bridge's work is done.
@@ -143,6 +146,9 @@ fn up(gate: &mut Gate, slot: Option<usize>, frame: Result<Frame, CodecError>) ->
             return Some(Action::ToWorld(m));
         }
         Ok(Frame::Ready(w)) => return Some(Action::Ready(w)),
+        Ok(Frame::Peer(v)) if v.first().is_some_and(|w| gate.stands_in(w.header.sender as usize)) => {
+            return Some(Action::Peer(v));
+        }
         Ok(_) => {}
         Err(e) => warn!("refused a frame from the network: {e}"),
     }

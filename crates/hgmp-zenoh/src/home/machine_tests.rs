@@ -74,6 +74,37 @@ fn readiness_from_elsewhere_is_handed_on_to_be_routed() {
 }
 
 #[test]
+fn peer_messages_from_elsewhere_are_handed_on_only_for_a_slot_stood_in_for_on_its_key() {
+    let (mut h, mut g, mission) = home();
+    let w = |sender| PeerWire {
+        header: Header::new(mission, 4, sender, 0),
+        from: 1,
+        to: 0,
+        entries: 1,
+        ..Default::default()
+    };
+    assert_eq!(
+        h.on(&mut g, Event::Up(Some(5), Ok(Frame::Peer(vec![w(5)])))),
+        Some(Action::Peer(vec![w(5)]))
+    );
+    assert_eq!(g.refused, 0);
+    // Another slot's key, a slot of this host (on its own key), an empty slice: refused.
+    assert_eq!(
+        h.on(&mut g, Event::Up(Some(3), Ok(Frame::Peer(vec![w(5)])))),
+        None
+    );
+    assert_eq!(
+        h.on(&mut g, Event::Up(Some(4), Ok(Frame::Peer(vec![w(4)])))),
+        None
+    );
+    assert_eq!(
+        h.on(&mut g, Event::Up(Some(5), Ok(Frame::Peer(vec![])))),
+        None
+    );
+    assert_eq!(g.refused, 3);
+}
+
+#[test]
 fn a_slot_is_gone_when_its_last_token_goes_and_back_when_one_comes() {
     let (mut h, mut g, _) = home();
     let token = |slot, came| Event::Token(Token::Agent(slot), came);

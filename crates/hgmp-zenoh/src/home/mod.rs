@@ -12,6 +12,8 @@ use crate::waits::{Waits, with_waits};
 use crate::wake::Wake;
 use crate::{BridgeArgs, BridgeError};
 use hgmp_model::messages::AgentId;
+use hgmp_model::params::Params;
+use hgmp_proto::gatherer_to_gatherer::PeerWire;
 use hgmp_proto::gatherer_to_hunter::ReadinessWire;
 use hgmp_proto::world_to_agent::{BoardItem, ObservationWire, Phase};
 use hgmp_shm::{Away, Bell, Bells, Door, MissionEnv, S, ShmError, Sub};
@@ -35,11 +37,14 @@ struct World {
 }
 
 impl World {
-    /// The world's ports, and a subscriber to this host's readiness (for `Core`).
+    /// The world's ports, and subscribers to this host's readiness and gatherers' peer
+    /// messages (for `Core`).
+    #[allow(clippy::type_complexity)]
     fn open(
         env: &MissionEnv,
+        params: &Params,
         deadline: Instant,
-    ) -> Result<(World, Sub<ReadinessWire>), BridgeError> {
+    ) -> Result<(World, (Sub<ReadinessWire>, Option<Sub<[PeerWire]>>)), BridgeError> {
         let node = hgmp_shm::node(env, "zenoh-bridge")?;
         let port = |what: &str, e: &dyn std::fmt::Debug| ShmError::iox(format!("bridge {what}"), e);
         let phase = hgmp_shm::open_pubsub::<Phase>(&node, env, "phase", deadline)?;
@@ -50,7 +55,7 @@ impl World {
             .subscriber_builder()
             .create()
             .map_err(|e| port("ready", &e))?;
-        let world = World {
+        let mut world = World {
             phase: phase
                 .subscriber_builder()
                 .create()
@@ -72,12 +77,24 @@ impl World {
             ],
             _node: node,
         };
-        Ok((world, ready_sub))
+        let peer_sub = if crate::both::has_peers(params) {
+            let peer = hgmp_shm::open_slices::<PeerWire>(&world._node, env, "peer", deadline)?;
+            let sub = peer
+                .subscriber_builder()
+                .create()
+                .map_err(|e| port("peer", &e))?;
+            world._services.push(Box::new(peer));
+            Some(sub)
+        } else {
+            None
+        };
+        Ok((world, (ready_sub, peer_sub)))
     }
 
     /// What the world published since the last look, down to the other hosts in the order
     /// that keeps causality: the phases are taken first and sent last, after the readiness,
-    /// observations and board they are the signal for. The phases sent.
+    /// gatherers' peer messages, observations and board they are the signal for. The phases
+    /// sent.
     fn forward(
         &self,
         core: &mut Core,
@@ -95,6 +112,9 @@ impl World {
         }
         let ready = core.ready_out()?;
         send_frames(down, ready)?;
+        // This host's gatherers' messages of phase 3, before the phase that follows it.
+        let peers = core.peers_out()?;
+        send_frames(down, peers)?;
         while let Some(s) = self.obs.receive().map_err(|e| bad("receiving obs", &e))? {
             core.gate.note_nodes(s.payload());
             send_frames(down, [Frame::Obs(s.payload().to_vec())])?;
@@ -140,6 +160,12 @@ impl Hands {
                     send_frames(&self.down, [Frame::Ready(w)])?;
                 }
             }
+            // Relayed at once: down before any phase the world sends after the sender's word.
+            Action::Peer(v) => {
+                if self.core.peer_in(&v) {
+                    send_frames(&self.down, [Frame::Peer(v)])?;
+                }
+            }
             Action::Away { slot, gone } => {
                 self.away.set(slot, gone);
                 if gone {
@@ -175,7 +201,7 @@ pub(crate) fn run(
         .map(|a| !remote.contains(a))
         .collect();
     let deadline = Instant::now() + args.join_timeout;
-    let (world, ready_sub) = World::open(&env, deadline)?;
+    let (world, subs) = World::open(&env, &params, deadline)?;
     // What the bridge says of the remote agents, in the bells file (the world made it first).
     let slots: Vec<usize> = remote
         .iter()
@@ -189,7 +215,7 @@ pub(crate) fn run(
         params.clone(),
         net,
         here,
-        ready_sub,
+        subs,
         answer_within,
     );
     let listeners = core.open_proxies(true, deadline)?;

@@ -7,6 +7,7 @@ use crate::codec::{CodecError, Frame};
 use crate::gate::Gate;
 use crate::reach::{Leave, Rejoin};
 use hgmp_proto::agent_to_world::{ToWorld, kind};
+use hgmp_proto::gatherer_to_gatherer::PeerWire;
 use hgmp_proto::gatherer_to_hunter::ReadinessWire;
 use hgmp_proto::world_to_agent::{BoardItem, ObservationWire, Phase, phase};
 use std::time::{Duration, Instant};
@@ -37,6 +38,9 @@ pub(super) enum Event {
     Round(Instant),
     /// This host's gatherer's readiness for a hunter elsewhere (the gate let it through).
     Ready(ReadinessWire),
+    /// This host's gatherer's peer messages for gatherers elsewhere (the gate let them
+    /// through).
+    Peer(Vec<PeerWire>),
     /// What an agent of this host tells the world, from its node.
     Local(Box<ToWorld>, u128),
     /// A round of the loop is over: whether the bridge was asked to stop.
@@ -54,6 +58,8 @@ pub(super) enum Action {
     Board(Vec<BoardItem>),
     /// Readiness from elsewhere, for the hunter here.
     Ready(ReadinessWire),
+    /// Peer messages from elsewhere, for the gatherers here.
+    Peer(Vec<PeerWire>),
     /// Tell this host's agents that the world ended the mission (they leave).
     Abort,
     /// Declare the liveliness token of the agent of this slot.
@@ -126,6 +132,13 @@ impl Remote {
                     out.push(Action::Up(w.header.sender as usize, Frame::Ready(w)));
                 }
             }
+            Event::Peer(v) => {
+                if let Some(slot) = v.first().map(|w| w.header.sender as usize)
+                    && gate.is_here(slot)
+                {
+                    out.push(Action::Up(slot, Frame::Peer(v)));
+                }
+            }
             Event::Local(m, node) => self.local(gate, nodes, *m, node, out),
             Event::Idle { now, stop } => self.idle(gate, nodes, now, stop, out),
         }
@@ -160,6 +173,7 @@ impl Remote {
                 }
             }
             Ok(Frame::Ready(w)) => out.push(Action::Ready(w)),
+            Ok(Frame::Peer(v)) => out.push(Action::Peer(v)),
             Ok(Frame::Up(_)) => gate.refuse(),
             Err(e) => {
                 warn!("refused a frame from the network: {e}");

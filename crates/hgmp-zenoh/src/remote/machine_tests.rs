@@ -126,6 +126,23 @@ fn an_agent_here_goes_up_from_its_node_and_a_join_brings_its_token_back() {
         on(&mut r, &mut g, &t, Event::Ready(w)),
         [Action::Up(4, Frame::Ready(w))]
     );
+    // So do its peer messages; a stand-in's are not this host's to send.
+    let p = |sender| PeerWire {
+        header: Header::new(MISSION, 0, sender, 0),
+        from: 0,
+        to: 1,
+        entries: 1,
+        ..Default::default()
+    };
+    assert_eq!(
+        on(&mut r, &mut g, &t, Event::Peer(vec![p(4)])),
+        [Action::Up(4, Frame::Peer(vec![p(4)]))]
+    );
+    assert!(on(&mut r, &mut g, &t, Event::Peer(vec![p(5)])).is_empty());
+    assert!(on(&mut r, &mut g, &t, Event::Peer(vec![])).is_empty());
+    // Peer messages from elsewhere come down to be routed (the gate checks them there).
+    let down = Event::Down(Ok(Frame::Peer(vec![p(5)])));
+    assert_eq!(on(&mut r, &mut g, &t, down), [Action::Peer(vec![p(5)])]);
 }
 
 #[test]

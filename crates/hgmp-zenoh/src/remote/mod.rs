@@ -7,7 +7,7 @@
 mod machine;
 mod upstream;
 
-use crate::both::Core;
+use crate::both::{Core, publish_slice};
 use crate::codec::Frame;
 use crate::net::{BUDGET, Inbound, Net};
 use crate::reach::Rejoin;
@@ -15,6 +15,7 @@ use crate::waits::{Waits, with_waits};
 use crate::wake::Wake;
 use crate::{BridgeArgs, BridgeError};
 use hgmp_model::messages::AgentId;
+use hgmp_proto::gatherer_to_gatherer::PeerWire;
 use hgmp_proto::header::{Header, WORLD};
 use hgmp_proto::world_to_agent::{self, BoardItem, ObservationWire, Phase, phase};
 use hgmp_shm::{Bell, Door, MissionEnv, MissionFile, Pub, S, ShmError, Sizes, UpSub};
@@ -35,6 +36,9 @@ struct World {
     obs_pub: Pub<[ObservationWire]>,
     board_pub: Pub<[BoardItem]>,
     up_sub: UpSub,
+    /// The `peer` service, made as the world makes it (a mission whose allocator has
+    /// gatherer-side messages).
+    peers: Option<hgmp_shm::PeerFactory>,
     /// The bells of this host's agents.
     bells: Vec<Bell>,
     services: hgmp_shm::Services,
@@ -46,11 +50,15 @@ impl World {
     /// host's agents ring the world's door: the bridge waits on a `WaitSet`).
     fn create(
         env: &MissionEnv,
-        agents: &[AgentId],
+        params: &hgmp_model::params::Params,
         here: &[bool],
     ) -> Result<(World, Listener<S>), BridgeError> {
+        let agents = &params.agents();
         let node = hgmp_shm::node(env, hgmp_shm::WORLD)?;
         let sv = hgmp_shm::create(&node, env, Sizes::of(agents))?;
+        let peers = crate::both::has_peers(params)
+            .then(|| hgmp_shm::create_peers(&node, env, Sizes::of(agents)))
+            .transpose()?;
         let port = |what: &str, e: &dyn std::fmt::Debug| ShmError::iox(format!("bridge {what}"), e);
         let slices = |n: usize| n.max(1);
         let phase_pub = sv
@@ -95,6 +103,7 @@ impl World {
             obs_pub,
             board_pub,
             up_sub: UpSub::create(&sv.up)?,
+            peers,
             bells,
             services: sv,
             _node: node,
@@ -125,17 +134,6 @@ impl World {
             ups.push((Box::new(*s.payload()), s.header().node_id().value()));
         }
         Ok(ups)
-    }
-}
-
-fn publish_slice<T: Copy + std::fmt::Debug + ZeroCopySend>(p: &Pub<[T]>, items: &[T]) {
-    match p.loan_slice_uninit(items.len()) {
-        Ok(s) => {
-            if s.write_from_fn(|i| items[i]).send().is_err() {
-                warn!("cannot publish a slice");
-            }
-        }
-        Err(e) => warn!("cannot loan a slice of {}: {e:?}", items.len()),
     }
 }
 
@@ -197,20 +195,26 @@ fn proxy_world(
     let m = file.mission()?;
     let agents = m.params.agents();
     let here: Vec<bool> = agents.iter().map(|a| local.contains(a)).collect();
-    let (world, world_listener) = World::create(env, &agents, &here)?;
+    let (world, world_listener) = World::create(env, &m.params, &here)?;
     let ready_sub = world
         .services
         .ready
         .subscriber_builder()
         .create()
         .map_err(|e| ShmError::iox("bridge ready", e))?;
+    let peer_sub: Option<hgmp_shm::Sub<[PeerWire]>> = world
+        .peers
+        .as_ref()
+        .map(|f| f.subscriber_builder().create())
+        .transpose()
+        .map_err(|e| ShmError::iox("bridge peer", e))?;
     let deadline = Duration::from_millis(m.runtime.phase_deadline_ms);
     let mut core = Core::new(
         env.clone(),
         m.params,
         net,
         here.clone(),
-        ready_sub,
+        (ready_sub, peer_sub),
         deadline,
     );
     let mut listeners = vec![world_listener];
@@ -268,6 +272,9 @@ impl Hands<'_> {
                 Action::Ready(w) => {
                     self.core.ready_in(w);
                 }
+                Action::Peer(v) => {
+                    self.core.peer_in(&v);
+                }
                 Action::Abort => {
                     let h = Header::new(self.core.mission(), 0, WORLD, world_to_agent::kind::PHASE);
                     self.world.phase(Phase {
@@ -322,11 +329,17 @@ fn serve(
             &mut out,
         );
         hands.act(&mut out)?;
-        // What this host's agents tell the world, after the readiness they sent before it.
+        // What this host's agents tell the world, after the readiness and peer messages they
+        // sent before it.
         let ups = hands.world.ups()?;
         for f in hands.core.ready_out()? {
             if let Frame::Ready(w) = f {
                 remote.on(&mut hands.core.gate, nodes, Event::Ready(w), &mut out);
+            }
+        }
+        for f in hands.core.peers_out()? {
+            if let Frame::Peer(v) = f {
+                remote.on(&mut hands.core.gate, nodes, Event::Peer(v), &mut out);
             }
         }
         for (m, node) in ups {
