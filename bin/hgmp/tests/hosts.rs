@@ -255,6 +255,11 @@ fn cbba_across_two_hosts_on_an_imperfect_network_matches_inproc() {
         Config::Text(CBBA_LOSSY),
         &[(4, Start::ByHand, false), (5, Start::Bridge, false)],
         &[("hunter", 0), ("hunter", 1), ("gatherer", 1)],
-        &[("gatherer", 0), ("gatherer", 2), ("hunter", 2), ("hunter", 3)],
+        &[
+            ("gatherer", 0),
+            ("gatherer", 2),
+            ("hunter", 2),
+            ("hunter", 3),
+        ],
     );
 }

@@ -162,11 +162,14 @@ impl Core {
         // No budget: every slice published so far must go, or one could fall behind the word
         // it came before (at most a few a gatherer: the service keeps four a connection).
         while let Some(s) = sub
-                .receive()
-                .map_err(|e| ShmError::iox("receiving peer messages", e))?
+            .receive()
+            .map_err(|e| ShmError::iox("receiving peer messages", e))?
         {
             let items = s.payload();
-            if self.gate.peer_from_here(items, s.header().node_id().value()) {
+            if self
+                .gate
+                .peer_from_here(items, s.header().node_id().value())
+            {
                 out.push(Frame::Peer(items.to_vec()));
             }
         }

@@ -400,7 +400,10 @@ mod tests {
         // A gatherer's peer messages: cut, padded, or a count beyond any slice.
         let peers = Frame::Peer(vec![PeerWire::default(); 2]).to_bytes();
         for cut in 1..peers.len() {
-            assert!(Frame::from_bytes(&peers[..cut]).is_err(), "peer cut at {cut}");
+            assert!(
+                Frame::from_bytes(&peers[..cut]).is_err(),
+                "peer cut at {cut}"
+            );
         }
         let mut padded = peers.clone();
         padded.extend_from_slice(&[0; 64]);
@@ -410,7 +413,10 @@ mod tests {
         ));
         let mut b = vec![6u8];
         b.extend_from_slice(&(MAX_ITEMS as u32 + 1).to_le_bytes());
-        assert_eq!(Frame::from_bytes(&b), Err(CodecError::TooMany(MAX_ITEMS + 1)));
+        assert_eq!(
+            Frame::from_bytes(&b),
+            Err(CodecError::TooMany(MAX_ITEMS + 1))
+        );
         // Every prefix of every length of random-ish bytes: no panic.
         let noise: Vec<u8> = (0..600u32)
             .map(|i| (i.wrapping_mul(2_654_435_761) >> 13) as u8)

@@ -204,7 +204,10 @@ fn peer_messages_leave_this_host_only_for_gatherers_elsewhere_from_their_senders
 fn peer_messages_from_elsewhere_go_to_the_gatherers_here_or_on_or_nowhere() {
     let mut g = three_gatherers();
     let route = |here, relay| PeerRoute { here, relay };
-    assert_eq!(g.peer_route(&[peer(MISSION, 5, 1, 0)]), route(Some(5), false));
+    assert_eq!(
+        g.peer_route(&[peer(MISSION, 5, 1, 0)]),
+        route(Some(5), false)
+    );
     assert_eq!(g.peer_route(&[peer(MISSION, 5, 1, 2)]), route(None, true));
     let both = [peer(MISSION, 6, 2, 0), peer(MISSION, 6, 2, 1)];
     assert_eq!(g.peer_route(&both), route(Some(6), true));

@@ -146,7 +146,10 @@ fn up(gate: &mut Gate, slot: Option<usize>, frame: Result<Frame, CodecError>) ->
             return Some(Action::ToWorld(m));
         }
         Ok(Frame::Ready(w)) => return Some(Action::Ready(w)),
-        Ok(Frame::Peer(v)) if v.first().is_some_and(|w| gate.stands_in(w.header.sender as usize)) => {
+        Ok(Frame::Peer(v))
+            if v.first()
+                .is_some_and(|w| gate.stands_in(w.header.sender as usize)) =>
+        {
             return Some(Action::Peer(v));
         }
         Ok(_) => {}

@@ -210,14 +210,7 @@ pub(crate) fn run(
     let away = Away::new(&Bells::open(&env, deadline)?, &slots);
     let net = Net::new(session.clone(), Keys::new(&env.name), wake.poke());
     let answer_within = Duration::from_millis(m.runtime.phase_deadline_ms);
-    let mut core = Core::new(
-        env.clone(),
-        params.clone(),
-        net,
-        here,
-        subs,
-        answer_within,
-    );
+    let mut core = Core::new(env.clone(), params.clone(), net, here, subs, answer_within);
     let listeners = core.open_proxies(true, deadline)?;
     let down = core.net.publisher(core.net.keys.down())?;
     let _declared = declare(&core)?;
