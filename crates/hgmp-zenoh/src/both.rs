@@ -32,6 +32,10 @@ pub(crate) struct Core {
     requests: Requests,
 }
 
+/// A bridge's subscribers to this host's readiness and (a mission with the `peer` service)
+/// gatherers' peer messages.
+pub(crate) type Subs = (Sub<ReadinessWire>, Option<Sub<[PeerWire]>>);
+
 /// Whether the mission of `params` has the `peer` service (as the world makes it).
 pub(crate) fn has_peers(params: &Params) -> bool {
     params.route() == TaskRoute::Claims
@@ -58,7 +62,7 @@ impl Core {
         params: Params,
         net: Net,
         here: Vec<bool>,
-        (ready_sub, peer_sub): (Sub<ReadinessWire>, Option<Sub<[PeerWire]>>),
+        (ready_sub, peer_sub): Subs,
         deadline: Duration,
     ) -> Core {
         let n = params.agents().len();

@@ -39,12 +39,11 @@ struct World {
 impl World {
     /// The world's ports, and subscribers to this host's readiness and gatherers' peer
     /// messages (for `Core`).
-    #[allow(clippy::type_complexity)]
     fn open(
         env: &MissionEnv,
         params: &Params,
         deadline: Instant,
-    ) -> Result<(World, (Sub<ReadinessWire>, Option<Sub<[PeerWire]>>)), BridgeError> {
+    ) -> Result<(World, crate::both::Subs), BridgeError> {
         let node = hgmp_shm::node(env, "zenoh-bridge")?;
         let port = |what: &str, e: &dyn std::fmt::Debug| ShmError::iox(format!("bridge {what}"), e);
         let phase = hgmp_shm::open_pubsub::<Phase>(&node, env, "phase", deadline)?;
