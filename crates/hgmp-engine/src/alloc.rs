@@ -73,8 +73,7 @@ impl Registry {
     }
 
     /// Register an allocator that sends no messages to other gatherers (its `Decision`s'
-    /// messages are dropped, in every transport alike), which may therefore run with
-    /// gatherers on other hosts.
+    /// messages are dropped, in every transport alike).
     pub fn register_silent(
         &mut self,
         name: &str,

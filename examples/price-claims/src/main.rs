@@ -79,7 +79,7 @@ impl GathererAllocator for PriceClaims {
 
 fn main() -> ExitCode {
     let mut registry = hgmp::Registry::built_in();
-    // Silent: it sends no messages to other gatherers, so its gatherers may run on other hosts.
+    // Silent: it sends no messages to other gatherers.
     if let Err(e) = registry.register_silent("price-claims", |s| Box::new(PriceClaims::new(s))) {
         eprintln!("error: {e}");
         return ExitCode::from(2);
