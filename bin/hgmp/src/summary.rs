@@ -128,7 +128,7 @@ fn mission_table(report: &Report) -> Table {
         ),
     ];
     rows.extend(fault_rows(report));
-    rows.extend(comms_rows(report));
+    rows.extend(comms_rows(params, report));
     if !report.complete {
         rows.push(("complete", "no: interrupted".into()));
     }
@@ -169,17 +169,22 @@ fn fault_rows(report: &Report) -> Vec<(&'static str, String)> {
     rows
 }
 
-/// The imperfect network's rows, none on the perfect network.
-fn comms_rows(report: &Report) -> Vec<(&'static str, String)> {
+/// The negotiation's messages; what only an imperfect network has (losses, timeouts) on it
+/// alone.
+fn comms_rows(params: &Params, report: &Report) -> Vec<(&'static str, String)> {
     let m = &report.mission;
     let mut rows = Vec::new();
     if let Some(c) = &m.comms {
         let k = &c.total;
+        rows.push((
+            "messages sent / delivered / late",
+            format!("{} / {} / {}", k.sent, k.delivered, k.late),
+        ));
+    }
+    // On a perfect network nothing is lost, out of range or timed out.
+    if let Some(c) = m.comms.as_ref().filter(|_| !params.comms.is_perfect()) {
+        let k = &c.total;
         rows.extend([
-            (
-                "messages sent / delivered / late",
-                format!("{} / {} / {}", k.sent, k.delivered, k.late),
-            ),
             (
                 "messages lost / out of range / in flight",
                 format!("{} / {} / {}", k.lost, k.out_of_range, k.in_flight),

@@ -96,7 +96,7 @@ fn the_report_counts_the_messages_and_balances() {
 }
 
 #[test]
-fn a_perfect_network_writes_no_comms_section() {
+fn a_perfect_network_counts_every_message_delivered() {
     let m = Mission::new("comms-none");
     let args = [
         "--config",
@@ -104,8 +104,18 @@ fn a_perfect_network_writes_no_comms_section() {
         "--set",
         "mission.iterations=100",
     ];
-    let ((json, _), _) = both(&m, &args, std::time::Duration::from_secs(60));
-    assert!(!json.contains("\"comms\""), "{json}");
+    let ((json, _), (ipc, _)) = both(&m, &args, std::time::Duration::from_secs(60));
+    assert_eq!(json, ipc);
+    let r: serde_json::Value = serde_json::from_str(&json).unwrap();
+    let c = &r["mission"]["comms"];
+    let n = |v: &serde_json::Value, k: &str| v[k].as_u64().unwrap_or_else(|| panic!("{k}: {v}"));
+    let total = &c["total"];
+    assert!(n(total, "sent") > 0, "{c}");
+    assert_eq!(n(total, "sent"), n(total, "delivered"), "{c}");
+    for k in ["late", "lost", "out_of_range", "in_flight"] {
+        assert_eq!(n(total, k), 0, "{k}: {c}");
+    }
+    assert_eq!((n(c, "timeouts"), n(c, "voided")), (0, 0), "{c}");
     m.assert_clean();
 }
 

@@ -390,7 +390,7 @@ fn baselines_writes_its_tables_figure_and_paired_tests() {
             .find(|c| c["allocator"] == allocator && c["network"] == network)
             .unwrap()
     };
-    // Messages are counted on an imperfect network only; the central planner sends none.
+    // Messages are counted on every network; the central planner sends none.
     let hg = cell("hunter-gatherer", "loss-0.2");
     assert!(
         hg["messages_per_gathered"]["mean"].as_f64().unwrap() > 0.0,
@@ -400,7 +400,7 @@ fn baselines_writes_its_tables_figure_and_paired_tests() {
     assert_eq!(central["messages_per_gathered"]["mean"], 0.0);
     let perfect = cell("hunter-gatherer", "perfect");
     assert!(
-        perfect["messages_per_gathered"]["mean"].is_null(),
+        perfect["messages_per_gathered"]["mean"].as_f64().unwrap() > 0.0,
         "{perfect}"
     );
     assert!(

@@ -205,7 +205,29 @@ fn find(m: &Mission, words: &[&str]) -> Option<u32> {
 
 #[test]
 fn an_outside_kill_is_named_and_its_recording_replays_to_its_end() {
-    let m = Mission::new("faulted-outside");
+    outside_kill("faulted-outside", &[]);
+}
+
+/// As on the perfect network; here the messages' fates are drawn and a gatherer's claims go to
+/// the notary, and the re-simulated report (its message counts too) is the recorded one.
+#[test]
+fn an_outside_kill_on_an_imperfect_network_replays_to_the_same_report() {
+    outside_kill(
+        "faulted-outside-lossy",
+        &[
+            "--set",
+            "comms.latency_to_hunter=1",
+            "--set",
+            "comms.loss=0.1",
+        ],
+    );
+}
+
+/// Kill gatherer 1 of a paced mission run as processes (with `network`'s settings) from
+/// outside: it is named, the recording verifies to its end, report included, and its events
+/// as a planned case are the same mission in-process.
+fn outside_kill(name: &str, network: &[&str]) {
+    let m = Mission::new(name);
     let (j, d, r) = (m.path("o.json"), m.path("o.digests"), m.path("o.hgr"));
     let mut c = m.hgmp();
     // Paced (3 ms a tick at least), so that the kill lands mid-mission.
@@ -220,6 +242,7 @@ fn an_outside_kill_is_named_and_its_recording_replays_to_its_end() {
         "3",
     ])
     .args(["--set", "mission.iterations=600", "--restart", "on-failure"])
+    .args(network)
     .arg("--json")
     .arg(&j)
     .arg("--digests")

@@ -2,7 +2,8 @@
 //! by function call in sender order. This is the deterministic reference the iceoryx2 runtime
 //! must match, and the fast path for experiments. With a [`Playbook`] it plays faults at tick
 //! boundaries: a lost agent's state is dropped (a fresh one takes its place when it rejoins),
-//! an absent one is left alone with its state, and a request to either gets no answer.
+//! an absent one is left alone with its state, and a request to either gets no answer. A step
+//! a recording says came too late (a missed move deadline) is made and not handed over.
 
 use crate::alloc::{AllocError, Registry};
 use crate::host::{self, Agent, Peers, Reply};
@@ -25,6 +26,10 @@ pub struct InProc {
     agents: Vec<Agent>,
     /// Where each agent stands (all `Here` without faults).
     presence: Vec<Presence>,
+    /// This tick's agents whose step the world process did not have in time (a script's
+    /// missed move deadlines): made, so that the agent goes on as the late process did, and
+    /// not taken, neither its tiles nor its claim nor its message counts.
+    late_steps: Vec<AgentId>,
     hunters: usize,
     readiness: Vec<Vec<Readiness>>,
     refused: u32,
@@ -123,6 +128,7 @@ impl InProc {
             .count();
         InProc {
             presence: vec![Presence::Here(None); agents.len()],
+            late_steps: Vec::new(),
             agents,
             hunters,
             readiness: vec![Vec::new(); hunters],
@@ -235,6 +241,10 @@ impl InProc {
                 continue;
             }
             let id = a.id();
+            if self.late_steps.contains(&id) {
+                a.step(tick);
+                continue;
+            }
             match steps.get_mut(k) {
                 Some(slot) => {
                     slot.0 = id;
@@ -268,6 +278,13 @@ impl Transport for InProc {
         };
         let events = book.begin_tick(tick);
         let during = book.during(tick).to_vec();
+        self.late_steps = during
+            .iter()
+            .filter_map(|e| match *e {
+                TickEvent::Missed { agent, phase: 5 } => Some(agent),
+                _ => None,
+            })
+            .collect();
         self.apply(&events);
         // A loss the runtime found during the tick: the agent takes part up to its cut.
         self.apply(&during);

@@ -395,11 +395,16 @@ proptest! {
         prop_assert_eq!(report.tasks.lost, 0);
         prop_assert_eq!(report.tasks.duplicated, 0);
         prop_assert_eq!(report.mission.invalid_messages, 0);
+        let c = report.mission.comms.expect("a comms section");
         if p.comms.is_perfect() {
-            prop_assert!(report.mission.comms.is_none());
+            // Everything arrives in the phase it is sent in.
+            let k = c.total;
+            prop_assert_eq!((k.late, k.lost, k.out_of_range, k.in_flight), (0, 0, 0, 0));
+            prop_assert_eq!((c.timeouts, c.voided), (0, 0));
+            prop_assert_eq!(k.sent, k.delivered);
+            prop_assert!(k.sent > 0 || report.mission.agreements == 0);
             return Ok(());
         }
-        let c = report.mission.comms.expect("a comms section");
         // Messages sent = delivered + late + lost + out of range + still on their way, and
         // those on their way are the ones the hunters still hold.
         let on_their_way: usize = t.agents().iter().map(|a| match a {

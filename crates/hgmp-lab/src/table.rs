@@ -192,7 +192,8 @@ pub fn mission_columns(m: &MissionReport) -> Vec<(&'static str, String)> {
         ("incentive_hunters", num(m.incentive_hunters)),
         ("incentive_gatherers", num(m.incentive_gatherers)),
         ("invalid_messages", u(m.invalid_messages)),
-        // SPEC section 12; a report without its `comms` section (a perfect network) counts 0.
+        // SPEC section 12; a report without its `comms` section (written before perfect networks
+        // counted their messages) counts 0.
         ("comms_timeouts", u(comms.timeouts)),
         ("comms_voided", u(comms.voided)),
         ("messages_sent", u(comms.total.sent)),

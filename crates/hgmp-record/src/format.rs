@@ -10,9 +10,15 @@ use serde::{Deserialize, Serialize};
 pub const MAGIC: [u8; 8] = *b"HGMPREC\n";
 
 /// The layout of the records after the magic; bumped whenever a type of this module changes,
-/// or a key is added to the recorded parameters. 3: the `allocator` key; 4: `Frame::events` and
-/// the exploration keys of reference mode (`hunter.frontier_search` and the four after it).
-pub const FORMAT_VERSION: u32 = 4;
+/// or a key is added to the recorded parameters, or what the end record's report holds. 3: the
+/// `allocator` key; 4: `Frame::events` and the exploration keys of reference mode
+/// (`hunter.frontier_search` and the four after it); 5: the report's `mission.comms` on a
+/// perfect network too ([`COMMS_ON_EVERY_NETWORK`]).
+pub const FORMAT_VERSION: u32 = 5;
+
+/// The first format whose end report counts a perfect network's messages (`mission.comms`);
+/// the report of an older recording has that section on an imperfect network only.
+pub const COMMS_ON_EVERY_NETWORK: u32 = 5;
 
 /// The oldest format this hgmp reads (a key added since takes its default).
 pub const OLDEST_FORMAT: u32 = hgmp_config::FIRST_FORMAT;

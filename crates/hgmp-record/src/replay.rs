@@ -4,12 +4,13 @@
 //! tick.
 
 use crate::error::RecordError;
-use crate::format::{EventRec, Frame};
+use crate::format::{COMMS_ON_EVERY_NETWORK, EventRec, Frame};
 use crate::reader::Recording;
 use crate::{capture, compare};
 use hgmp_engine::alloc::Registry;
 use hgmp_engine::inproc::InProc;
 use hgmp_engine::playbook::Playbook;
+use hgmp_model::metrics::Report;
 use hgmp_model::world::World;
 
 /// The first tick whose recorded frame is not the re-simulated one.
@@ -53,7 +54,7 @@ impl Verified {
 pub fn resimulate(
     rec: &Recording,
     on_tick: impl FnMut(&World, &InProc, &Frame),
-) -> Result<hgmp_model::metrics::Report, RecordError> {
+) -> Result<Report, RecordError> {
     resimulate_in(rec, &Registry::built_in(), on_tick)
 }
 
@@ -63,7 +64,7 @@ pub fn resimulate_in(
     rec: &Recording,
     registry: &Registry,
     mut on_tick: impl FnMut(&World, &InProc, &Frame),
-) -> Result<hgmp_model::metrics::Report, RecordError> {
+) -> Result<Report, RecordError> {
     let mut params = rec.params.clone();
     if rec.end.is_none() {
         // A recording cut short: simulate only its ticks. `iterations` decides only when the
@@ -126,6 +127,7 @@ pub fn verify_in(rec: &Recording, registry: &Registry) -> Result<Verified, Recor
             what: format!("the re-simulated mission ended after {ticks} ticks"),
         });
     }
+    let report = as_its_format_holds(rec, report);
     let report_matches = rec.end.as_ref().map(|e| {
         let replayed = hgmp_engine::output::to_json(&rec.params, &report);
         replayed == e.report_json || replayed == without_degraded(rec, &e.report_json)
@@ -136,6 +138,16 @@ pub fn verify_in(rec: &Recording, registry: &Registry) -> Result<Verified, Recor
         report_matches,
         untrusted_from: untrusted_from(rec),
     })
+}
+
+/// The re-simulated `report` as the recording's format holds it: one older than
+/// [`COMMS_ON_EVERY_NETWORK`] was written when a perfect network counted no messages, so its
+/// report has no `comms` section there (the mission is the same; only the count is new).
+fn as_its_format_holds(rec: &Recording, mut report: Report) -> Report {
+    if rec.header.format_version < COMMS_ON_EVERY_NETWORK && rec.params.comms.is_perfect() {
+        report.mission.comms = None;
+    }
+    report
 }
 
 /// The recorded report without its `degraded` lines (written again as `--json` writes it).

@@ -1,7 +1,8 @@
 //! Recordings written by the hgmp before the configuration's table (format 2, in
 //! `tests/fixtures/`): they read, their configuration is the one their overrides give today,
 //! they verify by re-simulation, and while format 2 is the format written, a recording of the
-//! same mission made now has the same bytes.
+//! same mission made now has the same bytes. A recording older than format 5 on a perfect
+//! network has no message counts in its report, and is compared without them.
 
 use std::path::{Path, PathBuf};
 
@@ -111,4 +112,26 @@ fn recordings_of_format_2_read_verify_and_are_written_alike() {
             assert!(record(&p) == bytes, "{name}: format 2 is written as before");
         }
     }
+}
+
+/// The report of a format-4 recording on a perfect network, as it was written then (without
+/// `mission.comms`), matches its re-simulation; in format 5 it must have the counts.
+#[test]
+fn a_perfect_network_report_before_format_5_is_compared_without_its_counts() {
+    let overrides: Vec<String> = FIXTURES[0].1.iter().map(|s| s.to_string()).collect();
+    let p = hgmp_config::parse("", &config_dir(), &overrides).expect("the config");
+    let rec = Recording::read(&record(&p)).expect("a recording");
+    let end = rec.end.as_ref().expect("an end record");
+    let mut report = hgmp_engine::output::from_json(&end.report_json).expect("a report");
+    assert!(report.mission.comms.is_some_and(|c| c.total.sent > 0));
+    report.mission.comms = None;
+    let mut old = rec.clone();
+    old.header.format_version = 4;
+    old.end.as_mut().unwrap().report_json = hgmp_engine::output::to_json(&p, &report);
+    let verified = |r: &Recording| hgmp_record::replay::verify(r).expect("a replay");
+    assert_eq!(verified(&old).report_matches, Some(true));
+    let mut new = old.clone();
+    new.header.format_version = FORMAT_VERSION;
+    assert_eq!(verified(&new).report_matches, Some(false));
+    assert_eq!(verified(&rec).report_matches, Some(true));
 }

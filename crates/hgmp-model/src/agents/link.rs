@@ -96,10 +96,20 @@ impl Link {
         &self.sent
     }
 
-    /// This tick's counts for the step message (none on a perfect network, which counts
-    /// nothing).
+    /// This tick's counts for the step message (none when nothing was counted).
     pub fn step_tally(&self) -> Option<Box<Tally>> {
-        (!self.perfect()).then(|| Box::new(self.tally))
+        (self.tally != Tally::default()).then(|| Box::new(self.tally))
+    }
+
+    /// A message of `kind` sent on a perfect network: counted, no fate drawn (it arrives in
+    /// the phase it is sent in, and the replay draws nothing).
+    pub fn count_sent(&mut self, kind: Kind) {
+        self.tally.kind(kind).sent += 1;
+    }
+
+    /// A message of `kind` reached this agent while it waited for it.
+    pub fn count_delivered(&mut self, kind: Kind) {
+        self.tally.kind(kind).delivered += 1;
     }
 
     /// Where another agent stood this tick (its map share).

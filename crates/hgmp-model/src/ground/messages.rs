@@ -197,14 +197,14 @@ pub struct NegotiationReport {
 }
 
 /// Phase 5, agent -> world: the tiles it steps through this tick (at most its speed; empty to
-/// stay), and (imperfect networks) the agreement a gatherer made and the agent's message counts
-/// of this tick.
+/// stay), the agreement a gatherer made (imperfect networks) or its claim, and the agent's
+/// message counts of this tick.
 #[derive(Clone, Debug, Default, PartialEq, Serialize)]
 pub struct Step {
     pub tiles: Vec<Tile>,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub claim: Option<Claim>,
-    /// Imperfect networks only (none otherwise: a perfect network counts nothing).
+    /// None when it counted nothing this tick.
     #[serde(skip)]
     pub tally: Option<Box<Tally>>,
 }

@@ -122,8 +122,9 @@ pub struct MissionReport {
     pub incentive_gatherers: f64,
     /// Messages the world refused (wrong state, unknown ids, bad values).
     pub invalid_messages: u32,
-    /// The negotiation's messages, when the network is not perfect (SPEC section 12; absent
-    /// with the defaults, so that those reports are the same bytes as before).
+    /// The negotiation's messages (SPEC section 12), on every network: on a perfect one
+    /// nothing is lost, late or out of range. Absent only in reports written before it was
+    /// counted there.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub comms: Option<CommsReport>,
     /// The allocator and what its claims came to, when it is not the paper's scheme (absent

@@ -33,9 +33,8 @@ pub const MAPS: [Level; 2] = [
 /// The paper's network: every message arrives in the phase it is sent in.
 pub const PERFECT: &str = "perfect";
 
-/// The networks of SPEC section 12, the perfect one first. The world counts messages on the
-/// imperfect ones only (a finite range, however large, is another mission: the negotiation then
-/// runs with timeouts), so messages per task are not known on the perfect network.
+/// The networks of SPEC section 12, the perfect one first (a finite range, however large, is
+/// another mission: the negotiation then runs with timeouts). Messages are counted on every one.
 pub const NETWORKS: [Level; 4] = [
     (PERFECT, &[]),
     (

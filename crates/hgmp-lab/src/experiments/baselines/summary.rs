@@ -4,7 +4,7 @@
 
 use serde::Serialize;
 
-use super::{Choice, Labels, PERFECT, REFERENCE};
+use super::{Choice, Labels, REFERENCE};
 use crate::error::LabError;
 use crate::experiments::cells_of;
 use crate::paired::{self, Sample};
@@ -51,8 +51,8 @@ pub struct CellStats {
     pub gathered: Mean,
     /// C_t (eq. 14).
     pub cost_total: Mean,
-    /// Negotiation messages sent (every kind, SPEC section 12) per task gathered; not known on
-    /// the perfect network (the world counts none there).
+    /// Negotiation messages sent (every kind, SPEC section 12, gatherer-to-gatherer ones too)
+    /// per task gathered.
     pub messages_per_gathered: Mean,
     /// Each mission's mean ticks from a task's detection to its gathering, averaged; and from
     /// its spawn. Unavailable where the runtime could not watch the world (`--transport ipc`).
@@ -105,16 +105,13 @@ impl Column {
     }
 }
 
-fn columns(table: &Table, rows: &[usize], counted: bool) -> Result<Column, LabError> {
+fn columns(table: &Table, rows: &[usize]) -> Result<Column, LabError> {
     let seed = table.column("seed")?;
     let eta = table.f64s("eta_t", rows)?;
     let gathered = table.f64s("gathered", rows)?;
     let cost = table.f64s("cost_total", rows)?;
     let sent = table.f64s("messages_sent", rows)?;
-    let per_task: Vec<f64> = match counted {
-        true => sent.iter().zip(&gathered).map(|(s, g)| s / g).collect(),
-        false => vec![f64::NAN; rows.len()],
-    };
+    let per_task: Vec<f64> = sent.iter().zip(&gathered).map(|(s, g)| s / g).collect();
     // Empty where the runtime did not watch the mission: not a number, so left out.
     let optional = |name: &str| -> Result<Vec<f64>, LabError> {
         let Ok(col) = table.column(name) else {
@@ -153,7 +150,7 @@ pub fn summarize(table: &Table, choice: &Choice) -> Result<Stats, LabError> {
             table: table.name.clone(),
             reason: format!("cell {index} is not a cell of this run's choice of levels"),
         })?;
-        let c = columns(table, &rows, l.network != PERFECT)?;
+        let c = columns(table, &rows)?;
         let v = &c.values;
         cells.push(CellStats {
             labels: l.clone(),

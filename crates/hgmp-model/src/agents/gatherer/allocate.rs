@@ -180,6 +180,7 @@ impl Gatherer {
         let mut m = Some(m);
         for (n, g) in (0..self.gatherers).filter(receives).enumerate() {
             let delivered = if self.link.perfect() {
+                self.link.count_sent(Kind::Peer);
                 true
             } else {
                 let fate = self.link.send(AgentId::gatherer(g), Kind::Peer, self.tile);
@@ -235,9 +236,7 @@ impl Gatherer {
         due.clear();
         due.extend(self.peer_in.extract_if(.., |h| h.at <= tick));
         due.sort_by_key(|h| (h.sent, h.msg.from, h.order));
-        if !self.link.perfect() {
-            self.link.tally.kind(Kind::Peer).delivered += due.len() as u32;
-        }
+        self.link.tally.kind(Kind::Peer).delivered += due.len() as u32;
         out.extend(due.drain(..).map(|h| h.msg));
     }
 

@@ -29,11 +29,13 @@ impl Gatherer {
         true
     }
 
-    /// Phase 3: the readiness message chosen by `handle_board`. On an imperfect network its
-    /// fate is drawn as it is sent: a lost one is only counted (the gatherer does not know).
+    /// Phase 3: the readiness message chosen by `handle_board`, counted. On an imperfect
+    /// network its fate is drawn as it is sent: a lost one is only counted (the gatherer does
+    /// not know).
     pub fn poll_readiness(&mut self) -> Option<Readiness> {
         let r = self.readiness.take()?;
         if self.link.perfect() {
+            self.link.count_sent(Kind::Readiness);
             return Some(r);
         }
         let fate = self
@@ -159,19 +161,25 @@ impl Gatherer {
         self.consider(&a)
     }
 
-    /// Phase 4: a hunter's request delivered now, answered. On a perfect network the answer
-    /// of [`Gatherer::handle_request`]. On an imperfect one a request that no longer fits is
-    /// late (counted, nothing said), and the answer's fate is drawn as it is sent: `None` when
-    /// nothing reaches the hunter. An ack is not a negotiation message and is always said.
+    /// Phase 4: a hunter's request delivered now, answered; both counted. On a perfect network
+    /// the answer of [`Gatherer::handle_request`]. On an imperfect one a request that no longer
+    /// fits is late (counted, nothing said), and the answer's fate is drawn as it is sent:
+    /// `None` when nothing reaches the hunter. An ack is not a negotiation message and is
+    /// always said.
     pub fn answer(
         &mut self,
         from: u32,
         req: HunterRequest,
     ) -> Result<Option<GathererResponse>, ProtocolError> {
-        if self.link.perfect() {
-            return self.handle_request(from, req).map(Some);
-        }
         let kind = request_kind(&req);
+        if self.link.perfect() {
+            let resp = self.handle_request(from, req)?;
+            self.link.count_delivered(kind);
+            if let Some(k) = response_kind(&resp) {
+                self.link.count_sent(k);
+            }
+            return Ok(Some(resp));
+        }
         let resp = match self.handle_request(from, req) {
             Ok(resp) => resp,
             Err(ProtocolError::WrongRequest { .. }) => {

@@ -83,11 +83,18 @@ impl Hunter {
     pub fn deliver(&mut self, from: u32, msg: ToHunter) -> Result<(), ProtocolError> {
         if self.link.perfect() {
             return match msg {
-                ToHunter::Readiness(r) => self.handle_readiness(&r),
+                ToHunter::Readiness(r) => {
+                    self.handle_readiness(&r)?;
+                    self.link.count_delivered(Kind::Readiness);
+                    Ok(())
+                }
                 ToHunter::Response(resp) => {
+                    let kind = response_kind(&resp);
                     let r = self.handle_response(from, resp);
-                    if r.is_err() {
-                        self.handle_silence(from);
+                    match (&r, kind) {
+                        (Err(_), _) => self.handle_silence(from),
+                        (Ok(()), Some(k)) => self.link.count_delivered(k),
+                        (Ok(()), None) => {}
                     }
                     r
                 }
@@ -252,7 +259,11 @@ impl Hunter {
     /// delayed ones wait here until they are due at their gatherer.
     pub fn poll_request(&mut self) -> Option<(u32, HunterRequest)> {
         if self.link.perfect() {
-            return self.next_request();
+            let next = self.next_request();
+            if let Some((_, req)) = &next {
+                self.link.count_sent(request_kind(req));
+            }
+            return next;
         }
         let tick = self.tick;
         loop {

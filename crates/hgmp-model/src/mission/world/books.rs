@@ -120,9 +120,7 @@ impl World {
         let (gamma, cost_total) = self.totals();
         let mut m = self.mission.clone();
         m.ticks = self.tick;
-        if !p.comms.is_perfect() {
-            m.comms = Some(self.comms.report(self.voided));
-        }
+        m.comms = Some(self.comms.report(self.voided));
         m.allocation = self.allocation_report();
         m.gamma_t = gamma;
         m.cost_total = cost_total;
