@@ -16,7 +16,7 @@ fn num(x: f64) -> String {
 /// Per-agent and mission tables, as text.
 pub fn render(params: &Params, report: &Report) -> String {
     let agents = agents_table(report);
-    let mission = mission_table(report);
+    let mission = mission_table(params, report);
     let mut out = String::new();
     let _ = writeln!(
         out,
@@ -87,7 +87,7 @@ fn agents_table(report: &Report) -> Table {
 }
 
 /// The mission's figures, with the faults' and the network's rows when there were any.
-fn mission_table(report: &Report) -> Table {
+fn mission_table(params: &Params, report: &Report) -> Table {
     let m = &report.mission;
     let mut mission = Table::new();
     mission.load_style(UTF8_FULL_CONDENSED);
