@@ -146,7 +146,7 @@ mod tests {
 
     /// A report of 300 ticks with 25 gathered and two faults, the gatherer's recovered.
     fn report() -> Report {
-        let mut r = super::super::layout::sample(&Params::paper());
+        let mut r = super::super::layout::sample();
         r.mission.gathered = 25;
         r.mission.ticks = 300;
         r.faults.injected = 3;

@@ -65,12 +65,12 @@ pub(crate) fn number_at(v: &Value, path: &str) -> Result<f64, String> {
     }
 }
 
-/// A report of the mission of `params` with one element in every list, and the `comms` section
-/// when the network is not perfect: every path a report of that mission can have.
-pub(crate) fn sample(params: &Params) -> Report {
+/// A report of any mission with one element in every list and the `comms` section
+/// (every network counts its messages): every path a report can have.
+pub(crate) fn sample() -> Report {
     let mission = MissionReport {
         eta_t_per_tick: vec![0.0],
-        comms: (!params.comms.is_perfect()).then(|| Tally::default().report(0)),
+        comms: Some(Tally::default().report(0)),
         ..MissionReport::default()
     };
     let faults = FaultLog {
@@ -159,7 +159,7 @@ fn known_path(shape: &Value, path: &str) -> Result<(), String> {
 /// Check the report paths of `expect` against the layout of a report of the mission of
 /// `params`, before it runs: the first unknown one, as "`check`: why".
 pub fn check_paths(expect: &[Expectation], params: &Params) -> Result<(), String> {
-    let report = sample(params);
+    let report = sample();
     let shape = tree(&Observed {
         params,
         report: &report,
@@ -190,7 +190,7 @@ mod tests {
     use crate::expect::Check;
 
     fn shape(params: &Params) -> Value {
-        let report = sample(params);
+        let report = sample();
         tree(&Observed {
             params,
             report: &report,
@@ -218,8 +218,8 @@ mod tests {
         assert!(e.contains("is a list"), "{e}");
         let e = known_path(&s, "tasks.lost.x").unwrap_err();
         assert!(e.contains("`tasks.lost` is a number"), "{e}");
-        // The negotiation's counts exist only on an imperfect network.
-        assert!(known_path(&s, "mission.comms.by_kind.offer.lost").is_err());
+        // The negotiation's counts exist on every network.
+        known_path(&s, "mission.comms.by_kind.offer.lost").unwrap();
         let mut lossy = Params::paper();
         lossy.comms.loss = 0.1;
         known_path(&shape(&lossy), "mission.comms.by_kind.offer.lost").unwrap();
