@@ -41,6 +41,21 @@ fn awaits_bid(bidders: &[u32], answered: &[bool], asked: usize, from: u32) -> bo
         .any(|(&g, &a)| g == from && !a)
 }
 
+/// A bid as the auction takes it: `None` for an answer that is not the route's kind of bid (a
+/// bid in [0, 1] for the scheme's auction, a path cost for `ssi`), `Some(None)` for one whose
+/// value is out of its range (kept as a silence).
+fn bid_of(r: GathererResponse, route: TaskRoute) -> Option<Option<f64>> {
+    match r {
+        GathererResponse::Bid(b) if route != TaskRoute::Auction => {
+            Some((b.is_finite() && (0.0..=1.0).contains(&b)).then_some(b))
+        }
+        GathererResponse::Cost(c) if route == TaskRoute::Auction => {
+            Some((c.is_finite() && c >= 0.0).then_some(c))
+        }
+        _ => None,
+    }
+}
+
 impl Hunter {
     /// Phase 3: a gatherer's readiness message (handed over in gatherer order).
     pub fn handle_readiness(&mut self, r: &Readiness) -> Result<(), ProtocolError> {
@@ -357,81 +372,27 @@ impl Hunter {
         let neg = std::mem::replace(&mut self.negotiation, Negotiation::Done);
         self.negotiation = match (neg, resp) {
             (
-                Negotiation::AwaitingReply {
+                neg @ Negotiation::AwaitingReply {
                     gatherer,
-                    offers,
-                    next,
                     awaiting: true,
+                    ..
+                },
+                r,
+            ) if gatherer == from => self.on_reply(task, neg, r)?,
+            (
+                Negotiation::AwaitingBids {
+                    bidders,
+                    mut bids,
+                    mut answered,
+                    asked,
                     since,
                 },
                 r,
-            ) if gatherer == from => match r {
-                GathererResponse::Accept => {
-                    let share_gatherer = offers[next];
-                    self.agree(task, gatherer, share_gatherer, NegotiationKind::Bargain);
-                    Negotiation::Done
-                }
-                GathererResponse::Reject => {
-                    if let Some(rep) = self.report.as_mut() {
-                        rep.offers_rejected += 1;
-                    }
-                    if next + 1 < 3 {
-                        Negotiation::AwaitingReply {
-                            gatherer,
-                            offers,
-                            next: next + 1,
-                            awaiting: false,
-                            since,
-                        }
-                    } else {
-                        Negotiation::Done
-                    }
-                }
-                other => {
-                    self.negotiation = Negotiation::AwaitingReply {
-                        gatherer,
-                        offers,
-                        next,
-                        awaiting: true,
-                        since,
-                    };
-                    return Err(ProtocolError::WrongResponse {
-                        from: AgentId::gatherer(from),
-                        got: other,
-                    });
-                }
-            },
-            (
-                Negotiation::AwaitingBids {
-                    bidders,
-                    mut bids,
-                    mut answered,
-                    asked,
-                    since,
-                },
-                GathererResponse::Bid(b),
             ) if awaits_bid(&bidders, &answered, asked, from)
-                && self.route != TaskRoute::Auction =>
+                && bid_of(r, self.route).is_some() =>
             {
                 let i = bidders.iter().position(|&g| g == from).unwrap_or(0);
-                bids[i] = (b.is_finite() && (0.0..=1.0).contains(&b)).then_some(b);
-                answered[i] = true;
-                self.after_bid(bidders, bids, answered, asked, since)
-            }
-            (
-                Negotiation::AwaitingBids {
-                    bidders,
-                    mut bids,
-                    mut answered,
-                    asked,
-                    since,
-                },
-                GathererResponse::Cost(c),
-            ) if awaits_bid(&bidders, &answered, asked, from)
-                && self.route == TaskRoute::Auction =>
-            {
-                let i = bidders.iter().position(|&g| g == from).unwrap_or(0);
-                bids[i] = (c.is_finite() && c >= 0.0).then_some(c);
+                bids[i] = bid_of(r, self.route).flatten();
                 answered[i] = true;
                 self.after_bid(bidders, bids, answered, asked, since)
             }
@@ -453,6 +414,56 @@ impl Hunter {
             }
         };
         Ok(())
+    }
+
+    /// The awaited gatherer's reply to an offer of the bargain (`neg`): agreed on Accept, the
+    /// next offer (or the end of the bargain after three) on Reject; any other answer is
+    /// refused and the offer still awaits its reply.
+    fn on_reply(
+        &mut self,
+        task: u32,
+        neg: Negotiation,
+        r: GathererResponse,
+    ) -> Result<Negotiation, ProtocolError> {
+        let Negotiation::AwaitingReply {
+            gatherer,
+            offers,
+            next,
+            since,
+            ..
+        } = neg
+        else {
+            return Ok(neg);
+        };
+        Ok(match r {
+            GathererResponse::Accept => {
+                self.agree(task, gatherer, offers[next], NegotiationKind::Bargain);
+                Negotiation::Done
+            }
+            GathererResponse::Reject => {
+                if let Some(rep) = self.report.as_mut() {
+                    rep.offers_rejected += 1;
+                }
+                if next + 1 < 3 {
+                    Negotiation::AwaitingReply {
+                        gatherer,
+                        offers,
+                        next: next + 1,
+                        awaiting: false,
+                        since,
+                    }
+                } else {
+                    Negotiation::Done
+                }
+            }
+            other => {
+                self.negotiation = neg;
+                return Err(ProtocolError::WrongResponse {
+                    from: AgentId::gatherer(gatherer),
+                    got: other,
+                });
+            }
+        })
     }
 
     /// The auction once a bid (or a silence) came: settled when every bidder answered.
