@@ -359,6 +359,7 @@ impl Hunter {
     }
 }
 
+mod auction;
 mod talk;
 
-pub use talk::ssi_winner;
+pub use auction::ssi_winner;
