@@ -81,58 +81,13 @@ impl<W: Write> Recorder<W> {
 pub fn frame(world: &World) -> Frame {
     let agents: Vec<AgentId> = world.agents().collect();
     let slot = |id: AgentId| agents.binary_search(&id).map_or(u32::MAX, |i| i as u32);
-    let mut holding = vec![None; agents.len()];
-    let mut tasks = Vec::new();
-    for t in world.tasks() {
-        let state = match t.state {
-            TaskState::Gathered => continue,
-            TaskState::Hidden => TaskStateRec::Hidden,
-            TaskState::Held { hunter } => {
-                if let Some(h) = holding.get_mut(slot(AgentId::hunter(hunter)) as usize) {
-                    *h = Some(t.id);
-                }
-                TaskStateRec::Held(hunter)
-            }
-            TaskState::Assigned { agent } => {
-                if agent.role == Role::Generalist
-                    && let Some(h) = holding.get_mut(slot(agent) as usize)
-                {
-                    *h = Some(t.id);
-                }
-                TaskStateRec::Assigned(slot(agent))
-            }
-        };
-        tasks.push(TaskFrame {
-            id: t.id,
-            tile: t.tile,
-            state,
-        });
-    }
-    let agent_frames = agents
-        .iter()
-        .zip(holding)
-        .map(|(&id, holding)| {
-            let book = world.book(id).cloned().unwrap_or_default();
-            AgentFrame {
-                tile: world.position(id).unwrap_or(0),
-                alive: world.alive(id).unwrap_or(false),
-                holding,
-                tasks: book.tasks,
-                cost: if id.role == Role::Generalist {
-                    book.distance
-                } else {
-                    book.cost
-                },
-                distance: book.distance,
-            }
-        })
-        .collect();
+    let (tasks, holding) = task_frames(world, agents.len(), slot);
     let log = world.last_tick();
     let c = world.counters();
     Frame {
         tick: world.tick().saturating_sub(1),
         digest: world.digest(),
-        agents: agent_frames,
+        agents: agent_frames(world, &agents, holding),
         tasks,
         board: world
             .board()
@@ -145,22 +100,7 @@ pub fn frame(world: &World) -> Frame {
                 first_posted: a.first_posted,
             })
             .collect(),
-        agreements: log
-            .agreements
-            .iter()
-            .map(|a| AgreementRec {
-                hunter: a.hunter,
-                gatherer: a.gatherer,
-                task: a.task,
-                share_hunter: a.share_hunter,
-                share_gatherer: a.share_gatherer,
-                kind: match a.kind {
-                    NegotiationKind::Bargain => KindRec::Bargain,
-                    NegotiationKind::Auction => KindRec::Auction,
-                    NegotiationKind::Claim => KindRec::Claim,
-                },
-            })
-            .collect(),
+        agreements: log.agreements.iter().map(agreement_rec).collect(),
         drops: log
             .drops
             .iter()
@@ -192,5 +132,80 @@ pub fn frame(world: &World) -> Frame {
             .last()
             .copied()
             .unwrap_or_else(|| effectiveness(0, 0.0)),
+    }
+}
+
+/// The tasks not yet gathered, and the task each of the `n` agents (by slot) holds: a hunter
+/// the one it detected, a generalist the one assigned to it.
+fn task_frames(
+    world: &World,
+    n: usize,
+    slot: impl Fn(AgentId) -> u32,
+) -> (Vec<TaskFrame>, Vec<Option<u32>>) {
+    let mut holding = vec![None; n];
+    let mut tasks = Vec::new();
+    for t in world.tasks() {
+        let state = match t.state {
+            TaskState::Gathered => continue,
+            TaskState::Hidden => TaskStateRec::Hidden,
+            TaskState::Held { hunter } => {
+                if let Some(h) = holding.get_mut(slot(AgentId::hunter(hunter)) as usize) {
+                    *h = Some(t.id);
+                }
+                TaskStateRec::Held(hunter)
+            }
+            TaskState::Assigned { agent } => {
+                if agent.role == Role::Generalist
+                    && let Some(h) = holding.get_mut(slot(agent) as usize)
+                {
+                    *h = Some(t.id);
+                }
+                TaskStateRec::Assigned(slot(agent))
+            }
+        };
+        tasks.push(TaskFrame {
+            id: t.id,
+            tile: t.tile,
+            state,
+        });
+    }
+    (tasks, holding)
+}
+
+/// Each agent's place, life, held task and books.
+fn agent_frames(world: &World, agents: &[AgentId], holding: Vec<Option<u32>>) -> Vec<AgentFrame> {
+    agents
+        .iter()
+        .zip(holding)
+        .map(|(&id, holding)| {
+            let book = world.book(id).cloned().unwrap_or_default();
+            AgentFrame {
+                tile: world.position(id).unwrap_or(0),
+                alive: world.alive(id).unwrap_or(false),
+                holding,
+                tasks: book.tasks,
+                cost: if id.role == Role::Generalist {
+                    book.distance
+                } else {
+                    book.cost
+                },
+                distance: book.distance,
+            }
+        })
+        .collect()
+}
+
+fn agreement_rec(a: &hgmp_model::messages::Agreement) -> AgreementRec {
+    AgreementRec {
+        hunter: a.hunter,
+        gatherer: a.gatherer,
+        task: a.task,
+        share_hunter: a.share_hunter,
+        share_gatherer: a.share_gatherer,
+        kind: match a.kind {
+            NegotiationKind::Bargain => KindRec::Bargain,
+            NegotiationKind::Auction => KindRec::Auction,
+            NegotiationKind::Claim => KindRec::Claim,
+        },
     }
 }

@@ -84,44 +84,15 @@ impl Recording {
                     if end.is_some() {
                         return Err(corrupt(record, offset, "data after the end record".into()));
                     }
-                    match decode_record(payload, version, record, offset)? {
-                        Record::Frame(f) => {
-                            let want = frames.len() as u32;
-                            if want >= params.iterations {
-                                return Err(corrupt(
-                                    record,
-                                    offset,
-                                    format!(
-                                        "a frame beyond the mission's {} ticks",
-                                        params.iterations
-                                    ),
-                                ));
-                            }
-                            shape
-                                .check(&f, want)
-                                .map_err(|what| corrupt(record, offset, what))?;
-                            frames.push(f);
-                        }
-                        Record::End(e) => {
-                            // A perpetual mission runs all its ticks; another may end
-                            // early, when every task is gathered.
-                            let short = params.perpetual && e.ticks != params.iterations;
-                            if e.ticks != frames.len() as u32 || short {
-                                return Err(corrupt(
-                                    record,
-                                    offset,
-                                    format!(
-                                        "the end record says {} ticks, the recording has {} \
-                                         of the mission's {}",
-                                        e.ticks,
-                                        frames.len(),
-                                        params.iterations
-                                    ),
-                                ));
-                            }
-                            end = Some(e);
-                        }
-                    }
+                    let decoded = decode_record(payload, version, record, offset)?;
+                    take_record(
+                        decoded,
+                        (record, offset),
+                        &params,
+                        &shape,
+                        &mut frames,
+                        &mut end,
+                    )?;
                 }
                 Next::Eof => {
                     if end.is_none() {
@@ -151,6 +122,54 @@ impl Recording {
             cut_short,
         })
     }
+}
+
+/// Take one decoded record after the header: a frame in its place (checked against the
+/// header's shape), or the end record (its tick count checked); at (record number, offset).
+fn take_record(
+    decoded: Record,
+    (record, offset): (u64, u64),
+    params: &Params,
+    shape: &Shape,
+    frames: &mut Vec<Frame>,
+    end: &mut Option<End>,
+) -> Result<(), RecordError> {
+    match decoded {
+        Record::Frame(f) => {
+            let want = frames.len() as u32;
+            if want >= params.iterations {
+                return Err(corrupt(
+                    record,
+                    offset,
+                    format!("a frame beyond the mission's {} ticks", params.iterations),
+                ));
+            }
+            shape
+                .check(&f, want)
+                .map_err(|what| corrupt(record, offset, what))?;
+            frames.push(f);
+        }
+        Record::End(e) => {
+            // A perpetual mission runs all its ticks; another may end
+            // early, when every task is gathered.
+            let short = params.perpetual && e.ticks != params.iterations;
+            if e.ticks != frames.len() as u32 || short {
+                return Err(corrupt(
+                    record,
+                    offset,
+                    format!(
+                        "the end record says {} ticks, the recording has {} \
+                             of the mission's {}",
+                        e.ticks,
+                        frames.len(),
+                        params.iterations
+                    ),
+                ));
+            }
+            *end = Some(e);
+        }
+    }
+    Ok(())
 }
 
 fn corrupt(record: u64, offset: u64, what: String) -> RecordError {

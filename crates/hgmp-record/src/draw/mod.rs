@@ -191,21 +191,7 @@ fn scene(
     let (cw, ch) = s.size_of(rec);
     let mut c = Canvas::new(cw, ch, canvas::WHITE);
     let (left, top) = s.origin();
-    let known = world.known();
-    let tick = world.tick().saturating_sub(1);
-    for t in 0..grid.len() as Tile {
-        let ink = if !grid.is_free(t) {
-            canvas::BLACK
-        } else if known.is_frontier(grid, t, tick) {
-            canvas::FRONTIER
-        } else if known.is_known(t, tick) {
-            canvas::EXPLORED
-        } else {
-            canvas::UNKNOWN
-        };
-        let (x, y) = grid.xy(t);
-        c.rect(left + x as i64 * k, top + y as i64 * k, k, k, ink);
-    }
+    draw_tiles(&mut c, world, (left, top), k);
     let centre = |t: Tile| {
         let (x, y) = grid.xy(t);
         (left + x as i64 * k + k / 2, top + y as i64 * k + k / 2)
@@ -242,6 +228,60 @@ fn scene(
     if let Some(m) = msgs {
         m.draw_lines(&mut c, rec, f, &geo);
     }
+    draw_agents(&mut c, rec, f, &centre, marker);
+    if let Some(m) = msgs {
+        m.draw_marks(&mut c, rec, f, &geo);
+    }
+    let eta = if f.eta_t.is_finite() {
+        format!("{:.4}", f.eta_t)
+    } else {
+        "-".into()
+    };
+    c.text(
+        4,
+        3,
+        14.0,
+        &format!(
+            "tick {} of {}   gathered {}   eta_t {eta}",
+            f.tick, rec.params.iterations, f.gathered_total
+        ),
+    );
+    let y0 = ch - LEGEND - s.legend_extra(rec);
+    legend(&mut c, y0);
+    if let Some(m) = msgs {
+        messages::legend_row(&mut c, y0 as i64 + 3 + 2 * 16, m.count());
+    }
+    c
+}
+
+/// Every tile of the map: walls, the team's frontier, explored and unknown ground.
+fn draw_tiles(c: &mut Canvas, world: &World, (left, top): (i64, i64), k: i64) {
+    let grid: &Grid = world.grid();
+    let known = world.known();
+    let tick = world.tick().saturating_sub(1);
+    for t in 0..grid.len() as Tile {
+        let ink = if !grid.is_free(t) {
+            canvas::BLACK
+        } else if known.is_frontier(grid, t, tick) {
+            canvas::FRONTIER
+        } else if known.is_known(t, tick) {
+            canvas::EXPLORED
+        } else {
+            canvas::UNKNOWN
+        };
+        let (x, y) = grid.xy(t);
+        c.rect(left + x as i64 * k, top + y as i64 * k, k, k, ink);
+    }
+}
+
+/// The agents' markers: hunters as discs, the others as squares, the lost in their own ink.
+fn draw_agents(
+    c: &mut Canvas,
+    rec: &Recording,
+    f: &Frame,
+    centre: &impl Fn(Tile) -> (i64, i64),
+    marker: i64,
+) {
     for (a, r) in f.agents.iter().zip(&rec.header.agents) {
         let (x, y) = centre(a.tile);
         let ink: Ink = match (a.alive, r.role) {
@@ -267,29 +307,6 @@ fn scene(
             }
         }
     }
-    if let Some(m) = msgs {
-        m.draw_marks(&mut c, rec, f, &geo);
-    }
-    let eta = if f.eta_t.is_finite() {
-        format!("{:.4}", f.eta_t)
-    } else {
-        "-".into()
-    };
-    c.text(
-        4,
-        3,
-        14.0,
-        &format!(
-            "tick {} of {}   gathered {}   eta_t {eta}",
-            f.tick, rec.params.iterations, f.gathered_total
-        ),
-    );
-    let y0 = ch - LEGEND - s.legend_extra(rec);
-    legend(&mut c, y0);
-    if let Some(m) = msgs {
-        messages::legend_row(&mut c, y0 as i64 + 3 + 2 * 16, m.count());
-    }
-    c
 }
 
 /// The legend strip from row `y0` down: a swatch and a name for every colour, six a row.
