@@ -72,11 +72,8 @@ fn the_report_counts_the_messages_and_balances() {
         "--set",
         "comms.range=25",
     ];
-    let ((json, _), (ipc, _)) = both(&m, &args, std::time::Duration::from_secs(60));
-    assert_eq!(json, ipc);
-    let r: serde_json::Value = serde_json::from_str(&json).unwrap();
+    let r = report_of_both(&m, &args);
     let c = &r["mission"]["comms"];
-    let n = |v: &serde_json::Value, k: &str| v[k].as_u64().unwrap_or_else(|| panic!("{k}: {v}"));
     let total = &c["total"];
     assert!(n(total, "sent") > 100, "{c}");
     assert!(n(total, "lost") > 0 && n(total, "out_of_range") > 0 && n(total, "late") > 0);
@@ -95,6 +92,18 @@ fn the_report_counts_the_messages_and_balances() {
     m.assert_clean();
 }
 
+/// The report of `args` run in-process and as processes (the two the same).
+fn report_of_both(m: &Mission, args: &[&str]) -> serde_json::Value {
+    let ((json, _), (ipc, _)) = both(m, args, std::time::Duration::from_secs(60));
+    assert_eq!(json, ipc);
+    serde_json::from_str(&json).unwrap()
+}
+
+/// The count `k` of `v`.
+fn n(v: &serde_json::Value, k: &str) -> u64 {
+    v[k].as_u64().unwrap_or_else(|| panic!("{k}: {v}"))
+}
+
 #[test]
 fn a_perfect_network_counts_every_message_delivered() {
     let m = Mission::new("comms-none");
@@ -104,11 +113,8 @@ fn a_perfect_network_counts_every_message_delivered() {
         "--set",
         "mission.iterations=100",
     ];
-    let ((json, _), (ipc, _)) = both(&m, &args, std::time::Duration::from_secs(60));
-    assert_eq!(json, ipc);
-    let r: serde_json::Value = serde_json::from_str(&json).unwrap();
+    let r = report_of_both(&m, &args);
     let c = &r["mission"]["comms"];
-    let n = |v: &serde_json::Value, k: &str| v[k].as_u64().unwrap_or_else(|| panic!("{k}: {v}"));
     let total = &c["total"];
     assert!(n(total, "sent") > 0, "{c}");
     assert_eq!(n(total, "sent"), n(total, "delivered"), "{c}");
