@@ -178,6 +178,22 @@ fn assert_clean(hosts: Hosts, m: &Mission, rts: &[&str]) {
     assert_rt_clean(m, rts);
 }
 
+/// A killed remote agent is seen through its token at once, as a local one whose process
+/// exited, not given up on after three phase deadlines (5 s each here). Said by the report's
+/// detection, not by a count of ticks, which a loaded machine stretches or squeezes.
+fn assert_seen_through_its_token(r: &Value, name: &str) {
+    let dets = r["faults"]["detections"].as_array().expect("detections");
+    let d = dets
+        .iter()
+        .find(|d| d["agent"] == name)
+        .unwrap_or_else(|| panic!("{name} in {dets:?}"));
+    // Its proxy on the world's host leaves with the token ("exited"), or is found dead.
+    assert!(
+        matches!(d["how"].as_str(), Some("exited" | "dead-node")),
+        "how {name} was seen gone: {d}"
+    );
+}
+
 #[test]
 fn a_remote_agent_killed_is_lost_at_once_and_rejoins_by_hand() {
     if skip("hosts-kill") {
@@ -206,11 +222,7 @@ fn a_remote_agent_killed_is_lost_at_once_and_rejoins_by_hand() {
         "killed after tick {killed_at}, lost in tick {lost_at}, back in tick {}",
         g["rejoined_at"]
     );
-    // Seen through the token at once, not after three phase deadlines (5 s each here).
-    assert!(
-        lost_at <= u64::from(killed_at) + 20,
-        "lost in tick {lost_at}, killed at {killed_at}"
-    );
+    assert_seen_through_its_token(&r, "gatherer:1");
     assert_clean(hosts, &m, &["rt-a", "rt-b"]);
 }
 
@@ -424,11 +436,8 @@ fn an_agent_killed_under_a_shared_bridge_is_lost_at_once() {
     let g = agent(&r, "gatherer:1");
     let lost_at = g["lost_at"].as_u64().expect("gatherer:1 was lost");
     eprintln!("killed after tick {killed_at}, lost in tick {lost_at} (its bridge lives on)");
-    // Its token went with its node (looked at every 100 ms), not after three deadlines.
-    assert!(
-        lost_at <= u64::from(killed_at) + 30,
-        "lost in tick {lost_at}, killed at {killed_at}"
-    );
+    // Its token went with its node (looked at every 100 ms).
+    assert_seen_through_its_token(&r, "gatherer:1");
     assert!(
         agent(&r, "hunter:3")["lost_at"].is_null(),
         "hunter:3 lives on"

@@ -3,7 +3,9 @@
 //! dead when no world holds its name and none of its processes is alive (iceoryx2's nodes say);
 //! its dead nodes' resources are removed by iceoryx2's dead-node cleanup, the rest by name,
 //! under the name's locks. Every world sweeps as it starts (`hgmp_ipc::world::serve`), and
-//! `hgmp clean` does it by hand; a live mission's files are never touched.
+//! `hgmp clean` does it by hand; a live mission's files are never touched. The shared memory of
+//! a mission of another runtime folder is left to that folder's own cleaners for a minute
+//! ([`QUIET`]): two cleaners of one mission at once race over its files.
 
 use crate::env::{MissionEnv, gone, iox_config, remove_shm, shm_entries};
 use crate::lock::{MissionLock, lock_path, shm_lock_path};
@@ -196,8 +198,20 @@ fn sweep_named(env: &MissionEnv, root: &Path) -> Result<Option<Vec<PathBuf>>, St
     Ok((!removed.is_empty()).then_some(removed))
 }
 
-/// Sweep the shared memory with `prefix` of a mission of another runtime folder.
+/// Sweep the shared memory with `prefix` of a mission of another runtime folder, once it has
+/// been left alone for [`QUIET`]: until then its own folder's next world or `hgmp clean`
+/// removes it (with its runtime folder, which this sweep cannot see), and a second cleaner
+/// working at once would race with that one.
 fn sweep_prefix(prefix: &str) -> Result<Option<Vec<PathBuf>>, String> {
+    let quiet = quiet_for(prefix);
+    if quiet < QUIET {
+        return Err(format!(
+            "a mission of another runtime folder, changed {} s ago: left to that folder's \
+             cleaners for {} s",
+            quiet.as_secs(),
+            QUIET.as_secs()
+        ));
+    }
     let shm_lock = shm_lock_path(prefix);
     let locked_before = shm_lock.as_ref().is_some_and(|p| p.is_file());
     let lock = match MissionLock::for_cleaning_prefix(prefix) {
@@ -210,7 +224,7 @@ fn sweep_prefix(prefix: &str) -> Result<Option<Vec<PathBuf>>, String> {
     let seen = Seen {
         locked_before,
         nodes: census(&config),
-        quiet_for: quiet_for(prefix),
+        quiet_for: quiet,
     };
     verdict(&seen)?;
     let before: Vec<PathBuf> = shm_entries(prefix)
@@ -298,6 +312,32 @@ mod tests {
         ] {
             assert_eq!(prefix_of_entry(other), None, "{other}");
         }
+    }
+
+    /// The shared memory of a dead mission of another runtime folder: left to that folder's
+    /// cleaners while it is fresh, removed by any sweep once it has been left for a minute.
+    #[test]
+    fn another_folders_dead_shared_memory_waits_a_minute_for_its_own_cleaners() {
+        let (ours, theirs) = (tempfile::tempdir().unwrap(), tempfile::tempdir().unwrap());
+        let dead = MissionEnv::in_root(&crate::env::unique_name(), theirs.path()).unwrap();
+        let file = Path::new("/dev/shm").join(format!("{}counter", dead.prefix));
+        std::fs::write(&file, "").unwrap();
+        let s = sweep(ours.path());
+        let kept = s.kept.iter().find(|k| k.mission == dead.prefix);
+        assert!(
+            kept.is_some_and(|k| k.why.contains("another runtime folder")),
+            "{s:?}"
+        );
+        assert!(file.exists(), "fresh: not removed from another folder");
+        let old = SystemTime::now() - QUIET - Duration::from_secs(5);
+        std::fs::File::options()
+            .write(true)
+            .open(&file)
+            .and_then(|f| f.set_modified(old))
+            .unwrap();
+        let s = sweep(ours.path());
+        assert!(s.removed.iter().any(|w| w.mission == dead.prefix), "{s:?}");
+        assert!(!file.exists());
     }
 
     #[test]

@@ -69,6 +69,8 @@ pub struct Books {
     pub late: Vec<(AgentId, u32)>,
     /// The messages refused outside the model, and from whom.
     pub refused: super::Refused,
+    /// How many of them the engine had counted into the report at the mission's end.
+    pub refused_in_report: u32,
 }
 
 /// The mission's report, and why it stopped before its end (then marked incomplete).
@@ -170,7 +172,15 @@ impl Life {
             )));
         };
         let (mut report, failure) = match ran {
-            Ok(r) => (r, None),
+            // Refusals counted after the engine's count (while the agents were let go: a
+            // hostile sender does not stop with the mission) join it, so that the report's
+            // count and its `degraded` line, made from the books, say the same.
+            Ok(mut r) => {
+                r.mission.invalid_messages = (r.mission.invalid_messages)
+                    .saturating_sub(books.refused_in_report)
+                    .saturating_add(books.refused.total());
+                (r, None)
+            }
             // Nothing ran: no report to keep.
             Err(e) if world.tick() == 0 => return Err(e),
             Err(e) => {

@@ -51,6 +51,40 @@ fn a_launched_world_says_ready_and_started_and_runs_to_its_end() {
     assert_eq!(ended.report, report, "nothing lost, nothing degraded");
 }
 
+/// A hostile sender goes on after the mission's last tick: what the world refused while it
+/// let the agents go is in the report's count as in its `degraded` line.
+#[test]
+fn refusals_after_the_engines_count_are_in_the_report_and_its_line_alike() {
+    let mut life = Life::new(false);
+    steps(&mut life);
+    life.handle(Event::Joined(Ok(())));
+    life.handle(Event::Started(Ok(())));
+    steps(&mut life);
+    let (mut world, mut report) = world_after(5);
+    // The engine counted 40 refusals by the bridge at the end of tick 5; 7 more came after.
+    report.mission.invalid_messages += 40;
+    life.handle(Event::Ran {
+        result: Ok(Box::new(report)),
+        tick: 5,
+    });
+    let books = Books {
+        refused: super::super::Refused {
+            bridge: 47,
+            ..Default::default()
+        },
+        refused_in_report: 40,
+        ..Books::default()
+    };
+    let r = life.conclude(&mut world, &books).unwrap().report;
+    assert_eq!(r.mission.invalid_messages, 47);
+    assert_eq!(
+        r.degraded,
+        vec![
+            "47 invalid messages were refused: 47 refused by the bridge to other hosts".to_owned()
+        ]
+    );
+}
+
 #[test]
 fn a_world_started_by_hand_says_nothing() {
     let mut life = Life::new(false);

@@ -107,6 +107,9 @@ pub struct IpcWorld {
     supervisor: Option<Supervisor>,
     /// Why the mission was ended from outside (a signal, the launcher), once it was.
     stopped: Option<Stop>,
+    /// What [`Transport::refused_messages`] last told the engine (the report's part of the
+    /// refusals, counted at the mission's end; more may come while the agents are let go).
+    refused_told: std::cell::Cell<u32>,
     /// Messages the world refused, by where they came from.
     refusals: refusals::Refusals,
     /// A pidfd per joined process: a barrier wakes when one exits (none: no pidfds here).
@@ -204,6 +207,7 @@ impl IpcWorld {
             join_timeout: Duration::from_secs(20),
             supervisor: None,
             stopped: None,
+            refused_told: std::cell::Cell::new(0),
             refusals: refusals::Refusals::default(),
             exits: exits::Exits::start(env),
             next_node_list: Instant::now(),

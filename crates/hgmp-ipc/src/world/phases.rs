@@ -332,7 +332,10 @@ impl Transport for IpcWorld {
     /// refused.
     fn refused_messages(&self) -> u32 {
         let bridge = self.away.refused();
-        self.roster
-            .refused(self.refusals.total().saturating_add(bridge))
+        let n = self
+            .roster
+            .refused(self.refusals.total().saturating_add(bridge));
+        self.refused_told.set(n);
+        n
     }
 }

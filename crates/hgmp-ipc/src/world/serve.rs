@@ -243,6 +243,7 @@ fn leave(mut transport: IpcWorld, unreported: bool) -> (Books, bool) {
         unanswered: std::mem::take(&mut transport.roster.unanswered),
         late: std::mem::take(&mut transport.late),
         refused: refused(&mut transport),
+        refused_in_report: transport.refused_told.get(),
     };
     let launcher_gone = transport.launcher_gone();
     transport.wait_for_agents_to_leave(Duration::from_secs(2));
