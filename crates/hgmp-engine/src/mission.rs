@@ -81,7 +81,7 @@ pub fn run_inspected<T: Transport>(
 
 /// What happened to an agent, played on the world; a planned loss during the tick goes into
 /// `late`, for the end of the tick.
-fn play(world: &mut World, e: &TickEvent, late: &mut Vec<(AgentId, Cut)>) {
+pub(crate) fn play(world: &mut World, e: &TickEvent, late: &mut Vec<(AgentId, Cut)>) {
     match *e {
         TickEvent::Played(p) => {
             if let Some(cut) = world.play(&p) {

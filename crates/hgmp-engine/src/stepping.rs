@@ -1,13 +1,17 @@
 //! A mission in this process advanced one tick at a time by its caller, who may choose the move
 //! of some agents (a learning policy) in place of the step their scheme chose. Everything else,
 //! sensing, announcing and negotiating, stays the model's; with no move chosen, a mission here
-//! is the mission of [`crate::run_inproc`], tick for tick (`tests/stepping.rs`).
+//! is the mission of [`crate::run_inproc`], tick for tick (`tests/stepping.rs`), and with a
+//! fault plan ([`Stepper::playing`]) the mission of [`crate::run_inproc_faulted`].
 
 use crate::alloc::Registry;
 use crate::host::Agent;
 use crate::inproc::InProc;
 use crate::mission::EngineError;
+use crate::playbook::Playbook;
 use crate::transport::{Announced, Transport};
+use hgmp_model::fault_plan::FaultPlan;
+use hgmp_model::faults::Cut;
 use hgmp_model::grid::Tile;
 use hgmp_model::messages::{AgentId, NegotiationReport, Observation, Role, Step};
 use hgmp_model::metrics::Report;
@@ -27,6 +31,8 @@ pub struct Stepper {
     reports: Vec<NegotiationReport>,
     /// This tick's steps, in sender order: the agents' own, or the moves chosen for them.
     steps: Vec<(AgentId, Step)>,
+    /// The plan's losses within this tick, made at its end (as [`crate::run`] makes them).
+    late: Vec<(AgentId, Cut)>,
 }
 
 /// Why a chosen move was not taken: the agent stays instead.
@@ -50,8 +56,22 @@ impl Stepper {
     /// As [`Stepper::new`], the gatherers' allocators from `registry` (as
     /// [`crate::run_inproc_in`]).
     pub fn new_in(params: &Params, registry: &Registry) -> Result<Self, EngineError> {
+        Self::playing(params, registry, None)
+    }
+
+    /// As [`Stepper::new_in`], playing `plan`'s faults and restarts at their ticks (none: no
+    /// fault), as [`crate::run_inproc_faulted_in`] plays them: a lost agent takes no part from
+    /// its cut, has no step to replace, and comes back fresh by its restart rule.
+    pub fn playing(
+        params: &Params,
+        registry: &Registry,
+        plan: Option<FaultPlan>,
+    ) -> Result<Self, EngineError> {
         let world = World::new(params)?;
-        let agents = InProc::with_registry(&world, registry)?;
+        let mut agents = InProc::with_registry(&world, registry)?;
+        if let Some(plan) = plan {
+            agents = agents.playing(Playbook::Plan(plan));
+        }
         let mut s = Stepper {
             world,
             agents,
@@ -59,6 +79,7 @@ impl Stepper {
             said: Announced::default(),
             reports: Vec::new(),
             steps: Vec::new(),
+            late: Vec::new(),
         };
         if !s.world.finished() {
             s.begin_tick();
@@ -86,7 +107,8 @@ impl Stepper {
         self.world.finished()
     }
 
-    /// The steps of this tick, in sender order: the agents' own until a move replaces one.
+    /// The steps of this tick, in sender order: the agents' own until a move replaces one
+    /// (an agent a fault took out of the tick has none).
     pub fn steps(&self) -> &[(AgentId, Step)] {
         &self.steps
     }
@@ -95,7 +117,11 @@ impl Stepper {
     /// instead of taking its own step; what else its step says (a gatherer's claim, the
     /// message counts) is kept. An illegal move is refused and the agent stays.
     pub fn choose_move(&mut self, slot: usize, to: Option<Tile>) -> Result<(), Refused> {
-        let Some((id, step)) = self.steps.get_mut(slot) else {
+        let Some(id) = self.agents.agents().get(slot).map(Agent::id) else {
+            return Err(Refused::NoAgent);
+        };
+        // An agent lost (or cut before its move) this tick has no step to replace.
+        let Some((id, step)) = self.steps.iter_mut().find(|(a, _)| *a == id) else {
             return Err(Refused::NoAgent);
         };
         step.tiles.clear();
@@ -126,6 +152,13 @@ impl Stepper {
             // A refused step is counted by the world; the mission goes on.
             let _ = self.world.handle_step(*id, step);
         }
+        for e in self.agents.take_lost() {
+            crate::mission::play(&mut self.world, &e, &mut self.late);
+        }
+        for (id, cut) in self.late.drain(..) {
+            self.world
+                .handle_agent_lost_as(id, cut, hgmp_model::world::Noticed::Plan);
+        }
         self.world.end_tick();
         on_tick(&self.world);
         if !self.world.finished() {
@@ -145,6 +178,10 @@ impl Stepper {
     /// the in-process loop (`mission.rs`), in its order.
     fn begin_tick(&mut self) {
         let tick = self.world.tick();
+        // In-process, the start of a tick cannot fail; without a plan it plays nothing.
+        for e in self.agents.begin_tick(tick).unwrap_or_default() {
+            crate::mission::play(&mut self.world, &e, &mut self.late);
+        }
         self.world.observe_into(&mut self.observations);
         self.agents.observe_all(&self.observations);
         self.agents.announce_into(tick, &mut self.said);

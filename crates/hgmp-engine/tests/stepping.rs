@@ -141,3 +141,123 @@ fn a_move_off_the_neighbours_is_refused_and_the_agent_stays() {
     );
     s.advance(|w| assert_eq!(w.position(id), Some(from)));
 }
+
+/// A plan of kills within ticks (each phase's cut), an absence and a stop, with restarts: what
+/// a stepped mission must play as [`hgmp_engine::run_inproc_faulted`] does.
+fn plan_for(p: &Params) -> hgmp_model::fault_plan::FaultPlan {
+    use hgmp_model::faults::{Cut, FaultEvent, FaultKind};
+    use hgmp_model::messages::AgentId;
+    let ev = |tick, agent, kind, duration, phase| FaultEvent {
+        tick,
+        agent,
+        kind,
+        duration,
+        phase,
+    };
+    // By slot, so that a team of generalists is hit too; the last slots are gatherers when
+    // there are any.
+    let team = p.agents();
+    let a = |k: usize| -> AgentId { team[k % team.len()] };
+    let last = |k: usize| -> AgentId { team[team.len() - 1 - k % team.len()] };
+    let mut schedule = vec![
+        ev(40, last(0), FaultKind::Kill, None, Cut::Observe),
+        ev(60, a(1), FaultKind::Kill, None, Cut::Negotiate),
+        ev(90, last(1), FaultKind::Kill, None, Cut::Move),
+        ev(120, a(2), FaultKind::Stop, Some(15), Cut::Observe),
+        ev(150, a(0), FaultKind::Kill, None, Cut::Announce),
+    ];
+    for (k, c) in Cut::ALL.into_iter().enumerate() {
+        schedule.push(ev(200 + 20 * k as u32, last(k), FaultKind::Kill, None, c));
+    }
+    let rule = hgmp_model::fault_plan::RejoinRule {
+        restart: true,
+        max: 20,
+        backoff_ticks: 5,
+    };
+    hgmp_model::fault_plan::FaultPlan::new(&p.agents(), schedule, p.iterations, |_| rule)
+}
+
+#[test]
+fn with_a_fault_plan_and_no_move_chosen_it_is_run_inproc_faulted() {
+    let mut lost_ticks = 0;
+    for p in configs() {
+        let mut expected = Vec::new();
+        let report =
+            hgmp_engine::run_inproc_faulted(&p, plan_for(&p), |w| expected.push(w.digest()))
+                .unwrap();
+        assert!(
+            report.faults.injected > 5,
+            "the plan did little: {:?}",
+            report.faults
+        );
+        let registry = hgmp_engine::alloc::Registry::built_in();
+        let mut s = Stepper::playing(&p, &registry, Some(plan_for(&p))).unwrap();
+        s.check_every_tick(true);
+        let mut got = Vec::new();
+        while !s.finished() {
+            // An agent out of this tick has no step: its move cannot be chosen.
+            for slot in 0..s.agents().len() {
+                let id = s.agents()[slot].id();
+                if s.steps().iter().all(|(a, _)| *a != id) {
+                    assert_eq!(s.choose_move(slot, None), Err(Refused::NoAgent));
+                    lost_ticks += 1;
+                }
+            }
+            s.advance(|w| got.push(w.digest()));
+        }
+        assert_eq!(got, expected, "{p:?}");
+        assert_eq!(to_json(&p, &s.report()), to_json(&p, &report));
+    }
+    assert!(
+        lost_ticks > 0,
+        "no agent was ever out of a tick: nothing tested"
+    );
+}
+
+#[test]
+fn chosen_moves_under_a_fault_plan_are_taken_and_lose_no_task() {
+    let registry = hgmp_engine::alloc::Registry::built_in();
+    for p in configs().into_iter().take(5) {
+        let mut s = Stepper::playing(&p, &registry, Some(plan_for(&p))).unwrap();
+        s.check_every_tick(true);
+        let mut rng = 0x2545_f491_4f6c_dd1d_u64 ^ p.seed;
+        let (mut taken, mut out) = (0, 0);
+        while !s.finished() {
+            let mut chosen = Vec::new();
+            for slot in 0..s.agents().len() {
+                let id = s.agents()[slot].id();
+                let here = s.steps().iter().any(|(a, _)| *a == id);
+                let from = s.world().position(id).unwrap();
+                let options = s.world().grid().neighbors(from);
+                let options = options.as_slice();
+                let to = options
+                    .get(next(&mut rng) as usize % (options.len() + 1))
+                    .map(|&(t, _)| t);
+                match s.choose_move(slot, to) {
+                    Ok(()) => {
+                        taken += 1;
+                        chosen.push((id, to.unwrap_or(from)));
+                    }
+                    Err(Refused::Holding) => {}
+                    Err(Refused::NoAgent) if !here => out += 1,
+                    Err(e) => panic!("{e:?} for {id} at {from}"),
+                }
+            }
+            s.advance(|w| {
+                for (id, tile) in &chosen {
+                    assert_eq!(w.position(*id), Some(*tile), "{id}");
+                }
+                w.check_invariant()
+                    .unwrap_or_else(|e| panic!("tick {}: {e}", w.tick()));
+            });
+        }
+        let r = s.report();
+        assert!(
+            taken > 100 && out > 0,
+            "{taken} moves taken, {out} agents out"
+        );
+        assert_eq!((r.tasks.lost, r.tasks.duplicated), (0, 0), "{p:?}");
+        assert_eq!(r.tasks.invariant_breaks, 0, "{p:?}");
+        assert!(r.faults.injected > 5);
+    }
+}
