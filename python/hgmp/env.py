@@ -14,8 +14,11 @@ model's rules, so a learned exploration policy still trades its tasks by the pap
   its plan); ``board`` (tick, tasks on the board, ticks the oldest has waited). The arrays are
   views of the environment's buffer, rewritten at every step: copy them to keep them.
 - Reward: the incentive the agent earned this tick minus its distance moved times its role's
-  rho (SPEC section 9). An agent lost to a fault is terminated and leaves ``agents``; every
-  agent is truncated at the mission's last tick.
+  rho (SPEC section 9). An agent lost to a fault (``faults=``, or the config's ``[[faults]]``)
+  is terminated and leaves ``agents`` (also when its ``[restart]`` rule brings a fresh one back
+  at once); restarted, it is played by the
+  scheme from then on and does not come back into ``agents``. Every agent is truncated at the
+  mission's last tick.
 
 ``env.report()`` is the mission's report as ``hgmp run --json`` writes it; with every action
 ``DEFAULT`` it is ``hgmp run --transport inproc``'s for the same config and seed.
@@ -24,14 +27,14 @@ model's rules, so a learned exploration policy still trades its tasks by the pap
 from __future__ import annotations
 
 import os
-from typing import Any, Iterable
+from typing import Any, Iterable, Union
 
 import numpy as np
 from gymnasium import spaces
 from pettingzoo import ParallelEnv
 
 from hgmp import _hgmp
-from hgmp.missions import allocator_of, overrides
+from hgmp.missions import allocator_of, fault_lines, overrides
 
 DEFAULT = _hgmp.DEFAULT
 STAY = _hgmp.STAY
@@ -49,26 +52,30 @@ def parallel_env(
     window: int = 11,
     render_mode: str | None = None,
     allocator: Any = None,
+    faults: Union[str, Iterable[str], None] = None,
 ) -> "HgmpParallelEnv":
     """The environment of the mission in ``config`` (None: the paper's defaults) with the
     ``set`` overrides and ``seed``; ``controlled`` names the acting agents by role or name.
-    ``allocator``: the gatherers' Python allocator, as ``hgmp.run`` takes it."""
-    return HgmpParallelEnv(config, controlled, seed, set, window, render_mode, allocator)
+    ``allocator``: the gatherers' Python allocator, as ``hgmp.run`` takes it; ``faults``: the
+    ``--fault`` lines, played with the config's ``[[faults]]`` and ``[restart]`` as ``hgmp.run``
+    plays them."""
+    return HgmpParallelEnv(config, controlled, seed, set, window, render_mode, allocator, faults)
 
 
 class HgmpParallelEnv(ParallelEnv):
     metadata = {"name": "hgmp_v0", "render_modes": [], "is_parallelizable": True}
 
-    def __init__(self, config=None, controlled=("hunter",), seed=None, set=None, window=11, render_mode=None, allocator=None):
+    def __init__(self, config=None, controlled=("hunter",), seed=None, set=None, window=11, render_mode=None, allocator=None, faults=None):
         if isinstance(controlled, str):
             controlled = (controlled,)
         path = None if config is None else os.fspath(config)
         sets = overrides(set, seed)
+        lines = fault_lines(faults)
         if allocator is None:
-            self._core = _hgmp.EnvCore(path, sets, list(controlled), int(window))
+            self._core = _hgmp.EnvCore(path, sets, list(controlled), int(window), None, lines)
         else:
             name, obj = allocator_of(allocator)
-            self._core = _hgmp.EnvCore(path, sets + [f"allocator={name}"], list(controlled), int(window), (name, obj))
+            self._core = _hgmp.EnvCore(path, sets + [f"allocator={name}"], list(controlled), int(window), (name, obj), lines)
         self.render_mode = render_mode
         names = self._core.agent_names()
         slots = self._core.controlled()

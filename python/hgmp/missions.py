@@ -52,7 +52,8 @@ def _seed(seed: Any) -> int:
     return seed
 
 
-def _faults(faults: Union[str, Iterable[str], None]) -> list[str]:
+def fault_lines(faults: Union[str, Iterable[str], None]) -> list[str]:
+    """``faults`` (one ``--fault`` line, or several) as the extension takes them."""
     if faults is None:
         return []
     if isinstance(faults, str):
@@ -93,9 +94,9 @@ def run(
     ``hgmp.AllocatorError`` (its cause: what was raised)."""
     sets = overrides(set, seed)
     if allocator is None:
-        return _hgmp.run(_path(config), sets, _faults(faults))
+        return _hgmp.run(_path(config), sets, fault_lines(faults))
     name, obj = allocator_of(allocator)
-    return _hgmp.run(_path(config), sets + [f"allocator={name}"], _faults(faults), (name, obj))
+    return _hgmp.run(_path(config), sets + [f"allocator={name}"], fault_lines(faults), (name, obj))
 
 
 def _scalars(prefix: str, d: Mapping[str, Any], row: dict) -> None:
@@ -126,10 +127,23 @@ def _runs(seeds: Iterable[int], grid: Mapping[str, Iterable[Any]] | None):
             yield point, s
 
 
-def run_chunk(config: str | None, common: list[str], chunk: list[tuple[dict, int]], threads: int) -> list[dict]:
-    """The rows of some of a sweep's missions (what an executor's worker runs)."""
+def run_chunk(
+    config: str | None,
+    common: list[str],
+    chunk: list[tuple[dict, int]],
+    threads: int,
+    faults: list[str] | None = None,
+    allocator: Any = None,
+) -> list[dict]:
+    """The rows of some of a sweep's missions (what an executor's worker runs). With a Python
+    ``allocator`` they run one after the other (its ``decide`` holds the GIL)."""
     runs = [common + overrides(point, seed) for point, seed in chunk]
-    reports = _hgmp.run_many(config, runs, threads)
+    faults = faults or []
+    if allocator is None:
+        reports = _hgmp.run_many(config, runs, threads, faults)
+    else:
+        name, obj = allocator_of(allocator)
+        reports = [_hgmp.run(config, r + [f"allocator={name}"], faults, (name, obj)) for r in runs]
     return [row(r, seed, point) for r, (point, seed) in zip(reports, chunk)]
 
 
@@ -142,6 +156,8 @@ def sweep(
     chunk: int | None = None,
     threads: int | None = None,
     frame: bool | None = None,
+    faults: Union[str, Iterable[str], None] = None,
+    allocator: Any = None,
 ):
     """Missions of ``config`` with the ``set`` overrides, one for each point of ``grid`` (a dict
     of key -> values, their product) and each seed; one row per mission (see ``row``), in that
@@ -149,34 +165,44 @@ def sweep(
     ``chunk`` missions at a time; with one (any ``concurrent.futures.Executor``: a process
     pool, ``dask.distributed``, Ray), chunks of ``chunk`` missions are submitted to it, and the
     rows are the same. A pandas DataFrame when pandas is installed (``frame=False``: a list of
-    dicts)."""
+    dicts).
+
+    ``faults`` (``--fault`` lines) are played in every mission with the config's, as
+    ``hgmp.run`` plays them (a random target is drawn from each mission's seed). ``allocator``:
+    a Python allocator as ``hgmp.run`` takes it; its missions run one after the other in each
+    worker (on an executor, the allocator must be picklable: a class at a module's top level)."""
     path = _path(config)
     common = overrides(set)
+    lines = fault_lines(faults)
+    if allocator is not None:
+        # Its type, before any mission runs (each mission checks the rest as hgmp.run does).
+        allocator_of(allocator)
     runs = list(_runs(seeds, grid))
-    # Every mission is checked before any runs: bad input fails here, with the CLI's message.
-    _check(path, common, runs)
+    # Every mission is checked before any runs: bad input fails here, with the CLI's message
+    # (the built-in allocator the config names, when no Python one replaces it).
+    _check(path, common, runs, lines, allocator is None)
     if executor is None:
         # In chunks, so that only one chunk's full reports are in memory at a time.
         n = threads or _hgmp.cores()
         size = chunk or 16 * n
         parts = [runs[i : i + size] for i in range(0, len(runs), size)]
-        rows = [r for p in parts for r in run_chunk(path, common, p, n)]
+        rows = [r for p in parts for r in run_chunk(path, common, p, n, lines, allocator)]
     else:
         size = chunk or max(1, len(runs) // (4 * _hgmp.cores()) or 1)
         parts = [runs[i : i + size] for i in range(0, len(runs), size)]
-        futures = [executor.submit(run_chunk, path, common, p, threads or 1) for p in parts]
+        futures = [executor.submit(run_chunk, path, common, p, threads or 1, lines, allocator) for p in parts]
         rows = [r for f in futures for r in f.result()]
     return _frame(rows, frame)
 
 
-def _check(path: str | None, common: list[str], runs: list[tuple[dict, int]]) -> None:
+def _check(path: str | None, common: list[str], runs: list[tuple[dict, int]], faults: list[str], allocator: bool) -> None:
     seen = set()
     for point, seed in runs:
         key = tuple(sorted((k, repr(v)) for k, v in point.items()))
         if key in seen:
             continue
         seen.add(key)
-        _hgmp.check(path, common + overrides(point, seed))
+        _hgmp.check(path, common + overrides(point, seed), faults, allocator)
 
 
 def _frame(rows: list[dict], frame: bool | None):

@@ -9,6 +9,7 @@ use crate::missions;
 use crate::observe::{Frame, Layout};
 use hgmp_engine::alloc::Registry;
 use hgmp_engine::stepping::Stepper;
+use hgmp_model::fault_plan::FaultPlan;
 use hgmp_model::messages::{AgentId, Role};
 use hgmp_model::params::Params;
 use pyo3::prelude::*;
@@ -24,6 +25,13 @@ pub const STAY: u8 = 1;
 #[pyclass(module = "hgmp._hgmp", unsendable)]
 pub struct EnvCore {
     params: Params,
+    /// What the mission was read from, to read it again with another seed: the fault plan
+    /// draws its random targets from the mission's seed, as `hgmp run` does.
+    config: Option<PathBuf>,
+    overrides: Vec<String>,
+    faults: Vec<String>,
+    /// The fault plan of the mission that `reset` starts (none: nothing planned).
+    plan: Option<FaultPlan>,
     layout: Layout,
     stepper: Option<Stepper>,
     frame: Frame,
@@ -72,9 +80,11 @@ fn controlled_slots(params: &Params, controlled: &[String]) -> Result<Vec<usize>
 impl EnvCore {
     /// The mission of `config` and `overrides` (checked as `hgmp run --transport inproc` checks
     /// them), the agents `controlled` names acting, with a `window` x `window` view of the map.
-    /// With `allocator` (its name and the Python object), the gatherers decide by it.
+    /// With `allocator` (its name and the Python object), the gatherers decide by it; `faults`
+    /// (`--fault` lines) are played with the config's as `hgmp run --transport inproc` plays
+    /// them.
     #[new]
-    #[pyo3(signature = (config, overrides, controlled, window, allocator=None))]
+    #[pyo3(signature = (config, overrides, controlled, window, allocator=None, faults=Vec::new()))]
     fn new(
         py: Python<'_>,
         config: Option<PathBuf>,
@@ -82,8 +92,10 @@ impl EnvCore {
         controlled: Vec<String>,
         window: u32,
         allocator: Option<(String, Py<PyAny>)>,
+        faults: Vec<String>,
     ) -> PyResult<Self> {
-        let params = missions::checked(config.as_deref(), &overrides).map_err(bad_input)?;
+        let (params, plan) =
+            missions::checked_plan(config.as_deref(), &overrides, &faults).map_err(bad_input)?;
         missions::check_world(&params).map_err(bad_input)?;
         let (registry, failure) = match allocator {
             Some((name, object)) => PyAllocator { name, object }
@@ -104,6 +116,10 @@ impl EnvCore {
         let frame = Frame::new(&layout);
         Ok(EnvCore {
             params,
+            config,
+            overrides,
+            faults,
+            plan,
             layout,
             stepper: None,
             frame,
@@ -147,16 +163,23 @@ impl EnvCore {
     fn reset<'py>(&mut self, py: Python<'py>, seed: Option<u64>) -> PyResult<Bound<'py, PyBytes>> {
         if let Some(seed) = seed {
             self.params.seed = seed;
+            if self.plan.is_some() {
+                let mut sets = self.overrides.clone();
+                sets.push(format!("mission.seed={seed}"));
+                let (_, plan) = missions::checked_plan(self.config.as_deref(), &sets, &self.faults)
+                    .map_err(bad_input)?;
+                self.plan = plan;
+            }
         }
-        let mut stepper =
-            Stepper::new_in(&self.params, &self.registry).map_err(|e| bad_input(e.to_string()))?;
+        let mut stepper = Stepper::playing(&self.params, &self.registry, self.plan.clone())
+            .map_err(|e| bad_input(e.to_string()))?;
         if let Some(e) = self.failure.take(py) {
             return Err(e);
         }
         // As `hgmp run` checks it, so that the report is the same.
         stepper.check_every_tick(true);
         self.frame.reset(&self.layout, &stepper);
-        self.frame.write(&self.layout, &stepper);
+        self.frame.write(&self.layout, &stepper, &[]);
         self.stepper = Some(stepper);
         Ok(PyBytes::new(py, self.frame.bytes()))
     }
@@ -192,12 +215,13 @@ impl EnvCore {
             // A move into a wall or by a holding hunter: the agent stays too.
             let _ = stepper.choose_move(slot, to);
         }
-        stepper.advance(|_| {});
+        let mut lost = Vec::new();
+        stepper.advance(|w| lost.clone_from(&w.last_tick().lost));
         if let Some(e) = self.failure.take(py) {
             self.stepper = None;
             return Err(e);
         }
-        self.frame.write(&self.layout, stepper);
+        self.frame.write(&self.layout, stepper, &lost);
         Ok(PyBytes::new(py, self.frame.bytes()))
     }
 

@@ -33,7 +33,6 @@ fn _hgmp(m: &Bound<'_, PyModule>) -> PyResult<()> {
         m.py().get_type::<allocator::AllocatorError>(),
     )?;
     m.add("VERSION", env!("CARGO_PKG_VERSION"))?;
-    m.add("FAULTS_ONLY_IN_RUN", missions::FAULTS_ONLY_IN_RUN)?;
     m.add("DEFAULT", env::DEFAULT)?;
     m.add("STAY", env::STAY)?;
     m.add("UNKNOWN", observe::UNKNOWN)?;

@@ -15,11 +15,6 @@ use std::path::{Path, PathBuf};
 use std::sync::Mutex;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
-/// What `hgmp.sweep`, `hgmp.check` and the env say of a config with faults: only `hgmp.run`
-/// plays a fault plan (as `hgmp run --transport inproc` does).
-pub const FAULTS_ONLY_IN_RUN: &str =
-    "faults ([[faults]], [restart]) are played by hgmp.run only, not by hgmp.sweep or the env";
-
 /// The whole config of `path` (none: the paper's defaults) with `overrides` applied in order,
 /// as `hgmp run --config PATH --set ...` reads it.
 pub fn parse(path: Option<&Path>, overrides: &[String]) -> Result<Mission, String> {
@@ -30,20 +25,12 @@ pub fn parse(path: Option<&Path>, overrides: &[String]) -> Result<Mission, Strin
     parsed.map_err(|e| e.to_string())
 }
 
-/// The parameters of an in-process mission without faults, checked as `hgmp run --transport
-/// inproc` checks them. What only a built world can tell (enough free tiles) is checked when
-/// the mission's world is built, with the same message ([`check_world`]).
-pub fn checked(path: Option<&Path>, overrides: &[String]) -> Result<Params, String> {
-    let (params, plan) = checked_plan(path, overrides, &[])?;
-    match plan {
-        Some(_) => Err(FAULTS_ONLY_IN_RUN.to_string()),
-        None => Ok(params),
-    }
-}
-
-/// [`checked`] with the `--fault` lines (each checked against this mission): the parameters
-/// and the fault plan the mission plays (the config's `[[faults]]` and `[restart]` and these),
-/// the same plan as `hgmp run --transport inproc`'s; none when nothing is planned.
+/// The parameters of an in-process mission, checked as `hgmp run --transport inproc` checks
+/// them, with the `--fault` lines (each checked against this mission), and the fault plan the
+/// mission plays (the config's `[[faults]]` and `[restart]` and these), the same plan as
+/// `hgmp run --transport inproc`'s; none when nothing is planned. What only a built world can
+/// tell (enough free tiles) is checked when the mission's world is built, with the same message
+/// ([`check_world`]).
 pub fn checked_plan(
     path: Option<&Path>,
     overrides: &[String],
@@ -127,13 +114,6 @@ pub fn run<'py>(
         let text = py.detach(|| run_one(&params, plan)).map_err(bad_input)?;
         return pyjson::loads(py, &text);
     };
-    if plan.is_some() {
-        return Err(bad_input(
-            "faults with a Python allocator are not played yet: run the faulted mission with a \
-             built-in allocator, or the allocator without faults"
-                .to_string(),
-        ));
-    }
     let (registry, failure) = PyAllocator { name, object }
         .registry(py)
         .map_err(bad_input)?;
@@ -141,7 +121,7 @@ pub fn run<'py>(
     registry
         .check(&params)
         .map_err(|e| bad_input(allocator_error(e)))?;
-    let text = py.detach(|| run_python(&params, &registry, &failure));
+    let text = py.detach(|| run_python(&params, &registry, &failure, plan));
     if let Some(e) = failure.take(py) {
         return Err(e);
     }
@@ -149,9 +129,15 @@ pub fn run<'py>(
 }
 
 /// [`run_one`] with a Python allocator: the same mission tick for tick (a stepped one, so that
-/// it stops at the end of the tick in which the allocator failed).
-fn run_python(params: &Params, registry: &Registry, failure: &Failure) -> Result<String, String> {
-    let mut stepper = Stepper::new_in(params, registry).map_err(|e| e.to_string())?;
+/// it stops at the end of the tick in which the allocator failed), playing `plan` as
+/// [`run_one`] does.
+fn run_python(
+    params: &Params,
+    registry: &Registry,
+    failure: &Failure,
+    plan: Option<FaultPlan>,
+) -> Result<String, String> {
+    let mut stepper = Stepper::playing(params, registry, plan).map_err(|e| e.to_string())?;
     stepper.check_every_tick(true);
     while !stepper.finished() && !failure.failed() {
         stepper.advance(|_| {});
@@ -159,30 +145,40 @@ fn run_python(params: &Params, registry: &Registry, failure: &Failure) -> Result
     Ok(compact_json(params, &stepper.report()))
 }
 
-/// Check a mission as `hgmp.run` would, without running it.
+/// Check a mission (with its `--fault` lines) as `hgmp.run` would, without running it; its
+/// allocator too unless `allocator` is false (a Python one will take its place).
 #[pyfunction]
-#[pyo3(signature = (config, overrides))]
-pub fn check(config: Option<PathBuf>, overrides: Vec<String>) -> PyResult<()> {
-    let params = checked(config.as_deref(), &overrides).map_err(bad_input)?;
+#[pyo3(signature = (config, overrides, faults=Vec::new(), allocator=true))]
+pub fn check(
+    config: Option<PathBuf>,
+    overrides: Vec<String>,
+    faults: Vec<String>,
+    allocator: bool,
+) -> PyResult<()> {
+    let (params, _) = checked_plan(config.as_deref(), &overrides, &faults).map_err(bad_input)?;
     check_world(&params).map_err(bad_input)?;
-    check_allocator(&params).map_err(bad_input)
+    if allocator {
+        check_allocator(&params).map_err(bad_input)?;
+    }
+    Ok(())
 }
 
 /// `hgmp.sweep`'s missions: one per entry of `runs` (its overrides, after the common ones),
-/// all read before any runs (`hgmp.sweep` has built each point's world once), then run on
-/// `threads` threads with the GIL released. The reports as `hgmp.run` gives them, in the order
-/// of `runs`.
+/// each playing the `--fault` lines `faults` with its config's, all read before any runs
+/// (`hgmp.sweep` has built each point's world once), then run on `threads` threads with the
+/// GIL released. The reports as `hgmp.run` gives them, in the order of `runs`.
 #[pyfunction]
-#[pyo3(signature = (config, runs, threads))]
+#[pyo3(signature = (config, runs, threads, faults=Vec::new()))]
 pub fn run_many<'py>(
     py: Python<'py>,
     config: Option<PathBuf>,
     runs: Vec<Vec<String>>,
     threads: usize,
+    faults: Vec<String>,
 ) -> PyResult<Vec<Bound<'py, PyAny>>> {
     let params = runs
         .iter()
-        .map(|overrides| checked(config.as_deref(), overrides))
+        .map(|overrides| checked_plan(config.as_deref(), overrides, &faults))
         .collect::<Result<Vec<_>, _>>()
         .map_err(bad_input)?;
     let texts = py
@@ -191,8 +187,9 @@ pub fn run_many<'py>(
     texts.iter().map(|t| pyjson::loads(py, t)).collect()
 }
 
-/// Every mission of `all` on up to `threads` threads, each taking the next one not yet taken.
-fn in_parallel(all: &[Params], threads: usize) -> Result<Vec<String>, String> {
+/// Every mission of `all` (with its plan) on up to `threads` threads, each taking the next one
+/// not yet taken.
+fn in_parallel(all: &[(Params, Option<FaultPlan>)], threads: usize) -> Result<Vec<String>, String> {
     let next = AtomicUsize::new(0);
     let out: Mutex<Vec<Option<Result<String, String>>>> = Mutex::new(vec![None; all.len()]);
     std::thread::scope(|s| {
@@ -200,8 +197,8 @@ fn in_parallel(all: &[Params], threads: usize) -> Result<Vec<String>, String> {
             s.spawn(|| {
                 loop {
                     let k = next.fetch_add(1, Ordering::Relaxed);
-                    let Some(p) = all.get(k) else { break };
-                    let r = run_one(p, None);
+                    let Some((p, plan)) = all.get(k) else { break };
+                    let r = run_one(p, plan.clone());
                     out.lock().unwrap_or_else(|e| e.into_inner())[k] = Some(r);
                 }
             });

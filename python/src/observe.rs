@@ -135,7 +135,9 @@ impl Frame {
     }
 
     /// The frame of the mission as it is now (at the moves of its current tick, or finished).
-    pub fn write(&mut self, layout: &Layout, stepper: &Stepper) {
+    /// An agent in `lost` (lost in the tick just ended) is not alive in it, even if its restart
+    /// rule has brought a fresh one back since: that agent's episode ended.
+    pub fn write(&mut self, layout: &Layout, stepper: &Stepper, lost: &[AgentId]) {
         let world = stepper.world();
         self.buf.clear();
         for ((b, id), rho) in self.books.iter_mut().zip(&layout.ids).zip(&layout.rho) {
@@ -158,7 +160,8 @@ impl Frame {
         let wait = oldest.map_or(0, |t| tick.saturating_sub(t));
         self.put_i32(&[tick as i32, world.board().len() as i32, wait as i32]);
         for id in &layout.ids {
-            self.buf.push(u8::from(world.alive(*id).unwrap_or(false)));
+            let alive = world.alive(*id).unwrap_or(false) && !lost.contains(id);
+            self.buf.push(u8::from(alive));
         }
         self.buf.push(u8::from(stepper.finished()));
         self.write_windows(layout, stepper);

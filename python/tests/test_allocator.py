@@ -38,6 +38,17 @@ def test_the_python_greedy_is_the_rust_greedy(cli, repo, seed):
     assert expected["mission"]["gathered"] > 0 and expected["mission"]["allocation"]["refused_taken"] > 0
 
 
+def test_with_faults_the_python_greedy_is_the_rust_greedy(cli, repo):
+    """A Python allocator's mission plays the fault plan as the CLI plays it: kills within a
+    tick, a stop, restarts (the chaos scenario), and a line of its own."""
+    chaos = repo / "config" / "scenarios" / "chaos.toml"
+    fault = "kill gatherer:0 at=120 phase=negotiate"
+    expected = cli.report("--config", str(chaos), "--seed", "2", "--set", "allocator=greedy", "--fault", fault)
+    got = hgmp.run(config=chaos, seed=2, allocator=Greedy(), faults=fault)
+    assert text(as_greedy(got)) == text(expected)
+    assert expected["faults"]["injected"] > 3 and expected["faults"]["recovered"] > 0
+
+
 def test_a_class_is_an_allocator_too_and_each_gatherer_has_its_own():
     class Counting(Greedy):
         name = "counting"

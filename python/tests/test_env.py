@@ -155,3 +155,31 @@ def test_an_action_out_of_range_is_bad_input_and_changes_nothing():
         ob, *_ = b.step({x: DEFAULT for x in b.agents})
     assert all((oa[x]["tile"] == ob[x]["tile"]).all() for x in a.agents)
     assert a.report() == b.report()
+
+
+def test_with_faults_default_actions_give_the_cli_report_and_the_lost_are_terminated(cli, tmp_path):
+    """A controlled hunter killed in tick 45 is terminated by that step and leaves ``agents``,
+    though its restart rule brings a fresh one back at once (the scheme plays that one); with
+    every action DEFAULT the report is the CLI's with the same faults."""
+    chaos = tmp_path / "restarts.toml"
+    chaos.write_text('[restart]\npolicy = "on-failure"\n\n[[faults]]\nkind = "kill"\ntarget = "gatherer:0"\nat = 100\n')
+    lines = ["kill hunter:1 at=45 phase=negotiate"]
+    sets = {"mission.iterations": 400}
+    args = ["--config", str(chaos), "--seed", "6"]
+    for k, v in sets.items():
+        args += ["--set", f"{k}={v}"]
+    for f in lines:
+        args += ["--fault", f]
+    expected = cli.report(*args)
+    env = parallel_env(config=chaos, controlled=("hunter",), set=sets, faults=lines)
+    env.reset(seed=6)
+    gone_at = None
+    while env.agents:
+        _, _, terminations, truncations, _ = env.step({a: DEFAULT for a in env.agents})
+        if terminations.get("hunter_1"):
+            assert gone_at is None and not truncations["hunter_1"]
+            gone_at = env._core.report()["mission"]["ticks"]
+            assert "hunter_1" not in env.agents
+    assert gone_at == 46, gone_at
+    assert env.report() == expected
+    assert expected["agents"][1]["rejoined_at"] is not None, "hunter:1 was restarted"

@@ -86,9 +86,11 @@ def test_a_faulted_mission_is_the_cli_report(cli):
     assert expected["faults"] != hgmp.run(seed=3)["faults"]
 
 
-def test_sweep_refuses_faults_it_does_not_play(repo):
-    with pytest.raises(ValueError, match="hgmp.run only"):
-        hgmp.sweep(config=str(repo / "config/scenarios/chaos.toml"), seeds=[0])
+def test_bad_faults_of_a_sweep_are_the_cli_message(cli):
+    expected = cli.error("run", "--transport", "inproc", "--quiet", "--fault", "kill hunter:9 at=10")
+    with pytest.raises(ValueError) as e:
+        hgmp.sweep(seeds=[0, 1], faults="kill hunter:9 at=10")
+    assert str(e.value) == expected
 
 
 @pytest.mark.parametrize("seed, words", [(-1, "negative"), (2**63, "too large"), ("x", "not an integer")])

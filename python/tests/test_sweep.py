@@ -70,3 +70,35 @@ def test_bad_input_is_refused_before_any_mission_runs(cli):
 
     with pytest.raises(ValueError):
         hgmp.sweep(seeds=range(2), grid={"gatherer.queue": [0]}, executor=Refuses())
+
+
+def test_faults_are_played_in_every_mission_as_run_plays_them(repo):
+    """The config's [[faults]] and [restart] and the ``faults`` lines: each row is the numbers of
+    ``hgmp.run``'s report of that mission (a random target drawn from each one's seed)."""
+    chaos = repo / "config/scenarios/chaos.toml"
+    lines = ["kill random every=90", "stop gatherer:0 at=150 duration=20"]
+    sets = {"mission.iterations": 300}
+    rows = hgmp.sweep(config=chaos, seeds=range(3), set=sets, faults=lines, frame=False)
+    for seed, r in enumerate(rows):
+        report = hgmp.run(config=chaos, seed=seed, set=sets, faults=lines)
+        assert r == row(report, seed, {})
+        assert report["faults"]["injected"] > 3 and r["tasks.lost"] == 0
+    # Not the missions without the lines, nor one mission three times.
+    assert rows[0] != row(hgmp.run(config=chaos, seed=0, set=sets), 0, {})
+    assert len({r["gathered"] for r in rows} | {r["eta_t"] for r in rows}) > 1
+
+
+def test_a_python_allocator_sweeps_as_run_runs_it(repo):
+    import sys
+
+    sys.path.insert(0, str(repo / "examples" / "python"))
+    from greedy import Greedy
+
+    rows = hgmp.sweep(seeds=range(2), set=SETS, grid={"gatherer.queue": [2, 4]}, allocator=Greedy, faults="kill gatherer:1 at=60", frame=False)
+    k = 0
+    for q in (2, 4):
+        for seed in range(2):
+            report = hgmp.run(seed=seed, set={**SETS, "gatherer.queue": q}, allocator=Greedy(), faults="kill gatherer:1 at=60")
+            assert rows[k] == row(report, seed, {"gatherer.queue": q})
+            assert report["config"]["allocator"] == Greedy.name
+            k += 1
