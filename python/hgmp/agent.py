@@ -6,13 +6,16 @@ allocator (docs/allocators.md, "From Python") in place of the mission's gatherer
 (greedy, cbba or a registered one). Killed, it is lost like any agent; started again, it rejoins.
 
 Exit codes as ``hgmp``'s: 0 the mission ended (or SIGINT/SIGTERM), 1 failed (the allocator
-raised, the mission is gone), 2 bad input.
+raised, the mission is gone), 2 bad input (a join the world refused: the agent runs in another
+process already). Its log is an ``hgmp`` agent's: warnings on standard error, or with
+``--log-dir DIR`` the file ``DIR/gatherer-1.log`` (info and up; ``RUST_LOG`` filters).
 """
 
 from __future__ import annotations
 
 import argparse
 import importlib
+import os
 import sys
 import traceback
 from typing import Any, Sequence
@@ -47,6 +50,11 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--join-timeout-ms", type=int, default=20000, metavar="MS", help="how long to wait for the world to create the mission"
     )
+    p.add_argument(
+        "--log-dir",
+        metavar="DIR",
+        help="write the log to DIR/ROLE-ID.log (info; RUST_LOG filters), as hgmp's agents do; without it, warnings on standard error",
+    )
     return p
 
 
@@ -57,7 +65,12 @@ def main(argv: Sequence[str] | None = None) -> int:
         allocator = None if args.allocator is None else allocator_of(load(args.allocator))
         if args.id < 0 or args.join_timeout_ms < 0:
             raise ValueError("--id and --join-timeout-ms are whole numbers, 0 or more")
-        how = _hgmp.agent(args.role, args.mission, args.id, args.join_timeout_ms, allocator)
+        if args.log_dir is not None:
+            try:
+                os.makedirs(args.log_dir, exist_ok=True)
+            except OSError as e:
+                raise ValueError(f"--log-dir {args.log_dir}: {e.strerror}") from e
+        how = _hgmp.agent(args.role, args.mission, args.id, args.join_timeout_ms, allocator, args.log_dir)
     except (ValueError, TypeError) as e:
         print(f"error: {e}", file=sys.stderr)
         return 2

@@ -133,3 +133,26 @@ def test_a_mission_whose_gatherers_have_no_allocator_to_replace(external):
     code, err = finish(run)
     assert code == 1 and "missing: gatherer:1" in err, err
     assert external.leftovers() == []
+
+
+def test_a_second_process_for_the_same_agent_is_refused_with_exit_code_2(external):
+    """Two Python processes for gatherer:1: the world takes the first JOIN and refuses the other
+    (bad input, exit code 2, as ``hgmp gatherer``); the mission runs with the one it took. The
+    one it took logs to --log-dir."""
+    j, logs = external.dir / "ext.json", external.dir / "logs"
+    run = external.run("gatherer:1", "--set", "allocator=greedy", "--seed", "2", "--json", str(j))
+    first = external.agent("gatherer", "--id", "1", "--allocator", "greedy:Greedy", "--log-dir", str(logs))
+    second = external.agent("gatherer", "--id", "1", "--allocator", "greedy:Greedy", "--log-dir", str(logs))
+    (c1, e1), (c2, e2) = finish(first), finish(second)
+    assert sorted([c1, c2]) == [0, 2], (c1, e1, c2, e2)
+    refused = e1 if c1 == 2 else e2
+    assert refused.startswith("error: gatherer:1: ") and "running in another process already" in refused, refused
+    code, err = finish(run)
+    report = json.loads(j.read_text())
+    assert report["complete"] and report["tasks"]["lost"] == 0, report
+    # A JOIN refused while the agents join changes nothing; one refused later is named (exit 3).
+    assert (code == 3) == bool(report["degraded"]) and code in (0, 3), (code, err)
+    assert all("from a second process for gatherer:1" in d for d in report["degraded"]), report["degraded"]
+    log = (logs / "gatherer-1.log").read_text()
+    assert 'hgmp{process="gatherer-1"}: joined mission' in log and "mission finished" in log, log
+    assert external.leftovers() == []

@@ -65,7 +65,8 @@ pub fn open_log(dir: &Path, who: &str) -> Result<std::fs::File, LogError> {
 /// Install the subscriber for a process named `who` (`world`, `hunter-0`, `launcher`,
 /// `bridge-world`, ...) and return the span that tags its lines (keep it entered for the life of
 /// the process). `launched`: started by `hgmp run` (standard error then shows only errors,
-/// unless `RUST_LOG` says otherwise).
+/// unless `RUST_LOG` says otherwise). A later call in the same process keeps the first one's
+/// subscriber (a Python process may join missions one after another).
 pub fn init(
     who: &str,
     log_dir: Option<&Path>,
@@ -81,7 +82,8 @@ pub fn init(
                 .with_writer(std::sync::Mutex::new(file))
                 .finish()
                 .with(filter)
-                .init();
+                .try_init()
+                .ok();
         }
         None => {
             let (filter, asked) = filter(if launched { "error" } else { "warn" });
@@ -90,9 +92,9 @@ pub fn init(
                 .with_ansi(colour())
                 .with_writer(std::io::stderr);
             if asked {
-                builder.finish().with(filter).init();
+                builder.finish().with(filter).try_init().ok();
             } else {
-                builder.without_time().finish().with(filter).init();
+                builder.without_time().finish().with(filter).try_init().ok();
             }
         }
     }
