@@ -80,6 +80,10 @@ pub struct AgentCmd {
     /// Test fixture: do not leave on SIGTERM.
     #[arg(long, hide = true)]
     pub ignore_sigterm: bool,
+    /// Fault (a gatherer): SIGKILL itself when a request comes after it answered N (an outside
+    /// kill mid-negotiation, at a point a test names; docs/model.md, "Faults").
+    #[arg(long, value_name = "N", hide = true)]
+    pub crash_after_answers: Option<u32>,
     #[command(flatten)]
     pub hosts: crate::hosts::AgentHosts,
 }
@@ -257,6 +261,7 @@ fn agent_inner(
         hang_after_join: cmd.hang_after_join,
         exit_after_join: cmd.exit_after_join,
         ignore_sigterm: cmd.ignore_sigterm,
+        crash_after_answers: cmd.crash_after_answers,
     };
     // A launcher that is gone cannot say what went wrong, nor collect this process: leave.
     if cmd.launched && !hgmp_ipc::launch::tie_to_launcher() {

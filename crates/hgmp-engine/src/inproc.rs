@@ -3,7 +3,9 @@
 //! must match, and the fast path for experiments. With a [`Playbook`] it plays faults at tick
 //! boundaries: a lost agent's state is dropped (a fresh one takes its place when it rejoins),
 //! an absent one is left alone with its state, and a request to either gets no answer. A step
-//! a recording says came too late (a missed move deadline) is made and not handed over.
+//! a recording says came too late (a missed move deadline) is made and not handed over, and a
+//! gatherer a recording says was lost mid-negotiation answers each hunter only the requests it
+//! answered as a process.
 
 use crate::alloc::{AllocError, Registry};
 use crate::host::{self, Agent, Peers, Reply};
@@ -30,6 +32,9 @@ pub struct InProc {
     /// missed move deadlines): made, so that the agent goes on as the late process did, and
     /// not taken, neither its tiles nor its claim nor its message counts.
     late_steps: Vec<AgentId>,
+    /// This tick's allowances of a gatherer lost mid-negotiation (`TickEvent::Answered`):
+    /// (gatherer, hunter, requests it still answers that hunter), by index within the role.
+    allowances: Vec<Allowance>,
     hunters: usize,
     readiness: Vec<Vec<Readiness>>,
     refused: u32,
@@ -64,10 +69,57 @@ impl Fresh {
     }
 }
 
+/// How many more of a hunter's requests of this tick a gatherer answers (then none).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+struct Allowance {
+    gatherer: u32,
+    hunter: u32,
+    left: u32,
+}
+
+/// The allowances `events` (a tick's, in order) give: one per `TickEvent::Answered`.
+fn allowances(events: &[TickEvent]) -> Vec<Allowance> {
+    events
+        .iter()
+        .filter_map(|e| match *e {
+            TickEvent::Answered {
+                gatherer,
+                hunter,
+                requests,
+            } => Some(Allowance {
+                gatherer: gatherer.index,
+                hunter: hunter.index,
+                left: requests,
+            }),
+            _ => None,
+        })
+        .collect()
+}
+
 struct GathererPeers<'a> {
     gatherers: &'a mut [Agent],
     presence: &'a [Presence],
+    allowances: &'a mut [Allowance],
     refused: &'a mut u32,
+}
+
+impl GathererPeers<'_> {
+    /// Whether `gatherer` still answers `hunter` this tick: a request within an allowance
+    /// uses it up; without an allowance every request is answered.
+    fn allowed(&mut self, gatherer: u32, hunter: u32) -> bool {
+        match self
+            .allowances
+            .iter_mut()
+            .find(|a| a.gatherer == gatherer && a.hunter == hunter)
+        {
+            Some(a) if a.left == 0 => false,
+            Some(a) => {
+                a.left -= 1;
+                true
+            }
+            None => true,
+        }
+    }
 }
 
 impl Peers for GathererPeers<'_> {
@@ -76,12 +128,12 @@ impl Peers for GathererPeers<'_> {
             .presence
             .get(gatherer as usize)
             .is_some_and(|p| p.takes_part_in(4));
+        if !here || !self.allowed(gatherer, from_hunter) {
+            return Reply::NoAnswer;
+        }
         let Some(Agent::Gatherer(g)) = self.gatherers.get_mut(gatherer as usize) else {
             return Reply::NoAnswer;
         };
-        if !here {
-            return Reply::NoAnswer;
-        }
         match g.answer(from_hunter, req) {
             Ok(Some(resp)) => Reply::Said(resp),
             Ok(None) => Reply::Nothing,
@@ -129,6 +181,7 @@ impl InProc {
         InProc {
             presence: vec![Presence::Here(None); agents.len()],
             late_steps: Vec::new(),
+            allowances: Vec::new(),
             agents,
             hunters,
             readiness: vec![Vec::new(); hunters],
@@ -208,6 +261,7 @@ impl InProc {
         let mut peers = GathererPeers {
             gatherers: rest,
             presence: gathering,
+            allowances: &mut self.allowances,
             refused: &mut self.refused,
         };
         for ((a, inbox), p) in hunters
@@ -285,6 +339,7 @@ impl Transport for InProc {
                 _ => None,
             })
             .collect();
+        self.allowances = allowances(&during);
         self.apply(&events);
         // A loss the runtime found during the tick: the agent takes part up to its cut.
         self.apply(&during);

@@ -100,6 +100,11 @@ fn play(world: &mut World, e: &TickEvent, late: &mut Vec<(AgentId, Cut)>) {
             let _ = world.handle_agent_rejoined_as(agent, restarted);
         }
         TickEvent::Missed { agent, phase } => world.note_missed(agent, phase),
+        TickEvent::Answered {
+            gatherer,
+            hunter,
+            requests,
+        } => world.note_answered(gatherer, hunter, requests),
     }
 }
 

@@ -73,7 +73,7 @@ fn during_the_tick(e: &TickEvent) -> bool {
     match e {
         TickEvent::Played(_) | TickEvent::Rejoined { .. } => false,
         TickEvent::Lost { cut, .. } => *cut != Cut::Observe,
-        TickEvent::Missed { .. } => true,
+        TickEvent::Missed { .. } | TickEvent::Answered { .. } => true,
     }
 }
 
@@ -105,7 +105,7 @@ impl Presence {
             TickEvent::Played(p) => (p.agent, p.change()?),
             TickEvent::Lost { agent, cut, .. } => (agent, Change::Lost(cut)),
             TickEvent::Rejoined { agent, .. } => (agent, Change::Rejoined),
-            TickEvent::Missed { .. } => return None,
+            TickEvent::Missed { .. } | TickEvent::Answered { .. } => return None,
         };
         if who != agent {
             return None;

@@ -3,7 +3,7 @@
 //! the header's kind saying which fields mean something.
 
 use crate::header::Header;
-use crate::{MAX_GATHERERS, MAX_STEPS};
+use crate::{MAX_GATHERERS, MAX_SILENT, MAX_STEPS};
 use iceoryx2::prelude::*;
 
 /// Header kinds of this module.
@@ -85,6 +85,13 @@ pub struct ToWorld {
     /// STEP: this tick's counts of negotiation messages (`hgmp_model::comms::Tally::to_words`).
     pub comms: [u32; hgmp_model::comms::TALLY_WORDS],
     pub claim_share: f64,
+    /// REPORT or DONE of phase 4 (a hunter): how many gatherers fell silent to it this tick
+    /// (a request went unanswered, after which it asked them nothing more); the first
+    /// `silent_len` entries of the next two fields say which and after how many answers.
+    pub silent_len: u32,
+    pub silent_gatherer: [u32; MAX_SILENT],
+    /// How many of its requests of this tick each gatherer answered before it fell silent.
+    pub silent_answered: [u32; MAX_SILENT],
 }
 
 impl ToWorld {
@@ -126,7 +133,32 @@ impl ToWorld {
             claim_task: 0,
             comms: [0; hgmp_model::comms::TALLY_WORDS],
             claim_share: 0.0,
+            silent_len: 0,
+            silent_gatherer: [0; MAX_SILENT],
+            silent_answered: [0; MAX_SILENT],
         }
+    }
+
+    /// Name `silent` (gatherer, requests it answered first), up to [`MAX_SILENT`] of them: the
+    /// rest are left out (true if some were).
+    pub fn set_silent(&mut self, silent: &[(u32, u32)]) -> bool {
+        let n = silent.len().min(MAX_SILENT);
+        for (k, &(g, answered)) in silent[..n].iter().enumerate() {
+            self.silent_gatherer[k] = g;
+            self.silent_answered[k] = answered;
+        }
+        self.silent_len = n as u32;
+        n < silent.len()
+    }
+
+    /// The gatherers named as fallen silent (gatherer, requests it answered first); a length
+    /// above [`MAX_SILENT`] names the first of them.
+    pub fn silent(&self) -> impl Iterator<Item = (u32, u32)> + '_ {
+        let n = (self.silent_len as usize).min(MAX_SILENT);
+        self.silent_gatherer[..n]
+            .iter()
+            .copied()
+            .zip(self.silent_answered[..n].iter().copied())
     }
 }
 

@@ -29,3 +29,7 @@ pub const MAX_GATHERED: usize = MAX_STEPS + 1;
 /// Most gatherers in a mission (`agents.gatherers` is at most 1024): the size of the
 /// participants bit set of a negotiation report.
 pub const MAX_GATHERERS: usize = hgmp_model::limits::MAX_GATHERERS;
+
+/// Most gatherers a hunter names as fallen silent to it in one tick (`ToWorld::silent_len`); a
+/// hunter asks each of them nothing more that tick, so naming more takes more reply deadlines.
+pub const MAX_SILENT: usize = 16;

@@ -7,7 +7,7 @@ use crate::format::{CauseRec, EventRec, Frame, OutcomeRec};
 use hgmp_engine::playbook::Script;
 use hgmp_model::fault_plan::{Cause, Change, Played, Skip};
 use hgmp_model::faults::{Cut, FaultEvent, FaultKind};
-use hgmp_model::messages::AgentId;
+use hgmp_model::messages::{AgentId, Role};
 use hgmp_model::world::{Noticed, TickEvent};
 
 fn index<T: PartialEq>(all: &[T], v: &T) -> u8 {
@@ -62,6 +62,15 @@ pub fn record(e: &TickEvent, slot: impl Fn(AgentId) -> u32) -> EventRec {
         TickEvent::Missed { agent, phase } => EventRec::Missed {
             slot: slot(agent),
             phase,
+        },
+        TickEvent::Answered {
+            gatherer,
+            hunter,
+            requests,
+        } => EventRec::Answered {
+            slot: slot(gatherer),
+            hunter: slot(hunter),
+            requests,
         },
     }
 }
@@ -133,6 +142,23 @@ pub fn event(
                 phase,
             }
         }
+        EventRec::Answered {
+            slot,
+            hunter,
+            requests,
+        } => {
+            let (gatherer, hunter) = (who(slot)?, who(hunter)?);
+            if gatherer.role != Role::Gatherer || hunter.role != Role::Hunter {
+                return Err(format!(
+                    "requests answered by {gatherer} to {hunter}, allowed a gatherer's to a hunter"
+                ));
+            }
+            TickEvent::Answered {
+                gatherer,
+                hunter,
+                requests,
+            }
+        }
     })
 }
 
@@ -159,6 +185,7 @@ mod tests {
     #[test]
     fn every_event_reads_back_and_bad_numbers_are_refused() {
         let agents = [AgentId::hunter(0), AgentId::gatherer(0)];
+        let h = agents[0];
         let slot = |a: AgentId| agents.iter().position(|x| *x == a).unwrap() as u32;
         let agent = |s: u32| agents.get(s as usize).copied();
         let g = agents[1];
@@ -192,6 +219,11 @@ mod tests {
                 restarted: false,
             },
             TickEvent::Missed { agent: g, phase: 3 },
+            TickEvent::Answered {
+                gatherer: g,
+                hunter: h,
+                requests: 2,
+            },
         ];
         for e in events {
             assert_eq!(event(&record(&e, slot), 4, agent), Ok(e));
@@ -199,6 +231,16 @@ mod tests {
         for bad in [
             EventRec::Missed { slot: 0, phase: 6 },
             EventRec::Missed { slot: 7, phase: 2 },
+            EventRec::Answered {
+                slot: 0,
+                hunter: 1,
+                requests: 1,
+            },
+            EventRec::Answered {
+                slot: 1,
+                hunter: 9,
+                requests: 1,
+            },
             EventRec::Lost {
                 slot: 0,
                 phase: 9,

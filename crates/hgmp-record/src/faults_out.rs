@@ -2,12 +2,17 @@
 //! --faults-out FAULTS.toml`): the mission's parameters, and one `[[faults]]` entry with an
 //! `at` tick for every fault played, loss and rejoin, planned or not, with `[restart] policy =
 //! "never"` (every rejoin is an entry of its own). Run in-process or as processes, it is the
-//! recorded mission again, as a planned case.
+//! recorded mission again, as a planned case, but for a gatherer lost mid-negotiation after it
+//! answered some of a hunter's requests (a fault of the plan cannot say which): a comment with
+//! [`NOT_EXACT`] says so.
 
 use crate::format::{CauseRec, EventRec, OutcomeRec, RoleRec};
 use crate::reader::Recording;
 use hgmp_model::fault_plan::Skip;
 use hgmp_model::faults::{Cut, FaultKind};
+
+/// In the comment on a loss that the schedule cannot play exactly.
+pub const NOT_EXACT: &str = "not played again exactly";
 
 /// The config text, naming `map_file` (relative to the config file) for a mission on a map
 /// (whose text is `hgmp_config::write::map_text`); and how many `[[faults]]` it has.
@@ -71,6 +76,20 @@ pub fn config(rec: &Recording, map_file: &str) -> (String, usize) {
                          played again)\n",
                         f.tick,
                         agent(slot)
+                    ));
+                    None
+                }
+                EventRec::Answered {
+                    slot,
+                    hunter,
+                    requests,
+                } => {
+                    out.push_str(&format!(
+                        "\n# tick {}: {} answered {requests} of {}'s requests, then none, before \
+                         its loss (a planned kill answers all or none: {NOT_EXACT})\n",
+                        f.tick,
+                        agent(slot),
+                        agent(hunter)
                     ));
                     None
                 }

@@ -14,7 +14,7 @@ pub const MAGIC: [u8; 8] = *b"HGMPREC\n";
 /// `allocator` key; 4: `Frame::events` and the exploration keys of reference mode
 /// (`hunter.frontier_search` and the four after it); 5: the report's `mission.comms` on a
 /// perfect network too ([`COMMS_ON_EVERY_NETWORK`]).
-pub const FORMAT_VERSION: u32 = 5;
+pub const FORMAT_VERSION: u32 = 6;
 
 /// The first format whose end report counts a perfect network's messages (`mission.comms`);
 /// the report of an older recording has that section on an imperfect network only.
@@ -175,6 +175,13 @@ pub enum EventRec {
     Rejoined { slot: u32, restarted: bool },
     /// Its message of phase `phase` did not come in time.
     Missed { slot: u32, phase: u8 },
+    /// Format 6: gatherer `slot`, lost during this tick's negotiation (a `Lost` of it follows),
+    /// answered the first `requests` of the requests of the hunter in slot `hunter`, none after.
+    Answered {
+        slot: u32,
+        hunter: u32,
+        requests: u32,
+    },
 }
 
 /// What caused a played change.

@@ -132,6 +132,8 @@ macro_rules! wire {
     (@len participants) => { hgmp_proto::MAX_GATHERERS / 64 };
     (@len node) => { 2 };
     (@len comms) => { hgmp_model::comms::TALLY_WORDS };
+    (@len silent_gatherer) => { hgmp_proto::MAX_SILENT };
+    (@len silent_answered) => { hgmp_proto::MAX_SILENT };
     (@w header, $w:ident, $v:expr) => { $v.write($w) };
     (@w u32s, $w:ident, $v:expr) => { for x in $v.iter() { $w.u32(*x) } };
     (@w u64s, $w:ident, $v:expr) => { for x in $v.iter() { $w.u64(*x) } };
@@ -165,6 +167,7 @@ wire!(ToWorld, || ToWorld::new(Header::default()), {
     agr_share_hunter: f64, agr_share_gatherer: f64, participants: u64s,
     steps_len: u32, steps: u32s, refused: u32, unanswered: u32,
     has_claim: u32, claim_hunter: u32, claim_task: u32, comms: u32s, claim_share: f64,
+    silent_len: u32, silent_gatherer: u32s, silent_answered: u32s,
 });
 wire!(ReadinessWire, ReadinessWire::default, {
     header: header, gatherer: u32, hunter: u32, task: u32, _reserved: u32,

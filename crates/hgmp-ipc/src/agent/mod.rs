@@ -62,6 +62,9 @@ pub struct Behaviour {
     pub exit_after_join: bool,
     /// Do not leave on SIGTERM (only SIGKILL ends it, or the end of the mission).
     pub ignore_sigterm: bool,
+    /// A gatherer: SIGKILL itself when a request comes after it answered this many (an
+    /// outside kill in the middle of a negotiation, at a point a test can name).
+    pub crash_after_answers: Option<u32>,
 }
 
 /// How often an idle agent checks that its world's process is alive.
@@ -105,6 +108,8 @@ pub struct AgentProcess {
     /// these act in phases 4 and 5 of that tick.
     involved_in: Option<u32>,
     behaviour: Behaviour,
+    /// The requests this (gatherer) process answered so far.
+    answers: u32,
     /// `--timings` (the mission file says so): this process's book, left for the world.
     timings: Timings,
     /// The last board read (phase 3), kept for its buffers: 500 agents' board is hundreds of
@@ -207,6 +212,7 @@ impl AgentProcess {
             was_member: false,
             involved_in: None,
             behaviour: Behaviour::default(),
+            answers: 0,
             timings: Timings::new(file.timings),
             board: phases::BoardRead::default(),
             grid,

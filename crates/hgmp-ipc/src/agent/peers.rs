@@ -1,6 +1,8 @@
 //! A hunter's side of negotiation: `host::negotiate` asks gatherers through [`IpcPeers`], one
 //! request over request/response at a time, each with a deadline. [`request_over`] is the one
-//! exchange, public so that the round-trip benchmark (`benches/roundtrip`) measures it.
+//! exchange, public so that the round-trip benchmark (`benches/roundtrip`) measures it. A
+//! gatherer that leaves a request unanswered is asked nothing more that tick, so what it answered
+//! is "the first k requests", which the world can record and a re-simulation play again.
 
 use super::ports::{GathererLink, HunterPorts, Opener};
 use crate::timings::Timings;
@@ -114,8 +116,41 @@ pub(super) struct IpcPeers<'a> {
     /// Requests that got no answer (the gatherer could not be reached, or was too slow).
     pub(crate) unanswered: u32,
     /// By gatherer index: absent or lost in this tick's observation (asked nothing: the
-    /// in-process engine's peers give no answer for them either).
+    /// in-process engine's peers give no answer for them either), or fallen silent this tick.
     pub(crate) away: Vec<bool>,
+    /// This tick's answered requests, per gatherer asked: (gatherer, requests answered).
+    pub(crate) answered: Vec<(u32, u32)>,
+    /// The gatherers that fell silent this tick, in that order: (gatherer, requests it
+    /// answered before).
+    pub(crate) silent: Vec<(u32, u32)>,
+}
+
+impl IpcPeers<'_> {
+    /// `gatherer` answered one more request (whatever the answer said).
+    fn note_answer(&mut self, gatherer: u32) {
+        match self.answered.iter_mut().find(|(g, _)| *g == gatherer) {
+            Some((_, n)) => *n += 1,
+            None => self.answered.push((gatherer, 1)),
+        }
+    }
+
+    /// A request to `gatherer` went unanswered: it is asked nothing more this tick (what a
+    /// process that died mid-negotiation answered is then the first of each hunter's).
+    fn fall_silent(&mut self, gatherer: u32) -> Reply {
+        self.unanswered += 1;
+        let before = self
+            .answered
+            .iter()
+            .find(|(g, _)| *g == gatherer)
+            .map_or(0, |(_, n)| *n);
+        self.silent.push((gatherer, before));
+        let g = gatherer as usize;
+        if self.away.len() <= g {
+            self.away.resize(g + 1, false);
+        }
+        self.away[g] = true;
+        Reply::NoAnswer
+    }
 }
 
 impl Peers for IpcPeers<'_> {
@@ -127,8 +162,7 @@ impl Peers for IpcPeers<'_> {
             Ok(l) => l,
             Err(e) => {
                 warn!(gatherer, "cannot reach the gatherer: {e}");
-                self.unanswered += 1;
-                return Reply::NoAnswer;
+                return self.fall_silent(gatherer);
             }
         };
         let h = Header::new(
@@ -155,22 +189,21 @@ impl Peers for IpcPeers<'_> {
             }
         }
         match answer {
+            Answer::Unanswered => return self.fall_silent(gatherer),
+            Answer::Late => {
+                warn!(gatherer, tick = self.tick, "no answer before the deadline");
+                return self.fall_silent(gatherer);
+            }
+            _ => self.note_answer(gatherer),
+        }
+        match answer {
             Answer::Response(Some(r)) => Reply::Said(r),
-            Answer::Response(None) => Reply::NoAnswer,
             Answer::Nothing => Reply::Nothing,
             Answer::Refused => {
                 self.refused += 1;
                 Reply::NoAnswer
             }
-            Answer::Unanswered => {
-                self.unanswered += 1;
-                Reply::NoAnswer
-            }
-            Answer::Late => {
-                warn!(gatherer, tick = self.tick, "no answer before the deadline");
-                self.unanswered += 1;
-                Reply::NoAnswer
-            }
+            Answer::Response(None) | Answer::Unanswered | Answer::Late => Reply::NoAnswer,
         }
     }
 }

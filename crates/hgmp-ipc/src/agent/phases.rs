@@ -483,11 +483,14 @@ impl AgentProcess {
             refused: 0,
             unanswered: 0,
             away,
+            answered: Vec::new(),
+            silent: Vec::new(),
         };
         let (report, refused) = host::negotiate(h, &mut readiness, &mut peers);
         self.refused += refused + peers.refused;
         self.unanswered += peers.unanswered;
-        let m = match report {
+        let silent = std::mem::take(&mut peers.silent);
+        let mut m = match report {
             Some(r) => {
                 convert::report_to_wire(self.header(tick, agent_to_world::kind::REPORT), &r)?
             }
@@ -497,6 +500,13 @@ impl AgentProcess {
                 m
             }
         };
+        if m.set_silent(&silent) {
+            warn!(
+                tick,
+                silent = silent.len(),
+                "more gatherers fell silent than a report names"
+            );
+        }
         self.send(m)
     }
 
@@ -529,16 +539,32 @@ impl AgentProcess {
         };
         let hunters = &mut ports.hunters;
         let (node, opener) = (&self.node, &self.opener);
+        let (answers, crash_after) = (&mut self.answers, self.behaviour.crash_after_answers);
         let served = serve_requests(
             &ports.server,
             self.mission,
             self.slot,
             may_ask,
-            |hunter, req| g.answer(hunter, req).map_err(|_| ()),
+            |hunter, req| {
+                if crash_after == Some(*answers) {
+                    crash_mid_negotiation(*answers);
+                }
+                *answers += 1;
+                g.answer(hunter, req).map_err(|_| ())
+            },
             |hunter| hunters.ring(node, opener, hunter),
             &self.timings,
         )?;
         self.refused += served.refused;
         Ok(served.requests > 0)
     }
+}
+
+/// `Behaviour::crash_after_answers`: end this process as an outside SIGKILL would.
+fn crash_mid_negotiation(answers: u32) {
+    warn!(answers, "fault: kill (by itself, mid-negotiation)");
+    if let Err(e) = nix::sys::signal::raise(nix::sys::signal::Signal::SIGKILL) {
+        warn!("the kill failed: {e}; aborting");
+    }
+    std::process::abort();
 }

@@ -97,8 +97,9 @@ pub struct IpcWorld {
     plan_cuts: Vec<(usize, hgmp_model::faults::Cut)>,
     /// By slot, the first phase of this tick whose message the world waited for in vain.
     missing_from: Vec<Option<u8>>,
-    /// Requests that went unanswered this tick, as the hunters said.
-    unanswered_now: u32,
+    /// This tick's gatherers that fell silent to a hunter, as the hunters said in phase 4:
+    /// (gatherer index, hunter index, requests of that hunter it answered before).
+    silent_now: Vec<(u32, u32, u32)>,
     /// Replacements the plan had rejoin that did not join in time: (agent, tick).
     late: Vec<(AgentId, u32)>,
     /// How long the world waits for a restarted agent to join.
@@ -199,7 +200,7 @@ impl IpcWorld {
             tick: 0,
             plan_cuts: Vec::new(),
             missing_from: vec![None; sizes.agents],
-            unanswered_now: 0,
+            silent_now: Vec::new(),
             late: Vec::new(),
             join_timeout: Duration::from_secs(20),
             supervisor: None,

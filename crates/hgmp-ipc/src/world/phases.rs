@@ -270,6 +270,7 @@ impl Transport for IpcWorld {
         let mut got = self.barrier(tick, phase::NEGOTIATE, &[kind::DONE, kind::REPORT], |a| {
             chosen.binary_search(&a).is_ok()
         })?;
+        self.note_silent(&got);
         for m in &mut got {
             *m = m.filter(|m| m.header.kind == kind::REPORT);
         }
@@ -309,7 +310,6 @@ impl Transport for IpcWorld {
         for (slot, m) in got.iter().enumerate() {
             if let Some(m) = m {
                 let more = self.roster.said(slot, m.refused, m.unanswered);
-                self.unanswered_now += more;
                 if excused && more > 0 {
                     self.roster.excuse_unanswered(self.roster.agent(slot), more);
                 }

@@ -2,7 +2,8 @@
 //! did at the start of a tick becomes the roster's (lost, absent, back) and the model's events,
 //! whatever the processes managed to do; a planned loss within a tick is made by the world
 //! itself, ending the process before that phase; and an unplanned loss is given the phase from
-//! which the agent's messages went unused, so that a re-simulation can play it again.
+//! which the agent's messages went unused (and, for a gatherer lost mid-negotiation, how many of
+//! each hunter's requests it answered), so that a re-simulation can play it again.
 
 use super::IpcWorld;
 use crate::supervise::{self, Begun, WorldLine};
@@ -47,7 +48,7 @@ impl IpcWorld {
         begun: Begun,
     ) -> Result<Vec<TickEvent>, TransportError> {
         self.plan_cuts.clear();
-        self.unanswered_now = 0;
+        self.silent_now.clear();
         self.missing_from = vec![None; self.roster.len()];
         let Begun {
             mut played,
@@ -73,7 +74,7 @@ impl IpcWorld {
             .map(|p| p.agent)
             .collect();
         let mut events: Vec<TickEvent> = played.into_iter().map(TickEvent::Played).collect();
-        events.extend(self.unplanned_losses(|_, _| Cut::Observe));
+        events.extend(self.unplanned_losses(false));
         for agent in back.into_iter().filter(|a| !planned.contains(a)) {
             events.push(TickEvent::Rejoined {
                 agent,
@@ -149,8 +150,9 @@ impl IpcWorld {
     }
 
     /// The losses the roster found that the model has not heard of, as events (the launcher
-    /// told of each); `cut` says where in the tick each stopped taking part.
-    fn unplanned_losses(&mut self, cut: impl Fn(&Self, usize) -> Cut) -> Vec<TickEvent> {
+    /// told of each): before the tick, or `during` it, where each stopped taking part (with
+    /// what a gatherer lost mid-negotiation answered first).
+    fn unplanned_losses(&mut self, during: bool) -> Vec<TickEvent> {
         let mut out = Vec::new();
         for agent in self.roster.take_lost() {
             let Some(loss) = self.roster.last_loss_of(agent).cloned() else {
@@ -164,13 +166,57 @@ impl IpcWorld {
                 });
             }
             let slot = self.roster.slot_of(agent).unwrap_or(0);
+            let cut = if during {
+                self.cut_of(slot)
+            } else {
+                Cut::Observe
+            };
+            if agent.role == Role::Gatherer && cut > Cut::Negotiate {
+                out.extend(self.answered(agent));
+            }
             out.push(TickEvent::Lost {
                 agent,
-                cut: cut(self, slot),
+                cut,
                 noticed: noticed(loss.how),
             });
         }
         out
+    }
+
+    /// What the hunters said `gatherer` answered of their requests before it fell silent to
+    /// them this tick, as events (a hunter that names it twice: the first time counts; the
+    /// others had all their requests answered).
+    fn answered(&self, gatherer: AgentId) -> Vec<TickEvent> {
+        let mut out: Vec<TickEvent> = Vec::new();
+        for &(g, h, requests) in &self.silent_now {
+            let hunter = AgentId::hunter(h);
+            let named = out
+                .iter()
+                .any(|e| matches!(e, TickEvent::Answered { hunter: n, .. } if *n == hunter));
+            if g == gatherer.index && !named {
+                out.push(TickEvent::Answered {
+                    gatherer,
+                    hunter,
+                    requests,
+                });
+            }
+        }
+        out
+    }
+
+    /// Phase 4's messages (`got`, by slot): the gatherers each hunter said fell silent to it.
+    pub(super) fn note_silent(&mut self, got: &[Option<ToWorld>]) {
+        for (slot, m) in got.iter().enumerate() {
+            let (Some(m), hunter) = (m, self.roster.agent(slot)) else {
+                continue;
+            };
+            if hunter.role != Role::Hunter {
+                continue;
+            }
+            for (g, answered) in m.silent() {
+                self.silent_now.push((g, hunter.index, answered));
+            }
+        }
     }
 
     /// The end of the tick: the planned losses after every phase, the deadlines missed in it,
@@ -188,20 +234,15 @@ impl IpcWorld {
                 phase: phase_number(m.phase),
             })
             .collect();
-        out.extend(self.unplanned_losses(|w, slot| w.cut_of(slot)));
+        out.extend(self.unplanned_losses(true));
         out
     }
 
     /// Where in this tick `slot`, lost during it, stopped taking part: before the first phase
-    /// whose message the world waited for in vain. A gatherer that went before the hunters
-    /// asked it (some request went unanswered this tick) is taken to have answered none.
+    /// whose message the world waited for in vain. (A gatherer that went mid-negotiation
+    /// answered what the hunters said, `answered`, and nothing after: it sent no step.)
     fn cut_of(&self, slot: usize) -> Cut {
         let first = self.missing_from.get(slot).copied().flatten();
-        let mut cut = first.and_then(Cut::from_phase).unwrap_or(Cut::End);
-        let gatherer = self.roster.agent(slot).role == Role::Gatherer;
-        if gatherer && self.unanswered_now > 0 && cut > Cut::Negotiate {
-            cut = Cut::Negotiate;
-        }
-        cut
+        first.and_then(Cut::from_phase).unwrap_or(Cut::End)
     }
 }

@@ -3,7 +3,7 @@
 
 /// Bumped whenever a wire type changes layout or meaning. Recordings carry the version of the
 /// runtime that made them.
-pub const PROTOCOL_VERSION: u16 = 6;
+pub const PROTOCOL_VERSION: u16 = 7;
 
 /// FNV-1a, 64 bits: stable across platforms and runs.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

@@ -65,6 +65,14 @@ pub enum TickEvent {
     Rejoined { agent: AgentId, restarted: bool },
     /// It did not answer phase `phase` in time: its message of that phase was not used.
     Missed { agent: AgentId, phase: u8 },
+    /// Gatherer `gatherer`, lost during this tick's negotiation (a `Lost` of it follows),
+    /// answered the first `requests` of hunter `hunter`'s requests of the tick and none after;
+    /// a hunter no such event names had every request it made answered.
+    Answered {
+        gatherer: AgentId,
+        hunter: AgentId,
+        requests: u32,
+    },
 }
 
 impl World {
@@ -259,6 +267,16 @@ impl World {
         self.start_log()
             .events
             .push(TickEvent::Missed { agent: id, phase });
+    }
+
+    /// A gatherer lost during this tick's negotiation answered only the first `requests` of
+    /// `hunter`'s requests (for recordings: [`TickEvent::Answered`]).
+    pub fn note_answered(&mut self, gatherer: AgentId, hunter: AgentId, requests: u32) {
+        self.start_log().events.push(TickEvent::Answered {
+            gatherer,
+            hunter,
+            requests,
+        });
     }
 
     /// The report's `faults` so far: every fault played, every loss and rejoin, and the counts.
