@@ -80,8 +80,8 @@ pub struct AgentCmd {
     /// Test fixture: do not leave on SIGTERM.
     #[arg(long, hide = true)]
     pub ignore_sigterm: bool,
-    /// Fault (a gatherer): SIGKILL itself when a request comes after it answered N (an outside
-    /// kill mid-negotiation, at a point a test names; docs/model.md, "Faults").
+    /// Fault (a gatherer): SIGKILL itself when a request comes after it answered N in one tick
+    /// (an outside kill mid-negotiation, at a point a test names; docs/model.md, "Faults").
     #[arg(long, value_name = "N", hide = true)]
     pub crash_after_answers: Option<u32>,
     #[command(flatten)]

@@ -308,10 +308,92 @@ fn outside_kill(name: &str, network: &[&str]) {
         "{}",
         String::from_utf8_lossy(&again.stderr)
     );
-    assert_eq!(
-        std::fs::read_to_string(&d).unwrap(),
-        std::fs::read_to_string(&d2).unwrap(),
-        "the planned case is the mission that was killed from outside"
+    // A kill that landed after the gatherer answered some of a hunter's requests of a tick,
+    // not all: no fault of a plan says that (the recording does, and verified above).
+    if std::fs::read_to_string(&faults)
+        .unwrap()
+        .contains(hgmp_record::faults_out::NOT_EXACT)
+    {
+        eprintln!("{name}: the kill landed mid-negotiation: the planned case is not compared");
+    } else {
+        assert_eq!(
+            std::fs::read_to_string(&d).unwrap(),
+            std::fs::read_to_string(&d2).unwrap(),
+            "the planned case is the mission that was killed from outside"
+        );
+    }
+    m.assert_clean();
+}
+
+/// A gatherer process (started by hand, `--external`) that dies in the middle of a
+/// negotiation, after it answered one request of a tick and before the next
+/// (`--crash-after-answers 1`): the recording says what it answered each hunter first, and
+/// re-simulates (`hgmp replay --verify`) to the same frames and report.
+fn killed_mid_negotiation(name: &str, network: &[&str]) {
+    let m = Mission::new(name);
+    let (j, r) = (m.path("a.json"), m.path("a.hgr"));
+    let mut c = m.hgmp();
+    c.args(["run", "-q", "--mission", &m.name, "--seed", "4"])
+        .args([
+            "--external",
+            "gatherer:1",
+            "--set",
+            "mission.iterations=300",
+        ])
+        .args(network)
+        .arg("--json")
+        .arg(&j)
+        .arg("--record")
+        .arg(&r)
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped());
+    let run = c.spawn().unwrap();
+    let mut g = m.hgmp();
+    g.args(["gatherer", "--mission", &m.name, "--id", "1"])
+        .args(["--crash-after-answers", "1"])
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped());
+    let gatherer = g.spawn().unwrap();
+    let o = wait_with_watchdog(run, T);
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    let g = wait_with_watchdog(gatherer, T);
+    use std::os::unix::process::ExitStatusExt;
+    assert_eq!(g.status.signal(), Some(9), "the gatherer killed itself");
+    assert_eq!(o.status.code(), Some(3), "an unplanned loss: {stderr}");
+    let rec = hgmp_record::Recording::read(&std::fs::read(&r).unwrap()).unwrap();
+    let answered: Vec<_> = rec
+        .frames
+        .iter()
+        .flat_map(|f| &f.events)
+        .filter(|e| matches!(e, hgmp_record::format::EventRec::Answered { .. }))
+        .collect();
+    assert!(!answered.is_empty(), "a hunter's request went unanswered");
+    let mut c = m.hgmp();
+    c.args(["replay", "--verify"]).arg(&r);
+    let v = watchdog(c, T);
+    let out = String::from_utf8_lossy(&v.stdout);
+    assert!(
+        v.status.success() && out.contains("ticks match the re-simulation, and so does the report"),
+        "{answered:?}\n{out}{}",
+        String::from_utf8_lossy(&v.stderr)
     );
     m.assert_clean();
+}
+
+#[test]
+fn a_gatherer_killed_mid_negotiation_replays_what_it_answered() {
+    killed_mid_negotiation("faulted-answered", &[]);
+}
+
+#[test]
+fn a_gatherer_killed_mid_negotiation_on_an_imperfect_network_replays_what_it_answered() {
+    killed_mid_negotiation(
+        "faulted-answered-lossy",
+        &[
+            "--set",
+            "comms.latency_to_hunter=1",
+            "--set",
+            "comms.loss=0.1",
+        ],
+    );
 }

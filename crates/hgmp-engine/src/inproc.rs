@@ -433,3 +433,56 @@ impl Transport for InProc {
         self.refused
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Gatherer 1 answered hunter 0 twice before it died, hunter 2 never: hunter 0's third
+    /// request and every request of hunter 2 go unanswered; hunter 1, not named, and gatherer
+    /// 0 are answered as usual.
+    #[test]
+    fn an_allowance_answers_the_first_requests_of_the_named_hunters() {
+        let (g0, g1) = (AgentId::gatherer(0), AgentId::gatherer(1));
+        let events = [
+            TickEvent::Answered {
+                gatherer: g1,
+                hunter: AgentId::hunter(0),
+                requests: 2,
+            },
+            TickEvent::Answered {
+                gatherer: g1,
+                hunter: AgentId::hunter(2),
+                requests: 0,
+            },
+            TickEvent::Missed {
+                agent: g0,
+                phase: 3,
+            },
+        ];
+        let mut allowances = allowances(&events);
+        assert_eq!(allowances.len(), 2);
+        let mut refused = 0;
+        let mut peers = GathererPeers {
+            gatherers: &mut [],
+            presence: &[],
+            allowances: &mut allowances,
+            refused: &mut refused,
+        };
+        let asked = [
+            (1, 0),
+            (1, 1),
+            (1, 0),
+            (1, 2),
+            (1, 0),
+            (0, 0),
+            (1, 1),
+            (1, 0),
+        ];
+        let answered: Vec<bool> = asked.iter().map(|&(g, h)| peers.allowed(g, h)).collect();
+        assert_eq!(
+            answered,
+            [true, true, true, false, false, true, true, false]
+        );
+    }
+}

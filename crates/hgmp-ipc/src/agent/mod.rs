@@ -62,8 +62,8 @@ pub struct Behaviour {
     pub exit_after_join: bool,
     /// Do not leave on SIGTERM (only SIGKILL ends it, or the end of the mission).
     pub ignore_sigterm: bool,
-    /// A gatherer: SIGKILL itself when a request comes after it answered this many (an
-    /// outside kill in the middle of a negotiation, at a point a test can name).
+    /// A gatherer: SIGKILL itself when a request comes after it answered this many in one
+    /// tick (an outside kill in the middle of a negotiation, at a point a test can name).
     pub crash_after_answers: Option<u32>,
 }
 
@@ -108,7 +108,7 @@ pub struct AgentProcess {
     /// these act in phases 4 and 5 of that tick.
     involved_in: Option<u32>,
     behaviour: Behaviour,
-    /// The requests this (gatherer) process answered so far.
+    /// The requests this (gatherer) process answered in this tick so far.
     answers: u32,
     /// `--timings` (the mission file says so): this process's book, left for the world.
     timings: Timings,
@@ -372,6 +372,9 @@ impl AgentProcess {
             p.phase,
             phase::OBSERVE | phase::ANNOUNCE | phase::READY | phase::NEGOTIATE | phase::MOVE
         );
+        if p.phase == phase::OBSERVE {
+            self.answers = 0;
+        }
         if gated && p.phase == phase::OBSERVE && self.behaviour.crash_at.contains(&tick) {
             warn!(agent = %self.me, tick, "fault: crash (abort)");
             std::process::abort();

@@ -4,10 +4,11 @@
 //! gatherer that leaves a request unanswered is asked nothing more that tick, so what it answered
 //! is "the first k requests", which the world can record and a re-simulation play again.
 
+use super::phases::Nodes;
 use super::ports::{GathererLink, HunterPorts, Opener};
 use crate::timings::Timings;
 use hgmp_engine::host::{Peers, Reply};
-use hgmp_model::messages::{GathererResponse, HunterRequest};
+use hgmp_model::messages::{AgentId, GathererResponse, HunterRequest};
 use hgmp_proto::convert;
 use hgmp_proto::gatherer_to_hunter::{self, ResponseWire};
 use hgmp_proto::header::Header;
@@ -26,7 +27,8 @@ pub enum Answer {
     Nothing,
     /// A reply that was not a response of this tick to this hunter, or did not decode.
     Refused,
-    /// No reply: the request could not be sent, or the gatherer's client port failed.
+    /// No reply: the request could not be sent, the gatherer's client port failed, or its
+    /// process is gone.
     Unanswered,
     /// No reply before the deadline.
     Late,
@@ -47,8 +49,9 @@ pub fn read_response(w: &ResponseWire, request: &Header, from_hunter: u32) -> An
 
 /// Send `req` (with `header`) for hunter `from_hunter` over `link` and wait for the response of
 /// tick `header.tick`: poll for up to `spin`, then wait at the hunter's own door (the gatherer
-/// rings it) until `deadline` has passed. What came, and the send time in the reply's header
-/// (0: no reply, or not timed).
+/// rings it) until `deadline` has passed, or the gatherer's process is gone
+/// ([`GathererLink::gone`], looked at every [`GONE_CHECK`]). What came, and the send time in
+/// the reply's header (0: no reply, or not timed).
 pub fn request_over(
     link: &GathererLink,
     waiter: &mut Waiter,
@@ -69,6 +72,7 @@ pub fn request_over(
     let end = start + deadline;
     // Until when to poll before sleeping (`Waiter::poll_window`); decided at the first miss.
     let mut poll: Option<Option<Instant>> = None;
+    let mut next_check = start + GONE_CHECK;
     loop {
         match pending.receive() {
             Ok(Some(r)) => {
@@ -86,6 +90,14 @@ pub fn request_over(
         if now >= end {
             return (Answer::Late, 0);
         }
+        if now >= next_check {
+            // A dead gatherer answers nothing: stop now rather than at the deadline, so that the
+            // hunter's report of this phase still comes in time.
+            if link.gone() {
+                return (Answer::Unanswered, 0);
+            }
+            next_check = now + GONE_CHECK;
+        }
         match *poll.get_or_insert_with(|| waiter.poll_window()) {
             Some(until) if now < until => {
                 std::thread::yield_now();
@@ -97,9 +109,13 @@ pub fn request_over(
             }
             None => {}
         }
-        waiter.wait((end - now).min(Duration::from_millis(100)));
+        waiter.wait((end - now).min(GONE_CHECK));
     }
 }
+
+/// How often a hunter waiting for a reply looks whether the gatherer's process is gone (a read
+/// of its `/proc` entry).
+pub const GONE_CHECK: Duration = Duration::from_millis(5);
 
 /// A hunter's requests to gatherers over request/response, each with a deadline.
 pub(super) struct IpcPeers<'a> {
@@ -108,6 +124,8 @@ pub(super) struct IpcPeers<'a> {
     pub(crate) tick: u32,
     pub(crate) ports: &'a mut HunterPorts,
     pub(crate) node: &'a Node<S>,
+    /// The node each slot joined from (a gatherer's process is watched while waiting).
+    pub(crate) nodes: &'a Nodes,
     pub(crate) opener: &'a Opener,
     pub(crate) waiter: &'a mut Waiter,
     pub(crate) deadline: Duration,
@@ -158,8 +176,13 @@ impl Peers for IpcPeers<'_> {
         if self.away.get(gatherer as usize).copied().unwrap_or(false) {
             return Reply::NoAnswer;
         }
+        let slot = self.opener.params.slot_of(AgentId::gatherer(gatherer));
+        let joined_from = slot.map_or(0, |s| self.nodes.of(s));
         let link = match self.ports.link(self.node, self.opener, gatherer) {
-            Ok(l) => l,
+            Ok(l) => {
+                l.watch(&self.opener.env.config, joined_from);
+                l
+            }
             Err(e) => {
                 warn!(gatherer, "cannot reach the gatherer: {e}");
                 return self.fall_silent(gatherer);

@@ -33,7 +33,7 @@ pub(super) struct Nodes(Option<Sample<S, [ObservationWire], ()>>);
 
 impl Nodes {
     /// The node `slot` joined from (0: none).
-    fn of(&self, slot: u32) -> u128 {
+    pub(super) fn of(&self, slot: u32) -> u128 {
         self.0
             .as_ref()
             .and_then(|s| s.payload().get(slot as usize))
@@ -476,6 +476,7 @@ impl AgentProcess {
             tick,
             ports,
             node: &self.node,
+            nodes: &self.nodes,
             opener: &self.opener,
             waiter: &mut self.ports.waiter,
             deadline: self.reply_deadline,

@@ -10,7 +10,8 @@ use hgmp_proto::agent_to_world::ToWorld;
 use hgmp_proto::gatherer_to_gatherer::PeerWire;
 use hgmp_proto::gatherer_to_hunter::ReadinessWire;
 use hgmp_proto::world_to_agent::{BoardItem, ObservationWire, Phase};
-use hgmp_shm::{Bell, Door, MissionEnv, Pub, RrClient, RrServer, S, Sub, Waiter};
+use hgmp_shm::{Bell, Door, MissionEnv, ProcId, Pub, RrClient, RrServer, S, Sub, Waiter};
+use iceoryx2::config::Config;
 use iceoryx2::prelude::*;
 use std::time::{Duration, Instant};
 
@@ -23,10 +24,14 @@ pub(super) struct Opener {
     pub(crate) params: Params,
 }
 
-/// A hunter's ports to one gatherer: its request/response client and its bell.
+/// A hunter's ports to one gatherer: its request/response client and its bell, and the
+/// gatherer's process, so that a hunter waiting for a reply stops when that process is gone.
 pub struct GathererLink {
     pub(crate) client: RrClient,
     pub(crate) bell: Bell,
+    /// The node the gatherer joined from, and its process (none: not found, as for a
+    /// gatherer on another host, whose node here is its bridge's).
+    watched: Option<(u128, Option<ProcId>)>,
     _service: Option<hgmp_shm::Rr>,
 }
 
@@ -36,8 +41,30 @@ impl GathererLink {
         GathererLink {
             client,
             bell,
+            watched: None,
             _service: None,
         }
+    }
+
+    /// Watch the process of the gatherer that joined from `node` (0: unknown), found once
+    /// per node in iceoryx2's node list of the mission of `config`.
+    pub(crate) fn watch(&mut self, config: &Config, node: u128) {
+        if node == 0 || self.watched.is_some_and(|(n, _)| n == node) {
+            return;
+        }
+        let proc = hgmp_shm::pid_of_node(config, node).map(|pid| {
+            // Listed, but its process gone already: a pid no live process has.
+            ProcId::of(pid).unwrap_or(ProcId {
+                pid,
+                start: u64::MAX,
+            })
+        });
+        self.watched = Some((node, proc));
+    }
+
+    /// Whether the gatherer's process is known to be gone (the kernel says so).
+    pub fn gone(&self) -> bool {
+        matches!(self.watched, Some((_, Some(p))) if !p.alive())
     }
 
     /// Send `w` as it is and wake the gatherer, without waiting for an answer (a benchmark's
@@ -64,7 +91,7 @@ impl HunterPorts {
         node: &Node<S>,
         o: &Opener,
         j: u32,
-    ) -> Result<&GathererLink, IpcError> {
+    ) -> Result<&mut GathererLink, IpcError> {
         let slot = self
             .links
             .get_mut(j as usize)
@@ -82,10 +109,11 @@ impl HunterPorts {
             *slot = Some(GathererLink {
                 client,
                 bell,
+                watched: None,
                 _service: Some(rr),
             });
         }
-        Ok(slot.as_ref().expect("just opened"))
+        Ok(slot.as_mut().expect("just opened"))
     }
 }
 

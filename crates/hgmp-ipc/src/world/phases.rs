@@ -303,6 +303,11 @@ impl Transport for IpcWorld {
             self.barrier(tick, phase::MOVE, &[kind::STEP], |_| true)?
         };
         self.drop_cut_steps(&mut got);
+        for slot in (0..got.len()).filter(|&s| got[s].is_none()) {
+            // Not used, whether it never came or its agent was found dead before the barrier:
+            // an agent lost in this tick is lost before its move.
+            self.note_missing(slot, 5);
+        }
         let excused = self
             .plan_cuts
             .iter()

@@ -239,8 +239,9 @@ impl IpcWorld {
     }
 
     /// Where in this tick `slot`, lost during it, stopped taking part: before the first phase
-    /// whose message the world waited for in vain. (A gatherer that went mid-negotiation
-    /// answered what the hunters said, `answered`, and nothing after: it sent no step.)
+    /// whose message the world waited for in vain, or did not use (a step not taken). A
+    /// gatherer that went mid-negotiation took no step, and answered what the hunters said
+    /// (`answered`).
     fn cut_of(&self, slot: usize) -> Cut {
         let first = self.missing_from.get(slot).copied().flatten();
         first.and_then(Cut::from_phase).unwrap_or(Cut::End)
