@@ -167,3 +167,20 @@ impl Default for ToWorld {
         ToWorld::new(Header::default())
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn silent_gatherers_read_back_and_a_length_past_the_end_reads_what_there_is() {
+        let mut m = ToWorld::default();
+        assert!(!m.set_silent(&[(3, 0), (1, 2)]));
+        assert_eq!(m.silent().collect::<Vec<_>>(), [(3, 0), (1, 2)]);
+        let many: Vec<(u32, u32)> = (0..MAX_SILENT as u32 + 2).map(|g| (g, 1)).collect();
+        assert!(m.set_silent(&many), "some left out");
+        assert_eq!(m.silent().count(), MAX_SILENT);
+        m.silent_len = u32::MAX;
+        assert_eq!(m.silent().count(), MAX_SILENT);
+    }
+}
