@@ -270,6 +270,7 @@ impl Transport for IpcWorld {
         let mut got = self.barrier(tick, phase::NEGOTIATE, &[kind::DONE, kind::REPORT], |a| {
             chosen.binary_search(&a).is_ok()
         })?;
+        self.note_silent(&got);
         for m in &mut got {
             *m = m.filter(|m| m.header.kind == kind::REPORT);
         }
@@ -302,6 +303,11 @@ impl Transport for IpcWorld {
             self.barrier(tick, phase::MOVE, &[kind::STEP], |_| true)?
         };
         self.drop_cut_steps(&mut got);
+        for slot in (0..got.len()).filter(|&s| got[s].is_none()) {
+            // Not used, whether it never came or its agent was found dead before the barrier:
+            // an agent lost in this tick is lost before its move.
+            self.note_missing(slot, 5);
+        }
         let excused = self
             .plan_cuts
             .iter()
@@ -309,7 +315,6 @@ impl Transport for IpcWorld {
         for (slot, m) in got.iter().enumerate() {
             if let Some(m) = m {
                 let more = self.roster.said(slot, m.refused, m.unanswered);
-                self.unanswered_now += more;
                 if excused && more > 0 {
                     self.roster.excuse_unanswered(self.roster.agent(slot), more);
                 }
