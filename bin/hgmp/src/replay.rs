@@ -281,7 +281,9 @@ fn verify(rec: &Recording, registry: &Registry, say: &impl Fn(&str)) -> Result<(
     }
     if v.report_matches == Some(false) {
         return Err(Failure::Run(anyhow::anyhow!(
-            "every tick matches, but the re-simulated report differs from the recorded one"
+            "every tick matches, but the re-simulated report differs from the recorded one at \
+             {}",
+            v.report_difference.as_deref().unwrap_or("?")
         )));
     }
     // A recording cut short (its writer killed, its file truncated) verifies only what it has:

@@ -444,3 +444,69 @@ fn an_agent_killed_under_a_shared_bridge_is_lost_at_once() {
     );
     assert_clean(hosts, &m, &["rt-a", "rt-b0"]);
 }
+
+/// CBBA with a gatherer on each host, their consensus slices through the bridges: the remote
+/// one SIGKILLed mid-mission and started again by hand. The world's recording verifies, every
+/// tick and the report (the loss, where in its tick it came, the rejoin), and its events as a
+/// planned case give the same mission in-process, tick for tick.
+#[test]
+fn cbba_with_a_remote_gatherer_killed_and_restarted_replays_exactly() {
+    if skip("hosts-cbba-kill") {
+        return;
+    }
+    let hosts = Hosts::new().expect("two network namespaces");
+    let m = Mission::new("hosts-cbba-kill");
+    let (rec, dig) = (m.path("w.hgr"), m.path("w.digests"));
+    let extra = format!(
+        "--set allocator=cbba --record {} --digests {}",
+        rec.display(),
+        dig.display()
+    );
+    let home = start_home(&hosts, &m, &extra, "gatherer:1");
+    let first = start_away(&hosts, &m, "gatherer 1", "rt-b", "");
+    wait_tick(&m, 150, MINUTE);
+    kill9(&pid_of(&m, "rt-b"));
+    let _ = wait_with_watchdog(first, MINUTE);
+    std::fs::remove_file(m.path("rt-b.pid")).unwrap();
+    std::thread::sleep(Duration::from_millis(300));
+    let again = start_away(&hosts, &m, "gatherer 1", "rt-b", "");
+    let r = report(home, &m);
+    let o = wait_with_watchdog(again, MINUTE);
+    assert!(o.status.success(), "restarted gatherer: {}", output(&o));
+    assert_eq!(r["config"]["allocator"], "cbba");
+    assert_lost_and_back(&r, &["gatherer:1"]);
+    assert_seen_through_its_token(&r, "gatherer:1");
+    // Every tick and the report are the re-simulation's: also the peer slices that the dead
+    // gatherer's successor must not count (sent to its predecessor, held by a bridge).
+    let mut c = m.hgmp();
+    c.args(["replay", "--verify"]).arg(&rec);
+    let v = support::watchdog(c, 2 * MINUTE);
+    let out = String::from_utf8_lossy(&v.stdout);
+    assert!(
+        v.status.success() && out.contains("ticks match the re-simulation, and so does the report"),
+        "{out}{}",
+        String::from_utf8_lossy(&v.stderr)
+    );
+    let (faults, d2) = (m.path("f.toml"), m.path("f.digests"));
+    let mut c = m.hgmp();
+    c.arg("replay").arg(&rec).arg("--faults-out").arg(&faults);
+    assert!(support::watchdog(c, MINUTE).status.success());
+    let mut c = m.hgmp();
+    c.args(["run", "-q", "--transport", "inproc", "--config"])
+        .arg(&faults)
+        .arg("--digests")
+        .arg(&d2);
+    let o = support::watchdog(c, MINUTE);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let plan = std::fs::read_to_string(&faults).unwrap();
+    if plan.contains(hgmp_record::faults_out::NOT_EXACT) {
+        eprintln!("the kill came mid-negotiation: its planned case is not exact (said in it)");
+    } else {
+        assert_eq!(
+            std::fs::read_to_string(&dig).unwrap(),
+            std::fs::read_to_string(&d2).unwrap(),
+            "the planned case is the mission whose remote gatherer was killed"
+        );
+    }
+    assert_clean(hosts, &m, &["rt-a", "rt-b"]);
+}

@@ -36,6 +36,9 @@ pub struct Verified {
     /// `degraded` lines (a re-simulation plays what happened as planned), if the recording
     /// has any (None: the recording has no end record).
     pub report_matches: Option<bool>,
+    /// Where the re-simulated report first differs from the recorded one, and both values
+    /// (`mission.gathered: recorded 41, re-simulated 40`), when it does.
+    pub report_difference: Option<String>,
     /// The first tick from which a re-simulation cannot follow the mission for sure: an agent
     /// missed a phase deadline there (what it did late is not in the recording), or a
     /// recording of format 2 or 3 lost an agent (it does not say where in the tick).
@@ -128,14 +131,23 @@ pub fn verify_in(rec: &Recording, registry: &Registry) -> Result<Verified, Recor
         });
     }
     let report = as_its_format_holds(rec, report);
-    let report_matches = rec.end.as_ref().map(|e| {
-        let replayed = hgmp_engine::output::to_json(&rec.params, &report);
-        replayed == e.report_json || replayed == without_degraded(rec, &e.report_json)
-    });
+    let replayed = hgmp_engine::output::to_json(&rec.params, &report);
+    let report_matches = rec
+        .end
+        .as_ref()
+        .map(|e| replayed == e.report_json || replayed == without_degraded(rec, &e.report_json));
+    let report_difference = match (&rec.end, report_matches) {
+        (Some(e), Some(false)) => Some(first_difference(
+            &without_degraded(rec, &e.report_json),
+            &replayed,
+        )),
+        _ => None,
+    };
     Ok(Verified {
         ticks,
         first_mismatch,
         report_matches,
+        report_difference,
         untrusted_from: untrusted_from(rec),
     })
 }
@@ -161,6 +173,53 @@ fn without_degraded(rec: &Recording, json: &str) -> String {
     }
 }
 
+/// The first place where two reports' JSON differ (depth first, keys in name order), with
+/// both values: what a user needs to see why a recording's report does not verify.
+fn first_difference(recorded: &str, replayed: &str) -> String {
+    use serde_json::Value;
+    fn walk(path: &str, a: &Value, b: &Value) -> Option<String> {
+        let at = |k: &str| {
+            if path.is_empty() {
+                k.to_owned()
+            } else {
+                format!("{path}.{k}")
+            }
+        };
+        match (a, b) {
+            (Value::Object(x), Value::Object(y)) => {
+                let keys = x.keys().chain(y.keys().filter(|k| !x.contains_key(*k)));
+                keys.into_iter().find_map(|k| match (x.get(k), y.get(k)) {
+                    (Some(u), Some(v)) => walk(&at(k), u, v),
+                    (u, v) => {
+                        let shown =
+                            |x: Option<&Value>| x.map_or("nothing".into(), Value::to_string);
+                        Some(format!(
+                            "{}: recorded {}, re-simulated {}",
+                            at(k),
+                            shown(u),
+                            shown(v)
+                        ))
+                    }
+                })
+            }
+            (Value::Array(x), Value::Array(y)) if x.len() == y.len() => x
+                .iter()
+                .zip(y)
+                .enumerate()
+                .find_map(|(i, (u, v))| walk(&format!("{path}[{i}]"), u, v)),
+            _ if a == b => None,
+            _ => Some(format!("{path}: recorded {a}, re-simulated {b}")),
+        }
+    }
+    match (
+        serde_json::from_str::<Value>(recorded),
+        serde_json::from_str::<Value>(replayed),
+    ) {
+        (Ok(a), Ok(b)) => walk("", &a, &b).unwrap_or_else(|| "its text".into()),
+        _ => "the recorded report is not readable".into(),
+    }
+}
+
 /// See [`Verified::untrusted_from`].
 pub fn untrusted_from(rec: &Recording) -> Option<u32> {
     let old = rec.header.format_version < 4;
@@ -173,4 +232,32 @@ pub fn untrusted_from(rec: &Recording) -> Option<u32> {
                     .any(|e| matches!(e, EventRec::Missed { .. }))
         })
         .map(|f| f.tick)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::first_difference;
+
+    #[test]
+    fn the_first_difference_of_two_reports_is_named_with_both_values() {
+        let a = r#"{"mission":{"ticks":10,"comms":{"sent":4}},"agents":[{"id":0},{"id":1,"cost":2.5}]}"#;
+        let b = r#"{"mission":{"ticks":10,"comms":{"sent":5}},"agents":[{"id":0},{"id":1,"cost":2.5}]}"#;
+        assert_eq!(
+            first_difference(a, b),
+            "mission.comms.sent: recorded 4, re-simulated 5"
+        );
+        let c = r#"{"mission":{"ticks":10,"comms":{"sent":4}},"agents":[{"id":0},{"id":1,"cost":3.0}]}"#;
+        assert_eq!(
+            first_difference(a, c),
+            "agents[1].cost: recorded 2.5, re-simulated 3.0"
+        );
+        let d = r#"{"mission":{"ticks":10},"agents":[{"id":0},{"id":1,"cost":2.5}]}"#;
+        assert_eq!(
+            first_difference(a, d),
+            r#"mission.comms: recorded {"sent":4}, re-simulated nothing"#
+        );
+        let e = r#"{"mission":{"ticks":10,"comms":{"sent":4}},"agents":[]}"#;
+        assert!(first_difference(a, e).starts_with("agents: recorded [{"));
+        assert!(first_difference(a, "{").contains("not readable"));
+    }
 }

@@ -103,6 +103,10 @@ pub struct AgentProcess {
     member: bool,
     /// It was a member before (a later admission is a return).
     was_member: bool,
+    /// The tick from which this agent's state takes part (its last admission): messages sent
+    /// to it before are its predecessor's, which a fresh state never hears (in-process, the
+    /// lost agent's state goes with them).
+    member_since: u32,
     /// The tick in which this agent last took part in a negotiation: a hunter that held
     /// readiness in phase 4, a gatherer that sent it in phase 3. With `phase::INVOLVED` only
     /// these act in phases 4 and 5 of that tick.
@@ -210,6 +214,7 @@ impl AgentProcess {
             last_world_check: Instant::now(),
             member: false,
             was_member: false,
+            member_since: 0,
             involved_in: None,
             behaviour: Behaviour::default(),
             answers: 0,

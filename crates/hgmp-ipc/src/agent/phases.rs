@@ -221,6 +221,7 @@ impl AgentProcess {
             }
             self.member = true;
             self.was_member = true;
+            self.member_since = tick;
         }
         Ok(())
     }
@@ -366,6 +367,11 @@ impl AgentProcess {
                 || !joined_from(&self.nodes, first.header.sender, node)
             {
                 self.refused += 1;
+                continue;
+            }
+            // Sent to the process this one replaces (a bridge from another host may hold them
+            // while no process of this slot listens): not this state's.
+            if sent < self.member_since {
                 continue;
             }
             match convert::peers_from_wire(items) {
