@@ -9,7 +9,7 @@ mod watch;
 
 use clap::{Args, Parser, Subcommand};
 use hgmp_model::messages::AgentId;
-use hgmp_zenoh::{BridgeArgs, Side, ZenohOpts};
+use hgmp_zenoh::{BridgeArgs, BridgeError, Side, ZenohOpts};
 use parent::{Outcome, Parent};
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -137,8 +137,13 @@ impl Common {
 /// Start the bridge on a thread and wait for its end, or for the parent to ask for it.
 fn bridge(args: BridgeArgs, parent: &Parent) -> Result<(), Failure> {
     // What fails before the bridge runs is what the user gave: the Zenoh config, endpoints
-    // or certificates (a session that cannot open), the mission.
-    let handle = hgmp_zenoh::spawn(args).map_err(|e| Failure::Input(e.to_string()))?;
+    // or certificates (a session that cannot open), the mission, builds of hgmp that differ
+    // between the hosts. A world's host that does not answer, or answers with a file that
+    // cannot be read, is a failure of the run, as when the bridge runs.
+    let handle = hgmp_zenoh::spawn(args).map_err(|e| match e {
+        BridgeError::NoWorld(..) | BridgeError::BadMissionFile(_) => Failure::Run(e.to_string()),
+        e => Failure::Input(e.to_string()),
+    })?;
     let stopper = handle.stopper();
     parent.up(move || stopper.stop());
     handle.join().map_err(|e| Failure::Run(e.to_string()))

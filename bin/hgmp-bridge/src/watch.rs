@@ -26,7 +26,7 @@ pub fn watch(common: Common, connect: Vec<String>, parent: &Parent) -> Result<()
     let timeout = Duration::from_millis(common.join_timeout_ms);
     let (file, mut w) =
         RemoteWatch::open(&common.mission, &opts, timeout).map_err(|e| match e {
-            BridgeError::Config(_) => Failure::Input(e.to_string()),
+            BridgeError::Config(_) | BridgeError::Versions(_) => Failure::Input(e.to_string()),
             e => Failure::Run(format!("watching over zenoh: {e}")),
         })?;
     let text =

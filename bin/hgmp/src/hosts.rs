@@ -242,8 +242,9 @@ pub fn agent_bridge(
     args.extend(h.bridge_args());
     args.extend(["--join-timeout-ms".into(), join.as_millis().to_string()]);
     args.extend(logs.args());
-    // The bridge opens its session before it says it is up, trying until the join timeout.
-    let p = BridgeProc::start("agents", &args, join + UP_MARGIN)?;
+    // The bridge opens its session and fetches the mission file from the world's host (its
+    // versions checked) before it says it is up, each trying until the join timeout.
+    let p = BridgeProc::start("agents", &args, join * 2 + UP_MARGIN)?;
     Ok(Bridge(Some(p)))
 }
 

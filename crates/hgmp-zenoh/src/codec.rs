@@ -15,6 +15,13 @@ use hgmp_proto::header::Header;
 use hgmp_proto::hunter_to_gatherer::RequestWire;
 use hgmp_proto::world_to_agent::{BoardItem, ObservationWire, Phase};
 
+/// The version of the bridges' frames: the tags of [`Frame`] and the fields, their order and
+/// kinds, of every message this file writes. Bump it with any change of either (a new tag, a
+/// field added, moved or resized), as `hgmp_proto::PROTOCOL_VERSION` is bumped for the
+/// messages' meaning: bridges of two builds compare both in the mission reply's handshake
+/// (`handshake.rs`) and refuse each other when they differ.
+pub const FRAME_VERSION: u16 = 1;
+
 /// Most items of one slice frame (observations and board items): far above any mission the
 /// limits allow on one host, and a bound on what a hostile peer can make a bridge allocate.
 pub const MAX_ITEMS: usize = 1 << 16;
@@ -286,6 +293,22 @@ impl Frame {
     }
 }
 
+/// The protocol version in the header of a frame's (first) message, read without decoding the
+/// rest: what a frame of another build says it is, though its length or tag may not fit this
+/// build's. None for an unknown tag, or bytes too short to hold a header.
+pub fn header_version(b: &[u8]) -> Option<u16> {
+    // The header's version follows its mission (u64), tick and sender (u32 each).
+    const AT: usize = 8 + 4 + 4;
+    let (&t, rest) = b.split_first()?;
+    let header = match t {
+        tag::PHASE | tag::READY | tag::UP => rest,
+        tag::OBS | tag::BOARD | tag::PEER => rest.get(4..)?,
+        _ => return None,
+    };
+    let v = header.get(AT..AT + 2)?;
+    Some(u16::from_le_bytes([v[0], v[1]]))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -428,6 +451,35 @@ mod tests {
                 let _ = Frame::from_bytes(&b);
             }
         }
+    }
+
+    #[test]
+    fn a_frames_header_version_is_read_without_decoding_it() {
+        let mut h = header();
+        h.version = 5;
+        let up = Frame::Up(Box::new(ToWorld::new(h))).to_bytes();
+        assert_eq!(header_version(&up), Some(5));
+        // Cut: the rest does not decode, the header still says what it is.
+        assert!(Frame::from_bytes(&up[..40]).is_err());
+        assert_eq!(header_version(&up[..40]), Some(5));
+        let peers = Frame::Peer(vec![PeerWire {
+            header: h,
+            ..Default::default()
+        }])
+        .to_bytes();
+        assert_eq!(header_version(&peers), Some(5));
+        let ours = Frame::Phase(Phase {
+            header: header(),
+            phase: 1,
+            items: 0,
+        })
+        .to_bytes();
+        assert_eq!(header_version(&ours), Some(hgmp_proto::PROTOCOL_VERSION));
+        // No header: an empty slice, an unknown tag, too few bytes.
+        assert_eq!(header_version(&Frame::Peer(vec![]).to_bytes()), None);
+        assert_eq!(header_version(&[99; 64]), None);
+        assert_eq!(header_version(&up[..17]), None);
+        assert_eq!(header_version(&[]), None);
     }
 
     #[test]

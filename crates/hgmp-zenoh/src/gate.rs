@@ -71,6 +71,11 @@ impl Gate {
         self.mission
     }
 
+    /// The mission's slots (agents).
+    pub(crate) fn slots(&self) -> usize {
+        self.here.len()
+    }
+
     pub(crate) fn is_here(&self, slot: usize) -> bool {
         self.here.get(slot).copied().unwrap_or(false)
     }

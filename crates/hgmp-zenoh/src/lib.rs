@@ -32,6 +32,7 @@
 mod both;
 pub mod codec;
 mod gate;
+mod handshake;
 mod home;
 #[cfg(feature = "fixtures")]
 pub mod hostile;
@@ -47,6 +48,7 @@ mod waits;
 mod wake;
 pub mod watch;
 
+pub use handshake::{Mismatch, USE_ONE_BUILD, Versions};
 pub use session::ZenohOpts;
 
 use hgmp_model::messages::AgentId;
@@ -74,6 +76,9 @@ pub enum BridgeError {
     NoWorld(String, u128),
     #[error("the mission file from the world's host: {0}")]
     BadMissionFile(String),
+    /// The world's host is of another build (the mission reply's versions).
+    #[error(transparent)]
+    Versions(#[from] Mismatch),
     #[error("the wake-up socket: {0}")]
     Wake(String),
 }
@@ -182,19 +187,31 @@ impl Drop for BridgeHandle {
     }
 }
 
+/// What a bridge's thread starts with: its side, and on another host the mission file.
+enum End {
+    Home(Vec<AgentId>),
+    Remote(Vec<AgentId>, hgmp_shm::MissionFile),
+}
+
 /// Start a bridge on a thread of this process. The Zenoh session is opened first (so that a
-/// bad config or endpoint is an error here, not later on the thread).
+/// bad config or endpoint is an error here, not later on the thread), and on another host the
+/// mission file fetched from the world's host, its versions checked (so that a world's host of
+/// another build is refused here, at once, not by a join timeout of this host's agents).
 pub fn spawn(args: BridgeArgs) -> Result<BridgeHandle, BridgeError> {
     let session = session::open(&args)?;
+    let end = match &args.side {
+        Side::Home { remote } => End::Home(remote.clone()),
+        Side::Remote { local } => End::Remote(local.clone(), remote::fetch(&args, &session)?),
+    };
     let stop = Arc::new(AtomicBool::new(false));
     let wake = wake::Wake::new()?;
     let poke = wake.poke();
     let flag = stop.clone();
     let thread = std::thread::Builder::new()
         .name("zenoh-bridge".into())
-        .spawn(move || match &args.side {
-            Side::Home { remote } => home::run(&args, remote, session, wake, flag),
-            Side::Remote { local } => remote::run(&args, local, session, wake, flag),
+        .spawn(move || match end {
+            End::Home(remote) => home::run(&args, &remote, session, wake, flag),
+            End::Remote(local, file) => remote::run(&args, &local, file, session, wake, flag),
         })
         .map_err(|e| BridgeError::Wake(format!("starting the bridge thread: {e}")))?;
     Ok(BridgeHandle {

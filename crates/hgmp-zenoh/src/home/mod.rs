@@ -6,6 +6,7 @@ mod machine;
 
 use crate::both::Core;
 use crate::codec::Frame;
+use crate::handshake::{OtherBuilds, USE_ONE_BUILD};
 use crate::keys::Keys;
 use crate::net::{BUDGET, Inbound, Net, send_frames};
 use crate::waits::{Waits, with_waits};
@@ -268,10 +269,20 @@ fn serve(
     stop: &AtomicBool,
 ) -> Result<(), BridgeError> {
     let mission_key = hands.core.net.keys.mission();
+    let mut other_builds = OtherBuilds::new(hands.core.gate.slots());
     loop {
         for msg in hands.core.net.inbound() {
             let event = match msg {
-                Inbound::Up(slot, bytes) => Event::Up(slot, Frame::from_bytes(&bytes)),
+                Inbound::Up(slot, bytes) => {
+                    if let Some(got) = other_builds.first_of_other_build(slot, &bytes) {
+                        warn!(
+                            ?slot,
+                            "frames of protocol version {got} (this host's: {}) come from another build of hgmp on another host, and are refused: {USE_ONE_BUILD}",
+                            hgmp_proto::PROTOCOL_VERSION
+                        );
+                    }
+                    Event::Up(slot, Frame::from_bytes(&bytes))
+                }
                 Inbound::Token(t, came) => Event::Token(t, came),
                 Inbound::Request(to, q) => {
                     hands.core.on_query(to, q);

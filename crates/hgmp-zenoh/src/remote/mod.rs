@@ -153,16 +153,29 @@ impl Nodes for HereNodes<'_> {
     }
 }
 
+/// The mission file from the world's host (its versions checked), asked for until the join
+/// timeout.
+pub(crate) fn fetch(
+    args: &BridgeArgs,
+    session: &zenoh::Session,
+) -> Result<MissionFile, BridgeError> {
+    let env = MissionEnv::new(&args.mission)?;
+    let keys = crate::keys::Keys::new(&env.name);
+    crate::mission::fetch(session, &keys.mission(), &env.name, args.join_timeout)
+}
+
+/// The bridge of this host's agents `local`, for the mission `file` fetched from the world's
+/// host.
 pub(crate) fn run(
     args: &BridgeArgs,
     local: &[AgentId],
+    mut file: MissionFile,
     session: zenoh::Session,
     wake: Wake,
     stop: Arc<AtomicBool>,
 ) -> Result<(), BridgeError> {
     let env = MissionEnv::new(&args.mission)?;
     let keys = crate::keys::Keys::new(&env.name);
-    let mut file = crate::mission::fetch(&session, &keys.mission(), &env.name, args.join_timeout)?;
     // This host's agents watch this process as their world.
     let me = hgmp_shm::ProcId::me();
     (file.world_pid, file.world_start) = (me.pid, me.start);
