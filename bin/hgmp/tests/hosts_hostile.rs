@@ -167,6 +167,14 @@ fn forged_zenoh_traffic_is_refused_counted_and_harmless() {
         num("rounds")
     );
     assert!(puts > 1000, "the attack ran the whole mission: {line}");
+    // Frames of another protocol version, every round on every slot's key: named once a slot.
+    let logs = std::fs::read_to_string(&log).unwrap_or_default();
+    let named = logs.matches("come from another build of hgmp").count();
+    let slots = 6;
+    assert!(
+        (1..=slots + 1).contains(&named),
+        "{named} warnings of another build, for {slots} slots"
+    );
     // Every put on `up` reaches the world's host and is refused there (queries to gatherer 1
     // are refused on the other host, and those are not in this report).
     assert!(

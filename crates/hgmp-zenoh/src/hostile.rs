@@ -9,7 +9,9 @@
 //!   with no slot (`up/x`, a liveliness token `alive/agent/x/...`);
 //! - **wrong mission**: well-formed frames and requests of another mission's id;
 //! - **malformed**: empty payloads, unknown tags, cut and padded frames, world frames sent up,
-//!   an empty slice of peer messages and one whose count promises more than there is.
+//!   an empty slice of peer messages and one whose count promises more than there is;
+//! - **another build**: a readiness whose header says another protocol version (the world's
+//!   host names such frames once per slot in its log).
 //!
 //! What it does not send: well-formed frames of this mission for a remote slot under that
 //! slot's key (that is speaking for an agent, which only access control stops: see
@@ -22,7 +24,7 @@ use crate::{BridgeError, ZenohOpts};
 use hgmp_model::messages::Role;
 use hgmp_proto::agent_to_world::{ToWorld, kind};
 use hgmp_proto::gatherer_to_gatherer::{self, PeerWire};
-use hgmp_proto::gatherer_to_hunter::ReadinessWire;
+use hgmp_proto::gatherer_to_hunter::{self, ReadinessWire};
 use hgmp_proto::header::Header;
 use hgmp_proto::hunter_to_gatherer::{self, RequestWire};
 use hgmp_proto::world_to_agent::Phase;
@@ -73,10 +75,16 @@ fn forged_up(mission: u64, slot: usize, slots: usize, tick: u32) -> Vec<Vec<u8>>
     cut.truncate(cut.len() / 2);
     let mut long = Frame::Up(Box::new(wrong)).to_bytes();
     long.push(0);
+    let mut old = ReadinessWire {
+        header: h(mission, slot as u32, gatherer_to_hunter::kind::READINESS),
+        ..Default::default()
+    };
+    old.header.version = hgmp_proto::PROTOCOL_VERSION.wrapping_sub(1);
     let mut forged = vec![
         Frame::Up(Box::new(step)).to_bytes(),
         Frame::Up(Box::new(wrong)).to_bytes(),
         Frame::Ready(ready).to_bytes(),
+        Frame::Ready(old).to_bytes(),
         phase,
         cut,
         long,
