@@ -39,6 +39,8 @@ pub mod hostile;
 mod keys;
 mod mission;
 mod net;
+#[cfg(feature = "fixtures")]
+pub mod older;
 mod proxy;
 mod reach;
 mod remote;

@@ -44,14 +44,19 @@ pub fn skip(test: &str) -> bool {
             true
         }
         None => {
-            if let Some(why) = bridge_unusable() {
-                panic!(
-                    "{test}: {why}: `cargo build -p hgmp-bridge` (the two-host tests run the \
-                     bridge beside the hgmp under test; `cargo test --workspace` builds both)"
-                );
-            }
+            need_bridge(test);
             false
         }
+    }
+}
+
+/// Panic unless the `hgmp-bridge` beside the `hgmp` under test is built from these sources.
+pub fn need_bridge(test: &str) {
+    if let Some(why) = bridge_unusable() {
+        panic!(
+            "{test}: {why}: `cargo build -p hgmp-bridge` (the two-host tests run the \
+             bridge beside the hgmp under test; `cargo test --workspace` builds both)"
+        );
     }
 }
 
