@@ -83,7 +83,8 @@ Exit codes (every subcommand):
      check that failed; a replay that differs or a recording cut short
   2  bad input: a config, override, map, flag, output path, fault that cannot fire, a mission
      name in use (or an agent's slot: a second process for it), a runtime folder that is not a
-     folder, a mission too large for the machine (nothing was started)
+     folder, a mission too large for the machine, a world's host (--connect) of another build
+     of hgmp (nothing was started)
   3  complete but degraded: an agent lost, a phase deadline missed, messages refused (the
      report's `degraded`)
 Report flags (--json, --csv, --digests, --timings, --junit) take `-` for standard output (the
