@@ -482,6 +482,41 @@ mod tests {
         assert_eq!(header_version(&[]), None);
     }
 
+    /// The frames' layout as this build writes it. A change of it fails here: bump
+    /// [`FRAME_VERSION`] with it and write the new figures (bridges of the two builds then
+    /// refuse each other at once instead of dropping each other's frames).
+    #[test]
+    fn the_frame_version_goes_with_the_layout() {
+        let sizes = [
+            <Header as Wire>::SIZE,
+            <Phase as Wire>::SIZE,
+            <ObservationWire as Wire>::SIZE,
+            <BoardItem as Wire>::SIZE,
+            <ToWorld as Wire>::SIZE,
+            <ReadinessWire as Wire>::SIZE,
+            <RequestWire as Wire>::SIZE,
+            <ResponseWire as Wire>::SIZE,
+            <PeerWire as Wire>::SIZE,
+        ];
+        let tags = [
+            tag::PHASE,
+            tag::OBS,
+            tag::BOARD,
+            tag::READY,
+            tag::UP,
+            tag::PEER,
+        ];
+        assert_eq!(
+            (FRAME_VERSION, sizes, tags),
+            (
+                1,
+                [24, 32, 128, 56, 492, 40, 48, 40, 64],
+                [1, 2, 3, 4, 5, 6]
+            ),
+            "the frames changed: bump FRAME_VERSION"
+        );
+    }
+
     #[test]
     fn sizes_are_the_sums_of_the_fields() {
         assert_eq!(<Header as Wire>::SIZE, 24);
