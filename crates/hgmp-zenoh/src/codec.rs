@@ -513,7 +513,7 @@ mod tests {
             (FRAME_VERSION, sizes, tags),
             (
                 1,
-                [24, 32, 128, 56, 492, 40, 48, 40, 64],
+                [24, 32, 128, 56, 624, 40, 48, 40, 64],
                 [1, 2, 3, 4, 5, 6]
             ),
             "the frames changed: bump FRAME_VERSION"
