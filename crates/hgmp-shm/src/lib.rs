@@ -45,7 +45,7 @@ pub use live::{LiveFeed, LiveSample, LiveSummary, LiveWatch, STAMP};
 pub use liveness::ProcId;
 pub use lock::MissionLock;
 pub use nodes::{
-    Census, WORLD, agent_node_name, agents_alive, census, named_alive, node, node_alive,
+    Census, WORLD, agent_node_name, agents_alive, census, named_alive, node, node_alive, node_pids,
     pid_of_named, pid_of_node, termination_requested,
 };
 pub use ports::{PeerFactory, Pub, PubSub, Rr, RrClient, RrServer, S, Sub};

@@ -130,6 +130,25 @@ pub fn pid_of_named(config: &Config, name: &str, other_than: u128) -> Option<u32
     pid
 }
 
+/// Every listed node of the mission of `config` (alive or dead) with its process's pid, sorted
+/// by node: one listing for many lookups (a listing reads every node's files).
+pub fn node_pids(config: &Config) -> Vec<(u128, u32)> {
+    let mut out = Vec::new();
+    let _ = Node::<S>::list(config, |state| {
+        let (node, pid) = match &state {
+            NodeState::Alive(v) => (NodeView::id(v).value(), details_pid(v)),
+            NodeState::Dead(v) => (NodeView::id(v).value(), details_pid(v)),
+            _ => return CallbackProgression::Continue,
+        };
+        if let Some(pid) = pid {
+            out.push((node, pid));
+        }
+        CallbackProgression::Continue
+    });
+    out.sort_unstable();
+    out
+}
+
 fn details_pid(v: &impl NodeView) -> Option<u32> {
     let d = NodeView::details(v).as_ref()?;
     u32::try_from(d.process_id().value()).ok()

@@ -178,11 +178,11 @@ impl Peers for IpcPeers<'_> {
         }
         let slot = self.opener.params.slot_of(AgentId::gatherer(gatherer));
         let joined_from = slot.map_or(0, |s| self.nodes.of(s));
-        let link = match self.ports.link(self.node, self.opener, gatherer) {
-            Ok(l) => {
-                l.watch(&self.opener.env.config, joined_from);
-                l
-            }
+        let link = match self
+            .ports
+            .watched_link(self.node, self.opener, gatherer, joined_from)
+        {
+            Ok(l) => l,
             Err(e) => {
                 warn!(gatherer, "cannot reach the gatherer: {e}");
                 return self.fall_silent(gatherer);

@@ -11,7 +11,6 @@ use hgmp_proto::gatherer_to_gatherer::PeerWire;
 use hgmp_proto::gatherer_to_hunter::ReadinessWire;
 use hgmp_proto::world_to_agent::{BoardItem, ObservationWire, Phase};
 use hgmp_shm::{Bell, Door, MissionEnv, ProcId, Pub, RrClient, RrServer, S, Sub, Waiter};
-use iceoryx2::config::Config;
 use iceoryx2::prelude::*;
 use std::time::{Duration, Instant};
 
@@ -46,13 +45,13 @@ impl GathererLink {
         }
     }
 
-    /// Watch the process of the gatherer that joined from `node` (0: unknown), found once
-    /// per node in iceoryx2's node list of the mission of `config`.
-    pub(crate) fn watch(&mut self, config: &Config, node: u128) {
+    /// Watch the process of the gatherer that joined from `node` (0: unknown), its pid found
+    /// once per node by `pid_of` (in iceoryx2's node list of the mission).
+    fn watch(&mut self, node: u128, pid_of: impl FnOnce(u128) -> Option<u32>) {
         if node == 0 || self.watched.is_some_and(|(n, _)| n == node) {
             return;
         }
-        let proc = hgmp_shm::pid_of_node(config, node).map(|pid| {
+        let proc = pid_of(node).map(|pid| {
             // Listed, but its process gone already: a pid no live process has.
             ProcId::of(pid).unwrap_or(ProcId {
                 pid,
@@ -83,9 +82,34 @@ impl GathererLink {
 pub(super) struct HunterPorts {
     pub(crate) ready_sub: Sub<ReadinessWire>,
     links: Vec<Option<GathererLink>>,
+    /// The mission's nodes and their pids, as last listed (listed again when a gatherer's
+    /// node is not in it): one listing for all of a hunter's links, not one each.
+    pids: Vec<(u128, u32)>,
 }
 
 impl HunterPorts {
+    /// [`HunterPorts::link`], its gatherer's process watched from `node` (the node the
+    /// gatherer joined from, as the world said).
+    pub(crate) fn watched_link(
+        &mut self,
+        node: &Node<S>,
+        o: &Opener,
+        j: u32,
+        joined_from: u128,
+    ) -> Result<&mut GathererLink, IpcError> {
+        self.link(node, o, j)?;
+        let pids = &mut self.pids;
+        let link = self.links[j as usize].as_mut().expect("just opened");
+        link.watch(joined_from, |n| {
+            let find = |p: &[(u128, u32)]| p.binary_search_by_key(&n, |e| e.0).ok().map(|i| p[i].1);
+            find(pids).or_else(|| {
+                *pids = hgmp_shm::node_pids(&o.env.config);
+                find(pids)
+            })
+        });
+        Ok(link)
+    }
+
     pub(crate) fn link(
         &mut self,
         node: &Node<S>,
@@ -206,6 +230,7 @@ impl Ports {
                 hunter = Some(HunterPorts {
                     ready_sub,
                     links: (0..count(Role::Gatherer)).map(|_| None).collect(),
+                    pids: Vec::new(),
                 });
             }
             Role::Gatherer => {
