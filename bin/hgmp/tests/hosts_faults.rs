@@ -103,6 +103,24 @@ fn wait_tick(m: &Mission, t: u32, timeout: Duration) {
     }
 }
 
+/// Wait (bounded) until the world's host has lost `agent` (`gatherer:1`), as its log says:
+/// a process started again before that would join a slot whose old session the world's host
+/// still counts as live (a remote host's restart must come after the loss is seen).
+fn wait_lost(m: &Mission, agent: &str) {
+    let end = Instant::now() + MINUTE;
+    loop {
+        let log = std::fs::read_to_string(m.path("home.log")).unwrap_or_default();
+        if log
+            .lines()
+            .any(|l| l.contains("the mission goes on without it") && l.contains(agent))
+        {
+            return;
+        }
+        assert!(Instant::now() < end, "{agent} was never lost; logs: {log}");
+        std::thread::sleep(Duration::from_millis(20));
+    }
+}
+
 /// Wait (bounded) for a process started by `start_away` to write its pid.
 fn pid_of(m: &Mission, rt: &str) -> String {
     let path = m.path(&format!("{rt}.pid"));
@@ -209,8 +227,8 @@ fn a_remote_agent_killed_is_lost_at_once_and_rejoins_by_hand() {
     let _ = wait_with_watchdog(first, MINUTE);
     std::fs::remove_file(m.path("rt-b.pid")).unwrap();
     // Started again by hand on its host, in the same runtime folder (the dead one's files in
-    // it): it joins the running mission.
-    std::thread::sleep(Duration::from_millis(300));
+    // it), once the world's host has lost it: it joins the running mission.
+    wait_lost(&m, "gatherer:1");
     let again = start_away(&hosts, &m, "gatherer 1", "rt-b", "");
     let r = report(home, &m);
     let o = wait_with_watchdog(again, MINUTE);
@@ -468,7 +486,7 @@ fn cbba_with_a_remote_gatherer_killed_and_restarted_replays_exactly() {
     kill9(&pid_of(&m, "rt-b"));
     let _ = wait_with_watchdog(first, MINUTE);
     std::fs::remove_file(m.path("rt-b.pid")).unwrap();
-    std::thread::sleep(Duration::from_millis(300));
+    wait_lost(&m, "gatherer:1");
     let again = start_away(&hosts, &m, "gatherer 1", "rt-b", "");
     let r = report(home, &m);
     let o = wait_with_watchdog(again, MINUTE);
