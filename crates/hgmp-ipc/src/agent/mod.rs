@@ -202,7 +202,10 @@ impl AgentProcess {
             agents,
             agent,
             world_timeout: Duration::from_millis(rt.world_timeout_ms),
-            reply_deadline: Duration::from_millis(rt.phase_deadline_ms),
+            // Half the phase's: a hunter that waited in vain for a gatherer (dead, and gone
+            // from the node list before the hunter looked its process up) still reports its
+            // phase in time, naming the silence.
+            reply_deadline: Duration::from_millis(rt.phase_deadline_ms.div_ceil(2)),
             fuse: rt.fuse_phases,
             refused: 0,
             unanswered: 0,

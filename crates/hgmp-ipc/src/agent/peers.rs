@@ -50,7 +50,8 @@ pub fn read_response(w: &ResponseWire, request: &Header, from_hunter: u32) -> An
 /// Send `req` (with `header`) for hunter `from_hunter` over `link` and wait for the response of
 /// tick `header.tick`: poll for up to `spin`, then wait at the hunter's own door (the gatherer
 /// rings it) until `deadline` has passed, or the gatherer's process is gone
-/// ([`GathererLink::gone`], looked at every [`GONE_CHECK`]). What came, and the send time in
+/// ([`GathererLink::gone`], looked at every sixteenth of the deadline, [`GONE_CHECK_MIN`] to
+/// [`GONE_CHECK_MAX`]). What came, and the send time in
 /// the reply's header (0: no reply, or not timed).
 pub fn request_over(
     link: &GathererLink,
@@ -72,7 +73,11 @@ pub fn request_over(
     let end = start + deadline;
     // Until when to poll before sleeping (`Waiter::poll_window`); decided at the first miss.
     let mut poll: Option<Option<Instant>> = None;
-    let mut next_check = start + GONE_CHECK;
+    // A sixteenth of the deadline (5 to 200 ms): a reply slow on a loaded machine neither
+    // wakes the hunter often nor makes it look the gatherer's process up (a listing of the
+    // mission's nodes), and a dead gatherer is still seen far within the phase's deadline.
+    let every = (deadline / 16).clamp(GONE_CHECK_MIN, GONE_CHECK_MAX);
+    let mut next_check = start + every;
     loop {
         match pending.receive() {
             Ok(Some(r)) => {
@@ -96,7 +101,7 @@ pub fn request_over(
             if link.gone() {
                 return (Answer::Unanswered, 0);
             }
-            next_check = now + GONE_CHECK;
+            next_check = now + every;
         }
         match *poll.get_or_insert_with(|| waiter.poll_window()) {
             Some(until) if now < until => {
@@ -109,13 +114,14 @@ pub fn request_over(
             }
             None => {}
         }
-        waiter.wait((end - now).min(GONE_CHECK));
+        waiter.wait((end - now).min(next_check.saturating_duration_since(now)));
     }
 }
 
-/// How often a hunter waiting for a reply looks whether the gatherer's process is gone (a read
-/// of its `/proc` entry).
-pub const GONE_CHECK: Duration = Duration::from_millis(5);
+/// The shortest and the longest time between a waiting hunter's looks at whether the gatherer's
+/// process is gone (a read of its `/proc` entry): a sixteenth of the reply's deadline.
+pub const GONE_CHECK_MIN: Duration = Duration::from_millis(5);
+pub const GONE_CHECK_MAX: Duration = Duration::from_millis(200);
 
 /// A hunter's requests to gatherers over request/response, each with a deadline.
 pub(super) struct IpcPeers<'a> {

@@ -23,14 +23,36 @@ pub(super) struct Opener {
     pub(crate) params: Params,
 }
 
+/// The mission's nodes and their pids as iceoryx2 lists them, shared by a hunter's links:
+/// listed when a link first needs a pid (a reply is slow) and again on a miss, since a listing
+/// reads every node's files.
+pub(crate) struct PidBook {
+    config: iceoryx2::config::Config,
+    pids: std::sync::Mutex<Vec<(u128, u32)>>,
+}
+
+impl PidBook {
+    fn pid_of(&self, node: u128) -> Option<u32> {
+        let mut pids = self.pids.lock().unwrap_or_else(|e| e.into_inner());
+        let find = |p: &[(u128, u32)]| p.binary_search_by_key(&node, |e| e.0).ok().map(|i| p[i].1);
+        find(&pids).or_else(|| {
+            *pids = hgmp_shm::node_pids(&self.config);
+            find(&pids)
+        })
+    }
+}
+
 /// A hunter's ports to one gatherer: its request/response client and its bell, and the
 /// gatherer's process, so that a hunter waiting for a reply stops when that process is gone.
 pub struct GathererLink {
     pub(crate) client: RrClient,
     pub(crate) bell: Bell,
-    /// The node the gatherer joined from, and its process (none: not found, as for a
-    /// gatherer on another host, whose node here is its bridge's).
-    watched: Option<(u128, Option<ProcId>)>,
+    /// The node the gatherer joined from (0: unknown), as the world last said.
+    node: u128,
+    /// That node's process, once looked up (none: not found, as for a gatherer on another
+    /// host, whose node here is its bridge's).
+    watched: std::cell::Cell<Option<(u128, Option<ProcId>)>>,
+    book: Option<std::sync::Arc<PidBook>>,
     _service: Option<hgmp_shm::Rr>,
 }
 
@@ -40,30 +62,43 @@ impl GathererLink {
         GathererLink {
             client,
             bell,
-            watched: None,
+            node: 0,
+            watched: std::cell::Cell::new(None),
+            book: None,
             _service: None,
         }
     }
 
-    /// Watch the process of the gatherer that joined from `node` (0: unknown), its pid found
-    /// once per node by `pid_of` (in iceoryx2's node list of the mission).
-    fn watch(&mut self, node: u128, pid_of: impl FnOnce(u128) -> Option<u32>) {
-        if node == 0 || self.watched.is_some_and(|(n, _)| n == node) {
-            return;
-        }
-        let proc = pid_of(node).map(|pid| {
-            // Listed, but its process gone already: a pid no live process has.
-            ProcId::of(pid).unwrap_or(ProcId {
-                pid,
-                start: u64::MAX,
-            })
-        });
-        self.watched = Some((node, proc));
+    /// The gatherer joined from `node` (0: unknown): its process is looked up when first
+    /// needed ([`GathererLink::gone`]).
+    pub(crate) fn watch(&mut self, node: u128) {
+        self.node = node;
     }
 
-    /// Whether the gatherer's process is known to be gone (the kernel says so).
+    /// Whether the gatherer's process is known to be gone (the kernel says so). The first look
+    /// at a node finds its process in the hunter's [`PidBook`].
     pub fn gone(&self) -> bool {
-        matches!(self.watched, Some((_, Some(p))) if !p.alive())
+        let (node, Some(book)) = (self.node, &self.book) else {
+            return false;
+        };
+        if node == 0 {
+            return false;
+        }
+        let watched = match self.watched.get() {
+            Some(w) if w.0 == node => w,
+            _ => {
+                let proc = book.pid_of(node).map(|pid| {
+                    // Listed, but its process gone already: a pid no live process has.
+                    ProcId::of(pid).unwrap_or(ProcId {
+                        pid,
+                        start: u64::MAX,
+                    })
+                });
+                self.watched.set(Some((node, proc)));
+                (node, proc)
+            }
+        };
+        matches!(watched.1, Some(p) if !p.alive())
     }
 
     /// Send `w` as it is and wake the gatherer, without waiting for an answer (a benchmark's
@@ -82,13 +117,12 @@ impl GathererLink {
 pub(super) struct HunterPorts {
     pub(crate) ready_sub: Sub<ReadinessWire>,
     links: Vec<Option<GathererLink>>,
-    /// The mission's nodes and their pids, as last listed (listed again when a gatherer's
-    /// node is not in it): one listing for all of a hunter's links, not one each.
-    pids: Vec<(u128, u32)>,
+    /// The mission's nodes' pids, for all of this hunter's links (made with the first link).
+    book: Option<std::sync::Arc<PidBook>>,
 }
 
 impl HunterPorts {
-    /// [`HunterPorts::link`], its gatherer's process watched from `node` (the node the
+    /// [`HunterPorts::link`], its gatherer's process watched from `joined_from` (the node the
     /// gatherer joined from, as the world said).
     pub(crate) fn watched_link(
         &mut self,
@@ -97,16 +131,8 @@ impl HunterPorts {
         j: u32,
         joined_from: u128,
     ) -> Result<&mut GathererLink, IpcError> {
-        self.link(node, o, j)?;
-        let pids = &mut self.pids;
-        let link = self.links[j as usize].as_mut().expect("just opened");
-        link.watch(joined_from, |n| {
-            let find = |p: &[(u128, u32)]| p.binary_search_by_key(&n, |e| e.0).ok().map(|i| p[i].1);
-            find(pids).or_else(|| {
-                *pids = hgmp_shm::node_pids(&o.env.config);
-                find(pids)
-            })
-        });
+        let link = self.link(node, o, j)?;
+        link.watch(joined_from);
         Ok(link)
     }
 
@@ -130,10 +156,18 @@ impl HunterPorts {
                 .slot_of(AgentId::gatherer(j))
                 .expect("a gatherer of the mission");
             let bell = hgmp_shm::bell(node, &o.env, Door::Slot(gs), deadline)?;
+            let book = self.book.get_or_insert_with(|| {
+                std::sync::Arc::new(PidBook {
+                    config: o.env.config.clone(),
+                    pids: std::sync::Mutex::new(Vec::new()),
+                })
+            });
             *slot = Some(GathererLink {
                 client,
                 bell,
-                watched: None,
+                node: 0,
+                watched: std::cell::Cell::new(None),
+                book: Some(book.clone()),
                 _service: Some(rr),
             });
         }
@@ -230,7 +264,7 @@ impl Ports {
                 hunter = Some(HunterPorts {
                     ready_sub,
                     links: (0..count(Role::Gatherer)).map(|_| None).collect(),
-                    pids: Vec::new(),
+                    book: None,
                 });
             }
             Role::Gatherer => {
