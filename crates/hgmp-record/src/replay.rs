@@ -163,14 +163,28 @@ fn as_its_format_holds(rec: &Recording, mut report: Report) -> Report {
 }
 
 /// The recorded report without its `degraded` lines (written again as `--json` writes it).
+/// The recorded report as a re-simulation can give it: without its `degraded` lines, and
+/// without the messages that the runtime refused outside the model (a frame in flight from a
+/// dead process, a hostile sender), which its `N invalid messages were refused: ...` line
+/// counts and the recording cannot play again.
 fn without_degraded(rec: &Recording, json: &str) -> String {
     match hgmp_engine::output::from_json(json) {
         Ok(mut r) => {
+            let outside: u32 = r.degraded.iter().filter_map(|l| refused_outside(l)).sum();
+            r.mission.invalid_messages = r.mission.invalid_messages.saturating_sub(outside);
             r.degraded.clear();
             hgmp_engine::output::to_json(&rec.params, &r)
         }
         Err(_) => String::new(),
     }
+}
+
+/// The count of a `degraded` line `N invalid message(s) was/were refused: ...`.
+fn refused_outside(line: &str) -> Option<u32> {
+    let (n, rest) = line.split_once(' ')?;
+    let said = rest.starts_with("invalid message was refused: ")
+        || rest.starts_with("invalid messages were refused: ");
+    said.then(|| n.parse().ok()).flatten()
 }
 
 /// The first place where two reports' JSON differ (depth first, keys in name order), with
@@ -237,6 +251,24 @@ pub fn untrusted_from(rec: &Recording) -> Option<u32> {
 #[cfg(test)]
 mod tests {
     use super::first_difference;
+
+    #[test]
+    fn the_refusals_outside_the_model_are_read_from_their_line() {
+        use super::refused_outside;
+        let one = "1 invalid message was refused: 1 from gatherer:1's process (late, out of turn \
+                   or malformed)";
+        assert_eq!(refused_outside(one), Some(1));
+        let many =
+            "51029 invalid messages were refused: 50059 refused by the bridge to other hosts";
+        assert_eq!(refused_outside(many), Some(51029));
+        for other in [
+            "gatherer:1 lost in tick 152: its process exited; back in tick 187 (rejoin)",
+            "x invalid messages were refused: ",
+            "",
+        ] {
+            assert_eq!(refused_outside(other), None, "{other}");
+        }
+    }
 
     #[test]
     fn the_first_difference_of_two_reports_is_named_with_both_values() {
