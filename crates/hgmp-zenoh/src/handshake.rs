@@ -181,8 +181,15 @@ mod tests {
 
     #[test]
     fn the_same_versions_pass() {
-        let text = reply("{\"name\":\"m\",\"world_pid\":1}");
-        assert!(text.starts_with("{\"name\":\"m\",\"world_pid\":1,\"protocol_version\":"));
+        let file = "{\"name\":\"m\",\"world_pid\":1}";
+        let text = reply(file);
+        // The file's own bytes first (but its closing brace), then the versions.
+        let (head, _) = file.split_at(file.len() - 1);
+        assert!(text.starts_with(head), "{text}");
+        assert!(
+            text[head.len()..].starts_with(",\"protocol_version\":"),
+            "{text}"
+        );
         assert_eq!(check(text.as_bytes()), Ok(()));
         assert_eq!(check(reply("{}").as_bytes()), Ok(()));
     }
